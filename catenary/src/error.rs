@@ -1,0 +1,18 @@
+//! Typed errors of the catenary maths.
+
+/// Why a catenary could not be computed. Never a panic, never a NaN.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CatenaryError {
+    /// An input was NaN or infinite.
+    #[error("{field} is not finite")]
+    NonFinite { field: &'static str },
+    /// Cable length ≤ 0.
+    #[error("cable length must be positive, got {length} m")]
+    NonPositiveLength { length: f64 },
+    /// Half-span (or horizontal distance) ≤ 0.
+    #[error("half-span must be positive, got {half_span} m")]
+    NonPositiveSpan { half_span: f64 },
+    /// The ends are at least a cable length apart: taut or impossible.
+    #[error("the ends are {distance} m apart, at or beyond the cable length {length} m")]
+    Taut { distance: f64, length: f64 },
+}

@@ -1,0 +1,30 @@
+//! The maths of the catenary robot (D'Antonio, Cardona and Saldaña, RA-L 2021):
+//! the cable model and its solver, shape and tension, the trajectory mapping,
+//! the controller and the estimator. Pure functions on nalgebra types, no I/O.
+//!
+//! Conventions (downstream code and checks rely on them):
+//! - world frame z up, SI units (metres, seconds, kilograms, newtons), radians;
+//! - the catenary frame's y-axis runs along the cable from A to B, so
+//!   `ψ = atan2(−(x_B − x_A), y_B − y_A)`;
+//! - the half-span `s` is half the horizontal distance between the two ends;
+//! - forces are those the cable exerts on the end bodies, in newtons.
+
+pub mod controller;
+pub mod error;
+pub mod estimator;
+pub mod mapping;
+pub mod shape;
+pub mod solve;
+
+pub use controller::{attitude_moment, position_control, ControlOutput, Gains, QuadState};
+pub use error::CatenaryError;
+pub use estimator::{estimate, Estimate, EstimatorKind};
+pub use mapping::{map_setpoint, CatenarySetpoint, QuadSetpoint};
+pub use shape::{Catenary, Shape};
+pub use solve::{a_derivatives, solve_a, solve_a_bisection, ParamRates};
+
+/// Standard gravity used throughout, m/s².
+pub const G: f64 = 9.81;
+
+/// 3-vector of f64 (metres, m/s, newtons … as documented at each use).
+pub type Vec3 = nalgebra::Vector3<f64>;

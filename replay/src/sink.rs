@@ -1,0 +1,19 @@
+//! The consumer side of the frame stream.
+
+use crate::Frame;
+
+/// Why a sink failed. The message names the file or stream involved.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct SinkError(pub String);
+
+/// Consumes frames one at a time (a push model, as ripgrep's `Sink`).
+/// The source drives; an error stops the run without `finish`.
+pub trait Sink {
+    /// Called once per frame, in stamp order.
+    fn push(&mut self, frame: &Frame) -> Result<(), SinkError>;
+    /// Called once after the last frame.
+    fn finish(&mut self) -> Result<(), SinkError> {
+        Ok(())
+    }
+}

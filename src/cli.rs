@@ -1,0 +1,84 @@
+//! Command-line definition, global flags, logging and the error → exit-code map.
+
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand};
+
+use crate::cmd;
+
+/// Flags every subcommand takes.
+#[derive(Args, Debug, Clone, Default)]
+pub struct Global {
+    /// No progress bars and no chatter: only results and errors.
+    #[arg(long, short = 'q', global = true)]
+    pub quiet: bool,
+    /// More logging (-v info, -vv debug, -vvv trace), through `tracing` on stderr.
+    #[arg(long, short = 'v', action = clap::ArgAction::Count, global = true)]
+    pub verbose: u8,
+}
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "catbench",
+    version,
+    about = "A workbench for catenary-robot flights: simulate, record, replay, analyse, visualise",
+    after_help = "Example:\n  catbench demo                  # simulate, record, replay, report, export\n  catbench shape --a 0,-0.4,1 --b 0,0.4,1.2 --length 2 --mass 0.056",
+    propagate_version = true
+)]
+pub struct Cli {
+    #[command(flatten)]
+    pub global: Global,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// The catenary between two points: parameter, lowest point, sag, end forces.
+    Shape(cmd::shape::ShapeArgs),
+}
+
+/// A check that ran and failed (a regression, a tolerance): exit code 1.
+/// Every other error is bad input or usage: exit code 2.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct CheckFailed(pub String);
+
+pub fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() { ExitCode::from(2) } else { ExitCode::SUCCESS };
+        }
+    };
+    init_logging(&cli.global);
+    let result = match cli.command {
+        Command::Shape(args) => cmd::shape::run(args, &cli.global),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("catbench: {}", one_line(&err));
+            if err.downcast_ref::<CheckFailed>().is_some() { ExitCode::from(1) } else { ExitCode::from(2) }
+        }
+    }
+}
+
+/// The error and its causes on one line, outermost first.
+fn one_line(err: &anyhow::Error) -> String {
+    err.chain().map(|e| e.to_string()).collect::<Vec<_>>().join(": ").replace('\n', " ")
+}
+
+fn init_logging(global: &Global) {
+    use tracing_subscriber::EnvFilter;
+    let level = match (global.quiet, global.verbose) {
+        (true, _) => "error",
+        (false, 0) => "warn",
+        (false, 1) => "info",
+        (false, 2) => "debug",
+        _ => "trace",
+    };
+    let filter = EnvFilter::try_from_env("CATBENCH_LOG").unwrap_or_else(|_| EnvFilter::new(level));
+    let _ = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).with_target(false).try_init();
+}
