@@ -36,6 +36,9 @@ pub struct Cli {
 pub enum Command {
     /// The catenary between two points: parameter, lowest point, sag, end forces.
     Shape(cmd::shape::ShapeArgs),
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
+    #[command(after_help = "Example:\n  catbench completions bash > ~/.local/share/bash-completion/completions/catbench")]
+    Completions(cmd::completions::CompletionsArgs),
 }
 
 /// A check that ran and failed (a regression, a tolerance): exit code 1.
@@ -55,6 +58,7 @@ pub fn main() -> ExitCode {
     init_logging(&cli.global);
     let result = match cli.command {
         Command::Shape(args) => cmd::shape::run(args, &cli.global),
+        Command::Completions(args) => cmd::completions::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
