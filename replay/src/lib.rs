@@ -5,9 +5,28 @@
 //! Data flow: source (log reader, foreign bag) → [`Sample`] → replay step →
 //! [`Frame`] → [`Sink`]s. No sink knows where frames come from; no source
 //! knows where they go.
+//!
+//! - [`associate`]: A's stamps as the sample clock, B interpolated to them;
+//! - [`step`]: the pure replay step (estimator, mapping, controller, errors);
+//! - [`run`]: the streaming loop over a [`Source`] into the sinks;
+//! - [`skip`]: bad samples, counted per reason and reported to the sinks.
 
+pub mod associate;
+pub mod event;
 pub mod frame;
+pub mod reference;
+pub mod run;
 pub mod sink;
+pub mod skip;
+pub mod step;
+pub mod velocity;
 
+pub use associate::{AssociationConfig, Associator};
+pub use event::{Event, IterSource, Source, SourceError};
 pub use frame::{Errors, Frame, Pose, Sample, Truth};
+pub use reference::ReferenceSource;
+pub use run::{run, ReplayConfig, ReplayError, RunSummary};
 pub use sink::{Sink, SinkError};
+pub use skip::{Skip, SkipCounts, SkipReason};
+pub use step::{replay_step, StepParams, Velocities};
+pub use velocity::VelocityEstimator;

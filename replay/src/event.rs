@@ -1,0 +1,71 @@
+//! What a source hands the replay: typed log messages in log order, each with
+//! its header stamp. A source is a flight log, a foreign ROS 2 bag (through
+//! topic mapping) or a synthetic stream in tests.
+
+use catenary::{CatenarySetpoint, ControlOutput, Vec3};
+
+use crate::Pose;
+
+/// One message of a flight, with its header stamp (nanoseconds).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Event {
+    /// Mocap pose of quadrotor A (the sample clock).
+    PoseA { stamp_ns: i64, pose: Pose },
+    /// Mocap pose of quadrotor B.
+    PoseB { stamp_ns: i64, pose: Pose },
+    /// The logged catenary setpoint (`/catenary/setpoint`).
+    Setpoint { stamp_ns: i64, setpoint: CatenarySetpoint },
+    /// Logged controller outputs of A (`/cf_a/control`).
+    ControlA { stamp_ns: i64, control: ControlOutput },
+    /// Logged controller outputs of B (`/cf_b/control`).
+    ControlB { stamp_ns: i64, control: ControlOutput },
+    /// Simulator ground truth: the true lowest point of the cable, metres.
+    TruthLowestPoint { stamp_ns: i64, point: Vec3 },
+    /// Simulator ground truth: the true position of A, metres.
+    TruthPositionA { stamp_ns: i64, position: Vec3 },
+    /// Simulator ground truth: the true position of B, metres.
+    TruthPositionB { stamp_ns: i64, position: Vec3 },
+}
+
+/// Why a source could not go on. The message names the file or topic.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct SourceError(pub String);
+
+/// A stream of events in log order. Time order within each topic is expected
+/// but not trusted: the replay counts and drops what breaks it.
+pub trait Source {
+    /// The next event, `None` at the end, or an error that ends the stream.
+    fn next_event(&mut self) -> Option<Result<Event, SourceError>>;
+
+    /// Work done and total work (bytes, say) for a progress bar.
+    fn progress(&self) -> (u64, Option<u64>) {
+        (0, None)
+    }
+}
+
+/// A source over any iterator of events (tests, synthetic flights).
+pub struct IterSource<I> {
+    iter: I,
+    done: u64,
+    total: Option<u64>,
+}
+
+impl<I> IterSource<I> {
+    /// `total` is the number of events, if known, for the progress bar.
+    pub fn new(iter: I, total: Option<u64>) -> Self {
+        IterSource { iter, done: 0, total }
+    }
+}
+
+impl<I: Iterator<Item = Event>> Source for IterSource<I> {
+    fn next_event(&mut self) -> Option<Result<Event, SourceError>> {
+        let e = self.iter.next()?;
+        self.done += 1;
+        Some(Ok(e))
+    }
+
+    fn progress(&self) -> (u64, Option<u64>) {
+        (self.done, self.total)
+    }
+}

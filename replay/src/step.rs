@@ -1,0 +1,132 @@
+//! The replay step: a pure function from one sample, the flight parameters
+//! and the reference setpoint at its time to a [`Frame`] — the estimate, the
+//! mapped quadrotor setpoints, the re-run controller outputs and the errors.
+
+use catenary::{
+    estimate, map_setpoint, position_control, wrap_angle, Catenary, CatenaryError, CatenarySetpoint, EstimatorKind, Gains,
+    Vec3,
+};
+
+use crate::skip::SkipReason;
+use crate::{Errors, Frame, Sample};
+
+/// What the replay step needs besides the sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepParams {
+    pub cable: Catenary,
+    pub gains: Gains,
+    pub estimator: EstimatorKind,
+}
+
+/// The velocities the re-run controller uses for A and B, m/s.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Velocities {
+    pub a: Vec3,
+    pub b: Vec3,
+}
+
+/// Errors desired − estimated, ψ wrapped to (−π, π].
+pub fn errors(desired: &CatenarySetpoint, lowest_point: &Vec3, yaw: f64, half_span: f64) -> Errors {
+    let d = desired.lowest_point - lowest_point;
+    Errors { x: d.x, y: d.y, z: d.z, psi: wrap_angle(desired.yaw - yaw), s: desired.half_span - half_span }
+}
+
+/// Whether the quadrotors are at least a cable length apart (the span has
+/// reached the cable: taut or impossible).
+pub fn span_reaches_cable(sample: &Sample, cable: &Catenary) -> bool {
+    (sample.pose_b.position - sample.pose_a.position).norm() >= cable.length
+}
+
+/// Rerun the estimator, the mapping and the controller on one sample at
+/// flight time `t` (seconds) against the `desired` setpoint.
+///
+/// The controller compensates the cable force of the estimated shape (the
+/// force the cable exerts on each quadrotor where they are), as the online
+/// controller does. A sample whose span reaches the cable length, or whose
+/// model fails, is skipped with its reason.
+pub fn replay_step(sample: Sample, t: f64, p: &StepParams, desired: CatenarySetpoint, vel: &Velocities) -> Result<Frame, SkipReason> {
+    if span_reaches_cable(&sample, &p.cable) {
+        return Err(SkipReason::SpanAtCableLength);
+    }
+    let (pa, pb) = (sample.pose_a.position, sample.pose_b.position);
+    let est = estimate(p.estimator, &p.cable, &pa, &pb).map_err(model_reason)?;
+    let (setpoint_a, setpoint_b) = map_setpoint(&p.cable, &desired).map_err(|_| SkipReason::ReferenceUnreachable)?;
+    let control_a = position_control(&p.gains, &setpoint_a, &pa, &vel.a, &est.force_a);
+    let control_b = position_control(&p.gains, &setpoint_b, &pb, &vel.b, &est.force_b);
+    let errors = errors(&desired, &est.lowest_point, est.yaw, est.half_span);
+    Ok(Frame { sample, t, estimate: est, desired, setpoint_a, setpoint_b, control_a, control_b, errors })
+}
+
+fn model_reason(e: CatenaryError) -> SkipReason {
+    match e {
+        CatenaryError::Taut { .. } => SkipReason::SpanAtCableLength,
+        _ => SkipReason::ModelFailed,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::f64::consts::PI;
+
+    use nalgebra::UnitQuaternion;
+
+    use super::*;
+    use crate::Pose;
+
+    fn sample(a: Vec3, b: Vec3) -> Sample {
+        let pose = |p| Pose { position: p, orientation: UnitQuaternion::identity() };
+        Sample { stamp_ns: 0, index: 0, pose_a: pose(a), pose_b: pose(b), logged_setpoint: None, logged_control: None, truth: None }
+    }
+
+    fn params() -> StepParams {
+        StepParams { cable: Catenary { length: 2.0, mass: 0.0076 }, gains: Gains::paper_defaults(), estimator: EstimatorKind::General }
+    }
+
+    #[test]
+    fn yaw_error_is_wrapped_to_the_half_open_interval() {
+        let d = CatenarySetpoint { yaw: PI - 0.1, ..Default::default() };
+        let e = errors(&d, &Vec3::zeros(), -PI + 0.1, 0.0);
+        assert!((e.psi - (-0.2)).abs() < 1e-12, "{}", e.psi);
+        let d = CatenarySetpoint { yaw: PI / 2.0, ..Default::default() };
+        let e = errors(&d, &Vec3::zeros(), -PI / 2.0, 0.0);
+        assert_eq!(e.psi, PI);
+    }
+
+    #[test]
+    fn a_sample_on_the_mapped_setpoint_has_zero_error_and_hover_force() {
+        // Put the quadrotors exactly where the mapping wants them, at rest:
+        // the estimate gives back the setpoint, and the controller asks for
+        // weight plus the cable's pull.
+        let p = params();
+        let desired = CatenarySetpoint { lowest_point: Vec3::new(0.3, -0.2, 0.5), yaw: 0.4, half_span: 0.6, ..Default::default() };
+        let (sa, sb) = map_setpoint(&p.cable, &desired).unwrap();
+        let f = replay_step(sample(sa.position, sb.position), 1.0, &p, desired, &Velocities::default()).unwrap();
+        for e in [f.errors.x, f.errors.y, f.errors.z, f.errors.psi, f.errors.s] {
+            assert!(e.abs() < 1e-9, "{:?}", f.errors);
+        }
+        let m = p.gains.quad_mass;
+        let want_a = Vec3::new(0.0, 0.0, m * catenary::G) - f.estimate.force_a;
+        assert!((f.control_a.force_desired - want_a).norm() < 1e-12);
+        // The two ends together carry the cable's weight.
+        let w = p.cable.mass * catenary::G;
+        assert!((f.estimate.force_a.z + f.estimate.force_b.z + w).abs() < 1e-9);
+        assert_eq!(f.t, 1.0);
+    }
+
+    #[test]
+    fn a_span_at_or_beyond_the_cable_length_is_skipped() {
+        let p = params();
+        let r = replay_step(sample(Vec3::zeros(), Vec3::new(0.0, 2.0, 0.0)), 0.0, &p, CatenarySetpoint::default(), &Velocities::default());
+        assert_eq!(r.unwrap_err(), SkipReason::SpanAtCableLength);
+        let r = replay_step(sample(Vec3::zeros(), Vec3::new(1.5, 1.5, 0.3)), 0.0, &p, CatenarySetpoint::default(), &Velocities::default());
+        assert_eq!(r.unwrap_err(), SkipReason::SpanAtCableLength);
+    }
+
+    #[test]
+    fn a_reference_the_cable_cannot_reach_is_a_model_failure() {
+        let p = params();
+        let desired = CatenarySetpoint { half_span: 1.5, ..Default::default() };
+        let r = replay_step(sample(Vec3::new(0.0, -0.5, 1.0), Vec3::new(0.0, 0.5, 1.0)), 0.0, &p, desired, &Velocities::default());
+        assert_eq!(r.unwrap_err(), SkipReason::ReferenceUnreachable);
+    }
+}

@@ -1,0 +1,299 @@
+//! Flight configuration: the `catbench.toml` file, the flight flags, and how
+//! they resolve with a log's metadata into the parameters of a replay.
+//!
+//! Precedence, lowest first: the log's `catbench` metadata record, then the
+//! TOML file (`--config FILE.toml`, or `catbench.toml` in the working
+//! directory when no `--config` is given), then the flags. A cable length
+//! must come from one of them.
+//!
+//! ```toml
+//! [cable]
+//! length = 2.0        # m
+//! mass = 0.0076       # kg
+//! [masses]
+//! quad = 0.132        # kg, each quadrotor
+//! [gains]             # a number (all axes) or [x, y, z]
+//! kp = 0.825          # N/m
+//! kv = [0.594, 0.594, 0.594]  # N·s/m
+//! max_thrust = 4.0    # N
+//! tension_compensation = true
+//! [topics]
+//! pose_a = "/cf1/pose"
+//! pose_b = "/cf2/pose"
+//! ```
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use catenary::{Catenary, Gains, Vec3};
+use clap::Args;
+use serde::Deserialize;
+
+/// The name looked for in the working directory when no `--config` is given.
+pub const DEFAULT_CONFIG: &str = "catbench.toml";
+
+/// The TOML file. Unknown keys are errors naming the key.
+#[derive(Debug, Clone, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FileConfig {
+    #[serde(default)]
+    pub cable: CableConfig,
+    #[serde(default)]
+    pub masses: MassConfig,
+    #[serde(default)]
+    pub gains: GainsConfig,
+    #[serde(default)]
+    pub topics: TopicsConfig,
+}
+
+#[derive(Debug, Clone, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CableConfig {
+    /// Cable length, m.
+    pub length: Option<f64>,
+    /// Cable mass, kg.
+    pub mass: Option<f64>,
+}
+
+#[derive(Debug, Clone, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MassConfig {
+    /// Mass of each quadrotor, kg.
+    pub quad: Option<f64>,
+}
+
+/// A gain for every axis, or one per axis.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum Axes {
+    All(f64),
+    PerAxis([f64; 3]),
+}
+
+impl Axes {
+    pub fn vector(self) -> Vec3 {
+        match self {
+            Axes::All(v) => Vec3::repeat(v),
+            Axes::PerAxis([x, y, z]) => Vec3::new(x, y, z),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GainsConfig {
+    /// K_p, N/m.
+    pub kp: Option<Axes>,
+    /// K_v, N·s/m.
+    pub kv: Option<Axes>,
+    /// K_R, N·m/rad.
+    pub kr: Option<Axes>,
+    /// K_Ω, N·m·s/rad.
+    pub komega: Option<Axes>,
+    /// Inertia diagonal, kg·m².
+    pub inertia: Option<Axes>,
+    /// Thrust limit per quadrotor, N.
+    pub max_thrust: Option<f64>,
+    pub tension_compensation: Option<bool>,
+}
+
+#[derive(Debug, Clone, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TopicsConfig {
+    pub pose_a: Option<String>,
+    pub pose_b: Option<String>,
+}
+
+impl FileConfig {
+    /// Parse TOML text; `file` names the source in errors.
+    pub fn parse(text: &str, file: &Path) -> Result<FileConfig> {
+        toml::from_str(text).map_err(|e| anyhow::anyhow!("{}: {}", file.display(), e.message().replace('\n', " ")))
+    }
+
+    /// Read and parse a TOML file.
+    pub fn load(file: &Path) -> Result<FileConfig> {
+        let text = std::fs::read_to_string(file).with_context(|| format!("{}", file.display()))?;
+        Self::parse(&text, file)
+    }
+
+    /// `--config FILE` if given, else `catbench.toml` in the working
+    /// directory if it exists, else an empty configuration.
+    pub fn discover(explicit: Option<&Path>) -> Result<(FileConfig, Option<PathBuf>)> {
+        match explicit {
+            Some(p) => Ok((Self::load(p)?, Some(p.to_path_buf()))),
+            None => {
+                let p = PathBuf::from(DEFAULT_CONFIG);
+                if p.is_file() { Ok((Self::load(&p)?, Some(p))) } else { Ok((FileConfig::default(), None)) }
+            }
+        }
+    }
+}
+
+/// Flight-parameter flags shared by `replay` and `regress`; they win over the
+/// TOML file and the log's metadata.
+#[derive(Args, Debug, Clone, Default)]
+pub struct FlightArgs {
+    /// Flight configuration (TOML: [cable] [masses] [gains] [topics]); default ./catbench.toml if present.
+    #[arg(long, value_name = "FILE.toml")]
+    pub config: Option<PathBuf>,
+    /// Cable length ℓ, metres.
+    #[arg(long, value_name = "M")]
+    pub cable_length: Option<f64>,
+    /// Cable mass, kilograms.
+    #[arg(long, value_name = "KG")]
+    pub cable_mass: Option<f64>,
+    /// Mass of each quadrotor, kilograms.
+    #[arg(long, value_name = "KG")]
+    pub quad_mass: Option<f64>,
+    /// Position gain K_p, N/m: one value or x,y,z.
+    #[arg(long, value_name = "K", value_parser = parse_axes)]
+    pub kp: Option<Vec3>,
+    /// Velocity gain K_v, N·s/m: one value or x,y,z.
+    #[arg(long, value_name = "K", value_parser = parse_axes)]
+    pub kv: Option<Vec3>,
+    /// Thrust limit per quadrotor, newtons.
+    #[arg(long, value_name = "N")]
+    pub max_thrust: Option<f64>,
+    /// Turn the cable-force compensation of the controller off.
+    #[arg(long)]
+    pub no_tension_compensation: bool,
+}
+
+/// `0.8` or `0.8,0.8,1.2`.
+pub fn parse_axes(s: &str) -> std::result::Result<Vec3, String> {
+    let v: Vec<f64> = s.split(',').map(|p| p.trim().parse::<f64>()).collect::<std::result::Result<_, _>>().map_err(|e| format!("{s:?}: {e}"))?;
+    match v.as_slice() {
+        [x] => Ok(Vec3::repeat(*x)),
+        [x, y, z] => Ok(Vec3::new(*x, *y, *z)),
+        _ => Err(format!("{s:?}: give one value or three (x,y,z)")),
+    }
+}
+
+/// The parameters of a replay, resolved from every layer.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Resolved {
+    pub cable: Catenary,
+    pub gains: Gains,
+    /// Topic overrides from the file (the flags `--pose-a/--pose-b` win).
+    pub pose_a_topic: Option<String>,
+    pub pose_b_topic: Option<String>,
+}
+
+/// Resolve metadata < file < flags. `log` names the log in errors.
+pub fn resolve(meta: &record::Params, file: &FileConfig, flags: &FlightArgs, log: &Path) -> Result<Resolved> {
+    let length = flags.cable_length.or(file.cable.length).or(meta.cable_length);
+    let Some(length) = length else {
+        bail!("{}: no cable length in the log's metadata or the configuration: give --cable-length M", log.display());
+    };
+    let mass = flags.cable_mass.or(file.cable.mass).or(meta.cable_mass);
+    let mass = mass.unwrap_or_else(|| {
+        tracing::warn!("{}: no cable mass given: using 0 kg (no cable force); give --cable-mass KG", log.display());
+        0.0
+    });
+    let cable = Catenary { length, mass };
+    cable.validate().with_context(|| format!("{}: cable", log.display()))?;
+
+    let mut gains = meta.gains.unwrap_or_else(|| {
+        tracing::info!("{}: no gains in the log: using the paper's defaults", log.display());
+        Gains::paper_defaults()
+    });
+    if let Some(m) = flags.quad_mass.or(file.masses.quad).or(meta.quad_mass) {
+        gains.quad_mass = m;
+    }
+    let g = &file.gains;
+    let pick = |flag: Option<Vec3>, file: Option<Axes>, cur: Vec3| flag.or(file.map(Axes::vector)).unwrap_or(cur);
+    gains.kp = pick(flags.kp, g.kp, gains.kp);
+    gains.kv = pick(flags.kv, g.kv, gains.kv);
+    gains.kr = pick(None, g.kr, gains.kr);
+    gains.komega = pick(None, g.komega, gains.komega);
+    gains.inertia = pick(None, g.inertia, gains.inertia);
+    gains.max_thrust = flags.max_thrust.or(g.max_thrust).unwrap_or(gains.max_thrust);
+    gains.tension_compensation = if flags.no_tension_compensation { false } else { g.tension_compensation.unwrap_or(gains.tension_compensation) };
+    check_gains(&gains).with_context(|| format!("{}: gains", log.display()))?;
+    Ok(Resolved { cable, gains, pose_a_topic: file.topics.pose_a.clone(), pose_b_topic: file.topics.pose_b.clone() })
+}
+
+fn check_gains(g: &Gains) -> Result<()> {
+    let vectors = [("kp", g.kp), ("kv", g.kv), ("kr", g.kr), ("komega", g.komega), ("inertia", g.inertia)];
+    for (name, v) in vectors {
+        if !v.iter().all(|x| x.is_finite() && *x >= 0.0) {
+            bail!("{name} must be finite and ≥ 0, got [{}, {}, {}]", v.x, v.y, v.z);
+        }
+    }
+    if !(g.quad_mass.is_finite() && g.quad_mass > 0.0) {
+        bail!("quad mass must be positive, got {} kg", g.quad_mass);
+    }
+    if !(g.max_thrust.is_finite() && g.max_thrust > 0.0) {
+        bail!("max_thrust must be positive, got {} N", g.max_thrust);
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn file(text: &str) -> Result<FileConfig> {
+        FileConfig::parse(text, Path::new("catbench.toml"))
+    }
+
+    #[test]
+    fn flags_win_over_the_file_which_wins_over_metadata() {
+        let meta = record::Params { cable_length: Some(1.0), cable_mass: Some(0.01), quad_mass: Some(0.2), ..Default::default() };
+        let f = file("[cable]\nlength = 1.5\n[masses]\nquad = 0.3\n[gains]\nkp = [1, 2, 3]\nkv = 0.5\n").unwrap();
+        let flags = FlightArgs { cable_length: Some(2.0), kv: Some(Vec3::repeat(0.7)), ..Default::default() };
+        let r = resolve(&meta, &f, &flags, Path::new("x.mcap")).unwrap();
+        assert_eq!(r.cable, Catenary { length: 2.0, mass: 0.01 });
+        assert_eq!(r.gains.quad_mass, 0.3);
+        assert_eq!(r.gains.kp, Vec3::new(1.0, 2.0, 3.0));
+        assert_eq!(r.gains.kv, Vec3::repeat(0.7));
+        assert_eq!(r.gains.kr, Gains::paper_defaults().kr);
+    }
+
+    #[test]
+    fn metadata_gains_are_kept_when_nothing_overrides_them() {
+        let mut g = Gains::paper_defaults();
+        g.kp = Vec3::new(9.0, 8.0, 7.0);
+        g.tension_compensation = false;
+        let meta = record::Params { cable_length: Some(2.0), cable_mass: Some(0.0076), gains: Some(g), ..Default::default() };
+        let r = resolve(&meta, &FileConfig::default(), &FlightArgs::default(), Path::new("x.mcap")).unwrap();
+        assert_eq!(r.gains, g);
+    }
+
+    #[test]
+    fn no_cable_length_anywhere_asks_for_the_flag() {
+        let e = resolve(&record::Params::default(), &FileConfig::default(), &FlightArgs::default(), Path::new("bag.mcap")).unwrap_err();
+        let msg = format!("{e:#}");
+        assert!(msg.contains("--cable-length") && msg.contains("bag.mcap"), "{msg}");
+    }
+
+    #[test]
+    fn unknown_keys_are_errors_naming_the_key() {
+        let e = file("[cable]\nlenght = 2.0\n").unwrap_err().to_string();
+        assert!(e.contains("lenght") && e.contains("catbench.toml"), "{e}");
+        let e = file("[gainz]\nkp = 1\n").unwrap_err().to_string();
+        assert!(e.contains("gainz"), "{e}");
+    }
+
+    #[test]
+    fn a_wrong_type_names_the_file() {
+        let e = file("[cable]\nlength = \"two\"\n").unwrap_err().to_string();
+        assert!(e.contains("catbench.toml"), "{e}");
+    }
+
+    #[test]
+    fn topics_come_from_the_file() {
+        let f = file("[topics]\npose_a = \"/cf1/pose\"\npose_b = \"/cf2/pose\"\n").unwrap();
+        let flags = FlightArgs { cable_length: Some(2.0), ..Default::default() };
+        let r = resolve(&record::Params::default(), &f, &flags, Path::new("x")).unwrap();
+        assert_eq!(r.pose_a_topic.as_deref(), Some("/cf1/pose"));
+        assert_eq!(r.pose_b_topic.as_deref(), Some("/cf2/pose"));
+    }
+
+    #[test]
+    fn axes_flags_take_one_or_three_values() {
+        assert_eq!(parse_axes("0.5").unwrap(), Vec3::repeat(0.5));
+        assert_eq!(parse_axes("1,2,3").unwrap(), Vec3::new(1.0, 2.0, 3.0));
+        assert!(parse_axes("1,2").is_err());
+    }
+}
