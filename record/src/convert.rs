@@ -1,0 +1,220 @@
+//! Conversions between the wire messages and the `catenary` crate's values.
+//! Vectors convert exactly; attitudes go through a unit quaternion (a rotation
+//! matrix → quaternion → matrix round trip is exact to about 1e-16).
+
+use catenary::Vec3;
+use nalgebra::{Quaternion as NQuaternion, Rotation3, UnitQuaternion};
+
+use crate::msg::{self, Header, Point, Quaternion, Vector3};
+
+impl From<Vec3> for Point {
+    fn from(v: Vec3) -> Self {
+        Point { x: v.x, y: v.y, z: v.z }
+    }
+}
+impl From<Point> for Vec3 {
+    fn from(p: Point) -> Self {
+        Vec3::new(p.x, p.y, p.z)
+    }
+}
+impl From<Vec3> for Vector3 {
+    fn from(v: Vec3) -> Self {
+        Vector3 { x: v.x, y: v.y, z: v.z }
+    }
+}
+impl From<Vector3> for Vec3 {
+    fn from(p: Vector3) -> Self {
+        Vec3::new(p.x, p.y, p.z)
+    }
+}
+impl From<UnitQuaternion<f64>> for Quaternion {
+    fn from(q: UnitQuaternion<f64>) -> Self {
+        Quaternion { x: q.i, y: q.j, z: q.k, w: q.w }
+    }
+}
+impl From<Rotation3<f64>> for Quaternion {
+    fn from(r: Rotation3<f64>) -> Self {
+        UnitQuaternion::from_rotation_matrix(&r).into()
+    }
+}
+impl Quaternion {
+    /// The normalised attitude; `None` if any component is not finite or the
+    /// norm is zero (mocap marks occluded orientations with NaN).
+    pub fn to_unit(&self) -> Option<UnitQuaternion<f64>> {
+        let q = NQuaternion::new(self.w, self.x, self.y, self.z);
+        let n = q.norm();
+        (n.is_finite() && n > 0.0).then(|| UnitQuaternion::from_quaternion(q))
+    }
+}
+
+impl msg::CatenarySetpoint {
+    /// The wire message for a catenary setpoint stamped `header`.
+    pub fn new(header: Header, sp: &catenary::CatenarySetpoint) -> Self {
+        msg::CatenarySetpoint {
+            header,
+            lowest_point: sp.lowest_point.into(),
+            velocity: sp.velocity.into(),
+            acceleration: sp.acceleration.into(),
+            yaw: sp.yaw,
+            yaw_rate: sp.yaw_rate,
+            yaw_accel: sp.yaw_accel,
+            half_span: sp.half_span,
+            half_span_rate: sp.half_span_rate,
+            half_span_accel: sp.half_span_accel,
+        }
+    }
+}
+impl From<&msg::CatenarySetpoint> for catenary::CatenarySetpoint {
+    fn from(m: &msg::CatenarySetpoint) -> Self {
+        catenary::CatenarySetpoint {
+            lowest_point: m.lowest_point.into(),
+            velocity: m.velocity.into(),
+            acceleration: m.acceleration.into(),
+            yaw: m.yaw,
+            yaw_rate: m.yaw_rate,
+            yaw_accel: m.yaw_accel,
+            half_span: m.half_span,
+            half_span_rate: m.half_span_rate,
+            half_span_accel: m.half_span_accel,
+        }
+    }
+}
+
+impl msg::QuadSetpoint {
+    /// The wire message for a quadrotor setpoint stamped `header`.
+    pub fn new(header: Header, sp: &catenary::QuadSetpoint) -> Self {
+        msg::QuadSetpoint {
+            header,
+            position: sp.position.into(),
+            velocity: sp.velocity.into(),
+            acceleration: sp.acceleration.into(),
+            yaw: sp.yaw,
+        }
+    }
+}
+impl From<&msg::QuadSetpoint> for catenary::QuadSetpoint {
+    fn from(m: &msg::QuadSetpoint) -> Self {
+        catenary::QuadSetpoint {
+            position: m.position.into(),
+            velocity: m.velocity.into(),
+            acceleration: m.acceleration.into(),
+            yaw: m.yaw,
+        }
+    }
+}
+
+impl msg::QuadControl {
+    /// The wire message for a controller output stamped `header`.
+    pub fn new(header: Header, c: &catenary::ControlOutput) -> Self {
+        msg::QuadControl {
+            header,
+            force_desired: c.force_desired.into(),
+            thrust: c.thrust,
+            attitude_desired: c.attitude_desired.into(),
+            cable_compensation: c.cable_compensation.into(),
+        }
+    }
+}
+impl From<&msg::QuadControl> for catenary::ControlOutput {
+    /// A non-finite or zero attitude quaternion becomes the identity.
+    fn from(m: &msg::QuadControl) -> Self {
+        let attitude = m.attitude_desired.to_unit().unwrap_or_else(UnitQuaternion::identity);
+        catenary::ControlOutput {
+            force_desired: m.force_desired.into(),
+            thrust: m.thrust,
+            attitude_desired: attitude.to_rotation_matrix(),
+            cable_compensation: m.cable_compensation.into(),
+        }
+    }
+}
+
+impl msg::CatenaryState {
+    /// The wire message for an estimate, its curve sampled at `curve_points`
+    /// points from A to B.
+    pub fn new(header: Header, e: &catenary::Estimate, curve_points: usize) -> Self {
+        msg::CatenaryState {
+            header,
+            a: e.a,
+            half_span: e.half_span,
+            yaw: e.yaw,
+            lowest_point: e.lowest_point.into(),
+            sag: e.sag,
+            vertex_inside: e.vertex_inside,
+            force_a: e.force_a.into(),
+            force_b: e.force_b.into(),
+            curve: e.shape.sample(curve_points).into_iter().map(Point::from).collect(),
+        }
+    }
+}
+
+impl msg::PoseStamped {
+    /// A pose at `position` (m) with `orientation`.
+    pub fn new(header: Header, position: Vec3, orientation: UnitQuaternion<f64>) -> Self {
+        msg::PoseStamped { header, pose: msg::Pose { position: position.into(), orientation: orientation.into() } }
+    }
+}
+
+impl msg::PointStamped {
+    pub fn new(header: Header, point: Vec3) -> Self {
+        msg::PointStamped { header, point: point.into() }
+    }
+}
+
+impl msg::TransformStamped {
+    /// The transform parent → child that places the child at `pose`.
+    pub fn from_pose(header: Header, child_frame_id: impl Into<String>, pose: &msg::Pose) -> Self {
+        let p = pose.position;
+        msg::TransformStamped {
+            header,
+            child_frame_id: child_frame_id.into(),
+            transform: msg::Transform { translation: Vector3 { x: p.x, y: p.y, z: p.z }, rotation: pose.orientation },
+        }
+    }
+    /// The child's pose in the parent frame.
+    pub fn pose(&self) -> msg::PoseStamped {
+        let t = self.transform.translation;
+        msg::PoseStamped {
+            header: self.header.clone(),
+            pose: msg::Pose { position: Point { x: t.x, y: t.y, z: t.z }, orientation: self.transform.rotation },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn setpoints_convert_both_ways_exactly() {
+        let sp = catenary::CatenarySetpoint {
+            lowest_point: Vec3::new(0.1, -0.2, 0.7),
+            velocity: Vec3::new(1.0, 2.0, 3.0),
+            acceleration: Vec3::new(-1.5, 0.25, 9.0),
+            yaw: 0.3,
+            yaw_rate: -0.1,
+            yaw_accel: 0.01,
+            half_span: 0.4,
+            half_span_rate: 0.02,
+            half_span_accel: -0.003,
+        };
+        let m = msg::CatenarySetpoint::new(Header::new(5, "world"), &sp);
+        assert_eq!(catenary::CatenarySetpoint::from(&m), sp);
+        let q = catenary::QuadSetpoint { position: Vec3::new(1.0, 2.0, 3.0), velocity: Vec3::x(), acceleration: Vec3::y(), yaw: 0.5 };
+        assert_eq!(catenary::QuadSetpoint::from(&msg::QuadSetpoint::new(Header::default(), &q)), q);
+    }
+
+    #[test]
+    fn attitude_survives_the_quaternion_round_trip() {
+        let r = Rotation3::from_euler_angles(0.1, -0.4, 2.0);
+        let c = catenary::ControlOutput { force_desired: Vec3::z(), thrust: 0.3, attitude_desired: r, cable_compensation: Vec3::x() };
+        let back = catenary::ControlOutput::from(&msg::QuadControl::new(Header::default(), &c));
+        assert!((back.attitude_desired.matrix() - r.matrix()).abs().max() < 1e-15);
+        assert_eq!(back.thrust, c.thrust);
+    }
+
+    #[test]
+    fn nan_orientation_is_not_a_unit_quaternion() {
+        assert!(Quaternion { x: f64::NAN, y: 0.0, z: 0.0, w: 1.0 }.to_unit().is_none());
+        assert!(Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 0.0 }.to_unit().is_none());
+    }
+}

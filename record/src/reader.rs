@@ -1,0 +1,625 @@
+//! The raw log reader: streams the messages of one MCAP file or a rosbag2
+//! folder (metadata.yaml + *.mcap) in file order, with no whole-file copy
+//! (the file is memory-mapped; one chunk at a time is decompressed). It reads
+//! unfinished and damaged files: a file without summary, a record or chunk
+//! cut by the end of the file (the readable part of the chunk is salvaged),
+//! a chunk whose CRC or compression is bad (skipped; reading resumes at the
+//! next valid chunk). What could not be read is reported in [`Damage`].
+//! Every length taken from the file is bounded by the bytes present; a
+//! chunk's decompressed size is also capped at [`MAX_CHUNK_BYTES`].
+
+use std::collections::{BTreeMap, HashMap};
+use std::fs::File;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use memmap2::Mmap;
+
+use crate::error::{RecordError, Result};
+use crate::wire::{self, op, MAGIC};
+
+/// Largest decompressed chunk accepted, bytes.
+pub const MAX_CHUNK_BYTES: u64 = 1 << 30;
+/// Error texts kept in a damage report.
+const MAX_ERRORS: usize = 32;
+
+/// A channel of the log: topic, encoding and schema.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChannelInfo {
+    pub topic: String,
+    pub message_encoding: String,
+    pub metadata: BTreeMap<String, String>,
+    pub schema_name: String,
+    pub schema_encoding: String,
+    pub schema_data: Vec<u8>,
+}
+
+/// One message, borrowed from the reader until the next call.
+#[derive(Debug, Clone, Copy)]
+pub struct RawMessage<'a> {
+    pub channel: &'a Arc<ChannelInfo>,
+    pub sequence: u32,
+    /// MCAP log time (record time), ns.
+    pub log_time: u64,
+    pub publish_time: u64,
+    pub data: &'a [u8],
+}
+
+/// What could not be read.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Damage {
+    /// Bytes of the data section that were not read (cut records, skipped
+    /// ranges, unreadable tails).
+    pub bytes_unread: u64,
+    /// Chunks dropped whole (bad CRC, bad compression, bad sizes).
+    pub chunks_skipped: u64,
+    /// Chunks cut short by the end of the file, salvaged up to the cut.
+    pub chunks_partial: u64,
+    /// Messages on a channel the file never defined.
+    pub unknown_channel: u64,
+    /// Messages that failed to decode (typed reader).
+    pub undecodable: u64,
+    /// Files with no footer: recording did not finish (not a loss by itself).
+    pub unfinished_files: u64,
+    /// Messages the file's summary says it holds, when it has one.
+    pub expected_messages: Option<u64>,
+    /// The first error texts, each naming the file and offset.
+    pub errors: Vec<String>,
+}
+
+impl Damage {
+    /// No data was lost (an unfinished file read to its end is clean).
+    pub fn is_clean(&self) -> bool {
+        self.bytes_unread == 0 && self.chunks_skipped == 0 && self.chunks_partial == 0 && self.unknown_channel == 0 && self.undecodable == 0
+    }
+
+    pub(crate) fn note(&mut self, text: String) {
+        tracing::debug!("{text}");
+        if self.errors.len() < MAX_ERRORS {
+            self.errors.push(text);
+        }
+    }
+
+    /// One line: what was lost, or "no damage".
+    pub fn summary(&self) -> String {
+        if self.is_clean() {
+            return if self.unfinished_files > 0 { "no damage (recording unfinished: no summary)".into() } else { "no damage".into() };
+        }
+        let mut parts = Vec::new();
+        if self.bytes_unread > 0 {
+            parts.push(format!("{} bytes unreadable", self.bytes_unread));
+        }
+        if self.chunks_skipped > 0 {
+            parts.push(format!("{} chunks skipped", self.chunks_skipped));
+        }
+        if self.chunks_partial > 0 {
+            parts.push(format!("{} chunks cut short", self.chunks_partial));
+        }
+        if self.unknown_channel > 0 {
+            parts.push(format!("{} messages on undefined channels", self.unknown_channel));
+        }
+        if self.undecodable > 0 {
+            parts.push(format!("{} messages undecodable", self.undecodable));
+        }
+        if let Some(first) = self.errors.first() {
+            parts.push(format!("first error: {first}"));
+        }
+        parts.join(", ")
+    }
+}
+
+/// The MCAP files behind a path: the file itself, or a rosbag2 folder's
+/// files in the order metadata.yaml lists them (else sorted by name).
+pub fn log_files(path: &Path) -> Result<Vec<PathBuf>> {
+    if !path.is_dir() {
+        return Ok(vec![path.to_path_buf()]);
+    }
+    let listed = std::fs::read_to_string(path.join("metadata.yaml")).map(|y| yaml_file_list(&y)).unwrap_or_default();
+    let mut files: Vec<PathBuf> = listed.iter().map(|f| path.join(f)).filter(|p| p.is_file()).collect();
+    if files.is_empty() {
+        let entries = std::fs::read_dir(path).map_err(|e| RecordError::io(path, e))?;
+        files = entries.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "mcap")).collect();
+        files.sort();
+    }
+    if files.is_empty() {
+        return Err(RecordError::bad_file(path, "folder holds no .mcap file"));
+    }
+    Ok(files)
+}
+
+/// The `relative_file_paths` entries of a rosbag2 metadata.yaml.
+fn yaml_file_list(yaml: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut in_list = None;
+    for line in yaml.lines() {
+        let indent = line.len() - line.trim_start().len();
+        let t = line.trim();
+        if t.starts_with("relative_file_paths:") {
+            in_list = Some(indent);
+        } else if let Some(base) = in_list {
+            match t.strip_prefix("- ") {
+                Some(item) if indent >= base => out.push(item.trim().trim_matches(['"', '\'']).to_string()),
+                _ => in_list = None,
+            }
+        }
+    }
+    out
+}
+
+struct Chunk {
+    buf: Vec<u8>,
+    pos: usize,
+    start: u64,
+    partial: bool,
+}
+
+struct FileState {
+    path: PathBuf,
+    map: Mmap,
+    pos: usize,
+    schemas: HashMap<u16, (String, String, Vec<u8>)>,
+    channels: HashMap<u16, Arc<ChannelInfo>>,
+    saw_footer: bool,
+}
+
+/// Streams raw messages from a log; see the module doc.
+pub struct RawReader {
+    files: Vec<PathBuf>,
+    next_file: usize,
+    file: Option<FileState>,
+    chunk: Chunk,
+    in_chunk: bool,
+    damage: Damage,
+    metadata: Vec<(String, BTreeMap<String, String>)>,
+    profile: Option<String>,
+}
+
+enum Found {
+    InChunk { channel_id: u16, sequence: u32, log_time: u64, publish_time: u64, start: usize, end: usize },
+    InFile { channel_id: u16, sequence: u32, log_time: u64, publish_time: u64, start: usize, end: usize },
+}
+
+impl RawReader {
+    /// Open a log file or rosbag2 folder. Fails only if a file cannot be
+    /// opened or is not MCAP at all; damage is reported as reading goes.
+    pub fn open(path: impl AsRef<Path>) -> Result<RawReader> {
+        let files = log_files(path.as_ref())?;
+        let mut reader = RawReader {
+            files,
+            next_file: 0,
+            file: None,
+            chunk: Chunk { buf: Vec::new(), pos: 0, start: 0, partial: false },
+            in_chunk: false,
+            damage: Damage::default(),
+            metadata: Vec::new(),
+            profile: None,
+        };
+        reader.open_next()?;
+        Ok(reader)
+    }
+
+    /// What has been lost so far (complete once iteration has ended).
+    pub fn damage(&self) -> &Damage {
+        &self.damage
+    }
+    pub(crate) fn damage_mut(&mut self) -> &mut Damage {
+        &mut self.damage
+    }
+
+    /// Metadata records read so far (the recorder writes `catbench` first).
+    pub fn metadata(&self) -> &[(String, BTreeMap<String, String>)] {
+        &self.metadata
+    }
+
+    /// The MCAP profile of the first file (`ros2` for ours and rosbag2's).
+    pub fn profile(&self) -> Option<&str> {
+        self.profile.as_deref()
+    }
+
+    /// The files being read.
+    pub fn files(&self) -> &[PathBuf] {
+        &self.files
+    }
+
+    fn open_next(&mut self) -> Result<bool> {
+        let Some(path) = self.files.get(self.next_file).cloned() else {
+            self.file = None;
+            return Ok(false);
+        };
+        self.next_file += 1;
+        let file = File::open(&path).map_err(|e| RecordError::io(&path, e))?;
+        // SAFETY: the map is read-only and private to this reader; a log is not
+        // modified while it is read (a concurrent truncation would fault).
+        let map = unsafe { Mmap::map(&file) }.map_err(|e| RecordError::io(&path, e))?;
+        if map.len() < MAGIC.len() || &map[..MAGIC.len()] != MAGIC {
+            let what = if map.len() < MAGIC.len() { "too short to be an MCAP file" } else { "not an MCAP file (bad magic)" };
+            return Err(RecordError::bad_file(&path, what));
+        }
+        if let Some(n) = expected_messages(&map) {
+            *self.damage.expected_messages.get_or_insert(0) += n;
+        }
+        self.file = Some(FileState { path, map, pos: MAGIC.len(), schemas: HashMap::new(), channels: HashMap::new(), saw_footer: false });
+        Ok(true)
+    }
+
+    /// The next message, or `None` at the end of the last file.
+    #[allow(clippy::should_implement_trait)]
+    pub fn next_raw(&mut self) -> Option<RawMessage<'_>> {
+        let found = loop {
+            if self.file.is_none() {
+                return None;
+            }
+            if let Some(f) = self.step() {
+                break f;
+            }
+        };
+        let file = self.file.as_ref().expect("a file is open while messages are found");
+        let (channel_id, sequence, log_time, publish_time, data) = match found {
+            Found::InChunk { channel_id, sequence, log_time, publish_time, start, end } => {
+                (channel_id, sequence, log_time, publish_time, &self.chunk.buf[start..end])
+            }
+            Found::InFile { channel_id, sequence, log_time, publish_time, start, end } => {
+                (channel_id, sequence, log_time, publish_time, &file.map[start..end])
+            }
+        };
+        let channel = file.channels.get(&channel_id).expect("step checks the channel");
+        Some(RawMessage { channel, sequence, log_time, publish_time, data })
+    }
+
+    /// Advance over one record; `Some` when it is a message.
+    fn step(&mut self) -> Option<Found> {
+        if self.in_chunk {
+            return self.step_chunk();
+        }
+        let file = self.file.as_mut().expect("step needs a file");
+        let rest = &file.map[file.pos..];
+        if rest.is_empty() {
+            if !file.saw_footer {
+                self.damage.unfinished_files += 1;
+            }
+            if let Err(e) = self.open_next() {
+                self.damage.note(e.to_string());
+                self.file = None;
+                let _ = self.open_next_skipping();
+            }
+            return None;
+        }
+        let offset = file.pos;
+        match wire::next_record(rest) {
+            None => {
+                let n = rest.len();
+                self.lose_tail(offset, n, "record header cut by the end of the file");
+                None
+            }
+            Some(Err(claimed)) => {
+                let opcode = rest[0];
+                if opcode == op::CHUNK {
+                    self.load_chunk(offset, None);
+                } else {
+                    let n = rest.len();
+                    let what = format!("record 0x{opcode:02x} claims {claimed} bytes, {} remain", n - 9);
+                    self.resync(offset, &what);
+                }
+                None
+            }
+            Some(Ok((opcode, body, used))) => {
+                let body_len = body.len();
+                self.top_record(offset, opcode, body_len, used)
+            }
+        }
+    }
+
+    fn open_next_skipping(&mut self) -> bool {
+        while self.next_file < self.files.len() {
+            match self.open_next() {
+                Ok(ok) => return ok,
+                Err(e) => self.damage.note(e.to_string()),
+            }
+        }
+        false
+    }
+
+    fn top_record(&mut self, offset: usize, opcode: u8, body_len: usize, used: usize) -> Option<Found> {
+        let file = self.file.as_mut().expect("a file is open");
+        let body_start = offset + 9;
+        let body = &file.map[body_start..body_start + body_len];
+        file.pos = offset + used;
+        match opcode {
+            op::MESSAGE => match wire::message(body) {
+                Ok(m) => {
+                    if !file.channels.contains_key(&m.channel_id) {
+                        self.damage.unknown_channel += 1;
+                        return None;
+                    }
+                    let start = body_start + (body.len() - m.data.len());
+                    return Some(Found::InFile {
+                        channel_id: m.channel_id,
+                        sequence: m.sequence,
+                        log_time: m.log_time,
+                        publish_time: m.publish_time,
+                        start,
+                        end: body_start + body_len,
+                    });
+                }
+                Err(e) => {
+                    let text = format!("{}: offset {offset}: {}", file.path.display(), e.0);
+                    self.damage.bytes_unread += used as u64;
+                    self.damage.note(text);
+                }
+            },
+            op::CHUNK => {
+                file.pos = offset;
+                self.load_chunk(offset, Some(used));
+            }
+            op::HEADER => {
+                let mut c = wire::Cursor::new(body, "header record");
+                if let (Ok(profile), None) = (c.string(), &self.profile) {
+                    self.profile = Some(profile.to_string());
+                }
+            }
+            op::DATA_END => {
+                // The summary repeats schemas and channels but holds no messages.
+                file.pos = file.map.len();
+                file.saw_footer = true;
+            }
+            op::FOOTER => file.saw_footer = true,
+            op::SCHEMA | op::CHANNEL | op::METADATA => {
+                let path = file.path.clone();
+                if let Err(e) = self.definition(opcode, body_start, body_len, false) {
+                    self.damage.note(format!("{}: offset {offset}: {}", path.display(), e.0));
+                }
+            }
+            0x07..=0x0E => {}
+            0x80..=0xff => {}
+            _ => {
+                let what = format!("unknown record opcode 0x{opcode:02x}");
+                file.pos = offset;
+                self.resync(offset, &what);
+            }
+        }
+        None
+    }
+
+    /// Register a schema/channel/metadata record from the file map or the chunk.
+    fn definition(&mut self, opcode: u8, start: usize, len: usize, in_chunk: bool) -> Result<(), wire::WireError> {
+        let file = self.file.as_mut().expect("a file is open");
+        let body = if in_chunk { &self.chunk.buf[start..start + len] } else { &file.map[start..start + len] };
+        match opcode {
+            op::SCHEMA => {
+                let s = wire::schema(body)?;
+                file.schemas.insert(s.id, (s.name.to_string(), s.encoding.to_string(), s.data.to_vec()));
+            }
+            op::CHANNEL => {
+                let c = wire::channel(body)?;
+                let (schema_name, schema_encoding, schema_data) = file.schemas.get(&c.schema_id).cloned().unwrap_or_default();
+                file.channels.entry(c.id).or_insert_with(|| {
+                    Arc::new(ChannelInfo {
+                        topic: c.topic.to_string(),
+                        message_encoding: c.message_encoding.to_string(),
+                        metadata: c.metadata,
+                        schema_name,
+                        schema_encoding,
+                        schema_data,
+                    })
+                });
+            }
+            op::METADATA => self.metadata.push(wire::metadata(body)?),
+            _ => {}
+        }
+        Ok(())
+    }
+
+    fn step_chunk(&mut self) -> Option<Found> {
+        let rest = &self.chunk.buf[self.chunk.pos..];
+        if rest.is_empty() {
+            self.in_chunk = false;
+            return None;
+        }
+        let offset = self.chunk.pos;
+        match wire::next_record(rest) {
+            None | Some(Err(_)) => {
+                let n = rest.len();
+                self.in_chunk = false;
+                if !self.chunk.partial {
+                    let file = self.file.as_ref().expect("a file is open");
+                    let text = format!("{}: chunk at offset {}: a record runs past the chunk's end", file.path.display(), self.chunk.start);
+                    self.damage.note(text);
+                }
+                self.damage.bytes_unread += n as u64;
+                None
+            }
+            Some(Ok((opcode, body, used))) => {
+                self.chunk.pos += used;
+                let start = offset + 9;
+                if opcode == op::MESSAGE {
+                    let m = match wire::message(body) {
+                        Ok(m) => m,
+                        Err(e) => {
+                            self.damage.note(format!("chunk at offset {}: {}", self.chunk.start, e.0));
+                            return None;
+                        }
+                    };
+                    let file = self.file.as_ref().expect("a file is open");
+                    if !file.channels.contains_key(&m.channel_id) {
+                        self.damage.unknown_channel += 1;
+                        return None;
+                    }
+                    let data_start = start + (body.len() - m.data.len());
+                    return Some(Found::InChunk {
+                        channel_id: m.channel_id,
+                        sequence: m.sequence,
+                        log_time: m.log_time,
+                        publish_time: m.publish_time,
+                        start: data_start,
+                        end: start + body.len(),
+                    });
+                }
+                let len = body.len();
+                if let Err(e) = self.definition(opcode, start, len, true) {
+                    self.damage.note(format!("chunk at offset {}: {}", self.chunk.start, e.0));
+                }
+                None
+            }
+        }
+    }
+
+    /// Load the chunk at `offset`. `used` is the record's whole length when it
+    /// fits in the file; `None` when the record claims more than remains.
+    fn load_chunk(&mut self, offset: usize, used: Option<usize>) {
+        let file = self.file.as_mut().expect("a file is open");
+        let avail = &file.map[offset + 9..];
+        let avail = match used {
+            Some(u) => &avail[..u - 9],
+            None => avail,
+        };
+        match decode_chunk(avail, used.is_none(), &mut self.chunk.buf) {
+            Ok(ChunkLoad { partial, next }) => {
+                file.pos = if partial { file.map.len() } else { used.map_or(offset + 9 + next, |u| offset + u) };
+                if partial {
+                    self.damage.chunks_partial += 1;
+                    let text = format!("{}: chunk at offset {offset} cut by the end of the file; its readable part was kept", file.path.display());
+                    self.damage.note(text);
+                }
+                self.chunk.pos = 0;
+                self.chunk.start = offset as u64;
+                self.chunk.partial = partial;
+                self.in_chunk = true;
+            }
+            Err(what) => {
+                self.damage.chunks_skipped += 1;
+                match used {
+                    Some(u) => {
+                        file.pos = offset + u;
+                        self.damage.bytes_unread += u as u64;
+                        let text = format!("{}: chunk at offset {offset} skipped: {what}", file.path.display());
+                        self.damage.note(text);
+                    }
+                    None => self.resync(offset, &format!("chunk {what}")),
+                }
+            }
+        }
+    }
+
+    /// Skip from `offset` to the next chunk that loads and checks, or to the
+    /// end of the data section; count what was skipped.
+    fn resync(&mut self, offset: usize, what: &str) {
+        let file = self.file.as_mut().expect("a file is open");
+        let map = &file.map;
+        let mut scratch = Vec::new();
+        let mut next = map.len();
+        for i in offset + 1..map.len() {
+            if map[i] == op::CHUNK && plausible_chunk(&map[i..], &mut scratch) {
+                next = i;
+                break;
+            }
+        }
+        let text = format!("{}: offset {offset}: {what}; skipped {} bytes", file.path.display(), next - offset);
+        self.damage.bytes_unread += (next - offset) as u64;
+        file.pos = next;
+        self.damage.note(text);
+    }
+
+    fn lose_tail(&mut self, offset: usize, n: usize, what: &str) {
+        let file = self.file.as_mut().expect("a file is open");
+        file.pos = file.map.len();
+        let text = format!("{}: offset {offset}: {what} ({n} bytes)", file.path.display());
+        self.damage.bytes_unread += n as u64;
+        self.damage.note(text);
+    }
+}
+
+struct ChunkLoad {
+    partial: bool,
+    /// Bytes of the chunk body used (header + compressed records).
+    next: usize,
+}
+
+/// Decompress and check a chunk body into `out`. With `may_be_cut`, a body
+/// shorter than its compressed size is salvaged up to the cut.
+fn decode_chunk(body: &[u8], may_be_cut: bool, out: &mut Vec<u8>) -> Result<ChunkLoad, String> {
+    let header = wire::chunk_header(body).map_err(|e| e.0)?;
+    let records = &body[header.header_len as usize..];
+    if header.uncompressed_size > MAX_CHUNK_BYTES && header.uncompressed_size != u64::MAX {
+        return Err(format!("claims {} uncompressed bytes (limit {MAX_CHUNK_BYTES})", header.uncompressed_size));
+    }
+    let partial = header.compressed_size > records.len() as u64;
+    if partial && !may_be_cut {
+        return Err(format!("compressed size {} exceeds the record ({} bytes)", header.compressed_size, records.len()));
+    }
+    let compressed = if partial { records } else { &records[..header.compressed_size as usize] };
+    let limit = if partial { MAX_CHUNK_BYTES } else { header.uncompressed_size };
+    out.clear();
+    match header.compression.as_str() {
+        "" => out.extend_from_slice(&compressed[..compressed.len().min(limit as usize)]),
+        "zstd" => {
+            let decoded = zstd::stream::read::Decoder::with_buffer(compressed)
+                .map_err(|e| format!("zstd: {e}"))
+                .and_then(|d| d.take(limit + 1).read_to_end(out).map_err(|e| format!("zstd: {e}")));
+            if let Err(e) = decoded {
+                if !partial {
+                    return Err(e);
+                }
+            }
+        }
+        other => return Err(format!("unsupported compression {other:?}")),
+    }
+    if !partial {
+        if out.len() as u64 != header.uncompressed_size {
+            return Err(format!("decompressed to {} bytes, header says {}", out.len(), header.uncompressed_size));
+        }
+        if header.uncompressed_crc != 0 {
+            let crc = crc32fast::hash(out);
+            if crc != header.uncompressed_crc {
+                return Err(format!("CRC mismatch (stored {:08x}, computed {crc:08x})", header.uncompressed_crc));
+            }
+        }
+    }
+    Ok(ChunkLoad { partial, next: header.header_len as usize + compressed.len() })
+}
+
+/// Whether `data` starts with a chunk record that decodes and checks.
+fn plausible_chunk(data: &[u8], scratch: &mut Vec<u8>) -> bool {
+    let Some(Ok((_, body, _))) = wire::next_record(data) else { return false };
+    let Ok(h) = wire::chunk_header(body) else { return false };
+    if h.uncompressed_crc == 0 || h.compressed_size > body.len() as u64 - h.header_len || h.uncompressed_size > MAX_CHUNK_BYTES {
+        return false;
+    }
+    decode_chunk(body, false, scratch).is_ok()
+}
+
+/// The message count in the summary's Statistics record, if the file is
+/// finished and its footer and summary parse.
+fn expected_messages(map: &[u8]) -> Option<u64> {
+    let n = map.len();
+    if n < 8 + 9 + 20 + 8 || &map[n - 8..] != MAGIC {
+        return None;
+    }
+    let footer = &map[n - 8 - 29..n - 8];
+    if footer[0] != op::FOOTER {
+        return None;
+    }
+    let summary_start = u64::from_le_bytes(footer[9..17].try_into().ok()?) as usize;
+    if summary_start == 0 || summary_start >= n - 8 - 29 {
+        return None;
+    }
+    let mut rest = &map[summary_start..n - 8 - 29];
+    while let Some(Ok((opcode, body, used))) = wire::next_record(rest) {
+        if opcode == 0x0B {
+            return wire::Cursor::new(body, "statistics").u64().ok();
+        }
+        rest = &rest[used..];
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rosbag2_yaml_file_list_is_read() {
+        let y = "rosbag2_bagfile_information:\n  version: 5\n  relative_file_paths:\n    - bag_0.mcap\n    - \"bag_1.mcap\"\n  duration:\n    nanoseconds: 1\n";
+        assert_eq!(yaml_file_list(y), ["bag_0.mcap", "bag_1.mcap"]);
+    }
+}

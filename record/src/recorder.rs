@@ -1,0 +1,321 @@
+//! The recorder: a live control loop hands messages to a writer thread over a
+//! bounded queue and never blocks. Messages are CDR-encoded on the caller's
+//! side (the writer thread only compresses and writes). When the queue is
+//! full the newest message is dropped and counted (`Logged::Dropped`,
+//! `RecordStats::dropped`). The writer ends a chunk and flushes it to the OS
+//! every `flush_interval` (default 100 ms), so a crash or kill -9 loses at
+//! most the messages logged since the last flush. The first write error
+//! (disk full, permission, closed handle) sticks: every later `log_*` call
+//! returns it, and so does `finish()`.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex, OnceLock};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant, SystemTime};
+
+use crossbeam_channel::{Receiver, RecvTimeoutError, Sender, TrySendError};
+
+use crate::cdr;
+use crate::error::{RecordError, Result};
+use crate::msg::{self, RosMessage};
+use crate::params::Params;
+use crate::topics::{self, METADATA_NAME};
+use crate::writer::{LogWriter, SchemaSpec, WriterOptions};
+
+/// How the recorder behaves.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecorderOptions {
+    /// Time between flushes: the most a crash can lose.
+    pub flush_interval: Duration,
+    /// Messages the queue holds before `log_*` starts dropping.
+    pub queue_capacity: usize,
+    pub writer: WriterOptions,
+}
+
+impl Default for RecorderOptions {
+    fn default() -> Self {
+        RecorderOptions { flush_interval: Duration::from_millis(100), queue_capacity: 1 << 16, writer: WriterOptions::default() }
+    }
+}
+
+/// What a `log_*` call did with the message.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Logged {
+    /// In the queue; the writer thread will write it.
+    Queued,
+    /// The queue was full: this message was dropped (and counted).
+    Dropped,
+}
+
+/// What a recording wrote.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct RecordStats {
+    /// Messages handed to `log_*` (queued or dropped).
+    pub logged: u64,
+    /// Messages written to the file.
+    pub written: u64,
+    /// Messages dropped because the queue was full.
+    pub dropped: u64,
+    /// Flushes done (periodic and final).
+    pub flushes: u64,
+    /// Size of the finished file, bytes.
+    pub bytes: u64,
+}
+
+enum Job {
+    Channel { id: u16, topic: String, schema: SchemaSpec },
+    Message { id: u16, log_time: u64, data: Vec<u8> },
+}
+
+#[derive(Default)]
+struct Shared {
+    logged: AtomicU64,
+    dropped: AtomicU64,
+    written: AtomicU64,
+    flushed: AtomicU64,
+    flushes: AtomicU64,
+    error: OnceLock<String>,
+}
+
+/// Records a flight to an MCAP log from any thread without blocking.
+pub struct Recorder {
+    tx: Option<Sender<Job>>,
+    shared: Arc<Shared>,
+    channels: Mutex<HashMap<String, (u16, &'static str)>>,
+    thread: Option<JoinHandle<Result<u64>>>,
+    path: PathBuf,
+}
+
+macro_rules! typed_log {
+    ($($(#[$doc:meta])* $name:ident($t:ty) => $topic:expr;)*) => {
+        $(
+            $(#[$doc])*
+            pub fn $name(&self, msg: &$t, log_time_ns: u64) -> Result<Logged> {
+                self.log($topic, msg, log_time_ns)
+            }
+        )*
+    };
+}
+
+impl Recorder {
+    /// Create `path`, write the header and the `catbench` metadata record,
+    /// register the default channels and start the writer thread.
+    pub fn create(path: impl AsRef<Path>, params: &Params, options: RecorderOptions) -> Result<Recorder> {
+        let path = path.as_ref().to_path_buf();
+        let mut writer = LogWriter::create(&path, &options.writer)?;
+        writer.write_metadata(METADATA_NAME, params.to_metadata())?;
+        writer.flush()?;
+        let (tx, rx) = crossbeam_channel::bounded(options.queue_capacity.max(1));
+        let shared = Arc::new(Shared::default());
+        let thread_shared = Arc::clone(&shared);
+        let interval = options.flush_interval;
+        let thread = std::thread::Builder::new()
+            .name("catbench-recorder".into())
+            .spawn(move || writer_loop(writer, rx, &thread_shared, interval))
+            .map_err(|e| RecordError::Recorder(format!("cannot start the writer thread: {e}")))?;
+        Ok(Recorder { tx: Some(tx), shared, channels: Mutex::new(HashMap::new()), thread: Some(thread), path })
+    }
+
+    /// The log being written.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Queue `msg` on `topic` with MCAP log time `log_time_ns` (record time,
+    /// ns since the epoch). Never blocks, except the first message on a new
+    /// topic, which waits for queue space to register its channel.
+    pub fn log<T: RosMessage>(&self, topic: &str, msg: &T, log_time_ns: u64) -> Result<Logged> {
+        self.check_error()?;
+        let id = self.channel_id::<T>(topic)?;
+        let mut data = Vec::with_capacity(96);
+        cdr::encode_into(msg, &mut data)?;
+        self.shared.logged.fetch_add(1, Ordering::Relaxed);
+        let tx = self.tx.as_ref().expect("sender lives until finish");
+        match tx.try_send(Job::Message { id, log_time: log_time_ns, data }) {
+            Ok(()) => Ok(Logged::Queued),
+            Err(TrySendError::Full(_)) => {
+                self.shared.dropped.fetch_add(1, Ordering::Relaxed);
+                Ok(Logged::Dropped)
+            }
+            Err(TrySendError::Disconnected(_)) => Err(self.stopped_error()),
+        }
+    }
+
+    /// [`Recorder::log`] stamped with the wall clock.
+    pub fn log_now<T: RosMessage>(&self, topic: &str, msg: &T) -> Result<Logged> {
+        self.log(topic, msg, now_ns())
+    }
+
+    typed_log! {
+        /// Mocap pose of A on `/cf_a/pose`.
+        log_pose_a(msg::PoseStamped) => topics::POSE_A;
+        /// Mocap pose of B on `/cf_b/pose`.
+        log_pose_b(msg::PoseStamped) => topics::POSE_B;
+        /// Transforms on `/tf`.
+        log_tf(msg::TfMessage) => topics::TF;
+        /// Desired catenary state on `/catenary/setpoint`.
+        log_catenary_setpoint(msg::CatenarySetpoint) => topics::CATENARY_SETPOINT;
+        /// A's setpoint on `/cf_a/setpoint`.
+        log_setpoint_a(msg::QuadSetpoint) => topics::SETPOINT_A;
+        /// B's setpoint on `/cf_b/setpoint`.
+        log_setpoint_b(msg::QuadSetpoint) => topics::SETPOINT_B;
+        /// Estimated cable on `/catenary/state`.
+        log_catenary_state(msg::CatenaryState) => topics::CATENARY_STATE;
+        /// Estimated lowest point on `/catenary/lowest_point`.
+        log_lowest_point(msg::PointStamped) => topics::LOWEST_POINT;
+        /// Desired lowest point on `/catenary/lowest_point_desired`.
+        log_lowest_point_desired(msg::PointStamped) => topics::LOWEST_POINT_DESIRED;
+        /// A's controller output on `/cf_a/control`.
+        log_control_a(msg::QuadControl) => topics::CONTROL_A;
+        /// B's controller output on `/cf_b/control`.
+        log_control_b(msg::QuadControl) => topics::CONTROL_B;
+        /// True lowest point (simulator) on `/sim/lowest_point`.
+        log_sim_lowest_point(msg::PointStamped) => topics::SIM_LOWEST_POINT;
+        /// True pose of A (simulator) on `/sim/cf_a/pose`.
+        log_sim_pose_a(msg::PoseStamped) => topics::SIM_POSE_A;
+        /// True pose of B (simulator) on `/sim/cf_b/pose`.
+        log_sim_pose_b(msg::PoseStamped) => topics::SIM_POSE_B;
+        /// True cable (simulator) on `/sim/cable`.
+        log_sim_cable(msg::CatenaryState) => topics::SIM_CABLE;
+    }
+
+    /// Messages on disk (handed to the OS at a flush) so far.
+    pub fn flushed(&self) -> u64 {
+        self.shared.flushed.load(Ordering::Acquire)
+    }
+
+    /// Counts so far (`bytes` is 0 until finished).
+    pub fn stats(&self) -> RecordStats {
+        let s = &self.shared;
+        RecordStats {
+            logged: s.logged.load(Ordering::Relaxed),
+            written: s.written.load(Ordering::Relaxed),
+            dropped: s.dropped.load(Ordering::Relaxed),
+            flushes: s.flushes.load(Ordering::Relaxed),
+            bytes: 0,
+        }
+    }
+
+    /// Write everything queued, the summary and indexes, close the file.
+    pub fn finish(mut self) -> Result<RecordStats> {
+        self.shutdown()
+    }
+
+    fn shutdown(&mut self) -> Result<RecordStats> {
+        drop(self.tx.take());
+        let Some(thread) = self.thread.take() else {
+            return Err(RecordError::Recorder("already finished".into()));
+        };
+        let bytes = thread.join().map_err(|_| RecordError::Recorder("the writer thread panicked".into()))??;
+        let mut stats = self.stats();
+        stats.bytes = bytes;
+        Ok(stats)
+    }
+
+    fn channel_id<T: RosMessage>(&self, topic: &str) -> Result<u16> {
+        let mut channels = self.channels.lock().map_err(|_| RecordError::Recorder("channel table poisoned".into()))?;
+        if let Some(&(id, ty)) = channels.get(topic) {
+            if ty != T::TYPE {
+                return Err(RecordError::BadMessage { topic: topic.into(), what: format!("already has type {ty}, not {}", T::TYPE) });
+            }
+            return Ok(id);
+        }
+        let id = u16::try_from(channels.len()).map_err(|_| RecordError::Recorder("too many topics".into()))?;
+        let tx = self.tx.as_ref().expect("sender lives until finish");
+        tx.send(Job::Channel { id, topic: topic.to_string(), schema: SchemaSpec::of::<T>() }).map_err(|_| self.stopped_error())?;
+        channels.insert(topic.to_string(), (id, T::TYPE));
+        Ok(id)
+    }
+
+    fn check_error(&self) -> Result<()> {
+        match self.shared.error.get() {
+            Some(e) => Err(RecordError::Write(e.clone())),
+            None => Ok(()),
+        }
+    }
+
+    fn stopped_error(&self) -> RecordError {
+        match self.shared.error.get() {
+            Some(e) => RecordError::Write(e.clone()),
+            None => RecordError::Recorder("the writer thread stopped".into()),
+        }
+    }
+}
+
+impl Drop for Recorder {
+    /// Dropping without `finish()` still finishes the file (errors are logged).
+    fn drop(&mut self) {
+        if self.thread.is_some() {
+            if let Err(e) = self.shutdown() {
+                tracing::error!("recorder {}: {e}", self.path.display());
+            }
+        }
+    }
+}
+
+/// Nanoseconds since the Unix epoch, by the wall clock.
+pub fn now_ns() -> u64 {
+    SystemTime::now().duration_since(SystemTime::UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(0)
+}
+
+fn writer_loop(mut writer: LogWriter, rx: Receiver<Job>, shared: &Shared, interval: Duration) -> Result<u64> {
+    let mut ids: Vec<u16> = Vec::new();
+    let mut sequence = 0u32;
+    let mut next_flush = Instant::now() + interval;
+    let mut failed: Option<RecordError> = None;
+    loop {
+        let job = match rx.recv_deadline(next_flush) {
+            Ok(job) => Some(job),
+            Err(RecvTimeoutError::Timeout) => None,
+            Err(RecvTimeoutError::Disconnected) => break,
+        };
+        if failed.is_none() {
+            let step = match job {
+                Some(Job::Channel { id, topic, schema }) => writer.channel(&topic, &schema, "cdr", &Default::default()).map(|mcap_id| {
+                    if ids.len() <= id as usize {
+                        ids.resize(id as usize + 1, 0);
+                    }
+                    ids[id as usize] = mcap_id;
+                }),
+                Some(Job::Message { id, log_time, data }) => {
+                    sequence = sequence.wrapping_add(1);
+                    writer.write(ids[id as usize], sequence, log_time, log_time, &data).map(|()| {
+                        shared.written.fetch_add(1, Ordering::Relaxed);
+                    })
+                }
+                None => Ok(()),
+            };
+            let step = step.and_then(|()| flush_if_due(&mut writer, shared, &mut next_flush, interval));
+            if let Err(e) = step {
+                let _ = shared.error.set(e.to_string());
+                failed = Some(e);
+            }
+        } else if job.is_none() {
+            next_flush = Instant::now() + interval;
+        }
+    }
+    if let Some(e) = failed {
+        return Err(e);
+    }
+    let written = writer.messages();
+    let bytes = writer.finish().inspect_err(|e| {
+        let _ = shared.error.set(e.to_string());
+    })?;
+    shared.flushes.fetch_add(1, Ordering::Relaxed);
+    shared.flushed.store(written, Ordering::Release);
+    Ok(bytes)
+}
+
+fn flush_if_due(writer: &mut LogWriter, shared: &Shared, next_flush: &mut Instant, interval: Duration) -> Result<()> {
+    let now = Instant::now();
+    if now < *next_flush {
+        return Ok(());
+    }
+    writer.flush()?;
+    shared.flushes.fetch_add(1, Ordering::Relaxed);
+    shared.flushed.store(writer.messages(), Ordering::Release);
+    *next_flush = now + interval;
+    Ok(())
+}
