@@ -1,0 +1,170 @@
+//! A reference trajectory from a CSV file with the header `t,x,y,z,yaw,s`
+//! (seconds from t0, metres, radians, half-span in metres), linearly
+//! interpolated.
+//!
+//! Rules: t strictly increasing, every field finite, s > 0. Velocities are
+//! the slopes of the current segment and accelerations are zero (a
+//! piecewise-linear path); before the first and after the last row the
+//! reference holds the end row at rest. Yaw is unwrapped on load (each step
+//! taken the short way round) so a ±π crossing does not spin the robot.
+
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+use catenary::{CatenarySetpoint, Vec3};
+
+use super::Reference;
+use crate::ScenarioError;
+
+/// The required header fields, in order.
+pub const CSV_HEADER: [&str; 6] = ["t", "x", "y", "z", "yaw", "s"];
+
+/// One row: t, x, y, z, yaw (unwrapped), s.
+type Row = [f64; 6];
+
+/// A reference read from CSV.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CsvReference {
+    name: String,
+    rows: Vec<Row>,
+}
+
+impl CsvReference {
+    /// Read the reference in `path`.
+    pub fn from_path(path: impl AsRef<Path>) -> Result<CsvReference, ScenarioError> {
+        let path = path.as_ref();
+        let file = std::fs::File::open(path).map_err(|err| ScenarioError::Io { file: path.to_path_buf(), err })?;
+        let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "csv".into());
+        Self::read(std::io::BufReader::new(file), path.to_path_buf(), name)
+    }
+
+    /// Read a reference from any reader; `file` names it in errors.
+    pub fn from_reader(reader: impl Read, file: impl Into<PathBuf>) -> Result<CsvReference, ScenarioError> {
+        let file = file.into();
+        let name = file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "csv".into());
+        Self::read(reader, file, name)
+    }
+
+    /// The rows (t, x, y, z, yaw, s) with yaw unwrapped.
+    pub fn rows(&self) -> &[[f64; 6]] {
+        &self.rows
+    }
+
+    fn read(mut reader: impl Read, file: PathBuf, name: String) -> Result<CsvReference, ScenarioError> {
+        // Reference files are small: read them whole, so line numbers can be
+        // exact (csv reports a record after blank lines at the first blank).
+        let mut bytes = Vec::new();
+        reader.read_to_end(&mut bytes).map_err(|err| ScenarioError::Io { file: file.clone(), err })?;
+        let line_at = |pos: Option<&csv::Position>| -> u64 {
+            let Some(p) = pos else { return 0 };
+            let skipped = bytes.get(p.byte() as usize..).unwrap_or(&[]).iter().take_while(|b| matches!(b, b'\n' | b'\r'));
+            p.line() + skipped.filter(|b| **b == b'\n').count() as u64
+        };
+        let mut rdr =
+            csv::ReaderBuilder::new().has_headers(false).flexible(true).trim(csv::Trim::All).from_reader(bytes.as_slice());
+        let mut record = csv::StringRecord::new();
+        let line_of = |r: &csv::StringRecord| line_at(r.position());
+        let read_err = |e: csv::Error, file: &PathBuf| ScenarioError::BadRecord {
+            file: file.clone(),
+            line: line_at(e.position()),
+            reason: e.to_string(),
+        };
+        if !rdr.read_record(&mut record).map_err(|e| read_err(e, &file))? {
+            return Err(ScenarioError::BadHeader { file, line: 1, found: String::new() });
+        }
+        let header: Vec<&str> = record.iter().collect();
+        let header_ok = header.len() == 6 && header.iter().zip(CSV_HEADER).all(|(h, want)| h.trim_start_matches('\u{feff}') == want);
+        if !header_ok {
+            return Err(ScenarioError::BadHeader { file, line: line_of(&record), found: header.join(",") });
+        }
+        let mut rows: Vec<Row> = Vec::new();
+        while rdr.read_record(&mut record).map_err(|e| read_err(e, &file))? {
+            let line = line_of(&record);
+            if record.len() == 1 && record[0].is_empty() {
+                continue; // a blank line
+            }
+            if record.len() != 6 {
+                return Err(ScenarioError::BadRecord { file, line, reason: format!("expected 6 fields, found {}", record.len()) });
+            }
+            let mut row = [0.0; 6];
+            for (i, field) in CSV_HEADER.iter().enumerate() {
+                let text = &record[i];
+                let value: f64 = text.parse().map_err(|_| ScenarioError::BadField {
+                    file: file.clone(),
+                    line,
+                    field,
+                    reason: format!("`{text}` is not a number"),
+                })?;
+                if !value.is_finite() {
+                    return Err(ScenarioError::BadField { file, line, field, reason: format!("`{text}` is not finite") });
+                }
+                row[i] = value;
+            }
+            if row[5] <= 0.0 {
+                return Err(ScenarioError::BadField { file, line, field: "s", reason: format!("half-span must be > 0, got {}", row[5]) });
+            }
+            if let Some(prev) = rows.last() {
+                if row[0] <= prev[0] {
+                    return Err(ScenarioError::BadField {
+                        file,
+                        line,
+                        field: "t",
+                        reason: format!("t must increase strictly, {} follows {}", row[0], prev[0]),
+                    });
+                }
+                row[4] = prev[4] + wrap_pi(row[4] - prev[4]);
+            }
+            rows.push(row);
+        }
+        if rows.is_empty() {
+            return Err(ScenarioError::Empty { file });
+        }
+        Ok(CsvReference { name, rows })
+    }
+}
+
+/// An angle wrapped to (−π, π].
+fn wrap_pi(a: f64) -> f64 {
+    let two_pi = std::f64::consts::TAU;
+    let w = a - two_pi * ((a + std::f64::consts::PI) / two_pi).floor();
+    if w <= -std::f64::consts::PI { w + two_pi } else { w }
+}
+
+fn setpoint_at_rest(r: &Row) -> CatenarySetpoint {
+    CatenarySetpoint { lowest_point: Vec3::new(r[1], r[2], r[3]), yaw: r[4], half_span: r[5], ..Default::default() }
+}
+
+impl Reference for CsvReference {
+    fn setpoint(&self, t: f64) -> CatenarySetpoint {
+        let (first, last) = (&self.rows[0], &self.rows[self.rows.len() - 1]);
+        if !(t > first[0]) {
+            return setpoint_at_rest(first); // also NaN t
+        }
+        if t >= last[0] {
+            return setpoint_at_rest(last);
+        }
+        let i = self.rows.partition_point(|r| r[0] <= t) - 1;
+        let (r0, r1) = (&self.rows[i], &self.rows[i + 1]);
+        let dt = r1[0] - r0[0];
+        let f = (t - r0[0]) / dt;
+        let lerp = |k: usize| r0[k] + f * (r1[k] - r0[k]);
+        let slope = |k: usize| (r1[k] - r0[k]) / dt;
+        CatenarySetpoint {
+            lowest_point: Vec3::new(lerp(1), lerp(2), lerp(3)),
+            velocity: Vec3::new(slope(1), slope(2), slope(3)),
+            acceleration: Vec3::zeros(),
+            yaw: lerp(4),
+            yaw_rate: slope(4),
+            yaw_accel: 0.0,
+            half_span: lerp(5),
+            half_span_rate: slope(5),
+            half_span_accel: 0.0,
+        }
+    }
+    fn duration(&self) -> Option<f64> {
+        Some(self.rows[self.rows.len() - 1][0])
+    }
+    fn name(&self) -> &str {
+        &self.name
+    }
+}
