@@ -9,12 +9,18 @@
 //! - [`associate`]: A's stamps as the sample clock, B interpolated to them;
 //! - [`step`]: the pure replay step (estimator, mapping, controller, errors);
 //! - [`run`]: the streaming loop over a [`Source`] into the sinks;
-//! - [`skip`]: bad samples, counted per reason and reported to the sinks.
+//! - [`skip`]: bad samples, counted per reason and reported to the sinks;
+//! - [`log_source`]: a flight log or foreign bag as a source;
+//! - [`mcap_sink`]: `--mcap`, the replay written back as a flight log;
+//! - [`regress`]: re-run vs logged controller outputs.
 
 pub mod associate;
 pub mod event;
 pub mod frame;
+pub mod log_source;
+pub mod mcap_sink;
 pub mod reference;
+pub mod regress;
 pub mod run;
 pub mod sink;
 pub mod skip;
@@ -24,7 +30,10 @@ pub mod velocity;
 pub use associate::{AssociationConfig, Associator};
 pub use event::{Event, IterSource, Source, SourceError};
 pub use frame::{Errors, Frame, Pose, Sample, Truth};
+pub use log_source::LogSource;
+pub use mcap_sink::McapSink;
 pub use reference::ReferenceSource;
+pub use regress::{RegressionReport, RegressionSink};
 pub use run::{run, ReplayConfig, ReplayError, RunSummary};
 pub use sink::{Sink, SinkError};
 pub use skip::{Skip, SkipCounts, SkipReason};

@@ -2,6 +2,8 @@
 //! streams, the replay step on each sample, and every frame (or skip) handed
 //! to every sink in turn. Frames go out one at a time; memory stays flat.
 
+use std::ops::ControlFlow;
+
 use crate::associate::{Associated, AssociationConfig, Associator};
 use crate::event::{Event, Source, SourceError};
 use crate::reference::ReferenceSource;
@@ -48,6 +50,8 @@ pub struct RunSummary {
     /// Flight times (s) of the samples of A that were lost, first
     /// [`RunSummary::MAX_DROPOUT_TIMES`] of them.
     pub dropout_times_s: Vec<f64>,
+    /// The progress callback stopped the run before the end of the source.
+    pub interrupted: bool,
 }
 
 impl RunSummary {
@@ -70,13 +74,15 @@ impl RunSummary {
 const PROGRESS_EVERY: u64 = 16_384;
 
 /// Replay `source` into `sinks`. `progress(done, total)` is called now and
-/// then with the source's progress (bytes, say). Each sink's `finish` is
-/// called at the end; an error from the source or a sink stops the run.
+/// then with the source's progress (messages, say); when it returns
+/// `Break` (Ctrl-C) reading stops, and what was read is still replayed and
+/// finished. Each sink's `finish` is called at the end; an error from the
+/// source or a sink stops the run without it.
 pub fn run(
     source: &mut dyn Source,
     cfg: &ReplayConfig,
     sinks: &mut [&mut dyn Sink],
-    progress: &mut dyn FnMut(u64, Option<u64>),
+    progress: &mut dyn FnMut(u64, Option<u64>) -> ControlFlow<()>,
 ) -> Result<RunSummary, ReplayError> {
     let mut asc = Associator::new(cfg.association);
     let mut state = StepState { cfg, summary: RunSummary { t0_ns: cfg.t0_ns, ..Default::default() }, velocity: VelocityEstimator::default() };
@@ -94,7 +100,10 @@ pub fn run(
         }
         if state.summary.events % PROGRESS_EVERY == 0 {
             let (done, total) = source.progress();
-            progress(done, total);
+            if progress(done, total).is_break() {
+                state.summary.interrupted = true;
+                break;
+            }
         }
     }
     asc.finish();
@@ -102,7 +111,7 @@ pub fn run(
         state.handle(out, sinks)?;
     }
     let (done, total) = source.progress();
-    progress(done, total);
+    let _ = progress(done, total);
     for sink in sinks.iter_mut() {
         sink.finish()?;
     }

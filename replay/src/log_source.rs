@@ -1,0 +1,150 @@
+//! A flight log (ours, or a foreign ROS 2 bag through a topic map) as a
+//! replay [`Source`]: record's streaming [`FlightReader`] with each entry
+//! turned into an [`Event`]. A log without A's or B's pose stream is an
+//! error that lists the topics the log holds.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use catenary::Vec3;
+use nalgebra::{Quaternion, UnitQuaternion};
+use record::{msg, Entry, FlightReader, Message, Params, RawReader, Stream, TopicMap};
+
+use crate::event::{Event, Source, SourceError};
+use crate::Pose;
+
+/// The streams a replay reads.
+const REPLAY_STREAMS: [Stream; 8] = [
+    Stream::PoseA,
+    Stream::PoseB,
+    Stream::CatenarySetpoint,
+    Stream::ControlA,
+    Stream::ControlB,
+    Stream::SimLowestPoint,
+    Stream::SimPoseA,
+    Stream::SimPoseB,
+];
+
+/// A log read as replay events.
+pub struct LogSource {
+    reader: FlightReader,
+    path: PathBuf,
+    map: TopicMap,
+    read: u64,
+    poses_a: u64,
+    poses_b: u64,
+    ended: bool,
+}
+
+impl LogSource {
+    /// Open `path` (an MCAP file or a rosbag2 folder) with `map`.
+    pub fn open(path: &Path, map: TopicMap) -> Result<LogSource, SourceError> {
+        let reader = FlightReader::with_map(path, map.clone()).map_err(|e| SourceError(e.to_string()))?;
+        Ok(LogSource { reader, path: path.to_path_buf(), map, read: 0, poses_a: 0, poses_b: 0, ended: false })
+    }
+
+    /// The flight parameters of the log's `catbench` metadata record.
+    pub fn params(&self) -> Result<Params, SourceError> {
+        self.reader.params().map_err(|e| SourceError(format!("{}: {e}", self.path.display())))
+    }
+
+    /// What the reader could not read, once the stream has ended.
+    pub fn damage(&self) -> &record::Damage {
+        self.reader.damage()
+    }
+
+    fn event(entry: Entry) -> Option<Event> {
+        let stream = entry.stream?;
+        Some(match (stream, entry.message) {
+            (Stream::PoseA, Message::Pose(p)) => Event::PoseA { stamp_ns: p.header.stamp_ns, pose: pose(&p.pose) },
+            (Stream::PoseB, Message::Pose(p)) => Event::PoseB { stamp_ns: p.header.stamp_ns, pose: pose(&p.pose) },
+            (Stream::CatenarySetpoint, Message::CatenarySetpoint(m)) => {
+                Event::Setpoint { stamp_ns: m.header.stamp_ns, setpoint: (&m).into() }
+            }
+            (Stream::ControlA, Message::QuadControl(m)) => Event::ControlA { stamp_ns: m.header.stamp_ns, control: (&m).into() },
+            (Stream::ControlB, Message::QuadControl(m)) => Event::ControlB { stamp_ns: m.header.stamp_ns, control: (&m).into() },
+            (Stream::SimLowestPoint, Message::Point(m)) => Event::TruthLowestPoint { stamp_ns: m.header.stamp_ns, point: m.point.into() },
+            (Stream::SimPoseA, Message::Pose(p)) => Event::TruthPositionA { stamp_ns: p.header.stamp_ns, position: p.pose.position.into() },
+            (Stream::SimPoseB, Message::Pose(p)) => Event::TruthPositionB { stamp_ns: p.header.stamp_ns, position: p.pose.position.into() },
+            _ => return None,
+        })
+    }
+
+    /// The error for a log without one of the pose streams.
+    fn missing(&self, stream: Stream) -> SourceError {
+        let topic = match stream {
+            Stream::PoseA => self.map.body_a.clone().or_else(|| self.map.topic_of(stream).map(str::to_string)),
+            _ => self.map.body_b.clone().or_else(|| self.map.topic_of(stream).map(str::to_string)),
+        }
+        .unwrap_or_else(|| stream.topic().to_string());
+        let flag = if stream == Stream::PoseA { "--pose-a" } else { "--pose-b" };
+        let present = match topics_present(&self.path) {
+            Ok(t) if t.is_empty() => "none".to_string(),
+            Ok(t) => t.iter().map(|(topic, ty)| format!("{topic} ({ty})")).collect::<Vec<_>>().join(", "),
+            Err(e) => format!("unknown ({e})"),
+        };
+        SourceError(format!("{}: no poses on topic {topic} (choose one with {flag}); topics present: {present}", self.path.display()))
+    }
+}
+
+/// Every topic of a log with its message type, by a raw pass (the error path).
+pub fn topics_present(path: &Path) -> Result<BTreeMap<String, String>, record::RecordError> {
+    let mut raw = RawReader::open(path)?;
+    let mut topics = BTreeMap::new();
+    while let Some(m) = raw.next_raw() {
+        if !topics.contains_key(&m.channel.topic) {
+            topics.insert(m.channel.topic.clone(), m.channel.schema_name.clone());
+        }
+    }
+    Ok(topics)
+}
+
+/// A wire pose as a replay pose. A zero or non-finite quaternion becomes a
+/// NaN attitude, so that the sample is dropped and counted, not guessed.
+pub fn pose(p: &msg::Pose) -> Pose {
+    let q = Quaternion::new(p.orientation.w, p.orientation.x, p.orientation.y, p.orientation.z);
+    let n = q.norm();
+    let orientation = if n.is_finite() && n > 0.0 {
+        UnitQuaternion::from_quaternion(q)
+    } else {
+        UnitQuaternion::new_unchecked(Quaternion::new(f64::NAN, f64::NAN, f64::NAN, f64::NAN))
+    };
+    Pose { position: Vec3::from(p.position), orientation }
+}
+
+impl Source for LogSource {
+    fn next_event(&mut self) -> Option<Result<Event, SourceError>> {
+        if self.ended {
+            return None;
+        }
+        for entry in self.reader.by_ref() {
+            self.read += 1;
+            if !entry.stream.is_some_and(|s| REPLAY_STREAMS.contains(&s)) {
+                continue;
+            }
+            let Some(event) = Self::event(entry) else { continue };
+            match event {
+                Event::PoseA { .. } => self.poses_a += 1,
+                Event::PoseB { .. } => self.poses_b += 1,
+                _ => {}
+            }
+            return Some(Ok(event));
+        }
+        self.ended = true;
+        let damage = self.reader.damage();
+        if !damage.is_clean() {
+            tracing::warn!("{}: {}", self.path.display(), damage.summary());
+        }
+        if self.poses_a == 0 {
+            return Some(Err(self.missing(Stream::PoseA)));
+        }
+        if self.poses_b == 0 {
+            return Some(Err(self.missing(Stream::PoseB)));
+        }
+        None
+    }
+
+    fn progress(&self) -> (u64, Option<u64>) {
+        (self.read, self.reader.damage().expected_messages)
+    }
+}
