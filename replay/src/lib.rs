@@ -25,6 +25,7 @@ pub mod run;
 pub mod sink;
 pub mod skip;
 pub mod step;
+pub mod synthetic;
 pub mod velocity;
 
 pub use associate::{AssociationConfig, Associator};

@@ -1,0 +1,138 @@
+//! Synthetic flight logs for tests and benchmarks: a reference trajectory
+//! flown perfectly (the quadrotors exactly at the mapped setpoints), seen
+//! by mocap with Gaussian position noise, written as a catbench log through
+//! record's [`LogWriter`] — A's and B's poses, and optionally the setpoint,
+//! and the ground truth on `/sim/…` (the cable between the true positions).
+//!
+//! Not a simulator (that is `datasets`): no dynamics, so it is fast enough
+//! to write an hour-long 120 Hz flight in a second or two.
+
+use std::path::Path;
+
+use catenary::{estimate, map_setpoint, Catenary, EstimatorKind, Vec3};
+use nalgebra::{UnitQuaternion, Vector3};
+use record::msg::{self, Header, RosMessage};
+use record::topics::{self, METADATA_NAME, WORLD_FRAME};
+use record::{LogWriter, Params, RecordError, WriterOptions};
+
+/// What to write.
+pub struct SyntheticFlight {
+    pub reference: Box<dyn datasets::Reference>,
+    pub cable: Catenary,
+    pub duration_s: f64,
+    /// Mocap rate, Hz.
+    pub rate_hz: f64,
+    /// Standard deviation of the mocap position noise per axis, metres.
+    pub noise_m: f64,
+    /// B's stamps lag A's by this much, ns (0: the same mocap frame).
+    pub b_offset_ns: i64,
+    /// Stamp of the first sample, ns since the epoch.
+    pub t0_ns: i64,
+    pub seed: u64,
+    /// Write `/catenary/setpoint` at each A stamp.
+    pub setpoints: bool,
+    /// Write `/sim/lowest_point`, `/sim/cf_a/pose`, `/sim/cf_b/pose`.
+    pub truth: bool,
+    /// Write cable length and mass into the `catbench` metadata record.
+    pub params: bool,
+}
+
+impl SyntheticFlight {
+    /// The paper's flower (ℓ = 2 m, 7.6 g), 120 Hz, 0.5 mm noise, B 3 ms behind A.
+    pub fn flower(duration_s: f64) -> Self {
+        SyntheticFlight {
+            reference: datasets::builtin("flower").expect("flower is built in"),
+            cable: Catenary { length: 2.0, mass: 0.0076 },
+            duration_s,
+            rate_hz: 120.0,
+            noise_m: 5e-4,
+            b_offset_ns: 3_000_000,
+            t0_ns: 1_700_000_000_000_000_000,
+            seed: 7,
+            setpoints: true,
+            truth: true,
+            params: true,
+        }
+    }
+}
+
+/// A small deterministic Gaussian generator (SplitMix64 + Box–Muller).
+struct Noise(u64);
+
+impl Noise {
+    fn uniform(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn normal(&mut self) -> f64 {
+        let u1 = self.uniform().max(f64::MIN_POSITIVE);
+        let u2 = self.uniform();
+        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    }
+
+    fn vec3(&mut self, sigma: f64) -> Vec3 {
+        Vec3::new(self.normal(), self.normal(), self.normal()) * sigma
+    }
+}
+
+/// Writes `flight` to `path`; returns the number of A samples.
+pub fn write_log(path: &Path, flight: &SyntheticFlight) -> Result<u64, RecordError> {
+    let mut w = LogWriter::create(path, &WriterOptions::default())?;
+    let mut params = Params::new();
+    params.scenario = Some(flight.reference.name().to_string());
+    if flight.params {
+        params.cable_length = Some(flight.cable.length);
+        params.cable_mass = Some(flight.cable.mass);
+    }
+    w.write_metadata(METADATA_NAME, params.to_metadata())?;
+    let pose_a = w.channel_for::<msg::PoseStamped>(topics::POSE_A)?;
+    let pose_b = w.channel_for::<msg::PoseStamped>(topics::POSE_B)?;
+    let setpoint = w.channel_for::<msg::CatenarySetpoint>(topics::CATENARY_SETPOINT)?;
+    let sim_lp = w.channel_for::<msg::PointStamped>(topics::SIM_LOWEST_POINT)?;
+    let sim_a = w.channel_for::<msg::PoseStamped>(topics::SIM_POSE_A)?;
+    let sim_b = w.channel_for::<msg::PoseStamped>(topics::SIM_POSE_B)?;
+    let mut noise = Noise(flight.seed);
+    let mut buf = Vec::with_capacity(256);
+    let mut put = |w: &mut LogWriter, ch: u16, stamp: i64, m: &dyn Fn(&mut Vec<u8>) -> Result<(), RecordError>| {
+        buf.clear();
+        m(&mut buf)?;
+        w.write(ch, 0, stamp as u64, stamp as u64, &buf)
+    };
+    fn enc<T: RosMessage>(m: &T) -> impl Fn(&mut Vec<u8>) -> Result<(), RecordError> + '_ {
+        move |b| record::cdr::encode_into(m, b)
+    }
+    let n = (flight.duration_s * flight.rate_hz).floor() as u64;
+    let period_ns = 1e9 / flight.rate_hz;
+    for k in 0..n {
+        let stamp = flight.t0_ns + (k as f64 * period_ns).round() as i64;
+        let t = (stamp - flight.t0_ns) as f64 * 1e-9;
+        let sp = flight.reference.setpoint(t);
+        let (qa, qb) = map_setpoint(&flight.cable, &sp).map_err(|e| RecordError::Write(format!("synthetic flight at t = {t} s: {e}")))?;
+        let att = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), sp.yaw);
+        let h = Header::new(stamp, WORLD_FRAME);
+        put(&mut w, pose_a, stamp, &enc(&msg::PoseStamped::new(h.clone(), qa.position + noise.vec3(flight.noise_m), att)))?;
+        if flight.setpoints {
+            put(&mut w, setpoint, stamp, &enc(&msg::CatenarySetpoint::new(h.clone(), &sp)))?;
+        }
+        if flight.truth {
+            let truth = estimate(EstimatorKind::General, &flight.cable, &qa.position, &qb.position)
+                .map_err(|e| RecordError::Write(format!("synthetic flight at t = {t} s: {e}")))?;
+            put(&mut w, sim_lp, stamp, &enc(&msg::PointStamped::new(h.clone(), truth.lowest_point)))?;
+            put(&mut w, sim_a, stamp, &enc(&msg::PoseStamped::new(h.clone(), qa.position, att)))?;
+            put(&mut w, sim_b, stamp, &enc(&msg::PoseStamped::new(h.clone(), qb.position, att)))?;
+        }
+        // B, seen `b_offset_ns` later: where the trajectory puts it then.
+        let stamp_b = stamp + flight.b_offset_ns;
+        let tb = (stamp_b - flight.t0_ns) as f64 * 1e-9;
+        let (_, qb_later) = map_setpoint(&flight.cable, &flight.reference.setpoint(tb))
+            .map_err(|e| RecordError::Write(format!("synthetic flight at t = {tb} s: {e}")))?;
+        let hb = Header::new(stamp_b, WORLD_FRAME);
+        put(&mut w, pose_b, stamp_b, &enc(&msg::PoseStamped::new(hb, qb_later.position + noise.vec3(flight.noise_m), att)))?;
+    }
+    w.finish()?;
+    Ok(n)
+}
