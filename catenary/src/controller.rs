@@ -3,7 +3,7 @@
 
 use nalgebra::{Rotation3, Vector3};
 
-use crate::{QuadSetpoint, Vec3};
+use crate::{G, QuadSetpoint, Vec3};
 
 /// Controller gains and the quadrotor model, with the authors' defaults.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -49,17 +49,88 @@ pub struct ControlOutput {
     pub cable_compensation: Vec3,
 }
 
+impl Gains {
+    /// Defaults for the paper's 132 g quadrotor (see the module docs for where
+    /// each value comes from).
+    pub fn paper_defaults() -> Self {
+        let quad_mass = 0.132;
+        // Position loop: ω_n = 2.5 rad/s, ζ = 0.9 on the quadrotor mass.
+        let (wp, zp) = (2.5, 0.9);
+        let kp = quad_mass * wp * wp;
+        let kv = 2.0 * zp * wp * quad_mass;
+        // Attitude loop: ω_n = 25 rad/s (10× the position loop), ζ = 0.9.
+        let inertia = Vec3::new(1.5e-4, 1.5e-4, 2.7e-4);
+        let (wr, zr) = (25.0, 0.9);
+        // Thrust limit: 2.5 × the hover weight of one quadrotor carrying half
+        // the heaviest cable of the paper (the 56.39 g plastic chain).
+        let max_thrust = 2.5 * (quad_mass + 0.5 * 0.05639) * G;
+        Self {
+            kp: Vec3::repeat(kp),
+            kv: Vec3::repeat(kv),
+            kr: inertia * (wr * wr),
+            komega: inertia * (2.0 * zr * wr),
+            quad_mass,
+            inertia,
+            max_thrust,
+            tension_compensation: true,
+        }
+    }
+}
+
+impl Default for Gains {
+    fn default() -> Self {
+        Self::paper_defaults()
+    }
+}
+
 /// Desired force, attitude and thrust for one quadrotor. `cable_force` is the
 /// force of the cable on this quadrotor (newtons); it is compensated when
 /// `gains.tension_compensation` is set.
+///
+/// `f_d = K_p e_p + K_v e_v + m ẍ_d + m g e3 − f_cable` (eq. 11 with the sign
+/// of gravity corrected and the cable term written as the force on the
+/// quadrotor), `z_d = f_d/|f_d|`, `y_d = z_d × x_c / |·|` with
+/// `x_c = Rot_z(ψ) e1`, `x_d = y_d × z_d`, thrust `f = f_d · R_d e3`
+/// clamped to `[0, max_thrust]`.
 pub fn position_control(gains: &Gains, sp: &QuadSetpoint, position: &Vec3, velocity: &Vec3, cable_force: &Vec3) -> ControlOutput {
-    let _ = (gains, sp, position, velocity, cable_force);
-    todo!()
+    let e_p = sp.position - position;
+    let e_v = sp.velocity - velocity;
+    let cable_compensation = if gains.tension_compensation { -cable_force } else { Vec3::zeros() };
+    let force_desired = gains.kp.component_mul(&e_p)
+        + gains.kv.component_mul(&e_v)
+        + gains.quad_mass * (sp.acceleration + G * Vec3::z())
+        + cable_compensation;
+    let attitude_desired = desired_attitude(&force_desired, sp.yaw);
+    let thrust = force_desired.dot(&(attitude_desired * Vec3::z()));
+    let thrust = if thrust.is_finite() { thrust.clamp(0.0, gains.max_thrust) } else { 0.0 };
+    ControlOutput { force_desired, thrust, attitude_desired, cable_compensation }
+}
+
+/// R_d = [x_d, y_d, z_d] from the desired force and the yaw ψ. A zero or
+/// non-finite force gives z_d = e3; a force along x_c falls back to e2 for the
+/// heading so the result is always a rotation.
+pub fn desired_attitude(force_desired: &Vec3, yaw: f64) -> Rotation3<f64> {
+    let norm = force_desired.norm();
+    let z_d = if norm > 0.0 && norm.is_finite() { force_desired / norm } else { Vec3::z() };
+    let x_c = Vec3::new(yaw.cos(), yaw.sin(), 0.0);
+    let mut y_d = z_d.cross(&x_c);
+    if y_d.norm() < 1e-9 {
+        y_d = z_d.cross(&Vec3::new(-yaw.sin(), yaw.cos(), 0.0)).cross(&z_d);
+    }
+    let y_d = y_d.normalize();
+    let x_d = y_d.cross(&z_d);
+    Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_columns(&[x_d, y_d, z_d]))
 }
 
 /// Lee's SO(3) attitude moment, N·m, body frame, tracking `desired` with zero
-/// desired angular velocity.
+/// desired angular velocity:
+/// `e_R = ½ vee(R_dᵀ R − Rᵀ R_d)`, `e_Ω = Ω`, `M = −k_R∘e_R − k_Ω∘e_Ω + Ω × J Ω`.
 pub fn attitude_moment(gains: &Gains, state: &QuadState, desired: &Rotation3<f64>) -> Vector3<f64> {
-    let _ = (gains, state, desired);
-    todo!()
+    let r = state.attitude.matrix();
+    let rd = desired.matrix();
+    let m = rd.transpose() * r - r.transpose() * rd;
+    let e_r = 0.5 * Vector3::new(m[(2, 1)], m[(0, 2)], m[(1, 0)]);
+    let omega = state.angular_velocity;
+    let j_omega = gains.inertia.component_mul(&omega);
+    -gains.kr.component_mul(&e_r) - gains.komega.component_mul(&omega) + omega.cross(&j_omega)
 }

@@ -12,6 +12,9 @@ pub enum CatenaryError {
     /// Half-span (or horizontal distance) ≤ 0.
     #[error("half-span must be positive, got {half_span} m")]
     NonPositiveSpan { half_span: f64 },
+    /// Cable mass < 0.
+    #[error("cable mass must not be negative, got {mass} kg")]
+    NegativeMass { mass: f64 },
     /// The ends are at least a cable length apart: taut or impossible.
     #[error("the ends are {distance} m apart, at or beyond the cable length {length} m")]
     Taut { distance: f64, length: f64 },

@@ -31,7 +31,55 @@ pub struct Estimate {
 }
 
 /// Estimate the cable from the positions of A and B (metres).
+///
+/// - `General`: the exact catenary between A and B ([`Catenary::between`]).
+/// - `Paper`: the paper's equal-altitude model. Both ends are moved to their
+///   mean height, so s = d/2, `a = solve_a(s, ℓ)`, the lowest point is the
+///   horizontal midpoint at `z̄ − a (cosh(s/a) − 1)`, and each end carries
+///   `w a` horizontally towards the other end and `w ℓ/2` vertically. Its
+///   `shape` is that of the levelled cable (ends at z̄).
+///
+/// In both, ψ = atan2(−(x_B − x_A), y_B − y_A) and s is half the horizontal
+/// distance between A and B.
 pub fn estimate(kind: EstimatorKind, cable: &Catenary, a: &Vec3, b: &Vec3) -> Result<Estimate, CatenaryError> {
-    let _ = (kind, cable, a, b);
-    todo!()
+    let shape = match kind {
+        EstimatorKind::General => cable.between(a, b)?,
+        EstimatorKind::Paper => {
+            if !(a.iter().chain(b.iter()).all(|v| v.is_finite())) {
+                return Err(CatenaryError::NonFinite { field: if a.iter().all(|v| v.is_finite()) { "end B" } else { "end A" } });
+            }
+            let mean_z = 0.5 * (a.z + b.z);
+            cable.between(&Vec3::new(a.x, a.y, mean_z), &Vec3::new(b.x, b.y, mean_z))?
+        }
+    };
+    Ok(Estimate {
+        lowest_point: shape.lowest_point,
+        yaw: yaw_of(a, b),
+        half_span: 0.5 * shape.span,
+        a: shape.a,
+        sag: shape.sag,
+        vertex_inside: shape.vertex_inside,
+        force_a: shape.force_a,
+        force_b: shape.force_b,
+        shape,
+    })
+}
+
+/// ψ = atan2(−(x_B − x_A), y_B − y_A), radians in (−π, π].
+pub fn yaw_of(a: &Vec3, b: &Vec3) -> f64 {
+    crate::wrap_angle((-(b.x - a.x)).atan2(b.y - a.y))
+}
+
+impl Estimate {
+    /// The estimate as a catenary setpoint at rest (zero rates): what the
+    /// mapping would need to put the quadrotors where they are (for the
+    /// `Paper` estimate, or a level general one).
+    pub fn as_setpoint(&self) -> crate::CatenarySetpoint {
+        crate::CatenarySetpoint { lowest_point: self.lowest_point, yaw: self.yaw, half_span: self.half_span, ..Default::default() }
+    }
+
+    /// `n` points along the estimated cable (see [`Shape::sample`]).
+    pub fn sample(&self, n: usize) -> Vec<Vec3> {
+        self.shape.sample(n)
+    }
 }

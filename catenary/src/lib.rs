@@ -16,9 +16,9 @@ pub mod mapping;
 pub mod shape;
 pub mod solve;
 
-pub use controller::{attitude_moment, position_control, ControlOutput, Gains, QuadState};
+pub use controller::{attitude_moment, desired_attitude, position_control, ControlOutput, Gains, QuadState};
 pub use error::CatenaryError;
-pub use estimator::{estimate, Estimate, EstimatorKind};
+pub use estimator::{estimate, yaw_of, Estimate, EstimatorKind};
 pub use mapping::{map_setpoint, CatenarySetpoint, QuadSetpoint};
 pub use shape::{Catenary, Shape};
 pub use solve::{a_derivatives, solve_a, solve_a_bisection, ParamRates};
@@ -28,3 +28,13 @@ pub const G: f64 = 9.81;
 
 /// 3-vector of f64 (metres, m/s, newtons … as documented at each use).
 pub type Vec3 = nalgebra::Vector3<f64>;
+
+/// Wrap an angle to (−π, π], radians (NaN and infinities give NaN).
+pub fn wrap_angle(x: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    if (-PI..=PI).contains(&x) && x != -PI {
+        return x;
+    }
+    let y = x.rem_euclid(TAU);
+    if y > PI { y - TAU } else { y }
+}

@@ -1,6 +1,9 @@
 //! Trajectory mapping (paper eqs. 6–10): a catenary setpoint to each
 //! quadrotor's desired position, velocity and acceleration.
 
+use nalgebra::Rotation3;
+
+use crate::solve::{a_derivatives, sag_and_slopes};
 use crate::{Catenary, CatenaryError, Vec3};
 
 /// A desired state of the catenary: lowest point x_C (m, m/s, m/s²), yaw ψ
@@ -29,7 +32,67 @@ pub struct QuadSetpoint {
 }
 
 /// Map a catenary setpoint to the setpoints of quadrotors A and B.
+///
+/// `x_i = x_C + R ᶜx_i`, `ẋ_i = ẋ_C + Ṙ ᶜx_i + R ᶜẋ_i`,
+/// `ẍ_i = ẍ_C + R̈ ᶜx_i + 2 Ṙ ᶜẋ_i + R ᶜẍ_i` with `R = Rot_z(ψ)`,
+/// `Ṙ = ψ̇ R S(e3)`, `R̈ = R (ψ̈ S(e3) + ψ̇² S(e3)²)`, and
+/// `ᶜx_A = [0, −s, z(s)]`, `ᶜx_B = [0, s, z(s)]`, `z(s) = a (cosh(s/a) − 1)`,
+/// whose derivatives `ż = z′ ṡ`, `z̈ = z″ ṡ² + z′ s̈` are closed forms in ξ = s/a
+/// (equivalent to the paper's expressions, without their cancellation).
 pub fn map_setpoint(cable: &Catenary, sp: &CatenarySetpoint) -> Result<(QuadSetpoint, QuadSetpoint), CatenaryError> {
-    let _ = (cable, sp);
-    todo!()
+    cable.validate()?;
+    check_finite(sp)?;
+    let s = sp.half_span;
+    let rates = a_derivatives(s, sp.half_span_rate, sp.half_span_accel, cable.length)?;
+    let (z, z1, z2) = sag_and_slopes(s, rates.a);
+    let (sd, sdd) = (sp.half_span_rate, sp.half_span_accel);
+    let zd = z1 * sd;
+    let zdd = z2 * sd * sd + z1 * sdd;
+    let quad = |side: f64| {
+        let p = Vec3::new(0.0, side * s, z);
+        let pd = Vec3::new(0.0, side * sd, zd);
+        let pdd = Vec3::new(0.0, side * sdd, zdd);
+        QuadSetpoint {
+            position: sp.lowest_point + rotate(sp.yaw, &p),
+            velocity: sp.velocity + rotate(sp.yaw, &(pd + sp.yaw_rate * e3_cross(&p))),
+            acceleration: sp.acceleration
+                + rotate(
+                    sp.yaw,
+                    &(pdd
+                        + sp.yaw_accel * e3_cross(&p)
+                        + sp.yaw_rate * sp.yaw_rate * e3_cross(&e3_cross(&p))
+                        + 2.0 * sp.yaw_rate * e3_cross(&pd)),
+                ),
+            yaw: sp.yaw,
+        }
+    };
+    Ok((quad(-1.0), quad(1.0)))
+}
+
+/// Rot_z(ψ) v.
+#[inline]
+fn rotate(yaw: f64, v: &Vec3) -> Vec3 {
+    Rotation3::from_axis_angle(&Vec3::z_axis(), yaw) * v
+}
+
+/// S(e3) v = e3 × v.
+#[inline]
+fn e3_cross(v: &Vec3) -> Vec3 {
+    Vec3::new(-v.y, v.x, 0.0)
+}
+
+fn check_finite(sp: &CatenarySetpoint) -> Result<(), CatenaryError> {
+    let vectors = [(&sp.lowest_point, "lowest point"), (&sp.velocity, "lowest-point velocity"), (&sp.acceleration, "lowest-point acceleration")];
+    for (v, field) in vectors {
+        if !v.iter().all(|c| c.is_finite()) {
+            return Err(CatenaryError::NonFinite { field });
+        }
+    }
+    let scalars = [(sp.yaw, "yaw"), (sp.yaw_rate, "yaw rate"), (sp.yaw_accel, "yaw acceleration")];
+    for (x, field) in scalars {
+        if !x.is_finite() {
+            return Err(CatenaryError::NonFinite { field });
+        }
+    }
+    Ok(())
 }

@@ -1,6 +1,20 @@
 //! The cable, and its shape between two 3-D points at any heights.
+//!
+//! With d the horizontal distance from A to B, h = z_B − z_A and
+//! q = sqrt(ℓ² − h²), the parameter solves `q = 2 a sinh(d/(2a))` (the
+//! symmetric solver with half-span d/2 and length q). Measuring u
+//! horizontally from A towards B, the vertex lies at `u0 = d/2 − a atanh(h/ℓ)`
+//! and the curve is `z(u) = z_A + a (cosh((u − u0)/a) − cosh(u0/a))`.
+//!
+//! Forces (those the cable exerts on the end bodies) have horizontal part
+//! `w a` towards the other end and vertical part `−w σ`, σ the signed arc
+//! length from the vertex to the end (positive beyond the vertex, on B's
+//! side for B and on A's side for A). With β = atanh(h/ℓ) and ξ = d/(2a)
+//! these are `V_A,B = −ℓ/2 ± (h/q) a cosh ξ` (times w), which balance the
+//! cable's weight exactly: `f_A + f_B = −w ℓ e3`.
 
-use crate::{CatenaryError, Vec3, G};
+use crate::solve::{lambda_of, xi_from_lambda};
+use crate::{CatenaryError, G, Vec3};
 
 /// A cable: its length (metres) and mass (kilograms).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -30,6 +44,16 @@ pub struct Shape {
     /// Force of the cable on the body at A and at B, newtons.
     pub force_a: Vec3,
     pub force_b: Vec3,
+    /// Unit horizontal vector from A towards B.
+    pub direction: Vec3,
+    /// Horizontal distance d between the ends, metres.
+    pub span: f64,
+    /// Horizontal position u0 of the vertex, measured from A towards B, metres.
+    pub vertex_offset: f64,
+    /// Signed arc length from the vertex to A and to B, metres (negative on
+    /// the A side of the vertex): the curve runs over `[arc_a, arc_b]`.
+    pub arc_a: f64,
+    pub arc_b: f64,
 }
 
 impl Catenary {
@@ -38,17 +62,139 @@ impl Catenary {
         self.mass * G / self.length
     }
 
+    /// Weight of the whole cable m g, newtons.
+    pub fn weight(&self) -> f64 {
+        self.mass * G
+    }
+
+    /// Check the cable itself: finite, positive length, finite non-negative mass.
+    pub fn validate(&self) -> Result<(), CatenaryError> {
+        if !self.length.is_finite() {
+            return Err(CatenaryError::NonFinite { field: "cable length" });
+        }
+        if !self.mass.is_finite() {
+            return Err(CatenaryError::NonFinite { field: "cable mass" });
+        }
+        if self.length <= 0.0 {
+            return Err(CatenaryError::NonPositiveLength { length: self.length });
+        }
+        if self.mass < 0.0 {
+            return Err(CatenaryError::NegativeMass { mass: self.mass });
+        }
+        Ok(())
+    }
+
     /// The shape of this cable hanging between `a` and `b`.
+    ///
+    /// Errors: non-finite input, non-positive length, ends at the same
+    /// horizontal position (a vertical cable: `NonPositiveSpan`), or ends at
+    /// least a cable length apart (`Taut`).
     pub fn between(&self, a: &Vec3, b: &Vec3) -> Result<Shape, CatenaryError> {
-        let _ = (a, b);
-        todo!()
+        self.validate()?;
+        if !a.iter().all(|v| v.is_finite()) {
+            return Err(CatenaryError::NonFinite { field: "end A" });
+        }
+        if !b.iter().all(|v| v.is_finite()) {
+            return Err(CatenaryError::NonFinite { field: "end B" });
+        }
+        let l = self.length;
+        let delta = b - a;
+        let d = delta.x.hypot(delta.y);
+        let h = delta.z;
+        let chord = d.hypot(h);
+        if chord >= l {
+            return Err(CatenaryError::Taut { distance: chord, length: l });
+        }
+        if d <= 0.0 {
+            return Err(CatenaryError::NonPositiveSpan { half_span: 0.5 * d });
+        }
+        // q = sqrt(ℓ² − h²) and q − d = (ℓ − c)(ℓ + c)/(q + d), both without cancellation.
+        let q = ((l - h) * (l + h)).sqrt();
+        let gap = (l - chord) * (l + chord) / (q + d);
+        let xi = xi_from_lambda(lambda_of(d, q, gap));
+        let ca = 0.5 * d / xi;
+        if !(ca.is_finite() && ca > 0.0) {
+            return Err(CatenaryError::Taut { distance: chord, length: l });
+        }
+        // β = atanh(h/ℓ) = ½ ln((ℓ + h)/(ℓ − h)), accurate for steep cables.
+        let beta = 0.5 * (2.0 * h / (l - h)).ln_1p();
+        let u0 = 0.5 * d - ca * beta;
+        let dir = Vec3::new(delta.x / d, delta.y / d, 0.0);
+        let s0 = (0.5 * u0 / ca).sinh();
+        let vertex = Vec3::new(a.x + u0 * dir.x, a.y + u0 * dir.y, a.z - 2.0 * ca * s0 * s0);
+        let vertex_inside = (0.0..=d).contains(&u0);
+        let lowest_point = if vertex_inside {
+            vertex
+        } else if u0 < 0.0 {
+            *a
+        } else {
+            *b
+        };
+        let sag = a.z.max(b.z) - lowest_point.z;
+        // Vertical force per unit weight: −ℓ/2 ± (h/q) a cosh ξ (see module docs).
+        let skew = h / q * ca * xi.cosh();
+        let (va, vb) = (-0.5 * l + skew, -0.5 * l - skew);
+        let w = self.weight_per_length();
+        let force_a = w * Vec3::new(ca * dir.x, ca * dir.y, va);
+        let force_b = w * Vec3::new(-ca * dir.x, -ca * dir.y, vb);
+        let arc_a = -ca * (u0 / ca).sinh();
+        let arc_b = ca * ((d - u0) / ca).sinh();
+        Ok(Shape {
+            a: ca,
+            end_a: *a,
+            end_b: *b,
+            vertex,
+            vertex_inside,
+            lowest_point,
+            sag,
+            arc_length: arc_b - arc_a,
+            force_a,
+            force_b,
+            direction: dir,
+            span: d,
+            vertex_offset: u0,
+            arc_a,
+            arc_b,
+        })
     }
 }
 
 impl Shape {
-    /// `n ≥ 2` points along the curve from A to B, metres.
+    /// The point at signed arc length `sigma` from the vertex (metres; the
+    /// cable covers `[arc_a, arc_b]`).
+    #[inline]
+    pub fn point_at_arc(&self, sigma: f64) -> Vec3 {
+        let a = self.a;
+        let r = sigma / a;
+        let u = self.vertex_offset + a * r.asinh();
+        // z − z_vertex = a (sqrt(1 + r²) − 1) = a r² / (sqrt(1 + r²) + 1).
+        let dz = a * r * r / ((1.0 + r * r).sqrt() + 1.0);
+        Vec3::new(self.end_a.x + u * self.direction.x, self.end_a.y + u * self.direction.y, self.vertex.z + dz)
+    }
+
+    /// `n ≥ 2` points along the curve from A to B, metres, equally spaced in
+    /// arc length (n = 0 gives none, n = 1 gives A). One allocation.
     pub fn sample(&self, n: usize) -> Vec<Vec3> {
-        let _ = n;
-        todo!()
+        let mut out = Vec::with_capacity(n);
+        self.sample_into(n, &mut out);
+        out
+    }
+
+    /// Like [`Shape::sample`], appending to `out` (reuse a buffer each frame).
+    pub fn sample_into(&self, n: usize, out: &mut Vec<Vec3>) {
+        out.reserve(n);
+        if n == 1 {
+            out.push(self.end_a);
+            return;
+        }
+        let step = (self.arc_b - self.arc_a) / (n.max(2) - 1) as f64;
+        for i in 0..n {
+            out.push(self.point_at_arc(self.arc_a + step * i as f64));
+        }
+    }
+
+    /// Tension magnitude at A and at B, newtons (the norms of the end forces).
+    pub fn tension(&self) -> (f64, f64) {
+        (self.force_a.norm(), self.force_b.norm())
     }
 }

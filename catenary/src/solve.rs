@@ -1,5 +1,12 @@
 //! The parameter `a` of the symmetric catenary, `ℓ/2 = a sinh(s/a)`, and its
 //! time derivatives in closed form.
+//!
+//! The solver works on ξ = s/a and solves `ln(sinh ξ / ξ) = λ = ln(ℓ/(2s))` by
+//! Newton's method. The left side is convex and increasing in ξ, so Newton
+//! converges from any start; from the guess `ξ0 = sqrt(6λ + 1.2λ²)` it reaches
+//! full double precision in about three steps. Near ξ → 0 (a nearly taut cable)
+//! the functions are evaluated by short power series so nothing cancels, and λ
+//! itself is computed from the exact gap `ℓ − 2s`.
 
 use crate::CatenaryError;
 
@@ -11,22 +18,180 @@ pub struct ParamRates {
     pub a_ddot: f64,
 }
 
+/// Check that a half-span and a length make a hanging (not taut) cable.
+pub(crate) fn check_span(half_span: f64, length: f64) -> Result<(), CatenaryError> {
+    if !half_span.is_finite() {
+        return Err(CatenaryError::NonFinite { field: "half-span" });
+    }
+    if !length.is_finite() {
+        return Err(CatenaryError::NonFinite { field: "cable length" });
+    }
+    if length <= 0.0 {
+        return Err(CatenaryError::NonPositiveLength { length });
+    }
+    if half_span <= 0.0 {
+        return Err(CatenaryError::NonPositiveSpan { half_span });
+    }
+    if 2.0 * half_span >= length {
+        return Err(CatenaryError::Taut { distance: 2.0 * half_span, length });
+    }
+    Ok(())
+}
+
+/// λ = ln(length/span) for `0 < span < length`, given the gap `length − span`
+/// computed by the caller without cancellation. Relative error ~1 ulp.
+pub(crate) fn lambda_of(span: f64, length: f64, gap: f64) -> f64 {
+    if span < 0.5 * length { (length / span).ln() } else { -(-gap / length).ln_1p() }
+}
+
+/// `(sinh ξ − ξ)/ξ` and `(ξ cosh ξ − sinh ξ)/ξ³` for `0 ≤ ξ ≤ 1`, by their
+/// Taylor series (Σ t^n/(2n+1)! and Σ 2n t^(n−1)/(2n+1)!, t = ξ²), truncated
+/// where the next term is below 1e-19 of the sum.
+#[inline]
+pub(crate) fn small_series(xi: f64) -> (f64, f64) {
+    let t = xi * xi;
+    let y = t * (1.0 / 6.0
+        + t * (1.0 / 120.0
+            + t * (1.0 / 5040.0
+                + t * (1.0 / 362_880.0
+                    + t * (1.0 / 39_916_800.0
+                        + t * (1.0 / 6_227_020_800.0
+                            + t * (1.0 / 1_307_674_368_000.0
+                                + t * (1.0 / 355_687_428_096_000.0 + t / 121_645_100_408_832_000.0))))))));
+    let dq = 1.0 / 3.0
+        + t * (1.0 / 30.0
+            + t * (1.0 / 840.0
+                + t * (1.0 / 45_360.0
+                    + t * (1.0 / 3_991_680.0
+                        + t * (1.0 / 518_918_400.0
+                            + t * (1.0 / 93_405_312_000.0
+                                + t * (1.0 / 22_230_464_256_000.0 + t / 6_758_061_133_824_000.0)))))));
+    (y, dq)
+}
+
+/// G(ξ) = ln(sinh ξ/ξ) and G'(ξ) = coth ξ − 1/ξ, both to full relative precision.
+#[inline]
+fn g_and_slope(xi: f64) -> (f64, f64) {
+    if xi < 1.0 {
+        let (y, dq) = small_series(xi);
+        (y.ln_1p(), xi * dq / (1.0 + y))
+    } else {
+        let e = (-2.0 * xi).exp();
+        let g = xi - (2.0 * xi).ln() + (-e).ln_1p();
+        let slope = 1.0 + 2.0 * e / (1.0 - e) - 1.0 / xi;
+        (g, slope)
+    }
+}
+
+/// Solve ln(sinh ξ/ξ) = λ for ξ > 0 (λ > 0) by Newton's method.
+#[inline]
+pub(crate) fn xi_from_lambda(lambda: f64) -> f64 {
+    let mut xi = (lambda * (6.0 + 1.2 * lambda)).sqrt();
+    for _ in 0..16 {
+        let (g, slope) = g_and_slope(xi);
+        let step = (g - lambda) / slope;
+        xi -= step;
+        // Quadratic convergence: once the step is below 1e-9 ξ, the remaining
+        // error is below ~1e-18 ξ.
+        if step.abs() <= 1e-9 * xi {
+            break;
+        }
+    }
+    xi
+}
+
 /// Solve `length/2 = a sinh(half_span/a)` for `a` (metres), exact to double precision.
 pub fn solve_a(half_span: f64, length: f64) -> Result<f64, CatenaryError> {
-    let _ = (half_span, length);
-    todo!()
+    check_span(half_span, length)?;
+    let span = 2.0 * half_span;
+    let lambda = lambda_of(span, length, length - span);
+    Ok(half_span / xi_from_lambda(lambda))
 }
 
 /// The paper's bisection method, kept as a reference and benchmark baseline.
 /// Stops when the bracket is narrower than `tol` relative to `a`.
+///
+/// It bisects `f(a) = a sinh(s/a) − ℓ/2`, which decreases in `a`, on the
+/// bracket given by `1 + ξ²/6 ≤ sinh ξ/ξ ≤ e^{ξ²/2}` with ξ = s/a:
+/// `s/sqrt(6(r−1)) ≤ a ≤ s/sqrt(2 ln r)`, r = ℓ/(2s).
 pub fn solve_a_bisection(half_span: f64, length: f64, tol: f64) -> Result<f64, CatenaryError> {
-    let _ = (half_span, length, tol);
-    todo!()
+    check_span(half_span, length)?;
+    if !(tol.is_finite() && tol > 0.0) {
+        return Err(CatenaryError::NonFinite { field: "bisection tolerance" });
+    }
+    let s = half_span;
+    let half = 0.5 * length;
+    let r = half / s;
+    let mut lo = s / (6.0 * (r - 1.0)).sqrt();
+    let mut hi = s / (2.0 * r.ln()).sqrt();
+    for _ in 0..2000 {
+        let mid = 0.5 * (lo + hi);
+        if hi - lo <= tol * lo || mid <= lo || mid >= hi {
+            break;
+        }
+        if mid * (s / mid).sinh() > half {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Ok(0.5 * (lo + hi))
+}
+
+/// Functions of ξ = s/a divided by cosh ξ, free of cancellation and overflow:
+/// `t = tanh ξ`, `e = ξ − tanh ξ`, `p = (sinh ξ − ξ)/cosh ξ`, `q = (cosh ξ − 1)/cosh ξ`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Scaled {
+    pub t: f64,
+    pub e: f64,
+    pub p: f64,
+    pub q: f64,
+}
+
+pub(crate) fn scaled(xi: f64) -> Scaled {
+    if xi < 1.0 {
+        let (y, dq) = small_series(xi);
+        let cosh = xi.cosh();
+        let half_sinh = (0.5 * xi).sinh();
+        Scaled {
+            t: xi * (1.0 + y) / cosh,
+            e: xi * xi * xi * dq / cosh,
+            p: xi * y / cosh,
+            q: 2.0 * half_sinh * half_sinh / cosh,
+        }
+    } else {
+        let t = xi.tanh();
+        let sech = 1.0 / xi.cosh();
+        Scaled { t, e: xi - t, p: t - xi * sech, q: 1.0 - sech }
+    }
 }
 
 /// `a`, `ȧ`, `ä` for a half-span moving with rate `s_dot` and acceleration
 /// `s_ddot` (ℓ constant), from implicit differentiation: no root finding beyond `a`.
+///
+/// With ξ = s/a, differentiating `ℓ/2 = a sinh ξ` gives
+/// `ȧ = ṡ / (ξ − tanh ξ)` and `ä = s̈ / (ξ − tanh ξ) + ṡ² tanh³ξ / (a (ξ − tanh ξ)³)`.
 pub fn a_derivatives(half_span: f64, s_dot: f64, s_ddot: f64, length: f64) -> Result<ParamRates, CatenaryError> {
-    let _ = (half_span, s_dot, s_ddot, length);
-    todo!()
+    if !s_dot.is_finite() {
+        return Err(CatenaryError::NonFinite { field: "half-span rate" });
+    }
+    if !s_ddot.is_finite() {
+        return Err(CatenaryError::NonFinite { field: "half-span acceleration" });
+    }
+    let a = solve_a(half_span, length)?;
+    let sc = scaled(half_span / a);
+    let a_dot = s_dot / sc.e;
+    let a_ddot = s_ddot / sc.e + s_dot * s_dot * sc.t.powi(3) / (a * sc.e.powi(3));
+    Ok(ParamRates { a, a_dot, a_ddot })
+}
+
+/// The sag `z(s) = a (cosh(s/a) − 1)` of the symmetric catenary and its first
+/// two derivatives with respect to the half-span s (ℓ constant):
+/// `z' = −q/e`, `z'' = −t² p / (a e³)` in the notation of [`Scaled`].
+pub(crate) fn sag_and_slopes(half_span: f64, a: f64) -> (f64, f64, f64) {
+    let xi = half_span / a;
+    let sc = scaled(xi);
+    let h = (0.5 * xi).sinh();
+    let sag = 2.0 * a * h * h;
+    (sag, -sc.q / sc.e, -sc.t * sc.t * sc.p / (a * sc.e.powi(3)))
 }
