@@ -1,6 +1,8 @@
 //! The `ros2msg` schema texts: each type's `.msg` definition followed by every
-//! type it depends on, each after a line of 80 `=` and `MSG: pkg/msg/Type`,
-//! the way rosbag2 embeds them in MCAP. The standard types' texts are the ROS 2
+//! type it depends on, each after a line of 80 `=` and `MSG: pkg/Type`,
+//! the way rosbag2 embeds them in MCAP. The `MSG:` lines name dependencies
+//! `pkg/Type` (as the fields do), not `pkg/msg/Type`: Rerun 0.36's importer
+//! resolves only that form, while mcap-ros2-support and rosbags accept both. The standard types' texts are the ROS 2
 //! definitions (comments shortened); the `catenary_msgs` ones are ours.
 
 use std::collections::HashMap;
@@ -146,7 +148,7 @@ fn compose(type_name: &str) -> String {
         let (dep_text, dep_deps) = defs[dep];
         out.push_str(DELIMITER);
         out.push_str("\nMSG: ");
-        out.push_str(dep);
+        out.push_str(&dep.replacen("/msg/", "/", 1));
         out.push('\n');
         out.push_str(dep_text);
         stack.extend(dep_deps.iter().rev().copied());
@@ -164,7 +166,7 @@ mod tests {
         let deps: Vec<&str> = text.lines().filter_map(|l| l.strip_prefix("MSG: ")).collect();
         assert_eq!(
             deps,
-            ["std_msgs/msg/Header", "builtin_interfaces/msg/Time", "geometry_msgs/msg/Pose", "geometry_msgs/msg/Point", "geometry_msgs/msg/Quaternion"]
+            ["std_msgs/Header", "builtin_interfaces/Time", "geometry_msgs/Pose", "geometry_msgs/Point", "geometry_msgs/Quaternion"]
         );
         assert_eq!(text.matches(DELIMITER).count(), 5);
         assert!(text.lines().all(|l| !l.starts_with('=') || l == DELIMITER));
