@@ -1,0 +1,170 @@
+//! The report's plots, drawn by plotters into SVG strings: a quantity against
+//! time (estimated solid, desired dashed, quadrotor positions thin), an error
+//! histogram, and a dropout timeline. The SVG's `xmlns` attribute is removed:
+//! inline SVG in HTML5 needs none, and the report then holds no URL at all.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::AnalysisError;
+
+/// Plot size in pixels.
+pub const TIME_PLOT_SIZE: (u32, u32) = (960, 300);
+pub const HISTOGRAM_SIZE: (u32, u32) = (460, 260);
+pub const TIMELINE_SIZE: (u32, u32) = (960, 160);
+
+/// How a series is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LineKind {
+    /// The estimate: solid, thick.
+    Estimated,
+    /// The reference: dashed.
+    Desired,
+    /// A quadrotor's position: solid, thin.
+    Quadrotor,
+}
+
+/// One series of a time plot.
+pub struct TimeSeries<'a> {
+    pub label: String,
+    pub kind: LineKind,
+    pub color: RGBColor,
+    pub points: &'a [(f64, f64)],
+}
+
+fn plot_err(plot: &str) -> impl Fn(String) -> AnalysisError + '_ {
+    move |message| AnalysisError::Plot { plot: plot.to_string(), message }
+}
+
+/// A padded [lo, hi] range around finite values; a unit-wide range when empty.
+fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values.filter(|v| v.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    if lo > hi {
+        return (0.0, 1.0);
+    }
+    let span = hi - lo;
+    let pad = if span > 0.0 { 0.05 * span } else { 0.5 * lo.abs().max(1e-3) };
+    (lo - pad, hi + pad)
+}
+
+/// Drop the SVG namespace URI (not a fetched resource, but no URL is simpler).
+fn inline_svg(svg: String) -> String {
+    svg.replacen(" xmlns=\"http://www.w3.org/2000/svg\"", "", 1)
+}
+
+fn with_svg(size: (u32, u32), plot: &str, draw: impl FnOnce(&DrawingArea<SVGBackend, Shift>) -> Result<(), String>) -> Result<String, AnalysisError> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string()).map_err(plot_err(plot))?;
+        draw(&root).map_err(plot_err(plot))?;
+        root.present().map_err(|e| e.to_string()).map_err(plot_err(plot))?;
+    }
+    Ok(inline_svg(svg))
+}
+
+/// `quantity` (e.g. `x [m]`) against flight time, one line per series.
+pub fn time_plot(title: &str, y_label: &str, series: &[TimeSeries]) -> Result<String, AnalysisError> {
+    let (t0, t1) = padded_range(series.iter().flat_map(|s| s.points.iter().map(|p| p.0)));
+    let (y0, y1) = padded_range(series.iter().flat_map(|s| s.points.iter().map(|p| p.1)));
+    with_svg(TIME_PLOT_SIZE, title, |root| {
+        let e = |e: plotters::drawing::DrawingAreaErrorKind<_>| e.to_string();
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, ("sans-serif", 18))
+            .margin(8)
+            .x_label_area_size(36)
+            .y_label_area_size(64)
+            .build_cartesian_2d(t0..t1, y0..y1)
+            .map_err(e)?;
+        chart.configure_mesh().x_desc("t [s]").y_desc(y_label).light_line_style(RGBColor(235, 235, 235)).draw().map_err(e)?;
+        for s in series {
+            let pts = s.points.iter().copied();
+            let color = s.color;
+            let legend = move |(x, y): (i32, i32)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2));
+            match s.kind {
+                LineKind::Estimated => chart.draw_series(LineSeries::new(pts, color.stroke_width(2))).map_err(e)?.label(&s.label).legend(legend),
+                LineKind::Quadrotor => chart.draw_series(LineSeries::new(pts, color.stroke_width(1))).map_err(e)?.label(&s.label).legend(legend),
+                LineKind::Desired => chart.draw_series(DashedLineSeries::new(pts, 7, 5, color.stroke_width(2))).map_err(e)?.label(&s.label).legend(legend),
+            };
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(160, 160, 160))
+            .draw()
+            .map_err(e)
+    })
+}
+
+/// Bin `values` into `bins` equal bins over their range: (lower edge, upper edge, count).
+pub fn histogram_bins(values: &[f64], bins: usize) -> Vec<(f64, f64, u64)> {
+    let (lo, hi) = values.iter().filter(|v| v.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
+    if lo > hi {
+        return Vec::new();
+    }
+    let (lo, hi) = if hi > lo { (lo, hi) } else { (lo - 0.5 * lo.abs().max(1e-6), hi + 0.5 * hi.abs().max(1e-6)) };
+    histogram_bins_over(values, lo, hi, bins)
+}
+
+/// Bin the finite `values` in [lo, hi] (lo < hi) into `bins` equal bins.
+pub fn histogram_bins_over(values: &[f64], lo: f64, hi: f64, bins: usize) -> Vec<(f64, f64, u64)> {
+    if bins == 0 || !(hi > lo) {
+        return Vec::new();
+    }
+    let width = (hi - lo) / bins as f64;
+    let mut counts = vec![0u64; bins];
+    for v in values.iter().copied().filter(|v| v.is_finite() && *v >= lo && *v <= hi) {
+        let i = (((v - lo) / width) as usize).min(bins - 1);
+        counts[i] += 1;
+    }
+    counts.into_iter().enumerate().map(|(i, c)| (lo + i as f64 * width, lo + (i + 1) as f64 * width, c)).collect()
+}
+
+/// A histogram of errors, `x_label` naming the axis and unit.
+pub fn histogram_plot(title: &str, x_label: &str, values: &[f64], color: RGBColor) -> Result<String, AnalysisError> {
+    let bins = histogram_bins(values, 40);
+    let (x0, x1) = match (bins.first(), bins.last()) {
+        (Some(a), Some(b)) => (a.0, b.1),
+        _ => (0.0, 1.0),
+    };
+    let top = bins.iter().map(|b| b.2).max().unwrap_or(1).max(1) as f64 * 1.08;
+    with_svg(HISTOGRAM_SIZE, title, |root| {
+        let e = |e: plotters::drawing::DrawingAreaErrorKind<_>| e.to_string();
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, ("sans-serif", 16))
+            .margin(8)
+            .x_label_area_size(34)
+            .y_label_area_size(56)
+            .build_cartesian_2d(x0..x1, 0.0..top)
+            .map_err(e)?;
+        chart.configure_mesh().x_desc(x_label).y_desc("samples").x_labels(6).light_line_style(RGBColor(235, 235, 235)).draw().map_err(e)?;
+        chart
+            .draw_series(bins.iter().map(|&(a, b, c)| Rectangle::new([(a, 0.0), (b, c as f64)], color.mix(0.75).filled())))
+            .map_err(e)?;
+        Ok(())
+    })
+}
+
+/// Counts of events (dropouts) over flight time, as bars on [t0, t1].
+pub fn timeline_plot(title: &str, times_s: &[f64], t0: f64, t1: f64) -> Result<String, AnalysisError> {
+    let (t0, t1) = if t1 > t0 { (t0, t1) } else { padded_range([t0, t1].into_iter()) };
+    let clipped: Vec<f64> = times_s.iter().copied().filter(|t| t.is_finite()).map(|t| t.clamp(t0, t1)).collect();
+    let bins = histogram_bins_over(&clipped, t0, t1, 200);
+    let top = bins.iter().map(|b| b.2).max().unwrap_or(1).max(1) as f64 * 1.1;
+    with_svg(TIMELINE_SIZE, title, |root| {
+        let e = |e: plotters::drawing::DrawingAreaErrorKind<_>| e.to_string();
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, ("sans-serif", 16))
+            .margin(8)
+            .x_label_area_size(34)
+            .y_label_area_size(56)
+            .build_cartesian_2d(t0..t1, 0.0..top)
+            .map_err(e)?;
+        chart.configure_mesh().x_desc("t [s]").y_desc("count").y_labels(3).light_line_style(RGBColor(235, 235, 235)).draw().map_err(e)?;
+        chart
+            .draw_series(bins.iter().filter(|b| b.2 > 0).map(|&(a, b, c)| Rectangle::new([(a, 0.0), (b, c as f64)], RED.mix(0.8).filled())))
+            .map_err(e)?;
+        Ok(())
+    })
+}

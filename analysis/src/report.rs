@@ -1,0 +1,201 @@
+//! The stats JSON (`--json stats.json`): [`StatsReport`], what the replay tells
+//! the analysis about a run ([`RunInfo`]), reading a stored baseline back, and
+//! the baseline comparison of `catbench regress --baseline`.
+//!
+//! The JSON keeps the keys in this order — `samples`, `dropped`,
+//! `duration_s`, `estimator`, `errors` — and adds `flagged`, `non_finite`,
+//! `skipped` (counts per skip reason), `window` and `params`. Reading accepts
+//! files without the added keys.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use catenary::EstimatorKind;
+use serde::{Deserialize, Serialize};
+
+use crate::{AnalysisError, ErrorStats, StatsSink, Window};
+
+/// What the replay knows about a run that the frames do not carry. (Skips
+/// arrive through [`replay::Sink::skipped`], so no counts are needed here.)
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RunInfo {
+    /// A title for the report (the log's file name, say).
+    pub title: String,
+    /// `"general"` or `"paper"` (see [`RunInfo::estimator_name`]).
+    pub estimator: String,
+    /// Flight parameters as (name, value with unit), in report order.
+    pub params: Vec<(String, String)>,
+}
+
+impl RunInfo {
+    /// The stats JSON's name of an estimator.
+    pub fn estimator_name(kind: EstimatorKind) -> &'static str {
+        match kind {
+            EstimatorKind::General => "general",
+            EstimatorKind::Paper => "paper",
+        }
+    }
+}
+
+/// The stats JSON object.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StatsReport {
+    /// Frames in the statistics.
+    pub samples: u64,
+    /// Samples of A the replay dropped (NaN pose, no bracketing B, …), whole
+    /// flight, not counting the flagged ones.
+    pub dropped: u64,
+    /// Flight time covered by the samples, seconds (last t − first t).
+    pub duration_s: f64,
+    pub estimator: String,
+    pub errors: ErrorStats,
+    /// Samples flagged (span ≥ cable length) and left out, whole flight.
+    #[serde(default)]
+    pub flagged: u64,
+    /// Frames left out for a non-finite error.
+    #[serde(default)]
+    pub non_finite: u64,
+    /// Counts per skip reason (B-only problems too), as the replay reported them.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub skipped: BTreeMap<String, u64>,
+    /// The `--from/--to` window, absent for the whole flight.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub window: Option<Window>,
+    /// Flight parameters (name → value with unit).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub params: BTreeMap<String, String>,
+}
+
+impl StatsSink {
+    /// The stats JSON of what was pushed, with the run's counts.
+    pub fn report(&self, run: &RunInfo) -> Result<StatsReport, AnalysisError> {
+        let errors = self.summary()?;
+        let counts = self.counts();
+        Ok(StatsReport {
+            samples: counts.used,
+            dropped: counts.dropped,
+            duration_s: self.duration_s(),
+            estimator: run.estimator.clone(),
+            errors,
+            flagged: counts.flagged,
+            non_finite: counts.non_finite,
+            skipped: self.skip_counts().nonzero().map(|(r, n)| (r.name().to_string(), n)).collect(),
+            window: (!self.window().is_all()).then(|| self.window()),
+            params: run.params.iter().cloned().collect(),
+        })
+    }
+}
+
+impl StatsReport {
+    /// Pretty JSON text.
+    pub fn to_json(&self) -> String {
+        // Serialising plain structs of finite f64 and strings cannot fail.
+        serde_json::to_string_pretty(self).unwrap_or_default()
+    }
+
+    /// Parse stats JSON text; `origin` names the file in the error.
+    pub fn from_json(text: &str, origin: &Path) -> Result<Self, AnalysisError> {
+        serde_json::from_str(text).map_err(|source| AnalysisError::Json { path: origin.to_path_buf(), source })
+    }
+
+    /// Write the pretty JSON to `path`.
+    pub fn write(&self, path: &Path) -> Result<(), AnalysisError> {
+        std::fs::write(path, self.to_json() + "\n").map_err(|source| AnalysisError::Io { path: path.to_path_buf(), source })
+    }
+
+    /// Read a stored stats JSON (a `--baseline`).
+    pub fn read(path: &Path) -> Result<Self, AnalysisError> {
+        let text = std::fs::read_to_string(path).map_err(|source| AnalysisError::Io { path: path.to_path_buf(), source })?;
+        Self::from_json(&text, path)
+    }
+}
+
+/// How much worse a statistic may get before it counts as a regression.
+///
+/// A statistic regresses when its magnitude grows by more than the allowance
+/// `max(absolute, relative × |baseline|)`, both in the statistic's own unit
+/// (metres, radians, m² for `sse`). Magnitude means |value| for the signed
+/// `mean` and `median`, the value itself for the rest (all ≥ 0). Getting
+/// better never fails. The default (1e-9 absolute and relative) passes only
+/// floating-point noise: a replay of an unchanged controller is deterministic.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tolerance {
+    pub absolute: f64,
+    pub relative: f64,
+}
+
+impl Default for Tolerance {
+    fn default() -> Self {
+        Tolerance { absolute: 1e-9, relative: 1e-9 }
+    }
+}
+
+/// One statistic of the baseline beside the current run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StatChange {
+    /// `"z.rmse"`, `"position_norm.max"`, …
+    pub name: String,
+    pub baseline: f64,
+    pub current: f64,
+    /// How much the magnitude may grow, in the statistic's unit.
+    pub allowance: f64,
+    /// The magnitude grew by more than the allowance.
+    pub worse: bool,
+}
+
+/// The outcome of comparing a run's statistics with a baseline.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Comparison {
+    /// Every statistic, in JSON order.
+    pub changes: Vec<StatChange>,
+    pub baseline_samples: u64,
+    pub current_samples: u64,
+}
+
+impl Comparison {
+    /// The statistics that got worse beyond the tolerance.
+    pub fn regressions(&self) -> impl Iterator<Item = &StatChange> {
+        self.changes.iter().filter(|c| c.worse)
+    }
+
+    /// No statistic got worse beyond the tolerance.
+    pub fn passed(&self) -> bool {
+        self.regressions().next().is_none()
+    }
+
+    /// One line per regression (`z.rmse: 0.0123 → 0.0150 (+0.0027 > 1e-9)`),
+    /// or a one-line pass.
+    pub fn describe(&self) -> String {
+        if self.passed() {
+            return format!("all {} statistics within tolerance of the baseline", self.changes.len());
+        }
+        self.regressions()
+            .map(|c| {
+                let grew = magnitude_growth(c);
+                format!("{}: {:.6e} -> {:.6e} (worse by {:.3e} > allowed {:.3e})", c.name, c.baseline, c.current, grew, c.allowance)
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+    }
+}
+
+fn magnitude_growth(c: &StatChange) -> f64 {
+    c.current.abs() - c.baseline.abs()
+}
+
+/// Compare `current` with `baseline` statistic by statistic (see [`Tolerance`]).
+pub fn compare(baseline: &StatsReport, current: &StatsReport, tol: Tolerance) -> Comparison {
+    let changes = baseline
+        .errors
+        .entries()
+        .into_iter()
+        .zip(current.errors.entries())
+        .map(|((name, b), (_, c))| {
+            let allowance = tol.absolute.max(tol.relative * b.abs());
+            // Unsigned statistics are ≥ 0, so |·| is the value itself.
+            let growth = c.abs() - b.abs();
+            StatChange { name, baseline: b, current: c, allowance, worse: growth > allowance }
+        })
+        .collect();
+    Comparison { changes, baseline_samples: baseline.samples, current_samples: current.samples }
+}

@@ -1,0 +1,395 @@
+//! Per-axis error statistics of a flight: the streaming accumulator sink
+//! ([`StatsSink`]) and what it computes ([`ErrorStats`]).
+//!
+//! Definitions (errors are desired − estimated, see [`replay::Errors`]):
+//! - `mean` μ = Σe / n; `std` σ = population standard deviation (ddof 0);
+//! - `mean_abs` = Σ|e| / n; `rmse` = √(Σe² / n); `max_abs` = max |e|;
+//! - `median`: for an even n the mean of the two middle values;
+//! - `p95_abs`: the 95th percentile of |e| by linear interpolation between
+//!   order statistics (numpy's default `method="linear"`, Hyndman–Fan type 7):
+//!   with |e| sorted ascending as v₀ ≤ … ≤ vₙ₋₁, h = 0.95 (n − 1) and
+//!   p95 = v⌊h⌋ + (h − ⌊h⌋)(v⌊h⌋₊₁ − v⌊h⌋);
+//! - the 3-D lowest-point error norm ‖(eₓ, e_y, e_z)‖ gets evo APE's set:
+//!   rmse, mean, median, std (ddof 0), min, max, sse = Σ‖e‖².
+//!
+//! The numbers come from polars' aggregations (pairwise sums, a merged
+//! Welford variance, quickselect quantiles) over the stored values: a frame is
+//! 6 × f64, so a 1-hour 120 Hz flight stores about 41 MB, and only the
+//! median and the percentile need an O(n) selection.
+//!
+//! A frame enters the statistics when its `t` lies in the [`Window`] and all
+//! five errors are finite; non-finite frames are excluded and counted. With
+//! no frame left the result is [`AnalysisError::NoSamples`], never NaN.
+//! Samples the replay skipped (reported through [`Sink::skipped`]) never
+//! reach the statistics; they are counted over the whole flight: `flagged`
+//! for a span at the cable length, `dropped` for every other lost sample of A.
+
+use polars::prelude::*;
+use rayon::prelude::*;
+use replay::{Errors, Frame, Sink, SinkError, Skip, SkipCounts, SkipReason};
+use serde::{Deserialize, Serialize};
+
+use crate::AnalysisError;
+
+/// The five error axes of the paper's tables.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Axis {
+    X,
+    Y,
+    Z,
+    Psi,
+    S,
+}
+
+impl Axis {
+    /// Every axis, in the paper's order.
+    pub const ALL: [Axis; 5] = [Axis::X, Axis::Y, Axis::Z, Axis::Psi, Axis::S];
+
+    /// The JSON key: `x`, `y`, `z`, `psi`, `s`.
+    pub fn key(self) -> &'static str {
+        match self {
+            Axis::X => "x",
+            Axis::Y => "y",
+            Axis::Z => "z",
+            Axis::Psi => "psi",
+            Axis::S => "s",
+        }
+    }
+
+    /// The symbol in tables and plots: x, y, z, ψ, s.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            Axis::Psi => "ψ",
+            other => other.key(),
+        }
+    }
+
+    /// SI unit: `m`, or `rad` for ψ.
+    pub fn unit(self) -> &'static str {
+        match self {
+            Axis::Psi => "rad",
+            _ => "m",
+        }
+    }
+
+    /// This axis's component of an error.
+    pub fn of(self, e: &Errors) -> f64 {
+        match self {
+            Axis::X => e.x,
+            Axis::Y => e.y,
+            Axis::Z => e.z,
+            Axis::Psi => e.psi,
+            Axis::S => e.s,
+        }
+    }
+}
+
+/// A segment of flight time, seconds (`--from S --to S`). Both ends are
+/// inclusive; a missing end is open. The default is the whole flight.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Window {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub from_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub to_s: Option<f64>,
+}
+
+impl Window {
+    /// The whole flight.
+    pub fn all() -> Self {
+        Window::default()
+    }
+
+    /// `[from_s, to_s]`; errors when an end is not finite or from > to.
+    pub fn new(from_s: Option<f64>, to_s: Option<f64>) -> Result<Self, AnalysisError> {
+        for (name, v) in [("--from", from_s), ("--to", to_s)] {
+            if let Some(v) = v
+                && !v.is_finite()
+            {
+                return Err(AnalysisError::BadWindow(format!("{name} {v} is not a finite time")));
+            }
+        }
+        if let (Some(a), Some(b)) = (from_s, to_s)
+            && a > b
+        {
+            return Err(AnalysisError::BadWindow(format!("--from {a} s is after --to {b} s")));
+        }
+        Ok(Window { from_s, to_s })
+    }
+
+    /// Whether the window is the whole flight.
+    pub fn is_all(&self) -> bool {
+        self.from_s.is_none() && self.to_s.is_none()
+    }
+
+    /// Whether flight time `t` (seconds) lies in the window. NaN lies nowhere.
+    pub fn contains(&self, t: f64) -> bool {
+        !t.is_nan() && self.from_s.is_none_or(|a| t >= a) && self.to_s.is_none_or(|b| t <= b)
+    }
+}
+
+/// Statistics of one signed error axis (metres, or radians for ψ).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct AxisStats {
+    pub mean: f64,
+    pub std: f64,
+    pub mean_abs: f64,
+    pub rmse: f64,
+    pub median: f64,
+    pub max_abs: f64,
+    pub p95_abs: f64,
+}
+
+/// Statistics of the 3-D lowest-point error norm, metres (evo APE's set).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct NormStats {
+    pub rmse: f64,
+    pub mean: f64,
+    pub median: f64,
+    pub std: f64,
+    pub min: f64,
+    pub max: f64,
+    /// Sum of squared norms, m².
+    pub sse: f64,
+}
+
+/// The `errors` object of the stats JSON.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ErrorStats {
+    pub x: AxisStats,
+    pub y: AxisStats,
+    pub z: AxisStats,
+    pub psi: AxisStats,
+    pub s: AxisStats,
+    pub position_norm: NormStats,
+}
+
+impl ErrorStats {
+    /// The statistics of one axis.
+    pub fn axis(&self, axis: Axis) -> &AxisStats {
+        match axis {
+            Axis::X => &self.x,
+            Axis::Y => &self.y,
+            Axis::Z => &self.z,
+            Axis::Psi => &self.psi,
+            Axis::S => &self.s,
+        }
+    }
+
+    /// Every statistic as (`"x.mean"`-style name, value), in JSON order.
+    pub fn entries(&self) -> Vec<(String, f64)> {
+        let mut out = Vec::with_capacity(42);
+        for axis in Axis::ALL {
+            let a = self.axis(axis);
+            let k = axis.key();
+            for (name, v) in [
+                ("mean", a.mean),
+                ("std", a.std),
+                ("mean_abs", a.mean_abs),
+                ("rmse", a.rmse),
+                ("median", a.median),
+                ("max_abs", a.max_abs),
+                ("p95_abs", a.p95_abs),
+            ] {
+                out.push((format!("{k}.{name}"), v));
+            }
+        }
+        let n = &self.position_norm;
+        for (name, v) in [
+            ("rmse", n.rmse),
+            ("mean", n.mean),
+            ("median", n.median),
+            ("std", n.std),
+            ("min", n.min),
+            ("max", n.max),
+            ("sse", n.sse),
+        ] {
+            out.push((format!("position_norm.{name}"), v));
+        }
+        out
+    }
+}
+
+/// How many frames and skipped samples the accumulator saw.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Counts {
+    /// Frames pushed.
+    pub seen: u64,
+    /// Frames in the statistics.
+    pub used: u64,
+    /// Frames whose `t` was outside the window.
+    pub outside_window: u64,
+    /// Frames in the window with a non-finite error (NaN or ±∞), or a NaN `t`.
+    pub non_finite: u64,
+    /// Samples of A the replay skipped for any reason but the span (whole flight).
+    pub dropped: u64,
+    /// Samples the replay skipped because the span reached the cable length.
+    pub flagged: u64,
+}
+
+/// The streaming statistics accumulator: push frames (it is a
+/// [`replay::Sink`]), then [`StatsSink::summary`] or
+/// [`StatsSink::report`](crate::StatsSink::report).
+#[derive(Debug, Clone, Default)]
+pub struct StatsSink {
+    window: Window,
+    /// Stored errors per axis (x, y, z, ψ, s) and the 3-D norm.
+    values: [Vec<f64>; 6],
+    first_t: Option<f64>,
+    last_t: Option<f64>,
+    counts: Counts,
+    skips: SkipCounts,
+}
+
+impl StatsSink {
+    /// An accumulator over `window` (use [`Window::all`] for the whole flight).
+    pub fn new(window: Window) -> Self {
+        StatsSink { window, ..Default::default() }
+    }
+
+    /// Reserve room for `n` more frames (a 1-hour 120 Hz flight is 432,000).
+    pub fn reserve(&mut self, n: usize) {
+        self.values.iter_mut().for_each(|v| v.reserve(n));
+    }
+
+    pub fn window(&self) -> Window {
+        self.window
+    }
+
+    pub fn counts(&self) -> Counts {
+        self.counts
+    }
+
+    /// The replay's skips seen, per reason.
+    pub fn skip_counts(&self) -> &SkipCounts {
+        &self.skips
+    }
+
+    /// Flight time span of the frames used, seconds (last t − first t; 0 for one frame).
+    pub fn duration_s(&self) -> f64 {
+        match (self.first_t, self.last_t) {
+            (Some(a), Some(b)) => (b - a).max(0.0),
+            _ => 0.0,
+        }
+    }
+
+    /// The stored errors of one axis, in push order.
+    pub fn values(&self, axis: Axis) -> &[f64] {
+        &self.values[Axis::ALL.iter().position(|a| *a == axis).unwrap_or(0)]
+    }
+
+    /// The stored 3-D lowest-point error norms, metres.
+    pub fn norms(&self) -> &[f64] {
+        &self.values[5]
+    }
+
+    /// Add one sample's errors at flight time `t` (seconds).
+    pub fn push_errors(&mut self, t: f64, errors: &Errors) {
+        self.counts.seen += 1;
+        if !self.window.contains(t) {
+            if t.is_nan() {
+                self.counts.non_finite += 1;
+            } else {
+                self.counts.outside_window += 1;
+            }
+            return;
+        }
+        let components = [errors.x, errors.y, errors.z, errors.psi, errors.s];
+        if components.iter().any(|v| !v.is_finite()) {
+            self.counts.non_finite += 1;
+            return;
+        }
+        for (store, v) in self.values.iter_mut().zip(components) {
+            store.push(v);
+        }
+        self.values[5].push(errors.position_norm());
+        self.counts.used += 1;
+        self.first_t.get_or_insert(t);
+        self.last_t = Some(t);
+    }
+
+    /// The statistics of everything pushed so far.
+    pub fn summary(&self) -> Result<ErrorStats, AnalysisError> {
+        if self.counts.used == 0 {
+            let c = self.counts;
+            return Err(AnalysisError::NoSamples {
+                seen: c.seen,
+                outside_window: c.outside_window,
+                non_finite: c.non_finite,
+                dropped: c.dropped,
+                flagged: c.flagged,
+            });
+        }
+        let mut axes = [AxisStats::default(); 5];
+        axes.par_iter_mut()
+            .zip(self.values[..5].par_iter())
+            .for_each(|(out, values)| *out = axis_stats(values));
+        let [x, y, z, psi, s] = axes;
+        let position_norm = norm_stats(&self.values[5]);
+        let stats = ErrorStats { x, y, z, psi, s, position_norm };
+        for (name, value) in stats.entries() {
+            if !value.is_finite() {
+                return Err(AnalysisError::NonFiniteStatistic { name, value });
+            }
+        }
+        Ok(stats)
+    }
+}
+
+impl Sink for StatsSink {
+    fn push(&mut self, frame: &Frame) -> Result<(), SinkError> {
+        self.push_errors(frame.t, &frame.errors);
+        Ok(())
+    }
+
+    fn skipped(&mut self, skip: &Skip) -> Result<(), SinkError> {
+        self.skips.add(skip.reason);
+        if skip.reason == SkipReason::SpanAtCableLength {
+            self.counts.flagged += 1;
+        } else if skip.reason.drops_sample() {
+            self.counts.dropped += 1;
+        }
+        Ok(())
+    }
+}
+
+fn chunked(values: Vec<f64>) -> Float64Chunked {
+    Float64Chunked::from_vec(PlSmallStr::from_static("e"), values)
+}
+
+/// Statistics of a non-empty slice of finite signed errors.
+fn axis_stats(values: &[f64]) -> AxisStats {
+    let e = chunked(values.to_vec());
+    let abs = chunked(values.iter().map(|v| v.abs()).collect());
+    let sq = chunked(values.iter().map(|v| v * v).collect());
+    AxisStats {
+        mean: e.mean().unwrap_or(f64::NAN),
+        std: e.std(0).unwrap_or(f64::NAN),
+        mean_abs: abs.mean().unwrap_or(f64::NAN),
+        rmse: sq.mean().unwrap_or(f64::NAN).sqrt(),
+        median: e.median().unwrap_or(f64::NAN),
+        max_abs: abs.max().unwrap_or(f64::NAN),
+        p95_abs: quantile_linear(&abs, 0.95),
+    }
+}
+
+/// Statistics of a non-empty slice of finite norms.
+fn norm_stats(values: &[f64]) -> NormStats {
+    let e = chunked(values.to_vec());
+    let sq = chunked(values.iter().map(|v| v * v).collect());
+    NormStats {
+        rmse: sq.mean().unwrap_or(f64::NAN).sqrt(),
+        mean: e.mean().unwrap_or(f64::NAN),
+        median: e.median().unwrap_or(f64::NAN),
+        std: e.std(0).unwrap_or(f64::NAN),
+        min: e.min().unwrap_or(f64::NAN),
+        max: e.max().unwrap_or(f64::NAN),
+        sse: sq.sum().unwrap_or(f64::NAN),
+    }
+}
+
+/// The `q` quantile by linear interpolation (numpy's default). NaN (caught
+/// by the finiteness check) only if polars refuses, which it does not for q in [0, 1].
+fn quantile_linear(ca: &Float64Chunked, q: f64) -> f64 {
+    ca.quantile(q, QuantileMethod::Linear).ok().flatten().unwrap_or(f64::NAN)
+}

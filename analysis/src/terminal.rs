@@ -1,0 +1,129 @@
+//! The statistics as a table: the paper's form (μ and σ per axis, with
+//! units) for the terminal, or Markdown for a pull request (`--markdown`).
+//! Drawn by comfy-table.
+
+use comfy_table::{presets, CellAlignment, ContentArrangement, Table};
+
+use crate::{Axis, StatsReport};
+
+/// Where the table goes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TableStyle {
+    /// UTF-8 box drawing for a terminal.
+    #[default]
+    Terminal,
+    /// A GitHub-flavoured Markdown table.
+    Markdown,
+}
+
+/// How much the table holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TableDetail {
+    /// μ and σ per axis, as the paper reports them.
+    #[default]
+    Paper,
+    /// Every per-axis statistic, and the 3-D norm's set.
+    Full,
+}
+
+/// A number with 4 significant digits: plain between 1e-3 and 1e4, else
+/// scientific (`2.300e-5`).
+pub fn format_value(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    let magnitude = v.abs().log10().floor();
+    if (-3.0..4.0).contains(&magnitude) {
+        let decimals = (3.0 - magnitude).clamp(0.0, 6.0) as usize;
+        format!("{v:.decimals$}")
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
+fn new_table(style: TableStyle) -> Table {
+    let mut t = Table::new();
+    match style {
+        TableStyle::Terminal => t.load_preset(presets::UTF8_FULL_CONDENSED),
+        TableStyle::Markdown => t.load_preset(presets::ASCII_MARKDOWN),
+    };
+    t.set_content_arrangement(ContentArrangement::Disabled);
+    t
+}
+
+fn right_align(t: &mut Table, from: usize) {
+    let n = t.column_count();
+    for i in from..n {
+        if let Some(c) = t.column_mut(i) {
+            c.set_cell_alignment(CellAlignment::Right);
+        }
+    }
+}
+
+/// The per-axis table: a column per axis (`x [m]` … `ψ [rad]`), a row per statistic.
+pub fn axis_table(report: &StatsReport, style: TableStyle, detail: TableDetail) -> String {
+    let mut t = new_table(style);
+    let mut header = vec!["".to_string()];
+    header.extend(Axis::ALL.iter().map(|a| format!("{} [{}]", a.symbol(), a.unit())));
+    t.set_header(header);
+    let mut rows: Vec<(&str, fn(&crate::AxisStats) -> f64)> = vec![("μ", |a| a.mean), ("σ", |a| a.std)];
+    if detail == TableDetail::Full {
+        rows.extend([
+            ("mean |e|", (|a: &crate::AxisStats| a.mean_abs) as fn(&crate::AxisStats) -> f64),
+            ("RMSE", |a| a.rmse),
+            ("median", |a| a.median),
+            ("max |e|", |a| a.max_abs),
+            ("p95 |e|", |a| a.p95_abs),
+        ]);
+    }
+    for (label, get) in rows {
+        let mut row = vec![label.to_string()];
+        row.extend(Axis::ALL.iter().map(|a| format_value(get(report.errors.axis(*a)))));
+        t.add_row(row);
+    }
+    right_align(&mut t, 1);
+    t.to_string()
+}
+
+/// The 3-D lowest-point error norm's set (evo APE's), metres (sse in m²).
+pub fn norm_table(report: &StatsReport, style: TableStyle) -> String {
+    let n = &report.errors.position_norm;
+    let mut t = new_table(style);
+    t.set_header(vec!["‖e‖ [m]", "rmse", "mean", "median", "std", "min", "max", "sse [m²]"]);
+    let mut row = vec!["lowest point".to_string()];
+    row.extend([n.rmse, n.mean, n.median, n.std, n.min, n.max, n.sse].map(format_value));
+    t.add_row(row);
+    right_align(&mut t, 1);
+    t.to_string()
+}
+
+/// One line on what the statistics cover.
+pub fn caption(report: &StatsReport) -> String {
+    let mut s = format!(
+        "{} samples over {:.2} s, estimator {}; {} dropped, {} flagged, {} non-finite",
+        report.samples, report.duration_s, report.estimator, report.dropped, report.flagged, report.non_finite
+    );
+    if let Some(w) = report.window {
+        let from = w.from_s.map_or("start".to_string(), |v| format!("{v} s"));
+        let to = w.to_s.map_or("end".to_string(), |v| format!("{v} s"));
+        s.push_str(&format!("; window {from} to {to}"));
+    }
+    s
+}
+
+/// The caption, the per-axis table and (for [`TableDetail::Full`]) the norm table.
+pub fn render_tables(report: &StatsReport, style: TableStyle, detail: TableDetail) -> String {
+    let mut out = match style {
+        TableStyle::Terminal => caption(report),
+        TableStyle::Markdown => format!("_{}_", caption(report)),
+    };
+    out.push_str("\n\n");
+    out.push_str(&axis_table(report, style, detail));
+    out.push('\n');
+    if detail == TableDetail::Full {
+        out.push('\n');
+        out.push_str(&norm_table(report, style));
+        out.push('\n');
+    }
+    out
+}
