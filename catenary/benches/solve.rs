@@ -1,1 +1,108 @@
-fn main() {}
+//! Benchmark: our Newton solve of `ℓ/2 = a sinh(s/a)` against the paper's
+//! bisection (to 1e-12 relative), in the same run, over a spread of span
+//! ratios s/(ℓ/2) from 1e-7 (nearly folded) to 1 − 1e-9 (nearly taut). Also
+//! the general shape between two points and the estimator, per call.
+//!
+//! Run: `cargo bench -p catenary --bench solve`. Each iteration solves all
+//! inputs; criterion reports the time per iteration, divide by the input
+//! count (printed) for the time per solve (`scripts/` or docs/PERFORMANCE.md).
+
+use std::hint::black_box;
+
+use catenary::{estimate, solve_a, solve_a_bisection, Catenary, EstimatorKind, Vec3};
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+
+/// 64 (s, ℓ) pairs: ratios log-spaced over 1e-7 ..= 0.5 and gaps 1 − ratio
+/// log-spaced over 0.5 ..= 1e-9, lengths cycling through 0.5, 1, 2, 3.7 m.
+fn inputs() -> Vec<(f64, f64)> {
+    let lengths = [0.5, 1.0, 2.0, 3.7];
+    (0..64)
+        .map(|i| {
+            let t = (i % 32) as f64 / 31.0;
+            let ratio = if i < 32 { 1e-7f64.powf(1.0 - t) * 0.5f64.powf(t) } else { 1.0 - 0.5f64.powf(1.0 - t) * 1e-9f64.powf(t) };
+            let l = lengths[i % 4];
+            (0.5 * l * ratio, l)
+        })
+        .collect()
+}
+
+fn bench_solve(c: &mut Criterion) {
+    let xs = inputs();
+    // The two agree on every input (to the bisection's tolerance, which near
+    // taut is limited by its own cancellation).
+    for &(s, l) in &xs {
+        let (n, b) = (solve_a(s, l).unwrap(), solve_a_bisection(s, l, 1e-12).unwrap());
+        assert!(((n - b) / n).abs() < 1e-6, "s={s} l={l}: {n} vs {b}");
+    }
+    println!("solve_a: {} inputs per iteration", xs.len());
+    let mut g = c.benchmark_group("solve_a");
+    g.throughput(Throughput::Elements(xs.len() as u64));
+    g.bench_function("newton", |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for &(s, l) in black_box(&xs) {
+                acc += solve_a(black_box(s), black_box(l)).unwrap();
+            }
+            acc
+        })
+    });
+    g.bench_function("bisection_1e-12", |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for &(s, l) in black_box(&xs) {
+                acc += solve_a_bisection(black_box(s), black_box(l), 1e-12).unwrap();
+            }
+            acc
+        })
+    });
+    g.finish();
+}
+
+fn bench_shape(c: &mut Criterion) {
+    // Ends at unequal heights over the same spread of slack.
+    let cases: Vec<(Catenary, Vec3, Vec3)> = inputs()
+        .into_iter()
+        .enumerate()
+        .map(|(i, (s, l))| {
+            let h = 0.3 * s * ((i as f64) * 0.7).sin();
+            let a = Vec3::new(0.1, -s, 1.0);
+            let b = Vec3::new(0.1, s, 1.0 + h);
+            (Catenary { length: l.max(1.0001 * (b - a).norm()), mass: 0.05 }, a, b)
+        })
+        .collect();
+    let mut g = c.benchmark_group("shape");
+    g.throughput(Throughput::Elements(cases.len() as u64));
+    g.bench_function("between", |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for (cable, a, bb) in black_box(&cases) {
+                acc += cable.between(a, bb).unwrap().lowest_point.z;
+            }
+            acc
+        })
+    });
+    g.bench_function("estimate_general", |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for (cable, a, bb) in black_box(&cases) {
+                acc += estimate(EstimatorKind::General, cable, a, bb).unwrap().yaw;
+            }
+            acc
+        })
+    });
+    let (cable, a, bb) = cases[20];
+    g.throughput(Throughput::Elements(1));
+    g.bench_function("sample_64", |b| {
+        let shape = cable.between(&a, &bb).unwrap();
+        let mut buf = Vec::with_capacity(64);
+        b.iter(|| {
+            buf.clear();
+            black_box(&shape).sample_into(64, &mut buf);
+            buf[63].z
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench_solve, bench_shape);
+criterion_main!(benches);

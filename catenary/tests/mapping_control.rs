@@ -1,0 +1,177 @@
+//! The trajectory mapping against finite differences of its own position map
+//! (an independent check of the velocity and acceleration terms, Ṙ and R̈
+//! included), and the controller and attitude moment against their defining
+//! properties.
+
+use catenary::{
+    attitude_moment, estimate, map_setpoint, position_control, Catenary, CatenarySetpoint, EstimatorKind, Gains, QuadSetpoint, QuadState, Vec3, G,
+};
+use nalgebra::{Rotation3, Vector3};
+
+/// A smooth catenary trajectory with every component moving (the paper's
+/// flower, with a drifting lowest point and a non-uniform yaw).
+fn trajectory(t: f64) -> CatenarySetpoint {
+    CatenarySetpoint {
+        lowest_point: Vec3::new(0.1 * t.sin(), 0.2 * (0.5 * t).cos(), 0.4 + 0.05 * t * t),
+        velocity: Vec3::new(0.1 * t.cos(), -0.1 * (0.5 * t).sin(), 0.1 * t),
+        acceleration: Vec3::new(-0.1 * t.sin(), -0.05 * (0.5 * t).cos(), 0.1),
+        yaw: 0.3 + t / 10.0 + 0.2 * (1.3 * t).sin(),
+        yaw_rate: 0.1 + 0.26 * (1.3 * t).cos(),
+        yaw_accel: -0.338 * (1.3 * t).sin(),
+        half_span: 0.35 + 0.15 * t.cos(),
+        half_span_rate: -0.15 * t.sin(),
+        half_span_accel: -0.15 * t.cos(),
+    }
+}
+
+const CABLE: Catenary = Catenary { length: 1.2, mass: 0.0076 };
+
+fn positions(t: f64) -> (Vec3, Vec3) {
+    let (a, b) = map_setpoint(&CABLE, &trajectory(t)).unwrap();
+    (a.position, b.position)
+}
+
+#[test]
+fn velocity_and_acceleration_match_finite_differences() {
+    // Five-point stencils, h = 1e-3: truncation O(h⁴) ≈ 1e-12, rounding
+    // ≈ 1e-16/h = 1e-13 for velocity and 30·1e-16/(12 h²) ≈ 3e-10 for acceleration.
+    let h = 1e-3;
+    let mut worst = (0.0f64, 0.0f64);
+    for k in 0..200 {
+        let t = 0.05 * k as f64;
+        let (qa, qb) = map_setpoint(&CABLE, &trajectory(t)).unwrap();
+        let p: Vec<(Vec3, Vec3)> = (-2..=2).map(|j| positions(t + j as f64 * h)).collect();
+        for (side, q) in [(0, qa), (1, qb)] {
+            let x = |j: usize| if side == 0 { p[j].0 } else { p[j].1 };
+            let v = (x(0) - 8.0 * x(1) + 8.0 * x(3) - x(4)) / (12.0 * h);
+            let acc = (-x(0) + 16.0 * x(1) - 30.0 * x(2) + 16.0 * x(3) - x(4)) / (12.0 * h * h);
+            let ev = (q.velocity - v).amax();
+            let ea = (q.acceleration - acc).amax();
+            assert!(ev < 1e-9, "t={t} side {side}: velocity {:?} vs FD {v:?}", q.velocity);
+            assert!(ea < 2e-8, "t={t} side {side}: acceleration {:?} vs FD {acc:?}", q.acceleration);
+            worst = (worst.0.max(ev), worst.1.max(ea));
+        }
+    }
+    println!("mapping vs finite differences: worst velocity {:.1e} m/s, acceleration {:.1e} m/s²", worst.0, worst.1);
+}
+
+#[test]
+fn positions_follow_the_conventions() {
+    let sp = trajectory(1.7);
+    let (qa, qb) = map_setpoint(&CABLE, &sp).unwrap();
+    // Equal heights, horizontal distance 2s, ψ from A to B, quadrotor yaw = ψ.
+    assert_eq!(qa.position.z, qb.position.z);
+    assert!(((qb.position - qa.position).xy().norm() - 2.0 * sp.half_span).abs() < 1e-15);
+    let d = qb.position - qa.position;
+    assert!(((-d.x).atan2(d.y) - sp.yaw).abs() < 1e-15);
+    assert_eq!((qa.yaw, qb.yaw), (sp.yaw, sp.yaw));
+    // The ends are at the sag above the lowest point.
+    let est = estimate(EstimatorKind::General, &CABLE, &qa.position, &qb.position).unwrap();
+    assert!((qa.position.z - sp.lowest_point.z - est.sag).abs() < 1e-15);
+}
+
+#[test]
+fn mapping_rejects_bad_setpoints() {
+    let mut sp = trajectory(0.0);
+    sp.half_span = 0.61; // 2s > ℓ = 1.2
+    assert!(map_setpoint(&CABLE, &sp).is_err());
+    let mut sp = trajectory(0.0);
+    sp.yaw_rate = f64::NAN;
+    assert!(map_setpoint(&CABLE, &sp).is_err());
+    let mut sp = trajectory(0.0);
+    sp.lowest_point.x = f64::INFINITY;
+    assert!(map_setpoint(&CABLE, &sp).is_err());
+}
+
+fn hover_setpoint() -> QuadSetpoint {
+    QuadSetpoint { position: Vec3::new(0.0, -0.3, 1.0), yaw: 0.4, ..Default::default() }
+}
+
+#[test]
+fn controller_hovers_and_compensates_the_cable() {
+    let gains = Gains::paper_defaults();
+    let sp = hover_setpoint();
+    let cable_force = Vec3::new(0.0, 0.12, -0.2);
+    let out = position_control(&gains, &sp, &sp.position, &Vec3::zeros(), &cable_force);
+    // At the setpoint: f_d = m g e3 − f_cable, and the thrust is along it.
+    let expected = gains.quad_mass * G * Vec3::z() - cable_force;
+    assert!((out.force_desired - expected).norm() < 1e-15);
+    assert_eq!(out.cable_compensation, -cable_force);
+    assert!((out.thrust - expected.norm()).abs() < 1e-14);
+    let z_d = out.attitude_desired * Vec3::z();
+    assert!((z_d - expected.normalize()).norm() < 1e-15);
+    // R_d is a rotation whose y-axis is normal to x_c = Rot_z(ψ) e1 (so x_d lies
+    // in the plane of x_c and z_d), with x_d heading along x_c.
+    let r = out.attitude_desired.matrix();
+    assert!((r.transpose() * r - nalgebra::Matrix3::identity()).amax() < 1e-15);
+    assert!((r.determinant() - 1.0).abs() < 1e-15);
+    let x_c = Vec3::new(sp.yaw.cos(), sp.yaw.sin(), 0.0);
+    assert!((out.attitude_desired * Vec3::y()).dot(&x_c).abs() < 1e-15);
+    assert!((out.attitude_desired * Vec3::x()).dot(&x_c) > 0.9);
+    // Without compensation the term is zero and the force is just gravity.
+    let off = Gains { tension_compensation: false, ..gains };
+    let out = position_control(&off, &sp, &sp.position, &Vec3::zeros(), &cable_force);
+    assert_eq!(out.cable_compensation, Vec3::zeros());
+    assert!((out.force_desired - gains.quad_mass * G * Vec3::z()).norm() < 1e-15);
+    assert_eq!(out.attitude_desired * Vec3::x(), Vec3::new(sp.yaw.cos(), sp.yaw.sin(), 0.0));
+}
+
+#[test]
+fn controller_feedback_signs_and_thrust_limit() {
+    let gains = Gains::paper_defaults();
+    let sp = hover_setpoint();
+    // Below and slower than the setpoint: more upward force.
+    let below = sp.position - Vec3::new(0.0, 0.0, 0.1);
+    let out = position_control(&gains, &sp, &below, &Vec3::new(0.0, 0.0, -0.2), &Vec3::zeros());
+    let extra = out.force_desired.z - gains.quad_mass * G;
+    assert!((extra - (gains.kp.z * 0.1 + gains.kv.z * 0.2)).abs() < 1e-14);
+    // Far below: the thrust saturates at max_thrust.
+    let far = sp.position - Vec3::new(0.0, 0.0, 100.0);
+    let out = position_control(&gains, &sp, &far, &Vec3::zeros(), &Vec3::zeros());
+    assert_eq!(out.thrust, gains.max_thrust);
+    // Far above: the desired force points down; thrust clamps to zero.
+    let far = sp.position + Vec3::new(0.0, 0.0, 100.0);
+    let out = position_control(&gains, &sp, &far, &Vec3::zeros(), &Vec3::zeros());
+    assert!(out.thrust >= 0.0);
+}
+
+#[test]
+fn default_gains_are_the_paper_defaults_and_sane() {
+    let g = Gains::default();
+    assert_eq!(g, Gains::paper_defaults());
+    assert_eq!(g.quad_mass, 0.132);
+    // Hover of one quadrotor with half the heaviest cable fits with margin.
+    assert!(g.max_thrust > 2.0 * (g.quad_mass + 0.5 * 0.05639) * G);
+    // Position loop: ω_n = sqrt(kp/m) in 2–3 rad/s, damping ratio near 1.
+    let wn = (g.kp.x / g.quad_mass).sqrt();
+    let zeta = g.kv.x / (2.0 * wn * g.quad_mass);
+    assert!((2.0..=3.0).contains(&wn) && (0.7..=1.2).contains(&zeta), "ω_n {wn} ζ {zeta}");
+    // Attitude loop at least 5× faster.
+    let wr = (g.kr.x / g.inertia.x).sqrt();
+    assert!(wr >= 5.0 * wn);
+}
+
+#[test]
+fn attitude_moment_restores_and_damps() {
+    let gains = Gains::paper_defaults();
+    let desired = Rotation3::from_axis_angle(&Vector3::z_axis(), 0.3);
+    let at = |att: Rotation3<f64>, omega: Vector3<f64>| {
+        attitude_moment(&gains, &QuadState { position: Vec3::zeros(), velocity: Vec3::zeros(), attitude: att, angular_velocity: omega }, &desired)
+    };
+    // At the desired attitude and at rest: no moment.
+    assert!(at(desired, Vector3::zeros()).norm() < 1e-15);
+    // Rolled by a small +θ about body x: e_R ≈ θ e1, moment ≈ −k_R θ about x.
+    let theta = 1e-3;
+    let rolled = desired * Rotation3::from_axis_angle(&Vector3::x_axis(), theta);
+    let m = at(rolled, Vector3::zeros());
+    assert!((m.x + gains.kr.x * theta).abs() < 1e-6 * gains.kr.x * theta, "{m:?}");
+    assert!(m.y.abs() < 1e-9 && m.z.abs() < 1e-9);
+    // Spinning about z: damping opposes it (Ω × JΩ vanishes for a principal axis).
+    let m = at(desired, Vector3::new(0.0, 0.0, 2.0));
+    assert!((m.z + gains.komega.z * 2.0).abs() < 1e-15);
+    // Gyroscopic term for a general rate.
+    let w = Vector3::new(1.0, -2.0, 0.5);
+    let m = at(desired, w);
+    let expected = -gains.komega.component_mul(&w) + w.cross(&gains.inertia.component_mul(&w));
+    assert!((m - expected).norm() < 1e-15);
+}
