@@ -61,7 +61,7 @@ impl Seek for FileSink {
 /// Writes one MCAP log, registering a schema and channel per topic.
 pub struct LogWriter {
     mcap: mcap::Writer<FileSink>,
-    channels: HashMap<String, (u16, String)>,
+    channels: HashMap<(String, String), u16>,
     path: PathBuf,
     messages: u64,
 }
@@ -104,19 +104,17 @@ impl LogWriter {
         self.messages
     }
 
-    /// The channel id for `topic`, adding schema and channel on first use.
-    /// A topic registered before with a different schema name is an error.
+    /// The channel id for `topic` with `schema`, adding schema and channel on
+    /// first use (one channel per topic and schema name).
     pub fn channel(&mut self, topic: &str, schema: &SchemaSpec, message_encoding: &str, metadata: &BTreeMap<String, String>) -> Result<u16> {
-        if let Some((id, name)) = self.channels.get(topic) {
-            if *name != schema.name {
-                return Err(RecordError::BadMessage { topic: topic.into(), what: format!("already has type {name}, not {}", schema.name) });
-            }
+        let key = (topic.to_string(), schema.name.clone());
+        if let Some(id) = self.channels.get(&key) {
             return Ok(*id);
         }
         let path = &self.path;
         let schema_id = self.mcap.add_schema(&schema.name, &schema.encoding, &schema.data).map_err(|e| write_error(path, e))?;
         let id = self.mcap.add_channel(schema_id, topic, message_encoding, metadata).map_err(|e| write_error(path, e))?;
-        self.channels.insert(topic.to_string(), (id, schema.name.clone()));
+        self.channels.insert(key, id);
         Ok(id)
     }
 
