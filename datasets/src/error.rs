@@ -33,3 +33,20 @@ pub enum ScenarioError {
     #[error("scenario parameter `{field}`: {reason}")]
     BadParameter { field: &'static str, reason: String },
 }
+
+/// Why a simulation could not run or record.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// A configuration value out of range.
+    #[error("simulation setting `{field}`: {reason}")]
+    Config { field: &'static str, reason: String },
+    /// The reference cannot be mapped to quadrotor setpoints (e.g. s ≥ ℓ/2).
+    #[error("reference `{reference}` at t = {t:.3} s: {err}")]
+    Reference { reference: String, t: f64, err: catenary::CatenaryError },
+    /// The recorder failed (the log path, a full disk …).
+    #[error(transparent)]
+    Record(#[from] record::RecordError),
+    /// The simulated state stopped being finite (an unstable configuration).
+    #[error("the simulation diverged at t = {t:.3} s (non-finite state)")]
+    Diverged { t: f64 },
+}

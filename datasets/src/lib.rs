@@ -5,12 +5,22 @@
 //!   paper's `flower`, `line`, `umbrella`, a `hover`, and CSV files) and the
 //!   [`Scenario`] descriptions with the paper's cable, quadrotor and payload
 //!   parameters.
+//! - [`sim`]: the closed-loop [`Simulator`] (Newton–Euler + RK4, the cable's
+//!   catenary force, mocap noise/latency/dropouts, the paper's controller and
+//!   the online estimator) configured by [`SimConfig`].
+//! - [`log`]: [`simulate_to_log`] records a simulated flight through the
+//!   `record` crate's recorder, ground truth on `/sim/…`.
 
 pub mod error;
+pub mod log;
 pub mod scenario;
+pub mod sim;
 
-pub use error::ScenarioError;
+pub use error::{ScenarioError, SimError};
+pub use log::{simulate_to_log, LogOptions, Progress, SimSummary};
 pub use scenario::{
     builtin, CableKind, CsvReference, Flower, Hover, Line, MinSnap, Payload, Reference, Scenario, Umbrella,
     BUILTIN_NAMES,
 };
+pub use sim::config::SimConfig;
+pub use sim::{ControlTick, SimCounters, Simulator};

@@ -1,0 +1,215 @@
+//! Recording a simulated flight: every control tick becomes the messages of
+//! a live flight log, stamped with the mocap sample's measurement time, plus
+//! the simulator's ground truth on `/sim/…`, through `record::Recorder`.
+//!
+//! Time base: header stamps are `epoch + t_measurement`, MCAP log times are
+//! `epoch + t_arrival` (when the controller got the sample), both simulated,
+//! never the wall clock. Off-line runs use no periodic flush (chunks end by
+//! size only) and wait for the writer instead of dropping, so the same seed
+//! and version give a bit-identical file. `realtime` paces the simulation to
+//! the wall clock and flushes every 100 ms as a live flight would; the
+//! content is the same, only chunk boundaries differ.
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use catenary::Vec3;
+use nalgebra::UnitQuaternion;
+use record::msg::{self, Header};
+use record::topics::{FRAME_A, FRAME_B, WORLD_FRAME};
+use record::{Params, RecordStats, Recorder, RecorderOptions};
+
+use crate::sim::cable::CableForces;
+use crate::{ControlTick, Scenario, SimConfig, SimCounters, SimError, Simulator};
+
+/// How to record.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LogOptions {
+    /// Simulated seconds to record.
+    pub duration_s: f64,
+    /// Pace to the wall clock and flush periodically, like a live flight.
+    pub realtime: bool,
+    /// Flush interval in realtime mode.
+    pub flush_interval: Duration,
+}
+
+impl LogOptions {
+    pub fn new(duration_s: f64) -> LogOptions {
+        LogOptions { duration_s, realtime: false, flush_interval: Duration::from_millis(100) }
+    }
+}
+
+/// Reported to the progress callback every 0.05 simulated seconds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Progress {
+    /// Simulated time, seconds.
+    pub t: f64,
+    /// Messages handed to the OS by the recorder's flushes so far.
+    pub flushed: u64,
+    /// Messages logged so far.
+    pub logged: u64,
+}
+
+/// What a recorded simulation did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimSummary {
+    pub counters: SimCounters,
+    pub record: RecordStats,
+    /// Simulated seconds.
+    pub duration_s: f64,
+}
+
+/// Off-line runs: no periodic flush (about three years).
+const NO_FLUSH: Duration = Duration::from_secs(100_000_000);
+
+/// The `catbench` metadata of a simulated flight.
+pub fn params(scenario: &Scenario, config: &SimConfig, duration_s: f64) -> Params {
+    let mut p = Params::new();
+    p.cable_length = Some(scenario.cable.length);
+    p.cable_mass = Some(scenario.cable.mass);
+    p.quad_mass = Some(scenario.quad_mass_kg);
+    p.gains = Some(config.gains);
+    p.scenario = Some(scenario.name.clone());
+    let mut extra = |k: &str, v: String| {
+        p.extra.insert(k.to_string(), v);
+    };
+    extra("source", "simulation".into());
+    extra("cable_kind", scenario.cable_kind.name().into());
+    extra("seed", config.seed.to_string());
+    extra("physics_hz", format!("{}", config.physics_hz));
+    extra("mocap_hz", format!("{}", config.mocap_hz));
+    extra("mocap_noise_m", format!("{}", config.mocap_noise_m));
+    extra("mocap_latency_s", format!("{}", config.mocap_latency_s));
+    extra("dropout_probability", format!("{}", config.dropout_probability));
+    extra("velocity_filter_hz", format!("{}", config.velocity_filter_hz));
+    extra("estimator", format!("{:?}", config.estimator).to_lowercase());
+    extra("epoch_ns", config.epoch_ns.to_string());
+    extra("duration_s", format!("{duration_s}"));
+    if let Some(pl) = scenario.payload {
+        extra("payload_mass", format!("{}", pl.mass_kg));
+        extra("payload_hook_time", format!("{}", pl.hook_time_s));
+    }
+    p
+}
+
+/// Simulate `scenario` for `options.duration_s` and record it to `path`.
+/// `on_progress` is called every 0.05 simulated seconds.
+pub fn simulate_to_log(
+    scenario: Scenario,
+    config: SimConfig,
+    path: &Path,
+    options: LogOptions,
+    mut on_progress: impl FnMut(Progress),
+) -> Result<SimSummary, SimError> {
+    if !(options.duration_s.is_finite() && options.duration_s > 0.0) {
+        return Err(SimError::Config { field: "duration", reason: format!("{} s must be positive", options.duration_s) });
+    }
+    let params = params(&scenario, &config, options.duration_s);
+    let rec_options = RecorderOptions {
+        flush_interval: if options.realtime { options.flush_interval } else { NO_FLUSH },
+        ..RecorderOptions::default()
+    };
+    let capacity = rec_options.queue_capacity as u64;
+    let recorder = Recorder::create(path, &params, rec_options)?;
+    let mut sim = Simulator::new(scenario, config)?;
+    let curve_points = sim.config().curve_points;
+    let epoch = sim.config().epoch_ns;
+    let start = Instant::now();
+    let mut next_report = 0.0;
+    while sim.time() < options.duration_s {
+        for tick in sim.step()? {
+            log_tick(&recorder, tick, epoch, curve_points)?;
+        }
+        let t = sim.time();
+        if options.realtime {
+            let ahead = Duration::from_secs_f64(t).saturating_sub(start.elapsed());
+            if ahead > Duration::from_millis(1) {
+                std::thread::sleep(ahead);
+            }
+        } else {
+            wait_for_writer(&recorder, capacity);
+        }
+        if t >= next_report {
+            next_report += 0.05;
+            let s = recorder.stats();
+            on_progress(Progress { t, flushed: recorder.flushed(), logged: s.logged });
+        }
+    }
+    let record = recorder.finish()?;
+    on_progress(Progress { t: sim.time(), flushed: record.written, logged: record.logged });
+    Ok(SimSummary { counters: sim.counters(), record, duration_s: sim.time() })
+}
+
+/// Back-pressure for off-line runs: never let the queue fill (a drop would
+/// make the log depend on thread timing).
+fn wait_for_writer(recorder: &Recorder, capacity: u64) {
+    let backlog = |r: &Recorder| {
+        let s = r.stats();
+        s.logged.saturating_sub(s.written + s.dropped)
+    };
+    if backlog(recorder) > capacity / 2 {
+        while backlog(recorder) > capacity / 4 {
+            std::thread::sleep(Duration::from_micros(200));
+        }
+    }
+}
+
+fn stamp_ns(epoch: i64, t: f64) -> i64 {
+    epoch + (t * 1e9).round() as i64
+}
+
+fn pose(header: &Header, p: Vec3, q: UnitQuaternion<f64>) -> msg::PoseStamped {
+    msg::PoseStamped::new(header.clone(), p, q)
+}
+
+/// The true cable as a `CatenaryState` (forces include the payload).
+fn true_cable(header: Header, truth: &CableForces, a: &Vec3, b: &Vec3, curve_points: usize) -> msg::CatenaryState {
+    let d = b - a;
+    let shape = truth.shape.as_ref();
+    msg::CatenaryState {
+        header,
+        a: shape.map_or(f64::INFINITY, |s| s.a),
+        half_span: 0.5 * d.xy().norm(),
+        yaw: f64::atan2(-d.x, d.y),
+        lowest_point: truth.lowest_point.into(),
+        sag: shape.map_or(0.0, |s| s.sag),
+        vertex_inside: shape.is_some_and(|s| s.vertex_inside),
+        force_a: truth.on_a.into(),
+        force_b: truth.on_b.into(),
+        curve: shape.map(|s| s.sample(curve_points).into_iter().map(msg::Point::from).collect()).unwrap_or_default(),
+    }
+}
+
+/// Every message of one control tick.
+fn log_tick(rec: &Recorder, tick: &ControlTick, epoch: i64, curve_points: usize) -> Result<(), SimError> {
+    let f = &tick.frame;
+    let header = Header::new(stamp_ns(epoch, f.t), WORLD_FRAME);
+    let log_time = stamp_ns(epoch, f.arrival) as u64;
+    let pose_a = pose(&header, f.position[0], f.orientation[0]);
+    let pose_b = pose(&header, f.position[1], f.orientation[1]);
+    rec.log_pose_a(&pose_a, log_time)?;
+    rec.log_pose_b(&pose_b, log_time)?;
+    let tf = msg::TfMessage {
+        transforms: vec![
+            msg::TransformStamped::from_pose(header.clone(), FRAME_A, &pose_a.pose),
+            msg::TransformStamped::from_pose(header.clone(), FRAME_B, &pose_b.pose),
+        ],
+    };
+    rec.log_tf(&tf, log_time)?;
+    rec.log_catenary_setpoint(&msg::CatenarySetpoint::new(header.clone(), &tick.desired), log_time)?;
+    rec.log_setpoint_a(&msg::QuadSetpoint::new(header.clone(), &tick.setpoints[0]), log_time)?;
+    rec.log_setpoint_b(&msg::QuadSetpoint::new(header.clone(), &tick.setpoints[1]), log_time)?;
+    if let Some(e) = &tick.estimate {
+        rec.log_catenary_state(&msg::CatenaryState::new(header.clone(), e, curve_points), log_time)?;
+        rec.log_lowest_point(&msg::PointStamped::new(header.clone(), e.lowest_point), log_time)?;
+    }
+    rec.log_lowest_point_desired(&msg::PointStamped::new(header.clone(), tick.desired.lowest_point), log_time)?;
+    rec.log_control_a(&msg::QuadControl::new(header.clone(), &tick.control[0]), log_time)?;
+    rec.log_control_b(&msg::QuadControl::new(header.clone(), &tick.control[1]), log_time)?;
+    rec.log_sim_lowest_point(&msg::PointStamped::new(header.clone(), tick.truth.lowest_point), log_time)?;
+    rec.log_sim_pose_a(&pose(&header, f.true_position[0], f.true_orientation[0]), log_time)?;
+    rec.log_sim_pose_b(&pose(&header, f.true_position[1], f.true_orientation[1]), log_time)?;
+    let cable = true_cable(header, &tick.truth, &f.true_position[0], &f.true_position[1], curve_points);
+    rec.log_sim_cable(&cable, log_time)?;
+    Ok(())
+}

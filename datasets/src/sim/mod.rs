@@ -1,0 +1,271 @@
+//! The closed-loop simulator of the catenary robot.
+//!
+//! Two quadrotors (Newton–Euler, RK4 at `physics_hz`) carry a cable whose
+//! quasi-static catenary pulls on them ([`cable`]). Mocap samples the true
+//! poses at `mocap_hz` with noise, dropouts and latency ([`mocap`]); on each
+//! sample that arrives the online estimator (`catenary::estimate`) and the
+//! position controller (`catenary::position_control`) run, using the
+//! reference at the sample's measurement time. The attitude controller (Lee
+//! SO(3)) runs onboard at the physics rate from the true attitude and body
+//! rates (the IMU), tracking the last desired attitude.
+//!
+//! Start: both quadrotors on the mapped desired positions at t = 0 (plus
+//! the scenario's `start_offset`), moving with the desired velocities, at
+//! the attitude and thrust the controller commands there.
+
+pub mod cable;
+pub mod config;
+pub mod dynamics;
+pub mod mocap;
+
+use catenary::{
+    attitude_moment, estimate, map_setpoint, position_control, CatenarySetpoint, ControlOutput, Estimate, QuadSetpoint,
+    QuadState, Vec3,
+};
+use nalgebra::Rotation3;
+
+use crate::{Scenario, SimError};
+use cable::{CableForces, CableModel};
+use config::SimConfig;
+use dynamics::{Inputs, Plant, RigidBody};
+use mocap::{Mocap, MocapFrame, VelocityFilter};
+
+/// What happened on one mocap sample the controller used.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControlTick {
+    /// The mocap frame: measured and true poses, measurement and arrival time.
+    pub frame: MocapFrame,
+    /// The controller's velocity estimates of A and B, m/s.
+    pub velocity: [Vec3; 2],
+    /// The reference at the measurement time.
+    pub desired: CatenarySetpoint,
+    pub setpoints: [QuadSetpoint; 2],
+    /// The online estimate (`None` if the estimator failed on this sample).
+    pub estimate: Option<Estimate>,
+    pub control: [ControlOutput; 2],
+    /// The true cable at the measurement time (forces include the payload).
+    pub truth: CableForces,
+    /// Whether the payload hangs on the cable at the measurement time.
+    pub payload_hooked: bool,
+}
+
+/// Counts of the events of a run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct SimCounters {
+    pub physics_steps: u64,
+    /// Mocap frames measured (including dropped ones).
+    pub mocap_frames: u64,
+    pub dropouts: u64,
+    /// Control ticks (frames the controller used).
+    pub ticks: u64,
+    /// Physics steps with the cable taut (clamped model).
+    pub taut_steps: u64,
+    /// Physics steps where the catenary could not be solved (fallback model).
+    pub degenerate_steps: u64,
+    /// Samples on which the estimator failed (the last estimate's forces are reused).
+    pub estimator_failures: u64,
+    /// Controller outputs whose thrust hit the limit.
+    pub thrust_saturations: u64,
+}
+
+/// The simulator. Build with [`Simulator::new`], advance with [`Simulator::step`].
+pub struct Simulator {
+    scenario: Scenario,
+    config: SimConfig,
+    plant: Plant,
+    model: CableModel,
+    bodies: [RigidBody; 2],
+    attitude_desired: [Rotation3<f64>; 2],
+    thrust: [f64; 2],
+    cable_force_estimate: [Vec3; 2],
+    mocap: Mocap,
+    velocity: [VelocityFilter; 2],
+    step_index: u64,
+    next_frame: u64,
+    dt: f64,
+    ticks: Vec<ControlTick>,
+    counters: SimCounters,
+}
+
+fn check(field: &'static str, ok: bool, value: f64) -> Result<(), SimError> {
+    if ok { Ok(()) } else { Err(SimError::Config { field, reason: format!("{value} is out of range") }) }
+}
+
+impl Simulator {
+    /// A simulator at t = 0, hovering on the reference.
+    pub fn new(scenario: Scenario, config: SimConfig) -> Result<Simulator, SimError> {
+        let c = &config;
+        check("physics_hz", c.physics_hz.is_finite() && c.physics_hz >= 10.0, c.physics_hz)?;
+        check("mocap_hz", c.mocap_hz.is_finite() && c.mocap_hz > 0.0 && c.mocap_hz <= c.physics_hz, c.mocap_hz)?;
+        check("mocap_noise_m", c.mocap_noise_m.is_finite() && c.mocap_noise_m >= 0.0, c.mocap_noise_m)?;
+        check("mocap_latency_s", c.mocap_latency_s.is_finite() && (0.0..1.0).contains(&c.mocap_latency_s), c.mocap_latency_s)?;
+        check("dropout_probability", (0.0..1.0).contains(&c.dropout_probability), c.dropout_probability)?;
+        check("velocity_filter_hz", c.velocity_filter_hz.is_finite() && c.velocity_filter_hz > 0.0, c.velocity_filter_hz)?;
+        check("taut_margin", (0.0..0.5).contains(&c.taut_margin), c.taut_margin)?;
+        check("quad_mass_kg", scenario.quad_mass_kg.is_finite() && scenario.quad_mass_kg > 0.0, scenario.quad_mass_kg)?;
+        let plant = Plant { mass: scenario.quad_mass_kg, inertia: config.gains.inertia };
+        let model = CableModel { cable: scenario.cable, taut_margin: config.taut_margin, taut_stiffness: config.taut_stiffness_n_per_m };
+        let desired = scenario.reference.setpoint(0.0);
+        let sp = map(&scenario, 0.0, &desired)?;
+        let mut bodies = [0, 1].map(|i| RigidBody::at(sp[i].position + scenario.start_offset, sp[i].velocity, Rotation3::identity()));
+        // Initial command from a perfect measurement.
+        let forces = model.forces(&bodies[0].position, &bodies[1].position, 0.0);
+        let est_forces = [forces.on_a, forces.on_b];
+        let control = [0, 1].map(|i| position_control(&config.gains, &sp[i], &bodies[i].position, &bodies[i].velocity, &est_forces[i]));
+        for i in 0..2 {
+            bodies[i].attitude = *control[i].attitude_desired.matrix();
+        }
+        let velocity = [0, 1].map(|i| VelocityFilter::new(config.velocity_filter_hz, sp[i].velocity));
+        let mocap = Mocap::new(config.seed, config.mocap_noise_m, config.dropout_probability, config.mocap_latency_s);
+        let mut sim = Simulator {
+            dt: 1.0 / config.physics_hz,
+            plant,
+            model,
+            bodies,
+            attitude_desired: control.map(|c| c.attitude_desired),
+            thrust: control.map(|c| c.thrust),
+            cable_force_estimate: est_forces,
+            mocap,
+            velocity,
+            step_index: 0,
+            next_frame: 0,
+            ticks: Vec::new(),
+            counters: SimCounters::default(),
+            scenario,
+            config,
+        };
+        sim.measure_frames(&sim.bodies.clone());
+        Ok(sim)
+    }
+
+    /// Simulated time, seconds from t0.
+    pub fn time(&self) -> f64 {
+        self.step_index as f64 * self.dt
+    }
+
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    pub fn config(&self) -> &SimConfig {
+        &self.config
+    }
+
+    /// The true states of A and B now.
+    pub fn bodies(&self) -> &[RigidBody; 2] {
+        &self.bodies
+    }
+
+    /// The collective thrusts commanded now, newtons.
+    pub fn thrust(&self) -> [f64; 2] {
+        self.thrust
+    }
+
+    pub fn counters(&self) -> SimCounters {
+        SimCounters { dropouts: self.mocap.dropped, ..self.counters }
+    }
+
+    /// The payload mass hanging on the cable at `t`, kg.
+    pub fn payload_kg(&self, t: f64) -> f64 {
+        match self.scenario.payload {
+            Some(p) if t >= p.hook_time_s => p.mass_kg,
+            _ => 0.0,
+        }
+    }
+
+    /// Advance one physics step; returns the control ticks that happened at
+    /// its start (mocap samples that arrived by then, oldest first).
+    pub fn step(&mut self) -> Result<&[ControlTick], SimError> {
+        self.ticks.clear();
+        let t = self.time();
+        while let Some(frame) = self.mocap.arrived(t) {
+            let tick = self.control(frame)?;
+            self.ticks.push(tick);
+        }
+        let inputs = [0, 1].map(|i| {
+            let b = &self.bodies[i];
+            let state = QuadState {
+                position: b.position,
+                velocity: b.velocity,
+                attitude: b.rotation(),
+                angular_velocity: b.angular_velocity,
+            };
+            Inputs { thrust: self.thrust[i], moment: attitude_moment(&self.config.gains, &state, &self.attitude_desired[i]) }
+        });
+        let payload = self.payload_kg(t);
+        let (mut taut, mut degenerate, mut first) = (false, false, true);
+        let model = self.model;
+        let prev = self.bodies;
+        self.bodies = dynamics::rk4_step(&self.plant, prev, inputs, self.dt, self.config.cable_force_per_stage, |a, b| {
+            let f = model.forces(a, b, payload);
+            if first {
+                (taut, degenerate, first) = (f.taut, f.degenerate, false);
+            }
+            [f.on_a, f.on_b]
+        });
+        self.counters.taut_steps += u64::from(taut);
+        self.counters.degenerate_steps += u64::from(degenerate);
+        self.counters.physics_steps += 1;
+        self.step_index += 1;
+        let finite = self.bodies.iter().all(|b| b.position.iter().chain(b.velocity.iter()).all(|v| v.is_finite()));
+        if !finite {
+            return Err(SimError::Diverged { t: self.time() });
+        }
+        self.measure_frames(&prev);
+        self.counters.ticks += self.ticks.len() as u64;
+        Ok(&self.ticks)
+    }
+
+    /// Measure every mocap frame due in (t − dt, t], interpolating the true
+    /// poses between `prev` and the current state.
+    fn measure_frames(&mut self, prev: &[RigidBody; 2]) {
+        let t = self.time();
+        loop {
+            let tm = self.next_frame as f64 / self.config.mocap_hz;
+            if tm > t + 1e-9 {
+                break;
+            }
+            let f = if self.step_index == 0 { 1.0 } else { ((tm - (t - self.dt)) / self.dt).clamp(0.0, 1.0) };
+            let pos = [0, 1].map(|i| prev[i].position.lerp(&self.bodies[i].position, f));
+            let att = [0, 1].map(|i| prev[i].quaternion().nlerp(&self.bodies[i].quaternion(), f));
+            self.mocap.measure(self.next_frame, tm, pos, att);
+            self.counters.mocap_frames += 1;
+            self.next_frame += 1;
+        }
+    }
+
+    /// The estimator and the position controller on one arrived frame.
+    fn control(&mut self, frame: MocapFrame) -> Result<ControlTick, SimError> {
+        let desired = self.scenario.reference.setpoint(frame.t);
+        let setpoints = map(&self.scenario, frame.t, &desired)?;
+        let velocity = [0, 1].map(|i| self.velocity[i].update(frame.t, frame.position[i]));
+        let est = estimate(self.config.estimator, &self.scenario.cable, &frame.position[0], &frame.position[1]);
+        let estimate = match est {
+            Ok(e) => {
+                self.cable_force_estimate = [e.force_a, e.force_b];
+                Some(e)
+            }
+            Err(_) => {
+                self.counters.estimator_failures += 1;
+                None
+            }
+        };
+        let control = [0, 1].map(|i| {
+            position_control(&self.config.gains, &setpoints[i], &frame.position[i], &velocity[i], &self.cable_force_estimate[i])
+        });
+        for (i, c) in control.iter().enumerate() {
+            self.attitude_desired[i] = c.attitude_desired;
+            self.thrust[i] = c.thrust;
+            self.counters.thrust_saturations += u64::from(c.thrust >= self.config.gains.max_thrust);
+        }
+        let payload = self.payload_kg(frame.t);
+        let truth = self.model.forces(&frame.true_position[0], &frame.true_position[1], payload);
+        Ok(ControlTick { frame, velocity, desired, setpoints, estimate, control, truth, payload_hooked: payload > 0.0 })
+    }
+}
+
+fn map(scenario: &Scenario, t: f64, desired: &CatenarySetpoint) -> Result<[QuadSetpoint; 2], SimError> {
+    map_setpoint(&scenario.cable, desired)
+        .map(|(a, b)| [a, b])
+        .map_err(|err| SimError::Reference { reference: scenario.reference.name().to_string(), t, err })
+}

@@ -1,0 +1,207 @@
+//! The closed-loop simulator against independent truths: the estimator on
+//! exact setpoints, force balance in hover, the paper's cable and payload
+//! claims, the mocap model's statistics, and the cable model's balance.
+
+use std::sync::Arc;
+
+use catenary::{estimate, map_setpoint, EstimatorKind, Vec3, G};
+use datasets::sim::cable::{payload_forces, CableModel};
+use datasets::{builtin, CableKind, ControlTick, Hover, Scenario, SimConfig, Simulator};
+
+fn wrap(a: f64) -> f64 {
+    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+}
+
+#[test]
+fn estimator_returns_the_scenario_on_exact_setpoints() {
+    for name in ["flower", "line", "umbrella", "hover"] {
+        let reference = builtin(name).unwrap();
+        let cable = CableKind::Flower.catenary();
+        let mut worst = 0.0f64;
+        for k in 0..400 {
+            let t = k as f64 * 0.137;
+            let sp = reference.setpoint(t);
+            let (a, b) = map_setpoint(&cable, &sp).unwrap();
+            let e = estimate(EstimatorKind::General, &cable, &a.position, &b.position).unwrap();
+            worst = worst
+                .max((e.lowest_point - sp.lowest_point).norm())
+                .max(wrap(e.yaw - sp.yaw).abs())
+                .max((e.half_span - sp.half_span).abs());
+        }
+        assert!(worst < 1e-9, "{name}: worst error {worst}");
+    }
+}
+
+fn run(scenario: Scenario, config: SimConfig, until: f64, mut each: impl FnMut(&Simulator, &ControlTick)) -> Simulator {
+    let mut sim = Simulator::new(scenario, config).unwrap();
+    let mut ticks = Vec::new();
+    while sim.time() < until {
+        ticks.clear();
+        ticks.extend_from_slice(sim.step().unwrap());
+        for t in &ticks {
+            each(&sim, t);
+        }
+    }
+    sim
+}
+
+fn hover_scenario(kind: CableKind) -> Scenario {
+    Scenario::from_reference(Arc::new(Hover::default()), 10.0).with_cable(kind)
+}
+
+#[test]
+fn hover_thrust_carries_both_quadrotors_and_the_cable() {
+    for kind in [CableKind::Flower, CableKind::Chain] {
+        let scenario = hover_scenario(kind);
+        let config = SimConfig::for_scenario(&scenario).ideal();
+        let sim = run(scenario.clone(), config, 8.0, |_, _| {});
+        let total: Vec3 = (0..2).map(|i| sim.bodies()[i].attitude.column(2) * sim.thrust()[i]).sum();
+        let weight = (2.0 * scenario.quad_mass_kg + scenario.cable.mass) * G;
+        println!("{:?}: total thrust {total:?} N, weight {weight} N", kind);
+        assert!((total.z - weight).abs() < 1e-6 * weight, "{kind:?}: vertical {} vs {weight}", total.z);
+        assert!(total.xy().norm() < 1e-6, "{kind:?}: horizontal {:?}", total.xy());
+        // Each quadrotor tilts outwards to hold the cable's horizontal pull.
+        let tilt = sim.bodies()[0].attitude.column(2).xy().norm();
+        assert!(tilt > 0.0);
+    }
+}
+
+/// Mean and population σ of the lowest point's z error (desired − estimated).
+fn z_error(kind: CableKind, compensation: bool, seconds: f64) -> (f64, f64) {
+    let scenario = Scenario::builtin("flower").unwrap().with_cable(kind);
+    let mut config = SimConfig::for_scenario(&scenario);
+    config.gains.tension_compensation = compensation;
+    let mut errs = Vec::new();
+    run(scenario, config, seconds, |_, tick| {
+        if tick.frame.t >= 5.0 {
+            if let Some(e) = &tick.estimate {
+                errs.push(tick.desired.lowest_point.z - e.lowest_point.z);
+            }
+        }
+    });
+    let n = errs.len() as f64;
+    let mu = errs.iter().sum::<f64>() / n;
+    let sigma = (errs.iter().map(|e| (e - mu).powi(2)).sum::<f64>() / n).sqrt();
+    (mu, sigma)
+}
+
+#[test]
+fn chain_without_tension_compensation_sags() {
+    let (mu_on, s_on) = z_error(CableKind::Chain, true, 25.0);
+    let (mu_off, s_off) = z_error(CableKind::Chain, false, 25.0);
+    println!("chain, flower, t ≥ 5 s: z error with compensation μ = {mu_on:.4} m σ = {s_on:.4} m; without μ = {mu_off:.4} m σ = {s_off:.4} m");
+    // Without compensation the cable's weight pulls the robot down: a
+    // positive (desired above estimated) error far above the compensated one.
+    assert!(mu_off > 0.05, "uncompensated z error {mu_off}");
+    assert!(mu_off.abs() > 5.0 * mu_on.abs() + 0.02, "on {mu_on} vs off {mu_off}");
+}
+
+#[test]
+fn hooked_umbrella_grows_the_tracking_error() {
+    let with = Scenario::builtin("umbrella").unwrap();
+    let hook = with.payload.unwrap().hook_time_s;
+    let mut without = with.clone();
+    without.payload = None;
+    let err = |s: Scenario| {
+        let config = SimConfig::for_scenario(&s);
+        let mut out: Vec<(f64, f64)> = Vec::new();
+        run(s, config, hook + 8.0, |_, tick| {
+            if let Some(e) = &tick.estimate {
+                out.push((tick.frame.t, (tick.desired.lowest_point - e.lowest_point).norm()));
+            }
+        });
+        out
+    };
+    let (a, b) = (err(with), err(without));
+    assert_eq!(a.len(), b.len());
+    let rms = |v: &[(f64, f64)], lo: f64, hi: f64| {
+        let sel: Vec<f64> = v.iter().filter(|(t, _)| *t >= lo && *t < hi).map(|(_, e)| e * e).collect();
+        (sel.iter().sum::<f64>() / sel.len() as f64).sqrt()
+    };
+    // Identical until the hook (same seed, same noise), then the load tells.
+    let before: Vec<_> = a.iter().zip(&b).filter(|(x, _)| x.0 < hook).collect();
+    assert!(before.iter().all(|(x, y)| x == y), "runs differ before the hook");
+    let (pre, post, post_free) = (rms(&a, hook - 5.0, hook), rms(&a, hook + 2.0, hook + 8.0), rms(&b, hook + 2.0, hook + 8.0));
+    println!("umbrella: RMS lowest-point error {pre:.4} m before the hook, {post:.4} m after (without the load {post_free:.4} m)");
+    assert!(post > 2.0 * post_free, "hooked {post} vs free {post_free}");
+    assert!(post > 2.0 * pre, "after {post} vs before {pre}");
+}
+
+#[test]
+fn mocap_noise_latency_and_dropouts_follow_the_config() {
+    let scenario = Scenario::builtin("flower").unwrap();
+    let mut config = SimConfig::for_scenario(&scenario);
+    config.mocap_noise_m = 0.002;
+    config.mocap_latency_s = 0.01;
+    config.dropout_probability = 0.05;
+    config.seed = 7;
+    let mut noise = Vec::new();
+    let mut last_index = None;
+    let mut gaps = 0u64;
+    let sim = run(scenario, config, 30.0, |sim, tick| {
+        let f = &tick.frame;
+        assert!((f.arrival - f.t - 0.01).abs() < 1e-12);
+        // Applied when the physics step at or just after arrival starts.
+        let applied = sim.time() - 1.0 / 500.0; // the step that used it started one step ago
+        assert!(applied >= f.arrival - 1e-9 && applied - f.arrival < 1.0 / 500.0, "arrival {} applied {applied}", f.arrival);
+        assert!((f.t - f.index as f64 / 120.0).abs() < 1e-12);
+        if let Some(prev) = last_index {
+            gaps += f.index - prev - 1;
+        }
+        last_index = Some(f.index);
+        for i in 0..2 {
+            noise.extend((f.position[i] - f.true_position[i]).iter().copied());
+        }
+    });
+    let c = sim.counters();
+    let n = noise.len() as f64;
+    let sigma = (noise.iter().map(|e| e * e).sum::<f64>() / n).sqrt();
+    assert!((sigma - 0.002).abs() < 0.00005, "noise σ {sigma}");
+    assert_eq!(gaps, c.dropouts);
+    let rate = c.dropouts as f64 / c.mocap_frames as f64;
+    assert!((rate - 0.05).abs() < 0.01, "dropout rate {rate}");
+    // Frames still in flight at the end: those measured in the last 10 ms.
+    let in_flight = c.mocap_frames - c.ticks - c.dropouts;
+    assert!((1..=2).contains(&in_flight), "{c:?}");
+}
+
+#[test]
+fn cable_model_balances_weight_and_payload() {
+    let cable = CableKind::Steel.catenary();
+    let model = CableModel { cable, taut_margin: 1e-3, taut_stiffness: 500.0 };
+    let (a, b) = (Vec3::new(0.1, -0.4, 1.0), Vec3::new(-0.1, 0.35, 1.15));
+    for payload in [0.0, 0.03] {
+        let f = model.forces(&a, &b, payload);
+        let sum = f.on_a + f.on_b;
+        let weight = (cable.mass + payload) * G;
+        assert!((sum - Vec3::new(0.0, 0.0, -weight)).norm() < 1e-9 * weight, "payload {payload}: {sum:?}");
+        assert!(!f.taut && !f.degenerate);
+    }
+    // Lever rule: a load under one end's vertical is carried by that end alone.
+    let (fa, fb) = payload_forces(&Vec3::new(0.0, 0.0, 0.0), &Vec3::new(0.0, 0.0, 1.0), &Vec3::new(0.0, 1.0, 1.0), 1.0, true);
+    assert!((fa - Vec3::new(0.0, 0.0, -1.0)).norm() < 1e-12 && fb.norm() < 1e-12);
+    // Symmetric geometry: equal shares.
+    let (fa, fb) = payload_forces(&Vec3::zeros(), &Vec3::new(0.0, -1.0, 1.0), &Vec3::new(0.0, 1.0, 1.0), 1.0, true);
+    assert!((fa.z + 0.5).abs() < 1e-12 && (fb.z + 0.5).abs() < 1e-12 && (fa.y + fb.y).abs() < 1e-12);
+    // Taut: finite, pulls the ends together harder the further apart they are.
+    let pull = |d: f64| model.forces(&Vec3::zeros(), &Vec3::new(0.0, d, 0.0), 0.0);
+    let (f1, f2) = (pull(2.0), pull(2.05));
+    assert!(f1.taut && f2.taut);
+    assert!(f1.on_a.y > 0.0 && f2.on_a.y > f1.on_a.y + 0.9 * 500.0 * 0.05, "{:?} {:?}", f1.on_a, f2.on_a);
+    assert!(f2.on_a.iter().all(|v| v.is_finite()));
+}
+
+#[test]
+fn taut_cable_is_counted_not_fatal() {
+    // A CSV reference that widens to s = 0.9999 m: within the taut margin
+    // of the 2 m cable, so the clamped model takes over.
+    let csv = "t,x,y,z,yaw,s\n0,0,0,0.4,0,0.9\n2,0,0,0.4,0,0.9999\n4,0,0,0.4,0,0.9999\n";
+    let reference = datasets::CsvReference::from_reader(csv.as_bytes(), "taut.csv").unwrap();
+    let scenario = Scenario::from_reference(Arc::new(reference), 5.0);
+    let config = SimConfig::for_scenario(&scenario);
+    let sim = run(scenario, config, 5.0, |_, _| {});
+    let c = sim.counters();
+    println!("taut run: {c:?}");
+    assert!(c.taut_steps > 0, "{c:?}");
+    assert!(sim.bodies().iter().all(|b| b.position.iter().all(|v| v.is_finite())));
+}
