@@ -34,16 +34,21 @@ pub struct LogSource {
     poses_a: u64,
     poses_b: u64,
     ended: bool,
+    /// The first entry, read at open so that the metadata record before it
+    /// (the flight parameters) has been seen.
+    peeked: Option<Entry>,
 }
 
 impl LogSource {
     /// Open `path` (an MCAP file or a rosbag2 folder) with `map`.
     pub fn open(path: &Path, map: TopicMap) -> Result<LogSource, SourceError> {
-        let reader = FlightReader::with_map(path, map.clone()).map_err(|e| SourceError(e.to_string()))?;
-        Ok(LogSource { reader, path: path.to_path_buf(), map, read: 0, poses_a: 0, poses_b: 0, ended: false })
+        let mut reader = FlightReader::with_map(path, map.clone()).map_err(|e| SourceError(e.to_string()))?;
+        let peeked = reader.next();
+        Ok(LogSource { reader, path: path.to_path_buf(), map, read: 0, poses_a: 0, poses_b: 0, ended: false, peeked })
     }
 
-    /// The flight parameters of the log's `catbench` metadata record.
+    /// The flight parameters of the log's `catbench` metadata record (which
+    /// catbench writes before any message).
     pub fn params(&self) -> Result<Params, SourceError> {
         self.reader.params().map_err(|e| SourceError(format!("{}: {e}", self.path.display())))
     }
@@ -117,7 +122,7 @@ impl Source for LogSource {
         if self.ended {
             return None;
         }
-        for entry in self.reader.by_ref() {
+        while let Some(entry) = self.peeked.take().or_else(|| self.reader.next()) {
             self.read += 1;
             if !entry.stream.is_some_and(|s| REPLAY_STREAMS.contains(&s)) {
                 continue;

@@ -1,0 +1,134 @@
+//! `catbench regress LOG`: CI for controllers on recorded flights.
+//!
+//! - Without `--baseline`: rerun the controller on the logged mocap against
+//!   the logged setpoint and compare its outputs with the logged
+//!   `/cf_a/control`, `/cf_b/control`, output by output (max and mean
+//!   difference). Exit 1 beyond `--tolerance`, naming the first diverging stamp.
+//! - With `--baseline stats.json`: compare the replay's error statistics with
+//!   a stored `replay --json` and exit 1 when any gets worse by more than the
+//!   tolerance.
+//!
+//! `--gains FILE.toml` tries other gains (a `[gains]` table, as in
+//! catbench.toml) on the same flight.
+
+use std::path::{Path, PathBuf};
+
+use analysis::{StatsReport, StatsSink, Tolerance, Window};
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use replay::{RegressionSink, Sink};
+
+use crate::cli::{CheckFailed, Global};
+use crate::cmd::replay::{SourceArgs, check_frames, open_flight_with, progress_bar, run_info, run_with_progress};
+use crate::config::FileConfig;
+
+#[derive(Args, Debug)]
+pub struct RegressArgs {
+    /// The flight log to rerun.
+    #[arg(value_name = "LOG")]
+    pub log: PathBuf,
+    /// Allowed difference: N or rad per controller output [default: 1e-6]; with
+    /// --baseline, how much a statistic may worsen (absolute, and relative to the baseline) [default: 1e-9].
+    #[arg(long, value_name = "X", value_parser = parse_tolerance)]
+    pub tolerance: Option<f64>,
+    /// Gains to try instead of the log's (a TOML file with a [gains] table).
+    #[arg(long, value_name = "FILE.toml")]
+    pub gains: Option<PathBuf>,
+    /// Compare error statistics with this stored `replay --json` output instead.
+    #[arg(long, value_name = "stats.json")]
+    pub baseline: Option<PathBuf>,
+    #[command(flatten)]
+    pub source: SourceArgs,
+}
+
+/// Default tolerance on controller outputs, N or rad.
+pub const OUTPUT_TOLERANCE: f64 = 1e-6;
+
+fn parse_tolerance(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("{s:?} is not a non-negative number")),
+    }
+}
+
+/// The configuration file with `--gains` laid over it.
+fn layered_config(args: &RegressArgs) -> Result<FileConfig> {
+    let (mut file, _) = FileConfig::discover(args.source.flight.config.as_deref())?;
+    if let Some(path) = args.gains.as_deref() {
+        let g = FileConfig::load(path)?;
+        let (a, b) = (&mut file.gains, g.gains);
+        a.kp = b.kp.or(a.kp);
+        a.kv = b.kv.or(a.kv);
+        a.kr = b.kr.or(a.kr);
+        a.komega = b.komega.or(a.komega);
+        a.inertia = b.inertia.or(a.inertia);
+        a.max_thrust = b.max_thrust.or(a.max_thrust);
+        a.tension_compensation = b.tension_compensation.or(a.tension_compensation);
+        file.masses.quad = g.masses.quad.or(file.masses.quad);
+    }
+    Ok(file)
+}
+
+pub fn run(args: RegressArgs, global: &Global) -> Result<()> {
+    let file = layered_config(&args)?;
+    match args.baseline.clone() {
+        Some(baseline) => against_baseline(&args, &file, &baseline, global),
+        None => against_logged_outputs(&args, &file, global),
+    }
+}
+
+fn against_logged_outputs(args: &RegressArgs, file: &FileConfig, global: &Global) -> Result<()> {
+    let log = &args.log;
+    let mut flight = open_flight_with(log, &args.source, file)?;
+    let tolerance = args.tolerance.unwrap_or(OUTPUT_TOLERANCE);
+    let mut sink = RegressionSink::new(tolerance);
+    let bar = progress_bar(global, log);
+    let summary = run_with_progress(&mut flight, &mut [&mut sink as &mut dyn Sink], &bar).with_context(|| log.display().to_string())?;
+    check_frames(log, &flight, &summary)?;
+    let report = sink.report();
+    if report.compared == 0 {
+        bail!("{}: no /cf_a/control and /cf_b/control at the mocap stamps: nothing to compare ({} samples replayed)", log.display(), summary.frames);
+    }
+    println!("{:<26} {:>12} {:>12}  unit", "output", "max |Δ|", "mean |Δ|");
+    for o in &report.outputs {
+        println!("{:<26} {:>12.3e} {:>12.3e}  {}", o.name, o.max, o.mean, o.unit);
+    }
+    println!("{} samples compared, {} without logged outputs, tolerance {:e}", report.compared, report.unmatched, tolerance);
+    match &report.first_divergence {
+        None => Ok(()),
+        Some(d) => Err(CheckFailed(format!(
+            "{}: first divergence at stamp {} ns (t = {:.3} s): {} differs by {:.3e} > tolerance {:e}",
+            log.display(),
+            d.stamp_ns,
+            d.t,
+            d.output,
+            d.difference,
+            tolerance
+        ))
+        .into()),
+    }
+}
+
+fn against_baseline(args: &RegressArgs, file: &FileConfig, baseline: &Path, global: &Global) -> Result<()> {
+    let log = &args.log;
+    let base = StatsReport::read(baseline)?;
+    let mut flight = open_flight_with(log, &args.source, file)?;
+    let window = base.window.unwrap_or_else(Window::all);
+    let mut stats = StatsSink::new(window);
+    let bar = progress_bar(global, log);
+    let summary = run_with_progress(&mut flight, &mut [&mut stats as &mut dyn Sink], &bar).with_context(|| log.display().to_string())?;
+    check_frames(log, &flight, &summary)?;
+    let current = stats.report(&run_info(log, &flight, &summary)).with_context(|| log.display().to_string())?;
+    let tol = match args.tolerance {
+        Some(x) => Tolerance { absolute: x, relative: x },
+        None => Tolerance::default(),
+    };
+    let cmp = analysis::compare(&base, &current, tol);
+    println!("{}", cmp.describe());
+    if cmp.passed() {
+        Ok(())
+    } else {
+        let worst: Vec<String> = cmp.regressions().take(3).map(|c| format!("{} {:.6e} -> {:.6e}", c.name, c.baseline, c.current)).collect();
+        Err(CheckFailed(format!("{}: worse than the baseline {}: {}", log.display(), baseline.display(), worst.join("; "))).into())
+    }
+}

@@ -1,0 +1,355 @@
+//! `catbench replay LOG [LOG…]`: rerun the estimator and controller over
+//! logged mocap and report the tracking errors per axis — the terminal table
+//! in the paper's form, and on request JSON, a per-sample table, an HTML
+//! report, Markdown, a batch summary, an MCAP of the replay and a Rerun scene.
+
+use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
+
+use analysis::{RunInfo, StatsReport, StatsSink, SummaryRow, TableDetail, TableStyle, Window};
+use anyhow::{Context, Result, bail};
+use catenary::EstimatorKind;
+use clap::{Args, ValueEnum};
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use record::{Stream, TopicMap};
+use replay::{AssociationConfig, LogSource, McapSink, ReferenceSource, ReplayConfig, RunSummary, Sink, StepParams};
+
+use crate::cli::Global;
+use crate::cmd::rerun_args::{self, RerunArgs};
+use crate::config::{self, FileConfig, FlightArgs, Resolved};
+
+/// The cable model of the estimator.
+#[derive(ValueEnum, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum EstimatorArg {
+    /// Exact catenary between ends at any heights.
+    #[default]
+    General,
+    /// The paper's equal-altitude model.
+    Paper,
+}
+
+impl From<EstimatorArg> for EstimatorKind {
+    fn from(e: EstimatorArg) -> Self {
+        match e {
+            EstimatorArg::General => EstimatorKind::General,
+            EstimatorArg::Paper => EstimatorKind::Paper,
+        }
+    }
+}
+
+/// Where the flight comes from and how it is replayed (shared with `regress`).
+#[derive(Args, Debug, Clone)]
+pub struct SourceArgs {
+    /// Reference: `log` (the log's /catenary/setpoint), a built-in scenario (flower, line, umbrella, hover) or a CSV file `t,x,y,z,yaw,s`.
+    #[arg(long, value_name = "log|NAME|FILE.csv", default_value = "log")]
+    pub reference: String,
+    /// Cable model of the estimator.
+    #[arg(long, value_enum, default_value_t = EstimatorArg::General)]
+    pub estimator: EstimatorArg,
+    /// Topic of A's mocap poses (PoseStamped) in a foreign bag [default: /cf_a/pose].
+    #[arg(long, value_name = "TOPIC")]
+    pub pose_a: Option<String>,
+    /// Topic of B's mocap poses [default: /cf_b/pose].
+    #[arg(long, value_name = "TOPIC")]
+    pub pose_b: Option<String>,
+    /// Take A's poses from this /tf child frame or NamedPoseArray name instead.
+    #[arg(long, value_name = "NAME")]
+    pub body_a: Option<String>,
+    /// Take B's poses from this /tf child frame or NamedPoseArray name instead.
+    #[arg(long, value_name = "NAME")]
+    pub body_b: Option<String>,
+    /// Largest gap between the B samples around an A stamp, seconds.
+    #[arg(long, value_name = "S", default_value_t = 0.05, value_parser = parse_seconds)]
+    pub max_gap: f64,
+    /// Reference time origin, ns [default: the stamp of A's first pose].
+    #[arg(long, value_name = "NS")]
+    pub t0: Option<i64>,
+    #[command(flatten)]
+    pub flight: FlightArgs,
+}
+
+fn parse_seconds(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("{s:?} is not a positive number of seconds")),
+    }
+}
+
+#[derive(Args, Debug)]
+pub struct ReplayArgs {
+    /// Flight logs (.mcap) or rosbag2 folders; several are replayed in parallel.
+    #[arg(required = true, value_name = "LOG")]
+    pub logs: Vec<PathBuf>,
+    #[command(flatten)]
+    pub source: SourceArgs,
+    /// Statistics only from this flight time on, seconds.
+    #[arg(long, value_name = "S")]
+    pub from: Option<f64>,
+    /// Statistics only up to this flight time, seconds.
+    #[arg(long, value_name = "S")]
+    pub to: Option<f64>,
+    /// Write the statistics as JSON (`-`: stdout, and the table goes to stderr).
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+    /// Write one row per sample (.parquet or .csv).
+    #[arg(long, value_name = "FILE")]
+    pub table: Option<PathBuf>,
+    /// Write a self-contained HTML report.
+    #[arg(long, value_name = "FILE.html")]
+    pub report: Option<PathBuf>,
+    /// Print the table as Markdown (for a pull request).
+    #[arg(long)]
+    pub markdown: bool,
+    /// Write one row per flight (.parquet or .csv).
+    #[arg(long, value_name = "FILE")]
+    pub summary: Option<PathBuf>,
+    /// Write the replayed estimates and outputs as a flight log.
+    #[arg(long, value_name = "OUT.mcap")]
+    pub mcap: Option<PathBuf>,
+    #[command(flatten)]
+    pub rerun: RerunArgs,
+}
+
+/// One flight opened for replay: its source, resolved parameters and config.
+pub struct OpenFlight {
+    pub source: LogSource,
+    pub resolved: Resolved,
+    pub meta: record::Params,
+    pub config: ReplayConfig,
+}
+
+/// Open `log`, resolve its parameters (metadata < config file < flags) and
+/// build the replay configuration.
+pub fn open_flight(log: &Path, args: &SourceArgs) -> Result<OpenFlight> {
+    let (file, _) = FileConfig::discover(args.flight.config.as_deref())?;
+    open_flight_with(log, args, &file)
+}
+
+/// [`open_flight`] with the configuration file already read.
+pub fn open_flight_with(log: &Path, args: &SourceArgs, file: &FileConfig) -> Result<OpenFlight> {
+    let pose_a = args.pose_a.clone().or_else(|| file.topics.pose_a.clone());
+    let pose_b = args.pose_b.clone().or_else(|| file.topics.pose_b.clone());
+    let mut map = TopicMap::default();
+    for s in [Stream::CatenaryState, Stream::SetpointA, Stream::SetpointB, Stream::LowestPoint, Stream::LowestPointDesired, Stream::Tf, Stream::SimCable] {
+        // Streams the replay does not read: keep them undecoded.
+        map = map.with_topic(s, format!("\u{0}unread{}", s.topic()));
+    }
+    if let Some(t) = pose_a {
+        map = map.with_topic(Stream::PoseA, t);
+    }
+    if let Some(t) = pose_b {
+        map = map.with_topic(Stream::PoseB, t);
+    }
+    map = map.with_bodies(args.body_a.clone(), args.body_b.clone());
+    let source = LogSource::open(log, map).map_err(anyhow::Error::msg)?;
+    let meta = source.params().map_err(anyhow::Error::msg)?;
+    let resolved = config::resolve(&meta, file, &args.flight, log)?;
+    let reference = reference_source(&args.reference)?;
+    let max_gap_ns = (args.max_gap * 1e9).round() as i64;
+    let association = AssociationConfig { max_gap_ns, horizon_ns: AssociationConfig::default().horizon_ns.max(20 * max_gap_ns) };
+    let step = StepParams { cable: resolved.cable, gains: resolved.gains, estimator: args.estimator.into() };
+    Ok(OpenFlight { source, resolved, meta, config: ReplayConfig { step, association, reference, t0_ns: args.t0 } })
+}
+
+/// `log`, a built-in scenario name, or a CSV file.
+pub fn reference_source(name: &str) -> Result<ReferenceSource> {
+    if name == "log" {
+        return Ok(ReferenceSource::Logged);
+    }
+    if datasets::BUILTIN_NAMES.contains(&name) {
+        return Ok(ReferenceSource::Trajectory(datasets::builtin(name)?));
+    }
+    let path = Path::new(name);
+    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) || path.is_file() {
+        return Ok(ReferenceSource::Trajectory(Box::new(datasets::CsvReference::from_path(path)?)));
+    }
+    bail!("--reference {name}: not `log`, a built-in scenario ({}) or a .csv file", datasets::BUILTIN_NAMES.join(", "))
+}
+
+/// The progress bar of one flight (hidden when quiet).
+pub fn progress_bar(global: &Global, log: &Path) -> ProgressBar {
+    if global.quiet {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(0);
+    if let Ok(style) = ProgressStyle::with_template("{msg} [{bar:30}] {percent:>3}% {pos}/{len} messages, {elapsed}") {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_message(log.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default());
+    bar
+}
+
+/// Drive `run` with a progress bar that stops on Ctrl-C.
+pub fn run_with_progress(flight: &mut OpenFlight, sinks: &mut [&mut dyn Sink], bar: &ProgressBar) -> Result<RunSummary> {
+    let mut progress = |done: u64, total: Option<u64>| {
+        if let Some(t) = total {
+            bar.set_length(t);
+        }
+        bar.set_position(done);
+        if rerun_args::interrupted() { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
+    };
+    let summary = replay::run(&mut flight.source, &flight.config, sinks, &mut progress)?;
+    bar.finish_and_clear();
+    if summary.interrupted {
+        tracing::warn!("interrupted: replayed {} frames before Ctrl-C", summary.frames);
+    }
+    Ok(summary)
+}
+
+/// What the replay tells the analysis about a run.
+pub fn run_info(log: &Path, flight: &OpenFlight, summary: &RunSummary) -> RunInfo {
+    let r = &flight.resolved;
+    let g = &r.gains;
+    let c = &flight.config;
+    let v = |v: catenary::Vec3| format!("[{}, {}, {}]", v.x, v.y, v.z);
+    RunInfo {
+        title: log.display().to_string(),
+        estimator: RunInfo::estimator_name(c.step.estimator).into(),
+        params: vec![
+            ("cable length".into(), format!("{} m", r.cable.length)),
+            ("cable mass".into(), format!("{} kg", r.cable.mass)),
+            ("quadrotor mass".into(), format!("{} kg", g.quad_mass)),
+            ("K_p".into(), format!("{} N/m", v(g.kp))),
+            ("K_v".into(), format!("{} N·s/m", v(g.kv))),
+            ("max thrust".into(), format!("{} N", g.max_thrust)),
+            ("tension compensation".into(), g.tension_compensation.to_string()),
+            ("reference".into(), c.reference.name()),
+            ("max gap".into(), format!("{} s", c.association.max_gap_ns as f64 * 1e-9)),
+            ("scenario".into(), flight.meta.scenario.clone().unwrap_or_else(|| "-".into())),
+            ("gaps in A's stamps > max gap".into(), summary.counts.stamp_jumps.to_string()),
+            ("out-of-order setpoint/control/truth messages".into(), summary.side_out_of_order.to_string()),
+        ],
+    }
+}
+
+/// The log's metadata with the resolved cable and gains, for `--mcap`.
+fn mcap_params(flight: &OpenFlight) -> record::Params {
+    let mut p = flight.meta.clone();
+    p.cable_length = Some(flight.resolved.cable.length);
+    p.cable_mass = Some(flight.resolved.cable.mass);
+    p.quad_mass = Some(flight.resolved.gains.quad_mass);
+    p.gains = Some(flight.resolved.gains);
+    p.catbench_version = Some(env!("CARGO_PKG_VERSION").into());
+    p
+}
+
+/// Check the run produced frames; a replay with none is bad input.
+pub fn check_frames(log: &Path, flight: &OpenFlight, summary: &RunSummary) -> Result<()> {
+    use replay::SkipReason;
+    if summary.frames > 0 {
+        return Ok(());
+    }
+    if matches!(flight.config.reference, ReferenceSource::Logged) && summary.counts.get(SkipReason::NoSetpoint) > 0 {
+        bail!("{}: no /catenary/setpoint in the log: give --reference NAME|FILE.csv", log.display());
+    }
+    let why: Vec<String> = summary.counts.nonzero().map(|(r, n)| format!("{n} {r}")).collect();
+    bail!("{}: no sample could be replayed ({})", log.display(), if why.is_empty() { "no mocap samples".into() } else { why.join(", ") })
+}
+
+/// Replay one flight into the statistics and the per-flight outputs.
+fn replay_one(log: &Path, args: &ReplayArgs, global: &Global, single: bool) -> Result<StatsReport> {
+    let mut flight = open_flight(log, &args.source)?;
+    let window = Window::new(args.from, args.to)?;
+    let mut stats = StatsSink::new(window);
+    let mut table = args.table.as_deref().map(analysis::TableSink::create).transpose()?;
+    let mut report = args.report.as_ref().map(|_| analysis::ReportSink::default());
+    let mut mcap = args.mcap.as_deref().map(|p| McapSink::create(p, &mcap_params(&flight))).transpose()?;
+    let name = log.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "flight".into());
+    let mut rerun = if single { args.rerun.open_sink(&name)? } else { None };
+    let bar = if single { progress_bar(global, log) } else { ProgressBar::hidden() };
+    let summary = {
+        let mut sinks: Vec<&mut dyn Sink> = vec![&mut stats];
+        if let Some(t) = table.as_mut() {
+            sinks.push(t);
+        }
+        if let Some(r) = report.as_mut() {
+            sinks.push(r);
+        }
+        if let Some(m) = mcap.as_mut() {
+            sinks.push(m);
+        }
+        if let Some(r) = rerun.as_mut() {
+            sinks.push(r);
+        }
+        run_with_progress(&mut flight, &mut sinks, &bar).with_context(|| log.display().to_string())?
+    };
+    drop(rerun);
+    check_frames(log, &flight, &summary)?;
+    let info = run_info(log, &flight, &summary);
+    let stats_report = stats.report(&info).with_context(|| log.display().to_string())?;
+    if let (Some(r), Some(path)) = (report.as_ref(), args.report.as_deref()) {
+        r.write_html(path, &stats, &info)?;
+    }
+    match args.json.as_deref() {
+        Some(p) if p == Path::new("-") => println!("{}", stats_report.to_json()),
+        Some(p) => stats_report.write(p)?,
+        None => {}
+    }
+    Ok(stats_report)
+}
+
+fn print_tables(report: &StatsReport, args: &ReplayArgs, global: &Global) {
+    if global.quiet {
+        return;
+    }
+    let style = if args.markdown { TableStyle::Markdown } else { TableStyle::Terminal };
+    let text = analysis::render_tables(report, style, TableDetail::Paper);
+    let to_stderr = args.json.as_deref() == Some(Path::new("-"));
+    if to_stderr { eprintln!("{text}") } else { println!("{text}") }
+}
+
+pub fn run(args: ReplayArgs, global: &Global) -> Result<()> {
+    let single = args.logs.len() == 1;
+    if !single {
+        let per_flight = [("--json", args.json.is_some()), ("--table", args.table.is_some()), ("--report", args.report.is_some()), ("--mcap", args.mcap.is_some()), ("--rrd/--connect/--spawn", args.rerun.requested())];
+        if let Some((flag, _)) = per_flight.iter().find(|(_, set)| *set) {
+            bail!("{flag} takes one LOG; with several logs use --summary FILE");
+        }
+    }
+    if single {
+        let log = &args.logs[0];
+        let report = replay_one(log, &args, global, true)?;
+        print_tables(&report, &args, global);
+        if let Some(path) = args.summary.as_deref() {
+            analysis::write_summary(&[SummaryRow { file: log.display().to_string(), outcome: Ok(report) }], path)?;
+        }
+        return Ok(());
+    }
+    let bar = if global.quiet { ProgressBar::hidden() } else { ProgressBar::new(args.logs.len() as u64) };
+    if let Ok(style) = ProgressStyle::with_template("replaying [{bar:30}] {pos}/{len} flights, {elapsed}") {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    let rows: Vec<SummaryRow> = args
+        .logs
+        .par_iter()
+        .map(|log| {
+            let outcome = replay_one(log, &args, global, false).map_err(|e| format!("{e:#}"));
+            bar.inc(1);
+            SummaryRow { file: log.display().to_string(), outcome }
+        })
+        .collect();
+    bar.finish_and_clear();
+    let mut failed = 0;
+    for row in &rows {
+        match &row.outcome {
+            Ok(report) => {
+                if !global.quiet {
+                    println!("{}", row.file);
+                }
+                print_tables(report, &args, global);
+            }
+            Err(e) => {
+                failed += 1;
+                eprintln!("catbench: {e}");
+            }
+        }
+    }
+    if let Some(path) = args.summary.as_deref() {
+        analysis::write_summary(&rows, path)?;
+    }
+    if failed > 0 {
+        bail!("{failed} of {} flights could not be replayed", rows.len());
+    }
+    Ok(())
+}

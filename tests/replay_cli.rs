@@ -1,0 +1,201 @@
+//! `catbench replay` end to end on synthetic flight logs: the outputs, the
+//! parameter precedence, batch mode, `--mcap`, and bad input (exit 2 with a
+//! one-line reason).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use replay::synthetic::{write_log, SyntheticFlight};
+
+fn catbench() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_catbench"))
+}
+
+fn run(cmd: &mut Command) -> Output {
+    cmd.env_remove("RERUN").output().expect("catbench runs")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+fn flower_log(dir: &Path, name: &str, seconds: f64, tweak: impl FnOnce(&mut SyntheticFlight)) -> PathBuf {
+    let path = dir.join(name);
+    let mut flight = SyntheticFlight::flower(seconds);
+    tweak(&mut flight);
+    write_log(&path, &flight).unwrap();
+    path
+}
+
+fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+#[test]
+fn replay_writes_stats_json_and_prints_the_paper_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = flower_log(dir.path(), "f.mcap", 10.0, |_| {});
+    let stats = dir.path().join("stats.json");
+    let out = run(catbench().arg("replay").arg(&log).arg("--json").arg(&stats));
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let j = json(&stats);
+    // 1200 samples of A; the first has no B before it.
+    assert_eq!(j["samples"], 1199);
+    assert_eq!(j["dropped"], 1);
+    assert_eq!(j["estimator"], "general");
+    for axis in ["x", "y", "z", "psi", "s"] {
+        for key in ["mean", "std", "mean_abs", "rmse", "median", "max_abs", "p95_abs"] {
+            assert!(j["errors"][axis][key].as_f64().unwrap().is_finite(), "{axis}.{key}");
+        }
+    }
+    // Perfect tracking seen through 0.5 mm noise: millimetre errors.
+    assert!(j["errors"]["x"]["rmse"].as_f64().unwrap() < 2e-3);
+    let stdout = text(&out.stdout);
+    assert!(stdout.contains("ψ") || stdout.contains("psi"), "{stdout}");
+}
+
+#[test]
+fn json_to_stdout_is_pure_json_and_the_table_goes_to_stderr() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = flower_log(dir.path(), "f.mcap", 3.0, |_| {});
+    let out = run(catbench().arg("replay").arg(&log).args(["--json", "-"]));
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).expect("stdout is one JSON object");
+    assert_eq!(j["samples"], 359);
+}
+
+#[test]
+fn no_cable_length_asks_for_the_flag_and_the_flag_or_a_config_supplies_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = flower_log(dir.path(), "bare.mcap", 2.0, |f| f.params = false);
+    let out = run(catbench().arg("replay").arg(&log).current_dir(dir.path()));
+    assert_eq!(out.status.code(), Some(2));
+    let err = text(&out.stderr);
+    assert!(err.contains("--cable-length") && err.lines().count() == 1, "{err}");
+
+    let stats = dir.path().join("a.json");
+    let out = run(catbench().arg("replay").arg(&log).args(["--cable-length", "2", "--cable-mass", "0.0076", "-q", "--json"]).arg(&stats));
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(out.stdout.is_empty(), "--quiet prints nothing: {}", text(&out.stdout));
+
+    // catbench.toml in the working directory, found without --config.
+    std::fs::write(dir.path().join("catbench.toml"), "[cable]\nlength = 2.0\nmass = 0.0076\n").unwrap();
+    let stats_toml = dir.path().join("b.json");
+    let out = run(catbench().arg("replay").arg(&log).arg("--json").arg(&stats_toml).arg("-q").current_dir(dir.path()));
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert_eq!(json(&stats)["errors"], json(&stats_toml)["errors"]);
+}
+
+#[test]
+fn flags_win_over_the_config_file_which_wins_over_the_log() {
+    let dir = tempfile::tempdir().unwrap();
+    // The log says 2 m; a config file says 1.9 m; the flag says 2 m again.
+    let log = flower_log(dir.path(), "f.mcap", 2.0, |f| f.noise_m = 0.0);
+    let cfg = dir.path().join("short.toml");
+    std::fs::write(&cfg, "[cable]\nlength = 1.9\n").unwrap();
+    let stats = |extra: &[&str], name: &str| {
+        let p = dir.path().join(name);
+        let out = run(catbench().arg("replay").arg(&log).arg("--config").arg(&cfg).args(extra).arg("-q").arg("--json").arg(&p));
+        assert!(out.status.success(), "{}", text(&out.stderr));
+        json(&p)["errors"]["z"]["rmse"].as_f64().unwrap()
+    };
+    let with_file = stats(&[], "file.json");
+    let with_flag = stats(&["--cable-length", "2"], "flag.json");
+    // The right length reproduces the noiseless flight; the wrong one does not.
+    assert!(with_flag < 1e-4, "{with_flag}");
+    assert!(with_file > 10.0 * with_flag.max(1e-6), "{with_file} vs {with_flag}");
+}
+
+#[test]
+fn an_unknown_config_key_is_an_error_naming_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = flower_log(dir.path(), "f.mcap", 1.0, |_| {});
+    let cfg = dir.path().join("bad.toml");
+    std::fs::write(&cfg, "[cable]\nlenght = 2.0\n").unwrap();
+    let out = run(catbench().arg("replay").arg(&log).arg("--config").arg(&cfg));
+    assert_eq!(out.status.code(), Some(2));
+    let err = text(&out.stderr);
+    assert!(err.contains("lenght") && err.contains("bad.toml"), "{err}");
+}
+
+#[test]
+fn a_missing_topic_lists_the_topics_present() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = flower_log(dir.path(), "f.mcap", 1.0, |_| {});
+    let out = run(catbench().arg("replay").arg(&log).args(["--pose-a", "/cf1/pose"]));
+    assert_eq!(out.status.code(), Some(2));
+    let err = text(&out.stderr);
+    assert!(err.contains("/cf1/pose") && err.contains("/cf_a/pose") && err.contains("/cf_b/pose"), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+}
+
+#[test]
+fn a_malformed_reference_csv_names_the_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = flower_log(dir.path(), "f.mcap", 1.0, |_| {});
+    let csv = dir.path().join("ref.csv");
+    std::fs::write(&csv, "t,x,y,z,yaw,s\n0,0,0,0.4,0,0.35\n1,0,0,zero,0,0.35\n").unwrap();
+    let out = run(catbench().arg("replay").arg(&log).arg("--reference").arg(&csv));
+    assert_eq!(out.status.code(), Some(2));
+    let err = text(&out.stderr);
+    assert!(err.contains("line 3") && err.contains("ref.csv"), "{err}");
+}
+
+#[test]
+fn several_logs_give_one_summary_row_each_and_a_bad_one_fails_the_batch() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = flower_log(dir.path(), "a.mcap", 2.0, |f| f.seed = 1);
+    let b = flower_log(dir.path(), "b.mcap", 3.0, |f| f.seed = 2);
+    let summary = dir.path().join("summary.csv");
+    let out = run(catbench().arg("replay").arg(&a).arg(&b).arg("--summary").arg(&summary).arg("-q"));
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let rows = std::fs::read_to_string(&summary).unwrap();
+    let lines: Vec<&str> = rows.lines().collect();
+    assert_eq!(lines.len(), 3, "{rows}");
+    assert!(lines[1].contains("a.mcap") && lines[2].contains("b.mcap"), "{rows}");
+
+    let missing = dir.path().join("missing.mcap");
+    let out = run(catbench().arg("replay").arg(&a).arg(&missing).arg("--summary").arg(&summary).arg("-q"));
+    assert_eq!(out.status.code(), Some(2));
+    assert!(text(&out.stderr).contains("missing.mcap"));
+    let rows = std::fs::read_to_string(&summary).unwrap();
+    assert_eq!(rows.lines().count(), 3, "the failed flight has its row too: {rows}");
+
+    let out = run(catbench().arg("replay").arg(&a).arg(&b).arg("--json").arg(dir.path().join("x.json")));
+    assert_eq!(out.status.code(), Some(2));
+    assert!(text(&out.stderr).contains("--summary"));
+}
+
+#[test]
+fn mcap_output_holds_one_lowest_point_per_frame_at_the_sample_stamps() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = flower_log(dir.path(), "f.mcap", 2.0, |_| {});
+    let out_mcap = dir.path().join("replayed.mcap");
+    let stats = dir.path().join("s.json");
+    let out = run(catbench().arg("replay").arg(&log).arg("--mcap").arg(&out_mcap).arg("--json").arg(&stats).arg("-q"));
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let samples = json(&stats)["samples"].as_u64().unwrap();
+    let mut reader = record::FlightReader::open(&out_mcap).unwrap();
+    let mut estimated = Vec::new();
+    let mut desired = Vec::new();
+    let mut poses_a = Vec::new();
+    let entries: Vec<_> = reader.by_ref().collect();
+    let params = reader.params().unwrap();
+    assert_eq!(params.cable_length, Some(2.0));
+    assert_eq!(params.cable_mass, Some(0.0076));
+    assert!(params.gains.is_some());
+    for e in entries {
+        match (e.stream, e.message) {
+            (Some(record::Stream::LowestPoint), record::Message::Point(p)) => estimated.push(p.header.stamp_ns),
+            (Some(record::Stream::LowestPointDesired), record::Message::Point(p)) => desired.push(p.header.stamp_ns),
+            (Some(record::Stream::PoseA), record::Message::Pose(p)) => poses_a.push(p.header.stamp_ns),
+            _ => {}
+        }
+    }
+    assert_eq!(estimated.len() as u64, samples);
+    assert_eq!(estimated, desired);
+    assert_eq!(estimated, poses_a);
+    // The input's A stamps, minus the dropped first one.
+    let t0 = SyntheticFlight::flower(1.0).t0_ns;
+    assert_eq!(estimated[0], t0 + 8_333_333);
+}
