@@ -34,6 +34,9 @@ pub struct Cli {
 
 #[derive(Subcommand, Debug)]
 pub enum Command {
+    /// Fly a scenario in the closed-loop simulator and record the flight log (ground truth on /sim/…).
+    #[command(after_help = "Examples:\n  catbench simulate --scenario flower -o flower.mcap\n  catbench simulate --scenario flower --cable chain --no-tension-compensation --seed 3 -o chain-off.mcap\n  catbench simulate --reference ref.csv --duration 30 --noise-mm 1 -o csv.mcap\n  catbench simulate --scenario line --realtime -o live.mcap   # paced like a live flight")]
+    Simulate(cmd::simulate::SimulateArgs),
     /// The catenary between two points: parameter, lowest point, sag, end forces.
     Shape(cmd::shape::ShapeArgs),
     /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
@@ -57,6 +60,7 @@ pub fn main() -> ExitCode {
     };
     init_logging(&cli.global);
     let result = match cli.command {
+        Command::Simulate(args) => cmd::simulate::run(args, &cli.global),
         Command::Shape(args) => cmd::shape::run(args, &cli.global),
         Command::Completions(args) => cmd::completions::run(args),
     };
