@@ -1,15 +1,121 @@
-//! `catbench shape`: the catenary between two points.
+//! `catbench shape`: the catenary between two points — its parameter, lowest
+//! point, whether the vertex lies between the ends, sag, the force of the
+//! cable on each end, and optionally the sampled curve — as text or JSON.
+
+use anyhow::Context;
+use catenary::{Catenary, Shape, Vec3, G};
+use serde_json::json;
 
 use crate::cli::Global;
 
+const EXAMPLES: &str = "Examples:
+  catbench shape --a 0,-0.4,1 --b 0,0.4,1.2 --length 2                # forces per unit weight (w = 1 N/m)
+  catbench shape --a 0,-0.4,1 --b 0,0.4,1.2 --length 2 --mass 0.056   # forces in newtons
+  catbench shape --a=-1,0,1 --b 1,0,1 --length 3 --points 20 --json
+
+Forces are those the cable exerts on the body at each end. Ends a cable length
+or more apart (taut or impossible) exit with code 2.";
+
 /// Arguments of `catbench shape`.
 #[derive(clap::Args, Debug)]
+#[command(after_help = EXAMPLES)]
 pub struct ShapeArgs {
-    /// End A, metres, as X,Y,Z.
+    /// End A, metres, as X,Y,Z (world frame, z up).
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_point, allow_hyphen_values = true)]
+    pub a: Vec3,
+    /// End B, metres, as X,Y,Z.
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_point, allow_hyphen_values = true)]
+    pub b: Vec3,
+    /// Cable length ℓ, metres.
+    #[arg(long, value_name = "METRES", allow_negative_numbers = true)]
+    pub length: f64,
+    /// Cable mass, kilograms: forces in newtons. Without it, forces are per
+    /// unit weight per length (w = 1 N/m; multiply by m g/ℓ for newtons).
+    #[arg(long, value_name = "KG", allow_negative_numbers = true)]
+    pub mass: Option<f64>,
+    /// Also print N points along the cable, equally spaced in arc length (N ≥ 2).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(2..=100_000))]
+    pub points: Option<u32>,
+    /// Print one JSON object instead of text.
     #[arg(long)]
-    pub a: String,
+    pub json: bool,
 }
 
-pub fn run(_args: ShapeArgs, _global: &Global) -> anyhow::Result<()> {
-    anyhow::bail!("shape: not built yet")
+/// "X,Y,Z" → a point; one clear message otherwise.
+fn parse_point(text: &str) -> Result<Vec3, String> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    if parts.len() != 3 {
+        return Err(format!("expected X,Y,Z (three comma-separated numbers), got {text:?}"));
+    }
+    let mut v = [0.0; 3];
+    for (slot, part) in v.iter_mut().zip(&parts) {
+        let x: f64 = part.parse().map_err(|_| format!("{part:?} is not a number (in {text:?})"))?;
+        if !x.is_finite() {
+            return Err(format!("{part:?} is not finite (in {text:?})"));
+        }
+        *slot = x;
+    }
+    Ok(Vec3::from(v))
+}
+
+pub fn run(args: ShapeArgs, _global: &Global) -> anyhow::Result<()> {
+    // Without a mass, choose m so that w = m g/ℓ = 1: forces per unit weight.
+    let mass = args.mass.unwrap_or(args.length / G);
+    let cable = Catenary { length: args.length, mass };
+    let shape = cable.between(&args.a, &args.b).context("shape")?;
+    tracing::debug!(a = shape.a, "catenary solved");
+    let points = args.points.map(|n| shape.sample(n as usize));
+    let unit = if args.mass.is_some() { "N" } else { "per unit weight (w = 1 N/m)" };
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&as_json(&cable, &shape, args.mass.is_some(), points.as_deref()))?);
+    } else {
+        print_text(&shape, unit, points.as_deref());
+    }
+    Ok(())
+}
+
+fn arr(v: &Vec3) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+fn as_json(cable: &Catenary, shape: &Shape, newtons: bool, points: Option<&[Vec3]>) -> serde_json::Value {
+    let mut out = json!({
+        "a": shape.a,
+        "vertex_inside": shape.vertex_inside,
+        "lowest_point": arr(&shape.lowest_point),
+        "vertex": arr(&shape.vertex),
+        "sag": shape.sag,
+        "force_a": arr(&shape.force_a),
+        "force_b": arr(&shape.force_b),
+        "force_unit": if newtons { "N" } else { "per_unit_weight" },
+        "length": cable.length,
+        "mass": if newtons { json!(cable.mass) } else { serde_json::Value::Null },
+        "span": shape.span,
+        "arc_length": shape.arc_length,
+    });
+    if let Some(points) = points {
+        out["points"] = json!(points.iter().map(arr).collect::<Vec<_>>());
+    }
+    out
+}
+
+fn fmt3(v: &Vec3) -> String {
+    // `+ 0.0` prints −0 as 0.
+    format!("({:.9}, {:.9}, {:.9})", v.x + 0.0, v.y + 0.0, v.z + 0.0)
+}
+
+fn print_text(shape: &Shape, unit: &str, points: Option<&[Vec3]>) {
+    println!("a              {:.12} m", shape.a);
+    println!("lowest point   {} m", fmt3(&shape.lowest_point));
+    println!("vertex inside  {}", if shape.vertex_inside { "yes" } else { "no (the lowest point is the lower end)" });
+    println!("vertex         {} m", fmt3(&shape.vertex));
+    println!("sag            {:.12} m below the higher end", shape.sag);
+    println!("force on A     {} {unit}", fmt3(&shape.force_a));
+    println!("force on B     {} {unit}", fmt3(&shape.force_b));
+    if let Some(points) = points {
+        println!("points ({}, equally spaced along the cable, m):", points.len());
+        for p in points {
+            println!("  {:.9} {:.9} {:.9}", p.x, p.y, p.z);
+        }
+    }
 }

@@ -1,0 +1,114 @@
+//! `catbench shape` end to end: the binary's JSON against rows of the 40-digit
+//! reference table `general.csv`, and exit code 2 with one line for
+//! impossible geometry or malformed input.
+
+use std::process::{Command, Output};
+
+const GENERAL: &str = include_str!("../catenary/tests/data/general.csv");
+
+fn catbench(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_catbench")).args(args).output().expect("run catbench")
+}
+
+/// Rows of general.csv as (column → value) maps.
+fn rows() -> Vec<std::collections::HashMap<String, f64>> {
+    let mut lines = GENERAL.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    lines.map(|l| header.iter().map(|h| h.to_string()).zip(l.split(',').map(|v| v.parse().unwrap())).collect()).collect()
+}
+
+fn vec3(json: &serde_json::Value, key: &str) -> [f64; 3] {
+    let a = json[key].as_array().unwrap_or_else(|| panic!("{key} is not an array: {json}"));
+    assert_eq!(a.len(), 3, "{key}");
+    [a[0].as_f64().unwrap(), a[1].as_f64().unwrap(), a[2].as_f64().unwrap()]
+}
+
+fn shape_json(r: &std::collections::HashMap<String, f64>, extra: &[&str]) -> serde_json::Value {
+    // `{:?}` prints the shortest text that parses back to the same double.
+    let a = format!("--a={:?},{:?},{:?}", r["ax"], r["ay"], r["az"]);
+    let b = format!("--b={:?},{:?},{:?}", r["bx"], r["by"], r["bz"]);
+    let l = format!("{:?}", r["length"]);
+    let mut args = vec!["shape", &a, &b, "--length", &l, "--json"];
+    args.extend_from_slice(extra);
+    let out = catbench(&args);
+    assert!(out.status.success(), "catbench {args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("one JSON object on stdout")
+}
+
+#[test]
+fn json_matches_the_reference_table() {
+    let rows = rows();
+    // A row with the vertex inside and one with it outside.
+    let inside = rows.iter().find(|r| r["vertex_inside"] == 1.0).unwrap();
+    let outside = rows.iter().find(|r| r["vertex_inside"] == 0.0).unwrap();
+    for r in [inside, outside] {
+        let j = shape_json(r, &[]);
+        assert!((j["a"].as_f64().unwrap() - r["a"]).abs() <= 1e-13 * r["a"]);
+        assert_eq!(j["vertex_inside"].as_bool(), Some(r["vertex_inside"] == 1.0));
+        let low = vec3(&j, "lowest_point");
+        for (got, key) in low.iter().zip(["low_x", "low_y", "low_z"]) {
+            assert!((got - r[key]).abs() <= 1e-11, "{key}: {got} vs {}", r[key]);
+        }
+        // Without --mass, forces are per unit weight, like the table.
+        assert_eq!(j["force_unit"], "per_unit_weight");
+        for (side, keys) in [("force_a", ["fa_x", "fa_y", "fa_z"]), ("force_b", ["fb_x", "fb_y", "fb_z"])] {
+            for (got, key) in vec3(&j, side).iter().zip(keys) {
+                assert!((got - r[key]).abs() <= 1e-11 * r["length"], "{key}: {got} vs {}", r[key]);
+            }
+        }
+    }
+    // With --mass the forces are in newtons: the table's times m g / ℓ.
+    let r = inside;
+    let mass = 0.056;
+    let j = shape_json(r, &["--mass", "0.056", "--points", "5"]);
+    assert_eq!(j["force_unit"], "N");
+    let w = mass * 9.81 / r["length"];
+    let fa = vec3(&j, "force_a");
+    assert!((fa[2] - w * r["fa_z"]).abs() <= 1e-12, "{} vs {}", fa[2], w * r["fa_z"]);
+    let fb = vec3(&j, "force_b");
+    assert!((fa[2] + fb[2] + mass * 9.81).abs() <= 1e-12);
+    let pts = j["points"].as_array().unwrap();
+    assert_eq!(pts.len(), 5);
+    assert!((pts[0][0].as_f64().unwrap() - r["ax"]).abs() < 1e-12);
+    assert!((pts[4][2].as_f64().unwrap() - r["bz"]).abs() < 1e-12);
+}
+
+#[test]
+fn text_output_names_every_quantity() {
+    let out = catbench(&["shape", "--a", "0,-0.4,1", "--b", "0,0.4,1.2", "--length", "2", "--points", "3"]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    for word in ["a ", "lowest point", "vertex inside", "sag", "force on A", "force on B", "points (3"] {
+        assert!(text.contains(word), "missing {word:?} in\n{text}");
+    }
+    let help = String::from_utf8(catbench(&["shape", "--help"]).stdout).unwrap();
+    assert!(help.contains("catbench shape --a"), "help shows an example:\n{help}");
+}
+
+#[test]
+fn impossible_geometry_exits_2_with_one_line() {
+    let cases: [&[&str]; 4] = [
+        // Taut: the ends are 2 m apart with a 2 m cable.
+        &["shape", "--a", "0,-1,1", "--b", "0,1,1", "--length", "2"],
+        // Impossible: farther apart than the cable.
+        &["shape", "--a", "0,-1,1", "--b", "0,1,1.5", "--length", "2", "--json"],
+        // Vertical: no horizontal span.
+        &["shape", "--a", "0,0,0", "--b", "0,0,1", "--length", "2"],
+        // Non-positive length.
+        &["shape", "--a", "0,0,0", "--b", "0,1,1", "--length", "-2"],
+    ];
+    for args in cases {
+        let out = catbench(args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        assert!(out.stdout.is_empty(), "{args:?}: nothing on stdout");
+        let err = String::from_utf8(out.stderr).unwrap();
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: one line, got {err:?}");
+    }
+    let err = String::from_utf8(catbench(cases[0]).stderr).unwrap();
+    assert!(err.contains("cable length"), "{err}");
+    // A malformed point is a usage error (clap's format): exit 2, naming the flag.
+    let out = catbench(&["shape", "--a", "0,0", "--b", "0,1,1", "--length", "2"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.lines().next().unwrap().contains("--a"), "{err}");
+}
