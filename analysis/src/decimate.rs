@@ -123,11 +123,10 @@ mod tests {
     fn long_series_stay_within_budget_and_keep_extremes() {
         let mut d = MinMaxDecimator::new(1000);
         let n = 864_000;
+        // A single spike in the middle and a dip near the end.
+        let value = |i: usize| if i == 400_001 { 50.0 } else if i == 800_003 { -70.0 } else { (i as f64 / 120.0 * 0.3).sin() };
         for i in 0..n {
-            let t = i as f64 / 120.0;
-            // A single spike in the middle and a dip near the end.
-            let v = if i == 400_001 { 50.0 } else if i == 800_003 { -70.0 } else { (t * 0.3).sin() };
-            d.push(t, v);
+            d.push(i as f64 / 120.0, value(i));
         }
         d.push(1.0, f64::NAN);
         let p = d.points();
@@ -136,7 +135,8 @@ mod tests {
         assert!(p.contains(&(400_001.0 / 120.0, 50.0)));
         assert!(p.contains(&(800_003.0 / 120.0, -70.0)));
         assert!(p.windows(2).all(|w| w[0].0 < w[1].0), "time order");
-        assert_eq!(p[0], (0.0, 0.0));
+        // Only input samples come out.
+        assert!(p.iter().all(|&(t, v)| value((t * 120.0).round() as usize) == v));
         assert_eq!(d.skipped(), 1);
     }
 }

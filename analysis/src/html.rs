@@ -125,14 +125,14 @@ impl ReportSink {
             let est = q.estimated.points();
             let des = q.desired.points();
             let quads = q.quads.as_ref().map(|[a, b]| (a.points(), b.points()));
-            let mut series = vec![
-                TimeSeries { label: format!("{} estimated", axis.symbol()), kind: LineKind::Estimated, color: ESTIMATED, points: &est },
-                TimeSeries { label: format!("{} desired", axis.symbol()), kind: LineKind::Desired, color: DESIRED, points: &des },
-            ];
+            // Drawn in this order, so the dashed reference stays on top.
+            let mut series = Vec::with_capacity(4);
             if let Some((a, b)) = &quads {
                 series.push(TimeSeries { label: format!("quadrotor A {}", axis.symbol()), kind: LineKind::Quadrotor, color: QUAD_A, points: a });
                 series.push(TimeSeries { label: format!("quadrotor B {}", axis.symbol()), kind: LineKind::Quadrotor, color: QUAD_B, points: b });
             }
+            series.push(TimeSeries { label: format!("{} estimated", axis.symbol()), kind: LineKind::Estimated, color: ESTIMATED, points: &est });
+            series.push(TimeSeries { label: format!("{} desired", axis.symbol()), kind: LineKind::Desired, color: DESIRED, points: &des });
             let title = match axis {
                 Axis::Psi => "yaw ψ".to_string(),
                 Axis::S => "half-span s".to_string(),

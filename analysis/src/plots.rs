@@ -138,7 +138,16 @@ pub fn histogram_plot(title: &str, x_label: &str, values: &[f64], color: RGBColo
             .y_label_area_size(56)
             .build_cartesian_2d(x0..x1, 0.0..top)
             .map_err(e)?;
-        chart.configure_mesh().x_desc(x_label).y_desc("samples").x_labels(6).light_line_style(RGBColor(235, 235, 235)).draw().map_err(e)?;
+        let count = |v: &f64| format!("{v:.0}");
+        chart
+            .configure_mesh()
+            .x_desc(x_label)
+            .y_desc("samples")
+            .x_labels(6)
+            .y_label_formatter(&count)
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(e)?;
         chart
             .draw_series(bins.iter().map(|&(a, b, c)| Rectangle::new([(a, 0.0), (b, c as f64)], color.mix(0.75).filled())))
             .map_err(e)?;
@@ -161,7 +170,16 @@ pub fn timeline_plot(title: &str, times_s: &[f64], t0: f64, t1: f64) -> Result<S
             .y_label_area_size(56)
             .build_cartesian_2d(t0..t1, 0.0..top)
             .map_err(e)?;
-        chart.configure_mesh().x_desc("t [s]").y_desc("count").y_labels(3).light_line_style(RGBColor(235, 235, 235)).draw().map_err(e)?;
+        let count = |v: &f64| format!("{v:.0}");
+        chart
+            .configure_mesh()
+            .x_desc("t [s]")
+            .y_desc("count")
+            .y_labels(3)
+            .y_label_formatter(&count)
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(e)?;
         chart
             .draw_series(bins.iter().filter(|b| b.2 > 0).map(|&(a, b, c)| Rectangle::new([(a, 0.0), (b, c as f64)], RED.mix(0.8).filled())))
             .map_err(e)?;

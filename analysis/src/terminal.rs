@@ -51,6 +51,14 @@ fn new_table(style: TableStyle) -> Table {
     t
 }
 
+/// Markdown needs `|` escaped inside a cell.
+fn cell_text(text: &str, style: TableStyle) -> String {
+    match style {
+        TableStyle::Terminal => text.to_string(),
+        TableStyle::Markdown => text.replace('|', "\\|"),
+    }
+}
+
 fn right_align(t: &mut Table, from: usize) {
     let n = t.column_count();
     for i in from..n {
@@ -77,7 +85,7 @@ pub fn axis_table(report: &StatsReport, style: TableStyle, detail: TableDetail) 
         ]);
     }
     for (label, get) in rows {
-        let mut row = vec![label.to_string()];
+        let mut row = vec![cell_text(label, style)];
         row.extend(Axis::ALL.iter().map(|a| format_value(get(report.errors.axis(*a)))));
         t.add_row(row);
     }

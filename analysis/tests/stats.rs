@@ -249,6 +249,10 @@ fn tables_in_the_papers_form_with_units() {
     assert_eq!(lines.len(), 9 + 3, "{md}");
     assert!(lines[1].chars().all(|c| matches!(c, '|' | '-' | ':' | ' ')), "{}", lines[1]);
     assert!(lines[0].contains("ψ [rad]") && md.contains("RMSE") && md.contains("sse [m²]"));
+    // A `|` inside a cell is escaped, so every row has the same 7 cell separators.
+    assert!(md.contains("| mean \\|e\\| "), "{md}");
+    let unescaped_pipes = |l: &str| l.replace("\\|", "").matches('|').count();
+    assert!(lines[..9].iter().all(|l| unescaped_pipes(l) == 7), "{md}");
     assert_eq!(terminal::format_value(0.023), "0.02300");
     assert_eq!(terminal::format_value(-1.5e-5), "-1.500e-5");
     assert_eq!(terminal::format_value(0.0), "0");
