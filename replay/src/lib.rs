@@ -21,6 +21,8 @@ pub mod log_source;
 pub mod mcap_sink;
 pub mod reference;
 pub mod regress;
+#[cfg(feature = "rerun")]
+pub mod rerun;
 pub mod run;
 pub mod sink;
 pub mod skip;

@@ -3,3 +3,4 @@
 pub mod shape;
 pub mod completions;
 pub mod simulate;
+pub mod rerun_args;

@@ -1,0 +1,140 @@
+//! Shared by the Rerun sink's tests and its bench: a synthetic flight (two
+//! quadrotors carrying a 2 m cable along a smooth trajectory, frames built
+//! with the real estimator, mapping and controller), and helpers to run the
+//! real Rerun tools (`rerun` CLI, the Python SDK) on what the sink wrote.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use catenary::{Catenary, CatenarySetpoint, EstimatorKind, Gains, Vec3};
+use nalgebra::{UnitQuaternion, Vector3};
+use replay::{Errors, Frame, Pose, Sample, Truth};
+
+/// The paper's cable: 2 m, 56 g.
+pub const CABLE: Catenary = Catenary { length: 2.0, mass: 0.056 };
+
+/// Lowest point x_C (m), yaw ψ (rad) and half-span s (m) of the synthetic reference at `t` seconds.
+fn reference(t: f64) -> (Vec3, f64, f64) {
+    let lowest = Vec3::new(0.5 * (0.2 * t).sin(), 0.3 * (0.2 * t).cos(), 0.6 + 0.05 * (0.3 * t).sin());
+    (lowest, 0.1 * (0.15 * t).sin(), 0.7 + 0.1 * (0.5 * t).sin())
+}
+
+/// The quadrotors for a lowest point, yaw and half-span, both ends at the same
+/// height above it, with catenary frame y from A to B and a small wobble.
+fn quad_positions(lowest: Vec3, yaw: f64, s: f64, t: f64) -> (Vec3, Vec3) {
+    let a = catenary::solve_a(s, CABLE.length).expect("synthetic half-span is feasible");
+    let height = a * ((s / a).cosh() - 1.0);
+    let along = Vec3::new(-yaw.sin(), yaw.cos(), 0.0);
+    let wobble = Vec3::new(0.01 * (3.0 * t).sin(), 0.0, 0.01 * (2.0 * t).cos());
+    let top = lowest + Vec3::new(0.0, 0.0, height);
+    (top - along * s + wobble, top + along * s - wobble)
+}
+
+/// Frame `index` of a synthetic flight sampled at `rate_hz`; `truth` adds
+/// ground truth (true positions and lowest point) as a simulator would.
+pub fn frame(index: u64, rate_hz: f64, truth: bool) -> Frame {
+    let t = index as f64 / rate_hz;
+    let (lowest, yaw, s) = reference(t);
+    let (pa, pb) = quad_positions(lowest, yaw, s, t);
+    let estimate = catenary::estimate(EstimatorKind::General, &CABLE, &pa, &pb).expect("synthetic ends are feasible");
+    let desired = CatenarySetpoint { lowest_point: lowest, yaw, half_span: s, ..Default::default() };
+    let (setpoint_a, setpoint_b) = catenary::map_setpoint(&CABLE, &desired).expect("feasible setpoint");
+    let gains = Gains::paper_defaults();
+    let zero = Vec3::zeros();
+    let control_a = catenary::position_control(&gains, &setpoint_a, &pa, &zero, &estimate.force_a);
+    let control_b = catenary::position_control(&gains, &setpoint_b, &pb, &zero, &estimate.force_b);
+    let errors = Errors {
+        x: lowest.x - estimate.lowest_point.x,
+        y: lowest.y - estimate.lowest_point.y,
+        z: lowest.z - estimate.lowest_point.z,
+        psi: yaw - estimate.yaw,
+        s: s - estimate.half_span,
+    };
+    let tilt = |k: f64| UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 0.05 * (k * t).sin());
+    let sample = Sample {
+        stamp_ns: 1_700_000_000_000_000_000 + (t * 1e9).round() as i64,
+        index,
+        pose_a: Pose { position: pa, orientation: tilt(1.0) },
+        pose_b: Pose { position: pb, orientation: tilt(1.3) },
+        logged_setpoint: None,
+        logged_control: None,
+        truth: truth.then(|| Truth {
+            lowest_point: Some(lowest + Vec3::new(0.0, 0.0, 0.002)),
+            position_a: Some(pa),
+            position_b: Some(pb),
+        }),
+    };
+    Frame { sample, t, estimate, desired, setpoint_a, setpoint_b, control_a, control_b, errors }
+}
+
+/// `n` frames at `rate_hz`.
+pub fn flight(n: u64, rate_hz: f64, truth: bool) -> Vec<Frame> {
+    (0..n).map(|i| frame(i, rate_hz, truth)).collect()
+}
+
+/// The Python interpreter of the venv with rerun-sdk, from `CATBENCH_PYTHON`.
+/// `None` (with a note) when unset, unless `CI` is set: then the test fails.
+pub fn python() -> Option<PathBuf> {
+    match std::env::var_os("CATBENCH_PYTHON") {
+        Some(p) => Some(PathBuf::from(p)),
+        None if std::env::var_os("CI").is_some() => panic!("CATBENCH_PYTHON is unset, and CI is set: the Rerun checks cannot be skipped"),
+        None => {
+            eprintln!("note: CATBENCH_PYTHON is unset: skipping the Rerun client checks");
+            None
+        }
+    }
+}
+
+/// A command with `RERUN` removed from its environment (`RERUN=off` would
+/// silence the SDK).
+pub fn command(program: impl AsRef<std::ffi::OsStr>) -> Command {
+    let mut cmd = Command::new(program);
+    cmd.env_remove("RERUN");
+    cmd
+}
+
+/// Stop a process group started by a test (the `rerun` launcher runs the real
+/// binary as its child, so killing the launcher alone would leave it behind).
+pub fn kill_group(pgid: u32) {
+    command("kill").args(["-TERM", "--", &format!("-{pgid}")]).status().ok();
+}
+
+/// The `rerun` CLI next to the venv's Python (or on PATH).
+pub fn rerun_cli(python: &Path) -> PathBuf {
+    let beside = python.with_file_name("rerun");
+    if beside.is_file() { beside } else { PathBuf::from("rerun") }
+}
+
+/// `rerun rrd verify FILE`: Ok(output) if it accepts the file.
+pub fn rrd_verify(python: &Path, rrd: &Path) -> Result<String, String> {
+    let out = command(rerun_cli(python)).args(["rrd", "verify"]).arg(rrd).output().map_err(|e| format!("running rerun: {e}"))?;
+    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    if out.status.success() { Ok(text) } else { Err(text) }
+}
+
+/// The JSON summary of `tests/python/rerun_check.py` for `rrd`.
+pub fn summarize(python: &Path, rrd: &Path) -> serde_json::Value {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/python/rerun_check.py");
+    let out = command(python).arg(&script).arg(rrd).output().expect("running the Python check");
+    assert!(out.status.success(), "rerun_check.py failed: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("rerun_check.py prints JSON")
+}
+
+/// Every entity the scene must have (a frame with truth adds the `true` ones).
+pub const SCENE_ENTITIES: [&str; 14] = [
+    "/world/quad_a",
+    "/world/quad_b",
+    "/world/quad_a/body",
+    "/world/quad_b/body",
+    "/world/trails/quad_a",
+    "/world/trails/quad_b",
+    "/world/cable/estimated",
+    "/world/lowest_point/estimated",
+    "/world/lowest_point/desired",
+    "/world/trails/lowest_point_estimated",
+    "/world/trails/lowest_point_desired",
+    "/world/forces/cable",
+    "/world/forces/thrust",
+    "/legend",
+];

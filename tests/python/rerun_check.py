@@ -1,0 +1,107 @@
+#!/usr/bin/env python3
+"""Read a catbench .rrd with the real Rerun SDK (rerun-sdk 0.36.3) and print a
+JSON summary per entity, for the Rust tests to check against what they wrote.
+
+Usage: rerun_check.py FILE.rrd
+
+Output (one JSON object on stdout):
+  {"recordings": [{"application_id": ..}], "blueprints": N,
+   "entities": {"/world/cable/estimated": {
+        "rows": temporal rows, "static_rows": static rows,
+        "components": ["LineStrips3D:strips", ...], "timelines": ["flight_time", "sample"],
+        "chunks": N, "scalar_sum": sum of Scalars (if any), "scalar_count": N,
+        "strip_points": points in all strips (if any),
+        "sample_min": .., "sample_max": .., "flight_time_min_s": .., "flight_time_max_s": ..}}}
+
+Works on files without a footer (a killed `rerun --save`), as RrdReader does.
+"""
+
+import json
+import sys
+
+import pyarrow as pa
+import pyarrow.compute as pc
+from rerun.experimental import RrdReader
+
+CONTROL_COLUMNS = {"rerun.controls.RowId"}
+TIMELINES = {"flight_time", "sample", "log_time", "log_tick"}
+
+
+def flat_values(column):
+    """All leaf values of a (list of list of ...) arrow column, flattened."""
+    arr = column.combine_chunks() if isinstance(column, pa.ChunkedArray) else column
+    while pa.types.is_list(arr.type) or pa.types.is_large_list(arr.type) or pa.types.is_fixed_size_list(arr.type):
+        arr = arr.flatten()
+    return arr
+
+
+def list_lengths(column, depth):
+    """Number of elements at nesting `depth` (1 = outer list items)."""
+    arr = column.combine_chunks() if isinstance(column, pa.ChunkedArray) else column
+    for _ in range(depth):
+        arr = arr.flatten()
+    return len(arr)
+
+
+def summarize(path):
+    reader = RrdReader(path)
+    out = {
+        "recordings": [{"application_id": r.application_id, "recording_id": r.recording_id} for r in reader.recordings()],
+        "blueprints": len(reader.blueprints()),
+        "entities": {},
+    }
+    for chunk in reader.stream().to_chunks():
+        entity = str(chunk.entity_path)
+        if entity.startswith("/__"):
+            continue
+        batch = chunk.to_record_batch()
+        info = out["entities"].setdefault(
+            entity, {"rows": 0, "static_rows": 0, "components": [], "timelines": [], "chunks": 0}
+        )
+        info["chunks"] += 1
+        if chunk.is_static:
+            info["static_rows"] += batch.num_rows
+        else:
+            info["rows"] += batch.num_rows
+        for name in batch.schema.names:
+            if name in CONTROL_COLUMNS:
+                continue
+            column = batch.column(name)
+            if name in TIMELINES:
+                if name not in info["timelines"]:
+                    info["timelines"].append(name)
+                if name in ("sample", "flight_time") and batch.num_rows:
+                    values = column.cast(pa.int64()) if name == "sample" else column.cast(pa.duration("ns")).cast(pa.int64())
+                    lo, hi = pc.min(values).as_py(), pc.max(values).as_py()
+                    if name == "flight_time":
+                        lo, hi, key = lo / 1e9, hi / 1e9, "flight_time_{}_s"
+                    else:
+                        key = "sample_{}"
+                    info[key.format("min")] = min(info.get(key.format("min"), lo), lo)
+                    info[key.format("max")] = max(info.get(key.format("max"), hi), hi)
+                continue
+            if name not in info["components"]:
+                info["components"].append(name)
+            if name == "Scalars:scalars":
+                values = flat_values(column)
+                info["scalar_sum"] = info.get("scalar_sum", 0.0) + (pc.sum(values).as_py() or 0.0)
+                info["scalar_count"] = info.get("scalar_count", 0) + len(values)
+            if name == "LineStrips3D:strips":
+                info["strip_points"] = info.get("strip_points", 0) + list_lengths(column, 2)
+    for info in out["entities"].values():
+        info["components"].sort()
+        info["timelines"].sort()
+    return out
+
+
+def main():
+    if len(sys.argv) != 2:
+        print(__doc__, file=sys.stderr)
+        return 2
+    json.dump(summarize(sys.argv[1]), sys.stdout, indent=1, sort_keys=True)
+    print()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
