@@ -42,6 +42,15 @@ pub enum Command {
     /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
     #[command(after_help = "Example:\n  catbench completions bash > ~/.local/share/bash-completion/completions/catbench")]
     Completions(cmd::completions::CompletionsArgs),
+    /// A log's topics, counts, rates, duration, parameters, mocap dropouts and damage.
+    #[command(after_help = "Examples:\n  catbench info flight.mcap\n  catbench info bag/ --pose-a /cf1/pose --pose-b /cf2/pose\n  catbench info bag/ --body-a cf1 --body-b cf2     # /tf child frames or NamedPoseArray names")]
+    Info(cmd::info::InfoArgs),
+    /// Rewrite a truncated, unfinished or damaged log as a valid indexed file.
+    #[command(after_help = "Example:\n  catbench recover crashed.mcap -o fixed.mcap    # prints how many messages were kept")]
+    Recover(cmd::recover::RecoverArgs),
+    /// A ROS 2 bag or an OptiTrack Motive CSV export to a catbench log (format found from the input).
+    #[command(after_help = "Examples:\n  catbench import bag/ -o flight.mcap --pose-a /cf1/pose --pose-b /cf2/pose --cable-length 2 --cable-mass 0.056\n  catbench import bag.mcap -o flight.mcap --body-a cf1 --body-b cf2   # /tf or NamedPoseArray\n  catbench import take.csv -o flight.mcap --body-a cfA --body-b cfB --cable-length 2")]
+    Import(cmd::import::ImportArgs),
 }
 
 /// A check that ran and failed (a regression, a tolerance): exit code 1.
@@ -63,6 +72,9 @@ pub fn main() -> ExitCode {
         Command::Simulate(args) => cmd::simulate::run(args, &cli.global),
         Command::Shape(args) => cmd::shape::run(args, &cli.global),
         Command::Completions(args) => cmd::completions::run(args),
+        Command::Info(args) => cmd::info::run(args, &cli.global),
+        Command::Recover(args) => cmd::recover::run(args, &cli.global),
+        Command::Import(args) => cmd::import::run(args, &cli.global),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -6,8 +6,8 @@ use std::path::PathBuf;
 /// What can go wrong while recording, reading, recovering or importing.
 #[derive(Debug, thiserror::Error)]
 pub enum RecordError {
-    #[error("{path}: {source}")]
-    Io { path: PathBuf, source: std::io::Error },
+    #[error("{path}: {err}")]
+    Io { path: PathBuf, err: std::io::Error },
     #[error("{path}: {what}")]
     BadFile { path: PathBuf, what: String },
     #[error("topic {topic}: {what}")]
@@ -30,7 +30,7 @@ pub type Result<T, E = RecordError> = std::result::Result<T, E>;
 
 impl RecordError {
     pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        RecordError::Io { path: path.into(), source }
+        RecordError::Io { path: path.into(), err: source }
     }
     pub(crate) fn bad_file(path: impl Into<PathBuf>, what: impl Into<String>) -> Self {
         RecordError::BadFile { path: path.into(), what: what.into() }

@@ -35,6 +35,8 @@ pub mod cdr;
 mod convert;
 pub mod error;
 pub mod flight;
+pub mod import;
+pub mod info;
 pub mod msg;
 pub mod params;
 pub mod reader;
@@ -46,6 +48,8 @@ pub mod writer;
 
 pub use error::{RecordError, Result};
 pub use flight::{Entry, FlightReader, Message};
+pub use import::{import, ImportReport, InputFormat, PoseSources};
+pub use info::{info, Dropouts, LogInfo, TopicInfo};
 pub use msg::RosMessage;
 pub use params::Params;
 pub use reader::{ChannelInfo, Damage, RawMessage, RawReader};

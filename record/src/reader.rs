@@ -173,6 +173,7 @@ pub struct RawReader {
     damage: Damage,
     metadata: Vec<(String, BTreeMap<String, String>)>,
     profile: Option<String>,
+    topics: BTreeMap<String, String>,
 }
 
 enum Found {
@@ -194,6 +195,7 @@ impl RawReader {
             damage: Damage::default(),
             metadata: Vec::new(),
             profile: None,
+            topics: BTreeMap::new(),
         };
         reader.open_next()?;
         Ok(reader)
@@ -215,6 +217,19 @@ impl RawReader {
     /// The MCAP profile of the first file (`ros2` for ours and rosbag2's).
     pub fn profile(&self) -> Option<&str> {
         self.profile.as_deref()
+    }
+
+    /// Every topic defined so far, with its schema name.
+    pub fn topics(&self) -> &BTreeMap<String, String> {
+        &self.topics
+    }
+
+    /// The topics seen so far as one line: `"/a (pkg/msg/T), /b (…)"`.
+    pub fn topics_line(&self) -> String {
+        if self.topics.is_empty() {
+            return "none".into();
+        }
+        self.topics.iter().map(|(t, s)| format!("{t} ({s})")).collect::<Vec<_>>().join(", ")
     }
 
     /// The files being read.
@@ -393,6 +408,7 @@ impl RawReader {
             op::CHANNEL => {
                 let c = wire::channel(body)?;
                 let (schema_name, schema_encoding, schema_data) = file.schemas.get(&c.schema_id).cloned().unwrap_or_default();
+                self.topics.entry(c.topic.to_string()).or_insert_with(|| schema_name.clone());
                 file.channels.entry(c.id).or_insert_with(|| {
                     Arc::new(ChannelInfo {
                         topic: c.topic.to_string(),

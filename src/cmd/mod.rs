@@ -4,3 +4,6 @@ pub mod shape;
 pub mod completions;
 pub mod simulate;
 pub mod rerun_args;
+pub mod info;
+pub mod recover;
+pub mod import;

@@ -1,0 +1,173 @@
+//! Importers: a lab's own recordings become catbench logs. The format is
+//! found from the input itself: a folder is a rosbag2 bag, a file starting
+//! with the MCAP magic is an MCAP bag, a file whose first cell is
+//! `Format Version` is an OptiTrack Motive CSV export. Poses go to
+//! `/cf_a/pose` and `/cf_b/pose` (plus `/tf` world → cf_a, cf_b); any other
+//! catbench stream a bag carries on its default topic is copied; flight
+//! parameters go into the `catbench` metadata record.
+
+pub mod motive;
+
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+use crate::error::{RecordError, Result};
+use crate::flight::{FlightReader, Message};
+use crate::msg::{PoseStamped, RosMessage, TfMessage, TransformStamped};
+use crate::params::Params;
+use crate::reader::Damage;
+use crate::topics::{self, Stream, TopicMap, METADATA_NAME};
+use crate::wire::MAGIC;
+use crate::writer::{LogWriter, WriterOptions};
+
+/// What kind of input an import reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InputFormat {
+    Rosbag2Folder,
+    Mcap,
+    MotiveCsv,
+}
+
+/// Where A's and B's poses come from.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct PoseSources {
+    /// PoseStamped topics (bags).
+    pub topic_a: Option<String>,
+    pub topic_b: Option<String>,
+    /// Body names: `/tf` child frames or NamedPoseArray names (bags), rigid
+    /// body names (Motive).
+    pub body_a: Option<String>,
+    pub body_b: Option<String>,
+}
+
+/// What an import wrote.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ImportReport {
+    pub format: InputFormat,
+    pub poses_a: u64,
+    pub poses_b: u64,
+    /// Other catbench streams copied from a bag.
+    pub other: u64,
+    /// Occluded frames (blank cells, NaN poses) per body, skipped.
+    pub dropouts_a: u64,
+    pub dropouts_b: u64,
+    /// Body names or topics used for A and B.
+    pub source_a: String,
+    pub source_b: String,
+    pub damage: Damage,
+}
+
+/// Find the format of `input` from its contents.
+pub fn detect(input: &Path) -> Result<InputFormat> {
+    if input.is_dir() {
+        return Ok(InputFormat::Rosbag2Folder);
+    }
+    let mut head = [0u8; 64];
+    let mut f = std::fs::File::open(input).map_err(|e| RecordError::io(input, e))?;
+    let n = f.read(&mut head).map_err(|e| RecordError::io(input, e))?;
+    let head = &head[..n];
+    if head.starts_with(MAGIC) {
+        return Ok(InputFormat::Mcap);
+    }
+    let text = String::from_utf8_lossy(head);
+    if text.trim_start_matches('\u{feff}').starts_with("Format Version,") {
+        return Ok(InputFormat::MotiveCsv);
+    }
+    Err(RecordError::bad_file(input, "unknown input format: not a rosbag2 folder, not MCAP (magic), not a Motive CSV (first cell \"Format Version\")"))
+}
+
+/// Import `input` into the catbench log `output` with `params` in its metadata.
+pub fn import(input: &Path, output: &Path, sources: &PoseSources, params: &Params) -> Result<ImportReport> {
+    let format = detect(input)?;
+    let mut params = params.clone();
+    params.extra.insert("imported_from".into(), input.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default());
+    let mut out = LogWriter::create(output, &WriterOptions::default())?;
+    out.write_metadata(METADATA_NAME, params.to_metadata())?;
+    let report = match format {
+        InputFormat::MotiveCsv => motive::import_csv(input, sources, &mut out)?,
+        InputFormat::Mcap | InputFormat::Rosbag2Folder => import_bag(input, format, sources, &mut out)?,
+    };
+    out.finish()?;
+    Ok(report)
+}
+
+/// Write a pose of A or B (pose topic and `/tf`) at `log_time` ns.
+pub(crate) fn write_pose(out: &mut LogWriter, b: bool, pose: &PoseStamped, log_time: u64) -> Result<()> {
+    let (topic, frame) = if b { (topics::POSE_B, topics::FRAME_B) } else { (topics::POSE_A, topics::FRAME_A) };
+    write_msg(out, topic, pose, log_time)?;
+    let tf = TfMessage { transforms: vec![TransformStamped::from_pose(pose.header.clone(), frame, &pose.pose)] };
+    write_msg(out, topics::TF, &tf, log_time)
+}
+
+pub(crate) fn write_msg<T: RosMessage>(out: &mut LogWriter, topic: &str, msg: &T, log_time: u64) -> Result<()> {
+    let id = out.channel_for::<T>(topic)?;
+    let data = crate::cdr::encode(msg)?;
+    out.write(id, 0, log_time, log_time, &data)
+}
+
+fn import_bag(input: &Path, format: InputFormat, s: &PoseSources, out: &mut LogWriter) -> Result<ImportReport> {
+    let mut map = TopicMap::default().with_bodies(s.body_a.clone(), s.body_b.clone());
+    if let Some(t) = &s.topic_a {
+        map = map.with_topic(Stream::PoseA, t.clone());
+    }
+    if let Some(t) = &s.topic_b {
+        map = map.with_topic(Stream::PoseB, t.clone());
+    }
+    // Our own /tf is rewritten from the poses, not copied.
+    map = map.with_topic(Stream::Tf, "\0unused");
+    let mut reader = FlightReader::with_map(input, map)?;
+    let mut r = ImportReport {
+        format,
+        poses_a: 0,
+        poses_b: 0,
+        other: 0,
+        dropouts_a: 0,
+        dropouts_b: 0,
+        source_a: s.body_a.clone().or(s.topic_a.clone()).unwrap_or_else(|| topics::POSE_A.into()),
+        source_b: s.body_b.clone().or(s.topic_b.clone()).unwrap_or_else(|| topics::POSE_B.into()),
+        damage: Damage::default(),
+    };
+    for entry in reader.by_ref() {
+        let Some(stream) = entry.stream else { continue };
+        match (stream, &entry.message) {
+            (Stream::PoseA | Stream::PoseB, Message::Pose(p)) => {
+                let b = stream == Stream::PoseB;
+                if !crate::info::pose_is_finite(&p.pose) {
+                    *(if b { &mut r.dropouts_b } else { &mut r.dropouts_a }) += 1;
+                    continue;
+                }
+                write_pose(out, b, p, entry.log_time_ns)?;
+                *(if b { &mut r.poses_b } else { &mut r.poses_a }) += 1;
+            }
+            (_, m) => {
+                copy_message(out, stream.topic(), m, entry.log_time_ns)?;
+                r.other += 1;
+            }
+        }
+    }
+    r.damage = reader.damage().clone();
+    for (n, what, name) in [(r.poses_a, "A", &r.source_a), (r.poses_b, "B", &r.source_b)] {
+        if n == 0 {
+            return Err(RecordError::MissingTopic {
+                path: PathBuf::from(input),
+                topic: format!("{name} (poses of {what})"),
+                present: reader.raw().topics_line(),
+            });
+        }
+    }
+    Ok(r)
+}
+
+fn copy_message(out: &mut LogWriter, topic: &str, m: &Message, t: u64) -> Result<()> {
+    match m {
+        Message::Pose(x) => write_msg(out, topic, x, t),
+        Message::Point(x) => write_msg(out, topic, x, t),
+        Message::Transform(x) => write_msg(out, topic, x, t),
+        Message::Tf(x) => write_msg(out, topic, x, t),
+        Message::CatenarySetpoint(x) => write_msg(out, topic, x, t),
+        Message::QuadSetpoint(x) => write_msg(out, topic, x, t),
+        Message::CatenaryState(x) => write_msg(out, topic, x, t),
+        Message::QuadControl(x) => write_msg(out, topic, x, t),
+        Message::NamedPoses(x) => write_msg(out, topic, x, t),
+    }
+}

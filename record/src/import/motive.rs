@@ -1,0 +1,213 @@
+//! OptiTrack Motive CSV exports (format 1.2x): row 1 holds `key,value` pairs
+//! (`Rotation Type` must be `Quaternion`; `Length Units` is `Meters`,
+//! `Centimeters` or `Millimeters`), row 2 is blank, rows 3–7 name each
+//! column (`Type` = `Rigid Body`, `Name`, `ID`, `Rotation`/`Position`, axis
+//! `X Y Z W` / `X Y Z`), then one row per frame: frame number, time in
+//! seconds, cells. Motive is Y-up; positions and orientations are turned
+//! Z-up keeping X: `(X, Y, Z)_zup = (x, −z, y)` and the quaternion's vector
+//! part likewise. A frame with blank cells for a body (occluded) is a
+//! dropout: skipped and counted, never a zero pose. Stamps are the time
+//! column in nanoseconds from the take start.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use crate::error::{RecordError, Result};
+use crate::import::{write_pose, ImportReport, InputFormat, PoseSources};
+use crate::msg::{Header, Point, Pose, PoseStamped, Quaternion};
+use crate::reader::Damage;
+use crate::topics::WORLD_FRAME;
+use crate::writer::LogWriter;
+
+/// Column indices of one rigid body: qx qy qz qw px py pz.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BodyColumns {
+    pub name: String,
+    pub cols: [usize; 7],
+}
+
+/// The parsed header of a Motive export.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MotiveHeader {
+    pub settings: BTreeMap<String, String>,
+    /// Metres per file unit.
+    pub scale: f64,
+    pub bodies: Vec<BodyColumns>,
+}
+
+fn csv_err(path: &Path, row: u64, what: impl Into<String>) -> RecordError {
+    RecordError::Csv { path: PathBuf::from(path), row, what: what.into() }
+}
+
+/// Parse rows 1–7 (given as cell vectors).
+pub fn parse_header(path: &Path, rows: &[Vec<String>]) -> Result<MotiveHeader> {
+    if rows.len() < 7 {
+        return Err(csv_err(path, rows.len() as u64 + 1, "file ends inside the 7 header rows"));
+    }
+    let settings: BTreeMap<String, String> = rows[0].chunks(2).filter(|kv| kv.len() == 2).map(|kv| (kv[0].trim().to_string(), kv[1].trim().to_string())).collect();
+    if !settings.contains_key("Format Version") {
+        return Err(csv_err(path, 1, "first cell is not \"Format Version\": not a Motive export"));
+    }
+    match settings.get("Rotation Type").map(String::as_str) {
+        Some("Quaternion") | None => {}
+        Some(other) => return Err(csv_err(path, 1, format!("Rotation Type {other:?} is not supported; export quaternions"))),
+    }
+    let scale = match settings.get("Length Units").map(String::as_str) {
+        Some("Meters") | None => 1.0,
+        Some("Centimeters") => 0.01,
+        Some("Millimeters") => 0.001,
+        Some(other) => return Err(csv_err(path, 1, format!("Length Units {other:?} is not Meters, Centimeters or Millimeters"))),
+    };
+    let expect = |row: usize, col: usize, want: &str| -> Result<()> {
+        let got = rows[row].get(col).map(|s| s.trim()).unwrap_or("");
+        if got == want { Ok(()) } else { Err(csv_err(path, row as u64 + 1, format!("column {} is {got:?}, expected {want:?}", col + 1))) }
+    };
+    expect(2, 1, "Type")?;
+    expect(3, 1, "Name")?;
+    expect(6, 0, "Frame")?;
+    let cell = |row: usize, col: usize| rows[row].get(col).map(|s| s.trim()).unwrap_or("");
+    let mut found: BTreeMap<String, [Option<usize>; 7]> = BTreeMap::new();
+    let mut order = Vec::new();
+    for col in 2..rows[6].len() {
+        if cell(2, col) != "Rigid Body" {
+            continue;
+        }
+        let name = cell(3, col).to_string();
+        let slot = match (cell(5, col), cell(6, col)) {
+            ("Rotation", "X") => 0,
+            ("Rotation", "Y") => 1,
+            ("Rotation", "Z") => 2,
+            ("Rotation", "W") => 3,
+            ("Position", "X") => 4,
+            ("Position", "Y") => 5,
+            ("Position", "Z") => 6,
+            _ => continue,
+        };
+        if !found.contains_key(&name) {
+            order.push(name.clone());
+        }
+        found.entry(name).or_default()[slot] = Some(col);
+    }
+    let mut bodies = Vec::new();
+    for name in order {
+        let slots = found[&name];
+        let mut cols = [0; 7];
+        for (i, s) in slots.iter().enumerate() {
+            cols[i] = s.ok_or_else(|| csv_err(path, 7, format!("rigid body {name}: no {} column", ["Rotation X", "Rotation Y", "Rotation Z", "Rotation W", "Position X", "Position Y", "Position Z"][i])))?;
+        }
+        bodies.push(BodyColumns { name, cols });
+    }
+    if bodies.is_empty() {
+        return Err(csv_err(path, 3, "no Rigid Body columns"));
+    }
+    Ok(MotiveHeader { settings, scale, bodies })
+}
+
+/// A Motive (Y-up) pose in file units turned into a Z-up pose in metres.
+pub fn to_z_up(v: [f64; 7], scale: f64) -> Pose {
+    let [qx, qy, qz, qw, px, py, pz] = v;
+    Pose {
+        position: Point { x: px * scale, y: -pz * scale, z: py * scale },
+        orientation: Quaternion { x: qx, y: -qz, z: qy, w: qw },
+    }
+}
+
+fn pick<'a>(header: &'a MotiveHeader, path: &Path, wanted: Option<&str>, index: usize) -> Result<&'a BodyColumns> {
+    let names = || header.bodies.iter().map(|b| b.name.as_str()).collect::<Vec<_>>().join(", ");
+    match wanted {
+        Some(w) => header.bodies.iter().find(|b| b.name == w).ok_or_else(|| csv_err(path, 4, format!("rigid body {w} not found; bodies present: {}", names()))),
+        None if header.bodies.len() == 2 => Ok(&header.bodies[index]),
+        None => Err(csv_err(path, 4, format!("{} rigid bodies; name A and B with --body-a/--body-b (present: {})", header.bodies.len(), names()))),
+    }
+}
+
+/// Import a Motive CSV: rows of A and B become pose messages.
+pub fn import_csv(path: &Path, s: &PoseSources, out: &mut LogWriter) -> Result<ImportReport> {
+    let mut rdr = csv::ReaderBuilder::new().has_headers(false).flexible(true).from_path(path).map_err(|e| csv_err(path, 0, e.to_string()))?;
+    let mut rows = rdr.records();
+    let mut head = Vec::new();
+    for i in 0..7 {
+        match rows.next() {
+            Some(Ok(r)) => head.push(r.iter().map(str::to_string).collect::<Vec<_>>()),
+            Some(Err(e)) => return Err(csv_err(path, i + 1, e.to_string())),
+            None => break,
+        }
+    }
+    // The csv crate skips the blank row 2; put it back so rows keep their numbers.
+    if head.len() >= 2 && head[1].get(1).is_some_and(|c| c.trim() == "Type") {
+        head.insert(1, Vec::new());
+        if let Some(Ok(r)) = rows.next() {
+            head.push(r.iter().map(str::to_string).collect());
+        }
+    }
+    let header = parse_header(path, &head)?;
+    let a = pick(&header, path, s.body_a.as_deref(), 0)?.clone();
+    let b = pick(&header, path, s.body_b.as_deref(), 1)?.clone();
+    let mut r = ImportReport {
+        format: InputFormat::MotiveCsv,
+        poses_a: 0,
+        poses_b: 0,
+        other: 0,
+        dropouts_a: 0,
+        dropouts_b: 0,
+        source_a: a.name.clone(),
+        source_b: b.name.clone(),
+        damage: Damage::default(),
+    };
+    for (i, row) in rows.enumerate() {
+        let line = i as u64 + 8;
+        let row = row.map_err(|e| csv_err(path, line, e.to_string()))?;
+        let time = row.get(1).map(str::trim).unwrap_or("");
+        if time.is_empty() {
+            return Err(csv_err(path, line, "column 2 (Time (Seconds)) is blank"));
+        }
+        let t: f64 = time.parse().map_err(|_| csv_err(path, line, format!("column 2 (Time (Seconds)): {time:?} is not a number")))?;
+        if !t.is_finite() || t < 0.0 {
+            return Err(csv_err(path, line, format!("column 2 (Time (Seconds)): {time:?} is not a time ≥ 0")));
+        }
+        let stamp = (t * 1e9).round() as i64;
+        for (body, is_b) in [(&a, false), (&b, true)] {
+            match body_cells(path, line, &row, body)? {
+                Some(v) if v.iter().all(|x| x.is_finite()) => {
+                    let pose = PoseStamped { header: Header::new(stamp, WORLD_FRAME), pose: to_z_up(v, header.scale) };
+                    write_pose(out, is_b, &pose, stamp as u64)?;
+                    *(if is_b { &mut r.poses_b } else { &mut r.poses_a }) += 1;
+                }
+                _ => *(if is_b { &mut r.dropouts_b } else { &mut r.dropouts_a }) += 1,
+            }
+        }
+    }
+    Ok(r)
+}
+
+/// A body's seven cells; `None` if any is blank (occluded).
+fn body_cells(path: &Path, line: u64, row: &csv::StringRecord, body: &BodyColumns) -> Result<Option<[f64; 7]>> {
+    let mut v = [0.0; 7];
+    for (k, &col) in body.cols.iter().enumerate() {
+        let cell = row.get(col).map(str::trim).unwrap_or("");
+        if cell.is_empty() {
+            return Ok(None);
+        }
+        v[k] = cell.parse().map_err(|_| {
+            let field = ["Rotation X", "Rotation Y", "Rotation Z", "Rotation W", "Position X", "Position Y", "Position Z"][k];
+            csv_err(path, line, format!("column {} ({} {field}): {cell:?} is not a number", col + 1, body.name))
+        })?;
+    }
+    Ok(Some(v))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn y_up_becomes_z_up_keeping_x() {
+        // A body 1 m forward (x), 2 m up (motive y), 3 m towards the viewer (motive z).
+        let p = to_z_up([0.0, 0.0, 0.0, 1.0, 1000.0, 2000.0, 3000.0], 0.001);
+        assert_eq!((p.position.x, p.position.y, p.position.z), (1.0, -3.0, 2.0));
+        // A yaw about Motive's up axis (y) is a yaw about z after conversion.
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        let q = to_z_up([0.0, h, 0.0, h, 0.0, 0.0, 0.0], 1.0).orientation;
+        assert_eq!((q.x, q.y, q.z, q.w), (0.0, -0.0, h, h));
+    }
+}

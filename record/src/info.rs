@@ -1,0 +1,235 @@
+//! What `catbench info` reports about a log: topics with schema, counts,
+//! rates and time span, the flight parameters, and the mocap dropouts of A's
+//! and B's pose streams (gaps between header stamps longer than 1.5× the
+//! median period, NaN/infinite poses, out-of-order and duplicated stamps).
+//! One streaming pass; only the two pose streams' stamps are kept.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use crate::error::Result;
+use crate::flight::Message;
+use crate::msg::{Pose, PoseStamped};
+use crate::reader::{Damage, RawReader};
+use crate::topics::{Stream, TopicMap, METADATA_NAME};
+
+/// One topic of a log.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TopicInfo {
+    pub topic: String,
+    pub schema: String,
+    pub count: u64,
+    /// First and last MCAP log time, ns.
+    pub first_log_ns: u64,
+    pub last_log_ns: u64,
+}
+
+impl TopicInfo {
+    /// Messages per second over the topic's span (0 for fewer than 2).
+    pub fn rate_hz(&self) -> f64 {
+        let span = self.last_log_ns.saturating_sub(self.first_log_ns) as f64 * 1e-9;
+        if self.count < 2 || span <= 0.0 { 0.0 } else { (self.count - 1) as f64 / span }
+    }
+}
+
+/// Dropouts of one mocap pose stream.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Dropouts {
+    /// The stream's source (topic, or topic#body).
+    pub source: String,
+    pub poses: u64,
+    /// Median period between consecutive stamps, seconds.
+    pub median_period_s: f64,
+    /// Gaps longer than 1.5× the median period.
+    pub gaps: u64,
+    /// Frames missing in those gaps (gap / median − 1, rounded).
+    pub missing_frames: u64,
+    pub longest_gap_s: f64,
+    /// Poses with a NaN or infinite component.
+    pub non_finite: u64,
+    /// Stamps earlier than the previous one / equal to it.
+    pub out_of_order: u64,
+    pub duplicated: u64,
+}
+
+/// Everything `catbench info` prints.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LogInfo {
+    pub files: Vec<PathBuf>,
+    pub profile: Option<String>,
+    pub topics: Vec<TopicInfo>,
+    pub messages: u64,
+    /// From the first to the last log time, seconds.
+    pub duration_s: f64,
+    /// The `catbench` metadata record, as written.
+    pub params: BTreeMap<String, String>,
+    /// Other metadata records by name.
+    pub other_metadata: Vec<String>,
+    /// A's and B's pose streams (absent if the log has none).
+    pub pose_a: Option<Dropouts>,
+    pub pose_b: Option<Dropouts>,
+    pub damage: Damage,
+}
+
+#[derive(Default)]
+struct PoseTrack {
+    source: String,
+    stamps: Vec<i64>,
+    non_finite: u64,
+}
+
+impl PoseTrack {
+    fn push(&mut self, source: &str, p: &PoseStamped) {
+        if self.source.is_empty() {
+            self.source = source.to_string();
+        }
+        if !pose_is_finite(&p.pose) {
+            self.non_finite += 1;
+        }
+        self.stamps.push(p.header.stamp_ns);
+    }
+
+    fn dropouts(self) -> Option<Dropouts> {
+        if self.stamps.is_empty() {
+            return None;
+        }
+        let mut d = Dropouts { source: self.source, poses: self.stamps.len() as u64, non_finite: self.non_finite, ..Default::default() };
+        let mut periods = Vec::with_capacity(self.stamps.len());
+        for w in self.stamps.windows(2) {
+            match w[1].cmp(&w[0]) {
+                std::cmp::Ordering::Less => d.out_of_order += 1,
+                std::cmp::Ordering::Equal => d.duplicated += 1,
+                std::cmp::Ordering::Greater => periods.push(w[1] - w[0]),
+            }
+        }
+        if periods.is_empty() {
+            return Some(d);
+        }
+        let mut sorted = periods.clone();
+        sorted.sort_unstable();
+        let median = sorted[sorted.len() / 2] as f64;
+        d.median_period_s = median * 1e-9;
+        for p in periods {
+            let p = p as f64;
+            if p > 1.5 * median {
+                d.gaps += 1;
+                d.missing_frames += ((p / median).round() as u64).saturating_sub(1);
+                d.longest_gap_s = d.longest_gap_s.max(p * 1e-9);
+            }
+        }
+        Some(d)
+    }
+}
+
+/// Whether every position and orientation component is finite.
+pub fn pose_is_finite(p: &Pose) -> bool {
+    let (a, q) = (p.position, p.orientation);
+    [a.x, a.y, a.z, q.x, q.y, q.z, q.w].iter().all(|v| v.is_finite())
+}
+
+/// Read `path` once and summarise it; `progress` gets messages read every 64k.
+pub fn info(path: &Path, map: &TopicMap, progress: &mut dyn FnMut(u64)) -> Result<LogInfo> {
+    let mut reader = RawReader::open(path)?;
+    let mut topics: BTreeMap<String, TopicInfo> = BTreeMap::new();
+    let mut tracks = [PoseTrack::default(), PoseTrack::default()];
+    let (mut first, mut last, mut messages) = (u64::MAX, 0u64, 0u64);
+    let mut undecodable = Vec::new();
+    let bodies = map.body_a.is_some() || map.body_b.is_some();
+    while let Some(m) = reader.next_raw() {
+        let ch = m.channel;
+        messages += 1;
+        if messages % 65536 == 0 {
+            progress(messages);
+        }
+        first = first.min(m.log_time);
+        last = last.max(m.log_time);
+        let t = topics.entry(ch.topic.clone()).or_insert_with(|| TopicInfo {
+            topic: ch.topic.clone(),
+            schema: ch.schema_name.clone(),
+            count: 0,
+            first_log_ns: m.log_time,
+            last_log_ns: m.log_time,
+        });
+        t.count += 1;
+        t.first_log_ns = t.first_log_ns.min(m.log_time);
+        t.last_log_ns = t.last_log_ns.max(m.log_time);
+        let stream = map.stream_of(&ch.topic);
+        let wanted = matches!(stream, Some(Stream::PoseA | Stream::PoseB)) || bodies;
+        if !wanted || ch.message_encoding != "cdr" {
+            continue;
+        }
+        match Message::decode(&ch.schema_name, m.data) {
+            Some(Ok(Message::Pose(p))) => match stream {
+                Some(Stream::PoseA) => tracks[0].push(&ch.topic, &p),
+                Some(Stream::PoseB) => tracks[1].push(&ch.topic, &p),
+                _ => {}
+            },
+            Some(Ok(Message::Tf(tf))) => {
+                for tr in &tf.transforms {
+                    body_pose(map, &mut tracks, &ch.topic, &tr.child_frame_id, &tr.pose());
+                }
+            }
+            Some(Ok(Message::NamedPoses(a))) => {
+                for p in &a.poses {
+                    body_pose(map, &mut tracks, &ch.topic, &p.name, &PoseStamped { header: a.header.clone(), pose: p.pose });
+                }
+            }
+            Some(Err(e)) => undecodable.push(format!("topic {}: {e}", ch.topic)),
+            _ => {}
+        }
+    }
+    let mut damage = reader.damage().clone();
+    damage.undecodable += undecodable.len() as u64;
+    for e in undecodable.into_iter().take(8) {
+        damage.note(e);
+    }
+    let params = reader.metadata().iter().find(|(n, _)| n == METADATA_NAME).map(|(_, m)| m.clone()).unwrap_or_default();
+    let other_metadata = reader.metadata().iter().filter(|(n, _)| n != METADATA_NAME).map(|(n, _)| n.clone()).collect();
+    let [a, b] = tracks;
+    Ok(LogInfo {
+        files: reader.files().to_vec(),
+        profile: reader.profile().map(str::to_string),
+        topics: topics.into_values().collect(),
+        messages,
+        duration_s: if messages == 0 { 0.0 } else { (last - first) as f64 * 1e-9 },
+        params,
+        other_metadata,
+        pose_a: a.dropouts(),
+        pose_b: b.dropouts(),
+        damage,
+    })
+}
+
+fn body_pose(map: &TopicMap, tracks: &mut [PoseTrack; 2], topic: &str, name: &str, pose: &PoseStamped) {
+    let source = format!("{topic}#{name}");
+    match map.stream_of_body(name) {
+        Some(Stream::PoseA) => tracks[0].push(&source, pose),
+        Some(Stream::PoseB) => tracks[1].push(&source, pose),
+        _ => {}
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::msg::Header;
+
+    #[test]
+    fn gaps_nan_and_order_are_counted() {
+        let mut t = PoseTrack::default();
+        let mut push = |ns: i64, x: f64| {
+            let mut p = PoseStamped { header: Header::new(ns, "world"), ..Default::default() };
+            p.pose.position.x = x;
+            t.push("/cf_a/pose", &p);
+        };
+        // 10 ms period; a 40 ms gap (3 frames missing); one NaN; one repeat; one step back.
+        for ns in [0, 10, 20, 30, 70, 80, 80, 75, 90] {
+            push(ns * 1_000_000, 0.0);
+        }
+        push(100_000_000, f64::NAN);
+        let d = t.dropouts().unwrap();
+        assert_eq!((d.poses, d.gaps, d.missing_frames, d.non_finite, d.duplicated, d.out_of_order), (10, 1, 3, 1, 1, 1));
+        assert!((d.median_period_s - 0.010).abs() < 1e-12);
+        assert!((d.longest_gap_s - 0.040).abs() < 1e-12);
+    }
+}

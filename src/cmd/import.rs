@@ -1,0 +1,76 @@
+//! `catbench import INPUT -o LOG`: a ROS 2 bag (folder or .mcap: PoseStamped
+//! topics, `/tf` child frames or NamedPoseArray bodies) or an OptiTrack
+//! Motive CSV export becomes a catbench log; the format is found from the
+//! input itself.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use record::{Params, PoseSources};
+
+use crate::cli::Global;
+
+/// Arguments of `catbench import`.
+#[derive(clap::Args, Debug)]
+pub struct ImportArgs {
+    /// A rosbag2 folder, an MCAP bag, or a Motive CSV export.
+    pub input: PathBuf,
+    /// The catbench log to write.
+    #[arg(short, long, value_name = "LOG")]
+    pub output: PathBuf,
+    /// Topic of A's geometry_msgs/msg/PoseStamped (bags).
+    #[arg(long, value_name = "TOPIC", conflicts_with = "body_a")]
+    pub pose_a: Option<String>,
+    /// Topic of B's geometry_msgs/msg/PoseStamped (bags).
+    #[arg(long, value_name = "TOPIC", conflicts_with = "body_b")]
+    pub pose_b: Option<String>,
+    /// A's body: `/tf` child frame or NamedPoseArray name (bags), rigid body (Motive).
+    #[arg(long, value_name = "NAME")]
+    pub body_a: Option<String>,
+    /// B's body.
+    #[arg(long, value_name = "NAME")]
+    pub body_b: Option<String>,
+    /// Cable length, metres.
+    #[arg(long, value_name = "M")]
+    pub cable_length: Option<f64>,
+    /// Cable mass, kilograms.
+    #[arg(long, value_name = "KG")]
+    pub cable_mass: Option<f64>,
+    /// Mass of each quadrotor, kilograms.
+    #[arg(long, value_name = "KG")]
+    pub quad_mass: Option<f64>,
+    /// Scenario name to store with the flight.
+    #[arg(long)]
+    pub scenario: Option<String>,
+}
+
+pub fn run(args: ImportArgs, _global: &Global) -> Result<()> {
+    for (name, v) in [("--cable-length", args.cable_length), ("--cable-mass", args.cable_mass), ("--quad-mass", args.quad_mass)] {
+        if let Some(v) = v {
+            anyhow::ensure!(v.is_finite() && v > 0.0, "{name}: {v} is not a positive number");
+        }
+    }
+    let mut params = Params::new();
+    params.cable_length = args.cable_length;
+    params.cable_mass = args.cable_mass;
+    params.quad_mass = args.quad_mass;
+    params.scenario = args.scenario.clone();
+    let sources = PoseSources { topic_a: args.pose_a, topic_b: args.pose_b, body_a: args.body_a, body_b: args.body_b };
+    let report = record::import(&args.input, &args.output, &sources, &params)?;
+    if !report.damage.is_clean() {
+        tracing::warn!("{}: {}", args.input.display(), report.damage.summary());
+    }
+    println!(
+        "{}: {:?}; A ({}): {} poses, {} dropouts; B ({}): {} poses, {} dropouts; {} other messages",
+        args.output.display(),
+        report.format,
+        report.source_a,
+        report.poses_a,
+        report.dropouts_a,
+        report.source_b,
+        report.poses_b,
+        report.dropouts_b,
+        report.other
+    );
+    Ok(())
+}

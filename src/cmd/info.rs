@@ -1,0 +1,104 @@
+//! `catbench info LOG`: topics (schema, count, rate), duration, flight
+//! parameters, mocap dropouts of A and B, and any damage.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use indicatif::{ProgressBar, ProgressStyle};
+use record::{Dropouts, Stream, TopicMap};
+
+use crate::cli::Global;
+
+/// Arguments of `catbench info`.
+#[derive(clap::Args, Debug)]
+pub struct InfoArgs {
+    /// A catbench log, a ROS 2 bag (.mcap) or a rosbag2 folder.
+    pub log: PathBuf,
+    /// Topic carrying A's poses (geometry_msgs/msg/PoseStamped), for foreign bags.
+    #[arg(long, value_name = "TOPIC")]
+    pub pose_a: Option<String>,
+    /// Topic carrying B's poses.
+    #[arg(long, value_name = "TOPIC")]
+    pub pose_b: Option<String>,
+    /// A's `/tf` child frame or NamedPoseArray name.
+    #[arg(long, value_name = "NAME")]
+    pub body_a: Option<String>,
+    /// B's `/tf` child frame or NamedPoseArray name.
+    #[arg(long, value_name = "NAME")]
+    pub body_b: Option<String>,
+}
+
+pub fn run(args: InfoArgs, global: &Global) -> Result<()> {
+    let mut map = TopicMap::default().with_bodies(args.body_a.clone(), args.body_b.clone());
+    if let Some(t) = &args.pose_a {
+        map = map.with_topic(Stream::PoseA, t.clone());
+    }
+    if let Some(t) = &args.pose_b {
+        map = map.with_topic(Stream::PoseB, t.clone());
+    }
+    let bar = spinner(global, "reading");
+    let info = record::info(&args.log, &map, &mut |n| bar.set_position(n))?;
+    bar.finish_and_clear();
+    println!("{}", args.log.display());
+    if info.files.len() > 1 {
+        println!("  files: {}", info.files.len());
+    }
+    println!("  profile: {}", info.profile.as_deref().unwrap_or("(none)"));
+    println!("  messages: {}   duration: {:.3} s", info.messages, info.duration_s);
+    println!("  topics:");
+    let width = info.topics.iter().map(|t| t.topic.len()).max().unwrap_or(0);
+    for t in &info.topics {
+        println!("    {:width$}  {:>9}  {:>9.2} Hz  {}", t.topic, t.count, t.rate_hz(), t.schema);
+    }
+    if info.params.is_empty() {
+        println!("  parameters: (no catbench metadata record)");
+    } else {
+        println!("  parameters:");
+        for (k, v) in &info.params {
+            println!("    {k} = {v}");
+        }
+    }
+    for name in &info.other_metadata {
+        println!("  metadata record: {name}");
+    }
+    println!("  mocap:");
+    print_dropouts("A", info.pose_a.as_ref(), map.topic_of(Stream::PoseA));
+    print_dropouts("B", info.pose_b.as_ref(), map.topic_of(Stream::PoseB));
+    println!("  damage: {}", info.damage.summary());
+    if let Some(n) = info.damage.expected_messages {
+        if n != info.messages {
+            println!("  summary says {n} messages; {} were readable", info.messages);
+        }
+    }
+    Ok(())
+}
+
+fn print_dropouts(which: &str, d: Option<&Dropouts>, topic: Option<&str>) {
+    let Some(d) = d else {
+        println!("    {which}: no poses (looked for {})", topic.unwrap_or("?"));
+        return;
+    };
+    println!(
+        "    {which}: {} poses from {}, period {:.3} ms; {} gaps > 1.5× period ({} frames missing, longest {:.3} s); {} non-finite; {} out of order; {} duplicated",
+        d.poses,
+        d.source,
+        d.median_period_s * 1e3,
+        d.gaps,
+        d.missing_frames,
+        d.longest_gap_s,
+        d.non_finite,
+        d.out_of_order,
+        d.duplicated
+    );
+}
+
+/// A message-count spinner on stderr, hidden with --quiet.
+pub fn spinner(global: &Global, what: &str) -> ProgressBar {
+    if global.quiet {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new_spinner();
+    bar.set_style(ProgressStyle::with_template("{spinner} {msg} {pos} messages ({per_sec})").unwrap_or_else(|_| ProgressStyle::default_spinner()));
+    bar.set_message(what.to_string());
+    bar
+}
