@@ -34,6 +34,9 @@ pub struct Cli {
 
 #[derive(Subcommand, Debug)]
 pub enum Command {
+    /// The whole job on the built-in demo flight: simulate, record, replay, report, export.
+    #[command(after_help = "Examples:\n  catbench demo                       # writes ./catbench-demo/\n  catbench demo --out /tmp/demo --seed 7")]
+    Demo(cmd::demo::DemoArgs),
     /// Fly a scenario in the closed-loop simulator and record the flight log (ground truth on /sim/…).
     #[command(after_help = "Examples:\n  catbench simulate --scenario flower -o flower.mcap\n  catbench simulate --scenario flower --cable chain --no-tension-compensation --seed 3 -o chain-off.mcap\n  catbench simulate --reference ref.csv --duration 30 --noise-mm 1 -o csv.mcap\n  catbench simulate --scenario line --realtime -o live.mcap   # paced like a live flight")]
     Simulate(cmd::simulate::SimulateArgs),
@@ -42,6 +45,12 @@ pub enum Command {
     /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
     #[command(after_help = "Example:\n  catbench completions bash > ~/.local/share/bash-completion/completions/catbench")]
     Completions(cmd::completions::CompletionsArgs),
+    /// Rerun estimator and controller over logged mocap; per-axis errors (μ, σ …), reports.
+    #[command(after_help = "Examples:\n  catbench replay flight.mcap --json stats.json --report report.html\n  catbench replay bag/ --pose-a /cf1/pose --pose-b /cf2/pose --reference ref.csv --cable-length 2\n  catbench replay a.mcap b.mcap c.mcap --summary summary.parquet")]
+    Replay(cmd::replay::ReplayArgs),
+    /// Controller CI on a recorded flight: rerun and compare with the logged outputs, or with a baseline.
+    #[command(after_help = "Examples:\n  catbench regress flight.mcap\n  catbench regress flight.mcap --gains new-gains.toml\n  catbench regress flight.mcap --baseline stats.json")]
+    Regress(cmd::regress::RegressArgs),
     /// A log's topics, counts, rates, duration, parameters, mocap dropouts and damage.
     #[command(after_help = "Examples:\n  catbench info flight.mcap\n  catbench info bag/ --pose-a /cf1/pose --pose-b /cf2/pose\n  catbench info bag/ --body-a cf1 --body-b cf2     # /tf child frames or NamedPoseArray names")]
     Info(cmd::info::InfoArgs),
@@ -68,20 +77,28 @@ pub fn main() -> ExitCode {
         }
     };
     init_logging(&cli.global);
-    let result = match cli.command {
-        Command::Simulate(args) => cmd::simulate::run(args, &cli.global),
-        Command::Shape(args) => cmd::shape::run(args, &cli.global),
-        Command::Completions(args) => cmd::completions::run(args),
-        Command::Info(args) => cmd::info::run(args, &cli.global),
-        Command::Recover(args) => cmd::recover::run(args, &cli.global),
-        Command::Import(args) => cmd::import::run(args, &cli.global),
-    };
+    let result = dispatch(cli.command, &cli.global);
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {
             eprintln!("catbench: {}", one_line(&err));
             if err.downcast_ref::<CheckFailed>().is_some() { ExitCode::from(1) } else { ExitCode::from(2) }
         }
+    }
+}
+
+/// Run one subcommand.
+pub fn dispatch(command: Command, global: &Global) -> anyhow::Result<()> {
+    match command {
+        Command::Demo(args) => cmd::demo::run(args, global),
+        Command::Simulate(args) => cmd::simulate::run(args, global),
+        Command::Shape(args) => cmd::shape::run(args, global),
+        Command::Completions(args) => cmd::completions::run(args),
+        Command::Replay(args) => cmd::replay::run(args, global),
+        Command::Regress(args) => cmd::regress::run(args, global),
+        Command::Info(args) => cmd::info::run(args, global),
+        Command::Recover(args) => cmd::recover::run(args, global),
+        Command::Import(args) => cmd::import::run(args, global),
     }
 }
 

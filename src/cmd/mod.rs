@@ -2,8 +2,11 @@
 
 pub mod shape;
 pub mod completions;
+pub mod demo;
 pub mod simulate;
 pub mod rerun_args;
 pub mod info;
 pub mod recover;
 pub mod import;
+pub mod replay;
+pub mod regress;
