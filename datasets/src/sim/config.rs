@@ -35,7 +35,9 @@ pub struct SimConfig {
     pub taut_margin: f64,
     /// Stiffness of the spring along the chord that takes over when taut, N/m.
     pub taut_stiffness_n_per_m: f64,
-    /// Evaluate the cable force at every RK4 stage (true) or once per step.
+    /// Evaluate the cable force at every RK4 stage (true), or once per step
+    /// and hold it (false, the default: the quasi-static force changes
+    /// little in 2 ms), except when taut, where every stage is evaluated.
     pub cable_force_per_stage: bool,
     /// Wall-clock epoch of the flight's t0 in the log, ns since the Unix epoch.
     pub epoch_ns: i64,
@@ -60,7 +62,7 @@ impl Default for SimConfig {
             estimator: EstimatorKind::General,
             taut_margin: 1e-3,
             taut_stiffness_n_per_m: 500.0,
-            cable_force_per_stage: true,
+            cable_force_per_stage: false,
             epoch_ns: DEFAULT_EPOCH_NS,
             curve_points: 16,
         }

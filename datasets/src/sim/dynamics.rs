@@ -98,14 +98,12 @@ impl RigidBody {
 }
 
 /// One RK4 step of both bodies. `cable` gives the cable forces on A and B
-/// for their positions; it is called at every stage, or once if `per_stage`
-/// is false (the first-stage force is then held over the step).
+/// for their positions at each of the four stages (it may hold a value).
 pub fn rk4_step(
     plant: &Plant,
     bodies: [RigidBody; 2],
     inputs: [Inputs; 2],
     h: f64,
-    per_stage: bool,
     mut cable: impl FnMut(&Vec3, &Vec3) -> [Vec3; 2],
 ) -> [RigidBody; 2] {
     let [a, b] = bodies;
@@ -113,7 +111,7 @@ pub fn rk4_step(
     let k1 = [plant.deriv(&a, &inputs[0], &f1[0]), plant.deriv(&b, &inputs[1], &f1[1])];
     let stage = |k: &[Deriv; 2], s: f64, cable: &mut dyn FnMut(&Vec3, &Vec3) -> [Vec3; 2]| {
         let (sa, sb) = (a.plus(&k[0], s), b.plus(&k[1], s));
-        let f = if per_stage { cable(&sa.position, &sb.position) } else { f1 };
+        let f = cable(&sa.position, &sb.position);
         [plant.deriv(&sa, &inputs[0], &f[0]), plant.deriv(&sb, &inputs[1], &f[1])]
     };
     let k2 = stage(&k1, 0.5 * h, &mut cable);

@@ -193,13 +193,23 @@ impl Simulator {
             Inputs { thrust: self.thrust[i], moment: attitude_moment(&self.config.gains, &state, &self.attitude_desired[i]) }
         });
         let payload = self.payload_kg(t);
-        let (mut taut, mut degenerate, mut first) = (false, false, true);
+        let (mut taut, mut degenerate) = (false, false);
+        let mut held: Option<[Vec3; 2]> = None;
         let model = self.model;
+        let per_stage = self.config.cable_force_per_stage;
         let prev = self.bodies;
-        self.bodies = dynamics::rk4_step(&self.plant, prev, inputs, self.dt, self.config.cable_force_per_stage, |a, b| {
+        self.bodies = dynamics::rk4_step(&self.plant, prev, inputs, self.dt, |a, b| {
+            // The first stage's force is held over the step unless every
+            // stage is asked for, or the cable is taut (a stiff spring).
+            if let Some(f) = held {
+                if !per_stage && !taut {
+                    return f;
+                }
+            }
             let f = model.forces(a, b, payload);
-            if first {
-                (taut, degenerate, first) = (f.taut, f.degenerate, false);
+            if held.is_none() {
+                (taut, degenerate) = (f.taut, f.degenerate);
+                held = Some([f.on_a, f.on_b]);
             }
             [f.on_a, f.on_b]
         });
