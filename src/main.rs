@@ -6,6 +6,7 @@
 
 mod cli;
 mod cmd;
+mod config;
 
 use std::process::ExitCode;
 

@@ -4,6 +4,7 @@
 //! any of them differs by more than the tolerance.
 
 use catenary::ControlOutput;
+use nalgebra::{Rotation3, UnitQuaternion};
 
 use crate::{Frame, Sink, SinkError};
 
@@ -27,9 +28,19 @@ pub fn output_differences(rerun: &ControlOutput, logged: &ControlOutput) -> [f64
         df.y.abs(),
         df.z.abs(),
         (rerun.thrust - logged.thrust).abs(),
-        rerun.attitude_desired.angle_to(&logged.attitude_desired),
+        attitude_angle(&rerun.attitude_desired, &logged.attitude_desired),
         (rerun.cable_compensation - logged.cable_compensation).norm(),
     ]
+}
+
+/// The angle of the rotation between two attitudes, radians, accurate for
+/// tiny angles too (2 atan2(|v|, |w|) of the relative quaternion, where an
+/// arccos of the trace would lose everything below ~1e-8 rad).
+pub fn attitude_angle(a: &Rotation3<f64>, b: &Rotation3<f64>) -> f64 {
+    let qa = UnitQuaternion::from_rotation_matrix(a);
+    let qb = UnitQuaternion::from_rotation_matrix(b);
+    let d = qa.inverse() * qb;
+    2.0 * d.imag().norm().atan2(d.scalar().abs())
 }
 
 /// Max and mean difference of one output of one quadrotor.
@@ -131,7 +142,6 @@ impl Sink for RegressionSink {
 #[cfg(test)]
 mod tests {
     use catenary::Vec3;
-    use nalgebra::Rotation3;
 
     use super::*;
 
@@ -151,5 +161,14 @@ mod tests {
         assert_eq!(&d[1..4], &[0.0, 0.0, 0.0]);
         assert!((d[4] - 0.3).abs() < 1e-12);
         assert_eq!(d[5], 0.0);
+    }
+
+    #[test]
+    fn tiny_attitude_differences_are_resolved() {
+        let a = Rotation3::from_euler_angles(0.3, -0.2, 1.0);
+        let b = a * Rotation3::from_euler_angles(1e-12, 0.0, 0.0);
+        let angle = attitude_angle(&a, &b);
+        assert!((angle - 1e-12).abs() < 1e-15, "{angle}");
+        assert_eq!(attitude_angle(&a, &a), 0.0);
     }
 }

@@ -8,7 +8,7 @@ use crate::associate::{Associated, AssociationConfig, Associator};
 use crate::event::{Event, Source, SourceError};
 use crate::reference::ReferenceSource;
 use crate::skip::{Skip, SkipCounts, SkipReason};
-use crate::step::{replay_step, StepParams};
+use crate::step::{replay_step, StepParams, Velocities};
 use crate::velocity::VelocityEstimator;
 use crate::{Sink, SinkError};
 
@@ -20,6 +20,8 @@ pub struct ReplayConfig {
     pub reference: ReferenceSource,
     /// Reference time origin, ns; `None`: the stamp of A's first pose.
     pub t0_ns: Option<i64>,
+    /// Cut-off of the controller's velocity low-pass, Hz.
+    pub velocity_cutoff_hz: f64,
 }
 
 /// Why a replay stopped.
@@ -85,7 +87,7 @@ pub fn run(
     progress: &mut dyn FnMut(u64, Option<u64>) -> ControlFlow<()>,
 ) -> Result<RunSummary, ReplayError> {
     let mut asc = Associator::new(cfg.association);
-    let mut state = StepState { cfg, summary: RunSummary { t0_ns: cfg.t0_ns, ..Default::default() }, velocity: VelocityEstimator::default() };
+    let mut state = StepState { cfg, summary: RunSummary { t0_ns: cfg.t0_ns, ..Default::default() }, velocity: VelocityEstimator::new(cfg.velocity_cutoff_hz) };
     while let Some(event) = source.next_event() {
         let event = event?;
         if state.summary.t0_ns.is_none()
@@ -136,11 +138,16 @@ impl StepState<'_> {
             Associated::Skip(skip) => self.skipped(skip, false, sinks),
             Associated::Sample(mut sample) => {
                 let t = self.t_of(sample.stamp_ns);
-                let vel = self.velocity.update(sample.stamp_ns, &sample.pose_a.position, &sample.pose_b.position);
                 let desired = match self.cfg.reference.desired(&sample, t) {
                     Ok(d) => d,
                     Err(reason) => return self.skipped(Skip { stamp_ns: sample.stamp_ns, reason }, true, sinks),
                 };
+                let cable = self.cfg.step.cable;
+                let start = || match catenary::map_setpoint(&cable, &desired) {
+                    Ok((a, b)) => Velocities { a: a.velocity, b: b.velocity },
+                    Err(_) => Velocities::default(),
+                };
+                let vel = self.velocity.update(t, &sample.pose_a.position, &sample.pose_b.position, start);
                 sample.index = self.summary.frames;
                 let stamp_ns = sample.stamp_ns;
                 match replay_step(sample, t, &self.cfg.step, desired, &vel) {

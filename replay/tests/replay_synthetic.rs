@@ -40,6 +40,7 @@ fn replay_log(path: &std::path::Path, flight: &SyntheticFlight, reference: Refer
         association: AssociationConfig::default(),
         reference,
         t0_ns: None,
+        velocity_cutoff_hz: replay::velocity::DEFAULT_CUTOFF_HZ,
     };
     let mut sink = Collect::default();
     let summary = run(&mut source, &cfg, &mut [&mut sink], &mut |_, _| ControlFlow::Continue(())).unwrap();
@@ -136,6 +137,7 @@ fn a_log_without_b_names_the_topic_and_lists_those_present() {
         association: AssociationConfig::default(),
         reference: ReferenceSource::Logged,
         t0_ns: None,
+        velocity_cutoff_hz: replay::velocity::DEFAULT_CUTOFF_HZ,
     };
     let mut sink = Collect::default();
     let err = run(&mut source, &cfg, &mut [&mut sink], &mut |_, _| ControlFlow::Continue(())).unwrap_err().to_string();

@@ -44,9 +44,12 @@ pub struct SourceArgs {
     /// Reference: `log` (the log's /catenary/setpoint), a built-in scenario (flower, line, umbrella, hover) or a CSV file `t,x,y,z,yaw,s`.
     #[arg(long, value_name = "log|NAME|FILE.csv", default_value = "log")]
     pub reference: String,
-    /// Cable model of the estimator.
-    #[arg(long, value_enum, default_value_t = EstimatorArg::General)]
-    pub estimator: EstimatorArg,
+    /// Cable model of the estimator [default: the log's (metadata `estimator`), else general].
+    #[arg(long, value_enum)]
+    pub estimator: Option<EstimatorArg>,
+    /// Cut-off of the controller's velocity low-pass, Hz [default: the log's `velocity_filter_hz`, else 15].
+    #[arg(long, value_name = "HZ", value_parser = parse_positive)]
+    pub velocity_cutoff: Option<f64>,
     /// Topic of A's mocap poses (PoseStamped) in a foreign bag [default: /cf_a/pose].
     #[arg(long, value_name = "TOPIC")]
     pub pose_a: Option<String>,
@@ -62,11 +65,18 @@ pub struct SourceArgs {
     /// Largest gap between the B samples around an A stamp, seconds.
     #[arg(long, value_name = "S", default_value_t = 0.05, value_parser = parse_seconds)]
     pub max_gap: f64,
-    /// Reference time origin, ns [default: the stamp of A's first pose].
+    /// Reference time origin, ns [default: the log's `epoch_ns` (simulated flights), else the stamp of A's first pose].
     #[arg(long, value_name = "NS")]
     pub t0: Option<i64>,
     #[command(flatten)]
     pub flight: FlightArgs,
+}
+
+fn parse_positive(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("{s:?} is not a positive number")),
+    }
 }
 
 fn parse_seconds(s: &str) -> Result<f64, String> {
@@ -148,8 +158,18 @@ pub fn open_flight_with(log: &Path, args: &SourceArgs, file: &FileConfig) -> Res
     let reference = reference_source(&args.reference)?;
     let max_gap_ns = (args.max_gap * 1e9).round() as i64;
     let association = AssociationConfig { max_gap_ns, horizon_ns: AssociationConfig::default().horizon_ns.max(20 * max_gap_ns) };
-    let step = StepParams { cable: resolved.cable, gains: resolved.gains, estimator: args.estimator.into() };
-    Ok(OpenFlight { source, resolved, meta, config: ReplayConfig { step, association, reference, t0_ns: args.t0 } })
+    let extra = |key: &str| meta.extra.get(key).map(String::as_str);
+    let estimator = match (args.estimator, extra("estimator")) {
+        (Some(e), _) => e.into(),
+        (None, Some("paper")) => EstimatorKind::Paper,
+        (None, _) => EstimatorKind::General,
+    };
+    let parsed = |key: &str| extra(key).and_then(|v| v.parse::<f64>().ok()).filter(|v| v.is_finite() && *v > 0.0);
+    let velocity_cutoff_hz = args.velocity_cutoff.or_else(|| parsed("velocity_filter_hz")).unwrap_or(replay::velocity::DEFAULT_CUTOFF_HZ);
+    let t0_ns = args.t0.or_else(|| extra("epoch_ns").and_then(|v| v.parse::<i64>().ok()));
+    let step = StepParams { cable: resolved.cable, gains: resolved.gains, estimator };
+    let config = ReplayConfig { step, association, reference, t0_ns, velocity_cutoff_hz };
+    Ok(OpenFlight { source, resolved, meta, config })
 }
 
 /// `log`, a built-in scenario name, or a CSV file.
@@ -216,6 +236,8 @@ pub fn run_info(log: &Path, flight: &OpenFlight, summary: &RunSummary) -> RunInf
             ("tension compensation".into(), g.tension_compensation.to_string()),
             ("reference".into(), c.reference.name()),
             ("max gap".into(), format!("{} s", c.association.max_gap_ns as f64 * 1e-9)),
+            ("velocity low-pass cut-off".into(), format!("{} Hz", c.velocity_cutoff_hz)),
+            ("t0".into(), summary.t0_ns.map_or_else(|| "-".into(), |t| format!("{t} ns"))),
             ("scenario".into(), flight.meta.scenario.clone().unwrap_or_else(|| "-".into())),
             ("gaps in A's stamps > max gap".into(), summary.counts.stamp_jumps.to_string()),
             ("out-of-order setpoint/control/truth messages".into(), summary.side_out_of_order.to_string()),
