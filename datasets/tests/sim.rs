@@ -205,3 +205,21 @@ fn taut_cable_is_counted_not_fatal() {
     assert!(c.taut_steps > 0, "{c:?}");
     assert!(sim.bodies().iter().all(|b| b.position.iter().all(|v| v.is_finite())));
 }
+
+#[test]
+fn holding_the_cable_force_over_a_step_matches_every_stage() {
+    let scenario = Scenario::builtin("flower").unwrap().with_cable(CableKind::Chain);
+    let fly = |per_stage: bool| {
+        let mut config = SimConfig::for_scenario(&scenario).ideal();
+        config.cable_force_per_stage = per_stage;
+        let mut out = Vec::new();
+        run(scenario.clone(), config, 20.0, |_, tick| out.push(tick.frame.true_position));
+        out
+    };
+    let (held, every) = (fly(false), fly(true));
+    assert_eq!(held.len(), every.len());
+    let worst = held.iter().zip(&every).map(|(a, b)| (a[0] - b[0]).norm().max((a[1] - b[1]).norm())).fold(0.0, f64::max);
+    println!("chain flower, 20 s: largest position difference held vs every stage {worst:.2e} m");
+    assert!(worst < 1e-4, "{worst}");
+    assert!(worst > 0.0, "the option changed nothing");
+}
