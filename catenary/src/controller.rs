@@ -50,8 +50,26 @@ pub struct ControlOutput {
 }
 
 impl Gains {
-    /// Defaults for the paper's 132 g quadrotor (see the module docs for where
-    /// each value comes from).
+    /// Defaults for the paper's 132 g quadrotor (§IV-B: 131.99 g, brushless,
+    /// crazybolt-based).
+    ///
+    /// The paper gives no gains. The authors' MATLAB simulation (see
+    /// [`Gains::authors_matlab`]) models a different 0.3 kg vehicle. So:
+    /// - **Position**: a well-damped loop on the quadrotor's own mass,
+    ///   ω_n = 2.5 rad/s and ζ = 0.9. That gives `k_p = m ω_n² = 0.825 N/m`
+    ///   and `k_v = 2 ζ ω_n m = 0.594 N·s/m` per axis. The feed-forward m ẍ_d
+    ///   carries the trajectory (the paper's flower has 1 rad/s components),
+    ///   so the feedback only corrects errors.
+    /// - **Inertia**: J = diag(1.5, 1.5, 2.7)·10⁻⁴ kg·m². That is the
+    ///   Crazyflie 2.1's 1.66·10⁻⁵ scaled by mass (×4) and by arm length
+    ///   squared (~×2.25) for a 132 g frame.
+    /// - **Attitude**: ω_n = 25 rad/s (10× the position loop, so the two
+    ///   loops separate) and ζ = 0.9. That gives `k_R = J ω_n²` and
+    ///   `k_Ω = 2 ζ ω_n J` per axis.
+    /// - **Thrust limit**: 2.5 × the hover weight of one quadrotor carrying
+    ///   half the heaviest cable of the paper (56.39 g plastic chain):
+    ///   2.5 × (0.132 + 0.0282) × 9.81 ≈ 3.93 N.
+    /// - **Cable compensation**: on. The paper needs it for the chain.
     pub fn paper_defaults() -> Self {
         let quad_mass = 0.132;
         // Position loop: ω_n = 2.5 rad/s, ζ = 0.9 on the quadrotor mass.
@@ -72,6 +90,31 @@ impl Gains {
             quad_mass,
             inertia,
             max_thrust,
+            tension_compensation: true,
+        }
+    }
+}
+
+impl Gains {
+    /// The values of the authors' MATLAB simulation
+    /// (`diegosdantonio/Catenary_robot_MATLAB`, `main.m`):
+    /// - m = 0.3 kg, J = diag(0.557, 0.557, 1.05)·10e-2 kg·m²;
+    /// - k1 = diag(15, 15, 15), k2 = diag(5, 5, 10), kR = 200, kΩ = 1.
+    ///
+    /// They are for that 0.3 kg model, not the paper's 132 g quadrotor, so
+    /// they are kept for comparison, not as the default. The thrust limit and
+    /// compensation flag are as in [`Gains::paper_defaults`], with the limit
+    /// scaled to the 0.3 kg mass. The MATLAB model has no limit and no cable force.
+    pub fn authors_matlab() -> Self {
+        let quad_mass = 0.3;
+        Self {
+            kp: Vec3::repeat(15.0),
+            kv: Vec3::new(5.0, 5.0, 10.0),
+            kr: Vec3::repeat(200.0),
+            komega: Vec3::repeat(1.0),
+            quad_mass,
+            inertia: Vec3::new(0.557, 0.557, 1.05) * 10e-2,
+            max_thrust: 2.5 * (quad_mass + 0.5 * 0.05639) * G,
             tension_compensation: true,
         }
     }

@@ -75,25 +75,36 @@ fn g_and_slope(xi: f64) -> (f64, f64) {
     if xi < 1.0 {
         let (y, dq) = small_series(xi);
         (y.ln_1p(), xi * dq / (1.0 + y))
-    } else {
+    } else if xi < 18.5 {
+        // ln(sinh ξ/ξ) = ξ + ln((1 − e^{−2ξ})/(2ξ)): one exp and one ln.
         let e = (-2.0 * xi).exp();
-        let g = xi - (2.0 * xi).ln() + (-e).ln_1p();
+        let g = xi + ((1.0 - e) / (2.0 * xi)).ln();
         let slope = 1.0 + 2.0 * e / (1.0 - e) - 1.0 / xi;
         (g, slope)
+    } else {
+        // e^{−2ξ} < 1e-16: below half an ulp of G ≥ 15 and of G' ≈ 1.
+        (xi - (2.0 * xi).ln(), 1.0 - 1.0 / xi)
     }
 }
 
 /// Solve ln(sinh ξ/ξ) = λ for ξ > 0 (λ > 0) by Newton's method.
 #[inline]
 pub(crate) fn xi_from_lambda(lambda: f64) -> f64 {
-    let mut xi = (lambda * (6.0 + 1.2 * lambda)).sqrt();
+    // Small-λ series guess ξ² ≈ 6λ + 1.2λ²; for large λ the asymptotic
+    // ξ ≈ λ + ln 2ξ (two fixed-point steps), good to ~5e-4 at λ = 16.
+    let mut xi = if lambda < 8.0 {
+        (lambda * (6.0 + 1.2 * lambda)).sqrt()
+    } else {
+        lambda + (2.0 * (lambda + (2.0 * lambda).ln())).ln()
+    };
     for _ in 0..16 {
         let (g, slope) = g_and_slope(xi);
         let step = (g - lambda) / slope;
         xi -= step;
-        // Quadratic convergence: once the step is below 1e-9 ξ, the remaining
-        // error is below ~1e-18 ξ.
-        if step.abs() <= 1e-9 * xi {
+        // Quadratic convergence: the relative error after a step is about
+        // (ξ G''/(2G')) (step/ξ)², and ξ G''/(2G') ≤ 1/2 for all ξ > 0, so a
+        // step below 1e-8 ξ leaves an error below 5e-17 ξ.
+        if step.abs() <= 1e-8 * xi {
             break;
         }
     }
