@@ -87,7 +87,11 @@ fn a_live_stream_reaches_a_rerun_receiver_with_every_entity() {
     let port = free_port();
     let receiver = Receiver::start(&python, &saved, port);
     let outputs = Outputs { connect: Some(format!("rerun+http://127.0.0.1:{port}/proxy")), ..Outputs::default() };
-    let opts = SceneOptions { series_batch_rows: replay::rerun::LIVE_BATCH_ROWS, ..SceneOptions::default() };
+    let opts = SceneOptions {
+        series_batch_rows: replay::rerun::LIVE_BATCH_ROWS,
+        scene_batch_rows: replay::rerun::LIVE_SCENE_BATCH_ROWS,
+        ..SceneOptions::default()
+    };
     let stats = stream(RerunSink::open(&outputs, opts).expect("the receiver takes the stream"), 600);
     assert_eq!(stats.scene_frames, 150);
     // The receiver writes what it got; give it a moment, then stop it.

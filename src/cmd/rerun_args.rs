@@ -18,7 +18,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
 
 use anyhow::Context as _;
-use replay::rerun::{DEFAULT_BATCH_ROWS, LIVE_BATCH_ROWS, Outputs, RerunSink, SceneOptions, SpawnViewer};
+use replay::rerun::{
+    DEFAULT_BATCH_ROWS, DEFAULT_SCENE_BATCH_ROWS, LIVE_BATCH_ROWS, LIVE_SCENE_BATCH_ROWS, Outputs, RerunSink, SceneOptions, SpawnViewer,
+};
 
 /// Rerun viewer / .rrd output flags, for `#[command(flatten)]`.
 #[derive(clap::Args, Debug, Clone, PartialEq)]
@@ -72,6 +74,7 @@ impl RerunArgs {
         SceneOptions {
             rate_hz: self.rrd_rate,
             series_batch_rows: if outputs.is_live() { LIVE_BATCH_ROWS } else { DEFAULT_BATCH_ROWS },
+            scene_batch_rows: if outputs.is_live() { LIVE_SCENE_BATCH_ROWS } else { DEFAULT_SCENE_BATCH_ROWS },
             recording_name: Some(recording_name.to_owned()),
             ..SceneOptions::default()
         }

@@ -1,8 +1,9 @@
 //! The Rerun sink: a flight as a 3-D scene and time series, live in a viewer
 //! or headless to an .rrd file.
 //!
-//! - The 3-D scene ([`scene`]) is logged row by row, thinned to
-//!   [`SceneOptions::rate_hz`] of flight time.
+//! - The 3-D scene ([`scene`]) is thinned to [`SceneOptions::rate_hz`] of
+//!   flight time and sent in column batches of [`SceneOptions::scene_batch_rows`]
+//!   rows (styling is static, logged once).
 //! - The time series ([`series`]) have every sample; they are buffered as
 //!   columns and sent with `send_columns` in batches of
 //!   [`SceneOptions::series_batch_rows`].
@@ -17,6 +18,7 @@
 //! file and returns an error, so the file is complete either way.
 
 pub mod blueprint;
+mod columns;
 pub mod connect;
 pub mod scene;
 pub mod series;
@@ -47,6 +49,10 @@ pub const DEFAULT_RATE_HZ: f64 = 30.0;
 pub const DEFAULT_BATCH_ROWS: usize = 10_000;
 /// Default rows per batch when a live viewer is among the outputs (≈ 0.1 s at 120 Hz).
 pub const LIVE_BATCH_ROWS: usize = 12;
+/// Default 3-D scene rows per batch for a file (≈ 17 s of flight at 30 Hz).
+pub const DEFAULT_SCENE_BATCH_ROWS: usize = 500;
+/// 3-D scene rows per batch for a live viewer: every drawn frame is sent at once.
+pub const LIVE_SCENE_BATCH_ROWS: usize = 1;
 
 /// What can go wrong opening or feeding the Rerun sink.
 #[derive(Debug, thiserror::Error)]
@@ -88,6 +94,8 @@ pub struct SceneOptions {
     pub rate_hz: f64,
     /// Time-series rows buffered before a `send_columns` batch.
     pub series_batch_rows: usize,
+    /// 3-D scene rows buffered before a `send_columns` batch.
+    pub scene_batch_rows: usize,
     /// Points of the resampled cable curve.
     pub cable_points: usize,
     /// Length of the trails, seconds.
@@ -107,6 +115,7 @@ impl Default for SceneOptions {
         Self {
             rate_hz: DEFAULT_RATE_HZ,
             series_batch_rows: DEFAULT_BATCH_ROWS,
+            scene_batch_rows: DEFAULT_SCENE_BATCH_ROWS,
             cable_points: 32,
             trail_seconds: 2.0,
             thrust_scale_m_per_n: 0.25,
@@ -208,9 +217,7 @@ impl RerunSink {
         let rec = self.rec.as_ref().ok_or(RerunError::Finished)?;
         self.series.push(rec, frame)?;
         if self.scene.due(frame.t) {
-            rec.set_duration_secs(TIMELINE_FLIGHT_TIME, frame.t);
-            rec.set_time_sequence(TIMELINE_SAMPLE, frame.sample.index as i64);
-            self.scene.log(rec, frame)?;
+            self.scene.push(rec, frame)?;
         }
         self.frames += 1;
         Ok(())
@@ -222,7 +229,7 @@ impl RerunSink {
         let Some(rec) = self.rec.take() else {
             return Ok(());
         };
-        let sent = self.series.send(&rec);
+        let sent = self.scene.send(&rec).and_then(|()| self.series.send(&rec));
         let flushed = match &self.live {
             Some(what) => connect::check_live(&rec, what, self.connect_timeout),
             None => Ok(()),

@@ -1,17 +1,19 @@
 //! The 3-D scene of a flight: the quadrotors (transform, body, axes, fading
 //! trail), the estimated and true cable, the lowest points (estimated,
-//! desired, true) with trails, and the force arrows. Logged row by row at the
-//! thinned rate, so a live viewer sees it as it happens.
+//! desired, true) with trails, and the force arrows, at the thinned rate.
+//! Rows are buffered per entity and sent with `send_columns` every
+//! `scene_batch_rows` rows (1 for a live viewer, so it sees each frame at once).
 
 use std::collections::VecDeque;
 
 use catenary::Vec3;
 use rerun::components::FillMode;
 use rerun::{
-    Arrows3D, Ellipsoids3D, LineStrips3D, Points3D, Quaternion, RecordingStream, TextDocument, Transform3D,
-    TransformAxes3D, ViewCoordinates,
+    Arrows3D, Ellipsoids3D, LineStrips3D, Points3D, Quaternion, RecordingStream, TextDocument, TransformAxes3D,
+    ViewCoordinates,
 };
 
+use super::columns::EntityColumns;
 use super::style::{self, with_alpha};
 use super::{RerunError, SceneOptions};
 use crate::Frame;
@@ -38,57 +40,72 @@ pub mod path {
     pub const LEGEND: &str = "legend";
 }
 
-/// The last positions of one moving point, drawn as a fading line.
+/// The recent positions of one moving point, kept every `step_s` of flight
+/// time, drawn with the current position as its head in a few strips, the
+/// newest opaque and the oldest faint (the colors are static, per strip).
 #[derive(Debug)]
 struct Trail {
-    path: &'static str,
+    columns: EntityColumns,
     color: [u8; 4],
     points: VecDeque<[f32; 3]>,
     capacity: usize,
+    step_s: f64,
+    last_kept_t: Option<f64>,
 }
 
 impl Trail {
-    fn new(path: &'static str, color: [u8; 4], capacity: usize) -> Self {
-        Self { path, color, points: VecDeque::with_capacity(capacity), capacity: capacity.max(2) }
+    fn new(path: &'static str, color: [u8; 4], trail_seconds: f64) -> Self {
+        let capacity = style::TRAIL_POINTS;
+        let step_s = trail_seconds / capacity as f64;
+        Self { columns: EntityColumns::strips(path), color, points: VecDeque::with_capacity(capacity + 1), capacity, step_s, last_kept_t: None }
     }
 
-    fn push(&mut self, p: [f32; 3]) {
-        if self.points.len() == self.capacity {
-            self.points.pop_front();
-        }
-        self.points.push_back(p);
-    }
-
-    /// The trail as a few contiguous strips, the oldest faintest.
-    fn strips(&self) -> (Vec<Vec<[f32; 3]>>, Vec<[u8; 4]>) {
-        let n = self.points.len();
-        if n < 2 {
-            return (Vec::new(), Vec::new());
-        }
-        let pts: Vec<[f32; 3]> = self.points.iter().copied().collect();
-        let steps = style::TRAIL_FADE_STEPS.min(n - 1);
-        let mut strips = Vec::with_capacity(steps);
-        let mut colors = Vec::with_capacity(steps);
-        for k in 0..steps {
-            // Segment k covers points [start, end], sharing end points with its neighbours.
-            let start = k * (n - 1) / steps;
-            let end = (k + 1) * (n - 1) / steps;
-            strips.push(pts[start..=end].to_vec());
-            let alpha = style::TRAIL_MIN_ALPHA as usize + (255 - style::TRAIL_MIN_ALPHA as usize) * (k + 1) / steps;
-            colors.push(with_alpha(self.color, alpha as u8));
-        }
-        (strips, colors)
-    }
-
-    fn log(&self, rec: &RecordingStream) -> Result<(), RerunError> {
-        let (strips, colors) = self.strips();
-        if strips.is_empty() {
-            return Ok(());
-        }
-        let radii = vec![style::TRAIL_RADIUS_M; strips.len()];
-        rec.log(self.path, &LineStrips3D::new(strips).with_colors(colors).with_radii(radii))?;
+    /// The static colors and radii of the strips, newest first.
+    fn log_style(&self, rec: &RecordingStream) -> Result<(), RerunError> {
+        let steps = style::TRAIL_FADE_STEPS;
+        let span = (255 - style::TRAIL_MIN_ALPHA) as usize;
+        let colors: Vec<[u8; 4]> = (0..steps).map(|k| with_alpha(self.color, (255 - span * k / steps) as u8)).collect();
+        let strips = LineStrips3D::update_fields().with_colors(colors).with_radii([style::TRAIL_RADIUS_M]);
+        rec.log_static(self.columns_path(), &strips)?;
         Ok(())
     }
+
+    fn columns_path(&self) -> &'static str {
+        self.columns.path()
+    }
+
+    /// Add the position at flight time `t` and buffer the trail's row.
+    fn push(&mut self, t: f64, sample: i64, head: [f32; 3]) {
+        if self.last_kept_t.is_none_or(|last| t - last >= self.step_s * (1.0 - 1e-6)) {
+            if self.points.len() == self.capacity {
+                self.points.pop_front();
+            }
+            self.points.push_back(head);
+            self.last_kept_t = Some(t);
+        }
+        let mut pts: Vec<[f32; 3]> = self.points.iter().copied().collect();
+        if pts.last() != Some(&head) {
+            pts.push(head);
+        }
+        self.columns.push_strips(t, sample, faded_strips(&pts));
+    }
+}
+
+/// `pts` (oldest first) cut into up to `TRAIL_FADE_STEPS` contiguous strips
+/// sharing their end points, newest strip first.
+fn faded_strips(pts: &[[f32; 3]]) -> Vec<Vec<[f32; 3]>> {
+    let n = pts.len();
+    if n < 2 {
+        return Vec::new();
+    }
+    let steps = style::TRAIL_FADE_STEPS.min(n - 1);
+    (0..steps)
+        .rev()
+        .map(|k| {
+            let (start, end) = (k * (n - 1) / steps, (k + 1) * (n - 1) / steps);
+            pts[start..=end].to_vec()
+        })
+        .collect()
 }
 
 /// Which frames get a 3-D scene row: the first of each `1 / rate` slot of
@@ -118,48 +135,78 @@ impl Thinning {
     }
 }
 
-/// The per-frame 3-D state: trails and counters.
+/// The per-frame 3-D state: the column buffers, trails and counters.
 #[derive(Debug)]
 pub struct Scene {
     thinning: Thinning,
     cable_points: usize,
+    batch_rows: usize,
     thrust_scale: f64,
     cable_force_scale: f64,
-    trail_a: Trail,
-    trail_b: Trail,
-    trail_estimated: Trail,
-    trail_desired: Trail,
-    trail_true: Trail,
+    quad_a: EntityColumns,
+    quad_b: EntityColumns,
+    cable_estimated: EntityColumns,
+    cable_true: EntityColumns,
+    lowest_estimated: EntityColumns,
+    lowest_desired: EntityColumns,
+    lowest_true: EntityColumns,
+    forces_cable: EntityColumns,
+    forces_thrust: EntityColumns,
+    trails: [Trail; 5],
+    cable_buffer: Vec<Vec3>,
     /// Rows of the 3-D scene logged so far (one estimated cable each).
     pub frames: u64,
     /// Rows that had a true cable curve.
     pub true_cable_frames: u64,
+    rows_buffered: usize,
 }
 
 fn f32x3(v: &Vec3) -> [f32; 3] {
     [v.x as f32, v.y as f32, v.z as f32]
 }
 
+/// Index of each trail in `Scene::trails`.
+const TRAIL_A: usize = 0;
+const TRAIL_B: usize = 1;
+const TRAIL_ESTIMATED: usize = 2;
+const TRAIL_DESIRED: usize = 3;
+const TRAIL_TRUE: usize = 4;
+
 impl Scene {
     pub fn new(opts: &SceneOptions) -> Self {
-        let capacity = (opts.trail_seconds * opts.rate_hz).ceil().max(2.0) as usize;
+        let trail = |path, color| Trail::new(path, color, opts.trail_seconds);
         Self {
             thinning: Thinning::new(opts.rate_hz),
             cable_points: opts.cable_points.max(2),
+            batch_rows: opts.scene_batch_rows.max(1),
             thrust_scale: opts.thrust_scale_m_per_n,
             cable_force_scale: opts.cable_force_scale_m_per_n,
-            trail_a: Trail::new(path::TRAIL_A, style::QUAD_A, capacity),
-            trail_b: Trail::new(path::TRAIL_B, style::QUAD_B, capacity),
-            trail_estimated: Trail::new(path::TRAIL_LOWEST_ESTIMATED, style::ESTIMATED, capacity),
-            trail_desired: Trail::new(path::TRAIL_LOWEST_DESIRED, style::DESIRED, capacity),
-            trail_true: Trail::new(path::TRAIL_LOWEST_TRUE, style::TRUE, capacity),
+            quad_a: EntityColumns::transforms(path::QUAD_A),
+            quad_b: EntityColumns::transforms(path::QUAD_B),
+            cable_estimated: EntityColumns::strips(path::CABLE_ESTIMATED),
+            cable_true: EntityColumns::strips(path::CABLE_TRUE),
+            lowest_estimated: EntityColumns::points(path::LOWEST_ESTIMATED),
+            lowest_desired: EntityColumns::points(path::LOWEST_DESIRED),
+            lowest_true: EntityColumns::points(path::LOWEST_TRUE),
+            forces_cable: EntityColumns::arrows(path::FORCES_CABLE),
+            forces_thrust: EntityColumns::arrows(path::FORCES_THRUST),
+            trails: [
+                trail(path::TRAIL_A, style::QUAD_A),
+                trail(path::TRAIL_B, style::QUAD_B),
+                trail(path::TRAIL_LOWEST_ESTIMATED, style::ESTIMATED),
+                trail(path::TRAIL_LOWEST_DESIRED, style::DESIRED),
+                trail(path::TRAIL_LOWEST_TRUE, style::TRUE),
+            ],
+            cable_buffer: Vec::with_capacity(opts.cable_points.max(2)),
             frames: 0,
             true_cable_frames: 0,
+            rows_buffered: 0,
         }
     }
 
     /// The static part: world axes (z up), the bodies and axes of the
-    /// quadrotors, and the legend stating the force scales.
+    /// quadrotors, the style of every entity, and the legend stating the
+    /// force scales.
     pub fn log_static(&self, rec: &RecordingStream, opts: &SceneOptions) -> Result<(), RerunError> {
         rec.log_static(path::WORLD, &ViewCoordinates::RIGHT_HAND_Z_UP())?;
         for (quad, body, color, name) in
@@ -172,6 +219,20 @@ impl Scene {
                 .with_labels([name]);
             rec.log_static(body, &ellipsoid)?;
         }
+        for (path, color) in [(path::CABLE_ESTIMATED, style::ESTIMATED), (path::CABLE_TRUE, style::TRUE)] {
+            rec.log_static(path, &LineStrips3D::update_fields().with_colors([color]).with_radii([style::CABLE_RADIUS_M]))?;
+        }
+        for (path, color) in
+            [(path::LOWEST_ESTIMATED, style::ESTIMATED), (path::LOWEST_DESIRED, style::DESIRED), (path::LOWEST_TRUE, style::TRUE)]
+        {
+            rec.log_static(path, &Points3D::update_fields().with_colors([color]).with_radii([style::POINT_RADIUS_M]))?;
+        }
+        for (path, color) in [(path::FORCES_CABLE, style::CABLE_FORCE), (path::FORCES_THRUST, style::THRUST)] {
+            rec.log_static(path, &Arrows3D::update_fields().with_colors([color]).with_radii([style::ARROW_RADIUS_M]))?;
+        }
+        for trail in &self.trails {
+            trail.log_style(rec)?;
+        }
         rec.log_static(path::LEGEND, &TextDocument::from_markdown(legend(opts)))?;
         Ok(())
     }
@@ -181,76 +242,83 @@ impl Scene {
         self.thinning.due(t)
     }
 
-    /// Log one row of the 3-D scene. The stream's time must be set by the caller.
-    pub fn log(&mut self, rec: &RecordingStream, frame: &Frame) -> Result<(), RerunError> {
+    /// Buffer one row of the 3-D scene; send the batch when it is full.
+    pub fn push(&mut self, rec: &RecordingStream, frame: &Frame) -> Result<(), RerunError> {
+        let (t, n) = (frame.t, frame.sample.index as i64);
         let s = &frame.sample;
         let (pa, pb) = (f32x3(&s.pose_a.position), f32x3(&s.pose_b.position));
-        for (path, pose) in [(path::QUAD_A, &s.pose_a), (path::QUAD_B, &s.pose_b)] {
+        for (columns, pose) in [(&mut self.quad_a, &s.pose_a), (&mut self.quad_b, &s.pose_b)] {
             let q = pose.orientation;
-            let quat = Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32]);
-            rec.log(path, &Transform3D::from_translation_rotation(f32x3(&pose.position), quat))?;
+            columns.push_transform(t, n, f32x3(&pose.position), Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32]));
         }
-        self.trail_a.push(pa);
-        self.trail_b.push(pb);
+        self.trails[TRAIL_A].push(t, n, pa);
+        self.trails[TRAIL_B].push(t, n, pb);
 
-        let cable: Vec<[f32; 3]> = frame.estimate.shape.sample(self.cable_points).iter().map(f32x3).collect();
-        let strip = LineStrips3D::new([cable]).with_colors([style::ESTIMATED]).with_radii([style::CABLE_RADIUS_M]);
-        rec.log(path::CABLE_ESTIMATED, &strip)?;
+        self.cable_buffer.clear();
+        frame.estimate.shape.sample_into(self.cable_points, &mut self.cable_buffer);
+        self.cable_estimated.push_strips(t, n, [self.cable_buffer.iter().map(f32x3).collect()]);
         if let Some(curve) = true_cable(frame) {
-            let strip = LineStrips3D::new([curve]).with_colors([style::TRUE]).with_radii([style::CABLE_RADIUS_M]);
-            rec.log(path::CABLE_TRUE, &strip)?;
+            self.cable_true.push_strips(t, n, [curve]);
             self.true_cable_frames += 1;
         }
 
         let estimated = f32x3(&frame.estimate.lowest_point);
         let desired = f32x3(&frame.desired.lowest_point);
-        log_point(rec, path::LOWEST_ESTIMATED, estimated, style::ESTIMATED)?;
-        log_point(rec, path::LOWEST_DESIRED, desired, style::DESIRED)?;
-        self.trail_estimated.push(estimated);
-        self.trail_desired.push(desired);
-        if let Some(p) = s.truth.as_ref().and_then(|t| t.lowest_point) {
-            log_point(rec, path::LOWEST_TRUE, f32x3(&p), style::TRUE)?;
-            self.trail_true.push(f32x3(&p));
+        self.lowest_estimated.push_point(t, n, estimated);
+        self.lowest_desired.push_point(t, n, desired);
+        self.trails[TRAIL_ESTIMATED].push(t, n, estimated);
+        self.trails[TRAIL_DESIRED].push(t, n, desired);
+        if let Some(p) = s.truth.as_ref().and_then(|truth| truth.lowest_point) {
+            self.lowest_true.push_point(t, n, f32x3(&p));
+            self.trails[TRAIL_TRUE].push(t, n, f32x3(&p));
         }
+        self.push_forces(frame, pa, pb);
 
-        self.log_forces(rec, frame, pa, pb)?;
-        for trail in [&self.trail_a, &self.trail_b, &self.trail_estimated, &self.trail_desired, &self.trail_true] {
-            trail.log(rec)?;
-        }
         self.frames += 1;
+        self.rows_buffered += 1;
+        if self.rows_buffered >= self.batch_rows {
+            self.send(rec)?;
+        }
         Ok(())
     }
 
     /// The cable's force on each quadrotor and the commanded thrust vector
     /// `f R_d e3`, as arrows from the quadrotors scaled in metres per newton.
-    fn log_forces(&self, rec: &RecordingStream, frame: &Frame, pa: [f32; 3], pb: [f32; 3]) -> Result<(), RerunError> {
+    fn push_forces(&mut self, frame: &Frame, pa: [f32; 3], pb: [f32; 3]) {
+        let (t, n) = (frame.t, frame.sample.index as i64);
         let e = &frame.estimate;
         let cable = [e.force_a * self.cable_force_scale, e.force_b * self.cable_force_scale].map(|v| f32x3(&v));
         let labels = [format!("cable on A {:.3} N", e.force_a.norm()), format!("cable on B {:.3} N", e.force_b.norm())];
-        let arrows = Arrows3D::from_vectors(cable)
-            .with_origins([pa, pb])
-            .with_colors([style::CABLE_FORCE; 2])
-            .with_radii([style::ARROW_RADIUS_M; 2])
-            .with_labels(labels);
-        rec.log(path::FORCES_CABLE, &arrows)?;
+        self.forces_cable.push_arrows(t, n, cable, [pa, pb], labels);
 
         let thrust = |c: &catenary::ControlOutput| c.attitude_desired * Vec3::new(0.0, 0.0, c.thrust);
         let (ta, tb) = (thrust(&frame.control_a), thrust(&frame.control_b));
         let vectors = [ta * self.thrust_scale, tb * self.thrust_scale].map(|v| f32x3(&v));
         let labels = [format!("thrust A {:.2} N", frame.control_a.thrust), format!("thrust B {:.2} N", frame.control_b.thrust)];
-        let arrows = Arrows3D::from_vectors(vectors)
-            .with_origins([pa, pb])
-            .with_colors([style::THRUST; 2])
-            .with_radii([style::ARROW_RADIUS_M; 2])
-            .with_labels(labels);
-        rec.log(path::FORCES_THRUST, &arrows)?;
+        self.forces_thrust.push_arrows(t, n, vectors, [pa, pb], labels);
+    }
+
+    /// Send every buffered row now.
+    pub fn send(&mut self, rec: &RecordingStream) -> Result<(), RerunError> {
+        for columns in [
+            &mut self.quad_a,
+            &mut self.quad_b,
+            &mut self.cable_estimated,
+            &mut self.cable_true,
+            &mut self.lowest_estimated,
+            &mut self.lowest_desired,
+            &mut self.lowest_true,
+            &mut self.forces_cable,
+            &mut self.forces_thrust,
+        ] {
+            columns.send(rec)?;
+        }
+        for trail in &mut self.trails {
+            trail.columns.send(rec)?;
+        }
+        self.rows_buffered = 0;
         Ok(())
     }
-}
-
-fn log_point(rec: &RecordingStream, path: &str, p: [f32; 3], color: [u8; 4]) -> Result<(), RerunError> {
-    rec.log(path, &Points3D::new([p]).with_colors([color]).with_radii([style::POINT_RADIUS_M]))?;
-    Ok(())
 }
 
 /// The true cable curve, when the frame carries one (simulated flights).

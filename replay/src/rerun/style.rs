@@ -23,6 +23,8 @@ pub const TRAIL_RADIUS_M: f32 = 0.004;
 pub const POINT_RADIUS_M: f32 = 0.03;
 pub const ARROW_RADIUS_M: f32 = 0.008;
 
+/// A trail keeps this many past positions (spread over its length in time).
+pub const TRAIL_POINTS: usize = 20;
 /// A trail is drawn as this many strips, oldest faintest.
 pub const TRAIL_FADE_STEPS: usize = 4;
 /// Alpha of the oldest trail strip (the newest is opaque).
