@@ -128,7 +128,16 @@ fn against_baseline(args: &RegressArgs, file: &FileConfig, baseline: &Path, glob
     if cmp.passed() {
         Ok(())
     } else {
-        let worst: Vec<String> = cmp.regressions().take(3).map(|c| format!("{} {:.6e} -> {:.6e}", c.name, c.baseline, c.current)).collect();
-        Err(CheckFailed(format!("{}: worse than the baseline {}: {}", log.display(), baseline.display(), worst.join("; "))).into())
+        let worse: Vec<&analysis::StatChange> = cmp.regressions().collect();
+        let names: Vec<&str> = worse.iter().map(|c| c.name.as_str()).collect();
+        Err(CheckFailed(format!(
+            "{}: {} of {} statistics worse than the baseline {} by more than the tolerance: {}",
+            log.display(),
+            worse.len(),
+            cmp.changes.len(),
+            baseline.display(),
+            names.join(", ")
+        ))
+        .into())
     }
 }
