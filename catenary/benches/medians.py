@@ -1,0 +1,31 @@
+#!/usr/bin/env python3
+"""Per-call medians of the last `cargo bench -p catenary --bench solve` run.
+
+Reads criterion's estimates.json (time per iteration). Each iteration of the
+`solve_a` and `shape/between|estimate_general` benches covers 64 inputs, so it
+divides by 64. Prints the Newton/bisection ratio from the same run.
+Usage: python3 catenary/benches/medians.py [CARGO_TARGET_DIR]
+"""
+import json
+import os
+import sys
+
+target = sys.argv[1] if len(sys.argv) > 1 else os.environ.get("CARGO_TARGET_DIR", "target")
+base = os.path.join(target, "criterion")
+per_call = {}
+for group, bench, calls in [
+    ("solve_a", "newton", 64),
+    ("solve_a", "bisection_1e-12", 64),
+    ("shape", "between", 64),
+    ("shape", "estimate_general", 64),
+    ("shape", "sample_64", 1),
+]:
+    path = os.path.join(base, group, bench, "new", "estimates.json")
+    try:
+        median = json.load(open(path))["median"]
+    except OSError:
+        sys.exit(f"medians.py: {path}: missing; run `cargo bench -p catenary --bench solve` first")
+    lo, hi = (median["confidence_interval"][k] / calls for k in ("lower_bound", "upper_bound"))
+    per_call[bench] = median["point_estimate"] / calls
+    print(f"{group}/{bench}: median {per_call[bench]:.1f} ns per call (95% CI {lo:.1f}-{hi:.1f})")
+print(f"bisection / newton: {per_call['bisection_1e-12'] / per_call['newton']:.1f}x")
