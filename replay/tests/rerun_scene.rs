@@ -48,8 +48,9 @@ fn a_flight_to_rrd_is_verified_and_read_back_with_every_entity() {
 
     let Some(python) = support::python() else { return };
     support::rrd_verify(&python, &path).expect("rerun rrd verify accepts the file");
-    let summary = support::summarize(&python, &path);
+    let summary = support::summarize_thinned(&python, &path, 30.0);
     assert_eq!(summary["blueprints"], 1, "the default blueprint is in the file");
+    assert_eq!(summary["expected_scene_frames"], 300, "the Python count of 30 Hz slots");
     assert_eq!(summary["recordings"][0]["application_id"], "catbench");
 
     let truth_entities = ["/world/lowest_point/true", "/world/trails/lowest_point_true"];

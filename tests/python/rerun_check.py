@@ -2,7 +2,11 @@
 """Read a catbench .rrd with the real Rerun SDK (rerun-sdk 0.36.3) and print a
 JSON summary per entity, for the Rust tests to check against what they wrote.
 
-Usage: rerun_check.py FILE.rrd
+Usage: rerun_check.py FILE.rrd [--thin HZ]
+
+With --thin HZ, "expected_scene_frames" is how many frames a 3-D scene at HZ
+should draw, counted here from the flight times of /series/x/estimated (every
+frame): the first frame of each 1/HZ slot of flight time from the first frame.
 
 Output (one JSON object on stdout):
   {"recordings": [{"application_id": ..}], "blueprints": N,
@@ -43,8 +47,17 @@ def list_lengths(column, depth):
     return len(arr)
 
 
-def summarize(path):
+def thinned_count(times_s, rate_hz):
+    """Frames drawn at `rate_hz`: one per slot of 1/rate_hz seconds that has a frame."""
+    if not times_s:
+        return 0
+    t0 = min(times_s)
+    return len({int(((t - t0) * rate_hz + 1e-6) // 1) for t in times_s})
+
+
+def summarize(path, thin_hz=None):
     reader = RrdReader(path)
+    series_times = []
     out = {
         "recordings": [{"application_id": r.application_id, "recording_id": r.recording_id} for r in reader.recordings()],
         "blueprints": len(reader.blueprints()),
@@ -79,6 +92,8 @@ def summarize(path):
                         key = "sample_{}"
                     info[key.format("min")] = min(info.get(key.format("min"), lo), lo)
                     info[key.format("max")] = max(info.get(key.format("max"), hi), hi)
+                    if name == "flight_time" and entity == "/series/x/estimated" and not chunk.is_static:
+                        series_times.extend(v / 1e9 for v in values.to_pylist())
                 continue
             if name not in info["components"]:
                 info["components"].append(name)
@@ -88,6 +103,8 @@ def summarize(path):
                 info["scalar_count"] = info.get("scalar_count", 0) + len(values)
             if name == "LineStrips3D:strips":
                 info["strip_points"] = info.get("strip_points", 0) + list_lengths(column, 2)
+    if thin_hz is not None:
+        out["expected_scene_frames"] = thinned_count(series_times, thin_hz)
     for info in out["entities"].values():
         info["components"].sort()
         info["timelines"].sort()
@@ -95,10 +112,15 @@ def summarize(path):
 
 
 def main():
-    if len(sys.argv) != 2:
+    args = sys.argv[1:]
+    thin_hz = None
+    if len(args) == 3 and args[1] == "--thin":
+        thin_hz = float(args[2])
+        args = args[:1]
+    if len(args) != 1:
         print(__doc__, file=sys.stderr)
         return 2
-    json.dump(summarize(sys.argv[1]), sys.stdout, indent=1, sort_keys=True)
+    json.dump(summarize(args[0], thin_hz), sys.stdout, indent=1, sort_keys=True)
     print()
     return 0
 

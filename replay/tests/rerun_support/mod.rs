@@ -115,8 +115,23 @@ pub fn rrd_verify(python: &Path, rrd: &Path) -> Result<String, String> {
 
 /// The JSON summary of `tests/python/rerun_check.py` for `rrd`.
 pub fn summarize(python: &Path, rrd: &Path) -> serde_json::Value {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/python/rerun_check.py");
-    let out = command(python).arg(&script).arg(rrd).output().expect("running the Python check");
+    summarize_with(python, rrd, &[])
+}
+
+/// The summary with `expected_scene_frames`: the frames a scene at `rate_hz`
+/// draws, counted by the Python script from the time series' flight times.
+pub fn summarize_thinned(python: &Path, rrd: &Path, rate_hz: f64) -> serde_json::Value {
+    summarize_with(python, rrd, &["--thin".to_owned(), rate_hz.to_string()])
+}
+
+fn summarize_with(python: &Path, rrd: &Path, extra: &[String]) -> serde_json::Value {
+    // The workspace root's tests/python, from the replay crate or the root package.
+    let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let script = [manifest.join("tests/python/rerun_check.py"), manifest.join("../tests/python/rerun_check.py")]
+        .into_iter()
+        .find(|p| p.is_file())
+        .expect("tests/python/rerun_check.py");
+    let out = command(python).arg(&script).arg(rrd).args(extra).output().expect("running the Python check");
     assert!(out.status.success(), "rerun_check.py failed: {}", String::from_utf8_lossy(&out.stderr));
     serde_json::from_slice(&out.stdout).expect("rerun_check.py prints JSON")
 }

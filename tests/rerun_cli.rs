@@ -1,0 +1,122 @@
+//! The Rerun flags through the binary: `catbench replay LOG --rrd` writes a
+//! file the real Rerun tools accept, with as many cable frames as a 30 Hz
+//! scene of the replayed frames has; `--connect` streams to a live receiver;
+//! `--connect` where nothing listens exits 2 within seconds with one line.
+
+#[path = "../replay/tests/rerun_support/mod.rs"]
+mod rerun_support;
+
+use std::net::{TcpListener, TcpStream};
+use std::os::unix::process::CommandExt as _;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use replay::synthetic::{SyntheticFlight, write_log};
+use rerun_support as support;
+
+fn catbench() -> Command {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_catbench"));
+    cmd.env_remove("RERUN");
+    cmd
+}
+
+fn text(out: &Output) -> String {
+    format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr))
+}
+
+/// A 10 s synthetic flower flight log with ground truth.
+fn flight_log(dir: &Path) -> PathBuf {
+    let path = dir.join("flower.mcap");
+    let mut flight = SyntheticFlight::flower(10.0);
+    flight.truth = true;
+    write_log(&path, &flight).unwrap();
+    path
+}
+
+fn free_port() -> u16 {
+    TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+}
+
+#[test]
+fn replay_connect_where_nothing_listens_exits_2_within_seconds() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = flight_log(dir.path());
+    let url = format!("rerun+http://127.0.0.1:{}/proxy", free_port());
+    let start = Instant::now();
+    let out = catbench().arg("replay").arg(&log).args(["--quiet", "--connect", &url]).output().unwrap();
+    let elapsed = start.elapsed();
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    assert!(elapsed < Duration::from_secs(15), "took {elapsed:?}");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains(&url), "the error names the URL: {stderr}");
+    assert_eq!(stderr.trim().lines().count(), 1, "one line: {stderr}");
+}
+
+#[test]
+fn replay_connect_refuses_a_file_name_as_url() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = flight_log(dir.path());
+    let out = catbench().arg("replay").arg("--connect").arg(&log).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+}
+
+#[test]
+fn replay_rrd_is_verified_with_a_30_hz_scene_of_every_frame() {
+    let Some(python) = support::python() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let log = flight_log(dir.path());
+    let (rrd, stats) = (dir.path().join("flight.rrd"), dir.path().join("stats.json"));
+    let out = catbench().arg("replay").arg(&log).arg("--quiet").arg("--rrd").arg(&rrd).arg("--json").arg(&stats).output().unwrap();
+    assert!(out.status.success(), "{}", text(&out));
+    support::rrd_verify(&python, &rrd).expect("rerun rrd verify accepts the replay's file");
+
+    let samples = serde_json::from_str::<serde_json::Value>(&std::fs::read_to_string(&stats).unwrap()).unwrap()["samples"].as_u64().unwrap();
+    let summary = support::summarize_thinned(&python, &rrd, 30.0);
+    let entities = &summary["entities"];
+    for path in support::SCENE_ENTITIES.iter().chain(&["/world/lowest_point/true", "/series/x/true"]) {
+        assert!(entities.get(*path).is_some(), "{path} missing");
+    }
+    assert_eq!(entities["/series/x/estimated"]["scalar_count"].as_u64(), Some(samples), "every replayed frame is in the plots");
+    let expected = summary["expected_scene_frames"].as_u64().unwrap();
+    assert!((290..=310).contains(&expected), "about 30 Hz × 10 s: {expected}");
+    assert_eq!(entities["/world/cable/estimated"]["rows"].as_u64(), Some(expected));
+}
+
+#[test]
+fn replay_streams_to_a_live_receiver() {
+    let Some(python) = support::python() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let log = flight_log(dir.path());
+    let saved = dir.path().join("live.rrd");
+    let port = free_port();
+    let mut receiver = support::command(support::rerun_cli(&python))
+        .arg("--save")
+        .arg(&saved)
+        .args(["--port", &port.to_string(), "--bind", "127.0.0.1"])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .process_group(0)
+        .spawn()
+        .unwrap();
+    let listening = (0..300).any(|_| {
+        std::thread::sleep(Duration::from_millis(100));
+        TcpStream::connect(("127.0.0.1", port)).is_ok()
+    });
+    let out = listening.then(|| {
+        catbench().arg("replay").arg(&log).args(["--quiet", "--connect", &format!("rerun+http://127.0.0.1:{port}/proxy")]).output().unwrap()
+    });
+    std::thread::sleep(Duration::from_millis(1500));
+    support::kill_group(receiver.id());
+    receiver.wait().ok();
+    assert!(listening, "rerun --save listens");
+    let out = out.unwrap();
+    assert!(out.status.success(), "{}", text(&out));
+    let summary = support::summarize_thinned(&python, &saved, 30.0);
+    let entities = &summary["entities"];
+    for path in support::SCENE_ENTITIES {
+        assert!(entities.get(path).is_some(), "{path} missing from the live stream");
+    }
+    assert_eq!(entities["/world/cable/estimated"]["rows"], summary["expected_scene_frames"]);
+}
