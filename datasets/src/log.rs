@@ -168,7 +168,7 @@ fn true_cable(header: Header, truth: &CableForces, a: &Vec3, b: &Vec3, curve_poi
     let shape = truth.shape.as_ref();
     msg::CatenaryState {
         header,
-        a: shape.map_or(f64::INFINITY, |s| s.a),
+        a: shape.map_or(0.0, |s| s.a), // 0: no catenary (degenerate geometry)
         half_span: 0.5 * d.xy().norm(),
         yaw: f64::atan2(-d.x, d.y),
         lowest_point: truth.lowest_point.into(),
