@@ -12,7 +12,7 @@ use crate::cdr;
 use crate::error::Result;
 use crate::msg::*;
 use crate::params::Params;
-use crate::reader::{Damage, RawReader};
+use crate::reader::{ChannelInfo, Damage, RawReader};
 use crate::topics::{Stream, TopicMap, METADATA_NAME};
 
 /// A decoded message of one of the crate's types.
@@ -82,7 +82,8 @@ pub struct FlightReader {
     map: TopicMap,
     all_topics: bool,
     pending: VecDeque<Entry>,
-    topics: HashMap<String, Arc<str>>,
+    /// Per channel (by identity): its topic, stream and whether to decode it.
+    channels: Vec<(Arc<ChannelInfo>, Arc<str>, Option<Stream>, bool)>,
     wrong_type_noted: HashMap<String, ()>,
 }
 
@@ -99,7 +100,7 @@ impl FlightReader {
             map,
             all_topics: false,
             pending: VecDeque::new(),
-            topics: HashMap::new(),
+            channels: Vec::new(),
             wrong_type_noted: HashMap::new(),
         })
     }
@@ -164,36 +165,35 @@ impl Iterator for FlightReader {
             let bodies = self.map.body_a.is_some() || self.map.body_b.is_some();
             let raw = self.raw.next_raw()?;
             let ch = raw.channel;
-            let stream = self.map.stream_of(&ch.topic);
-            let body_type = matches!(
-                ch.schema_name.as_str(),
-                "tf2_msgs/msg/TFMessage" | "geometry_msgs/msg/TransformStamped" | "motion_capture_tracking_interfaces/msg/NamedPoseArray"
-            );
-            if stream.is_none() && !self.all_topics && !(bodies && body_type) {
-                continue;
-            }
-            if ch.message_encoding != "cdr" {
-                continue;
-            }
-            let topic = match self.topics.get(ch.topic.as_str()) {
-                Some(t) => t.clone(),
+            let mut note = None;
+            let (topic, stream, wanted) = match self.channels.iter().find(|c| Arc::ptr_eq(&c.0, ch)) {
+                Some((_, t, s, w)) => (t.clone(), *s, *w),
                 None => {
-                    let t: Arc<str> = ch.topic.as_str().into();
-                    self.topics.insert(ch.topic.clone(), t.clone());
-                    t
+                    let stream = self.map.stream_of(&ch.topic);
+                    let body_type = matches!(
+                        ch.schema_name.as_str(),
+                        "tf2_msgs/msg/TFMessage" | "geometry_msgs/msg/TransformStamped" | "motion_capture_tracking_interfaces/msg/NamedPoseArray"
+                    );
+                    let mut wanted = (stream.is_some() || self.all_topics || (bodies && body_type)) && ch.message_encoding == "cdr";
+                    if let Some(s) = stream.filter(|s| s.message_type() != ch.schema_name) {
+                        wanted = false;
+                        if self.wrong_type_noted.insert(ch.topic.clone(), ()).is_none() {
+                            note = Some(format!("topic {}: type {}, expected {}; ignored", ch.topic, ch.schema_name, s.message_type()));
+                        }
+                    }
+                    let topic: Arc<str> = ch.topic.as_str().into();
+                    self.channels.push((Arc::clone(ch), topic.clone(), stream, wanted));
+                    (topic, stream, wanted)
                 }
             };
-            let (log_time_ns, type_name) = (raw.log_time, ch.schema_name.clone());
-            if let Some(s) = stream {
-                if s.message_type() != type_name {
-                    if self.wrong_type_noted.insert(ch.topic.clone(), ()).is_none() {
-                        let text = format!("topic {}: type {type_name}, expected {}; ignored", ch.topic, s.message_type());
-                        self.raw.damage_mut().note(text);
-                    }
-                    continue;
+            if !wanted {
+                if let Some(text) = note {
+                    self.raw.damage_mut().note(text);
                 }
+                continue;
             }
-            let decoded = Message::decode(&type_name, raw.data);
+            let log_time_ns = raw.log_time;
+            let decoded = Message::decode(&ch.schema_name, raw.data);
             match decoded {
                 None => continue,
                 Some(Err(e)) => {

@@ -1,6 +1,7 @@
 //! The recorder: a live control loop hands messages to a writer thread over a
 //! bounded queue and never blocks. Messages are CDR-encoded on the caller's
-//! side (the writer thread only compresses and writes). When the queue is
+//! side (the writer thread, polling the queue every millisecond, only
+//! compresses and writes). When the queue is
 //! full the newest message is dropped and counted (`Logged::Dropped`,
 //! `RecordStats::dropped`). The writer ends a chunk and flushes it to the OS
 //! every `flush_interval` (default 100 ms), so a crash or kill -9 loses at
@@ -15,7 +16,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant, SystemTime};
 
-use crossbeam_channel::{Receiver, RecvTimeoutError, Sender, TrySendError};
+use crossbeam_channel::{Receiver, Sender, TryRecvError, TrySendError};
 
 use crate::cdr;
 use crate::error::{RecordError, Result};
@@ -36,7 +37,7 @@ pub struct RecorderOptions {
 
 impl Default for RecorderOptions {
     fn default() -> Self {
-        RecorderOptions { flush_interval: Duration::from_millis(100), queue_capacity: 1 << 16, writer: WriterOptions::default() }
+        RecorderOptions { flush_interval: Duration::from_millis(100), queue_capacity: 1 << 18, writer: WriterOptions::default() }
     }
 }
 
@@ -82,6 +83,8 @@ struct Shared {
 /// Records a flight to an MCAP log from any thread without blocking.
 pub struct Recorder {
     tx: Option<Sender<Job>>,
+    /// Encoded-message buffers coming back from the writer for reuse.
+    pool: Receiver<Vec<u8>>,
     shared: Arc<Shared>,
     channels: Mutex<HashMap<String, (u16, &'static str)>>,
     thread: Option<JoinHandle<Result<u64>>>,
@@ -108,14 +111,15 @@ impl Recorder {
         writer.write_metadata(METADATA_NAME, params.to_metadata())?;
         writer.flush()?;
         let (tx, rx) = crossbeam_channel::bounded(options.queue_capacity.max(1));
+        let (pool_tx, pool) = crossbeam_channel::bounded(4096);
         let shared = Arc::new(Shared::default());
         let thread_shared = Arc::clone(&shared);
         let interval = options.flush_interval;
         let thread = std::thread::Builder::new()
             .name("catbench-recorder".into())
-            .spawn(move || writer_loop(writer, rx, &thread_shared, interval))
+            .spawn(move || writer_loop(writer, rx, &pool_tx, &thread_shared, interval))
             .map_err(|e| RecordError::Recorder(format!("cannot start the writer thread: {e}")))?;
-        Ok(Recorder { tx: Some(tx), shared, channels: Mutex::new(HashMap::new()), thread: Some(thread), path })
+        Ok(Recorder { tx: Some(tx), pool, shared, channels: Mutex::new(HashMap::new()), thread: Some(thread), path })
     }
 
     /// The log being written.
@@ -129,7 +133,8 @@ impl Recorder {
     pub fn log<T: RosMessage>(&self, topic: &str, msg: &T, log_time_ns: u64) -> Result<Logged> {
         self.check_error()?;
         let id = self.channel_id::<T>(topic)?;
-        let mut data = Vec::with_capacity(96);
+        let mut data = self.pool.try_recv().unwrap_or_else(|_| Vec::with_capacity(128));
+        data.clear();
         cdr::encode_into(msg, &mut data)?;
         self.shared.logged.fetch_add(1, Ordering::Relaxed);
         let tx = self.tx.as_ref().expect("sender lives until finish");
@@ -260,40 +265,58 @@ pub fn now_ns() -> u64 {
     SystemTime::now().duration_since(SystemTime::UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(0)
 }
 
-fn writer_loop(mut writer: LogWriter, rx: Receiver<Job>, shared: &Shared, interval: Duration) -> Result<u64> {
+/// How often the writer thread polls the queue. Polling (rather than blocking
+/// on the channel) means a `log_*` call never pays for waking the writer.
+const POLL: Duration = Duration::from_millis(1);
+
+fn writer_loop(mut writer: LogWriter, rx: Receiver<Job>, pool: &Sender<Vec<u8>>, shared: &Shared, interval: Duration) -> Result<u64> {
     let mut ids: Vec<u16> = Vec::new();
     let mut sequence = 0u32;
     let mut next_flush = Instant::now() + interval;
     let mut failed: Option<RecordError> = None;
-    loop {
-        let job = match rx.recv_deadline(next_flush) {
-            Ok(job) => Some(job),
-            Err(RecvTimeoutError::Timeout) => None,
-            Err(RecvTimeoutError::Disconnected) => break,
-        };
-        if failed.is_none() {
+    let mut open = true;
+    while open {
+        loop {
+            let job = match rx.try_recv() {
+                Ok(job) => job,
+                Err(TryRecvError::Empty) => break,
+                Err(TryRecvError::Disconnected) => {
+                    open = false;
+                    break;
+                }
+            };
+            if failed.is_some() {
+                continue;
+            }
             let step = match job {
-                Some(Job::Channel { id, topic, schema }) => writer.channel(&topic, &schema, "cdr", &Default::default()).map(|mcap_id| {
+                Job::Channel { id, topic, schema } => writer.channel(&topic, &schema, "cdr", &Default::default()).map(|mcap_id| {
                     if ids.len() <= id as usize {
                         ids.resize(id as usize + 1, 0);
                     }
                     ids[id as usize] = mcap_id;
                 }),
-                Some(Job::Message { id, log_time, data }) => {
+                Job::Message { id, log_time, data } => {
                     sequence = sequence.wrapping_add(1);
-                    writer.write(ids[id as usize], sequence, log_time, log_time, &data).map(|()| {
+                    let written = writer.write(ids[id as usize], sequence, log_time, log_time, &data).map(|()| {
                         shared.written.fetch_add(1, Ordering::Relaxed);
-                    })
+                    });
+                    let _ = pool.try_send(data);
+                    written
                 }
-                None => Ok(()),
             };
-            let step = step.and_then(|()| flush_if_due(&mut writer, shared, &mut next_flush, interval));
-            if let Err(e) = step {
+            if let Err(e) = step.and_then(|()| flush_if_due(&mut writer, shared, &mut next_flush, interval)) {
                 let _ = shared.error.set(e.to_string());
                 failed = Some(e);
             }
-        } else if job.is_none() {
-            next_flush = Instant::now() + interval;
+        }
+        if failed.is_none() {
+            if let Err(e) = flush_if_due(&mut writer, shared, &mut next_flush, interval) {
+                let _ = shared.error.set(e.to_string());
+                failed = Some(e);
+            }
+        }
+        if open {
+            std::thread::sleep(POLL);
         }
     }
     if let Some(e) = failed {

@@ -22,11 +22,14 @@ pub struct WriterOptions {
     pub compression: bool,
     /// `fsync` the file at every flush (survives power loss, not only kill -9).
     pub sync_on_flush: bool,
+    /// zstd level (0 = zstd's default, 3). The default 1 is zstd's fastest
+    /// regular level: a live recorder favours speed over ratio.
+    pub zstd_level: u32,
 }
 
 impl Default for WriterOptions {
     fn default() -> Self {
-        WriterOptions { chunk_size: 1 << 20, compression: true, sync_on_flush: false }
+        WriterOptions { chunk_size: 1 << 20, compression: true, sync_on_flush: false, zstd_level: 1 }
     }
 }
 
@@ -90,7 +93,8 @@ impl LogWriter {
             .profile("ros2")
             .library(concat!("catbench-record ", env!("CARGO_PKG_VERSION")))
             .chunk_size(Some(opts.chunk_size))
-            .compression(opts.compression.then_some(mcap::Compression::Zstd));
+            .compression(opts.compression.then_some(mcap::Compression::Zstd))
+            .compression_level(opts.zstd_level);
         let mcap = options.create(sink).map_err(|e| write_error(path, e))?;
         Ok(LogWriter { mcap, channels: HashMap::new(), path: path.to_path_buf(), messages: 0 })
     }

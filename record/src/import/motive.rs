@@ -126,18 +126,16 @@ pub fn import_csv(path: &Path, s: &PoseSources, out: &mut LogWriter) -> Result<I
     let mut rdr = csv::ReaderBuilder::new().has_headers(false).flexible(true).from_path(path).map_err(|e| csv_err(path, 0, e.to_string()))?;
     let mut rows = rdr.records();
     let mut head = Vec::new();
-    for i in 0..7 {
+    while head.len() < 7 {
         match rows.next() {
             Some(Ok(r)) => head.push(r.iter().map(str::to_string).collect::<Vec<_>>()),
-            Some(Err(e)) => return Err(csv_err(path, i + 1, e.to_string())),
+            Some(Err(e)) => return Err(csv_err(path, head.len() as u64 + 1, e.to_string())),
             None => break,
         }
-    }
-    // The csv crate skips the blank row 2; put it back so rows keep their numbers.
-    if head.len() >= 2 && head[1].get(1).is_some_and(|c| c.trim() == "Type") {
-        head.insert(1, Vec::new());
-        if let Some(Ok(r)) = rows.next() {
-            head.push(r.iter().map(str::to_string).collect());
+        // The csv crate skips the blank row 2; put it back so rows keep their
+        // numbers (and the first frame rows stay data, not header).
+        if head.len() == 2 && head[1].get(1).is_some_and(|c| c.trim() == "Type") {
+            head.insert(1, Vec::new());
         }
     }
     let header = parse_header(path, &head)?;
