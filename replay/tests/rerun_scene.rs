@@ -53,13 +53,24 @@ fn a_flight_to_rrd_is_verified_and_read_back_with_every_entity() {
     assert_eq!(summary["expected_scene_frames"], 300, "the Python count of 30 Hz slots");
     assert_eq!(summary["recordings"][0]["application_id"], "catbench");
 
-    let truth_entities = ["/world/lowest_point/true", "/world/trails/lowest_point_true"];
+    let truth_entities = ["/world/lowest_point/true", "/world/trails/lowest_point_true", "/world/cable/true"];
     for path in support::SCENE_ENTITIES.iter().chain(&truth_entities) {
         entity(&summary, path);
     }
     let cable = entity(&summary, "/world/cable/estimated");
     assert_eq!(cable["rows"], 300, "one cable per drawn frame");
     assert_eq!(cable["strip_points"], 300 * 32);
+    let true_cable = entity(&summary, "/world/cable/true");
+    assert_eq!(true_cable["rows"], 300, "a true cable per drawn frame of a flight with truth");
+    assert_eq!(true_cable["strip_points"], 300 * 32);
+    assert_eq!(stats.true_cable_frames, 300);
+    // The drawn cables are the estimator's curves (f32 in the file); in this
+    // flight the true positions are the measured ones, so the true cable is the same curve.
+    let drawn_sum: f64 = frames.iter().step_by(4).flat_map(|f| f.estimate.shape.sample(32)).map(|p| p.x + p.y + p.z).sum();
+    for c in [cable, true_cable] {
+        let got = c["strip_coord_sum"].as_f64().unwrap();
+        assert!(approx(got, drawn_sum, 1e-5), "cable coordinates sum {got} vs {drawn_sum}");
+    }
     assert_eq!(cable["timelines"], serde_json::json!(["flight_time", "sample"]), "only our timelines");
     assert_eq!(cable["sample_max"], 1196);
     assert!(approx(cable["flight_time_max_s"].as_f64().unwrap(), 1196.0 / RATE_HZ, 1e-9));

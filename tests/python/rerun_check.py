@@ -14,7 +14,7 @@ Output (one JSON object on stdout):
         "rows": temporal rows, "static_rows": static rows,
         "components": ["LineStrips3D:strips", ...], "timelines": ["flight_time", "sample"],
         "chunks": N, "scalar_sum": sum of Scalars (if any), "scalar_count": N,
-        "strip_points": points in all strips (if any),
+        "strip_points": points in all strips (if any), "strip_coord_sum": sum of their x, y, z,
         "sample_min": .., "sample_max": .., "flight_time_min_s": .., "flight_time_max_s": ..}}}
 
 Works on files without a footer (a killed `rerun --save`), as RrdReader does.
@@ -103,6 +103,8 @@ def summarize(path, thin_hz=None):
                 info["scalar_count"] = info.get("scalar_count", 0) + len(values)
             if name == "LineStrips3D:strips":
                 info["strip_points"] = info.get("strip_points", 0) + list_lengths(column, 2)
+                coords = flat_values(column)
+                info["strip_coord_sum"] = info.get("strip_coord_sum", 0.0) + (pc.sum(coords.cast(pa.float64())).as_py() or 0.0)
     if thin_hz is not None:
         out["expected_scene_frames"] = thinned_count(series_times, thin_hz)
     for info in out["entities"].values():

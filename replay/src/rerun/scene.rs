@@ -257,7 +257,7 @@ impl Scene {
         self.cable_buffer.clear();
         frame.estimate.shape.sample_into(self.cable_points, &mut self.cable_buffer);
         self.cable_estimated.push_strips(t, n, [self.cable_buffer.iter().map(f32x3).collect()]);
-        if let Some(curve) = true_cable(frame) {
+        if let Some(curve) = true_cable(frame, self.cable_points) {
             self.cable_true.push_strips(t, n, [curve]);
             self.true_cable_frames += 1;
         }
@@ -321,10 +321,16 @@ impl Scene {
     }
 }
 
-/// The true cable curve, when the frame carries one (simulated flights).
-fn true_cable(frame: &Frame) -> Option<Vec<[f32; 3]>> {
-    let _ = frame;
-    None
+/// The true cable curve in a simulated flight: the catenary of the cable's
+/// length (the estimate's arc length) between the true positions of A and B.
+/// `None` without ground truth, or where no catenary fits (a taut cable).
+fn true_cable(frame: &Frame, points: usize) -> Option<Vec<[f32; 3]>> {
+    let truth = frame.sample.truth.as_ref()?;
+    let (a, b) = (truth.position_a?, truth.position_b?);
+    // The mass only scales the forces; the curve depends on the length alone.
+    let cable = catenary::Catenary { length: frame.estimate.shape.arc_length, mass: 1.0 };
+    let shape = cable.between(&a, &b).ok()?;
+    Some(shape.sample(points).iter().map(f32x3).collect())
 }
 
 /// The legend: what each element is and the scale of the force arrows.
