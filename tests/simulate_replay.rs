@@ -1,0 +1,55 @@
+//! A simulated flight replayed by the replay engine: the per-axis μ and σ
+//! that `catbench replay --json` computes from the log equal the ones the
+//! simulator's own online estimator produced, sample for sample, and
+//! `catbench regress` reproduces the logged controller outputs.
+
+use std::process::Command;
+
+use datasets::{Scenario, SimConfig, Simulator};
+
+fn wrap(a: f64) -> f64 {
+    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+}
+
+#[test]
+fn replay_of_a_simulated_flight_gives_the_simulators_statistics() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("line.mcap");
+    let json = dir.path().join("stats.json");
+    let bin = env!("CARGO_BIN_EXE_catbench");
+    let out = Command::new(bin)
+        .args(["simulate", "--scenario", "line", "--duration", "15", "--seed", "2", "-q", "-o"])
+        .arg(&log)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = Command::new(bin).arg("replay").arg(&log).arg("--json").arg(&json).arg("-q").env_remove("RERUN").output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let j: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+
+    // The same flight in the library: errors desired − estimated per sample.
+    let scenario = Scenario::builtin("line").unwrap();
+    let mut config = SimConfig::for_scenario(&scenario);
+    config.seed = 2;
+    let mut sim = Simulator::new(scenario, config).unwrap();
+    let mut errors: Vec<[f64; 5]> = Vec::new();
+    while sim.time() < 15.0 {
+        for tick in sim.step().unwrap() {
+            let (d, e) = (&tick.desired, tick.estimate.as_ref().unwrap());
+            let p = d.lowest_point - e.lowest_point;
+            errors.push([p.x, p.y, p.z, wrap(d.yaw - e.yaw), d.half_span - e.half_span]);
+        }
+    }
+    assert_eq!(j["samples"].as_u64().unwrap(), errors.len() as u64);
+    let n = errors.len() as f64;
+    for (k, axis) in ["x", "y", "z", "psi", "s"].iter().enumerate() {
+        let mu = errors.iter().map(|e| e[k]).sum::<f64>() / n;
+        let sigma = (errors.iter().map(|e| (e[k] - mu).powi(2)).sum::<f64>() / n).sqrt();
+        let (jm, js) = (j["errors"][axis]["mean"].as_f64().unwrap(), j["errors"][axis]["std"].as_f64().unwrap());
+        println!("{axis}: simulator μ {mu:.6e} σ {sigma:.6e}; replay μ {jm:.6e} σ {js:.6e}");
+        assert!((mu - jm).abs() < 1e-9 && (sigma - js).abs() < 1e-9, "{axis}: μ {mu} vs {jm}, σ {sigma} vs {js}");
+    }
+
+    let out = Command::new(bin).arg("regress").arg(&log).env_remove("RERUN").output().unwrap();
+    assert!(out.status.success(), "regress: {}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+}
