@@ -1,0 +1,94 @@
+//! The functions each fuzz target calls with the fuzzer's bytes. Each must
+//! return normally for any input: an `Err` is fine, a panic, a hang or an
+//! unbounded allocation is a bug. Shared by cargo-fuzz (`fuzz/`) and the CI
+//! test `tests/reliability_fuzz.rs` (corpus replay + random mutations).
+
+use std::io::Write;
+use std::path::PathBuf;
+
+/// The ROS types `record::Message::decode` knows, in the order the first
+/// input byte selects them.
+pub const TYPES: [&str; 9] = [
+    "geometry_msgs/msg/PoseStamped",
+    "geometry_msgs/msg/PointStamped",
+    "geometry_msgs/msg/TransformStamped",
+    "tf2_msgs/msg/TFMessage",
+    "catenary_msgs/msg/CatenarySetpoint",
+    "catenary_msgs/msg/QuadSetpoint",
+    "catenary_msgs/msg/CatenaryState",
+    "catenary_msgs/msg/QuadControl",
+    "motion_capture_tracking_interfaces/msg/NamedPoseArray",
+];
+
+/// CDR decoding: byte 0 picks the type, the rest is the CDR payload
+/// (encapsulation header included). Every type is also tried on the whole
+/// input, so each input exercises all nine decoders.
+pub fn cdr_decode(data: &[u8]) {
+    if let Some((&pick, rest)) = data.split_first() {
+        let ty = TYPES[pick as usize % TYPES.len()];
+        if let Some(Ok(m)) = record::Message::decode(ty, rest) {
+            let _ = m.stamp_ns();
+        }
+    }
+    for ty in TYPES {
+        let _ = record::Message::decode(ty, data);
+    }
+}
+
+/// A scratch file in RAM, unique per process and role.
+fn scratch(role: &str, ext: &str) -> PathBuf {
+    let dir = if std::path::Path::new("/dev/shm").is_dir() { PathBuf::from("/dev/shm") } else { std::env::temp_dir() };
+    let thread = format!("{:?}", std::thread::current().id()).replace(|c: char| !c.is_ascii_alphanumeric(), "");
+    dir.join(format!("catbench-fuzz-{}-{thread}-{role}.{ext}", std::process::id()))
+}
+
+fn write_file(path: &PathBuf, data: &[u8]) {
+    let mut f = std::fs::File::create(path).expect("scratch file");
+    f.write_all(data).expect("scratch write");
+}
+
+/// The Motive CSV importer (`record::import` on a `.csv`), bodies by
+/// position and by name.
+pub fn motive_csv(data: &[u8]) {
+    let input = scratch("motive", "csv");
+    let output = scratch("motive-out", "mcap");
+    write_file(&input, data);
+    let params = record::Params::new();
+    let _ = record::import(&input, &output, &record::PoseSources::default(), &params);
+    let named = record::PoseSources { body_a: Some("cfA".into()), body_b: Some("cfB".into()), ..Default::default() };
+    let _ = record::import(&input, &output, &named, &params);
+    let _ = std::fs::remove_file(&input);
+    let _ = std::fs::remove_file(&output);
+}
+
+/// The reference CSV parser (`t,x,y,z,yaw,s`), then sampling the reference
+/// it built at and around its ends.
+pub fn reference_csv(data: &[u8]) {
+    use datasets::Reference;
+    if let Ok(r) = datasets::CsvReference::from_reader(data, "fuzz.csv") {
+        let end = r.duration().unwrap_or(1.0);
+        for t in [-1.0, 0.0, end * 0.5, end, end + 1.0, f64::NAN, f64::INFINITY] {
+            let _ = r.setpoint(t);
+        }
+    }
+}
+
+/// The log reader over arbitrary bytes: the typed [`record::FlightReader`]
+/// read to the end, `info`, and `recover` into a scratch file.
+pub fn log_reader(data: &[u8]) {
+    let input = scratch("log", "mcap");
+    let output = scratch("log-out", "mcap");
+    write_file(&input, data);
+    if let Ok(reader) = record::FlightReader::open(&input) {
+        let mut reader = reader.all_topics(true);
+        let _ = reader.params();
+        for entry in reader.by_ref() {
+            let _ = entry.message.stamp_ns();
+        }
+        let _ = reader.damage().summary();
+    }
+    let _ = record::info(&input, &record::TopicMap::default(), &mut |_| {});
+    let _ = record::recover(&input, &output);
+    let _ = std::fs::remove_file(&input);
+    let _ = std::fs::remove_file(&output);
+}

@@ -1,0 +1,106 @@
+//! Helpers shared by the `reliability_*` integration tests: a seeded
+//! generator, the binary under test, a time-bounded child run, and raw
+//! message streams to compare logs by.
+
+#![allow(dead_code)]
+
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use wait_timeout::ChildExt;
+
+/// The catbench binary under test.
+pub fn bin() -> &'static str {
+    env!("CARGO_BIN_EXE_catbench")
+}
+
+/// SplitMix64: small, seedable, good enough to pick offsets and delays.
+pub struct Rng(pub u64);
+
+impl Rng {
+    /// Seeded from `CATBENCH_SEED` if set, else from the clock (printed, so
+    /// a failing run can be repeated).
+    pub fn from_env_or_time(test: &str) -> Rng {
+        let seed = std::env::var("CATBENCH_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or_else(|| {
+            std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(1)
+        });
+        println!("{test}: seed {seed} (repeat with CATBENCH_SEED={seed})");
+        Rng(seed)
+    }
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in `0..n` (`n > 0`).
+    pub fn below(&mut self, n: u64) -> u64 {
+        self.next_u64() % n.max(1)
+    }
+    /// Uniform in `[lo, hi)`.
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// How a bounded child run ended.
+pub struct Run {
+    pub code: Option<i32>,
+    pub stdout: String,
+    pub stderr: String,
+    pub timed_out: bool,
+    pub elapsed: Duration,
+}
+
+/// Run `catbench args…` (quiet) with a time bound; a run past the bound is
+/// killed and reported as `timed_out`.
+pub fn run_bounded(args: &[&std::ffi::OsStr], bound: Duration) -> Run {
+    let start = Instant::now();
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (out_path, err_path) = (dir.path().join("out"), dir.path().join("err"));
+    let mut child = Command::new(bin())
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(std::fs::File::create(&out_path).expect("stdout file"))
+        .stderr(std::fs::File::create(&err_path).expect("stderr file"))
+        .spawn()
+        .expect("spawn catbench");
+    let (code, timed_out) = match child.wait_timeout(bound).expect("wait") {
+        Some(status) => (status.code(), false),
+        None => {
+            let _ = child.kill();
+            let _ = child.wait();
+            (None, true)
+        }
+    };
+    let read = |p: &Path| String::from_utf8_lossy(&std::fs::read(p).unwrap_or_default()).into_owned();
+    Run { code, stdout: read(&out_path), stderr: read(&err_path), timed_out, elapsed: start.elapsed() }
+}
+
+/// [`run_bounded`] without the time bound's bookkeeping, for setup steps.
+pub fn run_ok(args: &[&str]) -> Output {
+    let out = Command::new(bin()).args(args).output().expect("run catbench");
+    assert!(out.status.success(), "catbench {args:?} failed: {}", String::from_utf8_lossy(&out.stderr));
+    out
+}
+
+/// One message as the file holds it: topic, sequence, log time, CDR bytes.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RawMsg {
+    pub topic: String,
+    pub sequence: u32,
+    pub log_time: u64,
+    pub data: Vec<u8>,
+}
+
+/// Every message of a log in file order, and the reader's damage report.
+pub fn raw_messages(path: &Path) -> (Vec<RawMsg>, record::Damage) {
+    let mut r = record::RawReader::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut out = Vec::new();
+    while let Some(m) = r.next_raw() {
+        out.push(RawMsg { topic: m.channel.topic.clone(), sequence: m.sequence, log_time: m.log_time, data: m.data.to_vec() });
+    }
+    (out, r.damage().clone())
+}
