@@ -93,9 +93,12 @@ pub fn run(args: SimulateArgs, global: &Global) -> Result<()> {
         bar.set_position((p.t * 1000.0).round() as u64);
         if realtime && p.flushed != last_flushed {
             last_flushed = p.flushed;
-            let mut err = std::io::stderr().lock();
-            let _ = writeln!(err, "flushed {}", p.flushed);
-            let _ = err.flush();
+            // Above the progress bar (or straight to stderr when hidden).
+            bar.suspend(|| {
+                let mut err = std::io::stderr().lock();
+                let _ = writeln!(err, "flushed {}", p.flushed);
+                let _ = err.flush();
+            });
         }
     })?;
     bar.finish_and_clear();
