@@ -329,7 +329,7 @@ fn true_cable(frame: &Frame, points: usize) -> Option<Vec<[f32; 3]>> {
     let (a, b) = (truth.position_a?, truth.position_b?);
     // The mass only scales the forces; the curve depends on the length alone.
     let cable = catenary::Catenary { length: frame.estimate.shape.arc_length, mass: 1.0 };
-    let shape = cable.between(&a, &b).ok()?;
+    let shape = cable.between(&a, &b).map_err(|err| tracing::debug!("no true cable at t = {:.3} s: {err}", frame.t)).ok()?;
     Some(shape.sample(points).iter().map(f32x3).collect())
 }
 
