@@ -85,6 +85,9 @@ pub struct FlightReader {
     /// Per channel (by identity): its topic, stream and whether to decode it.
     channels: Vec<(Arc<ChannelInfo>, Arc<str>, Option<Stream>, bool)>,
     wrong_type_noted: HashMap<String, ()>,
+    /// The topic each body's poses are taken from: the first that carries it
+    /// (a bag with both `/tf` and NamedPoseArray would otherwise give each pose twice).
+    body_topics: HashMap<String, Arc<str>>,
 }
 
 impl FlightReader {
@@ -102,6 +105,7 @@ impl FlightReader {
             pending: VecDeque::new(),
             channels: Vec::new(),
             wrong_type_noted: HashMap::new(),
+            body_topics: HashMap::new(),
         })
     }
 
@@ -112,8 +116,8 @@ impl FlightReader {
         self
     }
 
-    /// The flight parameters from the `catbench` metadata record read so far
-    /// (the recorder writes it before any message), or defaults.
+    /// The flight parameters from the `catbench` metadata record (known from
+    /// the moment the reader is opened), or defaults if the log has none.
     pub fn params(&self) -> Result<Params> {
         match self.raw.metadata().iter().find(|(n, _)| n == METADATA_NAME) {
             Some((_, m)) => Params::from_metadata(m),
@@ -131,8 +135,13 @@ impl FlightReader {
     }
 
     fn push_bodies(&mut self, topic: &Arc<str>, log_time_ns: u64, message: &Message) {
+        let body_topics = &mut self.body_topics;
         let mut push = |name: &str, pose: PoseStamped| {
             if let Some(stream) = self.map.stream_of_body(name) {
+                let source = body_topics.entry(name.to_string()).or_insert_with(|| topic.clone());
+                if !Arc::ptr_eq(source, topic) && **source != **topic {
+                    return;
+                }
                 let topic: Arc<str> = format!("{topic}#{name}").into();
                 self.pending.push_back(Entry { topic, stream: Some(stream), log_time_ns, message: Message::Pose(pose) });
             }

@@ -200,8 +200,18 @@ pub fn info(path: &Path, map: &TopicMap, progress: &mut dyn FnMut(u64)) -> Resul
     })
 }
 
+/// A body's pose from `/tf` or NamedPoseArray; only from the first topic
+/// that carried that body (as the flight reader does).
 fn body_pose(map: &TopicMap, tracks: &mut [PoseTrack; 2], topic: &str, name: &str, pose: &PoseStamped) {
     let source = format!("{topic}#{name}");
+    let which = match map.stream_of_body(name) {
+        Some(Stream::PoseA) => 0,
+        Some(Stream::PoseB) => 1,
+        _ => return,
+    };
+    if !tracks[which].source.is_empty() && tracks[which].source != source {
+        return;
+    }
     match map.stream_of_body(name) {
         Some(Stream::PoseA) => tracks[0].push(&source, pose),
         Some(Stream::PoseB) => tracks[1].push(&source, pose),

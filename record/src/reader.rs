@@ -197,6 +197,9 @@ impl RawReader {
             profile: None,
             topics: BTreeMap::new(),
         };
+        for f in reader.files.clone() {
+            reader.prescan_metadata(&f);
+        }
         reader.open_next()?;
         Ok(reader)
     }
@@ -209,7 +212,8 @@ impl RawReader {
         &mut self.damage
     }
 
-    /// Metadata records read so far (the recorder writes `catbench` first).
+    /// Metadata records: all those reachable at open (see `prescan_metadata`),
+    /// plus any found later past damage.
     pub fn metadata(&self) -> &[(String, BTreeMap<String, String>)] {
         &self.metadata
     }
@@ -235,6 +239,30 @@ impl RawReader {
     /// The files being read.
     pub fn files(&self) -> &[PathBuf] {
         &self.files
+    }
+
+    /// Collect the metadata records of `path` up front by walking its
+    /// top-level records (chunks are skipped by their length, not read), so
+    /// parameters are known before the first message. Stops at damage.
+    fn prescan_metadata(&mut self, path: &Path) {
+        let Ok(file) = File::open(path) else { return };
+        // SAFETY: as in `open_next`.
+        let Ok(map) = (unsafe { Mmap::map(&file) }) else { return };
+        if map.len() < MAGIC.len() || &map[..MAGIC.len()] != MAGIC {
+            return;
+        }
+        let mut rest = &map[MAGIC.len()..];
+        while let Some(Ok((opcode, body, used))) = wire::next_record(rest) {
+            match opcode {
+                op::METADATA => match wire::metadata(body) {
+                    Ok(m) => self.metadata.push(m),
+                    Err(_) => break,
+                },
+                op::DATA_END | op::FOOTER => break,
+                _ => {}
+            }
+            rest = &rest[used..];
+        }
     }
 
     fn open_next(&mut self) -> Result<bool> {
@@ -420,7 +448,12 @@ impl RawReader {
                     })
                 });
             }
-            op::METADATA => self.metadata.push(wire::metadata(body)?),
+            op::METADATA => {
+                let m = wire::metadata(body)?;
+                if !self.metadata.contains(&m) {
+                    self.metadata.push(m);
+                }
+            }
             _ => {}
         }
         Ok(())
