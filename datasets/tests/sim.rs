@@ -223,3 +223,25 @@ fn holding_the_cable_force_over_a_step_matches_every_stage() {
     assert!(worst < 1e-4, "{worst}");
     assert!(worst > 0.0, "the option changed nothing");
 }
+
+#[test]
+fn bad_settings_are_typed_errors_naming_the_setting() {
+    let scenario = Scenario::builtin("flower").unwrap();
+    let base = SimConfig::for_scenario(&scenario);
+    let cases: Vec<(&str, SimConfig)> = vec![
+        ("physics_hz", SimConfig { physics_hz: f64::NAN, ..base.clone() }),
+        ("mocap_hz", SimConfig { mocap_hz: 1000.0, ..base.clone() }),
+        ("mocap_noise_m", SimConfig { mocap_noise_m: -1.0, ..base.clone() }),
+        ("dropout_probability", SimConfig { dropout_probability: 1.0, ..base.clone() }),
+        ("mocap_latency_s", SimConfig { mocap_latency_s: f64::INFINITY, ..base.clone() }),
+    ];
+    for (field, config) in cases {
+        let err = Simulator::new(scenario.clone(), config).err().expect("rejected");
+        assert!(matches!(err, datasets::SimError::Config { field: f, .. } if f == field), "{field}: {err}");
+        assert!(err.to_string().contains(field));
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let err = datasets::simulate_to_log(scenario, base, &dir.path().join("x.mcap"), datasets::LogOptions::new(-1.0), |_| {})
+        .unwrap_err();
+    assert!(err.to_string().contains("duration"), "{err}");
+}
