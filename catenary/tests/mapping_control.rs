@@ -175,3 +175,34 @@ fn attitude_moment_restores_and_damps() {
     let expected = -gains.komega.component_mul(&w) + w.cross(&gains.inertia.component_mul(&w));
     assert!((m - expected).norm() < 1e-15);
 }
+
+#[test]
+fn paper_estimator_is_the_levelled_symmetric_model() {
+    let cable = Catenary { length: 2.0, mass: 0.056 };
+    let (a, b) = (Vec3::new(0.2, -0.5, 1.0), Vec3::new(-0.1, 0.3, 1.3));
+    let paper = estimate(EstimatorKind::Paper, &cable, &a, &b).unwrap();
+    let general = estimate(EstimatorKind::General, &cable, &a, &b).unwrap();
+    let s = 0.5 * (b - a).xy().norm();
+    let sa = catenary::solve_a(s, cable.length).unwrap();
+    let w = cable.weight_per_length();
+    // s = d/2, a = solve_a(s, ℓ), lowest point at the horizontal midpoint, mean height − sag.
+    assert!((paper.half_span - s).abs() < 1e-15 && (general.half_span - s).abs() < 1e-15);
+    assert!((paper.a - sa).abs() < 1e-14 * sa);
+    let mid = 0.5 * (a + b);
+    let sag = sa * ((s / sa).cosh() - 1.0);
+    assert!((paper.lowest_point - Vec3::new(mid.x, mid.y, mid.z - sag)).amax() < 1e-14);
+    // Each end carries w ℓ/2 vertically and w a horizontally, towards the other end.
+    let towards_b = Vec3::new(b.x - a.x, b.y - a.y, 0.0).normalize();
+    assert!((paper.force_a - w * (sa * towards_b - 0.5 * cable.length * Vec3::z())).amax() < 1e-14);
+    assert!((paper.force_b - w * (-sa * towards_b - 0.5 * cable.length * Vec3::z())).amax() < 1e-14);
+    // The same yaw in both. The general model moves the vertex towards the
+    // lower end A by about a h/ℓ (first order in h = 0.3 m; second-order
+    // terms make it 10 % less here), and loads the higher end B more; the
+    // height of the lowest point changes only at second order.
+    assert_eq!(paper.yaw, general.yaw);
+    let shift = (paper.lowest_point - general.lowest_point).dot(&towards_b);
+    let first_order = general.a * 0.3 / cable.length;
+    assert!(shift > 0.8 * first_order && shift < 1.05 * first_order, "shift {shift} vs a h/ℓ = {first_order}");
+    assert!((general.lowest_point.z - paper.lowest_point.z).abs() < 0.1 * shift);
+    assert!(general.force_b.z < general.force_a.z);
+}

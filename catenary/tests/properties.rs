@@ -51,9 +51,12 @@ proptest! {
         let zmin = pts.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
         prop_assert!(shape.lowest_point.z <= zmin + tol);
         // Arc length: the field, and independently the polyline through the
-        // samples, Richardson-extrapolated (its error is O(n⁻²)).
+        // samples, Richardson-extrapolated. A chord of arc Δ is short by
+        // ≈ κ²Δ³/24 with curvature κ ≤ 1/a, so the relative error is O((Δ/a)²) and,
+        // after extrapolation, O((Δ/a)⁴): keep Δ ≤ a/20 (deep, folded cables have a ≪ ℓ).
         prop_assert!((shape.arc_length - cable.length).abs() <= 1e-12 * cable.length);
-        let (l1, l2) = (polyline(&shape, 2001), polyline(&shape, 4001));
+        let n = (20.0 * cable.length / shape.a).clamp(2000.0, 4e6) as usize + 1;
+        let (l1, l2) = (polyline(&shape, n), polyline(&shape, 2 * n - 1));
         let length = (4.0 * l2 - l1) / 3.0;
         prop_assert!((length - cable.length).abs() <= 1e-8 * cable.length, "polyline {length} vs ℓ {}", cable.length);
     }
@@ -62,7 +65,7 @@ proptest! {
     /// back x_C, ψ and s.
     #[test]
     fn mapping_then_estimator_round_trip(
-        xc in point(), yaw in -3.14159..3.14159f64, frac in 0.02..0.995f64, length in 0.3..4.0f64,
+        xc in point(), yaw in -std::f64::consts::PI..std::f64::consts::PI, frac in 0.02..0.995f64, length in 0.3..4.0f64,
     ) {
         let cable = Catenary { length, mass: 0.05 };
         let sp = CatenarySetpoint { lowest_point: xc, yaw, half_span: 0.5 * length * frac, ..Default::default() };

@@ -59,7 +59,7 @@ fn a_for_double_length(a_ref: f64, s: f64, length_text: &str) -> f64 {
 #[test]
 fn decimal_rounding_is_exact_enough() {
     // f64(3.7) = 3.70000000000000017763568394002504646778106689453125.
-    assert_eq!(decimal_rounding("3.7"), -1.7763568394002504646778106689453125e-16);
+    assert_eq!(decimal_rounding("3.7"), -(2f64.powi(-52) * 0.8));
     assert_eq!(decimal_rounding("2.0"), 0.0);
     assert_eq!(decimal_rounding("0.5"), 0.0);
 }
