@@ -305,13 +305,13 @@ fn writer_loop(mut writer: LogWriter, rx: Receiver<Job>, pool: &Sender<Vec<u8>>,
                 }
             };
             if let Err(e) = step.and_then(|()| flush_if_due(&mut writer, shared, &mut next_flush, interval)) {
-                let _ = shared.error.set(e.to_string());
+                let _ = shared.error.set(sticky_text(&e));
                 failed = Some(e);
             }
         }
         if failed.is_none() {
             if let Err(e) = flush_if_due(&mut writer, shared, &mut next_flush, interval) {
-                let _ = shared.error.set(e.to_string());
+                let _ = shared.error.set(sticky_text(&e));
                 failed = Some(e);
             }
         }
@@ -324,11 +324,19 @@ fn writer_loop(mut writer: LogWriter, rx: Receiver<Job>, pool: &Sender<Vec<u8>>,
     }
     let written = writer.messages();
     let bytes = writer.finish().inspect_err(|e| {
-        let _ = shared.error.set(e.to_string());
+        let _ = shared.error.set(sticky_text(e));
     })?;
     shared.flushes.fetch_add(1, Ordering::Relaxed);
     shared.flushed.store(written, Ordering::Release);
     Ok(bytes)
+}
+
+/// The text `log_*` calls return as `RecordError::Write` once the writer failed.
+fn sticky_text(e: &RecordError) -> String {
+    match e {
+        RecordError::Write(text) => text.clone(),
+        other => other.to_string(),
+    }
 }
 
 fn flush_if_due(writer: &mut LogWriter, shared: &Shared, next_flush: &mut Instant, interval: Duration) -> Result<()> {

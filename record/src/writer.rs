@@ -155,6 +155,13 @@ impl LogWriter {
     }
 }
 
+/// The error with its causes (the OS error behind an mcap I/O error).
 fn write_error(path: &Path, e: mcap::McapError) -> RecordError {
-    RecordError::Write(format!("{}: {e}", path.display()))
+    let mut text = format!("{}: {e}", path.display());
+    let mut cause = std::error::Error::source(&e);
+    while let Some(c) = cause {
+        text.push_str(&format!(": {c}"));
+        cause = c.source();
+    }
+    RecordError::Write(text)
 }
