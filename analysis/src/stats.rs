@@ -12,10 +12,17 @@
 //! - the 3-D lowest-point error norm ‖(eₓ, e_y, e_z)‖ gets evo APE's set:
 //!   rmse, mean, median, std (ddof 0), min, max, sse = Σ‖e‖².
 //!
-//! The numbers come from polars' aggregations (pairwise sums, a merged
-//! Welford variance, quickselect quantiles) over the stored values: a frame is
-//! 6 × f64, so a 1-hour 120 Hz flight stores about 41 MB, and only the
-//! median and the percentile need an O(n) selection.
+//! Computation: values are stored (a frame is 6 × f64, so a 1-hour 120 Hz
+//! flight keeps about 21 MB). Means, σ, RMSE, sse and extremes are passes
+//! over the stored slices with numpy's pairwise summation (so they agree
+//! with numpy to ~1e-15), σ by the corrected two-pass formula. The median
+//! and the percentile are one O(n) selection each
+//! (`select_nth_unstable_by(f64::total_cmp)`) in one reused scratch buffer.
+//! Why not a crate: polars' aggregations give the same numbers but need an
+//! owned copy of each column per statistic, and a fresh 7 MB buffer costs
+//! ≈ 7 ms of page faults on this machine — more than the statistics
+//! themselves; statrs's `quantile` is not numpy's linear (type 7) estimator
+//! and its order statistics answer NaN on empty data.
 //!
 //! A frame enters the statistics when its `t` lies in the [`Window`] and all
 //! five errors are finite; non-finite frames are excluded and counted. With
@@ -24,8 +31,6 @@
 //! reach the statistics; they are counted over the whole flight: `flagged`
 //! for a span at the cable length, `dropped` for every other lost sample of A.
 
-use polars::prelude::*;
-use rayon::prelude::*;
 use replay::{Errors, Frame, Sink, SinkError, Skip, SkipCounts, SkipReason};
 use serde::{Deserialize, Serialize};
 
@@ -320,12 +325,25 @@ impl StatsSink {
                 flagged: c.flagged,
             });
         }
+        // Two halves in parallel, each with one reused scratch buffer.
         let mut axes = [AxisStats::default(); 5];
-        axes.par_iter_mut()
-            .zip(self.values[..5].par_iter())
-            .for_each(|(out, values)| *out = axis_stats(values));
+        let (first, second) = axes.split_at_mut(3);
+        let (_, position_norm) = rayon::join(
+            || {
+                let mut scratch = Vec::with_capacity(self.values[0].len());
+                for (out, values) in first.iter_mut().zip(&self.values[..3]) {
+                    *out = axis_stats(values, &mut scratch);
+                }
+            },
+            || {
+                let mut scratch = Vec::with_capacity(self.values[0].len());
+                for (out, values) in second.iter_mut().zip(&self.values[3..5]) {
+                    *out = axis_stats(values, &mut scratch);
+                }
+                norm_stats(&self.values[5], &mut scratch)
+            },
+        );
         let [x, y, z, psi, s] = axes;
-        let position_norm = norm_stats(&self.values[5]);
         let stats = ErrorStats { x, y, z, psi, s, position_norm };
         for (name, value) in stats.entries() {
             if !value.is_finite() {
@@ -353,43 +371,122 @@ impl Sink for StatsSink {
     }
 }
 
-fn chunked(values: Vec<f64>) -> Float64Chunked {
-    Float64Chunked::from_vec(PlSmallStr::from_static("e"), values)
+/// Σ f(x) by pairwise summation, numpy's scheme: blocks of up to 128 values
+/// summed in 8 interleaved accumulators, blocks combined pairwise. The
+/// rounding error grows as O(log n) (a plain loop: O(n)), and the blocks
+/// vectorise.
+fn pairwise_sum(values: &[f64], f: &impl Fn(f64) -> f64) -> f64 {
+    if values.len() <= 128 {
+        let mut acc = [0.0f64; 8];
+        let chunks = values.chunks_exact(8);
+        let rest = chunks.remainder();
+        for c in chunks {
+            for (a, x) in acc.iter_mut().zip(c) {
+                *a += f(*x);
+            }
+        }
+        let mut sum = ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]));
+        for x in rest {
+            sum += f(*x);
+        }
+        sum
+    } else {
+        let half = values.len() / 2 / 8 * 8;
+        pairwise_sum(&values[..half], f) + pairwise_sum(&values[half..], f)
+    }
 }
 
-/// Statistics of a non-empty slice of finite signed errors.
-fn axis_stats(values: &[f64]) -> AxisStats {
-    let e = chunked(values.to_vec());
-    let abs = chunked(values.iter().map(|v| v.abs()).collect());
-    let sq = chunked(values.iter().map(|v| v * v).collect());
-    AxisStats {
-        mean: e.mean().unwrap_or(f64::NAN),
-        std: e.std(0).unwrap_or(f64::NAN),
-        mean_abs: abs.mean().unwrap_or(f64::NAN),
-        rmse: sq.mean().unwrap_or(f64::NAN).sqrt(),
-        median: e.median().unwrap_or(f64::NAN),
-        max_abs: abs.max().unwrap_or(f64::NAN),
-        p95_abs: quantile_linear(&abs, 0.95),
+/// The moments and extremes of non-empty finite values, over the borrowed
+/// slice: pairwise sums of x, |x| and x², then the corrected two-pass
+/// variance about the mean (Chan, Golub & LeVeque 1983): with d = x − x̄,
+/// σ² = (Σd² − (Σd)²/n) / n.
+#[derive(Debug, Clone, Copy)]
+struct Moments {
+    mean: f64,
+    std: f64,
+    mean_abs: f64,
+    mean_sq: f64,
+    sum_sq: f64,
+    min: f64,
+    max: f64,
+    max_abs: f64,
+}
+
+fn moments(values: &[f64]) -> Moments {
+    let n = values.len() as f64;
+    let mean = pairwise_sum(values, &|x| x) / n;
+    let sum_sq = pairwise_sum(values, &|x| x * x);
+    let dev = pairwise_sum(values, &|x| x - mean);
+    let dev_sq = pairwise_sum(values, &|x| (x - mean) * (x - mean));
+    let variance = ((dev_sq - dev * dev / n) / n).max(0.0);
+    let (min, max) = values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| (lo.min(x), hi.max(x)));
+    Moments {
+        mean,
+        std: variance.sqrt(),
+        mean_abs: pairwise_sum(values, &f64::abs) / n,
+        mean_sq: sum_sq / n,
+        sum_sq,
+        min,
+        max,
+        max_abs: max.abs().max(min.abs()),
     }
+}
+
+/// Statistics of a non-empty slice of finite signed errors; `scratch` is
+/// reused for the selections (allocating fresh 7 MB buffers per statistic
+/// costs more than the statistics: the page faults of new memory).
+fn axis_stats(values: &[f64], scratch: &mut Vec<f64>) -> AxisStats {
+    let m = moments(values);
+    scratch.clear();
+    scratch.extend_from_slice(values);
+    let median = median_select(scratch);
+    scratch.iter_mut().for_each(|v| *v = v.abs());
+    let p95_abs = quantile_linear_select(scratch, 0.95);
+    AxisStats { mean: m.mean, std: m.std, mean_abs: m.mean_abs, rmse: m.mean_sq.sqrt(), median, max_abs: m.max_abs, p95_abs }
 }
 
 /// Statistics of a non-empty slice of finite norms.
-fn norm_stats(values: &[f64]) -> NormStats {
-    let e = chunked(values.to_vec());
-    let sq = chunked(values.iter().map(|v| v * v).collect());
-    NormStats {
-        rmse: sq.mean().unwrap_or(f64::NAN).sqrt(),
-        mean: e.mean().unwrap_or(f64::NAN),
-        median: e.median().unwrap_or(f64::NAN),
-        std: e.std(0).unwrap_or(f64::NAN),
-        min: e.min().unwrap_or(f64::NAN),
-        max: e.max().unwrap_or(f64::NAN),
-        sse: sq.sum().unwrap_or(f64::NAN),
-    }
+fn norm_stats(values: &[f64], scratch: &mut Vec<f64>) -> NormStats {
+    let m = moments(values);
+    scratch.clear();
+    scratch.extend_from_slice(values);
+    let median = median_select(scratch);
+    NormStats { rmse: m.mean_sq.sqrt(), mean: m.mean, median, std: m.std, min: m.min, max: m.max, sse: m.sum_sq }
 }
 
-/// The `q` quantile by linear interpolation (numpy's default). NaN (caught
-/// by the finiteness check) only if polars refuses, which it does not for q in [0, 1].
-fn quantile_linear(ca: &Float64Chunked, q: f64) -> f64 {
-    ca.quantile(q, QuantileMethod::Linear).ok().flatten().unwrap_or(f64::NAN)
+/// The median of non-empty finite values (reordered in place): the middle
+/// value, or for an even count the mean of the two middle values.
+fn median_select(values: &mut [f64]) -> f64 {
+    let n = values.len();
+    if n == 0 {
+        return f64::NAN;
+    }
+    let (_, upper, _) = values.select_nth_unstable_by(n / 2, f64::total_cmp);
+    let upper = *upper;
+    if n % 2 == 1 {
+        return upper;
+    }
+    // After the selection everything left of n/2 is ≤ it: the lower middle is their maximum.
+    let lower = values[..n / 2].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    0.5 * (lower + upper)
+}
+
+/// The `q` quantile (0 ≤ q ≤ 1) of non-empty finite values (reordered in
+/// place) by numpy's linear interpolation: h = q (n − 1),
+/// v⌊h⌋ + (h − ⌊h⌋)(v⌊h⌋₊₁ − v⌊h⌋) over the sorted values.
+fn quantile_linear_select(values: &mut [f64], q: f64) -> f64 {
+    let n = values.len();
+    if n == 0 {
+        return f64::NAN;
+    }
+    let h = q.clamp(0.0, 1.0) * (n - 1) as f64;
+    let k = (h.floor() as usize).min(n - 1);
+    let frac = h - k as f64;
+    let (_, lower, above) = values.select_nth_unstable_by(k, f64::total_cmp);
+    let lower = *lower;
+    if frac == 0.0 || above.is_empty() {
+        return lower;
+    }
+    let upper = above.iter().copied().fold(f64::INFINITY, f64::min);
+    lower + frac * (upper - lower)
 }

@@ -115,7 +115,9 @@ impl TableWriter {
         let out = file;
         let table_err = |source| AnalysisError::Table { path: path.to_path_buf(), source };
         Ok(match format {
-            TableFormat::Parquet => TableWriter::Parquet(ParquetWriter::new(out).batched(schema).map_err(table_err)?),
+            TableFormat::Parquet => {
+                TableWriter::Parquet(ParquetWriter::new(out).with_compression(ParquetCompression::Snappy).batched(schema).map_err(table_err)?)
+            }
             TableFormat::Csv => TableWriter::Csv(CsvWriter::new(out).include_header(true).batched(schema).map_err(table_err)?),
         })
     }
