@@ -73,10 +73,10 @@ fn z_error(kind: CableKind, compensation: bool, seconds: f64) -> (f64, f64) {
     config.gains.tension_compensation = compensation;
     let mut errs = Vec::new();
     run(scenario, config, seconds, |_, tick| {
-        if tick.frame.t >= 5.0 {
-            if let Some(e) = &tick.estimate {
-                errs.push(tick.desired.lowest_point.z - e.lowest_point.z);
-            }
+        if let Some(e) = &tick.estimate
+            && tick.frame.t >= 5.0
+        {
+            errs.push(tick.desired.lowest_point.z - e.lowest_point.z);
         }
     });
     let n = errs.len() as f64;

@@ -137,7 +137,7 @@ fn setpoint_at_rest(r: &Row) -> CatenarySetpoint {
 impl Reference for CsvReference {
     fn setpoint(&self, t: f64) -> CatenarySetpoint {
         let (first, last) = (&self.rows[0], &self.rows[self.rows.len() - 1]);
-        if !(t > first[0]) {
+        if t.is_nan() || t <= first[0] {
             return setpoint_at_rest(first); // also NaN t
         }
         if t >= last[0] {

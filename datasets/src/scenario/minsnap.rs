@@ -169,14 +169,12 @@ impl MinSnap {
     pub fn snap_cost(&self) -> f64 {
         let mut cost = 0.0;
         for (c, dur) in self.coeffs.iter().zip(&self.durations) {
-            for axis in 0..3 {
-                // p''''(u) = Σ_k a_k u^(k−4), ∫₀¹ u^(i+j−8) du = 1/(i+j−7).
-                for i in 4..N_COEF {
-                    for j in 4..N_COEF {
-                        let ai = c[i][axis] * falling(i, 4);
-                        let aj = c[j][axis] * falling(j, 4);
-                        cost += ai * aj / (i + j - 7) as f64 / dur.powi(7);
-                    }
+            // p''''(u) = Σ_k a_k u^(k−4), ∫₀¹ u^(i+j−8) du = 1/(i+j−7); the
+            // three axes at once (a_i · a_j sums their products).
+            for i in 4..N_COEF {
+                for j in 4..N_COEF {
+                    let (ai, aj) = (c[i] * falling(i, 4), c[j] * falling(j, 4));
+                    cost += ai.dot(&aj) / (i + j - 7) as f64 / dur.powi(7);
                 }
             }
         }

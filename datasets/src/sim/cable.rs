@@ -96,7 +96,7 @@ pub fn payload_forces(p: &Vec3, a: &Vec3, b: &Vec3, weight: f64, vertex_inside: 
     let (ha, hb) = (da.xy().norm(), db.xy().norm());
     let (va, vb) = ((-da.z).max(0.0), (-db.z).max(0.0));
     let den = va * hb + vb * ha;
-    if !(den > 1e-12) {
+    if den.is_nan() || den <= 1e-12 {
         return (0.5 * down, 0.5 * down);
     }
     (da * (weight * hb / den), db * (weight * ha / den))

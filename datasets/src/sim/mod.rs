@@ -201,10 +201,11 @@ impl Simulator {
         self.bodies = dynamics::rk4_step(&self.plant, prev, inputs, self.dt, |a, b| {
             // The first stage's force is held over the step unless every
             // stage is asked for, or the cable is taut (a stiff spring).
-            if let Some(f) = held {
-                if !per_stage && !taut {
-                    return f;
-                }
+            if let Some(f) = held
+                && !per_stage
+                && !taut
+            {
+                return f;
             }
             let f = model.forces(a, b, payload);
             if held.is_none() {
