@@ -22,13 +22,28 @@ use catenary::{EstimatorKind, Gains};
 use replay::synthetic::{write_log, SyntheticFlight};
 use replay::{AssociationConfig, LogSource, ReferenceSource, ReplayConfig, StepParams};
 
+/// CPU time (user + system) of this process so far.
+fn cpu_time() -> Duration {
+    // SAFETY: getrusage only writes the struct it is given.
+    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+    unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) };
+    let tv = |t: libc::timeval| Duration::new(t.tv_sec as u64, t.tv_usec as u32 * 1000);
+    tv(u.ru_utime) + tv(u.ru_stime)
+}
+
+/// Runs `f`, returning its result with the wall and CPU time it took.
+fn timed<T>(f: impl FnOnce() -> T) -> (T, Duration, Duration) {
+    let (w, c) = (Instant::now(), cpu_time());
+    let out = f();
+    (out, w.elapsed(), cpu_time() - c)
+}
+
 fn median(mut v: Vec<Duration>) -> Duration {
     v.sort();
     v[v.len() / 2]
 }
 
-fn read_decode(path: &Path) -> (Duration, u64) {
-    let start = Instant::now();
+fn read_decode(path: &Path) -> u64 {
     let reader = record::FlightReader::open(path).expect("log opens");
     let mut poses = 0u64;
     for e in reader {
@@ -37,11 +52,10 @@ fn read_decode(path: &Path) -> (Duration, u64) {
             std::hint::black_box(p.pose.position.x);
         }
     }
-    (start.elapsed(), poses)
+    poses
 }
 
-fn replay_and_analyse(path: &Path, cable: catenary::Catenary) -> (Duration, u64) {
-    let start = Instant::now();
+fn replay_and_analyse(path: &Path, cable: catenary::Catenary) -> u64 {
     let mut source = LogSource::open(path, record::TopicMap::default()).expect("log opens");
     let cfg = ReplayConfig {
         step: StepParams { cable, gains: Gains::paper_defaults(), estimator: EstimatorKind::General },
@@ -54,7 +68,7 @@ fn replay_and_analyse(path: &Path, cable: catenary::Catenary) -> (Duration, u64)
     let summary = replay::run(&mut source, &cfg, &mut [&mut stats], &mut |_, _| ControlFlow::Continue(())).expect("replay runs");
     let report = stats.report(&RunInfo { title: "bench".into(), estimator: "general".into(), params: vec![] }).expect("stats");
     std::hint::black_box(report.errors.z.std);
-    (start.elapsed(), summary.frames)
+    summary.frames
 }
 
 /// Peak RSS of the largest child waited for so far, bytes.
@@ -74,7 +88,8 @@ fn self_peak_rss() -> u64 {
 fn main() {
     // `cargo bench` passes --bench; nothing else to parse.
     let dir = tempfile::tempdir().expect("temp dir");
-    let log = dir.path().join("hour.mcap");
+    // CATBENCH_BENCH_LOG=PATH keeps the log there (for profiling the command).
+    let log = std::env::var_os("CATBENCH_BENCH_LOG").map(std::path::PathBuf::from).unwrap_or_else(|| dir.path().join("hour.mcap"));
     let mut flight = SyntheticFlight::flower(3600.0);
     flight.setpoints = false;
     flight.truth = false;
@@ -83,21 +98,20 @@ fn main() {
     let size = std::fs::metadata(&log).map(|m| m.len()).unwrap_or(0);
     println!("log: {samples} samples of A, {} poses, {:.1} MB (zstd), written in {:.2} s", 2 * samples, size as f64 / 1e6, start.elapsed().as_secs_f64());
 
-    let mut read = Vec::new();
-    let mut replayed = Vec::new();
+    let (mut read, mut read_cpu, mut replayed, mut replayed_cpu) = (vec![], vec![], vec![], vec![]);
     let (mut poses, mut frames) = (0, 0);
     for _ in 0..5 {
-        let (t, n) = read_decode(&log);
-        read.push(t);
-        poses = n;
-        let (t, n) = replay_and_analyse(&log, flight.cable);
-        replayed.push(t);
-        frames = n;
+        let (n, wall, cpu) = timed(|| read_decode(&log));
+        (poses, read, read_cpu) = (n, [read, vec![wall]].concat(), [read_cpu, vec![cpu]].concat());
+        let (n, wall, cpu) = timed(|| replay_and_analyse(&log, flight.cable));
+        (frames, replayed, replayed_cpu) = (n, [replayed, vec![wall]].concat(), [replayed_cpu, vec![cpu]].concat());
     }
-    let (r, p) = (median(read), median(replayed));
-    println!("read + decode:             {:>7.1} ms  ({poses} poses)", r.as_secs_f64() * 1e3);
-    println!("replay + analysis (lib):   {:>7.1} ms  ({frames} frames)", p.as_secs_f64() * 1e3);
-    println!("ratio replay / read:       {:>7.2}", p.as_secs_f64() / r.as_secs_f64());
+    let ms = |d: Duration| d.as_secs_f64() * 1e3;
+    let (r, p, rc, pc) = (median(read), median(replayed), median(read_cpu), median(replayed_cpu));
+    println!("read + decode:             {:>7.1} ms wall {:>7.1} ms CPU  ({poses} poses)", ms(r), ms(rc));
+    println!("replay + analysis (lib):   {:>7.1} ms wall {:>7.1} ms CPU  ({frames} frames)", ms(p), ms(pc));
+    println!("ratio replay / read:       {:>7.2} wall {:>7.2} CPU", ms(p) / ms(r), ms(pc) / ms(rc));
+    println!("load average at the end:   {}", std::fs::read_to_string("/proc/loadavg").unwrap_or_default().trim());
     println!("bench process peak RSS:    {:>7.1} MB", self_peak_rss() as f64 / 1e6);
 
     let exe = env!("CARGO_BIN_EXE_catbench");

@@ -1,8 +1,21 @@
 //! The replay loop: one pass over a source, association of the mocap
 //! streams, the replay step on each sample, and every frame (or skip) handed
-//! to every sink in turn. Frames go out one at a time; memory stays flat.
+//! to every sink in turn, in stamp order. Frames go out one at a time;
+//! memory stays flat (a few bounded batches in flight).
+//!
+//! Two stages run at once: a reader thread decodes the source and
+//! associates the streams into batches of samples; the calling thread
+//! evaluates the reference and the velocity filter in order, runs the
+//! replay step of a batch in parallel (rayon; the step is a pure function),
+//! and pushes the results to the sinks in order. The sinks never leave the
+//! calling thread.
 
 use std::ops::ControlFlow;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
+
+use catenary::CatenarySetpoint;
+use rayon::prelude::*;
 
 use crate::associate::{Associated, AssociationConfig, Associator};
 use crate::event::{Event, Source, SourceError};
@@ -10,7 +23,7 @@ use crate::reference::ReferenceSource;
 use crate::skip::{Skip, SkipCounts, SkipReason};
 use crate::step::{replay_step, StepParams, Velocities};
 use crate::velocity::VelocityEstimator;
-use crate::{Sink, SinkError};
+use crate::{Frame, Sample, Sink, SinkError};
 
 /// Everything a replay needs besides the source and the sinks.
 #[derive(Debug)]
@@ -72,60 +85,166 @@ impl RunSummary {
     }
 }
 
-/// How often (in events) the progress callback is called.
-const PROGRESS_EVERY: u64 = 16_384;
+/// Samples and skips per batch handed from the reader to the step.
+const BATCH: usize = 2048;
+/// Batches in flight between the two stages.
+const BATCHES_IN_FLIGHT: usize = 3;
 
-/// Replay `source` into `sinks`. `progress(done, total)` is called now and
-/// then with the source's progress (messages, say); when it returns
+/// What the reader thread sends.
+enum Msg {
+    Batch { items: Vec<Associated>, t0_ns: Option<i64>, done: u64, total: Option<u64> },
+    End { counts: SkipCounts, side_out_of_order: u64, events: u64, t0_ns: Option<i64>, stopped: bool },
+    Failed(SourceError),
+}
+
+/// Replay `source` into `sinks`. `progress(done, total)` is called after
+/// each batch with the source's progress (messages, say); when it returns
 /// `Break` (Ctrl-C) reading stops, and what was read is still replayed and
 /// finished. Each sink's `finish` is called at the end; an error from the
 /// source or a sink stops the run without it.
 pub fn run(
-    source: &mut dyn Source,
+    source: &mut (dyn Source + Send),
     cfg: &ReplayConfig,
     sinks: &mut [&mut dyn Sink],
     progress: &mut dyn FnMut(u64, Option<u64>) -> ControlFlow<()>,
 ) -> Result<RunSummary, ReplayError> {
-    let mut asc = Associator::new(cfg.association);
-    let mut state = StepState { cfg, summary: RunSummary { t0_ns: cfg.t0_ns, ..Default::default() }, velocity: VelocityEstimator::new(cfg.velocity_cutoff_hz) };
+    let stop = AtomicBool::new(false);
+    let (tx, rx) = sync_channel::<Msg>(BATCHES_IN_FLIGHT);
+    // Emptied batches go back to the reader, so no batch is allocated twice.
+    let (recycle_tx, recycle_rx) = sync_channel::<Vec<Associated>>(BATCHES_IN_FLIGHT + 2);
+    std::thread::scope(|scope| {
+        let stop = &stop;
+        let association = cfg.association;
+        scope.spawn(move || read_and_associate(source, association, stop, &tx, &recycle_rx));
+        let result = consume(rx, &recycle_tx, cfg, sinks, progress, stop);
+        // Dropping the receiver (inside `consume`) unblocks the reader.
+        stop.store(true, Ordering::Relaxed);
+        result
+    })
+}
+
+/// The reader stage: decode, associate, batch.
+fn read_and_associate(
+    source: &mut (dyn Source + Send),
+    association: AssociationConfig,
+    stop: &AtomicBool,
+    tx: &SyncSender<Msg>,
+    recycled: &Receiver<Vec<Associated>>,
+) {
+    let mut asc = Associator::new(association);
+    let mut items = Vec::with_capacity(BATCH);
+    let mut t0_ns = None;
+    let mut events = 0u64;
+    let mut stopped = false;
+    let send = |items: &mut Vec<Associated>, t0_ns, source: &dyn Source| {
+        let (done, total) = source.progress();
+        let fresh = recycled.try_recv().unwrap_or_else(|_| Vec::with_capacity(BATCH));
+        let batch = std::mem::replace(items, fresh);
+        tx.send(Msg::Batch { items: batch, t0_ns, done, total }).is_ok()
+    };
     while let Some(event) = source.next_event() {
-        let event = event?;
-        if state.summary.t0_ns.is_none()
+        let event = match event {
+            Ok(e) => e,
+            Err(e) => {
+                let _ = tx.send(Msg::Failed(e));
+                return;
+            }
+        };
+        if t0_ns.is_none()
             && let Event::PoseA { stamp_ns, .. } = &event
         {
-            state.summary.t0_ns = Some(*stamp_ns);
+            t0_ns = Some(*stamp_ns);
         }
-        state.summary.events += 1;
+        events += 1;
         asc.push(event);
         while let Some(out) = asc.pop() {
-            state.handle(out, sinks)?;
+            items.push(out);
         }
-        if state.summary.events % PROGRESS_EVERY == 0 {
-            let (done, total) = source.progress();
-            if progress(done, total).is_break() {
-                state.summary.interrupted = true;
+        if items.len() >= BATCH {
+            if !send(&mut items, t0_ns, source) {
+                return;
+            }
+            if stop.load(Ordering::Relaxed) {
+                stopped = true;
                 break;
             }
         }
     }
     asc.finish();
     while let Some(out) = asc.pop() {
-        state.handle(out, sinks)?;
+        items.push(out);
     }
-    let (done, total) = source.progress();
-    let _ = progress(done, total);
-    for sink in sinks.iter_mut() {
-        sink.finish()?;
+    if !items.is_empty() && !send(&mut items, t0_ns, source) {
+        return;
     }
-    state.summary.counts.merge(asc.counts());
-    state.summary.side_out_of_order = asc.side_out_of_order();
-    Ok(state.summary)
+    let _ = tx.send(Msg::End { counts: *asc.counts(), side_out_of_order: asc.side_out_of_order(), events, t0_ns, stopped });
+}
+
+/// The step stage, on the calling thread: reference, velocity, parallel
+/// replay step, sinks in order.
+fn consume(
+    rx: Receiver<Msg>,
+    recycle: &SyncSender<Vec<Associated>>,
+    cfg: &ReplayConfig,
+    sinks: &mut [&mut dyn Sink],
+    progress: &mut dyn FnMut(u64, Option<u64>) -> ControlFlow<()>,
+    stop: &AtomicBool,
+) -> Result<RunSummary, ReplayError> {
+    let mut state = StepState {
+        cfg,
+        summary: RunSummary { t0_ns: cfg.t0_ns, ..Default::default() },
+        velocity: VelocityEstimator::new(cfg.velocity_cutoff_hz),
+        work: Vec::with_capacity(BATCH),
+        results: Vec::with_capacity(BATCH),
+    };
+    let mut last_progress = (0, None);
+    for msg in rx.iter() {
+        match msg {
+            Msg::Failed(e) => return Err(e.into()),
+            Msg::Batch { items, t0_ns, done, total } => {
+                if state.summary.t0_ns.is_none() {
+                    state.summary.t0_ns = t0_ns;
+                }
+                let emptied = state.batch(items, sinks)?;
+                let _ = recycle.try_send(emptied);
+                last_progress = (done, total);
+                if progress(done, total).is_break() {
+                    stop.store(true, Ordering::Relaxed);
+                }
+            }
+            Msg::End { counts, side_out_of_order, events, t0_ns, stopped } => {
+                if state.summary.t0_ns.is_none() {
+                    state.summary.t0_ns = t0_ns;
+                }
+                state.summary.counts.merge(&counts);
+                state.summary.side_out_of_order = side_out_of_order;
+                state.summary.events = events;
+                state.summary.interrupted = stopped;
+                let _ = progress(last_progress.0.max(events), last_progress.1);
+                for sink in sinks.iter_mut() {
+                    sink.finish()?;
+                }
+                return Ok(state.summary);
+            }
+        }
+    }
+    // The reader ended without its final message: it panicked.
+    Err(SourceError("the log reader stopped unexpectedly".into()).into())
+}
+
+/// A sample ready for the step, or a skip, in stream order.
+enum Work {
+    Step { sample: Sample, t: f64, desired: CatenarySetpoint, velocity: Velocities },
+    Skip(Skip),
 }
 
 struct StepState<'a> {
     cfg: &'a ReplayConfig,
     summary: RunSummary,
     velocity: VelocityEstimator,
+    /// Reused between batches (no allocation, no page faults per batch).
+    work: Vec<Work>,
+    results: Vec<Result<Frame, Skip>>,
 }
 
 impl StepState<'_> {
@@ -133,39 +252,67 @@ impl StepState<'_> {
         (stamp_ns - self.summary.t0_ns.unwrap_or(stamp_ns)) as f64 * 1e-9
     }
 
-    fn handle(&mut self, out: Associated, sinks: &mut [&mut dyn Sink]) -> Result<(), SinkError> {
-        match out {
-            Associated::Skip(skip) => self.skipped(skip, false, sinks),
-            Associated::Sample(mut sample) => {
+    /// One batch: sequential preparation (reference, velocity filter), the
+    /// step in parallel, then the sinks in order. Returns the emptied batch.
+    fn batch(&mut self, mut items: Vec<Associated>, sinks: &mut [&mut dyn Sink]) -> Result<Vec<Associated>, SinkError> {
+        let mut work = std::mem::take(&mut self.work);
+        work.extend(items.drain(..).map(|a| self.prepare(a)));
+        let step = &self.cfg.step;
+        let mut results = std::mem::take(&mut self.results);
+        work.par_drain(..)
+            .with_min_len(64)
+            .map(|w| match w {
+                Work::Step { sample, t, desired, velocity } => {
+                    let stamp_ns = sample.stamp_ns;
+                    replay_step(sample, t, step, desired, &velocity).map_err(|reason| Skip { stamp_ns, reason })
+                }
+                Work::Skip(skip) => Err(skip),
+            })
+            .collect_into_vec(&mut results);
+        self.work = work;
+        for r in results.iter_mut() {
+            match r {
+                Ok(frame) => {
+                    frame.sample.index = self.summary.frames;
+                    self.summary.frames += 1;
+                    self.summary.first_stamp_ns.get_or_insert(frame.sample.stamp_ns);
+                    self.summary.last_stamp_ns = Some(frame.sample.stamp_ns);
+                    sinks.iter_mut().try_for_each(|s| s.push(frame))?;
+                }
+                Err(skip) => self.skipped(*skip, sinks)?,
+            }
+        }
+        results.clear();
+        self.results = results;
+        Ok(items)
+    }
+
+    /// What must run in order: the reference at t and the velocity filter
+    /// (it sees every sample, as the online controller does).
+    fn prepare(&mut self, a: Associated) -> Work {
+        match a {
+            Associated::Skip(skip) => Work::Skip(skip),
+            Associated::Sample(sample) => {
                 let t = self.t_of(sample.stamp_ns);
                 let desired = match self.cfg.reference.desired(&sample, t) {
                     Ok(d) => d,
-                    Err(reason) => return self.skipped(Skip { stamp_ns: sample.stamp_ns, reason }, true, sinks),
+                    Err(reason) => return Work::Skip(Skip { stamp_ns: sample.stamp_ns, reason }),
                 };
                 let cable = self.cfg.step.cable;
                 let start = || match catenary::map_setpoint(&cable, &desired) {
                     Ok((a, b)) => Velocities { a: a.velocity, b: b.velocity },
                     Err(_) => Velocities::default(),
                 };
-                let vel = self.velocity.update(t, &sample.pose_a.position, &sample.pose_b.position, start);
-                sample.index = self.summary.frames;
-                let stamp_ns = sample.stamp_ns;
-                match replay_step(sample, t, &self.cfg.step, desired, &vel) {
-                    Ok(frame) => {
-                        self.summary.frames += 1;
-                        self.summary.first_stamp_ns.get_or_insert(stamp_ns);
-                        self.summary.last_stamp_ns = Some(stamp_ns);
-                        sinks.iter_mut().try_for_each(|s| s.push(&frame))
-                    }
-                    Err(reason) => self.skipped(Skip { stamp_ns, reason }, true, sinks),
-                }
+                let velocity = self.velocity.update(t, &sample.pose_a.position, &sample.pose_b.position, start);
+                Work::Step { sample, t, desired, velocity }
             }
         }
     }
 
-    /// Report a skip to the sinks; `count` when the associator has not counted it.
-    fn skipped(&mut self, skip: Skip, count: bool, sinks: &mut [&mut dyn Sink]) -> Result<(), SinkError> {
-        if count {
+    /// Report a skip to the sinks. Skips made here (reference, step) are
+    /// counted here; the associator counts its own.
+    fn skipped(&mut self, skip: Skip, sinks: &mut [&mut dyn Sink]) -> Result<(), SinkError> {
+        if !skip.reason.is_association_reason() {
             self.summary.counts.add(skip.reason);
         }
         if skip.reason.drops_sample() && self.summary.dropout_times_s.len() < RunSummary::MAX_DROPOUT_TIMES {

@@ -80,6 +80,15 @@ impl SkipReason {
         !matches!(self, SkipReason::NonFinitePoseB | SkipReason::OutOfOrderB | SkipReason::DuplicateB | SkipReason::StampJumpB)
     }
 
+    /// Whether the association of the mocap streams finds (and counts)
+    /// this reason; the others come from the reference and the replay step.
+    pub fn is_association_reason(self) -> bool {
+        !matches!(
+            self,
+            SkipReason::SpanAtCableLength | SkipReason::NoSetpoint | SkipReason::ReferenceUnreachable | SkipReason::ModelFailed
+        )
+    }
+
     fn index(self) -> usize {
         SkipReason::ALL.iter().position(|r| *r == self).unwrap_or(0)
     }
