@@ -113,10 +113,13 @@ pub fn histogram_bins_over(values: &[f64], lo: f64, hi: f64, bins: usize) -> Vec
         return Vec::new();
     }
     let width = (hi - lo) / bins as f64;
+    let per_width = bins as f64 / (hi - lo);
     let mut counts = vec![0u64; bins];
-    for v in values.iter().copied().filter(|v| v.is_finite() && *v >= lo && *v <= hi) {
-        let i = (((v - lo) / width) as usize).min(bins - 1);
-        counts[i] += 1;
+    for &v in values {
+        // NaN fails both comparisons, so non-finite values outside are skipped too.
+        if v >= lo && v <= hi {
+            counts[(((v - lo) * per_width) as usize).min(bins - 1)] += 1;
+        }
     }
     counts.into_iter().enumerate().map(|(i, c)| (lo + i as f64 * width, lo + (i + 1) as f64 * width, c)).collect()
 }
