@@ -15,17 +15,21 @@ fn pose(i: u64) -> PoseStamped {
     }
 }
 
-/// Log at `rate` messages/s for `secs` seconds, paced by the clock; returns
-/// (written, dropped, achieved rate).
+/// Log at `rate` messages/s for `secs` seconds, paced by the clock in bursts
+/// of one millisecond's worth (the producer sleeps between bursts, as a real
+/// one would); returns (written, dropped, achieved rate).
 fn paced_write(path: &std::path::Path, rate: f64, secs: f64) -> (u64, u64, f64) {
     let rec = Recorder::create(path, &Params::new(), RecorderOptions::default()).unwrap();
     let n = (rate * secs) as u64;
     let start = Instant::now();
     let mut msg = pose(0);
+    let burst = (rate / 1000.0).max(1.0) as u64;
     for i in 0..n {
-        let due = start + Duration::from_secs_f64(i as f64 / rate);
-        while Instant::now() < due {
-            std::hint::spin_loop();
+        if i % burst == 0 {
+            let due = start + Duration::from_secs_f64(i as f64 / rate);
+            if let Some(wait) = due.checked_duration_since(Instant::now()) {
+                std::thread::sleep(wait);
+            }
         }
         msg.header.stamp_ns += 1_000;
         msg.pose.position.x = i as f64;
@@ -52,6 +56,19 @@ fn flat_out_write(path: &std::path::Path, n: u64) -> f64 {
     }
     let stats = rec.finish().unwrap();
     assert_eq!(stats.written, n);
+    n as f64 / start.elapsed().as_secs_f64()
+}
+
+/// The writer thread's work alone: pre-encoded messages into a LogWriter.
+fn writer_alone(path: &std::path::Path, n: u64) -> f64 {
+    let mut w = record::LogWriter::create(path, &Default::default()).unwrap();
+    let id = w.channel_for::<PoseStamped>("/cf_a/pose").unwrap();
+    let data = record::cdr::encode(&pose(1)).unwrap();
+    let start = Instant::now();
+    for i in 0..n {
+        w.write(id, i as u32, i, i, &data).unwrap();
+    }
+    w.finish().unwrap();
     n as f64 / start.elapsed().as_secs_f64()
 }
 
@@ -119,6 +136,8 @@ fn main() {
     let n = (3_000_000.0 * scale) as u64;
     let flat = flat_out_write(&path, n);
     println!("write, flat out (no loss, waits on a full queue): {n} PoseStamped, {:.2} M msg/s", flat / 1e6);
+    let alone = writer_alone(&path, n);
+    println!("write, LogWriter alone (one thread, pre-encoded): {:.2} M msg/s", alone / 1e6);
     let (written, dropped, rate) = paced_write(&path, 1_000_000.0, 3.0 * scale);
     println!("write, paced at 1.0 M msg/s for {:.1} s: {written} written, {dropped} dropped, {:.2} M msg/s achieved", 3.0 * scale, rate / 1e6);
 

@@ -33,16 +33,21 @@ impl Message {
     /// Decode `data` (CDR) as the ROS type `type_name`; `None` for a type this
     /// crate does not know.
     pub fn decode(type_name: &str, data: &[u8]) -> Option<Result<Message>> {
+        Self::decoder(type_name).map(|d| d(data))
+    }
+
+    /// The decoder for the ROS type `type_name`, if this crate knows it.
+    pub fn decoder(type_name: &str) -> Option<Decoder> {
         Some(match type_name {
-            "geometry_msgs/msg/PoseStamped" => cdr::decode(data).map(Message::Pose),
-            "geometry_msgs/msg/PointStamped" => cdr::decode(data).map(Message::Point),
-            "geometry_msgs/msg/TransformStamped" => cdr::decode(data).map(Message::Transform),
-            "tf2_msgs/msg/TFMessage" => cdr::decode(data).map(Message::Tf),
-            "catenary_msgs/msg/CatenarySetpoint" => cdr::decode(data).map(Message::CatenarySetpoint),
-            "catenary_msgs/msg/QuadSetpoint" => cdr::decode(data).map(Message::QuadSetpoint),
-            "catenary_msgs/msg/CatenaryState" => cdr::decode(data).map(Message::CatenaryState),
-            "catenary_msgs/msg/QuadControl" => cdr::decode(data).map(Message::QuadControl),
-            "motion_capture_tracking_interfaces/msg/NamedPoseArray" => cdr::decode(data).map(Message::NamedPoses),
+            "geometry_msgs/msg/PoseStamped" => |d| cdr::decode(d).map(Message::Pose),
+            "geometry_msgs/msg/PointStamped" => |d| cdr::decode(d).map(Message::Point),
+            "geometry_msgs/msg/TransformStamped" => |d| cdr::decode(d).map(Message::Transform),
+            "tf2_msgs/msg/TFMessage" => |d| cdr::decode(d).map(Message::Tf),
+            "catenary_msgs/msg/CatenarySetpoint" => |d| cdr::decode(d).map(Message::CatenarySetpoint),
+            "catenary_msgs/msg/QuadSetpoint" => |d| cdr::decode(d).map(Message::QuadSetpoint),
+            "catenary_msgs/msg/CatenaryState" => |d| cdr::decode(d).map(Message::CatenaryState),
+            "catenary_msgs/msg/QuadControl" => |d| cdr::decode(d).map(Message::QuadControl),
+            "motion_capture_tracking_interfaces/msg/NamedPoseArray" => |d| cdr::decode(d).map(Message::NamedPoses),
             _ => return None,
         })
     }
@@ -62,6 +67,9 @@ impl Message {
         }
     }
 }
+
+/// Decodes one CDR payload into a [`Message`].
+pub type Decoder = fn(&[u8]) -> Result<Message>;
 
 /// One decoded message with where it came from.
 #[derive(Debug, Clone, PartialEq)]
@@ -83,7 +91,7 @@ pub struct FlightReader {
     all_topics: bool,
     pending: VecDeque<Entry>,
     /// Per channel (by identity): its topic, stream and whether to decode it.
-    channels: Vec<(Arc<ChannelInfo>, Arc<str>, Option<Stream>, bool)>,
+    channels: Vec<(Arc<ChannelInfo>, Arc<str>, Option<Stream>, Option<Decoder>)>,
     wrong_type_noted: HashMap<String, ()>,
     /// The topic each body's poses are taken from: the first that carries it
     /// (a bag with both `/tf` and NamedPoseArray would otherwise give each pose twice).
@@ -183,9 +191,10 @@ impl Iterator for FlightReader {
                         ch.schema_name.as_str(),
                         "tf2_msgs/msg/TFMessage" | "geometry_msgs/msg/TransformStamped" | "motion_capture_tracking_interfaces/msg/NamedPoseArray"
                     );
-                    let mut wanted = (stream.is_some() || self.all_topics || (bodies && body_type)) && ch.message_encoding == "cdr";
+                    let wanted = (stream.is_some() || self.all_topics || (bodies && body_type)) && ch.message_encoding == "cdr";
+                    let mut wanted = if wanted { Message::decoder(&ch.schema_name) } else { None };
                     if let Some(s) = stream.filter(|s| s.message_type() != ch.schema_name) {
-                        wanted = false;
+                        wanted = None;
                         if self.wrong_type_noted.insert(ch.topic.clone(), ()).is_none() {
                             note = Some(format!("topic {}: type {}, expected {}; ignored", ch.topic, ch.schema_name, s.message_type()));
                         }
@@ -195,15 +204,14 @@ impl Iterator for FlightReader {
                     (topic, stream, wanted)
                 }
             };
-            if !wanted {
+            let Some(decode) = wanted else {
                 if let Some(text) = note {
                     self.raw.damage_mut().note(text);
                 }
                 continue;
-            }
+            };
             let log_time_ns = raw.log_time;
-            let decoded = Message::decode(&ch.schema_name, raw.data);
-            match decoded {
+            match Some(decode(raw.data)) {
                 None => continue,
                 Some(Err(e)) => {
                     let d = self.raw.damage_mut();

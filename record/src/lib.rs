@@ -47,7 +47,7 @@ pub mod wire;
 pub mod writer;
 
 pub use error::{RecordError, Result};
-pub use flight::{Entry, FlightReader, Message};
+pub use flight::{Decoder, Entry, FlightReader, Message};
 pub use import::{import, ImportReport, InputFormat, PoseSources};
 pub use info::{info, Dropouts, LogInfo, TopicInfo};
 pub use msg::RosMessage;
