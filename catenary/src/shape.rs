@@ -147,7 +147,9 @@ impl Catenary {
             vertex_inside,
             lowest_point,
             sag,
-            arc_length: arc_b - arc_a,
+            // = arc_b − arc_a = 2a sinh ξ cosh β, without the cancellation of the
+            // difference when the vertex lies far outside (steep, nearly taut cables).
+            arc_length: 2.0 * ca * xi.sinh() * (l / q),
             force_a,
             force_b,
             direction: dir,

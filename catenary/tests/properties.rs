@@ -40,7 +40,7 @@ proptest! {
 
     /// The sampled curve starts at A, ends at B, and its length is ℓ.
     #[test]
-    fn curve_through_the_ends_with_the_cable_length((a, b, cable) in hanging(1.001..5.0)) {
+    fn curve_through_the_ends_with_the_cable_length((a, b, cable) in hanging(1.00001..5.0)) {
         let shape = cable.between(&a, &b).unwrap();
         let pts = shape.sample(64);
         prop_assert_eq!(pts.len(), 64);
@@ -59,6 +59,23 @@ proptest! {
         let (l1, l2) = (polyline(&shape, n), polyline(&shape, 2 * n - 1));
         let length = (4.0 * l2 - l1) / 3.0;
         prop_assert!((length - cable.length).abs() <= 1e-8 * cable.length, "polyline {length} vs ℓ {}", cable.length);
+    }
+
+    /// Nearly taut cables, slack 1 + 10⁻⁹ … 1 + 10⁻², at any tilt: the curve
+    /// still ends at B, has length ℓ, and the forces balance the weight. The
+    /// tension grows like ℓ/sqrt(slack) and is ill-conditioned in the inputs,
+    /// so the bounds are relative to the forces and coordinates involved.
+    #[test]
+    fn nearly_taut((a, b, _) in hanging(1.0..1.1), exponent in -9.0..-2.0f64) {
+        let cable = Catenary { length: (b - a).norm() * (1.0 + 10f64.powf(exponent)), mass: 0.05 };
+        let shape = cable.between(&a, &b).unwrap();
+        let pts = shape.sample(3);
+        let tol = 1e-12 * (1.0 + a.amax().max(b.amax()) + cable.length);
+        prop_assert!((pts[0] - a).amax() <= tol && (pts[2] - b).amax() <= tol, "{pts:?} vs {a:?} {b:?}");
+        prop_assert!((shape.arc_length - cable.length).abs() <= 1e-12 * cable.length);
+        let net = shape.force_a + shape.force_b + cable.mass * G * Vec3::z();
+        prop_assert!(net.norm() <= 1e-13 * (cable.mass * G + shape.force_a.norm() + shape.force_b.norm()));
+        prop_assert!(shape.lowest_point.iter().all(|v| v.is_finite()) && shape.sag >= 0.0);
     }
 
     /// mapping → estimator: the quadrotor positions the mapping asks for give
