@@ -4,8 +4,9 @@
 //! the general shape between two points and the estimator, per call.
 //!
 //! Run: `cargo bench -p catenary --bench solve`. Each iteration solves all
-//! inputs; criterion reports the time per iteration, divide by the input
-//! count (printed) for the time per solve (`scripts/` or docs/PERFORMANCE.md).
+//! inputs; criterion reports the time per iteration (and elements per second);
+//! `python3 catenary/benches/medians.py "$CARGO_TARGET_DIR"` prints the
+//! per-call medians and the bisection/Newton ratio (see docs/PERFORMANCE.md).
 
 use std::hint::black_box;
 

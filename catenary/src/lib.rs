@@ -8,6 +8,21 @@
 //!   `ψ = atan2(−(x_B − x_A), y_B − y_A)`;
 //! - the half-span `s` is half the horizontal distance between the two ends;
 //! - forces are those the cable exerts on the end bodies, in newtons.
+//!
+//! Entry points:
+//! - [`solve_a`] (Newton, exact to double precision), [`solve_a_bisection`]
+//!   (the paper's method, a baseline) and [`a_derivatives`] (ȧ, ä in closed form);
+//! - [`Catenary::between`] → [`Shape`]: the general catenary between two
+//!   points at any heights (vertex, lowest point, sag, end forces,
+//!   [`Shape::sample`] for drawing);
+//! - [`map_setpoint`]: a [`CatenarySetpoint`] (x_C, ψ, s and their
+//!   derivatives) to the two quadrotors' [`QuadSetpoint`]s (paper eqs. 6–10);
+//! - [`position_control`] and [`attitude_moment`] with [`Gains`] (eq. 11
+//!   corrected; Lee et al. 2010);
+//! - [`estimate`] → [`Estimate`]: the cable from the two positions, in the
+//!   `General` or the `Paper` model.
+//!
+//! Departures from the paper are listed, with reasons, in `docs/ERRATA.md`.
 
 pub mod controller;
 pub mod error;
