@@ -597,14 +597,14 @@ fn decode_chunk(body: &[u8], may_be_cut: bool, out: &mut Vec<u8>) -> Result<Chun
         return Err(format!("compressed size {} exceeds the record ({} bytes)", header.compressed_size, records.len()));
     }
     let compressed = if partial { records } else { &records[..header.compressed_size as usize] };
-    let limit = if partial { MAX_CHUNK_BYTES } else { header.uncompressed_size };
+    let limit = if partial { MAX_CHUNK_BYTES } else { header.uncompressed_size.min(MAX_CHUNK_BYTES) };
     out.clear();
     match header.compression.as_str() {
         "" => out.extend_from_slice(&compressed[..compressed.len().min(limit as usize)]),
         "zstd" => {
             let decoded = zstd::stream::read::Decoder::with_buffer(compressed)
                 .map_err(|e| format!("zstd: {e}"))
-                .and_then(|d| d.take(limit + 1).read_to_end(out).map_err(|e| format!("zstd: {e}")));
+                .and_then(|d| d.take(limit.saturating_add(1)).read_to_end(out).map_err(|e| format!("zstd: {e}")));
             if let Err(e) = decoded {
                 if !partial {
                     return Err(e);

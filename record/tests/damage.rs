@@ -166,3 +166,54 @@ fn not_an_mcap_file_is_a_one_line_error_naming_it() {
     let e = FlightReader::open(&path).err().unwrap().to_string();
     assert!(e.contains("notes.txt") && e.contains("not an MCAP file") && !e.contains('\n'), "{e}");
 }
+
+#[test]
+fn hundreds_of_damaged_copies_read_and_recover_without_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let full = dir.path().join("full.mcap");
+    small_chunk_flight(&full, 120);
+    let bytes = std::fs::read(&full).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let chunks: Vec<(usize, usize)> = summary.chunk_indexes.iter().map(|c| (c.chunk_start_offset as usize, c.chunk_length as usize)).collect();
+    let mut rng = Lcg(42);
+    let path = dir.path().join("damaged.mcap");
+    let fixed = dir.path().join("fixed.mcap");
+    for trial in 0..300 {
+        let mut b = bytes.clone();
+        match trial % 4 {
+            0 => {
+                for _ in 0..1 + rng.below(8) {
+                    let at = 8 + rng.below(b.len() as u64 - 8) as usize;
+                    b[at] ^= 1 << rng.below(8);
+                }
+            }
+            1 => {
+                let at = 8 + rng.below(b.len() as u64 - 8) as usize;
+                let len = (rng.below(4096) as usize).min(b.len() - at);
+                b[at..at + len].fill(0);
+            }
+            2 => {
+                // Swap two chunks of equal length, or duplicate one after another.
+                let (a0, al) = chunks[rng.below(chunks.len() as u64) as usize];
+                let (c0, cl) = chunks[rng.below(chunks.len() as u64) as usize];
+                let copy = b[a0..a0 + al].to_vec();
+                b.splice(c0 + cl..c0 + cl, copy);
+            }
+            _ => b.truncate(8 + rng.below(b.len() as u64 - 8) as usize),
+        }
+        std::fs::write(&path, &b).unwrap();
+        let start = std::time::Instant::now();
+        match FlightReader::open(&path) {
+            Ok(reader) => {
+                let mut reader = reader.all_topics(true);
+                let n = reader.by_ref().count();
+                let _ = (n, reader.damage().summary());
+                let report = recover(&path, &fixed).unwrap();
+                assert!(mcap::Summary::read(&std::fs::read(&fixed).unwrap()).unwrap().is_some());
+                let _ = report.summary();
+            }
+            Err(e) => assert!(!e.to_string().contains('\n')),
+        }
+        assert!(start.elapsed().as_secs() < 10, "trial {trial} took too long");
+    }
+}
