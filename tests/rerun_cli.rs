@@ -120,3 +120,45 @@ fn replay_streams_to_a_live_receiver() {
     }
     assert_eq!(entities["/world/cable/estimated"]["rows"], summary["expected_scene_frames"]);
 }
+
+#[test]
+fn ctrl_c_during_replay_leaves_a_complete_rrd_with_the_frames_so_far() {
+    let Some(python) = support::python() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    // Long enough (5 min, ≈ 36,000 frames) that the replay is still running when the signal comes.
+    let log = dir.path().join("long.mcap");
+    write_log(&log, &SyntheticFlight::flower(300.0)).unwrap();
+    let (rrd, stats) = (dir.path().join("cut.rrd"), dir.path().join("cut.json"));
+    let child = catbench()
+        .arg("replay")
+        .arg(&log)
+        .args(["--quiet", "--rrd-rate", "120", "--rrd"])
+        .arg(&rrd)
+        .arg("--json")
+        .arg(&stats)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Signal once the first scene batches (500 drawn frames each) reached the file.
+    let opened = (0..2000).any(|_| {
+        std::thread::sleep(Duration::from_millis(5));
+        std::fs::metadata(&rrd).is_ok_and(|m| m.len() > 200_000)
+    });
+    support::command("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(opened, "the .rrd was being written");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    // The replay stops reading, replays what it read, and finishes every output.
+    assert!(out.status.success() && stderr.contains("interrupted"), "status {:?}: {stderr}", out.status);
+    let samples = serde_json::from_str::<serde_json::Value>(&std::fs::read_to_string(&stats).unwrap()).unwrap()["samples"].as_u64().unwrap();
+    support::rrd_verify(&python, &rrd).expect("an interrupted replay's .rrd has its footer");
+    let summary = support::summarize_thinned(&python, &rrd, 120.0);
+    let cable_rows = summary["entities"]["/world/cable/estimated"]["rows"].as_u64().unwrap();
+    let series_rows = summary["entities"]["/series/x/estimated"]["scalar_count"].as_u64().unwrap();
+    eprintln!("interrupted replay: exit {:?}, {cable_rows} frames drawn of ≈ 36,000", out.status.code());
+    assert!(cable_rows < 35_000, "the replay was cut short: {cable_rows} frames drawn");
+    assert_eq!(Some(cable_rows), summary["expected_scene_frames"].as_u64(), "every frame replayed so far is drawn and plotted");
+    assert_eq!(series_rows, samples, "the .rrd has every frame the statistics have");
+    assert_eq!(series_rows, cable_rows, "at 120 Hz every frame is drawn");
+}

@@ -80,15 +80,21 @@ impl RerunArgs {
         }
     }
 
-    /// Open the Rerun sink if any output was asked for, with the Ctrl-C flag
-    /// installed (see [`interrupted`]). A missing viewer is an error within seconds.
+    /// Open the Rerun sink if any output was asked for, with the Ctrl-C
+    /// handler installed first. The command's loop must stop when
+    /// [`interrupted`] turns true and then `finish()` its sinks (as
+    /// `replay::run` does through its progress callback); a loop that cannot
+    /// check should use [`RerunSink::with_interrupt`]`(interrupt_flag())`, which
+    /// makes the sink finish itself and fail the next `push`.
+    /// A missing viewer is an error within seconds.
     pub fn open_sink(&self, recording_name: &str) -> anyhow::Result<Option<RerunSink>> {
         let outputs = self.outputs();
         if !outputs.any() {
             return Ok(None);
         }
-        let sink = RerunSink::open(&outputs, self.options(recording_name)).context("rerun")?;
-        Ok(Some(sink.with_interrupt(interrupt_flag())))
+        // The handler goes in first: from the moment the file exists, Ctrl-C finishes it.
+        interrupt_flag();
+        Ok(Some(RerunSink::open(&outputs, self.options(recording_name)).context("rerun")?))
     }
 }
 
