@@ -1,7 +1,7 @@
 //! A simulated flight replayed by the replay engine: the per-axis μ and σ
 //! that `catbench replay --json` computes from the log equal the ones the
 //! simulator's own online estimator produced, sample for sample, and
-//! `catbench regress` reproduces the logged controller outputs.
+//! `catbench regress` reproduces the logged controller outputs to 1e-10.
 
 use std::process::Command;
 
@@ -50,6 +50,8 @@ fn replay_of_a_simulated_flight_gives_the_simulators_statistics() {
         assert!((mu - jm).abs() < 1e-9 && (sigma - js).abs() < 1e-9, "{axis}: μ {mu} vs {jm}, σ {sigma} vs {js}");
     }
 
-    let out = Command::new(bin).arg("regress").arg(&log).env_remove("RERUN").output().unwrap();
+    // The simulator measures on the log's nanosecond grid, so the re-run
+    // controller agrees with the logged one to rounding (≈ 1e-13 N).
+    let out = Command::new(bin).arg("regress").arg(&log).args(["--tolerance", "1e-10"]).env_remove("RERUN").output().unwrap();
     assert!(out.status.success(), "regress: {}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
 }

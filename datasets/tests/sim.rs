@@ -144,7 +144,7 @@ fn mocap_noise_latency_and_dropouts_follow_the_config() {
         // Applied when the physics step at or just after arrival starts.
         let applied = sim.time() - 1.0 / 500.0; // the step that used it started one step ago
         assert!(applied >= f.arrival - 1e-9 && applied - f.arrival < 1.0 / 500.0, "arrival {} applied {applied}", f.arrival);
-        assert!((f.t - f.index as f64 / 120.0).abs() < 1e-12);
+        assert!((f.t - f.index as f64 / 120.0).abs() <= 0.5e-9 + 1e-15, "measured on the ns grid");
         if let Some(prev) = last_index {
             gaps += f.index - prev - 1;
         }

@@ -232,7 +232,9 @@ impl Simulator {
     fn measure_frames(&mut self, prev: &[RigidBody; 2]) {
         let t = self.time();
         loop {
-            let tm = self.next_frame as f64 / self.config.mocap_hz;
+            // Measurement times on the log's nanosecond grid, so a replay
+            // from the stamps sees exactly the times the controller saw.
+            let tm = (self.next_frame as f64 * 1e9 / self.config.mocap_hz).round() / 1e9;
             if tm > t + 1e-9 {
                 break;
             }
