@@ -51,7 +51,39 @@ fn replay_writes_stats_json_and_prints_the_paper_table() {
     // Perfect tracking seen through 0.5 mm noise: millimetre errors.
     assert!(j["errors"]["x"]["rmse"].as_f64().unwrap() < 2e-3);
     let stdout = text(&out.stdout);
-    assert!(stdout.contains("ψ") || stdout.contains("psi"), "{stdout}");
+    assert!(stdout.contains("ψ") && stdout.contains("μ") && stdout.contains("σ"), "{stdout}");
+    assert!(stdout.contains("skipped: 1 no_bracketing_b"), "{stdout}");
+}
+
+#[test]
+fn table_report_markdown_and_rrd_outputs_are_written_from_the_same_pass() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = flower_log(dir.path(), "f.mcap", 5.0, |_| {});
+    let (table, report, rrd) = (dir.path().join("samples.csv"), dir.path().join("report.html"), dir.path().join("scene.rrd"));
+    let out = run(catbench()
+        .arg("replay")
+        .arg(&log)
+        .arg("--markdown")
+        .arg("--table")
+        .arg(&table)
+        .arg("--report")
+        .arg(&report)
+        .arg("--rrd")
+        .arg(&rrd)
+        .args(["--from", "1", "--to", "4", "--json"])
+        .arg(dir.path().join("s.json")));
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    // One table row per frame of the whole flight (the window is for the statistics).
+    let rows = std::fs::read_to_string(&table).unwrap().lines().count();
+    assert_eq!(rows, 1 + 599);
+    let html = std::fs::read_to_string(&report).unwrap();
+    assert!(html.contains("<svg") && html.contains("f.mcap"), "report without plots or title");
+    assert!(std::fs::metadata(&rrd).unwrap().len() > 0);
+    // Markdown: a pipe table.
+    assert!(text(&out.stdout).lines().any(|l| l.starts_with('|') && l.contains("μ")), "{}", text(&out.stdout));
+    // The window: samples with 1 s ≤ t ≤ 4 s only.
+    let j = json(&dir.path().join("s.json"));
+    assert_eq!(j["samples"], 361);
 }
 
 #[test]

@@ -316,7 +316,11 @@ fn print_tables(report: &StatsReport, args: &ReplayArgs, global: &Global) {
         return;
     }
     let style = if args.markdown { TableStyle::Markdown } else { TableStyle::Terminal };
-    let text = analysis::render_tables(report, style, TableDetail::Paper);
+    let mut text = analysis::render_tables(report, style, TableDetail::Paper);
+    if !report.skipped.is_empty() {
+        let parts: Vec<String> = report.skipped.iter().map(|(reason, n)| format!("{n} {reason}")).collect();
+        text.push_str(&format!("\nskipped: {}\n", parts.join(", ")));
+    }
     let to_stderr = args.json.as_deref() == Some(Path::new("-"));
     if to_stderr { eprintln!("{text}") } else { println!("{text}") }
 }
