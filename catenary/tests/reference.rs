@@ -196,3 +196,30 @@ fn beyond_the_table() {
         }
     }
 }
+
+/// ȧ = ṡ da/ds and ä = s̈ da/ds + ṡ² d²a/ds² against 5-point finite
+/// differences of `solve_a` in s, from nearly folded to nearly taut (beyond
+/// the table's rows). The step is about 1e-3 of the distance to the nearer
+/// end of the range, so the stencil stays inside it.
+#[test]
+fn derivatives_match_finite_differences_of_the_solver() {
+    let l = 2.0;
+    for k in 0..=40 {
+        let t = k as f64 / 40.0;
+        let ratio = 1e-6f64.powf(1.0 - t) * (1.0 - 1e-6f64).powf(t);
+        let ratio = if k > 30 { 1.0 - 10f64.powf(-1.0 - (k - 30) as f64 * 0.5) } else { ratio };
+        let s = 0.5 * l * ratio;
+        // A power of two ≥ ulp(s): s + j h is then exact. (Rounded steps would
+        // put relative errors of ~1e-16/(1 − 2s/ℓ) into a near taut.)
+        let h = 2f64.powi((1e-3 * s.min(0.5 * l - s)).log2().floor() as i32);
+        assert!(h >= f64::EPSILON * s);
+        let f = |j: f64| solve_a(s + j * h, l).unwrap();
+        let (fm2, fm1, f0, f1, f2) = (f(-2.0), f(-1.0), f(0.0), f(1.0), f(2.0));
+        let d1 = (fm2 - 8.0 * fm1 + 8.0 * f1 - f2) / (12.0 * h);
+        let d2 = (-fm2 + 16.0 * fm1 - 30.0 * f0 + 16.0 * f1 - f2) / (12.0 * h * h);
+        let (sd, sdd) = (0.3, -0.7);
+        let p = a_derivatives(s, sd, sdd, l).unwrap();
+        assert!(rel(p.a_dot, sd * d1) < 1e-9, "s/(ℓ/2)={ratio}: ȧ {} vs FD {}", p.a_dot, sd * d1);
+        assert!(rel(p.a_ddot, sdd * d1 + sd * sd * d2) < 1e-6, "s/(ℓ/2)={ratio}: ä {} vs FD {}", p.a_ddot, sdd * d1 + sd * sd * d2);
+    }
+}
