@@ -84,14 +84,17 @@ pub struct Entry {
     pub message: Message,
 }
 
+/// A channel, its topic, the stream it carries and its decoder (`None`: skip).
+type ChannelPlan = (Arc<ChannelInfo>, Arc<str>, Option<Stream>, Option<Decoder>);
+
 /// Reads a log as typed entries; see the module doc.
 pub struct FlightReader {
     raw: RawReader,
     map: TopicMap,
     all_topics: bool,
     pending: VecDeque<Entry>,
-    /// Per channel (by identity): its topic, stream and whether to decode it.
-    channels: Vec<(Arc<ChannelInfo>, Arc<str>, Option<Stream>, Option<Decoder>)>,
+    /// Per channel (by identity): its topic, stream and decoder (none: skip).
+    channels: Vec<ChannelPlan>,
     wrong_type_noted: HashMap<String, ()>,
     /// The topic each body's poses are taken from: the first that carries it
     /// (a bag with both `/tf` and NamedPoseArray would otherwise give each pose twice).

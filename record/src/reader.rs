@@ -290,9 +290,7 @@ impl RawReader {
     #[allow(clippy::should_implement_trait)]
     pub fn next_raw(&mut self) -> Option<RawMessage<'_>> {
         let found = loop {
-            if self.file.is_none() {
-                return None;
-            }
+            self.file.as_ref()?;
             if let Some(f) = self.step() {
                 break f;
             }
@@ -605,11 +603,10 @@ fn decode_chunk(body: &[u8], may_be_cut: bool, out: &mut Vec<u8>) -> Result<Chun
             let decoded = zstd::stream::read::Decoder::with_buffer(compressed)
                 .map_err(|e| format!("zstd: {e}"))
                 .and_then(|d| d.take(limit.saturating_add(1)).read_to_end(out).map_err(|e| format!("zstd: {e}")));
-            if let Err(e) = decoded {
-                if !partial {
+            if let Err(e) = decoded
+                && !partial {
                     return Err(e);
                 }
-            }
         }
         other => return Err(format!("unsupported compression {other:?}")),
     }

@@ -252,11 +252,10 @@ impl Recorder {
 impl Drop for Recorder {
     /// Dropping without `finish()` still finishes the file (errors are logged).
     fn drop(&mut self) {
-        if self.thread.is_some() {
-            if let Err(e) = self.shutdown() {
+        if self.thread.is_some()
+            && let Err(e) = self.shutdown() {
                 tracing::error!("recorder {}: {e}", self.path.display());
             }
-        }
     }
 }
 
@@ -309,12 +308,11 @@ fn writer_loop(mut writer: LogWriter, rx: Receiver<Job>, pool: &Sender<Vec<u8>>,
                 failed = Some(e);
             }
         }
-        if failed.is_none() {
-            if let Err(e) = flush_if_due(&mut writer, shared, &mut next_flush, interval) {
+        if failed.is_none()
+            && let Err(e) = flush_if_due(&mut writer, shared, &mut next_flush, interval) {
                 let _ = shared.error.set(sticky_text(&e));
                 failed = Some(e);
             }
-        }
         if open {
             std::thread::sleep(POLL);
         }

@@ -53,7 +53,7 @@ pub fn recover_with(broken: &Path, fixed: &Path, progress: &mut dyn FnMut(u64)) 
         let id = writer.channel(&ch.topic, &schema, &ch.message_encoding, &ch.metadata)?;
         writer.write(id, seq, log, publish, m.data)?;
         kept += 1;
-        if kept % 65536 == 0 {
+        if kept.is_multiple_of(65536) {
             progress(kept);
         }
         metadata_written = copy_metadata(&reader, &mut writer, metadata_written)?;

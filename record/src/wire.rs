@@ -156,10 +156,13 @@ pub fn chunk_header(body: &[u8]) -> WireResult<ChunkHeader> {
     Ok(ChunkHeader { message_start_time, message_end_time, uncompressed_size, uncompressed_crc, compression, compressed_size, header_len })
 }
 
+/// A record: opcode, body, bytes used including opcode and length.
+pub type Record<'a> = (u8, &'a [u8], usize);
+
 /// Split `data` into the next record: (opcode, body, bytes used). `None` if
 /// fewer than 9 bytes remain; `Err` (with the claimed length) if the body runs
 /// past the end.
-pub fn next_record(data: &[u8]) -> Option<Result<(u8, &[u8], usize), u64>> {
+pub fn next_record(data: &[u8]) -> Option<Result<Record<'_>, u64>> {
     let (&[opcode], rest) = data.split_first_chunk::<1>()?;
     let (len, rest) = rest.split_first_chunk::<8>()?;
     let len = u64::from_le_bytes(*len);
