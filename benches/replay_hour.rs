@@ -55,6 +55,27 @@ fn read_decode(path: &Path) -> u64 {
     poses
 }
 
+/// The reader stage alone: decode, convert to events, associate.
+fn read_associate(path: &Path) -> u64 {
+    use replay::associate::{Associated, Associator};
+    use replay::Source;
+    let mut source = LogSource::open(path, record::TopicMap::default()).expect("log opens");
+    let mut asc = Associator::new(AssociationConfig::default());
+    let mut samples = 0u64;
+    let mut count = |asc: &mut Associator| {
+        while let Some(a) = asc.pop() {
+            samples += matches!(a, Associated::Sample(_)) as u64;
+        }
+    };
+    while let Some(Ok(e)) = source.next_event() {
+        asc.push(e);
+        count(&mut asc);
+    }
+    asc.finish();
+    count(&mut asc);
+    samples
+}
+
 fn replay_and_analyse(path: &Path, cable: catenary::Catenary) -> u64 {
     let mut source = LogSource::open(path, record::TopicMap::default()).expect("log opens");
     let cfg = ReplayConfig {
@@ -98,6 +119,12 @@ fn main() {
     let size = std::fs::metadata(&log).map(|m| m.len()).unwrap_or(0);
     println!("log: {samples} samples of A, {} poses, {:.1} MB (zstd), written in {:.2} s", 2 * samples, size as f64 / 1e6, start.elapsed().as_secs_f64());
 
+    let (mut assoc, mut assoc_cpu) = (vec![], vec![]);
+    for _ in 0..3 {
+        let (_, wall, cpu) = timed(|| read_associate(&log));
+        assoc.push(wall);
+        assoc_cpu.push(cpu);
+    }
     let (mut read, mut read_cpu, mut replayed, mut replayed_cpu) = (vec![], vec![], vec![], vec![]);
     let (mut poses, mut frames) = (0, 0);
     for _ in 0..5 {
@@ -109,6 +136,7 @@ fn main() {
     let ms = |d: Duration| d.as_secs_f64() * 1e3;
     let (r, p, rc, pc) = (median(read), median(replayed), median(read_cpu), median(replayed_cpu));
     println!("read + decode:             {:>7.1} ms wall {:>7.1} ms CPU  ({poses} poses)", ms(r), ms(rc));
+    println!("read + associate (stage 1):{:>7.1} ms wall {:>7.1} ms CPU", ms(median(assoc)), ms(median(assoc_cpu)));
     println!("replay + analysis (lib):   {:>7.1} ms wall {:>7.1} ms CPU  ({frames} frames)", ms(p), ms(pc));
     println!("ratio replay / read:       {:>7.2} wall {:>7.2} CPU", ms(p) / ms(r), ms(pc) / ms(rc));
     println!("load average at the end:   {}", std::fs::read_to_string("/proc/loadavg").unwrap_or_default().trim());

@@ -14,7 +14,6 @@ use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
 
-use catenary::CatenarySetpoint;
 use rayon::prelude::*;
 
 use crate::associate::{Associated, AssociationConfig, Associator};
@@ -234,7 +233,7 @@ fn consume(
 
 /// A sample ready for the step, or a skip, in stream order.
 enum Work {
-    Step { sample: Sample, t: f64, desired: CatenarySetpoint, velocity: Velocities },
+    Step { sample: Sample, t: f64, velocity: Velocities },
     Skip(Skip),
 }
 
@@ -257,13 +256,14 @@ impl StepState<'_> {
     fn batch(&mut self, mut items: Vec<Associated>, sinks: &mut [&mut dyn Sink]) -> Result<Vec<Associated>, SinkError> {
         let mut work = std::mem::take(&mut self.work);
         work.extend(items.drain(..).map(|a| self.prepare(a)));
-        let step = &self.cfg.step;
+        let (step, reference) = (&self.cfg.step, &self.cfg.reference);
         let mut results = std::mem::take(&mut self.results);
         work.par_drain(..)
             .with_min_len(64)
             .map(|w| match w {
-                Work::Step { sample, t, desired, velocity } => {
+                Work::Step { sample, t, velocity } => {
                     let stamp_ns = sample.stamp_ns;
+                    let desired = reference.desired(&sample, t).map_err(|reason| Skip { stamp_ns, reason })?;
                     replay_step(sample, t, step, desired, &velocity).map_err(|reason| Skip { stamp_ns, reason })
                 }
                 Work::Skip(skip) => Err(skip),
@@ -287,24 +287,22 @@ impl StepState<'_> {
         Ok(items)
     }
 
-    /// What must run in order: the reference at t and the velocity filter
-    /// (it sees every sample, as the online controller does).
+    /// What must run in order: the velocity filter (it sees every sample,
+    /// as the online controller does). The reference is evaluated in the
+    /// parallel step, except at the first sample, where it gives the
+    /// filters' starting velocities.
     fn prepare(&mut self, a: Associated) -> Work {
         match a {
             Associated::Skip(skip) => Work::Skip(skip),
             Associated::Sample(sample) => {
                 let t = self.t_of(sample.stamp_ns);
-                let desired = match self.cfg.reference.desired(&sample, t) {
-                    Ok(d) => d,
-                    Err(reason) => return Work::Skip(Skip { stamp_ns: sample.stamp_ns, reason }),
-                };
-                let cable = self.cfg.step.cable;
-                let start = || match catenary::map_setpoint(&cable, &desired) {
-                    Ok((a, b)) => Velocities { a: a.velocity, b: b.velocity },
-                    Err(_) => Velocities::default(),
+                let (cfg, s) = (self.cfg, &sample);
+                let start = || match cfg.reference.desired(s, t).ok().and_then(|d| catenary::map_setpoint(&cfg.step.cable, &d).ok()) {
+                    Some((a, b)) => Velocities { a: a.velocity, b: b.velocity },
+                    None => Velocities::default(),
                 };
                 let velocity = self.velocity.update(t, &sample.pose_a.position, &sample.pose_b.position, start);
-                Work::Step { sample, t, desired, velocity }
+                Work::Step { sample, t, velocity }
             }
         }
     }
