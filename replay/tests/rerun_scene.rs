@@ -50,6 +50,14 @@ fn a_flight_to_rrd_is_verified_and_read_back_with_every_entity() {
     support::rrd_verify(&python, &path).expect("rerun rrd verify accepts the file");
     let summary = support::summarize_thinned(&python, &path, 30.0);
     assert_eq!(summary["blueprints"], 1, "the default blueprint is in the file");
+    // The layout: the 3-D view, per axis desired-vs-estimated and error plots, the legend.
+    assert_eq!(summary["blueprint_views"], serde_json::json!({"3D": 1, "TimeSeries": 10, "TextDocument": 1}));
+    for origin in summary["blueprint_origins"].as_array().unwrap() {
+        let origin = origin.as_str().unwrap();
+        let shows_data = summary["entities"].as_object().unwrap().keys().any(|e| e == origin || e.starts_with(&format!("{origin}/")));
+        assert!(shows_data, "view origin {origin} has no data under it");
+    }
+    assert_eq!(summary["blueprint_origins"].as_array().unwrap().len(), 12);
     assert_eq!(summary["expected_scene_frames"], 300, "the Python count of 30 Hz slots");
     assert_eq!(summary["recordings"][0]["application_id"], "catbench");
 

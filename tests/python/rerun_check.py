@@ -10,6 +10,7 @@ frame): the first frame of each 1/HZ slot of flight time from the first frame.
 
 Output (one JSON object on stdout):
   {"recordings": [{"application_id": ..}], "blueprints": N,
+   "blueprint_views": {"3D": 1, "TimeSeries": 10, ...}, "blueprint_origins": ["/world", ...],
    "entities": {"/world/cable/estimated": {
         "rows": temporal rows, "static_rows": static rows,
         "components": ["LineStrips3D:strips", ...], "timelines": ["flight_time", "sample"],
@@ -55,12 +56,32 @@ def thinned_count(times_s, rate_hz):
     return len({int(((t - t0) * rate_hz + 1e-6) // 1) for t in times_s})
 
 
+def blueprint_views(reader, origins=None):
+    """Views of the blueprints in the file, counted by class ("3D", "TimeSeries", ...);
+    their space origins are added to `origins` (a set) if given."""
+    counts = {}
+    for store in reader.blueprints():
+        for chunk in reader.stream(store=store).to_chunks():
+            batch = chunk.to_record_batch()
+            if "ViewBlueprint:class_identifier" not in batch.schema.names:
+                continue
+            for row in batch.column("ViewBlueprint:class_identifier").to_pylist():
+                for cls in row or []:
+                    counts[cls] = counts.get(cls, 0) + 1
+            if origins is not None and "ViewBlueprint:space_origin" in batch.schema.names:
+                for row in batch.column("ViewBlueprint:space_origin").to_pylist():
+                    origins.update(row or [])
+    return counts
+
+
 def summarize(path, thin_hz=None):
     reader = RrdReader(path)
     series_times = []
+    origins = set()
     out = {
         "recordings": [{"application_id": r.application_id, "recording_id": r.recording_id} for r in reader.recordings()],
         "blueprints": len(reader.blueprints()),
+        "blueprint_views": blueprint_views(reader, origins),
         "entities": {},
     }
     for chunk in reader.stream().to_chunks():
@@ -105,6 +126,7 @@ def summarize(path, thin_hz=None):
                 info["strip_points"] = info.get("strip_points", 0) + list_lengths(column, 2)
                 coords = flat_values(column)
                 info["strip_coord_sum"] = info.get("strip_coord_sum", 0.0) + (pc.sum(coords.cast(pa.float64())).as_py() or 0.0)
+    out["blueprint_origins"] = sorted(origins)
     if thin_hz is not None:
         out["expected_scene_frames"] = thinned_count(series_times, thin_hz)
     for info in out["entities"].values():
