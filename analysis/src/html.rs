@@ -97,7 +97,7 @@ impl ReportSink {
         if report.is_ok() {
             html.push_str(&histograms_section(stats)?);
         }
-        html.push_str(&self.dropouts_section(run, stats)?);
+        html.push_str(&self.dropouts_section(stats)?);
         html.push_str("</body>\n</html>\n");
         Ok(html)
     }
@@ -112,7 +112,9 @@ impl ReportSink {
     /// Render and write the report to `path`.
     pub fn write_html(&self, path: &Path, stats: &StatsSink, run: &RunInfo) -> Result<(), AnalysisError> {
         let html = self.render(stats, run)?;
-        std::fs::write(path, html).map_err(|source| AnalysisError::Io { path: path.to_path_buf(), source })
+        std::fs::write(path, &html).map_err(|source| AnalysisError::Io { path: path.to_path_buf(), source })?;
+        tracing::debug!(path = %path.display(), bytes = html.len(), frames = self.frames, "wrote the HTML report");
+        Ok(())
     }
 
     fn plots_section(&self) -> Result<String, AnalysisError> {
@@ -144,8 +146,7 @@ impl ReportSink {
         Ok(out)
     }
 
-    fn dropouts_section(&self, run: &RunInfo, stats: &StatsSink) -> Result<String, AnalysisError> {
-        let _ = run;
+    fn dropouts_section(&self, stats: &StatsSink) -> Result<String, AnalysisError> {
         let c = stats.counts();
         let mut out = String::from("<h2>Dropouts</h2>\n<table class=\"kv\">\n");
         let mut rows: Vec<(String, u64)> = vec![

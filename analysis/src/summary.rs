@@ -70,5 +70,7 @@ pub fn write_summary(rows: &[SummaryRow], path: &Path) -> Result<(), AnalysisErr
     let df = summary_dataframe(rows).map_err(table_err)?;
     let mut writer = TableWriter::create(path, df.schema())?;
     writer.write(&df).map_err(table_err)?;
-    writer.finish().map_err(table_err)
+    writer.finish().map_err(table_err)?;
+    tracing::debug!(path = %path.display(), flights = rows.len(), "wrote the batch summary");
+    Ok(())
 }

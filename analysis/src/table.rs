@@ -235,7 +235,10 @@ impl Sink for TableSink {
         self.flush()?;
         let path = self.path.clone();
         match self.writer.take() {
-            Some(mut w) => w.finish().map_err(|source| AnalysisError::Table { path, source })?,
+            Some(mut w) => {
+                w.finish().map_err(|source| AnalysisError::Table { path, source })?;
+                tracing::debug!(path = %self.path.display(), rows = self.rows, "wrote the per-sample table");
+            }
             None => return Err(AnalysisError::Finished { path }.into()),
         }
         Ok(())
