@@ -10,7 +10,7 @@
 //! - forces are those the cable exerts on the end bodies, in newtons.
 //!
 //! Entry points:
-//! - [`solve_a`] (Newton, exact to double precision), [`solve_a_bisection`]
+//! - [`solve_a`] (Halley/Newton, exact to double precision), [`solve_a_bisection`]
 //!   (the paper's method, a baseline) and [`a_derivatives`] (ȧ, ä in closed form);
 //! - [`Catenary::between`] → [`Shape`]: the general catenary between two
 //!   points at any heights (vertex, lowest point, sag, end forces,

@@ -2,9 +2,10 @@
 //! time derivatives in closed form.
 //!
 //! The solver works on ξ = s/a and solves `ln(sinh ξ / ξ) = λ = ln(ℓ/(2s))` by
-//! Newton's method. The left side is convex and increasing in ξ, so Newton
-//! converges from any start; from the guess `ξ0 = sqrt(6λ + 1.2λ²)` it reaches
-//! full double precision in about three steps. Near ξ → 0 (a nearly taut cable)
+//! Halley's method (Newton with a curvature correction). The left side is
+//! convex and increasing in ξ; from the guess `ξ0 = sqrt(6λ + 1.2λ²)` (or an
+//! asymptotic one for large λ) it reaches full double precision in one or two
+//! steps, where plain Newton needs up to three. Near ξ → 0 (a nearly taut cable)
 //! the functions are evaluated by short power series so nothing cancels, and λ
 //! itself is computed from the exact gap `ℓ − 2s`.
 
@@ -69,42 +70,50 @@ pub(crate) fn small_series(xi: f64) -> (f64, f64) {
     (y, dq)
 }
 
-/// G(ξ) = ln(sinh ξ/ξ) and G'(ξ) = coth ξ − 1/ξ, both to full relative precision.
+/// G(ξ) = ln(sinh ξ/ξ), G'(ξ) = coth ξ − 1/ξ and G''(ξ) = 1/ξ² − 1/sinh²ξ,
+/// the first two to full relative precision (G'' only steers the step).
 #[inline]
-fn g_and_slope(xi: f64) -> (f64, f64) {
+fn g_and_slopes(xi: f64) -> (f64, f64, f64) {
     if xi < 1.0 {
         let (y, dq) = small_series(xi);
-        (y.ln_1p(), xi * dq / (1.0 + y))
+        let p = 1.0 + y; // sinh ξ / ξ
+        (y.ln_1p(), xi * dq / p, y * (2.0 + y) / (xi * xi * p * p))
     } else if xi < 18.5 {
         // ln(sinh ξ/ξ) = ξ + ln((1 − e^{−2ξ})/(2ξ)): one exp and one ln.
         let e = (-2.0 * xi).exp();
         let g = xi + ((1.0 - e) / (2.0 * xi)).ln();
-        let slope = 1.0 + 2.0 * e / (1.0 - e) - 1.0 / xi;
-        (g, slope)
+        let m = 1.0 - e;
+        (g, 1.0 + 2.0 * e / m - 1.0 / xi, 1.0 / (xi * xi) - 4.0 * e / (m * m))
     } else {
         // e^{−2ξ} < 1e-16: below half an ulp of G ≥ 15 and of G' ≈ 1.
-        (xi - (2.0 * xi).ln(), 1.0 - 1.0 / xi)
+        (xi - (2.0 * xi).ln(), 1.0 - 1.0 / xi, 1.0 / (xi * xi))
     }
 }
 
-/// Solve ln(sinh ξ/ξ) = λ for ξ > 0 (λ > 0) by Newton's method.
+/// Solve ln(sinh ξ/ξ) = λ for ξ > 0 (λ > 0) by Halley's method (Newton with
+/// the second-derivative correction; cubic convergence, no extra exp or ln).
 #[inline]
 pub(crate) fn xi_from_lambda(lambda: f64) -> f64 {
-    // Small-λ series guess ξ² ≈ 6λ + 1.2λ²; for large λ the asymptotic
-    // ξ ≈ λ + ln 2ξ (two fixed-point steps), good to ~5e-4 at λ = 16.
+    // Small-λ series guess ξ² ≈ 6λ + 1.2λ² (relative error ≤ 3e-3 for λ < 8);
+    // for large λ the asymptotic ξ ≈ λ + ln 2ξ, two fixed-point steps (≤ 3e-3).
     let mut xi = if lambda < 8.0 {
         (lambda * (6.0 + 1.2 * lambda)).sqrt()
     } else {
         lambda + (2.0 * (lambda + (2.0 * lambda).ln())).ln()
     };
     for _ in 0..16 {
-        let (g, slope) = g_and_slope(xi);
-        let step = (g - lambda) / slope;
+        let (g, g1, g2) = g_and_slopes(xi);
+        let f = g - lambda;
+        let den = g1 * g1 - 0.5 * f * g2;
+        // Far from the root (not reached from these guesses) Halley's
+        // denominator can vanish; Newton's step is then the safe one.
+        let step = if den > 0.5 * g1 * g1 { f * g1 / den } else { f / g1 };
         xi -= step;
-        // Quadratic convergence: the relative error after a step is about
-        // (ξ G''/(2G')) (step/ξ)², and ξ G''/(2G') ≤ 1/2 for all ξ > 0, so a
-        // step below 1e-8 ξ leaves an error below 5e-17 ξ.
-        if step.abs() <= 1e-8 * xi {
+        // Cubic convergence: the relative error after a step is about
+        // c (step/ξ)³ with |c| ≤ 1/4 for all ξ > 0, so a step below 3e-6 ξ
+        // leaves an error below 1e-17 ξ. From the guesses above this takes one
+        // step near taut (λ ≲ 3e-4) and two elsewhere.
+        if step.abs() <= 3e-6 * xi {
             break;
         }
     }
