@@ -32,6 +32,7 @@
 //! [`cdr`], topic names in [`topics`].
 
 pub mod cdr;
+mod chunk;
 mod convert;
 pub mod error;
 pub mod flight;
@@ -42,6 +43,7 @@ pub mod params;
 pub mod reader;
 pub mod recorder;
 pub mod recover;
+mod source;
 pub mod topics;
 pub mod wire;
 pub mod writer;

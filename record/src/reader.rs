@@ -10,17 +10,18 @@
 
 use std::collections::{BTreeMap, HashMap};
 use std::fs::File;
-use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use memmap2::Mmap;
 
+use crate::chunk::{decode_chunk, expected_messages, plausible_chunk, ChunkLoad};
 use crate::error::{RecordError, Result};
 use crate::wire::{self, op, MAGIC};
 
-/// Largest decompressed chunk accepted, bytes.
-pub const MAX_CHUNK_BYTES: u64 = 1 << 30;
+pub use crate::source::log_files;
+
+pub use crate::chunk::MAX_CHUNK_BYTES;
 /// Error texts kept in a damage report.
 const MAX_ERRORS: usize = 32;
 
@@ -107,44 +108,6 @@ impl Damage {
         }
         parts.join(", ")
     }
-}
-
-/// The MCAP files behind a path: the file itself, or a rosbag2 folder's
-/// files in the order metadata.yaml lists them (else sorted by name).
-pub fn log_files(path: &Path) -> Result<Vec<PathBuf>> {
-    if !path.is_dir() {
-        return Ok(vec![path.to_path_buf()]);
-    }
-    let listed = std::fs::read_to_string(path.join("metadata.yaml")).map(|y| yaml_file_list(&y)).unwrap_or_default();
-    let mut files: Vec<PathBuf> = listed.iter().map(|f| path.join(f)).filter(|p| p.is_file()).collect();
-    if files.is_empty() {
-        let entries = std::fs::read_dir(path).map_err(|e| RecordError::io(path, e))?;
-        files = entries.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "mcap")).collect();
-        files.sort();
-    }
-    if files.is_empty() {
-        return Err(RecordError::bad_file(path, "folder holds no .mcap file"));
-    }
-    Ok(files)
-}
-
-/// The `relative_file_paths` entries of a rosbag2 metadata.yaml.
-fn yaml_file_list(yaml: &str) -> Vec<String> {
-    let mut out = Vec::new();
-    let mut in_list = None;
-    for line in yaml.lines() {
-        let indent = line.len() - line.trim_start().len();
-        let t = line.trim();
-        if t.starts_with("relative_file_paths:") {
-            in_list = Some(indent);
-        } else if let Some(base) = in_list {
-            match t.strip_prefix("- ") {
-                Some(item) if indent >= base => out.push(item.trim().trim_matches(['"', '\'']).to_string()),
-                _ => in_list = None,
-            }
-        }
-    }
-    out
 }
 
 struct Chunk {
@@ -573,99 +536,5 @@ impl RawReader {
         let text = format!("{}: offset {offset}: {what} ({n} bytes)", file.path.display());
         self.damage.bytes_unread += n as u64;
         self.damage.note(text);
-    }
-}
-
-struct ChunkLoad {
-    partial: bool,
-    /// Bytes of the chunk body used (header + compressed records).
-    next: usize,
-}
-
-/// Decompress and check a chunk body into `out`. With `may_be_cut`, a body
-/// shorter than its compressed size is salvaged up to the cut.
-fn decode_chunk(body: &[u8], may_be_cut: bool, out: &mut Vec<u8>) -> Result<ChunkLoad, String> {
-    let header = wire::chunk_header(body).map_err(|e| e.0)?;
-    let records = &body[header.header_len as usize..];
-    if header.uncompressed_size > MAX_CHUNK_BYTES && header.uncompressed_size != u64::MAX {
-        return Err(format!("claims {} uncompressed bytes (limit {MAX_CHUNK_BYTES})", header.uncompressed_size));
-    }
-    let partial = header.compressed_size > records.len() as u64;
-    if partial && !may_be_cut {
-        return Err(format!("compressed size {} exceeds the record ({} bytes)", header.compressed_size, records.len()));
-    }
-    let compressed = if partial { records } else { &records[..header.compressed_size as usize] };
-    let limit = if partial { MAX_CHUNK_BYTES } else { header.uncompressed_size.min(MAX_CHUNK_BYTES) };
-    out.clear();
-    match header.compression.as_str() {
-        "" => out.extend_from_slice(&compressed[..compressed.len().min(limit as usize)]),
-        "zstd" => {
-            let decoded = zstd::stream::read::Decoder::with_buffer(compressed)
-                .map_err(|e| format!("zstd: {e}"))
-                .and_then(|d| d.take(limit.saturating_add(1)).read_to_end(out).map_err(|e| format!("zstd: {e}")));
-            if let Err(e) = decoded
-                && !partial {
-                    return Err(e);
-                }
-        }
-        other => return Err(format!("unsupported compression {other:?}")),
-    }
-    if !partial {
-        if out.len() as u64 != header.uncompressed_size {
-            return Err(format!("decompressed to {} bytes, header says {}", out.len(), header.uncompressed_size));
-        }
-        if header.uncompressed_crc != 0 {
-            let crc = crc32fast::hash(out);
-            if crc != header.uncompressed_crc {
-                return Err(format!("CRC mismatch (stored {:08x}, computed {crc:08x})", header.uncompressed_crc));
-            }
-        }
-    }
-    Ok(ChunkLoad { partial, next: header.header_len as usize + compressed.len() })
-}
-
-/// Whether `data` starts with a chunk record that decodes and checks.
-fn plausible_chunk(data: &[u8], scratch: &mut Vec<u8>) -> bool {
-    let Some(Ok((_, body, _))) = wire::next_record(data) else { return false };
-    let Ok(h) = wire::chunk_header(body) else { return false };
-    if h.uncompressed_crc == 0 || h.compressed_size > body.len() as u64 - h.header_len || h.uncompressed_size > MAX_CHUNK_BYTES {
-        return false;
-    }
-    decode_chunk(body, false, scratch).is_ok()
-}
-
-/// The message count in the summary's Statistics record, if the file is
-/// finished and its footer and summary parse.
-fn expected_messages(map: &[u8]) -> Option<u64> {
-    let n = map.len();
-    if n < 8 + 9 + 20 + 8 || &map[n - 8..] != MAGIC {
-        return None;
-    }
-    let footer = &map[n - 8 - 29..n - 8];
-    if footer[0] != op::FOOTER {
-        return None;
-    }
-    let summary_start = u64::from_le_bytes(footer[9..17].try_into().ok()?) as usize;
-    if summary_start == 0 || summary_start >= n - 8 - 29 {
-        return None;
-    }
-    let mut rest = &map[summary_start..n - 8 - 29];
-    while let Some(Ok((opcode, body, used))) = wire::next_record(rest) {
-        if opcode == 0x0B {
-            return wire::Cursor::new(body, "statistics").u64().ok();
-        }
-        rest = &rest[used..];
-    }
-    None
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn rosbag2_yaml_file_list_is_read() {
-        let y = "rosbag2_bagfile_information:\n  version: 5\n  relative_file_paths:\n    - bag_0.mcap\n    - \"bag_1.mcap\"\n  duration:\n    nanoseconds: 1\n";
-        assert_eq!(yaml_file_list(y), ["bag_0.mcap", "bag_1.mcap"]);
     }
 }

@@ -1,0 +1,100 @@
+//! Chunk decoding for the reader: decompress (zstd or none) with the output
+//! bounded by the chunk's declared size and [`MAX_CHUNK_BYTES`], check size and
+//! CRC, salvage a chunk cut by the end of the file; and the summary's message
+//! count, read from the footer of a finished file.
+
+use std::io::Read;
+
+use crate::wire::{self, op, MAGIC};
+
+/// Largest decompressed chunk accepted, bytes.
+pub const MAX_CHUNK_BYTES: u64 = 1 << 30;
+
+pub(crate) struct ChunkLoad {
+    pub partial: bool,
+    /// Bytes of the chunk body used (header + compressed records).
+    pub next: usize,
+}
+
+/// Decompress and check a chunk body into `out`. With `may_be_cut`, a body
+/// shorter than its compressed size is salvaged up to the cut.
+pub(crate) fn decode_chunk(body: &[u8], may_be_cut: bool, out: &mut Vec<u8>) -> Result<ChunkLoad, String> {
+    let header = wire::chunk_header(body).map_err(|e| e.0)?;
+    let records = &body[header.header_len as usize..];
+    if header.uncompressed_size > MAX_CHUNK_BYTES && header.uncompressed_size != u64::MAX {
+        return Err(format!("claims {} uncompressed bytes (limit {MAX_CHUNK_BYTES})", header.uncompressed_size));
+    }
+    let partial = header.compressed_size > records.len() as u64;
+    if partial && !may_be_cut {
+        return Err(format!("compressed size {} exceeds the record ({} bytes)", header.compressed_size, records.len()));
+    }
+    let compressed = if partial { records } else { &records[..header.compressed_size as usize] };
+    let limit = if partial { MAX_CHUNK_BYTES } else { header.uncompressed_size.min(MAX_CHUNK_BYTES) };
+    out.clear();
+    match header.compression.as_str() {
+        "" => out.extend_from_slice(&compressed[..compressed.len().min(limit as usize)]),
+        "zstd" => {
+            let decoded = zstd::stream::read::Decoder::with_buffer(compressed)
+                .map_err(|e| format!("zstd: {e}"))
+                .and_then(|d| d.take(limit.saturating_add(1)).read_to_end(out).map_err(|e| format!("zstd: {e}")));
+            if let Err(e) = decoded
+                && !partial {
+                    return Err(e);
+                }
+        }
+        other => return Err(format!("unsupported compression {other:?}")),
+    }
+    if !partial {
+        if out.len() as u64 != header.uncompressed_size {
+            return Err(format!("decompressed to {} bytes, header says {}", out.len(), header.uncompressed_size));
+        }
+        if header.uncompressed_crc != 0 {
+            let crc = crc32fast::hash(out);
+            if crc != header.uncompressed_crc {
+                return Err(format!("CRC mismatch (stored {:08x}, computed {crc:08x})", header.uncompressed_crc));
+            }
+        }
+    }
+    let next = header.header_len as usize + compressed.len();
+    // A zeroed chunk header reads as a valid empty chunk: bytes left in the
+    // record after the records field mean the header is damaged.
+    if !may_be_cut && next < body.len() {
+        return Err(format!("{} bytes after the chunk's records (damaged chunk header)", body.len() - next));
+    }
+    Ok(ChunkLoad { partial, next })
+}
+
+/// Whether `data` starts with a chunk record that decodes and checks.
+pub(crate) fn plausible_chunk(data: &[u8], scratch: &mut Vec<u8>) -> bool {
+    let Some(Ok((_, body, _))) = wire::next_record(data) else { return false };
+    let Ok(h) = wire::chunk_header(body) else { return false };
+    if h.uncompressed_crc == 0 || h.compressed_size > body.len() as u64 - h.header_len || h.uncompressed_size > MAX_CHUNK_BYTES {
+        return false;
+    }
+    decode_chunk(body, false, scratch).is_ok()
+}
+
+/// The message count in the summary's Statistics record, if the file is
+/// finished and its footer and summary parse.
+pub(crate) fn expected_messages(map: &[u8]) -> Option<u64> {
+    let n = map.len();
+    if n < 8 + 9 + 20 + 8 || &map[n - 8..] != MAGIC {
+        return None;
+    }
+    let footer = &map[n - 8 - 29..n - 8];
+    if footer[0] != op::FOOTER {
+        return None;
+    }
+    let summary_start = u64::from_le_bytes(footer[9..17].try_into().ok()?) as usize;
+    if summary_start == 0 || summary_start >= n - 8 - 29 {
+        return None;
+    }
+    let mut rest = &map[summary_start..n - 8 - 29];
+    while let Some(Ok((opcode, body, used))) = wire::next_record(rest) {
+        if opcode == 0x0B {
+            return wire::Cursor::new(body, "statistics").u64().ok();
+        }
+        rest = &rest[used..];
+    }
+    None
+}
