@@ -257,3 +257,16 @@ fn tables_in_the_papers_form_with_units() {
     assert_eq!(terminal::format_value(-1.5e-5), "-1.500e-5");
     assert_eq!(terminal::format_value(0.0), "0");
 }
+
+#[test]
+fn overflowing_errors_give_an_error_not_infinity() {
+    // Finite errors whose squares overflow: σ and RMSE would be ∞ (JSON null).
+    let err = sink_of(&common::errors_from(&[1e200, -2e200])).summary().unwrap_err();
+    match err {
+        AnalysisError::NonFiniteStatistic { ref name, value } => {
+            assert_eq!(name, "x.std");
+            assert!(value.is_infinite());
+        }
+        other => panic!("expected NonFiniteStatistic, got {other}"),
+    }
+}
