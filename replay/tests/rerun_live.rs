@@ -124,6 +124,7 @@ fn connect_where_nothing_listens_fails_within_seconds() {
     let start = Instant::now();
     let err = RerunSink::open(&outputs, SceneOptions::default()).err().expect("no viewer there");
     let elapsed = start.elapsed();
+    eprintln!("no viewer: {err} (after {elapsed:?})");
     assert!(elapsed < Duration::from_secs(15), "took {elapsed:?}");
     assert!(matches!(err, RerunError::NoViewer { .. }), "{err}");
     assert!(err.to_string().contains(&url), "the error names the URL: {err}");
@@ -208,4 +209,33 @@ fn spawn_without_a_viewer_executable_is_a_clear_error() {
     let (script, _) = fake_viewer(dir.path(), Path::new("/bin/python3"), Path::new("/dev/null"));
     let path_var = std::env::join_paths([Path::new("/nonexistent"), dir.path()]).unwrap();
     assert_eq!(find_executable("rerun", &path_var), Some(script));
+}
+
+#[test]
+fn a_viewer_that_goes_away_mid_stream_is_an_error_not_a_hang() {
+    let Some(python) = support::python() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let port = free_port();
+    let receiver = Receiver::start(&python, &dir.path().join("gone.rrd"), port);
+    let outputs = Outputs { connect: Some(format!("rerun+http://127.0.0.1:{port}/proxy")), ..Outputs::default() };
+    let opts = SceneOptions {
+        series_batch_rows: replay::rerun::LIVE_BATCH_ROWS,
+        scene_batch_rows: replay::rerun::LIVE_SCENE_BATCH_ROWS,
+        ..SceneOptions::default()
+    };
+    let mut sink = RerunSink::open(&outputs, opts).unwrap();
+    let frames = support::flight(2400, 120.0, false);
+    for frame in &frames[..600] {
+        sink.push(frame).unwrap();
+    }
+    drop(receiver);
+    let start = Instant::now();
+    // Pushing on never blocks; finishing reports that the viewer is gone.
+    let pushed: Result<(), _> = frames[600..].iter().try_for_each(|f| sink.push(f));
+    let finished = sink.finish();
+    let elapsed = start.elapsed();
+    eprintln!("viewer gone: pushes {pushed:?}, finish {finished:?}, after {elapsed:?}");
+    assert!(elapsed < Duration::from_secs(15), "took {elapsed:?}");
+    let err = finished.expect_err("finish must say the stream did not arrive").to_string();
+    assert!(err.contains("stopped taking the stream") && err.contains(&port.to_string()), "{err}");
 }

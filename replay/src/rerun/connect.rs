@@ -158,6 +158,6 @@ pub fn check_live(rec: &RecordingStream, what: &str, timeout: Duration) -> Resul
     let started = Instant::now();
     rec.flush_with_timeout(timeout).map_err(|err| RerunError::NoViewer {
         url: what.to_owned(),
-        reason: format!("the viewer did not take the stream within {:.1} s ({err})", started.elapsed().as_secs_f64()),
+        reason: format!("no flush within {:.1} s: {err}", started.elapsed().as_secs_f64()),
     })
 }

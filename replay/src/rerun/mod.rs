@@ -63,6 +63,8 @@ pub enum RerunError {
     BadUrl { url: String, reason: String },
     #[error("no Rerun viewer at {url}: {reason}; start one with `rerun` (rerun-sdk==0.36.3) or use --rrd")]
     NoViewer { url: String, reason: String },
+    #[error("the Rerun viewer at {url} stopped taking the stream ({reason}): later frames were not shown")]
+    ViewerLost { url: String, reason: String },
     #[error("`rerun` is not on PATH: install the viewer with `pip install rerun-sdk==0.36.3`, or use --rrd")]
     ViewerNotOnPath,
     #[error("cannot start the Rerun viewer: {0}")]
@@ -231,7 +233,10 @@ impl RerunSink {
         };
         let sent = self.scene.send(&rec).and_then(|()| self.series.send(&rec));
         let flushed = match &self.live {
-            Some(what) => connect::check_live(&rec, what, self.connect_timeout),
+            Some(what) => connect::check_live(&rec, what, self.connect_timeout).map_err(|err| match err {
+                RerunError::NoViewer { url, reason } => RerunError::ViewerLost { url, reason },
+                other => other,
+            }),
             None => Ok(()),
         };
         drop(rec);
