@@ -1,5 +1,5 @@
 //! Real clients read what the recorder writes, from the embedded schemas
-//! alone: Python `mcap` + `mcap-ros2-support`, `rosbags`, and `rerun mcap
+//! alone: Python `mcap` + `mcap-ros2-support`, `rosbags`, evo (`bag2`) and `rerun mcap
 //! convert`. Needs `CATBENCH_PYTHON` (the venv's python) and the venv's bin
 //! on PATH; without it the tests print a note and pass, unless `CI` is set.
 
@@ -131,4 +131,19 @@ fn rerun_converts_the_log_without_errors() {
     assert!(stderr.contains("/cf_a/pose") && stderr.contains("/catenary/state"), "{stderr}");
     let verify = Command::new("rerun").args(["rrd", "verify"]).arg(&rrd).output().unwrap();
     assert!(verify.status.success(), "{}", String::from_utf8_lossy(&verify.stderr));
+}
+
+#[test]
+fn evo_reads_the_pose_and_lowest_point_topics() {
+    if python().is_none() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("flight.mcap");
+    common::record_flight(&log, 40);
+    let out = Command::new("evo_traj").arg("bag2").arg(&log).args(["/cf_a/pose", "/catenary/lowest_point"]).current_dir(dir.path()).output().expect("evo_traj on PATH");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "evo_traj failed: {stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("name:\t/cf_a/pose\ninfos:\t40 poses"), "{stdout}");
+    assert!(stdout.contains("name:\t/catenary/lowest_point\ninfos:\t40 poses"), "{stdout}");
 }
