@@ -123,7 +123,7 @@ mod tests {
     }
 
     #[test]
-    fn a_reference_the_cable_cannot_reach_is_a_model_failure() {
+    fn a_reference_the_cable_cannot_reach_is_skipped_as_unreachable() {
         let p = params();
         let desired = CatenarySetpoint { half_span: 1.5, ..Default::default() };
         let r = replay_step(sample(Vec3::new(0.0, -0.5, 1.0), Vec3::new(0.0, 0.5, 1.0)), 0.0, &p, desired, &Velocities::default());
