@@ -92,6 +92,16 @@ fn a_bag_written_by_rosbags_imports_by_topic_by_tf_and_by_named_poses() {
         assert_eq!((params.cable_length, params.cable_mass), (Some(2.0), Some(0.056)));
     }
 
+    // A bag whose mocap comes only as Crazyswarm2 NamedPoseArray on /poses.
+    let named = dir.path().join("named");
+    let out = Command::new(&py).arg(&script).arg(&named).arg("50").arg("--named-poses-only").output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let log = dir.path().join("named.mcap");
+    let out = catbench(args!["import", named, "-o", log, "--body-a", "cf1", "--body-b", "cf2"]);
+    assert!(out.status.success(), "named: {}", String::from_utf8_lossy(&out.stderr));
+    let [a, b] = poses(&log);
+    assert_eq!((a, b), (want_a.clone(), want_b.clone()), "NamedPoseArray");
+
     // A missing topic is one line naming it and listing the topics present; exit 2.
     let log = dir.path().join("missing.mcap");
     let out = catbench(args!["import", bag, "-o", log, "--pose-a", "/cf9/pose"]);

@@ -4,7 +4,8 @@ mocap poses three ways: PoseStamped topics /cf1/pose and /cf2/pose, /tf child
 frames cf1 and cf2, and motion_capture_tracking_interfaces/msg/NamedPoseArray
 on /poses (Crazyswarm2), plus an unrelated /battery topic.
 
-usage: record_write_bag.py OUT_DIR N
+usage: record_write_bag.py OUT_DIR N [--named-poses-only]
+(with --named-poses-only the bag holds only /poses and /battery)
 Prints one JSON line per pose of cf1/cf2: {"body", "stamp_ns", "log_time", "p": [x,y,z], "q": [x,y,z,w]}
 (floats as IEEE-754 bit patterns). Frame 5 of cf2 has a NaN orientation (occluded).
 """
@@ -25,7 +26,7 @@ def bits(v):
     return struct.unpack("<Q", struct.pack("<d", v))[0]
 
 
-def main(out, n):
+def main(out, n, only_named=False):
     ts = get_typestore(Stores.ROS2_HUMBLE)
     ts.register(get_types_from_msg(NAMED_POSE, "motion_capture_tracking_interfaces/msg/NamedPose"))
     ts.register(get_types_from_msg(NAMED_POSE_ARRAY, "motion_capture_tracking_interfaces/msg/NamedPoseArray"))
@@ -60,16 +61,18 @@ def main(out, n):
                 print(json.dumps({"body": body, "stamp_ns": stamp_ns, "log_time": log_time,
                                   "p": [bits(v) for v in p], "q": [bits(v) for v in q]}))
                 msg = PoseStamped(header=header, pose=poses[body])
-                w.write(conns[f"/{body}/pose"], log_time, ts.serialize_cdr(msg, "geometry_msgs/msg/PoseStamped"))
+                if not only_named:
+                    w.write(conns[f"/{body}/pose"], log_time, ts.serialize_cdr(msg, "geometry_msgs/msg/PoseStamped"))
             tf = TFMessage(transforms=[
                 TransformStamped(header=header, child_frame_id=b, transform=Transform(
                     translation=Vector3(x=poses[b].position.x, y=poses[b].position.y, z=poses[b].position.z),
                     rotation=poses[b].orientation)) for b in ["cf1", "cf2"]])
-            w.write(conns["/tf"], log_time, ts.serialize_cdr(tf, "tf2_msgs/msg/TFMessage"))
+            if not only_named:
+                w.write(conns["/tf"], log_time, ts.serialize_cdr(tf, "tf2_msgs/msg/TFMessage"))
             arr = NamedPoseArray(header=header, poses=[NamedPose(name=b, pose=poses[b]) for b in ["cf1", "cf2"]])
             w.write(conns["/poses"], log_time, ts.serialize_cdr(arr, "motion_capture_tracking_interfaces/msg/NamedPoseArray"))
             w.write(conns["/battery"], log_time, ts.serialize_cdr(Float32(data=3.7), "std_msgs/msg/Float32"))
 
 
 if __name__ == "__main__":
-    main(sys.argv[1], int(sys.argv[2]))
+    main(sys.argv[1], int(sys.argv[2]), "--named-poses-only" in sys.argv[3:])
