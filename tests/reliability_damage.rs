@@ -131,7 +131,7 @@ fn judge(cmd: &str, run: &reliability::Run, full_count: u64) -> Result<&'static 
         }
         Some(2) => {
             // Warnings (what was lost) may come first; the reason is one line.
-            let lines = run.stderr.trim().lines().filter(|l| !l.contains(" WARN ")).count();
+            let lines = run.stderr.trim().lines().filter(|l| !l.contains("WARN")).count();
             if lines != 1 {
                 return Err(format!("{cmd}: exit 2 with {lines} lines of reason: {}", run.stderr.trim()));
             }

@@ -130,8 +130,8 @@ fn hostile_cdr() -> Vec<(&'static str, Vec<u8>)> {
     ]
 }
 
-/// A real log with a chunk claiming 1 TiB uncompressed and a message
-/// record claiming 1 TiB, inserted after the header.
+/// A real log with a chunk claiming 1 TiB uncompressed, a message record
+/// claiming 1 TiB, or a zstd bomb, inserted after the header.
 fn hostile_logs(dir: &Path) -> Vec<std::path::PathBuf> {
     let good = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/corpus/log_reader/seed-hover.mcap");
     let bytes = std::fs::read(good).expect("seed log");
@@ -146,10 +146,30 @@ fn hostile_logs(dir: &Path) -> Vec<std::path::PathBuf> {
     chunk.extend_from_slice(&0u32.to_le_bytes()); // compression "" (empty)
     chunk.extend_from_slice(&(16u64).to_le_bytes()); // records length
     chunk.extend_from_slice(&[0x05; 16]);
+    // A zstd bomb: a chunk claiming u64::MAX bytes whose 256 KiB of zstd
+    // RLE blocks inflate to 8 GiB.
+    let mut frame = vec![0x28, 0xb5, 0x2f, 0xfd, 0x00, 0x38]; // magic, no content size, 128 KiB window
+    const BLOCKS: u32 = 65_536;
+    for i in 0..BLOCKS {
+        let last = u32::from(i + 1 == BLOCKS);
+        let head = last | (1 << 1) | (131_072 << 3); // RLE block of 128 KiB
+        frame.extend_from_slice(&head.to_le_bytes()[..3]);
+        frame.push(0);
+    }
+    let mut bomb = vec![0x06];
+    bomb.extend_from_slice(&(8 + 8 + 8 + 4 + 4 + 4 + 8 + frame.len() as u64).to_le_bytes());
+    bomb.extend_from_slice(&0u64.to_le_bytes());
+    bomb.extend_from_slice(&0u64.to_le_bytes());
+    bomb.extend_from_slice(&u64::MAX.to_le_bytes());
+    bomb.extend_from_slice(&0u32.to_le_bytes());
+    bomb.extend_from_slice(&4u32.to_le_bytes());
+    bomb.extend_from_slice(b"zstd");
+    bomb.extend_from_slice(&(frame.len() as u64).to_le_bytes());
+    bomb.extend_from_slice(&frame);
     let mut message = vec![0x05];
     message.extend_from_slice(&tib.to_le_bytes());
     message.extend_from_slice(&[1, 0, 0, 0, 0, 0]);
-    [chunk, message]
+    [chunk, message, bomb]
         .iter()
         .enumerate()
         .map(|(i, patch)| {
@@ -161,8 +181,10 @@ fn hostile_logs(dir: &Path) -> Vec<std::path::PathBuf> {
 }
 
 const CHILD_ENV: &str = "CATBENCH_HOSTILE_CHILD";
-/// Address space of the child, bytes.
-const CHILD_AS_LIMIT: u64 = 1 << 30;
+/// Address space of the child, bytes: room for one chunk at the reader's
+/// cap (`record::reader::MAX_CHUNK_BYTES`, 1 GiB, in a doubling Vec), far
+/// below what the hostile lengths claim.
+const CHILD_AS_LIMIT: u64 = 3 << 30;
 
 /// The child half of `hostile_lengths_allocate_within_a_bound`: decodes
 /// every hostile input; run only inside the capped child.
