@@ -162,3 +162,13 @@ fn ctrl_c_during_replay_leaves_a_complete_rrd_with_the_frames_so_far() {
     assert_eq!(series_rows, samples, "the .rrd has every frame the statistics have");
     assert_eq!(series_rows, cable_rows, "at 120 Hz every frame is drawn");
 }
+
+#[test]
+fn replay_spawn_without_rerun_on_path_exits_2_with_the_install_hint() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = flight_log(dir.path());
+    let out = catbench().arg("replay").arg(&log).args(["--quiet", "--spawn"]).env("PATH", dir.path()).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("not on PATH") && stderr.contains("rerun-sdk==0.36.3"), "{stderr}");
+}
