@@ -70,23 +70,24 @@ pub(crate) fn small_series(xi: f64) -> (f64, f64) {
     (y, dq)
 }
 
-/// G(ξ) = ln(sinh ξ/ξ), G'(ξ) = coth ξ − 1/ξ and G''(ξ) = 1/ξ² − 1/sinh²ξ,
-/// the first two to full relative precision (G'' only steers the step).
+/// G(ξ) = ln(sinh ξ/ξ), G'(ξ) = coth ξ − 1/ξ and G''(ξ) = 1/ξ² − 1/sinh²ξ.
+/// G and G' to full relative precision; G'' only steers Halley's step, so
+/// below ξ = 1 its series 1/3 − ξ²/15 + 2ξ⁴/189 (error < 1e-3) is enough.
+/// Two divisions per call.
 #[inline]
 fn g_and_slopes(xi: f64) -> (f64, f64, f64) {
     if xi < 1.0 {
         let (y, dq) = small_series(xi);
-        let p = 1.0 + y; // sinh ξ / ξ
-        (y.ln_1p(), xi * dq / p, y * (2.0 + y) / (xi * xi * p * p))
-    } else if xi < 18.5 {
-        // ln(sinh ξ/ξ) = ξ + ln((1 − e^{−2ξ})/(2ξ)): one exp and one ln.
-        let e = (-2.0 * xi).exp();
-        let g = xi + ((1.0 - e) / (2.0 * xi)).ln();
-        let m = 1.0 - e;
-        (g, 1.0 + 2.0 * e / m - 1.0 / xi, 1.0 / (xi * xi) - 4.0 * e / (m * m))
+        let t = xi * xi;
+        (y.ln_1p(), xi * dq / (1.0 + y), 1.0 / 3.0 - t * (1.0 / 15.0 - t * (2.0 / 189.0)))
     } else {
-        // e^{−2ξ} < 1e-16: below half an ulp of G ≥ 15 and of G' ≈ 1.
-        (xi - (2.0 * xi).ln(), 1.0 - 1.0 / xi, 1.0 / (xi * xi))
+        // ln(sinh ξ/ξ) = ξ + ln((1 − e)/(2ξ)), e = e^{−2ξ}; with r = e/(1 − e):
+        // coth ξ = 1 + 2r and 1/sinh²ξ = 4r(1 + r).
+        let inv = 1.0 / xi;
+        let e = (-2.0 * xi).exp();
+        let r = e / (1.0 - e);
+        let g = xi + ((1.0 - e) * 0.5 * inv).ln();
+        (g, 1.0 + 2.0 * r - inv, inv * inv - 4.0 * r * (1.0 + r))
     }
 }
 
@@ -94,9 +95,9 @@ fn g_and_slopes(xi: f64) -> (f64, f64, f64) {
 /// the second-derivative correction; cubic convergence, no extra exp or ln).
 #[inline]
 pub(crate) fn xi_from_lambda(lambda: f64) -> f64 {
-    // Small-λ series guess ξ² ≈ 6λ + 1.2λ² (relative error ≤ 3e-3 for λ < 8);
-    // for large λ the asymptotic ξ ≈ λ + ln 2ξ, two fixed-point steps (≤ 3e-3).
-    let mut xi = if lambda < 8.0 {
+    // Small-λ series guess ξ² ≈ 6λ + 1.2λ² (relative error ≤ 4e-3 for λ < 7);
+    // for large λ the asymptotic ξ ≈ λ + ln 2ξ, two fixed-point steps (≤ 4e-3).
+    let mut xi = if lambda < 7.0 {
         (lambda * (6.0 + 1.2 * lambda)).sqrt()
     } else {
         lambda + (2.0 * (lambda + (2.0 * lambda).ln())).ln()
@@ -109,11 +110,12 @@ pub(crate) fn xi_from_lambda(lambda: f64) -> f64 {
         // denominator can vanish; Newton's step is then the safe one.
         let step = if den > 0.5 * g1 * g1 { f * g1 / den } else { f / g1 };
         xi -= step;
-        // Cubic convergence: the relative error after a step is about
-        // c (step/ξ)³ with |c| ≤ 1/4 for all ξ > 0, so a step below 3e-6 ξ
-        // leaves an error below 1e-17 ξ. From the guesses above this takes one
-        // step near taut (λ ≲ 3e-4) and two elsewhere.
-        if step.abs() <= 3e-6 * xi {
+        // Convergence: with G'' exact the relative error after a step is
+        // about c (step/ξ)³, |c| ≤ 1/4; with the series G'' (relative error
+        // δ < 5e-3, ξ < 1) it is at most (δ/2)(step/ξ)². A step below 1e-7 ξ
+        // therefore leaves an error below 3e-17 ξ. From the guesses above
+        // (error ≤ 4e-3) this takes one step near taut and two elsewhere.
+        if step.abs() <= 1e-7 * xi {
             break;
         }
     }
