@@ -40,7 +40,7 @@ fn a_recorder_on_dev_full_fails_with_an_error_naming_the_file() {
                 if start.elapsed() > Duration::from_secs(5) {
                     break None;
                 }
-                if i % 100 == 0 {
+                if i.is_multiple_of(100) {
                     std::thread::sleep(Duration::from_millis(2));
                 }
             };
@@ -100,7 +100,7 @@ fn a_full_disk_surfaces_as_an_error_and_the_flushed_part_recovers() {
             Err(e) => break Some(e),
             Ok(_) => i += 1,
         }
-        if i % 200 == 0 {
+        if i.is_multiple_of(200) {
             std::thread::sleep(Duration::from_millis(1));
         }
         if start.elapsed() > Duration::from_secs(20) {
