@@ -10,6 +10,8 @@ use datasets::{CableKind, CsvReference, LogOptions, Scenario, SimConfig};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::cli::Global;
+use crate::cmd::replay::{open_flight, progress_bar, run_with_progress, SourceArgs};
+use crate::cmd::rerun_args::RerunArgs;
 
 /// Arguments of `catbench simulate`.
 #[derive(clap::Args, Debug)]
@@ -45,6 +47,9 @@ pub struct SimulateArgs {
     /// The flight log to write (.mcap).
     #[arg(short = 'o', long = "output", value_name = "FLIGHT.mcap")]
     pub output: PathBuf,
+    /// The flight as a Rerun scene too (with the true cable): replayed from the log just written.
+    #[command(flatten)]
+    pub rerun: RerunArgs,
 }
 
 fn scenario_of(args: &SimulateArgs) -> Result<Scenario> {
@@ -120,5 +125,22 @@ pub fn run(args: SimulateArgs, global: &Global) -> Result<()> {
     if realtime {
         eprintln!("flushed {}", summary.record.written);
     }
+    if args.rerun.requested() {
+        scene(&args, global)?;
+    }
+    Ok(())
+}
+
+/// Replay the log just written into the Rerun sink alone, with the replay's
+/// defaults (the log's own reference, parameters and estimator).
+fn scene(args: &SimulateArgs, global: &Global) -> Result<()> {
+    use clap::{Args, FromArgMatches};
+    let defaults = SourceArgs::augment_args(clap::Command::new("simulate")).get_matches_from(["simulate"]);
+    let source = SourceArgs::from_arg_matches(&defaults)?;
+    let name = args.output.display().to_string();
+    let mut flight = open_flight(&args.output, &source)?;
+    let Some(mut sink) = args.rerun.open_sink(&name)? else { return Ok(()) };
+    let bar = progress_bar(global, &args.output);
+    run_with_progress(&mut flight, &mut [&mut sink], &bar)?;
     Ok(())
 }
