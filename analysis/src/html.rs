@@ -188,7 +188,10 @@ impl Sink for ReportSink {
         }
         let e = &frame.estimate;
         let d = &frame.desired;
-        let est = [e.lowest_point.x, e.lowest_point.y, e.lowest_point.z, e.yaw, e.half_span];
+        // ψ is plotted on the desired yaw's (unwrapped) branch: desired − the
+        // wrapped error, so a yaw that crosses ±π draws no false jump.
+        let yaw = if frame.errors.psi.is_finite() { d.yaw - frame.errors.psi } else { e.yaw };
+        let est = [e.lowest_point.x, e.lowest_point.y, e.lowest_point.z, yaw, e.half_span];
         let des = [d.lowest_point.x, d.lowest_point.y, d.lowest_point.z, d.yaw, d.half_span];
         let (pa, pb) = (&frame.sample.pose_a.position, &frame.sample.pose_b.position);
         for (i, q) in self.quantities.iter_mut().enumerate() {

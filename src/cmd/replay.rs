@@ -222,7 +222,8 @@ pub fn run_info(log: &Path, flight: &OpenFlight, summary: &RunSummary) -> RunInf
     let r = &flight.resolved;
     let g = &r.gains;
     let c = &flight.config;
-    let v = |v: catenary::Vec3| format!("[{}, {}, {}]", v.x, v.y, v.z);
+    let n = |x: f64| format!("{}", (x * 1e9).round() / 1e9);
+    let v = |v: catenary::Vec3| format!("[{}, {}, {}]", n(v.x), n(v.y), n(v.z));
     RunInfo {
         title: log.display().to_string(),
         estimator: RunInfo::estimator_name(c.step.estimator).into(),
@@ -232,7 +233,7 @@ pub fn run_info(log: &Path, flight: &OpenFlight, summary: &RunSummary) -> RunInf
             ("quadrotor mass".into(), format!("{} kg", g.quad_mass)),
             ("K_p".into(), format!("{} N/m", v(g.kp))),
             ("K_v".into(), format!("{} N·s/m", v(g.kv))),
-            ("max thrust".into(), format!("{} N", g.max_thrust)),
+            ("max thrust".into(), format!("{} N", n(g.max_thrust))),
             ("tension compensation".into(), g.tension_compensation.to_string()),
             ("reference".into(), c.reference.name()),
             ("max gap".into(), format!("{} s", c.association.max_gap_ns as f64 * 1e-9)),
@@ -312,7 +313,8 @@ fn replay_one(log: &Path, args: &ReplayArgs, global: &Global, single: bool) -> R
 }
 
 fn print_tables(report: &StatsReport, args: &ReplayArgs, global: &Global) {
-    if global.quiet {
+    // --markdown is an output the user asked for: --quiet silences only the default table.
+    if global.quiet && !args.markdown {
         return;
     }
     let style = if args.markdown { TableStyle::Markdown } else { TableStyle::Terminal };
