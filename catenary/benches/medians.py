@@ -14,7 +14,7 @@ target = sys.argv[1] if len(sys.argv) > 1 else os.environ.get("CARGO_TARGET_DIR"
 base = os.path.join(target, "criterion")
 per_call = {}
 for group, bench, calls in [
-    ("solve_a", "newton", 64),
+    ("solve_a", "halley", 64),
     ("solve_a", "bisection_1e-12", 64),
     ("shape", "between", 64),
     ("shape", "estimate_general", 64),
@@ -28,4 +28,4 @@ for group, bench, calls in [
     lo, hi = (median["confidence_interval"][k] / calls for k in ("lower_bound", "upper_bound"))
     per_call[bench] = median["point_estimate"] / calls
     print(f"{group}/{bench}: median {per_call[bench]:.1f} ns per call (95% CI {lo:.1f}-{hi:.1f})")
-print(f"bisection / newton: {per_call['bisection_1e-12'] / per_call['newton']:.1f}x")
+print(f"bisection / halley: {per_call['bisection_1e-12'] / per_call['halley']:.1f}x")

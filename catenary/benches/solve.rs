@@ -1,4 +1,4 @@
-//! Benchmark: our Newton solve of `ℓ/2 = a sinh(s/a)` against the paper's
+//! Benchmark: our Halley (Newton-family) solve of `ℓ/2 = a sinh(s/a)` against the paper's
 //! bisection (to 1e-12 relative), in the same run, over a spread of span
 //! ratios s/(ℓ/2) from 1e-7 (nearly folded) to 1 − 1e-9 (nearly taut). Also
 //! the general shape between two points and the estimator, per call.
@@ -38,7 +38,7 @@ fn bench_solve(c: &mut Criterion) {
     println!("solve_a: {} inputs per iteration", xs.len());
     let mut g = c.benchmark_group("solve_a");
     g.throughput(Throughput::Elements(xs.len() as u64));
-    g.bench_function("newton", |b| {
+    g.bench_function("halley", |b| {
         b.iter(|| {
             let mut acc = 0.0;
             for &(s, l) in black_box(&xs) {
