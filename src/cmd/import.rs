@@ -6,9 +6,10 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use record::{Params, PoseSources};
+use record::Params;
 
 use crate::cli::Global;
+use crate::cmd::pose_args::PoseArgs;
 
 /// Arguments of `catbench import`.
 #[derive(clap::Args, Debug)]
@@ -18,18 +19,8 @@ pub struct ImportArgs {
     /// The catbench log to write.
     #[arg(short, long, value_name = "LOG")]
     pub output: PathBuf,
-    /// Topic of A's geometry_msgs/msg/PoseStamped (bags).
-    #[arg(long, value_name = "TOPIC", conflicts_with = "body_a")]
-    pub pose_a: Option<String>,
-    /// Topic of B's geometry_msgs/msg/PoseStamped (bags).
-    #[arg(long, value_name = "TOPIC", conflicts_with = "body_b")]
-    pub pose_b: Option<String>,
-    /// A's body: `/tf` child frame or NamedPoseArray name (bags), rigid body (Motive).
-    #[arg(long, value_name = "NAME")]
-    pub body_a: Option<String>,
-    /// B's body.
-    #[arg(long, value_name = "NAME")]
-    pub body_b: Option<String>,
+    #[command(flatten)]
+    pub poses: PoseArgs,
     /// Cable length, metres.
     #[arg(long, value_name = "M")]
     pub cable_length: Option<f64>,
@@ -55,7 +46,7 @@ pub fn run(args: ImportArgs, _global: &Global) -> Result<()> {
     params.cable_mass = args.cable_mass;
     params.quad_mass = args.quad_mass;
     params.scenario = args.scenario.clone();
-    let sources = PoseSources { topic_a: args.pose_a, topic_b: args.pose_b, body_a: args.body_a, body_b: args.body_b };
+    let sources = args.poses.sources();
     let report = record::import(&args.input, &args.output, &sources, &params)?;
     if !report.damage.is_clean() {
         tracing::warn!("{}: {}", args.input.display(), report.damage.summary());

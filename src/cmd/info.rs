@@ -8,34 +8,19 @@ use indicatif::{ProgressBar, ProgressStyle};
 use record::{Dropouts, Stream, TopicMap};
 
 use crate::cli::Global;
+use crate::cmd::pose_args::PoseArgs;
 
 /// Arguments of `catbench info`.
 #[derive(clap::Args, Debug)]
 pub struct InfoArgs {
     /// A catbench log, a ROS 2 bag (.mcap) or a rosbag2 folder.
     pub log: PathBuf,
-    /// Topic carrying A's poses (geometry_msgs/msg/PoseStamped), for foreign bags.
-    #[arg(long, value_name = "TOPIC")]
-    pub pose_a: Option<String>,
-    /// Topic carrying B's poses.
-    #[arg(long, value_name = "TOPIC")]
-    pub pose_b: Option<String>,
-    /// A's `/tf` child frame or NamedPoseArray name.
-    #[arg(long, value_name = "NAME")]
-    pub body_a: Option<String>,
-    /// B's `/tf` child frame or NamedPoseArray name.
-    #[arg(long, value_name = "NAME")]
-    pub body_b: Option<String>,
+    #[command(flatten)]
+    pub poses: PoseArgs,
 }
 
 pub fn run(args: InfoArgs, global: &Global) -> Result<()> {
-    let mut map = TopicMap::default().with_bodies(args.body_a.clone(), args.body_b.clone());
-    if let Some(t) = &args.pose_a {
-        map = map.with_topic(Stream::PoseA, t.clone());
-    }
-    if let Some(t) = &args.pose_b {
-        map = map.with_topic(Stream::PoseB, t.clone());
-    }
+    let map = args.poses.apply(TopicMap::default());
     let bar = spinner(global, "reading");
     let info = record::info(&args.log, &map, &mut |n| bar.set_position(n))?;
     bar.finish_and_clear();

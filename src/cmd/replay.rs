@@ -16,6 +16,7 @@ use record::{Stream, TopicMap};
 use replay::{AssociationConfig, LogSource, McapSink, ReferenceSource, ReplayConfig, RunSummary, Sink, StepParams};
 
 use crate::cli::Global;
+use crate::cmd::pose_args::PoseArgs;
 use crate::cmd::rerun_args::{self, RerunArgs};
 use crate::config::{self, FileConfig, FlightArgs, Resolved};
 
@@ -50,18 +51,8 @@ pub struct SourceArgs {
     /// Cut-off of the controller's velocity low-pass, Hz [default: the log's `velocity_filter_hz`, else 15].
     #[arg(long, value_name = "HZ", value_parser = parse_positive)]
     pub velocity_cutoff: Option<f64>,
-    /// Topic of A's mocap poses (PoseStamped) in a foreign bag [default: /cf_a/pose].
-    #[arg(long, value_name = "TOPIC")]
-    pub pose_a: Option<String>,
-    /// Topic of B's mocap poses [default: /cf_b/pose].
-    #[arg(long, value_name = "TOPIC")]
-    pub pose_b: Option<String>,
-    /// Take A's poses from this /tf child frame or NamedPoseArray name instead.
-    #[arg(long, value_name = "NAME")]
-    pub body_a: Option<String>,
-    /// Take B's poses from this /tf child frame or NamedPoseArray name instead.
-    #[arg(long, value_name = "NAME")]
-    pub body_b: Option<String>,
+    #[command(flatten)]
+    pub poses: PoseArgs,
     /// Largest gap between the B samples around an A stamp, seconds.
     #[arg(long, value_name = "S", default_value_t = 0.05, value_parser = parse_seconds)]
     pub max_gap: f64,
@@ -138,20 +129,12 @@ pub fn open_flight(log: &Path, args: &SourceArgs) -> Result<OpenFlight> {
 
 /// [`open_flight`] with the configuration file already read.
 pub fn open_flight_with(log: &Path, args: &SourceArgs, file: &FileConfig) -> Result<OpenFlight> {
-    let pose_a = args.pose_a.clone().or_else(|| file.topics.pose_a.clone());
-    let pose_b = args.pose_b.clone().or_else(|| file.topics.pose_b.clone());
     let mut map = TopicMap::default();
     for s in [Stream::CatenaryState, Stream::SetpointA, Stream::SetpointB, Stream::LowestPoint, Stream::LowestPointDesired, Stream::Tf, Stream::SimCable] {
         // Streams the replay does not read: keep them undecoded.
         map = map.with_topic(s, format!("\u{0}unread{}", s.topic()));
     }
-    if let Some(t) = pose_a {
-        map = map.with_topic(Stream::PoseA, t);
-    }
-    if let Some(t) = pose_b {
-        map = map.with_topic(Stream::PoseB, t);
-    }
-    map = map.with_bodies(args.body_a.clone(), args.body_b.clone());
+    let map = args.poses.or_topics(file.topics.pose_a.as_ref(), file.topics.pose_b.as_ref()).apply(map);
     let source = LogSource::open(log, map).map_err(anyhow::Error::msg)?;
     let meta = source.params().map_err(anyhow::Error::msg)?;
     let resolved = config::resolve(&meta, file, &args.flight, log)?;
@@ -295,7 +278,8 @@ fn replay_one(log: &Path, args: &ReplayArgs, global: &Global, single: bool) -> R
         if let Some(r) = rerun.as_mut() {
             sinks.push(r);
         }
-        run_with_progress(&mut flight, &mut sinks, &bar).with_context(|| log.display().to_string())?
+        // Source errors name the log and sink errors their file: no extra prefix.
+        run_with_progress(&mut flight, &mut sinks, &bar)?
     };
     drop(rerun);
     check_frames(log, &flight, &summary)?;

@@ -1,0 +1,49 @@
+//! Where A's and B's mocap poses are in a log or a foreign bag: the flags
+//! `info`, `replay`, `regress` and `import` share.
+
+use record::{PoseSources, Stream, TopicMap};
+
+/// `--pose-a/--pose-b` (PoseStamped topics) or `--body-a/--body-b` (`/tf`
+/// child frames, NamedPoseArray names, Motive rigid bodies).
+#[derive(clap::Args, Debug, Clone, Default, PartialEq)]
+pub struct PoseArgs {
+    /// Topic of A's mocap poses (geometry_msgs/msg/PoseStamped) [default: /cf_a/pose].
+    #[arg(long, value_name = "TOPIC", conflicts_with = "body_a")]
+    pub pose_a: Option<String>,
+    /// Topic of B's mocap poses [default: /cf_b/pose].
+    #[arg(long, value_name = "TOPIC", conflicts_with = "body_b")]
+    pub pose_b: Option<String>,
+    /// A's body instead: a `/tf` child frame or NamedPoseArray name (bags), a rigid body (Motive CSV).
+    #[arg(long, value_name = "NAME")]
+    pub body_a: Option<String>,
+    /// B's body instead.
+    #[arg(long, value_name = "NAME")]
+    pub body_b: Option<String>,
+}
+
+impl PoseArgs {
+    /// These flags, with topics from elsewhere (a config file) where no flag is given.
+    pub fn or_topics(&self, pose_a: Option<&String>, pose_b: Option<&String>) -> PoseArgs {
+        PoseArgs {
+            pose_a: self.pose_a.clone().or_else(|| pose_a.cloned()),
+            pose_b: self.pose_b.clone().or_else(|| pose_b.cloned()),
+            ..self.clone()
+        }
+    }
+
+    /// `map` with A's and B's pose streams redirected as the flags say.
+    pub fn apply(&self, mut map: TopicMap) -> TopicMap {
+        if let Some(t) = &self.pose_a {
+            map = map.with_topic(Stream::PoseA, t.clone());
+        }
+        if let Some(t) = &self.pose_b {
+            map = map.with_topic(Stream::PoseB, t.clone());
+        }
+        map.with_bodies(self.body_a.clone(), self.body_b.clone())
+    }
+
+    /// The importer's view of the same flags.
+    pub fn sources(&self) -> PoseSources {
+        PoseSources { topic_a: self.pose_a.clone(), topic_b: self.pose_b.clone(), body_a: self.body_a.clone(), body_b: self.body_b.clone() }
+    }
+}
