@@ -3,8 +3,11 @@
 //! NamedPoseArray), and Motive CSV exports written here by hand in the
 //! documented layout (millimetres and metres, Y-up, occluded frames).
 
+#[path = "support/python.rs"]
+mod python_support;
+use python_support::python;
 use std::ffi::OsString;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 
 use record::{FlightReader, Message};
@@ -19,16 +22,6 @@ macro_rules! args {
     ($($x:expr),* $(,)?) => { vec![$(OsString::from(&$x)),*] };
 }
 
-fn python() -> Option<PathBuf> {
-    match std::env::var_os("CATBENCH_PYTHON") {
-        Some(p) => Some(PathBuf::from(p)),
-        None if std::env::var_os("CI").is_some() => panic!("CATBENCH_PYTHON is not set and CI is"),
-        None => {
-            eprintln!("note: CATBENCH_PYTHON unset; skipping the rosbags import test");
-            None
-        }
-    }
-}
 
 /// Poses of A and B in an imported log: (stamp, log time, position, quaternion) as bits.
 fn poses(log: &Path) -> [Vec<(i64, u64, [u64; 3], [u64; 4])>; 2] {

@@ -6,21 +6,14 @@
 //! bin first on PATH for `evo_ape`). Unset: skipped with a note, unless `CI`
 //! is set, then the test fails.
 
+#[path = "support/python.rs"]
+mod python_support;
+use python_support::python;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use replay::synthetic::{write_log, SyntheticFlight};
 
-fn python() -> Option<PathBuf> {
-    match std::env::var_os("CATBENCH_PYTHON") {
-        Some(p) => Some(PathBuf::from(p)),
-        None if std::env::var_os("CI").is_some() => panic!("CATBENCH_PYTHON is unset on CI"),
-        None => {
-            eprintln!("note: CATBENCH_PYTHON unset: skipping the Python client test");
-            None
-        }
-    }
-}
 
 fn script(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/python").join(name)

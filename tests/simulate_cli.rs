@@ -2,7 +2,10 @@
 //! input is one line and exit 2, `--realtime` reports its flushed counts,
 //! and real Python MCAP clients read the log.
 
-use std::path::{Path, PathBuf};
+#[path = "support/python.rs"]
+mod python_support;
+use python_support::python;
+use std::path::Path;
 use std::process::{Command, Output};
 
 fn catbench(args: &[&str]) -> Output {
@@ -79,16 +82,6 @@ fn realtime_reports_flushed_counts_as_it_goes() {
     assert_eq!(*counts.last().unwrap(), total);
 }
 
-fn python() -> Option<PathBuf> {
-    match std::env::var_os("CATBENCH_PYTHON") {
-        Some(p) => Some(PathBuf::from(p)),
-        None if std::env::var_os("CI").is_some() => panic!("CATBENCH_PYTHON is unset on CI"),
-        None => {
-            eprintln!("note: CATBENCH_PYTHON unset: skipping the Python client test");
-            None
-        }
-    }
-}
 
 #[test]
 fn python_mcap_clients_read_the_simulated_flight() {

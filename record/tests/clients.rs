@@ -5,21 +5,14 @@
 
 mod common;
 
+#[path = "../../tests/support/python.rs"]
+mod python_support;
+use python_support::python;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use serde_json::Value;
 
-fn python() -> Option<PathBuf> {
-    match std::env::var_os("CATBENCH_PYTHON") {
-        Some(p) => Some(PathBuf::from(p)),
-        None if std::env::var_os("CI").is_some() => panic!("CATBENCH_PYTHON is not set and CI is"),
-        None => {
-            eprintln!("note: CATBENCH_PYTHON unset; skipping the Python client test");
-            None
-        }
-    }
-}
 
 fn script(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/python").join(name)

@@ -4,6 +4,9 @@
 //! real Rerun tools (`rerun` CLI, the Python SDK) on what the sink wrote.
 #![allow(dead_code)]
 
+#[path = "../../../tests/support/python.rs"]
+mod python_support;
+pub use python_support::python;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -75,16 +78,6 @@ pub fn flight(n: u64, rate_hz: f64, truth: bool) -> Vec<Frame> {
 
 /// The Python interpreter of the venv with rerun-sdk, from `CATBENCH_PYTHON`.
 /// `None` (with a note) when unset, unless `CI` is set: then the test fails.
-pub fn python() -> Option<PathBuf> {
-    match std::env::var_os("CATBENCH_PYTHON") {
-        Some(p) => Some(PathBuf::from(p)),
-        None if std::env::var_os("CI").is_some() => panic!("CATBENCH_PYTHON is unset, and CI is set: the Rerun checks cannot be skipped"),
-        None => {
-            eprintln!("note: CATBENCH_PYTHON is unset: skipping the Rerun client checks");
-            None
-        }
-    }
-}
 
 /// A command with `RERUN` removed from its environment (`RERUN=off` would
 /// silence the SDK).
