@@ -127,35 +127,12 @@ pub fn histogram_bins_over(values: &[f64], lo: f64, hi: f64, bins: usize) -> Vec
 /// A histogram of errors, `x_label` naming the axis and unit.
 pub fn histogram_plot(title: &str, x_label: &str, values: &[f64], color: RGBColor) -> Result<String, AnalysisError> {
     let bins = histogram_bins(values, 40);
-    let (x0, x1) = match (bins.first(), bins.last()) {
+    let x_range = match (bins.first(), bins.last()) {
         (Some(a), Some(b)) => (a.0, b.1),
         _ => (0.0, 1.0),
     };
-    let top = bins.iter().map(|b| b.2).max().unwrap_or(1).max(1) as f64 * 1.08;
-    with_svg(HISTOGRAM_SIZE, title, |root| {
-        let e = |e: plotters::drawing::DrawingAreaErrorKind<_>| e.to_string();
-        let mut chart = ChartBuilder::on(root)
-            .caption(title, ("sans-serif", 16))
-            .margin(8)
-            .x_label_area_size(34)
-            .y_label_area_size(56)
-            .build_cartesian_2d(x0..x1, 0.0..top)
-            .map_err(e)?;
-        let count = |v: &f64| format!("{v:.0}");
-        chart
-            .configure_mesh()
-            .x_desc(x_label)
-            .y_desc("samples")
-            .x_labels(6)
-            .y_label_formatter(&count)
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()
-            .map_err(e)?;
-        chart
-            .draw_series(bins.iter().map(|&(a, b, c)| Rectangle::new([(a, 0.0), (b, c as f64)], color.mix(0.75).filled())))
-            .map_err(e)?;
-        Ok(())
-    })
+    let bars = Bars { size: HISTOGRAM_SIZE, title, x_range, x_desc: x_label, y_desc: "samples", labels: (6, 10), headroom: 1.08, style: color.mix(0.75).filled() };
+    bar_plot(&bars, &bins)
 }
 
 /// Counts of events (dropouts) over flight time, as bars on [t0, t1].
@@ -163,28 +140,49 @@ pub fn timeline_plot(title: &str, times_s: &[f64], t0: f64, t1: f64) -> Result<S
     let (t0, t1) = if t1 > t0 { (t0, t1) } else { padded_range([t0, t1].into_iter()) };
     let clipped: Vec<f64> = times_s.iter().copied().filter(|t| t.is_finite()).map(|t| t.clamp(t0, t1)).collect();
     let bins = histogram_bins_over(&clipped, t0, t1, 200);
-    let top = bins.iter().map(|b| b.2).max().unwrap_or(1).max(1) as f64 * 1.1;
-    with_svg(TIMELINE_SIZE, title, |root| {
+    let bars = Bars { size: TIMELINE_SIZE, title, x_range: (t0, t1), x_desc: "t [s]", y_desc: "count", labels: (10, 3), headroom: 1.1, style: RED.mix(0.8).filled() };
+    bar_plot(&bars, &bins)
+}
+
+/// How a bar chart of `(from, to, count)` bins is drawn.
+struct Bars<'a> {
+    size: (u32, u32),
+    title: &'a str,
+    x_range: (f64, f64),
+    x_desc: &'a str,
+    y_desc: &'a str,
+    /// Number of tick labels on x and y.
+    labels: (usize, usize),
+    /// Top of the y axis as a multiple of the tallest bar.
+    headroom: f64,
+    style: ShapeStyle,
+}
+
+/// Bins as bars; empty bins are not drawn.
+fn bar_plot(bars: &Bars, bins: &[(f64, f64, u64)]) -> Result<String, AnalysisError> {
+    let top = bins.iter().map(|b| b.2).max().unwrap_or(1).max(1) as f64 * bars.headroom;
+    with_svg(bars.size, bars.title, |root| {
         let e = |e: plotters::drawing::DrawingAreaErrorKind<_>| e.to_string();
         let mut chart = ChartBuilder::on(root)
-            .caption(title, ("sans-serif", 16))
+            .caption(bars.title, ("sans-serif", 16))
             .margin(8)
             .x_label_area_size(34)
             .y_label_area_size(56)
-            .build_cartesian_2d(t0..t1, 0.0..top)
+            .build_cartesian_2d(bars.x_range.0..bars.x_range.1, 0.0..top)
             .map_err(e)?;
         let count = |v: &f64| format!("{v:.0}");
         chart
             .configure_mesh()
-            .x_desc("t [s]")
-            .y_desc("count")
-            .y_labels(3)
+            .x_desc(bars.x_desc)
+            .y_desc(bars.y_desc)
+            .x_labels(bars.labels.0)
+            .y_labels(bars.labels.1)
             .y_label_formatter(&count)
             .light_line_style(RGBColor(235, 235, 235))
             .draw()
             .map_err(e)?;
         chart
-            .draw_series(bins.iter().filter(|b| b.2 > 0).map(|&(a, b, c)| Rectangle::new([(a, 0.0), (b, c as f64)], RED.mix(0.8).filled())))
+            .draw_series(bins.iter().filter(|b| b.2 > 0).map(|&(a, b, c)| Rectangle::new([(a, 0.0), (b, c as f64)], bars.style)))
             .map_err(e)?;
         Ok(())
     })
