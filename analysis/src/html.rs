@@ -10,9 +10,10 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use plotters::style::RGBColor;
-use replay::{Frame, Sink, SinkError, Skip};
+use replay::{Frame, Sink, SinkError, Skip, SkipReason};
 
 use crate::decimate::MinMaxDecimator;
+use crate::gaps::MocapGaps;
 use crate::plots::{histogram_plot, time_plot, timeline_plot, LineKind, TimeSeries};
 use crate::terminal::format_value;
 use crate::{AnalysisError, Axis, RunInfo, StatsReport, StatsSink};
@@ -47,6 +48,8 @@ pub struct ReportSink {
     dropout_stamps_ns: Vec<i64>,
     /// The stamp at t = 0, from the first frame (stamp − t).
     t0_ns: Option<i64>,
+    /// Frames the mocap never delivered, from gaps in A's stamps.
+    mocap: MocapGaps,
 }
 
 /// How many event times the report keeps.
@@ -66,7 +69,7 @@ impl ReportSink {
             .iter()
             .map(|a| Quantity { estimated: d(), desired: d(), quads: matches!(a, Axis::X | Axis::Y | Axis::Z).then(|| [d(), d()]) })
             .collect();
-        ReportSink { quantities, t_range: None, frames: 0, non_finite_times_s: Vec::new(), non_finite: 0, dropout_stamps_ns: Vec::new(), t0_ns: None }
+        ReportSink { quantities, t_range: None, frames: 0, non_finite_times_s: Vec::new(), non_finite: 0, dropout_stamps_ns: Vec::new(), t0_ns: None, mocap: MocapGaps::default() }
     }
 
     /// Frames pushed.
@@ -105,8 +108,17 @@ impl ReportSink {
     /// Flight times of the dropped samples of A, seconds (relative to the
     /// first dropout when no frame arrived).
     pub fn dropout_times_s(&self) -> Vec<f64> {
+        self.flight_times_s(&self.dropout_stamps_ns)
+    }
+
+    /// Flight times at which the mocap resumed after a gap, seconds.
+    pub fn mocap_gap_times_s(&self) -> Vec<f64> {
+        self.flight_times_s(&self.mocap.gap_stamps_ns())
+    }
+
+    fn flight_times_s(&self, stamps_ns: &[i64]) -> Vec<f64> {
         let t0 = self.t0_ns.or(self.dropout_stamps_ns.first().copied()).unwrap_or(0);
-        self.dropout_stamps_ns.iter().map(|s| (s - t0) as f64 * 1e-9).collect()
+        stamps_ns.iter().map(|s| (s - t0) as f64 * 1e-9).collect()
     }
 
     /// Render and write the report to `path`.
@@ -150,6 +162,8 @@ impl ReportSink {
         let c = stats.counts();
         let mut out = String::from("<h2>Dropouts</h2>\n<table class=\"kv\">\n");
         let mut rows: Vec<(String, u64)> = vec![
+            ("mocap gaps in A's stamps (> 1.5 periods)".into(), self.mocap.gaps()),
+            ("mocap frames missing in them".into(), self.mocap.missing_frames()),
             ("dropped samples".into(), c.dropped),
             ("flagged (span ≥ cable length)".into(), c.flagged),
             ("non-finite errors".into(), c.non_finite),
@@ -160,7 +174,13 @@ impl ReportSink {
             let _ = writeln!(out, "<tr><th>{}</th><td>{v}</td></tr>", escape(&k));
         }
         out.push_str("</table>\n");
-        let mut times: Vec<f64> = self.dropout_times_s().into_iter().chain(self.non_finite_times_s.iter().copied()).filter(|t| t.is_finite()).collect();
+        let mut times: Vec<f64> = self
+            .dropout_times_s()
+            .into_iter()
+            .chain(self.mocap_gap_times_s())
+            .chain(self.non_finite_times_s.iter().copied())
+            .filter(|t| t.is_finite())
+            .collect();
         times.sort_by(f64::total_cmp);
         if times.is_empty() {
             out.push_str("<p>No dropouts.</p>\n");
@@ -180,6 +200,7 @@ impl Sink for ReportSink {
     fn push(&mut self, frame: &Frame) -> Result<(), SinkError> {
         let t = frame.t;
         self.frames += 1;
+        self.mocap.observe(frame.sample.stamp_ns);
         if self.t0_ns.is_none() && t.is_finite() {
             self.t0_ns = Some(frame.sample.stamp_ns - (t * 1e9).round() as i64);
         }
@@ -213,6 +234,12 @@ impl Sink for ReportSink {
     }
 
     fn skipped(&mut self, skip: &Skip) -> Result<(), SinkError> {
+        // A sample that arrived but was dropped is no mocap gap; a stamp out of
+        // A's timeline is no arrival on it.
+        let on_timeline = !matches!(skip.reason, SkipReason::OutOfOrderA | SkipReason::DuplicateA | SkipReason::StampJumpA);
+        if skip.reason.drops_sample() && on_timeline {
+            self.mocap.observe(skip.stamp_ns);
+        }
         if skip.reason.drops_sample() && self.dropout_stamps_ns.len() < MAX_TIMES {
             self.dropout_stamps_ns.push(skip.stamp_ns);
         }

@@ -57,6 +57,7 @@
 
 pub mod decimate;
 pub mod error;
+pub mod gaps;
 pub mod html;
 pub mod plots;
 pub mod report;
