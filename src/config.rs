@@ -129,13 +129,10 @@ impl FileConfig {
     }
 }
 
-/// Flight-parameter flags shared by `replay` and `regress`; they win over the
-/// TOML file and the log's metadata.
+/// The cable and quadrotor flags: `replay`, `regress` (through
+/// [`FlightArgs`]) and `import` take them.
 #[derive(Args, Debug, Clone, Default)]
-pub struct FlightArgs {
-    /// Flight configuration (TOML: [cable] [masses] [gains] [topics]); default ./catbench.toml if present.
-    #[arg(long, value_name = "FILE.toml")]
-    pub config: Option<PathBuf>,
+pub struct MassArgs {
     /// Cable length ℓ, metres.
     #[arg(long, value_name = "M")]
     pub cable_length: Option<f64>,
@@ -145,6 +142,17 @@ pub struct FlightArgs {
     /// Mass of each quadrotor, kilograms.
     #[arg(long, value_name = "KG")]
     pub quad_mass: Option<f64>,
+}
+
+/// Flight-parameter flags shared by `replay` and `regress`; they win over the
+/// TOML file and the log's metadata.
+#[derive(Args, Debug, Clone, Default)]
+pub struct FlightArgs {
+    /// Flight configuration (TOML: [cable] [masses] [gains] [topics]); default ./catbench.toml if present.
+    #[arg(long, value_name = "FILE.toml")]
+    pub config: Option<PathBuf>,
+    #[command(flatten)]
+    pub masses: MassArgs,
     /// Position gain K_p, N/m: one value or x,y,z.
     #[arg(long, value_name = "K", value_parser = parse_axes)]
     pub kp: Option<Vec3>,
@@ -181,11 +189,11 @@ pub struct Resolved {
 
 /// Resolve metadata < file < flags. `log` names the log in errors.
 pub fn resolve(meta: &record::Params, file: &FileConfig, flags: &FlightArgs, log: &Path) -> Result<Resolved> {
-    let length = flags.cable_length.or(file.cable.length).or(meta.cable_length);
+    let length = flags.masses.cable_length.or(file.cable.length).or(meta.cable_length);
     let Some(length) = length else {
         bail!("{}: no cable length in the log's metadata or the configuration: give --cable-length M", log.display());
     };
-    let mass = flags.cable_mass.or(file.cable.mass).or(meta.cable_mass);
+    let mass = flags.masses.cable_mass.or(file.cable.mass).or(meta.cable_mass);
     let mass = mass.unwrap_or_else(|| {
         tracing::warn!("{}: no cable mass given: using 0 kg (no cable force); give --cable-mass KG", log.display());
         0.0
@@ -197,7 +205,7 @@ pub fn resolve(meta: &record::Params, file: &FileConfig, flags: &FlightArgs, log
         tracing::info!("{}: no gains in the log: using the paper's defaults", log.display());
         Gains::paper_defaults()
     });
-    if let Some(m) = flags.quad_mass.or(file.masses.quad).or(meta.quad_mass) {
+    if let Some(m) = flags.masses.quad_mass.or(file.masses.quad).or(meta.quad_mass) {
         gains.quad_mass = m;
     }
     let g = &file.gains;
@@ -241,7 +249,7 @@ mod tests {
     fn flags_win_over_the_file_which_wins_over_metadata() {
         let meta = record::Params { cable_length: Some(1.0), cable_mass: Some(0.01), quad_mass: Some(0.2), ..Default::default() };
         let f = file("[cable]\nlength = 1.5\n[masses]\nquad = 0.3\n[gains]\nkp = [1, 2, 3]\nkv = 0.5\n").unwrap();
-        let flags = FlightArgs { cable_length: Some(2.0), kv: Some(Vec3::repeat(0.7)), ..Default::default() };
+        let flags = FlightArgs { masses: MassArgs { cable_length: Some(2.0), ..Default::default() }, kv: Some(Vec3::repeat(0.7)), ..Default::default() };
         let r = resolve(&meta, &f, &flags, Path::new("x.mcap")).unwrap();
         assert_eq!(r.cable, Catenary { length: 2.0, mass: 0.01 });
         assert_eq!(r.gains.quad_mass, 0.3);
@@ -284,7 +292,7 @@ mod tests {
     #[test]
     fn topics_come_from_the_file() {
         let f = file("[topics]\npose_a = \"/cf1/pose\"\npose_b = \"/cf2/pose\"\n").unwrap();
-        let flags = FlightArgs { cable_length: Some(2.0), ..Default::default() };
+        let flags = FlightArgs { masses: MassArgs { cable_length: Some(2.0), ..Default::default() }, ..Default::default() };
         let r = resolve(&record::Params::default(), &f, &flags, Path::new("x")).unwrap();
         assert_eq!(r.pose_a_topic.as_deref(), Some("/cf1/pose"));
         assert_eq!(r.pose_b_topic.as_deref(), Some("/cf2/pose"));

@@ -10,6 +10,7 @@ use record::Params;
 
 use crate::cli::Global;
 use crate::cmd::pose_args::PoseArgs;
+use crate::config::MassArgs;
 
 /// Arguments of `catbench import`.
 #[derive(clap::Args, Debug)]
@@ -21,30 +22,24 @@ pub struct ImportArgs {
     pub output: PathBuf,
     #[command(flatten)]
     pub poses: PoseArgs,
-    /// Cable length, metres.
-    #[arg(long, value_name = "M")]
-    pub cable_length: Option<f64>,
-    /// Cable mass, kilograms.
-    #[arg(long, value_name = "KG")]
-    pub cable_mass: Option<f64>,
-    /// Mass of each quadrotor, kilograms.
-    #[arg(long, value_name = "KG")]
-    pub quad_mass: Option<f64>,
+    #[command(flatten)]
+    pub masses: MassArgs,
     /// Scenario name to store with the flight.
     #[arg(long)]
     pub scenario: Option<String>,
 }
 
 pub fn run(args: ImportArgs, _global: &Global) -> Result<()> {
-    for (name, v) in [("--cable-length", args.cable_length), ("--cable-mass", args.cable_mass), ("--quad-mass", args.quad_mass)] {
+    let m = &args.masses;
+    for (name, v) in [("--cable-length", m.cable_length), ("--cable-mass", m.cable_mass), ("--quad-mass", m.quad_mass)] {
         if let Some(v) = v {
             anyhow::ensure!(v.is_finite() && v > 0.0, "{name}: {v} is not a positive number");
         }
     }
     let mut params = Params::new();
-    params.cable_length = args.cable_length;
-    params.cable_mass = args.cable_mass;
-    params.quad_mass = args.quad_mass;
+    params.cable_length = m.cable_length;
+    params.cable_mass = m.cable_mass;
+    params.quad_mass = m.quad_mass;
     params.scenario = args.scenario.clone();
     let sources = args.poses.sources();
     let report = record::import(&args.input, &args.output, &sources, &params)?;
