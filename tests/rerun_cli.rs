@@ -6,8 +6,6 @@
 #[path = "../replay/tests/rerun_support/mod.rs"]
 mod rerun_support;
 
-use std::net::{TcpListener, TcpStream};
-use std::os::unix::process::CommandExt as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -34,15 +32,11 @@ fn flight_log(dir: &Path) -> PathBuf {
     path
 }
 
-fn free_port() -> u16 {
-    TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
-}
-
 #[test]
 fn replay_connect_where_nothing_listens_exits_2_within_seconds() {
     let dir = tempfile::tempdir().unwrap();
     let log = flight_log(dir.path());
-    let url = format!("rerun+http://127.0.0.1:{}/proxy", free_port());
+    let url = format!("rerun+http://127.0.0.1:{}/proxy", support::free_port());
     let start = Instant::now();
     let out = catbench().arg("replay").arg(&log).args(["--quiet", "--connect", &url]).output().unwrap();
     let elapsed = start.elapsed();
@@ -89,29 +83,11 @@ fn replay_streams_to_a_live_receiver() {
     let dir = tempfile::tempdir().unwrap();
     let log = flight_log(dir.path());
     let saved = dir.path().join("live.rrd");
-    let port = free_port();
-    let mut receiver = support::command(support::rerun_cli(&python))
-        .arg("--save")
-        .arg(&saved)
-        .args(["--port", &port.to_string(), "--bind", "127.0.0.1"])
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .process_group(0)
-        .spawn()
-        .unwrap();
-    let listening = (0..300).any(|_| {
-        std::thread::sleep(Duration::from_millis(100));
-        TcpStream::connect(("127.0.0.1", port)).is_ok()
-    });
-    let out = listening.then(|| {
-        catbench().arg("replay").arg(&log).args(["--quiet", "--connect", &format!("rerun+http://127.0.0.1:{port}/proxy")]).output().unwrap()
-    });
+    let port = support::free_port();
+    let receiver = support::Receiver::start(&python, &saved, port);
+    let out = catbench().arg("replay").arg(&log).args(["--quiet", "--connect", &format!("rerun+http://127.0.0.1:{port}/proxy")]).output().unwrap();
     std::thread::sleep(Duration::from_millis(1500));
-    support::kill_group(receiver.id());
-    receiver.wait().ok();
-    assert!(listening, "rerun --save listens");
-    let out = out.unwrap();
+    drop(receiver); // the receiver never exits by itself: kill it to read the file
     assert!(out.status.success(), "{}", text(&out));
     let summary = support::summarize_thinned(&python, &saved, 30.0);
     let entities = &summary["entities"];

@@ -5,59 +5,13 @@
 
 mod rerun_support;
 
-use std::net::{TcpListener, TcpStream};
+use std::net::TcpStream;
 use std::path::{Path, PathBuf};
-use std::os::unix::process::CommandExt as _;
-use std::process::{Child, Stdio};
 use std::time::{Duration, Instant};
 
 use replay::Sink;
 use replay::rerun::{Outputs, RerunError, RerunSink, SceneOptions, SpawnViewer, find_executable};
 use rerun_support as support;
-
-/// A loopback port nothing listens on (bound, then released).
-fn free_port() -> u16 {
-    TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
-}
-
-fn wait_for_port(port: u16, within: Duration) -> bool {
-    let start = Instant::now();
-    while start.elapsed() < within {
-        if TcpStream::connect_timeout(&([127, 0, 0, 1], port).into(), Duration::from_millis(200)).is_ok() {
-            return true;
-        }
-        std::thread::sleep(Duration::from_millis(100));
-    }
-    false
-}
-
-/// A `rerun --save FILE` receiver; killed when dropped (it never exits by itself).
-struct Receiver(Child);
-
-impl Receiver {
-    fn start(python: &Path, save: &Path, port: u16) -> Self {
-        let child = support::command(support::rerun_cli(python))
-            .arg("--save")
-            .arg(save)
-            .args(["--port", &port.to_string(), "--bind", "127.0.0.1"])
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .process_group(0)
-            .spawn()
-            .expect("starting rerun --save");
-        let receiver = Self(child);
-        assert!(wait_for_port(port, Duration::from_secs(30)), "rerun --save did not listen on port {port}");
-        receiver
-    }
-}
-
-impl Drop for Receiver {
-    fn drop(&mut self) {
-        support::kill_group(self.0.id());
-        self.0.wait().ok();
-    }
-}
 
 /// Push `n` frames at 120 Hz into `sink` and finish it.
 fn stream(mut sink: RerunSink, n: u64) -> replay::rerun::SinkStats {
@@ -84,8 +38,8 @@ fn a_live_stream_reaches_a_rerun_receiver_with_every_entity() {
     let Some(python) = support::python() else { return };
     let dir = tempfile::tempdir().unwrap();
     let saved = dir.path().join("live.rrd");
-    let port = free_port();
-    let receiver = Receiver::start(&python, &saved, port);
+    let port = support::free_port();
+    let receiver = support::Receiver::start(&python, &saved, port);
     let outputs = Outputs { connect: Some(format!("rerun+http://127.0.0.1:{port}/proxy")), ..Outputs::default() };
     let opts = SceneOptions {
         series_batch_rows: replay::rerun::LIVE_BATCH_ROWS,
@@ -105,8 +59,8 @@ fn a_live_stream_and_a_file_at_once_hold_the_same_scene() {
     let Some(python) = support::python() else { return };
     let dir = tempfile::tempdir().unwrap();
     let (saved, file) = (dir.path().join("live.rrd"), dir.path().join("file.rrd"));
-    let port = free_port();
-    let receiver = Receiver::start(&python, &saved, port);
+    let port = support::free_port();
+    let receiver = support::Receiver::start(&python, &saved, port);
     let outputs = Outputs { rrd: Some(file.clone()), connect: Some(format!("rerun+http://127.0.0.1:{port}/proxy")), spawn: None };
     stream(RerunSink::open(&outputs, SceneOptions::default()).unwrap(), 240);
     std::thread::sleep(Duration::from_millis(1500));
@@ -118,7 +72,7 @@ fn a_live_stream_and_a_file_at_once_hold_the_same_scene() {
 
 #[test]
 fn connect_where_nothing_listens_fails_within_seconds() {
-    let port = free_port();
+    let port = support::free_port();
     let url = format!("rerun+http://127.0.0.1:{port}/proxy");
     let outputs = Outputs { connect: Some(url.clone()), ..Outputs::default() };
     let start = Instant::now();
@@ -167,7 +121,7 @@ fn spawn_starts_the_viewer_and_streams_to_it() {
     let dir = tempfile::tempdir().unwrap();
     let saved = dir.path().join("spawned.rrd");
     let (script, pid_file) = fake_viewer(dir.path(), &python, &saved);
-    let port = free_port();
+    let port = support::free_port();
     let outputs = Outputs { spawn: Some(SpawnViewer { executable: Some(script), port }), ..Outputs::default() };
     let result = RerunSink::open(&outputs, SceneOptions::default()).map(|sink| stream(sink, 240));
     std::thread::sleep(Duration::from_millis(1500));
@@ -194,7 +148,7 @@ fn wait_closed(port: u16, within: Duration) -> bool {
 #[test]
 fn spawn_without_a_viewer_executable_is_a_clear_error() {
     let outputs = Outputs {
-        spawn: Some(SpawnViewer { executable: Some(PathBuf::from("/nonexistent/rerun")), port: free_port() }),
+        spawn: Some(SpawnViewer { executable: Some(PathBuf::from("/nonexistent/rerun")), port: support::free_port() }),
         ..Outputs::default()
     };
     let err = RerunSink::open(&outputs, SceneOptions::default()).err().expect("nothing to start");
@@ -215,8 +169,8 @@ fn spawn_without_a_viewer_executable_is_a_clear_error() {
 fn a_viewer_that_goes_away_mid_stream_is_an_error_not_a_hang() {
     let Some(python) = support::python() else { return };
     let dir = tempfile::tempdir().unwrap();
-    let port = free_port();
-    let receiver = Receiver::start(&python, &dir.path().join("gone.rrd"), port);
+    let port = support::free_port();
+    let receiver = support::Receiver::start(&python, &dir.path().join("gone.rrd"), port);
     let outputs = Outputs { connect: Some(format!("rerun+http://127.0.0.1:{port}/proxy")), ..Outputs::default() };
     let opts = SceneOptions {
         series_batch_rows: replay::rerun::LIVE_BATCH_ROWS,

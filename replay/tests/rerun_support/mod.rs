@@ -7,8 +7,11 @@
 #[path = "../../../tests/support/python.rs"]
 mod python_support;
 pub use python_support::python;
+use std::net::{TcpListener, TcpStream};
+use std::os::unix::process::CommandExt as _;
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
 
 use catenary::{Catenary, CatenarySetpoint, EstimatorKind, Gains, Vec3};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -91,6 +94,50 @@ pub fn command(program: impl AsRef<std::ffi::OsStr>) -> Command {
 /// binary as its child, so killing the launcher alone would leave it behind).
 pub fn kill_group(pgid: u32) {
     command("kill").args(["-TERM", "--", &format!("-{pgid}")]).status().ok();
+}
+
+/// A loopback port nothing listens on (bound, then released).
+pub fn free_port() -> u16 {
+    TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+}
+
+pub fn wait_for_port(port: u16, within: Duration) -> bool {
+    let start = Instant::now();
+    while start.elapsed() < within {
+        if TcpStream::connect_timeout(&([127, 0, 0, 1], port).into(), Duration::from_millis(200)).is_ok() {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    false
+}
+
+/// A `rerun --save FILE` receiver; killed when dropped (it never exits by itself).
+pub struct Receiver(Child);
+
+impl Receiver {
+    pub fn start(python: &Path, save: &Path, port: u16) -> Self {
+        let child = command(rerun_cli(python))
+            .arg("--save")
+            .arg(save)
+            .args(["--port", &port.to_string(), "--bind", "127.0.0.1"])
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .process_group(0)
+            .spawn()
+            .expect("starting rerun --save");
+        let receiver = Self(child);
+        assert!(wait_for_port(port, Duration::from_secs(30)), "rerun --save did not listen on port {port}");
+        receiver
+    }
+}
+
+impl Drop for Receiver {
+    fn drop(&mut self) {
+        kill_group(self.0.id());
+        self.0.wait().ok();
+    }
 }
 
 /// The `rerun` CLI next to the venv's Python (or on PATH).
