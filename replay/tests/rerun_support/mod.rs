@@ -6,6 +6,7 @@
 
 #[path = "../../../tests/support/python.rs"]
 mod python_support;
+#[allow(unused_imports)] // the bench includes this module but runs no Python
 pub use python_support::python;
 use std::net::{TcpListener, TcpStream};
 use std::os::unix::process::CommandExt as _;
