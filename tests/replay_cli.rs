@@ -2,22 +2,12 @@
 //! parameter precedence, batch mode, `--mcap`, and bad input (exit 2 with a
 //! one-line reason).
 
+#[path = "support/cli.rs"]
+mod cli_support;
+use cli_support::{catbench, run, text};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use replay::synthetic::{write_log, SyntheticFlight};
-
-fn catbench() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_catbench"))
-}
-
-fn run(cmd: &mut Command) -> Output {
-    cmd.env_remove("RERUN").output().expect("catbench runs")
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
 
 fn flower_log(dir: &Path, name: &str, seconds: f64, tweak: impl FnOnce(&mut SyntheticFlight)) -> PathBuf {
     let path = dir.join(name);

@@ -8,23 +8,17 @@
 
 #[path = "support/python.rs"]
 mod python_support;
+#[path = "support/cli.rs"]
+mod cli_support;
+use cli_support::{run, text};
 use python_support::python;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
 use replay::synthetic::{write_log, SyntheticFlight};
 
-
 fn script(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/python").join(name)
-}
-
-fn run(cmd: &mut Command) -> Output {
-    cmd.env_remove("RERUN").output().expect("process runs")
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
 }
 
 #[test]

@@ -2,24 +2,14 @@
 //! estimate against the simulator's ground truth on `/sim/…`, and
 //! `catbench regress` on the logged controller outputs and on a baseline.
 
+#[path = "support/cli.rs"]
+mod cli_support;
+use cli_support::{catbench, run, text};
 use std::ops::ControlFlow;
 use std::path::Path;
-use std::process::{Command, Output};
 
 use datasets::{simulate_to_log, LogOptions, Scenario, SimConfig};
 use replay::{Frame, LogSource, Sink, SinkError};
-
-fn catbench() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_catbench"))
-}
-
-fn run(cmd: &mut Command) -> Output {
-    cmd.env_remove("RERUN").output().expect("catbench runs")
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
 
 fn simulate(path: &Path, seconds: f64, config: impl FnOnce(&mut SimConfig)) {
     let scenario = Scenario::builtin("flower").unwrap();
