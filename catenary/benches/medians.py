@@ -2,7 +2,7 @@
 """Per-call medians of the last `cargo bench -p catenary --bench solve` run.
 
 Reads criterion's estimates.json (time per iteration). Each iteration of the
-`solve_a` and `shape/between|estimate_general` benches covers 64 inputs, so it
+`solve_a`, `shape/between|estimate_general` and `step` benches covers 64 inputs, so it
 divides by 64. Prints the Newton/bisection ratio from the same run.
 Usage: python3 catenary/benches/medians.py [CARGO_TARGET_DIR]
 """
@@ -19,6 +19,8 @@ for group, bench, calls in [
     ("shape", "between", 64),
     ("shape", "estimate_general", 64),
     ("shape", "sample_64", 1),
+    ("step", "map_setpoint", 64),
+    ("step", "position_control", 64),
 ]:
     path = os.path.join(base, group, bench, "new", "estimates.json")
     try:

@@ -10,7 +10,10 @@
 
 use std::hint::black_box;
 
-use catenary::{estimate, solve_a, solve_a_bisection, Catenary, EstimatorKind, Vec3};
+use catenary::{
+    estimate, map_setpoint, position_control, solve_a, solve_a_bisection, Catenary, CatenarySetpoint, EstimatorKind, Gains,
+    Vec3,
+};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 
 /// 64 (s, ℓ) pairs: ratios log-spaced over 1e-7 ..= 0.5 and gaps 1 − ratio
@@ -105,5 +108,54 @@ fn bench_shape(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_solve, bench_shape);
+/// The rest of the replay step per sample: the trajectory mapping of a
+/// moving setpoint (a, ȧ, ä, the sag slopes, both quadrotors) and the
+/// position controller of one quadrotor (desired force and attitude).
+fn bench_step(c: &mut Criterion) {
+    let setpoints: Vec<(Catenary, CatenarySetpoint)> = inputs()
+        .into_iter()
+        .enumerate()
+        .map(|(i, (s, l))| {
+            let t = i as f64 * 0.37;
+            let sp = CatenarySetpoint {
+                lowest_point: Vec3::new(0.1 * t.sin(), 0.2, 0.4),
+                velocity: Vec3::new(0.1, -0.05, 0.02),
+                acceleration: Vec3::new(-0.02, 0.03, 0.01),
+                yaw: 0.1 * t,
+                yaw_rate: 0.1,
+                yaw_accel: 0.01,
+                half_span: s,
+                half_span_rate: -0.15 * t.sin(),
+                half_span_accel: -0.15 * t.cos(),
+            };
+            (Catenary { length: l, mass: 0.05 }, sp)
+        })
+        .collect();
+    let gains = Gains::paper_defaults();
+    let mapped: Vec<_> = setpoints.iter().map(|(cable, sp)| map_setpoint(cable, sp).unwrap().0).collect();
+    let mut g = c.benchmark_group("step");
+    g.throughput(Throughput::Elements(setpoints.len() as u64));
+    g.bench_function("map_setpoint", |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for (cable, sp) in black_box(&setpoints) {
+                acc += map_setpoint(cable, sp).unwrap().1.acceleration.z;
+            }
+            acc
+        })
+    });
+    g.bench_function("position_control", |b| {
+        let (position, velocity, force) = (Vec3::new(0.01, 0.2, 0.45), Vec3::new(0.1, 0.0, 0.0), Vec3::new(0.0, 0.05, -0.2));
+        b.iter(|| {
+            let mut acc = 0.0;
+            for sp in black_box(&mapped) {
+                acc += position_control(&gains, sp, &position, &velocity, &force).thrust;
+            }
+            acc
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench_solve, bench_shape, bench_step);
 criterion_main!(benches);

@@ -155,10 +155,11 @@ pub fn position_control(gains: &Gains, sp: &QuadSetpoint, position: &Vec3, veloc
 pub fn desired_attitude(force_desired: &Vec3, yaw: f64) -> Rotation3<f64> {
     let norm = force_desired.norm();
     let z_d = if norm > 0.0 && norm.is_finite() { force_desired / norm } else { Vec3::z() };
-    let x_c = Vec3::new(yaw.cos(), yaw.sin(), 0.0);
+    let (sin, cos) = yaw.sin_cos();
+    let x_c = Vec3::new(cos, sin, 0.0);
     let mut y_d = z_d.cross(&x_c);
     if y_d.norm() < 1e-9 {
-        y_d = z_d.cross(&Vec3::new(-yaw.sin(), yaw.cos(), 0.0)).cross(&z_d);
+        y_d = z_d.cross(&Vec3::new(-sin, cos, 0.0)).cross(&z_d);
     }
     let y_d = y_d.normalize();
     let x_d = y_d.cross(&z_d);

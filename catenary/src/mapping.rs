@@ -1,9 +1,7 @@
 //! Trajectory mapping (paper eqs. 6–10): a catenary setpoint to each
 //! quadrotor's desired position, velocity and acceleration.
 
-use nalgebra::Rotation3;
-
-use crate::solve::{a_derivatives, sag_and_slopes};
+use crate::solve::{a_derivatives_scaled, sag_and_slopes};
 use crate::{Catenary, CatenaryError, Vec3};
 
 /// A desired state of the catenary: lowest point x_C (m, m/s, m/s²), yaw ψ
@@ -43,8 +41,9 @@ pub fn map_setpoint(cable: &Catenary, sp: &CatenarySetpoint) -> Result<(QuadSetp
     cable.validate()?;
     check_finite(sp)?;
     let s = sp.half_span;
-    let rates = a_derivatives(s, sp.half_span_rate, sp.half_span_accel, cable.length)?;
-    let (z, z1, z2) = sag_and_slopes(s, rates.a);
+    let (rates, sc) = a_derivatives_scaled(s, sp.half_span_rate, sp.half_span_accel, cable.length)?;
+    let (z, z1, z2) = sag_and_slopes(rates.a, &sc);
+    let rotate = yaw_rotation(sp.yaw);
     let (sd, sdd) = (sp.half_span_rate, sp.half_span_accel);
     let zd = z1 * sd;
     let zdd = z2 * sd * sd + z1 * sdd;
@@ -53,11 +52,10 @@ pub fn map_setpoint(cable: &Catenary, sp: &CatenarySetpoint) -> Result<(QuadSetp
         let pd = Vec3::new(0.0, side * sd, zd);
         let pdd = Vec3::new(0.0, side * sdd, zdd);
         QuadSetpoint {
-            position: sp.lowest_point + rotate(sp.yaw, &p),
-            velocity: sp.velocity + rotate(sp.yaw, &(pd + sp.yaw_rate * e3_cross(&p))),
+            position: sp.lowest_point + rotate(&p),
+            velocity: sp.velocity + rotate(&(pd + sp.yaw_rate * e3_cross(&p))),
             acceleration: sp.acceleration
                 + rotate(
-                    sp.yaw,
                     &(pdd
                         + sp.yaw_accel * e3_cross(&p)
                         + sp.yaw_rate * sp.yaw_rate * e3_cross(&e3_cross(&p))
@@ -69,10 +67,11 @@ pub fn map_setpoint(cable: &Catenary, sp: &CatenarySetpoint) -> Result<(QuadSetp
     Ok((quad(-1.0), quad(1.0)))
 }
 
-/// Rot_z(ψ) v.
+/// v ↦ Rot_z(ψ) v, with sin ψ and cos ψ taken once.
 #[inline]
-fn rotate(yaw: f64, v: &Vec3) -> Vec3 {
-    Rotation3::from_axis_angle(&Vec3::z_axis(), yaw) * v
+fn yaw_rotation(yaw: f64) -> impl Fn(&Vec3) -> Vec3 {
+    let (sin, cos) = yaw.sin_cos();
+    move |v| Vec3::new(cos * v.x - sin * v.y, sin * v.x + cos * v.y, v.z)
 }
 
 /// S(e3) v = e3 × v.

@@ -13,7 +13,7 @@
 //! these are `V_A,B = −ℓ/2 ± (h/q) a cosh ξ` (times w), which balance the
 //! cable's weight exactly: `f_A + f_B = −w ℓ e3`.
 
-use crate::solve::{lambda_of, xi_from_lambda};
+use crate::solve::{lambda_of, sinh_cosh, xi_from_lambda};
 use crate::{CatenaryError, G, Vec3};
 
 /// A cable: its length (metres) and mass (kilograms).
@@ -132,12 +132,14 @@ impl Catenary {
         };
         let sag = a.z.max(b.z) - lowest_point.z;
         // Vertical force per unit weight: −ℓ/2 ± (h/q) a cosh ξ (see module docs).
-        let skew = h / q * ca * xi.cosh();
+        let (sinh_xi, cosh_xi) = sinh_cosh(xi);
+        let skew = h / q * ca * cosh_xi;
         let (va, vb) = (-0.5 * l + skew, -0.5 * l - skew);
         let w = self.weight_per_length();
         let force_a = w * Vec3::new(ca * dir.x, ca * dir.y, va);
         let force_b = w * Vec3::new(-ca * dir.x, -ca * dir.y, vb);
-        let arc_a = -ca * (u0 / ca).sinh();
+        // sinh(u0/a) = 2 sinh(u0/2a) cosh(u0/2a), from s0.
+        let arc_a = -ca * 2.0 * s0 * s0.mul_add(s0, 1.0).sqrt();
         let arc_b = ca * ((d - u0) / ca).sinh();
         Ok(Shape {
             a: ca,
@@ -149,7 +151,7 @@ impl Catenary {
             sag,
             // = arc_b − arc_a = 2a sinh ξ cosh β, without the cancellation of the
             // difference when the vertex lies far outside (steep, nearly taut cables).
-            arc_length: 2.0 * ca * xi.sinh() * (l / q),
+            arc_length: 2.0 * ca * sinh_xi * (l / q),
             force_a,
             force_b,
             direction: dir,

@@ -160,31 +160,52 @@ pub fn solve_a_bisection(half_span: f64, length: f64, tol: f64) -> Result<f64, C
     Ok(0.5 * (lo + hi))
 }
 
+/// `(sinh x, cosh x)` from one `expm1`, each within a few ulps (the two
+/// separate libm calls cost twice as much; the replay takes both for every
+/// sample). With m = eˣ − 1 (x ≥ 0): `sinh x = m (m + 2) / (2 (m + 1))`,
+/// `cosh x = 1 + m² / (2 (m + 1))`; beyond |x| = 20, e^{−|x|} is below an
+/// ulp and both are `e^{|x|}/2`, taken as `(e^{|x|/2}/2) e^{|x|/2}` so that
+/// it stays finite as far as sinh itself does.
+#[inline]
+pub(crate) fn sinh_cosh(x: f64) -> (f64, f64) {
+    let ax = x.abs();
+    let (sinh, cosh) = if ax > 20.0 {
+        let e = (0.5 * ax).exp();
+        let h = 0.5 * e * e;
+        (h, h)
+    } else {
+        let m = ax.exp_m1();
+        let half = 0.5 / (m + 1.0);
+        (m * (m + 2.0) * half, 1.0 + m * m * half)
+    };
+    (sinh.copysign(x), cosh)
+}
+
 /// Functions of ξ = s/a divided by cosh ξ, free of cancellation and overflow:
-/// `t = tanh ξ`, `e = ξ − tanh ξ`, `p = (sinh ξ − ξ)/cosh ξ`, `q = (cosh ξ − 1)/cosh ξ`.
+/// `t = tanh ξ`, `e = ξ − tanh ξ`, `p = (sinh ξ − ξ)/cosh ξ`, `q = (cosh ξ − 1)/cosh ξ`,
+/// and `cosh` ξ itself.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Scaled {
     pub t: f64,
     pub e: f64,
     pub p: f64,
     pub q: f64,
+    pub cosh: f64,
 }
 
 pub(crate) fn scaled(xi: f64) -> Scaled {
     if xi < 1.0 {
         let (y, dq) = small_series(xi);
-        let cosh = xi.cosh();
+        // cosh ξ = 1 + 2 sinh²(ξ/2): one libm call for both.
         let half_sinh = (0.5 * xi).sinh();
-        Scaled {
-            t: xi * (1.0 + y) / cosh,
-            e: xi * xi * xi * dq / cosh,
-            p: xi * y / cosh,
-            q: 2.0 * half_sinh * half_sinh / cosh,
-        }
+        let versine = 2.0 * half_sinh * half_sinh;
+        let cosh = 1.0 + versine;
+        Scaled { t: xi * (1.0 + y) / cosh, e: xi * xi * xi * dq / cosh, p: xi * y / cosh, q: versine / cosh, cosh }
     } else {
-        let t = xi.tanh();
-        let sech = 1.0 / xi.cosh();
-        Scaled { t, e: xi - t, p: t - xi * sech, q: 1.0 - sech }
+        let (sinh, cosh) = sinh_cosh(xi);
+        let t = sinh / cosh;
+        let sech = 1.0 / cosh;
+        Scaled { t, e: xi - t, p: t - xi * sech, q: 1.0 - sech, cosh }
     }
 }
 
@@ -194,6 +215,17 @@ pub(crate) fn scaled(xi: f64) -> Scaled {
 /// With ξ = s/a, differentiating `ℓ/2 = a sinh ξ` gives
 /// `ȧ = ṡ / (ξ − tanh ξ)` and `ä = s̈ / (ξ − tanh ξ) + ṡ² tanh³ξ / (a (ξ − tanh ξ)³)`.
 pub fn a_derivatives(half_span: f64, s_dot: f64, s_ddot: f64, length: f64) -> Result<ParamRates, CatenaryError> {
+    a_derivatives_scaled(half_span, s_dot, s_ddot, length).map(|(rates, _)| rates)
+}
+
+/// [`a_derivatives`], with the [`Scaled`] functions of ξ = s/a it computed
+/// (the mapping reuses them for the sag slopes).
+pub(crate) fn a_derivatives_scaled(
+    half_span: f64,
+    s_dot: f64,
+    s_ddot: f64,
+    length: f64,
+) -> Result<(ParamRates, Scaled), CatenaryError> {
     if !s_dot.is_finite() {
         return Err(CatenaryError::NonFinite { field: "half-span rate" });
     }
@@ -204,16 +236,81 @@ pub fn a_derivatives(half_span: f64, s_dot: f64, s_ddot: f64, length: f64) -> Re
     let sc = scaled(half_span / a);
     let a_dot = s_dot / sc.e;
     let a_ddot = s_ddot / sc.e + s_dot * s_dot * sc.t.powi(3) / (a * sc.e.powi(3));
-    Ok(ParamRates { a, a_dot, a_ddot })
+    Ok((ParamRates { a, a_dot, a_ddot }, sc))
 }
 
 /// The sag `z(s) = a (cosh(s/a) − 1)` of the symmetric catenary and its first
 /// two derivatives with respect to the half-span s (ℓ constant):
-/// `z' = −q/e`, `z'' = −t² p / (a e³)` in the notation of [`Scaled`].
-pub(crate) fn sag_and_slopes(half_span: f64, a: f64) -> (f64, f64, f64) {
-    let xi = half_span / a;
-    let sc = scaled(xi);
-    let h = (0.5 * xi).sinh();
-    let sag = 2.0 * a * h * h;
+/// `z' = −q/e`, `z'' = −t² p / (a e³)` in the notation of [`Scaled`];
+/// `sc` is `scaled(s / a)`.
+pub(crate) fn sag_and_slopes(a: f64, sc: &Scaled) -> (f64, f64, f64) {
+    // a (cosh ξ − 1) = a q cosh ξ, with q free of cancellation.
+    let sag = a * sc.q * sc.cosh;
     (sag, -sc.q / sc.e, -sc.t * sc.t * sc.p / (a * sc.e.powi(3)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Relative difference in units of f64 epsilon.
+    fn ulps(x: f64, truth: f64) -> f64 {
+        ((x - truth) / truth).abs() / f64::EPSILON
+    }
+
+    #[test]
+    fn sinh_cosh_agrees_with_libm_to_a_few_ulps() {
+        // Log-spaced over 1e-12 ..= 710 (where sinh overflows), both signs,
+        // plus the switch at 20.
+        let xs = (0..=2000).map(|i| 1e-12 * (710e12f64).powf(i as f64 / 2000.0)).chain([20.0, 20.0 + 1e-12, 19.999_999]);
+        let mut worst = (0.0f64, 0.0f64);
+        for x in xs {
+            for x in [x, -x] {
+                let (s, c) = sinh_cosh(x);
+                worst = (worst.0.max(ulps(s, x.sinh())), worst.1.max(ulps(c, x.cosh())));
+            }
+        }
+        assert!(worst.0 <= 4.0 && worst.1 <= 4.0, "worst sinh {:.1} ulp, cosh {:.1} ulp", worst.0, worst.1);
+        assert_eq!(sinh_cosh(0.0), (0.0, 1.0));
+        assert!(sinh_cosh(-0.0).0.is_sign_negative());
+        assert_eq!(sinh_cosh(711.0), (f64::INFINITY, f64::INFINITY));
+    }
+
+    /// sinh ξ − ξ and cosh ξ − 1 by their Taylor series, term by term (the
+    /// naive differences cancel for small ξ).
+    fn series_differences(xi: f64) -> (f64, f64) {
+        let (mut odd, mut even, mut term) = (0.0, 0.0, 1.0);
+        for n in 1..60 {
+            term *= xi / n as f64;
+            if n % 2 == 1 && n > 1 {
+                odd += term;
+            } else if n % 2 == 0 {
+                even += term;
+            }
+        }
+        (odd, even)
+    }
+
+    #[test]
+    fn scaled_matches_its_definitions_on_both_branches() {
+        for xi in [1e-6, 0.01, 0.3, 0.999_999, 1.0, 1.7, 5.0, 30.0] {
+            let sc = scaled(xi);
+            let (sinh_minus_xi, cosh_minus_1) = if xi < 2.0 { series_differences(xi) } else { (xi.sinh() - xi, xi.cosh() - 1.0) };
+            let cosh = xi.cosh();
+            let mut checks = vec![
+                ("cosh", sc.cosh, cosh),
+                ("t", sc.t, xi.tanh()),
+                ("p", sc.p, sinh_minus_xi / cosh),
+                ("q", sc.q, cosh_minus_1 / cosh),
+            ];
+            // e = ξ − tanh ξ cancels in this reference below ξ = 1; there it
+            // is checked through ȧ against the 40-digit tables instead.
+            if xi >= 1.0 {
+                checks.push(("e", sc.e, xi - xi.tanh()));
+            }
+            for (name, got, want) in checks {
+                assert!(ulps(got, want) <= 8.0, "{name} at ξ = {xi}: {got:e} vs {want:e} ({:.1} ulp)", ulps(got, want));
+            }
+        }
+    }
 }

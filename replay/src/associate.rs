@@ -144,18 +144,18 @@ fn exactly_at<T: Clone>(q: &mut VecDeque<(i64, T)>, t: i64) -> Option<T> {
 }
 
 impl Side {
-    fn attach(&mut self, t: i64) -> (Option<CatenarySetpoint>, Option<[ControlOutput; 2]>, Option<Truth>) {
+    fn attach(&mut self, t: i64) -> (Option<CatenarySetpoint>, Option<Box<[ControlOutput; 2]>>, Option<Box<Truth>>) {
         let setpoint = at_or_before(&mut self.setpoints, t);
         let ca = exactly_at(&mut self.control_a, t);
         let cb = exactly_at(&mut self.control_b, t);
-        let control = ca.zip(cb).map(|(a, b)| [a, b]);
+        let control = ca.zip(cb).map(|(a, b)| Box::new([a, b]));
         let truth = Truth {
             lowest_point: at_or_before(&mut self.truth_lowest, t),
             position_a: at_or_before(&mut self.truth_a, t),
             position_b: at_or_before(&mut self.truth_b, t),
         };
         let has_truth = truth.lowest_point.is_some() || truth.position_a.is_some() || truth.position_b.is_some();
-        (setpoint, control, has_truth.then_some(truth))
+        (setpoint, control, has_truth.then(|| Box::new(truth)))
     }
 }
 

@@ -33,8 +33,10 @@ pub struct Sample {
     /// The setpoint logged at (or last before) this stamp, if the log has one.
     pub logged_setpoint: Option<CatenarySetpoint>,
     /// Controller outputs logged for this stamp (A, B), if the log has them.
-    pub logged_control: Option<[ControlOutput; 2]>,
-    pub truth: Option<Truth>,
+    /// Boxed, as is `truth`: most logs have neither, and a sample is moved
+    /// between the reader and the step (see ARCHITECTURE.md).
+    pub logged_control: Option<Box<[ControlOutput; 2]>>,
+    pub truth: Option<Box<Truth>>,
 }
 
 /// Errors, desired − estimated: lowest point x, y, z (metres), yaw ψ

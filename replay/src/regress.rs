@@ -119,7 +119,7 @@ impl RegressionSink {
 
 impl Sink for RegressionSink {
     fn push(&mut self, f: &Frame) -> Result<(), SinkError> {
-        let Some([la, lb]) = &f.sample.logged_control else {
+        let Some([la, lb]) = f.sample.logged_control.as_deref() else {
             self.unmatched += 1;
             return Ok(());
         };

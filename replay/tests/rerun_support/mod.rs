@@ -66,11 +66,11 @@ pub fn frame(index: u64, rate_hz: f64, truth: bool) -> Frame {
         pose_b: Pose { position: pb, orientation: tilt(1.3) },
         logged_setpoint: None,
         logged_control: None,
-        truth: truth.then(|| Truth {
+        truth: truth.then(|| Box::new(Truth {
             lowest_point: Some(lowest + Vec3::new(0.0, 0.0, 0.002)),
             position_a: Some(pa),
             position_b: Some(pb),
-        }),
+        })),
     };
     Frame { sample, t, estimate, desired, setpoint_a, setpoint_b, control_a, control_b, errors }
 }
