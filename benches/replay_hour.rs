@@ -62,10 +62,11 @@ fn read_associate(path: &Path) -> u64 {
     let mut source = LogSource::open(path, record::TopicMap::default()).expect("log opens");
     let mut asc = Associator::new(AssociationConfig::default());
     let mut samples = 0u64;
+    // As the replay's reader thread does: ready items in bulk into a batch.
+    let mut batch = Vec::with_capacity(2048);
     let mut count = |asc: &mut Associator| {
-        while let Some(a) = asc.pop() {
-            samples += matches!(a, Associated::Sample(_)) as u64;
-        }
+        asc.drain_ready(&mut batch);
+        samples += batch.drain(..).filter(|a| matches!(a, Associated::Sample(_))).count() as u64;
     };
     while let Some(Ok(e)) = source.next_event() {
         asc.push(e);

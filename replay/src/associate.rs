@@ -170,7 +170,8 @@ pub struct Associator {
     pending_a: VecDeque<(i64, Pose)>,
     window_b: VecDeque<(i64, Pose)>,
     side: Side,
-    out: VecDeque<Associated>,
+    /// Released, in order; the caller takes them in bulk ([`Associator::drain_ready`]).
+    out: Vec<Associated>,
     counts: SkipCounts,
     /// Side messages (setpoint, control, truth) dropped for breaking time order.
     side_out_of_order: u64,
@@ -186,7 +187,7 @@ impl Associator {
             pending_a: VecDeque::new(),
             window_b: VecDeque::new(),
             side: Side::default(),
-            out: VecDeque::new(),
+            out: Vec::new(),
             counts: SkipCounts::default(),
             side_out_of_order: 0,
             finishing: false,
@@ -205,7 +206,7 @@ impl Associator {
 
     fn skip(&mut self, stamp_ns: i64, reason: SkipReason) {
         self.counts.add(reason);
-        self.out.push_back(Associated::Skip(Skip { stamp_ns, reason }));
+        self.out.push(Associated::Skip(Skip { stamp_ns, reason }));
     }
 
     /// Take in one event.
@@ -280,7 +281,7 @@ impl Associator {
             match self.pose_b_at(t) {
                 Some(pose_b) => {
                     let (logged_setpoint, logged_control, truth) = self.side.attach(t);
-                    self.out.push_back(Associated::Sample(Sample {
+                    self.out.push(Associated::Sample(Sample {
                         stamp_ns: t,
                         index: 0,
                         pose_a,
@@ -320,7 +321,13 @@ impl Associator {
 
     /// The next sample or skip that is ready.
     pub fn pop(&mut self) -> Option<Associated> {
-        self.out.pop_front()
+        (!self.out.is_empty()).then(|| self.out.remove(0))
+    }
+
+    /// Move everything that is ready onto the end of `into`, in order: one
+    /// bulk copy, where [`Associator::pop`] moves them one at a time.
+    pub fn drain_ready(&mut self, into: &mut Vec<Associated>) {
+        into.append(&mut self.out);
     }
 
     /// End of stream: release everything still pending.

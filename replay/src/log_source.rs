@@ -58,16 +58,16 @@ impl LogSource {
         self.reader.damage()
     }
 
-    fn event(entry: Entry) -> Option<Event> {
+    fn event(entry: &Entry) -> Option<Event> {
         let stream = entry.stream?;
-        Some(match (stream, entry.message) {
+        Some(match (stream, &entry.message) {
             (Stream::PoseA, Message::Pose(p)) => Event::PoseA { stamp_ns: p.header.stamp_ns, pose: pose(&p.pose) },
             (Stream::PoseB, Message::Pose(p)) => Event::PoseB { stamp_ns: p.header.stamp_ns, pose: pose(&p.pose) },
             (Stream::CatenarySetpoint, Message::CatenarySetpoint(m)) => {
-                Event::Setpoint { stamp_ns: m.header.stamp_ns, setpoint: (&m).into() }
+                Event::Setpoint { stamp_ns: m.header.stamp_ns, setpoint: m.into() }
             }
-            (Stream::ControlA, Message::QuadControl(m)) => Event::ControlA { stamp_ns: m.header.stamp_ns, control: (&m).into() },
-            (Stream::ControlB, Message::QuadControl(m)) => Event::ControlB { stamp_ns: m.header.stamp_ns, control: (&m).into() },
+            (Stream::ControlA, Message::QuadControl(m)) => Event::ControlA { stamp_ns: m.header.stamp_ns, control: m.into() },
+            (Stream::ControlB, Message::QuadControl(m)) => Event::ControlB { stamp_ns: m.header.stamp_ns, control: m.into() },
             (Stream::SimLowestPoint, Message::Point(m)) => Event::TruthLowestPoint { stamp_ns: m.header.stamp_ns, point: m.point.into() },
             (Stream::SimPoseA, Message::Pose(p)) => Event::TruthPositionA { stamp_ns: p.header.stamp_ns, position: p.pose.position.into() },
             (Stream::SimPoseB, Message::Pose(p)) => Event::TruthPositionB { stamp_ns: p.header.stamp_ns, position: p.pose.position.into() },
@@ -122,12 +122,19 @@ impl Source for LogSource {
         if self.ended {
             return None;
         }
-        while let Some(entry) = self.peeked.take().or_else(|| self.reader.next()) {
+        loop {
+            let entry = match self.peeked.take() {
+                Some(e) => e,
+                None => match self.reader.next() {
+                    Some(e) => e,
+                    None => break,
+                },
+            };
             self.read += 1;
             if !entry.stream.is_some_and(|s| REPLAY_STREAMS.contains(&s)) {
                 continue;
             }
-            let Some(event) = Self::event(entry) else { continue };
+            let Some(event) = Self::event(&entry) else { continue };
             match event {
                 Event::PoseA { .. } => self.poses_a += 1,
                 Event::PoseB { .. } => self.poses_b += 1,

@@ -156,9 +156,7 @@ fn read_and_associate(
         }
         events += 1;
         asc.push(event);
-        while let Some(out) = asc.pop() {
-            items.push(out);
-        }
+        asc.drain_ready(&mut items);
         if items.len() >= BATCH {
             if !send(&mut items, t0_ns, source) {
                 return;
@@ -170,9 +168,7 @@ fn read_and_associate(
         }
     }
     asc.finish();
-    while let Some(out) = asc.pop() {
-        items.push(out);
-    }
+    asc.drain_ready(&mut items);
     if !items.is_empty() && !send(&mut items, t0_ns, source) {
         return;
     }
@@ -193,7 +189,7 @@ fn consume(
         cfg,
         summary: RunSummary { t0_ns: cfg.t0_ns, ..Default::default() },
         velocity: VelocityEstimator::new(cfg.velocity_cutoff_hz),
-        work: Vec::with_capacity(BATCH),
+        prepared: Vec::with_capacity(BATCH),
         results: Vec::with_capacity(BATCH),
     };
     let mut last_progress = (0, None);
@@ -231,10 +227,14 @@ fn consume(
     Err(SourceError("the log reader stopped unexpectedly".into()).into())
 }
 
-/// A sample ready for the step, or a skip, in stream order.
-enum Work {
-    Step { sample: Sample, t: f64, velocity: Velocities },
-    Skip(Skip),
+/// What the sequential preparation gives each sample of a batch: its flight
+/// time (seconds) and the filtered velocities (m/s). The sample itself stays
+/// in the batch until the step moves it into its frame: a sample is a few
+/// hundred bytes, and each copy of every sample shows in the profile.
+#[derive(Debug, Clone, Copy, Default)]
+struct Prepared {
+    t: f64,
+    velocity: Velocities,
 }
 
 struct StepState<'a> {
@@ -242,7 +242,7 @@ struct StepState<'a> {
     summary: RunSummary,
     velocity: VelocityEstimator,
     /// Reused between batches (no allocation, no page faults per batch).
-    work: Vec<Work>,
+    prepared: Vec<Prepared>,
     results: Vec<Result<Frame, Skip>>,
 }
 
@@ -254,22 +254,26 @@ impl StepState<'_> {
     /// One batch: sequential preparation (reference, velocity filter), the
     /// step in parallel, then the sinks in order. Returns the emptied batch.
     fn batch(&mut self, mut items: Vec<Associated>, sinks: &mut [&mut dyn Sink]) -> Result<Vec<Associated>, SinkError> {
-        let mut work = std::mem::take(&mut self.work);
-        work.extend(items.drain(..).map(|a| self.prepare(a)));
+        let mut prepared = std::mem::take(&mut self.prepared);
+        prepared.clear();
+        prepared.extend(items.iter().map(|a| self.prepare(a)));
         let (step, reference) = (&self.cfg.step, &self.cfg.reference);
         let mut results = std::mem::take(&mut self.results);
-        work.par_drain(..)
+        items
+            .par_iter_mut()
+            .zip(prepared.par_iter())
             .with_min_len(64)
-            .map(|w| match w {
-                Work::Step { sample, t, velocity } => {
+            .map(|(item, p)| match item {
+                Associated::Sample(sample) => {
                     let stamp_ns = sample.stamp_ns;
-                    let desired = reference.desired(&sample, t).map_err(|reason| Skip { stamp_ns, reason })?;
-                    replay_step(sample, t, step, desired, &velocity).map_err(|reason| Skip { stamp_ns, reason })
+                    let desired = reference.desired(sample, p.t).map_err(|reason| Skip { stamp_ns, reason })?;
+                    replay_step(take_sample(sample), p.t, step, desired, &p.velocity).map_err(|reason| Skip { stamp_ns, reason })
                 }
-                Work::Skip(skip) => Err(skip),
+                Associated::Skip(skip) => Err(*skip),
             })
             .collect_into_vec(&mut results);
-        self.work = work;
+        items.clear();
+        self.prepared = prepared;
         for r in results.iter_mut() {
             match r {
                 Ok(frame) => {
@@ -291,18 +295,18 @@ impl StepState<'_> {
     /// as the online controller does). The reference is evaluated in the
     /// parallel step, except at the first sample, where it gives the
     /// filters' starting velocities.
-    fn prepare(&mut self, a: Associated) -> Work {
+    fn prepare(&mut self, a: &Associated) -> Prepared {
         match a {
-            Associated::Skip(skip) => Work::Skip(skip),
+            Associated::Skip(_) => Prepared::default(),
             Associated::Sample(sample) => {
                 let t = self.t_of(sample.stamp_ns);
-                let (cfg, s) = (self.cfg, &sample);
+                let (cfg, s) = (self.cfg, sample);
                 let start = || match cfg.reference.desired(s, t).ok().and_then(|d| catenary::map_setpoint(&cfg.step.cable, &d).ok()) {
                     Some((a, b)) => Velocities { a: a.velocity, b: b.velocity },
                     None => Velocities::default(),
                 };
                 let velocity = self.velocity.update(t, &sample.pose_a.position, &sample.pose_b.position, start);
-                Work::Step { sample, t, velocity }
+                Prepared { t, velocity }
             }
         }
     }
@@ -319,4 +323,10 @@ impl StepState<'_> {
         }
         sinks.iter_mut().try_for_each(|s| s.skipped(&skip))
     }
+}
+
+/// Move a sample out of its batch slot: its boxed parts are taken (the slot
+/// keeps `None`), the rest is plain data and copied once.
+fn take_sample(slot: &mut Sample) -> Sample {
+    Sample { logged_control: slot.logged_control.take(), truth: slot.truth.take(), ..*slot }
 }
