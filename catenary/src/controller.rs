@@ -36,8 +36,9 @@ pub struct QuadState {
     pub angular_velocity: Vector3<f64>,
 }
 
-/// What the position controller commands.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// What the position controller commands. (`Default`: zero force and thrust,
+/// identity attitude — a placeholder, not a command.)
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ControlOutput {
     /// Desired force f^d, newtons, world frame.
     pub force_desired: Vec3,

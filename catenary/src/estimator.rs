@@ -13,8 +13,9 @@ pub enum EstimatorKind {
     Paper,
 }
 
-/// What the estimator finds.
-#[derive(Debug, Clone, PartialEq)]
+/// What the estimator finds. (`Default` is all zeros: a placeholder for a
+/// buffer to be overwritten, not a cable.)
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Estimate {
     pub lowest_point: Vec3,
     /// ψ, radians, in (−π, π].

@@ -24,7 +24,8 @@ pub struct Catenary {
 }
 
 /// The hanging cable between end A and end B (general model: unequal heights).
-#[derive(Debug, Clone, PartialEq)]
+/// (`Default` is all zeros: a placeholder for a buffer, not a cable.)
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Shape {
     /// Catenary parameter a, metres (horizontal tension per unit weight).
     pub a: f64,

@@ -4,7 +4,7 @@ use catenary::{CatenarySetpoint, ControlOutput, Estimate, QuadSetpoint, Vec3};
 use nalgebra::UnitQuaternion;
 
 /// A rigid-body pose from mocap: position (metres, world, z up) and attitude.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Pose {
     pub position: Vec3,
     pub orientation: UnitQuaternion<f64>,
@@ -22,7 +22,7 @@ pub struct Truth {
 
 /// One instant of mocap on the sample clock (quadrotor A's header stamps),
 /// with B interpolated to it and what the log holds at that stamp.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Sample {
     /// Header stamp of A's pose, nanoseconds.
     pub stamp_ns: i64,
@@ -57,8 +57,9 @@ impl Errors {
     }
 }
 
-/// A sample plus what the replay computed from it.
-#[derive(Debug, Clone, PartialEq)]
+/// A sample plus what the replay computed from it. (`Default` is a
+/// placeholder: the replay keeps a batch of frames and overwrites them.)
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Frame {
     pub sample: Sample,
     /// Flight time, seconds from the reference t0.

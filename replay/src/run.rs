@@ -20,7 +20,7 @@ use crate::associate::{Associated, AssociationConfig, Associator};
 use crate::event::{Event, Source, SourceError};
 use crate::reference::ReferenceSource;
 use crate::skip::{Skip, SkipCounts, SkipReason};
-use crate::step::{replay_step, StepParams, Velocities};
+use crate::step::{replay_step_into, StepParams, Velocities};
 use crate::velocity::VelocityEstimator;
 use crate::{Frame, Sample, Sink, SinkError};
 
@@ -189,8 +189,7 @@ fn consume(
         cfg,
         summary: RunSummary { t0_ns: cfg.t0_ns, ..Default::default() },
         velocity: VelocityEstimator::new(cfg.velocity_cutoff_hz),
-        prepared: Vec::with_capacity(BATCH),
-        results: Vec::with_capacity(BATCH),
+        slots: Vec::new(),
     };
     let mut last_progress = (0, None);
     for msg in rx.iter() {
@@ -228,22 +227,32 @@ fn consume(
 }
 
 /// What the sequential preparation gives each sample of a batch: its flight
-/// time (seconds) and the filtered velocities (m/s). The sample itself stays
-/// in the batch until the step moves it into its frame: a sample is a few
-/// hundred bytes, and each copy of every sample shows in the profile.
+/// time (seconds) and the filtered velocities (m/s).
 #[derive(Debug, Clone, Copy, Default)]
 struct Prepared {
     t: f64,
     velocity: Velocities,
 }
 
+/// The step's working space for one item of a batch, kept between batches.
+/// A sample (a few hundred bytes) stays in its batch until the step moves it
+/// into its frame, and the frame (over a kilobyte) is written in place:
+/// every copy of every sample shows in the profile.
+#[derive(Default)]
+struct Slot {
+    prepared: Prepared,
+    frame: Frame,
+    /// `None`: the frame holds this item's result; else why it was skipped.
+    skip: Option<Skip>,
+}
+
 struct StepState<'a> {
     cfg: &'a ReplayConfig,
     summary: RunSummary,
     velocity: VelocityEstimator,
-    /// Reused between batches (no allocation, no page faults per batch).
-    prepared: Vec<Prepared>,
-    results: Vec<Result<Frame, Skip>>,
+    /// One per item of the largest batch so far, reused (no allocation, no
+    /// page faults per batch).
+    slots: Vec<Slot>,
 }
 
 impl StepState<'_> {
@@ -254,41 +263,44 @@ impl StepState<'_> {
     /// One batch: sequential preparation (reference, velocity filter), the
     /// step in parallel, then the sinks in order. Returns the emptied batch.
     fn batch(&mut self, mut items: Vec<Associated>, sinks: &mut [&mut dyn Sink]) -> Result<Vec<Associated>, SinkError> {
-        let mut prepared = std::mem::take(&mut self.prepared);
-        prepared.clear();
-        prepared.extend(items.iter().map(|a| self.prepare(a)));
-        let (step, reference) = (&self.cfg.step, &self.cfg.reference);
-        let mut results = std::mem::take(&mut self.results);
-        items
-            .par_iter_mut()
-            .zip(prepared.par_iter())
-            .with_min_len(64)
-            .map(|(item, p)| match item {
-                Associated::Sample(sample) => {
-                    let stamp_ns = sample.stamp_ns;
-                    let desired = reference.desired(sample, p.t).map_err(|reason| Skip { stamp_ns, reason })?;
-                    replay_step(take_sample(sample), p.t, step, desired, &p.velocity).map_err(|reason| Skip { stamp_ns, reason })
-                }
-                Associated::Skip(skip) => Err(*skip),
-            })
-            .collect_into_vec(&mut results);
-        items.clear();
-        self.prepared = prepared;
-        for r in results.iter_mut() {
-            match r {
-                Ok(frame) => {
-                    frame.sample.index = self.summary.frames;
-                    self.summary.frames += 1;
-                    self.summary.first_stamp_ns.get_or_insert(frame.sample.stamp_ns);
-                    self.summary.last_stamp_ns = Some(frame.sample.stamp_ns);
-                    sinks.iter_mut().try_for_each(|s| s.push(frame))?;
-                }
-                Err(skip) => self.skipped(*skip, sinks)?,
-            }
+        let mut slots = std::mem::take(&mut self.slots);
+        if slots.len() < items.len() {
+            slots.resize_with(items.len(), Slot::default);
         }
-        results.clear();
-        self.results = results;
-        Ok(items)
+        let slots_used = &mut slots[..items.len()];
+        for (slot, item) in slots_used.iter_mut().zip(&items) {
+            slot.prepared = self.prepare(item);
+        }
+        let (step, reference) = (&self.cfg.step, &self.cfg.reference);
+        items.par_iter_mut().zip(slots_used.par_iter_mut()).with_min_len(64).for_each(|(item, slot)| {
+            slot.skip = match item {
+                Associated::Sample(sample) => {
+                    let (stamp_ns, p) = (sample.stamp_ns, &slot.prepared);
+                    reference
+                        .desired(sample, p.t)
+                        .and_then(|desired| replay_step_into(&mut slot.frame, take_sample(sample), p.t, step, desired, &p.velocity))
+                        .err()
+                        .map(|reason| Skip { stamp_ns, reason })
+                }
+                Associated::Skip(skip) => Some(*skip),
+            }
+        });
+        items.clear();
+        let result = slots_used.iter_mut().try_for_each(|slot| match slot.skip {
+            None => self.emit(&mut slot.frame, sinks),
+            Some(skip) => self.skipped(skip, sinks),
+        });
+        self.slots = slots;
+        result.map(|()| items)
+    }
+
+    /// Hand a frame to the sinks, numbering it.
+    fn emit(&mut self, frame: &mut Frame, sinks: &mut [&mut dyn Sink]) -> Result<(), SinkError> {
+        frame.sample.index = self.summary.frames;
+        self.summary.frames += 1;
+        self.summary.first_stamp_ns.get_or_insert(frame.sample.stamp_ns);
+        self.summary.last_stamp_ns = Some(frame.sample.stamp_ns);
+        sinks.iter_mut().try_for_each(|s| s.push(frame))
     }
 
     /// What must run in order: the velocity filter (it sees every sample,

@@ -45,16 +45,37 @@ pub fn span_reaches_cable(sample: &Sample, cable: &Catenary) -> bool {
 /// controller does. A sample whose span reaches the cable length, or whose
 /// model fails, is skipped with its reason.
 pub fn replay_step(sample: Sample, t: f64, p: &StepParams, desired: CatenarySetpoint, vel: &Velocities) -> Result<Frame, SkipReason> {
+    let mut frame = Frame::default();
+    replay_step_into(&mut frame, sample, t, p, desired, vel)?;
+    Ok(frame)
+}
+
+/// [`replay_step`], written into `frame` field by field. The replay keeps
+/// one batch of frames and overwrites them: a frame is over a kilobyte, and
+/// building it apart and moving it into place costs a tenth of the replay.
+/// On an error the frame is left partly written and must not be used.
+pub fn replay_step_into(
+    frame: &mut Frame,
+    sample: Sample,
+    t: f64,
+    p: &StepParams,
+    desired: CatenarySetpoint,
+    vel: &Velocities,
+) -> Result<(), SkipReason> {
     if span_reaches_cable(&sample, &p.cable) {
         return Err(SkipReason::SpanAtCableLength);
     }
     let (pa, pb) = (sample.pose_a.position, sample.pose_b.position);
-    let est = estimate(p.estimator, &p.cable, &pa, &pb).map_err(model_reason)?;
-    let (setpoint_a, setpoint_b) = map_setpoint(&p.cable, &desired).map_err(|_| SkipReason::ReferenceUnreachable)?;
-    let control_a = position_control(&p.gains, &setpoint_a, &pa, &vel.a, &est.force_a);
-    let control_b = position_control(&p.gains, &setpoint_b, &pb, &vel.b, &est.force_b);
-    let errors = errors(&desired, &est.lowest_point, est.yaw, est.half_span);
-    Ok(Frame { sample, t, estimate: est, desired, setpoint_a, setpoint_b, control_a, control_b, errors })
+    frame.estimate = estimate(p.estimator, &p.cable, &pa, &pb).map_err(model_reason)?;
+    (frame.setpoint_a, frame.setpoint_b) = map_setpoint(&p.cable, &desired).map_err(|_| SkipReason::ReferenceUnreachable)?;
+    let est = &frame.estimate;
+    frame.control_a = position_control(&p.gains, &frame.setpoint_a, &pa, &vel.a, &est.force_a);
+    frame.control_b = position_control(&p.gains, &frame.setpoint_b, &pb, &vel.b, &est.force_b);
+    frame.errors = errors(&desired, &est.lowest_point, est.yaw, est.half_span);
+    frame.sample = sample;
+    frame.t = t;
+    frame.desired = desired;
+    Ok(())
 }
 
 fn model_reason(e: CatenaryError) -> SkipReason {
