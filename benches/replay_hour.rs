@@ -120,9 +120,10 @@ fn main() {
     let size = std::fs::metadata(&log).map(|m| m.len()).unwrap_or(0);
     println!("log: {samples} samples of A, {} poses, {:.1} MB (zstd), written in {:.2} s", 2 * samples, size as f64 / 1e6, start.elapsed().as_secs_f64());
 
-    let (mut assoc, mut assoc_cpu) = (vec![], vec![]);
+    let (mut assoc, mut assoc_cpu, mut associated) = (vec![], vec![], 0);
     for _ in 0..3 {
-        let (_, wall, cpu) = timed(|| read_associate(&log));
+        let (n, wall, cpu) = timed(|| read_associate(&log));
+        associated = n;
         assoc.push(wall);
         assoc_cpu.push(cpu);
     }
@@ -134,6 +135,11 @@ fn main() {
         let (n, wall, cpu) = timed(|| replay_and_analyse(&log, flight.cable));
         (frames, replayed, replayed_cpu) = (n, [replayed, vec![wall]].concat(), [replayed_cpu, vec![cpu]].concat());
     }
+    // The premise: every pose decoded, every sample of A but the first (no
+    // B before it) replayed, and the reader stage made the same samples.
+    assert_eq!(poses, 2 * samples, "read + decode saw every pose");
+    assert_eq!(frames, samples - 1, "the replay made a frame of every sample of A but the first");
+    assert_eq!(associated, samples - 1, "the reader stage made the same samples");
     let ms = |d: Duration| d.as_secs_f64() * 1e3;
     let (r, p, rc, pc) = (median(read), median(replayed), median(read_cpu), median(replayed_cpu));
     println!("read + decode:             {:>7.1} ms wall {:>7.1} ms CPU  ({poses} poses)", ms(r), ms(rc));
