@@ -74,9 +74,9 @@ pub(crate) fn plausible_chunk(data: &[u8], scratch: &mut Vec<u8>) -> bool {
     decode_chunk(body, false, scratch).is_ok()
 }
 
-/// The message count in the summary's Statistics record, if the file is
-/// finished and its footer and summary parse.
-pub(crate) fn expected_messages(map: &[u8]) -> Option<u64> {
+/// The summary section of a finished file (the records between the summary
+/// start its footer names and the footer), if the footer parses.
+pub(crate) fn summary_section(map: &[u8]) -> Option<&[u8]> {
     let n = map.len();
     if n < 8 + 9 + 20 + 8 || &map[n - 8..] != MAGIC {
         return None;
@@ -89,12 +89,22 @@ pub(crate) fn expected_messages(map: &[u8]) -> Option<u64> {
     if summary_start == 0 || summary_start >= n - 8 - 29 {
         return None;
     }
-    let mut rest = &map[summary_start..n - 8 - 29];
-    while let Some(Ok((opcode, body, used))) = wire::next_record(rest) {
-        if opcode == 0x0B {
-            return wire::Cursor::new(body, "statistics").u64().ok();
-        }
+    Some(&map[summary_start..n - 8 - 29])
+}
+
+/// The records of the summary section, `(opcode, body)`, up to the first
+/// that does not parse.
+pub(crate) fn summary_records(map: &[u8]) -> impl Iterator<Item = (u8, &[u8])> {
+    let mut rest = summary_section(map).unwrap_or_default();
+    std::iter::from_fn(move || {
+        let (opcode, body, used) = wire::next_record(rest)?.ok()?;
         rest = &rest[used..];
-    }
-    None
+        Some((opcode, body))
+    })
+}
+
+/// The message count in the summary's Statistics record, if the file is
+/// finished and its footer and summary parse.
+pub(crate) fn expected_messages(map: &[u8]) -> Option<u64> {
+    summary_records(map).find(|(opcode, _)| *opcode == 0x0B).and_then(|(_, body)| wire::Cursor::new(body, "statistics").u64().ok())
 }

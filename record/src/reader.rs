@@ -15,7 +15,7 @@ use std::sync::Arc;
 
 use memmap2::Mmap;
 
-use crate::chunk::{decode_chunk, expected_messages, plausible_chunk, ChunkLoad};
+use crate::chunk::{decode_chunk, expected_messages, plausible_chunk, summary_records, ChunkLoad};
 use crate::error::{RecordError, Result};
 use crate::wire::{self, op, MAGIC};
 
@@ -144,6 +144,42 @@ enum Found {
     InFile { channel_id: u16, sequence: u32, log_time: u64, publish_time: u64, start: usize, end: usize },
 }
 
+/// Register a Schema or Channel record of a file (other opcodes: nothing).
+/// A channel keeps its first definition.
+fn register_definition(
+    schemas: &mut HashMap<u16, (String, String, Vec<u8>)>,
+    channels: &mut HashMap<u16, Arc<ChannelInfo>>,
+    topics: &mut BTreeMap<String, String>,
+    opcode: u8,
+    body: &[u8],
+) -> Result<(), wire::WireError> {
+    match opcode {
+        op::SCHEMA => {
+            let s = wire::schema(body)?;
+            schemas.entry(s.id).or_insert_with(|| (s.name.to_string(), s.encoding.to_string(), s.data.to_vec()));
+        }
+        op::CHANNEL => {
+            let c = wire::channel(body)?;
+            if channels.contains_key(&c.id) {
+                return Ok(());
+            }
+            let (schema_name, schema_encoding, schema_data) = schemas.get(&c.schema_id).cloned().unwrap_or_default();
+            topics.entry(c.topic.to_string()).or_insert_with(|| schema_name.clone());
+            let info = ChannelInfo {
+                topic: c.topic.to_string(),
+                message_encoding: c.message_encoding.to_string(),
+                metadata: c.metadata,
+                schema_name,
+                schema_encoding,
+                schema_data,
+            };
+            channels.insert(c.id, Arc::new(info));
+        }
+        _ => {}
+    }
+    Ok(())
+}
+
 impl RawReader {
     /// Open a log file or rosbag2 folder. Fails only if a file cannot be
     /// opened or is not MCAP at all; damage is reported as reading goes.
@@ -246,7 +282,23 @@ impl RawReader {
             *self.damage.expected_messages.get_or_insert(0) += n;
         }
         self.file = Some(FileState { path, map, pos: MAGIC.len(), schemas: HashMap::new(), channels: HashMap::new(), saw_footer: false });
+        self.define_from_summary();
         Ok(true)
+    }
+
+    /// Take the schemas and channels a finished file repeats in its summary,
+    /// before reading its data: a channel is otherwise defined only in the
+    /// chunk where it is first used, and a damaged first chunk would leave
+    /// every later message of the file on an undefined channel. Definitions
+    /// met in the data later change nothing (the first one stays).
+    fn define_from_summary(&mut self) {
+        let Some(FileState { map, schemas, channels, .. }) = self.file.as_mut() else { return };
+        for pass in [op::SCHEMA, op::CHANNEL] {
+            for (opcode, body) in summary_records(map).filter(|(opcode, _)| *opcode == pass) {
+                // A summary record that does not parse is only a lost shortcut.
+                let _ = register_definition(schemas, channels, &mut self.topics, opcode, body);
+            }
+        }
     }
 
     /// The next message, or `None` at the end of the last file.
@@ -389,35 +441,14 @@ impl RawReader {
     fn definition(&mut self, opcode: u8, start: usize, len: usize, in_chunk: bool) -> Result<(), wire::WireError> {
         let file = self.file.as_mut().expect("a file is open");
         let body = if in_chunk { &self.chunk.buf[start..start + len] } else { &file.map[start..start + len] };
-        match opcode {
-            op::SCHEMA => {
-                let s = wire::schema(body)?;
-                file.schemas.insert(s.id, (s.name.to_string(), s.encoding.to_string(), s.data.to_vec()));
+        if opcode == op::METADATA {
+            let m = wire::metadata(body)?;
+            if !self.metadata.contains(&m) {
+                self.metadata.push(m);
             }
-            op::CHANNEL => {
-                let c = wire::channel(body)?;
-                let (schema_name, schema_encoding, schema_data) = file.schemas.get(&c.schema_id).cloned().unwrap_or_default();
-                self.topics.entry(c.topic.to_string()).or_insert_with(|| schema_name.clone());
-                file.channels.entry(c.id).or_insert_with(|| {
-                    Arc::new(ChannelInfo {
-                        topic: c.topic.to_string(),
-                        message_encoding: c.message_encoding.to_string(),
-                        metadata: c.metadata,
-                        schema_name,
-                        schema_encoding,
-                        schema_data,
-                    })
-                });
-            }
-            op::METADATA => {
-                let m = wire::metadata(body)?;
-                if !self.metadata.contains(&m) {
-                    self.metadata.push(m);
-                }
-            }
-            _ => {}
+            return Ok(());
         }
-        Ok(())
+        register_definition(&mut file.schemas, &mut file.channels, &mut self.topics, opcode, body)
     }
 
     fn step_chunk(&mut self) -> Option<Found> {

@@ -90,12 +90,23 @@ fn a_log_cut_anywhere_yields_every_complete_chunk_and_recovers() {
 
 #[test]
 fn a_corrupted_chunk_is_skipped_and_reading_resumes_after_it() {
+    corrupt_one_chunk(5);
+}
+
+/// The first chunk defines every channel; the summary repeats them, so a
+/// finished log loses only that chunk's messages.
+#[test]
+fn a_corrupted_first_chunk_loses_only_its_own_messages() {
+    corrupt_one_chunk(0);
+}
+
+fn corrupt_one_chunk(index: usize) {
     let dir = tempfile::tempdir().unwrap();
     let full = dir.path().join("full.mcap");
     small_chunk_flight(&full, 200);
     let mut bytes = std::fs::read(&full).unwrap();
     let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
-    let victim = &summary.chunk_indexes[5];
+    let victim = &summary.chunk_indexes[index];
     let lost = summary.stream_chunk(&bytes, victim).unwrap().count();
     let (all, _) = read_all(&full);
     // Flip a byte in the middle of the chunk's compressed records.
@@ -105,8 +116,9 @@ fn a_corrupted_chunk_is_skipped_and_reading_resumes_after_it() {
     std::fs::write(&bad, &bytes).unwrap();
     let (got, damage) = read_all(&bad);
     assert_eq!(damage.chunks_skipped, 1, "{}", damage.summary());
+    assert_eq!(damage.unknown_channel, 0, "{}", damage.summary());
     assert_eq!(got.len(), all.len() - lost);
-    let before: u64 = summary.chunk_indexes[..5].iter().map(|c| summary.stream_chunk(&bytes, c).unwrap().count() as u64).sum();
+    let before: u64 = summary.chunk_indexes[..index].iter().map(|c| summary.stream_chunk(&bytes, c).unwrap().count() as u64).sum();
     assert_eq!(&got[..before as usize], &all[..before as usize]);
     assert_eq!(&got[before as usize..], &all[before as usize + lost..]);
     assert!(damage.summary().contains("chunks skipped"));
