@@ -7,6 +7,9 @@
 
 use catenary::{Catenary, CatenaryError, CatenarySetpoint, ControlOutput, EstimatorKind, QuadSetpoint, Vec3, G};
 use nalgebra::{Rotation3, UnitQuaternion};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
 use replay::{Errors, Frame, Pose, Sample};
 
 /// Sag of the synthetic cable, metres.
@@ -100,44 +103,20 @@ pub fn template() -> Result<Frame, CatenaryError> {
     })
 }
 
-/// A reproducible stream of uniform numbers in [0, 1) (splitmix64).
-#[derive(Debug, Clone)]
-pub struct SplitMix(pub u64);
-
-impl SplitMix {
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// A standard normal (Box–Muller).
-    pub fn normal(&mut self) -> f64 {
-        let u = 1.0 - self.uniform();
-        let v = self.uniform();
-        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
-    }
-}
-
 /// `n` error samples like a real flight's: biased Gaussian noise per axis
 /// (x, y: cm; z: larger and biased; ψ: rad; s: mm) with rare spikes.
 pub fn flight_errors(n: usize, seed: u64) -> Vec<Errors> {
-    let mut r = SplitMix(seed);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut r = || -> f64 { rng.sample(StandardNormal) };
     (0..n)
         .map(|i| {
             let spike = if i % 997 == 13 { 5.0 } else { 1.0 };
             Errors {
-                x: 0.023 + 0.022 * spike * r.normal(),
-                y: -0.019 + 0.034 * r.normal(),
-                z: 0.09 + 0.2 * r.normal(),
-                psi: 0.0107 + 0.006 * r.normal(),
-                s: 0.0035 + 0.017 * spike * r.normal(),
+                x: 0.023 + 0.022 * spike * r(),
+                y: -0.019 + 0.034 * r(),
+                z: 0.09 + 0.2 * r(),
+                psi: 0.0107 + 0.006 * r(),
+                s: 0.0035 + 0.017 * spike * r(),
             }
         })
         .collect()

@@ -6,6 +6,8 @@ mod common;
 
 use std::path::Path;
 
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use record::{recover, FlightReader, RawReader, Recorder, RecorderOptions};
 
 /// Small chunks so a cut falls between many of them.
@@ -42,13 +44,6 @@ fn read_all(path: &Path) -> (Vec<(String, u64, Vec<u8>)>, record::Damage) {
     (out, r.damage().clone())
 }
 
-struct Lcg(u64);
-impl Lcg {
-    fn below(&mut self, n: u64) -> u64 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (self.0 >> 33) % n
-    }
-}
 
 #[test]
 fn a_log_cut_anywhere_yields_every_complete_chunk_and_recovers() {
@@ -62,9 +57,9 @@ fn a_log_cut_anywhere_yields_every_complete_chunk_and_recovers() {
     assert_eq!(all.len() as u64, total);
     assert!(clean.is_clean());
 
-    let mut rng = Lcg(0x5eed);
+    let mut rng = ChaCha8Rng::seed_from_u64(0x5eed);
     for trial in 0..60 {
-        let cut = 8 + rng.below(bytes.len() as u64 - 8) as usize;
+        let cut = rng.random_range(8..bytes.len());
         let cut_path = dir.path().join("cut.mcap");
         std::fs::write(&cut_path, &bytes[..cut]).unwrap();
         let (got, damage) = read_all(&cut_path);
@@ -187,31 +182,31 @@ fn hundreds_of_damaged_copies_read_and_recover_without_panic() {
     let bytes = std::fs::read(&full).unwrap();
     let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
     let chunks: Vec<(usize, usize)> = summary.chunk_indexes.iter().map(|c| (c.chunk_start_offset as usize, c.chunk_length as usize)).collect();
-    let mut rng = Lcg(42);
+    let mut rng = ChaCha8Rng::seed_from_u64(42);
     let path = dir.path().join("damaged.mcap");
     let fixed = dir.path().join("fixed.mcap");
     for trial in 0..300 {
         let mut b = bytes.clone();
         match trial % 4 {
             0 => {
-                for _ in 0..1 + rng.below(8) {
-                    let at = 8 + rng.below(b.len() as u64 - 8) as usize;
-                    b[at] ^= 1 << rng.below(8);
+                for _ in 0..rng.random_range(1..=8) {
+                    let at = rng.random_range(8..b.len());
+                    b[at] ^= 1u8 << rng.random_range(0..8);
                 }
             }
             1 => {
-                let at = 8 + rng.below(b.len() as u64 - 8) as usize;
-                let len = (rng.below(4096) as usize).min(b.len() - at);
+                let at = rng.random_range(8..b.len());
+                let len = rng.random_range(0..4096usize).min(b.len() - at);
                 b[at..at + len].fill(0);
             }
             2 => {
                 // Swap two chunks of equal length, or duplicate one after another.
-                let (a0, al) = chunks[rng.below(chunks.len() as u64) as usize];
-                let (c0, cl) = chunks[rng.below(chunks.len() as u64) as usize];
+                let (a0, al) = chunks[rng.random_range(0..chunks.len())];
+                let (c0, cl) = chunks[rng.random_range(0..chunks.len())];
                 let copy = b[a0..a0 + al].to_vec();
                 b.splice(c0 + cl..c0 + cl, copy);
             }
-            _ => b.truncate(8 + rng.below(b.len() as u64 - 8) as usize),
+            _ => b.truncate(rng.random_range(8..b.len())),
         }
         std::fs::write(&path, &b).unwrap();
         let start = std::time::Instant::now();

@@ -11,6 +11,9 @@ use std::path::Path;
 
 use catenary::{estimate, map_setpoint, Catenary, EstimatorKind, Vec3};
 use nalgebra::{UnitQuaternion, Vector3};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
 use record::msg::{self, Header, RosMessage};
 use record::topics::{self, METADATA_NAME, WORLD_FRAME};
 use record::{LogWriter, Params, RecordError, WriterOptions};
@@ -56,26 +59,13 @@ impl SyntheticFlight {
     }
 }
 
-/// A small deterministic Gaussian generator (SplitMix64 + Box–Muller).
-struct Noise(u64);
+/// Seeded Gaussian mocap noise (ChaCha8, as the simulator's mocap).
+struct Noise(ChaCha8Rng);
 
 impl Noise {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    fn normal(&mut self) -> f64 {
-        let u1 = self.uniform().max(f64::MIN_POSITIVE);
-        let u2 = self.uniform();
-        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-    }
-
     fn vec3(&mut self, sigma: f64) -> Vec3 {
-        Vec3::new(self.normal(), self.normal(), self.normal()) * sigma
+        let mut normal = || -> f64 { self.0.sample(StandardNormal) };
+        Vec3::new(normal(), normal(), normal()) * sigma
     }
 }
 
@@ -95,7 +85,7 @@ pub fn write_log(path: &Path, flight: &SyntheticFlight) -> Result<u64, RecordErr
     let sim_lp = w.channel_for::<msg::PointStamped>(topics::SIM_LOWEST_POINT)?;
     let sim_a = w.channel_for::<msg::PoseStamped>(topics::SIM_POSE_A)?;
     let sim_b = w.channel_for::<msg::PoseStamped>(topics::SIM_POSE_B)?;
-    let mut noise = Noise(flight.seed);
+    let mut noise = Noise(ChaCha8Rng::seed_from_u64(flight.seed));
     let mut buf = Vec::with_capacity(256);
     let mut put = |w: &mut LogWriter, ch: u16, stamp: i64, m: &dyn Fn(&mut Vec<u8>) -> Result<(), RecordError>| {
         buf.clear();

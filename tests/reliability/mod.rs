@@ -8,6 +8,8 @@ use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use wait_timeout::ChildExt;
 
 /// The catbench binary under test.
@@ -15,8 +17,9 @@ pub fn bin() -> &'static str {
     env!("CARGO_BIN_EXE_catbench")
 }
 
-/// SplitMix64: small, seedable, good enough to pick offsets and delays.
-pub struct Rng(pub u64);
+/// A seeded generator (ChaCha8) for picking offsets and delays; its seed is
+/// printed so that a failing run can be repeated.
+pub struct Rng(ChaCha8Rng);
 
 impl Rng {
     /// Seeded from `CATBENCH_SEED` if set, else from the clock (printed, so
@@ -26,22 +29,21 @@ impl Rng {
             std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(1)
         });
         println!("{test}: seed {seed} (repeat with CATBENCH_SEED={seed})");
-        Rng(seed)
+        Rng::seeded(seed)
+    }
+    pub fn seeded(seed: u64) -> Rng {
+        Rng(ChaCha8Rng::seed_from_u64(seed))
     }
     pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
+        self.0.random()
     }
-    /// Uniform in `0..n` (`n > 0`).
+    /// Uniform in `0..n` (`0` when `n` is 0).
     pub fn below(&mut self, n: u64) -> u64 {
-        self.next_u64() % n.max(1)
+        self.0.random_range(0..n.max(1))
     }
     /// Uniform in `[lo, hi)`.
     pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+        lo + (hi - lo) * self.0.random::<f64>()
     }
 }
 
