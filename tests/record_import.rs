@@ -1,6 +1,6 @@
 //! `catbench import` of data not written by catbench: a rosbag2 bag written
 //! by the Python `rosbags` library (PoseStamped topics, /tf child frames,
-//! NamedPoseArray), and Motive CSV exports written here by hand in the
+//! NamedPoseArray), an LZ4-chunked MCAP written by mcap-ros2-support, and Motive CSV exports written here by hand in the
 //! documented layout (millimetres and metres, Y-up, occluded frames).
 
 #[path = "support/python.rs"]
@@ -94,6 +94,22 @@ fn a_bag_written_by_rosbags_imports_by_topic_by_tf_and_by_named_poses() {
     assert!(out.status.success(), "named: {}", String::from_utf8_lossy(&out.stderr));
     let [a, b] = poses(&log);
     assert_eq!((a, b), (want_a.clone(), want_b.clone()), "NamedPoseArray");
+
+    // The same poses in one MCAP file written by mcap-ros2-support with LZ4
+    // chunks of 4 KiB (many chunks): every pose reads back, no damage.
+    let lz4 = dir.path().join("lz4.mcap");
+    let out = Command::new(&py).arg(&script).arg(&lz4).arg("50").arg("--mcap-lz4").output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let again: Vec<Value> = String::from_utf8(out.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(again, written, "the script writes the same poses both ways");
+    let info = catbench(args!["info", lz4]);
+    let text = String::from_utf8_lossy(&info.stdout);
+    assert!(info.status.success() && text.contains("damage: no damage") && text.contains("messages: 100"), "{text}");
+    let log = dir.path().join("from-lz4.mcap");
+    let out = catbench(args!["import", lz4, "-o", log, "--pose-a", "/cf1/pose", "--pose-b", "/cf2/pose"]);
+    assert!(out.status.success(), "lz4: {}", String::from_utf8_lossy(&out.stderr));
+    let [a, b] = poses(&log);
+    assert_eq!((a, b), (want_a.clone(), want_b.clone()), "LZ4 chunks");
 
     // A missing topic is one line naming it and listing the topics present; exit 2.
     let log = dir.path().join("missing.mcap");

@@ -1,4 +1,4 @@
-//! Chunk decoding for the reader: decompress (zstd or none) with the output
+//! Chunk decoding for the reader: decompress (zstd, lz4 or none) with the output
 //! bounded by the chunk's declared size and [`MAX_CHUNK_BYTES`], check size and
 //! CRC, salvage a chunk cut by the end of the file; and the summary's message
 //! count, read from the footer of a finished file.
@@ -31,18 +31,22 @@ pub(crate) fn decode_chunk(body: &[u8], may_be_cut: bool, out: &mut Vec<u8>) -> 
     let compressed = if partial { records } else { &records[..header.compressed_size as usize] };
     let limit = if partial { MAX_CHUNK_BYTES } else { header.uncompressed_size.min(MAX_CHUNK_BYTES) };
     out.clear();
-    match header.compression.as_str() {
-        "" => out.extend_from_slice(&compressed[..compressed.len().min(limit as usize)]),
-        "zstd" => {
-            let decoded = zstd::stream::read::Decoder::with_buffer(compressed)
-                .map_err(|e| format!("zstd: {e}"))
-                .and_then(|d| d.take(limit.saturating_add(1)).read_to_end(out).map_err(|e| format!("zstd: {e}")));
-            if let Err(e) = decoded
-                && !partial {
-                    return Err(e);
-                }
+    let decoded = match header.compression.as_str() {
+        "" => {
+            out.extend_from_slice(&compressed[..compressed.len().min(limit as usize)]);
+            Ok(())
         }
+        "zstd" => zstd::stream::read::Decoder::with_buffer(compressed)
+            .map_err(|e| format!("zstd: {e}"))
+            .and_then(|d| read_bounded(d, limit, out, "zstd")),
+        "lz4" => read_bounded(lz4_flex::frame::FrameDecoder::new(compressed), limit, out, "lz4"),
         other => return Err(format!("unsupported compression {other:?}")),
+    };
+    // A cut chunk keeps what decompressed before the cut.
+    if let Err(e) = decoded
+        && !partial
+    {
+        return Err(e);
     }
     if !partial {
         if out.len() as u64 != header.uncompressed_size {
@@ -62,6 +66,12 @@ pub(crate) fn decode_chunk(body: &[u8], may_be_cut: bool, out: &mut Vec<u8>) -> 
         return Err(format!("{} bytes after the chunk's records (damaged chunk header)", body.len() - next));
     }
     Ok(ChunkLoad { partial, next })
+}
+
+/// Decompress all of `stream` into `out`, but at most `limit` + 1 bytes (one
+/// more than allowed shows a size mismatch without inflating a bomb).
+fn read_bounded(stream: impl Read, limit: u64, out: &mut Vec<u8>, what: &str) -> Result<(), String> {
+    stream.take(limit.saturating_add(1)).read_to_end(out).map(drop).map_err(|e| format!("{what}: {e}"))
 }
 
 /// Whether `data` starts with a chunk record that decodes and checks.
