@@ -103,8 +103,37 @@ pub fn dispatch(command: Command, global: &Global) -> anyhow::Result<()> {
 }
 
 /// The error and its causes on one line, outermost first.
+/// The error and its causes on one line, `outer: inner: …`. A cause whose
+/// text the line already holds is left out, and a cause that holds the whole
+/// line so far replaces it, so that neither a path nor a message that a
+/// layer repeats (`F: F: …`, `x: x`) appears twice.
 fn one_line(err: &anyhow::Error) -> String {
-    err.chain().map(|e| e.to_string()).collect::<Vec<_>>().join(": ").replace('\n', " ")
+    let mut line = String::new();
+    for text in err.chain().map(|e| e.to_string()) {
+        if text.contains(line.as_str()) {
+            line = text;
+        } else if !line.contains(text.as_str()) {
+            line = format!("{line}: {text}");
+        }
+    }
+    line.replace('\n', " ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::one_line;
+
+    #[test]
+    fn one_line_joins_causes_and_drops_repeats() {
+        let e = anyhow::anyhow!("no space left").context("write failed").context("out.mcap");
+        assert_eq!(one_line(&e), "out.mcap: write failed: no space left");
+        // A context that the cause already names, and a cause its parent quotes.
+        let e = anyhow::anyhow!("f.mcap: no poses").context("f.mcap");
+        assert_eq!(one_line(&e), "f.mcap: no poses");
+        let e = anyhow::Error::from(std::io::Error::other("missing field `samples`")).context("base.json: not stats: missing field `samples`");
+        assert_eq!(one_line(&e), "base.json: not stats: missing field `samples`");
+        assert_eq!(one_line(&anyhow::anyhow!("two\nlines")), "two lines");
+    }
 }
 
 fn init_logging(global: &Global) {

@@ -144,11 +144,18 @@ fn an_unknown_config_key_is_an_error_naming_it() {
 fn a_missing_topic_lists_the_topics_present() {
     let dir = tempfile::tempdir().unwrap();
     let log = flower_log(dir.path(), "f.mcap", 1.0, |_| {});
-    let out = run(catbench().arg("replay").arg(&log).args(["--pose-a", "/cf1/pose"]));
-    assert_eq!(out.status.code(), Some(2));
-    let err = text(&out.stderr);
-    assert!(err.contains("/cf1/pose") && err.contains("/cf_a/pose") && err.contains("/cf_b/pose"), "{err}");
-    assert_eq!(err.lines().count(), 1, "{err}");
+    // The same one line from replay and from both forms of regress, naming the log once.
+    let baseline = dir.path().join("base.json");
+    let out = run(catbench().arg("replay").arg(&log).arg("--json").arg(&baseline));
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    for cmd in [vec!["replay"], vec!["regress"], vec!["regress", "--baseline", baseline.to_str().unwrap()]] {
+        let out = run(catbench().args(&cmd).arg(&log).args(["--pose-a", "/cf1/pose"]));
+        assert_eq!(out.status.code(), Some(2), "{cmd:?}");
+        let err = text(&out.stderr);
+        assert!(err.contains("/cf1/pose") && err.contains("/cf_a/pose") && err.contains("/cf_b/pose"), "{cmd:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{cmd:?}: {err}");
+        assert_eq!(err.matches(log.to_str().unwrap()).count(), 1, "{cmd:?}: the path once: {err}");
+    }
 }
 
 #[test]

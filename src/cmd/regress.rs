@@ -83,7 +83,7 @@ fn against_logged_outputs(args: &RegressArgs, file: &FileConfig, global: &Global
     let tolerance = args.tolerance.unwrap_or(OUTPUT_TOLERANCE);
     let mut sink = RegressionSink::new(tolerance);
     let bar = progress_bar(global, log);
-    let summary = run_with_progress(&mut flight, &mut [&mut sink as &mut dyn Sink], &bar).with_context(|| log.display().to_string())?;
+    let summary = run_with_progress(&mut flight, &mut [&mut sink as &mut dyn Sink], &bar)?;
     check_frames(log, &flight, &summary)?;
     let report = sink.report();
     if report.compared == 0 {
@@ -116,7 +116,7 @@ fn against_baseline(args: &RegressArgs, file: &FileConfig, baseline: &Path, glob
     let window = base.window.unwrap_or_else(Window::all);
     let mut stats = StatsSink::new(window);
     let bar = progress_bar(global, log);
-    let summary = run_with_progress(&mut flight, &mut [&mut stats as &mut dyn Sink], &bar).with_context(|| log.display().to_string())?;
+    let summary = run_with_progress(&mut flight, &mut [&mut stats as &mut dyn Sink], &bar)?;
     check_frames(log, &flight, &summary)?;
     let current = stats.report(&run_info(log, &flight, &summary)).with_context(|| log.display().to_string())?;
     let tol = match args.tolerance {
