@@ -6,37 +6,23 @@
 //! logged controller outputs on only some samples (so a reused slot that kept
 //! a stale part would show).
 
+mod collect;
+
 use std::ops::ControlFlow;
 
+use collect::Collect;
 use catenary::{map_setpoint, Catenary, ControlOutput, EstimatorKind, Gains, Vec3};
 use nalgebra::UnitQuaternion;
 use replay::velocity::{VelocityEstimator, DEFAULT_CUTOFF_HZ};
 use replay::{
-    replay_step, run, AssociationConfig, Event, Frame, IterSource, Pose, ReferenceSource, ReplayConfig, Sink, SinkError,
-    Skip, SkipReason, StepParams, Velocities,
+    replay_step, run, AssociationConfig, Event, IterSource, Pose, ReferenceSource, ReplayConfig, Skip, SkipReason, StepParams,
+    Velocities,
 };
 
 const T0_NS: i64 = 1_700_000_000_000_000_000;
 const PERIOD_NS: i64 = 8_333_333;
 /// Three full batches of 2,048 and a part.
 const SAMPLES: i64 = 3 * 2048 + 500;
-
-#[derive(Default)]
-struct Collect {
-    frames: Vec<Frame>,
-    skips: Vec<Skip>,
-}
-
-impl Sink for Collect {
-    fn push(&mut self, f: &Frame) -> Result<(), SinkError> {
-        self.frames.push(f.clone());
-        Ok(())
-    }
-    fn skipped(&mut self, s: &Skip) -> Result<(), SinkError> {
-        self.skips.push(*s);
-        Ok(())
-    }
-}
 
 fn config() -> ReplayConfig {
     ReplayConfig {

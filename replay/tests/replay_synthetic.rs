@@ -2,36 +2,14 @@
 //! estimate against the ground truth in the log, the reference errors, the
 //! streaming memory bound, and the bad-sample accounting end to end.
 
+mod collect;
+
 use std::ops::ControlFlow;
 
+use collect::Collect;
 use catenary::{EstimatorKind, Gains};
 use replay::synthetic::{write_log, SyntheticFlight};
-use replay::{
-    run, AssociationConfig, Frame, LogSource, ReferenceSource, ReplayConfig, RunSummary, Sink, SinkError, Skip, StepParams,
-};
-
-/// Keeps what the replay hands out.
-#[derive(Default)]
-struct Collect {
-    frames: Vec<Frame>,
-    skips: Vec<Skip>,
-    finished: bool,
-}
-
-impl Sink for Collect {
-    fn push(&mut self, f: &Frame) -> Result<(), SinkError> {
-        self.frames.push(f.clone());
-        Ok(())
-    }
-    fn skipped(&mut self, s: &Skip) -> Result<(), SinkError> {
-        self.skips.push(*s);
-        Ok(())
-    }
-    fn finish(&mut self) -> Result<(), SinkError> {
-        self.finished = true;
-        Ok(())
-    }
-}
+use replay::{run, AssociationConfig, LogSource, ReferenceSource, ReplayConfig, RunSummary, Skip, StepParams};
 
 fn replay_log(path: &std::path::Path, flight: &SyntheticFlight, reference: ReferenceSource) -> (Collect, RunSummary) {
     let mut source = LogSource::open(path, record::TopicMap::default()).unwrap();
