@@ -273,17 +273,7 @@ impl StepState<'_> {
         }
         let (step, reference) = (&self.cfg.step, &self.cfg.reference);
         items.par_iter_mut().zip(slots_used.par_iter_mut()).with_min_len(64).for_each(|(item, slot)| {
-            slot.skip = match item {
-                Associated::Sample(sample) => {
-                    let (stamp_ns, p) = (sample.stamp_ns, &slot.prepared);
-                    reference
-                        .desired(sample, p.t)
-                        .and_then(|desired| replay_step_into(&mut slot.frame, take_sample(sample), p.t, step, desired, &p.velocity))
-                        .err()
-                        .map(|reason| Skip { stamp_ns, reason })
-                }
-                Associated::Skip(skip) => Some(*skip),
-            }
+            slot.skip = step_item(item, slot, step, reference);
         });
         items.clear();
         let result = slots_used.iter_mut().try_for_each(|slot| match slot.skip {
@@ -335,6 +325,21 @@ impl StepState<'_> {
         }
         sinks.iter_mut().try_for_each(|s| s.skipped(&skip))
     }
+}
+
+/// The parallel part for one item: the reference at its time and the step,
+/// written into the slot's frame. `Some`: the item gives no frame, and why.
+fn step_item(item: &mut Associated, slot: &mut Slot, step: &StepParams, reference: &ReferenceSource) -> Option<Skip> {
+    let sample = match item {
+        Associated::Sample(sample) => sample,
+        Associated::Skip(skip) => return Some(*skip),
+    };
+    let (stamp_ns, p) = (sample.stamp_ns, &slot.prepared);
+    reference
+        .desired(sample, p.t)
+        .and_then(|desired| replay_step_into(&mut slot.frame, take_sample(sample), p.t, step, desired, &p.velocity))
+        .err()
+        .map(|reason| Skip { stamp_ns, reason })
 }
 
 /// Move a sample out of its batch slot: its boxed parts are taken (the slot
