@@ -20,7 +20,7 @@ use crate::associate::{Associated, AssociationConfig, Associator};
 use crate::event::{Event, Source, SourceError};
 use crate::reference::ReferenceSource;
 use crate::skip::{Skip, SkipCounts, SkipReason};
-use crate::step::{replay_step_into, StepParams, Velocities};
+use crate::step::{replay_step_in_place, StepParams, Velocities};
 use crate::velocity::VelocityEstimator;
 use crate::{Frame, Sample, Sink, SinkError};
 
@@ -334,16 +334,18 @@ fn step_item(item: &mut Associated, slot: &mut Slot, step: &StepParams, referenc
         Associated::Sample(sample) => sample,
         Associated::Skip(skip) => return Some(*skip),
     };
-    let (stamp_ns, p) = (sample.stamp_ns, &slot.prepared);
+    let (frame, p) = (&mut slot.frame, &slot.prepared);
+    move_sample(sample, &mut frame.sample);
+    let stamp_ns = frame.sample.stamp_ns;
     reference
-        .desired(sample, p.t)
-        .and_then(|desired| replay_step_into(&mut slot.frame, take_sample(sample), p.t, step, desired, &p.velocity))
+        .desired(&frame.sample, p.t)
+        .and_then(|desired| replay_step_in_place(frame, p.t, step, desired, &p.velocity))
         .err()
         .map(|reason| Skip { stamp_ns, reason })
 }
 
-/// Move a sample out of its batch slot: its boxed parts are taken (the slot
-/// keeps `None`), the rest is plain data and copied once.
-fn take_sample(slot: &mut Sample) -> Sample {
-    Sample { logged_control: slot.logged_control.take(), truth: slot.truth.take(), ..*slot }
+/// Move a sample from its batch into its frame: the boxed parts are taken
+/// (the batch keeps `None`), the rest is plain data and copied once.
+fn move_sample(from: &mut Sample, to: &mut Sample) {
+    *to = Sample { logged_control: from.logged_control.take(), truth: from.truth.take(), ..*from };
 }

@@ -62,17 +62,23 @@ pub fn replay_step_into(
     desired: CatenarySetpoint,
     vel: &Velocities,
 ) -> Result<(), SkipReason> {
-    if span_reaches_cable(&sample, &p.cable) {
+    frame.sample = sample;
+    replay_step_in_place(frame, t, p, desired, vel)
+}
+
+/// [`replay_step_into`] for a frame that already holds its sample (the
+/// replay moves each sample from its batch straight into its frame).
+pub fn replay_step_in_place(frame: &mut Frame, t: f64, p: &StepParams, desired: CatenarySetpoint, vel: &Velocities) -> Result<(), SkipReason> {
+    if span_reaches_cable(&frame.sample, &p.cable) {
         return Err(SkipReason::SpanAtCableLength);
     }
-    let (pa, pb) = (sample.pose_a.position, sample.pose_b.position);
+    let (pa, pb) = (frame.sample.pose_a.position, frame.sample.pose_b.position);
     frame.estimate = estimate(p.estimator, &p.cable, &pa, &pb).map_err(model_reason)?;
     (frame.setpoint_a, frame.setpoint_b) = map_setpoint(&p.cable, &desired).map_err(|_| SkipReason::ReferenceUnreachable)?;
     let est = &frame.estimate;
     frame.control_a = position_control(&p.gains, &frame.setpoint_a, &pa, &vel.a, &est.force_a);
     frame.control_b = position_control(&p.gains, &frame.setpoint_b, &pb, &vel.b, &est.force_b);
     frame.errors = errors(&desired, &est.lowest_point, est.yaw, est.half_span);
-    frame.sample = sample;
     frame.t = t;
     frame.desired = desired;
     Ok(())
