@@ -40,5 +40,5 @@ pub use regress::{RegressionReport, RegressionSink};
 pub use run::{run, ReplayConfig, ReplayError, RunSummary};
 pub use sink::{Sink, SinkError};
 pub use skip::{Skip, SkipCounts, SkipReason};
-pub use step::{replay_step, replay_step_in_place, replay_step_into, StepParams, Velocities};
+pub use step::{replay_step, replay_step_in_place, StepParams, Velocities};
 pub use velocity::VelocityEstimator;

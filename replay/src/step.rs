@@ -45,29 +45,16 @@ pub fn span_reaches_cable(sample: &Sample, cable: &Catenary) -> bool {
 /// controller does. A sample whose span reaches the cable length, or whose
 /// model fails, is skipped with its reason.
 pub fn replay_step(sample: Sample, t: f64, p: &StepParams, desired: CatenarySetpoint, vel: &Velocities) -> Result<Frame, SkipReason> {
-    let mut frame = Frame::default();
-    replay_step_into(&mut frame, sample, t, p, desired, vel)?;
+    let mut frame = Frame { sample, ..Frame::default() };
+    replay_step_in_place(&mut frame, t, p, desired, vel)?;
     Ok(frame)
 }
 
-/// [`replay_step`], written into `frame` field by field. The replay keeps
-/// one batch of frames and overwrites them: a frame is over a kilobyte, and
-/// building it apart and moving it into place costs a tenth of the replay.
-/// On an error the frame is left partly written and must not be used.
-pub fn replay_step_into(
-    frame: &mut Frame,
-    sample: Sample,
-    t: f64,
-    p: &StepParams,
-    desired: CatenarySetpoint,
-    vel: &Velocities,
-) -> Result<(), SkipReason> {
-    frame.sample = sample;
-    replay_step_in_place(frame, t, p, desired, vel)
-}
-
-/// [`replay_step_into`] for a frame that already holds its sample (the
-/// replay moves each sample from its batch straight into its frame).
+/// [`replay_step`] on the sample `frame` already holds, written into the
+/// frame field by field. The replay keeps one batch of frames and moves each
+/// sample straight into its frame: a frame is over a kilobyte, and building
+/// it apart and moving it into place cost a tenth of the replay. On an error
+/// the frame is left partly written and must not be used.
 pub fn replay_step_in_place(frame: &mut Frame, t: f64, p: &StepParams, desired: CatenarySetpoint, vel: &Velocities) -> Result<(), SkipReason> {
     if span_reaches_cable(&frame.sample, &p.cable) {
         return Err(SkipReason::SpanAtCableLength);
