@@ -319,13 +319,8 @@ impl Associator {
         (t1 - t0 <= self.cfg.max_gap_ns).then(|| interpolate_pose(t0, &p0, t1, &p1, t))
     }
 
-    /// The next sample or skip that is ready.
-    pub fn pop(&mut self) -> Option<Associated> {
-        (!self.out.is_empty()).then(|| self.out.remove(0))
-    }
-
-    /// Move everything that is ready onto the end of `into`, in order: one
-    /// bulk copy, where [`Associator::pop`] moves them one at a time.
+    /// Move every sample and skip that is ready onto the end of `into`, in
+    /// stream order (one bulk copy).
     pub fn drain_ready(&mut self, into: &mut Vec<Associated>) {
         into.append(&mut self.out);
     }

@@ -26,8 +26,10 @@ fn run(events: Vec<Event>) -> (Vec<Sample>, Vec<Skip>, SkipCounts) {
     let mut asc = Associator::new(AssociationConfig::default());
     let mut samples = Vec::new();
     let mut skips = Vec::new();
+    let mut ready = Vec::new();
     let mut drain = |asc: &mut Associator| {
-        while let Some(o) = asc.pop() {
+        asc.drain_ready(&mut ready);
+        for o in ready.drain(..) {
             match o {
                 Associated::Sample(s) => samples.push(s),
                 Associated::Skip(k) => skips.push(k),
@@ -192,17 +194,20 @@ fn when_b_stops_the_window_stays_bounded_and_a_is_given_up() {
     asc.push(b(0, 0.0));
     let mut max_pending = 0;
     let mut dropped = 0;
+    let mut ready = Vec::new();
     for k in 0..10_000 {
         asc.push(a(8 * k, 0.0));
         max_pending = max_pending.max(asc.pending_a.len());
-        while let Some(o) = asc.pop() {
+        asc.drain_ready(&mut ready);
+        for o in ready.drain(..) {
             if matches!(o, Associated::Skip(Skip { reason: SkipReason::NoBracketingB, .. })) {
                 dropped += 1;
             }
         }
     }
     asc.finish();
-    while let Some(o) = asc.pop() {
+    asc.drain_ready(&mut ready);
+    for o in ready.drain(..) {
         if matches!(o, Associated::Skip(_)) {
             dropped += 1;
         }

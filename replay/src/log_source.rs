@@ -122,14 +122,7 @@ impl Source for LogSource {
         if self.ended {
             return None;
         }
-        loop {
-            let entry = match self.peeked.take() {
-                Some(e) => e,
-                None => match self.reader.next() {
-                    Some(e) => e,
-                    None => break,
-                },
-            };
+        while let Some(entry) = self.peeked.take().or_else(|| self.reader.next()) {
             self.read += 1;
             if !entry.stream.is_some_and(|s| REPLAY_STREAMS.contains(&s)) {
                 continue;

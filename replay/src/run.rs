@@ -302,8 +302,8 @@ impl StepState<'_> {
             Associated::Skip(_) => Prepared::default(),
             Associated::Sample(sample) => {
                 let t = self.t_of(sample.stamp_ns);
-                let (cfg, s) = (self.cfg, sample);
-                let start = || match cfg.reference.desired(s, t).ok().and_then(|d| catenary::map_setpoint(&cfg.step.cable, &d).ok()) {
+                let cfg = self.cfg;
+                let start = || match cfg.reference.desired(sample, t).ok().and_then(|d| catenary::map_setpoint(&cfg.step.cable, &d).ok()) {
                     Some((a, b)) => Velocities { a: a.velocity, b: b.velocity },
                     None => Velocities::default(),
                 };
