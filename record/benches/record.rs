@@ -11,7 +11,19 @@ fn pose(i: u64) -> PoseStamped {
     let x = i as f64 * 1e-3;
     PoseStamped {
         header: Header::new(1_700_000_000_000_000_000 + i as i64 * 1_000_000, "world"),
-        pose: Pose { position: Point { x: x.sin(), y: x.cos(), z: 1.0 + 0.1 * x }, orientation: Quaternion { x: 0.0, y: 0.0, z: (x / 2.0).sin(), w: (x / 2.0).cos() } },
+        pose: Pose {
+            position: Point {
+                x: x.sin(),
+                y: x.cos(),
+                z: 1.0 + 0.1 * x,
+            },
+            orientation: Quaternion {
+                x: 0.0,
+                y: 0.0,
+                z: (x / 2.0).sin(),
+                w: (x / 2.0).cos(),
+            },
+        },
     }
 }
 
@@ -135,15 +147,30 @@ fn main() {
 
     let n = (3_000_000.0 * scale) as u64;
     let flat = flat_out_write(&path, n);
-    println!("write, flat out (no loss, waits on a full queue): {n} PoseStamped, {:.2} M msg/s", flat / 1e6);
+    println!(
+        "write, flat out (no loss, waits on a full queue): {n} PoseStamped, {:.2} M msg/s",
+        flat / 1e6
+    );
     let alone = writer_alone(&path, n);
-    println!("write, LogWriter alone (one thread, pre-encoded): {:.2} M msg/s", alone / 1e6);
+    println!(
+        "write, LogWriter alone (one thread, pre-encoded): {:.2} M msg/s",
+        alone / 1e6
+    );
     let (written, dropped, rate) = paced_write(&path, 1_000_000.0, 3.0 * scale);
-    println!("write, paced at 1.0 M msg/s for {:.1} s: {written} written, {dropped} dropped, {:.2} M msg/s achieved", 3.0 * scale, rate / 1e6);
+    println!(
+        "write, paced at 1.0 M msg/s for {:.1} s: {written} written, {dropped} dropped, {:.2} M msg/s achieved",
+        3.0 * scale,
+        rate / 1e6
+    );
 
     let size = std::fs::metadata(&path).unwrap().len();
     let (count, typed, raw) = read_decode(&path);
-    println!("read+decode: {count} PoseStamped ({:.1} MB zstd): FlightReader {:.2} M msg/s; RawReader + cdr::decode {:.2} M msg/s", size as f64 / 1e6, typed / 1e6, raw / 1e6);
+    println!(
+        "read+decode: {count} PoseStamped ({:.1} MB zstd): FlightReader {:.2} M msg/s; RawReader + cdr::decode {:.2} M msg/s",
+        size as f64 / 1e6,
+        typed / 1e6,
+        raw / 1e6
+    );
 
     let ticks = (10_000.0 * scale) as u64;
     let lat = latency(&path, ticks);

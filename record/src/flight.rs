@@ -9,11 +9,13 @@ use std::path::Path;
 use std::sync::Arc;
 
 use crate::cdr;
-use crate::error::Result;
+use crate::container::RawReader;
+use crate::error::{RecordError, Result};
 use crate::msg::*;
 use crate::params::Params;
-use crate::reader::{ChannelInfo, Damage, RawReader};
-use crate::topics::{Stream, TopicMap, METADATA_NAME};
+use crate::reader::{ChannelInfo, Damage};
+use crate::tf::{BodyPose, TfTree};
+use crate::topics::{METADATA_NAME, Stream, TopicMap};
 
 /// A decoded message of one of the crate's types.
 #[derive(Debug, Clone, PartialEq)]
@@ -36,18 +38,22 @@ impl Message {
         Self::decoder(type_name).map(|d| d(data))
     }
 
-    /// The decoder for the ROS type `type_name`, if this crate knows it.
-    pub fn decoder(type_name: &str) -> Option<Decoder> {
+    /// The CDR decoder for the ROS 2 type `type_name`, if this crate knows it.
+    pub fn decoder(type_name: &str) -> Option<CdrDecoder> {
         Some(match type_name {
             "geometry_msgs/msg/PoseStamped" => |d| cdr::decode(d).map(Message::Pose),
             "geometry_msgs/msg/PointStamped" => |d| cdr::decode(d).map(Message::Point),
             "geometry_msgs/msg/TransformStamped" => |d| cdr::decode(d).map(Message::Transform),
             "tf2_msgs/msg/TFMessage" => |d| cdr::decode(d).map(Message::Tf),
-            "catenary_msgs/msg/CatenarySetpoint" => |d| cdr::decode(d).map(Message::CatenarySetpoint),
+            "catenary_msgs/msg/CatenarySetpoint" => {
+                |d| cdr::decode(d).map(Message::CatenarySetpoint)
+            }
             "catenary_msgs/msg/QuadSetpoint" => |d| cdr::decode(d).map(Message::QuadSetpoint),
             "catenary_msgs/msg/CatenaryState" => |d| cdr::decode(d).map(Message::CatenaryState),
             "catenary_msgs/msg/QuadControl" => |d| cdr::decode(d).map(Message::QuadControl),
-            "motion_capture_tracking_interfaces/msg/NamedPoseArray" => |d| cdr::decode(d).map(Message::NamedPoses),
+            "motion_capture_tracking_interfaces/msg/NamedPoseArray" => {
+                |d| cdr::decode(d).map(Message::NamedPoses)
+            }
             _ => return None,
         })
     }
@@ -69,7 +75,33 @@ impl Message {
 }
 
 /// Decodes one CDR payload into a [`Message`].
-pub type Decoder = fn(&[u8]) -> Result<Message>;
+pub type CdrDecoder = fn(&[u8]) -> Result<Message>;
+
+/// Decodes the payloads of one channel into [`Message`]s, whatever its
+/// encoding.
+#[derive(Clone)]
+pub enum Decoder {
+    /// ROS 2 CDR, by type name.
+    Cdr(CdrDecoder),
+}
+
+impl Decoder {
+    /// The decoder for a channel's encoding and type; `None` for a type or
+    /// encoding this crate does not read, an error for a definition that
+    /// does not have the expected fields.
+    pub fn for_channel(ch: &ChannelInfo) -> Option<Result<Decoder>> {
+        match ch.message_encoding.as_str() {
+            "cdr" => Message::decoder(&ch.schema_name).map(|d| Ok(Decoder::Cdr(d))),
+            _ => None,
+        }
+    }
+
+    pub fn decode(&self, data: &[u8]) -> Result<Message> {
+        match self {
+            Decoder::Cdr(d) => d(data),
+        }
+    }
+}
 
 /// One decoded message with where it came from.
 #[derive(Debug, Clone, PartialEq)]
@@ -99,7 +131,19 @@ pub struct FlightReader {
     /// The topic each body's poses are taken from: the first that carries it
     /// (a bag with both `/tf` and NamedPoseArray would otherwise give each pose twice).
     body_topics: HashMap<String, Arc<str>>,
+    /// The `/tf` tree, when bodies are named.
+    tf: Option<TfTree>,
+    tf_out: Vec<BodyPose>,
+    finished: bool,
+    error: Option<RecordError>,
+    /// The streams to decode (`None`: all the map names).
+    only: Option<Vec<Stream>>,
+    /// Notes from planning a channel, for the damage report.
+    notes: Vec<String>,
 }
+
+/// The source name of poses resolved through the `/tf` tree.
+const TF_SOURCE: &str = "/tf";
 
 impl FlightReader {
     /// Open a log or bag with the default topics.
@@ -109,7 +153,15 @@ impl FlightReader {
 
     /// Open with a topic map (foreign bags).
     pub fn with_map(path: impl AsRef<Path>, map: TopicMap) -> Result<FlightReader> {
+        let tf = (map.body_a.is_some() || map.body_b.is_some())
+            .then(|| TfTree::new(map.body_a.clone(), map.body_b.clone(), map.frame.clone()));
         Ok(FlightReader {
+            tf,
+            tf_out: Vec::new(),
+            finished: false,
+            error: None,
+            only: None,
+            notes: Vec::new(),
             raw: RawReader::open(path)?,
             map,
             all_topics: false,
@@ -118,6 +170,12 @@ impl FlightReader {
             wrong_type_noted: HashMap::new(),
             body_topics: HashMap::new(),
         })
+    }
+
+    /// Decode only these streams; the others are skipped undecoded.
+    pub fn only_streams(mut self, streams: &[Stream]) -> Self {
+        self.only = Some(streams.to_vec());
+        self
     }
 
     /// Also decode messages on topics the map does not name (every message of
@@ -145,31 +203,116 @@ impl FlightReader {
         &self.raw
     }
 
+    /// A `/tf` body's poses could not be expressed in the common frame (see
+    /// [`crate::tf`]): how many, once the iterator has ended.
+    pub fn tf_unresolved(&self) -> u64 {
+        self.tf.as_ref().map_or(0, TfTree::unresolved)
+    }
+
+    /// The frame `/tf` bodies are expressed in, once known.
+    pub fn tf_frame(&self) -> Option<&str> {
+        self.tf.as_ref().and_then(TfTree::frame)
+    }
+
+    /// An error that ended the stream early (A and B with no common `/tf`
+    /// frame); take it once the iterator has returned `None`.
+    pub fn take_error(&mut self) -> Option<RecordError> {
+        self.error.take()
+    }
+
+    /// Whether `name`'s poses come from `topic` (the first topic that
+    /// carried the body: a bag with both `/tf` and NamedPoseArray would
+    /// otherwise give each pose twice; `/tf` and `/tf_static` count as one).
+    fn body_source(&mut self, name: &str, topic: &Arc<str>) -> bool {
+        let source = self
+            .body_topics
+            .entry(name.to_string())
+            .or_insert_with(|| topic.clone());
+        Arc::ptr_eq(source, topic) || **source == **topic
+    }
+
     fn push_bodies(&mut self, topic: &Arc<str>, log_time_ns: u64, message: &Message) {
-        let body_topics = &mut self.body_topics;
-        let mut push = |name: &str, pose: PoseStamped| {
-            if let Some(stream) = self.map.stream_of_body(name) {
-                let source = body_topics.entry(name.to_string()).or_insert_with(|| topic.clone());
-                if !Arc::ptr_eq(source, topic) && **source != **topic {
-                    return;
-                }
-                let topic: Arc<str> = format!("{topic}#{name}").into();
-                self.pending.push_back(Entry { topic, stream: Some(stream), log_time_ns, message: Message::Pose(pose) });
-            }
-        };
-        match message {
-            Message::Tf(tf) => {
-                for t in &tf.transforms {
-                    push(&t.child_frame_id, t.pose());
-                }
-            }
-            Message::Transform(t) => push(&t.child_frame_id, t.pose()),
+        let transforms: &[TransformStamped] = match message {
+            Message::Tf(tf) => &tf.transforms,
+            Message::Transform(t) => std::slice::from_ref(t),
             Message::NamedPoses(a) => {
                 for p in &a.poses {
-                    push(&p.name, PoseStamped { header: a.header.clone(), pose: p.pose });
+                    let Some(stream) = self.map.stream_of_body(&p.name) else {
+                        continue;
+                    };
+                    if self.body_source(&p.name, topic) {
+                        let topic: Arc<str> = format!("{topic}#{}", p.name).into();
+                        let pose = PoseStamped {
+                            header: a.header.clone(),
+                            pose: p.pose,
+                        };
+                        self.pending.push_back(Entry {
+                            topic,
+                            stream: Some(stream),
+                            log_time_ns,
+                            message: Message::Pose(pose),
+                        });
+                    }
                 }
+                return;
             }
-            _ => {}
+            _ => return,
+        };
+        let Some(tree) = self.tf.as_mut() else { return };
+        let is_static = topic.ends_with("tf_static");
+        let mut out = std::mem::take(&mut self.tf_out);
+        for t in transforms {
+            if let Err(e) = tree.push(t, is_static, log_time_ns, &mut out) {
+                self.error = Some(RecordError::BadMessage {
+                    topic: topic.to_string(),
+                    what: e.to_string(),
+                });
+            }
+        }
+        self.emit_tf(&mut out);
+        self.tf_out = out;
+    }
+
+    /// Queue the poses the tree resolved, for bodies whose source is `/tf`.
+    fn emit_tf(&mut self, out: &mut Vec<BodyPose>) {
+        let tf_topic: Arc<str> = TF_SOURCE.into();
+        for p in out.drain(..) {
+            let name = match p.stream {
+                Stream::PoseA => self.map.body_a.clone(),
+                _ => self.map.body_b.clone(),
+            }
+            .unwrap_or_default();
+            if self.body_source(&name, &tf_topic) {
+                let topic: Arc<str> = format!("{TF_SOURCE}#{name}").into();
+                self.pending.push_back(Entry {
+                    topic,
+                    stream: Some(p.stream),
+                    log_time_ns: p.log_time_ns,
+                    message: Message::Pose(p.pose),
+                });
+            }
+        }
+    }
+
+    /// The stream has ended: flush the tree's last poses.
+    fn finish_tf(&mut self) {
+        let Some(tree) = self.tf.as_mut() else { return };
+        let mut out = Vec::new();
+        if let Err(e) = tree.finish(&mut out) {
+            self.error = Some(RecordError::BadMessage {
+                topic: TF_SOURCE.into(),
+                what: e.to_string(),
+            });
+        }
+        let (n, frame) = (
+            tree.unresolved(),
+            tree.frame().unwrap_or("(none)").to_string(),
+        );
+        self.emit_tf(&mut out);
+        if n > 0 {
+            tracing::warn!(
+                "{n} /tf body poses could not be expressed in frame {frame} (no transform of an ancestor around their stamps)"
+            );
         }
     }
 }
@@ -178,58 +321,145 @@ impl Iterator for FlightReader {
     type Item = Entry;
 
     fn next(&mut self) -> Option<Entry> {
+        self.next_with(&mut |_, _| {})
+    }
+}
+
+impl FlightReader {
+    /// The next entry, showing `observe` every raw message read on the way
+    /// (its channel and log time), decoded or not: `info` counts topics so.
+    pub fn next_with(&mut self, observe: &mut dyn FnMut(&ChannelInfo, u64)) -> Option<Entry> {
         loop {
             if let Some(e) = self.pending.pop_front() {
                 return Some(e);
             }
-            let bodies = self.map.body_a.is_some() || self.map.body_b.is_some();
-            let raw = self.raw.next_raw()?;
-            let ch = raw.channel;
-            let mut note = None;
-            let (topic, stream, wanted) = match self.channels.iter().find(|c| Arc::ptr_eq(&c.0, ch)) {
-                Some((_, t, s, w)) => (t.clone(), *s, *w),
-                None => {
-                    let stream = self.map.stream_of(&ch.topic);
-                    let body_type = matches!(
-                        ch.schema_name.as_str(),
-                        "tf2_msgs/msg/TFMessage" | "geometry_msgs/msg/TransformStamped" | "motion_capture_tracking_interfaces/msg/NamedPoseArray"
-                    );
-                    let wanted = (stream.is_some() || self.all_topics || (bodies && body_type)) && ch.message_encoding == "cdr";
-                    let mut wanted = if wanted { Message::decoder(&ch.schema_name) } else { None };
-                    if let Some(s) = stream.filter(|s| s.message_type() != ch.schema_name) {
-                        wanted = None;
-                        if self.wrong_type_noted.insert(ch.topic.clone(), ()).is_none() {
-                            note = Some(format!("topic {}: type {}, expected {}; ignored", ch.topic, ch.schema_name, s.message_type()));
-                        }
-                    }
-                    let topic: Arc<str> = ch.topic.as_str().into();
-                    self.channels.push((Arc::clone(ch), topic.clone(), stream, wanted));
-                    (topic, stream, wanted)
+            if self.error.is_some() {
+                return None;
+            }
+            let Some(raw) = self.raw.next_raw() else {
+                if self.finished {
+                    return None;
                 }
-            };
-            let Some(decode) = wanted else {
-                if let Some(text) = note {
-                    self.raw.damage_mut().note(text);
-                }
+                self.finished = true;
+                self.finish_tf();
                 continue;
             };
-            let log_time_ns = raw.log_time;
-            match Some(decode(raw.data)) {
-                None => continue,
-                Some(Err(e)) => {
+            observe(raw.channel, raw.log_time);
+            let i = match self
+                .channels
+                .iter()
+                .position(|c| Arc::ptr_eq(&c.0, raw.channel))
+            {
+                Some(i) => i,
+                None => {
+                    let ch = Arc::clone(raw.channel);
+                    let Self {
+                        channels,
+                        map,
+                        only,
+                        all_topics,
+                        wrong_type_noted,
+                        notes,
+                        ..
+                    } = self;
+                    plan(
+                        ch,
+                        channels,
+                        &Planning {
+                            map,
+                            only: only.as_deref(),
+                            all_topics: *all_topics,
+                        },
+                        wrong_type_noted,
+                        notes,
+                    )
+                }
+            };
+            let (_, topic, stream, decoder) = &self.channels[i];
+            let decoded = decoder.as_ref().map(|d| d.decode(raw.data));
+            let (topic, stream, log_time_ns) = (topic.clone(), *stream, raw.log_time);
+            for text in self.notes.drain(..) {
+                self.raw.damage_mut().note(text);
+            }
+            let Some(decoded) = decoded else { continue };
+            match decoded {
+                Err(e) => {
                     let d = self.raw.damage_mut();
                     d.undecodable += 1;
                     d.note(format!("topic {topic}: {e}"));
                 }
-                Some(Ok(message)) => {
-                    if bodies {
+                Ok(message) => {
+                    if self.tf.is_some() || self.map.body_a.is_some() || self.map.body_b.is_some() {
                         self.push_bodies(&topic, log_time_ns, &message);
                     }
                     if stream.is_some() || self.all_topics {
-                        return Some(Entry { topic, stream, log_time_ns, message });
+                        return Some(Entry {
+                            topic,
+                            stream,
+                            log_time_ns,
+                            message,
+                        });
                     }
                 }
             }
         }
     }
+}
+
+/// What decides a channel's plan.
+struct Planning<'a> {
+    map: &'a TopicMap,
+    only: Option<&'a [Stream]>,
+    all_topics: bool,
+}
+
+/// Decide once per channel: its topic, the stream it carries and its
+/// decoder (`None`: skip undecoded). Returns its index in `channels`; what
+/// is worth a note goes to `notes`.
+fn plan(
+    ch: Arc<ChannelInfo>,
+    channels: &mut Vec<ChannelPlan>,
+    p: &Planning,
+    wrong_type_noted: &mut HashMap<String, ()>,
+    notes: &mut Vec<String>,
+) -> usize {
+    let type_name = type_name(&ch);
+    let stream = p
+        .map
+        .stream_of(&ch.topic)
+        .filter(|s| p.only.is_none_or(|only| only.contains(s)));
+    let bodies = p.map.body_a.is_some() || p.map.body_b.is_some();
+    let body_type = matches!(
+        type_name.as_ref(),
+        "tf2_msgs/msg/TFMessage"
+            | "geometry_msgs/msg/TransformStamped"
+            | "motion_capture_tracking_interfaces/msg/NamedPoseArray"
+    );
+    let mut decoder = None;
+    if stream.is_some() || p.all_topics || (bodies && body_type) {
+        match Decoder::for_channel(&ch) {
+            Some(Ok(d)) => decoder = Some(d),
+            Some(Err(e)) => notes.push(format!("topic {}: {e}", ch.topic)),
+            None => {}
+        }
+    }
+    if let Some(s) = stream.filter(|s| s.message_type() != type_name) {
+        decoder = None;
+        if wrong_type_noted.insert(ch.topic.clone(), ()).is_none() {
+            notes.push(format!(
+                "topic {}: type {}, expected {}; ignored",
+                ch.topic,
+                ch.schema_name,
+                s.message_type()
+            ));
+        }
+    }
+    let topic: Arc<str> = ch.topic.as_str().into();
+    channels.push((ch, topic, stream, decoder));
+    channels.len() - 1
+}
+
+/// A channel's message type with ROS 2 naming (`pkg/msg/Type`).
+fn type_name(ch: &ChannelInfo) -> std::borrow::Cow<'_, str> {
+    std::borrow::Cow::Borrowed(ch.schema_name.as_str())
 }

@@ -7,11 +7,13 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use crate::container::Format;
 use crate::error::Result;
+use crate::flight::FlightReader;
 use crate::flight::Message;
 use crate::msg::{Pose, PoseStamped};
-use crate::reader::{Damage, RawReader};
-use crate::topics::{Stream, TopicMap, METADATA_NAME};
+use crate::reader::{ChannelInfo, Damage};
+use crate::topics::{METADATA_NAME, Stream, TopicMap};
 
 /// One topic of a log.
 #[derive(Debug, Clone, PartialEq)]
@@ -28,7 +30,11 @@ impl TopicInfo {
     /// Messages per second over the topic's span (0 for fewer than 2).
     pub fn rate_hz(&self) -> f64 {
         let span = self.last_log_ns.saturating_sub(self.first_log_ns) as f64 * 1e-9;
-        if self.count < 2 || span <= 0.0 { 0.0 } else { (self.count - 1) as f64 / span }
+        if self.count < 2 || span <= 0.0 {
+            0.0
+        } else {
+            (self.count - 1) as f64 / span
+        }
     }
 }
 
@@ -56,6 +62,8 @@ pub struct Dropouts {
 #[derive(Debug, Clone, PartialEq)]
 pub struct LogInfo {
     pub files: Vec<PathBuf>,
+    /// The container.
+    pub format: Format,
     pub profile: Option<String>,
     pub topics: Vec<TopicInfo>,
     pub messages: u64,
@@ -68,6 +76,8 @@ pub struct LogInfo {
     /// A's and B's pose streams (absent if the log has none).
     pub pose_a: Option<Dropouts>,
     pub pose_b: Option<Dropouts>,
+    /// `/tf` body poses that could not be expressed in the common frame.
+    pub tf_unresolved: u64,
     pub damage: Damage,
 }
 
@@ -93,7 +103,12 @@ impl PoseTrack {
         if self.stamps.is_empty() {
             return None;
         }
-        let mut d = Dropouts { source: self.source, poses: self.stamps.len() as u64, non_finite: self.non_finite, ..Default::default() };
+        let mut d = Dropouts {
+            source: self.source,
+            poses: self.stamps.len() as u64,
+            non_finite: self.non_finite,
+            ..Default::default()
+        };
         let mut periods = Vec::with_capacity(self.stamps.len());
         for w in self.stamps.windows(2) {
             match w[1].cmp(&w[0]) {
@@ -124,99 +139,81 @@ impl PoseTrack {
 /// Whether every position and orientation component is finite.
 pub fn pose_is_finite(p: &Pose) -> bool {
     let (a, q) = (p.position, p.orientation);
-    [a.x, a.y, a.z, q.x, q.y, q.z, q.w].iter().all(|v| v.is_finite())
+    [a.x, a.y, a.z, q.x, q.y, q.z, q.w]
+        .iter()
+        .all(|v| v.is_finite())
 }
 
 /// Read `path` once and summarise it; `progress` gets messages read every 64k.
+/// The pose streams are decoded as `replay` decodes them (the same
+/// [`FlightReader`], `/tf` bodies resolved through the tree).
 pub fn info(path: &Path, map: &TopicMap, progress: &mut dyn FnMut(u64)) -> Result<LogInfo> {
-    let mut reader = RawReader::open(path)?;
+    let mut reader =
+        FlightReader::with_map(path, map.clone())?.only_streams(&[Stream::PoseA, Stream::PoseB]);
+    let format = reader.raw().format();
     let mut topics: BTreeMap<String, TopicInfo> = BTreeMap::new();
     let mut tracks = [PoseTrack::default(), PoseTrack::default()];
     let (mut first, mut last, mut messages) = (u64::MAX, 0u64, 0u64);
-    let mut undecodable = Vec::new();
-    let bodies = map.body_a.is_some() || map.body_b.is_some();
-    while let Some(m) = reader.next_raw() {
-        let ch = m.channel;
+    let mut observe = |ch: &ChannelInfo, t: u64| {
         messages += 1;
         if messages % 65536 == 0 {
             progress(messages);
         }
-        first = first.min(m.log_time);
-        last = last.max(m.log_time);
-        let t = topics.entry(ch.topic.clone()).or_insert_with(|| TopicInfo {
+        first = first.min(t);
+        last = last.max(t);
+        let info = topics.entry(ch.topic.clone()).or_insert_with(|| TopicInfo {
             topic: ch.topic.clone(),
             schema: ch.schema_name.clone(),
             count: 0,
-            first_log_ns: m.log_time,
-            last_log_ns: m.log_time,
+            first_log_ns: t,
+            last_log_ns: t,
         });
-        t.count += 1;
-        t.first_log_ns = t.first_log_ns.min(m.log_time);
-        t.last_log_ns = t.last_log_ns.max(m.log_time);
-        let stream = map.stream_of(&ch.topic);
-        let wanted = matches!(stream, Some(Stream::PoseA | Stream::PoseB)) || bodies;
-        if !wanted || ch.message_encoding != "cdr" {
-            continue;
-        }
-        match Message::decode(&ch.schema_name, m.data) {
-            Some(Ok(Message::Pose(p))) => match stream {
-                Some(Stream::PoseA) => tracks[0].push(&ch.topic, &p),
-                Some(Stream::PoseB) => tracks[1].push(&ch.topic, &p),
-                _ => {}
-            },
-            Some(Ok(Message::Tf(tf))) => {
-                for tr in &tf.transforms {
-                    body_pose(map, &mut tracks, &ch.topic, &tr.child_frame_id, &tr.pose());
-                }
-            }
-            Some(Ok(Message::NamedPoses(a))) => {
-                for p in &a.poses {
-                    body_pose(map, &mut tracks, &ch.topic, &p.name, &PoseStamped { header: a.header.clone(), pose: p.pose });
-                }
-            }
-            Some(Err(e)) => undecodable.push(format!("topic {}: {e}", ch.topic)),
-            _ => {}
+        info.count += 1;
+        info.first_log_ns = info.first_log_ns.min(t);
+        info.last_log_ns = info.last_log_ns.max(t);
+    };
+    while let Some(entry) = reader.next_with(&mut observe) {
+        if let (Some(s @ (Stream::PoseA | Stream::PoseB)), Message::Pose(p)) =
+            (entry.stream, &entry.message)
+        {
+            tracks[usize::from(s == Stream::PoseB)].push(&entry.topic, p);
         }
     }
-    let mut damage = reader.damage().clone();
-    damage.undecodable += undecodable.len() as u64;
-    for e in undecodable.into_iter().take(8) {
-        damage.note(e);
+    if let Some(e) = reader.take_error() {
+        return Err(e);
     }
-    let params = reader.metadata().iter().find(|(n, _)| n == METADATA_NAME).map(|(_, m)| m.clone()).unwrap_or_default();
-    let other_metadata = reader.metadata().iter().filter(|(n, _)| n != METADATA_NAME).map(|(n, _)| n.clone()).collect();
+    let raw = reader.raw();
+    let params = raw
+        .metadata()
+        .iter()
+        .find(|(n, _)| n == METADATA_NAME)
+        .map(|(_, m)| m.clone())
+        .unwrap_or_default();
+    let other_metadata = raw
+        .metadata()
+        .iter()
+        .filter(|(n, _)| n != METADATA_NAME)
+        .map(|(n, _)| n.clone())
+        .collect();
     let [a, b] = tracks;
     Ok(LogInfo {
-        files: reader.files().to_vec(),
-        profile: reader.profile().map(str::to_string),
+        files: raw.files().to_vec(),
+        format,
+        profile: raw.profile().map(str::to_string),
         topics: topics.into_values().collect(),
         messages,
-        duration_s: if messages == 0 { 0.0 } else { (last - first) as f64 * 1e-9 },
+        duration_s: if messages == 0 {
+            0.0
+        } else {
+            (last - first) as f64 * 1e-9
+        },
         params,
         other_metadata,
         pose_a: a.dropouts(),
         pose_b: b.dropouts(),
-        damage,
+        tf_unresolved: reader.tf_unresolved(),
+        damage: reader.damage().clone(),
     })
-}
-
-/// A body's pose from `/tf` or NamedPoseArray; only from the first topic
-/// that carried that body (as the flight reader does).
-fn body_pose(map: &TopicMap, tracks: &mut [PoseTrack; 2], topic: &str, name: &str, pose: &PoseStamped) {
-    let source = format!("{topic}#{name}");
-    let which = match map.stream_of_body(name) {
-        Some(Stream::PoseA) => 0,
-        Some(Stream::PoseB) => 1,
-        _ => return,
-    };
-    if !tracks[which].source.is_empty() && tracks[which].source != source {
-        return;
-    }
-    match map.stream_of_body(name) {
-        Some(Stream::PoseA) => tracks[0].push(&source, pose),
-        Some(Stream::PoseB) => tracks[1].push(&source, pose),
-        _ => {}
-    }
 }
 
 #[cfg(test)]
@@ -228,7 +225,10 @@ mod tests {
     fn gaps_nan_and_order_are_counted() {
         let mut t = PoseTrack::default();
         let mut push = |ns: i64, x: f64| {
-            let mut p = PoseStamped { header: Header::new(ns, "world"), ..Default::default() };
+            let mut p = PoseStamped {
+                header: Header::new(ns, "world"),
+                ..Default::default()
+            };
             p.pose.position.x = x;
             t.push("/cf_a/pose", &p);
         };
@@ -238,7 +238,17 @@ mod tests {
         }
         push(100_000_000, f64::NAN);
         let d = t.dropouts().unwrap();
-        assert_eq!((d.poses, d.gaps, d.missing_frames, d.non_finite, d.duplicated, d.out_of_order), (10, 1, 3, 1, 1, 1));
+        assert_eq!(
+            (
+                d.poses,
+                d.gaps,
+                d.missing_frames,
+                d.non_finite,
+                d.duplicated,
+                d.out_of_order
+            ),
+            (10, 1, 3, 1, 1, 1)
+        );
         assert!((d.median_period_s - 0.010).abs() < 1e-12);
         assert!((d.longest_gap_s - 0.040).abs() < 1e-12);
     }

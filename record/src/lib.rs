@@ -33,6 +33,7 @@
 
 pub mod cdr;
 mod chunk;
+pub mod container;
 mod convert;
 pub mod error;
 pub mod flight;
@@ -44,18 +45,20 @@ pub mod reader;
 pub mod recorder;
 pub mod recover;
 mod source;
+pub mod tf;
 pub mod topics;
 pub mod wire;
 pub mod writer;
 
+pub use container::{Format, RawReader};
 pub use error::{RecordError, Result};
 pub use flight::{Decoder, Entry, FlightReader, Message};
-pub use import::{import, ImportReport, InputFormat, PoseSources};
-pub use info::{info, Dropouts, LogInfo, TopicInfo};
+pub use import::{ImportReport, InputFormat, PoseSources, import};
+pub use info::{Dropouts, LogInfo, TopicInfo, info};
 pub use msg::RosMessage;
 pub use params::Params;
-pub use reader::{ChannelInfo, Damage, RawMessage, RawReader};
-pub use recorder::{now_ns, Logged, RecordStats, Recorder, RecorderOptions};
-pub use recover::{recover, RecoverReport};
+pub use reader::{ChannelInfo, Damage, McapReader, RawMessage};
+pub use recorder::{Logged, RecordStats, Recorder, RecorderOptions, now_ns};
+pub use recover::{RecoverReport, recover};
 pub use topics::{Stream, TopicMap};
 pub use writer::{LogWriter, SchemaSpec, WriterOptions};

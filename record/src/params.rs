@@ -39,15 +39,24 @@ const AXES: [&str; 3] = ["x", "y", "z"];
 impl Params {
     /// Parameters stamped with this crate's version.
     pub fn new() -> Self {
-        Params { catbench_version: Some(env!("CARGO_PKG_VERSION").to_string()), ..Default::default() }
+        Params {
+            catbench_version: Some(env!("CARGO_PKG_VERSION").to_string()),
+            ..Default::default()
+        }
     }
 
     /// The cable, if both its length and mass are known.
     pub fn cable(&self) -> Result<Catenary> {
         let need = |v: Option<f64>, key: &str| {
-            v.ok_or_else(|| RecordError::Param { key: key.into(), what: "missing from the catbench metadata".into() })
+            v.ok_or_else(|| RecordError::Param {
+                key: key.into(),
+                what: "missing from the catbench metadata".into(),
+            })
         };
-        Ok(Catenary { length: need(self.cable_length, "cable_length")?, mass: need(self.cable_mass, "cable_mass")? })
+        Ok(Catenary {
+            length: need(self.cable_length, "cable_length")?,
+            mass: need(self.cable_mass, "cable_mass")?,
+        })
     }
 
     /// The metadata record's key/value map.
@@ -60,7 +69,10 @@ impl Params {
         };
         num("cable_length", self.cable_length);
         num("cable_mass", self.cable_mass);
-        num("quad_mass", self.gains.map(|g| g.quad_mass).or(self.quad_mass));
+        num(
+            "quad_mass",
+            self.gains.map(|g| g.quad_mass).or(self.quad_mass),
+        );
         if let Some(g) = &self.gains {
             for (name, v) in GAIN_VECTORS.iter().zip(gain_vectors(g)) {
                 for (axis, x) in AXES.iter().zip(v.iter()) {
@@ -68,7 +80,10 @@ impl Params {
                 }
             }
             m.insert("max_thrust".into(), format!("{}", g.max_thrust));
-            m.insert("tension_compensation".into(), g.tension_compensation.to_string());
+            m.insert(
+                "tension_compensation".into(),
+                g.tension_compensation.to_string(),
+            );
         }
         if let Some(s) = &self.scenario {
             m.insert("scenario".into(), s.clone());
@@ -89,10 +104,14 @@ impl Params {
         let cable_length = take_f64(&mut rest, "cable_length")?;
         let cable_mass = take_f64(&mut rest, "cable_mass")?;
         let quad_mass = take_f64(&mut rest, "quad_mass")?;
-        let mut gain_keys: Vec<String> =
-            GAIN_VECTORS.iter().flat_map(|n| AXES.iter().map(move |a| format!("{n}_{a}"))).collect();
+        let mut gain_keys: Vec<String> = GAIN_VECTORS
+            .iter()
+            .flat_map(|n| AXES.iter().map(move |a| format!("{n}_{a}")))
+            .collect();
         gain_keys.extend(["max_thrust".to_string(), "tension_compensation".to_string()]);
-        let gains = if let (true, Some(quad_mass)) = (gain_keys.iter().all(|k| rest.contains_key(k)), quad_mass) {
+        let gains = if let (true, Some(quad_mass)) =
+            (gain_keys.iter().all(|k| rest.contains_key(k)), quad_mass)
+        {
             let mut v = [Vec3::zeros(); 5];
             for (i, name) in GAIN_VECTORS.iter().enumerate() {
                 for (j, axis) in AXES.iter().enumerate() {
@@ -105,7 +124,16 @@ impl Params {
                 key: "tension_compensation".into(),
                 what: format!("{tc:?} is not true or false"),
             })?;
-            Some(Gains { kp: v[0], kv: v[1], kr: v[2], komega: v[3], quad_mass, inertia: v[4], max_thrust, tension_compensation })
+            Some(Gains {
+                kp: v[0],
+                kv: v[1],
+                kr: v[2],
+                komega: v[3],
+                quad_mass,
+                inertia: v[4],
+                max_thrust,
+                tension_compensation,
+            })
         } else {
             None
         };
@@ -126,7 +154,10 @@ fn gain_vectors(g: &Gains) -> [Vec3; 5] {
 }
 
 fn parse_f64(key: &str, v: &str) -> Result<f64> {
-    v.trim().parse::<f64>().map_err(|_| RecordError::Param { key: key.into(), what: format!("{v:?} is not a decimal number") })
+    v.trim().parse::<f64>().map_err(|_| RecordError::Param {
+        key: key.into(),
+        what: format!("{v:?} is not a decimal number"),
+    })
 }
 
 #[cfg(test)]

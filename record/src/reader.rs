@@ -15,9 +15,9 @@ use std::sync::Arc;
 
 use memmap2::Mmap;
 
-use crate::chunk::{decode_chunk, expected_messages, plausible_chunk, summary_records, ChunkLoad};
+use crate::chunk::{ChunkLoad, decode_chunk, expected_messages, plausible_chunk, summary_records};
 use crate::error::{RecordError, Result};
-use crate::wire::{self, op, MAGIC};
+use crate::wire::{self, MAGIC, op};
 
 pub use crate::source::log_files;
 
@@ -72,7 +72,11 @@ pub struct Damage {
 impl Damage {
     /// No data was lost (an unfinished file read to its end is clean).
     pub fn is_clean(&self) -> bool {
-        self.bytes_unread == 0 && self.chunks_skipped == 0 && self.chunks_partial == 0 && self.unknown_channel == 0 && self.undecodable == 0
+        self.bytes_unread == 0
+            && self.chunks_skipped == 0
+            && self.chunks_partial == 0
+            && self.unknown_channel == 0
+            && self.undecodable == 0
     }
 
     pub(crate) fn note(&mut self, text: String) {
@@ -85,7 +89,11 @@ impl Damage {
     /// One line: what was lost, or "no damage".
     pub fn summary(&self) -> String {
         if self.is_clean() {
-            return if self.unfinished_files > 0 { "no damage (recording unfinished: no summary)".into() } else { "no damage".into() };
+            return if self.unfinished_files > 0 {
+                "no damage (recording unfinished: no summary)".into()
+            } else {
+                "no damage".into()
+            };
         }
         let mut parts = Vec::new();
         if self.bytes_unread > 0 {
@@ -98,7 +106,10 @@ impl Damage {
             parts.push(format!("{} chunks cut short", self.chunks_partial));
         }
         if self.unknown_channel > 0 {
-            parts.push(format!("{} messages on undefined channels", self.unknown_channel));
+            parts.push(format!(
+                "{} messages on undefined channels",
+                self.unknown_channel
+            ));
         }
         if self.undecodable > 0 {
             parts.push(format!("{} messages undecodable", self.undecodable));
@@ -126,8 +137,8 @@ struct FileState {
     saw_footer: bool,
 }
 
-/// Streams raw messages from a log; see the module doc.
-pub struct RawReader {
+/// Streams raw messages from MCAP files; see the module doc.
+pub struct McapReader {
     files: Vec<PathBuf>,
     next_file: usize,
     file: Option<FileState>,
@@ -140,8 +151,22 @@ pub struct RawReader {
 }
 
 enum Found {
-    InChunk { channel_id: u16, sequence: u32, log_time: u64, publish_time: u64, start: usize, end: usize },
-    InFile { channel_id: u16, sequence: u32, log_time: u64, publish_time: u64, start: usize, end: usize },
+    InChunk {
+        channel_id: u16,
+        sequence: u32,
+        log_time: u64,
+        publish_time: u64,
+        start: usize,
+        end: usize,
+    },
+    InFile {
+        channel_id: u16,
+        sequence: u32,
+        log_time: u64,
+        publish_time: u64,
+        start: usize,
+        end: usize,
+    },
 }
 
 /// Register a Schema or Channel record of a file (other opcodes: nothing).
@@ -156,15 +181,20 @@ fn register_definition(
     match opcode {
         op::SCHEMA => {
             let s = wire::schema(body)?;
-            schemas.entry(s.id).or_insert_with(|| (s.name.to_string(), s.encoding.to_string(), s.data.to_vec()));
+            schemas
+                .entry(s.id)
+                .or_insert_with(|| (s.name.to_string(), s.encoding.to_string(), s.data.to_vec()));
         }
         op::CHANNEL => {
             let c = wire::channel(body)?;
             if channels.contains_key(&c.id) {
                 return Ok(());
             }
-            let (schema_name, schema_encoding, schema_data) = schemas.get(&c.schema_id).cloned().unwrap_or_default();
-            topics.entry(c.topic.to_string()).or_insert_with(|| schema_name.clone());
+            let (schema_name, schema_encoding, schema_data) =
+                schemas.get(&c.schema_id).cloned().unwrap_or_default();
+            topics
+                .entry(c.topic.to_string())
+                .or_insert_with(|| schema_name.clone());
             let info = ChannelInfo {
                 topic: c.topic.to_string(),
                 message_encoding: c.message_encoding.to_string(),
@@ -180,16 +210,21 @@ fn register_definition(
     Ok(())
 }
 
-impl RawReader {
+impl McapReader {
     /// Open a log file or rosbag2 folder. Fails only if a file cannot be
     /// opened or is not MCAP at all; damage is reported as reading goes.
-    pub fn open(path: impl AsRef<Path>) -> Result<RawReader> {
+    pub fn open(path: impl AsRef<Path>) -> Result<McapReader> {
         let files = log_files(path.as_ref())?;
-        let mut reader = RawReader {
+        let mut reader = McapReader {
             files,
             next_file: 0,
             file: None,
-            chunk: Chunk { buf: Vec::new(), pos: 0, start: 0, partial: false },
+            chunk: Chunk {
+                buf: Vec::new(),
+                pos: 0,
+                start: 0,
+                partial: false,
+            },
             in_chunk: false,
             damage: Damage::default(),
             metadata: Vec::new(),
@@ -227,14 +262,6 @@ impl RawReader {
         &self.topics
     }
 
-    /// The topics seen so far as one line: `"/a (pkg/msg/T), /b (…)"`.
-    pub fn topics_line(&self) -> String {
-        if self.topics.is_empty() {
-            return "none".into();
-        }
-        self.topics.iter().map(|(t, s)| format!("{t} ({s})")).collect::<Vec<_>>().join(", ")
-    }
-
     /// The files being read.
     pub fn files(&self) -> &[PathBuf] {
         &self.files
@@ -246,7 +273,9 @@ impl RawReader {
     fn prescan_metadata(&mut self, path: &Path) {
         let Ok(file) = File::open(path) else { return };
         // SAFETY: as in `open_next`.
-        let Ok(map) = (unsafe { Mmap::map(&file) }) else { return };
+        let Ok(map) = (unsafe { Mmap::map(&file) }) else {
+            return;
+        };
         if map.len() < MAGIC.len() || &map[..MAGIC.len()] != MAGIC {
             return;
         }
@@ -275,13 +304,24 @@ impl RawReader {
         // modified while it is read (a concurrent truncation would fault).
         let map = unsafe { Mmap::map(&file) }.map_err(|e| RecordError::io(&path, e))?;
         if map.len() < MAGIC.len() || &map[..MAGIC.len()] != MAGIC {
-            let what = if map.len() < MAGIC.len() { "too short to be an MCAP file" } else { "not an MCAP file (bad magic)" };
+            let what = if map.len() < MAGIC.len() {
+                "too short to be an MCAP file"
+            } else {
+                "not an MCAP file (bad magic)"
+            };
             return Err(RecordError::bad_file(&path, what));
         }
         if let Some(n) = expected_messages(&map) {
             *self.damage.expected_messages.get_or_insert(0) += n;
         }
-        self.file = Some(FileState { path, map, pos: MAGIC.len(), schemas: HashMap::new(), channels: HashMap::new(), saw_footer: false });
+        self.file = Some(FileState {
+            path,
+            map,
+            pos: MAGIC.len(),
+            schemas: HashMap::new(),
+            channels: HashMap::new(),
+            saw_footer: false,
+        });
         self.define_from_summary();
         Ok(true)
     }
@@ -292,7 +332,15 @@ impl RawReader {
     /// every later message of the file on an undefined channel. Definitions
     /// met in the data later change nothing (the first one stays).
     fn define_from_summary(&mut self) {
-        let Some(FileState { map, schemas, channels, .. }) = self.file.as_mut() else { return };
+        let Some(FileState {
+            map,
+            schemas,
+            channels,
+            ..
+        }) = self.file.as_mut()
+        else {
+            return;
+        };
         for pass in [op::SCHEMA, op::CHANNEL] {
             for (opcode, body) in summary_records(map).filter(|(opcode, _)| *opcode == pass) {
                 // A summary record that does not parse is only a lost shortcut.
@@ -310,17 +358,51 @@ impl RawReader {
                 break f;
             }
         };
-        let file = self.file.as_ref().expect("a file is open while messages are found");
+        let file = self
+            .file
+            .as_ref()
+            .expect("a file is open while messages are found");
         let (channel_id, sequence, log_time, publish_time, data) = match found {
-            Found::InChunk { channel_id, sequence, log_time, publish_time, start, end } => {
-                (channel_id, sequence, log_time, publish_time, &self.chunk.buf[start..end])
-            }
-            Found::InFile { channel_id, sequence, log_time, publish_time, start, end } => {
-                (channel_id, sequence, log_time, publish_time, &file.map[start..end])
-            }
+            Found::InChunk {
+                channel_id,
+                sequence,
+                log_time,
+                publish_time,
+                start,
+                end,
+            } => (
+                channel_id,
+                sequence,
+                log_time,
+                publish_time,
+                &self.chunk.buf[start..end],
+            ),
+            Found::InFile {
+                channel_id,
+                sequence,
+                log_time,
+                publish_time,
+                start,
+                end,
+            } => (
+                channel_id,
+                sequence,
+                log_time,
+                publish_time,
+                &file.map[start..end],
+            ),
         };
-        let channel = file.channels.get(&channel_id).expect("step checks the channel");
-        Some(RawMessage { channel, sequence, log_time, publish_time, data })
+        let channel = file
+            .channels
+            .get(&channel_id)
+            .expect("step checks the channel");
+        Some(RawMessage {
+            channel,
+            sequence,
+            log_time,
+            publish_time,
+            data,
+        })
     }
 
     /// Advance over one record; `Some` when it is a message.
@@ -354,7 +436,10 @@ impl RawReader {
                     self.load_chunk(offset, None);
                 } else {
                     let n = rest.len();
-                    let what = format!("record 0x{opcode:02x} claims {claimed} bytes, {} remain", n - 9);
+                    let what = format!(
+                        "record 0x{opcode:02x} claims {claimed} bytes, {} remain",
+                        n - 9
+                    );
                     self.resync(offset, &what);
                 }
                 None
@@ -376,7 +461,13 @@ impl RawReader {
         false
     }
 
-    fn top_record(&mut self, offset: usize, opcode: u8, body_len: usize, used: usize) -> Option<Found> {
+    fn top_record(
+        &mut self,
+        offset: usize,
+        opcode: u8,
+        body_len: usize,
+        used: usize,
+    ) -> Option<Found> {
         let file = self.file.as_mut().expect("a file is open");
         let body_start = offset + 9;
         let body = &file.map[body_start..body_start + body_len];
@@ -423,7 +514,8 @@ impl RawReader {
             op::SCHEMA | op::CHANNEL | op::METADATA => {
                 let path = file.path.clone();
                 if let Err(e) = self.definition(opcode, body_start, body_len, false) {
-                    self.damage.note(format!("{}: offset {offset}: {}", path.display(), e.0));
+                    self.damage
+                        .note(format!("{}: offset {offset}: {}", path.display(), e.0));
                 }
             }
             0x07..=0x0E => {}
@@ -438,9 +530,19 @@ impl RawReader {
     }
 
     /// Register a schema/channel/metadata record from the file map or the chunk.
-    fn definition(&mut self, opcode: u8, start: usize, len: usize, in_chunk: bool) -> Result<(), wire::WireError> {
+    fn definition(
+        &mut self,
+        opcode: u8,
+        start: usize,
+        len: usize,
+        in_chunk: bool,
+    ) -> Result<(), wire::WireError> {
         let file = self.file.as_mut().expect("a file is open");
-        let body = if in_chunk { &self.chunk.buf[start..start + len] } else { &file.map[start..start + len] };
+        let body = if in_chunk {
+            &self.chunk.buf[start..start + len]
+        } else {
+            &file.map[start..start + len]
+        };
         if opcode == op::METADATA {
             let m = wire::metadata(body)?;
             if !self.metadata.contains(&m) {
@@ -448,7 +550,13 @@ impl RawReader {
             }
             return Ok(());
         }
-        register_definition(&mut file.schemas, &mut file.channels, &mut self.topics, opcode, body)
+        register_definition(
+            &mut file.schemas,
+            &mut file.channels,
+            &mut self.topics,
+            opcode,
+            body,
+        )
     }
 
     fn step_chunk(&mut self) -> Option<Found> {
@@ -464,7 +572,11 @@ impl RawReader {
                 self.in_chunk = false;
                 if !self.chunk.partial {
                     let file = self.file.as_ref().expect("a file is open");
-                    let text = format!("{}: chunk at offset {}: a record runs past the chunk's end", file.path.display(), self.chunk.start);
+                    let text = format!(
+                        "{}: chunk at offset {}: a record runs past the chunk's end",
+                        file.path.display(),
+                        self.chunk.start
+                    );
                     self.damage.note(text);
                 }
                 self.damage.bytes_unread += n as u64;
@@ -477,7 +589,8 @@ impl RawReader {
                     let m = match wire::message(body) {
                         Ok(m) => m,
                         Err(e) => {
-                            self.damage.note(format!("chunk at offset {}: {}", self.chunk.start, e.0));
+                            self.damage
+                                .note(format!("chunk at offset {}: {}", self.chunk.start, e.0));
                             return None;
                         }
                     };
@@ -498,7 +611,8 @@ impl RawReader {
                 }
                 let len = body.len();
                 if let Err(e) = self.definition(opcode, start, len, true) {
-                    self.damage.note(format!("chunk at offset {}: {}", self.chunk.start, e.0));
+                    self.damage
+                        .note(format!("chunk at offset {}: {}", self.chunk.start, e.0));
                 }
                 None
             }
@@ -516,10 +630,17 @@ impl RawReader {
         };
         match decode_chunk(avail, used.is_none(), &mut self.chunk.buf) {
             Ok(ChunkLoad { partial, next }) => {
-                file.pos = if partial { file.map.len() } else { used.map_or(offset + 9 + next, |u| offset + u) };
+                file.pos = if partial {
+                    file.map.len()
+                } else {
+                    used.map_or(offset + 9 + next, |u| offset + u)
+                };
                 if partial {
                     self.damage.chunks_partial += 1;
-                    let text = format!("{}: chunk at offset {offset} cut by the end of the file; its readable part was kept", file.path.display());
+                    let text = format!(
+                        "{}: chunk at offset {offset} cut by the end of the file; its readable part was kept",
+                        file.path.display()
+                    );
                     self.damage.note(text);
                 }
                 self.chunk.pos = 0;
@@ -533,7 +654,10 @@ impl RawReader {
                     Some(u) => {
                         file.pos = offset + u;
                         self.damage.bytes_unread += u as u64;
-                        let text = format!("{}: chunk at offset {offset} skipped: {what}", file.path.display());
+                        let text = format!(
+                            "{}: chunk at offset {offset} skipped: {what}",
+                            file.path.display()
+                        );
                         self.damage.note(text);
                     }
                     None => self.resync(offset, &format!("chunk {what}")),
@@ -555,7 +679,11 @@ impl RawReader {
                 break;
             }
         }
-        let text = format!("{}: offset {offset}: {what}; skipped {} bytes", file.path.display(), next - offset);
+        let text = format!(
+            "{}: offset {offset}: {what}; skipped {} bytes",
+            file.path.display(),
+            next - offset
+        );
         self.damage.bytes_unread += (next - offset) as u64;
         file.pos = next;
         self.damage.note(text);
@@ -564,7 +692,10 @@ impl RawReader {
     fn lose_tail(&mut self, offset: usize, n: usize, what: &str) {
         let file = self.file.as_mut().expect("a file is open");
         file.pos = file.map.len();
-        let text = format!("{}: offset {offset}: {what} ({n} bytes)", file.path.display());
+        let text = format!(
+            "{}: offset {offset}: {what} ({n} bytes)",
+            file.path.display()
+        );
         self.damage.bytes_unread += n as u64;
         self.damage.note(text);
     }

@@ -100,12 +100,16 @@ impl Stream {
     /// The ROS message type the stream carries.
     pub fn message_type(self) -> &'static str {
         match self {
-            Stream::PoseA | Stream::PoseB | Stream::SimPoseA | Stream::SimPoseB => "geometry_msgs/msg/PoseStamped",
+            Stream::PoseA | Stream::PoseB | Stream::SimPoseA | Stream::SimPoseB => {
+                "geometry_msgs/msg/PoseStamped"
+            }
             Stream::Tf => "tf2_msgs/msg/TFMessage",
             Stream::CatenarySetpoint => "catenary_msgs/msg/CatenarySetpoint",
             Stream::SetpointA | Stream::SetpointB => "catenary_msgs/msg/QuadSetpoint",
             Stream::CatenaryState | Stream::SimCable => "catenary_msgs/msg/CatenaryState",
-            Stream::LowestPoint | Stream::LowestPointDesired | Stream::SimLowestPoint => "geometry_msgs/msg/PointStamped",
+            Stream::LowestPoint | Stream::LowestPointDesired | Stream::SimLowestPoint => {
+                "geometry_msgs/msg/PointStamped"
+            }
             Stream::ControlA | Stream::ControlB => "catenary_msgs/msg/QuadControl",
         }
     }
@@ -120,11 +124,21 @@ pub struct TopicMap {
     topics: HashMap<String, Stream>,
     pub body_a: Option<String>,
     pub body_b: Option<String>,
+    /// The `/tf` frame bodies are expressed in (`None`: the tree's root).
+    pub frame: Option<String>,
 }
 
 impl Default for TopicMap {
     fn default() -> Self {
-        TopicMap { topics: Stream::ALL.iter().map(|s| (s.topic().to_string(), *s)).collect(), body_a: None, body_b: None }
+        TopicMap {
+            topics: Stream::ALL
+                .iter()
+                .map(|s| (s.topic().to_string(), *s))
+                .collect(),
+            body_a: None,
+            body_b: None,
+            frame: None,
+        }
     }
 }
 
@@ -141,13 +155,21 @@ impl TopicMap {
         self.body_b = body_b;
         self
     }
+    /// Express `/tf` bodies in `frame` rather than in the tree's root.
+    pub fn with_frame(mut self, frame: Option<String>) -> Self {
+        self.frame = frame;
+        self
+    }
     /// The stream a topic carries, if any.
     pub fn stream_of(&self, topic: &str) -> Option<Stream> {
         self.topics.get(topic).copied()
     }
     /// The topic a stream is read from.
     pub fn topic_of(&self, stream: Stream) -> Option<&str> {
-        self.topics.iter().find(|(_, s)| **s == stream).map(|(t, _)| t.as_str())
+        self.topics
+            .iter()
+            .find(|(_, s)| **s == stream)
+            .map(|(t, _)| t.as_str())
     }
     /// The pose stream a named body (tf child frame / NamedPose name) feeds.
     pub fn stream_of_body(&self, name: &str) -> Option<Stream> {

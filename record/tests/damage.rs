@@ -8,7 +8,7 @@ use std::path::Path;
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use record::{recover, FlightReader, RawReader, Recorder, RecorderOptions};
+use record::{FlightReader, RawReader, Recorder, RecorderOptions, recover};
 
 /// Small chunks so a cut falls between many of them.
 fn small_chunk_flight(path: &Path, steps: u64) -> u64 {
@@ -44,7 +44,6 @@ fn read_all(path: &Path) -> (Vec<(String, u64, Vec<u8>)>, record::Damage) {
     (out, r.damage().clone())
 }
 
-
 #[test]
 fn a_log_cut_anywhere_yields_every_complete_chunk_and_recovers() {
     let dir = tempfile::tempdir().unwrap();
@@ -63,11 +62,26 @@ fn a_log_cut_anywhere_yields_every_complete_chunk_and_recovers() {
         let cut_path = dir.path().join("cut.mcap");
         std::fs::write(&cut_path, &bytes[..cut]).unwrap();
         let (got, damage) = read_all(&cut_path);
-        let complete: u64 = ends.iter().filter(|(end, _)| *end as usize <= cut).map(|(_, n)| n).sum();
-        assert!(got.len() as u64 >= complete, "trial {trial} cut {cut}: read {} < {complete} in complete chunks", got.len());
-        assert_eq!(&all[..got.len()], &got[..], "trial {trial}: messages read are a prefix of the log");
+        let complete: u64 = ends
+            .iter()
+            .filter(|(end, _)| *end as usize <= cut)
+            .map(|(_, n)| n)
+            .sum();
+        assert!(
+            got.len() as u64 >= complete,
+            "trial {trial} cut {cut}: read {} < {complete} in complete chunks",
+            got.len()
+        );
+        assert_eq!(
+            &all[..got.len()],
+            &got[..],
+            "trial {trial}: messages read are a prefix of the log"
+        );
         if (got.len() as u64) < total {
-            assert!(!damage.is_clean() || damage.unfinished_files > 0, "trial {trial}: loss must be reported");
+            assert!(
+                !damage.is_clean() || damage.unfinished_files > 0,
+                "trial {trial}: loss must be reported"
+            );
         }
 
         let fixed = dir.path().join("fixed.mcap");
@@ -75,7 +89,9 @@ fn a_log_cut_anywhere_yields_every_complete_chunk_and_recovers() {
         assert_eq!(report.kept, got.len() as u64);
         // The recovered file is valid and indexed for the mcap crate too.
         let fixed_bytes = std::fs::read(&fixed).unwrap();
-        let summary = mcap::Summary::read(&fixed_bytes).unwrap().expect("recovered file has a summary");
+        let summary = mcap::Summary::read(&fixed_bytes)
+            .unwrap()
+            .expect("recovered file has a summary");
         assert_eq!(summary.stats.unwrap().message_count, report.kept);
         let (again, d2) = read_all(&fixed);
         assert_eq!(again, got);
@@ -113,7 +129,10 @@ fn corrupt_one_chunk(index: usize) {
     assert_eq!(damage.chunks_skipped, 1, "{}", damage.summary());
     assert_eq!(damage.unknown_channel, 0, "{}", damage.summary());
     assert_eq!(got.len(), all.len() - lost);
-    let before: u64 = summary.chunk_indexes[..index].iter().map(|c| summary.stream_chunk(&bytes, c).unwrap().count() as u64).sum();
+    let before: u64 = summary.chunk_indexes[..index]
+        .iter()
+        .map(|c| summary.stream_chunk(&bytes, c).unwrap().count() as u64)
+        .sum();
     assert_eq!(&got[..before as usize], &all[..before as usize]);
     assert_eq!(&got[before as usize..], &all[before as usize + lost..]);
     assert!(damage.summary().contains("chunks skipped"));
@@ -150,9 +169,23 @@ fn hostile_lengths_fail_cleanly() {
     // schema record whose name claims 4 GiB.
     let header_end = 8 + 9 + u64::from_le_bytes(bytes[9..17].try_into().unwrap()) as usize;
     for patch in [
-        { let mut b = vec![0x06]; b.extend_from_slice(&u64::MAX.to_le_bytes()); b.extend_from_slice(&[0xff; 40]); b },
-        { let mut b = vec![0x03]; b.extend_from_slice(&10u64.to_le_bytes()); b.extend_from_slice(&[1, 0, 0xff, 0xff, 0xff, 0xff, 0, 0, 0, 0]); b },
-        { let mut b = vec![0x05]; b.extend_from_slice(&(u64::MAX - 3).to_le_bytes()); b },
+        {
+            let mut b = vec![0x06];
+            b.extend_from_slice(&u64::MAX.to_le_bytes());
+            b.extend_from_slice(&[0xff; 40]);
+            b
+        },
+        {
+            let mut b = vec![0x03];
+            b.extend_from_slice(&10u64.to_le_bytes());
+            b.extend_from_slice(&[1, 0, 0xff, 0xff, 0xff, 0xff, 0, 0, 0, 0]);
+            b
+        },
+        {
+            let mut b = vec![0x05];
+            b.extend_from_slice(&(u64::MAX - 3).to_le_bytes());
+            b
+        },
     ] {
         let mut hostile = bytes[..header_end].to_vec();
         hostile.extend_from_slice(&patch);
@@ -160,7 +193,10 @@ fn hostile_lengths_fail_cleanly() {
         let path = dir.path().join("hostile.mcap");
         std::fs::write(&path, &hostile).unwrap();
         let (got, damage) = read_all(&path);
-        assert!(!damage.is_clean() || !damage.errors.is_empty(), "hostile record must be reported");
+        assert!(
+            !damage.is_clean() || !damage.errors.is_empty(),
+            "hostile record must be reported"
+        );
         assert_eq!(got.len(), all.len(), "{}", damage.summary());
     }
 }
@@ -171,7 +207,10 @@ fn not_an_mcap_file_is_a_one_line_error_naming_it() {
     let path = dir.path().join("notes.txt");
     std::fs::write(&path, "hello, this is not a log\n").unwrap();
     let e = FlightReader::open(&path).err().unwrap().to_string();
-    assert!(e.contains("notes.txt") && e.contains("not an MCAP file") && !e.contains('\n'), "{e}");
+    assert!(
+        e.contains("notes.txt") && e.contains("unknown format: not MCAP") && !e.contains('\n'),
+        "{e}"
+    );
 }
 
 #[test]
@@ -181,7 +220,11 @@ fn hundreds_of_damaged_copies_read_and_recover_without_panic() {
     small_chunk_flight(&full, 120);
     let bytes = std::fs::read(&full).unwrap();
     let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
-    let chunks: Vec<(usize, usize)> = summary.chunk_indexes.iter().map(|c| (c.chunk_start_offset as usize, c.chunk_length as usize)).collect();
+    let chunks: Vec<(usize, usize)> = summary
+        .chunk_indexes
+        .iter()
+        .map(|c| (c.chunk_start_offset as usize, c.chunk_length as usize))
+        .collect();
     let mut rng = ChaCha8Rng::seed_from_u64(42);
     let path = dir.path().join("damaged.mcap");
     let fixed = dir.path().join("fixed.mcap");
@@ -216,11 +259,18 @@ fn hundreds_of_damaged_copies_read_and_recover_without_panic() {
                 let n = reader.by_ref().count();
                 let _ = (n, reader.damage().summary());
                 let report = recover(&path, &fixed).unwrap();
-                assert!(mcap::Summary::read(&std::fs::read(&fixed).unwrap()).unwrap().is_some());
+                assert!(
+                    mcap::Summary::read(&std::fs::read(&fixed).unwrap())
+                        .unwrap()
+                        .is_some()
+                );
                 let _ = report.summary();
             }
             Err(e) => assert!(!e.to_string().contains('\n')),
         }
-        assert!(start.elapsed().as_secs() < 10, "trial {trial} took too long");
+        assert!(
+            start.elapsed().as_secs() < 10,
+            "trial {trial} took too long"
+        );
     }
 }

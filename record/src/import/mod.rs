@@ -16,7 +16,7 @@ use crate::flight::{FlightReader, Message};
 use crate::msg::{PoseStamped, RosMessage, TfMessage, TransformStamped};
 use crate::params::Params;
 use crate::reader::Damage;
-use crate::topics::{self, Stream, TopicMap, METADATA_NAME};
+use crate::topics::{self, METADATA_NAME, Stream, TopicMap};
 use crate::wire::MAGIC;
 use crate::writer::{LogWriter, WriterOptions};
 
@@ -70,42 +70,86 @@ pub fn detect(input: &Path) -> Result<InputFormat> {
         return Ok(InputFormat::Mcap);
     }
     let text = String::from_utf8_lossy(head);
-    if text.trim_start_matches('\u{feff}').starts_with("Format Version,") {
+    if text
+        .trim_start_matches('\u{feff}')
+        .starts_with("Format Version,")
+    {
         return Ok(InputFormat::MotiveCsv);
     }
-    Err(RecordError::bad_file(input, "unknown input format: not a rosbag2 folder, not MCAP (magic), not a Motive CSV (first cell \"Format Version\")"))
+    Err(RecordError::bad_file(
+        input,
+        "unknown input format: not a rosbag2 folder, not MCAP (magic), not a Motive CSV (first cell \"Format Version\")",
+    ))
 }
 
 /// Import `input` into the catbench log `output` with `params` in its metadata.
-pub fn import(input: &Path, output: &Path, sources: &PoseSources, params: &Params) -> Result<ImportReport> {
+pub fn import(
+    input: &Path,
+    output: &Path,
+    sources: &PoseSources,
+    params: &Params,
+) -> Result<ImportReport> {
     let format = detect(input)?;
     let mut params = params.clone();
-    params.extra.insert("imported_from".into(), input.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default());
+    params.extra.insert(
+        "imported_from".into(),
+        input
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+    );
     let mut out = LogWriter::create(output, &WriterOptions::default())?;
     out.write_metadata(METADATA_NAME, params.to_metadata())?;
     let report = match format {
         InputFormat::MotiveCsv => motive::import_csv(input, sources, &mut out)?,
-        InputFormat::Mcap | InputFormat::Rosbag2Folder => import_bag(input, format, sources, &mut out)?,
+        InputFormat::Mcap | InputFormat::Rosbag2Folder => {
+            import_bag(input, format, sources, &mut out)?
+        }
     };
     out.finish()?;
     Ok(report)
 }
 
 /// Write a pose of A or B (pose topic and `/tf`) at `log_time` ns.
-pub(crate) fn write_pose(out: &mut LogWriter, b: bool, pose: &PoseStamped, log_time: u64) -> Result<()> {
-    let (topic, frame) = if b { (topics::POSE_B, topics::FRAME_B) } else { (topics::POSE_A, topics::FRAME_A) };
+pub(crate) fn write_pose(
+    out: &mut LogWriter,
+    b: bool,
+    pose: &PoseStamped,
+    log_time: u64,
+) -> Result<()> {
+    let (topic, frame) = if b {
+        (topics::POSE_B, topics::FRAME_B)
+    } else {
+        (topics::POSE_A, topics::FRAME_A)
+    };
     write_msg(out, topic, pose, log_time)?;
-    let tf = TfMessage { transforms: vec![TransformStamped::from_pose(pose.header.clone(), frame, &pose.pose)] };
+    let tf = TfMessage {
+        transforms: vec![TransformStamped::from_pose(
+            pose.header.clone(),
+            frame,
+            &pose.pose,
+        )],
+    };
     write_msg(out, topics::TF, &tf, log_time)
 }
 
-pub(crate) fn write_msg<T: RosMessage>(out: &mut LogWriter, topic: &str, msg: &T, log_time: u64) -> Result<()> {
+pub(crate) fn write_msg<T: RosMessage>(
+    out: &mut LogWriter,
+    topic: &str,
+    msg: &T,
+    log_time: u64,
+) -> Result<()> {
     let id = out.channel_for::<T>(topic)?;
     let data = crate::cdr::encode(msg)?;
     out.write(id, 0, log_time, log_time, &data)
 }
 
-fn import_bag(input: &Path, format: InputFormat, s: &PoseSources, out: &mut LogWriter) -> Result<ImportReport> {
+fn import_bag(
+    input: &Path,
+    format: InputFormat,
+    s: &PoseSources,
+    out: &mut LogWriter,
+) -> Result<ImportReport> {
     let mut map = TopicMap::default().with_bodies(s.body_a.clone(), s.body_b.clone());
     if let Some(t) = &s.topic_a {
         map = map.with_topic(Stream::PoseA, t.clone());
@@ -123,8 +167,16 @@ fn import_bag(input: &Path, format: InputFormat, s: &PoseSources, out: &mut LogW
         other: 0,
         dropouts_a: 0,
         dropouts_b: 0,
-        source_a: s.body_a.clone().or(s.topic_a.clone()).unwrap_or_else(|| topics::POSE_A.into()),
-        source_b: s.body_b.clone().or(s.topic_b.clone()).unwrap_or_else(|| topics::POSE_B.into()),
+        source_a: s
+            .body_a
+            .clone()
+            .or(s.topic_a.clone())
+            .unwrap_or_else(|| topics::POSE_A.into()),
+        source_b: s
+            .body_b
+            .clone()
+            .or(s.topic_b.clone())
+            .unwrap_or_else(|| topics::POSE_B.into()),
         damage: Damage::default(),
     };
     for entry in reader.by_ref() {
@@ -133,7 +185,11 @@ fn import_bag(input: &Path, format: InputFormat, s: &PoseSources, out: &mut LogW
             (Stream::PoseA | Stream::PoseB, Message::Pose(p)) => {
                 let b = stream == Stream::PoseB;
                 if !crate::info::pose_is_finite(&p.pose) {
-                    *(if b { &mut r.dropouts_b } else { &mut r.dropouts_a }) += 1;
+                    *(if b {
+                        &mut r.dropouts_b
+                    } else {
+                        &mut r.dropouts_a
+                    }) += 1;
                     continue;
                 }
                 write_pose(out, b, p, entry.log_time_ns)?;

@@ -29,7 +29,10 @@ pub struct Header {
 
 impl Header {
     pub fn new(stamp_ns: i64, frame_id: impl Into<String>) -> Self {
-        Header { stamp_ns, frame_id: frame_id.into() }
+        Header {
+            stamp_ns,
+            frame_id: frame_id.into(),
+        }
     }
 }
 
@@ -54,18 +57,31 @@ struct WireHeader<'a> {
 
 impl Serialize for Header {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        let (sec, nanosec) = ros_time(self.stamp_ns)
-            .ok_or_else(|| serde::ser::Error::custom(format!("stamp {} ns is outside ROS time (int32 seconds)", self.stamp_ns)))?;
-        WireHeader { sec, nanosec, frame_id: self.frame_id.as_str().into() }.serialize(s)
+        let (sec, nanosec) = ros_time(self.stamp_ns).ok_or_else(|| {
+            serde::ser::Error::custom(format!(
+                "stamp {} ns is outside ROS time (int32 seconds)",
+                self.stamp_ns
+            ))
+        })?;
+        WireHeader {
+            sec,
+            nanosec,
+            frame_id: self.frame_id.as_str().into(),
+        }
+        .serialize(s)
     }
 }
 
 impl<'de> Deserialize<'de> for Header {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         let w = WireHeader::deserialize(d)?;
-        let stamp_ns = from_ros_time(w.sec, w.nanosec)
-            .ok_or_else(|| serde::de::Error::custom(format!("header stamp nanosec {} ≥ 1e9", w.nanosec)))?;
-        Ok(Header { stamp_ns, frame_id: w.frame_id.into_owned() })
+        let stamp_ns = from_ros_time(w.sec, w.nanosec).ok_or_else(|| {
+            serde::de::Error::custom(format!("header stamp nanosec {} ≥ 1e9", w.nanosec))
+        })?;
+        Ok(Header {
+            stamp_ns,
+            frame_id: w.frame_id.into_owned(),
+        })
     }
 }
 
@@ -96,7 +112,12 @@ pub struct Quaternion {
 
 impl Default for Quaternion {
     fn default() -> Self {
-        Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 1.0 }
+        Quaternion {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+            w: 1.0,
+        }
     }
 }
 

@@ -1,0 +1,180 @@
+//! One reader for every container: [`RawReader`] finds the format of a path
+//! from its contents (magic bytes, a rosbag2 folder's `metadata.yaml`
+//! storage identifier, the first line of a text file), never from its name,
+//! and streams its messages as [`RawMessage`]s in file order, whatever the
+//! container. Each container's own reader knows only its bytes; topic
+//! mapping and decoding stay in [`crate::flight`].
+
+use std::collections::BTreeMap;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+use crate::error::{RecordError, Result};
+use crate::reader::{Damage, McapReader, RawMessage};
+use crate::topics::METADATA_NAME;
+use crate::wire::MAGIC;
+
+/// The container a flight is read from (`catbench info --json`'s `format`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Format {
+    /// A catbench flight log (MCAP with the `catbench` metadata record).
+    Catbench,
+    /// Any other MCAP file.
+    Mcap,
+    /// A rosbag2 bag with MCAP storage (a folder, or MCAP with the `rosbag2` record).
+    Rosbag2Mcap,
+}
+
+impl Format {
+    /// The name `info --json` prints.
+    pub fn name(self) -> &'static str {
+        match self {
+            Format::Catbench => "catbench",
+            Format::Mcap => "mcap",
+            Format::Rosbag2Mcap => "rosbag2-mcap",
+        }
+    }
+}
+
+impl std::fmt::Display for Format {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The first bytes of a file (up to 4 KiB), for detection.
+pub(crate) fn head_of(path: &Path) -> Result<Vec<u8>> {
+    let meta = std::fs::metadata(path).map_err(|e| RecordError::io(path, e))?;
+    if !meta.is_file() {
+        return Err(RecordError::bad_file(path, "not a regular file"));
+    }
+    let mut f = std::fs::File::open(path).map_err(|e| RecordError::io(path, e))?;
+    let mut head = vec![0u8; 4096];
+    let mut n = 0;
+    while n < head.len() {
+        match f.read(&mut head[n..]) {
+            Ok(0) => break,
+            Ok(k) => n += k,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(RecordError::io(path, e)),
+        }
+    }
+    head.truncate(n);
+    Ok(head)
+}
+
+enum Inner {
+    Mcap(McapReader),
+}
+
+/// Streams the raw messages of any container; see the module doc.
+pub struct RawReader {
+    inner: Inner,
+    format: Format,
+}
+
+macro_rules! each {
+    ($self:expr, $r:ident => $e:expr) => {
+        match $self {
+            Inner::Mcap($r) => $e,
+        }
+    };
+}
+
+impl RawReader {
+    /// Open a log, a bag (file or rosbag2 folder) of any supported container.
+    /// Fails only if nothing at `path` is readable as one; damage is
+    /// reported as reading goes.
+    pub fn open(path: impl AsRef<Path>) -> Result<RawReader> {
+        let path = path.as_ref();
+        if path.is_dir() {
+            let r = McapReader::open(path)?;
+            return Ok(RawReader {
+                inner: Inner::Mcap(r),
+                format: Format::Rosbag2Mcap,
+            });
+        }
+        let head = head_of(path)?;
+        if head.starts_with(MAGIC) {
+            let r = McapReader::open(path)?;
+            let format = mcap_format(&r);
+            return Ok(RawReader {
+                inner: Inner::Mcap(r),
+                format,
+            });
+        }
+        Err(RecordError::bad_file(path, unknown_format_text(&head)))
+    }
+
+    /// The container being read.
+    pub fn format(&self) -> Format {
+        self.format
+    }
+
+    /// The next message, or `None` at the end.
+    pub fn next_raw(&mut self) -> Option<RawMessage<'_>> {
+        each!(&mut self.inner, r => r.next_raw())
+    }
+
+    /// What has been lost so far (complete once iteration has ended).
+    pub fn damage(&self) -> &Damage {
+        each!(&self.inner, r => r.damage())
+    }
+
+    pub(crate) fn damage_mut(&mut self) -> &mut Damage {
+        each!(&mut self.inner, r => r.damage_mut())
+    }
+
+    /// Metadata records (MCAP's; other containers have none of ours).
+    pub fn metadata(&self) -> &[(String, BTreeMap<String, String>)] {
+        each!(&self.inner, r => r.metadata())
+    }
+
+    /// The MCAP profile (`ros2` for ours and rosbag2's); `None` elsewhere.
+    pub fn profile(&self) -> Option<&str> {
+        each!(&self.inner, r => r.profile())
+    }
+
+    /// Every topic defined so far, with its type name.
+    pub fn topics(&self) -> &BTreeMap<String, String> {
+        each!(&self.inner, r => r.topics())
+    }
+
+    /// The topics seen so far as one line: `"/a (pkg/msg/T), /b (…)"`.
+    pub fn topics_line(&self) -> String {
+        let topics = self.topics();
+        if topics.is_empty() {
+            return "none".into();
+        }
+        topics
+            .iter()
+            .map(|(t, s)| format!("{t} ({s})"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
+    /// The files being read.
+    pub fn files(&self) -> &[PathBuf] {
+        each!(&self.inner, r => r.files())
+    }
+}
+
+/// A catbench log, a rosbag2 MCAP or another MCAP, from its metadata records.
+fn mcap_format(r: &McapReader) -> Format {
+    let names: Vec<&str> = r.metadata().iter().map(|(n, _)| n.as_str()).collect();
+    if names.contains(&METADATA_NAME) {
+        Format::Catbench
+    } else if names.contains(&"rosbag2") {
+        Format::Rosbag2Mcap
+    } else {
+        Format::Mcap
+    }
+}
+
+/// The error text for a file that is no known container.
+fn unknown_format_text(head: &[u8]) -> String {
+    if head.is_empty() {
+        return "empty file: not a flight log or bag".into();
+    }
+    "unknown format: not MCAP (magic), a ROS 1 bag (#ROSBAG V2.0), an SQLite rosbag2 file, a TUM or EuRoC trajectory or a Motive CSV".into()
+}
