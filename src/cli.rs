@@ -107,7 +107,7 @@ pub fn dispatch(command: Command, global: &Global) -> anyhow::Result<()> {
 /// text the line already holds is left out, and a cause that holds the whole
 /// line so far replaces it, so that neither a path nor a message that a
 /// layer repeats (`F: F: …`, `x: x`) appears twice.
-fn one_line(err: &anyhow::Error) -> String {
+pub fn one_line(err: &anyhow::Error) -> String {
     let mut line = String::new();
     for text in err.chain().map(|e| e.to_string()) {
         if text.contains(line.as_str()) {

@@ -76,3 +76,106 @@ fn evo_ape_on_the_mcap_output_matches_our_position_norm_statistics() {
     let stdout = text(&out.stdout);
     assert!(out.status.success() && stdout.contains("EVO_MATCH"), "{stdout}{}", text(&out.stderr));
 }
+
+/// Replay `inputs` with the lab flight's flags and return the `--json` object.
+fn replay_lab(dir: &Path, inputs: &[&str], flags: &[&str], t0: u64) -> serde_json::Value {
+    let stats = dir.join(format!("stats-{}.json", inputs[0].replace('/', "_")));
+    let out = run(Command::new(env!("CARGO_BIN_EXE_catbench"))
+        .arg("replay")
+        .args(inputs.iter().map(|i| dir.join(i)))
+        .args(flags)
+        .args(["--cable-length", "2", "--cable-mass", "0.05", "-q", "--t0", &t0.to_string()])
+        .arg("--reference")
+        .arg(dir.join("ref.csv"))
+        .arg("--json")
+        .arg(&stats));
+    assert!(out.status.success(), "{inputs:?}: {}", text(&out.stderr));
+    serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap()
+}
+
+/// Every number in `got` equals the one in `want` within 1e-9 relative.
+fn assert_close(got: &serde_json::Value, want: &serde_json::Value, at: &str) {
+    use serde_json::Value;
+    match (got, want) {
+        (Value::Number(g), Value::Number(w)) => {
+            let (g, w) = (g.as_f64().unwrap(), w.as_f64().unwrap());
+            assert!((g - w).abs() <= 1e-9 * w.abs().max(1e-12), "{at}: {g} vs {w}");
+        }
+        (Value::Object(g), Value::Object(w)) => {
+            assert_eq!(g.keys().collect::<Vec<_>>(), w.keys().collect::<Vec<_>>(), "{at}");
+            for (k, v) in w {
+                assert_close(&g[k], v, &format!("{at}.{k}"));
+            }
+        }
+        (g, w) => assert_eq!(g, w, "{at}"),
+    }
+}
+
+/// One flight, written by rosbags, the genuine ROS 1 rosbag and as text,
+/// replays from every container to the statistics of its MCAP copy.
+#[test]
+fn every_lab_container_replays_to_the_statistics_of_the_same_flight_in_mcap() {
+    let Some(py) = python() else { return };
+    let Some(ros1) = python_support::ros1_python() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let out = run(Command::new(&py).arg(script("lab_write.py")).arg(d).arg("20"));
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let written: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let t0 = written["t0_ns"].as_u64().unwrap();
+    let out = run(Command::new(&ros1).arg(script("ros1_genuine_write.py")).arg(d.join("flight.json")).arg(d));
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let topics = ["--pose-a", "/vrpn_client_node/cf1/pose", "--pose-b", "/vrpn_client_node/cf2/pose"];
+    let base = replay_lab(d, &["mcap"], &topics, t0);
+    assert_eq!(base["samples"].as_u64().unwrap(), written["poses_a"].as_u64().unwrap() - 1);
+    assert!(base["errors"]["z"]["rmse"].as_f64().unwrap() > 1e-4, "the mocap noise shows in the errors");
+    let bodies = ["--body-a", "cf1", "--body-b", "cf2"];
+    let cases: [(&[&str], &[&str]); 10] = [
+        (&["sqlite3"], &topics),
+        (&["sqlite3/sqlite3.db3"], &topics),
+        (&["rosbags.bag"], &topics),
+        (&["rosbags_bz2.bag"], &topics),
+        (&["genuine_none.bag"], &topics),
+        (&["genuine_bz2.bag"], &topics),
+        (&["genuine_lz4.bag"], &topics),
+        (&["genuine_lz4.bag"], &bodies),
+        (&["a.tum", "b.tum"], &[]),
+        (&["a.csv", "b.csv"], &[]),
+    ];
+    for (inputs, flags) in cases {
+        let got = replay_lab(d, inputs, flags, t0);
+        let at = format!("{inputs:?} {flags:?}");
+        assert_eq!(got["samples"], base["samples"], "{at}");
+        assert_close(&got["errors"], &base["errors"], &at);
+    }
+}
+
+/// `info --json` names each container's format and counts its topics as
+/// the container names them.
+#[test]
+fn info_json_names_the_format_and_topics_of_every_lab_container() {
+    let Some(py) = python() else { return };
+    let Some(ros1) = python_support::ros1_python() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    assert!(run(Command::new(&py).arg(script("lab_write.py")).arg(d).arg("2")).status.success());
+    assert!(run(Command::new(&ros1).arg(script("ros1_genuine_write.py")).arg(d.join("flight.json")).arg(d)).status.success());
+    for (input, format, topic, schema, n) in [
+        ("mcap", "rosbag2-mcap", "/vrpn_client_node/cf1/pose", "geometry_msgs/msg/PoseStamped", 200),
+        ("sqlite3", "rosbag2-sqlite3", "/vrpn_client_node/cf2/pose", "geometry_msgs/msg/PoseStamped", 200),
+        ("genuine_bz2.bag", "rosbag1", "/vrpn_client_node/cf1/pose", "geometry_msgs/PoseStamped", 200),
+        ("genuine_lz4.bag", "rosbag1", "/tf", "tf2_msgs/TFMessage", 400),
+        ("a.tum", "tum", "/cf_a/pose", "geometry_msgs/msg/PoseStamped", 200),
+        ("b.csv", "euroc", "/cf_a/pose", "geometry_msgs/msg/PoseStamped", 200),
+    ] {
+        let out = run(Command::new(env!("CARGO_BIN_EXE_catbench")).arg("info").arg(d.join(input)).args(["--json", "-q"]));
+        assert!(out.status.success(), "{input}: {}", text(&out.stderr));
+        let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(j["format"], format, "{input}");
+        let t = j["topics"].as_array().unwrap().iter().find(|t| t["topic"] == topic).unwrap_or_else(|| panic!("{input}: {topic} in {}", j["topics"]));
+        assert_eq!((t["schema"].as_str().unwrap(), t["messages"].as_u64().unwrap()), (schema, n), "{input}");
+        assert!((t["rate_hz"].as_f64().unwrap() - if n == 400 { 200.0 } else { 100.0 }).abs() < 1.0, "{input}: {}", t["rate_hz"]);
+        assert_eq!(j["damage"]["clean"], true, "{input}");
+        assert!(j["duration_s"].as_f64().unwrap() > 1.9, "{input}");
+    }
+}

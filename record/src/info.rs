@@ -136,6 +136,47 @@ impl PoseTrack {
     }
 }
 
+impl LogInfo {
+    /// `catbench info --json`: one object with the topics (as the container
+    /// names them), the format, counts, span, parameters, dropouts and damage.
+    pub fn to_json(&self, path: &Path) -> serde_json::Value {
+        use serde_json::json;
+        let topics: Vec<_> = self
+            .topics
+            .iter()
+            .map(|t| {
+                json!({"topic": t.topic, "schema": t.schema, "messages": t.count, "first_log_ns": t.first_log_ns,
+                       "last_log_ns": t.last_log_ns, "rate_hz": t.rate_hz()})
+            })
+            .collect();
+        let dropouts = |d: &Option<Dropouts>| {
+            d.as_ref().map(|d| {
+                json!({"source": d.source, "poses": d.poses, "median_period_s": d.median_period_s, "gaps": d.gaps,
+                       "missing_frames": d.missing_frames, "longest_gap_s": d.longest_gap_s, "non_finite": d.non_finite,
+                       "out_of_order": d.out_of_order, "duplicated": d.duplicated})
+            })
+        };
+        let d = &self.damage;
+        json!({
+            "path": path.display().to_string(),
+            "format": self.format.name(),
+            "files": self.files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>(),
+            "profile": self.profile,
+            "messages": self.messages,
+            "duration_s": self.duration_s,
+            "topics": topics,
+            "params": self.params,
+            "other_metadata": self.other_metadata,
+            "dropouts": {"a": dropouts(&self.pose_a), "b": dropouts(&self.pose_b)},
+            "tf_unresolved": self.tf_unresolved,
+            "damage": {"clean": d.is_clean(), "summary": d.summary(), "bytes_unread": d.bytes_unread,
+                       "chunks_skipped": d.chunks_skipped, "chunks_partial": d.chunks_partial,
+                       "unknown_channel": d.unknown_channel, "undecodable": d.undecodable,
+                       "unfinished_files": d.unfinished_files, "expected_messages": d.expected_messages, "errors": d.errors},
+        })
+    }
+}
+
 /// Whether every position and orientation component is finite.
 pub fn pose_is_finite(p: &Pose) -> bool {
     let (a, q) = (p.position, p.orientation);

@@ -42,7 +42,9 @@ pub struct LogSource {
 impl LogSource {
     /// Open `path` (an MCAP file or a rosbag2 folder) with `map`.
     pub fn open(path: &Path, map: TopicMap) -> Result<LogSource, SourceError> {
-        let mut reader = FlightReader::with_map(path, map.clone()).map_err(|e| SourceError(e.to_string()))?;
+        let reader = FlightReader::with_map(path, map.clone()).map_err(|e| SourceError(e.to_string()))?;
+        // Streams the replay does not read stay undecoded.
+        let mut reader = reader.only_streams(&REPLAY_STREAMS);
         let peeked = reader.next();
         Ok(LogSource { reader, path: path.to_path_buf(), map, read: 0, poses_a: 0, poses_b: 0, ended: false, peeked })
     }
@@ -136,6 +138,9 @@ impl Source for LogSource {
             return Some(Ok(event));
         }
         self.ended = true;
+        if let Some(e) = self.reader.take_error() {
+            return Some(Err(SourceError(format!("{}: {e}", self.path.display()))));
+        }
         let damage = self.reader.damage();
         if !damage.is_clean() {
             tracing::warn!("{}: {}", self.path.display(), damage.summary());

@@ -17,6 +17,9 @@ pub struct InfoArgs {
     pub log: PathBuf,
     #[command(flatten)]
     pub poses: PoseArgs,
+    /// Print one JSON object (topics, format, counts, parameters, dropouts, damage) instead of the text.
+    #[arg(long)]
+    pub json: bool,
 }
 
 pub fn run(args: InfoArgs, global: &Global) -> Result<()> {
@@ -24,7 +27,12 @@ pub fn run(args: InfoArgs, global: &Global) -> Result<()> {
     let bar = spinner(global, "reading");
     let info = record::info(&args.log, &map, &mut |n| bar.set_position(n))?;
     bar.finish_and_clear();
+    if args.json {
+        println!("{}", info.to_json(&args.log));
+        return Ok(());
+    }
     println!("{}", args.log.display());
+    println!("  format: {}", info.format);
     if info.files.len() > 1 {
         println!("  files: {}", info.files.len());
     }
@@ -49,6 +57,9 @@ pub fn run(args: InfoArgs, global: &Global) -> Result<()> {
     println!("  mocap:");
     print_dropouts("A", info.pose_a.as_ref(), map.topic_of(Stream::PoseA));
     print_dropouts("B", info.pose_b.as_ref(), map.topic_of(Stream::PoseB));
+    if info.tf_unresolved > 0 {
+        println!("    {} /tf body poses could not be expressed in the common frame", info.tf_unresolved);
+    }
     println!("  damage: {}", info.damage.summary());
     if let Some(n) = info.damage.expected_messages {
         if n != info.messages {

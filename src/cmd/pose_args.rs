@@ -19,6 +19,9 @@ pub struct PoseArgs {
     /// B's body instead.
     #[arg(long, value_name = "NAME")]
     pub body_b: Option<String>,
+    /// The `/tf` frame that body poses are expressed in [default: the root of the tree].
+    #[arg(long, value_name = "NAME")]
+    pub frame: Option<String>,
 }
 
 impl PoseArgs {
@@ -39,11 +42,17 @@ impl PoseArgs {
         if let Some(t) = &self.pose_b {
             map = map.with_topic(Stream::PoseB, t.clone());
         }
-        map.with_bodies(self.body_a.clone(), self.body_b.clone())
+        map.with_bodies(self.body_a.clone(), self.body_b.clone()).with_frame(self.frame.clone())
     }
 
     /// The importer's view of the same flags.
     pub fn sources(&self) -> PoseSources {
-        PoseSources { topic_a: self.pose_a.clone(), topic_b: self.pose_b.clone(), body_a: self.body_a.clone(), body_b: self.body_b.clone() }
+        PoseSources {
+            topic_a: self.pose_a.clone(),
+            topic_b: self.pose_b.clone(),
+            body_a: self.body_a.clone(),
+            body_b: self.body_b.clone(),
+            frame: self.frame.clone(),
+        }
     }
 }

@@ -18,15 +18,17 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use replay::{RegressionSink, Sink};
 
+use record::FlightInput;
+
 use crate::cli::{CheckFailed, Global};
 use crate::cmd::replay::{SourceArgs, check_frames, open_flight_with, progress_bar, run_info, run_with_progress};
 use crate::config::FileConfig;
 
 #[derive(Args, Debug)]
 pub struct RegressArgs {
-    /// The flight log to rerun.
-    #[arg(value_name = "LOG")]
-    pub log: PathBuf,
+    /// The flight to rerun: a log or bag of any container, or two trajectory files (A then B).
+    #[arg(value_name = "LOG", required = true, num_args = 1..=2)]
+    pub log: Vec<PathBuf>,
     /// Allowed difference: N or rad per controller output [default: 1e-6]; with
     /// --baseline, how much a statistic may worsen (absolute, and relative to the baseline) [default: 1e-9].
     #[arg(long, value_name = "X", value_parser = parse_tolerance)]
@@ -69,6 +71,15 @@ fn layered_config(args: &RegressArgs) -> Result<FileConfig> {
     Ok(file)
 }
 
+/// The one flight `paths` name.
+fn one_flight(paths: &[PathBuf]) -> Result<FlightInput> {
+    let mut f = record::flights(paths)?;
+    if f.flights.len() != 1 || !f.rejected.is_empty() {
+        bail!("regress takes one flight: a log or bag, or two trajectory files (A then B); got {}", paths.len());
+    }
+    Ok(f.flights.remove(0))
+}
+
 pub fn run(args: RegressArgs, global: &Global) -> Result<()> {
     let file = layered_config(&args)?;
     match args.baseline.clone() {
@@ -78,8 +89,9 @@ pub fn run(args: RegressArgs, global: &Global) -> Result<()> {
 }
 
 fn against_logged_outputs(args: &RegressArgs, file: &FileConfig, global: &Global) -> Result<()> {
-    let log = &args.log;
-    let mut flight = open_flight_with(log, &args.source, file)?;
+    let input = one_flight(&args.log)?;
+    let log = input.path();
+    let mut flight = open_flight_with(&input, &args.source, file)?;
     let tolerance = args.tolerance.unwrap_or(OUTPUT_TOLERANCE);
     let mut sink = RegressionSink::new(tolerance);
     let bar = progress_bar(global, log);
@@ -110,9 +122,10 @@ fn against_logged_outputs(args: &RegressArgs, file: &FileConfig, global: &Global
 }
 
 fn against_baseline(args: &RegressArgs, file: &FileConfig, baseline: &Path, global: &Global) -> Result<()> {
-    let log = &args.log;
+    let input = one_flight(&args.log)?;
+    let log = input.path();
     let base = StatsReport::read(baseline)?;
-    let mut flight = open_flight_with(log, &args.source, file)?;
+    let mut flight = open_flight_with(&input, &args.source, file)?;
     let window = base.window.unwrap_or_else(Window::all);
     let mut stats = StatsSink::new(window);
     let bar = progress_bar(global, log);

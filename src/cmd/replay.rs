@@ -12,7 +12,7 @@ use catenary::EstimatorKind;
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
-use record::{Stream, TopicMap};
+use record::{FlightInput, TopicMap};
 use replay::{AssociationConfig, LogSource, McapSink, ReferenceSource, ReplayConfig, RunSummary, Sink, StepParams};
 
 use crate::cli::Global;
@@ -79,7 +79,9 @@ fn parse_seconds(s: &str) -> Result<f64, String> {
 
 #[derive(Args, Debug)]
 pub struct ReplayArgs {
-    /// Flight logs (.mcap) or rosbag2 folders; several are replayed in parallel.
+    /// Flights: logs or bags (MCAP, rosbag2 folders with MCAP or sqlite3 storage, .db3, ROS 1 .bag),
+    /// trajectory files in pairs (TUM or EuRoC, A then B), or folders of them (archives); several
+    /// flights are replayed in parallel.
     #[arg(required = true, value_name = "LOG")]
     pub logs: Vec<PathBuf>,
     #[command(flatten)]
@@ -120,22 +122,18 @@ pub struct OpenFlight {
     pub config: ReplayConfig,
 }
 
-/// Open `log`, resolve its parameters (metadata < config file < flags) and
+/// Open `input`, resolve its parameters (metadata < config file < flags) and
 /// build the replay configuration.
-pub fn open_flight(log: &Path, args: &SourceArgs) -> Result<OpenFlight> {
+pub fn open_flight(input: &FlightInput, args: &SourceArgs) -> Result<OpenFlight> {
     let (file, _) = FileConfig::discover(args.flight.config.as_deref())?;
-    open_flight_with(log, args, &file)
+    open_flight_with(input, args, &file)
 }
 
 /// [`open_flight`] with the configuration file already read.
-pub fn open_flight_with(log: &Path, args: &SourceArgs, file: &FileConfig) -> Result<OpenFlight> {
-    let mut map = TopicMap::default();
-    for s in [Stream::CatenaryState, Stream::SetpointA, Stream::SetpointB, Stream::LowestPoint, Stream::LowestPointDesired, Stream::Tf, Stream::SimCable] {
-        // Streams the replay does not read: keep them undecoded.
-        map = map.with_topic(s, format!("\u{0}unread{}", s.topic()));
-    }
-    let map = args.poses.or_topics(file.topics.pose_a.as_ref(), file.topics.pose_b.as_ref()).apply(map);
-    let source = LogSource::open(log, map).map_err(anyhow::Error::msg)?;
+pub fn open_flight_with(input: &FlightInput, args: &SourceArgs, file: &FileConfig) -> Result<OpenFlight> {
+    let log = input.path();
+    let map = args.poses.or_topics(file.topics.pose_a.as_ref(), file.topics.pose_b.as_ref()).apply(TopicMap::default());
+    let source = LogSource::open_input(input, map).map_err(anyhow::Error::msg)?;
     let meta = source.params().map_err(anyhow::Error::msg)?;
     let resolved = config::resolve(&meta, file, &args.flight, log)?;
     let reference = reference_source(&args.reference)?;
@@ -254,8 +252,9 @@ pub fn check_frames(log: &Path, flight: &OpenFlight, summary: &RunSummary) -> Re
 }
 
 /// Replay one flight into the statistics and the per-flight outputs.
-fn replay_one(log: &Path, args: &ReplayArgs, global: &Global, single: bool) -> Result<StatsReport> {
-    let mut flight = open_flight(log, &args.source)?;
+fn replay_one(input: &FlightInput, args: &ReplayArgs, global: &Global, single: bool) -> Result<StatsReport> {
+    let log = input.path();
+    let mut flight = open_flight(input, &args.source)?;
     let window = Window::new(args.from, args.to)?;
     let mut stats = StatsSink::new(window);
     let mut table = args.table.as_deref().map(analysis::TableSink::create).transpose()?;
@@ -312,33 +311,34 @@ fn print_tables(report: &StatsReport, args: &ReplayArgs, global: &Global) {
 }
 
 pub fn run(args: ReplayArgs, global: &Global) -> Result<()> {
-    let single = args.logs.len() == 1;
+    let record::Flights { flights, rejected } = record::flights(&args.logs)?;
+    let archive = args.logs.iter().any(|p| p.is_dir() && !record::is_bag_folder(p));
+    let single = flights.len() == 1 && rejected.is_empty() && !archive;
     if !single {
         let per_flight = [("--json", args.json.is_some()), ("--table", args.table.is_some()), ("--report", args.report.is_some()), ("--mcap", args.mcap.is_some()), ("--rrd/--connect/--spawn", args.rerun.requested())];
         if let Some((flag, _)) = per_flight.iter().find(|(_, set)| *set) {
-            bail!("{flag} takes one LOG; with several logs use --summary FILE");
+            bail!("{flag} takes one flight; with several, or a folder of them, use --summary FILE");
         }
     }
     if single {
-        let log = &args.logs[0];
-        let report = replay_one(log, &args, global, true)?;
+        let input = &flights[0];
+        let report = replay_one(input, &args, global, true)?;
         print_tables(&report, &args, global);
         if let Some(path) = args.summary.as_deref() {
-            analysis::write_summary(&[SummaryRow { file: log.display().to_string(), outcome: Ok(report) }], path)?;
+            analysis::write_summary(&[SummaryRow { file: input.name(), outcome: Ok(report) }], path)?;
         }
         return Ok(());
     }
-    let bar = if global.quiet { ProgressBar::hidden() } else { ProgressBar::new(args.logs.len() as u64) };
+    let bar = if global.quiet { ProgressBar::hidden() } else { ProgressBar::new(flights.len() as u64) };
     if let Ok(style) = ProgressStyle::with_template("replaying [{bar:30}] {pos}/{len} flights, {elapsed}") {
         bar.set_style(style.progress_chars("=> "));
     }
-    let rows: Vec<SummaryRow> = args
-        .logs
+    let mut rows: Vec<SummaryRow> = flights
         .par_iter()
-        .map(|log| {
-            let outcome = replay_one(log, &args, global, false).map_err(|e| format!("{e:#}"));
+        .map(|input| {
+            let outcome = replay_one(input, &args, global, false).map_err(|e| crate::cli::one_line(&e));
             bar.inc(1);
-            SummaryRow { file: log.display().to_string(), outcome }
+            SummaryRow { file: input.name(), outcome }
         })
         .collect();
     bar.finish_and_clear();
@@ -357,11 +357,15 @@ pub fn run(args: ReplayArgs, global: &Global) -> Result<()> {
             }
         }
     }
+    for (path, why) in &rejected {
+        tracing::warn!("{}: not replayed: {why}", path.display());
+        rows.push(SummaryRow { file: path.display().to_string(), outcome: Err(why.clone()) });
+    }
     if let Some(path) = args.summary.as_deref() {
         analysis::write_summary(&rows, path)?;
     }
     if failed > 0 {
-        bail!("{failed} of {} flights could not be replayed", rows.len());
+        bail!("{failed} of {} flights could not be replayed", flights.len());
     }
     Ok(())
 }

@@ -138,7 +138,7 @@ fn scene(args: &SimulateArgs, global: &Global) -> Result<()> {
     let defaults = SourceArgs::augment_args(clap::Command::new("simulate")).get_matches_from(["simulate"]);
     let source = SourceArgs::from_arg_matches(&defaults)?;
     let name = args.output.display().to_string();
-    let mut flight = open_flight(&args.output, &source)?;
+    let mut flight = open_flight(&record::FlightInput::Log(args.output.clone()), &source)?;
     let Some(mut sink) = args.rerun.open_sink(&name)? else { return Ok(()) };
     let bar = progress_bar(global, &args.output);
     run_with_progress(&mut flight, &mut [&mut sink], &bar)?;

@@ -22,3 +22,20 @@ pub fn python() -> Option<PathBuf> {
         }
     }
 }
+
+/// Debian's python3 with the genuine ROS 1 `rosbag` library (`python3-rosbag`,
+/// which `.ci/run` installs), from `CATBENCH_ROS1_PYTHON` or `/usr/bin/python3`.
+/// Missing: skipped with a note, unless `CI` is set — then the test fails.
+#[allow(dead_code)]
+pub fn ros1_python() -> Option<PathBuf> {
+    let py = std::env::var_os("CATBENCH_ROS1_PYTHON").map_or_else(|| PathBuf::from("/usr/bin/python3"), PathBuf::from);
+    let ok = std::process::Command::new(&py).args(["-c", "import rosbag, geometry_msgs.msg, tf2_msgs.msg"]).output().is_ok_and(|o| o.status.success());
+    match (ok, std::env::var_os("CI").is_some()) {
+        (true, _) => Some(py),
+        (false, true) => panic!("{}: cannot import the genuine ROS 1 rosbag (python3-rosbag) and CI is set", py.display()),
+        (false, false) => {
+            eprintln!("note: {} has no ROS 1 rosbag: skipping the genuine ROS 1 checks (apt-get install python3-rosbag)", py.display());
+            None
+        }
+    }
+}

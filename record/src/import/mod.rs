@@ -38,6 +38,8 @@ pub struct PoseSources {
     /// body names (Motive).
     pub body_a: Option<String>,
     pub body_b: Option<String>,
+    /// The `/tf` frame bodies are expressed in (`None`: the tree's root).
+    pub frame: Option<String>,
 }
 
 /// What an import wrote.
@@ -150,7 +152,7 @@ fn import_bag(
     s: &PoseSources,
     out: &mut LogWriter,
 ) -> Result<ImportReport> {
-    let mut map = TopicMap::default().with_bodies(s.body_a.clone(), s.body_b.clone());
+    let mut map = TopicMap::default().with_bodies(s.body_a.clone(), s.body_b.clone()).with_frame(s.frame.clone());
     if let Some(t) = &s.topic_a {
         map = map.with_topic(Stream::PoseA, t.clone());
     }
@@ -158,8 +160,8 @@ fn import_bag(
         map = map.with_topic(Stream::PoseB, t.clone());
     }
     // Our own /tf is rewritten from the poses, not copied.
-    map = map.with_topic(Stream::Tf, "\0unused");
-    let mut reader = FlightReader::with_map(input, map)?;
+    let copied: Vec<Stream> = Stream::ALL.into_iter().filter(|s| *s != Stream::Tf).collect();
+    let mut reader = FlightReader::with_map(input, map)?.only_streams(&copied);
     let mut r = ImportReport {
         format,
         poses_a: 0,
@@ -200,6 +202,9 @@ fn import_bag(
                 r.other += 1;
             }
         }
+    }
+    if let Some(e) = reader.take_error() {
+        return Err(e);
     }
     r.damage = reader.damage().clone();
     for (n, what, name) in [(r.poses_a, "A", &r.source_a), (r.poses_b, "B", &r.source_b)] {
