@@ -34,6 +34,7 @@
 pub mod cdr;
 mod chunk;
 mod convert;
+pub mod db3;
 pub mod error;
 pub mod flight;
 pub mod import;

@@ -57,6 +57,10 @@ pub struct Damage {
     pub chunks_skipped: u64,
     /// Chunks cut short by the end of the file, salvaged up to the cut.
     pub chunks_partial: u64,
+    /// Messages known lost whole: in a sqlite3 bag, the rows that damage made
+    /// unreadable (by the file's row count when it can still be counted, else
+    /// by the ids skipped), and rows with unusable fields.
+    pub messages_lost: u64,
     /// Messages on a channel the file never defined.
     pub unknown_channel: u64,
     /// Messages that failed to decode (typed reader).
@@ -72,7 +76,7 @@ pub struct Damage {
 impl Damage {
     /// No data was lost (an unfinished file read to its end is clean).
     pub fn is_clean(&self) -> bool {
-        self.bytes_unread == 0 && self.chunks_skipped == 0 && self.chunks_partial == 0 && self.unknown_channel == 0 && self.undecodable == 0
+        self.bytes_unread == 0 && self.chunks_skipped == 0 && self.chunks_partial == 0 && self.messages_lost == 0 && self.unknown_channel == 0 && self.undecodable == 0
     }
 
     pub(crate) fn note(&mut self, text: String) {
@@ -96,6 +100,9 @@ impl Damage {
         }
         if self.chunks_partial > 0 {
             parts.push(format!("{} chunks cut short", self.chunks_partial));
+        }
+        if self.messages_lost > 0 {
+            parts.push(format!("{} messages lost", self.messages_lost));
         }
         if self.unknown_channel > 0 {
             parts.push(format!("{} messages on undefined channels", self.unknown_channel));

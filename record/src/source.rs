@@ -25,7 +25,7 @@ pub fn log_files(path: &Path) -> Result<Vec<PathBuf>> {
 }
 
 /// The `relative_file_paths` entries of a rosbag2 metadata.yaml.
-fn yaml_file_list(yaml: &str) -> Vec<String> {
+pub(crate) fn yaml_file_list(yaml: &str) -> Vec<String> {
     let mut out = Vec::new();
     let mut in_list = None;
     for line in yaml.lines() {
@@ -43,6 +43,15 @@ fn yaml_file_list(yaml: &str) -> Vec<String> {
     out
 }
 
+/// The first `key: value` of a rosbag2 metadata.yaml (any depth), unquoted;
+/// `None` when absent.
+pub(crate) fn yaml_scalar(yaml: &str, key: &str) -> Option<String> {
+    yaml.lines().find_map(|line| {
+        let rest = line.trim().strip_prefix(key)?.strip_prefix(':')?;
+        Some(rest.trim().trim_matches(['"', '\'']).to_string())
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -51,5 +60,14 @@ mod tests {
     fn rosbag2_yaml_file_list_is_read() {
         let y = "rosbag2_bagfile_information:\n  version: 5\n  relative_file_paths:\n    - bag_0.mcap\n    - \"bag_1.mcap\"\n  duration:\n    nanoseconds: 1\n";
         assert_eq!(yaml_file_list(y), ["bag_0.mcap", "bag_1.mcap"]);
+    }
+
+    #[test]
+    fn rosbag2_yaml_scalars_are_read() {
+        let y = "rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: sqlite3\n  compression_mode: ''\n  compression_format: \"zstd\"\n";
+        assert_eq!(yaml_scalar(y, "storage_identifier").as_deref(), Some("sqlite3"));
+        assert_eq!(yaml_scalar(y, "compression_mode").as_deref(), Some(""));
+        assert_eq!(yaml_scalar(y, "compression_format").as_deref(), Some("zstd"));
+        assert_eq!(yaml_scalar(y, "storage"), None);
     }
 }

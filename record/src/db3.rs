@@ -1,0 +1,851 @@
+//! rosbag2 bags with sqlite3 storage (`.db3`, the default of ROS 2 up to
+//! Humble): a single `.db3` file, or a rosbag2 folder whose `metadata.yaml`
+//! says `storage_identifier: sqlite3` (its files read in
+//! `relative_file_paths` order). Each file is an SQLite database with tables
+//! `topics(id, name, type, serialization_format[, offered_qos_profiles][,
+//! type_description_hash])` and `messages(id, topic_id, timestamp, data)`,
+//! and in newer bags `schema`, `metadata` and `message_definitions`.
+//!
+//! Files are opened read-only and, unless a `-wal` file holds data beside
+//! them, `immutable` (no lock, no journal, nothing ever written, so a damaged
+//! file stays as it is). Messages stream in `id` order (file order), a batch
+//! at a time (`WHERE id >= ? ORDER BY id LIMIT n`, at most [`BATCH_ROWS`]
+//! rows or about [`BATCH_BYTES`] of payload), copied into one reused buffer:
+//! the table is never loaded whole.
+//!
+//! Damage: when SQLite fails mid-scan (“database disk image is malformed”,
+//! a file cut short), the error is noted naming the file and id, and reading
+//! resumes at the first readable id past the bad rows, found by probing
+//! (`WHERE id >= s LIMIT 1` for growing `s`, then bisection). The rows lost
+//! are counted in [`Damage::messages_lost`]: from the file's row count
+//! (`count(*)`, taken at open, often still answerable from the timestamp
+//! index) when it is known, else from the ids skipped. A row with unusable
+//! fields (wrong type, negative time) is skipped and counted the same way.
+//! A folder file that cannot be opened at all is noted and its bytes counted
+//! in [`Damage::bytes_unread`]; the open fails only when no file is usable.
+
+use std::collections::{BTreeMap, HashMap};
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use rusqlite::config::DbConfig;
+use rusqlite::types::ValueRef;
+use rusqlite::{Connection, OpenFlags};
+
+use crate::error::{RecordError, Result};
+use crate::reader::{ChannelInfo, Damage, RawMessage};
+use crate::source::{yaml_file_list, yaml_scalar};
+
+/// The first 16 bytes of every SQLite 3 database file.
+pub const SQLITE_MAGIC: &[u8; 16] = b"SQLite format 3\0";
+/// The zstd frame magic (a file-compressed rosbag2 bag: `*.db3.zstd`).
+const ZSTD_MAGIC: [u8; 4] = [0x28, 0xb5, 0x2f, 0xfd];
+/// Rows fetched by one query, at most.
+pub const BATCH_ROWS: usize = 4096;
+/// A batch ends once its payloads pass this many bytes (large messages).
+pub const BATCH_BYTES: usize = 8 << 20;
+/// Queries spent finding the readable rows past one damaged range.
+const MAX_PROBES_PER_HOLE: u32 = 256;
+/// Queries spent on damage in one file before its rest is given up.
+const MAX_PROBES_PER_FILE: u32 = 20_000;
+/// Largest decompressed message accepted (message-compressed bags).
+const MAX_MESSAGE_BYTES: u64 = 256 << 20;
+/// Schema encoding of a ROS 2 type without a stored definition.
+const ROS2MSG: &str = "ros2msg";
+
+const SELECT_FROM: &str = "SELECT id, topic_id, timestamp, data FROM messages WHERE id >= ?1 ORDER BY id LIMIT ?2";
+
+/// Whether `head` (a file's first bytes) is an SQLite 3 database.
+pub fn is_sqlite(head: &[u8]) -> bool {
+    head.starts_with(SQLITE_MAGIC)
+}
+
+/// The storage of a rosbag2 folder: `storage_identifier` of its
+/// `metadata.yaml` (`sqlite3`, `mcap`); without one, found from the files'
+/// first bytes (SQLite or MCAP magic). `None` if neither tells.
+pub fn storage_of_folder(dir: &Path) -> Option<String> {
+    if let Ok(yaml) = std::fs::read_to_string(dir.join("metadata.yaml")) {
+        if let Some(s) = yaml_scalar(&yaml, "storage_identifier").filter(|s| !s.is_empty()) {
+            return Some(s);
+        }
+    }
+    sorted_files(dir).into_iter().find_map(|p| {
+        let head = read_head(&p).ok()?;
+        if is_sqlite(&head) {
+            Some("sqlite3".to_string())
+        } else if head.starts_with(crate::wire::MAGIC) {
+            Some("mcap".to_string())
+        } else {
+            None
+        }
+    })
+}
+
+fn sorted_files(dir: &Path) -> Vec<PathBuf> {
+    let Ok(entries) = std::fs::read_dir(dir) else { return Vec::new() };
+    let mut files: Vec<PathBuf> = entries.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.is_file()).collect();
+    files.sort();
+    files
+}
+
+/// The first 100 bytes (the SQLite header) of a file, or fewer if shorter.
+fn read_head(path: &Path) -> std::io::Result<Vec<u8>> {
+    let mut head = Vec::with_capacity(100);
+    std::fs::File::open(path)?.take(100).read_to_end(&mut head)?;
+    Ok(head)
+}
+
+/// How the bag's messages are stored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Compression {
+    None,
+    /// rosbag2 `compression_mode: message`, `compression_format: zstd`.
+    MessageZstd,
+}
+
+/// The compression named by a rosbag2 metadata text.
+fn compression_of(path: &Path, yaml: &str) -> Result<Compression> {
+    let mode = yaml_scalar(yaml, "compression_mode").unwrap_or_default().to_ascii_lowercase();
+    let format = yaml_scalar(yaml, "compression_format").unwrap_or_default().to_ascii_lowercase();
+    match (mode.as_str(), format.as_str()) {
+        ("" | "none", _) | ("file", _) => Ok(Compression::None),
+        ("message", "zstd") => Ok(Compression::MessageZstd),
+        (m, f) => Err(RecordError::bad_file(path, format!("compression mode {m:?} with format {f:?} is not supported"))),
+    }
+}
+
+/// `file:` URI of `path` for SQLite, percent-encoded.
+fn file_uri(path: &Path, immutable: bool) -> String {
+    #[cfg(unix)]
+    let bytes = {
+        use std::os::unix::ffi::OsStrExt as _;
+        path.as_os_str().as_bytes().to_vec()
+    };
+    #[cfg(not(unix))]
+    let bytes = path.to_string_lossy().replace('\\', "/").into_bytes();
+    let mut uri = String::from("file:");
+    for b in bytes {
+        if b.is_ascii_alphanumeric() || b"/._-~".contains(&b) {
+            uri.push(b as char);
+        } else {
+            uri.push_str(&format!("%{b:02X}"));
+        }
+    }
+    uri.push_str(if immutable { "?mode=ro&immutable=1" } else { "?mode=ro" });
+    uri
+}
+
+/// Open `path` read-only. `immutable` unless a WAL beside it holds data
+/// (then SQLite must read it; the connection still never writes the bag).
+fn connect(path: &Path, immutable: bool) -> Result<Connection> {
+    let flags = OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_URI | OpenFlags::SQLITE_OPEN_NO_MUTEX;
+    let err = |e: rusqlite::Error| RecordError::bad_file(path, format!("cannot open as SQLite: {e}"));
+    let conn = Connection::open_with_flags(file_uri(path, immutable), flags).map_err(err)?;
+    for (cfg, on) in [(DbConfig::SQLITE_DBCONFIG_NO_CKPT_ON_CLOSE, true), (DbConfig::SQLITE_DBCONFIG_DEFENSIVE, true), (DbConfig::SQLITE_DBCONFIG_TRUSTED_SCHEMA, false)] {
+        conn.set_db_config(cfg, on).map_err(err)?;
+    }
+    conn.execute_batch("PRAGMA query_only = ON; PRAGMA cell_size_check = ON;").map_err(err)?;
+    Ok(conn)
+}
+
+fn wal_has_data(path: &Path) -> bool {
+    let mut wal = path.as_os_str().to_owned();
+    wal.push("-wal");
+    std::fs::metadata(PathBuf::from(wal)).is_ok_and(|m| m.len() > 0)
+}
+
+/// One file of the bag, checked at open.
+struct FileMeta {
+    path: PathBuf,
+    /// The connection opened at the check, taken when reading starts.
+    conn: Option<Connection>,
+    channels: HashMap<i64, Arc<ChannelInfo>>,
+    /// `count(*)` of messages, if SQLite could answer.
+    count: Option<u64>,
+    min_id: Option<i64>,
+    max_id: Option<i64>,
+    /// A row on an undefined topic id was noted already.
+    unknown_noted: bool,
+}
+
+/// Reading state of the current file.
+struct Cursor {
+    file: usize,
+    conn: Connection,
+    /// The next id to ask for; `None` once the file is done.
+    next_id: Option<i64>,
+    /// Rows SQLite returned, usable or not.
+    rows_seen: u64,
+    /// Rows counted lost by ids skipped (replaced by the row count at the end).
+    lost_by_id: u64,
+    probes: u32,
+}
+
+struct Row {
+    id: i64,
+    topic_id: i64,
+    timestamp: u64,
+    start: usize,
+    end: usize,
+}
+
+#[derive(Default)]
+struct Batch {
+    file: usize,
+    data: Vec<u8>,
+    rows: Vec<Row>,
+    pos: usize,
+}
+
+/// What one `WHERE id >= s LIMIT 1` probe found.
+enum Probe {
+    Row(i64),
+    End,
+    Fail,
+}
+
+/// Streams the messages of a sqlite3 rosbag2 bag; see the module doc.
+pub struct Db3Reader {
+    files: Vec<FileMeta>,
+    paths: Vec<PathBuf>,
+    next_file: usize,
+    cur: Option<Cursor>,
+    batch: Batch,
+    batch_rows: usize,
+    compression: Compression,
+    scratch: Vec<u8>,
+    damage: Damage,
+    topics: BTreeMap<String, String>,
+    schema_version: Option<i64>,
+}
+
+impl Db3Reader {
+    /// Open a `.db3` file or a rosbag2 folder with sqlite3 storage. Fails
+    /// (naming the file) when no file is a usable rosbag2 database: not
+    /// SQLite, no `topics`/`messages` tables, an unreadable schema or
+    /// `topics` table. Damage in the messages is reported as reading goes.
+    pub fn open(path: impl AsRef<Path>) -> Result<Db3Reader> {
+        let path = path.as_ref();
+        let (files, yaml) = if path.is_dir() {
+            let yaml = std::fs::read_to_string(path.join("metadata.yaml")).ok();
+            if let Some(s) = storage_of_folder(path).filter(|s| s != "sqlite3") {
+                return Err(RecordError::bad_file(path, format!("rosbag2 storage is {s:?}, not sqlite3")));
+            }
+            let listed: Vec<PathBuf> = yaml.as_deref().map(yaml_file_list).unwrap_or_default().iter().map(|f| path.join(f)).collect();
+            let files = if listed.is_empty() { sorted_files(path).into_iter().filter(|p| read_head(p).is_ok_and(|h| is_sqlite(&h))).collect() } else { listed };
+            if files.is_empty() {
+                return Err(RecordError::bad_file(path, "folder holds no sqlite3 bag file"));
+            }
+            (files, yaml)
+        } else {
+            (vec![path.to_path_buf()], None)
+        };
+        let mut reader = Db3Reader {
+            files: Vec::new(),
+            paths: Vec::new(),
+            next_file: 0,
+            cur: None,
+            batch: Batch::default(),
+            batch_rows: BATCH_ROWS,
+            compression: Compression::None,
+            scratch: Vec::new(),
+            damage: Damage::default(),
+            topics: BTreeMap::new(),
+            schema_version: None,
+        };
+        let mut shared = HashMap::new();
+        let mut first_err = None;
+        let mut lone_yaml = None;
+        for f in &files {
+            match reader.check_file(f, &mut shared) {
+                Ok((meta, stored_yaml)) => {
+                    lone_yaml = lone_yaml.or(stored_yaml);
+                    reader.paths.push(meta.path.clone());
+                    reader.files.push(meta);
+                }
+                Err(e) => {
+                    reader.damage.bytes_unread += std::fs::metadata(f).map_or(0, |m| m.len());
+                    reader.damage.note(e.to_string());
+                    first_err.get_or_insert(e);
+                }
+            }
+        }
+        if reader.files.is_empty() {
+            return Err(first_err.unwrap_or_else(|| RecordError::bad_file(path, "no sqlite3 bag file")));
+        }
+        // A folder's metadata.yaml rules; a lone file may carry its own copy.
+        if let Some(y) = yaml.or(lone_yaml) {
+            reader.compression = compression_of(path, &y)?;
+        }
+        let counts: Option<u64> = reader.files.iter().map(|f| f.count).sum();
+        reader.damage.expected_messages = counts;
+        Ok(reader)
+    }
+
+    /// Rows per query (default [`BATCH_ROWS`]); for measurements.
+    pub fn with_batch_rows(mut self, rows: usize) -> Self {
+        self.batch_rows = rows.max(1);
+        self
+    }
+
+    /// What has been lost so far (complete once iteration has ended).
+    pub fn damage(&self) -> &Damage {
+        &self.damage
+    }
+
+    /// Every topic of the bag's files, with its type.
+    pub fn topics(&self) -> &BTreeMap<String, String> {
+        &self.topics
+    }
+
+    /// The topics as one line: `"/a (pkg/msg/T), /b (…)"`.
+    pub fn topics_line(&self) -> String {
+        if self.topics.is_empty() {
+            return "none".into();
+        }
+        self.topics.iter().map(|(t, s)| format!("{t} ({s})")).collect::<Vec<_>>().join(", ")
+    }
+
+    /// The files being read (those that opened), in order.
+    pub fn files(&self) -> &[PathBuf] {
+        &self.paths
+    }
+
+    /// The `schema` table's version of the first file (rosbag2 storage
+    /// schema; absent in the oldest bags).
+    pub fn schema_version(&self) -> Option<i64> {
+        self.schema_version
+    }
+
+    /// Open one file and read its definitions. Returns the file and the
+    /// metadata text its `metadata` table holds, if any.
+    fn check_file(&mut self, path: &Path, shared: &mut HashMap<(String, String, String, Vec<u8>), Arc<ChannelInfo>>) -> Result<(FileMeta, Option<String>)> {
+        let head = read_head(path).map_err(|e| RecordError::io(path, e))?;
+        if head.starts_with(&ZSTD_MAGIC) {
+            return Err(RecordError::bad_file(path, "zstd-compressed file (rosbag2 file compression): decompress it first (zstd -d)"));
+        }
+        if !is_sqlite(&head) {
+            let what = if head.len() < SQLITE_MAGIC.len() { "too short to be an SQLite database" } else { "not an SQLite database (bad magic)" };
+            return Err(RecordError::bad_file(path, what));
+        }
+        if head.len() < 100 {
+            return Err(RecordError::bad_file(path, "too short to be an SQLite database (header cut)"));
+        }
+        let wal = wal_has_data(path);
+        let (conn, tables) = match connect(path, !wal).and_then(|c| table_names(path, &c).map(|t| (c, t))) {
+            Ok(ok) => ok,
+            Err(e) if wal => {
+                self.damage.note(format!("{}: its -wal file cannot be read ({e}); reading the main file alone", path.display()));
+                let c = connect(path, true)?;
+                let t = table_names(path, &c)?;
+                (c, t)
+            }
+            Err(e) => return Err(e),
+        };
+        let missing: Vec<&str> = ["topics", "messages"].into_iter().filter(|t| !tables.iter().any(|n| n == t)).collect();
+        if !missing.is_empty() {
+            return Err(RecordError::bad_file(path, format!("an SQLite database but not a rosbag2 bag: no {} table", missing.join(" or "))));
+        }
+        let bad = |what: &str, e: rusqlite::Error| RecordError::bad_file(path, format!("{what}: {e}"));
+        let msg_cols = column_names(&conn, "messages").map_err(|e| bad("messages table unreadable", e))?;
+        if let Some(c) = ["id", "topic_id", "timestamp", "data"].into_iter().find(|c| !msg_cols.iter().any(|n| n == c)) {
+            return Err(RecordError::bad_file(path, format!("messages table has no {c} column")));
+        }
+        let defs = if tables.iter().any(|t| t == "message_definitions") { self.definitions(path, &conn) } else { HashMap::new() };
+        let topic_cols = column_names(&conn, "topics").map_err(|e| bad("topics table unreadable", e))?;
+        let col = |name: &str, default: &str| if topic_cols.iter().any(|n| n == name) { name.to_string() } else { format!("'{default}'") };
+        if let Some(c) = ["id", "name", "type"].into_iter().find(|c| !topic_cols.iter().any(|n| n == c)) {
+            return Err(RecordError::bad_file(path, format!("topics table has no {c} column")));
+        }
+        let sql = format!(
+            "SELECT id, name, type, {}, {}, {} FROM topics ORDER BY id",
+            col("serialization_format", "cdr"),
+            col("offered_qos_profiles", ""),
+            col("type_description_hash", "")
+        );
+        let mut channels = HashMap::new();
+        {
+            let mut stmt = conn.prepare(&sql).map_err(|e| bad("topics table unreadable", e))?;
+            let mut rows = stmt.query(()).map_err(|e| bad("topics table unreadable", e))?;
+            loop {
+                match rows.next() {
+                    Ok(Some(row)) => {
+                        let text = |i: usize| match row.get_ref(i) {
+                            Ok(ValueRef::Text(t) | ValueRef::Blob(t)) => Some(String::from_utf8_lossy(t).into_owned()),
+                            _ => None,
+                        };
+                        let (Ok(ValueRef::Integer(id)), Some(topic), Some(type_name)) = (row.get_ref(0), text(1), text(2)) else {
+                            self.damage.note(format!("{}: a topics row has an unusable id, name or type; skipped", path.display()));
+                            continue;
+                        };
+                        let format = text(3).unwrap_or_else(|| "cdr".into());
+                        let mut metadata = BTreeMap::new();
+                        for (key, i) in [("offered_qos_profiles", 4), ("topic_type_hash", 5)] {
+                            if let Some(v) = text(i).filter(|v| !v.is_empty()) {
+                                metadata.insert(key.to_string(), v);
+                            }
+                        }
+                        let (schema_encoding, schema_data) = defs.get(&type_name).cloned().unwrap_or_else(|| (ROS2MSG.to_string(), Vec::new()));
+                        let key = (topic.clone(), type_name.clone(), format.clone(), schema_data.clone());
+                        let info = shared
+                            .entry(key)
+                            .or_insert_with(|| Arc::new(ChannelInfo { topic: topic.clone(), message_encoding: format, metadata, schema_name: type_name.clone(), schema_encoding, schema_data }))
+                            .clone();
+                        self.topics.entry(topic).or_insert(type_name);
+                        channels.insert(id, info);
+                    }
+                    Ok(None) => break,
+                    Err(e) if channels.is_empty() => return Err(bad("topics table unreadable", e)),
+                    Err(e) => {
+                        self.damage.note(format!("{}: topics table partly unreadable: {e}", path.display()));
+                        break;
+                    }
+                }
+            }
+        }
+        let one = |sql: &str| conn.query_row(sql, (), |r| r.get::<_, Option<i64>>(0));
+        let count = match one("SELECT count(*) FROM messages") {
+            Ok(n) => n.and_then(|n| u64::try_from(n).ok()),
+            Err(e) => {
+                self.damage.note(format!("{}: messages cannot be counted: {e}", path.display()));
+                None
+            }
+        };
+        let min_id = one("SELECT min(id) FROM messages").ok().flatten();
+        let max_id = one("SELECT max(id) FROM messages").ok().flatten();
+        if tables.iter().any(|t| t == "schema") && self.schema_version.is_none() {
+            self.schema_version = one("SELECT max(schema_version) FROM schema").ok().flatten();
+        }
+        let stored_yaml = if tables.iter().any(|t| t == "metadata") {
+            conn.query_row("SELECT metadata FROM metadata ORDER BY id DESC LIMIT 1", (), |r| r.get::<_, String>(0)).ok()
+        } else {
+            None
+        };
+        Ok((FileMeta { path: path.to_path_buf(), conn: Some(conn), channels, count, min_id, max_id, unknown_noted: false }, stored_yaml))
+    }
+
+    /// `message_definitions` (schema 4+): type → (encoding, definition text).
+    fn definitions(&mut self, path: &Path, conn: &Connection) -> HashMap<String, (String, Vec<u8>)> {
+        let mut out = HashMap::new();
+        let sql = "SELECT topic_type, encoding, encoded_message_definition FROM message_definitions ORDER BY id";
+        let res = conn.prepare(sql).and_then(|mut stmt| {
+            let mut rows = stmt.query(())?;
+            while let Some(row) = rows.next()? {
+                let text = |i: usize| match row.get_ref(i) {
+                    Ok(ValueRef::Text(t) | ValueRef::Blob(t)) => Some(t.to_vec()),
+                    _ => None,
+                };
+                if let (Some(name), Some(enc), Some(def)) = (text(0), text(1), text(2)) {
+                    let enc = String::from_utf8_lossy(&enc).into_owned();
+                    let enc = if enc.is_empty() { ROS2MSG.to_string() } else { enc };
+                    out.entry(String::from_utf8_lossy(&name).into_owned()).or_insert((enc, def));
+                }
+            }
+            Ok(())
+        });
+        if let Err(e) = res {
+            self.damage.note(format!("{}: message_definitions unreadable: {e}", path.display()));
+        }
+        out
+    }
+
+    /// The next message, or `None` at the end of the last file.
+    #[allow(clippy::should_implement_trait)]
+    pub fn next_raw(&mut self) -> Option<RawMessage<'_>> {
+        let index = loop {
+            if self.batch.pos < self.batch.rows.len() {
+                let i = self.batch.pos;
+                self.batch.pos += 1;
+                let row = &self.batch.rows[i];
+                let file = &mut self.files[self.batch.file];
+                if !file.channels.contains_key(&row.topic_id) {
+                    self.damage.unknown_channel += 1;
+                    if !file.unknown_noted {
+                        file.unknown_noted = true;
+                        self.damage.note(format!("{}: row id {}: topic id {} is not in the topics table", file.path.display(), row.id, row.topic_id));
+                    }
+                    continue;
+                }
+                if self.compression == Compression::MessageZstd {
+                    let src = &self.batch.data[row.start..row.end];
+                    self.scratch.clear();
+                    let res = zstd::stream::read::Decoder::new(src).and_then(|d| d.take(MAX_MESSAGE_BYTES + 1).read_to_end(&mut self.scratch));
+                    let what = match res {
+                        Ok(n) if n as u64 > MAX_MESSAGE_BYTES => Some(format!("decompresses to more than {MAX_MESSAGE_BYTES} bytes")),
+                        Ok(_) => None,
+                        Err(e) => Some(format!("zstd: {e}")),
+                    };
+                    if let Some(what) = what {
+                        self.damage.undecodable += 1;
+                        self.damage.note(format!("{}: row id {}: {what}", file.path.display(), row.id));
+                        continue;
+                    }
+                }
+                break i;
+            }
+            if !self.refill() {
+                return None;
+            }
+        };
+        let row = &self.batch.rows[index];
+        let channel = &self.files[self.batch.file].channels[&row.topic_id];
+        let data = match self.compression {
+            Compression::None => &self.batch.data[row.start..row.end],
+            Compression::MessageZstd => &self.scratch[..],
+        };
+        Some(RawMessage { channel, sequence: row.id as u32, log_time: row.timestamp, publish_time: row.timestamp, data })
+    }
+
+    /// Fill the batch with the next rows; `false` at the end of the bag.
+    fn refill(&mut self) -> bool {
+        self.batch.rows.clear();
+        self.batch.data.clear();
+        self.batch.pos = 0;
+        loop {
+            if self.cur.is_none() && !self.start_next_file() {
+                return false;
+            }
+            let cur = self.cur.as_mut().expect("a file is open");
+            self.batch.file = cur.file;
+            let meta = &self.files[cur.file];
+            fill_batch(cur, meta, &mut self.batch, self.batch_rows, &mut self.damage);
+            if cur.next_id.is_none() {
+                self.finish_file();
+            }
+            if !self.batch.rows.is_empty() {
+                return true;
+            }
+        }
+    }
+
+    fn start_next_file(&mut self) -> bool {
+        while self.next_file < self.files.len() {
+            let i = self.next_file;
+            self.next_file += 1;
+            let meta = &mut self.files[i];
+            let conn = match meta.conn.take() {
+                Some(c) => c,
+                None => match connect(&meta.path, !wal_has_data(&meta.path)) {
+                    Ok(c) => c,
+                    Err(e) => {
+                        self.damage.note(e.to_string());
+                        continue;
+                    }
+                },
+            };
+            let next_id = Some(meta.min_id.unwrap_or(i64::MIN));
+            self.cur = Some(Cursor { file: i, conn, next_id, rows_seen: 0, lost_by_id: 0, probes: 0 });
+            return true;
+        }
+        false
+    }
+
+    /// The current file is done: settle its loss by its row count, if known.
+    fn finish_file(&mut self) {
+        let Some(cur) = self.cur.take() else { return };
+        if let Some(count) = self.files[cur.file].count {
+            let lost = count.saturating_sub(cur.rows_seen);
+            self.damage.messages_lost = self.damage.messages_lost - cur.lost_by_id + lost;
+        }
+    }
+}
+
+/// The table names of a database (`type = 'table'`).
+fn table_names(path: &Path, conn: &Connection) -> Result<Vec<String>> {
+    let err = |e: rusqlite::Error| RecordError::bad_file(path, format!("cannot read the SQLite schema: {e}"));
+    let mut stmt = conn.prepare("SELECT name FROM sqlite_master WHERE type = 'table'").map_err(err)?;
+    let names = stmt.query_map((), |r| r.get::<_, String>(0)).map_err(err)?;
+    names.collect::<std::result::Result<Vec<_>, _>>().map_err(err)
+}
+
+fn column_names(conn: &Connection, table: &str) -> rusqlite::Result<Vec<String>> {
+    let mut stmt = conn.prepare(&format!("PRAGMA table_info({table})"))?;
+    let names = stmt.query_map((), |r| r.get::<_, String>(1))?;
+    names.collect()
+}
+
+/// Copy the next rows of `cur` into `batch`; on an SQLite error, note it and
+/// move `cur.next_id` past the unreadable rows (or end the file).
+fn fill_batch(cur: &mut Cursor, meta: &FileMeta, batch: &mut Batch, limit: usize, damage: &mut Damage) {
+    let Some(from) = cur.next_id else { return };
+    let path = &meta.path;
+    let mut failure = None;
+    let mut fetched = 0usize;
+    let mut advanced = false;
+    match cur.conn.prepare(SELECT_FROM) {
+        Err(e) => failure = Some(e),
+        Ok(mut stmt) => match stmt.query((from, limit as i64)) {
+            Err(e) => failure = Some(e),
+            Ok(mut rows) => loop {
+                match rows.next() {
+                    Ok(Some(row)) => {
+                        fetched += 1;
+                        let Ok(ValueRef::Integer(id)) = row.get_ref(0) else { continue };
+                        if cur.next_id.is_none_or(|n| id < n) {
+                            continue; // out of order: a damaged b-tree; never go back
+                        }
+                        advanced = true;
+                        cur.next_id = id.checked_add(1);
+                        cur.rows_seen += 1;
+                        let topic_id = row.get_ref(1);
+                        let timestamp = row.get_ref(2);
+                        let data = row.get_ref(3);
+                        match (topic_id, timestamp, data) {
+                            (Ok(ValueRef::Integer(topic_id)), Ok(ValueRef::Integer(t)), Ok(ValueRef::Blob(d) | ValueRef::Text(d))) if t >= 0 => {
+                                let start = batch.data.len();
+                                batch.data.extend_from_slice(d);
+                                batch.rows.push(Row { id, topic_id, timestamp: t as u64, start, end: batch.data.len() });
+                            }
+                            _ => {
+                                damage.messages_lost += 1;
+                                damage.note(format!("{}: row id {id}: topic_id, timestamp or data unusable; skipped", path.display()));
+                            }
+                        }
+                        if batch.data.len() >= BATCH_BYTES {
+                            break;
+                        }
+                    }
+                    Ok(None) => {
+                        if fetched < limit {
+                            cur.next_id = None;
+                        }
+                        break;
+                    }
+                    Err(e) => {
+                        failure = Some(e);
+                        break;
+                    }
+                }
+            },
+        },
+    }
+    if failure.is_none() && fetched > 0 && !advanced {
+        failure = Some(rusqlite::Error::InvalidQuery); // rows, but none past `from`: treat as damage
+    }
+    let Some(e) = failure else { return };
+    let Some(at) = cur.next_id else { return };
+    let resumed = resume(cur, meta, at);
+    let text = match resumed {
+        Some(next) => {
+            let skipped = (next as i128 - at as i128) as u64;
+            cur.lost_by_id += skipped;
+            damage.messages_lost += skipped;
+            cur.next_id = Some(next);
+            format!("{}: messages from id {at}: {e}; resumed at id {next} ({skipped} ids skipped)", path.display())
+        }
+        None => {
+            cur.next_id = None;
+            let skipped = meta.max_id.filter(|&m| m >= at).map(|m| (m as i128 - at as i128 + 1) as u64);
+            if let Some(n) = skipped {
+                cur.lost_by_id += n;
+                damage.messages_lost += n;
+            }
+            let n = skipped.map_or("an unknown number of".to_string(), |n| n.to_string());
+            format!("{}: messages from id {at}: {e}; nothing readable after it ({n} ids lost)", path.display())
+        }
+    };
+    damage.note(text);
+}
+
+/// The first id at or after `at` whose row reads, or `None` when no
+/// readable row remains (or the probe budget is spent).
+fn resume(cur: &mut Cursor, meta: &FileMeta, at: i64) -> Option<i64> {
+    let Ok(mut stmt) = cur.conn.prepare(SELECT_FROM) else { return None };
+    let mut spent = 0u32;
+    let mut probe = |s: i64| -> Option<Probe> {
+        if spent >= MAX_PROBES_PER_HOLE || cur.probes >= MAX_PROBES_PER_FILE {
+            return None;
+        }
+        spent += 1;
+        cur.probes += 1;
+        let Ok(mut rows) = stmt.query((s, 1i64)) else { return Some(Probe::Fail) };
+        Some(match rows.next() {
+            Ok(Some(row)) => match (row.get_ref(0), row.get_ref(3)) {
+                (Ok(ValueRef::Integer(id)), Ok(_)) if id >= s => Probe::Row(id),
+                _ => Probe::Fail,
+            },
+            Ok(None) => Probe::End,
+            Err(_) => Probe::Fail,
+        })
+    };
+    // The last id worth asking for: past the largest id there is nothing.
+    let end = meta.max_id.map_or(i64::MAX, |m| m.saturating_add(1));
+    // Grow the step until a probe reads (or finds the end).
+    let (mut lo, mut hi) = (at, at);
+    let mut step: i64 = 1;
+    let mut found = loop {
+        match probe(hi)? {
+            Probe::Fail => {
+                lo = hi;
+                if hi >= end {
+                    return None;
+                }
+                hi = hi.saturating_add(step).min(end);
+                step = step.saturating_mul(2);
+            }
+            other => break other,
+        }
+    };
+    // Narrow down to the first start that reads: (lo fails, hi reads).
+    if hi > at {
+        while hi - lo > 1 {
+            let mid = lo + (hi - lo) / 2;
+            match probe(mid)? {
+                Probe::Fail => lo = mid,
+                other => {
+                    hi = mid;
+                    found = other;
+                }
+            }
+        }
+    }
+    match found {
+        Probe::Row(id) => Some(id),
+        _ => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A bag the way rosbag2 (Humble, schema 3) lays it out, written here.
+    pub(crate) fn humble_bag(path: &Path, rows: &[(i64, i64, Vec<u8>)]) {
+        let c = Connection::open(path).unwrap();
+        c.execute_batch(
+            "CREATE TABLE schema(schema_version INTEGER PRIMARY KEY, ros_distro TEXT NOT NULL);
+             INSERT INTO schema VALUES (3, 'humble');
+             CREATE TABLE metadata(id INTEGER PRIMARY KEY, metadata_version INTEGER NOT NULL, metadata TEXT NOT NULL);
+             CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT NOT NULL, type TEXT NOT NULL, serialization_format TEXT NOT NULL, offered_qos_profiles TEXT NOT NULL);
+             CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER NOT NULL, timestamp INTEGER NOT NULL, data BLOB NOT NULL);
+             CREATE INDEX timestamp_idx ON messages (timestamp ASC);
+             INSERT INTO topics VALUES (1, '/cf1/pose', 'geometry_msgs/msg/PoseStamped', 'cdr', '- history: 3');
+             INSERT INTO topics VALUES (2, '/cf2/pose', 'geometry_msgs/msg/PoseStamped', 'cdr', '');",
+        )
+        .unwrap();
+        let tx = c.unchecked_transaction().unwrap();
+        for (topic, t, data) in rows {
+            tx.execute("INSERT INTO messages (topic_id, timestamp, data) VALUES (?1, ?2, ?3)", (topic, t, data)).unwrap();
+        }
+        tx.commit().unwrap();
+    }
+
+    fn read(r: &mut Db3Reader) -> Vec<(String, u64, Vec<u8>)> {
+        let mut out = Vec::new();
+        while let Some(m) = r.next_raw() {
+            out.push((m.channel.topic.clone(), m.log_time, m.data.to_vec()));
+        }
+        out
+    }
+
+    #[test]
+    fn magic_and_folder_storage_are_found_from_content() {
+        assert!(is_sqlite(b"SQLite format 3\0\x10\x00"));
+        assert!(!is_sqlite(b"SQLite format 3"));
+        assert!(!is_sqlite(b"\x89MCAP0\r\n"));
+        let dir = tempfile::tempdir().unwrap();
+        assert_eq!(storage_of_folder(dir.path()), None);
+        // No metadata.yaml: the file's bytes decide, whatever its name.
+        humble_bag(&dir.path().join("bag_0.mcap"), &[]);
+        assert_eq!(storage_of_folder(dir.path()).as_deref(), Some("sqlite3"));
+        std::fs::write(dir.path().join("metadata.yaml"), "rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: mcap\n").unwrap();
+        assert_eq!(storage_of_folder(dir.path()).as_deref(), Some("mcap"));
+        let e = Db3Reader::open(dir.path()).err().unwrap().to_string();
+        assert!(e.contains("not sqlite3"), "{e}");
+    }
+
+    #[test]
+    fn uris_escape_what_sqlite_would_parse() {
+        assert_eq!(file_uri(Path::new("/tmp/a b?#%.db3"), true), "file:/tmp/a%20b%3F%23%25.db3?mode=ro&immutable=1");
+        assert_eq!(file_uri(Path::new("rel/x.db3"), false), "file:rel/x.db3?mode=ro");
+    }
+
+    #[test]
+    fn a_humble_bag_streams_in_id_order_across_batches() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("odd name?#.db3");
+        let rows: Vec<(i64, i64, Vec<u8>)> = (0..1000).map(|i| (1 + i % 2, 5_000 - i, vec![i as u8; (i % 7) as usize])).collect();
+        humble_bag(&path, &rows);
+        let mut r = Db3Reader::open(&path).unwrap().with_batch_rows(33);
+        assert_eq!(r.damage().expected_messages, Some(1000));
+        assert_eq!(r.schema_version(), Some(3));
+        assert_eq!(r.topics_line(), "/cf1/pose (geometry_msgs/msg/PoseStamped), /cf2/pose (geometry_msgs/msg/PoseStamped)");
+        let got = read(&mut r);
+        // File (id) order, not timestamp order.
+        let want: Vec<_> = rows.iter().map(|(t, ts, d)| (format!("/cf{t}/pose"), *ts as u64, d.clone())).collect();
+        assert_eq!(got, want);
+        assert!(r.damage().is_clean(), "{}", r.damage().summary());
+        let m = Db3Reader::open(&path).unwrap().next_raw().map(|m| (*m.channel).clone()).unwrap();
+        assert_eq!((m.message_encoding.as_str(), m.schema_encoding.as_str(), m.schema_data.len()), ("cdr", "ros2msg", 0));
+        assert_eq!(m.metadata.get("offered_qos_profiles").map(String::as_str), Some("- history: 3"));
+        // Never written: no journal, WAL or shm file appeared.
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn unknown_topics_and_bad_rows_are_counted_not_fatal() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("b.db3");
+        humble_bag(&path, &[(1, 10, vec![1]), (7, 11, vec![2]), (2, 12, vec![3])]);
+        let c = Connection::open(&path).unwrap();
+        c.execute("INSERT INTO messages (topic_id, timestamp, data) VALUES (1, -5, x'00')", ()).unwrap();
+        c.execute("INSERT INTO messages (topic_id, timestamp, data) VALUES (1, 'soon', x'00')", ()).unwrap();
+        drop(c);
+        let mut r = Db3Reader::open(&path).unwrap();
+        let got = read(&mut r);
+        assert_eq!(got.iter().map(|m| m.1).collect::<Vec<_>>(), [10, 12]);
+        let d = r.damage();
+        assert_eq!((d.unknown_channel, d.messages_lost, d.expected_messages), (1, 2, Some(5)));
+        assert!(d.errors.iter().any(|e| e.contains("b.db3") && e.contains("topic id 7")), "{:?}", d.errors);
+    }
+
+    #[test]
+    fn sqlite_files_that_are_not_bags_are_one_line_errors() {
+        let dir = tempfile::tempdir().unwrap();
+        let cases: [(&str, &[u8], &str); 3] =
+            [("text.db3", b"hello, this is not a bag at all\n", "not an SQLite database"), ("short.db3", b"SQLite form", "too short"), ("z.db3", &[0x28, 0xb5, 0x2f, 0xfd, 0, 0], "zstd-compressed")];
+        for (name, bytes, want) in cases {
+            let p = dir.path().join(name);
+            std::fs::write(&p, bytes).unwrap();
+            let e = Db3Reader::open(&p).err().unwrap().to_string();
+            assert!(e.contains(name) && e.contains(want) && !e.contains('\n'), "{e}");
+        }
+        let p = dir.path().join("other.db3");
+        Connection::open(&p).unwrap().execute_batch("CREATE TABLE t(x); CREATE TABLE topics(id, name, type);").unwrap();
+        let e = Db3Reader::open(&p).err().unwrap().to_string();
+        assert!(e.contains("other.db3") && e.contains("no messages table"), "{e}");
+        let e = Db3Reader::open(dir.path().join("absent.db3")).err().unwrap().to_string();
+        assert!(e.contains("absent.db3"), "{e}");
+    }
+
+    #[test]
+    fn a_folder_reads_its_files_in_metadata_order() {
+        let dir = tempfile::tempdir().unwrap();
+        humble_bag(&dir.path().join("b_0.db3"), &[(1, 1, vec![0])]);
+        humble_bag(&dir.path().join("a_1.db3"), &[(2, 2, vec![1]), (1, 3, vec![2])]);
+        std::fs::write(dir.path().join("notes.txt"), "x").unwrap();
+        let yaml = "rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: sqlite3\n  relative_file_paths:\n    - b_0.db3\n    - a_1.db3\n";
+        std::fs::write(dir.path().join("metadata.yaml"), yaml).unwrap();
+        let mut r = Db3Reader::open(dir.path()).unwrap();
+        assert_eq!(read(&mut r).iter().map(|m| m.1).collect::<Vec<_>>(), [1, 2, 3]);
+        assert_eq!(r.damage().expected_messages, Some(3));
+        // Without metadata.yaml: every SQLite file, by name.
+        std::fs::remove_file(dir.path().join("metadata.yaml")).unwrap();
+        let mut r = Db3Reader::open(dir.path()).unwrap();
+        assert_eq!(read(&mut r).iter().map(|m| m.1).collect::<Vec<_>>(), [2, 3, 1]);
+    }
+
+    #[test]
+    fn message_compressed_bags_are_decompressed() {
+        let dir = tempfile::tempdir().unwrap();
+        let payload = b"\x00\x01\x00\x00 a payload".to_vec();
+        humble_bag(&dir.path().join("c_0.db3"), &[(1, 1, zstd::encode_all(&payload[..], 3).unwrap()), (1, 2, b"not zstd".to_vec())]);
+        let yaml = "rosbag2_bagfile_information:\n  storage_identifier: sqlite3\n  relative_file_paths:\n  - c_0.db3\n  compression_format: zstd\n  compression_mode: MESSAGE\n";
+        std::fs::write(dir.path().join("metadata.yaml"), yaml).unwrap();
+        let mut r = Db3Reader::open(dir.path()).unwrap();
+        let got = read(&mut r);
+        assert_eq!(got, [("/cf1/pose".to_string(), 1, payload)]);
+        assert_eq!(r.damage().undecodable, 1);
+    }
+}
