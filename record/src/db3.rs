@@ -54,7 +54,8 @@ const MAX_MESSAGE_BYTES: u64 = 256 << 20;
 /// Schema encoding of a ROS 2 type without a stored definition.
 const ROS2MSG: &str = "ros2msg";
 
-const SELECT_FROM: &str = "SELECT id, topic_id, timestamp, data FROM messages WHERE id >= ?1 ORDER BY id LIMIT ?2";
+const SELECT_FROM: &str =
+    "SELECT id, topic_id, timestamp, data FROM messages WHERE id >= ?1 ORDER BY id LIMIT ?2";
 
 /// Whether `head` (a file's first bytes) is an SQLite 3 database.
 pub fn is_sqlite(head: &[u8]) -> bool {
@@ -83,8 +84,13 @@ pub fn storage_of_folder(dir: &Path) -> Option<String> {
 }
 
 fn sorted_files(dir: &Path) -> Vec<PathBuf> {
-    let Ok(entries) = std::fs::read_dir(dir) else { return Vec::new() };
-    let mut files: Vec<PathBuf> = entries.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.is_file()).collect();
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let mut files: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.is_file())
+        .collect();
     files.sort();
     files
 }
@@ -92,7 +98,9 @@ fn sorted_files(dir: &Path) -> Vec<PathBuf> {
 /// The first 100 bytes (the SQLite header) of a file, or fewer if shorter.
 fn read_head(path: &Path) -> std::io::Result<Vec<u8>> {
     let mut head = Vec::with_capacity(100);
-    std::fs::File::open(path)?.take(100).read_to_end(&mut head)?;
+    std::fs::File::open(path)?
+        .take(100)
+        .read_to_end(&mut head)?;
     Ok(head)
 }
 
@@ -106,12 +114,19 @@ enum Compression {
 
 /// The compression named by a rosbag2 metadata text.
 fn compression_of(path: &Path, yaml: &str) -> Result<Compression> {
-    let mode = yaml_scalar(yaml, "compression_mode").unwrap_or_default().to_ascii_lowercase();
-    let format = yaml_scalar(yaml, "compression_format").unwrap_or_default().to_ascii_lowercase();
+    let mode = yaml_scalar(yaml, "compression_mode")
+        .unwrap_or_default()
+        .to_ascii_lowercase();
+    let format = yaml_scalar(yaml, "compression_format")
+        .unwrap_or_default()
+        .to_ascii_lowercase();
     match (mode.as_str(), format.as_str()) {
         ("" | "none", _) | ("file", _) => Ok(Compression::None),
         ("message", "zstd") => Ok(Compression::MessageZstd),
-        (m, f) => Err(RecordError::bad_file(path, format!("compression mode {m:?} with format {f:?} is not supported"))),
+        (m, f) => Err(RecordError::bad_file(
+            path,
+            format!("compression mode {m:?} with format {f:?} is not supported"),
+        )),
     }
 }
 
@@ -132,20 +147,32 @@ fn file_uri(path: &Path, immutable: bool) -> String {
             uri.push_str(&format!("%{b:02X}"));
         }
     }
-    uri.push_str(if immutable { "?mode=ro&immutable=1" } else { "?mode=ro" });
+    uri.push_str(if immutable {
+        "?mode=ro&immutable=1"
+    } else {
+        "?mode=ro"
+    });
     uri
 }
 
 /// Open `path` read-only. `immutable` unless a WAL beside it holds data
 /// (then SQLite must read it; the connection still never writes the bag).
 fn connect(path: &Path, immutable: bool) -> Result<Connection> {
-    let flags = OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_URI | OpenFlags::SQLITE_OPEN_NO_MUTEX;
-    let err = |e: rusqlite::Error| RecordError::bad_file(path, format!("cannot open as SQLite: {e}"));
+    let flags = OpenFlags::SQLITE_OPEN_READ_ONLY
+        | OpenFlags::SQLITE_OPEN_URI
+        | OpenFlags::SQLITE_OPEN_NO_MUTEX;
+    let err =
+        |e: rusqlite::Error| RecordError::bad_file(path, format!("cannot open as SQLite: {e}"));
     let conn = Connection::open_with_flags(file_uri(path, immutable), flags).map_err(err)?;
-    for (cfg, on) in [(DbConfig::SQLITE_DBCONFIG_NO_CKPT_ON_CLOSE, true), (DbConfig::SQLITE_DBCONFIG_DEFENSIVE, true), (DbConfig::SQLITE_DBCONFIG_TRUSTED_SCHEMA, false)] {
+    for (cfg, on) in [
+        (DbConfig::SQLITE_DBCONFIG_NO_CKPT_ON_CLOSE, true),
+        (DbConfig::SQLITE_DBCONFIG_DEFENSIVE, true),
+        (DbConfig::SQLITE_DBCONFIG_TRUSTED_SCHEMA, false),
+    ] {
         conn.set_db_config(cfg, on).map_err(err)?;
     }
-    conn.execute_batch("PRAGMA query_only = ON; PRAGMA cell_size_check = ON;").map_err(err)?;
+    conn.execute_batch("PRAGMA query_only = ON; PRAGMA cell_size_check = ON;")
+        .map_err(err)?;
     Ok(conn)
 }
 
@@ -230,12 +257,31 @@ impl Db3Reader {
         let (files, yaml) = if path.is_dir() {
             let yaml = std::fs::read_to_string(path.join("metadata.yaml")).ok();
             if let Some(s) = storage_of_folder(path).filter(|s| s != "sqlite3") {
-                return Err(RecordError::bad_file(path, format!("rosbag2 storage is {s:?}, not sqlite3")));
+                return Err(RecordError::bad_file(
+                    path,
+                    format!("rosbag2 storage is {s:?}, not sqlite3"),
+                ));
             }
-            let listed: Vec<PathBuf> = yaml.as_deref().map(yaml_file_list).unwrap_or_default().iter().map(|f| path.join(f)).collect();
-            let files = if listed.is_empty() { sorted_files(path).into_iter().filter(|p| read_head(p).is_ok_and(|h| is_sqlite(&h))).collect() } else { listed };
+            let listed: Vec<PathBuf> = yaml
+                .as_deref()
+                .map(yaml_file_list)
+                .unwrap_or_default()
+                .iter()
+                .map(|f| path.join(f))
+                .collect();
+            let files = if listed.is_empty() {
+                sorted_files(path)
+                    .into_iter()
+                    .filter(|p| read_head(p).is_ok_and(|h| is_sqlite(&h)))
+                    .collect()
+            } else {
+                listed
+            };
             if files.is_empty() {
-                return Err(RecordError::bad_file(path, "folder holds no sqlite3 bag file"));
+                return Err(RecordError::bad_file(
+                    path,
+                    "folder holds no sqlite3 bag file",
+                ));
             }
             (files, yaml)
         } else {
@@ -272,7 +318,9 @@ impl Db3Reader {
             }
         }
         if reader.files.is_empty() {
-            return Err(first_err.unwrap_or_else(|| RecordError::bad_file(path, "no sqlite3 bag file")));
+            return Err(
+                first_err.unwrap_or_else(|| RecordError::bad_file(path, "no sqlite3 bag file"))
+            );
         }
         // A folder's metadata.yaml rules; a lone file may carry its own copy.
         if let Some(y) = yaml.or(lone_yaml) {
@@ -304,7 +352,11 @@ impl Db3Reader {
         if self.topics.is_empty() {
             return "none".into();
         }
-        self.topics.iter().map(|(t, s)| format!("{t} ({s})")).collect::<Vec<_>>().join(", ")
+        self.topics
+            .iter()
+            .map(|(t, s)| format!("{t} ({s})"))
+            .collect::<Vec<_>>()
+            .join(", ")
     }
 
     /// The files being read (those that opened), in order.
@@ -320,43 +372,95 @@ impl Db3Reader {
 
     /// Open one file and read its definitions. Returns the file and the
     /// metadata text its `metadata` table holds, if any.
-    fn check_file(&mut self, path: &Path, shared: &mut HashMap<(String, String, String, Vec<u8>), Arc<ChannelInfo>>) -> Result<(FileMeta, Option<String>)> {
+    fn check_file(
+        &mut self,
+        path: &Path,
+        shared: &mut HashMap<(String, String, String, Vec<u8>), Arc<ChannelInfo>>,
+    ) -> Result<(FileMeta, Option<String>)> {
         let head = read_head(path).map_err(|e| RecordError::io(path, e))?;
         if head.starts_with(&ZSTD_MAGIC) {
-            return Err(RecordError::bad_file(path, "zstd-compressed file (rosbag2 file compression): decompress it first (zstd -d)"));
+            return Err(RecordError::bad_file(
+                path,
+                "zstd-compressed file (rosbag2 file compression): decompress it first (zstd -d)",
+            ));
         }
         if !is_sqlite(&head) {
-            let what = if head.len() < SQLITE_MAGIC.len() { "too short to be an SQLite database" } else { "not an SQLite database (bad magic)" };
+            let what = if head.len() < SQLITE_MAGIC.len() {
+                "too short to be an SQLite database"
+            } else {
+                "not an SQLite database (bad magic)"
+            };
             return Err(RecordError::bad_file(path, what));
         }
         if head.len() < 100 {
-            return Err(RecordError::bad_file(path, "too short to be an SQLite database (header cut)"));
+            return Err(RecordError::bad_file(
+                path,
+                "too short to be an SQLite database (header cut)",
+            ));
         }
         let wal = wal_has_data(path);
-        let (conn, tables) = match connect(path, !wal).and_then(|c| table_names(path, &c).map(|t| (c, t))) {
-            Ok(ok) => ok,
-            Err(e) if wal => {
-                self.damage.note(format!("{}: its -wal file cannot be read ({e}); reading the main file alone", path.display()));
-                let c = connect(path, true)?;
-                let t = table_names(path, &c)?;
-                (c, t)
-            }
-            Err(e) => return Err(e),
-        };
-        let missing: Vec<&str> = ["topics", "messages"].into_iter().filter(|t| !tables.iter().any(|n| n == t)).collect();
+        let (conn, tables) =
+            match connect(path, !wal).and_then(|c| table_names(path, &c).map(|t| (c, t))) {
+                Ok(ok) => ok,
+                Err(e) if wal => {
+                    self.damage.note(format!(
+                        "{}: its -wal file cannot be read ({e}); reading the main file alone",
+                        path.display()
+                    ));
+                    let c = connect(path, true)?;
+                    let t = table_names(path, &c)?;
+                    (c, t)
+                }
+                Err(e) => return Err(e),
+            };
+        let missing: Vec<&str> = ["topics", "messages"]
+            .into_iter()
+            .filter(|t| !tables.iter().any(|n| n == t))
+            .collect();
         if !missing.is_empty() {
-            return Err(RecordError::bad_file(path, format!("an SQLite database but not a rosbag2 bag: no {} table", missing.join(" or "))));
+            return Err(RecordError::bad_file(
+                path,
+                format!(
+                    "an SQLite database but not a rosbag2 bag: no {} table",
+                    missing.join(" or ")
+                ),
+            ));
         }
-        let bad = |what: &str, e: rusqlite::Error| RecordError::bad_file(path, format!("{what}: {e}"));
-        let msg_cols = column_names(&conn, "messages").map_err(|e| bad("messages table unreadable", e))?;
-        if let Some(c) = ["id", "topic_id", "timestamp", "data"].into_iter().find(|c| !msg_cols.iter().any(|n| n == c)) {
-            return Err(RecordError::bad_file(path, format!("messages table has no {c} column")));
+        let bad =
+            |what: &str, e: rusqlite::Error| RecordError::bad_file(path, format!("{what}: {e}"));
+        let msg_cols =
+            column_names(&conn, "messages").map_err(|e| bad("messages table unreadable", e))?;
+        if let Some(c) = ["id", "topic_id", "timestamp", "data"]
+            .into_iter()
+            .find(|c| !msg_cols.iter().any(|n| n == c))
+        {
+            return Err(RecordError::bad_file(
+                path,
+                format!("messages table has no {c} column"),
+            ));
         }
-        let defs = if tables.iter().any(|t| t == "message_definitions") { self.definitions(path, &conn) } else { HashMap::new() };
-        let topic_cols = column_names(&conn, "topics").map_err(|e| bad("topics table unreadable", e))?;
-        let col = |name: &str, default: &str| if topic_cols.iter().any(|n| n == name) { name.to_string() } else { format!("'{default}'") };
-        if let Some(c) = ["id", "name", "type"].into_iter().find(|c| !topic_cols.iter().any(|n| n == c)) {
-            return Err(RecordError::bad_file(path, format!("topics table has no {c} column")));
+        let defs = if tables.iter().any(|t| t == "message_definitions") {
+            self.definitions(path, &conn)
+        } else {
+            HashMap::new()
+        };
+        let topic_cols =
+            column_names(&conn, "topics").map_err(|e| bad("topics table unreadable", e))?;
+        let col = |name: &str, default: &str| {
+            if topic_cols.iter().any(|n| n == name) {
+                name.to_string()
+            } else {
+                format!("'{default}'")
+            }
+        };
+        if let Some(c) = ["id", "name", "type"]
+            .into_iter()
+            .find(|c| !topic_cols.iter().any(|n| n == c))
+        {
+            return Err(RecordError::bad_file(
+                path,
+                format!("topics table has no {c} column"),
+            ));
         }
         let sql = format!(
             "SELECT id, name, type, {}, {}, {} FROM topics ORDER BY id",
@@ -366,17 +470,28 @@ impl Db3Reader {
         );
         let mut channels = HashMap::new();
         {
-            let mut stmt = conn.prepare(&sql).map_err(|e| bad("topics table unreadable", e))?;
-            let mut rows = stmt.query(()).map_err(|e| bad("topics table unreadable", e))?;
+            let mut stmt = conn
+                .prepare(&sql)
+                .map_err(|e| bad("topics table unreadable", e))?;
+            let mut rows = stmt
+                .query(())
+                .map_err(|e| bad("topics table unreadable", e))?;
             loop {
                 match rows.next() {
                     Ok(Some(row)) => {
                         let text = |i: usize| match row.get_ref(i) {
-                            Ok(ValueRef::Text(t) | ValueRef::Blob(t)) => Some(String::from_utf8_lossy(t).into_owned()),
+                            Ok(ValueRef::Text(t) | ValueRef::Blob(t)) => {
+                                Some(String::from_utf8_lossy(t).into_owned())
+                            }
                             _ => None,
                         };
-                        let (Ok(ValueRef::Integer(id)), Some(topic), Some(type_name)) = (row.get_ref(0), text(1), text(2)) else {
-                            self.damage.note(format!("{}: a topics row has an unusable id, name or type; skipped", path.display()));
+                        let (Ok(ValueRef::Integer(id)), Some(topic), Some(type_name)) =
+                            (row.get_ref(0), text(1), text(2))
+                        else {
+                            self.damage.note(format!(
+                                "{}: a topics row has an unusable id, name or type; skipped",
+                                path.display()
+                            ));
                             continue;
                         };
                         let format = text(3).unwrap_or_else(|| "cdr".into());
@@ -386,11 +501,28 @@ impl Db3Reader {
                                 metadata.insert(key.to_string(), v);
                             }
                         }
-                        let (schema_encoding, schema_data) = defs.get(&type_name).cloned().unwrap_or_else(|| (ROS2MSG.to_string(), Vec::new()));
-                        let key = (topic.clone(), type_name.clone(), format.clone(), schema_data.clone());
+                        let (schema_encoding, schema_data) = defs
+                            .get(&type_name)
+                            .cloned()
+                            .unwrap_or_else(|| (ROS2MSG.to_string(), Vec::new()));
+                        let key = (
+                            topic.clone(),
+                            type_name.clone(),
+                            format.clone(),
+                            schema_data.clone(),
+                        );
                         let info = shared
                             .entry(key)
-                            .or_insert_with(|| Arc::new(ChannelInfo { topic: topic.clone(), message_encoding: format, metadata, schema_name: type_name.clone(), schema_encoding, schema_data }))
+                            .or_insert_with(|| {
+                                Arc::new(ChannelInfo {
+                                    topic: topic.clone(),
+                                    message_encoding: format,
+                                    metadata,
+                                    schema_name: type_name.clone(),
+                                    schema_encoding,
+                                    schema_data,
+                                })
+                            })
                             .clone();
                         self.topics.entry(topic).or_insert(type_name);
                         channels.insert(id, info);
@@ -398,7 +530,10 @@ impl Db3Reader {
                     Ok(None) => break,
                     Err(e) if channels.is_empty() => return Err(bad("topics table unreadable", e)),
                     Err(e) => {
-                        self.damage.note(format!("{}: topics table partly unreadable: {e}", path.display()));
+                        self.damage.note(format!(
+                            "{}: topics table partly unreadable: {e}",
+                            path.display()
+                        ));
                         break;
                     }
                 }
@@ -408,7 +543,10 @@ impl Db3Reader {
         let count = match one("SELECT count(*) FROM messages") {
             Ok(n) => n.and_then(|n| u64::try_from(n).ok()),
             Err(e) => {
-                self.damage.note(format!("{}: messages cannot be counted: {e}", path.display()));
+                self.damage.note(format!(
+                    "{}: messages cannot be counted: {e}",
+                    path.display()
+                ));
                 None
             }
         };
@@ -418,15 +556,35 @@ impl Db3Reader {
             self.schema_version = one("SELECT max(schema_version) FROM schema").ok().flatten();
         }
         let stored_yaml = if tables.iter().any(|t| t == "metadata") {
-            conn.query_row("SELECT metadata FROM metadata ORDER BY id DESC LIMIT 1", (), |r| r.get::<_, String>(0)).ok()
+            conn.query_row(
+                "SELECT metadata FROM metadata ORDER BY id DESC LIMIT 1",
+                (),
+                |r| r.get::<_, String>(0),
+            )
+            .ok()
         } else {
             None
         };
-        Ok((FileMeta { path: path.to_path_buf(), conn: Some(conn), channels, count, min_id, max_id, unknown_noted: false }, stored_yaml))
+        Ok((
+            FileMeta {
+                path: path.to_path_buf(),
+                conn: Some(conn),
+                channels,
+                count,
+                min_id,
+                max_id,
+                unknown_noted: false,
+            },
+            stored_yaml,
+        ))
     }
 
     /// `message_definitions` (schema 4+): type → (encoding, definition text).
-    fn definitions(&mut self, path: &Path, conn: &Connection) -> HashMap<String, (String, Vec<u8>)> {
+    fn definitions(
+        &mut self,
+        path: &Path,
+        conn: &Connection,
+    ) -> HashMap<String, (String, Vec<u8>)> {
         let mut out = HashMap::new();
         let sql = "SELECT topic_type, encoding, encoded_message_definition FROM message_definitions ORDER BY id";
         let res = conn.prepare(sql).and_then(|mut stmt| {
@@ -438,14 +596,22 @@ impl Db3Reader {
                 };
                 if let (Some(name), Some(enc), Some(def)) = (text(0), text(1), text(2)) {
                     let enc = String::from_utf8_lossy(&enc).into_owned();
-                    let enc = if enc.is_empty() { ROS2MSG.to_string() } else { enc };
-                    out.entry(String::from_utf8_lossy(&name).into_owned()).or_insert((enc, def));
+                    let enc = if enc.is_empty() {
+                        ROS2MSG.to_string()
+                    } else {
+                        enc
+                    };
+                    out.entry(String::from_utf8_lossy(&name).into_owned())
+                        .or_insert((enc, def));
                 }
             }
             Ok(())
         });
         if let Err(e) = res {
-            self.damage.note(format!("{}: message_definitions unreadable: {e}", path.display()));
+            self.damage.note(format!(
+                "{}: message_definitions unreadable: {e}",
+                path.display()
+            ));
         }
         out
     }
@@ -463,22 +629,34 @@ impl Db3Reader {
                     self.damage.unknown_channel += 1;
                     if !file.unknown_noted {
                         file.unknown_noted = true;
-                        self.damage.note(format!("{}: row id {}: topic id {} is not in the topics table", file.path.display(), row.id, row.topic_id));
+                        self.damage.note(format!(
+                            "{}: row id {}: topic id {} is not in the topics table",
+                            file.path.display(),
+                            row.id,
+                            row.topic_id
+                        ));
                     }
                     continue;
                 }
                 if self.compression == Compression::MessageZstd {
                     let src = &self.batch.data[row.start..row.end];
                     self.scratch.clear();
-                    let res = zstd::stream::read::Decoder::new(src).and_then(|d| d.take(MAX_MESSAGE_BYTES + 1).read_to_end(&mut self.scratch));
+                    let res = zstd::stream::read::Decoder::new(src)
+                        .and_then(|d| d.take(MAX_MESSAGE_BYTES + 1).read_to_end(&mut self.scratch));
                     let what = match res {
-                        Ok(n) if n as u64 > MAX_MESSAGE_BYTES => Some(format!("decompresses to more than {MAX_MESSAGE_BYTES} bytes")),
+                        Ok(n) if n as u64 > MAX_MESSAGE_BYTES => Some(format!(
+                            "decompresses to more than {MAX_MESSAGE_BYTES} bytes"
+                        )),
                         Ok(_) => None,
                         Err(e) => Some(format!("zstd: {e}")),
                     };
                     if let Some(what) = what {
                         self.damage.undecodable += 1;
-                        self.damage.note(format!("{}: row id {}: {what}", file.path.display(), row.id));
+                        self.damage.note(format!(
+                            "{}: row id {}: {what}",
+                            file.path.display(),
+                            row.id
+                        ));
                         continue;
                     }
                 }
@@ -494,7 +672,13 @@ impl Db3Reader {
             Compression::None => &self.batch.data[row.start..row.end],
             Compression::MessageZstd => &self.scratch[..],
         };
-        Some(RawMessage { channel, sequence: row.id as u32, log_time: row.timestamp, publish_time: row.timestamp, data })
+        Some(RawMessage {
+            channel,
+            sequence: row.id as u32,
+            log_time: row.timestamp,
+            publish_time: row.timestamp,
+            data,
+        })
     }
 
     /// Fill the batch with the next rows; `false` at the end of the bag.
@@ -509,7 +693,13 @@ impl Db3Reader {
             let cur = self.cur.as_mut().expect("a file is open");
             self.batch.file = cur.file;
             let meta = &self.files[cur.file];
-            fill_batch(cur, meta, &mut self.batch, self.batch_rows, &mut self.damage);
+            fill_batch(
+                cur,
+                meta,
+                &mut self.batch,
+                self.batch_rows,
+                &mut self.damage,
+            );
             if cur.next_id.is_none() {
                 self.finish_file();
             }
@@ -535,7 +725,14 @@ impl Db3Reader {
                 },
             };
             let next_id = Some(meta.min_id.unwrap_or(i64::MIN));
-            self.cur = Some(Cursor { file: i, conn, next_id, rows_seen: 0, lost_by_id: 0, probes: 0 });
+            self.cur = Some(Cursor {
+                file: i,
+                conn,
+                next_id,
+                rows_seen: 0,
+                lost_by_id: 0,
+                probes: 0,
+            });
             return true;
         }
         false
@@ -553,10 +750,16 @@ impl Db3Reader {
 
 /// The table names of a database (`type = 'table'`).
 fn table_names(path: &Path, conn: &Connection) -> Result<Vec<String>> {
-    let err = |e: rusqlite::Error| RecordError::bad_file(path, format!("cannot read the SQLite schema: {e}"));
-    let mut stmt = conn.prepare("SELECT name FROM sqlite_master WHERE type = 'table'").map_err(err)?;
+    let err = |e: rusqlite::Error| {
+        RecordError::bad_file(path, format!("cannot read the SQLite schema: {e}"))
+    };
+    let mut stmt = conn
+        .prepare("SELECT name FROM sqlite_master WHERE type = 'table'")
+        .map_err(err)?;
     let names = stmt.query_map((), |r| r.get::<_, String>(0)).map_err(err)?;
-    names.collect::<std::result::Result<Vec<_>, _>>().map_err(err)
+    names
+        .collect::<std::result::Result<Vec<_>, _>>()
+        .map_err(err)
 }
 
 fn column_names(conn: &Connection, table: &str) -> rusqlite::Result<Vec<String>> {
@@ -567,7 +770,13 @@ fn column_names(conn: &Connection, table: &str) -> rusqlite::Result<Vec<String>>
 
 /// Copy the next rows of `cur` into `batch`; on an SQLite error, note it and
 /// move `cur.next_id` past the unreadable rows (or end the file).
-fn fill_batch(cur: &mut Cursor, meta: &FileMeta, batch: &mut Batch, limit: usize, damage: &mut Damage) {
+fn fill_batch(
+    cur: &mut Cursor,
+    meta: &FileMeta,
+    batch: &mut Batch,
+    limit: usize,
+    damage: &mut Damage,
+) {
     let Some(from) = cur.next_id else { return };
     let path = &meta.path;
     let mut failure = None;
@@ -581,7 +790,9 @@ fn fill_batch(cur: &mut Cursor, meta: &FileMeta, batch: &mut Batch, limit: usize
                 match rows.next() {
                     Ok(Some(row)) => {
                         fetched += 1;
-                        let Ok(ValueRef::Integer(id)) = row.get_ref(0) else { continue };
+                        let Ok(ValueRef::Integer(id)) = row.get_ref(0) else {
+                            continue;
+                        };
                         if cur.next_id.is_none_or(|n| id < n) {
                             continue; // out of order: a damaged b-tree; never go back
                         }
@@ -592,10 +803,20 @@ fn fill_batch(cur: &mut Cursor, meta: &FileMeta, batch: &mut Batch, limit: usize
                         let timestamp = row.get_ref(2);
                         let data = row.get_ref(3);
                         match (topic_id, timestamp, data) {
-                            (Ok(ValueRef::Integer(topic_id)), Ok(ValueRef::Integer(t)), Ok(ValueRef::Blob(d) | ValueRef::Text(d))) if t >= 0 => {
+                            (
+                                Ok(ValueRef::Integer(topic_id)),
+                                Ok(ValueRef::Integer(t)),
+                                Ok(ValueRef::Blob(d) | ValueRef::Text(d)),
+                            ) if t >= 0 => {
                                 let start = batch.data.len();
                                 batch.data.extend_from_slice(d);
-                                batch.rows.push(Row { id, topic_id, timestamp: t as u64, start, end: batch.data.len() });
+                                batch.rows.push(Row {
+                                    id,
+                                    topic_id,
+                                    timestamp: t as u64,
+                                    start,
+                                    end: batch.data.len(),
+                                });
                             }
                             _ => {
                                 damage.messages_lost += 1;
@@ -632,17 +853,26 @@ fn fill_batch(cur: &mut Cursor, meta: &FileMeta, batch: &mut Batch, limit: usize
             cur.lost_by_id += skipped;
             damage.messages_lost += skipped;
             cur.next_id = Some(next);
-            format!("{}: messages from id {at}: {e}; resumed at id {next} ({skipped} ids skipped)", path.display())
+            format!(
+                "{}: messages from id {at}: {e}; resumed at id {next} ({skipped} ids skipped)",
+                path.display()
+            )
         }
         None => {
             cur.next_id = None;
-            let skipped = meta.max_id.filter(|&m| m >= at).map(|m| (m as i128 - at as i128 + 1) as u64);
+            let skipped = meta
+                .max_id
+                .filter(|&m| m >= at)
+                .map(|m| (m as i128 - at as i128 + 1) as u64);
             if let Some(n) = skipped {
                 cur.lost_by_id += n;
                 damage.messages_lost += n;
             }
             let n = skipped.map_or("an unknown number of".to_string(), |n| n.to_string());
-            format!("{}: messages from id {at}: {e}; nothing readable after it ({n} ids lost)", path.display())
+            format!(
+                "{}: messages from id {at}: {e}; nothing readable after it ({n} ids lost)",
+                path.display()
+            )
         }
     };
     damage.note(text);
@@ -651,7 +881,9 @@ fn fill_batch(cur: &mut Cursor, meta: &FileMeta, batch: &mut Batch, limit: usize
 /// The first id at or after `at` whose row reads, or `None` when no
 /// readable row remains (or the probe budget is spent).
 fn resume(cur: &mut Cursor, meta: &FileMeta, at: i64) -> Option<i64> {
-    let Ok(mut stmt) = cur.conn.prepare(SELECT_FROM) else { return None };
+    let Ok(mut stmt) = cur.conn.prepare(SELECT_FROM) else {
+        return None;
+    };
     let mut spent = 0u32;
     let mut probe = |s: i64| -> Option<Probe> {
         if spent >= MAX_PROBES_PER_HOLE || cur.probes >= MAX_PROBES_PER_FILE {
@@ -659,7 +891,9 @@ fn resume(cur: &mut Cursor, meta: &FileMeta, at: i64) -> Option<i64> {
         }
         spent += 1;
         cur.probes += 1;
-        let Ok(mut rows) = stmt.query((s, 1i64)) else { return Some(Probe::Fail) };
+        let Ok(mut rows) = stmt.query((s, 1i64)) else {
+            return Some(Probe::Fail);
+        };
         Some(match rows.next() {
             Ok(Some(row)) => match (row.get_ref(0), row.get_ref(3)) {
                 (Ok(ValueRef::Integer(id)), Ok(_)) if id >= s => Probe::Row(id),
@@ -726,7 +960,11 @@ mod tests {
         .unwrap();
         let tx = c.unchecked_transaction().unwrap();
         for (topic, t, data) in rows {
-            tx.execute("INSERT INTO messages (topic_id, timestamp, data) VALUES (?1, ?2, ?3)", (topic, t, data)).unwrap();
+            tx.execute(
+                "INSERT INTO messages (topic_id, timestamp, data) VALUES (?1, ?2, ?3)",
+                (topic, t, data),
+            )
+            .unwrap();
         }
         tx.commit().unwrap();
     }
@@ -749,7 +987,11 @@ mod tests {
         // No metadata.yaml: the file's bytes decide, whatever its name.
         humble_bag(&dir.path().join("bag_0.mcap"), &[]);
         assert_eq!(storage_of_folder(dir.path()).as_deref(), Some("sqlite3"));
-        std::fs::write(dir.path().join("metadata.yaml"), "rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: mcap\n").unwrap();
+        std::fs::write(
+            dir.path().join("metadata.yaml"),
+            "rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: mcap\n",
+        )
+        .unwrap();
         assert_eq!(storage_of_folder(dir.path()).as_deref(), Some("mcap"));
         let e = Db3Reader::open(dir.path()).err().unwrap().to_string();
         assert!(e.contains("not sqlite3"), "{e}");
@@ -757,28 +999,56 @@ mod tests {
 
     #[test]
     fn uris_escape_what_sqlite_would_parse() {
-        assert_eq!(file_uri(Path::new("/tmp/a b?#%.db3"), true), "file:/tmp/a%20b%3F%23%25.db3?mode=ro&immutable=1");
-        assert_eq!(file_uri(Path::new("rel/x.db3"), false), "file:rel/x.db3?mode=ro");
+        assert_eq!(
+            file_uri(Path::new("/tmp/a b?#%.db3"), true),
+            "file:/tmp/a%20b%3F%23%25.db3?mode=ro&immutable=1"
+        );
+        assert_eq!(
+            file_uri(Path::new("rel/x.db3"), false),
+            "file:rel/x.db3?mode=ro"
+        );
     }
 
     #[test]
     fn a_humble_bag_streams_in_id_order_across_batches() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("odd name?#.db3");
-        let rows: Vec<(i64, i64, Vec<u8>)> = (0..1000).map(|i| (1 + i % 2, 5_000 - i, vec![i as u8; (i % 7) as usize])).collect();
+        let rows: Vec<(i64, i64, Vec<u8>)> = (0..1000)
+            .map(|i| (1 + i % 2, 5_000 - i, vec![i as u8; (i % 7) as usize]))
+            .collect();
         humble_bag(&path, &rows);
         let mut r = Db3Reader::open(&path).unwrap().with_batch_rows(33);
         assert_eq!(r.damage().expected_messages, Some(1000));
         assert_eq!(r.schema_version(), Some(3));
-        assert_eq!(r.topics_line(), "/cf1/pose (geometry_msgs/msg/PoseStamped), /cf2/pose (geometry_msgs/msg/PoseStamped)");
+        assert_eq!(
+            r.topics_line(),
+            "/cf1/pose (geometry_msgs/msg/PoseStamped), /cf2/pose (geometry_msgs/msg/PoseStamped)"
+        );
         let got = read(&mut r);
         // File (id) order, not timestamp order.
-        let want: Vec<_> = rows.iter().map(|(t, ts, d)| (format!("/cf{t}/pose"), *ts as u64, d.clone())).collect();
+        let want: Vec<_> = rows
+            .iter()
+            .map(|(t, ts, d)| (format!("/cf{t}/pose"), *ts as u64, d.clone()))
+            .collect();
         assert_eq!(got, want);
         assert!(r.damage().is_clean(), "{}", r.damage().summary());
-        let m = Db3Reader::open(&path).unwrap().next_raw().map(|m| (*m.channel).clone()).unwrap();
-        assert_eq!((m.message_encoding.as_str(), m.schema_encoding.as_str(), m.schema_data.len()), ("cdr", "ros2msg", 0));
-        assert_eq!(m.metadata.get("offered_qos_profiles").map(String::as_str), Some("- history: 3"));
+        let m = Db3Reader::open(&path)
+            .unwrap()
+            .next_raw()
+            .map(|m| (*m.channel).clone())
+            .unwrap();
+        assert_eq!(
+            (
+                m.message_encoding.as_str(),
+                m.schema_encoding.as_str(),
+                m.schema_data.len()
+            ),
+            ("cdr", "ros2msg", 0)
+        );
+        assert_eq!(
+            m.metadata.get("offered_qos_profiles").map(String::as_str),
+            Some("- history: 3")
+        );
         // Never written: no journal, WAL or shm file appeared.
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
     }
@@ -787,35 +1057,74 @@ mod tests {
     fn unknown_topics_and_bad_rows_are_counted_not_fatal() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("b.db3");
-        humble_bag(&path, &[(1, 10, vec![1]), (7, 11, vec![2]), (2, 12, vec![3])]);
+        humble_bag(
+            &path,
+            &[(1, 10, vec![1]), (7, 11, vec![2]), (2, 12, vec![3])],
+        );
         let c = Connection::open(&path).unwrap();
-        c.execute("INSERT INTO messages (topic_id, timestamp, data) VALUES (1, -5, x'00')", ()).unwrap();
-        c.execute("INSERT INTO messages (topic_id, timestamp, data) VALUES (1, 'soon', x'00')", ()).unwrap();
+        c.execute(
+            "INSERT INTO messages (topic_id, timestamp, data) VALUES (1, -5, x'00')",
+            (),
+        )
+        .unwrap();
+        c.execute(
+            "INSERT INTO messages (topic_id, timestamp, data) VALUES (1, 'soon', x'00')",
+            (),
+        )
+        .unwrap();
         drop(c);
         let mut r = Db3Reader::open(&path).unwrap();
         let got = read(&mut r);
         assert_eq!(got.iter().map(|m| m.1).collect::<Vec<_>>(), [10, 12]);
         let d = r.damage();
-        assert_eq!((d.unknown_channel, d.messages_lost, d.expected_messages), (1, 2, Some(5)));
-        assert!(d.errors.iter().any(|e| e.contains("b.db3") && e.contains("topic id 7")), "{:?}", d.errors);
+        assert_eq!(
+            (d.unknown_channel, d.messages_lost, d.expected_messages),
+            (1, 2, Some(5))
+        );
+        assert!(
+            d.errors
+                .iter()
+                .any(|e| e.contains("b.db3") && e.contains("topic id 7")),
+            "{:?}",
+            d.errors
+        );
     }
 
     #[test]
     fn sqlite_files_that_are_not_bags_are_one_line_errors() {
         let dir = tempfile::tempdir().unwrap();
-        let cases: [(&str, &[u8], &str); 3] =
-            [("text.db3", b"hello, this is not a bag at all\n", "not an SQLite database"), ("short.db3", b"SQLite form", "too short"), ("z.db3", &[0x28, 0xb5, 0x2f, 0xfd, 0, 0], "zstd-compressed")];
+        let cases: [(&str, &[u8], &str); 3] = [
+            (
+                "text.db3",
+                b"hello, this is not a bag at all\n",
+                "not an SQLite database",
+            ),
+            ("short.db3", b"SQLite form", "too short"),
+            ("z.db3", &[0x28, 0xb5, 0x2f, 0xfd, 0, 0], "zstd-compressed"),
+        ];
         for (name, bytes, want) in cases {
             let p = dir.path().join(name);
             std::fs::write(&p, bytes).unwrap();
             let e = Db3Reader::open(&p).err().unwrap().to_string();
-            assert!(e.contains(name) && e.contains(want) && !e.contains('\n'), "{e}");
+            assert!(
+                e.contains(name) && e.contains(want) && !e.contains('\n'),
+                "{e}"
+            );
         }
         let p = dir.path().join("other.db3");
-        Connection::open(&p).unwrap().execute_batch("CREATE TABLE t(x); CREATE TABLE topics(id, name, type);").unwrap();
+        Connection::open(&p)
+            .unwrap()
+            .execute_batch("CREATE TABLE t(x); CREATE TABLE topics(id, name, type);")
+            .unwrap();
         let e = Db3Reader::open(&p).err().unwrap().to_string();
-        assert!(e.contains("other.db3") && e.contains("no messages table"), "{e}");
-        let e = Db3Reader::open(dir.path().join("absent.db3")).err().unwrap().to_string();
+        assert!(
+            e.contains("other.db3") && e.contains("no messages table"),
+            "{e}"
+        );
+        let e = Db3Reader::open(dir.path().join("absent.db3"))
+            .err()
+            .unwrap()
+            .to_string();
         assert!(e.contains("absent.db3"), "{e}");
     }
 
@@ -823,24 +1132,39 @@ mod tests {
     fn a_folder_reads_its_files_in_metadata_order() {
         let dir = tempfile::tempdir().unwrap();
         humble_bag(&dir.path().join("b_0.db3"), &[(1, 1, vec![0])]);
-        humble_bag(&dir.path().join("a_1.db3"), &[(2, 2, vec![1]), (1, 3, vec![2])]);
+        humble_bag(
+            &dir.path().join("a_1.db3"),
+            &[(2, 2, vec![1]), (1, 3, vec![2])],
+        );
         std::fs::write(dir.path().join("notes.txt"), "x").unwrap();
         let yaml = "rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: sqlite3\n  relative_file_paths:\n    - b_0.db3\n    - a_1.db3\n";
         std::fs::write(dir.path().join("metadata.yaml"), yaml).unwrap();
         let mut r = Db3Reader::open(dir.path()).unwrap();
-        assert_eq!(read(&mut r).iter().map(|m| m.1).collect::<Vec<_>>(), [1, 2, 3]);
+        assert_eq!(
+            read(&mut r).iter().map(|m| m.1).collect::<Vec<_>>(),
+            [1, 2, 3]
+        );
         assert_eq!(r.damage().expected_messages, Some(3));
         // Without metadata.yaml: every SQLite file, by name.
         std::fs::remove_file(dir.path().join("metadata.yaml")).unwrap();
         let mut r = Db3Reader::open(dir.path()).unwrap();
-        assert_eq!(read(&mut r).iter().map(|m| m.1).collect::<Vec<_>>(), [2, 3, 1]);
+        assert_eq!(
+            read(&mut r).iter().map(|m| m.1).collect::<Vec<_>>(),
+            [2, 3, 1]
+        );
     }
 
     #[test]
     fn message_compressed_bags_are_decompressed() {
         let dir = tempfile::tempdir().unwrap();
         let payload = b"\x00\x01\x00\x00 a payload".to_vec();
-        humble_bag(&dir.path().join("c_0.db3"), &[(1, 1, zstd::encode_all(&payload[..], 3).unwrap()), (1, 2, b"not zstd".to_vec())]);
+        humble_bag(
+            &dir.path().join("c_0.db3"),
+            &[
+                (1, 1, zstd::encode_all(&payload[..], 3).unwrap()),
+                (1, 2, b"not zstd".to_vec()),
+            ],
+        );
         let yaml = "rosbag2_bagfile_information:\n  storage_identifier: sqlite3\n  relative_file_paths:\n  - c_0.db3\n  compression_format: zstd\n  compression_mode: MESSAGE\n";
         std::fs::write(dir.path().join("metadata.yaml"), yaml).unwrap();
         let mut r = Db3Reader::open(dir.path()).unwrap();

@@ -46,6 +46,7 @@ pub mod recorder;
 pub mod recover;
 mod source;
 pub mod topics;
+pub mod trajectory;
 pub mod wire;
 pub mod writer;
 
