@@ -35,6 +35,7 @@ pub mod cdr;
 mod chunk;
 pub mod container;
 mod convert;
+pub mod db3;
 pub mod error;
 pub mod flight;
 pub mod import;
@@ -47,6 +48,7 @@ pub mod recover;
 mod source;
 pub mod tf;
 pub mod topics;
+pub mod trajectory;
 pub mod wire;
 pub mod writer;
 
