@@ -9,8 +9,11 @@ use std::collections::BTreeMap;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
+use crate::db3::{self, Db3Reader};
 use crate::error::{RecordError, Result};
+use crate::input::FlightInput;
 use crate::reader::{Damage, McapReader, RawMessage};
+use crate::trajectory::{detect_trajectory, TrajectoryFormat, TrajectoryPair};
 use crate::topics::METADATA_NAME;
 use crate::wire::MAGIC;
 
@@ -23,6 +26,16 @@ pub enum Format {
     Mcap,
     /// A rosbag2 bag with MCAP storage (a folder, or MCAP with the `rosbag2` record).
     Rosbag2Mcap,
+    /// A rosbag2 bag with sqlite3 storage (a folder, or a `.db3` file).
+    Rosbag2Sqlite3,
+    /// A ROS 1 bag (format 2.0).
+    Rosbag1,
+    /// A TUM trajectory file (one body).
+    Tum,
+    /// A EuRoC/ASL trajectory CSV (one body).
+    Euroc,
+    /// An OptiTrack Motive CSV export (rigid bodies by name).
+    MotiveCsv,
 }
 
 impl Format {
@@ -32,6 +45,11 @@ impl Format {
             Format::Catbench => "catbench",
             Format::Mcap => "mcap",
             Format::Rosbag2Mcap => "rosbag2-mcap",
+            Format::Rosbag2Sqlite3 => "rosbag2-sqlite3",
+            Format::Rosbag1 => "rosbag1",
+            Format::Tum => "tum",
+            Format::Euroc => "euroc",
+            Format::MotiveCsv => "motive-csv",
         }
     }
 }
@@ -63,8 +81,43 @@ pub(crate) fn head_of(path: &Path) -> Result<Vec<u8>> {
     Ok(head)
 }
 
+/// The container at `path`, from its contents: a folder by its
+/// `metadata.yaml` storage identifier (else its files' magic), a file by
+/// its magic bytes or first line. An MCAP file is told apart (ours,
+/// rosbag2's, other) only once open, by its metadata records.
+pub fn detect(path: &Path) -> Result<Format> {
+    if path.is_dir() {
+        return match db3::storage_of_folder(path).as_deref() {
+            Some("sqlite3") => Ok(Format::Rosbag2Sqlite3),
+            Some("mcap") | None => Ok(Format::Rosbag2Mcap),
+            Some(other) => Err(RecordError::bad_file(path, format!("rosbag2 storage {other:?} is not read (only mcap and sqlite3)"))),
+        };
+    }
+    let head = head_of(path)?;
+    if head.starts_with(MAGIC) {
+        Ok(Format::Mcap)
+    } else if head.starts_with(BAG1_MAGIC) {
+        Ok(Format::Rosbag1)
+    } else if db3::is_sqlite(&head) {
+        Ok(Format::Rosbag2Sqlite3)
+    } else if String::from_utf8_lossy(&head).trim_start_matches('\u{feff}').starts_with("Format Version,") {
+        Ok(Format::MotiveCsv)
+    } else {
+        match detect_trajectory(&head) {
+            Some(TrajectoryFormat::Tum) => Ok(Format::Tum),
+            Some(TrajectoryFormat::Euroc) => Ok(Format::Euroc),
+            None => Err(RecordError::bad_file(path, unknown_format_text(&head))),
+        }
+    }
+}
+
+/// The first bytes of a ROS 1 bag (format 2.0).
+const BAG1_MAGIC: &[u8] = b"#ROSBAG V2.0\n";
+
 enum Inner {
     Mcap(McapReader),
+    Db3(Db3Reader),
+    Trajectory(TrajectoryPair),
 }
 
 /// Streams the raw messages of any container; see the module doc.
@@ -77,33 +130,42 @@ macro_rules! each {
     ($self:expr, $r:ident => $e:expr) => {
         match $self {
             Inner::Mcap($r) => $e,
+            Inner::Db3($r) => $e,
+            Inner::Trajectory($r) => $e,
         }
     };
 }
 
 impl RawReader {
-    /// Open a log, a bag (file or rosbag2 folder) of any supported container.
-    /// Fails only if nothing at `path` is readable as one; damage is
-    /// reported as reading goes.
+    /// Open a log or a bag (file or rosbag2 folder) of any supported
+    /// container, or one trajectory file (read as A's poses). Fails only if
+    /// nothing at `path` is readable as one; damage is reported as reading
+    /// goes.
     pub fn open(path: impl AsRef<Path>) -> Result<RawReader> {
         let path = path.as_ref();
-        if path.is_dir() {
-            let r = McapReader::open(path)?;
-            return Ok(RawReader {
-                inner: Inner::Mcap(r),
-                format: Format::Rosbag2Mcap,
-            });
+        let format = detect(path)?;
+        let inner = match format {
+            Format::Catbench | Format::Mcap | Format::Rosbag2Mcap => Inner::Mcap(McapReader::open(path)?),
+            Format::Rosbag2Sqlite3 => Inner::Db3(Db3Reader::open(path)?),
+            Format::Tum | Format::Euroc => Inner::Trajectory(TrajectoryPair::single(path)?),
+            Format::Rosbag1 | Format::MotiveCsv => return Err(RecordError::bad_file(path, format!("{format} is not read here: `catbench import` it"))),
+        };
+        let format = match &inner {
+            Inner::Mcap(r) if format == Format::Mcap => mcap_format(r),
+            _ => format,
+        };
+        Ok(RawReader { inner, format })
+    }
+
+    /// Open one flight: a log or bag, or a pair of trajectory files.
+    pub fn open_input(input: &FlightInput) -> Result<RawReader> {
+        match input {
+            FlightInput::Log(p) => Self::open(p),
+            FlightInput::Pair(a, b) => {
+                let format = detect(a)?;
+                Ok(RawReader { inner: Inner::Trajectory(TrajectoryPair::open(a, b)?), format })
+            }
         }
-        let head = head_of(path)?;
-        if head.starts_with(MAGIC) {
-            let r = McapReader::open(path)?;
-            let format = mcap_format(&r);
-            return Ok(RawReader {
-                inner: Inner::Mcap(r),
-                format,
-            });
-        }
-        Err(RecordError::bad_file(path, unknown_format_text(&head)))
     }
 
     /// The container being read.
@@ -127,12 +189,18 @@ impl RawReader {
 
     /// Metadata records (MCAP's; other containers have none of ours).
     pub fn metadata(&self) -> &[(String, BTreeMap<String, String>)] {
-        each!(&self.inner, r => r.metadata())
+        match &self.inner {
+            Inner::Mcap(r) => r.metadata(),
+            _ => &[],
+        }
     }
 
     /// The MCAP profile (`ros2` for ours and rosbag2's); `None` elsewhere.
     pub fn profile(&self) -> Option<&str> {
-        each!(&self.inner, r => r.profile())
+        match &self.inner {
+            Inner::Mcap(r) => r.profile(),
+            _ => None,
+        }
     }
 
     /// Every topic defined so far, with its type name.
@@ -154,8 +222,12 @@ impl RawReader {
     }
 
     /// The files being read.
-    pub fn files(&self) -> &[PathBuf] {
-        each!(&self.inner, r => r.files())
+    pub fn files(&self) -> Vec<PathBuf> {
+        match &self.inner {
+            Inner::Mcap(r) => r.files().to_vec(),
+            Inner::Db3(r) => r.files().to_vec(),
+            Inner::Trajectory(r) => r.files(),
+        }
     }
 }
 

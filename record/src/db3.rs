@@ -342,6 +342,10 @@ impl Db3Reader {
         &self.damage
     }
 
+    pub(crate) fn damage_mut(&mut self) -> &mut Damage {
+        &mut self.damage
+    }
+
     /// Every topic of the bag's files, with its type.
     pub fn topics(&self) -> &BTreeMap<String, String> {
         &self.topics

@@ -10,6 +10,7 @@ use std::sync::Arc;
 
 use crate::cdr;
 use crate::container::RawReader;
+use crate::input::FlightInput;
 use crate::error::{RecordError, Result};
 use crate::msg::*;
 use crate::params::Params;
@@ -153,6 +154,11 @@ impl FlightReader {
 
     /// Open with a topic map (foreign bags).
     pub fn with_map(path: impl AsRef<Path>, map: TopicMap) -> Result<FlightReader> {
+        Self::open_input(&FlightInput::Log(path.as_ref().to_path_buf()), map)
+    }
+
+    /// Open one flight (a log or bag, or a pair of trajectory files) with a topic map.
+    pub fn open_input(input: &FlightInput, map: TopicMap) -> Result<FlightReader> {
         let tf = (map.body_a.is_some() || map.body_b.is_some())
             .then(|| TfTree::new(map.body_a.clone(), map.body_b.clone(), map.frame.clone()));
         Ok(FlightReader {
@@ -162,7 +168,7 @@ impl FlightReader {
             error: None,
             only: None,
             notes: Vec::new(),
-            raw: RawReader::open(path)?,
+            raw: RawReader::open_input(input)?,
             map,
             all_topics: false,
             pending: VecDeque::new(),

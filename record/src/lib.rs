@@ -40,6 +40,7 @@ pub mod error;
 pub mod flight;
 pub mod import;
 pub mod info;
+pub mod input;
 pub mod msg;
 pub mod params;
 pub mod reader;
@@ -52,7 +53,8 @@ pub mod trajectory;
 pub mod wire;
 pub mod writer;
 
-pub use container::{Format, RawReader};
+pub use container::{detect, Format, RawReader};
+pub use input::{flights, is_bag_folder, FlightInput, Flights};
 pub use error::{RecordError, Result};
 pub use flight::{Decoder, Entry, FlightReader, Message};
 pub use import::{ImportReport, InputFormat, PoseSources, import};

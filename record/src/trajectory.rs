@@ -535,7 +535,8 @@ struct Side {
 /// `/cf_a/pose` and `/cf_b/pose`, merged in stamp order (A first on equal
 /// stamps), CDR-encoded, log time = stamp.
 pub struct TrajectoryPair {
-    sides: [Side; 2],
+    /// A's file, then B's (a lone file is A's).
+    sides: Vec<Side>,
     buf: Vec<u8>,
     damage: Damage,
     first_error: Option<RecordError>,
@@ -558,6 +559,15 @@ impl TrajectoryPair {
     /// Fails when a file cannot be read, is not a trajectory, or its first
     /// pose line is bad; later bad lines are skipped and counted.
     pub fn open(a: impl AsRef<Path>, b: impl AsRef<Path>) -> Result<TrajectoryPair> {
+        Self::open_files(&[a.as_ref(), b.as_ref()])
+    }
+
+    /// One file alone, read as A's poses (`catbench info` on one file).
+    pub fn single(a: impl AsRef<Path>) -> Result<TrajectoryPair> {
+        Self::open_files(&[a.as_ref()])
+    }
+
+    fn open_files(files: &[&Path]) -> Result<TrajectoryPair> {
         let side = |path: &Path, topic: &str| -> Result<Side> {
             let mut reader = TrajectoryReader::open(path)?;
             let next = match reader.next() {
@@ -579,8 +589,8 @@ impl TrajectoryPair {
                 sequence: 0,
             })
         };
-        let sides = [side(a.as_ref(), POSE_A)?, side(b.as_ref(), POSE_B)?];
-        let topics = [POSE_A, POSE_B]
+        let sides = files.iter().zip([POSE_A, POSE_B]).map(|(f, topic)| side(f, topic)).collect::<Result<Vec<Side>>>()?;
+        let topics = [POSE_A, POSE_B][..sides.len()]
             .iter()
             .map(|t| (t.to_string(), PoseStamped::TYPE.to_string()))
             .collect();
@@ -594,13 +604,13 @@ impl TrajectoryPair {
     }
 
     /// The bodies' names (file stems), A then B.
-    pub fn bodies(&self) -> [String; 2] {
-        [self.sides[0].reader.body(), self.sides[1].reader.body()]
+    pub fn bodies(&self) -> Vec<String> {
+        self.sides.iter().map(|s| s.reader.body()).collect()
     }
 
-    /// The two files, A then B.
-    pub fn files(&self) -> [&Path; 2] {
-        [self.sides[0].reader.path(), self.sides[1].reader.path()]
+    /// The files, A then B.
+    pub fn files(&self) -> Vec<PathBuf> {
+        self.sides.iter().map(|s| s.reader.path().to_path_buf()).collect()
     }
 
     /// `/cf_a/pose` and `/cf_b/pose`, both PoseStamped.
@@ -611,6 +621,10 @@ impl TrajectoryPair {
     /// Bad lines skipped so far (`undecodable`, with their errors).
     pub fn damage(&self) -> &Damage {
         &self.damage
+    }
+
+    pub(crate) fn damage_mut(&mut self) -> &mut Damage {
+        &mut self.damage
     }
 
     /// The first bad line met, for callers that refuse any.
@@ -654,12 +668,8 @@ impl TrajectoryPair {
     #[allow(clippy::should_implement_trait)]
     pub fn next_raw(&mut self) -> Option<RawMessage<'_>> {
         loop {
-            let i = match (&self.sides[0].next, &self.sides[1].next) {
-                (None, None) => return None,
-                (Some(_), None) => 0,
-                (None, Some(_)) => 1,
-                (Some(a), Some(b)) => usize::from(b.0 < a.0),
-            };
+            // The earliest stamp; A first on equal stamps.
+            let i = self.sides.iter().enumerate().filter_map(|(i, s)| s.next.as_ref().map(|n| (n.0, i))).min()?.1;
             let (stamp, pose) = self.sides[i].next.take().expect("chosen side has a pose");
             self.buf.clear();
             let encoded = cdr::encode_into(&pose, &mut self.buf);

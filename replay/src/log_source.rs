@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use catenary::Vec3;
 use nalgebra::{Quaternion, UnitQuaternion};
-use record::{msg, Entry, FlightReader, Message, Params, RawReader, Stream, TopicMap};
+use record::{msg, Entry, FlightInput, FlightReader, Message, Params, RawReader, Stream, TopicMap};
 
 use crate::event::{Event, Source, SourceError};
 use crate::Pose;
@@ -42,7 +42,13 @@ pub struct LogSource {
 impl LogSource {
     /// Open `path` (an MCAP file or a rosbag2 folder) with `map`.
     pub fn open(path: &Path, map: TopicMap) -> Result<LogSource, SourceError> {
-        let reader = FlightReader::with_map(path, map.clone()).map_err(|e| SourceError(e.to_string()))?;
+        Self::open_input(&FlightInput::Log(path.to_path_buf()), map)
+    }
+
+    /// Open one flight: a log or bag, or a pair of trajectory files.
+    pub fn open_input(input: &FlightInput, map: TopicMap) -> Result<LogSource, SourceError> {
+        let path = input.path();
+        let reader = FlightReader::open_input(input, map.clone()).map_err(|e| SourceError(e.to_string()))?;
         // Streams the replay does not read stay undecoded.
         let mut reader = reader.only_streams(&REPLAY_STREAMS);
         let peeked = reader.next();
