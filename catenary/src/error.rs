@@ -18,4 +18,7 @@ pub enum CatenaryError {
     /// The ends are at least a cable length apart: taut or impossible.
     #[error("the ends are {distance} m apart, at or beyond the cable length {length} m")]
     Taut { distance: f64, length: f64 },
+    /// A standard deviation (of an end's axis or of the length) < 0.
+    #[error("{field} must not be negative, got {sigma} m")]
+    NegativeSigma { field: &'static str, sigma: f64 },
 }

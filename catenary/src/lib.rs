@@ -20,13 +20,18 @@
 //! - [`position_control`] and [`attitude_moment`] with [`Gains`] (eq. 11
 //!   corrected; Lee et al. 2010);
 //! - [`estimate`] → [`Estimate`]: the cable from the two positions, in the
-//!   `General` or the `Paper` model.
+//!   `General` or the `Paper` model;
+//! - [`Shape::lowest_point_jacobian`] (or [`Catenary::lowest_point_jacobian`])
+//!   → [`LowestPointJacobian`]: how the lowest point moves with the ends and
+//!   the length, in closed form; [`Uncertainty::lowest_point_covariance`]:
+//!   its first-order covariance from the noise on the ends and the length.
 //!
 //! Departures from the paper are listed, with reasons, in `docs/ERRATA.md`.
 
 pub mod controller;
 pub mod error;
 pub mod estimator;
+pub mod jacobian;
 pub mod mapping;
 pub mod shape;
 pub mod solve;
@@ -34,6 +39,7 @@ pub mod solve;
 pub use controller::{attitude_moment, desired_attitude, position_control, ControlOutput, Gains, QuadState};
 pub use error::CatenaryError;
 pub use estimator::{estimate, yaw_of, Estimate, EstimatorKind};
+pub use jacobian::{LowestPointJacobian, Uncertainty};
 pub use mapping::{map_setpoint, CatenarySetpoint, QuadSetpoint};
 pub use shape::{Catenary, Shape};
 pub use solve::{a_derivatives, solve_a, solve_a_bisection, ParamRates};

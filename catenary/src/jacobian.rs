@@ -1,0 +1,260 @@
+//! How far to trust the lowest point: its Jacobian with respect to the two
+//! ends and the cable length, in closed form, and the first-order
+//! propagation of measurement noise to its covariance.
+//!
+//! # Derivation
+//!
+//! Notation of [`crate::shape`]: d the horizontal distance, h = z_B − z_A,
+//! q = sqrt(ℓ² − h²), `q = 2 a sinh ξ` with ξ = d/(2a), β = atanh(h/ℓ) (so
+//! `sinh β = h/q`, `cosh β = ℓ/q`, `ℓ = 2a sinh ξ cosh β`), the vertex at
+//! u0 = d/2 − aβ from A, and in units of a its offsets from A and from B,
+//! η_A = u0/a = ξ − β and η_B = (d − u0)/a = ξ + β. Let D = ξ cosh ξ − sinh ξ
+//! (> 0; computed as (ξ − tanh ξ) cosh ξ by series near ξ → 0, where it is ≈ ξ³/3).
+//!
+//! 1. Differentiating `2a sinh(d/2a) − q = 0` implicitly (∂/∂a = −2D,
+//!    ∂/∂d = cosh ξ, ∂/∂q = −1; ∂q/∂h = −h/q, ∂q/∂ℓ = ℓ/q):
+//!    `∂a/∂d = cosh ξ/(2D)`, `∂a/∂h = sinh β/(2D)`, `∂a/∂ℓ = −cosh β/(2D)`.
+//! 2. With ∂β/∂h = ℓ/q², ∂β/∂ℓ = −h/q² (so `a ∂β/∂h = cosh β/(2 sinh ξ)` and
+//!    `a ∂β/∂ℓ = −sinh β/(2 sinh ξ)`), the vertex offset moves by
+//!    `∂u0/∂d = 1/2 − β/(2(ξ − tanh ξ))`,
+//!    `∂u0/∂h = −(β sinh β/D + cosh β/sinh ξ)/2`,
+//!    `∂u0/∂ℓ = (β cosh β/D + sinh β/sinh ξ)/2`.
+//! 3. Its height `z_v = z_A − a (cosh η_A − 1)` moves by
+//!    `dz_v = dz_A + C da − sinh η_A dd/2 + a sinh η_A dβ`, with
+//!    `C = ξ sinh η_A − (cosh η_A − 1) = sinh η_A (ξ − tanh(η_A/2))`:
+//!    `∂z_v/∂d = sinh(η_A/2) sinh(η_B/2)/D` (symmetric in the ends, no cancellation),
+//!    `∂z_v/∂h = sinh η_A ((ξ − tanh(η_A/2)) sinh β/(2D) + cosh β/(2 sinh ξ))`,
+//!    `∂z_v/∂ℓ = −sinh η_A ((ξ − tanh(η_A/2)) cosh β/(2D) + sinh β/(2 sinh ξ))`.
+//! 4. Horizontally the vertex is `A_xy + u0 n`, n = (B − A)_xy/d. With m = n
+//!    turned a quarter, ∂d/∂B_xy = nᵀ and ∂n/∂B_xy = m mᵀ/d: moving B
+//!    perpendicular to the span swings the vertex sideways by u0/d of it. So
+//!    `∂x_v/∂B_xy = (∂u0/∂d) n nᵀ + (u0/d) m mᵀ`, `∂x_v/∂B_z = (∂u0/∂h) n`,
+//!    `∂z_v/∂B_xy = (∂z_v/∂d) nᵀ`, `∂z_v/∂B_z = ∂z_v/∂h`, `∂x_v/∂ℓ = (∂u0/∂ℓ) n`.
+//! 5. A's columns are B's with the ends swapped (u0 → d − u0, h → −h, n → −n),
+//!    evaluated from B's side rather than as I − J_B: each entry is then
+//!    computed without the cancellation of `1 − ∂z_v/∂h` when the vertex is
+//!    near B. The two still sum to the identity (moving both ends together
+//!    moves the vertex with them); the tests check it.
+//! 6. Where the vertex falls outside the span the lowest point is the lower
+//!    end: identity in that end's columns, zero elsewhere (length included).
+//!
+//! Near taut the entries grow like 1/ξ (∂z_v/∂d) to 1/ξ² and are as
+//! ill-conditioned as `a` itself (relative condition ~1/ξ²); the closed forms
+//! add no cancellation beyond that.
+//!
+//! # Propagation
+//!
+//! With independent per-axis noise on each end and on the length,
+//! `Σ = J_A diag(σ_A²) J_Aᵀ + J_B diag(σ_B²) J_Bᵀ + σ_ℓ² j_ℓ j_ℓᵀ`
+//! ([`Uncertainty::lowest_point_covariance`]). First order: valid while the
+//! noise is small against the distance to taut and to the kink where the
+//! vertex leaves the span.
+
+use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
+
+use crate::solve::{scaled, sinh_cosh};
+use crate::{Catenary, CatenaryError, Shape, Vec3};
+
+/// ∂(lowest point)/∂(inputs): rows are the lowest point's x, y, z (world frame).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LowestPointJacobian {
+    /// ∂ lowest point / ∂ end A; columns are A's x, y, z (m/m).
+    pub d_a: Matrix3<f64>,
+    /// ∂ lowest point / ∂ end B; columns are B's x, y, z (m/m).
+    pub d_b: Matrix3<f64>,
+    /// ∂ lowest point / ∂ cable length (m/m).
+    pub d_length: Vector3<f64>,
+}
+
+/// First-order measurement noise: standard deviations, metres, independent
+/// per axis and between the ends and the length.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Uncertainty {
+    /// σ of end A's x, y, z (e.g. mocap noise), metres.
+    pub sigma_a: Vec3,
+    /// σ of end B's x, y, z, metres.
+    pub sigma_b: Vec3,
+    /// σ of the cable length, metres.
+    pub sigma_length: f64,
+}
+
+/// The quantities of one end's side: the vertex seen from end P, the other
+/// end being Q, with h = z_Q − z_P; `u` is the vertex offset from P towards Q.
+struct Side {
+    u: f64,
+    du_dd: f64,
+    du_dh: f64,
+    du_dl: f64,
+    dz_dh: f64,
+    dz_dl: f64,
+}
+
+/// The functions of ξ and β shared by both sides.
+struct Common {
+    xi: f64,
+    /// ξ − tanh ξ.
+    e: f64,
+    /// D = ξ cosh ξ − sinh ξ.
+    big_d: f64,
+    sinh_xi: f64,
+    cosh_beta: f64,
+}
+
+impl Common {
+    /// Side of the end P at `eta` = u/a from the vertex, with `beta` and
+    /// `sinh_beta` of h = z_Q − z_P; `half` = (sinh, cosh) of η/2.
+    fn side(&self, u: f64, beta: f64, sinh_beta: f64, half: (f64, f64)) -> Side {
+        let (sh, ch) = half;
+        let sinh_eta = 2.0 * sh * ch;
+        let c = self.xi - sh / ch;
+        let (two_d, two_s) = (2.0 * self.big_d, 2.0 * self.sinh_xi);
+        Side {
+            u,
+            du_dd: 0.5 - beta / (2.0 * self.e),
+            du_dh: -(beta * sinh_beta / two_d + self.cosh_beta / two_s),
+            du_dl: beta * self.cosh_beta / two_d + sinh_beta / two_s,
+            dz_dh: sinh_eta * (c * sinh_beta / two_d + self.cosh_beta / two_s),
+            dz_dl: -sinh_eta * (c * self.cosh_beta / two_d + sinh_beta / two_s),
+        }
+    }
+}
+
+/// The vertex's columns for the end Q seen from P's side `s`: `n` is the
+/// unit horizontal vector from P towards Q, `dz_dd` the shared ∂z_v/∂d.
+fn end_columns(s: &Side, n: &Vector2<f64>, span: f64, dz_dd: f64) -> Matrix3<f64> {
+    let m = Vector2::new(-n.y, n.x);
+    let xy: Matrix2<f64> = n * n.transpose() * s.du_dd + m * m.transpose() * (s.u / span);
+    Matrix3::new(
+        xy[(0, 0)],
+        xy[(0, 1)],
+        n.x * s.du_dh,
+        xy[(1, 0)],
+        xy[(1, 1)],
+        n.y * s.du_dh,
+        dz_dd * n.x,
+        dz_dd * n.y,
+        s.dz_dh,
+    )
+}
+
+impl Shape {
+    /// The Jacobian of [`Shape::lowest_point`] with respect to both ends and
+    /// the cable length, in closed form from this already-solved shape (no
+    /// root finding). `length` is the cable length the shape was solved for
+    /// ([`Catenary::length`]).
+    ///
+    /// Errors: non-finite input (`NonFinite`), non-positive length, ends
+    /// vertically aligned (`NonPositiveSpan`), ends at least `length` apart
+    /// (`Taut`): where the lowest point is not differentiable or not defined.
+    pub fn lowest_point_jacobian(&self, length: f64) -> Result<LowestPointJacobian, CatenaryError> {
+        self.check_for_jacobian(length)?;
+        let j = if !self.vertex_inside {
+            let (lower_a, id, zero) = (self.vertex_offset < 0.0, Matrix3::identity(), Matrix3::zeros());
+            let (d_a, d_b) = if lower_a { (id, zero) } else { (zero, id) };
+            LowestPointJacobian { d_a, d_b, d_length: Vector3::zeros() }
+        } else {
+            self.vertex_jacobian(length)
+        };
+        if j.d_a.iter().chain(j.d_b.iter()).chain(j.d_length.iter()).all(|v| v.is_finite()) {
+            Ok(j)
+        } else {
+            Err(CatenaryError::NonFinite { field: "lowest-point Jacobian" })
+        }
+    }
+
+    /// The checks of [`Catenary::between`], on a shape that may have been built by hand.
+    fn check_for_jacobian(&self, length: f64) -> Result<(), CatenaryError> {
+        if !length.is_finite() {
+            return Err(CatenaryError::NonFinite { field: "cable length" });
+        }
+        if length <= 0.0 {
+            return Err(CatenaryError::NonPositiveLength { length });
+        }
+        if !self.end_a.iter().all(|v| v.is_finite()) {
+            return Err(CatenaryError::NonFinite { field: "end A" });
+        }
+        if !self.end_b.iter().all(|v| v.is_finite()) {
+            return Err(CatenaryError::NonFinite { field: "end B" });
+        }
+        let chord = (self.end_b - self.end_a).norm();
+        if chord >= length {
+            return Err(CatenaryError::Taut { distance: chord, length });
+        }
+        if !(self.span > 0.0 && self.span.is_finite()) {
+            return Err(CatenaryError::NonPositiveSpan { half_span: 0.5 * self.span });
+        }
+        if !(self.a > 0.0 && self.a.is_finite() && self.vertex_offset.is_finite()) {
+            return Err(CatenaryError::NonFinite { field: "catenary parameter" });
+        }
+        Ok(())
+    }
+
+    /// Steps 1–5 of the module docs: the vertex, inside the span.
+    fn vertex_jacobian(&self, l: f64) -> LowestPointJacobian {
+        let (a, d, u0) = (self.a, self.span, self.vertex_offset);
+        let h = self.end_b.z - self.end_a.z;
+        let q = ((l - h) * (l + h)).sqrt();
+        let xi = 0.5 * d / a;
+        let sc = scaled(xi);
+        let common = Common { xi, e: sc.e, big_d: sc.e * sc.cosh, sinh_xi: sc.t * sc.cosh, cosh_beta: l / q };
+        let sinh_beta = h / q;
+        // η_A/2, η_B/2 and β = (η_B − η_A)/2.
+        let (ha, hb) = (0.5 * u0 / a, 0.5 * (d - u0) / a);
+        let beta = hb - ha;
+        let (half_a, half_b) = (sinh_cosh(ha), sinh_cosh(hb));
+        let dz_dd = half_a.0 * half_b.0 / common.big_d;
+        let from_a = common.side(u0, beta, sinh_beta, half_a);
+        let from_b = common.side(d - u0, -beta, -sinh_beta, half_b);
+        let n = Vector2::new(self.direction.x, self.direction.y);
+        LowestPointJacobian {
+            d_a: end_columns(&from_b, &-n, d, dz_dd),
+            d_b: end_columns(&from_a, &n, d, dz_dd),
+            d_length: Vector3::new(n.x * from_a.du_dl, n.y * from_a.du_dl, from_a.dz_dl),
+        }
+    }
+}
+
+impl Catenary {
+    /// The shape between `a` and `b` and the Jacobian of its lowest point:
+    /// [`Catenary::between`] then [`Shape::lowest_point_jacobian`].
+    pub fn lowest_point_jacobian(&self, a: &Vec3, b: &Vec3) -> Result<(Shape, LowestPointJacobian), CatenaryError> {
+        let shape = self.between(a, b)?;
+        let jacobian = shape.lowest_point_jacobian(self.length)?;
+        Ok((shape, jacobian))
+    }
+}
+
+impl Uncertainty {
+    /// A checked `Uncertainty`: every σ finite and non-negative.
+    pub fn new(sigma_a: Vec3, sigma_b: Vec3, sigma_length: f64) -> Result<Self, CatenaryError> {
+        let u = Self { sigma_a, sigma_b, sigma_length };
+        u.validate()?;
+        Ok(u)
+    }
+
+    /// Every σ finite (`NonFinite`) and ≥ 0 (`NegativeSigma`), naming the first that is not.
+    pub fn validate(&self) -> Result<(), CatenaryError> {
+        const NAMES: [&str; 7] = ["sigma_a.x", "sigma_a.y", "sigma_a.z", "sigma_b.x", "sigma_b.y", "sigma_b.z", "sigma_length"];
+        let values = self.sigma_a.iter().chain(self.sigma_b.iter()).chain(std::iter::once(&self.sigma_length));
+        for (&field, &sigma) in NAMES.iter().zip(values) {
+            if !sigma.is_finite() {
+                return Err(CatenaryError::NonFinite { field });
+            }
+            if sigma < 0.0 {
+                return Err(CatenaryError::NegativeSigma { field, sigma });
+            }
+        }
+        Ok(())
+    }
+
+    /// The 3×3 covariance of the lowest point (m²), to first order:
+    /// `J_A diag(σ_A²) J_Aᵀ + J_B diag(σ_B²) J_Bᵀ + σ_ℓ² j_ℓ j_ℓᵀ`.
+    /// Symmetric positive semi-definite by construction (a sum of `M Mᵀ`).
+    pub fn lowest_point_covariance(&self, jacobian: &LowestPointJacobian) -> Result<Matrix3<f64>, CatenaryError> {
+        self.validate()?;
+        let ma = jacobian.d_a * Matrix3::from_diagonal(&self.sigma_a);
+        let mb = jacobian.d_b * Matrix3::from_diagonal(&self.sigma_b);
+        let ml = jacobian.d_length * self.sigma_length;
+        Ok(ma * ma.transpose() + mb * mb.transpose() + ml * ml.transpose())
+    }
+}
