@@ -1,8 +1,14 @@
 //! Property tests (proptest): the physics and geometry that must hold for any
 //! cable — force balance, the curve's ends and length — the round trip
-//! mapping → estimator, and typed errors (never a panic, never a NaN) for bad input.
+//! mapping → estimator, the lowest point's Jacobian against finite
+//! differences of `Catenary::between` and its covariance against Monte Carlo,
+//! and typed errors (never a panic, never a NaN) for bad input.
 
-use catenary::{estimate, map_setpoint, solve_a, wrap_angle, Catenary, CatenaryError, CatenarySetpoint, EstimatorKind, Vec3, G};
+use catenary::{
+    estimate, map_setpoint, solve_a, wrap_angle, Catenary, CatenaryError, CatenarySetpoint, EstimatorKind, LowestPointJacobian,
+    Uncertainty, Vec3, G,
+};
+use nalgebra::Matrix3;
 use proptest::prelude::*;
 
 fn point() -> impl Strategy<Value = Vec3> {
@@ -136,6 +142,7 @@ proptest! {
         match result {
             Err(CatenaryError::NonFinite { .. }) => prop_assert!(expect_nonfinite),
             Err(CatenaryError::Taut { .. } | CatenaryError::NonPositiveLength { .. } | CatenaryError::NonPositiveSpan { .. } | CatenaryError::NegativeMass { .. }) => prop_assert!(!expect_nonfinite),
+            Err(e @ CatenaryError::NegativeSigma { .. }) => prop_assert!(false, "not a σ (case {which}): {e}"),
             Ok(e) => prop_assert!(false, "accepted bad input (case {which}): {e:?}"),
         }
     }
@@ -175,4 +182,267 @@ fn wrap_angle_range() {
         assert!(((x - w) / (2.0 * PI) - ((x - w) / (2.0 * PI)).round()).abs() < 1e-12);
     }
     assert!(wrap_angle(f64::NAN).is_nan());
+}
+
+/// Steep cables: B within 0.05–1 m of A horizontally and 0.5–5 times that
+/// above or below it, slack 1.0001–1.5.
+fn steep() -> impl Strategy<Value = (Vec3, Vec3, Catenary)> {
+    (point(), 0.05..1.0f64, -std::f64::consts::PI..std::f64::consts::PI, 0.5..5.0f64, any::<bool>(), 1.0001..1.5f64).prop_map(
+        |(a, d, angle, steepness, up, slack)| {
+            let h = if up { steepness * d } else { -steepness * d };
+            let b = a + Vec3::new(d * angle.cos(), d * angle.sin(), h);
+            (a, b, Catenary { length: (b - a).norm() * slack, mass: 0.1 })
+        },
+    )
+}
+
+/// The lowest point for inputs (A, B, ℓ) as one array, and whether it is the vertex.
+fn lowest_of(x: &[f64; 7]) -> Option<(Vec3, bool)> {
+    let (a, b) = (Vec3::new(x[0], x[1], x[2]), Vec3::new(x[3], x[4], x[5]));
+    let shape = Catenary { length: x[6], mass: 0.1 }.between(&a, &b).ok()?;
+    Some((shape.lowest_point, shape.vertex_inside))
+}
+
+/// Column k of the Jacobian: A's axis k for k < 3, B's axis k − 3 for k < 6, the length for 6.
+fn column(j: &LowestPointJacobian, k: usize) -> Vec3 {
+    match k {
+        0..=2 => j.d_a.column(k).into_owned(),
+        3..=5 => j.d_b.column(k - 3).into_owned(),
+        _ => j.d_length,
+    }
+}
+
+/// 5-point central difference of `Catenary::between`'s lowest point in input
+/// k, step h; `None` where the stencil crosses the kink at an end of the
+/// span (where `vertex_inside` changes and the lowest point has no derivative).
+fn central_difference(x: &[f64; 7], k: usize, h: f64, inside: bool) -> Option<Vec3> {
+    let at = |j: f64| {
+        let mut y = *x;
+        y[k] += j * h;
+        lowest_of(&y).filter(|p| p.1 == inside).map(|p| p.0)
+    };
+    let (m2, m1, p1, p2) = (at(-2.0)?, at(-1.0)?, at(1.0)?, at(2.0)?);
+    Some((m2 - 8.0 * m1 + 8.0 * p1 - p2) / (12.0 * h))
+}
+
+/// The Jacobian against 5-point central differences of `between`: the worst
+/// over the 7 columns of the difference divided by its tolerance (≤ 1
+/// passes), `None` if a stencil crosses the kink.
+///
+/// The step h is 1e-3 of the cable's smallest length scale, as a power of
+/// two: a, the span, the slack ℓ − chord, and the input change that would
+/// carry the vertex to an end of the span (min(u0, d − u0) / |J|, |J| =
+/// 1 + the largest entry). The stencil's truncation error is then ~1e-12 of
+/// the column: the tolerance allows 1e-7 (1 + the column's largest entry).
+/// Its rounding error is that of `between`'s lowest point, ≲ 16 ε |x| |J| with
+/// |x| the largest input (the rounding of the inputs' differences, amplified
+/// by the Jacobian), times Σ|weights|/(12 h) = 1.5/h: the tolerance adds
+/// 24 ε |x| |J| / h. Near taut, with the vertex swinging fast, that term
+/// dominates; elsewhere the first does.
+fn fd_mismatch(cable: &Catenary, a: &Vec3, b: &Vec3) -> Option<f64> {
+    let (shape, j) = cable.lowest_point_jacobian(a, b).unwrap();
+    let size = 1.0 + j.d_a.amax().max(j.d_b.amax()).max(j.d_length.amax());
+    let kink = if shape.vertex_inside { shape.vertex_offset.min(shape.span - shape.vertex_offset) / size } else { f64::INFINITY };
+    let scale = shape.a.min(shape.span).min(cable.length - (b - a).norm()).min(kink);
+    let h = 2f64.powi((1e-3 * scale).log2().floor() as i32);
+    let x = [a.x, a.y, a.z, b.x, b.y, b.z, cable.length];
+    let noise = 24.0 * f64::EPSILON * x.iter().fold(0.0f64, |m, v| m.max(v.abs())) * size / h;
+    let mut worst = 0.0f64;
+    for k in 0..7 {
+        let fd = central_difference(&x, k, h, shape.vertex_inside)?;
+        let exact = column(&j, k);
+        worst = worst.max((exact - fd).amax() / (1e-7 * (1.0 + exact.amax()) + noise));
+    }
+    Some(worst)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+
+    /// The closed-form Jacobian against central differences of `between`,
+    /// over slack 1.001 … 10 (the vertex is almost always inside the span).
+    /// Over 5000 cases of each of these three tests the worst difference was
+    /// 2.4e-2 of its tolerance.
+    #[test]
+    fn jacobian_matches_finite_differences((a, b, cable) in hanging(1.001..10.0)) {
+        let worst = fd_mismatch(&cable, &a, &b);
+        prop_assume!(worst.is_some(), "stencil across the kink");
+        let worst = worst.unwrap();
+        prop_assert!(worst <= 1.0, "Jacobian vs finite differences: {worst:e} of the tolerance");
+    }
+
+    /// Nearly taut, slack 1 + 10⁻⁶ … 1 + 10⁻²: entries grow like 1/sqrt(slack)
+    /// and more (the vertex swings along the span as an end rises), and the
+    /// closed form still follows `between`. Most of these cables are tilted
+    /// enough for the vertex to fall outside the span.
+    #[test]
+    fn jacobian_of_nearly_taut_cables((a, b, _) in hanging(1.0..1.1), exponent in -6.0..-2.0f64) {
+        let cable = Catenary { length: (b - a).norm() * (1.0 + 10f64.powf(exponent)), mass: 0.05 };
+        let worst = fd_mismatch(&cable, &a, &b);
+        prop_assume!(worst.is_some(), "stencil across the kink");
+        let worst = worst.unwrap();
+        prop_assert!(worst <= 1.0, "Jacobian vs finite differences at slack 1 + 1e{exponent:.1}: {worst:e} of the tolerance");
+    }
+
+    /// Steep cables (|h| up to 5 d) and little slack: the vertex falls
+    /// outside the span in many of them, and the columns are then identity
+    /// and zero; near the kink the stencil is skipped.
+    #[test]
+    fn jacobian_of_steep_cables((a, b, cable) in steep()) {
+        let worst = fd_mismatch(&cable, &a, &b);
+        prop_assume!(worst.is_some(), "stencil across the kink");
+        let worst = worst.unwrap();
+        prop_assert!(worst <= 1.0, "Jacobian vs finite differences: {worst:e} of the tolerance");
+    }
+
+    /// Moving both ends together moves the lowest point with them: J_A + J_B = I.
+    #[test]
+    fn ends_moved_together_move_the_lowest_point_with_them((a, b, cable) in hanging(1.000001..30.0)) {
+        let (_, j) = cable.lowest_point_jacobian(&a, &b).unwrap();
+        let size = 1.0 + j.d_a.amax().max(j.d_b.amax());
+        let off = (j.d_a + j.d_b - Matrix3::identity()).amax();
+        prop_assert!(off <= 1e-12 * size, "J_A + J_B − I = {off:e} (entries up to {size:e})");
+    }
+}
+
+/// Where the vertex falls outside the span the lowest point is the lower end:
+/// it moves exactly with that end (identity columns) and not with the other
+/// end or the length (zero columns), and finite differences agree.
+#[test]
+fn vertex_outside_the_span_follows_the_lower_end() {
+    // Chord 1.70 m, 1.6 m of it vertical: β = atanh(h/ℓ) ≈ 1.55 > ξ = d/2a ≈ 1.1.
+    let cable = Catenary { length: 1.75, mass: 0.1 };
+    let low = Vec3::new(0.3, -0.2, 0.1);
+    let high = low + Vec3::new(0.5, 0.3, 1.6);
+    for (a, b, lower_is_a) in [(low, high, true), (high, low, false)] {
+        let (shape, j) = cable.lowest_point_jacobian(&a, &b).unwrap();
+        assert!(!shape.vertex_inside);
+        assert_eq!(shape.lowest_point, if lower_is_a { a } else { b });
+        let (id, zero) = (Matrix3::identity(), Matrix3::zeros());
+        let (lower, upper) = if lower_is_a { (j.d_a, j.d_b) } else { (j.d_b, j.d_a) };
+        assert_eq!((lower, upper, j.d_length), (id, zero, Vec3::zeros()));
+        let worst = fd_mismatch(&cable, &a, &b).expect("far from the kink");
+        assert!(worst <= 1.0, "finite differences: {worst:e} of the tolerance");
+    }
+}
+
+/// Undefined where `between` is: vertical, taut, non-finite; and on a shape
+/// that was not solved (`Shape::default()`) or with a bad length.
+#[test]
+fn jacobian_errors_are_typed() {
+    let cable = Catenary { length: 2.0, mass: 0.1 };
+    let a = Vec3::new(1.0, 2.0, 0.0);
+    let vertical = cable.lowest_point_jacobian(&a, &Vec3::new(1.0, 2.0, 1.0));
+    assert_eq!(vertical, Err(CatenaryError::NonPositiveSpan { half_span: 0.0 }));
+    let taut = cable.lowest_point_jacobian(&a, &(a + Vec3::new(2.0, 0.0, 0.0)));
+    assert!(matches!(taut, Err(CatenaryError::Taut { .. })), "{taut:?}");
+    let nan = cable.lowest_point_jacobian(&a, &Vec3::new(f64::NAN, 0.0, 0.0));
+    assert_eq!(nan, Err(CatenaryError::NonFinite { field: "end B" }));
+    assert!(matches!(catenary::Shape::default().lowest_point_jacobian(1.0), Err(CatenaryError::NonPositiveSpan { .. })));
+    let shape = cable.between(&a, &Vec3::new(2.0, 2.5, 0.3)).unwrap();
+    assert!(shape.lowest_point_jacobian(2.0).is_ok());
+    assert_eq!(shape.lowest_point_jacobian(f64::INFINITY), Err(CatenaryError::NonFinite { field: "cable length" }));
+    assert_eq!(shape.lowest_point_jacobian(-1.0), Err(CatenaryError::NonPositiveLength { length: -1.0 }));
+    assert!(matches!(shape.lowest_point_jacobian(1.0), Err(CatenaryError::Taut { .. })));
+}
+
+/// A deterministic normal sampler (splitmix64, Box–Muller): the Monte Carlo
+/// test gives the same numbers on every run.
+struct Normal(u64);
+
+impl Normal {
+    fn uniform(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn sample(&mut self) -> f64 {
+        let (u, v) = (1.0 - self.uniform(), self.uniform());
+        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+    }
+}
+
+/// The first-order covariance against the sample covariance of `between`'s
+/// lowest point under 40 000 draws of the noise (a few mm on a 1.3 m span, where
+/// first order holds to ~1e-3). The sample covariance's own standard error is
+/// ≤ sqrt(2/N) = 0.7 % of sqrt(Σ_ii Σ_jj); the bound is 4 % of it.
+#[test]
+fn covariance_matches_monte_carlo() {
+    let cable = Catenary { length: 1.8, mass: 0.1 };
+    let (a, b) = (Vec3::new(0.3, -0.4, 1.0), Vec3::new(1.1, 0.5, 1.3));
+    let u = Uncertainty::new(Vec3::new(2e-3, 1e-3, 3e-3), Vec3::new(1e-3, 2.5e-3, 1e-3), 4e-3).unwrap();
+    let (shape, j) = cable.lowest_point_jacobian(&a, &b).unwrap();
+    assert!(shape.vertex_inside);
+    let sigma = u.lowest_point_covariance(&j).unwrap();
+    let mut rng = Normal(7);
+    let n = 40_000;
+    let (mut sum, mut outer) = (Vec3::zeros(), Matrix3::zeros());
+    for _ in 0..n {
+        let noisy = |p: &Vec3, s: &Vec3, rng: &mut Normal| p + Vec3::new(s.x * rng.sample(), s.y * rng.sample(), s.z * rng.sample());
+        let (na, nb) = (noisy(&a, &u.sigma_a, &mut rng), noisy(&b, &u.sigma_b, &mut rng));
+        let noisy_cable = Catenary { length: cable.length + u.sigma_length * rng.sample(), ..cable };
+        let dev = noisy_cable.between(&na, &nb).unwrap().lowest_point - shape.lowest_point;
+        sum += dev;
+        outer += dev * dev.transpose();
+    }
+    let mean = sum / n as f64;
+    let sample = (outer - mean * mean.transpose() * n as f64) / (n - 1) as f64;
+    for i in 0..3 {
+        for k in 0..3 {
+            let scale = (sigma[(i, i)] * sigma[(k, k)]).sqrt();
+            let e = (sample[(i, k)] - sigma[(i, k)]).abs() / scale;
+            assert!(e <= 0.04, "Σ[{i}{k}]: Monte Carlo {:e} vs first order {:e} ({e:.3} of sqrt(Σii Σkk))", sample[(i, k)], sigma[(i, k)]);
+        }
+    }
+    assert_eq!(sigma, sigma.transpose());
+}
+
+/// The covariance against the formula written out entry by entry, on a hand
+/// case, and its special cases: no noise gives 0, length noise alone gives
+/// σ_ℓ² j_ℓ j_ℓᵀ, one axis of one end alone gives σ² c cᵀ for that column c.
+#[test]
+fn covariance_is_the_sum_of_the_three_terms() {
+    let cable = Catenary { length: 3.0, mass: 0.2 };
+    let (_, j) = cable.lowest_point_jacobian(&Vec3::new(-1.0, 0.2, 0.5), &Vec3::new(0.8, 1.1, 0.1)).unwrap();
+    let (sa, sb, sl) = (Vec3::new(1e-3, 2e-3, 3e-3), Vec3::new(4e-3, 5e-3, 6e-3), 7e-3);
+    let sigma = Uncertainty::new(sa, sb, sl).unwrap().lowest_point_covariance(&j).unwrap();
+    for r in 0..3 {
+        for c in 0..3 {
+            let mut want = sl * sl * j.d_length[r] * j.d_length[c];
+            for k in 0..3 {
+                want += sa[k] * sa[k] * j.d_a[(r, k)] * j.d_a[(c, k)] + sb[k] * sb[k] * j.d_b[(r, k)] * j.d_b[(c, k)];
+            }
+            assert!((sigma[(r, c)] - want).abs() <= 1e-15 * sigma.amax(), "Σ[{r}{c}] {} vs {want}", sigma[(r, c)]);
+        }
+    }
+    let zero = Uncertainty::new(Vec3::zeros(), Vec3::zeros(), 0.0).unwrap();
+    assert_eq!(zero.lowest_point_covariance(&j).unwrap(), Matrix3::zeros());
+    let length_only = Uncertainty { sigma_length: 0.01, ..zero }.lowest_point_covariance(&j).unwrap();
+    assert!((length_only - 1e-4 * j.d_length * j.d_length.transpose()).amax() <= 1e-18);
+    let bz_only = Uncertainty { sigma_b: Vec3::new(0.0, 0.0, 0.02), ..zero }.lowest_point_covariance(&j).unwrap();
+    let c = j.d_b.column(2);
+    assert!((bz_only - 4e-4 * c * c.transpose()).amax() <= 1e-18);
+}
+
+proptest! {
+    /// A negative or non-finite σ anywhere is a typed error naming it, from
+    /// `Uncertainty::new` and from `lowest_point_covariance` alike.
+    #[test]
+    fn bad_sigma_is_a_typed_error_naming_it(
+        which in 0usize..7,
+        bad in prop_oneof![Just(f64::NAN), Just(f64::INFINITY), Just(f64::NEG_INFINITY), -1.0..-1e-300f64],
+    ) {
+        const NAMES: [&str; 7] = ["sigma_a.x", "sigma_a.y", "sigma_a.z", "sigma_b.x", "sigma_b.y", "sigma_b.z", "sigma_length"];
+        let mut s = [1e-3; 7];
+        s[which] = bad;
+        let u = Uncertainty { sigma_a: Vec3::new(s[0], s[1], s[2]), sigma_b: Vec3::new(s[3], s[4], s[5]), sigma_length: s[6] };
+        let field = NAMES[which];
+        let want = if bad.is_finite() { CatenaryError::NegativeSigma { field, sigma: bad } } else { CatenaryError::NonFinite { field } };
+        prop_assert_eq!(Uncertainty::new(u.sigma_a, u.sigma_b, u.sigma_length), Err(want.clone()));
+        let (_, j) = Catenary { length: 2.0, mass: 0.1 }.lowest_point_jacobian(&Vec3::zeros(), &Vec3::new(1.0, 0.5, 0.2)).unwrap();
+        prop_assert_eq!(u.lowest_point_covariance(&j), Err(want));
+    }
 }

@@ -1,4 +1,4 @@
-//! The catenary maths against the 40-digit reference tables (mpmath, printed
+//! The catenary maths (and the lowest point's Jacobian) against the 40-digit reference tables (mpmath, printed
 //! to 25 digits) in `tests/data/` — copies of `shared/reference/`, public
 //! reference data, kept here so the tests do not depend on the checkout layout.
 //!
@@ -40,6 +40,7 @@ fn decimal_rounding(text: &str) -> f64 {
 const SYMMETRIC: &str = include_str!("data/symmetric.csv");
 const GENERAL: &str = include_str!("data/general.csv");
 const DERIVATIVES: &str = include_str!("data/derivatives.csv");
+const JACOBIAN: &str = include_str!("data/jacobian.csv");
 
 fn rel(x: f64, truth: f64) -> f64 {
     ((x - truth) / truth).abs()
@@ -222,4 +223,45 @@ fn derivatives_match_finite_differences_of_the_solver() {
         assert!(rel(p.a_dot, sd * d1) < 1e-9, "s/(ℓ/2)={ratio}: ȧ {} vs FD {}", p.a_dot, sd * d1);
         assert!(rel(p.a_ddot, sdd * d1 + sd * sd * d2) < 1e-6, "s/(ℓ/2)={ratio}: ä {} vs FD {}", p.a_ddot, sdd * d1 + sd * sd * d2);
     }
+}
+
+/// The lowest point's Jacobian, every one of its 21 entries, against
+/// jacobian.csv (40-digit central differences, good to ~20 digits).
+///
+/// Bound: `|got − truth| ≤ 1e-9 · max(|truth|, 1e-6)`, i.e. 1e-9 relative,
+/// with an absolute floor of 1e-15 for entries below 1e-6 in magnitude (the
+/// entries are dimensionless, m/m; the smallest in the table is 1.2e-5, so
+/// the floor is there for future rows with an entry that vanishes, e.g. a
+/// span along an axis, and does not loosen any current row).
+#[test]
+fn lowest_point_jacobian_to_1e_9() {
+    let rows = table(JACOBIAN);
+    assert_eq!(rows.len(), 60);
+    let (rows_i, cols) = (["x", "y", "z"], ["ax", "ay", "az", "bx", "by", "bz", "length"]);
+    let (mut worst, mut worst_at) = (0.0f64, String::new());
+    for r in &rows {
+        let a = Vec3::new(r["ax"], r["ay"], r["az"]);
+        let b = Vec3::new(r["bx"], r["by"], r["bz"]);
+        let (shape, j) = Catenary { length: r["length"], mass: 0.1 }.lowest_point_jacobian(&a, &b).unwrap();
+        assert!(shape.vertex_inside);
+        let low = Vec3::new(r["low_x"], r["low_y"], r["low_z"]);
+        assert!((shape.lowest_point - low).amax() <= 1e-12, "lowest point {:?} vs {low:?}", shape.lowest_point);
+        for (i, row) in rows_i.iter().enumerate() {
+            for (k, col) in cols.iter().enumerate() {
+                let got = match k {
+                    0..=2 => j.d_a[(i, k)],
+                    3..=5 => j.d_b[(i, k - 3)],
+                    _ => j.d_length[i],
+                };
+                let key = format!("d{row}_d{col}");
+                let truth = r[&key];
+                let e = (got - truth).abs() / truth.abs().max(1e-6);
+                assert!(e <= 1e-9, "{key}: {got:e} vs {truth:e} (rel {e:e}) in row {r:?}");
+                if e > worst {
+                    (worst, worst_at) = (e, key);
+                }
+            }
+        }
+    }
+    println!("jacobian: worst relative error {worst:.2e} ({worst_at}) over {} rows × 21 entries", rows.len());
 }
