@@ -2,8 +2,9 @@
 """Per-call medians of the last `cargo bench -p catenary --bench solve` run.
 
 Reads criterion's estimates.json (time per iteration). Each iteration of the
-`solve_a`, `shape/between|estimate_general` and `step` benches covers 64 inputs, so it
-divides by 64. Prints the Newton/bisection ratio from the same run.
+`solve_a`, `shape/between|between_jacobian_covariance|jacobian_covariance|estimate_general` and `step` benches covers 64 inputs, so it
+divides by 64. Prints the Newton/bisection ratio from the same run, and the cost of the
+lowest point with its covariance relative to `between` alone.
 Usage: python3 catenary/benches/medians.py [CARGO_TARGET_DIR]
 """
 import json
@@ -17,6 +18,8 @@ for group, bench, calls in [
     ("solve_a", "halley", 64),
     ("solve_a", "bisection_1e-12", 64),
     ("shape", "between", 64),
+    ("shape", "between_jacobian_covariance", 64),
+    ("shape", "jacobian_covariance", 64),
     ("shape", "estimate_general", 64),
     ("shape", "sample_64", 1),
     ("step", "map_setpoint", 64),
@@ -31,3 +34,4 @@ for group, bench, calls in [
     per_call[bench] = median["point_estimate"] / calls
     print(f"{group}/{bench}: median {per_call[bench]:.1f} ns per call (95% CI {lo:.1f}-{hi:.1f})")
 print(f"bisection / halley: {per_call['bisection_1e-12'] / per_call['halley']:.1f}x")
+print(f"(between + jacobian + covariance) / between: {per_call['between_jacobian_covariance'] / per_call['between']:.2f}x")

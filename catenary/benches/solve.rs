@@ -1,7 +1,8 @@
 //! Benchmark: our Halley (Newton-family) solve of `ℓ/2 = a sinh(s/a)` against the paper's
 //! bisection (to 1e-12 relative), in the same run, over a spread of span
 //! ratios s/(ℓ/2) from 1e-7 (nearly folded) to 1 − 1e-9 (nearly taut). Also
-//! the general shape between two points and the estimator, per call.
+//! the general shape between two points (alone, and with the lowest point's
+//! Jacobian and covariance) and the estimator, per call.
 //!
 //! Run: `cargo bench -p catenary --bench solve`. Each iteration solves all
 //! inputs; criterion reports the time per iteration (and elements per second);
@@ -12,7 +13,7 @@ use std::hint::black_box;
 
 use catenary::{
     estimate, map_setpoint, position_control, solve_a, solve_a_bisection, Catenary, CatenarySetpoint, EstimatorKind, Gains,
-    Vec3,
+    Uncertainty, Vec3,
 };
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 
@@ -74,6 +75,8 @@ fn bench_shape(c: &mut Criterion) {
             (Catenary { length: l.max(1.0001 * (b - a).norm()), mass: 0.05 }, a, b)
         })
         .collect();
+    let inside = cases.iter().filter(|(cable, a, b)| cable.between(a, b).unwrap().vertex_inside).count();
+    println!("shape: {} cases, {inside} with the vertex inside the span (the Jacobian's full path)", cases.len());
     let mut g = c.benchmark_group("shape");
     g.throughput(Throughput::Elements(cases.len() as u64));
     g.bench_function("between", |b| {
@@ -81,6 +84,33 @@ fn bench_shape(c: &mut Criterion) {
             let mut acc = 0.0;
             for (cable, a, bb) in black_box(&cases) {
                 acc += cable.between(a, bb).unwrap().lowest_point.z;
+            }
+            acc
+        })
+    });
+    // The lowest point with its uncertainty: the same solve, then the
+    // closed-form Jacobian from the solved shape and the covariance (mocap
+    // noise 1 mm per axis, 2 mm on z, length known to 5 mm).
+    let noise = Uncertainty::new(Vec3::new(1e-3, 1e-3, 2e-3), Vec3::new(1e-3, 1e-3, 2e-3), 5e-3).unwrap();
+    g.bench_function("between_jacobian_covariance", |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for (cable, a, bb) in black_box(&cases) {
+                let shape = cable.between(a, bb).unwrap();
+                let j = shape.lowest_point_jacobian(cable.length).unwrap();
+                acc += shape.lowest_point.z + noise.lowest_point_covariance(&j).unwrap()[(2, 2)];
+            }
+            acc
+        })
+    });
+    // The propagation alone, from shapes already solved.
+    let shapes: Vec<_> = cases.iter().map(|(cable, a, bb)| (cable.length, cable.between(a, bb).unwrap())).collect();
+    g.bench_function("jacobian_covariance", |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for (length, shape) in black_box(&shapes) {
+                let j = shape.lowest_point_jacobian(*length).unwrap();
+                acc += noise.lowest_point_covariance(&j).unwrap()[(2, 2)];
             }
             acc
         })

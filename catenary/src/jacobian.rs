@@ -52,7 +52,7 @@
 
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
-use crate::solve::{scaled, sinh_cosh};
+use crate::solve::small_series;
 use crate::{Catenary, CatenaryError, Shape, Vec3};
 
 /// ∂(lowest point)/∂(inputs): rows are the lowest point's x, y, z (world frame).
@@ -92,31 +92,44 @@ struct Side {
 /// The functions of ξ and β shared by both sides.
 struct Common {
     xi: f64,
-    /// ξ − tanh ξ.
-    e: f64,
-    /// D = ξ cosh ξ − sinh ξ.
-    big_d: f64,
-    sinh_xi: f64,
+    /// 1/(2D), D = ξ cosh ξ − sinh ξ.
+    inv_2d: f64,
+    /// cosh ξ/(2D) = 1/(2 (ξ − tanh ξ)).
+    inv_2e: f64,
+    /// 1/(2 sinh ξ).
+    inv_2s: f64,
     cosh_beta: f64,
 }
 
 impl Common {
-    /// Side of the end P at `eta` = u/a from the vertex, with `beta` and
-    /// `sinh_beta` of h = z_Q − z_P; `half` = (sinh, cosh) of η/2.
-    fn side(&self, u: f64, beta: f64, sinh_beta: f64, half: (f64, f64)) -> Side {
-        let (sh, ch) = half;
-        let sinh_eta = 2.0 * sh * ch;
-        let c = self.xi - sh / ch;
-        let (two_d, two_s) = (2.0 * self.big_d, 2.0 * self.sinh_xi);
+    /// Side of end P: the vertex at `u` from P, `beta` and `sinh_beta` of
+    /// h = z_Q − z_P, `sinh_eta` = sinh(u/a) and `cosh_eta` = cosh(u/a).
+    fn side(&self, u: f64, beta: f64, sinh_beta: f64, sinh_eta: f64, cosh_eta: f64) -> Side {
+        // ξ − tanh(η/2), tanh(η/2) = sinh η/(1 + cosh η).
+        let c = self.xi - sinh_eta / (1.0 + cosh_eta);
         Side {
             u,
-            du_dd: 0.5 - beta / (2.0 * self.e),
-            du_dh: -(beta * sinh_beta / two_d + self.cosh_beta / two_s),
-            du_dl: beta * self.cosh_beta / two_d + sinh_beta / two_s,
-            dz_dh: sinh_eta * (c * sinh_beta / two_d + self.cosh_beta / two_s),
-            dz_dl: -sinh_eta * (c * self.cosh_beta / two_d + sinh_beta / two_s),
+            du_dd: 0.5 - beta * self.inv_2e,
+            du_dh: -(beta * sinh_beta * self.inv_2d + self.cosh_beta * self.inv_2s),
+            du_dl: beta * self.cosh_beta * self.inv_2d + sinh_beta * self.inv_2s,
+            dz_dh: sinh_eta * (c * sinh_beta * self.inv_2d + self.cosh_beta * self.inv_2s),
+            dz_dl: -sinh_eta * (c * self.cosh_beta * self.inv_2d + sinh_beta * self.inv_2s),
         }
     }
+}
+
+/// D = ξ cosh ξ − sinh ξ > 0; below ξ = 1 as ξ³ Σ 2n ξ^(2n−2)/(2n+1)! (no cancellation).
+#[inline]
+fn big_d(xi: f64, sinh_xi: f64, cosh_xi: f64) -> f64 {
+    if xi < 1.0 {
+        xi * xi * xi * small_series(xi).1
+    } else {
+        xi * cosh_xi - sinh_xi
+    }
+}
+
+fn all_finite(values: &[f64]) -> bool {
+    values.iter().all(|v| v.is_finite())
 }
 
 /// The vertex's columns for the end Q seen from P's side `s`: `n` is the
@@ -143,29 +156,51 @@ impl Shape {
     /// root finding). `length` is the cable length the shape was solved for
     /// ([`Catenary::length`]).
     ///
-    /// Errors: non-finite input (`NonFinite`), non-positive length, ends
-    /// vertically aligned (`NonPositiveSpan`), ends at least `length` apart
-    /// (`Taut`): where the lowest point is not differentiable or not defined.
+    /// Cost: a few square roots and divisions, no transcendental function.
+    ///
+    /// Errors: non-finite input or a shape not solved by `between`
+    /// (`NonFinite`), non-positive length, ends vertically aligned
+    /// (`NonPositiveSpan`), ends at least `length` apart (`Taut`), an entry
+    /// that overflows (`NonFinite`; only for cables folded beyond ξ ≈ 350):
+    /// where the lowest point is not differentiable or not defined. At the
+    /// kink itself (vertex exactly at an end) it returns the vertex's one-sided
+    /// Jacobian, as `vertex_inside` says.
+    #[inline]
     pub fn lowest_point_jacobian(&self, length: f64) -> Result<LowestPointJacobian, CatenaryError> {
         self.check_for_jacobian(length)?;
         let j = if !self.vertex_inside {
-            let (lower_a, id, zero) = (self.vertex_offset < 0.0, Matrix3::identity(), Matrix3::zeros());
+            let (lower_a, id, zero) = (
+                self.vertex_offset < 0.0,
+                Matrix3::identity(),
+                Matrix3::zeros(),
+            );
             let (d_a, d_b) = if lower_a { (id, zero) } else { (zero, id) };
-            LowestPointJacobian { d_a, d_b, d_length: Vector3::zeros() }
+            LowestPointJacobian {
+                d_a,
+                d_b,
+                d_length: Vector3::zeros(),
+            }
         } else {
             self.vertex_jacobian(length)
         };
-        if j.d_a.iter().chain(j.d_b.iter()).chain(j.d_length.iter()).all(|v| v.is_finite()) {
+        if all_finite(j.d_a.as_slice())
+            && all_finite(j.d_b.as_slice())
+            && all_finite(j.d_length.as_slice())
+        {
             Ok(j)
         } else {
-            Err(CatenaryError::NonFinite { field: "lowest-point Jacobian" })
+            Err(CatenaryError::NonFinite {
+                field: "lowest-point Jacobian",
+            })
         }
     }
 
     /// The checks of [`Catenary::between`], on a shape that may have been built by hand.
     fn check_for_jacobian(&self, length: f64) -> Result<(), CatenaryError> {
         if !length.is_finite() {
-            return Err(CatenaryError::NonFinite { field: "cable length" });
+            return Err(CatenaryError::NonFinite {
+                field: "cable length",
+            });
         }
         if length <= 0.0 {
             return Err(CatenaryError::NonPositiveLength { length });
@@ -176,35 +211,59 @@ impl Shape {
         if !self.end_b.iter().all(|v| v.is_finite()) {
             return Err(CatenaryError::NonFinite { field: "end B" });
         }
-        let chord = (self.end_b - self.end_a).norm();
-        if chord >= length {
-            return Err(CatenaryError::Taut { distance: chord, length });
+        let chord2 = (self.end_b - self.end_a).norm_squared();
+        if chord2 >= length * length {
+            return Err(CatenaryError::Taut {
+                distance: chord2.sqrt(),
+                length,
+            });
         }
         if !(self.span > 0.0 && self.span.is_finite()) {
-            return Err(CatenaryError::NonPositiveSpan { half_span: 0.5 * self.span });
+            return Err(CatenaryError::NonPositiveSpan {
+                half_span: 0.5 * self.span,
+            });
         }
         if !(self.a > 0.0 && self.a.is_finite() && self.vertex_offset.is_finite()) {
-            return Err(CatenaryError::NonFinite { field: "catenary parameter" });
+            return Err(CatenaryError::NonFinite {
+                field: "catenary parameter",
+            });
         }
         Ok(())
     }
 
-    /// Steps 1–5 of the module docs: the vertex, inside the span.
+    /// Steps 1–5 of the module docs: the vertex, inside the span. No
+    /// transcendental function: sinh η_A and sinh η_B come from the shape's
+    /// arc lengths (`arc_a = −a sinh η_A`, `arc_b = a sinh η_B`), the rest from
+    /// square roots (cosh x = sqrt(1 + sinh² x), 2 cosh²(x/2) = 1 + cosh x).
     fn vertex_jacobian(&self, l: f64) -> LowestPointJacobian {
         let (a, d, u0) = (self.a, self.span, self.vertex_offset);
         let h = self.end_b.z - self.end_a.z;
-        let q = ((l - h) * (l + h)).sqrt();
+        let inv_q = 1.0 / ((l - h) * (l + h)).sqrt();
         let xi = 0.5 * d / a;
-        let sc = scaled(xi);
-        let common = Common { xi, e: sc.e, big_d: sc.e * sc.cosh, sinh_xi: sc.t * sc.cosh, cosh_beta: l / q };
-        let sinh_beta = h / q;
-        // η_A/2, η_B/2 and β = (η_B − η_A)/2.
-        let (ha, hb) = (0.5 * u0 / a, 0.5 * (d - u0) / a);
-        let beta = hb - ha;
-        let (half_a, half_b) = (sinh_cosh(ha), sinh_cosh(hb));
-        let dz_dd = half_a.0 * half_b.0 / common.big_d;
-        let from_a = common.side(u0, beta, sinh_beta, half_a);
-        let from_b = common.side(d - u0, -beta, -sinh_beta, half_b);
+        // q = 2a sinh ξ.
+        let inv_2s = a * inv_q;
+        let sinh_xi = 0.5 / inv_2s;
+        let cosh_xi = (1.0 + sinh_xi * sinh_xi).sqrt();
+        let inv_2d = 0.5 / big_d(xi, sinh_xi, cosh_xi);
+        let common = Common {
+            xi,
+            inv_2d,
+            inv_2e: cosh_xi * inv_2d,
+            inv_2s,
+            cosh_beta: l * inv_q,
+        };
+        let sinh_beta = h * inv_q;
+        let beta = xi - u0 / a;
+        let inv_a = 1.0 / a;
+        let (sinh_ea, sinh_eb) = (-self.arc_a * inv_a, self.arc_b * inv_a);
+        let (cosh_ea, cosh_eb) = (
+            (1.0 + sinh_ea * sinh_ea).sqrt(),
+            (1.0 + sinh_eb * sinh_eb).sqrt(),
+        );
+        // sinh(η_A/2) sinh(η_B/2) = sinh η_A sinh η_B / (2 sqrt((1 + cosh η_A)(1 + cosh η_B))).
+        let dz_dd = sinh_ea * sinh_eb * inv_2d / ((1.0 + cosh_ea) * (1.0 + cosh_eb)).sqrt();
+        let from_a = common.side(u0, beta, sinh_beta, sinh_ea, cosh_ea);
+        let from_b = common.side(d - u0, -beta, -sinh_beta, sinh_eb, cosh_eb);
         let n = Vector2::new(self.direction.x, self.direction.y);
         LowestPointJacobian {
             d_a: end_columns(&from_b, &-n, d, dz_dd),
@@ -217,7 +276,11 @@ impl Shape {
 impl Catenary {
     /// The shape between `a` and `b` and the Jacobian of its lowest point:
     /// [`Catenary::between`] then [`Shape::lowest_point_jacobian`].
-    pub fn lowest_point_jacobian(&self, a: &Vec3, b: &Vec3) -> Result<(Shape, LowestPointJacobian), CatenaryError> {
+    pub fn lowest_point_jacobian(
+        &self,
+        a: &Vec3,
+        b: &Vec3,
+    ) -> Result<(Shape, LowestPointJacobian), CatenaryError> {
         let shape = self.between(a, b)?;
         let jacobian = shape.lowest_point_jacobian(self.length)?;
         Ok((shape, jacobian))
@@ -227,15 +290,38 @@ impl Catenary {
 impl Uncertainty {
     /// A checked `Uncertainty`: every σ finite and non-negative.
     pub fn new(sigma_a: Vec3, sigma_b: Vec3, sigma_length: f64) -> Result<Self, CatenaryError> {
-        let u = Self { sigma_a, sigma_b, sigma_length };
+        let u = Self {
+            sigma_a,
+            sigma_b,
+            sigma_length,
+        };
         u.validate()?;
         Ok(u)
     }
 
     /// Every σ finite (`NonFinite`) and ≥ 0 (`NegativeSigma`), naming the first that is not.
+    #[inline]
     pub fn validate(&self) -> Result<(), CatenaryError> {
-        const NAMES: [&str; 7] = ["sigma_a.x", "sigma_a.y", "sigma_a.z", "sigma_b.x", "sigma_b.y", "sigma_b.z", "sigma_length"];
-        let values = self.sigma_a.iter().chain(self.sigma_b.iter()).chain(std::iter::once(&self.sigma_length));
+        let (a, b) = (&self.sigma_a, &self.sigma_b);
+        let values = [a.x, a.y, a.z, b.x, b.y, b.z, self.sigma_length];
+        if values.iter().all(|&v| v >= 0.0 && v.is_finite()) {
+            return Ok(());
+        }
+        Self::first_bad(&values)
+    }
+
+    /// The error naming the first bad σ of `values` (x, y, z of A and of B, then ℓ).
+    #[cold]
+    fn first_bad(values: &[f64; 7]) -> Result<(), CatenaryError> {
+        const NAMES: [&str; 7] = [
+            "sigma_a.x",
+            "sigma_a.y",
+            "sigma_a.z",
+            "sigma_b.x",
+            "sigma_b.y",
+            "sigma_b.z",
+            "sigma_length",
+        ];
         for (&field, &sigma) in NAMES.iter().zip(values) {
             if !sigma.is_finite() {
                 return Err(CatenaryError::NonFinite { field });
@@ -250,10 +336,18 @@ impl Uncertainty {
     /// The 3×3 covariance of the lowest point (m²), to first order:
     /// `J_A diag(σ_A²) J_Aᵀ + J_B diag(σ_B²) J_Bᵀ + σ_ℓ² j_ℓ j_ℓᵀ`.
     /// Symmetric positive semi-definite by construction (a sum of `M Mᵀ`).
-    pub fn lowest_point_covariance(&self, jacobian: &LowestPointJacobian) -> Result<Matrix3<f64>, CatenaryError> {
+    #[inline]
+    pub fn lowest_point_covariance(
+        &self,
+        jacobian: &LowestPointJacobian,
+    ) -> Result<Matrix3<f64>, CatenaryError> {
         self.validate()?;
-        let ma = jacobian.d_a * Matrix3::from_diagonal(&self.sigma_a);
-        let mb = jacobian.d_b * Matrix3::from_diagonal(&self.sigma_b);
+        // J diag(σ): each column scaled by its σ.
+        let (mut ma, mut mb) = (jacobian.d_a, jacobian.d_b);
+        for k in 0..3 {
+            ma.column_mut(k).scale_mut(self.sigma_a[k]);
+            mb.column_mut(k).scale_mut(self.sigma_b[k]);
+        }
         let ml = jacobian.d_length * self.sigma_length;
         Ok(ma * ma.transpose() + mb * mb.transpose() + ml * ml.transpose())
     }

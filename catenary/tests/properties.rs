@@ -394,7 +394,8 @@ fn covariance_matches_monte_carlo() {
         for k in 0..3 {
             let scale = (sigma[(i, i)] * sigma[(k, k)]).sqrt();
             let e = (sample[(i, k)] - sigma[(i, k)]).abs() / scale;
-            assert!(e <= 0.04, "Σ[{i}{k}]: Monte Carlo {:e} vs first order {:e} ({e:.3} of sqrt(Σii Σkk))", sample[(i, k)], sigma[(i, k)]);
+            let (mc, first) = (sample[(i, k)], sigma[(i, k)]);
+            assert!(e <= 0.04, "Σ[{i}{k}]: Monte Carlo {mc:e} vs first order {first:e} ({e:.3} of sqrt(Σii Σkk))");
         }
     }
     assert_eq!(sigma, sigma.transpose());
