@@ -9,7 +9,8 @@
 //! `sinh β = h/q`, `cosh β = ℓ/q`, `ℓ = 2a sinh ξ cosh β`), the vertex at
 //! u0 = d/2 − aβ from A, and in units of a its offsets from A and from B,
 //! η_A = u0/a = ξ − β and η_B = (d − u0)/a = ξ + β. Let D = ξ cosh ξ − sinh ξ
-//! (> 0; computed as (ξ − tanh ξ) cosh ξ by series near ξ → 0, where it is ≈ ξ³/3).
+//! (> 0; below ξ = 1 by its Taylor series, since there it is ≈ ξ³/3 and the
+//! difference would cancel).
 //!
 //! 1. Differentiating `2a sinh(d/2a) − q = 0` implicitly (∂/∂a = −2D,
 //!    ∂/∂d = cosh ξ, ∂/∂q = −1; ∂q/∂h = −h/q, ∂q/∂ℓ = ℓ/q):
@@ -38,9 +39,14 @@
 //! 6. Where the vertex falls outside the span the lowest point is the lower
 //!    end: identity in that end's columns, zero elsewhere (length included).
 //!
-//! Near taut the entries grow like 1/ξ (∂z_v/∂d) to 1/ξ² and are as
-//! ill-conditioned as `a` itself (relative condition ~1/ξ²); the closed forms
-//! add no cancellation beyond that.
+//! Near taut the entries grow like 1/ξ (∂z_v/∂d) to 1/ξ² (the vertex swinging
+//! along the span when an end rises) and inherit the conditioning of `a`
+//! itself (relative condition ~1/ξ²); the closed forms avoid any cancellation
+//! worse than that (each side's entries from its own end, ∂z_v/∂d as a product).
+//!
+//! Evaluation: sinh η_A and sinh η_B are the shape's arc lengths over a
+//! (`arc_a = −a sinh η_A`, `arc_b = a sinh η_B`), cosh x = sqrt(1 + sinh² x),
+//! tanh(η/2) = sinh η/(1 + cosh η), sinh ξ = q/(2a): no transcendental call.
 //!
 //! # Propagation
 //!
