@@ -12,6 +12,8 @@ pub enum RecordError {
     BadFile { path: PathBuf, what: String },
     #[error("topic {topic}: {what}")]
     BadMessage { topic: String, what: String },
+    #[error("ROS 1 {type_name}: {what}")]
+    Ros1 { type_name: String, what: String },
     #[error("CDR {type_name}: {what}")]
     Cdr { type_name: &'static str, what: String },
     #[error("write failed: {0}")]

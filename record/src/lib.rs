@@ -31,6 +31,7 @@
 //! `catenary` crate's setpoints, control outputs and estimates), their CDR in
 //! [`cdr`], topic names in [`topics`].
 
+pub mod bag1;
 pub mod cdr;
 mod chunk;
 mod convert;
@@ -43,6 +44,7 @@ pub mod params;
 pub mod reader;
 pub mod recorder;
 pub mod recover;
+pub mod ros1;
 mod source;
 pub mod topics;
 pub mod wire;

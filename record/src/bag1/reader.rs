@@ -1,0 +1,379 @@
+//! The ROS 1 bag reader: walks the records of a bag held in memory (mapped or
+//! owned) in file order, one chunk decompressed at a time, and tolerates
+//! damage: see the module doc of [`crate::bag1`].
+
+use std::collections::{BTreeMap, HashMap};
+use std::fs::File;
+use std::ops::Deref;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use memmap2::Mmap;
+
+use super::decompress::decompress;
+use super::record::{self, next_record, op, seek_plausible, Next, Record, MAGIC};
+use crate::error::{RecordError, Result};
+use crate::reader::{ChannelInfo, Damage, RawMessage};
+
+/// Records looked for when resynchronising between chunks (the index
+/// section's connection and chunk info records count: reading stops there).
+const TOP_OPS: &[u8] = &[op::CHUNK, op::MESSAGE, op::CONNECTION, op::INDEX_DATA, op::CHUNK_INFO];
+/// Records looked for when resynchronising inside a chunk.
+const INNER_OPS: &[u8] = &[op::MESSAGE, op::CONNECTION];
+
+enum Bytes {
+    Map(Mmap),
+    Owned(Vec<u8>),
+}
+
+impl Deref for Bytes {
+    type Target = [u8];
+    fn deref(&self) -> &[u8] {
+        match self {
+            Bytes::Map(m) => m,
+            Bytes::Owned(v) => v,
+        }
+    }
+}
+
+/// The decompressed records of the current chunk.
+#[derive(Default)]
+struct Chunk {
+    buf: Vec<u8>,
+    pos: usize,
+    /// File offset of the chunk record.
+    offset: usize,
+    /// Cut by the end of the file (or by a length past it).
+    partial: bool,
+    active: bool,
+}
+
+/// A message found: connection, record time, and where its data lies.
+struct Found {
+    conn: u32,
+    time: u64,
+    start: usize,
+    end: usize,
+    in_chunk: bool,
+}
+
+/// Everything but the bytes, so a record borrowed from the bytes can be
+/// handled while the state changes.
+#[derive(Default)]
+struct State {
+    pos: usize,
+    /// Start of the index section, when the bag header names one that parses.
+    index_pos: Option<usize>,
+    chunk: Chunk,
+    conns: HashMap<u32, Arc<ChannelInfo>>,
+    /// Connections of the index section, taken when a message needs one its
+    /// chunks did not define (a damaged chunk held the definition).
+    index_conns: HashMap<u32, ChannelInfo>,
+    topics: BTreeMap<String, String>,
+    damage: Damage,
+}
+
+/// Reads a ROS 1 bag's messages in file order; see the module doc.
+pub struct Bag1Reader {
+    path: PathBuf,
+    bytes: Bytes,
+    st: State,
+}
+
+impl Bag1Reader {
+    /// Map and open the bag at `path`. Fails only if it cannot be read or is
+    /// not a ROS 1 bag (format 2.0); damage is reported as reading goes.
+    pub fn open(path: &Path) -> Result<Bag1Reader> {
+        let file = File::open(path).map_err(|e| RecordError::io(path, e))?;
+        let len = file.metadata().map_err(|e| RecordError::io(path, e))?.len();
+        if len < MAGIC.len() as u64 {
+            return Err(RecordError::bad_file(path, "too short to be a ROS 1 bag"));
+        }
+        // SAFETY: the map is read-only and private to this reader; a bag is not
+        // modified while it is read (a concurrent truncation would fault).
+        let map = unsafe { Mmap::map(&file) }.map_err(|e| RecordError::io(path, e))?;
+        Self::new(path, Bytes::Map(map))
+    }
+
+    /// Read a bag held in memory; `name` names it in errors.
+    pub fn from_bytes(bytes: Vec<u8>, name: &Path) -> Result<Bag1Reader> {
+        Self::new(name, Bytes::Owned(bytes))
+    }
+
+    fn new(path: &Path, bytes: Bytes) -> Result<Bag1Reader> {
+        if bytes.len() < MAGIC.len() {
+            return Err(RecordError::bad_file(path, "too short to be a ROS 1 bag"));
+        }
+        if !super::is_bag1(&bytes) {
+            return Err(RecordError::bad_file(path, "not a ROS 1 bag (no #ROSBAG V2.0 magic)"));
+        }
+        let mut reader = Bag1Reader { path: path.to_path_buf(), bytes, st: State { pos: MAGIC.len(), ..State::default() } };
+        reader.st.read_bag_header(&reader.path, &reader.bytes);
+        Ok(reader)
+    }
+
+    /// What has been lost so far (complete once `next_raw` has returned `None`).
+    pub fn damage(&self) -> &Damage {
+        &self.st.damage
+    }
+
+    /// Every topic defined so far (the index section's at open), with its ROS 1 type.
+    pub fn topics(&self) -> &BTreeMap<String, String> {
+        &self.st.topics
+    }
+
+    /// The bag being read.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The next message in file order, or `None` at the end of the bag.
+    pub fn next_raw(&mut self) -> Option<RawMessage<'_>> {
+        let found = loop {
+            if !self.st.chunk.active && self.st.pos >= self.bytes.len() {
+                return None;
+            }
+            if let Some(f) = self.st.step(&self.path, &self.bytes) {
+                break f;
+            }
+        };
+        let data = if found.in_chunk { &self.st.chunk.buf[found.start..found.end] } else { &self.bytes[found.start..found.end] };
+        let channel = self.st.conns.get(&found.conn).expect("step checks the connection");
+        Some(RawMessage { channel, sequence: 0, log_time: found.time, publish_time: found.time, data })
+    }
+}
+
+impl State {
+    /// Read the bag header at the current position and, when it names one,
+    /// the index section (connections, chunk infos: the expected count).
+    fn read_bag_header(&mut self, path: &Path, bytes: &[u8]) {
+        let at = self.pos;
+        let header = match next_record(&bytes[at..]) {
+            Next::Record(r) if r.op == op::BAG_HEADER => record::bag_header(&r.fields).map(|h| (h, r.len)),
+            Next::Record(r) => Err(format!("op 0x{:02x} where the bag header belongs", r.op)),
+            Next::Cut(_) => Err("the bag header is cut by the end of the file".into()),
+            Next::Bad(what) => Err(what),
+        };
+        match header {
+            Ok((h, len)) => {
+                self.pos = at + len;
+                if h.index_pos == 0 {
+                    self.damage.unfinished_files += 1;
+                } else {
+                    self.read_index(path, bytes, h.index_pos, h.chunk_count);
+                }
+            }
+            Err(what) => {
+                self.resync(path, bytes, at, &format!("no bag header: {what}"));
+            }
+        }
+    }
+
+    fn read_index(&mut self, path: &Path, bytes: &[u8], index_pos: u64, chunk_count: u32) {
+        let start = usize::try_from(index_pos).unwrap_or(usize::MAX);
+        if start < self.pos || start > bytes.len() {
+            let text = format!("{}: the bag header puts the index at offset {index_pos}, outside the file's {} bytes", path.display(), bytes.len());
+            self.damage.note(text);
+            return;
+        }
+        let (mut at, mut infos, mut messages) = (start, 0u32, 0u64);
+        while let Next::Record(r) = next_record(&bytes[at..]) {
+            match r.op {
+                op::CONNECTION => match record::connection(&r.fields, r.data) {
+                    Ok((conn, info)) => {
+                        self.topics.entry(info.topic.clone()).or_insert_with(|| info.schema_name.clone());
+                        self.index_conns.entry(conn).or_insert(info);
+                    }
+                    Err(_) => break,
+                },
+                op::CHUNK_INFO => match record::chunk_info_count(&r.fields, r.data) {
+                    Ok(n) => (infos, messages) = (infos + 1, messages + n),
+                    Err(_) => break,
+                },
+                _ => break,
+            }
+            at += r.len;
+        }
+        if at == start && start < bytes.len() {
+            self.damage.note(format!("{}: no index record at offset {start}, where the bag header puts the index", path.display()));
+            return;
+        }
+        self.index_pos = Some(start);
+        if infos == chunk_count {
+            self.damage.expected_messages = Some(messages);
+        }
+    }
+
+    /// Advance over one record; `Some` when it is a message.
+    fn step(&mut self, path: &Path, bytes: &[u8]) -> Option<Found> {
+        if self.chunk.active {
+            return self.step_chunk(path);
+        }
+        if self.index_pos == Some(self.pos) {
+            // The index section was read at open.
+            self.pos = bytes.len();
+            return None;
+        }
+        let offset = self.pos;
+        match next_record(&bytes[offset..]) {
+            Next::Record(r) => {
+                self.pos = offset + r.len;
+                self.top_record(path, bytes, offset, r)
+            }
+            Next::Cut(r) if r.op == op::CHUNK => {
+                self.load_chunk(path, bytes, offset, r, true);
+                None
+            }
+            Next::Cut(r) => {
+                self.resync(path, bytes, offset, &format!("record op 0x{:02x} runs past the end of the file", r.op));
+                None
+            }
+            Next::Bad(what) => {
+                self.resync(path, bytes, offset, &what);
+                None
+            }
+        }
+    }
+
+    fn top_record(&mut self, path: &Path, bytes: &[u8], offset: usize, r: Record) -> Option<Found> {
+        match r.op {
+            op::MESSAGE => match record::message_header(&r.fields) {
+                Ok((conn, time)) => {
+                    let (start, end) = (offset + r.data_at, offset + r.len);
+                    return self.known(conn).then_some(Found { conn, time, start, end, in_chunk: false });
+                }
+                Err(e) => self.lose(format!("{}: offset {offset}: message record: {e}", path.display()), r.len),
+            },
+            op::CHUNK => self.load_chunk(path, bytes, offset, r, false),
+            op::CONNECTION => match record::connection(&r.fields, r.data) {
+                Ok((conn, info)) => self.register(conn, info),
+                Err(e) => self.damage.note(format!("{}: offset {offset}: connection record: {e}", path.display())),
+            },
+            op::BAG_HEADER | op::INDEX_DATA | op::CHUNK_INFO => {}
+            other => self.lose(format!("{}: offset {offset}: unknown record op 0x{other:02x}; skipped", path.display()), r.len),
+        }
+        None
+    }
+
+    /// Register a connection; the first definition of an id stays.
+    fn register(&mut self, conn: u32, info: ChannelInfo) {
+        if self.conns.contains_key(&conn) {
+            return;
+        }
+        self.topics.entry(info.topic.clone()).or_insert_with(|| info.schema_name.clone());
+        self.conns.insert(conn, Arc::new(info));
+    }
+
+    /// Whether connection `conn` is defined (taking the index's definition
+    /// if the chunks gave none); counts the message as lost if not.
+    fn known(&mut self, conn: u32) -> bool {
+        if !self.conns.contains_key(&conn) {
+            match self.index_conns.remove(&conn) {
+                Some(info) => self.register(conn, info),
+                None => {
+                    self.damage.unknown_channel += 1;
+                    return false;
+                }
+            }
+        }
+        true
+    }
+
+    fn lose(&mut self, text: String, n: usize) {
+        self.damage.bytes_unread += n as u64;
+        self.damage.note(text);
+    }
+
+    /// Decompress the chunk record `r` at `offset`. A complete chunk that
+    /// fails is skipped whole. A `cut` one (its data runs past the end of
+    /// the file) is salvaged, then reading goes on at the next plausible
+    /// record after what it held (a bogus length may have cut it short).
+    fn load_chunk(&mut self, path: &Path, bytes: &[u8], offset: usize, r: Record, cut: bool) {
+        let loaded = record::chunk_header(&r.fields).and_then(|h| decompress(&h, r.data, cut, &mut self.chunk.buf).map(|()| h.compression));
+        match loaded {
+            Ok(compression) => {
+                self.chunk.pos = 0;
+                self.chunk.offset = offset;
+                self.chunk.partial = cut;
+                self.chunk.active = true;
+                if cut {
+                    self.damage.chunks_partial += 1;
+                    let have = r.data.len();
+                    let text = format!("{}: chunk at offset {offset} runs past the end of the file ({have} bytes of data left); its readable part was kept", path.display());
+                    self.damage.note(text);
+                    let held = if compression == b"none" { self.chunk.buf.len() } else { 0 };
+                    self.pos = seek_plausible(bytes, offset + r.data_at.min(r.len) + held, TOP_OPS);
+                }
+            }
+            Err(what) => {
+                self.damage.chunks_skipped += 1;
+                if cut {
+                    self.resync(path, bytes, offset, &format!("chunk {what}"));
+                } else {
+                    self.lose(format!("{}: chunk at offset {offset} skipped: {what}", path.display()), r.len);
+                }
+            }
+        }
+    }
+
+    fn step_chunk(&mut self, path: &Path) -> Option<Found> {
+        let buf = &self.chunk.buf;
+        let at = self.chunk.pos;
+        if at >= buf.len() {
+            self.chunk.active = false;
+            return None;
+        }
+        let r = match next_record(&buf[at..]) {
+            Next::Record(r) => r,
+            Next::Cut(_) => return self.chunk_resync(path, at, "a record runs past the chunk's end".into()),
+            Next::Bad(what) => return self.chunk_resync(path, at, what),
+        };
+        self.chunk.pos = at + r.len;
+        match r.op {
+            op::MESSAGE => match record::message_header(&r.fields) {
+                Ok((conn, time)) => {
+                    let (start, end) = (at + r.data_at, at + r.len);
+                    return self.known(conn).then_some(Found { conn, time, start, end, in_chunk: true });
+                }
+                Err(e) => self.lose(format!("{}: chunk at offset {}: message record: {e}", path.display(), self.chunk.offset), r.len),
+            },
+            op::CONNECTION => {
+                let conn = record::connection(&r.fields, r.data);
+                match conn {
+                    Ok((conn, info)) => self.register(conn, info),
+                    Err(e) => self.damage.note(format!("{}: chunk at offset {}: connection record: {e}", path.display(), self.chunk.offset)),
+                }
+            }
+            other => {
+                let text = format!("{}: chunk at offset {}: record op 0x{other:02x} inside a chunk; skipped", path.display(), self.chunk.offset);
+                self.lose(text, r.len);
+            }
+        }
+        None
+    }
+
+    /// Skip from `at` in the chunk to its next plausible record.
+    fn chunk_resync(&mut self, path: &Path, at: usize, what: String) -> Option<Found> {
+        let next = seek_plausible(&self.chunk.buf, at + 1, INNER_OPS);
+        self.damage.bytes_unread += (next - at) as u64;
+        // The tail of a cut chunk is the expected loss, already noted.
+        if !(self.chunk.partial && next == self.chunk.buf.len()) {
+            let text = format!("{}: chunk at offset {}: {what} at byte {at} of its records; skipped {} bytes", path.display(), self.chunk.offset, next - at);
+            self.damage.note(text);
+        }
+        self.chunk.pos = next;
+        None
+    }
+
+    /// Skip from `offset` to the next plausible record (or the index, or the
+    /// end); count what was skipped.
+    fn resync(&mut self, path: &Path, bytes: &[u8], offset: usize, what: &str) {
+        let mut next = seek_plausible(bytes, offset + 1, TOP_OPS);
+        if let Some(index) = self.index_pos.filter(|&i| i > offset) {
+            next = next.min(index);
+        }
+        let text = format!("{}: offset {offset}: {what}; skipped {} bytes", path.display(), next - offset);
+        self.lose(text, next - offset);
+        self.pos = next;
+    }
+}
