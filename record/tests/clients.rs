@@ -2,8 +2,12 @@
 //! alone: Python `mcap` + `mcap-ros2-support`, `rosbags`, evo (`bag2`) and `rerun mcap
 //! convert`. Needs `CATBENCH_PYTHON` (the venv's python) and the venv's bin
 //! on PATH; without it the tests print a note and pass, unless `CI` is set.
+//! ROS 1 bags written by Debian's genuine `rosbag` and by `rosbags` are read
+//! back by our `bag1` reader and `ros1` decoder, bit for bit.
 
 mod common;
+#[path = "common/ros1.rs"]
+mod ros1_bags;
 
 #[path = "../../tests/support/python.rs"]
 mod python_support;
@@ -11,7 +15,7 @@ use python_support::python;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use serde_json::Value;
+use serde_json::{json, Value};
 
 
 fn script(name: &str) -> PathBuf {
@@ -139,4 +143,87 @@ fn evo_reads_the_pose_and_lowest_point_topics() {
     assert!(out.status.success(), "evo_traj failed: {stdout}{}", String::from_utf8_lossy(&out.stderr));
     assert!(stdout.contains("name:\t/cf_a/pose\ninfos:\t40 poses"), "{stdout}");
     assert!(stdout.contains("name:\t/catenary/lowest_point\ninfos:\t40 poses"), "{stdout}");
+}
+
+fn float_bits_of(v: &[f64]) -> Vec<u64> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+/// A decoded ROS 1 message the way `ros1_write_bag.py` prints it.
+fn ros1_json(m: &record::Message) -> Value {
+    let tf = |t: &record::msg::TransformStamped| {
+        let (tr, r) = (&t.transform.translation, &t.transform.rotation);
+        json!({"frame_id": t.header.frame_id, "child": t.child_frame_id, "stamp_ns": t.header.stamp_ns,
+               "t": float_bits_of(&[tr.x, tr.y, tr.z]), "r": float_bits_of(&[r.x, r.y, r.z, r.w])})
+    };
+    match m {
+        record::Message::Pose(p) => {
+            let (a, q) = (&p.pose.position, &p.pose.orientation);
+            json!({"frame_id": p.header.frame_id, "stamp_ns": p.header.stamp_ns, "p": float_bits_of(&[a.x, a.y, a.z]), "q": float_bits_of(&[q.x, q.y, q.z, q.w])})
+        }
+        record::Message::Tf(t) => json!({"transforms": t.transforms.iter().map(tf).collect::<Vec<_>>()}),
+        other => panic!("unexpected message {other:?}"),
+    }
+}
+
+/// Our reader gives back every message the writer wrote, in order: topics,
+/// types, record times, and the decoded values bit for bit.
+fn check_ros1_bag(label: &str, mut r: record::bag1::Bag1Reader, written: &[ros1_bags::Written]) {
+    use record::ros1::Ros1Decoder;
+    let topics = r.topics().clone();
+    assert_eq!(topics.len(), 5, "{label}: {topics:?}");
+    assert_eq!(topics["/vrpn_client_node/cf2/pose"], "geometry_msgs/PoseStamped", "{label}");
+    assert_eq!(topics["/tf"], "tf2_msgs/TFMessage", "{label}");
+    assert_eq!(topics["/tf_legacy"], "tf/tfMessage", "{label}");
+    let mut decoders: std::collections::HashMap<String, Option<Ros1Decoder>> = Default::default();
+    let mut n = 0;
+    while let Some(m) = r.next_raw() {
+        let w = &written[n];
+        let ch = m.channel;
+        assert_eq!((ch.topic.as_str(), ch.schema_name.as_str(), m.log_time, m.publish_time), (w.topic.as_str(), w.type_name.as_str(), w.log_time, w.log_time), "{label}: message {n}");
+        assert_eq!((ch.message_encoding.as_str(), ch.schema_encoding.as_str(), m.sequence), ("ros1", "ros1msg", 0), "{label}");
+        assert_eq!(ch.metadata["md5sum"].len(), 32, "{label}: {:?}", ch.metadata);
+        let d = decoders.entry(ch.topic.clone()).or_insert_with(|| Ros1Decoder::for_channel(ch).unwrap());
+        match d {
+            Some(d) => assert_eq!(ros1_json(&d.decode(m.data).unwrap()), w.msg, "{label}: message {n} on {}", w.topic),
+            None => {
+                assert_eq!(w.type_name, "std_msgs/String", "{label}");
+                let text = w.msg["data"].as_str().unwrap();
+                assert_eq!(m.data, [&(text.len() as u32).to_le_bytes()[..], text.as_bytes()].concat(), "{label}");
+            }
+        }
+        n += 1;
+    }
+    assert_eq!(n, written.len(), "{label}: message count");
+    let damage = r.damage();
+    assert!(damage.is_clean() && damage.errors.is_empty() && damage.unfinished_files == 0, "{label}: {}", damage.summary());
+    assert_eq!(damage.expected_messages, Some(n as u64), "{label}: the index's count");
+    assert!(decoders.values().filter(|d| d.is_some()).count() == 4, "{label}: four decoded topics");
+}
+
+#[test]
+fn genuine_ros1_rosbag_bags_read_bit_for_bit_in_every_compression() {
+    let Some(py) = ros1_bags::rosbag_python() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    for compression in ["none", "bz2", "lz4"] {
+        let path = dir.path().join(format!("vrpn-{compression}.bag"));
+        let written = ros1_bags::write_bag(&py, "rosbag", &path, 120, compression);
+        assert_eq!(written.len(), 120 * 3 + 24 + 12);
+        check_ros1_bag(&format!("rosbag {compression}"), record::bag1::Bag1Reader::open(&path).unwrap(), &written);
+        let bytes = std::fs::read(&path).unwrap();
+        assert!(record::bag1::is_bag1(&bytes));
+        check_ros1_bag(&format!("rosbag {compression} from bytes"), record::bag1::Bag1Reader::from_bytes(bytes, &path).unwrap(), &written);
+        assert!(ros1_bags::chunk_ends(&py, &path).len() > 10, "many chunks");
+    }
+}
+
+#[test]
+fn rosbags_ros1_bags_read_bit_for_bit_in_every_compression() {
+    let Some(py) = python() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    for compression in ["none", "bz2", "lz4"] {
+        let path = dir.path().join(format!("vrpn-{compression}.bag"));
+        let written = ros1_bags::write_bag(&py, "rosbags", &path, 120, compression);
+        check_ros1_bag(&format!("rosbags {compression}"), record::bag1::Bag1Reader::open(&path).unwrap(), &written);
+    }
 }

@@ -23,7 +23,7 @@ pub(crate) fn decompress(h: &ChunkHeader, data: &[u8], cut: bool, out: &mut Vec<
             out.extend_from_slice(&data[..data.len().min(h.size as usize)]);
             Ok(())
         }
-        b"bz2" => read_bounded(bzip2::read::BzDecoder::new(data), size, out, "bz2"),
+        b"bz2" => bz2(data, size, out),
         b"lz4" => read_bounded(lz4_flex::frame::FrameDecoder::new(data), size, out, "lz4"),
         other => return Err(format!("unsupported compression {:?}", String::from_utf8_lossy(other))),
     };
@@ -36,6 +36,17 @@ pub(crate) fn decompress(h: &ChunkHeader, data: &[u8], cut: bool, out: &mut Vec<
         return Err(format!("decompressed to {} bytes, header says {size}", out.len()));
     }
     Ok(())
+}
+
+/// bz2 reads one stream and stops at its end: bytes after it mean the
+/// chunk's length is wrong (it would swallow the records that follow).
+fn bz2(data: &[u8], limit: u64, out: &mut Vec<u8>) -> Result<(), String> {
+    let mut stream = bzip2::bufread::BzDecoder::new(data).take(limit + 1);
+    stream.read_to_end(out).map_err(|e| format!("bz2: {e}"))?;
+    match stream.into_inner().into_inner().len() {
+        0 => Ok(()),
+        left => Err(format!("{left} bytes after the bz2 stream")),
+    }
 }
 
 /// Decompress `stream` into `out`, at most `limit` + 1 bytes (one more than
@@ -75,6 +86,9 @@ mod tests {
             let mid = bad.len() / 2;
             bad.truncate(mid);
             assert!(decompress(&h, &bad, false, &mut out).is_err(), "{name}: a cut stream is an error when complete");
+            let mut long = packed.clone();
+            long.extend_from_slice(b"\x04\0\0\0op=\x04");
+            assert!(decompress(&h, &long, false, &mut out).is_err(), "{name}: bytes after the stream");
             decompress(&h, &bad, true, &mut out).unwrap();
             assert!(out.len() <= plain.len() && plain.starts_with(&out), "{name}: a cut keeps a prefix");
         }

@@ -284,8 +284,8 @@ impl State {
         self.damage.note(text);
     }
 
-    /// Decompress the chunk record `r` at `offset`. A complete chunk that
-    /// fails is skipped whole. A `cut` one (its data runs past the end of
+    /// Decompress the chunk record `r` at `offset`. A chunk that fails is
+    /// skipped to the next plausible record. A `cut` one (its data runs past the end of
     /// the file) is salvaged, then reading goes on at the next plausible
     /// record after what it held (a bogus length may have cut it short).
     fn load_chunk(&mut self, path: &Path, bytes: &[u8], offset: usize, r: Record, cut: bool) {
@@ -306,12 +306,10 @@ impl State {
                 }
             }
             Err(what) => {
+                // Resync rather than trust the length: it may be the damage.
+                // The records of an uncompressed chunk are found again there.
                 self.damage.chunks_skipped += 1;
-                if cut {
-                    self.resync(path, bytes, offset, &format!("chunk {what}"));
-                } else {
-                    self.lose(format!("{}: chunk at offset {offset} skipped: {what}", path.display()), r.len);
-                }
+                self.resync(path, bytes, offset, &format!("chunk skipped: {what}"));
             }
         }
     }
