@@ -31,6 +31,7 @@
 //! `catenary` crate's setpoints, control outputs and estimates), their CDR in
 //! [`cdr`], topic names in [`topics`].
 
+pub mod bag1;
 pub mod cdr;
 mod chunk;
 pub mod container;
@@ -46,6 +47,7 @@ pub mod params;
 pub mod reader;
 pub mod recorder;
 pub mod recover;
+pub mod ros1;
 mod source;
 pub mod tf;
 pub mod topics;
