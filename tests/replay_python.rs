@@ -179,3 +179,57 @@ fn info_json_names_the_format_and_topics_of_every_lab_container() {
         assert!(j["duration_s"].as_f64().unwrap() > 1.9, "{input}");
     }
 }
+
+/// A folder of mixed containers replays in parallel into one summary row
+/// per flight, failed flights included, and DuckDB reads the Parquet as is.
+#[test]
+fn an_archive_of_mixed_containers_gives_a_summary_duckdb_reads() {
+    let Some(py) = python() else { return };
+    let Some(ros1) = python_support::ros1_python() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let out = run(Command::new(&py).arg(script("lab_write.py")).arg(d).arg("5"));
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let t0 = serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()["t0_ns"].as_u64().unwrap();
+    assert!(run(Command::new(&ros1).arg(script("ros1_genuine_write.py")).arg(d.join("flight.json")).arg(d)).status.success());
+    let archive = d.join("archive");
+    let pair = archive.join("day2").join("take1");
+    std::fs::create_dir_all(&pair).unwrap();
+    for f in ["mcap", "sqlite3"] {
+        let to = archive.join(f);
+        std::fs::create_dir(&to).unwrap();
+        for e in std::fs::read_dir(d.join(f)).unwrap() {
+            let e = e.unwrap();
+            std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
+        }
+    }
+    std::fs::copy(d.join("genuine_bz2.bag"), archive.join("day2").join("vrpn.bag")).unwrap();
+    std::fs::copy(d.join("a.tum"), pair.join("a.tum")).unwrap();
+    std::fs::copy(d.join("b.tum"), pair.join("b.tum")).unwrap();
+    // A bag cut inside its first chunk: nothing usable remains.
+    let bag = std::fs::read(d.join("genuine_none.bag")).unwrap();
+    std::fs::write(archive.join("cut.bag"), &bag[..4100]).unwrap();
+    let summary = d.join("summary.parquet");
+    let out = run(Command::new(env!("CARGO_BIN_EXE_catbench"))
+        .arg("replay")
+        .arg(&archive)
+        .args(["--pose-a", "/vrpn_client_node/cf1/pose", "--pose-b", "/vrpn_client_node/cf2/pose"])
+        .args(["--cable-length", "2", "--cable-mass", "0.05", "-q", "--t0", &t0.to_string()])
+        .arg("--reference")
+        .arg(d.join("ref.csv"))
+        .arg("--summary")
+        .arg(&summary));
+    let stderr = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "one flight fails: {stderr}");
+    assert!(stderr.contains("1 of 5 flights could not be replayed"), "{stderr}");
+    let out = run(Command::new(&py).arg(script("summary_duckdb.py")).arg(&summary));
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let rows: Vec<serde_json::Value> = text(&out.stdout).lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(rows.len(), 5, "{rows:?}");
+    let failed: Vec<&serde_json::Value> = rows.iter().filter(|r| !r["error"].is_null()).collect();
+    assert_eq!(failed.len(), 1, "{rows:?}");
+    assert!(failed[0]["file"].as_str().unwrap().ends_with("cut.bag") && failed[0]["z_rmse"].is_null(), "{rows:?}");
+    let z: Vec<f64> = rows.iter().filter_map(|r| r["z_rmse"].as_f64()).collect();
+    assert_eq!(z.len(), 4);
+    assert!(z.iter().all(|v| (v - z[0]).abs() <= 1e-9 * z[0]), "the same flight in four containers: {z:?}");
+}

@@ -9,6 +9,7 @@ use std::collections::BTreeMap;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
+use crate::bag1::{self, Bag1Reader};
 use crate::db3::{self, Db3Reader};
 use crate::error::{RecordError, Result};
 use crate::input::FlightInput;
@@ -96,7 +97,7 @@ pub fn detect(path: &Path) -> Result<Format> {
     let head = head_of(path)?;
     if head.starts_with(MAGIC) {
         Ok(Format::Mcap)
-    } else if head.starts_with(BAG1_MAGIC) {
+    } else if bag1::is_bag1(&head) {
         Ok(Format::Rosbag1)
     } else if db3::is_sqlite(&head) {
         Ok(Format::Rosbag2Sqlite3)
@@ -111,11 +112,9 @@ pub fn detect(path: &Path) -> Result<Format> {
     }
 }
 
-/// The first bytes of a ROS 1 bag (format 2.0).
-const BAG1_MAGIC: &[u8] = b"#ROSBAG V2.0\n";
-
 enum Inner {
     Mcap(McapReader),
+    Bag1(Bag1Reader),
     Db3(Db3Reader),
     Trajectory(TrajectoryPair),
 }
@@ -130,6 +129,7 @@ macro_rules! each {
     ($self:expr, $r:ident => $e:expr) => {
         match $self {
             Inner::Mcap($r) => $e,
+            Inner::Bag1($r) => $e,
             Inner::Db3($r) => $e,
             Inner::Trajectory($r) => $e,
         }
@@ -148,7 +148,8 @@ impl RawReader {
             Format::Catbench | Format::Mcap | Format::Rosbag2Mcap => Inner::Mcap(McapReader::open(path)?),
             Format::Rosbag2Sqlite3 => Inner::Db3(Db3Reader::open(path)?),
             Format::Tum | Format::Euroc => Inner::Trajectory(TrajectoryPair::single(path)?),
-            Format::Rosbag1 | Format::MotiveCsv => return Err(RecordError::bad_file(path, format!("{format} is not read here: `catbench import` it"))),
+            Format::Rosbag1 => Inner::Bag1(Bag1Reader::open(path)?),
+            Format::MotiveCsv => return Err(RecordError::bad_file(path, format!("{format} is not read here: `catbench import` it"))),
         };
         let format = match &inner {
             Inner::Mcap(r) if format == Format::Mcap => mcap_format(r),
@@ -225,6 +226,7 @@ impl RawReader {
     pub fn files(&self) -> Vec<PathBuf> {
         match &self.inner {
             Inner::Mcap(r) => r.files().to_vec(),
+            Inner::Bag1(r) => vec![r.path().to_path_buf()],
             Inner::Db3(r) => r.files().to_vec(),
             Inner::Trajectory(r) => r.files(),
         }

@@ -15,6 +15,7 @@ use crate::error::{RecordError, Result};
 use crate::msg::*;
 use crate::params::Params;
 use crate::reader::{ChannelInfo, Damage};
+use crate::ros1::{ros2_type_name, Ros1Decoder};
 use crate::tf::{BodyPose, TfTree};
 use crate::topics::{METADATA_NAME, Stream, TopicMap};
 
@@ -84,6 +85,8 @@ pub type CdrDecoder = fn(&[u8]) -> Result<Message>;
 pub enum Decoder {
     /// ROS 2 CDR, by type name.
     Cdr(CdrDecoder),
+    /// ROS 1, laid out by the connection's own message definition.
+    Ros1(Arc<Ros1Decoder>),
 }
 
 impl Decoder {
@@ -93,6 +96,7 @@ impl Decoder {
     pub fn for_channel(ch: &ChannelInfo) -> Option<Result<Decoder>> {
         match ch.message_encoding.as_str() {
             "cdr" => Message::decoder(&ch.schema_name).map(|d| Ok(Decoder::Cdr(d))),
+            "ros1" => Ros1Decoder::for_channel(ch).map(|d| d.map(|d| Decoder::Ros1(Arc::new(d)))).transpose(),
             _ => None,
         }
     }
@@ -100,6 +104,7 @@ impl Decoder {
     pub fn decode(&self, data: &[u8]) -> Result<Message> {
         match self {
             Decoder::Cdr(d) => d(data),
+            Decoder::Ros1(d) => d.decode(data),
         }
     }
 }
@@ -157,8 +162,14 @@ impl FlightReader {
         Self::open_input(&FlightInput::Log(path.as_ref().to_path_buf()), map)
     }
 
-    /// Open one flight (a log or bag, or a pair of trajectory files) with a topic map.
+    /// Open one flight (a log or bag, or a pair of trajectory files) with a
+    /// topic map. A pair of trajectory files is A and B whatever the map
+    /// says of topics (it has none but `/cf_a/pose` and `/cf_b/pose`).
     pub fn open_input(input: &FlightInput, map: TopicMap) -> Result<FlightReader> {
+        let map = match input {
+            FlightInput::Pair(..) => TopicMap::default(),
+            FlightInput::Log(_) => map,
+        };
         let tf = (map.body_a.is_some() || map.body_b.is_some())
             .then(|| TfTree::new(map.body_a.clone(), map.body_b.clone(), map.frame.clone()));
         Ok(FlightReader {
@@ -467,5 +478,8 @@ fn plan(
 
 /// A channel's message type with ROS 2 naming (`pkg/msg/Type`).
 fn type_name(ch: &ChannelInfo) -> std::borrow::Cow<'_, str> {
-    std::borrow::Cow::Borrowed(ch.schema_name.as_str())
+    match ch.message_encoding.as_str() {
+        "ros1" => std::borrow::Cow::Owned(ros2_type_name(&ch.schema_name)),
+        _ => std::borrow::Cow::Borrowed(ch.schema_name.as_str()),
+    }
 }

@@ -117,6 +117,10 @@ impl Bag1Reader {
         &self.st.damage
     }
 
+    pub(crate) fn damage_mut(&mut self) -> &mut Damage {
+        &mut self.st.damage
+    }
+
     /// Every topic defined so far (the index section's at open), with its ROS 1 type.
     pub fn topics(&self) -> &BTreeMap<String, String> {
         &self.st.topics
