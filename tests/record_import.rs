@@ -230,3 +230,45 @@ fn info_and_recover_report_on_a_cut_log() {
     let info = catbench(args!["info", fixed]);
     assert!(String::from_utf8_lossy(&info.stdout).contains("damage: no damage"));
 }
+
+/// A Motive export is a first-class input: `info` and `replay` read it
+/// directly (each frame a NamedPoseArray on `/poses`, bodies by name), and
+/// the replay equals the replay of its import.
+#[test]
+fn a_motive_csv_replays_directly_as_its_import_does() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("take.csv");
+    // A at y = −0.5 m, B at +0.5 m, both 1.5 m up (Motive y), moving along x; B occluded once.
+    let rows: Vec<String> = (0..500)
+        .map(|i| {
+            let (t, x) = (i as f64 * 0.01, i as f64);
+            let b = if i == 250 { ",,,,,,,".to_string() } else { format!("0,0,0,1,{x},1500,-500,0") };
+            format!("{i},{t},0,0,0,1,{x},1500,500,0,{b},0")
+        })
+        .collect();
+    std::fs::write(&csv, motive("Millimeters", &rows.iter().map(String::as_str).collect::<Vec<_>>())).unwrap();
+    let info = catbench(args!["info", &csv, "--json", "--body-a", "cfA", "--body-b", "cfB"]);
+    assert!(info.status.success(), "{}", String::from_utf8_lossy(&info.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
+    assert_eq!(j["format"], "motive-csv");
+    assert_eq!(j["topics"][0]["topic"], "/poses");
+    assert_eq!(j["topics"][0]["messages"], 500);
+    assert_eq!((j["dropouts"]["a"]["poses"].as_u64(), j["dropouts"]["b"]["non_finite"].as_u64()), (Some(500), Some(1)));
+    let log = dir.path().join("take.mcap");
+    assert!(catbench(args!["import", &csv, "-o", &log]).status.success());
+    let replay = |input: &Path, bodies: bool, out: &str| -> serde_json::Value {
+        let json = dir.path().join(out);
+        let mut a = args!["replay", input, "--reference", "hover", "--cable-length", "1.5", "--cable-mass", "0.05", "-q", "--t0", "0", "--json", &json];
+        if bodies {
+            a.extend(args!["--body-a", "cfA", "--body-b", "cfB"]);
+        }
+        let out = catbench(a);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap()
+    };
+    let direct = replay(&csv, true, "direct.json");
+    let imported = replay(&log, false, "imported.json");
+    assert_eq!(direct["errors"], imported["errors"]);
+    assert_eq!(direct["samples"], imported["samples"]);
+    assert!(direct["samples"].as_u64().unwrap() >= 498, "{}", direct["samples"]);
+}

@@ -228,3 +228,23 @@ fn mcap_output_holds_one_lowest_point_per_frame_at_the_sample_stamps() {
     let t0 = SyntheticFlight::flower(1.0).t0_ns;
     assert_eq!(estimated[0], t0 + 8_333_333);
 }
+
+/// Warnings on a piped stderr carry no ANSI colour codes (and NO_COLOR is
+/// honoured on a terminal too).
+#[test]
+fn warnings_on_a_pipe_have_no_colour_codes() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("flight.mcap");
+    replay::synthetic::write_log(&log, &replay::synthetic::SyntheticFlight::flower(2.0)).unwrap();
+    // No cable mass anywhere: the replay warns that it uses 0 kg.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_catbench"))
+        .arg("replay")
+        .arg(&log)
+        .args(["--cable-mass", "0", "--velocity-cutoff", "15", "-v"])
+        .env_remove("NO_COLOR")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("INFO") || err.contains("WARN"), "a log line to look at: {err}");
+    assert!(!err.contains('\u{1b}'), "colour codes on a pipe: {err:?}");
+}

@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 use crate::bag1::{self, Bag1Reader};
 use crate::db3::{self, Db3Reader};
 use crate::error::{RecordError, Result};
+use crate::import::motive_reader::MotiveReader;
 use crate::input::FlightInput;
 use crate::reader::{Damage, McapReader, RawMessage};
 use crate::trajectory::{detect_trajectory, TrajectoryFormat, TrajectoryPair};
@@ -117,6 +118,7 @@ enum Inner {
     Bag1(Bag1Reader),
     Db3(Db3Reader),
     Trajectory(TrajectoryPair),
+    Motive(MotiveReader),
 }
 
 /// Streams the raw messages of any container; see the module doc.
@@ -132,6 +134,7 @@ macro_rules! each {
             Inner::Bag1($r) => $e,
             Inner::Db3($r) => $e,
             Inner::Trajectory($r) => $e,
+            Inner::Motive($r) => $e,
         }
     };
 }
@@ -149,7 +152,7 @@ impl RawReader {
             Format::Rosbag2Sqlite3 => Inner::Db3(Db3Reader::open(path)?),
             Format::Tum | Format::Euroc => Inner::Trajectory(TrajectoryPair::single(path)?),
             Format::Rosbag1 => Inner::Bag1(Bag1Reader::open(path)?),
-            Format::MotiveCsv => return Err(RecordError::bad_file(path, format!("{format} is not read here: `catbench import` it"))),
+            Format::MotiveCsv => Inner::Motive(MotiveReader::open(path)?),
         };
         let format = match &inner {
             Inner::Mcap(r) if format == Format::Mcap => mcap_format(r),
@@ -229,6 +232,7 @@ impl RawReader {
             Inner::Bag1(r) => vec![r.path().to_path_buf()],
             Inner::Db3(r) => r.files().to_vec(),
             Inner::Trajectory(r) => r.files(),
+            Inner::Motive(r) => vec![r.path().to_path_buf()],
         }
     }
 }

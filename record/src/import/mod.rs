@@ -7,6 +7,7 @@
 //! parameters go into the `catbench` metadata record.
 
 pub mod motive;
+pub mod motive_reader;
 
 use std::io::Read;
 use std::path::{Path, PathBuf};

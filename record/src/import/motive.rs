@@ -35,7 +35,7 @@ pub struct MotiveHeader {
     pub bodies: Vec<BodyColumns>,
 }
 
-fn csv_err(path: &Path, row: u64, what: impl Into<String>) -> RecordError {
+pub(crate) fn csv_err(path: &Path, row: u64, what: impl Into<String>) -> RecordError {
     RecordError::Csv {
         path: PathBuf::from(path),
         row,
@@ -213,6 +213,23 @@ fn pick<'a>(
     }
 }
 
+/// Rows 1–7 of an export as cell vectors (the blank row 2 put back, which
+/// the csv crate skips, so rows keep their numbers).
+pub(crate) fn read_header_rows(path: &Path, rows: &mut impl Iterator<Item = csv::Result<csv::StringRecord>>) -> Result<Vec<Vec<String>>> {
+    let mut head = Vec::new();
+    while head.len() < 7 {
+        match rows.next() {
+            Some(Ok(r)) => head.push(r.iter().map(str::to_string).collect::<Vec<_>>()),
+            Some(Err(e)) => return Err(csv_err(path, head.len() as u64 + 1, e.to_string())),
+            None => break,
+        }
+        if head.len() == 2 && head[1].get(1).is_some_and(|c| c.trim() == "Type") {
+            head.insert(1, Vec::new());
+        }
+    }
+    Ok(head)
+}
+
 /// Import a Motive CSV: rows of A and B become pose messages.
 pub fn import_csv(path: &Path, s: &PoseSources, out: &mut LogWriter) -> Result<ImportReport> {
     let mut rdr = csv::ReaderBuilder::new()
@@ -221,19 +238,7 @@ pub fn import_csv(path: &Path, s: &PoseSources, out: &mut LogWriter) -> Result<I
         .from_path(path)
         .map_err(|e| csv_err(path, 0, e.to_string()))?;
     let mut rows = rdr.records();
-    let mut head = Vec::new();
-    while head.len() < 7 {
-        match rows.next() {
-            Some(Ok(r)) => head.push(r.iter().map(str::to_string).collect::<Vec<_>>()),
-            Some(Err(e)) => return Err(csv_err(path, head.len() as u64 + 1, e.to_string())),
-            None => break,
-        }
-        // The csv crate skips the blank row 2; put it back so rows keep their
-        // numbers (and the first frame rows stay data, not header).
-        if head.len() == 2 && head[1].get(1).is_some_and(|c| c.trim() == "Type") {
-            head.insert(1, Vec::new());
-        }
-    }
+    let head = read_header_rows(path, &mut rows)?;
     let header = parse_header(path, &head)?;
     let a = pick(&header, path, s.body_a.as_deref(), 0)?.clone();
     let b = pick(&header, path, s.body_b.as_deref(), 1)?.clone();
@@ -294,7 +299,7 @@ pub fn import_csv(path: &Path, s: &PoseSources, out: &mut LogWriter) -> Result<I
 }
 
 /// A body's seven cells; `None` if any is blank (occluded).
-fn body_cells(
+pub(crate) fn body_cells(
     path: &Path,
     line: u64,
     row: &csv::StringRecord,
