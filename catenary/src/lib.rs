@@ -15,6 +15,10 @@
 //! - [`Catenary::between`] → [`Shape`]: the general catenary between two
 //!   points at any heights (vertex, lowest point, sag, end forces,
 //!   [`Shape::sample`] for drawing);
+//! - [`Catenary::between_loaded`] → [`LoadedShape`]: the exact loaded
+//!   catenary, a point [`Load`] on a sliding or fixed [`Hook`] (two arcs with
+//!   one horizontal tension: hook, lowest point, end forces, arc length to
+//!   the hook, [`LoadedShape::sample`]);
 //! - [`map_setpoint`]: a [`CatenarySetpoint`] (x_C, ψ, s and their
 //!   derivatives) to the two quadrotors' [`QuadSetpoint`]s (paper eqs. 6–10);
 //! - [`position_control`] and [`attitude_moment`] with [`Gains`] (eq. 11
@@ -27,6 +31,7 @@
 pub mod controller;
 pub mod error;
 pub mod estimator;
+pub mod loaded;
 pub mod mapping;
 pub mod shape;
 pub mod solve;
@@ -34,6 +39,7 @@ pub mod solve;
 pub use controller::{attitude_moment, desired_attitude, position_control, ControlOutput, Gains, QuadState};
 pub use error::CatenaryError;
 pub use estimator::{estimate, yaw_of, Estimate, EstimatorKind};
+pub use loaded::{Hook, Load, LoadedShape};
 pub use mapping::{map_setpoint, CatenarySetpoint, QuadSetpoint};
 pub use shape::{Catenary, Shape};
 pub use solve::{a_derivatives, solve_a, solve_a_bisection, ParamRates};

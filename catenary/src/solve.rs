@@ -75,7 +75,7 @@ pub(crate) fn small_series(xi: f64) -> (f64, f64) {
 /// below ξ = 1 its series 1/3 − ξ²/15 + 2ξ⁴/189 (error < 1e-3) is enough.
 /// Two divisions per call.
 #[inline]
-fn g_and_slopes(xi: f64) -> (f64, f64, f64) {
+pub(crate) fn g_and_slopes(xi: f64) -> (f64, f64, f64) {
     if xi < 1.0 {
         let (y, dq) = small_series(xi);
         let t = xi * xi;

@@ -5,7 +5,7 @@
 //! The inputs in the tables (s, ℓ, coordinates) are exact doubles, so the
 //! only error measured is that of our arithmetic.
 
-use catenary::{a_derivatives, solve_a, solve_a_bisection, Catenary, Vec3};
+use catenary::{a_derivatives, solve_a, solve_a_bisection, Catenary, Hook, Load, Vec3, G};
 
 /// The rows of a reference table as maps from column name to value.
 fn table(text: &str) -> Vec<std::collections::HashMap<String, f64>> {
@@ -40,6 +40,7 @@ fn decimal_rounding(text: &str) -> f64 {
 const SYMMETRIC: &str = include_str!("data/symmetric.csv");
 const GENERAL: &str = include_str!("data/general.csv");
 const DERIVATIVES: &str = include_str!("data/derivatives.csv");
+const LOADED: &str = include_str!("data/loaded.csv");
 
 fn rel(x: f64, truth: f64) -> f64 {
     ((x - truth) / truth).abs()
@@ -222,4 +223,50 @@ fn derivatives_match_finite_differences_of_the_solver() {
         assert!(rel(p.a_dot, sd * d1) < 1e-9, "s/(ℓ/2)={ratio}: ȧ {} vs FD {}", p.a_dot, sd * d1);
         assert!(rel(p.a_ddot, sdd * d1 + sd * sd * d2) < 1e-6, "s/(ℓ/2)={ratio}: ä {} vs FD {}", p.a_ddot, sdd * d1 + sd * sd * d2);
     }
+}
+
+/// The loaded catenary (a point load on a sliding or a fixed hook) against
+/// the 60 rows of `loaded.csv`: a to 1e-13 relative, the hook, the lowest
+/// point and a sliding hook's arc length to 1e-11 m, the end forces to 1e-11
+/// of the total weight (cable and load). Loads run from 0.01 to 50 cable
+/// weights, the ends at any heights.
+#[test]
+fn loaded_hook_points_and_forces() {
+    let rows = raw_table(LOADED);
+    assert_eq!(rows.len(), 60);
+    let (mut worst_a, mut worst_p, mut worst_f, mut most_steps) = (0.0f64, 0.0f64, 0.0f64, 0);
+    let (mut sliding, mut fixed_below_hook, mut loads) = (0, 0, (f64::INFINITY, 0.0f64));
+    for t in &rows {
+        let r = |k: &str| -> f64 { t[k].parse().expect("number") };
+        let v = |p: &str| Vec3::new(r(&format!("{p}_x")), r(&format!("{p}_y")), r(&format!("{p}_z")));
+        let (l, load) = (r("length"), r("load"));
+        let (a, b) = (Vec3::new(r("ax"), r("ay"), r("az")), Vec3::new(r("bx"), r("by"), r("bz")));
+        let hook = match t["mode"].as_str() {
+            "sliding" => Hook::Sliding,
+            "fixed" => Hook::Fixed { arc_length: r("l1") },
+            m => panic!("mode {m}"),
+        };
+        // w = 1 and a load of `load` metres of cable: forces per unit weight, like the table.
+        let cable = Catenary { length: l, mass: l / G };
+        let shape = cable.between_loaded(&a, &b, &Load { mass: load / G, hook }).unwrap();
+        let ea = rel(shape.a, r("a"));
+        let ep = [(shape.hook, v("hook")), (shape.lowest_point, v("low"))].iter().map(|(p, q)| (p - q).amax()).fold(0.0, f64::max);
+        let ep = ep.max((shape.hook_arc_length - r("l1")).abs());
+        let ef = (shape.force_a - v("fa")).amax().max((shape.force_b - v("fb")).amax()) / (l + load);
+        assert!(ea <= 1e-13, "a {} vs {} (rel {ea:e}) in row {t:?}", shape.a, r("a"));
+        assert!(ep <= 1e-11, "hook, lowest point or l1 off by {ep:e} m in row {t:?}: {shape:?}");
+        assert!(ef <= 1e-11, "force off by {ef:e} of the weight in row {t:?}");
+        (worst_a, worst_p, worst_f) = (worst_a.max(ea), worst_p.max(ep), worst_f.max(ef));
+        most_steps = most_steps.max(shape.iterations);
+        sliding += usize::from(hook == Hook::Sliding);
+        fixed_below_hook += usize::from(hook != Hook::Sliding && shape.lowest_point.z < shape.hook.z - 1e-9);
+        loads = (loads.0.min(load / l), loads.1.max(load / l));
+    }
+    // The table covers both hooks, fixed hooks above an arc's own lowest
+    // point, and the whole range of loads.
+    assert!(sliding > 0 && sliding < rows.len() && fixed_below_hook > 0, "{sliding} sliding, {fixed_below_hook} fixed above the lowest point");
+    assert!(loads.0 <= 0.02 && loads.1 >= 30.0, "loads {loads:?} cable weights");
+    println!(
+        "loaded: worst relative error of a {worst_a:.2e}, point {worst_p:.2e} m, force {worst_f:.2e} of the weight; at most {most_steps} evaluations ({sliding} sliding, {fixed_below_hook} fixed with the lowest point below the hook)"
+    );
 }

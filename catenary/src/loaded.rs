@@ -1,0 +1,541 @@
+//! The hooked load: the exact loaded catenary.
+//!
+//! A cable of length ℓ and weight w per metre hangs between A and B and
+//! carries a point load of weight W on a hook. Both pieces of cable are
+//! catenary arcs with the same parameter `a = H/w` (one horizontal tension H
+//! all along); at the hook the vertical tension jumps by W.
+//!
+//! Measure u horizontally from A towards B (unit vector `e_u`, span d),
+//! `h = z_B − z_A`, and σ as the signed arc length from an arc's own vertex
+//! (the vertical tension is `w σ`, the slope `σ/a`). From σ₀ to σ₁ an arc runs
+//!
+//! `Δu = a (asinh(σ₁/a) − asinh(σ₀/a))`, `Δz = sqrt(a² + σ₁²) − sqrt(a² + σ₀²)`.
+//!
+//! With `λ = W/w` (the load in metres of cable) and the hook at arc length l₁
+//! from A, arc 1 runs from σ_A to `σ₁ = σ_A + l₁`, arc 2 from `σ₂ = σ₁ + λ`
+//! to `σ_B = σ₂ + ℓ − l₁`, and they must end at B:
+//! `Δu₁ + Δu₂ = d`, `Δz₁ + Δz₂ = h`. The forces on the end bodies are
+//! `f_A = w (a e_u + σ_A e3)` and `f_B = −w (a e_u + σ_B e3)`, so
+//! `f_A + f_B = −w (σ_B − σ_A) e3 = −(w ℓ + W) e3`.
+//!
+//! **Sliding hook** (frictionless): the tension is the same on both sides, so
+//! the two arcs make equal angles, `σ₁ = −σ₂ = −λ/2`, and the hook is the
+//! lowest point. In hyperbolic angles `t = asinh(σ/a)` arc 1 spans
+//! `[t_A, −τ]` and arc 2 `[τ, t_B]` with `τ = asinh(λ/(2a))`; the two hook
+//! points are at one height, so heights and lengths are those of a single
+//! catenary over `[t_A, t_B]` of length `ℓ + λ`: `tanh m = h/(ℓ + λ)` with
+//! `m = (t_A + t_B)/2`, and `a (t_B − t_A − 2τ) = d`. With `ξ = d/(2a)` and
+//! `κ = λ/d` this is one equation,
+//!
+//! `sinh(ξ + asinh(κξ)) = (q'/d) ξ`, `q' = sqrt((ℓ + λ)² − h²)`,
+//!
+//! solved as `ln(sinh g/g) + ln(1 + asinh(κξ)/ξ) = ln(q'/d)`, `g = ξ + asinh κξ`,
+//! whose left side is increasing and convex in ξ: Newton from the unloaded
+//! ξ converges monotonically after at most one overshoot. Then
+//! `t_{A,B} = m ∓ g` and `l₁ = −λ/2 − a sinh t_A`. If the unloaded cable
+//! already rises from A at least as steeply as the hook's arcs would
+//! (`σ_A ≥ λ/2` for the unloaded σ_A), the hook slides down to A and stays
+//! there (l₁ = 0, the cable is the unloaded one, A carries the load); likewise
+//! at B (`σ_B ≤ −λ/2`, l₁ = ℓ).
+//!
+//! **Fixed hook** at a given l₁: unknowns (a, σ_A). For a given a the height
+//! `Z(σ_A) = Δz₁ + Δz₂` increases with σ_A (`∂Z/∂σ_A = Σ (sin θ_end − sin θ_start) > 0`)
+//! and `Z = h` has its root in `[a h/q − ℓ − λ, a h/q]`, `q = sqrt(ℓ² − h²)`
+//! (since `ℓ sin θ_A ≤ Z ≤ ℓ sin θ_B`): an inner Newton, safeguarded by that
+//! bracket. Along `Z = h` the span `D(a) = Δu₁ + Δu₂` grows from 0 (a → 0)
+//! to `q > d` (a → ∞): an outer Newton on ln a with
+//! `dD/da = D/a − Z_σ − Z_a²/Z_σ` (`Z_a = Σ (cos θ_end − cos θ_start)`),
+//! safeguarded by the bracket found so far and a step of at most a factor e².
+//! Each outer step moves σ_A along `dσ_A/da = −Z_a/Z_σ` before the inner
+//! solve, which then takes one or two steps.
+//!
+//! Both solvers start from [`Catenary::between`] (the unloaded shape) and stop
+//! when the residual is down to its rounding error or a Newton step is below
+//! 1e-12 relative. They count every evaluation of the residual and return
+//! [`CatenaryError::NoConvergence`] past [`MAX_ITERATIONS`].
+//!
+//! The lowest point of a fixed hook's cable is the hook if `σ₁ ≤ 0 ≤ σ₂`;
+//! otherwise, the vertex of arc 1 (`σ₁ > 0`, if `σ_A < 0`, else A) or of
+//! arc 2 (`σ₂ < 0`, if `σ_B > 0`, else B).
+
+use crate::solve::{g_and_slopes, lambda_of};
+use crate::{Catenary, CatenaryError, G, Shape, Vec3};
+
+/// The most evaluations of the residual that [`Catenary::between_loaded`]
+/// spends (outer and inner steps together) before it returns
+/// [`CatenaryError::NoConvergence`]. Over the tested range (loads 0.01 to 50
+/// cable weights, slack 1.001 to 30, any heights, l₁ anywhere in (0, ℓ)) the
+/// most taken is far below this (see `docs/PERFORMANCE.md`).
+pub const MAX_ITERATIONS: u32 = 100;
+
+/// How the load hangs on the cable.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Hook {
+    /// A frictionless hook (a ring): it settles at the lowest point, with
+    /// equal angles on both sides.
+    Sliding,
+    /// A hook fixed on the cable at `arc_length` metres from A, in (0, ℓ).
+    Fixed { arc_length: f64 },
+}
+
+/// A point load hanging on the cable.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Load {
+    /// Mass of the load, kilograms (weight `mass · G` newtons).
+    pub mass: f64,
+    pub hook: Hook,
+}
+
+impl Load {
+    /// Weight of the load, newtons.
+    pub fn weight(&self) -> f64 {
+        self.mass * G
+    }
+}
+
+/// The loaded cable: two catenary arcs with one parameter, meeting at the hook.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoadedShape {
+    /// Catenary parameter a of both arcs, metres (horizontal tension per unit weight).
+    pub a: f64,
+    /// End A and end B, metres, world frame.
+    pub end_a: Vec3,
+    pub end_b: Vec3,
+    /// Where the hook (and the load) hangs, metres.
+    pub hook: Vec3,
+    /// Arc length from A to the hook, metres (the input of a fixed hook,
+    /// the answer for a sliding one).
+    pub hook_arc_length: f64,
+    /// The lowest point of the whole cable, metres: the hook, an interior
+    /// vertex of one arc, or an end.
+    pub lowest_point: Vec3,
+    /// Force of the cable on the body at A and at B, newtons
+    /// (`force_a + force_b = −(w ℓ + W) e3`).
+    pub force_a: Vec3,
+    pub force_b: Vec3,
+    /// Arc 1 (A → hook) and arc 2 (hook → B), each an unloaded catenary of
+    /// its own length between its ends; their forces are those each arc
+    /// exerts on its end bodies, newtons (arc 1's `force_b` and arc 2's
+    /// `force_a` pull the hook and together hold the load: they sum to `W e3`).
+    /// An arc is of zero length when a sliding hook has slid to an end.
+    pub arcs: [Shape; 2],
+    /// Evaluations of the residual the solver took (≤ [`MAX_ITERATIONS`]).
+    pub iterations: u32,
+}
+
+impl LoadedShape {
+    /// About `n` points along the cable from A through the hook to B, metres:
+    /// each arc gets points equally spaced in its arc length, in proportion
+    /// to its length (at least two, or one for an arc of zero length), and
+    /// the hook appears once. One allocation.
+    pub fn sample(&self, n: usize) -> Vec<Vec3> {
+        let [arc1, arc2] = &self.arcs;
+        let total = (arc1.arc_length + arc2.arc_length).max(f64::MIN_POSITIVE);
+        let count = |arc: &Shape, share: f64| {
+            if arc.arc_length > 0.0 { ((share * arc.arc_length / total).round() as usize).max(2) } else { 1 }
+        };
+        let (n1, n2) = (count(arc1, n as f64), count(arc2, n as f64 + 1.0));
+        let mut out = Vec::with_capacity(n1 + n2);
+        arc1.sample_into(n1, &mut out);
+        out.pop();
+        out.push(self.hook);
+        let start = out.len();
+        arc2.sample_into(n2, &mut out);
+        out.remove(start);
+        out
+    }
+
+    /// Tension magnitude at A and at B, newtons.
+    pub fn tension(&self) -> (f64, f64) {
+        (self.force_a.norm(), self.force_b.norm())
+    }
+}
+
+/// The problem in units of the cable's weight per metre (forces in metres of cable).
+#[derive(Debug, Clone, Copy)]
+struct Problem {
+    length: f64,
+    /// λ = W/w, metres.
+    load: f64,
+    d: f64,
+    h: f64,
+    /// sqrt(ℓ² − h²).
+    q: f64,
+    /// ℓ² − |AB|², without cancellation.
+    slack2: f64,
+}
+
+/// One arc from σ₀ to σ₁ (length `σ₁ − σ₀`) at parameter a: its horizontal
+/// and vertical run and the cosine and sine of its slope angle at both ends.
+#[derive(Debug, Clone, Copy)]
+struct Run {
+    du: f64,
+    dz: f64,
+    cos0: f64,
+    sin0: f64,
+    cos1: f64,
+    sin1: f64,
+}
+
+/// [`Run`] of the arc from `s0` to `s1 = s0 + len`, to a few ulps: the
+/// difference of the two asinh is taken as one `ln_1p` when both ends lie on
+/// one side of the vertex (where it would cancel), and that of the two
+/// square roots as `len (σ₀ + σ₁)/(√ + √)`.
+fn run(a: f64, s0: f64, s1: f64, len: f64) -> Run {
+    let (r0, r1) = (s0 / a, s1 / a);
+    let (q0, q1) = (r0.hypot(1.0), r1.hypot(1.0));
+    let dr = len / a;
+    let turn = if r0 >= 0.0 {
+        (dr * (1.0 + (r0 + r1) / (q0 + q1)) / (r0 + q0)).ln_1p()
+    } else if r1 <= 0.0 {
+        (dr * (1.0 - (r0 + r1) / (q0 + q1)) / (q1 - r1)).ln_1p()
+    } else {
+        r1.asinh() - r0.asinh()
+    };
+    Run { du: a * turn, dz: len * (r0 + r1) / (q0 + q1), cos0: 1.0 / q0, sin0: r0 / q0, cos1: 1.0 / q1, sin1: r1 / q1 }
+}
+
+/// Count one evaluation; fail past the budget.
+fn tick(count: &mut u32, budget: u32) -> Result<(), CatenaryError> {
+    *count += 1;
+    if *count > budget { Err(CatenaryError::NoConvergence { iterations: budget }) } else { Ok(()) }
+}
+
+impl Catenary {
+    /// The shape of this cable between `a` and `b` carrying `load` on a hook
+    /// (see the module docs for the equations).
+    ///
+    /// Errors: those of [`Catenary::between`] (non-finite input, non-positive
+    /// length, ends vertically aligned: `NonPositiveSpan`, ends at least a
+    /// cable length apart: `Taut`); a non-finite or negative load mass; a
+    /// fixed hook's arc length not finite or not in (0, ℓ)
+    /// (`HookOffCable`); a load on a massless cable (`MasslessCable`);
+    /// more than [`MAX_ITERATIONS`] evaluations (`NoConvergence`).
+    pub fn between_loaded(&self, a: &Vec3, b: &Vec3, load: &Load) -> Result<LoadedShape, CatenaryError> {
+        self.loaded_with_budget(a, b, load, MAX_ITERATIONS)
+    }
+
+    fn loaded_with_budget(&self, a: &Vec3, b: &Vec3, load: &Load, budget: u32) -> Result<LoadedShape, CatenaryError> {
+        self.validate()?;
+        check_load(self, load)?;
+        let unloaded = self.between(a, b)?;
+        let l = self.length;
+        let h = b.z - a.z;
+        let chord = unloaded.span.hypot(h);
+        let p = Problem {
+            length: l,
+            load: if load.mass == 0.0 { 0.0 } else { load.mass / self.mass * l },
+            d: unloaded.span,
+            h,
+            q: ((l - h) * (l + h)).sqrt(),
+            slack2: (l - chord) * (l + chord),
+        };
+        let mut count = 0;
+        let (ca, s1, l1) = match load.hook {
+            Hook::Sliding => sliding(&p, &unloaded, &mut count, budget)?,
+            Hook::Fixed { arc_length } => {
+                let (ca, sa) = fixed(&p, arc_length, &unloaded, &mut count, budget)?;
+                (ca, sa + arc_length, arc_length)
+            }
+        };
+        Ok(assemble(self, &p, &unloaded, ca, s1, l1, count))
+    }
+}
+
+/// The load's own checks (the cable's and the ends' are `between`'s).
+fn check_load(cable: &Catenary, load: &Load) -> Result<(), CatenaryError> {
+    if !load.mass.is_finite() {
+        return Err(CatenaryError::NonFinite { field: "load mass" });
+    }
+    if load.mass < 0.0 {
+        return Err(CatenaryError::NegativeLoad { mass: load.mass });
+    }
+    if let Hook::Fixed { arc_length } = load.hook {
+        if !arc_length.is_finite() {
+            return Err(CatenaryError::NonFinite { field: "hook arc length" });
+        }
+        if !(arc_length > 0.0 && arc_length < cable.length) {
+            return Err(CatenaryError::HookOffCable { arc_length, length: cable.length });
+        }
+    }
+    if cable.mass == 0.0 && load.mass > 0.0 {
+        return Err(CatenaryError::MasslessCable { load_mass: load.mass });
+    }
+    Ok(())
+}
+
+/// The sliding hook: `(a, σ₁, l₁)` with σ₁ the arc-1 side of the hook.
+fn sliding(p: &Problem, unloaded: &Shape, count: &mut u32, budget: u32) -> Result<(f64, f64, f64), CatenaryError> {
+    let half = 0.5 * p.load;
+    // Slid to an end: the unloaded cable rises from it at least as steeply
+    // as the hook's arcs would meet it.
+    if unloaded.arc_a >= half {
+        tick(count, budget)?;
+        return Ok((unloaded.a, unloaded.arc_a - p.load, 0.0));
+    }
+    if unloaded.arc_b <= -half {
+        tick(count, budget)?;
+        return Ok((unloaded.a, unloaded.arc_b, p.length));
+    }
+    let xi = sliding_xi(p, 0.5 * p.d / unloaded.a, count, budget)?;
+    let ca = 0.5 * p.d / xi;
+    let g = xi + (p.load / p.d * xi).asinh();
+    let total = p.length + p.load;
+    // m = atanh(h/(ℓ + λ)), accurate for steep cables.
+    let m = 0.5 * (2.0 * p.h / (total - p.h)).ln_1p();
+    let sigma_a = ca * (m - g).sinh();
+    Ok((ca, -half, (-half - sigma_a).clamp(0.0, p.length)))
+}
+
+/// `asinh x`, `asinh(x)/x` and `asinh x − x/sqrt(1 + x²)` for x ≥ 0, the
+/// last two by their series near 0 (the third only steers Newton).
+fn asinh_parts(x: f64) -> (f64, f64, f64) {
+    let t = x * x;
+    let asinh = x.asinh();
+    let ratio = if x < 1e-4 { 1.0 - t / 6.0 } else { asinh / x };
+    let bend = if x < 1e-2 { x * t * (1.0 / 3.0 - 0.3 * t) } else { asinh - x / x.hypot(1.0) };
+    (asinh, ratio, bend)
+}
+
+/// ξ = d/(2a) of the sliding hook (module docs), by Newton from `xi0`,
+/// safeguarded by the bracket found so far.
+fn sliding_xi(p: &Problem, xi0: f64, count: &mut u32, budget: u32) -> Result<f64, CatenaryError> {
+    let kappa = p.load / p.d;
+    let total = p.length + p.load;
+    let q = ((total - p.h) * (total + p.h)).sqrt();
+    // q' − d = (ℓ² − |AB|² + λ (2ℓ + λ))/(q' + d), without cancellation.
+    let gap = (p.slack2 + p.load * (2.0 * p.length + p.load)) / (q + p.d);
+    let lambda = lambda_of(p.d, q, gap);
+    let (mut lo, mut hi) = (0.0f64, f64::INFINITY);
+    let mut xi = xi0;
+    loop {
+        tick(count, budget)?;
+        let x = kappa * xi;
+        let (asinh_x, ratio, bend) = asinh_parts(x);
+        let g = xi + asinh_x;
+        let (gg, g1, _) = g_and_slopes(g);
+        let stretch = (kappa * ratio).ln_1p();
+        let f = gg + stretch - lambda;
+        let slope = g1 * (1.0 + kappa / x.hypot(1.0)) - bend / (g * xi);
+        if f.abs() <= 4.0 * f64::EPSILON * (gg + stretch + lambda) {
+            return Ok(xi);
+        }
+        if f > 0.0 {
+            hi = xi;
+        } else {
+            lo = xi;
+        }
+        let newton = xi - f / slope;
+        let next = if slope > 0.0 && newton > lo && newton < hi {
+            newton
+        } else if hi.is_finite() {
+            0.5 * (lo + hi)
+        } else {
+            2.0 * xi
+        };
+        let step = next - xi;
+        xi = next;
+        if step.abs() <= 1e-12 * xi || (hi.is_finite() && hi - lo <= f64::EPSILON * hi) {
+            return Ok(xi);
+        }
+    }
+}
+
+/// The fixed hook's residual at (a, σ_A): span D and height Z of both arcs,
+/// their derivatives, and rounding bounds on D and Z.
+#[derive(Debug, Clone, Copy)]
+struct FixedEval {
+    span: f64,
+    height: f64,
+    z_sigma: f64,
+    z_a: f64,
+    noise_span: f64,
+    noise_height: f64,
+}
+
+fn eval_fixed(p: &Problem, a: f64, sa: f64, l1: f64) -> FixedEval {
+    let s1 = sa + l1;
+    let s2 = s1 + p.load;
+    let rest = p.length - l1;
+    let (r1, r2) = (run(a, sa, s1, l1), run(a, s2, s2 + rest, rest));
+    let z_sigma = r1.sin1 - r1.sin0 + r2.sin1 - r2.sin0;
+    let z_a = r1.cos1 - r1.cos0 + r2.cos1 - r2.cos0;
+    // Rounding of the runs, and of σ itself (an ulp of σ moves Z by Z_σ ulp).
+    let sigma_ulp = f64::EPSILON * (sa.abs() + s2.abs() + l1 + p.load);
+    FixedEval {
+        span: r1.du + r2.du,
+        height: r1.dz + r2.dz,
+        z_sigma,
+        z_a,
+        noise_span: 8.0 * f64::EPSILON * (r1.du + r2.du + p.d) + 4.0 * z_a.abs() * sigma_ulp,
+        noise_height: 8.0 * f64::EPSILON * (r1.dz.abs() + r2.dz.abs() + p.h.abs()) + 4.0 * z_sigma * sigma_ulp,
+    }
+}
+
+/// σ_A such that the arcs at parameter a rise by h (inner solve), from
+/// `guess`, with the residual evaluated there.
+fn settle(p: &Problem, a: f64, l1: f64, guess: f64, count: &mut u32, budget: u32) -> Result<(f64, FixedEval), CatenaryError> {
+    let top = a * p.h / p.q;
+    let (mut lo, mut hi) = (top - p.length - p.load, top);
+    let mut s = if guess.is_finite() { guess.clamp(lo, hi) } else { 0.5 * (lo + hi) };
+    loop {
+        tick(count, budget)?;
+        let e = eval_fixed(p, a, s, l1);
+        let g = e.height - p.h;
+        if g.abs() <= e.noise_height {
+            return Ok((s, e));
+        }
+        if g > 0.0 {
+            hi = s;
+        } else {
+            lo = s;
+        }
+        let newton = s - g / e.z_sigma;
+        let next = if newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
+        if next == s || hi - lo <= f64::EPSILON * lo.abs().max(hi.abs()) {
+            return Ok((s, e));
+        }
+        s = next;
+    }
+}
+
+/// The fixed hook at `l1`: (a, σ_A), from the unloaded shape.
+fn fixed(p: &Problem, l1: f64, unloaded: &Shape, count: &mut u32, budget: u32) -> Result<(f64, f64), CatenaryError> {
+    const CAP: f64 = 2.0;
+    let (mut ca, mut sa) = (unloaded.a, unloaded.arc_a);
+    let (mut lo, mut hi) = (0.0f64, f64::INFINITY);
+    loop {
+        let (s, e) = settle(p, ca, l1, sa, count, budget)?;
+        sa = s;
+        let f = e.span - p.d;
+        let ratio = if e.z_sigma > 0.0 { e.z_a / e.z_sigma } else { 0.0 };
+        if f.abs() <= e.noise_span + ratio.abs() * e.noise_height {
+            return Ok((ca, sa));
+        }
+        // d(D − d)/d ln a along Z = h.
+        let slope = e.span - ca * (e.z_sigma + e.z_a * ratio);
+        if f > 0.0 {
+            hi = ca;
+        } else {
+            lo = ca;
+        }
+        let newton = -f / slope;
+        let step = if slope > 0.0 && newton.abs() <= CAP && ca * newton.exp() > lo && ca * newton.exp() < hi {
+            newton
+        } else if lo > 0.0 && hi.is_finite() {
+            0.5 * (lo.ln() + hi.ln()) - ca.ln()
+        } else {
+            CAP.copysign(-f)
+        };
+        let next = ca * step.exp();
+        sa -= ratio * (next - ca);
+        ca = next;
+        if step.abs() <= 1e-12 || (hi.is_finite() && hi - lo <= 2.0 * f64::EPSILON * hi) {
+            return Ok((ca, sa));
+        }
+    }
+}
+
+/// The point at signed arc length 0 (the vertex) of the arc through `start`
+/// at σ = `s0`.
+fn vertex_from(start: &Vec3, dir: &Vec3, a: f64, s0: f64) -> Vec3 {
+    let r = s0 / a;
+    let u = -a * r.asinh();
+    start + u * dir - Vec3::z() * (a * r * r / (r.hypot(1.0) + 1.0))
+}
+
+/// One arc as a [`Shape`] (forces in newtons, weight `w` per metre).
+#[allow(clippy::too_many_arguments)]
+fn arc_shape(a: f64, w: f64, dir: &Vec3, start: Vec3, end: Vec3, s0: f64, s1: f64, span: f64) -> Shape {
+    let vertex = vertex_from(&start, dir, a, s0);
+    let vertex_inside = s0 <= 0.0 && s1 >= 0.0;
+    let lowest_point = if vertex_inside {
+        vertex
+    } else if s0 > 0.0 {
+        start
+    } else {
+        end
+    };
+    Shape {
+        a,
+        end_a: start,
+        end_b: end,
+        vertex,
+        vertex_inside,
+        lowest_point,
+        sag: start.z.max(end.z) - lowest_point.z,
+        arc_length: s1 - s0,
+        force_a: w * Vec3::new(a * dir.x, a * dir.y, s0),
+        force_b: w * Vec3::new(-a * dir.x, -a * dir.y, -s1),
+        direction: *dir,
+        span,
+        vertex_offset: -a * (s0 / a).asinh(),
+        arc_a: s0,
+        arc_b: s1,
+    }
+}
+
+/// The shape from the solution: parameter `ca`, σ₁ on arc 1's side of the
+/// hook, and the hook's arc length `l1`.
+fn assemble(cable: &Catenary, p: &Problem, unloaded: &Shape, ca: f64, s1: f64, l1: f64, iterations: u32) -> LoadedShape {
+    let (end_a, end_b, dir) = (unloaded.end_a, unloaded.end_b, unloaded.direction);
+    let w = cable.weight_per_length();
+    let (sa, s2) = (s1 - l1, s1 + p.load);
+    let rest = p.length - l1;
+    let sb = s2 + rest;
+    let r1 = run(ca, sa, s1, l1);
+    let hook = end_a + r1.du * dir + r1.dz * Vec3::z();
+    let arc1 = arc_shape(ca, w, &dir, end_a, hook, sa, s1, r1.du);
+    let arc2 = arc_shape(ca, w, &dir, hook, end_b, s2, sb, run(ca, s2, sb, rest).du);
+    let lowest_point = if s1 <= 0.0 && s2 >= 0.0 {
+        hook
+    } else if s1 > 0.0 {
+        arc1.lowest_point
+    } else {
+        arc2.lowest_point
+    };
+    LoadedShape {
+        a: ca,
+        end_a,
+        end_b,
+        hook,
+        hook_arc_length: l1,
+        lowest_point,
+        force_a: arc1.force_a,
+        force_b: arc2.force_b,
+        arcs: [arc1, arc2],
+        iterations,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn run_matches_the_plain_formulas() {
+        for (a, s0, len) in [(0.7, -2.0, 3.1), (0.01, 3.0, 2.0), (5.0, -9.0, 1.5), (1.0, 0.0, 0.0), (2.0, -1.0, 1.0)] {
+            let s1 = s0 + len;
+            let r = run(a, s0, s1, len);
+            let du = a * ((s1 / a).asinh() - (s0 / a).asinh());
+            let dz = a.hypot(s1) - a.hypot(s0);
+            assert!((r.du - du).abs() <= 1e-14 * (1.0 + du.abs()), "du {} vs {du}", r.du);
+            assert!((r.dz - dz).abs() <= 1e-14 * (1.0 + dz.abs()), "dz {} vs {dz}", r.dz);
+            assert!((r.cos1.hypot(r.sin1) - 1.0).abs() <= 1e-15);
+        }
+    }
+
+    #[test]
+    fn a_budget_too_small_is_a_typed_error() {
+        let cable = Catenary { length: 3.0, mass: 0.3 };
+        let (a, b) = (Vec3::new(0.0, 0.0, 0.0), Vec3::new(2.0, 0.0, 0.5));
+        for hook in [Hook::Sliding, Hook::Fixed { arc_length: 1.0 }] {
+            let load = Load { mass: 2.0, hook };
+            let full = cable.between_loaded(&a, &b, &load).unwrap();
+            assert!(full.iterations >= 2, "{hook:?}: {}", full.iterations);
+            let short = cable.loaded_with_budget(&a, &b, &load, full.iterations - 1);
+            assert_eq!(short, Err(CatenaryError::NoConvergence { iterations: full.iterations - 1 }));
+            assert_eq!(cable.loaded_with_budget(&a, &b, &load, full.iterations), Ok(full));
+        }
+    }
+}
