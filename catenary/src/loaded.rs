@@ -29,10 +29,17 @@
 //!
 //! `sinh(ξ + asinh(κξ)) = (q'/d) ξ`, `q' = sqrt((ℓ + λ)² − h²)`,
 //!
-//! solved as `ln(sinh g/g) + ln(1 + asinh(κξ)/ξ) = ln(q'/d)`, `g = ξ + asinh κξ`,
-//! whose left side is increasing and convex in ξ: Newton from the unloaded
-//! ξ converges monotonically after at most one overshoot. Then
-//! `t_{A,B} = m ∓ g` and `l₁ = −λ/2 − a sinh t_A`. If the unloaded cable
+//! solved, after taking `sinh(asinh κξ) = κξ` from both sides and dividing
+//! by ξ, as
+//!
+//! `Φ(ξ) = ln cosh(asinh(κξ) + ξ/2) + ln(sinh(ξ/2)/(ξ/2)) = ln((q' − λ)/d)`,
+//!
+//! whose terms are all of the size of the cable's own share (a plain
+//! `ln(sinh(…)/ξ)` would lose digits to `ln κ` under a heavy load). Φ is
+//! increasing and convex in ln ξ (checked numerically for κ from 1e-4 to
+//! 1e6), so Newton on ln ξ from the unloaded ξ converges monotonically after
+//! at most one overshoot. Then, with `g = ξ + asinh κξ`, `t_{A,B} = m ∓ g`
+//! and `l₁ = −λ/2 − a sinh t_A`. If the unloaded cable
 //! already rises from A at least as steeply as the hook's arcs would
 //! (`σ_A ≥ λ/2` for the unloaded σ_A), the hook slides down to A and stays
 //! there (l₁ = 0, the cable is the unloaded one, A carries the load); likewise
@@ -45,9 +52,14 @@
 //! bracket. Along `Z = h` the span `D(a) = Δu₁ + Δu₂` grows from 0 (a → 0)
 //! to `q > d` (a → ∞): an outer Newton on ln a with
 //! `dD/da = D/a − Z_σ − Z_a²/Z_σ` (`Z_a = Σ (cos θ_end − cos θ_start)`),
-//! safeguarded by the bracket found so far and a step of at most a factor e².
-//! Each outer step moves σ_A along `dσ_A/da = −Z_a/Z_σ` before the inner
-//! solve, which then takes one or two steps.
+//! safeguarded by the bracket found so far (bisection in ln a whenever a
+//! Newton step leaves it or fails to halve the residual) and a step of at
+//! most a factor e². The first inner guess moves the unloaded σ_A by the
+//! load's first-order share, `−λ (sin θ_B − sin θ_hook)/(sin θ_B − sin θ_A)`;
+//! each outer step then moves σ_A along `dσ_A/da = −Z_a/Z_σ`, so the inner
+//! solve takes one to three steps. A last Newton step on both equations at
+//! once removes what the split leaves where Z hardly depends on σ_A (a hook
+//! at the bottom of a deep V).
 //!
 //! Both solvers start from [`Catenary::between`] (the unloaded shape) and stop
 //! when the residual is down to its rounding error or a Newton step is below
@@ -63,10 +75,12 @@ use crate::{Catenary, CatenaryError, G, Shape, Vec3};
 
 /// The most evaluations of the residual that [`Catenary::between_loaded`]
 /// spends (outer and inner steps together) before it returns
-/// [`CatenaryError::NoConvergence`]. Over the tested range (loads 0.01 to 50
-/// cable weights, slack 1.001 to 30, any heights, l₁ anywhere in (0, ℓ)) the
-/// most taken is far below this (see `docs/PERFORMANCE.md`).
-pub const MAX_ITERATIONS: u32 = 100;
+/// [`CatenaryError::NoConvergence`]. Over 2 million random cables of each
+/// hook (loads 0.01 to 50 cable weights, slack 1.001 to 30, ends anywhere in
+/// a 10 × 10 × 5 m box, l₁ anywhere in (0, ℓ), down to 1e-9 ℓ from an end)
+/// a sliding hook took at most 12 and a fixed one at most 62 (typically 5–7
+/// and 8–12); `tests/properties.rs` checks a bound of 64 on its own cases.
+pub const MAX_ITERATIONS: u32 = 128;
 
 /// How the load hangs on the cable.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -287,37 +301,43 @@ fn sliding(p: &Problem, unloaded: &Shape, count: &mut u32, budget: u32) -> Resul
     Ok((ca, -half, (-half - sigma_a).clamp(0.0, p.length)))
 }
 
-/// `asinh x`, `asinh(x)/x` and `asinh x − x/sqrt(1 + x²)` for x ≥ 0, the
-/// last two by their series near 0 (the third only steers Newton).
-fn asinh_parts(x: f64) -> (f64, f64, f64) {
-    let t = x * x;
-    let asinh = x.asinh();
-    let ratio = if x < 1e-4 { 1.0 - t / 6.0 } else { asinh / x };
-    let bend = if x < 1e-2 { x * t * (1.0 / 3.0 - 0.3 * t) } else { asinh - x / x.hypot(1.0) };
-    (asinh, ratio, bend)
+/// `ln cosh z` for z ≥ 0, to a few ulps.
+fn ln_cosh(z: f64) -> f64 {
+    if z < 1.0 {
+        let s = (0.5 * z).sinh();
+        (2.0 * s * s).ln_1p()
+    } else {
+        z + (-2.0 * z).exp().ln_1p() - std::f64::consts::LN_2
+    }
 }
 
-/// ξ = d/(2a) of the sliding hook (module docs), by Newton from `xi0`,
-/// safeguarded by the bracket found so far.
+/// ξ = d/(2a) of the sliding hook, by Newton on ln ξ from `xi0`. The
+/// equation `sinh(ξ + τ) = (q'/d) ξ`, `τ = asinh(κξ)`, less `sinh τ = κξ` on
+/// both sides and divided by ξ, is
+/// `Φ(ξ) = ln cosh(τ + ξ/2) + ln(sinh(ξ/2)/(ξ/2)) = ln((q' − λ)/d)`:
+/// every term is of the size of the answer's own variation (the cable's
+/// part, even under a heavy load), and Φ is increasing and convex in ln ξ.
 fn sliding_xi(p: &Problem, xi0: f64, count: &mut u32, budget: u32) -> Result<f64, CatenaryError> {
     let kappa = p.load / p.d;
     let total = p.length + p.load;
     let q = ((total - p.h) * (total + p.h)).sqrt();
-    // q' − d = (ℓ² − |AB|² + λ (2ℓ + λ))/(q' + d), without cancellation.
-    let gap = (p.slack2 + p.load * (2.0 * p.length + p.load)) / (q + p.d);
-    let lambda = lambda_of(p.d, q, gap);
+    // q' − λ = (ℓ² − h² + 2ℓλ)/(q' + λ), and its excess over d
+    // (ℓ² − |AB|² + 2λ(ℓ − d))/(q' + λ + d), both without cancellation.
+    let reach = (p.q * p.q + 2.0 * p.length * p.load) / (q + p.load);
+    let gap = (p.slack2 + 2.0 * p.load * (p.length - p.d)) / (q + p.load + p.d);
+    let lambda = lambda_of(p.d, reach, gap);
     let (mut lo, mut hi) = (0.0f64, f64::INFINITY);
-    let mut xi = xi0;
+    let (mut xi, mut last) = (xi0, f64::INFINITY);
     loop {
         tick(count, budget)?;
         let x = kappa * xi;
-        let (asinh_x, ratio, bend) = asinh_parts(x);
-        let g = xi + asinh_x;
-        let (gg, g1, _) = g_and_slopes(g);
-        let stretch = (kappa * ratio).ln_1p();
-        let f = gg + stretch - lambda;
-        let slope = g1 * (1.0 + kappa / x.hypot(1.0)) - bend / (g * xi);
-        if f.abs() <= 4.0 * f64::EPSILON * (gg + stretch + lambda) {
+        let z = x.asinh() + 0.5 * xi;
+        let (g, g1, _) = g_and_slopes(0.5 * xi);
+        let bend = ln_cosh(z);
+        let f = bend + g - lambda;
+        // dΦ/d ln ξ.
+        let slope = xi * (z.tanh() * (kappa / x.hypot(1.0) + 0.5) + 0.5 * g1);
+        if f.abs() <= 4.0 * f64::EPSILON * (bend + g + lambda) {
             return Ok(xi);
         }
         if f > 0.0 {
@@ -325,17 +345,21 @@ fn sliding_xi(p: &Problem, xi0: f64, count: &mut u32, budget: u32) -> Result<f64
         } else {
             lo = xi;
         }
-        let newton = xi - f / slope;
-        let next = if slope > 0.0 && newton > lo && newton < hi {
-            newton
-        } else if hi.is_finite() {
-            0.5 * (lo + hi)
+        let next = xi * (-f / slope).exp();
+        let bounded = lo > 0.0 && hi.is_finite();
+        let next = if slope > 0.0 && next > lo && next < hi && !(bounded && f.abs() > 0.5 * last) {
+            next
+        } else if bounded {
+            (lo * hi).sqrt()
+        } else if f > 0.0 {
+            0.25 * xi
         } else {
-            2.0 * xi
+            4.0 * xi
         };
-        let step = next - xi;
+        last = f.abs();
+        let step = (next - xi) / xi;
         xi = next;
-        if step.abs() <= 1e-12 * xi || (hi.is_finite() && hi - lo <= f64::EPSILON * hi) {
+        if step.abs() <= 1e-12 || (bounded && hi - lo <= f64::EPSILON * hi) {
             return Ok(xi);
         }
     }
@@ -403,14 +427,20 @@ fn settle(p: &Problem, a: f64, l1: f64, guess: f64, count: &mut u32, budget: u32
 fn fixed(p: &Problem, l1: f64, unloaded: &Shape, count: &mut u32, budget: u32) -> Result<(f64, f64), CatenaryError> {
     const CAP: f64 = 2.0;
     let (mut ca, mut sa) = (unloaded.a, unloaded.arc_a);
+    // First order in the load: dσ_A/dλ = −(sin θ_B − sin θ_hook)/(sin θ_B − sin θ_A)
+    // on the unloaded cable (A takes the share of the load that a lever would).
+    let sin = |s: f64| s / ca.hypot(s);
+    let (sin_a, sin_b, sin_hook) = (sin(unloaded.arc_a), sin(unloaded.arc_b), sin(unloaded.arc_a + l1));
+    sa -= p.load * (sin_b - sin_hook) / (sin_b - sin_a);
     let (mut lo, mut hi) = (0.0f64, f64::INFINITY);
+    let mut last = f64::INFINITY;
     loop {
         let (s, e) = settle(p, ca, l1, sa, count, budget)?;
         sa = s;
         let f = e.span - p.d;
         let ratio = if e.z_sigma > 0.0 { e.z_a / e.z_sigma } else { 0.0 };
         if f.abs() <= e.noise_span + ratio.abs() * e.noise_height {
-            return Ok((ca, sa));
+            return Ok(polish(ca, sa, f, e.height - p.h, &e));
         }
         // d(D − d)/d ln a along Z = h.
         let slope = e.span - ca * (e.z_sigma + e.z_a * ratio);
@@ -419,21 +449,39 @@ fn fixed(p: &Problem, l1: f64, unloaded: &Shape, count: &mut u32, budget: u32) -
         } else {
             lo = ca;
         }
+        let bounded = lo > 0.0 && hi.is_finite();
         let newton = -f / slope;
-        let step = if slope > 0.0 && newton.abs() <= CAP && ca * newton.exp() > lo && ca * newton.exp() < hi {
+        let inside = slope > 0.0 && newton.abs() <= CAP && ca * newton.exp() > lo && ca * newton.exp() < hi;
+        // Newton while it halves the residual; else bisect the bracket (in ln a).
+        let step = if inside && !(bounded && f.abs() > 0.5 * last) {
             newton
-        } else if lo > 0.0 && hi.is_finite() {
+        } else if bounded {
             0.5 * (lo.ln() + hi.ln()) - ca.ln()
         } else {
             CAP.copysign(-f)
         };
+        last = f.abs();
         let next = ca * step.exp();
         sa -= ratio * (next - ca);
         ca = next;
-        if step.abs() <= 1e-12 || (hi.is_finite() && hi - lo <= 2.0 * f64::EPSILON * hi) {
+        if step.abs() <= 1e-12 || (bounded && hi - lo <= 2.0 * f64::EPSILON * hi) {
             return Ok((ca, sa));
         }
     }
+}
+
+/// One Newton step on both equations at once from (a, σ_A) with residuals
+/// (f, g). Where the hook sits at the bottom of a deep V, Z hardly depends
+/// on σ_A and the inner solve leaves σ_A (hence D) uncertain far beyond an
+/// ulp; the 2-D Jacobian `[[D/a − Z_σ, Z_a], [Z_a, Z_σ]]` is then still well
+/// conditioned (its determinant tends to −Z_a²), and this step removes that
+/// uncertainty to second order.
+fn polish(ca: f64, sa: f64, f: f64, g: f64, e: &FixedEval) -> (f64, f64) {
+    let d_a = e.span / ca - e.z_sigma;
+    let det = d_a * e.z_sigma - e.z_a * e.z_a;
+    let da = -(f * e.z_sigma - e.z_a * g) / det;
+    let ds = -(d_a * g - e.z_a * f) / det;
+    if da.is_finite() && ds.is_finite() && da.abs() <= 1e-6 * ca { (ca + da, sa + ds) } else { (ca, sa) }
 }
 
 /// The point at signed arc length 0 (the vertex) of the arc through `start`
