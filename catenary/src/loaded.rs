@@ -293,12 +293,17 @@ fn sliding(p: &Problem, unloaded: &Shape, count: &mut u32, budget: u32) -> Resul
     }
     let xi = sliding_xi(p, 0.5 * p.d / unloaded.a, count, budget)?;
     let ca = 0.5 * p.d / xi;
-    let g = xi + (p.load / p.d * xi).asinh();
+    let tau = (p.load / p.d * xi).asinh();
     let total = p.length + p.load;
     // m = atanh(h/(ℓ + λ)), accurate for steep cables.
     let m = 0.5 * (2.0 * p.h / (total - p.h)).ln_1p();
-    let sigma_a = ca * (m - g).sinh();
-    Ok((ca, -half, (-half - sigma_a).clamp(0.0, p.length)))
+    // l₁ = a (sinh(−τ) − sinh t_A) with t_A = m − ξ − τ, as a product (the
+    // difference −λ/2 − σ_A would leave an error of an ulp of λ, many of l₁'s
+    // under a heavy load; a fixed hook at the bottom of a deep V is
+    // sensitive to that). It is positive exactly when ξ > m, as the end
+    // checks above make it; the clamp only catches rounding at the edge.
+    let l1 = 2.0 * ca * (tau + 0.5 * (xi - m)).cosh() * (0.5 * (xi - m)).sinh();
+    Ok((ca, -half, l1.clamp(0.0, p.length)))
 }
 
 /// `ln cosh z` for z ≥ 0, to a few ulps.
@@ -532,7 +537,8 @@ fn assemble(cable: &Catenary, p: &Problem, unloaded: &Shape, ca: f64, s1: f64, l
     let rest = p.length - l1;
     let sb = s2 + rest;
     let r1 = run(ca, sa, s1, l1);
-    let hook = end_a + r1.du * dir + r1.dz * Vec3::z();
+    // (A sliding hook that slid to B is B itself.)
+    let hook = if rest == 0.0 { end_b } else { end_a + r1.du * dir + r1.dz * Vec3::z() };
     let arc1 = arc_shape(ca, w, &dir, end_a, hook, sa, s1, r1.du);
     let arc2 = arc_shape(ca, w, &dir, hook, end_b, s2, sb, run(ca, s2, sb, rest).du);
     let lowest_point = if s1 <= 0.0 && s2 >= 0.0 {
