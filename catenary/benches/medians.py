@@ -2,8 +2,9 @@
 """Per-call medians of the last `cargo bench -p catenary --bench solve` run.
 
 Reads criterion's estimates.json (time per iteration). Each iteration of the
-`solve_a`, `shape/between|estimate_general` and `step` benches covers 64 inputs, so it
-divides by 64. Prints the Newton/bisection ratio from the same run.
+`solve_a`, `shape/between|estimate_general`, `step` and `loaded` benches covers 64
+inputs, so it divides by 64. Prints the Newton/bisection ratio and the
+loaded/unloaded ratios from the same run.
 Usage: python3 catenary/benches/medians.py [CARGO_TARGET_DIR]
 """
 import json
@@ -21,6 +22,9 @@ for group, bench, calls in [
     ("shape", "sample_64", 1),
     ("step", "map_setpoint", 64),
     ("step", "position_control", 64),
+    ("loaded", "between_unloaded", 64),
+    ("loaded", "between_loaded_sliding", 64),
+    ("loaded", "between_loaded_fixed", 64),
 ]:
     path = os.path.join(base, group, bench, "new", "estimates.json")
     try:
@@ -31,3 +35,5 @@ for group, bench, calls in [
     per_call[bench] = median["point_estimate"] / calls
     print(f"{group}/{bench}: median {per_call[bench]:.1f} ns per call (95% CI {lo:.1f}-{hi:.1f})")
 print(f"bisection / halley: {per_call['bisection_1e-12'] / per_call['halley']:.1f}x")
+for hook in ("sliding", "fixed"):
+    print(f"loaded {hook} / unloaded: {per_call['between_loaded_' + hook] / per_call['between_unloaded']:.1f}x")

@@ -1,7 +1,8 @@
 //! Benchmark: our Halley (Newton-family) solve of `ℓ/2 = a sinh(s/a)` against the paper's
 //! bisection (to 1e-12 relative), in the same run, over a spread of span
 //! ratios s/(ℓ/2) from 1e-7 (nearly folded) to 1 − 1e-9 (nearly taut). Also
-//! the general shape between two points and the estimator, per call.
+//! the general shape between two points and the estimator, per call, and the
+//! loaded cable (sliding and fixed hook) against the unloaded one on the same ends.
 //!
 //! Run: `cargo bench -p catenary --bench solve`. Each iteration solves all
 //! inputs; criterion reports the time per iteration (and elements per second);
@@ -12,7 +13,7 @@ use std::hint::black_box;
 
 use catenary::{
     estimate, map_setpoint, position_control, solve_a, solve_a_bisection, Catenary, CatenarySetpoint, EstimatorKind, Gains,
-    Vec3,
+    Hook, Load, Vec3,
 };
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 
@@ -157,5 +158,57 @@ fn bench_step(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_solve, bench_shape, bench_step);
+/// 64 loaded cables over the tested range: slack ℓ/|AB| log-spaced over
+/// 1.001 … 30, ends at unequal heights, loads log-spread over 0.01 … 50
+/// cable weights, fixed hooks at 5 … 95 % of ℓ.
+fn loaded_inputs() -> Vec<(Catenary, Vec3, Vec3, f64, f64)> {
+    let frac = |x: f64| x - x.floor();
+    (0..64)
+        .map(|i| {
+            let t = i as f64 / 63.0;
+            let s = 0.3 + 0.7 * frac(i as f64 * 0.31);
+            let (a, b) = (Vec3::new(0.1, -s, 1.0), Vec3::new(0.1, s, 1.0 + 1.2 * s * (i as f64 * 0.7).sin()));
+            let cable = Catenary { length: (b - a).norm() * 1.001 * (30.0f64 / 1.001).powf(t), mass: 0.05 };
+            let ratio = 10f64.powf(-2.0 + (50f64.log10() + 2.0) * frac(i as f64 * 0.618_034));
+            (cable, a, b, ratio * cable.mass, (0.05 + 0.9 * frac(i as f64 * 0.377)) * cable.length)
+        })
+        .collect()
+}
+
+fn bench_loaded(c: &mut Criterion) {
+    let cases = loaded_inputs();
+    let hooks = |sliding: bool| -> Vec<Load> {
+        cases.iter().map(|&(_, _, _, mass, l1)| Load { mass, hook: if sliding { Hook::Sliding } else { Hook::Fixed { arc_length: l1 } } }).collect()
+    };
+    let (sliding, fixed) = (hooks(true), hooks(false));
+    let evaluations = |loads: &[Load]| -> u32 {
+        cases.iter().zip(loads).map(|((cable, a, b, ..), ld)| cable.between_loaded(a, b, ld).unwrap().iterations).sum()
+    };
+    println!("loaded: {} sliding and {} fixed evaluations of the residual over {} cables", evaluations(&sliding), evaluations(&fixed), cases.len());
+    let mut g = c.benchmark_group("loaded");
+    g.throughput(Throughput::Elements(cases.len() as u64));
+    g.bench_function("between_unloaded", |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for (cable, a, bb, ..) in black_box(&cases) {
+                acc += cable.between(a, bb).unwrap().lowest_point.z;
+            }
+            acc
+        })
+    });
+    for (name, loads) in [("between_loaded_sliding", &sliding), ("between_loaded_fixed", &fixed)] {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let mut acc = 0.0;
+                for ((cable, a, bb, ..), ld) in black_box(&cases).iter().zip(loads) {
+                    acc += cable.between_loaded(a, bb, ld).unwrap().lowest_point.z;
+                }
+                acc
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench_solve, bench_shape, bench_step, bench_loaded);
 criterion_main!(benches);

@@ -332,7 +332,11 @@ fn sliding_xi(p: &Problem, xi0: f64, count: &mut u32, budget: u32) -> Result<f64
     let gap = (p.slack2 + 2.0 * p.load * (p.length - p.d)) / (q + p.load + p.d);
     let lambda = lambda_of(p.d, reach, gap);
     let (mut lo, mut hi) = (0.0f64, f64::INFINITY);
-    let (mut xi, mut last) = (xi0, f64::INFINITY);
+    // Φ(ξ) ≥ ln cosh(asinh κξ) = ln(1 + κ²ξ²)/2, so the root is at most
+    // ξ_V = sqrt(e^{2Λ} − 1)/κ, the massless cable's V: start from the
+    // unloaded ξ or from ξ_V if that is nearer (heavy loads).
+    let xi_v = (2.0 * lambda).exp_m1().sqrt() / kappa;
+    let (mut xi, mut last) = (xi0.min(xi_v), f64::INFINITY);
     loop {
         tick(count, budget)?;
         let x = kappa * xi;
