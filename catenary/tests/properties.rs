@@ -351,15 +351,15 @@ proptest! {
             ld.hook = Hook::Fixed { arc_length: 0.5 * cable.length };
         }
         let result = cable.between_loaded(&a2, &b2, &ld);
-        let ok = match (&result, which) {
-            (Err(CatenaryError::NonFinite { .. }), 0 | 2 | 8) => true,
-            (Err(CatenaryError::NegativeLoad { .. }), 1) => true,
-            (Err(CatenaryError::HookOffCable { .. }), 3 | 4) => true,
-            (Err(CatenaryError::Taut { .. } | CatenaryError::NonPositiveLength { .. }), 5) => true,
-            (Err(CatenaryError::NonPositiveSpan { .. } | CatenaryError::Taut { .. }), 6) => true,
-            (Err(CatenaryError::MasslessCable { .. }), 7) => true,
-            _ => false,
-        };
+        let ok = matches!(
+            (&result, which),
+            (Err(CatenaryError::NonFinite { .. }), 0 | 2 | 8)
+                | (Err(CatenaryError::NegativeLoad { .. }), 1)
+                | (Err(CatenaryError::HookOffCable { .. }), 3 | 4)
+                | (Err(CatenaryError::Taut { .. } | CatenaryError::NonPositiveLength { .. }), 5)
+                | (Err(CatenaryError::NonPositiveSpan { .. } | CatenaryError::Taut { .. }), 6)
+                | (Err(CatenaryError::MasslessCable { .. }), 7)
+        );
         prop_assert!(ok, "case {which}: {result:?}");
     }
 }
