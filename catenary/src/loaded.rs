@@ -37,9 +37,13 @@
 //! whose terms are all of the size of the cable's own share (a plain
 //! `ln(sinh(…)/ξ)` would lose digits to `ln κ` under a heavy load). Φ is
 //! increasing and convex in ln ξ (checked numerically for κ from 1e-4 to
-//! 1e6), so Newton on ln ξ from the unloaded ξ converges monotonically after
-//! at most one overshoot. Then, with `g = ξ + asinh κξ`, `t_{A,B} = m ∓ g`
-//! and `l₁ = −λ/2 − a sinh t_A`. If the unloaded cable
+//! 3e5, ξ from 1e-8 to 1e4), so Newton on ln ξ converges monotonically
+//! after at most one overshoot. It starts from the unloaded ξ, or from the
+//! massless V's `ξ_V = sqrt(e^{2Λ} − 1)/κ` (Λ the right side) if that is
+//! smaller: since `Φ ≥ ln cosh(asinh κξ)`, ξ_V bounds the root from above.
+//! Then, with `g = ξ + asinh κξ`, `t_{A,B} = m ∓ g` and
+//! `l₁ = a (sinh(−τ) − sinh t_A) = 2a cosh(τ + (ξ − m)/2) sinh((ξ − m)/2)`
+//! (a product: no ulp of λ in it). If the unloaded cable
 //! already rises from A at least as steeply as the hook's arcs would
 //! (`σ_A ≥ λ/2` for the unloaded σ_A), the hook slides down to A and stays
 //! there (l₁ = 0, the cable is the unloaded one, A carries the load); likewise
