@@ -38,7 +38,7 @@ pub enum Command {
     #[command(after_help = "Examples:\n  catbench demo                       # writes ./catbench-demo/\n  catbench demo --out /tmp/demo --seed 7")]
     Demo(cmd::demo::DemoArgs),
     /// Fly a scenario in the closed-loop simulator and record the flight log (ground truth on /sim/…).
-    #[command(after_help = "Examples:\n  catbench simulate --scenario flower -o flower.mcap\n  catbench simulate --scenario flower --cable chain --no-tension-compensation --seed 3 -o chain-off.mcap\n  catbench simulate --reference ref.csv --duration 30 --noise-mm 1 -o csv.mcap\n  catbench simulate --scenario line --realtime -o live.mcap   # paced like a live flight\n  catbench simulate --scenario umbrella -o umbrella.mcap --rrd umbrella.rrd   # with the Rerun scene")]
+    #[command(after_help = "Examples:\n  catbench simulate --scenario flower -o flower.mcap\n  catbench simulate --scenario flower --cable chain --no-tension-compensation --seed 3 -o chain-off.mcap\n  catbench simulate --reference ref.csv --duration 30 --noise-mm 1 -o csv.mcap\n  catbench simulate --scenario line --realtime -o live.mcap   # paced like a live flight\n  catbench simulate --scenario umbrella -o umbrella.mcap --rrd umbrella.rrd   # with the Rerun scene\n  catbench simulate --scenario transport --load 0.05 --no-load-compensation -o transport-off.mcap")]
     Simulate(cmd::simulate::SimulateArgs),
     /// The catenary between two points: parameter, lowest point, sag, end forces.
     Shape(cmd::shape::ShapeArgs),

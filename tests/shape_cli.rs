@@ -112,3 +112,74 @@ fn impossible_geometry_exits_2_with_one_line() {
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(err.lines().next().unwrap().contains("--a"), "{err}");
 }
+
+const LOADED: &str = include_str!("../catenary/tests/data/loaded.csv");
+
+/// Rows of loaded.csv: the mode, then (column → value).
+fn loaded_rows() -> Vec<(String, std::collections::HashMap<String, f64>)> {
+    let mut lines = LOADED.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    lines
+        .map(|l| {
+            let mut fields = l.split(',');
+            let mode = fields.next().unwrap().to_string();
+            (mode, header[1..].iter().map(|h| h.to_string()).zip(fields.map(|v| v.parse().unwrap())).collect())
+        })
+        .collect()
+}
+
+#[test]
+fn loaded_json_matches_the_reference_table() {
+    // The table is in units of w = 1 N/m: a cable of mass ℓ/g, a load of
+    // `load` newtons, i.e. load/g kg.
+    let rows = loaded_rows();
+    for mode in ["sliding", "fixed"] {
+        let (_, r) = rows.iter().find(|(m, _)| m == mode).unwrap();
+        let mass = format!("{:?}", r["length"] / 9.81);
+        let load = format!("{:?}", r["load"] / 9.81);
+        let hook = if mode == "fixed" { format!("fixed:{:?}", r["l1"]) } else { "sliding".into() };
+        let j = shape_json(r, &["--mass", &mass, "--load", &load, "--hook", &hook]);
+        assert!((j["a"].as_f64().unwrap() - r["a"]).abs() <= 1e-12 * r["a"], "{mode}: a {} vs {}", j["a"], r["a"]);
+        assert!((j["hook_arc_length"].as_f64().unwrap() - r["l1"]).abs() <= 1e-10, "{mode}: l1");
+        let total = r["length"] + r["load"];
+        for (key, cols) in [("hook", ["hook_x", "hook_y", "hook_z"]), ("lowest_point", ["low_x", "low_y", "low_z"])] {
+            for (got, col) in vec3(&j, key).iter().zip(cols) {
+                assert!((got - r[col]).abs() <= 1e-10, "{mode} {col}: {got} vs {}", r[col]);
+            }
+        }
+        for (key, cols) in [("force_a", ["fa_x", "fa_y", "fa_z"]), ("force_b", ["fb_x", "fb_y", "fb_z"])] {
+            for (got, col) in vec3(&j, key).iter().zip(cols) {
+                assert!((got - r[col]).abs() <= 1e-10 * total, "{mode} {col}: {got} vs {}", r[col]);
+            }
+        }
+        // Today's keys are all still there.
+        for key in ["vertex_inside", "vertex", "sag", "force_unit", "length", "mass", "span", "arc_length"] {
+            assert!(!j[key].is_null(), "{mode}: {key} missing in {j}");
+        }
+    }
+}
+
+#[test]
+fn bad_loads_and_hooks_exit_2_with_one_line_naming_the_flag() {
+    let base = ["shape", "--a", "0,-0.3,1", "--b", "0,0.3,1", "--length", "2", "--mass", "0.0076"];
+    let cases: [(&[&str], &str); 5] = [
+        (&["--load", "-0.01"], "--load -0.01"),
+        (&["--load", "0.02", "--hook", "fixed:0"], "--hook fixed:0"),
+        (&["--load", "0.02", "--hook", "fixed:2"], "--hook fixed:2"),
+        (&["--load", "0.02", "--hook", "fixed:2.5", "--json"], "--hook fixed:2.5"),
+        (&["--load", "0.02", "--hook", "dangling"], "--hook dangling"),
+    ];
+    for (extra, named) in cases {
+        let args: Vec<&str> = base.iter().chain(extra).copied().collect();
+        let out = catbench(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        assert!(out.stdout.is_empty(), "{args:?}");
+        let err = String::from_utf8(out.stderr).unwrap();
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err:?}");
+        assert!(err.contains(named), "{args:?}: {err}");
+    }
+    // A sliding load prints the hook and its arc length in text too.
+    let args: Vec<&str> = base.iter().chain(&["--load", "0.02"]).copied().collect();
+    let text = String::from_utf8(catbench(&args).stdout).unwrap();
+    assert!(text.contains("hook") && text.contains("(the hook)"), "{text}");
+}

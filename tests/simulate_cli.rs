@@ -40,11 +40,15 @@ fn bad_input_is_one_line_and_exit_2() {
     let csv = dir.path().join("ref.csv");
     std::fs::write(&csv, "t,x,y,z,yaw,s\n0,0,0,0.4,0,0.3\n1,0,0,0.4,0,0.3\n2,0,0,0.4,zero,0.3\n").unwrap();
     let cases: Vec<(Vec<&str>, String)> = vec![
-        (vec!["--scenario", "tulip"], "unknown scenario `tulip` (valid: flower, line, umbrella, hover)".into()),
+        (vec!["--scenario", "tulip"], "unknown scenario `tulip` (valid: flower, line, umbrella, transport, hover)".into()),
         (vec!["--scenario", "flower", "--cable", "wire"], "unknown cable `wire`".into()),
         (vec!["--reference", s(&csv)], format!("{}: line 4: field `yaw`: `zero` is not a number", csv.display())),
         (vec!["--scenario", "flower", "--duration", "-1"], "--duration -1".into()),
         (vec!["--scenario", "flower", "--noise-mm", "-2"], "--noise-mm -2".into()),
+        (vec!["--scenario", "transport", "--load", "-0.02"], "--load -0.02".into()),
+        (vec!["--scenario", "transport", "--load", "0.9"], "--load 0.9: the quadrotors cannot lift it".into()),
+        (vec!["--scenario", "flower", "--load", "0.02"], "--load 0.02: scenario `flower` has no load".into()),
+        (vec!["--scenario", "hover", "--no-load-compensation"], "--no-load-compensation: scenario `hover` has no load".into()),
     ];
     for (args, want) in cases {
         let mut all = vec!["simulate"];

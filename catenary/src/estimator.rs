@@ -1,7 +1,7 @@
 //! The estimator: the lowest point, yaw, half-span and shape of the cable from
 //! the two quadrotors' positions and the cable length alone.
 
-use crate::{Catenary, CatenaryError, Shape, Vec3};
+use crate::{Catenary, CatenaryError, Load, LoadedShape, Shape, Vec3};
 
 /// Which cable model the estimator uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -64,6 +64,26 @@ pub fn estimate(kind: EstimatorKind, cable: &Catenary, a: &Vec3, b: &Vec3) -> Re
         force_b: shape.force_b,
         shape,
     })
+}
+
+/// [`estimate`] for a cable carrying `load`: the lowest point, sag, `a` and
+/// the end forces are those of the loaded cable ([`Catenary::between_loaded`]
+/// between the same ends: A and B for `General`, both at their mean height
+/// for `Paper`), returned beside the estimate; the estimate's `shape` stays
+/// the unloaded catenary between those ends (for what needs a single arc).
+/// `vertex_inside` says whether the lowest point lies inside the cable (not
+/// at an end). A zero load gives [`estimate`]'s values.
+pub fn estimate_loaded(kind: EstimatorKind, cable: &Catenary, load: &Load, a: &Vec3, b: &Vec3) -> Result<(Estimate, LoadedShape), CatenaryError> {
+    let mut est = estimate(kind, cable, a, b)?;
+    let (ea, eb) = (est.shape.end_a, est.shape.end_b);
+    let loaded = cable.between_loaded(&ea, &eb, load)?;
+    est.lowest_point = loaded.lowest_point;
+    est.a = loaded.a;
+    est.sag = ea.z.max(eb.z) - loaded.lowest_point.z;
+    est.vertex_inside = loaded.lowest_point.z < ea.z.min(eb.z);
+    est.force_a = loaded.force_a;
+    est.force_b = loaded.force_b;
+    Ok((est, loaded))
 }
 
 /// ψ = atan2(−(x_B − x_A), y_B − y_A), radians in (−π, π].

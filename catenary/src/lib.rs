@@ -24,7 +24,8 @@
 //! - [`position_control`] and [`attitude_moment`] with [`Gains`] (eq. 11
 //!   corrected; Lee et al. 2010);
 //! - [`estimate`] → [`Estimate`]: the cable from the two positions, in the
-//!   `General` or the `Paper` model;
+//!   `General` or the `Paper` model; [`estimate_loaded`] with a known load,
+//!   and [`map_setpoint_loaded`], the mapping for a cable carrying one;
 //! - [`Shape::lowest_point_jacobian`] (or [`Catenary::lowest_point_jacobian`])
 //!   → [`LowestPointJacobian`]: how the lowest point moves with the ends and
 //!   the length, in closed form; [`Uncertainty::lowest_point_covariance`]:
@@ -43,10 +44,10 @@ pub mod solve;
 
 pub use controller::{attitude_moment, desired_attitude, position_control, ControlOutput, Gains, QuadState};
 pub use error::CatenaryError;
-pub use estimator::{estimate, yaw_of, Estimate, EstimatorKind};
+pub use estimator::{estimate, estimate_loaded, yaw_of, Estimate, EstimatorKind};
 pub use jacobian::{LowestPointJacobian, Uncertainty};
 pub use loaded::{Hook, Load, LoadedShape};
-pub use mapping::{map_setpoint, CatenarySetpoint, QuadSetpoint};
+pub use mapping::{map_setpoint, map_setpoint_loaded, CatenarySetpoint, QuadSetpoint};
 pub use shape::{Catenary, Shape};
 pub use solve::{a_derivatives, solve_a, solve_a_bisection, ParamRates};
 

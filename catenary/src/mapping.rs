@@ -2,7 +2,7 @@
 //! quadrotor's desired position, velocity and acceleration.
 
 use crate::solve::{a_derivatives_scaled, sag_and_slopes};
-use crate::{Catenary, CatenaryError, Vec3};
+use crate::{Catenary, CatenaryError, Hook, Load, Vec3};
 
 /// A desired state of the catenary: lowest point x_C (m, m/s, m/s²), yaw ψ
 /// (rad, rad/s, rad/s²) and half-span s (m, m/s, m/s²).
@@ -40,13 +40,47 @@ pub struct QuadSetpoint {
 pub fn map_setpoint(cable: &Catenary, sp: &CatenarySetpoint) -> Result<(QuadSetpoint, QuadSetpoint), CatenaryError> {
     cable.validate()?;
     check_finite(sp)?;
-    let s = sp.half_span;
-    let (rates, sc) = a_derivatives_scaled(s, sp.half_span_rate, sp.half_span_accel, cable.length)?;
+    let (rates, sc) = a_derivatives_scaled(sp.half_span, sp.half_span_rate, sp.half_span_accel, cable.length)?;
     let (z, z1, z2) = sag_and_slopes(rates.a, &sc);
+    let (sd, sdd) = (sp.half_span_rate, sp.half_span_accel);
+    Ok(place(sp, z, z1 * sd, z2 * sd * sd + z1 * sdd))
+}
+
+/// [`map_setpoint`] for a cable carrying a load of `load_kg` on a sliding
+/// hook: the quadrotors are placed so that the *loaded* cable's lowest point
+/// (the hook, midway between two ends at one height) is at x_C. The height
+/// of the ends above the hook, `z_L(s)`, is that of the symmetric loaded
+/// catenary ([`Catenary::between_loaded`]); its slopes `z_L′`, `z_L″` for
+/// the velocity and acceleration terms are central differences with step
+/// `h = 10⁻⁴ ℓ` (errors about 10⁻⁸ relative, far below any feed-forward
+/// that matters). A zero load is [`map_setpoint`] exactly.
+pub fn map_setpoint_loaded(cable: &Catenary, load_kg: f64, sp: &CatenarySetpoint) -> Result<(QuadSetpoint, QuadSetpoint), CatenaryError> {
+    if load_kg == 0.0 {
+        return map_setpoint(cable, sp);
+    }
+    cable.validate()?;
+    check_finite(sp)?;
+    let load = Load { mass: load_kg, hook: Hook::Sliding };
+    let depth = |s: f64| -> Result<f64, CatenaryError> {
+        let shape = cable.between_loaded(&Vec3::new(0.0, -s, 0.0), &Vec3::new(0.0, s, 0.0), &load)?;
+        Ok(-shape.hook.z)
+    };
+    let s = sp.half_span;
+    let h = 1e-4 * cable.length;
+    let z = depth(s)?;
+    let zm = depth(s - h)?;
+    // Within h of the taut limit: the slope from below, no curvature.
+    let zp = depth(s + h).unwrap_or(2.0 * z - zm);
+    let (z1, z2) = ((zp - zm) / (2.0 * h), (zp - 2.0 * z + zm) / (h * h));
+    Ok(place(sp, z, z1 * sp.half_span_rate, z2 * sp.half_span_rate * sp.half_span_rate + z1 * sp.half_span_accel))
+}
+
+/// Both quadrotors' setpoints from the height `z` of the ends above x_C and
+/// its first and second time derivatives.
+fn place(sp: &CatenarySetpoint, z: f64, zd: f64, zdd: f64) -> (QuadSetpoint, QuadSetpoint) {
+    let s = sp.half_span;
     let rotate = yaw_rotation(sp.yaw);
     let (sd, sdd) = (sp.half_span_rate, sp.half_span_accel);
-    let zd = z1 * sd;
-    let zdd = z2 * sd * sd + z1 * sdd;
     let quad = |side: f64| {
         let p = Vec3::new(0.0, side * s, z);
         let pd = Vec3::new(0.0, side * sd, zd);
@@ -64,7 +98,7 @@ pub fn map_setpoint(cable: &Catenary, sp: &CatenarySetpoint) -> Result<(QuadSetp
             yaw: sp.yaw,
         }
     };
-    Ok((quad(-1.0), quad(1.0)))
+    (quad(-1.0), quad(1.0))
 }
 
 /// v ↦ Rot_z(ψ) v, with sin ψ and cos ψ taken once.

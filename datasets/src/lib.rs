@@ -2,7 +2,7 @@
 //! simulator of the catenary robot and the paper's experiments as scenarios.
 //!
 //! - [`scenario`]: reference trajectories of the catenary ([`Reference`]: the
-//!   paper's `flower`, `line`, `umbrella`, a `hover`, and CSV files) and the
+//!   paper's `flower`, `line`, `umbrella`, `transport`, a `hover`, and CSV files) and the
 //!   [`Scenario`] descriptions with the paper's cable, quadrotor and payload
 //!   parameters.
 //! - [`sim`]: the closed-loop [`Simulator`] (Newton–Euler + RK4, the cable's
@@ -17,10 +17,10 @@ pub mod scenario;
 pub mod sim;
 
 pub use error::{ScenarioError, SimError};
-pub use log::{simulate_to_log, LogOptions, Progress, SimSummary};
+pub use log::{load_times, simulate_to_log, LoadTimes, LogOptions, Progress, SimSummary};
 pub use scenario::{
-    builtin, CableKind, CsvReference, Flower, Hover, Line, MinSnap, Payload, Reference, Scenario, Umbrella,
-    BUILTIN_NAMES,
+    builtin, CableKind, CsvReference, Flower, Hover, Line, MinSnap, Payload, Pickup, Reference, Scenario, Stand,
+    Transport, Umbrella, BUILTIN_NAMES,
 };
 pub use sim::config::SimConfig;
 pub use sim::{ControlTick, SimCounters, Simulator};

@@ -9,6 +9,12 @@
 //! and version give a bit-identical file. `realtime` paces the simulation to
 //! the wall clock and flushes every 100 ms as a live flight would; the
 //! content is the same, only chunk boundaries differ.
+//!
+//! A flight with a load records `load_mass` (kg), and `hook_time` and
+//! `release_time` (s from the first pose: when the cable first takes any of
+//! the load's weight, and when it last stops carrying any) in the metadata.
+//! The metadata is written first, so those times come from a first,
+//! unrecorded run of the same (deterministic) simulation.
 
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -62,8 +68,37 @@ pub struct SimSummary {
 /// Off-line runs: no periodic flush (about three years).
 const NO_FLUSH: Duration = Duration::from_secs(100_000_000);
 
+/// When the load is hooked and released, seconds from the first pose.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LoadTimes {
+    pub hooked_at: Option<f64>,
+    pub released_at: Option<f64>,
+}
+
+/// Fly `scenario` for `duration_s` without recording, for the load's times.
+pub fn load_times(scenario: &Scenario, config: &SimConfig, duration_s: f64) -> Result<LoadTimes, SimError> {
+    let mut sim = Simulator::new(scenario.clone(), config.clone())?;
+    let mut first_pose = None;
+    while sim.time() < duration_s {
+        if let Some(tick) = sim.step()?.first() {
+            first_pose.get_or_insert(tick.frame.t);
+        }
+    }
+    let t0 = first_pose.unwrap_or(0.0);
+    let load = sim.load();
+    Ok(LoadTimes {
+        hooked_at: load.and_then(|l| l.hooked_at).map(|t| t - t0),
+        released_at: load.and_then(|l| l.released_at).map(|t| t - t0),
+    })
+}
+
 /// The `catbench` metadata of a simulated flight.
 pub fn params(scenario: &Scenario, config: &SimConfig, duration_s: f64) -> Params {
+    params_with_load(scenario, config, duration_s, &LoadTimes::default())
+}
+
+/// [`params`] with the load's times.
+pub fn params_with_load(scenario: &Scenario, config: &SimConfig, duration_s: f64, times: &LoadTimes) -> Params {
     let mut p = Params::new();
     p.cable_length = Some(scenario.cable.length);
     p.cable_mass = Some(scenario.cable.mass);
@@ -86,8 +121,15 @@ pub fn params(scenario: &Scenario, config: &SimConfig, duration_s: f64) -> Param
     extra("epoch_ns", config.epoch_ns.to_string());
     extra("duration_s", format!("{duration_s}"));
     if let Some(pl) = scenario.payload {
-        extra("payload_mass", format!("{}", pl.mass_kg));
-        extra("payload_hook_time", format!("{}", pl.hook_time_s));
+        extra("load_mass", format!("{}", pl.mass_kg));
+        extra("load_hook", "sliding".into());
+        extra("load_known_to_controller", pl.known_to_controller.to_string());
+        if let Some(t) = times.hooked_at {
+            extra("hook_time", format!("{t}"));
+        }
+        if let Some(t) = times.released_at {
+            extra("release_time", format!("{t}"));
+        }
     }
     p
 }
@@ -104,7 +146,8 @@ pub fn simulate_to_log(
     if !(options.duration_s.is_finite() && options.duration_s > 0.0) {
         return Err(SimError::Config { field: "duration", reason: format!("{} s must be positive", options.duration_s) });
     }
-    let params = params(&scenario, &config, options.duration_s);
+    let times = if scenario.payload.is_some() { load_times(&scenario, &config, options.duration_s)? } else { LoadTimes::default() };
+    let params = params_with_load(&scenario, &config, options.duration_s, &times);
     let rec_options = RecorderOptions {
         flush_interval: if options.realtime { options.flush_interval } else { NO_FLUSH },
         ..RecorderOptions::default()
@@ -162,21 +205,32 @@ fn pose(header: &Header, p: Vec3, q: UnitQuaternion<f64>) -> msg::PoseStamped {
     msg::PoseStamped::new(header.clone(), p, q)
 }
 
-/// The true cable as a `CatenaryState` (forces include the payload).
+/// The true cable as a `CatenaryState` (the loaded cable when a load hangs;
+/// forces include the load).
 fn true_cable(header: Header, truth: &CableForces, a: &Vec3, b: &Vec3, curve_points: usize) -> msg::CatenaryState {
     let d = b - a;
     let shape = truth.shape.as_ref();
+    let curve = match (&truth.loaded, shape) {
+        (Some(loaded), _) => loaded.sample(curve_points),
+        (None, Some(s)) => s.sample(curve_points),
+        (None, None) => Vec::new(),
+    };
+    let (ca, sag, inside) = match (&truth.loaded, shape) {
+        (Some(l), _) => (l.a, a.z.max(b.z) - l.lowest_point.z, l.lowest_point.z < a.z.min(b.z)),
+        (None, Some(s)) => (s.a, s.sag, s.vertex_inside),
+        (None, None) => (0.0, 0.0, false), // 0: no catenary (degenerate geometry)
+    };
     msg::CatenaryState {
         header,
-        a: shape.map_or(0.0, |s| s.a), // 0: no catenary (degenerate geometry)
+        a: ca,
         half_span: 0.5 * d.xy().norm(),
         yaw: f64::atan2(-d.x, d.y),
         lowest_point: truth.lowest_point.into(),
-        sag: shape.map_or(0.0, |s| s.sag),
-        vertex_inside: shape.is_some_and(|s| s.vertex_inside),
+        sag,
+        vertex_inside: inside,
         force_a: truth.on_a.into(),
         force_b: truth.on_b.into(),
-        curve: shape.map(|s| s.sample(curve_points).into_iter().map(msg::Point::from).collect()).unwrap_or_default(),
+        curve: curve.into_iter().map(msg::Point::from).collect(),
     }
 }
 
@@ -209,6 +263,9 @@ fn log_tick(rec: &Recorder, tick: &ControlTick, epoch: i64, curve_points: usize)
     rec.log_sim_lowest_point(&msg::PointStamped::new(header.clone(), tick.truth.lowest_point), log_time)?;
     rec.log_sim_pose_a(&pose(&header, f.true_position[0], f.true_orientation[0]), log_time)?;
     rec.log_sim_pose_b(&pose(&header, f.true_position[1], f.true_orientation[1]), log_time)?;
+    if let Some(hook) = tick.truth.hook {
+        rec.log_sim_hook(&msg::PointStamped::new(header.clone(), hook), log_time)?;
+    }
     let cable = true_cable(header, &tick.truth, &f.true_position[0], &f.true_position[1], curve_points);
     rec.log_sim_cable(&cable, log_time)?;
     Ok(())

@@ -55,7 +55,9 @@ fn the_log_reads_back_with_stamps_topics_and_metadata() {
     assert!(reader.damage().is_clean(), "{:?}", reader.damage());
     let ticks = summary.counters.ticks;
     for s in Stream::ALL {
-        assert_eq!(counts.get(&s).copied().unwrap_or(0), ticks, "{s:?}");
+        // No load, so nothing hangs on a hook.
+        let want = if s == Stream::SimHook { 0 } else { ticks };
+        assert_eq!(counts.get(&s).copied().unwrap_or(0), want, "{s:?}");
     }
     // Header stamps: the fixed epoch plus the mocap frame's time j/120 s.
     for w in pose_stamps.windows(2) {
@@ -72,4 +74,53 @@ fn the_log_reads_back_with_stamps_topics_and_metadata() {
     assert_eq!(params.extra.get("seed").map(String::as_str), Some("5"));
     assert_eq!(params.extra.get("physics_hz").map(String::as_str), Some("500"));
     assert_eq!(params.extra.get("mocap_hz").map(String::as_str), Some("120"));
+}
+
+#[test]
+fn a_loaded_flight_records_its_load_hook_and_loaded_cable() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("transport.mcap");
+    let scenario = Scenario::builtin("transport").unwrap();
+    let config = SimConfig::for_scenario(&scenario);
+    let times = datasets::load_times(&scenario, &config, 18.0).unwrap();
+    simulate_to_log(scenario, config, &path, LogOptions::new(18.0), |_| {}).unwrap();
+    let mut reader = FlightReader::open(&path).unwrap();
+    let params = reader.params().unwrap();
+    let extra = |k: &str| params.extra.get(k).cloned();
+    assert_eq!(extra("load_mass").as_deref(), Some("0.03"));
+    let hook_time: f64 = extra("hook_time").unwrap().parse().unwrap();
+    assert_eq!(Some(hook_time), times.hooked_at);
+    assert!(extra("release_time").is_none(), "not set down within 18 s");
+    // /sim/hook from the hook time on, on the true loaded cable's curve and
+    // at its lowest point (a sliding hook).
+    let (mut hooks, mut first_hook, mut first_pose) = (0, None, None);
+    let mut last_hook = None;
+    for entry in reader.by_ref() {
+        match (entry.stream, &entry.message) {
+            (Some(Stream::PoseA), Message::Pose(p)) => {
+                first_pose.get_or_insert(p.header.stamp_ns);
+            }
+            (Some(Stream::SimHook), Message::Point(p)) => {
+                hooks += 1;
+                first_hook.get_or_insert(p.header.stamp_ns);
+                last_hook = Some((p.header.stamp_ns, catenary::Vec3::from(p.point)));
+            }
+            (Some(Stream::SimCable), Message::CatenaryState(c)) => {
+                if let Some((stamp, hook)) = last_hook
+                    && stamp == c.header.stamp_ns
+                {
+                    let low: catenary::Vec3 = c.lowest_point.into();
+                    assert!((low - hook).norm() < 1e-12, "lowest point {low:?} hook {hook:?}");
+                    let on_curve = c.curve.iter().any(|p| (catenary::Vec3::from(*p) - hook).norm() < 1e-12);
+                    assert!(on_curve, "the hook is a point of the logged curve");
+                }
+            }
+            _ => {}
+        }
+    }
+    let first = (first_hook.unwrap() - first_pose.unwrap()) as f64 * 1e-9;
+    println!("transport: hook_time {hook_time} s, first /sim/hook {first} s, {hooks} hook messages");
+    // The first message is on the first mocap frame at or after the hook (physics steps are 2 ms).
+    assert!(first >= hook_time - 0.002 && first - hook_time < 1.0 / 120.0 + 0.01, "{first} vs {hook_time}");
+    assert!(hooks > 120);
 }

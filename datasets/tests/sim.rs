@@ -14,7 +14,7 @@ fn wrap(a: f64) -> f64 {
 
 #[test]
 fn estimator_returns_the_scenario_on_exact_setpoints() {
-    for name in ["flower", "line", "umbrella", "hover"] {
+    for name in datasets::BUILTIN_NAMES {
         let reference = builtin(name).unwrap();
         let cable = CableKind::Flower.catenary();
         let mut worst = 0.0f64;
@@ -99,7 +99,7 @@ fn chain_without_tension_compensation_sags() {
 #[test]
 fn hooked_umbrella_grows_the_tracking_error() {
     let with = Scenario::builtin("umbrella").unwrap();
-    let hook = with.payload.unwrap().hook_time_s;
+    let Some(datasets::Payload { pickup: datasets::Pickup::AtTime { time_s: hook }, .. }) = with.payload else { panic!("umbrella hooks at a time") };
     let mut without = with.clone();
     without.payload = None;
     let err = |s: Scenario| {
@@ -170,14 +170,25 @@ fn cable_model_balances_weight_and_payload() {
     let cable = CableKind::Steel.catenary();
     let model = CableModel { cable, taut_margin: 1e-3, taut_stiffness: 500.0 };
     let (a, b) = (Vec3::new(0.1, -0.4, 1.0), Vec3::new(-0.1, 0.35, 1.15));
+    let unloaded = model.forces(&a, &b, 0.0);
     for payload in [0.0, 0.03] {
         let f = model.forces(&a, &b, payload);
         let sum = f.on_a + f.on_b;
         let weight = (cable.mass + payload) * G;
         assert!((sum - Vec3::new(0.0, 0.0, -weight)).norm() < 1e-9 * weight, "payload {payload}: {sum:?}");
         assert!(!f.taut && !f.degenerate);
+        assert_eq!(f.hook.is_some(), payload > 0.0);
     }
-    // Lever rule: a load under one end's vertical is carried by that end alone.
+    // The exact loaded cable: the hook is its lowest point (sliding), below
+    // the unloaded one, and the arcs' pulls on it hold the load.
+    let f = model.forces(&a, &b, 0.03);
+    let loaded = f.loaded.as_ref().unwrap();
+    assert_eq!(f.hook, Some(loaded.hook));
+    assert_eq!(f.lowest_point, loaded.hook);
+    assert!(f.lowest_point.z < unloaded.lowest_point.z - 0.01, "{:?} vs {:?}", f.lowest_point, unloaded.lowest_point);
+    let pull = loaded.arcs[0].force_b + loaded.arcs[1].force_a;
+    assert!((pull - Vec3::new(0.0, 0.0, 0.03 * G)).norm() < 1e-9, "{pull:?}");
+    // The fallback lever rule: a load under one end's vertical is carried by that end alone.
     let (fa, fb) = payload_forces(&Vec3::new(0.0, 0.0, 0.0), &Vec3::new(0.0, 0.0, 1.0), &Vec3::new(0.0, 1.0, 1.0), 1.0, true);
     assert!((fa - Vec3::new(0.0, 0.0, -1.0)).norm() < 1e-12 && fb.norm() < 1e-12);
     // Symmetric geometry: equal shares.
@@ -189,6 +200,83 @@ fn cable_model_balances_weight_and_payload() {
     assert!(f1.taut && f2.taut);
     assert!(f1.on_a.y > 0.0 && f2.on_a.y > f1.on_a.y + 0.9 * 500.0 * 0.05, "{:?} {:?}", f1.on_a, f2.on_a);
     assert!(f2.on_a.iter().all(|v| v.is_finite()));
+}
+
+/// What a transport flight did, tick by tick: (t, carried kg, true cable
+/// forces' vertical sum N, z error of the true lowest point m).
+fn transport(known: bool) -> (Simulator, Vec<(f64, f64, f64, f64)>) {
+    let mut scenario = Scenario::builtin("transport").unwrap();
+    scenario.payload.as_mut().unwrap().known_to_controller = known;
+    let config = SimConfig::for_scenario(&scenario);
+    let duration = scenario.duration_s;
+    let mut out = Vec::new();
+    let sim = run(scenario, config, duration, |_, tick| {
+        let f = &tick.truth;
+        out.push((tick.frame.t, f.carried_kg, f.on_a.z + f.on_b.z, tick.desired.lowest_point.z - f.lowest_point.z));
+    });
+    (sim, out)
+}
+
+#[test]
+fn transport_lifts_carries_and_sets_down_the_object() {
+    use datasets::sim::load::Phase;
+    let (m, cable) = (datasets::scenario::TRANSPORT_LOAD_KG, CableKind::Flower.catenary());
+    let (sim, ticks) = transport(true);
+    let load = sim.load().unwrap();
+    let (hooked, released) = (load.hooked_at.unwrap(), load.released_at.unwrap());
+    println!("transport: hooked at {hooked:.3} s, released at {released:.3} s, ends {:?}", load.phase());
+    // Hooked on the way up from under the first hook (the rise runs 13–18 s),
+    // set down on the way down to the second (29–34 s), slid out of it.
+    assert!((13.0..18.0).contains(&hooked) && (29.0..34.0).contains(&released), "{hooked} {released}");
+    assert_eq!(load.phase(), Phase::Waiting { stand: 1 });
+    // Force balance of the true cable: its weight and the part of the load it carries.
+    for &(t, carried, fz, _) in &ticks {
+        assert!((0.0..=m).contains(&carried), "{t}: {carried}");
+        assert!((fz + (cable.mass + carried) * G).abs() < 1e-9, "{t}: {fz} vs {carried} kg");
+    }
+    // The weight goes over gradually: partly carried for a while, then all of it.
+    let partial = ticks.iter().filter(|x| x.1 > 0.0 && x.1 < m).count();
+    let full = ticks.iter().filter(|x| x.1 == m).count();
+    assert!(partial > 5 && full > 120 * 10, "partial {partial}, full {full}");
+}
+
+#[test]
+fn transport_needs_the_load_in_the_model() {
+    // RMS of the true lowest point's z error while the object hangs, with
+    // and without the load in the controller's model.
+    let rms = |known: bool| {
+        let (_, ticks) = transport(known);
+        let m = datasets::scenario::TRANSPORT_LOAD_KG;
+        let e: Vec<f64> = ticks.iter().filter(|x| x.1 == m).map(|x| x.3 * x.3).collect();
+        (e.iter().sum::<f64>() / e.len() as f64).sqrt()
+    };
+    let (with, without) = (rms(true), rms(false));
+    println!("transport, carried: z RMS error {with:.4} m with the load modelled, {without:.4} m without");
+    assert!(without > 0.1 && with < 0.2 * without, "with {with} without {without}");
+}
+
+#[test]
+fn umbrella_truth_is_the_exact_loaded_cable() {
+    let scenario = Scenario::builtin("umbrella").unwrap();
+    assert!((scenario.duration_s - 49.7).abs() < 0.05, "{}", scenario.duration_s);
+    let (cable, config) = (scenario.cable, SimConfig::for_scenario(&scenario));
+    let mut checked = 0;
+    run(scenario, config, 37.0, |_, tick| {
+        let (a, b) = (tick.frame.true_position[0], tick.frame.true_position[1]);
+        let f = &tick.truth;
+        if tick.payload_hooked {
+            let load = catenary::Load { mass: datasets::scenario::UMBRELLA_LOAD_KG, hook: catenary::Hook::Sliding };
+            let exact = cable.between_loaded(&a, &b, &load).unwrap();
+            assert_eq!(f.hook, Some(exact.hook));
+            assert_eq!(f.lowest_point, exact.lowest_point);
+            let unloaded = cable.between(&a, &b).unwrap();
+            assert!(exact.lowest_point.z < unloaded.lowest_point.z - 0.02, "{:?}", exact.lowest_point);
+            checked += 1;
+        } else {
+            assert!(f.hook.is_none() && f.loaded.is_none());
+        }
+    });
+    assert!(checked > 100, "{checked}");
 }
 
 #[test]

@@ -214,6 +214,8 @@ impl Recorder {
         log_sim_pose_b(msg::PoseStamped) => topics::SIM_POSE_B;
         /// True cable (simulator) on `/sim/cable`.
         log_sim_cable(msg::CatenaryState) => topics::SIM_CABLE;
+        /// Where the load hangs (simulator) on `/sim/hook`.
+        log_sim_hook(msg::PointStamped) => topics::SIM_HOOK;
     }
 
     /// Messages on disk (handed to the OS at a flush) so far.

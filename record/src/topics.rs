@@ -28,6 +28,9 @@ pub const SIM_LOWEST_POINT: &str = "/sim/lowest_point";
 pub const SIM_POSE_A: &str = "/sim/cf_a/pose";
 pub const SIM_POSE_B: &str = "/sim/cf_b/pose";
 pub const SIM_CABLE: &str = "/sim/cable";
+/// Simulator ground truth: where the load hangs on the cable (`PointStamped`,
+/// only while the cable carries some of its weight).
+pub const SIM_HOOK: &str = "/sim/hook";
 
 /// Frame names: the world frame and the bodies' child frames in `/tf`.
 pub const WORLD_FRAME: &str = "world";
@@ -55,10 +58,11 @@ pub enum Stream {
     SimPoseA,
     SimPoseB,
     SimCable,
+    SimHook,
 }
 
 impl Stream {
-    pub const ALL: [Stream; 15] = [
+    pub const ALL: [Stream; 16] = [
         Stream::PoseA,
         Stream::PoseB,
         Stream::Tf,
@@ -74,6 +78,7 @@ impl Stream {
         Stream::SimPoseA,
         Stream::SimPoseB,
         Stream::SimCable,
+        Stream::SimHook,
     ];
 
     /// The default topic.
@@ -94,6 +99,7 @@ impl Stream {
             Stream::SimPoseA => SIM_POSE_A,
             Stream::SimPoseB => SIM_POSE_B,
             Stream::SimCable => SIM_CABLE,
+            Stream::SimHook => SIM_HOOK,
         }
     }
 
@@ -107,7 +113,7 @@ impl Stream {
             Stream::CatenarySetpoint => "catenary_msgs/msg/CatenarySetpoint",
             Stream::SetpointA | Stream::SetpointB => "catenary_msgs/msg/QuadSetpoint",
             Stream::CatenaryState | Stream::SimCable => "catenary_msgs/msg/CatenaryState",
-            Stream::LowestPoint | Stream::LowestPointDesired | Stream::SimLowestPoint => {
+            Stream::LowestPoint | Stream::LowestPointDesired | Stream::SimLowestPoint | Stream::SimHook => {
                 "geometry_msgs/msg/PointStamped"
             }
             Stream::ControlA | Stream::ControlB => "catenary_msgs/msg/QuadControl",

@@ -3,6 +3,7 @@
 pub mod shape;
 pub mod completions;
 pub mod demo;
+pub mod load_args;
 pub mod pose_args;
 pub mod simulate;
 pub mod rerun_args;

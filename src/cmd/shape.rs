@@ -1,17 +1,22 @@
 //! `catbench shape`: the catenary between two points — its parameter, lowest
 //! point, whether the vertex lies between the ends, sag, the force of the
 //! cable on each end, and optionally the sampled curve — as text or JSON.
+//! With `--load`, the exact loaded catenary (a point load on a sliding or
+//! fixed hook): the same quantities, plus the hook and its arc length from A.
 
-use anyhow::Context;
-use catenary::{Catenary, Shape, Vec3, G};
+use anyhow::{bail, Context};
+use catenary::{Catenary, Load, LoadedShape, Shape, Vec3, G};
 use serde_json::json;
 
 use crate::cli::Global;
+use crate::cmd::load_args;
 
 const EXAMPLES: &str = "Examples:
   catbench shape --a 0,-0.4,1 --b 0,0.4,1.2 --length 2                # forces per unit weight (w = 1 N/m)
   catbench shape --a 0,-0.4,1 --b 0,0.4,1.2 --length 2 --mass 0.056   # forces in newtons
   catbench shape --a=-1,0,1 --b 1,0,1 --length 3 --points 20 --json
+  catbench shape --a 0,-0.3,1 --b 0,0.3,1 --length 2 --mass 0.0076 --load 0.02            # sliding hook
+  catbench shape --a 0,-0.3,1 --b 0,0.3,1 --length 2 --mass 0.0076 --load 0.02 --hook fixed:0.6 --json
 
 Forces are those the cable exerts on the body at each end. Ends a cable length
 or more apart (taut or impossible) exit with code 2.";
@@ -36,6 +41,13 @@ pub struct ShapeArgs {
     /// Also print N points along the cable, equally spaced in arc length (N ≥ 2).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(2..=100_000))]
     pub points: Option<u32>,
+    /// A point load on the cable, kilograms (needs --mass): the exact loaded catenary.
+    #[arg(long, value_name = "KG", allow_negative_numbers = true, requires = "mass")]
+    pub load: Option<f64>,
+    /// How the load hangs: `sliding` (a frictionless ring, at the lowest point)
+    /// or `fixed:L1` (fixed at arc length L1 metres from A, in (0, ℓ)).
+    #[arg(long, value_name = "sliding|fixed:L1", default_value = "sliding", requires = "load")]
+    pub hook: String,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
@@ -62,6 +74,9 @@ pub fn run(args: ShapeArgs, _global: &Global) -> anyhow::Result<()> {
     // Without a mass, choose m so that w = m g/ℓ = 1: forces per unit weight.
     let mass = args.mass.unwrap_or(args.length / G);
     let cable = Catenary { length: args.length, mass };
+    if let Some(kg) = args.load {
+        return run_loaded(&args, &cable, kg);
+    }
     let shape = cable.between(&args.a, &args.b).context("shape")?;
     tracing::debug!(a = shape.a, "catenary solved");
     let points = args.points.map(|n| shape.sample(n as usize));
@@ -72,6 +87,78 @@ pub fn run(args: ShapeArgs, _global: &Global) -> anyhow::Result<()> {
         print_text(&shape, unit, points.as_deref());
     }
     Ok(())
+}
+
+/// `--load`: the loaded catenary.
+fn run_loaded(args: &ShapeArgs, cable: &Catenary, kg: f64) -> anyhow::Result<()> {
+    let mass = load_args::check_mass("--load", kg)?;
+    if !(cable.mass.is_finite() && cable.mass > 0.0) {
+        bail!("--mass {}: a load needs a cable of positive mass (a massless cable with a load is two straight segments)", cable.mass);
+    }
+    let hook = load_args::parse_hook(&args.hook, args.length)?;
+    let load = Load { mass, hook };
+    let shape = cable.between_loaded(&args.a, &args.b, &load).context("shape")?;
+    tracing::debug!(a = shape.a, iterations = shape.iterations, "loaded catenary solved");
+    let points = args.points.map(|n| shape.sample(n as usize));
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&loaded_json(cable, &load, &shape, points.as_deref()))?);
+    } else {
+        print_loaded_text(&load, &shape, points.as_deref());
+    }
+    Ok(())
+}
+
+/// The arc that holds the loaded cable's lowest point, when that point is
+/// not the hook.
+fn lowest_arc(shape: &LoadedShape) -> Option<&Shape> {
+    shape.arcs.iter().find(|arc| arc.arc_length > 0.0 && arc.lowest_point == shape.lowest_point && arc.vertex_inside)
+}
+
+/// Today's keys (a, lowest point, forces …) for the loaded cable, plus
+/// `hook` and `hook_arc_length`. `vertex` is the vertex of the arc holding
+/// the lowest point, or the hook when the hook is the lowest point.
+fn loaded_json(cable: &Catenary, load: &Load, shape: &LoadedShape, points: Option<&[Vec3]>) -> serde_json::Value {
+    let ends_low = shape.end_a.z.min(shape.end_b.z);
+    let inside = shape.lowest_point.z < ends_low;
+    let vertex = lowest_arc(shape).map_or(shape.hook, |arc| arc.vertex);
+    let mut out = json!({
+        "a": shape.a,
+        "vertex_inside": inside,
+        "lowest_point": arr(&shape.lowest_point),
+        "vertex": arr(&vertex),
+        "sag": shape.end_a.z.max(shape.end_b.z) - shape.lowest_point.z,
+        "force_a": arr(&shape.force_a),
+        "force_b": arr(&shape.force_b),
+        "force_unit": "N",
+        "length": cable.length,
+        "mass": cable.mass,
+        "span": (shape.end_b - shape.end_a).xy().norm(),
+        "arc_length": shape.arcs[0].arc_length + shape.arcs[1].arc_length,
+        "load_mass": load.mass,
+        "hook_kind": match load.hook { catenary::Hook::Sliding => "sliding", catenary::Hook::Fixed { .. } => "fixed" },
+        "hook": arr(&shape.hook),
+        "hook_arc_length": shape.hook_arc_length,
+    });
+    if let Some(points) = points {
+        out["points"] = json!(points.iter().map(arr).collect::<Vec<_>>());
+    }
+    out
+}
+
+fn print_loaded_text(load: &Load, shape: &LoadedShape, points: Option<&[Vec3]>) {
+    println!("a              {:.12} m", shape.a);
+    println!("load           {} kg on a {} hook", load.mass, match load.hook { catenary::Hook::Sliding => "sliding", catenary::Hook::Fixed { .. } => "fixed" });
+    println!("hook           {} m, {:.12} m along the cable from A", fmt3(&shape.hook), shape.hook_arc_length);
+    println!("lowest point   {} m{}", fmt3(&shape.lowest_point), if shape.lowest_point == shape.hook { " (the hook)" } else { "" });
+    println!("sag            {:.12} m below the higher end", shape.end_a.z.max(shape.end_b.z) - shape.lowest_point.z);
+    println!("force on A     {} N", fmt3(&shape.force_a));
+    println!("force on B     {} N", fmt3(&shape.force_b));
+    if let Some(points) = points {
+        println!("points ({}, along the cable through the hook, m):", points.len());
+        for p in points {
+            println!("  {:.9} {:.9} {:.9}", p.x, p.y, p.z);
+        }
+    }
 }
 
 fn arr(v: &Vec3) -> [f64; 3] {

@@ -10,13 +10,14 @@ use datasets::{CableKind, CsvReference, LogOptions, Scenario, SimConfig};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::cli::Global;
+use crate::cmd::load_args;
 use crate::cmd::replay::{open_flight, progress_bar, run_with_progress, SourceArgs};
 use crate::cmd::rerun_args::RerunArgs;
 
 /// Arguments of `catbench simulate`.
 #[derive(clap::Args, Debug)]
 pub struct SimulateArgs {
-    /// Built-in scenario: flower (Exp. 1.1), line (Exp. 2), umbrella (Exp. 3) or hover.
+    /// Built-in scenario: flower (Exp. 1.1), line (Exp. 2), umbrella (Exp. 3), transport (Exp. 4) or hover.
     #[arg(long, conflicts_with = "reference", required_unless_present = "reference")]
     pub scenario: Option<String>,
     /// Reference trajectory CSV with the header `t,x,y,z,yaw,s` (s, m, rad; s = half-span).
@@ -34,6 +35,14 @@ pub struct SimulateArgs {
     /// Switch off the cable-tension term of the controller (Exp. 1.2).
     #[arg(long)]
     pub no_tension_compensation: bool,
+    /// The load's mass, kg, for the scenarios with one (umbrella: 0.03, unknown to the
+    /// controller; transport: the object, 0.03, known to it).
+    #[arg(long, value_name = "KG", allow_negative_numbers = true)]
+    pub load: Option<f64>,
+    /// The controller ignores the load (transport): its estimate, mapping and cable
+    /// term use the unloaded cable.
+    #[arg(long)]
+    pub no_load_compensation: bool,
     /// Mocap position noise, standard deviation per axis, millimetres.
     #[arg(long, value_name = "X", default_value_t = 0.5, allow_negative_numbers = true)]
     pub noise_mm: f64,
@@ -64,6 +73,19 @@ fn scenario_of(args: &SimulateArgs) -> Result<Scenario> {
     if let Some(kind) = &args.cable {
         scenario = scenario.with_cable(kind.parse::<CableKind>().context("--cable")?);
     }
+    if let Some(kg) = args.load {
+        let kg = load_args::check_mass("--load", kg)?;
+        if scenario.payload.is_none() {
+            bail!("--load {kg}: scenario `{}` has no load (umbrella and transport have)", scenario.name);
+        }
+        scenario = scenario.with_load_mass(kg)?;
+    }
+    if args.no_load_compensation {
+        match scenario.payload.as_mut() {
+            Some(p) => p.known_to_controller = false,
+            None => bail!("--no-load-compensation: scenario `{}` has no load (umbrella and transport have)", scenario.name),
+        }
+    }
     Ok(scenario)
 }
 
@@ -81,6 +103,10 @@ pub fn run(args: SimulateArgs, global: &Global) -> Result<()> {
     config.mocap_noise_m = args.noise_mm * 1e-3;
     config.physics_hz = args.physics_hz;
     config.gains.tension_compensation = !args.no_tension_compensation;
+    if let Some(p) = scenario.payload {
+        let load = catenary::Load { mass: p.mass_kg, hook: catenary::Hook::Sliding };
+        load_args::check_liftable("--load", &load, &config.gains, &scenario.cable)?;
+    }
     let options = LogOptions { realtime: args.realtime, ..LogOptions::new(duration) };
     let bar = if global.quiet {
         ProgressBar::hidden()

@@ -3,14 +3,16 @@
 //! A [`Reference`] gives the desired lowest point x_C, yaw ψ and half-span s
 //! (with first and second time derivatives) at a flight time t, in seconds
 //! from the flight's t0. The paper's experiments are built in ([`builtin`]):
-//! `flower` (Exp. 1.1), `line` (Exp. 2) and `umbrella` (Exp. 3), plus a
-//! static `hover`; any other trajectory comes from a CSV file
-//! ([`CsvReference`]). A [`Scenario`] adds the physical parameters of the
-//! flight: the cable, the quadrotor mass and the optional hooked payload.
+//! `flower` (Exp. 1.1), `line` (Exp. 2), `umbrella` (Exp. 3) and
+//! `transport` (Exp. 4), plus a static `hover`; any other trajectory comes
+//! from a CSV file ([`CsvReference`]). A [`Scenario`] adds the physical
+//! parameters of the flight: the cable, the quadrotor mass and the optional
+//! load ([`Payload`]).
 
 mod analytic;
 mod csv_ref;
 mod minsnap;
+mod transport;
 
 use std::str::FromStr;
 use std::sync::Arc;
@@ -22,6 +24,7 @@ use crate::ScenarioError;
 pub use analytic::{Flower, Hover, Line};
 pub use csv_ref::CsvReference;
 pub use minsnap::{MinSnap, Umbrella};
+pub use transport::{Stand, Transport};
 
 /// A desired trajectory of the catenary robot.
 pub trait Reference: Send + Sync {
@@ -35,7 +38,7 @@ pub trait Reference: Send + Sync {
 }
 
 /// The names [`builtin`] accepts.
-pub const BUILTIN_NAMES: [&str; 4] = ["flower", "line", "umbrella", "hover"];
+pub const BUILTIN_NAMES: [&str; 5] = ["flower", "line", "umbrella", "transport", "hover"];
 
 /// One of the built-in reference trajectories, by name.
 pub fn builtin(name: &str) -> Result<Box<dyn Reference>, ScenarioError> {
@@ -43,6 +46,7 @@ pub fn builtin(name: &str) -> Result<Box<dyn Reference>, ScenarioError> {
         "flower" => Ok(Box::new(Flower::paper())),
         "line" => Ok(Box::new(Line::paper())),
         "umbrella" => Ok(Box::new(Umbrella::paper()?)),
+        "transport" => Ok(Box::new(Transport::paper()?)),
         "hover" => Ok(Box::new(Hover::default())),
         _ => Err(ScenarioError::UnknownScenario { name: name.to_string(), valid: BUILTIN_NAMES.join(", ") }),
     }
@@ -108,14 +112,27 @@ impl FromStr for CableKind {
     }
 }
 
-/// Extra mass hooked at the cable's lowest point from `hook_time_s` on, not
-/// known to the controller (Exp. 3's umbrella).
+/// How a load comes onto the cable.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Pickup {
+    /// Hooked at `time_s` (seconds from t0), all of its weight on the cable
+    /// at once (Exp. 3's umbrella handle).
+    AtTime { time_s: f64 },
+    /// Resting on `stands[0]` until the cable lifts it (Exp. 4); it can be
+    /// set down on either stand (see `sim::load` for the contact model).
+    Stands([Stand; 2]),
+}
+
+/// A point load on a sliding hook on the cable.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Payload {
     /// kg.
     pub mass_kg: f64,
-    /// Seconds from t0.
-    pub hook_time_s: f64,
+    pub pickup: Pickup,
+    /// The controller models the load (its estimate and mapping use the
+    /// loaded catenary with the known mass, Exp. 4 with compensation);
+    /// otherwise the load is unknown to it (Exp. 3).
+    pub known_to_controller: bool,
 }
 
 /// A flight to simulate: the reference and the physical parameters.
@@ -157,10 +174,16 @@ impl std::fmt::Debug for Scenario {
 /// quadrotor's payload).
 pub const UMBRELLA_LOAD_KG: f64 = 0.030;
 
+/// Mass of Exp. 4's object, kg (an assumption: the paper gives none). 30 g is
+/// 15 g per quadrotor, a Crazyflie 2.1's rated payload; the paper's 132 g
+/// quadrotors (3.93 N of thrust each) could hold up 0.53 kg besides the cable.
+pub const TRANSPORT_LOAD_KG: f64 = 0.030;
+
 impl Scenario {
     /// A built-in scenario with the paper's parameters: `flower` (63 s, one
-    /// turn of ψ), `line` (20 s), `umbrella` (50 s, the load hooked at the
-    /// hook waypoint) or `hover` (10 s).
+    /// turn of ψ), `line` (20 s), `umbrella` (49.7 s: the load hooked at the
+    /// hook waypoint at 35 s, the last waypoint at 44.7 s, then 5 s at rest),
+    /// `transport` (47 s, the object known to the controller) or `hover` (10 s).
     pub fn builtin(name: &str) -> Result<Scenario, ScenarioError> {
         let reference: Arc<dyn Reference> = Arc::from(builtin(name)?);
         let (duration_s, payload) = match name {
@@ -168,14 +191,33 @@ impl Scenario {
             "line" => (20.0, None),
             "umbrella" => {
                 let u = Umbrella::paper()?;
-                (u.end_time() + 5.0, Some(Payload { mass_kg: UMBRELLA_LOAD_KG, hook_time_s: u.hook_time() }))
+                let pickup = Pickup::AtTime { time_s: u.hook_time() };
+                (u.end_time() + 5.0, Some(Payload { mass_kg: UMBRELLA_LOAD_KG, pickup, known_to_controller: false }))
+            }
+            "transport" => {
+                let pickup = Pickup::Stands(Transport::STANDS);
+                (Transport::paper()?.end_time(), Some(Payload { mass_kg: TRANSPORT_LOAD_KG, pickup, known_to_controller: true }))
             }
             _ => (10.0, None),
         };
         let mut scenario = Scenario::from_reference(reference, duration_s);
         scenario.name = name.to_string();
+        scenario.duration_s = duration_s;
         scenario.payload = payload;
         Ok(scenario)
+    }
+
+    /// The same scenario with a load of `mass_kg` instead of its own (an
+    /// error if it has none, or the mass is negative or not finite).
+    pub fn with_load_mass(mut self, mass_kg: f64) -> Result<Scenario, ScenarioError> {
+        let Some(payload) = self.payload.as_mut() else {
+            return Err(ScenarioError::BadParameter { field: "load", reason: format!("scenario `{}` has no load (umbrella and transport have)", self.name) });
+        };
+        if !(mass_kg.is_finite() && mass_kg >= 0.0) {
+            return Err(ScenarioError::BadParameter { field: "load", reason: format!("{mass_kg} kg is not a non-negative mass") });
+        }
+        payload.mass_kg = mass_kg;
+        Ok(self)
     }
 
     /// A scenario flying `reference` with the flower cable and the paper's

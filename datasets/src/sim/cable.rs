@@ -1,26 +1,25 @@
-//! The cable's force on the two quadrotors, from the quasi-static general
-//! catenary of their current true positions, plus the hooked payload and a
+//! The cable's force on the two quadrotors, from the quasi-static catenary
+//! of their current true positions (exact with a hooked load), and a
 //! taut-cable clamp.
 //!
 //! - Cable: `Catenary::between(x_A, x_B)` gives the forces the hanging cable
 //!   exerts on each end (they sum to the cable's weight).
-//! - Payload (weight W, hooked at the cable's lowest point P): modelled as a
-//!   point load carried to the ends by two straight, massless strands P→A
-//!   and P→B, superposed on the unloaded catenary (the shape itself is not
-//!   re-solved). Horizontal balance at P makes both strands pull with the
-//!   same horizontal tension H, vertical balance gives H (v_A/h_A + v_B/h_B) = W,
-//!   with h the horizontal and v the vertical distance from P to each end, so
-//!   the force on A is `W d_A h_B / (v_A h_B + v_B h_A)`, d_A = P − x_A (and
-//!   symmetrically on B). The ends share W by the lever rule, the forces sum
-//!   to (0, 0, −W) exactly. If the lowest point is an end (vertex outside the
-//!   cable), that end carries all of W.
+//! - Load (a mass on a sliding hook, whatever part of it the cable carries,
+//!   see [`super::load`]): the exact loaded catenary
+//!   `Catenary::between_loaded` (two arcs with one horizontal tension, the
+//!   vertical one jumping by the load's weight at the hook) gives the end
+//!   forces, the hook and the lowest point; they sum to the weight of cable
+//!   and load exactly.
 //! - Taut (ends at least ℓ(1 − margin) apart): the catenary is evaluated at
 //!   the clamped distance ℓ(1 − margin) along the chord, and a stiff spring
 //!   along the chord adds k (d − ℓ(1 − margin)). Counted by the simulator.
 //! - Degenerate geometry the catenary cannot solve (ends on one vertical):
-//!   each end carries half the cable's weight, vertically; counted too.
+//!   each end carries half the cable's (and load's) weight, vertically;
+//!   counted too. If only the loaded solve fails, the load hangs at the
+//!   unloaded lowest point and is carried to the ends by two straight strands
+//!   ([`payload_forces`]), the model before the loaded catenary existed.
 
-use catenary::{Catenary, Shape, Vec3, G};
+use catenary::{Catenary, Hook, Load, LoadedShape, Shape, Vec3, G};
 
 /// The forces of the cable (and payload) on A and B, and what the cable looks like.
 #[derive(Debug, Clone, PartialEq)]
@@ -28,10 +27,16 @@ pub struct CableForces {
     /// Force on A and on B, newtons, world frame.
     pub on_a: Vec3,
     pub on_b: Vec3,
-    /// The (unloaded, possibly clamped) catenary, if it could be solved.
+    /// The unloaded (possibly clamped) catenary, if it could be solved.
     pub shape: Option<Shape>,
-    /// The cable's lowest point (payload hook point), metres.
+    /// The loaded catenary, when a load hangs on the cable and it solved.
+    pub loaded: Option<LoadedShape>,
+    /// The cable's lowest point (with the load, if one hangs), metres.
     pub lowest_point: Vec3,
+    /// Where the load hangs on the cable, metres (`None`: no load).
+    pub hook: Option<Vec3>,
+    /// The load's mass the cable carries, kg (0: none).
+    pub carried_kg: f64,
     /// The ends were at least ℓ(1 − margin) apart.
     pub taut: bool,
     /// The catenary could not be solved and the fallback model was used.
@@ -49,8 +54,9 @@ pub struct CableModel {
 }
 
 impl CableModel {
-    /// Forces with a payload of `payload_kg` (0 when not hooked) at the lowest point.
-    pub fn forces(&self, a: &Vec3, b: &Vec3, payload_kg: f64) -> CableForces {
+    /// Forces with `carried_kg` (0 when none) of a load hanging on a
+    /// sliding hook.
+    pub fn forces(&self, a: &Vec3, b: &Vec3, carried_kg: f64) -> CableForces {
         let chord = b - a;
         let d = chord.norm();
         let d_taut = self.cable.length * (1.0 - self.taut_margin);
@@ -67,22 +73,46 @@ impl CableModel {
                 on_b: shape.force_b - spring,
                 lowest_point: shape.lowest_point,
                 shape: Some(shape),
+                loaded: None,
+                hook: None,
+                carried_kg: 0.0,
                 taut,
                 degenerate: false,
             },
             Err(_) => {
-                let half = Vec3::new(0.0, 0.0, -0.5 * self.cable.mass * G);
+                let half = Vec3::new(0.0, 0.0, -0.5 * (self.cable.mass + carried_kg) * G);
                 let low = if a.z < b.z { *a } else { *b };
-                CableForces { on_a: half + spring, on_b: half - spring, shape: None, lowest_point: low, taut, degenerate: true }
+                let hook = (carried_kg > 0.0).then_some(low);
+                let (shape, loaded) = (None, None);
+                return CableForces { on_a: half + spring, on_b: half - spring, shape, loaded, lowest_point: low, hook, carried_kg, taut, degenerate: true };
             }
         };
-        if payload_kg > 0.0 {
-            let inside = out.shape.as_ref().is_some_and(|s| s.vertex_inside);
-            let (fa, fb) = payload_forces(&out.lowest_point, a, b, payload_kg * G, inside);
-            out.on_a += fa;
-            out.on_b += fb;
+        if carried_kg > 0.0 {
+            out.carried_kg = carried_kg;
+            self.add_load(&mut out, a, &b_eval, spring, carried_kg);
         }
         out
+    }
+
+    /// Replace the unloaded forces in `out` by the loaded catenary's.
+    fn add_load(&self, out: &mut CableForces, a: &Vec3, b: &Vec3, spring: Vec3, kg: f64) {
+        match self.cable.between_loaded(a, b, &Load { mass: kg, hook: Hook::Sliding }) {
+            Ok(loaded) => {
+                out.on_a = loaded.force_a + spring;
+                out.on_b = loaded.force_b - spring;
+                out.lowest_point = loaded.lowest_point;
+                out.hook = Some(loaded.hook);
+                out.loaded = Some(loaded);
+            }
+            Err(_) => {
+                let inside = out.shape.as_ref().is_some_and(|s| s.vertex_inside);
+                let (fa, fb) = payload_forces(&out.lowest_point, a, b, kg * G, inside);
+                out.on_a += fa;
+                out.on_b += fb;
+                out.hook = Some(out.lowest_point);
+                out.degenerate = true;
+            }
+        }
     }
 }
 

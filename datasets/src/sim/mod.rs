@@ -9,6 +9,12 @@
 //! SO(3)) runs onboard at the physics rate from the true attitude and body
 //! rates (the IMU), tracking the last desired attitude.
 //!
+//! A load ([`load`]): the cable carries whatever part of its weight the
+//! contact model gives, through the exact loaded catenary ([`cable`]); a
+//! load known to the controller is estimated and mapped with the loaded
+//! catenary too, from the controller's own copy of the contact model run on
+//! the measured positions.
+//!
 //! Start: both quadrotors on the mapped desired positions at t = 0 (plus
 //! the scenario's `start_offset`), moving with the desired velocities, at
 //! the attitude and thrust the controller commands there.
@@ -16,11 +22,12 @@
 pub mod cable;
 pub mod config;
 pub mod dynamics;
+pub mod load;
 pub mod mocap;
 
 use catenary::{
-    attitude_moment, estimate, map_setpoint, position_control, CatenarySetpoint, ControlOutput, Estimate, QuadSetpoint,
-    QuadState, Vec3,
+    attitude_moment, estimate, estimate_loaded, map_setpoint, map_setpoint_loaded, position_control, CatenarySetpoint,
+    ControlOutput, Estimate, Hook, Load, QuadSetpoint, QuadState, Vec3,
 };
 use nalgebra::Rotation3;
 
@@ -28,6 +35,7 @@ use crate::{Scenario, SimError};
 use cable::{CableForces, CableModel};
 use config::SimConfig;
 use dynamics::{Inputs, Plant, RigidBody};
+use load::LoadState;
 use mocap::{Mocap, MocapFrame, VelocityFilter};
 
 /// What happened on one mocap sample the controller used.
@@ -43,10 +51,13 @@ pub struct ControlTick {
     /// The online estimate (`None` if the estimator failed on this sample).
     pub estimate: Option<Estimate>,
     pub control: [ControlOutput; 2],
-    /// The true cable at the measurement time (forces include the payload).
+    /// The true cable at the measurement time (forces include the load).
     pub truth: CableForces,
-    /// Whether the payload hangs on the cable at the measurement time.
+    /// Whether the cable carries any of the load's weight at the measurement time.
     pub payload_hooked: bool,
+    /// The load's mass the controller's model puts on the cable, kg (0 when
+    /// the controller does not model the load).
+    pub modelled_load_kg: f64,
 }
 
 /// Counts of the events of a run.
@@ -80,6 +91,9 @@ pub struct Simulator {
     cable_force_estimate: [Vec3; 2],
     mocap: Mocap,
     velocity: [VelocityFilter; 2],
+    /// The true load, and the controller's model of it (when it has one).
+    load: Option<LoadState>,
+    modelled_load: Option<LoadState>,
     step_index: u64,
     next_frame: u64,
     dt: f64,
@@ -127,6 +141,8 @@ impl Simulator {
             cable_force_estimate: est_forces,
             mocap,
             velocity,
+            load: scenario.payload.map(LoadState::new),
+            modelled_load: scenario.payload.filter(|p| p.known_to_controller).map(LoadState::new),
             step_index: 0,
             next_frame: 0,
             ticks: Vec::new(),
@@ -165,12 +181,9 @@ impl Simulator {
         SimCounters { dropouts: self.mocap.dropped, ..self.counters }
     }
 
-    /// The payload mass hanging on the cable at `t`, kg.
-    pub fn payload_kg(&self, t: f64) -> f64 {
-        match self.scenario.payload {
-            Some(p) if t >= p.hook_time_s => p.mass_kg,
-            _ => 0.0,
-        }
+    /// The true load and its phase (`None`: the scenario has none).
+    pub fn load(&self) -> Option<&LoadState> {
+        self.load.as_ref()
     }
 
     /// Advance one physics step; returns the control ticks that happened at
@@ -192,7 +205,9 @@ impl Simulator {
             };
             Inputs { thrust: self.thrust[i], moment: attitude_moment(&self.config.gains, &state, &self.attitude_desired[i]) }
         });
-        let payload = self.payload_kg(t);
+        let cable = self.scenario.cable;
+        let (pa, pb) = (self.bodies[0].position, self.bodies[1].position);
+        let payload = self.load.as_mut().map_or(0.0, |l| l.update(t, &cable, &pa, &pb));
         let (mut taut, mut degenerate) = (false, false);
         let mut held: Option<[Vec3; 2]> = None;
         let model = self.model;
@@ -249,10 +264,24 @@ impl Simulator {
 
     /// The estimator and the position controller on one arrived frame.
     fn control(&mut self, frame: MocapFrame) -> Result<ControlTick, SimError> {
+        let cable = self.scenario.cable;
         let desired = self.scenario.reference.setpoint(frame.t);
-        let setpoints = map(&self.scenario, frame.t, &desired)?;
+        let (ma, mb) = (frame.position[0], frame.position[1]);
+        let modelled_load_kg = self.modelled_load.as_mut().map_or(0.0, |l| l.update(frame.t, &cable, &ma, &mb));
+        let setpoints = if modelled_load_kg > 0.0 {
+            map_setpoint_loaded(&cable, modelled_load_kg, &desired)
+                .map(|(a, b)| [a, b])
+                .map_err(|err| SimError::Reference { reference: self.scenario.reference.name().to_string(), t: frame.t, err })?
+        } else {
+            map(&self.scenario, frame.t, &desired)?
+        };
         let velocity = [0, 1].map(|i| self.velocity[i].update(frame.t, frame.position[i]));
-        let est = estimate(self.config.estimator, &self.scenario.cable, &frame.position[0], &frame.position[1]);
+        let est = if modelled_load_kg > 0.0 {
+            let load = Load { mass: modelled_load_kg, hook: Hook::Sliding };
+            estimate_loaded(self.config.estimator, &cable, &load, &ma, &mb).map(|(e, _)| e)
+        } else {
+            estimate(self.config.estimator, &cable, &ma, &mb)
+        };
         let estimate = match est {
             Ok(e) => {
                 self.cable_force_estimate = [e.force_a, e.force_b];
@@ -271,9 +300,10 @@ impl Simulator {
             self.thrust[i] = c.thrust;
             self.counters.thrust_saturations += u64::from(c.thrust >= self.config.gains.max_thrust);
         }
-        let payload = self.payload_kg(frame.t);
-        let truth = self.model.forces(&frame.true_position[0], &frame.true_position[1], payload);
-        Ok(ControlTick { frame, velocity, desired, setpoints, estimate, control, truth, payload_hooked: payload > 0.0 })
+        let (ta, tb) = (frame.true_position[0], frame.true_position[1]);
+        let payload = self.load.as_ref().map_or(0.0, |l| l.carried(frame.t, &cable, &ta, &tb));
+        let truth = self.model.forces(&ta, &tb, payload);
+        Ok(ControlTick { frame, velocity, desired, setpoints, estimate, control, truth, payload_hooked: payload > 0.0, modelled_load_kg })
     }
 }
 

@@ -1,0 +1,75 @@
+//! The hooked load on the command line: `--load KG` and `--hook
+//! sliding|fixed:L1`, checked in one place so that `shape`, `simulate` and
+//! `replay` refuse bad values with the same one-line messages (exit 2).
+
+use anyhow::{bail, Result};
+use catenary::{Catenary, Gains, Hook, Load, G};
+
+/// `sliding` or `fixed:L1` (L1 in metres from A, in (0, ℓ)) for a cable of
+/// `length` metres.
+pub fn parse_hook(text: &str, length: f64) -> Result<Hook> {
+    if text == "sliding" {
+        return Ok(Hook::Sliding);
+    }
+    let Some(l1) = text.strip_prefix("fixed:") else {
+        bail!("--hook {text}: expected `sliding` or `fixed:L1` (L1 the arc length from A, metres)");
+    };
+    let arc_length: f64 = match l1.trim().parse() {
+        Ok(v) => v,
+        Err(_) => bail!("--hook {text}: {l1:?} is not a number of metres"),
+    };
+    if !(arc_length.is_finite() && arc_length > 0.0 && arc_length < length) {
+        bail!("--hook {text}: the hook must be on the cable, at an arc length in (0, {length}) m from A");
+    }
+    Ok(Hook::Fixed { arc_length })
+}
+
+/// A load mass from `flag`: finite and not negative, kilograms.
+pub fn check_mass(flag: &str, kg: f64) -> Result<f64> {
+    if !kg.is_finite() || kg < 0.0 {
+        bail!("{flag} {kg}: the load's mass must be a non-negative number of kilograms");
+    }
+    Ok(kg)
+}
+
+/// The heaviest load (kg) two quadrotors of `gains` can hold up with `cable`
+/// at full thrust: `2 f_max / g − 2 m − m_cable`.
+pub fn liftable_kg(gains: &Gains, cable: &Catenary) -> f64 {
+    2.0 * gains.max_thrust / G - 2.0 * gains.quad_mass - cable.mass
+}
+
+/// Refuse a load the quadrotors cannot hold up.
+pub fn check_liftable(flag: &str, load: &Load, gains: &Gains, cable: &Catenary) -> Result<()> {
+    let max = liftable_kg(gains, cable);
+    if load.mass > max {
+        bail!(
+            "{flag} {}: the quadrotors cannot lift it (two of {} kg with {:.3} N of thrust each hold up at most {:.3} kg besides the cable)",
+            load.mass,
+            gains.quad_mass,
+            gains.max_thrust,
+            max.max(0.0)
+        );
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hooks_parse_and_off_cable_hooks_are_refused() {
+        assert_eq!(parse_hook("sliding", 2.0).unwrap(), Hook::Sliding);
+        assert_eq!(parse_hook("fixed:0.5", 2.0).unwrap(), Hook::Fixed { arc_length: 0.5 });
+        for bad in ["fixed:0", "fixed:2", "fixed:-1", "fixed:x", "fixed:nan", "hanging"] {
+            let e = parse_hook(bad, 2.0).unwrap_err().to_string();
+            assert!(e.starts_with(&format!("--hook {bad}")), "{e}");
+        }
+        assert!(check_mass("--load", -0.1).is_err() && check_mass("--load", 0.0).is_ok());
+        let (gains, cable) = (Gains::paper_defaults(), Catenary { length: 2.0, mass: 0.0076 });
+        let max = liftable_kg(&gains, &cable);
+        assert!(max > 0.3 && max < 1.0, "{max}");
+        let heavy = Load { mass: max + 0.01, hook: Hook::Sliding };
+        assert!(check_liftable("--load", &heavy, &gains, &cable).is_err());
+    }
+}
