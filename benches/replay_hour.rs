@@ -85,6 +85,7 @@ fn replay_and_analyse(path: &Path, cable: catenary::Catenary) -> u64 {
         reference: ReferenceSource::Trajectory(datasets::builtin("flower").expect("built in")),
         t0_ns: None,
         velocity_cutoff_hz: replay::velocity::DEFAULT_CUTOFF_HZ,
+        load: Default::default(),
     };
     let mut stats = StatsSink::new(Window::all());
     let summary = replay::run(&mut source, &cfg, &mut [&mut stats], &mut |_, _| ControlFlow::Continue(())).expect("replay runs");

@@ -39,6 +39,7 @@ fn replay_against_truth(path: &Path) -> Vec<catenary::Vec3> {
         reference: replay::ReferenceSource::Logged,
         t0_ns: None,
         velocity_cutoff_hz: replay::velocity::DEFAULT_CUTOFF_HZ,
+        load: Default::default(),
     };
     let mut sink = TruthErrors::default();
     replay::run(&mut source, &cfg, &mut [&mut sink], &mut |_, _| ControlFlow::Continue(())).unwrap();

@@ -100,6 +100,7 @@ pub fn template() -> Result<Frame, CatenaryError> {
         control_a: control,
         control_b: control,
         errors: Errors::default(),
+        load: None,
     })
 }
 

@@ -73,4 +73,6 @@ pub struct Frame {
     pub control_a: ControlOutput,
     pub control_b: ControlOutput,
     pub errors: Errors,
+    /// The load on the cable (`None`: the replay has no load setting).
+    pub load: Option<crate::load::FrameLoad>,
 }

@@ -8,6 +8,7 @@
 //!
 //! - [`associate`]: A's stamps as the sample clock, B interpolated to them;
 //! - [`step`]: the pure replay step (estimator, mapping, controller, errors);
+//! - [`load`]: a known load on the cable, or one found from the force balance;
 //! - [`run`]: the streaming loop over a [`Source`] into the sinks;
 //! - [`skip`]: bad samples, counted per reason and reported to the sinks;
 //! - [`log_source`]: a flight log or foreign bag as a source;
@@ -17,6 +18,7 @@
 pub mod associate;
 pub mod event;
 pub mod frame;
+pub mod load;
 pub mod log_source;
 pub mod mcap_sink;
 pub mod reference;
@@ -33,6 +35,7 @@ pub mod velocity;
 pub use associate::{AssociationConfig, Associator};
 pub use event::{Event, IterSource, Source, SourceError};
 pub use frame::{Errors, Frame, Pose, Sample, Truth};
+pub use load::{FrameLoad, LoadEstimator, LoadSetting};
 pub use log_source::LogSource;
 pub use mcap_sink::McapSink;
 pub use reference::ReferenceSource;

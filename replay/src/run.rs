@@ -7,6 +7,7 @@
 //! associates the streams into batches of samples; the calling thread
 //! evaluates the reference and the velocity filter in order, runs the
 //! replay step of a batch in parallel (rayon; the step is a pure function),
+//! after the sequential load estimate when there is one (`--load auto`),
 //! and pushes the results to the sinks in order. The sinks never leave the
 //! calling thread.
 
@@ -18,6 +19,7 @@ use rayon::prelude::*;
 
 use crate::associate::{Associated, AssociationConfig, Associator};
 use crate::event::{Event, Source, SourceError};
+use crate::load::{frame_load, FrameLoad, LoadEstimator, LoadSetting};
 use crate::reference::ReferenceSource;
 use crate::skip::{Skip, SkipCounts, SkipReason};
 use crate::step::{replay_step_in_place, StepParams, Velocities};
@@ -34,6 +36,8 @@ pub struct ReplayConfig {
     pub t0_ns: Option<i64>,
     /// Cut-off of the controller's velocity low-pass, Hz.
     pub velocity_cutoff_hz: f64,
+    /// The load on the cable: none, known, or found from the force balance.
+    pub load: LoadSetting,
 }
 
 /// Why a replay stopped.
@@ -189,6 +193,7 @@ fn consume(
         cfg,
         summary: RunSummary { t0_ns: cfg.t0_ns, ..Default::default() },
         velocity: VelocityEstimator::new(cfg.velocity_cutoff_hz),
+        load: matches!(cfg.load, LoadSetting::Auto { .. }).then(|| LoadEstimator::new(cfg.step.cable, cfg.step.gains.quad_mass)),
         slots: Vec::new(),
     };
     let mut last_progress = (0, None);
@@ -227,11 +232,12 @@ fn consume(
 }
 
 /// What the sequential preparation gives each sample of a batch: its flight
-/// time (seconds) and the filtered velocities (m/s).
+/// time (seconds), the filtered velocities (m/s) and the load.
 #[derive(Debug, Clone, Copy, Default)]
 struct Prepared {
     t: f64,
     velocity: Velocities,
+    load: Option<FrameLoad>,
 }
 
 /// The step's working space for one item of a batch, kept between batches.
@@ -250,6 +256,8 @@ struct StepState<'a> {
     cfg: &'a ReplayConfig,
     summary: RunSummary,
     velocity: VelocityEstimator,
+    /// `--load auto`: the force balance (sequential, like the velocity).
+    load: Option<LoadEstimator>,
     /// One per item of the largest batch so far, reused (no allocation, no
     /// page faults per batch).
     slots: Vec<Slot>,
@@ -308,7 +316,8 @@ impl StepState<'_> {
                     None => Velocities::default(),
                 };
                 let velocity = self.velocity.update(t, &sample.pose_a.position, &sample.pose_b.position, start);
-                Prepared { t, velocity }
+                let load = frame_load(&cfg.load, self.load.as_mut(), t, sample);
+                Prepared { t, velocity, load }
             }
         }
     }
@@ -336,6 +345,7 @@ fn step_item(item: &mut Associated, slot: &mut Slot, step: &StepParams, referenc
     };
     let (frame, p) = (&mut slot.frame, &slot.prepared);
     move_sample(sample, &mut frame.sample);
+    frame.load = p.load;
     let stamp_ns = frame.sample.stamp_ns;
     reference
         .desired(&frame.sample, p.t)

@@ -2,11 +2,9 @@
 //! and the reference setpoint at its time to a [`Frame`] — the estimate, the
 //! mapped quadrotor setpoints, the re-run controller outputs and the errors.
 
-use catenary::{
-    estimate, map_setpoint, position_control, wrap_angle, Catenary, CatenaryError, CatenarySetpoint, EstimatorKind, Gains,
-    Vec3,
-};
+use catenary::{position_control, wrap_angle, Catenary, CatenaryError, CatenarySetpoint, EstimatorKind, Gains, Vec3};
 
+use crate::load;
 use crate::skip::SkipReason;
 use crate::{Errors, Frame, Sample};
 
@@ -43,7 +41,8 @@ pub fn span_reaches_cable(sample: &Sample, cable: &Catenary) -> bool {
 /// The controller compensates the cable force of the estimated shape (the
 /// force the cable exerts on each quadrotor where they are), as the online
 /// controller does. A sample whose span reaches the cable length, or whose
-/// model fails, is skipped with its reason.
+/// model fails, is skipped with its reason. A load in `frame.load` (set by
+/// the replay's sequential stage) hangs on the cable: see [`crate::load`].
 pub fn replay_step(sample: Sample, t: f64, p: &StepParams, desired: CatenarySetpoint, vel: &Velocities) -> Result<Frame, SkipReason> {
     let mut frame = Frame { sample, ..Frame::default() };
     replay_step_in_place(&mut frame, t, p, desired, vel)?;
@@ -60,11 +59,15 @@ pub fn replay_step_in_place(frame: &mut Frame, t: f64, p: &StepParams, desired: 
         return Err(SkipReason::SpanAtCableLength);
     }
     let (pa, pb) = (frame.sample.pose_a.position, frame.sample.pose_b.position);
-    frame.estimate = estimate(p.estimator, &p.cable, &pa, &pb).map_err(model_reason)?;
-    (frame.setpoint_a, frame.setpoint_b) = map_setpoint(&p.cable, &desired).map_err(|_| SkipReason::ReferenceUnreachable)?;
+    let (est, hook, forces) = load::estimate_with(frame.load.as_ref(), p.estimator, &p.cable, &pa, &pb).map_err(model_reason)?;
+    frame.estimate = est;
+    if let Some(l) = frame.load.as_mut() {
+        l.hook_point = hook;
+    }
+    (frame.setpoint_a, frame.setpoint_b) = load::map_with(frame.load.as_ref(), &p.cable, &desired).map_err(|_| SkipReason::ReferenceUnreachable)?;
     let est = &frame.estimate;
-    frame.control_a = position_control(&p.gains, &frame.setpoint_a, &pa, &vel.a, &est.force_a);
-    frame.control_b = position_control(&p.gains, &frame.setpoint_b, &pb, &vel.b, &est.force_b);
+    frame.control_a = position_control(&p.gains, &frame.setpoint_a, &pa, &vel.a, &forces[0]);
+    frame.control_b = position_control(&p.gains, &frame.setpoint_b, &pb, &vel.b, &forces[1]);
     frame.errors = errors(&desired, &est.lowest_point, est.yaw, est.half_span);
     frame.t = t;
     frame.desired = desired;
@@ -113,7 +116,7 @@ mod tests {
         // weight plus the cable's pull.
         let p = params();
         let desired = CatenarySetpoint { lowest_point: Vec3::new(0.3, -0.2, 0.5), yaw: 0.4, half_span: 0.6, ..Default::default() };
-        let (sa, sb) = map_setpoint(&p.cable, &desired).unwrap();
+        let (sa, sb) = catenary::map_setpoint(&p.cable, &desired).unwrap();
         let f = replay_step(sample(sa.position, sb.position), 1.0, &p, desired, &Velocities::default()).unwrap();
         for e in [f.errors.x, f.errors.y, f.errors.z, f.errors.psi, f.errors.s] {
             assert!(e.abs() < 1e-9, "{:?}", f.errors);

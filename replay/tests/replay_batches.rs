@@ -31,6 +31,7 @@ fn config() -> ReplayConfig {
         reference: ReferenceSource::Trajectory(datasets::builtin("flower").unwrap()),
         t0_ns: None,
         velocity_cutoff_hz: DEFAULT_CUTOFF_HZ,
+        load: Default::default(),
     }
 }
 

@@ -20,6 +20,7 @@ fn config() -> ReplayConfig {
         reference: ReferenceSource::Trajectory(datasets::builtin("hover").unwrap()),
         t0_ns: None,
         velocity_cutoff_hz: replay::velocity::DEFAULT_CUTOFF_HZ,
+        load: Default::default(),
     }
 }
 
@@ -112,4 +113,83 @@ fn an_interrupted_run_replays_what_was_read_and_finishes() {
     assert_eq!(frames, summary.frames);
     // At most the sample cut off from its B at the stop is skipped.
     assert!(sink.order.len() as u64 - frames <= 1);
+}
+
+/// The frames' load: (t, estimate kg, hooked, the step's mass kg, hooked at, released at).
+#[derive(Default)]
+struct Loads(Vec<(f64, Option<f64>, bool, f64, Option<f64>, Option<f64>)>);
+
+impl Sink for Loads {
+    fn push(&mut self, f: &Frame) -> Result<(), SinkError> {
+        let l = f.load.expect("a load setting gives every frame a load");
+        self.0.push((f.t, l.estimate_kg, l.hooked, l.mass_kg, l.hooked_at, l.released_at));
+        Ok(())
+    }
+}
+
+/// Simulate `scenario` for `seconds` (seed 0) and replay it with `--load auto`.
+fn auto_load(scenario: &str, seconds: Option<f64>) -> (record::Params, Loads) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("flight.mcap");
+    let s = datasets::Scenario::builtin(scenario).unwrap();
+    let duration = seconds.unwrap_or(s.duration_s);
+    let sim_config = datasets::SimConfig::for_scenario(&s);
+    datasets::simulate_to_log(s, sim_config, &path, datasets::LogOptions::new(duration), |_| {}).unwrap();
+    let mut source = replay::LogSource::open(&path, record::TopicMap::default()).unwrap();
+    let meta = source.params().unwrap();
+    let cfg = ReplayConfig {
+        step: StepParams { cable: meta.cable().unwrap(), gains: meta.gains.unwrap(), estimator: EstimatorKind::General },
+        reference: ReferenceSource::Logged,
+        load: replay::LoadSetting::Auto { hook: catenary::Hook::Sliding },
+        ..config()
+    };
+    let mut sink = Loads::default();
+    run(&mut source, &cfg, &mut [&mut sink], &mut |_, _| ControlFlow::Continue(())).unwrap();
+    (meta, sink)
+}
+
+fn meta_f64(meta: &record::Params, key: &str) -> f64 {
+    meta.extra[key].parse().unwrap()
+}
+
+/// Mean and σ of the estimate over the hooked frames at least `settle` s from the hook and release.
+fn hooked_mass(l: &Loads, settle: f64) -> (f64, f64) {
+    let last = l.0.last().unwrap();
+    let (h, r) = (last.4.unwrap(), last.5.unwrap_or(f64::INFINITY));
+    let m: Vec<f64> = l.0.iter().filter(|x| x.2 && x.0 >= h + settle && x.0 <= r - settle).filter_map(|x| x.1).collect();
+    let mu = m.iter().sum::<f64>() / m.len() as f64;
+    (mu, (m.iter().map(|x| (x - mu).powi(2)).sum::<f64>() / m.len() as f64).sqrt())
+}
+
+#[test]
+fn auto_load_finds_the_transported_objects_mass_and_hook_time() {
+    let (meta, loads) = auto_load("transport", None);
+    let (m, hook, release) = (meta_f64(&meta, "load_mass"), meta_f64(&meta, "hook_time"), meta_f64(&meta, "release_time"));
+    let last = loads.0.last().unwrap();
+    let (found_hook, found_release) = (last.4.unwrap(), last.5.unwrap());
+    let (mu, sigma) = hooked_mass(&loads, replay::load::SETTLE_S);
+    println!("transport: mass {mu:.5} ± {sigma:.5} kg (truth {m}), hooked at {found_hook:.3} s (truth {hook}), released at {found_release:.3} s (truth {release})");
+    assert!((mu - m).abs() < 0.1 * m, "{mu} vs {m}");
+    assert!((found_hook - hook).abs() < 0.5, "{found_hook} vs {hook}");
+    assert!((found_release - release).abs() < 0.5, "{found_release} vs {release}");
+}
+
+#[test]
+fn auto_load_finds_the_umbrella_load() {
+    let (meta, loads) = auto_load("umbrella", None);
+    let (m, hook) = (meta_f64(&meta, "load_mass"), meta_f64(&meta, "hook_time"));
+    let (mu, sigma) = hooked_mass(&loads, replay::load::SETTLE_S);
+    let found_hook = loads.0.last().unwrap().4.unwrap();
+    println!("umbrella: mass {mu:.5} ± {sigma:.5} kg (truth {m}), hooked at {found_hook:.3} s (truth {hook})");
+    assert!((mu - m).abs() < 0.15 * m, "{mu} vs {m}");
+}
+
+#[test]
+fn auto_load_finds_no_load_on_a_ten_minute_flower() {
+    let (_, loads) = auto_load("flower", Some(600.0));
+    let hooked = loads.0.iter().filter(|x| x.2).count();
+    let worst = loads.0.iter().filter_map(|x| x.1).fold(0.0f64, |w, m| w.max(m.abs()));
+    println!("flower 10 min: {} frames, largest |estimate| {worst:.5} kg, {hooked} hooked", loads.0.len());
+    assert_eq!(hooked, 0);
+    assert!(loads.0.last().unwrap().4.is_none());
 }

@@ -19,6 +19,7 @@ fn replay_log(path: &std::path::Path, flight: &SyntheticFlight, reference: Refer
         reference,
         t0_ns: None,
         velocity_cutoff_hz: replay::velocity::DEFAULT_CUTOFF_HZ,
+        load: Default::default(),
     };
     let mut sink = Collect::default();
     let summary = run(&mut source, &cfg, &mut [&mut sink], &mut |_, _| ControlFlow::Continue(())).unwrap();
@@ -116,6 +117,7 @@ fn a_log_without_b_names_the_topic_and_lists_those_present() {
         reference: ReferenceSource::Logged,
         t0_ns: None,
         velocity_cutoff_hz: replay::velocity::DEFAULT_CUTOFF_HZ,
+        load: Default::default(),
     };
     let mut sink = Collect::default();
     let err = run(&mut source, &cfg, &mut [&mut sink], &mut |_, _| ControlFlow::Continue(())).unwrap_err().to_string();

@@ -72,7 +72,7 @@ pub fn frame(index: u64, rate_hz: f64, truth: bool) -> Frame {
             position_b: Some(pb),
         })),
     };
-    Frame { sample, t, estimate, desired, setpoint_a, setpoint_b, control_a, control_b, errors }
+    Frame { sample, t, estimate, desired, setpoint_a, setpoint_b, control_a, control_b, errors, load: None }
 }
 
 /// `n` frames at `rate_hz`.
