@@ -248,3 +248,27 @@ fn warnings_on_a_pipe_have_no_colour_codes() {
     assert!(err.contains("INFO") || err.contains("WARN"), "a log line to look at: {err}");
     assert!(!err.contains('\u{1b}'), "colour codes on a pipe: {err:?}");
 }
+
+#[test]
+fn load_flags_refuse_bad_values_and_auto_needs_logged_controls() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = flower_log(dir.path(), "f.mcap", 3.0, |_| {});
+    let cases: [(&[&str], &str); 6] = [
+        (&["--load", "auto"], "--load auto needs the logged controller outputs"),
+        (&["--load", "-0.01"], "--load -0.01"),
+        (&["--load", "heavy"], "--load heavy"),
+        (&["--load", "5"], "--load 5: the quadrotors cannot lift it"),
+        (&["--load", "0.02", "--hook", "fixed:2"], "--hook fixed:2"),
+        (&["--hook", "fixed:0.5"], "--hook needs a load"),
+    ];
+    for (args, want) in cases {
+        let out = run(catbench().arg("replay").arg(&log).args(args));
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: {err}");
+    }
+    // A known load on a flight without controls is fine: the loaded estimator needs none.
+    let out = run(catbench().arg("replay").arg(&log).args(["--load", "0.02", "--hook", "fixed:0.7", "-q"]));
+    assert!(out.status.success(), "{}", text(&out.stderr));
+}

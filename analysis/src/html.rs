@@ -50,6 +50,10 @@ pub struct ReportSink {
     t0_ns: Option<i64>,
     /// Frames the mocap never delivered, from gaps in A's stamps.
     mocap: MocapGaps,
+    /// The load (`replay --load`): the force-balance estimate and the mass
+    /// hung on the cable, kg.
+    load: Option<[MinMaxDecimator; 2]>,
+    max_points: usize,
 }
 
 /// How many event times the report keeps.
@@ -69,7 +73,18 @@ impl ReportSink {
             .iter()
             .map(|a| Quantity { estimated: d(), desired: d(), quads: matches!(a, Axis::X | Axis::Y | Axis::Z).then(|| [d(), d()]) })
             .collect();
-        ReportSink { quantities, t_range: None, frames: 0, non_finite_times_s: Vec::new(), non_finite: 0, dropout_stamps_ns: Vec::new(), t0_ns: None, mocap: MocapGaps::default() }
+        ReportSink {
+            quantities,
+            t_range: None,
+            frames: 0,
+            non_finite_times_s: Vec::new(),
+            non_finite: 0,
+            dropout_stamps_ns: Vec::new(),
+            t0_ns: None,
+            mocap: MocapGaps::default(),
+            load: None,
+            max_points,
+        }
     }
 
     /// Frames pushed.
@@ -97,6 +112,7 @@ impl ReportSink {
             html.push_str(&statistics_section(r));
         }
         html.push_str(&self.plots_section()?);
+        html.push_str(&self.load_section()?);
         if report.is_ok() {
             html.push_str(&histograms_section(stats)?);
         }
@@ -155,6 +171,21 @@ impl ReportSink {
             let svg = time_plot(&title, &format!("{} [{}]", axis.symbol(), axis.unit()), &series)?;
             let _ = writeln!(out, "<figure class=\"plot\" id=\"plot-{}\">{svg}</figure>", axis.key());
         }
+        Ok(out)
+    }
+
+    /// The load's mass over time, when the replay had a load.
+    fn load_section(&self) -> Result<String, AnalysisError> {
+        let Some([estimate, hung]) = &self.load else { return Ok(String::new()) };
+        let (est, hung) = (estimate.points(), hung.points());
+        let mut out = String::from("<h2>Load</h2>\n<p>The load's mass: the force-balance estimate (<code>--load auto</code>) solid, the mass the estimator hung on the cable dashed.</p>\n");
+        let mut series = Vec::with_capacity(2);
+        if !est.is_empty() {
+            series.push(TimeSeries { label: "estimated from the force balance".into(), kind: LineKind::Estimated, color: ESTIMATED, points: &est });
+        }
+        series.push(TimeSeries { label: "hung on the cable".into(), kind: LineKind::Desired, color: DESIRED, points: &hung });
+        let svg = time_plot("load mass", "m [kg]", &series)?;
+        let _ = writeln!(out, "<figure class=\"plot\" id=\"plot-load\">{svg}</figure>");
         Ok(out)
     }
 
@@ -222,6 +253,14 @@ impl Sink for ReportSink {
                 a.push(t, pa[i]);
                 b.push(t, pb[i]);
             }
+        }
+        if let Some(l) = &frame.load {
+            let n = self.max_points;
+            let [estimate, hung] = self.load.get_or_insert_with(|| [MinMaxDecimator::new(n), MinMaxDecimator::new(n)]);
+            if let Some(m) = l.estimate_kg {
+                estimate.push(t, m);
+            }
+            hung.push(t, l.mass_kg);
         }
         let errs = &frame.errors;
         if ![errs.x, errs.y, errs.z, errs.psi, errs.s].iter().all(|v| v.is_finite()) {

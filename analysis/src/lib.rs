@@ -59,6 +59,7 @@ pub mod decimate;
 pub mod error;
 pub mod gaps;
 pub mod html;
+pub mod load;
 pub mod plots;
 pub mod report;
 pub mod stats;
@@ -69,6 +70,7 @@ pub mod terminal;
 
 pub use error::AnalysisError;
 pub use html::ReportSink;
+pub use load::{LoadReport, LoadSink};
 pub use report::{compare, Comparison, RunInfo, StatChange, StatsReport, Tolerance};
 pub use stats::{Axis, AxisStats, Counts, ErrorStats, NormStats, StatsSink, Window};
 pub use summary::{summary_columns, summary_dataframe, write_summary, SummaryRow};

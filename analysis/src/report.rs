@@ -4,7 +4,9 @@
 //!
 //! The JSON keeps the keys in this order — `samples`, `dropped`,
 //! `duration_s`, `estimator`, `errors` — and adds `flagged`, `non_finite`,
-//! `skipped` (counts per skip reason), `window` and `params`. Reading accepts
+//! `skipped` (counts per skip reason), `window`, `params` and `load`
+//! (`replay --load`: `mass_kg`, `mass_std_kg`, `hooked_at_s`,
+//! `released_at_s`, `source`). Reading accepts
 //! files without the added keys.
 
 use std::collections::BTreeMap;
@@ -64,6 +66,9 @@ pub struct StatsReport {
     /// Flight parameters (name → value with unit).
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub params: BTreeMap<String, String>,
+    /// The load on the cable (`replay --load`), absent without one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub load: Option<crate::LoadReport>,
 }
 
 impl StatsSink {
@@ -82,6 +87,7 @@ impl StatsSink {
             skipped: self.skip_counts().nonzero().map(|(r, n)| (r.name().to_string(), n)).collect(),
             window: (!self.window().is_all()).then(|| self.window()),
             params: run.params.iter().cloned().collect(),
+            load: None,
         })
     }
 }

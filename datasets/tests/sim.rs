@@ -237,6 +237,7 @@ fn transport_lifts_carries_and_sets_down_the_object() {
     // The weight goes over gradually: partly carried for a while, then all of it.
     let partial = ticks.iter().filter(|x| x.1 > 0.0 && x.1 < m).count();
     let full = ticks.iter().filter(|x| x.1 == m).count();
+    println!("transport: {partial} ticks ({:.2} s) partly carried, {full} fully", partial as f64 / 120.0);
     assert!(partial > 5 && full > 120 * 10, "partial {partial}, full {full}");
 }
 
@@ -251,6 +252,8 @@ fn transport_needs_the_load_in_the_model() {
         (e.iter().sum::<f64>() / e.len() as f64).sqrt()
     };
     let (with, without) = (rms(true), rms(false));
+    let partial = |known: bool| transport(known).1.iter().filter(|x| x.1 > 0.0 && x.1 < datasets::scenario::TRANSPORT_LOAD_KG).count() as f64 / 120.0;
+    println!("transport: partly carried {:.2} s with the load modelled, {:.2} s without (lift and set-down together)", partial(true), partial(false));
     println!("transport, carried: z RMS error {with:.4} m with the load modelled, {without:.4} m without");
     assert!(without > 0.1 && with < 0.2 * without, "with {with} without {without}");
 }

@@ -43,8 +43,8 @@ pub enum LoadSetting {
     /// No load (the unloaded estimator).
     #[default]
     None,
-    /// A known load, on the cable from `from_s` to `until_s` (flight times,
-    /// seconds; `None`: from the start, to the end); `in_controller`: the
+    /// A known load, on the cable from `from_s` to `until_s` (seconds from
+    /// the first pose; `None`: from the start, to the end); `in_controller`: the
     /// flight's controller modelled it (the log's `load_known_to_controller`),
     /// so the re-run controller does too.
     Known { load: Load, from_s: Option<f64>, until_s: Option<f64>, in_controller: bool },
@@ -64,6 +64,8 @@ impl LoadSetting {
 pub struct FrameLoad {
     /// The load the step hung on the cable, kg (0: none).
     pub mass_kg: f64,
+    /// Found from the force balance (`--load auto`), not given.
+    pub auto: bool,
     pub hook: Option<Hook>,
     /// `--load auto`: the force-balance estimate of the load, kg (`None`:
     /// not yet settled, or no logged controls at this sample).
@@ -244,7 +246,7 @@ impl Detector {
     }
 }
 
-/// The load the step hangs at flight time `t` for a known setting.
+/// The load the step hangs `t` seconds after the first pose, for a known setting.
 pub fn known_at(setting: &LoadSetting, t: f64) -> Option<Load> {
     match setting {
         LoadSetting::Known { load, from_s, until_s, .. } => {
@@ -255,13 +257,14 @@ pub fn known_at(setting: &LoadSetting, t: f64) -> Option<Load> {
     }
 }
 
-/// What the sequential stage of the replay gives a frame: the known load at
-/// its time, or the force-balance estimate (kg) and the detector's state.
-pub fn frame_load(setting: &LoadSetting, estimator: Option<&mut LoadEstimator>, t: f64, sample: &crate::Sample) -> Option<FrameLoad> {
+/// What the sequential stage of the replay gives a frame at flight time `t`
+/// (`since_first` seconds after the first sample): the known load then, or
+/// the force-balance estimate (kg) and the detector's state.
+pub fn frame_load(setting: &LoadSetting, estimator: Option<&mut LoadEstimator>, t: f64, since_first: f64, sample: &crate::Sample) -> Option<FrameLoad> {
     match setting {
         LoadSetting::None => None,
         LoadSetting::Known { load, in_controller, .. } => {
-            let hung = known_at(setting, t);
+            let hung = known_at(setting, since_first);
             Some(FrameLoad { mass_kg: hung.map_or(0.0, |l| l.mass), hook: Some(load.hook), in_controller: *in_controller, ..FrameLoad::default() })
         }
         LoadSetting::Auto { hook } => {
@@ -272,6 +275,7 @@ pub fn frame_load(setting: &LoadSetting, estimator: Option<&mut LoadEstimator>, 
             let (hooked_at, released_at) = est.events();
             Some(FrameLoad {
                 mass_kg: est.carried_kg(m),
+                auto: true,
                 hook: Some(*hook),
                 estimate_kg: m,
                 hooked: est.hooked(),

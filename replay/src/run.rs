@@ -194,6 +194,7 @@ fn consume(
         summary: RunSummary { t0_ns: cfg.t0_ns, ..Default::default() },
         velocity: VelocityEstimator::new(cfg.velocity_cutoff_hz),
         load: matches!(cfg.load, LoadSetting::Auto { .. }).then(|| LoadEstimator::new(cfg.step.cable, cfg.step.gains.quad_mass)),
+        first_t: None,
         slots: Vec::new(),
     };
     let mut last_progress = (0, None);
@@ -258,6 +259,8 @@ struct StepState<'a> {
     velocity: VelocityEstimator,
     /// `--load auto`: the force balance (sequential, like the velocity).
     load: Option<LoadEstimator>,
+    /// Flight time of the first sample, s (a known load's window counts from it).
+    first_t: Option<f64>,
     /// One per item of the largest batch so far, reused (no allocation, no
     /// page faults per batch).
     slots: Vec<Slot>,
@@ -316,7 +319,8 @@ impl StepState<'_> {
                     None => Velocities::default(),
                 };
                 let velocity = self.velocity.update(t, &sample.pose_a.position, &sample.pose_b.position, start);
-                let load = frame_load(&cfg.load, self.load.as_mut(), t, sample);
+                let since_first = t - *self.first_t.get_or_insert(t);
+                let load = frame_load(&cfg.load, self.load.as_mut(), t, since_first, sample);
                 Prepared { t, velocity, load }
             }
         }

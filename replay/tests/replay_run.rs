@@ -193,3 +193,33 @@ fn auto_load_finds_no_load_on_a_ten_minute_flower() {
     assert_eq!(hooked, 0);
     assert!(loads.0.last().unwrap().4.is_none());
 }
+
+/// The estimated lowest point of every frame.
+#[derive(Default)]
+struct Lowest(Vec<(Vec3, Option<Vec3>)>);
+
+impl Sink for Lowest {
+    fn push(&mut self, f: &Frame) -> Result<(), SinkError> {
+        self.0.push((f.estimate.lowest_point, f.load.and_then(|l| l.hook_point)));
+        Ok(())
+    }
+}
+
+#[test]
+fn a_taut_loaded_cable_is_flagged_and_the_rest_hang_the_load() {
+    let load = catenary::Load { mass: 0.02, hook: catenary::Hook::Sliding };
+    let cfg = ReplayConfig { load: replay::LoadSetting::Known { load, from_s: None, until_s: None, in_controller: false }, ..config() };
+    let mut source = IterSource::new(hover_events(3000, Some(1500)).into_iter(), None);
+    let mut sink = Lowest::default();
+    let summary = run(&mut source, &cfg, &mut [&mut sink], &mut |_, _| ControlFlow::Continue(())).unwrap();
+    assert_eq!((summary.frames, summary.flagged()), (2999, 1));
+    // The hover is mapped for the unloaded cable: with 20 g on a sliding
+    // hook the lowest point is the hook, below the unloaded one (the desired).
+    let desired = datasets::builtin("hover").unwrap().setpoint(0.0).lowest_point;
+    let (a, b) = map_setpoint(&CABLE, &datasets::builtin("hover").unwrap().setpoint(0.0)).unwrap();
+    let exact = CABLE.between_loaded(&a.position, &b.position, &load).unwrap();
+    for (low, hook) in &sink.0 {
+        assert_eq!(Some(*low), *hook);
+        assert!((low - exact.hook).norm() < 1e-12 && low.z < desired.z - 0.02, "{low:?} vs {desired:?}");
+    }
+}

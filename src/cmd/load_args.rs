@@ -73,3 +73,44 @@ mod tests {
         assert!(check_liftable("--load", &heavy, &gains, &cable).is_err());
     }
 }
+
+/// `replay --load KG|auto [--hook …]` against the log's metadata: a given
+/// mass, the force balance, or (without `--load`) the log's `load_mass`
+/// between its `hook_time` and `release_time`. A known load hangs in the
+/// log's window when the log has one, else over the whole flight; the
+/// re-run controller models it if the log says its controller did
+/// (`load_known_to_controller`).
+pub fn replay_setting(load: Option<&str>, hook: Option<&str>, meta: &record::Params, cable: &Catenary, gains: &Gains) -> Result<replay::LoadSetting> {
+    let extra = |key: &str| meta.extra.get(key).map(String::as_str);
+    let number = |key: &str| -> Result<Option<f64>> {
+        match extra(key) {
+            None => Ok(None),
+            Some(v) => match v.trim().parse::<f64>() {
+                Ok(x) if x.is_finite() => Ok(Some(x)),
+                _ => bail!("metadata `{key}`: {v:?} is not a number"),
+            },
+        }
+    };
+    let hook = match hook {
+        Some(text) => parse_hook(text, cable.length)?,
+        None => Hook::Sliding,
+    };
+    let mass = match load {
+        Some("auto") => return Ok(replay::LoadSetting::Auto { hook }),
+        Some(text) => match text.trim().parse::<f64>() {
+            Ok(kg) => Some(check_mass("--load", kg)?),
+            Err(_) => bail!("--load {text}: expected a mass in kilograms or `auto`"),
+        },
+        None => number("load_mass")?,
+    };
+    let Some(mass) = mass else {
+        if hook != Hook::Sliding {
+            bail!("--hook needs a load: give --load KG|auto (the log has no load_mass)");
+        }
+        return Ok(replay::LoadSetting::None);
+    };
+    let load = Load { mass, hook };
+    check_liftable("--load", &load, gains, cable)?;
+    let in_controller = extra("load_known_to_controller") == Some("true");
+    Ok(replay::LoadSetting::Known { load, from_s: number("hook_time")?, until_s: number("release_time")?, in_controller })
+}

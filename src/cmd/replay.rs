@@ -16,6 +16,7 @@ use record::{FlightInput, TopicMap};
 use replay::{AssociationConfig, LogSource, McapSink, ReferenceSource, ReplayConfig, RunSummary, Sink, StepParams};
 
 use crate::cli::Global;
+use crate::cmd::load_args;
 use crate::cmd::pose_args::PoseArgs;
 use crate::cmd::rerun_args::{self, RerunArgs};
 use crate::config::{self, FileConfig, FlightArgs, Resolved};
@@ -42,7 +43,7 @@ impl From<EstimatorArg> for EstimatorKind {
 /// Where the flight comes from and how it is replayed (shared with `regress`).
 #[derive(Args, Debug, Clone)]
 pub struct SourceArgs {
-    /// Reference: `log` (the log's /catenary/setpoint), a built-in scenario (flower, line, umbrella, hover) or a CSV file `t,x,y,z,yaw,s`.
+    /// Reference: `log` (the log's /catenary/setpoint), a built-in scenario (flower, line, umbrella, transport, hover) or a CSV file `t,x,y,z,yaw,s`.
     #[arg(long, value_name = "log|NAME|FILE.csv", default_value = "log")]
     pub reference: String,
     /// Cable model of the estimator [default: the log's (metadata `estimator`), else general].
@@ -59,6 +60,14 @@ pub struct SourceArgs {
     /// Reference time origin, ns [default: the log's `epoch_ns` (simulated flights), else the stamp of A's first pose].
     #[arg(long, value_name = "NS")]
     pub t0: Option<i64>,
+    /// A load on the cable: its mass in kg (the loaded estimator for the lowest point), or `auto`
+    /// to find it from the logged mocap and controls [default: the log's `load_mass`, hung between
+    /// its `hook_time` and `release_time`].
+    #[arg(long, value_name = "KG|auto", allow_hyphen_values = true)]
+    pub load: Option<String>,
+    /// How the load hangs: `sliding` (at the lowest point) or `fixed:L1` (L1 metres along the cable from A).
+    #[arg(long, value_name = "sliding|fixed:L1")]
+    pub hook: Option<String>,
     #[command(flatten)]
     pub flight: FlightArgs,
 }
@@ -148,8 +157,9 @@ pub fn open_flight_with(input: &FlightInput, args: &SourceArgs, file: &FileConfi
     let parsed = |key: &str| extra(key).and_then(|v| v.parse::<f64>().ok()).filter(|v| v.is_finite() && *v > 0.0);
     let velocity_cutoff_hz = args.velocity_cutoff.or_else(|| parsed("velocity_filter_hz")).unwrap_or(replay::velocity::DEFAULT_CUTOFF_HZ);
     let t0_ns = args.t0.or_else(|| extra("epoch_ns").and_then(|v| v.parse::<i64>().ok()));
+    let load = load_args::replay_setting(args.load.as_deref(), args.hook.as_deref(), &meta, &resolved.cable, &resolved.gains)?;
     let step = StepParams { cable: resolved.cable, gains: resolved.gains, estimator };
-    let config = ReplayConfig { step, association, reference, t0_ns, velocity_cutoff_hz };
+    let config = ReplayConfig { step, association, reference, t0_ns, velocity_cutoff_hz, load };
     Ok(OpenFlight { source, resolved, meta, config })
 }
 
@@ -205,7 +215,7 @@ pub fn run_info(log: &Path, flight: &OpenFlight, summary: &RunSummary) -> RunInf
     let c = &flight.config;
     let n = |x: f64| format!("{}", (x * 1e9).round() / 1e9);
     let v = |v: catenary::Vec3| format!("[{}, {}, {}]", n(v.x), n(v.y), n(v.z));
-    RunInfo {
+    let mut info = RunInfo {
         title: log.display().to_string(),
         estimator: RunInfo::estimator_name(c.step.estimator).into(),
         params: vec![
@@ -224,6 +234,34 @@ pub fn run_info(log: &Path, flight: &OpenFlight, summary: &RunSummary) -> RunInf
             ("gaps in A's stamps > max gap".into(), summary.counts.stamp_jumps.to_string()),
             ("out-of-order setpoint/control/truth messages".into(), summary.side_out_of_order.to_string()),
         ],
+    };
+    if c.load.is_some() {
+        info.params.push(("load".into(), load_param(&c.load)));
+    }
+    info
+}
+
+/// The load in one line under the table.
+fn load_line(l: &analysis::LoadReport) -> String {
+    let at = |t: Option<f64>| t.map_or_else(|| "-".to_string(), |t| format!("{t:.3} s"));
+    if l.source == "auto" && l.hooked_at_s.is_none() {
+        return "load (force balance): none found".into();
+    }
+    let how = if l.source == "auto" { format!("{:.2} ± {:.2} g (force balance)", l.mass_kg * 1e3, l.mass_std_kg * 1e3) } else { format!("{} g (given)", l.mass_kg * 1e3) };
+    format!("load: {how}, hooked at {}, set down at {} (from the first pose)", at(l.hooked_at_s), at(l.released_at_s))
+}
+
+/// The replay's load setting, for the report's parameters.
+fn load_param(setting: &replay::LoadSetting) -> String {
+    let hook = |h: &catenary::Hook| match h {
+        catenary::Hook::Sliding => "sliding hook".to_string(),
+        catenary::Hook::Fixed { arc_length } => format!("hook fixed {arc_length} m from A"),
+    };
+    let s = |t: Option<f64>| t.map_or_else(|| "-".to_string(), |t| format!("{t} s"));
+    match setting {
+        replay::LoadSetting::None => "none".into(),
+        replay::LoadSetting::Auto { hook: h } => format!("auto (force balance), {}", hook(h)),
+        replay::LoadSetting::Known { load, from_s, until_s, .. } => format!("{} kg, {}, from {} to {}", load.mass, hook(&load.hook), s(*from_s), s(*until_s)),
     }
 }
 
@@ -257,6 +295,7 @@ fn replay_one(input: &FlightInput, args: &ReplayArgs, global: &Global, single: b
     let mut flight = open_flight(input, &args.source)?;
     let window = Window::new(args.from, args.to)?;
     let mut stats = StatsSink::new(window);
+    let mut load = flight.config.load.is_some().then(analysis::LoadSink::default);
     let mut table = args.table.as_deref().map(analysis::TableSink::create).transpose()?;
     let mut report = args.report.as_ref().map(|_| analysis::ReportSink::default());
     let mut mcap = args.mcap.as_deref().map(|p| McapSink::create(p, &mcap_params(&flight))).transpose()?;
@@ -265,6 +304,9 @@ fn replay_one(input: &FlightInput, args: &ReplayArgs, global: &Global, single: b
     let bar = if single { progress_bar(global, log) } else { ProgressBar::hidden() };
     let summary = {
         let mut sinks: Vec<&mut dyn Sink> = vec![&mut stats];
+        if let Some(l) = load.as_mut() {
+            sinks.push(l);
+        }
         if let Some(t) = table.as_mut() {
             sinks.push(t);
         }
@@ -282,8 +324,12 @@ fn replay_one(input: &FlightInput, args: &ReplayArgs, global: &Global, single: b
     };
     drop(rerun);
     check_frames(log, &flight, &summary)?;
+    if matches!(flight.config.load, replay::LoadSetting::Auto { .. }) && load.as_ref().is_some_and(|l| l.estimates() == 0) {
+        bail!("{}: --load auto needs the logged controller outputs (/cf_a/control and /cf_b/control: the thrusts), and this flight has none", log.display());
+    }
     let info = run_info(log, &flight, &summary);
-    let stats_report = stats.report(&info).with_context(|| log.display().to_string())?;
+    let mut stats_report = stats.report(&info).with_context(|| log.display().to_string())?;
+    stats_report.load = load.as_ref().and_then(|l| l.report());
     if let (Some(r), Some(path)) = (report.as_ref(), args.report.as_deref()) {
         r.write_html(path, &stats, &info)?;
     }
@@ -305,6 +351,9 @@ fn print_tables(report: &StatsReport, args: &ReplayArgs, global: &Global) {
     if !report.skipped.is_empty() {
         let parts: Vec<String> = report.skipped.iter().map(|(reason, n)| format!("{n} {reason}")).collect();
         text.push_str(&format!("\nskipped: {}\n", parts.join(", ")));
+    }
+    if let Some(l) = &report.load {
+        text.push_str(&format!("\n{}\n", load_line(l)));
     }
     let to_stderr = args.json.as_deref() == Some(Path::new("-"));
     if to_stderr { eprintln!("{text}") } else { println!("{text}") }

@@ -1,6 +1,7 @@
 //! The 3-D scene of a flight: the quadrotors (transform, body, axes, fading
-//! trail), the estimated and true cable, the lowest points (estimated,
-//! desired, true) with trails, and the force arrows, at the thinned rate.
+//! trail), the estimated and true cable (loaded when a load hangs), the
+//! lowest points (estimated, desired, true) with trails, the load as a box
+//! hanging at the hook, and the force arrows, at the thinned rate.
 //! Rows are buffered per entity and sent with `send_columns` every
 //! `scene_batch_rows` rows (1 for a live viewer, so it sees each frame at once).
 
@@ -37,6 +38,7 @@ pub mod path {
     pub const TRAIL_LOWEST_TRUE: &str = "world/trails/lowest_point_true";
     pub const FORCES_CABLE: &str = "world/forces/cable";
     pub const FORCES_THRUST: &str = "world/forces/thrust";
+    pub const LOAD: &str = "world/load";
     pub const LEGEND: &str = "legend";
 }
 
@@ -152,6 +154,7 @@ pub struct Scene {
     lowest_true: EntityColumns,
     forces_cable: EntityColumns,
     forces_thrust: EntityColumns,
+    load: EntityColumns,
     trails: [Trail; 5],
     cable_buffer: Vec<Vec3>,
     /// Rows of the 3-D scene logged so far (one estimated cable each).
@@ -190,6 +193,7 @@ impl Scene {
             lowest_true: EntityColumns::points(path::LOWEST_TRUE),
             forces_cable: EntityColumns::arrows(path::FORCES_CABLE),
             forces_thrust: EntityColumns::arrows(path::FORCES_THRUST),
+            load: EntityColumns::strips(path::LOAD),
             trails: [
                 trail(path::TRAIL_A, style::QUAD_A),
                 trail(path::TRAIL_B, style::QUAD_B),
@@ -219,6 +223,7 @@ impl Scene {
                 .with_labels([name]);
             rec.log_static(body, &ellipsoid)?;
         }
+        rec.log_static(path::LOAD, &LineStrips3D::update_fields().with_colors([style::LOAD]).with_radii([style::CABLE_RADIUS_M]))?;
         for (path, color) in [(path::CABLE_ESTIMATED, style::ESTIMATED), (path::CABLE_TRUE, style::TRUE)] {
             rec.log_static(path, &LineStrips3D::update_fields().with_colors([color]).with_radii([style::CABLE_RADIUS_M]))?;
         }
@@ -255,8 +260,15 @@ impl Scene {
         self.trails[TRAIL_B].push(t, n, pb);
 
         self.cable_buffer.clear();
-        frame.estimate.shape.sample_into(self.cable_points, &mut self.cable_buffer);
-        self.cable_estimated.push_strips(t, n, [self.cable_buffer.iter().map(f32x3).collect()]);
+        match hung_load(frame).and_then(|load| loaded_curve(frame, &s.pose_a.position, &s.pose_b.position, &load, self.cable_points)) {
+            Some(curve) => self.cable_estimated.push_strips(t, n, [curve]),
+            None => {
+                frame.estimate.shape.sample_into(self.cable_points, &mut self.cable_buffer);
+                self.cable_estimated.push_strips(t, n, [self.cable_buffer.iter().map(f32x3).collect()]);
+            }
+        }
+        let hook = frame.load.and_then(|l| l.hook_point.filter(|_| l.mass_kg > 0.0));
+        self.load.push_strips(t, n, hook.map(|h| load_box(&h)).unwrap_or_default());
         if let Some(curve) = true_cable(frame, self.cable_points) {
             self.cable_true.push_strips(t, n, [curve]);
             self.true_cable_frames += 1;
@@ -310,6 +322,7 @@ impl Scene {
             &mut self.lowest_true,
             &mut self.forces_cable,
             &mut self.forces_thrust,
+            &mut self.load,
         ] {
             columns.send(rec)?;
         }
@@ -321,12 +334,45 @@ impl Scene {
     }
 }
 
+/// The load the frame hangs on the cable, if any.
+fn hung_load(frame: &Frame) -> Option<catenary::Load> {
+    let l = frame.load.filter(|l| l.mass_kg > 0.0)?;
+    Some(catenary::Load { mass: l.mass_kg, hook: l.hook.unwrap_or(catenary::Hook::Sliding) })
+}
+
+/// The loaded cable between `a` and `b` (the estimate's length and the
+/// frame's cable mass, recovered from the unloaded forces' weight).
+fn loaded_curve(frame: &Frame, a: &Vec3, b: &Vec3, load: &catenary::Load, points: usize) -> Option<Vec<[f32; 3]>> {
+    let shape = &frame.estimate.shape;
+    let mass = -(shape.force_a.z + shape.force_b.z) / catenary::G;
+    let cable = catenary::Catenary { length: shape.arc_length, mass };
+    let loaded = cable.between_loaded(a, b, load).map_err(|err| tracing::debug!("no loaded cable at t = {:.3} s: {err}", frame.t)).ok()?;
+    Some(loaded.sample(points).iter().map(f32x3).collect())
+}
+
+/// The load as a small box hanging under the hook, with its hanger: line strips.
+fn load_box(hook: &Vec3) -> Vec<Vec<[f32; 3]>> {
+    let h = style::LOAD_HALF_SIZE_M;
+    let c = f32x3(hook);
+    let (top, bottom) = (c[2] - h, c[2] - 3.0 * h);
+    let ring = |z: f32| vec![[c[0] - h, c[1] - h, z], [c[0] + h, c[1] - h, z], [c[0] + h, c[1] + h, z], [c[0] - h, c[1] + h, z], [c[0] - h, c[1] - h, z]];
+    let mut strips = vec![vec![c, [c[0], c[1], top]], ring(top), ring(bottom)];
+    for (dx, dy) in [(-h, -h), (h, -h), (h, h), (-h, h)] {
+        strips.push(vec![[c[0] + dx, c[1] + dy, top], [c[0] + dx, c[1] + dy, bottom]]);
+    }
+    strips
+}
+
 /// The true cable curve in a simulated flight: the catenary of the cable's
-/// length (the estimate's arc length) between the true positions of A and B.
+/// length (the estimate's arc length) between the true positions of A and B,
+/// loaded with the frame's load when one hangs.
 /// `None` without ground truth, or where no catenary fits (a taut cable).
 fn true_cable(frame: &Frame, points: usize) -> Option<Vec<[f32; 3]>> {
     let truth = frame.sample.truth.as_ref()?;
     let (a, b) = (truth.position_a?, truth.position_b?);
+    if let Some(load) = hung_load(frame) {
+        return loaded_curve(frame, &a, &b, &load, points);
+    }
     // The mass only scales the forces; the curve depends on the length alone.
     let cable = catenary::Catenary { length: frame.estimate.shape.arc_length, mass: 1.0 };
     let shape = cable.between(&a, &b).map_err(|err| tracing::debug!("no true cable at t = {:.3} s: {err}", frame.t)).ok()?;
@@ -340,6 +386,7 @@ fn legend(opts: &SceneOptions) -> String {
          * **Quadrotors**: A orange, B blue; body axes x red, y green, z blue ({axis} m long).\n\
          * **Cable**: estimated green (resampled each drawn frame, {n} points); true grey (simulated flights).\n\
          * **Lowest point**: estimated green, desired magenta, true grey, with trails of the last {trail} s.\n\
+         * **Load** (`replay --load`): a red box hanging at the hook while the cable carries it; the cables are then the loaded ones.\n\
          * **Forces**: yellow arrows are the cable's force on each quadrotor, **{cable} m per N**; \
          cyan arrows are the commanded thrust vector f·R_d·e₃, **{thrust} m per N**. Labels give the magnitudes.\n\
          * 3-D scene drawn at {rate} Hz; the plots have every sample. Timelines: `flight_time` (s from t0), `sample` (mocap index).\n",

@@ -12,11 +12,15 @@ pub const ERROR: [u8; 4] = [235, 80, 60, 255];
 /// Force arrows: the cable's pull, and the commanded thrust.
 pub const CABLE_FORCE: [u8; 4] = [250, 210, 40, 255];
 pub const THRUST: [u8; 4] = [120, 220, 255, 255];
+/// The hooked load.
+pub const LOAD: [u8; 4] = [230, 50, 50, 255];
 
 /// Half sizes of a quadrotor's body ellipsoid, metres (x, y forward/left; z up).
 pub const BODY_HALF_SIZE_M: [f32; 3] = [0.12, 0.12, 0.035];
 /// Length of the drawn body axes, metres.
 pub const AXIS_LENGTH_M: f32 = 0.25;
+/// Half the side of the box drawn for the load, metres.
+pub const LOAD_HALF_SIZE_M: f32 = 0.03;
 /// Radii, metres.
 pub const CABLE_RADIUS_M: f32 = 0.008;
 pub const TRAIL_RADIUS_M: f32 = 0.004;
