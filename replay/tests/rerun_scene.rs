@@ -184,3 +184,30 @@ fn an_rrd_in_a_missing_folder_is_an_error_naming_the_file() {
     assert!(err.to_string().contains("out.rrd"), "{err}");
     assert!(matches!(RerunSink::open(&Outputs::default(), SceneOptions::default()), Err(RerunError::NoOutput)));
 }
+
+#[test]
+fn a_hooked_load_is_drawn_as_a_box_at_the_hook_while_it_hangs() {
+    // 1200 frames drawn at 30 Hz (300 rows); the load hangs on the second half.
+    let mut frames = support::flight(1200, RATE_HZ, false);
+    for (i, f) in frames.iter_mut().enumerate() {
+        let hanging = i >= 600;
+        let hook = f.estimate.lowest_point - catenary::Vec3::new(0.0, 0.0, 0.05);
+        f.load = Some(replay::FrameLoad { mass_kg: if hanging { 0.03 } else { 0.0 }, hook_point: hanging.then_some(hook), ..Default::default() });
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("load.rrd");
+    let mut sink = RerunSink::open(&rrd_outputs(&path), SceneOptions::default()).unwrap();
+    for frame in &frames {
+        sink.push(frame).unwrap();
+    }
+    sink.finish().unwrap();
+    let Some(python) = support::python() else { return };
+    support::rrd_verify(&python, &path).expect("rerun rrd verify accepts the file");
+    let summary = support::summarize(&python, &path);
+    let load = entity(&summary, "/world/load");
+    assert_eq!(load["rows"], 300, "a row per drawn frame, empty while nothing hangs");
+    // The box: a hanger, two rings of 5 points and 4 edges of 2, on 150 rows.
+    assert_eq!(load["strip_points"], 150 * (2 + 5 + 5 + 4 * 2));
+    // The estimated cable goes through the hook while the load hangs.
+    assert_eq!(entity(&summary, "/world/cable/estimated")["rows"], 300);
+}

@@ -267,8 +267,11 @@ impl Scene {
                 self.cable_estimated.push_strips(t, n, [self.cable_buffer.iter().map(f32x3).collect()]);
             }
         }
-        let hook = frame.load.and_then(|l| l.hook_point.filter(|_| l.mass_kg > 0.0));
-        self.load.push_strips(t, n, hook.map(|h| load_box(&h)).unwrap_or_default());
+        if let Some(l) = frame.load {
+            // An empty row while nothing hangs, so the box leaves with the load.
+            let hook = l.hook_point.filter(|_| l.mass_kg > 0.0);
+            self.load.push_strips(t, n, hook.map(|h| load_box(&h)).unwrap_or_default());
+        }
         if let Some(curve) = true_cable(frame, self.cable_points) {
             self.cable_true.push_strips(t, n, [curve]);
             self.true_cable_frames += 1;
