@@ -60,7 +60,8 @@ fn read_associate(path: &Path) -> u64 {
     use replay::associate::{Associated, Associator};
     use replay::Source;
     let mut source = LogSource::open(path, record::TopicMap::default()).expect("log opens");
-    let mut asc = Associator::new(AssociationConfig::default());
+    // As the replay runs it by default: measuring the mocap noise of both streams.
+    let mut asc = Associator::new(AssociationConfig::default()).with_noise_meters(replay::noise::DEFAULT_WINDOW);
     let mut samples = 0u64;
     // As the replay's reader thread does: ready items in bulk into a batch.
     let mut batch = Vec::with_capacity(2048);
@@ -80,7 +81,7 @@ fn read_associate(path: &Path) -> u64 {
 fn replay_and_analyse(path: &Path, cable: catenary::Catenary) -> u64 {
     let mut source = LogSource::open(path, record::TopicMap::default()).expect("log opens");
     let cfg = ReplayConfig {
-        step: StepParams { cable, gains: Gains::paper_defaults(), estimator: EstimatorKind::General },
+        step: StepParams { cable, gains: Gains::paper_defaults(), estimator: EstimatorKind::General, uncertainty: Default::default() },
         association: AssociationConfig::default(),
         reference: ReferenceSource::Trajectory(datasets::builtin("flower").expect("built in")),
         t0_ns: None,

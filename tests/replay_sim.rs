@@ -34,7 +34,7 @@ fn replay_against_truth(path: &Path) -> Vec<catenary::Vec3> {
     let mut source = LogSource::open(path, record::TopicMap::default()).unwrap();
     let meta = source.params().unwrap();
     let cfg = replay::ReplayConfig {
-        step: replay::StepParams { cable: meta.cable().unwrap(), gains: meta.gains.unwrap(), estimator: catenary::EstimatorKind::General },
+        step: replay::StepParams { cable: meta.cable().unwrap(), gains: meta.gains.unwrap(), estimator: catenary::EstimatorKind::General, uncertainty: Default::default() },
         association: replay::AssociationConfig::default(),
         reference: replay::ReferenceSource::Logged,
         t0_ns: None,

@@ -19,6 +19,9 @@ pub enum AnalysisError {
     /// A computed statistic is not finite (the errors overflow f64).
     #[error("statistic {name} is not finite ({value})")]
     NonFiniteStatistic { name: String, value: f64 },
+    /// `--trust-threshold` is negative or not finite.
+    #[error("trust threshold {metres} m: must be finite and ≥ 0")]
+    BadTrustThreshold { metres: f64 },
     /// `--from`/`--to` do not make a window.
     #[error("bad window: {0}")]
     BadWindow(String),

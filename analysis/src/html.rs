@@ -25,6 +25,7 @@ const ESTIMATED: RGBColor = RGBColor(31, 119, 180);
 const DESIRED: RGBColor = RGBColor(214, 39, 40);
 const QUAD_A: RGBColor = RGBColor(44, 160, 44);
 const QUAD_B: RGBColor = RGBColor(255, 127, 14);
+const TRUTH: RGBColor = RGBColor(120, 120, 120);
 
 /// Decimated series of one quantity.
 #[derive(Debug, Clone)]
@@ -33,6 +34,17 @@ struct Quantity {
     desired: MinMaxDecimator,
     /// Quadrotor A's and B's positions on this axis (x, y, z only).
     quads: Option<[MinMaxDecimator; 2]>,
+}
+
+/// Decimated series of one lowest-point axis for the uncertainty plots.
+#[derive(Debug, Clone)]
+struct TrustSeries {
+    /// Tracking error, desired − estimated.
+    error: MinMaxDecimator,
+    /// True − estimated (simulated flights).
+    estimate_error: MinMaxDecimator,
+    /// Predicted σ.
+    std: MinMaxDecimator,
 }
 
 /// Collects what the HTML report plots; render it with [`ReportSink::render`].
@@ -50,6 +62,8 @@ pub struct ReportSink {
     t0_ns: Option<i64>,
     /// Frames the mocap never delivered, from gaps in A's stamps.
     mocap: MocapGaps,
+    /// Error and predicted σ of the lowest point's x, y, z.
+    trust: Vec<TrustSeries>,
 }
 
 /// How many event times the report keeps.
@@ -69,7 +83,8 @@ impl ReportSink {
             .iter()
             .map(|a| Quantity { estimated: d(), desired: d(), quads: matches!(a, Axis::X | Axis::Y | Axis::Z).then(|| [d(), d()]) })
             .collect();
-        ReportSink { quantities, t_range: None, frames: 0, non_finite_times_s: Vec::new(), non_finite: 0, dropout_stamps_ns: Vec::new(), t0_ns: None, mocap: MocapGaps::default() }
+        let trust = (0..3).map(|_| TrustSeries { error: d(), estimate_error: d(), std: d() }).collect();
+        ReportSink { quantities, t_range: None, frames: 0, non_finite_times_s: Vec::new(), non_finite: 0, dropout_stamps_ns: Vec::new(), t0_ns: None, mocap: MocapGaps::default(), trust }
     }
 
     /// Frames pushed.
@@ -97,6 +112,9 @@ impl ReportSink {
             html.push_str(&statistics_section(r));
         }
         html.push_str(&self.plots_section()?);
+        if let Ok(r) = &report {
+            html.push_str(&self.uncertainty_section(r)?);
+        }
         if report.is_ok() {
             html.push_str(&histograms_section(stats)?);
         }
@@ -154,6 +172,42 @@ impl ReportSink {
             };
             let svg = time_plot(&title, &format!("{} [{}]", axis.symbol(), axis.unit()), &series)?;
             let _ = writeln!(out, "<figure class=\"plot\" id=\"plot-{}\">{svg}</figure>", axis.key());
+        }
+        Ok(out)
+    }
+
+    /// The estimate's predicted σ over time beside its error, per axis, and the error budget.
+    fn uncertainty_section(&self, r: &StatsReport) -> Result<String, AnalysisError> {
+        let (Some(caption), Some(u)) = (crate::terminal::uncertainty_caption(r), r.uncertainty.as_ref()) else { return Ok(String::new()) };
+        let mut out = format!("<h2>Estimate uncertainty</h2>\n<p class=\"caption\">{}</p>\n", escape(&caption));
+        if u.samples == 0 {
+            out.push_str("<p>No sample had a covariance.</p>\n");
+            return Ok(out);
+        }
+        out.push_str("<table class=\"stats\" id=\"stats-uncertainty\">\n<tr><th></th><th>x [m]</th><th>y [m]</th><th>z [m]</th></tr>\n");
+        let cell = |v: Option<f64>| v.map_or_else(|| "-".to_string(), format_value);
+        let rows: [(&str, fn(&crate::PredictedAxis) -> Option<f64>); 3] =
+            [("predicted σ, median", |a| Some(a.median_std)), ("predicted σ, p95", |a| Some(a.p95_std)), ("error budget (σ² share)", |a| a.explained_var_share)];
+        for (label, get) in rows {
+            let _ = write!(out, "<tr><th>{}</th>", escape(label));
+            for k in 0..3 {
+                let _ = write!(out, "<td>{}</td>", cell(u.axis(k).and_then(get)));
+            }
+            out.push_str("</tr>\n");
+        }
+        out.push_str("</table>\n<p>Tracking error (desired − estimated) solid, ±predicted σ of the estimate dashed; grey: true − estimated where the log holds the truth.</p>\n");
+        for (axis, s) in [Axis::X, Axis::Y, Axis::Z].iter().zip(&self.trust) {
+            let (error, truth, std) = (s.error.points(), s.estimate_error.points(), s.std.points());
+            let minus: Vec<(f64, f64)> = std.iter().map(|&(t, v)| (t, -v)).collect();
+            let sym = axis.symbol();
+            let mut series = vec![TimeSeries { label: format!("e_{sym}"), kind: LineKind::Estimated, color: ESTIMATED, points: &error }];
+            if !truth.is_empty() {
+                series.push(TimeSeries { label: format!("true − estimated {sym}"), kind: LineKind::Quadrotor, color: TRUTH, points: &truth });
+            }
+            series.push(TimeSeries { label: format!("+σ_{sym} predicted"), kind: LineKind::Desired, color: DESIRED, points: &std });
+            series.push(TimeSeries { label: format!("−σ_{sym} predicted"), kind: LineKind::Desired, color: DESIRED, points: &minus });
+            let svg = time_plot(&format!("lowest point {sym}: error and predicted σ"), &format!("{sym} [m]"), &series)?;
+            let _ = writeln!(out, "<figure class=\"plot\" id=\"plot-sigma-{}\">{svg}</figure>", axis.key());
         }
         Ok(out)
     }
@@ -223,6 +277,7 @@ impl Sink for ReportSink {
                 b.push(t, pb[i]);
             }
         }
+        self.push_trust(frame);
         let errs = &frame.errors;
         if ![errs.x, errs.y, errs.z, errs.psi, errs.s].iter().all(|v| v.is_finite()) {
             self.non_finite += 1;
@@ -244,6 +299,24 @@ impl Sink for ReportSink {
             self.dropout_stamps_ns.push(skip.stamp_ns);
         }
         Ok(())
+    }
+}
+
+impl ReportSink {
+    fn push_trust(&mut self, frame: &Frame) {
+        let t = frame.t;
+        let e = &frame.errors;
+        let std = frame.uncertainty.std();
+        let truth = frame.sample.truth.as_ref().and_then(|truth| truth.lowest_point).map(|p| p - frame.estimate.lowest_point);
+        for (k, s) in self.trust.iter_mut().enumerate() {
+            s.error.push(t, [e.x, e.y, e.z][k]);
+            if let Some(sd) = std {
+                s.std.push(t, sd[k]);
+            }
+            if let Some(d) = truth {
+                s.estimate_error.push(t, d[k]);
+            }
+        }
     }
 }
 

@@ -66,11 +66,13 @@ pub mod summary;
 pub mod synthetic;
 pub mod table;
 pub mod terminal;
+pub mod uncertainty;
 
 pub use error::AnalysisError;
 pub use html::ReportSink;
-pub use report::{compare, Comparison, RunInfo, StatChange, StatsReport, Tolerance};
+pub use report::{compare, BudgetChange, Comparison, RunInfo, StatChange, StatsReport, Tolerance};
 pub use stats::{Axis, AxisStats, Counts, ErrorStats, NormStats, StatsSink, Window};
 pub use summary::{summary_columns, summary_dataframe, write_summary, SummaryRow};
 pub use table::{read_table, table_columns, TableFormat, TableSink};
 pub use terminal::{render_tables, TableDetail, TableStyle};
+pub use uncertainty::{EstimateErrorStats, PredictedAxis, UncertaintyStats, DEFAULT_TRUST_THRESHOLD_M};

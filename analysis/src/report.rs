@@ -13,7 +13,7 @@ use std::path::Path;
 use catenary::EstimatorKind;
 use serde::{Deserialize, Serialize};
 
-use crate::{AnalysisError, ErrorStats, StatsSink, Window};
+use crate::{AnalysisError, ErrorStats, EstimateErrorStats, StatsSink, UncertaintyStats, Window};
 
 /// What the replay knows about a run that the frames do not carry. (Skips
 /// arrive through [`replay::Sink::skipped`], so no counts are needed here.)
@@ -58,6 +58,12 @@ pub struct StatsReport {
     /// Counts per skip reason (B-only problems too), as the replay reported them.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub skipped: BTreeMap<String, u64>,
+    /// How far to trust the estimate: its predicted σ and the error budget.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty: Option<UncertaintyStats>,
+    /// True lowest point − estimated, when the log holds the simulator's truth.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub estimate_errors: Option<EstimateErrorStats>,
     /// The `--from/--to` window, absent for the whole flight.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub window: Option<Window>,
@@ -71,6 +77,7 @@ impl StatsSink {
     pub fn report(&self, run: &RunInfo) -> Result<StatsReport, AnalysisError> {
         let errors = self.summary()?;
         let counts = self.counts();
+        let uncertainty = self.uncertainty(&errors);
         Ok(StatsReport {
             samples: counts.used,
             dropped: counts.dropped,
@@ -80,6 +87,8 @@ impl StatsSink {
             flagged: counts.flagged,
             non_finite: counts.non_finite,
             skipped: self.skip_counts().nonzero().map(|(r, n)| (r.name().to_string(), n)).collect(),
+            uncertainty: Some(uncertainty),
+            estimate_errors: self.estimate_errors(),
             window: (!self.window().is_all()).then(|| self.window()),
             params: run.params.iter().cloned().collect(),
         })
@@ -143,11 +152,24 @@ pub struct StatChange {
     pub worse: bool,
 }
 
+/// The error budget of one axis in the baseline and now: the share of the
+/// error's variance the estimate's own noise explains (`None`: not known).
+#[derive(Debug, Clone, PartialEq)]
+pub struct BudgetChange {
+    pub axis: &'static str,
+    pub baseline: Option<f64>,
+    pub current: Option<f64>,
+}
+
 /// The outcome of comparing a run's statistics with a baseline.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Comparison {
-    /// Every statistic, in JSON order.
+    /// Every statistic, in JSON order: the errors, then (when both runs have
+    /// them) the predicted σ of the lowest point and the flagged count.
     pub changes: Vec<StatChange>,
+    /// The error budget per axis, when both runs have an `uncertainty`
+    /// (shown, never a regression by itself: a better controller raises it).
+    pub budget: Vec<BudgetChange>,
     pub baseline_samples: u64,
     pub current_samples: u64,
 }
@@ -166,9 +188,20 @@ impl Comparison {
     /// One line per regression (`z.rmse: 0.0123 → 0.0150 (+0.0027 > 1e-9)`),
     /// or a one-line pass.
     pub fn describe(&self) -> String {
-        if self.passed() {
-            return format!("all {} statistics within tolerance of the baseline", self.changes.len());
+        let mut text = if self.passed() {
+            format!("all {} statistics within tolerance of the baseline", self.changes.len())
+        } else {
+            self.regression_lines()
+        };
+        if !self.budget.is_empty() {
+            let share = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |s| format!("{:.1} %", 100.0 * s));
+            let parts: Vec<String> = self.budget.iter().map(|b| format!("{} {} -> {}", b.axis, share(b.baseline), share(b.current))).collect();
+            text.push_str(&format!("\nerror budget (share of the error variance from the estimate's noise): {}", parts.join(", ")));
         }
+        text
+    }
+
+    fn regression_lines(&self) -> String {
         self.regressions()
             .map(|c| {
                 let grew = magnitude_growth(c);
@@ -183,19 +216,30 @@ fn magnitude_growth(c: &StatChange) -> f64 {
     c.current.abs() - c.baseline.abs()
 }
 
-/// Compare `current` with `baseline` statistic by statistic (see [`Tolerance`]).
+/// Compare `current` with `baseline` statistic by statistic (see
+/// [`Tolerance`]); the uncertainty's statistics too when both have them
+/// (matched by name: a larger predicted σ or more flagged frames is worse).
 pub fn compare(baseline: &StatsReport, current: &StatsReport, tol: Tolerance) -> Comparison {
-    let changes = baseline
-        .errors
-        .entries()
-        .into_iter()
-        .zip(current.errors.entries())
-        .map(|((name, b), (_, c))| {
-            let allowance = tol.absolute.max(tol.relative * b.abs());
-            // Unsigned statistics are ≥ 0, so |·| is the value itself.
-            let growth = c.abs() - b.abs();
-            StatChange { name, baseline: b, current: c, allowance, worse: growth > allowance }
-        })
-        .collect();
-    Comparison { changes, baseline_samples: baseline.samples, current_samples: current.samples }
+    let change = |name: String, b: f64, c: f64| {
+        let allowance = tol.absolute.max(tol.relative * b.abs());
+        // Unsigned statistics are ≥ 0, so |·| is the value itself.
+        let growth = c.abs() - b.abs();
+        StatChange { name, baseline: b, current: c, allowance, worse: growth > allowance }
+    };
+    let mut changes: Vec<StatChange> =
+        baseline.errors.entries().into_iter().zip(current.errors.entries()).map(|((name, b), (_, c))| change(name, b, c)).collect();
+    let mut budget = Vec::new();
+    if let (Some(bu), Some(cu)) = (&baseline.uncertainty, &current.uncertainty) {
+        let now = cu.entries();
+        for (name, b) in bu.entries() {
+            if let Some((_, c)) = now.iter().find(|(n, _)| *n == name) {
+                changes.push(change(name, b, *c));
+            }
+        }
+        for (k, axis) in ["x", "y", "z"].into_iter().enumerate() {
+            let share = |u: &UncertaintyStats| u.axis(k).and_then(|a| a.explained_var_share);
+            budget.push(BudgetChange { axis, baseline: share(bu), current: share(cu) });
+        }
+    }
+    Comparison { changes, budget, baseline_samples: baseline.samples, current_samples: current.samples }
 }

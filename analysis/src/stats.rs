@@ -30,10 +30,14 @@
 //! Samples the replay skipped (reported through [`Sink::skipped`]) never
 //! reach the statistics; they are counted over the whole flight: `flagged`
 //! for a span at the cable length, `dropped` for every other lost sample of A.
+//!
+//! The same frames feed the statistics of the estimate's uncertainty and,
+//! with simulator truth, of its own error ([`crate::uncertainty`]).
 
 use replay::{Errors, Frame, Sink, SinkError, Skip, SkipCounts, SkipReason};
 use serde::{Deserialize, Serialize};
 
+use crate::uncertainty::{EstimateErrorStats, UncertaintyAccumulator, UncertaintyStats, DEFAULT_TRUST_THRESHOLD_M};
 use crate::AnalysisError;
 
 /// The five error axes of the paper's tables.
@@ -235,7 +239,7 @@ pub struct Counts {
 /// The streaming statistics accumulator: push frames (it is a
 /// [`replay::Sink`]), then [`StatsSink::summary`] or
 /// [`StatsSink::report`](crate::StatsSink::report).
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct StatsSink {
     window: Window,
     /// Stored errors per axis (x, y, z, ψ, s) and the 3-D norm.
@@ -244,12 +248,63 @@ pub struct StatsSink {
     last_t: Option<f64>,
     counts: Counts,
     skips: SkipCounts,
+    uncertainty: UncertaintyAccumulator,
+    /// Predicted σ above which a frame is flagged, metres.
+    trust_threshold_m: f64,
+}
+
+impl Default for StatsSink {
+    fn default() -> Self {
+        StatsSink {
+            window: Window::default(),
+            values: Default::default(),
+            first_t: None,
+            last_t: None,
+            counts: Counts::default(),
+            skips: SkipCounts::default(),
+            uncertainty: UncertaintyAccumulator::default(),
+            trust_threshold_m: DEFAULT_TRUST_THRESHOLD_M,
+        }
+    }
 }
 
 impl StatsSink {
     /// An accumulator over `window` (use [`Window::all`] for the whole flight).
     pub fn new(window: Window) -> Self {
         StatsSink { window, ..Default::default() }
+    }
+
+    /// Flag frames whose predicted σ exceeds `metres` (`--trust-threshold`;
+    /// default [`DEFAULT_TRUST_THRESHOLD_M`]). Errors unless finite and ≥ 0.
+    pub fn with_trust_threshold(mut self, metres: f64) -> Result<Self, AnalysisError> {
+        if !(metres.is_finite() && metres >= 0.0) {
+            return Err(AnalysisError::BadTrustThreshold { metres });
+        }
+        self.trust_threshold_m = metres;
+        Ok(self)
+    }
+
+    /// The statistics of the lowest point's predicted σ, with the error
+    /// budget against `errors` (this sink's [`StatsSink::summary`]).
+    pub fn uncertainty(&self, errors: &ErrorStats) -> UncertaintyStats {
+        let var = |a: &AxisStats| a.std * a.std;
+        self.uncertainty.stats([var(&errors.x), var(&errors.y), var(&errors.z)], self.trust_threshold_m)
+    }
+
+    /// True lowest point − estimated, where the frames hold the simulator's truth.
+    pub fn estimate_errors(&self) -> Option<EstimateErrorStats> {
+        self.uncertainty.estimate_errors()
+    }
+
+    /// The predicted σ of the lowest point's x, y or z (m), in push order,
+    /// of the frames in the statistics that have a covariance.
+    pub fn predicted_std(&self, axis: Axis) -> &[f64] {
+        let k = match axis {
+            Axis::Y => 1,
+            Axis::Z => 2,
+            _ => 0,
+        };
+        self.uncertainty.std_values(k)
     }
 
     /// Reserve room for `n` more frames (a 1-hour 120 Hz flight is 432,000).
@@ -290,6 +345,11 @@ impl StatsSink {
 
     /// Add one sample's errors at flight time `t` (seconds).
     pub fn push_errors(&mut self, t: f64, errors: &Errors) {
+        self.accept(t, errors);
+    }
+
+    /// [`StatsSink::push_errors`], saying whether the frame entered the statistics.
+    fn accept(&mut self, t: f64, errors: &Errors) -> bool {
         self.counts.seen += 1;
         if !self.window.contains(t) {
             if t.is_nan() {
@@ -297,12 +357,12 @@ impl StatsSink {
             } else {
                 self.counts.outside_window += 1;
             }
-            return;
+            return false;
         }
         let components = [errors.x, errors.y, errors.z, errors.psi, errors.s];
         if components.iter().any(|v| !v.is_finite()) {
             self.counts.non_finite += 1;
-            return;
+            return false;
         }
         for (store, v) in self.values.iter_mut().zip(components) {
             store.push(v);
@@ -311,6 +371,7 @@ impl StatsSink {
         self.counts.used += 1;
         self.first_t.get_or_insert(t);
         self.last_t = Some(t);
+        true
     }
 
     /// The statistics of everything pushed so far.
@@ -356,7 +417,9 @@ impl StatsSink {
 
 impl Sink for StatsSink {
     fn push(&mut self, frame: &Frame) -> Result<(), SinkError> {
-        self.push_errors(frame.t, &frame.errors);
+        if self.accept(frame.t, &frame.errors) {
+            self.uncertainty.push(frame, self.trust_threshold_m);
+        }
         Ok(())
     }
 
@@ -375,7 +438,7 @@ impl Sink for StatsSink {
 /// summed in 8 interleaved accumulators, blocks combined pairwise. The
 /// rounding error grows as O(log n) (a plain loop: O(n)), and the blocks
 /// vectorise.
-fn pairwise_sum(values: &[f64], f: &impl Fn(f64) -> f64) -> f64 {
+pub(crate) fn pairwise_sum(values: &[f64], f: &impl Fn(f64) -> f64) -> f64 {
     if values.len() <= 128 {
         let mut acc = [0.0f64; 8];
         let chunks = values.chunks_exact(8);
@@ -435,7 +498,7 @@ fn moments(values: &[f64]) -> Moments {
 /// Statistics of a non-empty slice of finite signed errors; `scratch` is
 /// reused for the selections (allocating fresh 7 MB buffers per statistic
 /// costs more than the statistics: the page faults of new memory).
-fn axis_stats(values: &[f64], scratch: &mut Vec<f64>) -> AxisStats {
+pub(crate) fn axis_stats(values: &[f64], scratch: &mut Vec<f64>) -> AxisStats {
     let m = moments(values);
     scratch.clear();
     scratch.extend_from_slice(values);
@@ -446,7 +509,7 @@ fn axis_stats(values: &[f64], scratch: &mut Vec<f64>) -> AxisStats {
 }
 
 /// Statistics of a non-empty slice of finite norms.
-fn norm_stats(values: &[f64], scratch: &mut Vec<f64>) -> NormStats {
+pub(crate) fn norm_stats(values: &[f64], scratch: &mut Vec<f64>) -> NormStats {
     let m = moments(values);
     scratch.clear();
     scratch.extend_from_slice(values);
@@ -456,7 +519,7 @@ fn norm_stats(values: &[f64], scratch: &mut Vec<f64>) -> NormStats {
 
 /// The median of non-empty finite values (reordered in place): the middle
 /// value, or for an even count the mean of the two middle values.
-fn median_select(values: &mut [f64]) -> f64 {
+pub(crate) fn median_select(values: &mut [f64]) -> f64 {
     let n = values.len();
     if n == 0 {
         return f64::NAN;
@@ -474,7 +537,7 @@ fn median_select(values: &mut [f64]) -> f64 {
 /// The `q` quantile (0 ≤ q ≤ 1) of non-empty finite values (reordered in
 /// place) by numpy's linear interpolation: h = q (n − 1),
 /// v⌊h⌋ + (h − ⌊h⌋)(v⌊h⌋₊₁ − v⌊h⌋) over the sorted values.
-fn quantile_linear_select(values: &mut [f64], q: f64) -> f64 {
+pub(crate) fn quantile_linear_select(values: &mut [f64], q: f64) -> f64 {
     let n = values.len();
     if n == 0 {
         return f64::NAN;

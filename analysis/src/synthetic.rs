@@ -91,7 +91,7 @@ pub fn template() -> Result<Frame, CatenaryError> {
     let quad = QuadSetpoint { position: Vec3::zeros(), velocity: Vec3::zeros(), acceleration: Vec3::zeros(), yaw: 0.0 };
     let control = ControlOutput { force_desired: Vec3::zeros(), thrust: 0.0, attitude_desired: Rotation3::identity(), cable_compensation: Vec3::zeros() };
     Ok(Frame {
-        sample: Sample { stamp_ns: 0, index: 0, pose_a: pose(a), pose_b: pose(b), logged_setpoint: None, logged_control: None, truth: None },
+        sample: Sample { stamp_ns: 0, index: 0, pose_a: pose(a), pose_b: pose(b), ..Default::default() },
         t: 0.0,
         estimate,
         desired: desired_at(0.0),
@@ -100,6 +100,7 @@ pub fn template() -> Result<Frame, CatenaryError> {
         control_a: control,
         control_b: control,
         errors: Errors::default(),
+        uncertainty: Default::default(),
     })
 }
 

@@ -105,6 +105,49 @@ pub fn norm_table(report: &StatsReport, style: TableStyle) -> String {
     t.to_string()
 }
 
+/// How far to trust the estimate, per lowest-point axis: the predicted σ
+/// (median, p95), the error budget and, with simulator truth, the σ of the
+/// estimate's own error. `None` when no frame had a covariance.
+pub fn uncertainty_table(report: &StatsReport, style: TableStyle) -> Option<String> {
+    let u = report.uncertainty.as_ref()?;
+    u.x.as_ref()?;
+    let mut t = new_table(style);
+    t.set_header(vec!["estimate", "x [m]", "y [m]", "z [m]"]);
+    let cell = |v: Option<f64>| v.map_or_else(|| "-".to_string(), format_value);
+    let rows: [(&str, fn(&crate::PredictedAxis) -> Option<f64>); 3] = [
+        ("predicted σ, median", |a| Some(a.median_std)),
+        ("predicted σ, p95", |a| Some(a.p95_std)),
+        ("error budget (σ² share)", |a| a.explained_var_share),
+    ];
+    for (label, get) in rows {
+        let mut row = vec![cell_text(label, style)];
+        row.extend((0..3).map(|k| cell(u.axis(k).and_then(get))));
+        t.add_row(row);
+    }
+    if let Some(e) = &report.estimate_errors {
+        let mut row = vec![cell_text("σ of true − estimated", style)];
+        row.extend([e.x.std, e.y.std, e.z.std].map(format_value));
+        t.add_row(row);
+    }
+    right_align(&mut t, 1);
+    Some(t.to_string())
+}
+
+/// One line on the noise behind [`uncertainty_table`].
+pub fn uncertainty_caption(report: &StatsReport) -> Option<String> {
+    let u = report.uncertainty.as_ref()?;
+    let mocap = u.mocap_sigma_m.map_or_else(|| "not measured".to_string(), |s| format!("{} m ({})", format_value(s), u.mocap_sigma_source));
+    Some(format!(
+        "mocap σ {mocap}, cable length σ {} m; {} of {} samples flagged (predicted σ > {} m); {} without a noise estimate, {} without a Jacobian",
+        format_value(u.cable_length_sigma_m),
+        u.flagged,
+        u.samples,
+        format_value(u.trust_threshold_m),
+        u.no_noise_estimate,
+        u.jacobian_undefined
+    ))
+}
+
 /// One line on what the statistics cover.
 pub fn caption(report: &StatsReport) -> String {
     let mut s = format!(
@@ -119,7 +162,8 @@ pub fn caption(report: &StatsReport) -> String {
     s
 }
 
-/// The caption, the per-axis table and (for [`TableDetail::Full`]) the norm table.
+/// The caption, the per-axis table, the estimate's uncertainty (when known)
+/// and (for [`TableDetail::Full`]) the norm table.
 pub fn render_tables(report: &StatsReport, style: TableStyle, detail: TableDetail) -> String {
     let mut out = match style {
         TableStyle::Terminal => caption(report),
@@ -128,6 +172,16 @@ pub fn render_tables(report: &StatsReport, style: TableStyle, detail: TableDetai
     out.push_str("\n\n");
     out.push_str(&axis_table(report, style, detail));
     out.push('\n');
+    if let (Some(caption), Some(table)) = (uncertainty_caption(report), uncertainty_table(report, style)) {
+        out.push('\n');
+        out.push_str(&match style {
+            TableStyle::Terminal => caption,
+            TableStyle::Markdown => format!("_{caption}_"),
+        });
+        out.push_str("\n\n");
+        out.push_str(&table);
+        out.push('\n');
+    }
     if detail == TableDetail::Full {
         out.push('\n');
         out.push_str(&norm_table(report, style));

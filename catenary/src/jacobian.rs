@@ -59,7 +59,7 @@
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
 use crate::solve::small_series;
-use crate::{Catenary, CatenaryError, Shape, Vec3};
+use crate::{Catenary, CatenaryError, Estimate, EstimatorKind, Shape, Vec3};
 
 /// ∂(lowest point)/∂(inputs): rows are the lowest point's x, y, z (world frame).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -290,6 +290,27 @@ impl Catenary {
         let shape = self.between(a, b)?;
         let jacobian = shape.lowest_point_jacobian(self.length)?;
         Ok((shape, jacobian))
+    }
+}
+
+impl Estimate {
+    /// The Jacobian of this estimate's lowest point with respect to the
+    /// measured ends and the cable length, for the estimator `kind` that made
+    /// it from a cable of `length` metres.
+    ///
+    /// - `General`: [`Shape::lowest_point_jacobian`] of its shape.
+    /// - `Paper`: the shape is that of the levelled ends A' = (A_x, A_y, z̄),
+    ///   B' = (B_x, B_y, z̄), z̄ = (A_z + B_z)/2, so by the chain rule the x and
+    ///   y columns are the levelled shape's and each end's z column is half
+    ///   the sum of the two z columns (e_z/2: the levelled cable moves up with z̄).
+    pub fn lowest_point_jacobian(&self, kind: EstimatorKind, length: f64) -> Result<LowestPointJacobian, CatenaryError> {
+        let mut j = self.shape.lowest_point_jacobian(length)?;
+        if kind == EstimatorKind::Paper {
+            let z = 0.5 * (j.d_a.column(2) + j.d_b.column(2));
+            j.d_a.set_column(2, &z);
+            j.d_b.set_column(2, &z);
+        }
+        Ok(j)
     }
 }
 

@@ -305,6 +305,35 @@ proptest! {
     }
 }
 
+proptest! {
+    /// The paper's estimator levels the ends at their mean height: its
+    /// Jacobian (`Estimate::lowest_point_jacobian` with `Paper`) against
+    /// central differences of `estimate(Paper, …)`'s lowest point; the z
+    /// columns are e_z/2 (the levelled cable rises with the mean height).
+    #[test]
+    fn paper_estimator_jacobian_matches_finite_differences((a, b, cable) in hanging(1.05..5.0)) {
+        let level = |a: &Vec3, b: &Vec3, l: f64| estimate(EstimatorKind::Paper, &Catenary { length: l, ..cable }, a, b).ok().map(|e| e.lowest_point);
+        prop_assume!(level(&a, &b, cable.length).is_some(), "levelled ends a cable length apart");
+        let e = estimate(EstimatorKind::Paper, &cable, &a, &b).unwrap();
+        let j = e.lowest_point_jacobian(EstimatorKind::Paper, cable.length).unwrap();
+        prop_assert!((j.d_a.column(2) - Vec3::new(0.0, 0.0, 0.5)).amax() < 1e-12);
+        prop_assert!((j.d_b.column(2) - Vec3::new(0.0, 0.0, 0.5)).amax() < 1e-12);
+        let x = [a.x, a.y, a.z, b.x, b.y, b.z, cable.length];
+        let h = 1e-5 * e.a.min(e.shape.span).min(1.0);
+        for k in 0..7 {
+            let at = |s: f64| {
+                let mut y = x;
+                y[k] += s * h;
+                level(&Vec3::new(y[0], y[1], y[2]), &Vec3::new(y[3], y[4], y[5]), y[6])
+            };
+            let (Some(m2), Some(m1), Some(p1), Some(p2)) = (at(-2.0), at(-1.0), at(1.0), at(2.0)) else { continue };
+            let fd = (m2 - 8.0 * m1 + 8.0 * p1 - p2) / (12.0 * h);
+            let exact = column(&j, k);
+            prop_assert!((exact - fd).amax() <= 1e-6 * (1.0 + exact.amax()), "column {k}: {exact:?} vs {fd:?}");
+        }
+    }
+}
+
 /// Where the vertex falls outside the span the lowest point is the lower end:
 /// it moves exactly with that end (identity columns) and not with the other
 /// end or the length (zero columns), and finite differences agree.

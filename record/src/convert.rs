@@ -190,6 +190,30 @@ impl msg::PointStamped {
     }
 }
 
+impl msg::PoseWithCovarianceStamped {
+    /// A point (m) with its 3×3 position covariance (m²): identity
+    /// orientation, and zero in the rotation rows and columns (the point has
+    /// no orientation to be uncertain about).
+    pub fn point(header: Header, point: Vec3, covariance: &nalgebra::Matrix3<f64>) -> Self {
+        let mut c = [0.0; 36];
+        for i in 0..3 {
+            for j in 0..3 {
+                c[6 * i + j] = covariance[(i, j)];
+            }
+        }
+        msg::PoseWithCovarianceStamped {
+            header,
+            pose: msg::PoseWithCovariance {
+                pose: msg::Pose {
+                    position: point.into(),
+                    orientation: msg::Quaternion::default(),
+                },
+                covariance: msg::Covariance6(c),
+            },
+        }
+    }
+}
+
 impl msg::TransformStamped {
     /// The transform parent → child that places the child at `pose`.
     pub fn from_pose(header: Header, child_frame_id: impl Into<String>, pose: &msg::Pose) -> Self {

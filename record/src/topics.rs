@@ -20,6 +20,9 @@ pub const CATENARY_STATE: &str = "/catenary/state";
 /// Estimated and desired lowest point (`geometry_msgs/msg/PointStamped`).
 pub const LOWEST_POINT: &str = "/catenary/lowest_point";
 pub const LOWEST_POINT_DESIRED: &str = "/catenary/lowest_point_desired";
+/// The estimated lowest point with its first-order position covariance
+/// (`geometry_msgs/msg/PoseWithCovarianceStamped`; written by `replay --mcap`).
+pub const LOWEST_POINT_COVARIANCE: &str = "/catenary/lowest_point_covariance";
 /// Controller outputs of A and B (`catenary_msgs/msg/QuadControl`).
 pub const CONTROL_A: &str = "/cf_a/control";
 pub const CONTROL_B: &str = "/cf_b/control";

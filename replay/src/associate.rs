@@ -11,6 +11,12 @@
 //! catch up, the B samples around them and the side messages not yet
 //! matched — so memory stays flat over an hour-long flight. Messages that
 //! break time order, repeat a stamp or carry a NaN are counted and dropped.
+//!
+//! On request ([`Associator::with_noise_meters`]) it also measures the mocap
+//! noise of each raw pose stream ([`crate::noise`]), before B is
+//! interpolated, and hands each sample the meters' values when it is formed:
+//! the window then ends at the newest pose read, at most the association
+//! horizon past the sample.
 
 use std::collections::VecDeque;
 
@@ -18,8 +24,9 @@ use catenary::{CatenarySetpoint, ControlOutput, Vec3};
 use nalgebra::UnitQuaternion;
 
 use crate::event::Event;
+use crate::noise::NoiseMeter;
 use crate::skip::{Skip, SkipCounts, SkipReason};
-use crate::{Pose, Sample, Truth};
+use crate::{MeasuredNoise, Pose, Sample, Truth};
 
 /// How the streams are associated.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -176,6 +183,8 @@ pub struct Associator {
     /// Side messages (setpoint, control, truth) dropped for breaking time order.
     side_out_of_order: u64,
     finishing: bool,
+    /// Noise meters of A's and B's pose streams, if measuring.
+    noise: Option<Box<[NoiseMeter; 2]>>,
 }
 
 impl Associator {
@@ -191,7 +200,28 @@ impl Associator {
             counts: SkipCounts::default(),
             side_out_of_order: 0,
             finishing: false,
+            noise: None,
         }
+    }
+
+    /// Also measure the mocap noise of both pose streams over the last
+    /// `window` residuals ([`NoiseMeter`]), attached to each sample as
+    /// [`Sample::measured_noise`].
+    pub fn with_noise_meters(mut self, window: usize) -> Self {
+        let meter = NoiseMeter::new(window, self.cfg.max_gap_ns);
+        self.noise = Some(Box::new([meter.clone(), meter]));
+        self
+    }
+
+    fn meter(&mut self, which: usize, stamp: i64, pose: &Pose) {
+        if let Some(m) = self.noise.as_mut() {
+            m[which].push(stamp, &pose.position);
+        }
+    }
+
+    fn measured_noise(&self) -> Option<MeasuredNoise> {
+        let m = self.noise.as_ref()?;
+        Some(MeasuredNoise { variance_a: m[0].variance()?, variance_b: m[1].variance()? })
     }
 
     /// Counts of what was skipped so far.
@@ -239,12 +269,14 @@ impl Associator {
                     self.counts.stamp_jumps = self.counts.stamp_jumps.saturating_sub(1);
                     self.skip(jumped, SkipReason::StampJumpA);
                 }
+                self.meter(0, stamp, &pose);
                 self.pending_a.push_back((stamp, pose));
             }
             Order::Accept => {
                 if last.is_some_and(|l| stamp - l > self.cfg.max_gap_ns) {
                     self.counts.stamp_jumps += 1;
                 }
+                self.meter(0, stamp, &pose);
                 self.pending_a.push_back((stamp, pose));
             }
         }
@@ -261,9 +293,13 @@ impl Associator {
                 if let Some((jumped, _)) = self.window_b.pop_back() {
                     self.skip(jumped, SkipReason::StampJumpB);
                 }
+                self.meter(1, stamp, &pose);
                 self.window_b.push_back((stamp, pose));
             }
-            Order::Accept => self.window_b.push_back((stamp, pose)),
+            Order::Accept => {
+                self.meter(1, stamp, &pose);
+                self.window_b.push_back((stamp, pose));
+            }
         }
     }
 
@@ -281,6 +317,7 @@ impl Associator {
             match self.pose_b_at(t) {
                 Some(pose_b) => {
                     let (logged_setpoint, logged_control, truth) = self.side.attach(t);
+                    let measured_noise = self.measured_noise();
                     self.out.push(Associated::Sample(Sample {
                         stamp_ns: t,
                         index: 0,
@@ -289,6 +326,7 @@ impl Associator {
                         logged_setpoint,
                         logged_control,
                         truth,
+                        measured_noise,
                     }));
                 }
                 None => self.skip(t, SkipReason::NoBracketingB),

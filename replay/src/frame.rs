@@ -1,7 +1,7 @@
 //! The values that flow from a source to the sinks.
 
 use catenary::{CatenarySetpoint, ControlOutput, Estimate, QuadSetpoint, Vec3};
-use nalgebra::UnitQuaternion;
+use nalgebra::{Matrix3, UnitQuaternion};
 
 /// A rigid-body pose from mocap: position (metres, world, z up) and attitude.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -37,6 +37,49 @@ pub struct Sample {
     /// between the reader and the step (see ARCHITECTURE.md).
     pub logged_control: Option<Box<[ControlOutput; 2]>>,
     pub truth: Option<Box<Truth>>,
+    /// The mocap noise measured from the two pose streams when the sample
+    /// was formed ([`crate::noise`]); `None` while too few poses have been
+    /// seen, or when the noise is given rather than measured.
+    pub measured_noise: Option<MeasuredNoise>,
+}
+
+/// Per-axis variances of A's and B's mocap positions, m², measured from the
+/// pose streams themselves ([`crate::noise::NoiseMeter`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct MeasuredNoise {
+    pub variance_a: Vec3,
+    pub variance_b: Vec3,
+}
+
+/// How far to trust the estimated lowest point: the noise the step
+/// propagated and the first-order covariance it gives
+/// (`catenary::Uncertainty::lowest_point_covariance`).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LowestPointUncertainty {
+    /// σ per axis of A's and B's positions (m) that went in; `None`: the
+    /// noise is measured and too few poses had been seen yet.
+    pub mocap_sigma: Option<[Vec3; 2]>,
+    /// Whether `mocap_sigma` was measured from the streams (else given).
+    pub mocap_sigma_measured: bool,
+    /// σ of the cable length, m.
+    pub cable_length_sigma_m: f64,
+    /// Covariance of the lowest point, m², world x, y, z. `None` when
+    /// `mocap_sigma` is, or where the Jacobian is undefined (see
+    /// [`LowestPointUncertainty::jacobian_undefined`]).
+    pub covariance: Option<Matrix3<f64>>,
+}
+
+impl LowestPointUncertainty {
+    /// The predicted σ of the lowest point's x, y, z (m): the square roots of
+    /// the covariance's diagonal.
+    pub fn std(&self) -> Option<Vec3> {
+        self.covariance.map(|c| Vec3::new(c[(0, 0)].max(0.0).sqrt(), c[(1, 1)].max(0.0).sqrt(), c[(2, 2)].max(0.0).sqrt()))
+    }
+
+    /// There was noise to propagate but no Jacobian to propagate it with.
+    pub fn jacobian_undefined(&self) -> bool {
+        self.mocap_sigma.is_some() && self.covariance.is_none()
+    }
 }
 
 /// Errors, desired − estimated: lowest point x, y, z (metres), yaw ψ
@@ -73,4 +116,6 @@ pub struct Frame {
     pub control_a: ControlOutput,
     pub control_b: ControlOutput,
     pub errors: Errors,
+    /// How far to trust `estimate.lowest_point`.
+    pub uncertainty: LowestPointUncertainty,
 }

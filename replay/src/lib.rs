@@ -8,6 +8,8 @@
 //!
 //! - [`associate`]: A's stamps as the sample clock, B interpolated to them;
 //! - [`step`]: the pure replay step (estimator, mapping, controller, errors);
+//! - [`uncertainty`], [`noise`]: the lowest point's covariance, and the mocap
+//!   noise measured from the pose streams;
 //! - [`run`]: the streaming loop over a [`Source`] into the sinks;
 //! - [`skip`]: bad samples, counted per reason and reported to the sinks;
 //! - [`log_source`]: a flight log or foreign bag as a source;
@@ -19,6 +21,7 @@ pub mod event;
 pub mod frame;
 pub mod log_source;
 pub mod mcap_sink;
+pub mod noise;
 pub mod reference;
 pub mod regress;
 #[cfg(feature = "rerun")]
@@ -28,11 +31,12 @@ pub mod sink;
 pub mod skip;
 pub mod step;
 pub mod synthetic;
+pub mod uncertainty;
 pub mod velocity;
 
 pub use associate::{AssociationConfig, Associator};
 pub use event::{Event, IterSource, Source, SourceError};
-pub use frame::{Errors, Frame, Pose, Sample, Truth};
+pub use frame::{Errors, Frame, LowestPointUncertainty, MeasuredNoise, Pose, Sample, Truth};
 pub use log_source::LogSource;
 pub use mcap_sink::McapSink;
 pub use reference::ReferenceSource;
@@ -41,4 +45,5 @@ pub use run::{run, ReplayConfig, ReplayError, RunSummary};
 pub use sink::{Sink, SinkError};
 pub use skip::{Skip, SkipCounts, SkipReason};
 pub use step::{replay_step, replay_step_in_place, StepParams, Velocities};
+pub use uncertainty::UncertaintyParams;
 pub use velocity::VelocityEstimator;

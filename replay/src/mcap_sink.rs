@@ -6,8 +6,12 @@
 //! `/catenary/setpoint` (the reference at t), `/cf_a|b/setpoint`,
 //! `/catenary/state` (the estimate with its curve), `/catenary/lowest_point`
 //! and `/catenary/lowest_point_desired` (PointStamped, for `evo_ape bag2`),
-//! and `/cf_a|b/control` (the re-run controller). The flight parameters go
-//! into the `catbench` metadata record.
+//! and `/cf_a|b/control` (the re-run controller). Frames with a covariance
+//! also write `/catenary/lowest_point_covariance`
+//! (`geometry_msgs/msg/PoseWithCovarianceStamped`: the estimated lowest point
+//! and its 3×3 position covariance in the 6×6's top-left block, for
+//! Foxglove's and RViz's ellipsoids). The flight parameters go into the
+//! `catbench` metadata record.
 //!
 //! It writes through record's synchronous [`LogWriter`] (same schemas,
 //! zstd chunks), not the live [`record::Recorder`]: offline there is no
@@ -36,6 +40,7 @@ struct Channels {
     state: u16,
     lowest_point: u16,
     lowest_point_desired: u16,
+    lowest_point_covariance: u16,
     control_a: u16,
     control_b: u16,
 }
@@ -67,6 +72,9 @@ impl McapSink {
             state: w.channel_for::<msg::CatenaryState>(topics::CATENARY_STATE).map_err(sink_err)?,
             lowest_point: w.channel_for::<msg::PointStamped>(topics::LOWEST_POINT).map_err(sink_err)?,
             lowest_point_desired: w.channel_for::<msg::PointStamped>(topics::LOWEST_POINT_DESIRED).map_err(sink_err)?,
+            lowest_point_covariance: w
+                .channel_for::<msg::PoseWithCovarianceStamped>(topics::LOWEST_POINT_COVARIANCE)
+                .map_err(sink_err)?,
             control_a: w.channel_for::<msg::QuadControl>(topics::CONTROL_A).map_err(sink_err)?,
             control_b: w.channel_for::<msg::QuadControl>(topics::CONTROL_B).map_err(sink_err)?,
         };
@@ -99,6 +107,9 @@ impl Sink for McapSink {
         self.write(c.state, t, &msg::CatenaryState::new(h(), &f.estimate, CURVE_POINTS))?;
         self.write(c.lowest_point, t, &msg::PointStamped::new(h(), f.estimate.lowest_point))?;
         self.write(c.lowest_point_desired, t, &msg::PointStamped::new(h(), f.desired.lowest_point))?;
+        if let Some(cov) = &f.uncertainty.covariance {
+            self.write(c.lowest_point_covariance, t, &msg::PoseWithCovarianceStamped::point(h(), f.estimate.lowest_point, cov))?;
+        }
         self.write(c.control_a, t, &msg::QuadControl::new(h(), &f.control_a))?;
         self.write(c.control_b, t, &msg::QuadControl::new(h(), &f.control_b))?;
         Ok(())

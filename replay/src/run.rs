@@ -114,7 +114,8 @@ pub fn run(
     std::thread::scope(|scope| {
         let stop = &stop;
         let association = cfg.association;
-        scope.spawn(move || read_and_associate(source, association, stop, &tx, &recycle_rx));
+        let measure_noise = cfg.step.uncertainty.measures_noise();
+        scope.spawn(move || read_and_associate(source, association, measure_noise, stop, &tx, &recycle_rx));
         let result = consume(rx, &recycle_tx, cfg, sinks, progress, stop);
         // Dropping the receiver (inside `consume`) unblocks the reader.
         stop.store(true, Ordering::Relaxed);
@@ -122,15 +123,20 @@ pub fn run(
     })
 }
 
-/// The reader stage: decode, associate, batch.
+/// The reader stage: decode, associate (measuring the mocap noise if
+/// `measure_noise`), batch.
 fn read_and_associate(
     source: &mut (dyn Source + Send),
     association: AssociationConfig,
+    measure_noise: bool,
     stop: &AtomicBool,
     tx: &SyncSender<Msg>,
     recycled: &Receiver<Vec<Associated>>,
 ) {
     let mut asc = Associator::new(association);
+    if measure_noise {
+        asc = asc.with_noise_meters(crate::noise::DEFAULT_WINDOW);
+    }
     let mut items = Vec::with_capacity(BATCH);
     let mut t0_ns = None;
     let mut events = 0u64;

@@ -1,6 +1,7 @@
 //! The replay step: a pure function from one sample, the flight parameters
-//! and the reference setpoint at its time to a [`Frame`] — the estimate, the
-//! mapped quadrotor setpoints, the re-run controller outputs and the errors.
+//! and the reference setpoint at its time to a [`Frame`] — the estimate and
+//! its uncertainty, the mapped quadrotor setpoints, the re-run controller
+//! outputs and the errors.
 
 use catenary::{
     estimate, map_setpoint, position_control, wrap_angle, Catenary, CatenaryError, CatenarySetpoint, EstimatorKind, Gains,
@@ -8,6 +9,7 @@ use catenary::{
 };
 
 use crate::skip::SkipReason;
+use crate::uncertainty::{lowest_point_uncertainty, UncertaintyParams};
 use crate::{Errors, Frame, Sample};
 
 /// What the replay step needs besides the sample.
@@ -16,6 +18,8 @@ pub struct StepParams {
     pub cable: Catenary,
     pub gains: Gains,
     pub estimator: EstimatorKind,
+    /// The noise propagated to the lowest point's covariance.
+    pub uncertainty: UncertaintyParams,
 }
 
 /// The velocities the re-run controller uses for A and B, m/s.
@@ -61,6 +65,7 @@ pub fn replay_step_in_place(frame: &mut Frame, t: f64, p: &StepParams, desired: 
     }
     let (pa, pb) = (frame.sample.pose_a.position, frame.sample.pose_b.position);
     frame.estimate = estimate(p.estimator, &p.cable, &pa, &pb).map_err(model_reason)?;
+    frame.uncertainty = lowest_point_uncertainty(&frame.estimate, p.estimator, p.cable.length, &frame.sample, &p.uncertainty);
     (frame.setpoint_a, frame.setpoint_b) = map_setpoint(&p.cable, &desired).map_err(|_| SkipReason::ReferenceUnreachable)?;
     let est = &frame.estimate;
     frame.control_a = position_control(&p.gains, &frame.setpoint_a, &pa, &vel.a, &est.force_a);
@@ -89,11 +94,16 @@ mod tests {
 
     fn sample(a: Vec3, b: Vec3) -> Sample {
         let pose = |p| Pose { position: p, orientation: UnitQuaternion::identity() };
-        Sample { stamp_ns: 0, index: 0, pose_a: pose(a), pose_b: pose(b), logged_setpoint: None, logged_control: None, truth: None }
+        Sample { stamp_ns: 0, index: 0, pose_a: pose(a), pose_b: pose(b), ..Default::default() }
     }
 
     fn params() -> StepParams {
-        StepParams { cable: Catenary { length: 2.0, mass: 0.0076 }, gains: Gains::paper_defaults(), estimator: EstimatorKind::General }
+        StepParams {
+            cable: Catenary { length: 2.0, mass: 0.0076 },
+            gains: Gains::paper_defaults(),
+            estimator: EstimatorKind::General,
+            uncertainty: UncertaintyParams { mocap_sigma_m: Some(1e-3), cable_length_sigma_m: 0.005 },
+        }
     }
 
     #[test]

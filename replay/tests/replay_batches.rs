@@ -26,7 +26,7 @@ const SAMPLES: i64 = 3 * 2048 + 500;
 
 fn config() -> ReplayConfig {
     ReplayConfig {
-        step: StepParams { cable: Catenary { length: 2.0, mass: 0.05 }, gains: Gains::paper_defaults(), estimator: EstimatorKind::General },
+        step: StepParams { cable: Catenary { length: 2.0, mass: 0.05 }, gains: Gains::paper_defaults(), estimator: EstimatorKind::General, uncertainty: Default::default() },
         association: AssociationConfig::default(),
         reference: ReferenceSource::Trajectory(datasets::builtin("flower").unwrap()),
         t0_ns: None,

@@ -15,7 +15,7 @@ const PERIOD_NS: i64 = 8_333_333;
 
 fn config() -> ReplayConfig {
     ReplayConfig {
-        step: StepParams { cable: CABLE, gains: Gains::paper_defaults(), estimator: EstimatorKind::General },
+        step: StepParams { cable: CABLE, gains: Gains::paper_defaults(), estimator: EstimatorKind::General, uncertainty: Default::default() },
         association: AssociationConfig::default(),
         reference: ReferenceSource::Trajectory(datasets::builtin("hover").unwrap()),
         t0_ns: None,

@@ -3,6 +3,7 @@
 //! streaming memory bound, and the bad-sample accounting end to end.
 
 mod collect;
+mod monte_carlo;
 
 use std::ops::ControlFlow;
 
@@ -14,7 +15,7 @@ use replay::{run, AssociationConfig, LogSource, ReferenceSource, ReplayConfig, R
 fn replay_log(path: &std::path::Path, flight: &SyntheticFlight, reference: ReferenceSource) -> (Collect, RunSummary) {
     let mut source = LogSource::open(path, record::TopicMap::default()).unwrap();
     let cfg = ReplayConfig {
-        step: StepParams { cable: flight.cable, gains: Gains::paper_defaults(), estimator: EstimatorKind::General },
+        step: StepParams { cable: flight.cable, gains: Gains::paper_defaults(), estimator: EstimatorKind::General, uncertainty: Default::default() },
         association: AssociationConfig::default(),
         reference,
         t0_ns: None,
@@ -111,7 +112,7 @@ fn a_log_without_b_names_the_topic_and_lists_those_present() {
     let mut source = LogSource::open(&path, map).unwrap();
     let flight = SyntheticFlight::flower(1.0);
     let cfg = ReplayConfig {
-        step: StepParams { cable: flight.cable, gains: Gains::paper_defaults(), estimator: EstimatorKind::General },
+        step: StepParams { cable: flight.cable, gains: Gains::paper_defaults(), estimator: EstimatorKind::General, uncertainty: Default::default() },
         association: AssociationConfig::default(),
         reference: ReferenceSource::Logged,
         t0_ns: None,

@@ -87,6 +87,17 @@ fn a_flight_to_rrd_is_verified_and_read_back_with_every_entity() {
     assert_eq!(entity(&summary, "/world/forces/cable")["components"].as_array().unwrap().iter().filter(|c| c.as_str().unwrap().starts_with("Arrows3D:")).count(), 5);
     assert!(entity(&summary, "/world")["components"].as_array().unwrap().iter().any(|c| c == "ViewCoordinates:xyz"));
     assert_eq!(entity(&summary, "/world/quad_a/body")["static_rows"], 1);
+    // The covariance ellipsoid of every drawn frame: half sizes ×10 the σ
+    // along the principal axes, whose sum is the trace of the matrix square root.
+    let ellipsoid = entity(&summary, "/world/lowest_point/covariance");
+    assert_eq!(ellipsoid["rows"], 300);
+    let want: f64 = frames
+        .iter()
+        .step_by(4)
+        .map(|f| 10.0 * nalgebra::SymmetricEigen::new(f.uncertainty.covariance.unwrap()).eigenvalues.map(|l| l.max(0.0).sqrt()).sum())
+        .sum();
+    let got = ellipsoid["half_size_sum"].as_f64().unwrap();
+    assert!(approx(got, want, 1e-5), "ellipsoid half sizes sum {got} vs {want}");
 
     // Time series: every sample, in 3 batches of 500/500/200, with the values pushed.
     let series: [(&str, fn(&replay::Frame) -> f64); 8] = [

@@ -13,7 +13,7 @@
 
 use std::path::{Path, PathBuf};
 
-use analysis::{StatsReport, StatsSink, Tolerance, Window};
+use analysis::{StatsReport, Tolerance, Window};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use replay::{RegressionSink, Sink};
@@ -127,7 +127,7 @@ fn against_baseline(args: &RegressArgs, file: &FileConfig, baseline: &Path, glob
     let base = StatsReport::read(baseline)?;
     let mut flight = open_flight_with(&input, &args.source, file)?;
     let window = base.window.unwrap_or_else(Window::all);
-    let mut stats = StatsSink::new(window);
+    let mut stats = args.source.stats_sink(window)?;
     let bar = progress_bar(global, log);
     let summary = run_with_progress(&mut flight, &mut [&mut stats as &mut dyn Sink], &bar)?;
     check_frames(log, &flight, &summary)?;

@@ -13,7 +13,7 @@ use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use record::{FlightInput, TopicMap};
-use replay::{AssociationConfig, LogSource, McapSink, ReferenceSource, ReplayConfig, RunSummary, Sink, StepParams};
+use replay::{AssociationConfig, LogSource, McapSink, ReferenceSource, ReplayConfig, RunSummary, Sink, StepParams, UncertaintyParams};
 
 use crate::cli::Global;
 use crate::cmd::pose_args::PoseArgs;
@@ -59,6 +59,15 @@ pub struct SourceArgs {
     /// Reference time origin, ns [default: the log's `epoch_ns` (simulated flights), else the stamp of A's first pose].
     #[arg(long, value_name = "NS")]
     pub t0: Option<i64>,
+    /// Mocap noise σ per axis of both quadrotors, metres [default: measured from the pose streams].
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    pub mocap_sigma: Option<f64>,
+    /// Cable-length tolerance σ, metres, propagated to the lowest point.
+    #[arg(long, value_name = "M", default_value_t = replay::uncertainty::DEFAULT_CABLE_LENGTH_SIGMA_M, allow_negative_numbers = true)]
+    pub cable_length_sigma: f64,
+    /// Flag the samples whose predicted σ of the lowest point exceeds this, metres.
+    #[arg(long, value_name = "M", default_value_t = analysis::DEFAULT_TRUST_THRESHOLD_M, allow_negative_numbers = true)]
+    pub trust_threshold: f64,
     #[command(flatten)]
     pub flight: FlightArgs,
 }
@@ -74,6 +83,29 @@ fn parse_seconds(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
         _ => Err(format!("{s:?} is not a positive number of seconds")),
+    }
+}
+
+/// A metres flag that must be finite and ≥ 0, or one line naming it.
+fn check_metres(flag: &str, v: f64) -> Result<f64> {
+    if !(v.is_finite() && v >= 0.0) {
+        bail!("{flag} {v}: must be a finite number of metres ≥ 0");
+    }
+    Ok(v)
+}
+
+impl SourceArgs {
+    /// The uncertainty flags, checked.
+    pub fn uncertainty(&self) -> Result<UncertaintyParams> {
+        let mocap = self.mocap_sigma.map(|v| check_metres("--mocap-sigma", v)).transpose()?;
+        let length = check_metres("--cable-length-sigma", self.cable_length_sigma)?;
+        check_metres("--trust-threshold", self.trust_threshold)?;
+        Ok(UncertaintyParams::new(mocap, length)?)
+    }
+
+    /// The statistics sink over `window`, flagging above `--trust-threshold`.
+    pub fn stats_sink(&self, window: Window) -> Result<StatsSink> {
+        Ok(StatsSink::new(window).with_trust_threshold(check_metres("--trust-threshold", self.trust_threshold)?)?)
     }
 }
 
@@ -132,6 +164,7 @@ pub fn open_flight(input: &FlightInput, args: &SourceArgs) -> Result<OpenFlight>
 /// [`open_flight`] with the configuration file already read.
 pub fn open_flight_with(input: &FlightInput, args: &SourceArgs, file: &FileConfig) -> Result<OpenFlight> {
     let log = input.path();
+    let uncertainty = args.uncertainty()?;
     let map = args.poses.or_topics(file.topics.pose_a.as_ref(), file.topics.pose_b.as_ref()).apply(TopicMap::default());
     let source = LogSource::open_input(input, map).map_err(anyhow::Error::msg)?;
     let meta = source.params().map_err(anyhow::Error::msg)?;
@@ -148,7 +181,7 @@ pub fn open_flight_with(input: &FlightInput, args: &SourceArgs, file: &FileConfi
     let parsed = |key: &str| extra(key).and_then(|v| v.parse::<f64>().ok()).filter(|v| v.is_finite() && *v > 0.0);
     let velocity_cutoff_hz = args.velocity_cutoff.or_else(|| parsed("velocity_filter_hz")).unwrap_or(replay::velocity::DEFAULT_CUTOFF_HZ);
     let t0_ns = args.t0.or_else(|| extra("epoch_ns").and_then(|v| v.parse::<i64>().ok()));
-    let step = StepParams { cable: resolved.cable, gains: resolved.gains, estimator };
+    let step = StepParams { cable: resolved.cable, gains: resolved.gains, estimator, uncertainty };
     let config = ReplayConfig { step, association, reference, t0_ns, velocity_cutoff_hz };
     Ok(OpenFlight { source, resolved, meta, config })
 }
@@ -219,6 +252,8 @@ pub fn run_info(log: &Path, flight: &OpenFlight, summary: &RunSummary) -> RunInf
             ("reference".into(), c.reference.name()),
             ("max gap".into(), format!("{} s", c.association.max_gap_ns as f64 * 1e-9)),
             ("velocity low-pass cut-off".into(), format!("{} Hz", c.velocity_cutoff_hz)),
+            ("mocap σ".into(), c.step.uncertainty.mocap_sigma_m.map_or_else(|| "measured from the pose streams".into(), |s| format!("{s} m"))),
+            ("cable length σ".into(), format!("{} m", c.step.uncertainty.cable_length_sigma_m)),
             ("t0".into(), summary.t0_ns.map_or_else(|| "-".into(), |t| format!("{t} ns"))),
             ("scenario".into(), flight.meta.scenario.clone().unwrap_or_else(|| "-".into())),
             ("gaps in A's stamps > max gap".into(), summary.counts.stamp_jumps.to_string()),
@@ -256,7 +291,7 @@ fn replay_one(input: &FlightInput, args: &ReplayArgs, global: &Global, single: b
     let log = input.path();
     let mut flight = open_flight(input, &args.source)?;
     let window = Window::new(args.from, args.to)?;
-    let mut stats = StatsSink::new(window);
+    let mut stats = args.source.stats_sink(window)?;
     let mut table = args.table.as_deref().map(analysis::TableSink::create).transpose()?;
     let mut report = args.report.as_ref().map(|_| analysis::ReportSink::default());
     let mut mcap = args.mcap.as_deref().map(|p| McapSink::create(p, &mcap_params(&flight))).transpose()?;

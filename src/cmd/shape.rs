@@ -1,9 +1,10 @@
 //! `catbench shape`: the catenary between two points — its parameter, lowest
 //! point, whether the vertex lies between the ends, sag, the force of the
-//! cable on each end, and optionally the sampled curve — as text or JSON.
+//! cable on each end, and optionally the sampled curve — as text or JSON
+//! (which adds the lowest point's Jacobian).
 
 use anyhow::Context;
-use catenary::{Catenary, Shape, Vec3, G};
+use catenary::{Catenary, LowestPointJacobian, Shape, Vec3, G};
 use serde_json::json;
 
 use crate::cli::Global;
@@ -93,10 +94,23 @@ fn as_json(cable: &Catenary, shape: &Shape, newtons: bool, points: Option<&[Vec3
         "span": shape.span,
         "arc_length": shape.arc_length,
     });
+    // Defined wherever the shape is, unless an entry overflows (cables folded beyond ξ ≈ 350).
+    out["jacobian"] = shape.lowest_point_jacobian(cable.length).map_or(serde_json::Value::Null, |j| jacobian_json(&j));
     if let Some(points) = points {
         out["points"] = json!(points.iter().map(arr).collect::<Vec<_>>());
     }
     out
+}
+
+/// ∂ lowest point / ∂ A, ∂ B (rows the lowest point's x, y, z; columns the
+/// end's x, y, z) and / ∂ℓ, all m/m.
+fn jacobian_json(j: &LowestPointJacobian) -> serde_json::Value {
+    let rows = |m: &nalgebra::Matrix3<f64>| (0..3).map(|r| [m[(r, 0)], m[(r, 1)], m[(r, 2)]]).collect::<Vec<_>>();
+    json!({
+        "d_lowest_point_d_a": rows(&j.d_a),
+        "d_lowest_point_d_b": rows(&j.d_b),
+        "d_lowest_point_d_length": arr(&j.d_length),
+    })
 }
 
 fn fmt3(v: &Vec3) -> String {

@@ -122,6 +122,9 @@ def summarize(path, thin_hz=None):
                 values = flat_values(column)
                 info["scalar_sum"] = info.get("scalar_sum", 0.0) + (pc.sum(values).as_py() or 0.0)
                 info["scalar_count"] = info.get("scalar_count", 0) + len(values)
+            if name == "Ellipsoids3D:half_sizes":
+                halves = flat_values(column)
+                info["half_size_sum"] = info.get("half_size_sum", 0.0) + (pc.sum(halves.cast(pa.float64())).as_py() or 0.0)
             if name == "LineStrips3D:strips":
                 info["strip_points"] = info.get("strip_points", 0) + list_lengths(column, 2)
                 coords = flat_values(column)

@@ -142,6 +142,66 @@ pub struct PointStamped {
     pub point: Point,
 }
 
+/// A 6×6 covariance, row-major over (x, y, z, rotation about X, Y, Z): the
+/// `float64[36] covariance` of ROS, a fixed-size array (no length on the wire).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Covariance6(pub [f64; 36]);
+
+impl Default for Covariance6 {
+    fn default() -> Self {
+        Covariance6([0.0; 36])
+    }
+}
+
+impl Serialize for Covariance6 {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeTuple;
+        let mut t = s.serialize_tuple(36)?;
+        for v in &self.0 {
+            t.serialize_element(v)?;
+        }
+        t.end()
+    }
+}
+
+impl<'de> Deserialize<'de> for Covariance6 {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = Covariance6;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("36 float64")
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Covariance6, A::Error> {
+                let mut out = [0.0; 36];
+                for (i, slot) in out.iter_mut().enumerate() {
+                    *slot = seq
+                        .next_element()?
+                        .ok_or_else(|| serde::de::Error::invalid_length(i, &self))?;
+                }
+                Ok(Covariance6(out))
+            }
+        }
+        d.deserialize_tuple(36, Visitor)
+    }
+}
+
+/// `geometry_msgs/msg/PoseWithCovariance`: a pose with its covariance (m², rad²).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct PoseWithCovariance {
+    pub pose: Pose,
+    pub covariance: Covariance6,
+}
+
+/// `geometry_msgs/msg/PoseWithCovarianceStamped`: what Foxglove and RViz
+/// draw as an ellipsoid (here a point's position covariance, see
+/// [`PoseWithCovarianceStamped::point`]).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct PoseWithCovarianceStamped {
+    pub header: Header,
+    pub pose: PoseWithCovariance,
+}
+
 /// `geometry_msgs/msg/Transform`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Transform {
@@ -245,6 +305,7 @@ macro_rules! ros_message {
 ros_message! {
     PoseStamped => "geometry_msgs/msg/PoseStamped",
     PointStamped => "geometry_msgs/msg/PointStamped",
+    PoseWithCovarianceStamped => "geometry_msgs/msg/PoseWithCovarianceStamped",
     TransformStamped => "geometry_msgs/msg/TransformStamped",
     TfMessage => "tf2_msgs/msg/TFMessage",
     CatenarySetpoint => "catenary_msgs/msg/CatenarySetpoint",

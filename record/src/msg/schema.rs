@@ -51,6 +51,16 @@ const DEFINITIONS: &[(&str, &str, &[&str])] = &[
         &["std_msgs/msg/Header", "geometry_msgs/msg/Point"],
     ),
     (
+        "geometry_msgs/msg/PoseWithCovariance",
+        "# A pose in free space with uncertainty.\nPose pose\n# Row-major 6x6 covariance over (x, y, z, rotation about X, Y, Z).\nfloat64[36] covariance\n",
+        &["geometry_msgs/msg/Pose"],
+    ),
+    (
+        "geometry_msgs/msg/PoseWithCovarianceStamped",
+        "# An estimated pose with a reference coordinate frame and timestamp.\nstd_msgs/Header header\nPoseWithCovariance pose\n",
+        &["std_msgs/msg/Header", "geometry_msgs/msg/PoseWithCovariance"],
+    ),
+    (
         "geometry_msgs/msg/Transform",
         "# The transform between two coordinate frames.\nVector3 translation\nQuaternion rotation\n",
         &["geometry_msgs/msg/Vector3", "geometry_msgs/msg/Quaternion"],

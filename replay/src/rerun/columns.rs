@@ -3,7 +3,7 @@
 //! is serialized once per batch instead of once per row. Styling (colors,
 //! radii) is logged once as static data and applies to every row.
 
-use rerun::{Arrows3D, LineStrips3D, Points3D, Quaternion, RecordingStream, TimeColumn, Transform3D};
+use rerun::{Arrows3D, Ellipsoids3D, LineStrips3D, Points3D, Quaternion, RecordingStream, TimeColumn, Transform3D};
 
 use super::RerunError;
 
@@ -18,6 +18,8 @@ enum Data {
     Strips { strips: Vec<Vec<[f32; 3]>>, per_row: Vec<usize> },
     /// Two labelled arrows per row (one per quadrotor).
     Arrows { vectors: Vec<[f32; 3]>, origins: Vec<[f32; 3]>, labels: Vec<String> },
+    /// One oriented ellipsoid per row.
+    Ellipsoid { centers: Vec<[f32; 3]>, half_sizes: Vec<[f32; 3]>, quaternions: Vec<Quaternion> },
 }
 
 /// The buffered rows of one entity, with their flight time and sample index.
@@ -48,6 +50,10 @@ impl EntityColumns {
 
     pub fn arrows(path: &'static str) -> Self {
         Self::new(path, Data::Arrows { vectors: Vec::new(), origins: Vec::new(), labels: Vec::new() })
+    }
+
+    pub fn ellipsoids(path: &'static str) -> Self {
+        Self::new(path, Data::Ellipsoid { centers: Vec::new(), half_sizes: Vec::new(), quaternions: Vec::new() })
     }
 
     /// The entity path.
@@ -93,6 +99,15 @@ impl EntityColumns {
         }
     }
 
+    pub fn push_ellipsoid(&mut self, t: f64, sample: i64, center: [f32; 3], half_size: [f32; 3], quaternion: Quaternion) {
+        if let Data::Ellipsoid { centers, half_sizes, quaternions } = &mut self.data {
+            centers.push(center);
+            half_sizes.push(half_size);
+            quaternions.push(quaternion);
+            self.stamp(t, sample);
+        }
+    }
+
     /// Send the buffered rows as one chunk and clear the buffer.
     pub fn send(&mut self, rec: &RecordingStream) -> Result<(), RerunError> {
         let rows = self.sample.len();
@@ -120,6 +135,13 @@ impl EntityColumns {
             Data::Arrows { vectors, origins, labels } => {
                 let arrows = Arrows3D::from_vectors(vectors.drain(..)).with_origins(origins.drain(..)).with_labels(labels.drain(..));
                 rec.send_columns(self.path, times, arrows.columns(std::iter::repeat_n(2, rows))?)?;
+            }
+            Data::Ellipsoid { centers, half_sizes, quaternions } => {
+                let ellipsoids = Ellipsoids3D::update_fields()
+                    .with_centers(centers.drain(..))
+                    .with_half_sizes(half_sizes.drain(..))
+                    .with_quaternions(quaternions.drain(..));
+                rec.send_columns(self.path, times, ellipsoids.columns_of_unit_batches()?)?;
             }
         }
         Ok(())

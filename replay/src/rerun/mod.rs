@@ -106,6 +106,9 @@ pub struct SceneOptions {
     pub thrust_scale_m_per_n: f64,
     /// Scale of the cable-force arrows, metres per newton.
     pub cable_force_scale_m_per_n: f64,
+    /// The lowest point's 1σ covariance ellipsoid is drawn this many times
+    /// its size (millimetres of mocap noise would be invisible at scale 1).
+    pub covariance_scale: f64,
     /// Shown by the viewer as the recording's name.
     pub recording_name: Option<String>,
     /// Bound on connecting to a live viewer and on the final flush to it.
@@ -122,6 +125,7 @@ impl Default for SceneOptions {
             trail_seconds: 2.0,
             thrust_scale_m_per_n: 0.25,
             cable_force_scale_m_per_n: 1.0,
+            covariance_scale: 10.0,
             recording_name: None,
             connect_timeout: Duration::from_secs(5),
         }

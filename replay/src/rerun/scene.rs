@@ -1,6 +1,7 @@
 //! The 3-D scene of a flight: the quadrotors (transform, body, axes, fading
 //! trail), the estimated and true cable, the lowest points (estimated,
-//! desired, true) with trails, and the force arrows, at the thinned rate.
+//! desired, true) with trails, the estimate's covariance as an ellipsoid,
+//! and the force arrows, at the thinned rate.
 //! Rows are buffered per entity and sent with `send_columns` every
 //! `scene_batch_rows` rows (1 for a live viewer, so it sees each frame at once).
 
@@ -32,6 +33,7 @@ pub mod path {
     pub const LOWEST_ESTIMATED: &str = "world/lowest_point/estimated";
     pub const LOWEST_DESIRED: &str = "world/lowest_point/desired";
     pub const LOWEST_TRUE: &str = "world/lowest_point/true";
+    pub const LOWEST_COVARIANCE: &str = "world/lowest_point/covariance";
     pub const TRAIL_LOWEST_ESTIMATED: &str = "world/trails/lowest_point_estimated";
     pub const TRAIL_LOWEST_DESIRED: &str = "world/trails/lowest_point_desired";
     pub const TRAIL_LOWEST_TRUE: &str = "world/trails/lowest_point_true";
@@ -150,6 +152,9 @@ pub struct Scene {
     lowest_estimated: EntityColumns,
     lowest_desired: EntityColumns,
     lowest_true: EntityColumns,
+    lowest_covariance: EntityColumns,
+    /// Half sizes of the covariance ellipsoid per σ.
+    covariance_scale: f64,
     forces_cable: EntityColumns,
     forces_thrust: EntityColumns,
     trails: [Trail; 5],
@@ -188,6 +193,8 @@ impl Scene {
             lowest_estimated: EntityColumns::points(path::LOWEST_ESTIMATED),
             lowest_desired: EntityColumns::points(path::LOWEST_DESIRED),
             lowest_true: EntityColumns::points(path::LOWEST_TRUE),
+            lowest_covariance: EntityColumns::ellipsoids(path::LOWEST_COVARIANCE),
+            covariance_scale: opts.covariance_scale,
             forces_cable: EntityColumns::arrows(path::FORCES_CABLE),
             forces_thrust: EntityColumns::arrows(path::FORCES_THRUST),
             trails: [
@@ -227,6 +234,11 @@ impl Scene {
         {
             rec.log_static(path, &Points3D::update_fields().with_colors([color]).with_radii([style::POINT_RADIUS_M]))?;
         }
+        let ellipsoid = Ellipsoids3D::update_fields()
+            .with_colors([with_alpha(style::ESTIMATED, 90)])
+            .with_fill_mode(FillMode::Solid)
+            .with_line_radii([style::TRAIL_RADIUS_M]);
+        rec.log_static(path::LOWEST_COVARIANCE, &ellipsoid)?;
         for (path, color) in [(path::FORCES_CABLE, style::CABLE_FORCE), (path::FORCES_THRUST, style::THRUST)] {
             rec.log_static(path, &Arrows3D::update_fields().with_colors([color]).with_radii([style::ARROW_RADIUS_M]))?;
         }
@@ -272,6 +284,11 @@ impl Scene {
             self.lowest_true.push_point(t, n, f32x3(&p));
             self.trails[TRAIL_TRUE].push(t, n, f32x3(&p));
         }
+        if let Some(c) = &frame.uncertainty.covariance
+            && let Some((half_size, q)) = ellipsoid_of(c, self.covariance_scale)
+        {
+            self.lowest_covariance.push_ellipsoid(t, n, estimated, half_size, q);
+        }
         self.push_forces(frame, pa, pb);
 
         self.frames += 1;
@@ -308,6 +325,7 @@ impl Scene {
             &mut self.lowest_estimated,
             &mut self.lowest_desired,
             &mut self.lowest_true,
+            &mut self.lowest_covariance,
             &mut self.forces_cable,
             &mut self.forces_thrust,
         ] {
@@ -319,6 +337,21 @@ impl Scene {
         self.rows_buffered = 0;
         Ok(())
     }
+}
+
+/// The ellipsoid of covariance `c` (m²): half sizes `scale` × the square
+/// roots of its eigenvalues along its eigenvectors (turned into a proper
+/// rotation), as (half sizes, rotation). `None` unless finite.
+pub fn ellipsoid_of(c: &nalgebra::Matrix3<f64>, scale: f64) -> Option<([f32; 3], Quaternion)> {
+    let eigen = nalgebra::SymmetricEigen::new(*c);
+    let mut axes = eigen.eigenvectors;
+    if axes.determinant() < 0.0 {
+        axes.column_mut(2).neg_mut();
+    }
+    let q = nalgebra::UnitQuaternion::from_matrix(&axes);
+    let half = eigen.eigenvalues.map(|l| (scale * l.max(0.0).sqrt()) as f32);
+    let finite = half.iter().all(|v| v.is_finite()) && q.coords.iter().all(|v| v.is_finite());
+    finite.then(|| ([half.x, half.y, half.z], Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32])))
 }
 
 /// The true cable curve in a simulated flight: the catenary of the cable's
@@ -339,7 +372,8 @@ fn legend(opts: &SceneOptions) -> String {
         "# catbench flight\n\n\
          * **Quadrotors**: A orange, B blue; body axes x red, y green, z blue ({axis} m long).\n\
          * **Cable**: estimated green (resampled each drawn frame, {n} points); true grey (simulated flights).\n\
-         * **Lowest point**: estimated green, desired magenta, true grey, with trails of the last {trail} s.\n\
+         * **Lowest point**: estimated green, desired magenta, true grey, with trails of the last {trail} s; \
+         the translucent green ellipsoid around the estimate is its first-order 1σ covariance, **drawn ×{cov}**.\n\
          * **Forces**: yellow arrows are the cable's force on each quadrotor, **{cable} m per N**; \
          cyan arrows are the commanded thrust vector f·R_d·e₃, **{thrust} m per N**. Labels give the magnitudes.\n\
          * 3-D scene drawn at {rate} Hz; the plots have every sample. Timelines: `flight_time` (s from t0), `sample` (mocap index).\n",
@@ -349,5 +383,6 @@ fn legend(opts: &SceneOptions) -> String {
         cable = opts.cable_force_scale_m_per_n,
         thrust = opts.thrust_scale_m_per_n,
         rate = opts.rate_hz,
+        cov = opts.covariance_scale,
     )
 }

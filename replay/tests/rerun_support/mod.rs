@@ -71,8 +71,12 @@ pub fn frame(index: u64, rate_hz: f64, truth: bool) -> Frame {
             position_a: Some(pa),
             position_b: Some(pb),
         })),
+        measured_noise: None,
     };
-    Frame { sample, t, estimate, desired, setpoint_a, setpoint_b, control_a, control_b, errors }
+    // The replay step's covariance, for 1 mm of mocap noise and 5 mm on the length.
+    let noise = replay::UncertaintyParams { mocap_sigma_m: Some(1e-3), cable_length_sigma_m: 5e-3 };
+    let uncertainty = replay::uncertainty::lowest_point_uncertainty(&estimate, EstimatorKind::General, CABLE.length, &sample, &noise);
+    Frame { sample, t, estimate, desired, setpoint_a, setpoint_b, control_a, control_b, errors, uncertainty }
 }
 
 /// `n` frames at `rate_hz`.
@@ -178,7 +182,7 @@ fn summarize_with(python: &Path, rrd: &Path, extra: &[String]) -> serde_json::Va
 }
 
 /// Every entity the scene must have (a frame with truth adds the `true` ones).
-pub const SCENE_ENTITIES: [&str; 14] = [
+pub const SCENE_ENTITIES: [&str; 15] = [
     "/world/quad_a",
     "/world/quad_b",
     "/world/quad_a/body",
@@ -188,6 +192,7 @@ pub const SCENE_ENTITIES: [&str; 14] = [
     "/world/cable/estimated",
     "/world/lowest_point/estimated",
     "/world/lowest_point/desired",
+    "/world/lowest_point/covariance",
     "/world/trails/lowest_point_estimated",
     "/world/trails/lowest_point_desired",
     "/world/forces/cable",
