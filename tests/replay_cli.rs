@@ -228,3 +228,49 @@ fn mcap_output_holds_one_lowest_point_per_frame_at_the_sample_stamps() {
     let t0 = SyntheticFlight::flower(1.0).t0_ns;
     assert_eq!(estimated[0], t0 + 8_333_333);
 }
+
+#[test]
+fn a_negative_or_non_finite_sigma_is_refused_with_one_line_naming_the_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = flower_log(dir.path(), "f.mcap", 2.0, |_| {});
+    for (flag, value) in [("--mocap-sigma", "-0.001"), ("--mocap-sigma", "nan"), ("--cable-length-sigma", "-1"), ("--cable-length-sigma", "inf"), ("--trust-threshold", "-0.01")] {
+        for cmd in ["replay", "regress"] {
+            let out = run(catbench().arg(cmd).arg(&log).args([flag, value, "-q"]));
+            assert_eq!(out.status.code(), Some(2), "{cmd} {flag} {value}");
+            let err = text(&out.stderr);
+            assert!(err.trim_end().lines().count() == 1 && err.contains(flag), "{cmd} {flag} {value}: {err}");
+        }
+    }
+}
+
+#[test]
+fn the_json_carries_the_uncertainty_measured_or_given() {
+    // The synthetic flower has 0.5 mm of white noise on every axis of both quadrotors.
+    let dir = tempfile::tempdir().unwrap();
+    let log = flower_log(dir.path(), "f.mcap", 10.0, |_| {});
+    let (measured, given) = (dir.path().join("m.json"), dir.path().join("g.json"));
+    let out = run(catbench().arg("replay").arg(&log).args(["-q", "--json"]).arg(&measured));
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let u = &json(&measured)["uncertainty"];
+    assert_eq!(u["mocap_sigma_source"], "measured");
+    // B's stamps lag A's by 3 ms: its σ is measured on its own stream, before interpolation.
+    for key in ["mocap_sigma_a_m", "mocap_sigma_b_m"] {
+        for s in u[key].as_array().unwrap() {
+            let s = s.as_f64().unwrap();
+            assert!((s / 5e-4 - 1.0).abs() < 0.15, "{key}: measured σ {s} m vs 0.5 mm");
+        }
+    }
+    assert_eq!(u["cable_length_sigma_m"], 0.005);
+    // The first 32 residuals take 34 poses: the first samples have no covariance yet.
+    let waiting = u["no_noise_estimate"].as_u64().unwrap();
+    assert!((30..=40).contains(&waiting), "{waiting}");
+    let out = run(catbench().arg("replay").arg(&log).args(["-q", "--mocap-sigma", "0.002", "--cable-length-sigma", "0", "--trust-threshold", "0.0005", "--json"]).arg(&given));
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let g = &json(&given)["uncertainty"];
+    assert_eq!((g["mocap_sigma_m"].as_f64(), g["mocap_sigma_source"].as_str()), (Some(0.002), Some("given")));
+    assert_eq!(g["no_noise_estimate"], 0);
+    // 2 mm on both ends, nothing on the length: x is about 2 mm/√2 wherever the cable is.
+    let x = g["x"]["median_std"].as_f64().unwrap();
+    assert!((x / (0.002 / 2f64.sqrt()) - 1.0).abs() < 0.1, "{x}");
+    assert_eq!(g["flagged"], json(&given)["samples"], "every sample is above 0.5 mm");
+}

@@ -179,3 +179,53 @@ fn info_json_names_the_format_and_topics_of_every_lab_container() {
         assert!(j["duration_s"].as_f64().unwrap() > 1.9, "{input}");
     }
 }
+
+/// `--mcap` writes the lowest point's covariance as
+/// `geometry_msgs/msg/PoseWithCovarianceStamped`; mcap-ros2-support decodes it
+/// from the embedded schema alone, at the estimated lowest point, with the
+/// 3×3 block whose diagonal gives the `--json` statistics of the predicted σ.
+#[test]
+fn mcap_ros2_support_decodes_the_lowest_point_covariance() {
+    let Some(py) = python() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("flight.mcap");
+    write_log(&log, &SyntheticFlight::flower(5.0)).unwrap();
+    let (out_mcap, stats) = (dir.path().join("replayed.mcap"), dir.path().join("stats.json"));
+    let out = run(Command::new(env!("CARGO_BIN_EXE_catbench")).arg("replay").arg(&log).arg("--mcap").arg(&out_mcap).arg("--json").arg(&stats).arg("-q"));
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let out = run(Command::new(&py).arg(script("record_decode.py")).arg("mcap").arg(&out_mcap));
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let lines: Vec<serde_json::Value> = text(&out.stdout).lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let f = |v: &serde_json::Value| f64::from_bits(v.as_u64().unwrap());
+    let lowest: std::collections::HashMap<u64, [f64; 3]> = lines
+        .iter()
+        .filter(|l| l["topic"] == "/catenary/lowest_point")
+        .map(|l| (l["log_time"].as_u64().unwrap(), [f(&l["msg"]["point"]["x"]), f(&l["msg"]["point"]["y"]), f(&l["msg"]["point"]["z"])]))
+        .collect();
+    let mut sigma_x = Vec::new();
+    for l in lines.iter().filter(|l| l["topic"] == "/catenary/lowest_point_covariance") {
+        let (pose, c) = (&l["msg"]["pose"]["pose"], l["msg"]["pose"]["covariance"].as_array().unwrap());
+        assert_eq!(c.len(), 36);
+        let c: Vec<f64> = c.iter().map(f).collect();
+        let p = [f(&pose["position"]["x"]), f(&pose["position"]["y"]), f(&pose["position"]["z"])];
+        assert_eq!(Some(&p), lowest.get(&l["log_time"].as_u64().unwrap()), "at the estimated lowest point");
+        assert_eq!(f(&pose["orientation"]["w"]), 1.0);
+        for i in 0..6 {
+            for j in 0..6 {
+                assert_eq!(c[6 * i + j], c[6 * j + i], "symmetric");
+                if i >= 3 || j >= 3 {
+                    assert_eq!(c[6 * i + j], 0.0, "no rotation covariance");
+                }
+            }
+            assert!(i >= 3 || c[7 * i] > 0.0);
+        }
+        sigma_x.push(c[0].sqrt());
+    }
+    let j: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(sigma_x.len() as u64, j["uncertainty"]["samples"].as_u64().unwrap());
+    sigma_x.sort_by(f64::total_cmp);
+    let n = sigma_x.len();
+    let median = if n % 2 == 1 { sigma_x[n / 2] } else { 0.5 * (sigma_x[n / 2 - 1] + sigma_x[n / 2]) };
+    let want = j["uncertainty"]["x"]["median_std"].as_f64().unwrap();
+    assert!((median - want).abs() <= 1e-15 * want, "median σ_x {median} vs {want}");
+}

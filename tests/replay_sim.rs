@@ -129,3 +129,26 @@ fn regress_against_a_baseline_fails_when_the_flight_tracks_worse() {
     assert!(err.contains("worse than the baseline") && err.contains("z.rmse") && err.contains("z.mean_abs"), "{err}");
     assert!(text(&out.stdout).contains("z.rmse"), "{}", text(&out.stdout));
 }
+
+#[test]
+fn a_simulated_hover_gets_its_noise_measured_and_its_estimate_errors_predicted() {
+    // 0.5 mm of mocap noise (metadata `mocap_noise_m`), the true cable length:
+    // with --cable-length-sigma 0 the measured noise alone must predict the
+    // σ of true − estimated that `estimate_errors` finds.
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("hover.mcap");
+    let out = run(catbench().args(["simulate", "--scenario", "hover", "--duration", "20", "-q", "-o"]).arg(&log));
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let stats = dir.path().join("s.json");
+    let out = run(catbench().arg("replay").arg(&log).args(["-q", "--cable-length-sigma", "0", "--json"]).arg(&stats));
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let j: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    let (u, e) = (&j["uncertainty"], &j["estimate_errors"]);
+    assert_eq!(e["samples"], j["samples"], "every frame holds the truth");
+    let measured = u["mocap_sigma_m"].as_f64().unwrap();
+    assert!((measured / 5e-4 - 1.0).abs() < 0.15, "measured mocap σ {measured} m vs 0.5 mm");
+    for axis in ["x", "y", "z"] {
+        let (predicted, actual) = (u[axis]["median_std"].as_f64().unwrap(), e[axis]["std"].as_f64().unwrap());
+        assert!((actual / predicted - 1.0).abs() < 0.1, "{axis}: σ of true − estimated {actual} vs predicted {predicted}");
+    }
+}

@@ -112,3 +112,41 @@ fn impossible_geometry_exits_2_with_one_line() {
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(err.lines().next().unwrap().contains("--a"), "{err}");
 }
+
+#[test]
+fn json_jacobian_matches_finite_differences_of_the_lowest_point_it_prints() {
+    // A tilted cable with the vertex inside; each column against a central
+    // difference of the binary's own lowest point (h = 1e-6 m).
+    let (a, b, l) = ([0.1, -0.4, 1.0], [0.3, 0.5, 1.2], 2.0);
+    let lowest = |a: [f64; 3], b: [f64; 3], l: f64| {
+        let (fa, fb) = (format!("--a={:?},{:?},{:?}", a[0], a[1], a[2]), format!("--b={:?},{:?},{:?}", b[0], b[1], b[2]));
+        let out = catbench(&["shape", &fa, &fb, "--length", &format!("{l:?}"), "--json"]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+    };
+    let j = lowest(a, b, l);
+    let jac = &j["jacobian"];
+    let h = 1e-6;
+    for (key, end) in [("d_lowest_point_d_a", 0), ("d_lowest_point_d_b", 1)] {
+        let m = jac[key].as_array().unwrap_or_else(|| panic!("{key}: {jac}"));
+        assert_eq!(m.len(), 3, "{key}: three rows");
+        for col in 0..3 {
+            let shifted = |s: f64| {
+                let (mut a2, mut b2) = (a, b);
+                if end == 0 { a2[col] += s } else { b2[col] += s }
+                vec3(&lowest(a2, b2, l), "lowest_point")
+            };
+            let (p, q) = (shifted(h), shifted(-h));
+            for row in 0..3 {
+                let fd = (p[row] - q[row]) / (2.0 * h);
+                let got = m[row][col].as_f64().unwrap();
+                assert!((got - fd).abs() < 1e-6, "{key}[{row}][{col}] = {got}, finite difference {fd}");
+            }
+        }
+    }
+    let dl = vec3(jac, "d_lowest_point_d_length");
+    let (p, q) = (vec3(&lowest(a, b, l + h), "lowest_point"), vec3(&lowest(a, b, l - h), "lowest_point"));
+    for row in 0..3 {
+        assert!((dl[row] - (p[row] - q[row]) / (2.0 * h)).abs() < 1e-6, "d_length[{row}]");
+    }
+}

@@ -102,3 +102,36 @@ fn report_without_statistics_still_renders() {
     report.write_html(&path, &stats, &run_info()).unwrap();
     assert_eq!(std::fs::read_to_string(&path).unwrap(), html);
 }
+
+#[test]
+fn the_predicted_sigma_is_plotted_beside_the_error_with_the_budget() {
+    let (mut stats, mut report) = (StatsSink::new(Window::all()), ReportSink::default());
+    let errors = synthetic::flight_errors(2400, 3);
+    let mut f = synthetic::template().unwrap();
+    for (i, e) in errors.iter().enumerate() {
+        synthetic::set(&mut f, i as u64, i as f64 / RATE_HZ, *e);
+        let s = 1e-3 * (1.0 + (i as f64 / 600.0).sin().abs());
+        f.uncertainty = replay::LowestPointUncertainty {
+            mocap_sigma: Some([catenary::Vec3::repeat(5e-4); 2]),
+            mocap_sigma_measured: true,
+            cable_length_sigma_m: 5e-3,
+            covariance: Some(nalgebra::Matrix3::from_diagonal_element(s * s)),
+        };
+        f.sample.truth = Some(Box::new(replay::Truth { lowest_point: Some(f.estimate.lowest_point), ..Default::default() }));
+        stats.push(&f).unwrap();
+        report.push(&f).unwrap();
+    }
+    let html = report.render(&stats, &run_info()).unwrap();
+    for id in ["plot-sigma-x", "plot-sigma-y", "plot-sigma-z", "stats-uncertainty"] {
+        assert!(html.contains(&format!("id=\"{id}\"")), "missing {id}");
+    }
+    let start = html.find("id=\"plot-sigma-z\"").unwrap();
+    let figure = &html[start..start + html[start..].find("</figure>").unwrap()];
+    // Error, true − estimated, +σ and −σ.
+    assert!(figure.matches("<polyline").count() >= 4, "{}", figure.matches("<polyline").count());
+    assert!(html.contains("−σ_z predicted") && html.contains("true − estimated z"));
+    let u = stats.report(&run_info()).unwrap().uncertainty.unwrap();
+    assert!(html.contains(&format!("<td>{}</td>", terminal::format_value(u.z.unwrap().median_std))));
+    assert!(html.contains("error budget") && html.contains("(measured)"));
+    assert!(fetchable_references(&html).is_empty());
+}

@@ -270,3 +270,121 @@ fn overflowing_errors_give_an_error_not_infinity() {
         other => panic!("expected NonFiniteStatistic, got {other}"),
     }
 }
+
+/// Frames with errors x = `xs` (m) whose covariance is diagonal with σ per
+/// axis `sigmas[i]` (m), the noise given as 1 mm and σ_ℓ 5 mm.
+fn frames_with_sigma(xs: &[f64], sigmas: &[[f64; 3]]) -> Vec<replay::Frame> {
+    let mut frames = synthetic::frames(&common::errors_from(xs), 120.0).unwrap();
+    for (f, s) in frames.iter_mut().zip(sigmas) {
+        f.uncertainty = replay::LowestPointUncertainty {
+            mocap_sigma: Some([catenary::Vec3::repeat(1e-3); 2]),
+            mocap_sigma_measured: false,
+            cable_length_sigma_m: 5e-3,
+            covariance: Some(nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(s[0] * s[0], s[1] * s[1], s[2] * s[2]))),
+        };
+    }
+    frames
+}
+
+#[test]
+fn uncertainty_statistics_hand_checked() {
+    // σ_x = 1, 2, 3, 4 mm: median 2.5 mm, p95 at h = 2.85 → 3.85 mm; mean σ² =
+    // 7.5 mm². The errors x = 3, 1, 4, 2 mm have variance 1.25 mm²: share 6.
+    // σ_z = 5, 9, 11, 20 mm: two frames above the 1 cm threshold.
+    let sigmas = [[1e-3, 2e-3, 5e-3], [2e-3, 4e-3, 9e-3], [3e-3, 6e-3, 11e-3], [4e-3, 8e-3, 20e-3]];
+    let mut s = StatsSink::new(Window::all());
+    for f in frames_with_sigma(&[3e-3, 1e-3, 4e-3, 2e-3], &sigmas) {
+        s.push(&f).unwrap();
+    }
+    let r = s.report(&RunInfo { estimator: "general".into(), ..Default::default() }).unwrap();
+    let u = r.uncertainty.as_ref().unwrap();
+    let x = u.x.unwrap();
+    assert!(close(x.median_std, 2.5e-3) && close(x.p95_std, 3.85e-3), "{x:?}");
+    assert!((x.explained_var_share.unwrap() - 6.0).abs() < 1e-9, "{x:?}");
+    // y = −2x errors and 2σ: the same share.
+    assert!((u.y.unwrap().explained_var_share.unwrap() - 6.0).abs() < 1e-9);
+    assert_eq!((u.flagged, u.samples, u.no_noise_estimate, u.jacobian_undefined), (2, 4, 0, 0));
+    assert_eq!((u.mocap_sigma_m, u.mocap_sigma_source.as_str(), u.cable_length_sigma_m), (Some(1e-3), "given", 5e-3));
+    assert_eq!(u.mocap_sigma_a_m, Some([1e-3; 3]));
+    // A higher threshold flags fewer; a bad one is refused.
+    let mut strict = StatsSink::new(Window::all()).with_trust_threshold(0.015).unwrap();
+    frames_with_sigma(&[3e-3, 1e-3, 4e-3, 2e-3], &sigmas).iter().for_each(|f| strict.push(f).unwrap());
+    assert_eq!(strict.uncertainty(&strict.summary().unwrap()).flagged, 1);
+    for bad in [-1e-3, f64::NAN, f64::INFINITY] {
+        assert!(matches!(StatsSink::new(Window::all()).with_trust_threshold(bad), Err(AnalysisError::BadTrustThreshold { .. })));
+    }
+    // The JSON carries it under the keys.
+    let v: serde_json::Value = serde_json::from_str(&r.to_json()).unwrap();
+    for k in ["mocap_sigma_m", "cable_length_sigma_m", "x", "y", "z", "flagged"] {
+        assert!(v["uncertainty"].get(k).is_some(), "uncertainty.{k} missing");
+    }
+    for k in ["median_std", "p95_std", "explained_var_share"] {
+        assert!(v["uncertainty"]["z"][k].is_f64(), "uncertainty.z.{k}");
+    }
+    assert_eq!(StatsReport::from_json(&r.to_json(), "r.json".as_ref()).unwrap(), r);
+}
+
+#[test]
+fn samples_without_a_covariance_are_counted_never_nan() {
+    let mut frames = frames_with_sigma(&[1e-3, 2e-3, 3e-3], &[[1e-3; 3]; 3]);
+    frames[1].uncertainty.covariance = None; // noise known, Jacobian undefined
+    frames[2].uncertainty = replay::LowestPointUncertainty { mocap_sigma_measured: true, ..Default::default() };
+    let mut s = StatsSink::new(Window::all());
+    frames.iter().for_each(|f| s.push(f).unwrap());
+    let u = s.report(&RunInfo::default()).unwrap().uncertainty.unwrap();
+    assert_eq!((u.samples, u.jacobian_undefined, u.no_noise_estimate), (1, 1, 1));
+    assert_eq!(u.x.unwrap().median_std, 1e-3);
+    // Constant errors: no variance to explain, so no share (null, not NaN or ∞).
+    let mut flat = StatsSink::new(Window::all());
+    frames_with_sigma(&[1e-3, 1e-3], &[[1e-3; 3]; 2]).iter().for_each(|f| flat.push(f).unwrap());
+    let u = flat.report(&RunInfo::default()).unwrap().uncertainty.unwrap();
+    assert_eq!(u.x.unwrap().explained_var_share, None);
+    // No frame with a covariance at all: the axes are null, the counts say why.
+    let mut none = StatsSink::new(Window::all());
+    synthetic::frames(&common::errors_from(&[1.0, 2.0]), 120.0).unwrap().iter().for_each(|f| none.push(f).unwrap());
+    let r = none.report(&RunInfo::default()).unwrap();
+    let u = r.uncertainty.as_ref().unwrap();
+    assert_eq!((u.x, u.samples, u.no_noise_estimate, u.mocap_sigma_m), (None, 0, 2, None));
+    assert!(!r.to_json().contains("NaN") && terminal::uncertainty_table(&r, TableStyle::Terminal).is_none());
+}
+
+#[test]
+fn estimate_errors_are_true_minus_estimated_where_the_truth_is() {
+    let mut frames = synthetic::frames(&common::errors_from(&[0.0, 0.0, 0.0, 0.0]), 120.0).unwrap();
+    // True − estimated x = 3, 1, 4 mm on three frames; the fourth has no truth.
+    for (f, dx) in frames.iter_mut().zip([3e-3, 1e-3, 4e-3]) {
+        let lowest = f.estimate.lowest_point + catenary::Vec3::new(dx, -dx, 0.0);
+        f.sample.truth = Some(Box::new(replay::Truth { lowest_point: Some(lowest), ..Default::default() }));
+    }
+    let mut s = StatsSink::new(Window::all());
+    frames.iter().for_each(|f| s.push(f).unwrap());
+    let r = s.report(&RunInfo::default()).unwrap();
+    let e = r.estimate_errors.unwrap();
+    assert_eq!(e.samples, 3);
+    assert!(close(e.x.mean, 8e-3 / 3.0) && close(e.y.mean, -8e-3 / 3.0) && e.z.max_abs < 1e-15, "{e:?}");
+    assert_eq!((e.x.median, e.x.max_abs), (3e-3, 4e-3));
+    assert!(close(e.position_norm.max, 4e-3 * 2f64.sqrt()));
+    // Without truth there is no `estimate_errors` key at all.
+    assert!(!example_report().to_json().contains("estimate_errors"));
+}
+
+#[test]
+fn baseline_comparison_covers_the_predicted_sigma_and_shows_the_budget() {
+    let sigmas = [[1e-3, 2e-3, 5e-3], [2e-3, 4e-3, 9e-3], [3e-3, 6e-3, 11e-3], [4e-3, 8e-3, 20e-3]];
+    let mut s = StatsSink::new(Window::all());
+    frames_with_sigma(&[3e-3, 1e-3, 4e-3, 2e-3], &sigmas).iter().for_each(|f| s.push(f).unwrap());
+    let base = s.report(&RunInfo::default()).unwrap();
+    let same = compare(&base, &base, Tolerance::default());
+    assert!(same.passed());
+    // 42 error statistics, median and p95 of σ per axis, the flagged count.
+    assert_eq!(same.changes.len(), 42 + 6 + 1);
+    assert!(same.describe().contains("error budget") && same.describe().contains("x 600.0 % -> 600.0 %"), "{}", same.describe());
+    let mut worse = base.clone();
+    worse.uncertainty.as_mut().unwrap().z.as_mut().unwrap().p95_std *= 1.5;
+    worse.uncertainty.as_mut().unwrap().flagged += 1;
+    let c = compare(&base, &worse, Tolerance::default());
+    assert_eq!(c.regressions().map(|c| c.name.as_str()).collect::<Vec<_>>(), ["uncertainty.z.p95_std", "uncertainty.flagged"]);
+    // A baseline from before the uncertainty compares the errors alone.
+    let old = StatsReport { uncertainty: None, ..base.clone() };
+    assert_eq!(compare(&old, &base, Tolerance::default()).changes.len(), 42);
+}
