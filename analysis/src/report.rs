@@ -87,7 +87,7 @@ impl StatsSink {
             flagged: counts.flagged,
             non_finite: counts.non_finite,
             skipped: self.skip_counts().nonzero().map(|(r, n)| (r.name().to_string(), n)).collect(),
-            uncertainty: Some(uncertainty),
+            uncertainty,
             estimate_errors: self.estimate_errors(),
             window: (!self.window().is_all()).then(|| self.window()),
             params: run.params.iter().cloned().collect(),

@@ -285,8 +285,9 @@ impl StatsSink {
     }
 
     /// The statistics of the lowest point's predicted σ, with the error
-    /// budget against `errors` (this sink's [`StatsSink::summary`]).
-    pub fn uncertainty(&self, errors: &ErrorStats) -> UncertaintyStats {
+    /// budget against `errors` (this sink's [`StatsSink::summary`]); `None`
+    /// if no frame carried an uncertainty.
+    pub fn uncertainty(&self, errors: &ErrorStats) -> Option<UncertaintyStats> {
         let var = |a: &AxisStats| a.std * a.std;
         self.uncertainty.stats([var(&errors.x), var(&errors.y), var(&errors.z)], self.trust_threshold_m)
     }

@@ -109,6 +109,8 @@ pub(crate) struct UncertaintyAccumulator {
     mocap_sum: [f64; 6],
     mocap_sum_sq: [f64; 6],
     mocap_frames: u64,
+    /// Some frame carried an uncertainty (a σ, or a noise being measured).
+    seen: bool,
     measured: bool,
     cable_length_sigma_m: f64,
     flagged: u64,
@@ -122,24 +124,28 @@ impl UncertaintyAccumulator {
     /// Take in a frame that entered the statistics.
     pub(crate) fn push(&mut self, frame: &Frame, trust_threshold_m: f64) {
         let u = &frame.uncertainty;
+        self.seen |= u.mocap_sigma.is_some() || u.mocap_sigma_measured;
         self.measured = u.mocap_sigma_measured;
         self.cable_length_sigma_m = u.cable_length_sigma_m;
-        if let Some(sigma) = u.mocap_sigma.filter(|s| s.iter().all(|v| v.iter().all(|x| x.is_finite()))) {
-            self.mocap_frames += 1;
-            for (k, s) in sigma.iter().flat_map(|v| v.iter()).enumerate() {
-                self.mocap_sum[k] += s;
-                self.mocap_sum_sq[k] += s * s;
+        if let Some([a, b]) = u.mocap_sigma {
+            let s = [a.x, a.y, a.z, b.x, b.y, b.z];
+            if s.iter().all(|v| v.is_finite()) {
+                self.mocap_frames += 1;
+                for k in 0..6 {
+                    self.mocap_sum[k] += s[k];
+                    self.mocap_sum_sq[k] += s[k] * s[k];
+                }
             }
         }
-        match u.std().filter(|s| s.iter().all(|v| v.is_finite())) {
-            Some(s) => {
-                for (store, v) in self.std.iter_mut().zip(s.iter()) {
-                    store.push(*v);
-                }
-                self.flagged += u64::from(s.max() > trust_threshold_m);
+        match u.std() {
+            Some(s) if s.x.is_finite() && s.y.is_finite() && s.z.is_finite() => {
+                self.std[0].push(s.x);
+                self.std[1].push(s.y);
+                self.std[2].push(s.z);
+                self.flagged += u64::from(s.x.max(s.y).max(s.z) > trust_threshold_m);
             }
-            None if u.mocap_sigma.is_none() => self.no_noise_estimate += 1,
-            None => self.jacobian_undefined += 1,
+            _ if u.mocap_sigma.is_none() => self.no_noise_estimate += 1,
+            _ => self.jacobian_undefined += 1,
         }
         if let Some(p) = frame.sample.truth.as_ref().and_then(|t| t.lowest_point) {
             let e = p - frame.estimate.lowest_point;
@@ -151,14 +157,19 @@ impl UncertaintyAccumulator {
         }
     }
 
-    /// The `uncertainty` object; `error_variance` is each axis's tracking-error σ².
-    pub(crate) fn stats(&self, error_variance: [f64; 3], trust_threshold_m: f64) -> UncertaintyStats {
+    /// The `uncertainty` object; `error_variance` is each axis's tracking-error
+    /// σ². `None` if no frame carried an uncertainty (frames not made by the
+    /// replay step, e.g. `analysis::synthetic`).
+    pub(crate) fn stats(&self, error_variance: [f64; 3], trust_threshold_m: f64) -> Option<UncertaintyStats> {
+        if !self.seen {
+            return None;
+        }
         let mut scratch = Vec::new();
         let axis = |k: usize, scratch: &mut Vec<f64>| predicted_axis(&self.std[k], error_variance[k], scratch);
         let n = self.mocap_frames as f64;
         let mean = |k: usize| self.mocap_sum[k] / n;
         let known = self.mocap_frames > 0;
-        UncertaintyStats {
+        Some(UncertaintyStats {
             mocap_sigma_m: known.then(|| (self.mocap_sum_sq.iter().sum::<f64>() / (6.0 * n)).sqrt()),
             mocap_sigma_source: if self.measured { "measured" } else { "given" }.into(),
             mocap_sigma_a_m: known.then(|| [mean(0), mean(1), mean(2)]),
@@ -172,7 +183,7 @@ impl UncertaintyAccumulator {
             samples: self.std[0].len() as u64,
             no_noise_estimate: self.no_noise_estimate,
             jacobian_undefined: self.jacobian_undefined,
-        }
+        })
     }
 
     /// The `estimate_errors` object, if any frame had the truth.

@@ -309,7 +309,7 @@ fn uncertainty_statistics_hand_checked() {
     // A higher threshold flags fewer; a bad one is refused.
     let mut strict = StatsSink::new(Window::all()).with_trust_threshold(0.015).unwrap();
     frames_with_sigma(&[3e-3, 1e-3, 4e-3, 2e-3], &sigmas).iter().for_each(|f| strict.push(f).unwrap());
-    assert_eq!(strict.uncertainty(&strict.summary().unwrap()).flagged, 1);
+    assert_eq!(strict.uncertainty(&strict.summary().unwrap()).unwrap().flagged, 1);
     for bad in [-1e-3, f64::NAN, f64::INFINITY] {
         assert!(matches!(StatsSink::new(Window::all()).with_trust_threshold(bad), Err(AnalysisError::BadTrustThreshold { .. })));
     }
@@ -339,13 +339,18 @@ fn samples_without_a_covariance_are_counted_never_nan() {
     frames_with_sigma(&[1e-3, 1e-3], &[[1e-3; 3]; 2]).iter().for_each(|f| flat.push(f).unwrap());
     let u = flat.report(&RunInfo::default()).unwrap().uncertainty.unwrap();
     assert_eq!(u.x.unwrap().explained_var_share, None);
-    // No frame with a covariance at all: the axes are null, the counts say why.
+    // No frame with a covariance at all (the noise still being measured):
+    // the axes are null, the counts say why.
     let mut none = StatsSink::new(Window::all());
-    synthetic::frames(&common::errors_from(&[1.0, 2.0]), 120.0).unwrap().iter().for_each(|f| none.push(f).unwrap());
+    let mut frames = synthetic::frames(&common::errors_from(&[1.0, 2.0]), 120.0).unwrap();
+    frames.iter_mut().for_each(|f| f.uncertainty.mocap_sigma_measured = true);
+    frames.iter().for_each(|f| none.push(f).unwrap());
     let r = none.report(&RunInfo::default()).unwrap();
     let u = r.uncertainty.as_ref().unwrap();
     assert_eq!((u.x, u.samples, u.no_noise_estimate, u.mocap_sigma_m), (None, 0, 2, None));
     assert!(!r.to_json().contains("NaN") && terminal::uncertainty_table(&r, TableStyle::Terminal).is_none());
+    // Frames the replay step did not make carry none: no `uncertainty` key.
+    assert!(example_report().uncertainty.is_none() && !example_report().to_json().contains("uncertainty"));
 }
 
 #[test]
@@ -362,7 +367,7 @@ fn estimate_errors_are_true_minus_estimated_where_the_truth_is() {
     let e = r.estimate_errors.unwrap();
     assert_eq!(e.samples, 3);
     assert!(close(e.x.mean, 8e-3 / 3.0) && close(e.y.mean, -8e-3 / 3.0) && e.z.max_abs < 1e-15, "{e:?}");
-    assert_eq!((e.x.median, e.x.max_abs), (3e-3, 4e-3));
+    assert!(close(e.x.median, 3e-3) && close(e.x.max_abs, 4e-3), "{e:?}");
     assert!(close(e.position_norm.max, 4e-3 * 2f64.sqrt()));
     // Without truth there is no `estimate_errors` key at all.
     assert!(!example_report().to_json().contains("estimate_errors"));

@@ -174,6 +174,14 @@ impl Shape {
     #[inline]
     pub fn lowest_point_jacobian(&self, length: f64) -> Result<LowestPointJacobian, CatenaryError> {
         self.check_for_jacobian(length)?;
+        self.lowest_point_jacobian_unchecked(length)
+    }
+
+    /// [`Shape::lowest_point_jacobian`] without the input checks, for a shape
+    /// `between` has just solved for `length`; the result is still checked
+    /// to be finite.
+    #[inline]
+    fn lowest_point_jacobian_unchecked(&self, length: f64) -> Result<LowestPointJacobian, CatenaryError> {
         let j = if !self.vertex_inside {
             let (lower_a, id, zero) = (
                 self.vertex_offset < 0.0,
@@ -303,8 +311,16 @@ impl Estimate {
     ///   B' = (B_x, B_y, z̄), z̄ = (A_z + B_z)/2, so by the chain rule the x and
     ///   y columns are the levelled shape's and each end's z column is half
     ///   the sum of the two z columns (e_z/2: the levelled cable moves up with z̄).
+    ///
+    /// The shape is taken as [`estimate`](crate::estimate) solved it: only
+    /// the length is checked, and a shape not solved for it gives
+    /// `NonFinite` (or a meaningless Jacobian, if it was solved for another
+    /// length); [`Shape::lowest_point_jacobian`] checks everything.
     pub fn lowest_point_jacobian(&self, kind: EstimatorKind, length: f64) -> Result<LowestPointJacobian, CatenaryError> {
-        let mut j = self.shape.lowest_point_jacobian(length)?;
+        if !(length.is_finite() && length > 0.0) {
+            return self.shape.lowest_point_jacobian(length);
+        }
+        let mut j = self.shape.lowest_point_jacobian_unchecked(length)?;
         if kind == EstimatorKind::Paper {
             let z = 0.5 * (j.d_a.column(2) + j.d_b.column(2));
             j.d_a.set_column(2, &z);
@@ -362,20 +378,37 @@ impl Uncertainty {
 
     /// The 3×3 covariance of the lowest point (m²), to first order:
     /// `J_A diag(σ_A²) J_Aᵀ + J_B diag(σ_B²) J_Bᵀ + σ_ℓ² j_ℓ j_ℓᵀ`.
-    /// Symmetric positive semi-definite by construction (a sum of `M Mᵀ`).
+    /// Symmetric positive semi-definite by construction (a sum of `M Mᵀ`):
+    /// the six entries on and above the diagonal are computed, each as
+    /// `Σ_k σ_Ak² J_A[r,k] J_A[c,k] + σ_Bk² J_B[r,k] J_B[c,k] + σ_ℓ² j_ℓ[r] j_ℓ[c]`,
+    /// and mirrored (exactly symmetric).
     #[inline]
     pub fn lowest_point_covariance(
         &self,
         jacobian: &LowestPointJacobian,
     ) -> Result<Matrix3<f64>, CatenaryError> {
         self.validate()?;
-        // J diag(σ): each column scaled by its σ.
-        let (mut ma, mut mb) = (jacobian.d_a, jacobian.d_b);
-        for k in 0..3 {
-            ma.column_mut(k).scale_mut(self.sigma_a[k]);
-            mb.column_mut(k).scale_mut(self.sigma_b[k]);
-        }
-        let ml = jacobian.d_length * self.sigma_length;
-        Ok(ma * ma.transpose() + mb * mb.transpose() + ml * ml.transpose())
+        let (va, vb) = (
+            self.sigma_a.component_mul(&self.sigma_a),
+            self.sigma_b.component_mul(&self.sigma_b),
+        );
+        let vl = self.sigma_length * self.sigma_length;
+        let (ja, jb, jl) = (&jacobian.d_a, &jacobian.d_b, &jacobian.d_length);
+        let entry = |r: usize, c: usize| {
+            let mut s = vl * jl[r] * jl[c];
+            for k in 0..3 {
+                s += va[k] * ja[(r, k)] * ja[(c, k)] + vb[k] * jb[(r, k)] * jb[(c, k)];
+            }
+            s
+        };
+        let (xx, xy, xz, yy, yz, zz) = (
+            entry(0, 0),
+            entry(0, 1),
+            entry(0, 2),
+            entry(1, 1),
+            entry(1, 2),
+            entry(2, 2),
+        );
+        Ok(Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz))
     }
 }

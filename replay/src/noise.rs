@@ -78,8 +78,9 @@ impl NoiseMeter {
         for k in 0..3 {
             self.sum[k] += v[k];
         }
-        self.next = (self.next + 1) % self.capacity;
-        if self.next == 0 {
+        self.next += 1;
+        if self.next == self.capacity {
+            self.next = 0;
             // Once per lap: the exact sum, so the running one never drifts.
             self.sum = self.ring.iter().fold([0.0; 3], |s, v| [s[0] + v[0], s[1] + v[1], s[2] + v[2]]);
         }
