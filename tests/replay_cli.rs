@@ -267,7 +267,7 @@ fn the_json_carries_the_uncertainty_measured_or_given() {
     let out = run(catbench().arg("replay").arg(&log).args(["-q", "--mocap-sigma", "0.002", "--cable-length-sigma", "0", "--trust-threshold", "0.0005", "--json"]).arg(&given));
     assert!(out.status.success(), "{}", text(&out.stderr));
     let g = &json(&given)["uncertainty"];
-    assert_eq!((g["mocap_sigma_m"].as_f64(), g["mocap_sigma_source"].as_str()), (Some(0.002), Some("given")));
+    assert!((g["mocap_sigma_m"].as_f64().unwrap() / 0.002 - 1.0).abs() < 1e-12 && g["mocap_sigma_source"] == "given", "{g}");
     assert_eq!(g["no_noise_estimate"], 0);
     // 2 mm on both ends, nothing on the length: x is about 2 mm/√2 wherever the cable is.
     let x = g["x"]["median_std"].as_f64().unwrap();

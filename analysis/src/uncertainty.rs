@@ -13,11 +13,13 @@
 //!   frames in the statistics — the share of the error's variance the
 //!   estimate's own noise accounts for, the rest being tracking. It may
 //!   exceed 1 when the predicted noise is more than the error shows; it is
-//!   `null` when the error has no variance;
+//!   left out when the error has no variance;
 //! - `flagged`: frames whose largest per-axis predicted σ exceeds the trust
 //!   threshold (they stay in the statistics; they are marked, not dropped);
 //! - `mocap_sigma_m`: the noise used, the RMS over frames and over the six
 //!   axes of both quadrotors (the given σ itself when given);
+//! - a value that cannot be computed (an axis with no covariance at all, a
+//!   share of no variance) is left out of the JSON, never written as NaN;
 //! - frames without a covariance are counted: `no_noise_estimate` (the noise
 //!   is measured and the window was not yet full enough) and
 //!   `jacobian_undefined`; they never enter a statistic, so none is NaN.
@@ -39,25 +41,32 @@ pub struct PredictedAxis {
     /// 95th percentile of the predicted σ, m.
     pub p95_std: f64,
     /// Mean predicted variance ÷ the error's variance (see the module doc).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub explained_var_share: Option<f64>,
 }
 
 /// The `uncertainty` object of the stats JSON.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct UncertaintyStats {
-    /// The mocap noise used, m (see the module doc); `null` if no frame had one.
+    /// The mocap noise used, m (see the module doc); absent if no frame had one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mocap_sigma_m: Option<f64>,
     /// `"given"` (`--mocap-sigma`) or `"measured"` (from the pose streams).
     pub mocap_sigma_source: String,
     /// Mean σ per axis (x, y, z) of A's and B's positions, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mocap_sigma_a_m: Option<[f64; 3]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mocap_sigma_b_m: Option<[f64; 3]>,
     /// σ of the cable length, m.
     pub cable_length_sigma_m: f64,
     /// `--trust-threshold`, m.
     pub trust_threshold_m: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub x: Option<PredictedAxis>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub y: Option<PredictedAxis>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub z: Option<PredictedAxis>,
     /// Frames whose largest predicted σ exceeds the trust threshold.
     pub flagged: u64,
