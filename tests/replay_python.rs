@@ -148,6 +148,21 @@ fn every_lab_container_replays_to_the_statistics_of_the_same_flight_in_mcap() {
         assert_eq!(got["samples"], base["samples"], "{at}");
         assert_close(&got["errors"], &base["errors"], &at);
     }
+    // `import` takes the same inputs; the imported logs replay the same.
+    let imports: [(&[&str], &[&str], &str); 3] =
+        [(&["a.csv", "b.csv"], &[], "euroc.mcap"), (&["genuine_bz2.bag"], &bodies, "tf.mcap"), (&["sqlite3"], &topics, "db3.mcap")];
+    for (inputs, flags, out) in imports {
+        let cmd = run(Command::new(env!("CARGO_BIN_EXE_catbench"))
+            .arg("import")
+            .args(inputs.iter().map(|i| d.join(i)))
+            .args(flags)
+            .args(["-q", "-o"])
+            .arg(d.join(out)));
+        assert!(cmd.status.success(), "import {inputs:?}: {}", text(&cmd.stderr));
+        let got = replay_lab(d, &[out], &[], t0);
+        assert_eq!(got["samples"], base["samples"], "import {inputs:?}");
+        assert_close(&got["errors"], &base["errors"], &format!("import {inputs:?}"));
+    }
 }
 
 /// `info --json` names each container's format and counts its topics as

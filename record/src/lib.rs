@@ -59,7 +59,7 @@ pub use container::{detect, Format, RawReader};
 pub use input::{flights, is_bag_folder, FlightInput, Flights};
 pub use error::{RecordError, Result};
 pub use flight::{Decoder, Entry, FlightReader, Message};
-pub use import::{ImportReport, InputFormat, PoseSources, import};
+pub use import::{import, ImportReport, PoseSources};
 pub use info::{Dropouts, LogInfo, TopicInfo, info};
 pub use msg::RosMessage;
 pub use params::Params;

@@ -1,7 +1,8 @@
-//! `catbench import INPUT -o LOG`: a ROS 2 bag (folder or .mcap: PoseStamped
-//! topics, `/tf` child frames or NamedPoseArray bodies) or an OptiTrack
-//! Motive CSV export becomes a catbench log; the format is found from the
-//! input itself.
+//! `catbench import INPUT -o LOG` (or `import A_FILE B_FILE -o LOG`): a bag
+//! of any container (rosbag2 MCAP or sqlite3, ROS 1; PoseStamped topics,
+//! `/tf` bodies or NamedPoseArray names), a pair of trajectory files or an
+//! OptiTrack Motive CSV export becomes a catbench log; the format is found
+//! from the input itself.
 
 use std::path::PathBuf;
 
@@ -15,8 +16,9 @@ use crate::config::MassArgs;
 /// Arguments of `catbench import`.
 #[derive(clap::Args, Debug)]
 pub struct ImportArgs {
-    /// A rosbag2 folder, an MCAP bag, or a Motive CSV export.
-    pub input: PathBuf,
+    /// A bag (rosbag2 folder, .mcap, .db3, ROS 1 .bag), a Motive CSV export, or two trajectory files (TUM or EuRoC, A then B).
+    #[arg(required = true, num_args = 1..=2, value_name = "INPUT")]
+    pub input: Vec<PathBuf>,
     /// The catbench log to write.
     #[arg(short, long, value_name = "LOG")]
     pub output: PathBuf,
@@ -42,12 +44,15 @@ pub fn run(args: ImportArgs, _global: &Global) -> Result<()> {
     params.quad_mass = m.quad_mass;
     params.scenario = args.scenario.clone();
     let sources = args.poses.sources();
-    let report = record::import(&args.input, &args.output, &sources, &params)?;
+    let mut flights = record::flights(&args.input)?;
+    anyhow::ensure!(flights.flights.len() == 1 && flights.rejected.is_empty(), "import takes one flight: a bag or export, or two trajectory files (A then B)");
+    let input = flights.flights.remove(0);
+    let report = record::import(&input, &args.output, &sources, &params)?;
     if !report.damage.is_clean() {
-        tracing::warn!("{}: {}", args.input.display(), report.damage.summary());
+        tracing::warn!("{}: {}", input.name(), report.damage.summary());
     }
     println!(
-        "{}: {:?}; A ({}): {} poses, {} dropouts; B ({}): {} poses, {} dropouts; {} other messages",
+        "{}: {}; A ({}): {} poses, {} dropouts; B ({}): {} poses, {} dropouts; {} other messages",
         args.output.display(),
         report.format,
         report.source_a,

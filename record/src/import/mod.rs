@@ -1,7 +1,8 @@
 //! Importers: a lab's own recordings become catbench logs. The format is
-//! found from the input itself: a folder is a rosbag2 bag, a file starting
-//! with the MCAP magic is an MCAP bag, a file whose first cell is
-//! `Format Version` is an OptiTrack Motive CSV export. Poses go to
+//! found from the input itself ([`crate::container::detect`]): any container
+//! the flight reader reads (MCAP, rosbag2 with MCAP or sqlite3 storage, ROS 1
+//! bags, a pair of TUM or EuRoC trajectory files), and OptiTrack Motive CSV
+//! exports (by rigid body name, occluded frames counted). Poses go to
 //! `/cf_a/pose` and `/cf_b/pose` (plus `/tf` world → cf_a, cf_b); any other
 //! catbench stream a bag carries on its default topic is copied; flight
 //! parameters go into the `catbench` metadata record.
@@ -9,25 +10,17 @@
 pub mod motive;
 pub mod motive_reader;
 
-use std::io::Read;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
+use crate::container::{detect, Format};
 use crate::error::{RecordError, Result};
+use crate::input::FlightInput;
 use crate::flight::{FlightReader, Message};
 use crate::msg::{PoseStamped, RosMessage, TfMessage, TransformStamped};
 use crate::params::Params;
 use crate::reader::Damage;
 use crate::topics::{self, METADATA_NAME, Stream, TopicMap};
-use crate::wire::MAGIC;
 use crate::writer::{LogWriter, WriterOptions};
-
-/// What kind of input an import reads.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum InputFormat {
-    Rosbag2Folder,
-    Mcap,
-    MotiveCsv,
-}
 
 /// Where A's and B's poses come from.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -46,7 +39,7 @@ pub struct PoseSources {
 /// What an import wrote.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ImportReport {
-    pub format: InputFormat,
+    pub format: Format,
     pub poses_a: u64,
     pub poses_b: u64,
     /// Other catbench streams copied from a bag.
@@ -60,54 +53,22 @@ pub struct ImportReport {
     pub damage: Damage,
 }
 
-/// Find the format of `input` from its contents.
-pub fn detect(input: &Path) -> Result<InputFormat> {
-    if input.is_dir() {
-        return Ok(InputFormat::Rosbag2Folder);
-    }
-    let mut head = [0u8; 64];
-    let mut f = std::fs::File::open(input).map_err(|e| RecordError::io(input, e))?;
-    let n = f.read(&mut head).map_err(|e| RecordError::io(input, e))?;
-    let head = &head[..n];
-    if head.starts_with(MAGIC) {
-        return Ok(InputFormat::Mcap);
-    }
-    let text = String::from_utf8_lossy(head);
-    if text
-        .trim_start_matches('\u{feff}')
-        .starts_with("Format Version,")
-    {
-        return Ok(InputFormat::MotiveCsv);
-    }
-    Err(RecordError::bad_file(
-        input,
-        "unknown input format: not a rosbag2 folder, not MCAP (magic), not a Motive CSV (first cell \"Format Version\")",
-    ))
-}
-
-/// Import `input` into the catbench log `output` with `params` in its metadata.
-pub fn import(
-    input: &Path,
-    output: &Path,
-    sources: &PoseSources,
-    params: &Params,
-) -> Result<ImportReport> {
-    let format = detect(input)?;
+/// Import the flight `input` (any container, or a pair of trajectory
+/// files) into the catbench log `output` with `params` in its metadata.
+pub fn import(input: &FlightInput, output: &Path, sources: &PoseSources, params: &Params) -> Result<ImportReport> {
+    let format = detect(input.path())?;
     let mut params = params.clone();
-    params.extra.insert(
-        "imported_from".into(),
-        input
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default(),
-    );
+    let name = |p: &Path| p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let from = match input {
+        FlightInput::Log(p) => name(p),
+        FlightInput::Pair(a, b) => format!("{} + {}", name(a), name(b)),
+    };
+    params.extra.insert("imported_from".into(), from);
     let mut out = LogWriter::create(output, &WriterOptions::default())?;
     out.write_metadata(METADATA_NAME, params.to_metadata())?;
-    let report = match format {
-        InputFormat::MotiveCsv => motive::import_csv(input, sources, &mut out)?,
-        InputFormat::Mcap | InputFormat::Rosbag2Folder => {
-            import_bag(input, format, sources, &mut out)?
-        }
+    let report = match (format, input) {
+        (Format::MotiveCsv, FlightInput::Log(p)) => motive::import_csv(p, sources, &mut out)?,
+        _ => import_bag(input, format, sources, &mut out)?,
     };
     out.finish()?;
     Ok(report)
@@ -147,12 +108,7 @@ pub(crate) fn write_msg<T: RosMessage>(
     out.write(id, 0, log_time, log_time, &data)
 }
 
-fn import_bag(
-    input: &Path,
-    format: InputFormat,
-    s: &PoseSources,
-    out: &mut LogWriter,
-) -> Result<ImportReport> {
+fn import_bag(input: &FlightInput, format: Format, s: &PoseSources, out: &mut LogWriter) -> Result<ImportReport> {
     let mut map = TopicMap::default().with_bodies(s.body_a.clone(), s.body_b.clone()).with_frame(s.frame.clone());
     if let Some(t) = &s.topic_a {
         map = map.with_topic(Stream::PoseA, t.clone());
@@ -162,7 +118,7 @@ fn import_bag(
     }
     // Our own /tf is rewritten from the poses, not copied.
     let copied: Vec<Stream> = Stream::ALL.into_iter().filter(|s| *s != Stream::Tf).collect();
-    let mut reader = FlightReader::with_map(input, map)?.only_streams(&copied);
+    let mut reader = FlightReader::open_input(input, map)?.only_streams(&copied);
     let mut r = ImportReport {
         format,
         poses_a: 0,
@@ -211,7 +167,7 @@ fn import_bag(
     for (n, what, name) in [(r.poses_a, "A", &r.source_a), (r.poses_b, "B", &r.source_b)] {
         if n == 0 {
             return Err(RecordError::MissingTopic {
-                path: PathBuf::from(input),
+                path: input.path().to_path_buf(),
                 topic: format!("{name} (poses of {what})"),
                 present: reader.raw().topics_line(),
             });

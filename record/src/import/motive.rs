@@ -13,7 +13,8 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use crate::error::{RecordError, Result};
-use crate::import::{ImportReport, InputFormat, PoseSources, write_pose};
+use crate::container::Format;
+use crate::import::{ImportReport, PoseSources, write_pose};
 use crate::msg::{Header, Point, Pose, PoseStamped, Quaternion};
 use crate::reader::Damage;
 use crate::topics::WORLD_FRAME;
@@ -243,7 +244,7 @@ pub fn import_csv(path: &Path, s: &PoseSources, out: &mut LogWriter) -> Result<I
     let a = pick(&header, path, s.body_a.as_deref(), 0)?.clone();
     let b = pick(&header, path, s.body_b.as_deref(), 1)?.clone();
     let mut r = ImportReport {
-        format: InputFormat::MotiveCsv,
+        format: Format::MotiveCsv,
         poses_a: 0,
         poses_b: 0,
         other: 0,
