@@ -3,6 +3,8 @@
 //! index of the intact file, not from our reader.
 
 mod common;
+#[path = "common/ros1.rs"]
+mod ros1_bags;
 
 use std::path::Path;
 
@@ -222,5 +224,300 @@ fn hundreds_of_damaged_copies_read_and_recover_without_panic() {
             Err(e) => assert!(!e.to_string().contains('\n')),
         }
         assert!(start.elapsed().as_secs() < 10, "trial {trial} took too long");
+    }
+}
+
+/// A genuine ROS 1 bag of `n` frames (Debian's rosbag), its messages as our
+/// reader gives them intact, and its chunks' (end, messages) from rosbag's index.
+fn ros1_bag(
+    py: &Path,
+    dir: &Path,
+    compression: &str,
+    n: u32,
+) -> (Vec<u8>, Vec<ros1_bags::Raw>, Vec<(usize, usize)>) {
+    let path = dir.join(format!("full-{compression}.bag"));
+    let written = ros1_bags::write_bag(py, "rosbag", &path, n, compression);
+    let bytes = std::fs::read(&path).unwrap();
+    let ends = ros1_bags::chunk_ends(py, &path);
+    let (all, undecodable, damage) = read_bag(&bytes);
+    assert_eq!(
+        (all.len(), undecodable),
+        (written.len(), 0),
+        "{compression}"
+    );
+    assert!(
+        damage.is_clean() && damage.errors.is_empty(),
+        "{compression}: {}",
+        damage.summary()
+    );
+    assert_eq!(ends.iter().map(|(_, n)| n).sum::<usize>(), all.len());
+    assert!(
+        ends.len() >= 5,
+        "{compression}: want many chunks, got {}",
+        ends.len()
+    );
+    (bytes, all, ends)
+}
+
+/// `got` is the first messages of `all`, data and all (reported by the first difference).
+fn assert_prefix(all: &[ros1_bags::Raw], got: &[ros1_bags::Raw], label: &str) {
+    assert!(
+        got.len() <= all.len(),
+        "{label}: {} messages read, the bag has {}",
+        got.len(),
+        all.len()
+    );
+    if let Some(i) = (0..got.len()).find(|&i| got[i] != all[i]) {
+        panic!(
+            "{label}: message {i} differs: read {} at {} ({} bytes), the bag has {} at {} ({} bytes)",
+            got[i].0,
+            got[i].2,
+            got[i].3.len(),
+            all[i].0,
+            all[i].2,
+            all[i].3.len()
+        );
+    }
+}
+
+fn read_bag(bytes: &[u8]) -> (Vec<ros1_bags::Raw>, usize, record::Damage) {
+    let mut r =
+        record::bag1::Bag1Reader::from_bytes(bytes.to_vec(), Path::new("damaged.bag")).unwrap();
+    let (raw, undecodable) = ros1_bags::read_raw(&mut r);
+    (raw, undecodable, r.damage().clone())
+}
+
+#[test]
+fn a_ros1_bag_cut_anywhere_keeps_every_complete_chunk_and_salvages_the_cut_one() {
+    let Some(py) = ros1_bags::rosbag_python() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(0xba9);
+    for compression in ["none", "bz2", "lz4"] {
+        let (bytes, all, ends) = ros1_bag(&py, dir.path(), compression, 200);
+        let mut cuts: Vec<usize> = (0..80).map(|_| rng.random_range(13..bytes.len())).collect();
+        cuts.extend(ends.iter().flat_map(|(e, _)| [e - 1, *e, e + 1]));
+        let mut salvaged = 0;
+        for cut in cuts {
+            let (got, undecodable, damage) = read_bag(&bytes[..cut]);
+            let complete: usize = ends
+                .iter()
+                .filter(|(end, _)| *end <= cut)
+                .map(|(_, n)| n)
+                .sum();
+            assert!(
+                got.len() >= complete,
+                "{compression} cut {cut}: read {} < {complete} in complete chunks",
+                got.len()
+            );
+            assert_prefix(&all, &got, &format!("{compression} cut {cut}"));
+            assert_eq!(
+                undecodable, 0,
+                "{compression} cut {cut}: every message kept decodes"
+            );
+            if got.len() < all.len() {
+                assert!(
+                    !damage.is_clean(),
+                    "{compression} cut {cut}: the loss must be counted"
+                );
+                assert!(
+                    damage
+                        .errors
+                        .iter()
+                        .any(|e| e.contains("damaged.bag") && e.contains("offset")),
+                    "{compression} cut {cut}: {:?}",
+                    damage.errors
+                );
+            }
+            salvaged += usize::from(got.len() > complete);
+        }
+        // The cut chunk's complete messages are kept: uncompressed, always;
+        // lz4 block by block; bz2 only once a whole block decompresses.
+        if compression != "bz2" {
+            assert!(
+                salvaged > 20,
+                "{compression}: messages of a cut chunk were salvaged only {salvaged} times"
+            );
+        }
+    }
+}
+
+#[test]
+fn flipped_bytes_in_a_ros1_bag_keep_the_messages_before_them() {
+    let Some(py) = ros1_bags::rosbag_python() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(0xf11b);
+    for compression in ["none", "bz2", "lz4"] {
+        let (bytes, all, ends) = ros1_bag(&py, dir.path(), compression, 120);
+        let mut skipped = 0;
+        for trial in 0..150 {
+            let mut b = bytes.clone();
+            let flips: Vec<usize> = (0..rng.random_range(1..=8))
+                .map(|_| rng.random_range(13..b.len()))
+                .collect();
+            for &at in &flips {
+                b[at] ^= 1u8 << rng.random_range(0..8);
+            }
+            let first = *flips.iter().min().unwrap();
+            let before: usize = ends
+                .iter()
+                .take_while(|(end, _)| *end <= first)
+                .map(|(_, n)| n)
+                .sum();
+            let (got, _, damage) = read_bag(&b);
+            assert!(
+                got.len() >= before,
+                "{compression} trial {trial}: read {} < {before} before the first flip at {first}",
+                got.len()
+            );
+            assert_prefix(
+                &all,
+                &got[..before],
+                &format!("{compression} trial {trial}"),
+            );
+            if got.len() < all.len() {
+                assert!(
+                    !damage.is_clean(),
+                    "{compression} trial {trial}: the loss must be counted ({} of {})",
+                    got.len(),
+                    all.len()
+                );
+            }
+            skipped += damage.chunks_skipped;
+        }
+        if compression != "none" {
+            assert!(
+                skipped > 30,
+                "{compression}: a flip in compressed data must skip its chunk ({skipped} skipped)"
+            );
+        }
+    }
+}
+
+#[test]
+fn hostile_ros1_records_are_skipped_and_the_bag_still_reads() {
+    let Some(py) = ros1_bags::rosbag_python() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    for compression in ["none", "lz4"] {
+        let (bytes, all, _) = ros1_bag(&py, dir.path(), compression, 40);
+        // The first chunk starts right after the bag header record.
+        let header_len = u32::from_le_bytes(bytes[13..17].try_into().unwrap()) as usize;
+        let data_len =
+            u32::from_le_bytes(bytes[17 + header_len..21 + header_len].try_into().unwrap())
+                as usize;
+        let first_chunk = 13 + 8 + header_len + data_len;
+        let field = |name: &str, v: &[u8]| {
+            [
+                &((name.len() + 1 + v.len()) as u32).to_le_bytes()[..],
+                name.as_bytes(),
+                b"=",
+                v,
+            ]
+            .concat()
+        };
+        let rec = |fields: Vec<u8>, data_len: u32, data: &[u8]| {
+            [
+                &(fields.len() as u32).to_le_bytes()[..],
+                &fields,
+                &data_len.to_le_bytes(),
+                data,
+            ]
+            .concat()
+        };
+        let chunk = |c: &[u8], size: u32| {
+            [
+                field("op", &[5]),
+                field("compression", c),
+                field("size", &size.to_le_bytes()),
+            ]
+            .concat()
+        };
+        let message = [
+            field("op", &[2]),
+            field("conn", &99u32.to_le_bytes()),
+            field("time", &[0; 8]),
+        ]
+        .concat();
+        for (what, patch) in [
+            ("a header claiming 4 GiB", u32::MAX.to_le_bytes().to_vec()),
+            (
+                "a chunk claiming 4 GiB uncompressed",
+                rec(chunk(b"lz4", u32::MAX), 40, &[0x55; 40]),
+            ),
+            (
+                "an uncompressed chunk claiming 4 GiB of data",
+                rec(chunk(b"none", 10), u32::MAX - 3, b""),
+            ),
+            (
+                "an lz4 chunk claiming 4 GiB of data",
+                rec(chunk(b"lz4", 10), u32::MAX - 3, b""),
+            ),
+            (
+                "a message on an undefined connection",
+                rec(message.clone(), 4, b"data"),
+            ),
+            ("zstd", rec(chunk(b"zstd", 4), 4, b"data")),
+        ] {
+            let hostile = [&bytes[..first_chunk], &patch, &bytes[first_chunk..]].concat();
+            let (got, undecodable, damage) = read_bag(&hostile);
+            assert!(
+                !damage.is_clean(),
+                "{compression}, {what}: must be reported"
+            );
+            assert_eq!(
+                (got.len(), undecodable),
+                (all.len(), 0),
+                "{compression}, {what}: {}",
+                damage.summary()
+            );
+            assert_prefix(&all, &got, &format!("{compression}, {what}"));
+        }
+    }
+}
+
+#[test]
+fn a_non_bag_is_a_one_line_error_naming_it_and_garbage_after_the_magic_reads_nothing() {
+    use record::bag1::Bag1Reader;
+    let dir = tempfile::tempdir().unwrap();
+    for (name, content, needle) in [
+        ("empty.bag", &b""[..], "too short"),
+        ("short.bag", b"#ROSBAG", "too short"),
+        (
+            "notes.bag",
+            b"hello, this is not a bag\n",
+            "not a ROS 1 bag",
+        ),
+    ] {
+        let path = dir.path().join(name);
+        std::fs::write(&path, content).unwrap();
+        let e = Bag1Reader::open(&path).err().unwrap().to_string();
+        assert!(
+            e.contains(name) && e.contains(needle) && !e.contains('\n'),
+            "{e}"
+        );
+        assert!(Bag1Reader::from_bytes(content.to_vec(), &path).is_err());
+    }
+    assert!(matches!(
+        Bag1Reader::open(&dir.path().join("missing.bag")),
+        Err(record::RecordError::Io { .. })
+    ));
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    for len in [0usize, 1, 7, 100, 5000] {
+        let mut b = record::bag1::MAGIC.to_vec();
+        b.extend((0..len).map(|_| rng.random::<u8>()));
+        let mut r = Bag1Reader::from_bytes(b, Path::new("garbage.bag")).unwrap();
+        assert!(r.next_raw().is_none(), "len {len}");
+        let d = r.damage();
+        assert_eq!(d.bytes_unread, len as u64, "len {len}: {}", d.summary());
+        assert!(
+            d.errors.iter().all(|e| e.contains("garbage.bag")) && !d.errors.is_empty(),
+            "{:?}",
+            d.errors
+        );
     }
 }

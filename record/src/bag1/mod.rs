@@ -25,8 +25,8 @@
 //! [`MAX_CHUNK_BYTES`](crate::chunk::MAX_CHUNK_BYTES).
 
 mod decompress;
-pub(crate) mod record;
 mod reader;
+pub(crate) mod record;
 
 pub use reader::Bag1Reader;
 pub use record::MAGIC;

@@ -11,13 +11,10 @@ use std::sync::Arc;
 use memmap2::Mmap;
 
 use super::decompress::decompress;
-use super::record::{self, next_record, op, seek_plausible, Next, Record, MAGIC};
+use super::record::{self, MAGIC, Next, Record, next_record, op, seek_plausible, seek_top};
 use crate::error::{RecordError, Result};
 use crate::reader::{ChannelInfo, Damage, RawMessage};
 
-/// Records looked for when resynchronising between chunks (the index
-/// section's connection and chunk info records count: reading stops there).
-const TOP_OPS: &[u8] = &[op::CHUNK, op::MESSAGE, op::CONNECTION, op::INDEX_DATA, op::CHUNK_INFO];
 /// Records looked for when resynchronising inside a chunk.
 const INNER_OPS: &[u8] = &[op::MESSAGE, op::CONNECTION];
 
@@ -105,9 +102,19 @@ impl Bag1Reader {
             return Err(RecordError::bad_file(path, "too short to be a ROS 1 bag"));
         }
         if !super::is_bag1(&bytes) {
-            return Err(RecordError::bad_file(path, "not a ROS 1 bag (no #ROSBAG V2.0 magic)"));
+            return Err(RecordError::bad_file(
+                path,
+                "not a ROS 1 bag (no #ROSBAG V2.0 magic)",
+            ));
         }
-        let mut reader = Bag1Reader { path: path.to_path_buf(), bytes, st: State { pos: MAGIC.len(), ..State::default() } };
+        let mut reader = Bag1Reader {
+            path: path.to_path_buf(),
+            bytes,
+            st: State {
+                pos: MAGIC.len(),
+                ..State::default()
+            },
+        };
         reader.st.read_bag_header(&reader.path, &reader.bytes);
         Ok(reader)
     }
@@ -137,9 +144,23 @@ impl Bag1Reader {
                 break f;
             }
         };
-        let data = if found.in_chunk { &self.st.chunk.buf[found.start..found.end] } else { &self.bytes[found.start..found.end] };
-        let channel = self.st.conns.get(&found.conn).expect("step checks the connection");
-        Some(RawMessage { channel, sequence: 0, log_time: found.time, publish_time: found.time, data })
+        let data = if found.in_chunk {
+            &self.st.chunk.buf[found.start..found.end]
+        } else {
+            &self.bytes[found.start..found.end]
+        };
+        let channel = self
+            .st
+            .conns
+            .get(&found.conn)
+            .expect("step checks the connection");
+        Some(RawMessage {
+            channel,
+            sequence: 0,
+            log_time: found.time,
+            publish_time: found.time,
+            data,
+        })
     }
 }
 
@@ -149,7 +170,9 @@ impl State {
     fn read_bag_header(&mut self, path: &Path, bytes: &[u8]) {
         let at = self.pos;
         let header = match next_record(&bytes[at..]) {
-            Next::Record(r) if r.op == op::BAG_HEADER => record::bag_header(&r.fields).map(|h| (h, r.len)),
+            Next::Record(r) if r.op == op::BAG_HEADER => {
+                record::bag_header(&r.fields).map(|h| (h, r.len))
+            }
             Next::Record(r) => Err(format!("op 0x{:02x} where the bag header belongs", r.op)),
             Next::Cut(_) => Err("the bag header is cut by the end of the file".into()),
             Next::Bad(what) => Err(what),
@@ -171,9 +194,18 @@ impl State {
 
     fn read_index(&mut self, path: &Path, bytes: &[u8], index_pos: u64, chunk_count: u32) {
         let start = usize::try_from(index_pos).unwrap_or(usize::MAX);
-        if start < self.pos || start > bytes.len() {
-            let text = format!("{}: the bag header puts the index at offset {index_pos}, outside the file's {} bytes", path.display(), bytes.len());
-            self.damage.note(text);
+        if start > bytes.len() {
+            // The file was cut: at least the bytes up to the index are missing.
+            let missing = index_pos - bytes.len() as u64;
+            self.damage.bytes_unread += missing;
+            self.damage.note(format!("{}: the file ends at offset {} before its index at {index_pos}: it was cut, {missing} bytes or more are missing", path.display(), bytes.len()));
+            return;
+        }
+        if start < self.pos {
+            self.damage.note(format!(
+                "{}: the bag header puts the index at offset {index_pos}, inside the header",
+                path.display()
+            ));
             return;
         }
         let (mut at, mut infos, mut messages) = (start, 0u32, 0u64);
@@ -181,7 +213,9 @@ impl State {
             match r.op {
                 op::CONNECTION => match record::connection(&r.fields, r.data) {
                     Ok((conn, info)) => {
-                        self.topics.entry(info.topic.clone()).or_insert_with(|| info.schema_name.clone());
+                        self.topics
+                            .entry(info.topic.clone())
+                            .or_insert_with(|| info.schema_name.clone());
                         self.index_conns.entry(conn).or_insert(info);
                     }
                     Err(_) => break,
@@ -195,7 +229,10 @@ impl State {
             at += r.len;
         }
         if at == start && start < bytes.len() {
-            self.damage.note(format!("{}: no index record at offset {start}, where the bag header puts the index", path.display()));
+            self.damage.note(format!(
+                "{}: no index record at offset {start}, where the bag header puts the index",
+                path.display()
+            ));
             return;
         }
         self.index_pos = Some(start);
@@ -225,7 +262,12 @@ impl State {
                 None
             }
             Next::Cut(r) => {
-                self.resync(path, bytes, offset, &format!("record op 0x{:02x} runs past the end of the file", r.op));
+                self.resync(
+                    path,
+                    bytes,
+                    offset,
+                    &format!("record op 0x{:02x} runs past the end of the file", r.op),
+                );
                 None
             }
             Next::Bad(what) => {
@@ -240,17 +282,35 @@ impl State {
             op::MESSAGE => match record::message_header(&r.fields) {
                 Ok((conn, time)) => {
                     let (start, end) = (offset + r.data_at, offset + r.len);
-                    return self.known(conn).then_some(Found { conn, time, start, end, in_chunk: false });
+                    return self.known(conn).then_some(Found {
+                        conn,
+                        time,
+                        start,
+                        end,
+                        in_chunk: false,
+                    });
                 }
-                Err(e) => self.lose(format!("{}: offset {offset}: message record: {e}", path.display()), r.len),
+                Err(e) => self.lose(
+                    format!("{}: offset {offset}: message record: {e}", path.display()),
+                    r.len,
+                ),
             },
             op::CHUNK => self.load_chunk(path, bytes, offset, r, false),
             op::CONNECTION => match record::connection(&r.fields, r.data) {
                 Ok((conn, info)) => self.register(conn, info),
-                Err(e) => self.damage.note(format!("{}: offset {offset}: connection record: {e}", path.display())),
+                Err(e) => self.damage.note(format!(
+                    "{}: offset {offset}: connection record: {e}",
+                    path.display()
+                )),
             },
             op::BAG_HEADER | op::INDEX_DATA | op::CHUNK_INFO => {}
-            other => self.lose(format!("{}: offset {offset}: unknown record op 0x{other:02x}; skipped", path.display()), r.len),
+            other => self.lose(
+                format!(
+                    "{}: offset {offset}: unknown record op 0x{other:02x}; skipped",
+                    path.display()
+                ),
+                r.len,
+            ),
         }
         None
     }
@@ -260,7 +320,9 @@ impl State {
         if self.conns.contains_key(&conn) {
             return;
         }
-        self.topics.entry(info.topic.clone()).or_insert_with(|| info.schema_name.clone());
+        self.topics
+            .entry(info.topic.clone())
+            .or_insert_with(|| info.schema_name.clone());
         self.conns.insert(conn, Arc::new(info));
     }
 
@@ -284,34 +346,50 @@ impl State {
         self.damage.note(text);
     }
 
-    /// Decompress the chunk record `r` at `offset`. A chunk that fails is
-    /// skipped to the next plausible record. A `cut` one (its data runs past the end of
-    /// the file) is salvaged, then reading goes on at the next plausible
-    /// record after what it held (a bogus length may have cut it short).
+    /// Load the chunk record `r` at `offset`. A chunk that fails is skipped
+    /// to the next plausible record. A `cut` one (its data runs past the end
+    /// of the file, or claims to) is salvaged: an uncompressed one by walking
+    /// its records in place, a compressed one by keeping what decompresses;
+    /// reading then goes on at the next plausible record after its header
+    /// (a bogus length may be what cut it).
     fn load_chunk(&mut self, path: &Path, bytes: &[u8], offset: usize, r: Record, cut: bool) {
-        let loaded = record::chunk_header(&r.fields).and_then(|h| decompress(&h, r.data, cut, &mut self.chunk.buf).map(|()| h.compression));
-        match loaded {
-            Ok(compression) => {
-                self.chunk.pos = 0;
-                self.chunk.offset = offset;
-                self.chunk.partial = cut;
-                self.chunk.active = true;
-                if cut {
-                    self.damage.chunks_partial += 1;
-                    let have = r.data.len();
-                    let text = format!("{}: chunk at offset {offset} runs past the end of the file ({have} bytes of data left); its readable part was kept", path.display());
-                    self.damage.note(text);
-                    let held = if compression == b"none" { self.chunk.buf.len() } else { 0 };
-                    self.pos = seek_plausible(bytes, offset + r.data_at.min(r.len) + held, TOP_OPS);
-                }
+        let data_start = offset + r.data_at.min(r.len);
+        let header = match record::chunk_header(&r.fields) {
+            Ok(h) if cut && h.compression == b"none" => {
+                self.note_partial(path, offset, r.data.len());
+                self.pos = data_start;
+                return;
             }
-            Err(what) => {
-                // Resync rather than trust the length: it may be the damage.
-                // The records of an uncompressed chunk are found again there.
-                self.damage.chunks_skipped += 1;
-                self.resync(path, bytes, offset, &format!("chunk skipped: {what}"));
-            }
+            Ok(h) => h,
+            Err(what) => return self.skip_chunk(path, bytes, offset, &what),
+        };
+        if let Err(what) = decompress(&header, r.data, cut, &mut self.chunk.buf) {
+            return self.skip_chunk(path, bytes, offset, &what);
         }
+        self.chunk.pos = 0;
+        self.chunk.offset = offset;
+        self.chunk.partial = cut;
+        self.chunk.active = true;
+        if cut {
+            self.note_partial(path, offset, r.data.len());
+            self.pos = seek_top(bytes, data_start);
+        }
+    }
+
+    fn note_partial(&mut self, path: &Path, offset: usize, have: usize) {
+        self.damage.chunks_partial += 1;
+        let text = format!(
+            "{}: chunk at offset {offset} runs past the end of the file ({have} bytes of its data left); its readable part was kept",
+            path.display()
+        );
+        self.damage.note(text);
+    }
+
+    /// Resync rather than trust the chunk's length: it may be the damage.
+    /// The records of an uncompressed chunk are found again there.
+    fn skip_chunk(&mut self, path: &Path, bytes: &[u8], offset: usize, what: &str) {
+        self.damage.chunks_skipped += 1;
+        self.resync(path, bytes, offset, &format!("chunk skipped: {what}"));
     }
 
     fn step_chunk(&mut self, path: &Path) -> Option<Found> {
@@ -323,7 +401,9 @@ impl State {
         }
         let r = match next_record(&buf[at..]) {
             Next::Record(r) => r,
-            Next::Cut(_) => return self.chunk_resync(path, at, "a record runs past the chunk's end".into()),
+            Next::Cut(_) => {
+                return self.chunk_resync(path, at, "a record runs past the chunk's end".into());
+            }
             Next::Bad(what) => return self.chunk_resync(path, at, what),
         };
         self.chunk.pos = at + r.len;
@@ -331,19 +411,40 @@ impl State {
             op::MESSAGE => match record::message_header(&r.fields) {
                 Ok((conn, time)) => {
                     let (start, end) = (at + r.data_at, at + r.len);
-                    return self.known(conn).then_some(Found { conn, time, start, end, in_chunk: true });
+                    return self.known(conn).then_some(Found {
+                        conn,
+                        time,
+                        start,
+                        end,
+                        in_chunk: true,
+                    });
                 }
-                Err(e) => self.lose(format!("{}: chunk at offset {}: message record: {e}", path.display(), self.chunk.offset), r.len),
+                Err(e) => self.lose(
+                    format!(
+                        "{}: chunk at offset {}: message record: {e}",
+                        path.display(),
+                        self.chunk.offset
+                    ),
+                    r.len,
+                ),
             },
             op::CONNECTION => {
                 let conn = record::connection(&r.fields, r.data);
                 match conn {
                     Ok((conn, info)) => self.register(conn, info),
-                    Err(e) => self.damage.note(format!("{}: chunk at offset {}: connection record: {e}", path.display(), self.chunk.offset)),
+                    Err(e) => self.damage.note(format!(
+                        "{}: chunk at offset {}: connection record: {e}",
+                        path.display(),
+                        self.chunk.offset
+                    )),
                 }
             }
             other => {
-                let text = format!("{}: chunk at offset {}: record op 0x{other:02x} inside a chunk; skipped", path.display(), self.chunk.offset);
+                let text = format!(
+                    "{}: chunk at offset {}: record op 0x{other:02x} inside a chunk; skipped",
+                    path.display(),
+                    self.chunk.offset
+                );
                 self.lose(text, r.len);
             }
         }
@@ -356,7 +457,12 @@ impl State {
         self.damage.bytes_unread += (next - at) as u64;
         // The tail of a cut chunk is the expected loss, already noted.
         if !(self.chunk.partial && next == self.chunk.buf.len()) {
-            let text = format!("{}: chunk at offset {}: {what} at byte {at} of its records; skipped {} bytes", path.display(), self.chunk.offset, next - at);
+            let text = format!(
+                "{}: chunk at offset {}: {what} at byte {at} of its records; skipped {} bytes",
+                path.display(),
+                self.chunk.offset,
+                next - at
+            );
             self.damage.note(text);
         }
         self.chunk.pos = next;
@@ -366,11 +472,15 @@ impl State {
     /// Skip from `offset` to the next plausible record (or the index, or the
     /// end); count what was skipped.
     fn resync(&mut self, path: &Path, bytes: &[u8], offset: usize, what: &str) {
-        let mut next = seek_plausible(bytes, offset + 1, TOP_OPS);
+        let mut next = seek_top(bytes, offset + 1);
         if let Some(index) = self.index_pos.filter(|&i| i > offset) {
             next = next.min(index);
         }
-        let text = format!("{}: offset {offset}: {what}; skipped {} bytes", path.display(), next - offset);
+        let text = format!(
+            "{}: offset {offset}: {what}; skipped {} bytes",
+            path.display(),
+            next - offset
+        );
         self.lose(text, next - offset);
         self.pos = next;
     }

@@ -14,15 +14,27 @@ use serde_json::Value;
 
 /// The interpreter with Debian's `rosbag`, or `None` (with a note) outside CI.
 pub fn rosbag_python() -> Option<PathBuf> {
-    let py = std::env::var_os("CATBENCH_ROS1_PYTHON").map_or_else(|| PathBuf::from("/usr/bin/python3"), PathBuf::from);
-    let probe = Command::new(&py).args(["-c", "import rosbag, genpy, geometry_msgs.msg, tf2_msgs.msg, std_msgs.msg"]).output();
+    let py = std::env::var_os("CATBENCH_ROS1_PYTHON")
+        .map_or_else(|| PathBuf::from("/usr/bin/python3"), PathBuf::from);
+    let probe = Command::new(&py)
+        .args([
+            "-c",
+            "import rosbag, genpy, geometry_msgs.msg, tf2_msgs.msg, std_msgs.msg",
+        ])
+        .output();
     match probe {
         Ok(o) if o.status.success() => Some(py),
         _ if std::env::var_os("CI").is_some() => {
-            panic!("{}: cannot import rosbag (apt-get install python3-rosbag python3-geometry-msgs python3-tf2-msgs) and CI is set: the ROS 1 checks cannot be skipped", py.display())
+            panic!(
+                "{}: cannot import rosbag (apt-get install python3-rosbag python3-geometry-msgs python3-tf2-msgs) and CI is set: the ROS 1 checks cannot be skipped",
+                py.display()
+            )
         }
         _ => {
-            eprintln!("note: {} cannot import rosbag: skipping the ROS 1 bag checks (apt-get install python3-rosbag python3-geometry-msgs python3-tf2-msgs)", py.display());
+            eprintln!(
+                "note: {} cannot import rosbag: skipping the ROS 1 bag checks (apt-get install python3-rosbag python3-geometry-msgs python3-tf2-msgs)",
+                py.display()
+            );
             None
         }
     }
@@ -44,8 +56,18 @@ pub struct Written {
 /// Write `n` frames to `path` with `writer` (`rosbag` or `rosbags`) in
 /// `compression`; the messages written, in order.
 pub fn write_bag(py: &Path, writer: &str, path: &Path, n: u32, compression: &str) -> Vec<Written> {
-    let out = Command::new(py).arg(script()).args([writer]).arg(path).args([&n.to_string(), compression]).output().unwrap();
-    assert!(out.status.success(), "{writer} {compression}: {}", String::from_utf8_lossy(&out.stderr));
+    let out = Command::new(py)
+        .arg(script())
+        .args([writer])
+        .arg(path)
+        .args([&n.to_string(), compression])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{writer} {compression}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let lines = String::from_utf8(out.stdout).unwrap();
     lines
         .lines()
@@ -65,9 +87,21 @@ pub fn write_bag(py: &Path, writer: &str, path: &Path, n: u32, compression: &str
 /// own index of the bag.
 pub fn chunk_ends(py: &Path, path: &Path) -> Vec<(usize, usize)> {
     let code = "import json, sys, rosbag\nb = rosbag.Bag(sys.argv[1])\nfor c in b._chunks:\n    h = b._chunk_headers[c.pos]\n    print(json.dumps([h.data_pos + h.compressed_size, sum(c.connection_counts.values())]))";
-    let out = Command::new(py).args(["-c", code]).arg(path).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    String::from_utf8(out.stdout).unwrap().lines().map(|l| serde_json::from_str::<(usize, usize)>(l).unwrap()).collect()
+    let out = Command::new(py)
+        .args(["-c", code])
+        .arg(path)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str::<(usize, usize)>(l).unwrap())
+        .collect()
 }
 
 /// A raw message: topic, ROS 1 type, record time, data.
@@ -82,7 +116,12 @@ pub fn read_raw(reader: &mut Bag1Reader) -> (Vec<Raw>, usize) {
         if let Ok(Some(d)) = record::ros1::Ros1Decoder::for_channel(m.channel) {
             undecodable += usize::from(d.decode(m.data).is_err());
         }
-        out.push((m.channel.topic.clone(), m.channel.schema_name.clone(), m.log_time, m.data.to_vec()));
+        out.push((
+            m.channel.topic.clone(),
+            m.channel.schema_name.clone(),
+            m.log_time,
+            m.data.to_vec(),
+        ));
     }
     (out, undecodable)
 }
