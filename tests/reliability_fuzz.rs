@@ -110,6 +110,11 @@ fn log_reader_corpus_and_mutations() {
     seeds_then_mutations("log_reader", entries::log_reader);
 }
 
+#[test]
+fn bag1_reader_corpus_and_mutations() {
+    seeds_then_mutations("bag1_reader", entries::bag1_reader);
+}
+
 /// Hostile CDR payloads: each claims a string or sequence far beyond the
 /// buffer. Returns (type, payload).
 fn hostile_cdr() -> Vec<(&'static str, Vec<u8>)> {

@@ -92,3 +92,21 @@ pub fn log_reader(data: &[u8]) {
     let _ = std::fs::remove_file(&input);
     let _ = std::fs::remove_file(&output);
 }
+
+/// The ROS 1 bag reader over arbitrary bytes
+/// ([`record::bag1::Bag1Reader::from_bytes`]) read to the end, every message
+/// decoded by the decoder its connection's definition gives
+/// ([`record::ros1::Ros1Decoder`], built once per connection).
+pub fn bag1_reader(data: &[u8]) {
+    use record::ros1::Ros1Decoder;
+    let Ok(mut reader) = record::bag1::Bag1Reader::from_bytes(data.to_vec(), std::path::Path::new("fuzz.bag")) else { return };
+    let mut decoders: std::collections::HashMap<usize, Option<Ros1Decoder>> = Default::default();
+    while let Some(m) = reader.next_raw() {
+        let key = std::sync::Arc::as_ptr(m.channel) as usize;
+        let decoder = decoders.entry(key).or_insert_with(|| Ros1Decoder::for_channel(m.channel).ok().flatten());
+        if let Some(Ok(message)) = decoder.as_ref().map(|d| d.decode(m.data)) {
+            let _ = message.stamp_ns();
+        }
+    }
+    let _ = (reader.damage().summary(), reader.topics().len());
+}

@@ -521,3 +521,29 @@ fn a_non_bag_is_a_one_line_error_naming_it_and_garbage_after_the_magic_reads_not
         );
     }
 }
+
+/// The fuzz seeds are genuine rosbag bags; one is the `none` seed as rosbag
+/// leaves it when killed (bag header not rewritten: index position 0), cut
+/// in a chunk. Needs no Python.
+#[test]
+fn an_unfinished_ros1_bag_cut_in_a_chunk_reads_up_to_the_cut() {
+    let seeds = Path::new(env!("CARGO_MANIFEST_DIR")).join("../fuzz/corpus/bag1_reader");
+    let read = |name: &str| read_bag(&std::fs::read(seeds.join(name)).unwrap());
+    let (full, undecodable, damage) = read("seed-none.bag");
+    // 12 frames: two poses and a /tf each, /tf_legacy every 5th, /note every 10th.
+    assert_eq!((full.len(), undecodable), (12 * 3 + 3 + 2, 0));
+    assert!(damage.is_clean() && damage.expected_messages == Some(full.len() as u64), "{}", damage.summary());
+    for name in ["seed-bz2.bag", "seed-lz4.bag"] {
+        let (other, undecodable, damage) = read(name);
+        assert_eq!(undecodable, 0, "{name}");
+        assert!(damage.is_clean(), "{name}: {}", damage.summary());
+        assert_prefix(&full, &other, name);
+        assert_eq!(other.len(), full.len(), "{name}");
+    }
+    let (cut, undecodable, damage) = read("seed-unfinished-cut.bag");
+    assert!(!cut.is_empty() && cut.len() < full.len(), "{} of {}", cut.len(), full.len());
+    assert_prefix(&full, &cut, "unfinished cut");
+    assert_eq!(undecodable, 0);
+    assert_eq!((damage.unfinished_files, damage.expected_messages), (1, None));
+    assert!(damage.chunks_partial == 1 && !damage.is_clean(), "{}", damage.summary());
+}
