@@ -298,7 +298,7 @@ fn a_ros1_bag_cut_anywhere_keeps_every_complete_chunk_and_salvages_the_cut_one()
         let (bytes, all, ends) = ros1_bag(&py, dir.path(), compression, 200);
         let mut cuts: Vec<usize> = (0..80).map(|_| rng.random_range(13..bytes.len())).collect();
         cuts.extend(ends.iter().flat_map(|(e, _)| [e - 1, *e, e + 1]));
-        let mut salvaged = 0;
+        let (mut salvaged, trials) = (0, cuts.len());
         for cut in cuts {
             let (got, undecodable, damage) = read_bag(&bytes[..cut]);
             let complete: usize = ends
@@ -332,6 +332,7 @@ fn a_ros1_bag_cut_anywhere_keeps_every_complete_chunk_and_salvages_the_cut_one()
             }
             salvaged += usize::from(got.len() > complete);
         }
+        println!("{compression}: {} bytes, {} chunks, {} messages; {trials} cuts, {salvaged} kept messages of the cut chunk", bytes.len(), ends.len(), all.len());
         // The cut chunk's complete messages are kept: uncompressed, always;
         // lz4 block by block; bz2 only once a whole block decompresses.
         if compression != "bz2" {
@@ -352,7 +353,7 @@ fn flipped_bytes_in_a_ros1_bag_keep_the_messages_before_them() {
     let mut rng = ChaCha8Rng::seed_from_u64(0xf11b);
     for compression in ["none", "bz2", "lz4"] {
         let (bytes, all, ends) = ros1_bag(&py, dir.path(), compression, 120);
-        let mut skipped = 0;
+        let (mut skipped, mut lossy, mut kept) = (0, 0, 0);
         for trial in 0..150 {
             let mut b = bytes.clone();
             let flips: Vec<usize> = (0..rng.random_range(1..=8))
@@ -387,7 +388,10 @@ fn flipped_bytes_in_a_ros1_bag_keep_the_messages_before_them() {
                 );
             }
             skipped += damage.chunks_skipped;
+            lossy += usize::from(got.len() < all.len());
+            kept += got.len();
         }
+        println!("{compression}: 150 copies with 1-8 flipped bits: {skipped} chunks skipped, {lossy} copies lost messages (each counted), {kept} of {} messages read", 150 * all.len());
         if compression != "none" {
             assert!(
                 skipped > 30,
