@@ -140,3 +140,131 @@ fn evo_reads_the_pose_and_lowest_point_topics() {
     assert!(stdout.contains("name:\t/cf_a/pose\ninfos:\t40 poses"), "{stdout}");
     assert!(stdout.contains("name:\t/catenary/lowest_point\ninfos:\t40 poses"), "{stdout}");
 }
+
+fn hex(data: &[u8]) -> String {
+    data.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+fn bits_of(v: &Value) -> Vec<u64> {
+    v.as_array().unwrap().iter().map(|x| x.as_u64().unwrap()).collect()
+}
+
+/// rosbags writes rosbag2 bags with sqlite3 storage (formats 8 and 9, plain
+/// and zstd per message); `Db3Reader` gives back every message as written:
+/// topic, type, timestamp and payload bytes, and the payload decodes (and
+/// re-encodes) bit for bit.
+#[test]
+fn rosbags_sqlite3_bags_read_back_bit_for_bit() {
+    let Some(py) = python() else { return };
+    for extra in [&["--version", "8"][..], &["--version", "9"], &["--version", "9", "--compress-message"]] {
+        let dir = tempfile::tempdir().unwrap();
+        let bag = dir.path().join("bag");
+        let out = Command::new(&py).arg(script("db3_write_bag.py")).arg(&bag).arg("50").args(extra).output().unwrap();
+        assert!(out.status.success(), "{extra:?}: {}", String::from_utf8_lossy(&out.stderr));
+        let want: Vec<Value> = String::from_utf8(out.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+        assert_eq!(want.len(), 105);
+        // The folder, and its .db3 file alone (which carries its own metadata copy).
+        for path in [bag.clone(), bag.join("bag.db3")] {
+            assert_eq!(record::db3::storage_of_folder(&bag).as_deref(), Some("sqlite3"));
+            let mut r = record::db3::Db3Reader::open(&path).unwrap();
+            assert_eq!(r.damage().expected_messages, Some(want.len() as u64), "{extra:?}");
+            assert_eq!(r.schema_version(), Some(4));
+            assert_eq!(r.topics().len(), 3);
+            let mut n = 0;
+            while let Some(m) = r.next_raw() {
+                let w = &want[n];
+                n += 1;
+                let ctx = format!("{extra:?} {} message {n}", path.display());
+                assert_eq!(m.channel.topic, w["topic"].as_str().unwrap(), "{ctx}");
+                assert_eq!(m.channel.schema_name, w["type"].as_str().unwrap(), "{ctx}");
+                assert_eq!((m.channel.message_encoding.as_str(), m.channel.schema_encoding.as_str()), ("cdr", "ros2msg"));
+                let def = String::from_utf8_lossy(&m.channel.schema_data);
+                assert!(def.starts_with(if w["type"] == "std_msgs/msg/Float32" { "float32 data" } else { "std_msgs/Header header" }), "{ctx}: {def}");
+                assert_eq!(m.log_time, w["timestamp"].as_u64().unwrap(), "{ctx}");
+                assert_eq!(hex(m.data), w["data"].as_str().unwrap(), "{ctx}");
+                if w["type"] == "geometry_msgs/msg/PoseStamped" {
+                    let p: record::msg::PoseStamped = record::cdr::decode(m.data).unwrap();
+                    assert_eq!(p.header.stamp_ns, w["stamp_ns"].as_i64().unwrap(), "{ctx}");
+                    assert_eq!(p.header.frame_id, w["frame_id"].as_str().unwrap(), "{ctx}");
+                    let (pos, q) = (p.pose.position, p.pose.orientation);
+                    assert_eq!([pos.x, pos.y, pos.z].map(f64::to_bits).to_vec(), bits_of(&w["p"]), "{ctx}");
+                    assert_eq!([q.x, q.y, q.z, q.w].map(f64::to_bits).to_vec(), bits_of(&w["q"]), "{ctx}");
+                    assert_eq!(record::cdr::encode(&p).unwrap(), m.data, "{ctx}: re-encoded");
+                }
+            }
+            assert_eq!(n, want.len(), "{extra:?}");
+            assert!(r.damage().is_clean() && r.damage().errors.is_empty(), "{}", r.damage().summary());
+        }
+        // Reading changed nothing beside the bag.
+        let mut names: Vec<_> = std::fs::read_dir(&bag).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
+        names.sort();
+        assert_eq!(names, ["bag.db3", "metadata.yaml"]);
+    }
+}
+
+fn evo_reads(py: &Path, kind: &str, file: &Path) -> Value {
+    let out = Command::new(py).arg(script("trajectory_evo.py")).arg(kind).arg(file).output().unwrap();
+    assert!(out.status.success(), "evo {kind}: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// Our stamp as the f64 seconds evo would hold for it: the exact decimal,
+/// correctly rounded.
+fn ns_as_seconds(ns: i64) -> f64 {
+    format!("{}.{:09}", ns.div_euclid(1_000_000_000), ns.rem_euclid(1_000_000_000)).parse().unwrap()
+}
+
+fn assert_same_as_evo(what: &str, ours: &[(i64, record::msg::PoseStamped)], evo: &Value, stamp: impl Fn(i64) -> f64) {
+    let stamps = bits_of(&evo["stamps"]);
+    assert_eq!(stamps.len(), ours.len(), "{what}: pose count");
+    for (i, (ns, p)) in ours.iter().enumerate() {
+        assert_eq!(stamp(*ns).to_bits(), stamps[i], "{what} pose {i}: stamp {ns} ns vs evo {}", f64::from_bits(stamps[i]));
+        let (pos, q) = (p.pose.position, p.pose.orientation);
+        assert_eq!([pos.x, pos.y, pos.z].map(f64::to_bits).to_vec(), bits_of(&evo["xyz"][i]), "{what} pose {i}: position");
+        assert_eq!([q.w, q.x, q.y, q.z].map(f64::to_bits).to_vec(), bits_of(&evo["quat_wxyz"][i]), "{what} pose {i}: quaternion");
+        assert_eq!(p.header.stamp_ns, *ns);
+    }
+}
+
+/// evo reads the same TUM and EuRoC files the same way: positions and
+/// quaternions bit for bit, stamps to the ns evo keeps (an f64 of seconds);
+/// and what `evo_traj euroc --save_as_tum` writes reads back to evo's values.
+#[test]
+fn evo_reads_trajectory_files_as_we_do() {
+    let Some(py) = python() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let tum = dir.path().join("cf1.tum");
+    // (evo refuses blank lines in TUM files; we skip them, see the unit tests.)
+    let tum_text = "# timestamp tx ty tz qx qy qz qw\n\
+        1403636579.758555699 0.1 -2.5e-3 1e-300 0 0 0.3826834323650898 0.9238795325112867\n\
+        1403636579.7585557 123456.78901234567890123 -0.0 3 0.5 0.5 0.5 0.5\n\
+        # a comment between poses\n\
+        1.4036365800e+09 0.30000000000000004 2.2250738585072014e-308 -1.7976931348623157e308 1 0 0 0\n\
+        1403636580.000000001 1 2 3 0 0 0 2\n";
+    std::fs::write(&tum, tum_text).unwrap();
+    let ours = record::trajectory::read_trajectory(&tum).unwrap();
+    assert_eq!(ours[0].0, 1_403_636_579_758_555_699);
+    assert_eq!(ours[3].0, 1_403_636_580_000_000_001);
+    assert_same_as_evo("tum", &ours, &evo_reads(&py, "tum", &tum), ns_as_seconds);
+
+    let euroc = dir.path().join("data.csv");
+    let euroc_text = "#timestamp,p_RS_R_x [m],p_RS_R_y [m],p_RS_R_z [m],q_RS_w [],q_RS_x [],q_RS_y [],q_RS_z [],v_RS_R_x [m s^-1],v_RS_R_y [m s^-1]\n\
+        1403636579758555699,4.688319,-1.786938,0.783338,0.534108,-0.153029,-0.827383,-0.082152,-0.027876,0.033207\n\
+        1403636579763555584,4.688177,-1.786770,0.787350,0.534640,-0.152990,-0.826976,-0.082863,-0.029272,0.033992\n\
+        1403636579768555520,4.688028,-1.786598,0.791382,0.535178,-0.152945,-0.826562,-0.083605,-0.030696,0.034767\n";
+    std::fs::write(&euroc, euroc_text).unwrap();
+    let ours = record::trajectory::read_trajectory(&euroc).unwrap();
+    assert_eq!(ours[0].0, 1_403_636_579_758_555_699);
+    assert_eq!(ours[0].1.pose.orientation.w, 0.534108);
+    assert_same_as_evo("euroc", &ours, &evo_reads(&py, "euroc", &euroc), |ns| ns as f64 / 1e9);
+
+    // evo's own TUM output (`%.18e`) of the EuRoC file.
+    let out = Command::new("evo_traj").args(["euroc", "data.csv", "--save_as_tum"]).current_dir(dir.path()).output().expect("evo_traj on PATH");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let saved = record::trajectory::read_trajectory(dir.path().join("data.tum")).unwrap();
+    assert_eq!(saved.len(), ours.len());
+    for ((ns, p), (orig_ns, orig)) in saved.iter().zip(&ours) {
+        assert_eq!(p.pose, orig.pose);
+        assert_eq!(ns_as_seconds(*ns), *orig_ns as f64 / 1e9, "evo kept {orig_ns} ns as {ns} ns");
+    }
+}
