@@ -16,15 +16,17 @@
 //! Damage: when SQLite fails mid-scan (“database disk image is malformed”,
 //! a file cut short), the error is noted naming the file and id, and reading
 //! resumes at the first readable id past the bad rows, found by probing
-//! (`WHERE id >= s LIMIT 1` for growing `s`, then bisection). The rows lost
-//! are counted in [`Damage::messages_lost`]: from the file's row count
-//! (`count(*)`, taken at open, often still answerable from the timestamp
-//! index) when it is known, else from the ids skipped. A row with unusable
-//! fields (wrong type, negative time) is skipped and counted the same way.
-//! A folder file that cannot be opened at all is noted and its bytes counted
-//! in [`Damage::bytes_unread`]; the open fails only when no file is usable.
+//! (`WHERE id >= s LIMIT 1` for growing `s`, then bisection). Each range
+//! skipped counts in [`Damage::row_ranges_skipped`]; the rows lost in
+//! [`Damage::messages_lost`]: from the file's row count (`count(*)`, taken
+//! at open, often still answerable from the timestamp index) when it is
+//! known, else from the ids skipped (rosbag2's ids are consecutive). A row
+//! with unusable fields (wrong type, negative time) is skipped and counted
+//! lost. A file shorter than its header says counts the missing bytes in
+//! [`Damage::bytes_unread`]; so does a folder file that cannot be opened at
+//! all (noted, skipped). The open fails only when no file is usable.
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::{BTreeMap, HashMap, HashSet};
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -166,7 +168,10 @@ fn connect(path: &Path, immutable: bool) -> Result<Connection> {
     let conn = Connection::open_with_flags(file_uri(path, immutable), flags).map_err(err)?;
     for (cfg, on) in [
         (DbConfig::SQLITE_DBCONFIG_NO_CKPT_ON_CLOSE, true),
-        (DbConfig::SQLITE_DBCONFIG_DEFENSIVE, true),
+        // A file cut short (fewer pages than its header says) is refused as
+        // corrupt unless the schema is "writable"; the connection still
+        // cannot write (read-only, immutable, query_only).
+        (DbConfig::SQLITE_DBCONFIG_WRITABLE_SCHEMA, true),
         (DbConfig::SQLITE_DBCONFIG_TRUSTED_SCHEMA, false),
     ] {
         conn.set_db_config(cfg, on).map_err(err)?;
@@ -194,6 +199,9 @@ struct FileMeta {
     max_id: Option<i64>,
     /// A row on an undefined topic id was noted already.
     unknown_noted: bool,
+    /// Rows with bytes past the end of a file cut short: SQLite would read
+    /// those bytes as zeros and return them as data.
+    past_end: HashSet<i64>,
 }
 
 /// Reading state of the current file.
@@ -398,6 +406,15 @@ impl Db3Reader {
                 "too short to be an SQLite database (header cut)",
             ));
         }
+        let have = std::fs::metadata(path).map_err(|e| RecordError::io(path, e))?.len();
+        let page_size = page_size(&head);
+        let want = header_file_len(&head);
+        let cut_short = want.is_some_and(|w| have < w) || page_size.is_some_and(|p| have % p != 0);
+        if let Some(want) = want.filter(|&w| have < w) {
+            self.damage.bytes_unread += want - have;
+            let text = format!("{}: file of {have} bytes, its header says {want}: cut short", path.display());
+            self.damage.note(text);
+        }
         let wal = wal_has_data(path);
         let (conn, tables) =
             match connect(path, !wal).and_then(|c| table_names(path, &c).map(|t| (c, t))) {
@@ -565,6 +582,18 @@ impl Db3Reader {
         } else {
             None
         };
+        let mut past_end = HashSet::new();
+        if let (true, false, Some(page_size)) = (cut_short, wal_has_data(path), page_size) {
+            let root = conn.query_row("SELECT rootpage FROM sqlite_master WHERE type = 'table' AND name = 'messages'", (), |r| r.get::<_, i64>(0));
+            if let Ok(root) = root {
+                past_end = rows_past_end(path, &head, page_size, have, root);
+            }
+            if !past_end.is_empty() {
+                self.damage.row_ranges_skipped += 1;
+                let text = format!("{}: {} rows have bytes past the end of the file (read as zeros); skipped", path.display(), past_end.len());
+                self.damage.note(text);
+            }
+        }
         Ok((
             FileMeta {
                 path: path.to_path_buf(),
@@ -574,6 +603,7 @@ impl Db3Reader {
                 min_id,
                 max_id,
                 unknown_noted: false,
+                past_end,
             },
             stored_yaml,
         ))
@@ -748,6 +778,134 @@ impl Db3Reader {
     }
 }
 
+/// The file length an SQLite header claims (page size × pages), when its
+/// page count is valid (“version-valid-for” equals the change counter).
+fn header_file_len(head: &[u8]) -> Option<u64> {
+    let be32 = |at: usize| u32::from_be_bytes(head[at..at + 4].try_into().expect("4 bytes"));
+    if head.len() < 100 || be32(92) != be32(24) {
+        return None;
+    }
+    let page = match u16::from_be_bytes([head[16], head[17]]) {
+        1 => 65536,
+        p if p >= 512 && p.is_power_of_two() => u64::from(p),
+        _ => return None,
+    };
+    Some(page * u64::from(be32(28))).filter(|&n| n > 0)
+}
+
+/// The page size an SQLite header gives, if valid.
+fn page_size(head: &[u8]) -> Option<u64> {
+    match u16::from_be_bytes([*head.get(16)?, *head.get(17)?]) {
+        1 => Some(65536),
+        p if p >= 512 && p.is_power_of_two() => Some(u64::from(p)),
+        _ => None,
+    }
+}
+
+/// An SQLite varint at the start of `b` and its length; `None` if cut.
+fn varint(b: &[u8]) -> Option<(u64, usize)> {
+    let mut v = 0u64;
+    for i in 0..9 {
+        let byte = *b.get(i)?;
+        if i == 8 {
+            return Some(((v << 8) | u64::from(byte), 9));
+        }
+        v = (v << 7) | u64::from(byte & 0x7f);
+        if byte & 0x80 == 0 {
+            return Some((v, i + 1));
+        }
+    }
+    None
+}
+
+/// The row ids of the messages table (b-tree rooted at page `root`) whose
+/// cell or overflow pages reach past byte `len`, the end of a file cut
+/// short. SQLite reads the missing bytes as zeros without complaint when
+/// they fall inside a page it can otherwise parse (the page the cut falls
+/// in, an overflow page), so such rows would come back with wrong data.
+/// Walks the table's pages from the file's bytes; best effort (a page that
+/// does not parse is passed over: SQLite reports those itself).
+fn rows_past_end(path: &Path, head: &[u8], page_size: u64, len: u64, root: i64) -> HashSet<i64> {
+    use std::io::{Seek, SeekFrom};
+    let mut out = HashSet::new();
+    let Ok(mut file) = std::fs::File::open(path) else { return out };
+    let usable = page_size - u64::from(head[20]);
+    let pages = len.div_ceil(page_size);
+    // Page `n` into `buf`, zero-filled past the end of the file.
+    let mut read = |n: u64, buf: &mut Vec<u8>| -> bool {
+        buf.clear();
+        buf.resize(page_size as usize, 0);
+        let at = (n - 1) * page_size;
+        let want = (len - at).min(page_size) as usize;
+        file.seek(SeekFrom::Start(at)).is_ok() && file.read_exact(&mut buf[..want]).is_ok()
+    };
+    let (max_local, min_local) = (usable - 35, (usable - 12) * 32 / 255 - 23);
+    let mut seen = HashSet::new();
+    let mut stack = vec![root as u64];
+    let mut buf = Vec::new();
+    let mut ovfl = Vec::new();
+    while let Some(n) = stack.pop() {
+        if n == 0 || n > pages || !seen.insert(n) || !read(n, &mut buf) {
+            continue;
+        }
+        let start = (n - 1) * page_size;
+        let present = (len - start).min(page_size) as usize;
+        let base = if n == 1 { 100 } else { 0 };
+        let page = &buf[..];
+        let kind = page[base];
+        let cells = u16::from_be_bytes([page[base + 3], page[base + 4]]) as usize;
+        let header = base + if kind == 0x05 { 12 } else { 8 };
+        let pointer = |k: usize| page.get(header + 2 * k..header + 2 * k + 2).map(|b| u16::from_be_bytes([b[0], b[1]]) as usize);
+        match kind {
+            0x05 => {
+                for k in 0..cells {
+                    if let Some(child) = pointer(k).and_then(|c| page.get(c..c + 4)) {
+                        stack.push(u64::from(u32::from_be_bytes(child.try_into().expect("4 bytes"))));
+                    }
+                }
+                stack.push(u64::from(u32::from_be_bytes(page[base + 8..base + 12].try_into().expect("4 bytes"))));
+            }
+            0x0d => {
+                for k in 0..cells {
+                    let Some(c) = pointer(k).filter(|&c| c < page.len()) else { continue };
+                    let Some((payload, a)) = varint(&page[c..]) else { continue };
+                    let Some((rowid, b)) = varint(&page[c + a..]) else { continue };
+                    let local = if payload <= max_local {
+                        payload
+                    } else {
+                        let k = min_local + (payload - min_local) % (usable - 4);
+                        if k <= max_local { k } else { min_local }
+                    };
+                    let overflow = payload > local;
+                    let cell_end = c + a + b + local as usize + if overflow { 4 } else { 0 };
+                    let mut cut = cell_end > present;
+                    if overflow && !cut {
+                        let at = c + a + b + local as usize;
+                        let mut next = page.get(at..at + 4).map_or(0, |p| u64::from(u32::from_be_bytes(p.try_into().expect("4 bytes"))));
+                        let mut left = (payload - local).div_ceil(usable - 4);
+                        while left > 0 && !cut {
+                            if next == 0 || next > pages || !read(next, &mut ovfl) {
+                                break; // a broken chain: SQLite reports it
+                            }
+                            left -= 1;
+                            if next * page_size > len {
+                                cut = true;
+                            }
+                            next = u64::from(u32::from_be_bytes(ovfl[..4].try_into().expect("4 bytes")));
+                        }
+                        cut |= left > 0 && next > pages;
+                    }
+                    if cut {
+                        out.insert(rowid as i64);
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    out
+}
+
 /// The table names of a database (`type = 'table'`).
 fn table_names(path: &Path, conn: &Connection) -> Result<Vec<String>> {
     let err = |e: rusqlite::Error| {
@@ -799,6 +957,10 @@ fn fill_batch(
                         advanced = true;
                         cur.next_id = id.checked_add(1);
                         cur.rows_seen += 1;
+                        if meta.past_end.contains(&id) {
+                            damage.messages_lost += 1;
+                            continue;
+                        }
                         let topic_id = row.get_ref(1);
                         let timestamp = row.get_ref(2);
                         let data = row.get_ref(3);
@@ -850,6 +1012,9 @@ fn fill_batch(
     let text = match resumed {
         Some(next) => {
             let skipped = (next as i128 - at as i128) as u64;
+            if skipped > 0 {
+                damage.row_ranges_skipped += 1;
+            }
             cur.lost_by_id += skipped;
             damage.messages_lost += skipped;
             cur.next_id = Some(next);
@@ -860,6 +1025,7 @@ fn fill_batch(
         }
         None => {
             cur.next_id = None;
+            damage.row_ranges_skipped += 1;
             let skipped = meta
                 .max_id
                 .filter(|&m| m >= at)
@@ -915,16 +1081,23 @@ fn resume(cur: &mut Cursor, meta: &FileMeta, at: i64) -> Option<i64> {
                 if hi >= end {
                     return None;
                 }
-                hi = hi.saturating_add(step).min(end);
-                step = step.saturating_mul(2);
+                // rosbag2's ids start at 1: from below, try 1 first.
+                let next = if hi < 1 {
+                    1
+                } else {
+                    let n = hi.saturating_add(step);
+                    step = step.saturating_mul(2);
+                    n
+                };
+                hi = next.min(end);
             }
             other => break other,
         }
     };
     // Narrow down to the first start that reads: (lo fails, hi reads).
     if hi > at {
-        while hi - lo > 1 {
-            let mid = lo + (hi - lo) / 2;
+        while i128::from(hi) - i128::from(lo) > 1 {
+            let mid = ((i128::from(lo) + i128::from(hi)) / 2) as i64;
             match probe(mid)? {
                 Probe::Fail => lo = mid,
                 other => {

@@ -61,6 +61,9 @@ pub struct Damage {
     /// unreadable (by the file's row count when it can still be counted, else
     /// by the ids skipped), and rows with unusable fields.
     pub messages_lost: u64,
+    /// Damaged ranges of rows skipped in a sqlite3 bag (each noted), whether
+    /// or not the rows in them could be counted.
+    pub row_ranges_skipped: u64,
     /// Messages on a channel the file never defined.
     pub unknown_channel: u64,
     /// Messages that failed to decode (typed reader).
@@ -76,7 +79,7 @@ pub struct Damage {
 impl Damage {
     /// No data was lost (an unfinished file read to its end is clean).
     pub fn is_clean(&self) -> bool {
-        self.bytes_unread == 0 && self.chunks_skipped == 0 && self.chunks_partial == 0 && self.messages_lost == 0 && self.unknown_channel == 0 && self.undecodable == 0
+        self.bytes_unread == 0 && self.chunks_skipped == 0 && self.chunks_partial == 0 && self.messages_lost == 0 && self.row_ranges_skipped == 0 && self.unknown_channel == 0 && self.undecodable == 0
     }
 
     pub(crate) fn note(&mut self, text: String) {
@@ -103,6 +106,9 @@ impl Damage {
         }
         if self.messages_lost > 0 {
             parts.push(format!("{} messages lost", self.messages_lost));
+        }
+        if self.row_ranges_skipped > 0 {
+            parts.push(format!("{} damaged row ranges skipped", self.row_ranges_skipped));
         }
         if self.unknown_channel > 0 {
             parts.push(format!("{} messages on undefined channels", self.unknown_channel));

@@ -224,3 +224,342 @@ fn hundreds_of_damaged_copies_read_and_recover_without_panic() {
         assert!(start.elapsed().as_secs() < 10, "trial {trial} took too long");
     }
 }
+
+// ---- rosbag2 with sqlite3 storage (.db3) ----
+//
+// The truth for "what is readable" comes from the file's bytes, walked here
+// page by page (the messages table's b-tree), not from SQLite or our reader.
+
+use record::db3::Db3Reader;
+use record::msg::{Header, Point, Pose, PoseStamped, Quaternion};
+
+/// The tables as ROS 2 Humble's rosbag2 (schema 3) creates them.
+const HUMBLE_SCHEMA: &str = "CREATE TABLE schema(schema_version INTEGER PRIMARY KEY, ros_distro TEXT NOT NULL);
+    INSERT INTO schema VALUES (3, 'humble');
+    CREATE TABLE metadata(id INTEGER PRIMARY KEY, metadata_version INTEGER NOT NULL, metadata TEXT NOT NULL);
+    CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT NOT NULL, type TEXT NOT NULL, serialization_format TEXT NOT NULL, offered_qos_profiles TEXT NOT NULL);
+    CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER NOT NULL, timestamp INTEGER NOT NULL, data BLOB NOT NULL);
+    CREATE INDEX timestamp_idx ON messages (timestamp ASC);
+    INSERT INTO topics VALUES (1, '/cf1/pose', 'geometry_msgs/msg/PoseStamped', 'cdr', '');
+    INSERT INTO topics VALUES (2, '/cf2/pose', 'geometry_msgs/msg/PoseStamped', 'cdr', '');";
+
+type Db3Row = (String, u64, Vec<u8>);
+
+/// `n` PoseStamped alternating between /cf1/pose and /cf2/pose; row id i + 1
+/// holds element i.
+fn db3_bag(path: &Path, n: u64) -> Vec<Db3Row> {
+    db3_bag_framed(path, n, "world")
+}
+
+/// The same with another frame id: a long one makes rows spill onto overflow pages.
+fn db3_bag_framed(path: &Path, n: u64, frame: &str) -> Vec<Db3Row> {
+    let c = rusqlite::Connection::open(path).unwrap();
+    c.execute_batch(HUMBLE_SCHEMA).unwrap();
+    let tx = c.unchecked_transaction().unwrap();
+    let mut rows = Vec::new();
+    for i in 0..n {
+        let stamp = 1_700_000_000_000_000_000 + i as i64 * 8_333_333;
+        let x = i as f64 * 1e-3;
+        let pose = PoseStamped {
+            header: Header::new(stamp, frame),
+            pose: Pose { position: Point { x: x.sin(), y: x.cos(), z: 1.0 + x }, orientation: Quaternion { x: 0.0, y: 0.0, z: (x / 2.0).sin(), w: (x / 2.0).cos() } },
+        };
+        let data = record::cdr::encode(&pose).unwrap();
+        let topic = 1 + i % 2;
+        tx.execute("INSERT INTO messages (topic_id, timestamp, data) VALUES (?1, ?2, ?3)", (topic as i64, stamp + 1_000, &data)).unwrap();
+        rows.push((format!("/cf{topic}/pose"), (stamp + 1_000) as u64, data));
+    }
+    tx.commit().unwrap();
+    rows
+}
+
+/// (row id, topic, log time, payload) of every message, and the damage.
+fn read_db3(path: &Path) -> record::Result<(Vec<(i64, Db3Row)>, record::Damage)> {
+    let mut r = Db3Reader::open(path)?;
+    let mut out = Vec::new();
+    while let Some(m) = r.next_raw() {
+        out.push((i64::from(m.sequence), (m.channel.topic.clone(), m.log_time, m.data.to_vec())));
+    }
+    Ok((out, r.damage().clone()))
+}
+
+fn be32(b: &[u8]) -> u32 {
+    u32::from_be_bytes(b[..4].try_into().unwrap())
+}
+
+/// An SQLite varint and its length.
+fn varint(b: &[u8]) -> (u64, usize) {
+    let mut v = 0u64;
+    for (i, &byte) in b.iter().take(8).enumerate() {
+        v = (v << 7) | u64::from(byte & 0x7f);
+        if byte & 0x80 == 0 {
+            return (v, i + 1);
+        }
+    }
+    ((v << 8) | u64::from(b[8]), 9)
+}
+
+struct Layout {
+    page_size: usize,
+    /// Pages SQLite needs to open the bag: the schema, the topics table's and the messages table's roots.
+    needed_pages: u32,
+    messages_root: u32,
+    /// The messages table's leaf pages: (page number, row ids), in id order.
+    leaves: Vec<(u32, Vec<i64>)>,
+}
+
+fn layout(path: &Path) -> Layout {
+    let c = rusqlite::Connection::open(path).unwrap();
+    let root = |name: &str| c.query_row("SELECT rootpage FROM sqlite_master WHERE name = ?1", [name], |r| r.get::<_, u32>(0)).unwrap();
+    let (messages_root, topics_root) = (root("messages"), root("topics"));
+    let bytes = std::fs::read(path).unwrap();
+    let page_size = match u16::from_be_bytes([bytes[16], bytes[17]]) {
+        1 => 65536,
+        p => p as usize,
+    };
+    let mut leaves = Vec::new();
+    let mut stack = vec![messages_root];
+    while let Some(n) = stack.pop() {
+        let page = &bytes[(n as usize - 1) * page_size..n as usize * page_size];
+        let cells = u16::from_be_bytes([page[3], page[4]]) as usize;
+        match page[0] {
+            0x05 => {
+                let mut children: Vec<u32> = (0..cells).map(|k| be32(&page[u16::from_be_bytes([page[12 + 2 * k], page[13 + 2 * k]]) as usize..])).collect();
+                children.push(be32(&page[8..]));
+                stack.extend(children.into_iter().rev());
+            }
+            0x0d => {
+                let ids = (0..cells)
+                    .map(|k| {
+                        let at = u16::from_be_bytes([page[8 + 2 * k], page[9 + 2 * k]]) as usize;
+                        let (_, used) = varint(&page[at..]);
+                        varint(&page[at + used..]).0 as i64
+                    })
+                    .collect();
+                leaves.push((n, ids));
+            }
+            t => panic!("page {n}: type {t:#x} in the messages b-tree"),
+        }
+    }
+    Layout { page_size, needed_pages: messages_root.max(topics_root).max(1), messages_root, leaves }
+}
+
+fn assert_rows_are_the_bags(what: &str, got: &[(i64, Db3Row)], all: &[Db3Row]) {
+    for w in got.windows(2) {
+        assert!(w[0].0 < w[1].0, "{what}: ids in file order");
+    }
+    for (id, row) in got {
+        assert_eq!(row, &all[*id as usize - 1], "{what}: row id {id} read as written");
+    }
+}
+
+#[test]
+fn a_db3_cut_anywhere_yields_every_row_on_the_pages_before_the_cut() {
+    let dir = tempfile::tempdir().unwrap();
+    let full = dir.path().join("full.db3");
+    let all = db3_bag(&full, 3000);
+    let bytes = std::fs::read(&full).unwrap();
+    let l = layout(&full);
+    assert!(l.leaves.len() > 40, "want many leaf pages, got {}", l.leaves.len());
+    let (got, clean) = read_db3(&full).unwrap();
+    assert_eq!(got.len(), all.len());
+    assert!(clean.is_clean(), "{}", clean.summary());
+
+    let mut rng = ChaCha8Rng::seed_from_u64(0xdb3);
+    let sub = dir.path().join("cut");
+    std::fs::create_dir(&sub).unwrap();
+    let path = sub.join("cut.db3");
+    for trial in 0..80 {
+        let cut = if trial < 4 { [16, 99, 100, l.page_size + 7][trial] } else { rng.random_range(0..bytes.len()) };
+        std::fs::write(&path, &bytes[..cut]).unwrap();
+        let what = format!("trial {trial}, cut at {cut} of {}", bytes.len());
+        match read_db3(&path) {
+            Err(e) => {
+                let e = e.to_string();
+                assert!(cut < l.needed_pages as usize * l.page_size, "{what}: the schema and roots are there, yet: {e}");
+                assert!(e.contains("cut.db3") && !e.contains('\n'), "{what}: {e}");
+            }
+            Ok((got, damage)) => {
+                assert_rows_are_the_bags(&what, &got, &all);
+                let complete: Vec<i64> = l.leaves.iter().filter(|(n, _)| *n as usize * l.page_size <= cut).flat_map(|(_, ids)| ids.clone()).collect();
+                let read: std::collections::HashSet<i64> = got.iter().map(|(id, _)| *id).collect();
+                if cut >= l.messages_root as usize * l.page_size {
+                    let missing = complete.iter().filter(|id| !read.contains(id)).count();
+                    assert_eq!(missing, 0, "{what}: {missing} rows on complete pages not read; {}", damage.summary());
+                }
+                if got.len() < all.len() {
+                    assert!(!damage.is_clean(), "{what}: loss must be reported");
+                    assert!(damage.errors.iter().all(|e| e.contains("cut.db3")), "{what}: {:?}", damage.errors);
+                }
+            }
+        }
+        assert_eq!(std::fs::read(&path).unwrap(), &bytes[..cut], "{what}: the file was written to");
+        assert_eq!(std::fs::read_dir(&sub).unwrap().count(), 1, "{what}: a journal or WAL appeared");
+    }
+}
+
+/// Rows of 10 kB spill onto overflow pages; wherever the cut falls (a leaf,
+/// an overflow page, the index), no row comes back unlike the one written.
+#[test]
+fn a_db3_of_large_rows_cut_anywhere_never_yields_a_row_unlike_the_written_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let full = dir.path().join("full.db3");
+    let all = db3_bag_framed(&full, 300, &"frame/".repeat(1700));
+    let bytes = std::fs::read(&full).unwrap();
+    let page = layout(&full).page_size;
+    assert!(all[0].2.len() > 2 * page);
+    let mut rng = ChaCha8Rng::seed_from_u64(0x0f1);
+    let path = dir.path().join("cut.db3");
+    let mut salvaged = 0;
+    for trial in 0..60 {
+        let cut = rng.random_range(bytes.len() / 10..bytes.len());
+        std::fs::write(&path, &bytes[..cut]).unwrap();
+        let (got, damage) = read_db3(&path).unwrap();
+        let what = format!("trial {trial}, cut at {cut} of {}", bytes.len());
+        assert_rows_are_the_bags(&what, &got, &all);
+        assert!(got.len() < all.len() && !damage.is_clean(), "{what}: {}", damage.summary());
+        salvaged += got.len();
+    }
+    assert!(salvaged > 60 * all.len() / 4, "salvaged only {salvaged} rows in 60 cuts");
+}
+
+#[test]
+fn db3_leaf_pages_destroyed_lose_exactly_their_rows_and_reading_resumes() {
+    let dir = tempfile::tempdir().unwrap();
+    let full = dir.path().join("full.db3");
+    let all = db3_bag(&full, 3000);
+    let l = layout(&full);
+    let mut bytes = std::fs::read(&full).unwrap();
+    // Three leaves apart from each other, the first and the last: five ranges.
+    let victims = [0, 5, 17, 30, l.leaves.len() - 1];
+    let mut lost = std::collections::HashSet::new();
+    for (k, &v) in victims.iter().enumerate() {
+        let (page, ids) = &l.leaves[v];
+        let at = (*page as usize - 1) * l.page_size;
+        // Zeros, or bytes that are no b-tree page either.
+        let fill = if k % 2 == 0 { 0 } else { 0xa5 };
+        bytes[at..at + l.page_size].fill(fill);
+        lost.extend(ids.iter().copied());
+    }
+    let bad = dir.path().join("bad.db3");
+    std::fs::write(&bad, &bytes).unwrap();
+    let (got, damage) = read_db3(&bad).unwrap();
+    assert_rows_are_the_bags("destroyed leaves", &got, &all);
+    let want: Vec<i64> = (1..=all.len() as i64).filter(|id| !lost.contains(id)).collect();
+    assert_eq!(got.iter().map(|(id, _)| *id).collect::<Vec<_>>(), want, "{}", damage.summary());
+    assert_eq!(damage.expected_messages, Some(all.len() as u64), "count(*) still answers from the index");
+    assert_eq!(damage.messages_lost, lost.len() as u64, "{}", damage.summary());
+    assert_eq!(damage.row_ranges_skipped, victims.len() as u64, "{}", damage.summary());
+    assert!(damage.errors.iter().any(|e| e.contains("bad.db3") && e.contains("malformed")), "{:?}", damage.errors);
+    assert!(damage.summary().contains("messages lost"));
+
+    // The messages table's root destroyed: nothing of it is reachable.
+    let mut bytes = std::fs::read(&full).unwrap();
+    let at = (l.messages_root as usize - 1) * l.page_size;
+    bytes[at..at + l.page_size].fill(0);
+    std::fs::write(&bad, &bytes).unwrap();
+    let (got, damage) = read_db3(&bad).unwrap();
+    assert!(got.is_empty());
+    assert_eq!(damage.messages_lost, all.len() as u64, "{}", damage.summary());
+    assert!(!damage.is_clean());
+}
+
+#[test]
+fn inputs_that_are_no_db3_bag_are_one_line_errors_naming_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let full = dir.path().join("full.db3");
+    db3_bag(&full, 10);
+    let head = std::fs::read(&full).unwrap()[..100].to_vec();
+    let no_tables = dir.path().join("plain.db3");
+    rusqlite::Connection::open(&no_tables).unwrap().execute_batch("CREATE TABLE readings(t INTEGER, v REAL); INSERT INTO readings VALUES (1, 2.5);").unwrap();
+    let mut random = vec![0u8; 8192];
+    ChaCha8Rng::seed_from_u64(7).fill(&mut random[..]);
+    let cases: Vec<(&str, Vec<u8>, &str)> = vec![
+        ("empty.db3", Vec::new(), "too short"),
+        ("text.db3", b"timestamp tx ty tz qx qy qz qw\n".to_vec(), "not an SQLite database"),
+        ("random.db3", random, "not an SQLite database"),
+        ("header_only.db3", head, "full.db3-like"),
+    ];
+    for (name, bytes, want) in cases {
+        let p = dir.path().join(name);
+        std::fs::write(&p, &bytes).unwrap();
+        let e = Db3Reader::open(&p).err().unwrap_or_else(|| panic!("{name} opened")).to_string();
+        assert!(e.contains(name) && !e.contains('\n'), "{name}: {e}");
+        if want != "full.db3-like" {
+            assert!(e.contains(want), "{name}: {e}");
+        }
+    }
+    let e = Db3Reader::open(&no_tables).err().unwrap().to_string();
+    assert!(e.contains("plain.db3") && e.contains("not a rosbag2 bag: no topics or messages table"), "{e}");
+}
+
+#[test]
+fn a_db3_folder_with_one_unusable_file_reads_the_others() {
+    let dir = tempfile::tempdir().unwrap();
+    let bag = dir.path().join("bag");
+    std::fs::create_dir(&bag).unwrap();
+    let first = db3_bag(&bag.join("bag_0.db3"), 20);
+    std::fs::write(bag.join("bag_1.db3"), b"SQLite format 3\0 but nothing after the magic").unwrap();
+    let third = db3_bag(&bag.join("bag_2.db3"), 30);
+    let yaml = "rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: sqlite3\n  relative_file_paths:\n  - bag_0.db3\n  - bag_1.db3\n  - bag_2.db3\n";
+    std::fs::write(bag.join("metadata.yaml"), yaml).unwrap();
+    let (got, damage) = read_db3(&bag).unwrap();
+    let rows: Vec<Db3Row> = got.into_iter().map(|(_, r)| r).collect();
+    assert_eq!(rows, [first, third].concat());
+    assert!(damage.errors.iter().any(|e| e.contains("bag_1.db3")), "{:?}", damage.errors);
+    assert!(damage.bytes_unread > 0 && !damage.is_clean());
+    assert_eq!(damage.expected_messages, Some(50));
+}
+
+#[test]
+fn hundreds_of_damaged_db3_copies_read_without_panic_and_stay_unwritten() {
+    let dir = tempfile::tempdir().unwrap();
+    let full = dir.path().join("full.db3");
+    let all = db3_bag(&full, 1500);
+    let bytes = std::fs::read(&full).unwrap();
+    let page = layout(&full).page_size;
+    let mut rng = ChaCha8Rng::seed_from_u64(0xbad);
+    let sub = dir.path().join("damaged");
+    std::fs::create_dir(&sub).unwrap();
+    let path = sub.join("damaged.db3");
+    let (mut opened, mut lossy) = (0, 0);
+    for trial in 0..300 {
+        let mut b = bytes.clone();
+        match trial % 4 {
+            0 => {
+                for _ in 0..rng.random_range(1..=8) {
+                    let at = rng.random_range(0..b.len());
+                    b[at] ^= 1u8 << rng.random_range(0..8);
+                }
+            }
+            1 => {
+                let at = rng.random_range(0..b.len());
+                let len = rng.random_range(0..4096usize).min(b.len() - at);
+                b[at..at + len].fill(0);
+            }
+            2 => {
+                // A whole page of noise.
+                let p = rng.random_range(0..b.len() / page);
+                rng.fill(&mut b[p * page..(p + 1) * page]);
+            }
+            _ => b.truncate(rng.random_range(0..b.len())),
+        }
+        std::fs::write(&path, &b).unwrap();
+        match read_db3(&path) {
+            Ok((got, damage)) => {
+                opened += 1;
+                for w in got.windows(2) {
+                    assert!(w[0].0 < w[1].0, "trial {trial}: ids in file order");
+                }
+                if got.len() < all.len() {
+                    lossy += 1;
+                }
+                let _ = damage.summary();
+            }
+            Err(e) => assert!(!e.to_string().contains('\n') && e.to_string().contains("damaged.db3"), "trial {trial}: {e}"),
+        }
+        assert_eq!(std::fs::read(&path).unwrap(), b, "trial {trial}: the file was written to");
+        assert_eq!(std::fs::read_dir(&sub).unwrap().count(), 1, "trial {trial}: a journal or WAL appeared");
+    }
+    assert!(opened > 150 && lossy > 30, "opened {opened}, lossy {lossy}: the damage should mostly leave something readable");
+}
