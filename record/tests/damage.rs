@@ -563,3 +563,33 @@ fn hundreds_of_damaged_db3_copies_read_without_panic_and_stay_unwritten() {
     }
     assert!(opened > 150 && lossy > 30, "opened {opened}, lossy {lossy}: the damage should mostly leave something readable");
 }
+
+/// A bag whose recorder was killed in WAL mode (rosbag2's `resilient`
+/// preset): the rows are in the `-wal` file beside it. Reading sees them and
+/// leaves the bag and its WAL as they were.
+#[test]
+fn an_unfinished_db3_in_wal_mode_reads_its_wal_and_writes_neither_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let live = dir.path().join("live.db3");
+    let c = rusqlite::Connection::open(&live).unwrap();
+    c.execute_batch("PRAGMA journal_mode = WAL; PRAGMA wal_autocheckpoint = 0;").unwrap();
+    drop(c);
+    let all = db3_bag(&live, 500);
+    // Reopen, append more and copy the files while the writer still holds them.
+    let c = rusqlite::Connection::open(&live).unwrap();
+    c.execute_batch("PRAGMA wal_autocheckpoint = 0;").unwrap();
+    c.execute("INSERT INTO messages (topic_id, timestamp, data) VALUES (1, 5, x'00010000')", ()).unwrap();
+    let copy = dir.path().join("copy");
+    std::fs::create_dir(&copy).unwrap();
+    let (db, wal) = (copy.join("bag_0.db3"), copy.join("bag_0.db3-wal"));
+    std::fs::copy(&live, &db).unwrap();
+    std::fs::copy(dir.path().join("live.db3-wal"), &wal).unwrap();
+    let before = (std::fs::read(&db).unwrap(), std::fs::read(&wal).unwrap());
+    assert!(before.1.len() > 4096, "the rows are in the WAL");
+    let (got, damage) = read_db3(&db).unwrap();
+    assert_eq!(got.len(), all.len() + 1, "{}", damage.summary());
+    assert_rows_are_the_bags("wal", &got[..all.len()], &all);
+    assert!(damage.is_clean(), "{}", damage.summary());
+    assert_eq!((std::fs::read(&db).unwrap(), std::fs::read(&wal).unwrap()), before, "bag or WAL written");
+    drop(c);
+}
