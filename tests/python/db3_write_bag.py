@@ -4,7 +4,7 @@ with rosbags — not with catbench — holding geometry_msgs/msg/PoseStamped on
 /cf1/pose and /cf2/pose, plus std_msgs/msg/Float32 on /battery every tenth
 frame, with deterministic values.
 
-usage: db3_write_bag.py OUT_DIR N [--version 8|9] [--compress-message] [--quiet] [--storage mcap]
+usage: db3_write_bag.py OUT_DIR N [--version 8|9] [--compress-message] [--quiet] [--storage mcap] [--poses-only]
 Writes N frames at 120 Hz; each frame is one pose of cf1 then one of cf2 (cf2
 logged 1 ms earlier than cf1, so file order is not time order). Frame 5 of cf2
 has a NaN orientation (occluded). Prints one JSON line per message in write
@@ -12,7 +12,7 @@ order: {"topic", "type", "timestamp", "data": hex of the CDR payload as
 written (before any compression)} and for poses also "stamp_ns", "frame_id",
 "p": [x, y, z], "q": [x, y, z, w] as IEEE-754 bit patterns. With --quiet
 nothing is printed (large bags for measurements). --storage mcap writes the
-same messages to MCAP storage instead.
+same messages to MCAP storage instead; --poses-only leaves /battery out.
 """
 import argparse
 import json
@@ -36,6 +36,7 @@ def main():
     ap.add_argument("--compress-message", action="store_true")
     ap.add_argument("--quiet", action="store_true")
     ap.add_argument("--storage", default="sqlite3")
+    ap.add_argument("--poses-only", action="store_true")
     a = ap.parse_args()
 
     ts = get_typestore(Stores.ROS2_HUMBLE)
@@ -72,7 +73,7 @@ def main():
                     print(json.dumps({"topic": f"/{body}/pose", "type": pose_t, "timestamp": timestamp, "data": data.hex(),
                                       "stamp_ns": stamp_ns, "frame_id": frame,
                                       "p": [bits(v) for v in p], "q": [bits(v) for v in q]}))
-            if i % 10 == 0:
+            if i % 10 == 0 and not a.poses_only:
                 data = bytes(ts.serialize_cdr(Float32(data=3.7 - i * 1e-4), "std_msgs/msg/Float32"))
                 w.write(battery, stamp_ns + 3_000_000, data)
                 if not a.quiet:
