@@ -1158,6 +1158,9 @@ impl FastScan {
         if self.last_id.is_some_and(|last| id <= last) {
             return Fast::Surprise("row ids out of order");
         }
+        if payload > self.map.len() as u64 {
+            return Fast::Surprise("payload larger than the file");
+        }
         let payload = payload as usize;
         let (max_local, min_local) = (usable - 35, (usable - 12) * 32 / 255 - 23);
         let local = if payload <= max_local {
@@ -1199,8 +1202,10 @@ impl FastScan {
             overflow.extend_from_slice(&rec[off..]);
             let mut next = be32(p, start + local);
             let mut left = payload - local;
+            let mut hops = 0u32;
             while left > 0 {
-                if next < 2 || next > self.pages {
+                hops += 1;
+                if next < 2 || next > self.pages || hops > self.pages {
                     return Fast::Surprise("overflow chain out of the file");
                 }
                 let o = self.page(next);

@@ -513,6 +513,8 @@ fn a_db3_folder_with_one_unusable_file_reads_the_others() {
 
 #[test]
 fn hundreds_of_damaged_db3_copies_read_without_panic_and_stay_unwritten() {
+    // Not cut short, most copies are read by the direct page scan until it
+    // meets the damage, then by SQLite.
     let dir = tempfile::tempdir().unwrap();
     let full = dir.path().join("full.db3");
     let all = db3_bag(&full, 1500);
@@ -523,12 +525,19 @@ fn hundreds_of_damaged_db3_copies_read_without_panic_and_stay_unwritten() {
     std::fs::create_dir(&sub).unwrap();
     let path = sub.join("damaged.db3");
     let (mut opened, mut lossy) = (0, 0);
-    for trial in 0..300 {
+    for trial in 0..400 {
         let mut b = bytes.clone();
-        match trial % 4 {
+        match trial % 5 {
             0 => {
                 for _ in 0..rng.random_range(1..=8) {
                     let at = rng.random_range(0..b.len());
+                    b[at] ^= 1u8 << rng.random_range(0..8);
+                }
+            }
+            4 => {
+                // Page headers, cell pointers and the first cells: what a b-tree walk parses.
+                for _ in 0..rng.random_range(1..=4) {
+                    let at = rng.random_range(0..b.len() / page) * page + rng.random_range(0..64);
                     b[at] ^= 1u8 << rng.random_range(0..8);
                 }
             }
@@ -561,7 +570,7 @@ fn hundreds_of_damaged_db3_copies_read_without_panic_and_stay_unwritten() {
         assert_eq!(std::fs::read(&path).unwrap(), b, "trial {trial}: the file was written to");
         assert_eq!(std::fs::read_dir(&sub).unwrap().count(), 1, "trial {trial}: a journal or WAL appeared");
     }
-    assert!(opened > 150 && lossy > 30, "opened {opened}, lossy {lossy}: the damage should mostly leave something readable");
+    assert!(opened > 200 && lossy > 40, "opened {opened}, lossy {lossy}: the damage should mostly leave something readable");
 }
 
 /// A bag whose recorder was killed in WAL mode (rosbag2's `resilient`
