@@ -232,16 +232,17 @@ fn db3_figures(quick: bool) {
         }));
     }
     for mmap in [0u64, 1 << 40] {
-    report(&format!("one statement stepping every row, mmap_size {mmap}"), best_of(runs, || {
+    report(&format!("SQLite only, one statement for all rows, mmap {}", if mmap > 0 { "on" } else { "off" }), best_of(runs, || {
         let c = rusqlite::Connection::open_with_flags(&db3, rusqlite::OpenFlags::SQLITE_OPEN_READ_ONLY).unwrap();
         c.execute_batch(&format!("PRAGMA mmap_size = {mmap};")).unwrap();
         let mut stmt = c.prepare("SELECT id, topic_id, timestamp, data FROM messages ORDER BY id").unwrap();
         let mut rows = stmt.query(()).unwrap();
         let (mut m, mut bytes) = (0u64, 0u64);
         while let Some(row) = rows.next().unwrap() {
-            let d = row.get_ref(3).unwrap().as_blob().unwrap();
+            let (id, topic, t) = (row.get_ref_unwrap(0).as_i64().unwrap(), row.get_ref_unwrap(1).as_i64().unwrap(), row.get_ref_unwrap(2).as_i64().unwrap());
+            let d = row.get_ref_unwrap(3).as_blob().unwrap();
             m += 1;
-            bytes += d.len() as u64 + u64::from(d[d.len() - 1]);
+            bytes += d.len() as u64 + u64::from(d[d.len() - 1]) + (id ^ topic ^ t) as u64 % 2;
         }
         (m, bytes)
     }));

@@ -133,6 +133,46 @@ fn compression_of(path: &Path, yaml: &str) -> Result<Compression> {
     }
 }
 
+/// `message_count` of each entry of a rosbag2 metadata text's `files:`
+/// list, by `path`.
+fn yaml_file_counts(yaml: &str) -> HashMap<String, u64> {
+    let mut out = HashMap::new();
+    let mut list = None;
+    let (mut path, mut count) = (None, None);
+    let mut flush = |path: &mut Option<String>, count: &mut Option<u64>| {
+        if let (Some(p), Some(c)) = (path.take(), count.take()) {
+            out.insert(p, c);
+        }
+    };
+    for line in yaml.lines() {
+        let indent = line.len() - line.trim_start().len();
+        let t = line.trim();
+        if t == "files:" {
+            list = Some(indent);
+            continue;
+        }
+        let Some(base) = list else { continue };
+        if t.is_empty() {
+            continue;
+        }
+        if indent < base || (indent == base && !t.starts_with('-')) {
+            break;
+        }
+        let item = t.strip_prefix("- ");
+        if item.is_some() {
+            flush(&mut path, &mut count);
+        }
+        let kv = item.unwrap_or(t);
+        if let Some(v) = kv.strip_prefix("path:") {
+            path = Some(v.trim().trim_matches(['"', '\'']).to_string());
+        } else if let Some(v) = kv.strip_prefix("message_count:") {
+            count = v.trim().parse().ok();
+        }
+    }
+    flush(&mut path, &mut count);
+    out
+}
+
 /// `file:` URI of `path` for SQLite, percent-encoded.
 fn file_uri(path: &Path, immutable: bool) -> String {
     #[cfg(unix)]
@@ -349,6 +389,16 @@ impl Db3Reader {
         // A folder's metadata.yaml rules; a lone file may carry its own copy.
         if let Some(y) = yaml.or(lone_yaml) {
             reader.compression = compression_of(path, &y)?;
+            // A file SQLite cannot count (its index damaged too) is counted
+            // by the metadata, so that rows lost without an error still show.
+            let listed = yaml_file_counts(&y);
+            for f in reader.files.iter_mut().filter(|f| f.count.is_none()) {
+                let name = f.path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+                if let Some(&n) = listed.get(&name) {
+                    f.count = Some(n);
+                    reader.damage.note(format!("{}: counted by the bag's metadata: {n} messages", f.path.display()));
+                }
+            }
         }
         let counts: Option<u64> = reader.files.iter().map(|f| f.count).sum();
         reader.damage.expected_messages = counts;
@@ -685,6 +735,7 @@ impl Db3Reader {
                     match step {
                         Fast::Row { id, topic_id, timestamp, data } => {
                             let cur = self.cur.as_mut().expect("a fast scan has a cursor");
+                            id_gap(cur.next_id, &mut cur.lost_by_id, &self.files[cur.file].path, id, &mut self.damage);
                             cur.rows_seen += 1;
                             cur.next_id = id.checked_add(1);
                             let file = cur.file;
@@ -839,7 +890,9 @@ impl Db3Reader {
                     }
                 },
             };
-            let next_id = Some(meta.min_id.unwrap_or(i64::MIN));
+            // rosbag2 numbers rows from 1: rows below the first SQLite finds
+            // are missing ones (see `id_gap`).
+            let next_id = Some(meta.min_id.map_or(1, |m| m.min(1)));
             let fast = meta.fast_root.filter(|_| self.direct).and_then(|root| FastScan::open(&meta.path, root));
             self.cur = Some(Cursor { file: i, conn, next_id, rows_seen: 0, lost_by_id: 0, probes: 0, fast });
             return true;
@@ -1241,6 +1294,19 @@ fn column_names(conn: &Connection, table: &str) -> rusqlite::Result<Vec<String>>
     names.collect()
 }
 
+/// Count the ids between the one expected and `id` as lost: rosbag2 numbers
+/// its rows 1, 2, 3, … and never deletes one, so a gap is rows a damaged
+/// b-tree no longer reaches (SQLite passes over such cells without an error).
+/// The file's row count, when known, settles the number at the end.
+fn id_gap(next_id: Option<i64>, lost_by_id: &mut u64, path: &Path, id: i64, damage: &mut Damage) {
+    let Some(expected) = next_id.filter(|&n| id > n) else { return };
+    let gap = (i128::from(id) - i128::from(expected)) as u64;
+    *lost_by_id += gap;
+    damage.messages_lost += gap;
+    damage.row_ranges_skipped += 1;
+    damage.note(format!("{}: ids {expected} to {} missing (read past without an error)", path.display(), id - 1));
+}
+
 /// Copy the next rows of `cur` into `batch`; on an SQLite error, note it and
 /// move `cur.next_id` past the unreadable rows (or end the file).
 fn fill_batch(
@@ -1272,6 +1338,7 @@ fn fill_batch(
                             continue; // out of order: a damaged b-tree; never go back
                         }
                         advanced = true;
+                        id_gap(cur.next_id, &mut cur.lost_by_id, path, id, damage);
                         cur.next_id = id.checked_add(1);
                         cur.rows_seen += 1;
                         if meta.past_end.contains(&id) {
@@ -1485,6 +1552,13 @@ mod tests {
         assert_eq!(storage_of_folder(dir.path()).as_deref(), Some("mcap"));
         let e = Db3Reader::open(dir.path()).err().unwrap().to_string();
         assert!(e.contains("not sqlite3"), "{e}");
+    }
+
+    #[test]
+    fn per_file_counts_are_read_from_the_metadata() {
+        let y = "rosbag2_bagfile_information:\n  files:\n  - duration:\n      nanoseconds: 5\n    message_count: 26\n    path: t1_0.db3\n  - path: \"t1_1.db3\"\n    message_count: 4\n  message_count: 30\n  relative_file_paths:\n  - t1_0.db3\n";
+        let c = yaml_file_counts(y);
+        assert_eq!((c.get("t1_0.db3"), c.get("t1_1.db3"), c.len()), (Some(&26), Some(&4), 2));
     }
 
     #[test]

@@ -420,6 +420,7 @@ fn a_db3_of_large_rows_cut_anywhere_never_yields_a_row_unlike_the_written_one() 
         assert!(got.len() < all.len() && !damage.is_clean(), "{what}: {}", damage.summary());
         salvaged += got.len();
     }
+    println!("60 cuts of a bag of {} rows of 10 kB: {salvaged} rows salvaged, each as written", all.len());
     assert!(salvaged > 60 * all.len() / 4, "salvaged only {salvaged} rows in 60 cuts");
 }
 
@@ -525,7 +526,8 @@ fn hundreds_of_damaged_db3_copies_read_without_panic_and_stay_unwritten() {
     std::fs::create_dir(&sub).unwrap();
     let path = sub.join("damaged.db3");
     let (mut opened, mut lossy) = (0, 0);
-    for trial in 0..400 {
+    let trials = 400;
+    for trial in 0..trials {
         let mut b = bytes.clone();
         match trial % 5 {
             0 => {
@@ -562,14 +564,15 @@ fn hundreds_of_damaged_db3_copies_read_without_panic_and_stay_unwritten() {
                 }
                 if got.len() < all.len() {
                     lossy += 1;
+                    assert!(!damage.is_clean(), "trial {trial}: {} of {} rows read, yet no damage reported", got.len(), all.len());
                 }
-                let _ = damage.summary();
             }
             Err(e) => assert!(!e.to_string().contains('\n') && e.to_string().contains("damaged.db3"), "trial {trial}: {e}"),
         }
         assert_eq!(std::fs::read(&path).unwrap(), b, "trial {trial}: the file was written to");
         assert_eq!(std::fs::read_dir(&sub).unwrap().count(), 1, "trial {trial}: a journal or WAL appeared");
     }
+    println!("{opened} of {trials} damaged copies opened, {lossy} of them read with loss (each reported), {} refused with a one-line error", trials - opened);
     assert!(opened > 200 && lossy > 40, "opened {opened}, lossy {lossy}: the damage should mostly leave something readable");
 }
 
