@@ -907,6 +907,38 @@ mod tests {
     }
 
     #[test]
+    fn mangled_files_never_panic_and_errors_stay_one_line() {
+        use rand::{RngExt, SeedableRng};
+        let dir = tempfile::tempdir().unwrap();
+        let tum = "# t x y z qx qy qz qw\n1403636579.758555699 1 2 3 0 0 0 1\n1403636579.8 1.5e-3 -2 3 0.1 0.2 0.3 0.9\n\n1403636580 0 0 0 0 0 1 0\n";
+        let euroc = "#timestamp [ns],p_x [m],p_y [m],p_z [m],q_w [],q_x [],q_y [],q_z []\n1403636579758555699,1,2,3,1,0,0,0\n1403636579763555584,1,2,3,0.5,0.5,0.5,0.5,9\n";
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x7a7);
+        let path = dir.path().join("m.txt");
+        let alphabet = b"0123456789.,-+eE #\n\r\tnaif\xff\x00";
+        for trial in 0..1000 {
+            let mut b = if trial % 2 == 0 { tum } else { euroc }.as_bytes().to_vec();
+            for _ in 0..rng.random_range(1..6) {
+                let at = rng.random_range(0..b.len());
+                match rng.random_range(0..3) {
+                    0 => b[at] = alphabet[rng.random_range(0..alphabet.len())],
+                    1 => {
+                        b.remove(at);
+                    }
+                    _ => b.insert(at, alphabet[rng.random_range(0..alphabet.len())]),
+                }
+            }
+            std::fs::write(&path, &b).unwrap();
+            match read_trajectory(&path) {
+                Ok(poses) => assert!(poses.windows(2).all(|w| w[0].0 <= w[1].0), "trial {trial}: stamps in order"),
+                Err(e) => {
+                    let e = e.to_string();
+                    assert!(e.contains("m.txt") && !e.contains('\n'), "trial {trial}: {e}");
+                }
+            }
+        }
+    }
+
+    #[test]
     fn a_pair_merges_in_stamp_order_as_cdr_poses() {
         let dir = tempfile::tempdir().unwrap();
         let a = write(
