@@ -233,7 +233,8 @@ fn db3_figures(quick: bool) {
     }
     for mmap in [0u64, 1 << 40] {
     report(&format!("SQLite only, one statement for all rows, mmap {}", if mmap > 0 { "on" } else { "off" }), best_of(runs, || {
-        let c = rusqlite::Connection::open_with_flags(&db3, rusqlite::OpenFlags::SQLITE_OPEN_READ_ONLY).unwrap();
+        // The reader's flags: without NO_MUTEX every column access takes a lock.
+        let c = rusqlite::Connection::open_with_flags(&db3, rusqlite::OpenFlags::SQLITE_OPEN_READ_ONLY | rusqlite::OpenFlags::SQLITE_OPEN_NO_MUTEX).unwrap();
         c.execute_batch(&format!("PRAGMA mmap_size = {mmap};")).unwrap();
         let mut stmt = c.prepare("SELECT id, topic_id, timestamp, data FROM messages ORDER BY id").unwrap();
         let mut rows = stmt.query(()).unwrap();
