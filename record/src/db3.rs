@@ -31,9 +31,9 @@ use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use memmap2::Mmap;
 use rusqlite::config::DbConfig;
 use rusqlite::types::ValueRef;
-use memmap2::Mmap;
 use rusqlite::{Connection, OpenFlags};
 
 use crate::error::{RecordError, Result};
@@ -69,10 +69,10 @@ pub fn is_sqlite(head: &[u8]) -> bool {
 /// `metadata.yaml` (`sqlite3`, `mcap`); without one, found from the files'
 /// first bytes (SQLite or MCAP magic). `None` if neither tells.
 pub fn storage_of_folder(dir: &Path) -> Option<String> {
-    if let Ok(yaml) = std::fs::read_to_string(dir.join("metadata.yaml")) {
-        if let Some(s) = yaml_scalar(&yaml, "storage_identifier").filter(|s| !s.is_empty()) {
-            return Some(s);
-        }
+    if let Ok(yaml) = std::fs::read_to_string(dir.join("metadata.yaml"))
+        && let Some(s) = yaml_scalar(&yaml, "storage_identifier").filter(|s| !s.is_empty())
+    {
+        return Some(s);
     }
     sorted_files(dir).into_iter().find_map(|p| {
         let head = read_head(&p).ok()?;
@@ -220,8 +220,10 @@ fn connect(path: &Path, immutable: bool) -> Result<Connection> {
     // Pages are read through a memory map (no copy per page: a scan runs
     // about 1.7× faster); SQLite maps only the bytes the file has (at most
     // 2 GiB, reading the rest), so a file cut short is read safely.
-    conn.execute_batch("PRAGMA query_only = ON; PRAGMA cell_size_check = ON; PRAGMA mmap_size = 1099511627776;")
-        .map_err(err)?;
+    conn.execute_batch(
+        "PRAGMA query_only = ON; PRAGMA cell_size_check = ON; PRAGMA mmap_size = 1099511627776;",
+    )
+    .map_err(err)?;
     Ok(conn)
 }
 
@@ -393,10 +395,17 @@ impl Db3Reader {
             // by the metadata, so that rows lost without an error still show.
             let listed = yaml_file_counts(&y);
             for f in reader.files.iter_mut().filter(|f| f.count.is_none()) {
-                let name = f.path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+                let name = f
+                    .path
+                    .file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_default();
                 if let Some(&n) = listed.get(&name) {
                     f.count = Some(n);
-                    reader.damage.note(format!("{}: counted by the bag's metadata: {n} messages", f.path.display()));
+                    reader.damage.note(format!(
+                        "{}: counted by the bag's metadata: {n} messages",
+                        f.path.display()
+                    ));
                 }
             }
         }
@@ -480,13 +489,18 @@ impl Db3Reader {
                 "too short to be an SQLite database (header cut)",
             ));
         }
-        let have = std::fs::metadata(path).map_err(|e| RecordError::io(path, e))?.len();
+        let have = std::fs::metadata(path)
+            .map_err(|e| RecordError::io(path, e))?
+            .len();
         let page_size = page_size(&head);
         let want = header_file_len(&head);
         let cut_short = want.is_some_and(|w| have < w) || page_size.is_some_and(|p| have % p != 0);
         if let Some(want) = want.filter(|&w| have < w) {
             self.damage.bytes_unread += want - have;
-            let text = format!("{}: file of {have} bytes, its header says {want}: cut short", path.display());
+            let text = format!(
+                "{}: file of {have} bytes, its header says {want}: cut short",
+                path.display()
+            );
             self.damage.note(text);
         }
         let wal = wal_has_data(path);
@@ -661,18 +675,30 @@ impl Db3Reader {
         channels.sort_by_key(|c| c.0);
         let mut past_end = HashSet::new();
         if let (true, false, Some(page_size)) = (cut_short, wal_has_data(path), page_size) {
-            let root = conn.query_row("SELECT rootpage FROM sqlite_master WHERE type = 'table' AND name = 'messages'", (), |r| r.get::<_, i64>(0));
+            let root = conn.query_row(
+                "SELECT rootpage FROM sqlite_master WHERE type = 'table' AND name = 'messages'",
+                (),
+                |r| r.get::<_, i64>(0),
+            );
             if let Ok(root) = root {
                 past_end = rows_past_end(path, &head, page_size, have, root);
             }
             if !past_end.is_empty() {
                 self.damage.row_ranges_skipped += 1;
-                let text = format!("{}: {} rows have bytes past the end of the file (read as zeros); skipped", path.display(), past_end.len());
+                let text = format!(
+                    "{}: {} rows have bytes past the end of the file (read as zeros); skipped",
+                    path.display(),
+                    past_end.len()
+                );
                 self.damage.note(text);
             }
         }
         // A whole file with rosbag2's own messages table is scanned directly.
-        let fast_root = if cut_short || wal_has_data(path) { None } else { direct_scan_root(&conn) };
+        let fast_root = if cut_short || wal_has_data(path) {
+            None
+        } else {
+            direct_scan_root(&conn)
+        };
         Ok((
             FileMeta {
                 path: path.to_path_buf(),
@@ -733,15 +759,29 @@ impl Db3Reader {
             let (id, timestamp, file, channel, at) = loop {
                 if let Some(step) = self.fast_step() {
                     match step {
-                        Fast::Row { id, topic_id, timestamp, data } => {
+                        Fast::Row {
+                            id,
+                            topic_id,
+                            timestamp,
+                            data,
+                        } => {
                             let cur = self.cur.as_mut().expect("a fast scan has a cursor");
-                            id_gap(cur.next_id, &mut cur.lost_by_id, &self.files[cur.file].path, id, &mut self.damage);
+                            id_gap(
+                                cur.next_id,
+                                &mut cur.lost_by_id,
+                                &self.files[cur.file].path,
+                                id,
+                                &mut self.damage,
+                            );
                             cur.rows_seen += 1;
                             cur.next_id = id.checked_add(1);
                             let file = cur.file;
                             if timestamp < 0 {
                                 self.damage.messages_lost += 1;
-                                let text = format!("{}: row id {id}: negative timestamp; skipped", self.files[file].path.display());
+                                let text = format!(
+                                    "{}: row id {id}: negative timestamp; skipped",
+                                    self.files[file].path.display()
+                                );
                                 self.damage.note(text);
                                 continue;
                             }
@@ -758,7 +798,11 @@ impl Db3Reader {
                         Fast::Surprise(what) => {
                             // SQLite reads on from the last row given (and judges the damage, if any).
                             let cur = self.cur.as_mut().expect("a fast scan has a cursor");
-                            tracing::debug!("{}: direct scan stops ({what}); SQLite reads on from id {:?}", self.files[cur.file].path.display(), cur.next_id);
+                            tracing::debug!(
+                                "{}: direct scan stops ({what}); SQLite reads on from id {:?}",
+                                self.files[cur.file].path.display(),
+                                cur.next_id
+                            );
                             cur.fast = None;
                         }
                     }
@@ -784,10 +828,13 @@ impl Db3Reader {
                 let mut out = std::mem::take(&mut self.scratch);
                 out.clear();
                 let src = self.bytes(at);
-                let res = zstd::stream::read::Decoder::new(src).and_then(|d| d.take(MAX_MESSAGE_BYTES + 1).read_to_end(&mut out));
+                let res = zstd::stream::read::Decoder::new(src)
+                    .and_then(|d| d.take(MAX_MESSAGE_BYTES + 1).read_to_end(&mut out));
                 self.scratch = out;
                 let what = match res {
-                    Ok(n) if n as u64 > MAX_MESSAGE_BYTES => Some(format!("decompresses to more than {MAX_MESSAGE_BYTES} bytes")),
+                    Ok(n) if n as u64 > MAX_MESSAGE_BYTES => Some(format!(
+                        "decompresses to more than {MAX_MESSAGE_BYTES} bytes"
+                    )),
                     Ok(_) => None,
                     Err(e) => Some(format!("zstd: {e}")),
                 };
@@ -805,7 +852,13 @@ impl Db3Reader {
             Compression::MessageZstd => &self.scratch[..],
         };
         let channel = &self.files[file].channels[channel].1;
-        Some(RawMessage { channel, sequence: id as u32, log_time: timestamp, publish_time: timestamp, data })
+        Some(RawMessage {
+            channel,
+            sequence: id as u32,
+            log_time: timestamp,
+            publish_time: timestamp,
+            data,
+        })
     }
 
     /// The bytes of a message where they lie.
@@ -815,7 +868,14 @@ impl Db3Reader {
                 let row = &self.batch.rows[i];
                 &self.batch.data[row.start..row.end]
             }
-            At::Map(start, end) => &self.cur.as_ref().and_then(|c| c.fast.as_ref()).expect("a fast scan holds the map").map[start..end],
+            At::Map(start, end) => {
+                &self
+                    .cur
+                    .as_ref()
+                    .and_then(|c| c.fast.as_ref())
+                    .expect("a fast scan holds the map")
+                    .map[start..end]
+            }
             At::Overflow => &self.overflow[..],
         }
     }
@@ -836,7 +896,10 @@ impl Db3Reader {
                 self.damage.unknown_channel += 1;
                 if !meta.unknown_noted {
                     meta.unknown_noted = true;
-                    let text = format!("{}: row id {id}: topic id {topic_id} is not in the topics table", meta.path.display());
+                    let text = format!(
+                        "{}: row id {id}: topic id {topic_id} is not in the topics table",
+                        meta.path.display()
+                    );
                     self.damage.note(text);
                 }
                 None
@@ -893,8 +956,19 @@ impl Db3Reader {
             // rosbag2 numbers rows from 1: rows below the first SQLite finds
             // are missing ones (see `id_gap`).
             let next_id = Some(meta.min_id.map_or(1, |m| m.min(1)));
-            let fast = meta.fast_root.filter(|_| self.direct).and_then(|root| FastScan::open(&meta.path, root));
-            self.cur = Some(Cursor { file: i, conn, next_id, rows_seen: 0, lost_by_id: 0, probes: 0, fast });
+            let fast = meta
+                .fast_root
+                .filter(|_| self.direct)
+                .and_then(|root| FastScan::open(&meta.path, root));
+            self.cur = Some(Cursor {
+                file: i,
+                conn,
+                next_id,
+                rows_seen: 0,
+                lost_by_id: 0,
+                probes: 0,
+                fast,
+            });
             return true;
         }
         false
@@ -960,7 +1034,9 @@ fn varint(b: &[u8]) -> Option<(u64, usize)> {
 fn rows_past_end(path: &Path, head: &[u8], page_size: u64, len: u64, root: i64) -> HashSet<i64> {
     use std::io::{Seek, SeekFrom};
     let mut out = HashSet::new();
-    let Ok(mut file) = std::fs::File::open(path) else { return out };
+    let Ok(mut file) = std::fs::File::open(path) else {
+        return out;
+    };
     let usable = page_size - u64::from(head[20]);
     let pages = len.div_ceil(page_size);
     // Page `n` into `buf`, zero-filled past the end of the file.
@@ -987,21 +1063,34 @@ fn rows_past_end(path: &Path, head: &[u8], page_size: u64, len: u64, root: i64) 
         let kind = page[base];
         let cells = u16::from_be_bytes([page[base + 3], page[base + 4]]) as usize;
         let header = base + if kind == 0x05 { 12 } else { 8 };
-        let pointer = |k: usize| page.get(header + 2 * k..header + 2 * k + 2).map(|b| u16::from_be_bytes([b[0], b[1]]) as usize);
+        let pointer = |k: usize| {
+            page.get(header + 2 * k..header + 2 * k + 2)
+                .map(|b| u16::from_be_bytes([b[0], b[1]]) as usize)
+        };
         match kind {
             0x05 => {
                 for k in 0..cells {
                     if let Some(child) = pointer(k).and_then(|c| page.get(c..c + 4)) {
-                        stack.push(u64::from(u32::from_be_bytes(child.try_into().expect("4 bytes"))));
+                        stack.push(u64::from(u32::from_be_bytes(
+                            child.try_into().expect("4 bytes"),
+                        )));
                     }
                 }
-                stack.push(u64::from(u32::from_be_bytes(page[base + 8..base + 12].try_into().expect("4 bytes"))));
+                stack.push(u64::from(u32::from_be_bytes(
+                    page[base + 8..base + 12].try_into().expect("4 bytes"),
+                )));
             }
             0x0d => {
                 for k in 0..cells {
-                    let Some(c) = pointer(k).filter(|&c| c < page.len()) else { continue };
-                    let Some((payload, a)) = varint(&page[c..]) else { continue };
-                    let Some((rowid, b)) = varint(&page[c + a..]) else { continue };
+                    let Some(c) = pointer(k).filter(|&c| c < page.len()) else {
+                        continue;
+                    };
+                    let Some((payload, a)) = varint(&page[c..]) else {
+                        continue;
+                    };
+                    let Some((rowid, b)) = varint(&page[c + a..]) else {
+                        continue;
+                    };
                     let local = if payload <= max_local {
                         payload
                     } else {
@@ -1013,7 +1102,9 @@ fn rows_past_end(path: &Path, head: &[u8], page_size: u64, len: u64, root: i64) 
                     let mut cut = cell_end > present;
                     if overflow && !cut {
                         let at = c + a + b + local as usize;
-                        let mut next = page.get(at..at + 4).map_or(0, |p| u64::from(u32::from_be_bytes(p.try_into().expect("4 bytes"))));
+                        let mut next = page.get(at..at + 4).map_or(0, |p| {
+                            u64::from(u32::from_be_bytes(p.try_into().expect("4 bytes")))
+                        });
                         let mut left = (payload - local).div_ceil(usable - 4);
                         while left > 0 && !cut {
                             if next == 0 || next > pages || !read(next, &mut ovfl) {
@@ -1023,7 +1114,9 @@ fn rows_past_end(path: &Path, head: &[u8], page_size: u64, len: u64, root: i64) 
                             if next * page_size > len {
                                 cut = true;
                             }
-                            next = u64::from(u32::from_be_bytes(ovfl[..4].try_into().expect("4 bytes")));
+                            next = u64::from(u32::from_be_bytes(
+                                ovfl[..4].try_into().expect("4 bytes"),
+                            ));
                         }
                         cut |= left > 0 && next > pages;
                     }
@@ -1043,13 +1136,26 @@ fn rows_past_end(path: &Path, head: &[u8], page_size: u64, len: u64, root: i64) 
 /// `topic_id`, `timestamp`, `data`, in that order.
 fn direct_scan_root(conn: &Connection) -> Option<u32> {
     let mut stmt = conn.prepare("PRAGMA table_info(messages)").ok()?;
-    let cols: Vec<(String, String, i64)> = stmt.query_map((), |r| Ok((r.get(1)?, r.get(2)?, r.get(5)?))).ok()?.collect::<rusqlite::Result<_>>().ok()?;
+    let cols: Vec<(String, String, i64)> = stmt
+        .query_map((), |r| Ok((r.get(1)?, r.get(2)?, r.get(5)?)))
+        .ok()?
+        .collect::<rusqlite::Result<_>>()
+        .ok()?;
     let names: Vec<&str> = cols.iter().map(|c| c.0.as_str()).collect();
-    let rowid_alias = cols.first().is_some_and(|c| c.1.eq_ignore_ascii_case("INTEGER") && c.2 == 1) && cols.iter().skip(1).all(|c| c.2 == 0);
+    let rowid_alias = cols
+        .first()
+        .is_some_and(|c| c.1.eq_ignore_ascii_case("INTEGER") && c.2 == 1)
+        && cols.iter().skip(1).all(|c| c.2 == 0);
     if names != ["id", "topic_id", "timestamp", "data"] || !rowid_alias {
         return None;
     }
-    let root = conn.query_row("SELECT rootpage FROM sqlite_master WHERE type = 'table' AND name = 'messages'", (), |r| r.get::<_, i64>(0)).ok()?;
+    let root = conn
+        .query_row(
+            "SELECT rootpage FROM sqlite_master WHERE type = 'table' AND name = 'messages'",
+            (),
+            |r| r.get::<_, i64>(0),
+        )
+        .ok()?;
     u32::try_from(root).ok().filter(|&r| r > 1)
 }
 
@@ -1066,7 +1172,12 @@ enum At {
 
 /// One step of a [`FastScan`].
 enum Fast {
-    Row { id: i64, topic_id: i64, timestamp: i64, data: At },
+    Row {
+        id: i64,
+        topic_id: i64,
+        timestamp: i64,
+        data: At,
+    },
     End,
     /// Something a plain rosbag2 file does not hold: SQLite takes over.
     Surprise(&'static str),
@@ -1123,7 +1234,11 @@ fn serial_int(t: u64, b: &[u8]) -> i64 {
     match t {
         8 => 0,
         9 => 1,
-        _ => b.iter().fold(if b[0] & 0x80 != 0 { -1i64 } else { 0 }, |v, &x| (v << 8) | i64::from(x)),
+        _ => b
+            .iter()
+            .fold(if b[0] & 0x80 != 0 { -1i64 } else { 0 }, |v, &x| {
+                (v << 8) | i64::from(x)
+            }),
     }
 }
 
@@ -1139,7 +1254,17 @@ impl FastScan {
             return None;
         }
         let pages = u32::try_from(map.len() / page_size).ok()?;
-        Some(FastScan { map, page_size, usable, pages, root: Some(root), stack: Vec::new(), leaf: None, last_id: None, entered: 0 })
+        Some(FastScan {
+            map,
+            page_size,
+            usable,
+            pages,
+            root: Some(root),
+            stack: Vec::new(),
+            leaf: None,
+            last_id: None,
+            entered: 0,
+        })
     }
 
     fn page(&self, n: u32) -> &[u8] {
@@ -1159,7 +1284,9 @@ impl FastScan {
             let target = match self.root.take() {
                 Some(root) => root,
                 None => loop {
-                    let Some(&(page, next)) = self.stack.last() else { return Fast::End };
+                    let Some(&(page, next)) = self.stack.last() else {
+                        return Fast::End;
+                    };
                     let p = self.page(page);
                     let cells = be16(p, 3);
                     if usize::from(next) < cells {
@@ -1205,8 +1332,12 @@ impl FastScan {
         if at < 8 + 2 * cells || at >= usable {
             return Fast::Surprise("cell out of its page");
         }
-        let Some((payload, a)) = varint(&p[at..]) else { return Fast::Surprise("cell cut") };
-        let Some((rowid, b)) = varint(&p[at + a..]) else { return Fast::Surprise("cell cut") };
+        let Some((payload, a)) = varint(&p[at..]) else {
+            return Fast::Surprise("cell cut");
+        };
+        let Some((rowid, b)) = varint(&p[at + a..]) else {
+            return Fast::Surprise("cell cut");
+        };
         let id = rowid as i64;
         if self.last_id.is_some_and(|last| id <= last) {
             return Fast::Surprise("row ids out of order");
@@ -1229,19 +1360,34 @@ impl FastScan {
         }
         let rec = &p[start..start + local];
         // Record: header size, then serial types (NULL id, topic_id, timestamp, data).
-        let Some((header, mut h)) = varint(rec) else { return Fast::Surprise("record cut") };
+        let Some((header, mut h)) = varint(rec) else {
+            return Fast::Surprise("record cut");
+        };
         let header = header as usize;
         let mut types = [0u64; 4];
         for t in &mut types {
-            let Some((v, n)) = varint(&rec[h.min(rec.len())..]) else { return Fast::Surprise("record header cut") };
+            let Some((v, n)) = varint(&rec[h.min(rec.len())..]) else {
+                return Fast::Surprise("record header cut");
+            };
             *t = v;
             h += n;
         }
-        let (Some(s1), Some(s2), Some(s3)) = (serial_size(types[1]), serial_size(types[2]), serial_size(types[3])) else {
+        let (Some(s1), Some(s2), Some(s3)) = (
+            serial_size(types[1]),
+            serial_size(types[2]),
+            serial_size(types[3]),
+        ) else {
             return Fast::Surprise("record column of another type");
         };
         let ints = |t: u64| matches!(t, 1..=6 | 8 | 9);
-        if h != header || types[0] != 0 || !ints(types[1]) || !ints(types[2]) || types[3] < 12 || header + s1 + s2 > local || header + s1 + s2 + s3 != payload {
+        if h != header
+            || types[0] != 0
+            || !ints(types[1])
+            || !ints(types[2])
+            || types[3] < 12
+            || header + s1 + s2 > local
+            || header + s1 + s2 + s3 != payload
+        {
             return Fast::Surprise("record is not (NULL, integer, integer, blob)");
         }
         let topic_id = serial_int(types[1], &rec[header..header + s1]);
@@ -1270,7 +1416,12 @@ impl FastScan {
             At::Overflow
         };
         self.last_id = Some(id);
-        Fast::Row { id, topic_id, timestamp, data }
+        Fast::Row {
+            id,
+            topic_id,
+            timestamp,
+            data,
+        }
     }
 }
 
@@ -1299,12 +1450,18 @@ fn column_names(conn: &Connection, table: &str) -> rusqlite::Result<Vec<String>>
 /// b-tree no longer reaches (SQLite passes over such cells without an error).
 /// The file's row count, when known, settles the number at the end.
 fn id_gap(next_id: Option<i64>, lost_by_id: &mut u64, path: &Path, id: i64, damage: &mut Damage) {
-    let Some(expected) = next_id.filter(|&n| id > n) else { return };
+    let Some(expected) = next_id.filter(|&n| id > n) else {
+        return;
+    };
     let gap = (i128::from(id) - i128::from(expected)) as u64;
     *lost_by_id += gap;
     damage.messages_lost += gap;
     damage.row_ranges_skipped += 1;
-    damage.note(format!("{}: ids {expected} to {} missing (read past without an error)", path.display(), id - 1));
+    damage.note(format!(
+        "{}: ids {expected} to {} missing (read past without an error)",
+        path.display(),
+        id - 1
+    ));
 }
 
 /// Copy the next rows of `cur` into `batch`; on an SQLite error, note it and
@@ -1558,7 +1715,10 @@ mod tests {
     fn per_file_counts_are_read_from_the_metadata() {
         let y = "rosbag2_bagfile_information:\n  files:\n  - duration:\n      nanoseconds: 5\n    message_count: 26\n    path: t1_0.db3\n  - path: \"t1_1.db3\"\n    message_count: 4\n  message_count: 30\n  relative_file_paths:\n  - t1_0.db3\n";
         let c = yaml_file_counts(y);
-        assert_eq!((c.get("t1_0.db3"), c.get("t1_1.db3"), c.len()), (Some(&26), Some(&4), 2));
+        assert_eq!(
+            (c.get("t1_0.db3"), c.get("t1_1.db3"), c.len()),
+            (Some(&26), Some(&4), 2)
+        );
     }
 
     #[test]
@@ -1625,9 +1785,27 @@ mod tests {
         // one or several overflow pages.
         let rows: Vec<(i64, i64, Vec<u8>)> = (0..3000)
             .map(|i: i64| {
-                let len = match i % 50 { 7 => 5000, 13 => 20_000, 21 => 0, _ => (i % 97) as usize };
-                let t = [0, 1, 127, -3, 40_000, 1 << 40, i64::MAX, 1_700_000_000_000_000_000 + i][(i % 8) as usize];
-                (1 + i % 2, t.max(0), (0..len).map(|k| (k as i64 * 31 + i) as u8).collect())
+                let len = match i % 50 {
+                    7 => 5000,
+                    13 => 20_000,
+                    21 => 0,
+                    _ => (i % 97) as usize,
+                };
+                let t = [
+                    0,
+                    1,
+                    127,
+                    -3,
+                    40_000,
+                    1 << 40,
+                    i64::MAX,
+                    1_700_000_000_000_000_000 + i,
+                ][(i % 8) as usize];
+                (
+                    1 + i % 2,
+                    t.max(0),
+                    (0..len).map(|k| (k as i64 * 31 + i) as u8).collect(),
+                )
             })
             .collect();
         humble_bag(&path, &rows);
@@ -1643,13 +1821,17 @@ mod tests {
         // A direct scan that meets something unusual hands over to SQLite
         // without losing or repeating a row: here a float where topic_id is.
         let c = Connection::open(&path).unwrap();
-        c.execute("UPDATE messages SET topic_id = 1.5 WHERE id = 1500", ()).unwrap();
+        c.execute("UPDATE messages SET topic_id = 1.5 WHERE id = 1500", ())
+            .unwrap();
         drop(c);
         let mut r = Db3Reader::open(&path).unwrap();
         let got = read(&mut r);
         assert_eq!(got.len(), rows.len() - 1);
         assert_eq!(r.damage().messages_lost, 1, "{}", r.damage().summary());
-        assert_eq!([&got[..1499], &got[1499..]].concat(), [&slow[..1499], &slow[1500..]].concat());
+        assert_eq!(
+            [&got[..1499], &got[1499..]].concat(),
+            [&slow[..1499], &slow[1500..]].concat()
+        );
     }
 
     #[test]

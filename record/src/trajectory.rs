@@ -326,10 +326,11 @@ impl TrajectoryReader {
             return None;
         }
         if t.starts_with('#') {
-            if self.format == TrajectoryFormat::Euroc && t.contains(',') {
-                if let Err(e) = check_euroc_header(path, row, t) {
-                    return Some(Err(e));
-                }
+            if self.format == TrajectoryFormat::Euroc
+                && t.contains(',')
+                && let Err(e) = check_euroc_header(path, row, t)
+            {
+                return Some(Err(e));
             }
             return None;
         }
@@ -929,10 +930,16 @@ mod tests {
             }
             std::fs::write(&path, &b).unwrap();
             match read_trajectory(&path) {
-                Ok(poses) => assert!(poses.windows(2).all(|w| w[0].0 <= w[1].0), "trial {trial}: stamps in order"),
+                Ok(poses) => assert!(
+                    poses.windows(2).all(|w| w[0].0 <= w[1].0),
+                    "trial {trial}: stamps in order"
+                ),
                 Err(e) => {
                     let e = e.to_string();
-                    assert!(e.contains("m.txt") && !e.contains('\n'), "trial {trial}: {e}");
+                    assert!(
+                        e.contains("m.txt") && !e.contains('\n'),
+                        "trial {trial}: {e}"
+                    );
                 }
             }
         }
