@@ -22,8 +22,7 @@ fn pose(i: u64) -> PoseStamped {
 }
 
 fn child(path: &Path) {
-    let mut opts = RecorderOptions::default();
-    opts.flush_interval = Duration::from_millis(50);
+    let opts = RecorderOptions { flush_interval: Duration::from_millis(50), ..Default::default() };
     let rec = Recorder::create(path, &record::Params::new(), opts).unwrap();
     let start = Instant::now();
     let mut last = 0;

@@ -10,9 +10,7 @@ use record::{FlightReader, Logged, Message, Params, Recorder, RecorderOptions};
 fn a_full_queue_drops_the_newest_and_counts_every_drop() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("tiny-queue.mcap");
-    let mut opts = RecorderOptions::default();
-    opts.queue_capacity = 8;
-    opts.flush_interval = Duration::from_millis(20);
+    let opts = RecorderOptions { queue_capacity: 8, flush_interval: Duration::from_millis(20), ..Default::default() };
     let rec = Recorder::create(&path, &Params::new(), opts).unwrap();
     let mut kept = Vec::new();
     let mut dropped = 0u64;

@@ -33,8 +33,7 @@ fn child(path: &Path) {
         let lim = libc::rlimit { rlim_cur: 256 << 10, rlim_max: 256 << 10 };
         assert_eq!(libc::setrlimit(libc::RLIMIT_FSIZE, &lim), 0);
     }
-    let mut opts = RecorderOptions::default();
-    opts.flush_interval = Duration::from_millis(5);
+    let mut opts = RecorderOptions { flush_interval: Duration::from_millis(5), ..Default::default() };
     opts.writer.compression = false; // grow the file fast
     let rec = Recorder::create(path, &Params::new(), opts).unwrap();
     let mut i = 0u64;
@@ -43,7 +42,7 @@ fn child(path: &Path) {
             Ok(_) => i += 1,
             Err(e) => break e,
         }
-        if i % 200 == 0 {
+        if i.is_multiple_of(200) {
             std::thread::sleep(Duration::from_millis(1));
         }
         assert!(i < 10_000_000, "the size limit never hit");

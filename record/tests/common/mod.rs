@@ -47,7 +47,7 @@ pub fn step(i: u64) -> Vec<(&'static str, Message)> {
         yaw: -0.25,
         lowest_point: p3(i, 2.0),
         sag: 0.3,
-        vertex_inside: i % 3 != 0,
+        vertex_inside: !i.is_multiple_of(3),
         force_a: v(i, 3.0),
         force_b: v(i, 4.0),
         curve: (0..(i % 5) * 4).map(|k| p3(i, k as f64)).collect(),
