@@ -8,10 +8,14 @@
 //!
 //! Files are opened read-only and, unless a `-wal` file holds data beside
 //! them, `immutable` (no lock, no journal, nothing ever written, so a damaged
-//! file stays as it is). Messages stream in `id` order (file order), a batch
-//! at a time (`WHERE id >= ? ORDER BY id LIMIT n`, at most [`BATCH_ROWS`]
-//! rows or about [`BATCH_BYTES`] of payload), copied into one reused buffer:
-//! the table is never loaded whole.
+//! file stays as it is). Messages stream in `id` order (file order), never
+//! loading the table whole: a whole file with rosbag2's own `messages`
+//! columns is read straight from its pages (the direct scan: the table's
+//! b-tree walked in order through a memory map, payloads borrowed from it),
+//! and SQLite takes over from the last row at anything unusual; otherwise
+//! SQLite queries a batch at a time (`WHERE id >= ? ORDER BY id LIMIT n`, at
+//! most [`BATCH_ROWS`] rows or about [`BATCH_BYTES`] of payload), copied into
+//! one reused buffer.
 //!
 //! Damage: when SQLite fails mid-scan (“database disk image is malformed”,
 //! a file cut short), the error is noted naming the file and id, and reading
@@ -22,7 +26,8 @@
 //! at open, often still answerable from the timestamp index) when it is
 //! known, else from the ids skipped (rosbag2's ids are consecutive). A row
 //! with unusable fields (wrong type, negative time) is skipped and counted
-//! lost. A file shorter than its header says counts the missing bytes in
+//! lost, and so are ids missing between the rows read (SQLite passes over
+//! cells a damaged b-tree no longer reaches without an error). A file shorter than its header says counts the missing bytes in
 //! [`Damage::bytes_unread`]; so does a folder file that cannot be opened at
 //! all (noted, skipped). The open fails only when no file is usable.
 

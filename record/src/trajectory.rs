@@ -222,8 +222,6 @@ pub struct TrajectoryReader {
     line: Vec<u8>,
     row: u64,
     last_stamp: Option<i64>,
-    /// Bytes consumed so far.
-    consumed: u64,
     done: bool,
 }
 
@@ -257,7 +255,6 @@ impl TrajectoryReader {
             line: Vec::new(),
             row: 0,
             last_stamp: None,
-            consumed: 0,
             done: false,
         })
     }
@@ -275,11 +272,6 @@ impl TrajectoryReader {
         body_name(&self.path)
     }
 
-    /// Bytes of the file read so far.
-    pub fn consumed(&self) -> u64 {
-        self.consumed
-    }
-
     /// The next line as text; `None` at the end.
     fn next_line(&mut self) -> Option<Result<()>> {
         if self.done {
@@ -294,7 +286,7 @@ impl TrajectoryReader {
                 self.done = true;
                 return None;
             }
-            Ok(n) => self.consumed += n as u64,
+            Ok(_) => {}
             Err(e) => {
                 self.done = true;
                 return Some(Err(RecordError::io(&self.path, e)));
