@@ -54,9 +54,10 @@ pub fn motive_csv(data: &[u8]) {
     let output = scratch("motive-out", "mcap");
     write_file(&input, data);
     let params = record::Params::new();
-    let _ = record::import(&input, &output, &record::PoseSources::default(), &params);
+    let flight = record::FlightInput::Log(input.clone());
+    let _ = record::import(&flight, &output, &record::PoseSources::default(), &params);
     let named = record::PoseSources { body_a: Some("cfA".into()), body_b: Some("cfB".into()), ..Default::default() };
-    let _ = record::import(&input, &output, &named, &params);
+    let _ = record::import(&flight, &output, &named, &params);
     let _ = std::fs::remove_file(&input);
     let _ = std::fs::remove_file(&output);
 }
