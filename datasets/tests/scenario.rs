@@ -282,3 +282,31 @@ fn csv_reference_reads_a_file() {
     let e = CsvReference::from_path(&bad).unwrap_err().to_string();
     assert!(e.contains("bad.csv: line 4: field `yaw`"), "{e}");
 }
+
+/// The segment lookup (a guess from the mean spacing, then a few steps or a
+/// binary search) finds the same segment as a plain search, on a regular
+/// 100 Hz file and on an irregular one, at row times and between them.
+#[test]
+fn csv_reference_finds_every_segment_on_regular_and_irregular_files() {
+    let regular: Vec<f64> = (0..2001).map(|k| k as f64 / 100.0).collect();
+    // Irregular: clustered rows, then long gaps (the guess is far off).
+    let irregular: Vec<f64> = (0..400).map(|k| if k < 300 { k as f64 * 1e-3 } else { 0.3 + (k - 299) as f64 * 7.0 }).collect();
+    for times in [regular, irregular] {
+        let mut text = String::from("t,x,y,z,yaw,s\n");
+        for (k, t) in times.iter().enumerate() {
+            text.push_str(&format!("{t},{},0,1,0,0.5\n", k as f64));
+        }
+        let r = CsvReference::from_reader(text.as_bytes(), "ref.csv").unwrap();
+        let (t0, t1) = (times[0], times[times.len() - 1]);
+        for j in 1..20_000 {
+            let t = t0 + (t1 - t0) * j as f64 / 20_000.0;
+            let want = times.iter().rposition(|&ti| ti <= t).unwrap();
+            let f = (t - times[want]) / (times[want + 1] - times[want]);
+            let x = r.setpoint(t).lowest_point.x;
+            assert!((x - (want as f64 + f)).abs() < 1e-9, "t {t}: x {x}, want segment {want}");
+        }
+        for (k, &t) in times.iter().enumerate().skip(1).take(times.len() - 2) {
+            assert_eq!(r.setpoint(t).lowest_point.x, k as f64, "at row {k}");
+        }
+    }
+}

@@ -36,7 +36,9 @@ pub fn run(args: InfoArgs, global: &Global) -> Result<()> {
     if info.files.len() > 1 {
         println!("  files: {}", info.files.len());
     }
-    println!("  profile: {}", info.profile.as_deref().unwrap_or("(none)"));
+    if let Some(profile) = &info.profile {
+        println!("  profile: {profile}");
+    }
     println!("  messages: {}   duration: {:.3} s", info.messages, info.duration_s);
     println!("  topics:");
     let width = info.topics.iter().map(|t| t.topic.len()).max().unwrap_or(0);

@@ -45,6 +45,28 @@ impl CsvReference {
         Self::read(reader, file, name)
     }
 
+    /// The segment `i` with `t_i ≤ t < t_{i+1}`, for `t` strictly inside the
+    /// rows' span. References are mostly sampled at a fixed rate, so the
+    /// index guessed from the mean spacing is at most a step or two away;
+    /// when it is not (an irregular file), a binary search finds it. Either
+    /// way the answer is the one `partition_point` gives.
+    fn segment(&self, t: f64) -> usize {
+        let rows = &self.rows;
+        let last = rows.len() - 1;
+        let span = rows[last][0] - rows[0][0];
+        let mut i = (((t - rows[0][0]) / span * last as f64) as usize).min(last - 1);
+        for _ in 0..4 {
+            if rows[i][0] > t {
+                i -= 1;
+            } else if rows[i + 1][0] <= t {
+                i += 1;
+            } else {
+                return i;
+            }
+        }
+        rows.partition_point(|r| r[0] <= t) - 1
+    }
+
     /// The rows (t, x, y, z, yaw, s) with yaw unwrapped.
     pub fn rows(&self) -> &[[f64; 6]] {
         &self.rows
@@ -60,27 +82,30 @@ impl CsvReference {
             let skipped = bytes.get(p.byte() as usize..).unwrap_or(&[]).iter().take_while(|b| matches!(b, b'\n' | b'\r'));
             p.line() + skipped.filter(|b| **b == b'\n').count() as u64
         };
-        let mut rdr =
-            csv::ReaderBuilder::new().has_headers(false).flexible(true).trim(csv::Trim::All).from_reader(bytes.as_slice());
-        let mut record = csv::StringRecord::new();
-        let line_of = |r: &csv::StringRecord| line_at(r.position());
+        // Bytes, trimmed by hand: the csv crate's own trimming re-validates
+        // and re-allocates every record, a fifth of a replay's time on a
+        // 100 Hz hour-long reference.
+        let mut rdr = csv::ReaderBuilder::new().has_headers(false).flexible(true).from_reader(bytes.as_slice());
+        let mut record = csv::ByteRecord::new();
+        let line_of = |r: &csv::ByteRecord| line_at(r.position());
+        let text = |field: &[u8]| String::from_utf8_lossy(field.trim_ascii()).into_owned();
         let read_err = |e: csv::Error, file: &PathBuf| ScenarioError::BadRecord {
             file: file.clone(),
             line: line_at(e.position()),
             reason: e.to_string(),
         };
-        if !rdr.read_record(&mut record).map_err(|e| read_err(e, &file))? {
+        if !rdr.read_byte_record(&mut record).map_err(|e| read_err(e, &file))? {
             return Err(ScenarioError::BadHeader { file, line: 1, found: String::new() });
         }
-        let header: Vec<&str> = record.iter().collect();
+        let header: Vec<String> = record.iter().map(text).collect();
         let header_ok = header.len() == 6 && header.iter().zip(CSV_HEADER).all(|(h, want)| h.trim_start_matches('\u{feff}') == want);
         if !header_ok {
             return Err(ScenarioError::BadHeader { file, line: line_of(&record), found: header.join(",") });
         }
-        let mut rows: Vec<Row> = Vec::new();
-        while rdr.read_record(&mut record).map_err(|e| read_err(e, &file))? {
+        let mut rows: Vec<Row> = Vec::with_capacity(bytes.len() / 48);
+        while rdr.read_byte_record(&mut record).map_err(|e| read_err(e, &file))? {
             let line = line_of(&record);
-            if record.len() == 1 && record[0].is_empty() {
+            if record.len() == 1 && record[0].trim_ascii().is_empty() {
                 continue; // a blank line
             }
             if record.len() != 6 {
@@ -88,15 +113,15 @@ impl CsvReference {
             }
             let mut row = [0.0; 6];
             for (i, field) in CSV_HEADER.iter().enumerate() {
-                let text = &record[i];
-                let value: f64 = text.parse().map_err(|_| ScenarioError::BadField {
+                let cell = record[i].trim_ascii();
+                let value = std::str::from_utf8(cell).ok().and_then(|c| c.parse::<f64>().ok()).ok_or_else(|| ScenarioError::BadField {
                     file: file.clone(),
                     line,
                     field,
-                    reason: format!("`{text}` is not a number"),
+                    reason: format!("`{}` is not a number", text(cell)),
                 })?;
                 if !value.is_finite() {
-                    return Err(ScenarioError::BadField { file, line, field, reason: format!("`{text}` is not finite") });
+                    return Err(ScenarioError::BadField { file, line, field, reason: format!("`{}` is not finite", text(cell)) });
                 }
                 row[i] = value;
             }
@@ -143,7 +168,7 @@ impl Reference for CsvReference {
         if t >= last[0] {
             return setpoint_at_rest(last);
         }
-        let i = self.rows.partition_point(|r| r[0] <= t) - 1;
+        let i = self.segment(t);
         let (r0, r1) = (&self.rows[i], &self.rows[i + 1]);
         let dt = r1[0] - r0[0];
         let f = (t - r0[0]) / dt;
