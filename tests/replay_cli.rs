@@ -248,3 +248,41 @@ fn warnings_on_a_pipe_have_no_colour_codes() {
     assert!(err.contains("INFO") || err.contains("WARN"), "a log line to look at: {err}");
     assert!(!err.contains('\u{1b}'), "colour codes on a pipe: {err:?}");
 }
+
+/// Trajectory files pair up, A then B: one alone, an odd number, or one
+/// beside a log is a usage error on one line naming the file (exit 2).
+#[test]
+fn trajectory_files_must_come_in_pairs_and_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let tum = |name: &str, y: f64| {
+        let p = dir.path().join(name);
+        let rows: String = (0..50).map(|k| format!("{}.{:09} {} {y} 1.5 0 0 0 1\n", 100 + k / 100, (k % 100) * 10_000_000, k as f64 * 0.01)).collect();
+        std::fs::write(&p, format!("# timestamp tx ty tz qx qy qz qw\n{rows}")).unwrap();
+        p
+    };
+    let (a, b, c) = (tum("a.txt", -0.5), tum("b.txt", 0.5), tum("c.txt", 0.0));
+    let log = dir.path().join("flight.mcap");
+    replay::synthetic::write_log(&log, &replay::synthetic::SyntheticFlight::flower(1.0)).unwrap();
+    let cases: [(&[&std::path::Path], &str); 3] = [
+        (&[&a], "a.txt: one trajectory file alone"),
+        (&[&a, &b, &c], "c.txt: 3 trajectory files"),
+        (&[&a, &b, &log], "a.txt: a trajectory file given beside logs or bags"),
+    ];
+    for (inputs, want) in cases {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_catbench")).arg("replay").args(inputs).args(["--reference", "hover", "-q"]).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{inputs:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(err.contains(want), "want {want:?} in {err}");
+    }
+    // The pair itself replays (the file names do not matter: content does).
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_catbench"))
+        .arg("replay")
+        .args([&a, &b])
+        .args(["--reference", "hover", "--cable-length", "2", "--cable-mass", "0.05", "-q", "--json", "-"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(j["samples"], 50);
+}

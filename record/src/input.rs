@@ -80,7 +80,11 @@ pub fn flights(args: &[PathBuf]) -> Result<Flights> {
     }
     if trajectories.len() % 2 == 1 {
         let last = &trajectories[trajectories.len() - 1];
-        return Err(RecordError::bad_file(last, format!("{} trajectory files: they pair up (A then B), so give an even number", trajectories.len())));
+        let what = match trajectories.len() {
+            1 => "one trajectory file alone: trajectory files pair up, A then B".to_string(),
+            n => format!("{n} trajectory files: they pair up (A then B), so give an even number"),
+        };
+        return Err(RecordError::bad_file(last, what));
     }
     out.flights.extend(trajectories.chunks(2).map(|p| FlightInput::Pair(p[0].clone(), p[1].clone())));
     Ok(out)

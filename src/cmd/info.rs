@@ -57,8 +57,8 @@ pub fn run(args: InfoArgs, global: &Global) -> Result<()> {
         println!("  metadata record: {name}");
     }
     println!("  mocap:");
-    print_dropouts("A", info.pose_a.as_ref(), map.topic_of(Stream::PoseA));
-    print_dropouts("B", info.pose_b.as_ref(), map.topic_of(Stream::PoseB));
+    print_dropouts("A", info.pose_a.as_ref(), map.body_a.as_deref().or(map.topic_of(Stream::PoseA)));
+    print_dropouts("B", info.pose_b.as_ref(), map.body_b.as_deref().or(map.topic_of(Stream::PoseB)));
     if info.tf_unresolved > 0 {
         println!("    {} /tf body poses could not be expressed in the common frame", info.tf_unresolved);
     }
