@@ -286,3 +286,52 @@ fn trajectory_files_must_come_in_pairs_and_alone() {
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(j["samples"], 50);
 }
+
+/// A navigation-style `/tf` (odom → base_link → left_wheel) and a mocap
+/// tree (world → cf1) share no frame: naming a body of each is one line
+/// naming both chains (exit 2), where it used to pass the wheel's transform
+/// off as a world pose. In base_link's own tree the bodies replay.
+#[test]
+fn bodies_without_a_common_tf_frame_are_one_line_naming_both_chains() {
+    use datasets::Reference as _;
+    use record::msg::{Header, Quaternion, TfMessage, Transform, TransformStamped, Vector3};
+    let dir = tempfile::tempdir().unwrap();
+    let bag = dir.path().join("nav.mcap");
+    let mut w = record::LogWriter::create(&bag, &record::WriterOptions::default()).unwrap();
+    let tf = w.channel_for::<TfMessage>("/tf").unwrap();
+    let t = |parent: &str, child: &str, ns: i64, x: f64, y: f64| TransformStamped {
+        header: Header::new(ns, parent),
+        child_frame_id: child.into(),
+        transform: Transform { translation: Vector3 { x, y, z: 1.0 }, rotation: Quaternion::default() },
+    };
+    for k in 0..200i64 {
+        let ns = 1_000_000_000 + k * 10_000_000;
+        let msg = TfMessage {
+            transforms: vec![t("odom", "base_link", ns, k as f64 * 0.01, 0.0), t("base_link", "left_wheel", ns, 0.0, 1.0), t("world", "cf1", ns, 0.0, -0.5)],
+        };
+        w.write(tf, 0, ns as u64, ns as u64, &record::cdr::encode(&msg).unwrap()).unwrap();
+    }
+    w.finish().unwrap();
+    let run = |a: &str, b: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_catbench"))
+            .arg("replay")
+            .arg(&bag)
+            .args(["--body-a", a, "--body-b", b, "--reference", "hover", "--cable-length", "2", "--cable-mass", "0.05", "-q", "--json", "-"])
+            .output()
+            .unwrap()
+    };
+    let out = run("cf1", "left_wheel");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(err.contains("no common frame") && err.contains("cf1 → world") && err.contains("left_wheel → base_link → odom"), "{err}");
+    // base_link and left_wheel share odom: the wheel 1 m to the side, in odom.
+    let out = run("base_link", "left_wheel");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(j["samples"].as_u64().unwrap() >= 198, "{}", j["samples"]);
+    let s_mean = j["errors"]["s"]["mean"].as_f64().unwrap();
+    // hover's half-span minus the estimated one (0.5 m: half of the 1 m between the bodies).
+    let hover_s = datasets::builtin("hover").unwrap().setpoint(0.0).half_span;
+    assert!((s_mean - (hover_s - 0.5)).abs() < 1e-9, "s error {s_mean} with hover s {hover_s}");
+}
