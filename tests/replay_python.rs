@@ -148,6 +148,27 @@ fn every_lab_container_replays_to_the_statistics_of_the_same_flight_in_mcap() {
         assert_eq!(got["samples"], base["samples"], "{at}");
         assert_close(&got["errors"], &base["errors"], &at);
     }
+    // evo's APE on the replay of each trajectory pair (its `--mcap` output)
+    // gives the position-norm statistics of its `--json`.
+    for (pair, name) in [(["a.tum", "b.tum"], "tum"), (["a.csv", "b.csv"], "euroc")] {
+        let (out_mcap, stats) = (d.join(format!("{name}-replayed.mcap")), d.join(format!("{name}-stats.json")));
+        let cmd = run(Command::new(env!("CARGO_BIN_EXE_catbench"))
+            .arg("replay")
+            .args(pair.iter().map(|i| d.join(i)))
+            .args(["--cable-length", "2", "--cable-mass", "0.05", "-q", "--t0", &t0.to_string()])
+            .arg("--reference")
+            .arg(d.join("ref.csv"))
+            .arg("--mcap")
+            .arg(&out_mcap)
+            .arg("--json")
+            .arg(&stats));
+        assert!(cmd.status.success(), "{name}: {}", text(&cmd.stderr));
+        let evo_dir = d.join(format!("evo-{name}"));
+        std::fs::create_dir_all(&evo_dir).unwrap();
+        let evo = run(Command::new(&py).arg(script("replay_evo.py")).arg(&out_mcap).arg(&stats).arg(&evo_dir));
+        let stdout = text(&evo.stdout);
+        assert!(evo.status.success() && stdout.contains("EVO_MATCH"), "{name}: {stdout}{}", text(&evo.stderr));
+    }
     // `import` takes the same inputs; the imported logs replay the same.
     let imports: [(&[&str], &[&str], &str); 3] =
         [(&["a.csv", "b.csv"], &[], "euroc.mcap"), (&["genuine_bz2.bag"], &bodies, "tf.mcap"), (&["sqlite3"], &topics, "db3.mcap")];
