@@ -9,8 +9,10 @@ use std::collections::BTreeMap;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
+use crate::bag1::{self, Bag1Reader};
 use crate::db3::{self, Db3Reader};
 use crate::error::{RecordError, Result};
+use crate::import::motive_reader::MotiveReader;
 use crate::input::FlightInput;
 use crate::reader::{Damage, McapReader, RawMessage};
 use crate::trajectory::{detect_trajectory, TrajectoryFormat, TrajectoryPair};
@@ -96,7 +98,7 @@ pub fn detect(path: &Path) -> Result<Format> {
     let head = head_of(path)?;
     if head.starts_with(MAGIC) {
         Ok(Format::Mcap)
-    } else if head.starts_with(BAG1_MAGIC) {
+    } else if bag1::is_bag1(&head) {
         Ok(Format::Rosbag1)
     } else if db3::is_sqlite(&head) {
         Ok(Format::Rosbag2Sqlite3)
@@ -111,13 +113,12 @@ pub fn detect(path: &Path) -> Result<Format> {
     }
 }
 
-/// The first bytes of a ROS 1 bag (format 2.0).
-const BAG1_MAGIC: &[u8] = b"#ROSBAG V2.0\n";
-
 enum Inner {
     Mcap(McapReader),
+    Bag1(Bag1Reader),
     Db3(Db3Reader),
     Trajectory(TrajectoryPair),
+    Motive(MotiveReader),
 }
 
 /// Streams the raw messages of any container; see the module doc.
@@ -130,8 +131,10 @@ macro_rules! each {
     ($self:expr, $r:ident => $e:expr) => {
         match $self {
             Inner::Mcap($r) => $e,
+            Inner::Bag1($r) => $e,
             Inner::Db3($r) => $e,
             Inner::Trajectory($r) => $e,
+            Inner::Motive($r) => $e,
         }
     };
 }
@@ -148,7 +151,8 @@ impl RawReader {
             Format::Catbench | Format::Mcap | Format::Rosbag2Mcap => Inner::Mcap(McapReader::open(path)?),
             Format::Rosbag2Sqlite3 => Inner::Db3(Db3Reader::open(path)?),
             Format::Tum | Format::Euroc => Inner::Trajectory(TrajectoryPair::single(path)?),
-            Format::Rosbag1 | Format::MotiveCsv => return Err(RecordError::bad_file(path, format!("{format} is not read here: `catbench import` it"))),
+            Format::Rosbag1 => Inner::Bag1(Bag1Reader::open(path)?),
+            Format::MotiveCsv => Inner::Motive(MotiveReader::open(path)?),
         };
         let format = match &inner {
             Inner::Mcap(r) if format == Format::Mcap => mcap_format(r),
@@ -225,8 +229,10 @@ impl RawReader {
     pub fn files(&self) -> Vec<PathBuf> {
         match &self.inner {
             Inner::Mcap(r) => r.files().to_vec(),
+            Inner::Bag1(r) => vec![r.path().to_path_buf()],
             Inner::Db3(r) => r.files().to_vec(),
             Inner::Trajectory(r) => r.files(),
+            Inner::Motive(r) => vec![r.path().to_path_buf()],
         }
     }
 }

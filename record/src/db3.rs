@@ -8,27 +8,35 @@
 //!
 //! Files are opened read-only and, unless a `-wal` file holds data beside
 //! them, `immutable` (no lock, no journal, nothing ever written, so a damaged
-//! file stays as it is). Messages stream in `id` order (file order), a batch
-//! at a time (`WHERE id >= ? ORDER BY id LIMIT n`, at most [`BATCH_ROWS`]
-//! rows or about [`BATCH_BYTES`] of payload), copied into one reused buffer:
-//! the table is never loaded whole.
+//! file stays as it is). Messages stream in `id` order (file order), never
+//! loading the table whole: a whole file with rosbag2's own `messages`
+//! columns is read straight from its pages (the direct scan: the table's
+//! b-tree walked in order through a memory map, payloads borrowed from it),
+//! and SQLite takes over from the last row at anything unusual; otherwise
+//! SQLite queries a batch at a time (`WHERE id >= ? ORDER BY id LIMIT n`, at
+//! most [`BATCH_ROWS`] rows or about [`BATCH_BYTES`] of payload), copied into
+//! one reused buffer.
 //!
 //! Damage: when SQLite fails mid-scan (“database disk image is malformed”,
 //! a file cut short), the error is noted naming the file and id, and reading
 //! resumes at the first readable id past the bad rows, found by probing
-//! (`WHERE id >= s LIMIT 1` for growing `s`, then bisection). The rows lost
-//! are counted in [`Damage::messages_lost`]: from the file's row count
-//! (`count(*)`, taken at open, often still answerable from the timestamp
-//! index) when it is known, else from the ids skipped. A row with unusable
-//! fields (wrong type, negative time) is skipped and counted the same way.
-//! A folder file that cannot be opened at all is noted and its bytes counted
-//! in [`Damage::bytes_unread`]; the open fails only when no file is usable.
+//! (`WHERE id >= s LIMIT 1` for growing `s`, then bisection). Each range
+//! skipped counts in [`Damage::row_ranges_skipped`]; the rows lost in
+//! [`Damage::messages_lost`]: from the file's row count (`count(*)`, taken
+//! at open, often still answerable from the timestamp index) when it is
+//! known, else from the ids skipped (rosbag2's ids are consecutive). A row
+//! with unusable fields (wrong type, negative time) is skipped and counted
+//! lost, and so are ids missing between the rows read (SQLite passes over
+//! cells a damaged b-tree no longer reaches without an error). A file shorter than its header says counts the missing bytes in
+//! [`Damage::bytes_unread`]; so does a folder file that cannot be opened at
+//! all (noted, skipped). The open fails only when no file is usable.
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::{BTreeMap, HashMap, HashSet};
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use memmap2::Mmap;
 use rusqlite::config::DbConfig;
 use rusqlite::types::ValueRef;
 use rusqlite::{Connection, OpenFlags};
@@ -66,10 +74,10 @@ pub fn is_sqlite(head: &[u8]) -> bool {
 /// `metadata.yaml` (`sqlite3`, `mcap`); without one, found from the files'
 /// first bytes (SQLite or MCAP magic). `None` if neither tells.
 pub fn storage_of_folder(dir: &Path) -> Option<String> {
-    if let Ok(yaml) = std::fs::read_to_string(dir.join("metadata.yaml")) {
-        if let Some(s) = yaml_scalar(&yaml, "storage_identifier").filter(|s| !s.is_empty()) {
-            return Some(s);
-        }
+    if let Ok(yaml) = std::fs::read_to_string(dir.join("metadata.yaml"))
+        && let Some(s) = yaml_scalar(&yaml, "storage_identifier").filter(|s| !s.is_empty())
+    {
+        return Some(s);
     }
     sorted_files(dir).into_iter().find_map(|p| {
         let head = read_head(&p).ok()?;
@@ -130,6 +138,46 @@ fn compression_of(path: &Path, yaml: &str) -> Result<Compression> {
     }
 }
 
+/// `message_count` of each entry of a rosbag2 metadata text's `files:`
+/// list, by `path`.
+fn yaml_file_counts(yaml: &str) -> HashMap<String, u64> {
+    let mut out = HashMap::new();
+    let mut list = None;
+    let (mut path, mut count) = (None, None);
+    let mut flush = |path: &mut Option<String>, count: &mut Option<u64>| {
+        if let (Some(p), Some(c)) = (path.take(), count.take()) {
+            out.insert(p, c);
+        }
+    };
+    for line in yaml.lines() {
+        let indent = line.len() - line.trim_start().len();
+        let t = line.trim();
+        if t == "files:" {
+            list = Some(indent);
+            continue;
+        }
+        let Some(base) = list else { continue };
+        if t.is_empty() {
+            continue;
+        }
+        if indent < base || (indent == base && !t.starts_with('-')) {
+            break;
+        }
+        let item = t.strip_prefix("- ");
+        if item.is_some() {
+            flush(&mut path, &mut count);
+        }
+        let kv = item.unwrap_or(t);
+        if let Some(v) = kv.strip_prefix("path:") {
+            path = Some(v.trim().trim_matches(['"', '\'']).to_string());
+        } else if let Some(v) = kv.strip_prefix("message_count:") {
+            count = v.trim().parse().ok();
+        }
+    }
+    flush(&mut path, &mut count);
+    out
+}
+
 /// `file:` URI of `path` for SQLite, percent-encoded.
 fn file_uri(path: &Path, immutable: bool) -> String {
     #[cfg(unix)]
@@ -166,13 +214,21 @@ fn connect(path: &Path, immutable: bool) -> Result<Connection> {
     let conn = Connection::open_with_flags(file_uri(path, immutable), flags).map_err(err)?;
     for (cfg, on) in [
         (DbConfig::SQLITE_DBCONFIG_NO_CKPT_ON_CLOSE, true),
-        (DbConfig::SQLITE_DBCONFIG_DEFENSIVE, true),
+        // A file cut short (fewer pages than its header says) is refused as
+        // corrupt unless the schema is "writable"; the connection still
+        // cannot write (read-only, immutable, query_only).
+        (DbConfig::SQLITE_DBCONFIG_WRITABLE_SCHEMA, true),
         (DbConfig::SQLITE_DBCONFIG_TRUSTED_SCHEMA, false),
     ] {
         conn.set_db_config(cfg, on).map_err(err)?;
     }
-    conn.execute_batch("PRAGMA query_only = ON; PRAGMA cell_size_check = ON;")
-        .map_err(err)?;
+    // Pages are read through a memory map (no copy per page: a scan runs
+    // about 1.7× faster); SQLite maps only the bytes the file has (at most
+    // 2 GiB, reading the rest), so a file cut short is read safely.
+    conn.execute_batch(
+        "PRAGMA query_only = ON; PRAGMA cell_size_check = ON; PRAGMA mmap_size = 1099511627776;",
+    )
+    .map_err(err)?;
     Ok(conn)
 }
 
@@ -187,13 +243,20 @@ struct FileMeta {
     path: PathBuf,
     /// The connection opened at the check, taken when reading starts.
     conn: Option<Connection>,
-    channels: HashMap<i64, Arc<ChannelInfo>>,
+    /// By topic id, sorted (looked up once a message: no hashing).
+    channels: Vec<(i64, Arc<ChannelInfo>)>,
     /// `count(*)` of messages, if SQLite could answer.
     count: Option<u64>,
     min_id: Option<i64>,
     max_id: Option<i64>,
     /// A row on an undefined topic id was noted already.
     unknown_noted: bool,
+    /// Rows with bytes past the end of a file cut short: SQLite would read
+    /// those bytes as zeros and return them as data.
+    past_end: HashSet<i64>,
+    /// The messages table's root page, when the file can be scanned
+    /// directly (see [`FastScan`]).
+    fast_root: Option<u32>,
 }
 
 /// Reading state of the current file.
@@ -207,6 +270,8 @@ struct Cursor {
     /// Rows counted lost by ids skipped (replaced by the row count at the end).
     lost_by_id: u64,
     probes: u32,
+    /// The direct scan of the table's pages while it meets nothing unusual.
+    fast: Option<FastScan>,
 }
 
 struct Row {
@@ -240,8 +305,12 @@ pub struct Db3Reader {
     cur: Option<Cursor>,
     batch: Batch,
     batch_rows: usize,
+    direct: bool,
     compression: Compression,
+    /// Decompressed message (message-compressed bags).
     scratch: Vec<u8>,
+    /// A payload gathered from overflow pages by the direct scan.
+    overflow: Vec<u8>,
     damage: Damage,
     topics: BTreeMap<String, String>,
     schema_version: Option<i64>,
@@ -294,8 +363,10 @@ impl Db3Reader {
             cur: None,
             batch: Batch::default(),
             batch_rows: BATCH_ROWS,
+            direct: true,
             compression: Compression::None,
             scratch: Vec::new(),
+            overflow: Vec::new(),
             damage: Damage::default(),
             topics: BTreeMap::new(),
             schema_version: None,
@@ -325,10 +396,35 @@ impl Db3Reader {
         // A folder's metadata.yaml rules; a lone file may carry its own copy.
         if let Some(y) = yaml.or(lone_yaml) {
             reader.compression = compression_of(path, &y)?;
+            // A file SQLite cannot count (its index damaged too) is counted
+            // by the metadata, so that rows lost without an error still show.
+            let listed = yaml_file_counts(&y);
+            for f in reader.files.iter_mut().filter(|f| f.count.is_none()) {
+                let name = f
+                    .path
+                    .file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_default();
+                if let Some(&n) = listed.get(&name) {
+                    f.count = Some(n);
+                    reader.damage.note(format!(
+                        "{}: counted by the bag's metadata: {n} messages",
+                        f.path.display()
+                    ));
+                }
+            }
         }
         let counts: Option<u64> = reader.files.iter().map(|f| f.count).sum();
         reader.damage.expected_messages = counts;
         Ok(reader)
+    }
+
+    /// Read whole files straight from their pages (the default) or every
+    /// row through SQLite queries; for comparisons and tests. Set before the
+    /// first message.
+    pub fn direct_scan(mut self, on: bool) -> Self {
+        self.direct = on;
+        self
     }
 
     /// Rows per query (default [`BATCH_ROWS`]); for measurements.
@@ -402,6 +498,20 @@ impl Db3Reader {
                 "too short to be an SQLite database (header cut)",
             ));
         }
+        let have = std::fs::metadata(path)
+            .map_err(|e| RecordError::io(path, e))?
+            .len();
+        let page_size = page_size(&head);
+        let want = header_file_len(&head);
+        let cut_short = want.is_some_and(|w| have < w) || page_size.is_some_and(|p| have % p != 0);
+        if let Some(want) = want.filter(|&w| have < w) {
+            self.damage.bytes_unread += want - have;
+            let text = format!(
+                "{}: file of {have} bytes, its header says {want}: cut short",
+                path.display()
+            );
+            self.damage.note(text);
+        }
         let wal = wal_has_data(path);
         let (conn, tables) =
             match connect(path, !wal).and_then(|c| table_names(path, &c).map(|t| (c, t))) {
@@ -472,7 +582,7 @@ impl Db3Reader {
             col("offered_qos_profiles", ""),
             col("type_description_hash", "")
         );
-        let mut channels = HashMap::new();
+        let mut channels: Vec<(i64, Arc<ChannelInfo>)> = Vec::new();
         {
             let mut stmt = conn
                 .prepare(&sql)
@@ -529,7 +639,9 @@ impl Db3Reader {
                             })
                             .clone();
                         self.topics.entry(topic).or_insert(type_name);
-                        channels.insert(id, info);
+                        if !channels.iter().any(|c| c.0 == id) {
+                            channels.push((id, info));
+                        }
                     }
                     Ok(None) => break,
                     Err(e) if channels.is_empty() => return Err(bad("topics table unreadable", e)),
@@ -569,6 +681,33 @@ impl Db3Reader {
         } else {
             None
         };
+        channels.sort_by_key(|c| c.0);
+        let mut past_end = HashSet::new();
+        if let (true, false, Some(page_size)) = (cut_short, wal_has_data(path), page_size) {
+            let root = conn.query_row(
+                "SELECT rootpage FROM sqlite_master WHERE type = 'table' AND name = 'messages'",
+                (),
+                |r| r.get::<_, i64>(0),
+            );
+            if let Ok(root) = root {
+                past_end = rows_past_end(path, &head, page_size, have, root);
+            }
+            if !past_end.is_empty() {
+                self.damage.row_ranges_skipped += 1;
+                let text = format!(
+                    "{}: {} rows have bytes past the end of the file (read as zeros); skipped",
+                    path.display(),
+                    past_end.len()
+                );
+                self.damage.note(text);
+            }
+        }
+        // A whole file with rosbag2's own messages table is scanned directly.
+        let fast_root = if cut_short || wal_has_data(path) {
+            None
+        } else {
+            direct_scan_root(&conn)
+        };
         Ok((
             FileMeta {
                 path: path.to_path_buf(),
@@ -578,6 +717,8 @@ impl Db3Reader {
                 min_id,
                 max_id,
                 unknown_noted: false,
+                past_end,
+                fast_root,
             },
             stored_yaml,
         ))
@@ -623,66 +764,156 @@ impl Db3Reader {
     /// The next message, or `None` at the end of the last file.
     #[allow(clippy::should_implement_trait)]
     pub fn next_raw(&mut self) -> Option<RawMessage<'_>> {
-        let index = loop {
-            if self.batch.pos < self.batch.rows.len() {
-                let i = self.batch.pos;
-                self.batch.pos += 1;
-                let row = &self.batch.rows[i];
-                let file = &mut self.files[self.batch.file];
-                if !file.channels.contains_key(&row.topic_id) {
-                    self.damage.unknown_channel += 1;
-                    if !file.unknown_noted {
-                        file.unknown_noted = true;
-                        self.damage.note(format!(
-                            "{}: row id {}: topic id {} is not in the topics table",
-                            file.path.display(),
-                            row.id,
-                            row.topic_id
-                        ));
+        let (id, timestamp, file, channel, at) = loop {
+            let (id, timestamp, file, channel, at) = loop {
+                if let Some(step) = self.fast_step() {
+                    match step {
+                        Fast::Row {
+                            id,
+                            topic_id,
+                            timestamp,
+                            data,
+                        } => {
+                            let cur = self.cur.as_mut().expect("a fast scan has a cursor");
+                            id_gap(
+                                cur.next_id,
+                                &mut cur.lost_by_id,
+                                &self.files[cur.file].path,
+                                id,
+                                &mut self.damage,
+                            );
+                            cur.rows_seen += 1;
+                            cur.next_id = id.checked_add(1);
+                            let file = cur.file;
+                            if timestamp < 0 {
+                                self.damage.messages_lost += 1;
+                                let text = format!(
+                                    "{}: row id {id}: negative timestamp; skipped",
+                                    self.files[file].path.display()
+                                );
+                                self.damage.note(text);
+                                continue;
+                            }
+                            if let Some(channel) = self.channel_of(file, id, topic_id) {
+                                break (id, timestamp as u64, file, channel, data);
+                            }
+                        }
+                        Fast::End => {
+                            if let Some(cur) = self.cur.as_mut() {
+                                cur.next_id = None;
+                            }
+                            self.finish_file();
+                        }
+                        Fast::Surprise(what) => {
+                            // SQLite reads on from the last row given (and judges the damage, if any).
+                            let cur = self.cur.as_mut().expect("a fast scan has a cursor");
+                            tracing::debug!(
+                                "{}: direct scan stops ({what}); SQLite reads on from id {:?}",
+                                self.files[cur.file].path.display(),
+                                cur.next_id
+                            );
+                            cur.fast = None;
+                        }
                     }
                     continue;
                 }
-                if self.compression == Compression::MessageZstd {
-                    let src = &self.batch.data[row.start..row.end];
-                    self.scratch.clear();
-                    let res = zstd::stream::read::Decoder::new(src)
-                        .and_then(|d| d.take(MAX_MESSAGE_BYTES + 1).read_to_end(&mut self.scratch));
-                    let what = match res {
-                        Ok(n) if n as u64 > MAX_MESSAGE_BYTES => Some(format!(
-                            "decompresses to more than {MAX_MESSAGE_BYTES} bytes"
-                        )),
-                        Ok(_) => None,
-                        Err(e) => Some(format!("zstd: {e}")),
+                if self.batch.pos < self.batch.rows.len() {
+                    let i = self.batch.pos;
+                    self.batch.pos += 1;
+                    let (id, topic_id, timestamp) = {
+                        let row = &self.batch.rows[i];
+                        (row.id, row.topic_id, row.timestamp)
                     };
-                    if let Some(what) = what {
-                        self.damage.undecodable += 1;
-                        self.damage.note(format!(
-                            "{}: row id {}: {what}",
-                            file.path.display(),
-                            row.id
-                        ));
-                        continue;
+                    if let Some(channel) = self.channel_of(self.batch.file, id, topic_id) {
+                        break (id, timestamp, self.batch.file, channel, At::Batch(i));
                     }
+                    continue;
                 }
-                break i;
+                if !self.refill() {
+                    return None;
+                }
+            };
+            if self.compression == Compression::MessageZstd {
+                let mut out = std::mem::take(&mut self.scratch);
+                out.clear();
+                let src = self.bytes(at);
+                let res = zstd::stream::read::Decoder::new(src)
+                    .and_then(|d| d.take(MAX_MESSAGE_BYTES + 1).read_to_end(&mut out));
+                self.scratch = out;
+                let what = match res {
+                    Ok(n) if n as u64 > MAX_MESSAGE_BYTES => Some(format!(
+                        "decompresses to more than {MAX_MESSAGE_BYTES} bytes"
+                    )),
+                    Ok(_) => None,
+                    Err(e) => Some(format!("zstd: {e}")),
+                };
+                if let Some(what) = what {
+                    self.damage.undecodable += 1;
+                    let text = format!("{}: row id {id}: {what}", self.files[file].path.display());
+                    self.damage.note(text);
+                    continue;
+                }
             }
-            if !self.refill() {
-                return None;
-            }
+            break (id, timestamp, file, channel, at);
         };
-        let row = &self.batch.rows[index];
-        let channel = &self.files[self.batch.file].channels[&row.topic_id];
         let data = match self.compression {
-            Compression::None => &self.batch.data[row.start..row.end],
+            Compression::None => self.bytes(at),
             Compression::MessageZstd => &self.scratch[..],
         };
+        let channel = &self.files[file].channels[channel].1;
         Some(RawMessage {
             channel,
-            sequence: row.id as u32,
-            log_time: row.timestamp,
-            publish_time: row.timestamp,
+            sequence: id as u32,
+            log_time: timestamp,
+            publish_time: timestamp,
             data,
         })
+    }
+
+    /// The bytes of a message where they lie.
+    fn bytes(&self, at: At) -> &[u8] {
+        match at {
+            At::Batch(i) => {
+                let row = &self.batch.rows[i];
+                &self.batch.data[row.start..row.end]
+            }
+            At::Map(start, end) => {
+                &self
+                    .cur
+                    .as_ref()
+                    .and_then(|c| c.fast.as_ref())
+                    .expect("a fast scan holds the map")
+                    .map[start..end]
+            }
+            At::Overflow => &self.overflow[..],
+        }
+    }
+
+    /// One step of the current file's direct scan, if it has one.
+    fn fast_step(&mut self) -> Option<Fast> {
+        let fast = self.cur.as_mut()?.fast.as_mut()?;
+        Some(fast.next(&mut self.overflow))
+    }
+
+    /// The index of `topic_id`'s channel in `file`; `None` (counted, noted
+    /// once a file) when the topics table does not define it.
+    fn channel_of(&mut self, file: usize, id: i64, topic_id: i64) -> Option<usize> {
+        let meta = &mut self.files[file];
+        match meta.channels.binary_search_by_key(&topic_id, |c| c.0) {
+            Ok(i) => Some(i),
+            Err(_) => {
+                self.damage.unknown_channel += 1;
+                if !meta.unknown_noted {
+                    meta.unknown_noted = true;
+                    let text = format!(
+                        "{}: row id {id}: topic id {topic_id} is not in the topics table",
+                        meta.path.display()
+                    );
+                    self.damage.note(text);
+                }
+                None
+            }
+        }
     }
 
     /// Fill the batch with the next rows; `false` at the end of the bag.
@@ -695,6 +926,9 @@ impl Db3Reader {
                 return false;
             }
             let cur = self.cur.as_mut().expect("a file is open");
+            if cur.fast.is_some() {
+                return true; // next_raw reads it directly
+            }
             self.batch.file = cur.file;
             let meta = &self.files[cur.file];
             fill_batch(
@@ -728,7 +962,13 @@ impl Db3Reader {
                     }
                 },
             };
-            let next_id = Some(meta.min_id.unwrap_or(i64::MIN));
+            // rosbag2 numbers rows from 1: rows below the first SQLite finds
+            // are missing ones (see `id_gap`).
+            let next_id = Some(meta.min_id.map_or(1, |m| m.min(1)));
+            let fast = meta
+                .fast_root
+                .filter(|_| self.direct)
+                .and_then(|root| FastScan::open(&meta.path, root));
             self.cur = Some(Cursor {
                 file: i,
                 conn,
@@ -736,6 +976,7 @@ impl Db3Reader {
                 rows_seen: 0,
                 lost_by_id: 0,
                 probes: 0,
+                fast,
             });
             return true;
         }
@@ -748,6 +989,447 @@ impl Db3Reader {
         if let Some(count) = self.files[cur.file].count {
             let lost = count.saturating_sub(cur.rows_seen);
             self.damage.messages_lost = self.damage.messages_lost - cur.lost_by_id + lost;
+        }
+    }
+}
+
+/// The file length an SQLite header claims (page size × pages), when its
+/// page count is valid (“version-valid-for” equals the change counter).
+fn header_file_len(head: &[u8]) -> Option<u64> {
+    let be32 = |at: usize| u32::from_be_bytes(head[at..at + 4].try_into().expect("4 bytes"));
+    if head.len() < 100 || be32(92) != be32(24) {
+        return None;
+    }
+    let page = match u16::from_be_bytes([head[16], head[17]]) {
+        1 => 65536,
+        p if p >= 512 && p.is_power_of_two() => u64::from(p),
+        _ => return None,
+    };
+    Some(page * u64::from(be32(28))).filter(|&n| n > 0)
+}
+
+/// The page size an SQLite header gives, if valid.
+fn page_size(head: &[u8]) -> Option<u64> {
+    match u16::from_be_bytes([*head.get(16)?, *head.get(17)?]) {
+        1 => Some(65536),
+        p if p >= 512 && p.is_power_of_two() => Some(u64::from(p)),
+        _ => None,
+    }
+}
+
+/// An SQLite varint at the start of `b` and its length; `None` if cut.
+fn varint(b: &[u8]) -> Option<(u64, usize)> {
+    let mut v = 0u64;
+    for i in 0..9 {
+        let byte = *b.get(i)?;
+        if i == 8 {
+            return Some(((v << 8) | u64::from(byte), 9));
+        }
+        v = (v << 7) | u64::from(byte & 0x7f);
+        if byte & 0x80 == 0 {
+            return Some((v, i + 1));
+        }
+    }
+    None
+}
+
+/// The row ids of the messages table (b-tree rooted at page `root`) whose
+/// cell or overflow pages reach past byte `len`, the end of a file cut
+/// short. SQLite reads the missing bytes as zeros without complaint when
+/// they fall inside a page it can otherwise parse (the page the cut falls
+/// in, an overflow page), so such rows would come back with wrong data.
+/// Walks the table's pages from the file's bytes; best effort (a page that
+/// does not parse is passed over: SQLite reports those itself).
+fn rows_past_end(path: &Path, head: &[u8], page_size: u64, len: u64, root: i64) -> HashSet<i64> {
+    use std::io::{Seek, SeekFrom};
+    let mut out = HashSet::new();
+    let Ok(mut file) = std::fs::File::open(path) else {
+        return out;
+    };
+    let usable = page_size - u64::from(head[20]);
+    let pages = len.div_ceil(page_size);
+    // Page `n` into `buf`, zero-filled past the end of the file.
+    let mut read = |n: u64, buf: &mut Vec<u8>| -> bool {
+        buf.clear();
+        buf.resize(page_size as usize, 0);
+        let at = (n - 1) * page_size;
+        let want = (len - at).min(page_size) as usize;
+        file.seek(SeekFrom::Start(at)).is_ok() && file.read_exact(&mut buf[..want]).is_ok()
+    };
+    let (max_local, min_local) = (usable - 35, (usable - 12) * 32 / 255 - 23);
+    let mut seen = HashSet::new();
+    let mut stack = vec![root as u64];
+    let mut buf = Vec::new();
+    let mut ovfl = Vec::new();
+    while let Some(n) = stack.pop() {
+        if n == 0 || n > pages || !seen.insert(n) || !read(n, &mut buf) {
+            continue;
+        }
+        let start = (n - 1) * page_size;
+        let present = (len - start).min(page_size) as usize;
+        let base = if n == 1 { 100 } else { 0 };
+        let page = &buf[..];
+        let kind = page[base];
+        let cells = u16::from_be_bytes([page[base + 3], page[base + 4]]) as usize;
+        let header = base + if kind == 0x05 { 12 } else { 8 };
+        let pointer = |k: usize| {
+            page.get(header + 2 * k..header + 2 * k + 2)
+                .map(|b| u16::from_be_bytes([b[0], b[1]]) as usize)
+        };
+        match kind {
+            0x05 => {
+                for k in 0..cells {
+                    if let Some(child) = pointer(k).and_then(|c| page.get(c..c + 4)) {
+                        stack.push(u64::from(u32::from_be_bytes(
+                            child.try_into().expect("4 bytes"),
+                        )));
+                    }
+                }
+                stack.push(u64::from(u32::from_be_bytes(
+                    page[base + 8..base + 12].try_into().expect("4 bytes"),
+                )));
+            }
+            0x0d => {
+                for k in 0..cells {
+                    let Some(c) = pointer(k).filter(|&c| c < page.len()) else {
+                        continue;
+                    };
+                    let Some((payload, a)) = varint(&page[c..]) else {
+                        continue;
+                    };
+                    let Some((rowid, b)) = varint(&page[c + a..]) else {
+                        continue;
+                    };
+                    let local = if payload <= max_local {
+                        payload
+                    } else {
+                        let k = min_local + (payload - min_local) % (usable - 4);
+                        if k <= max_local { k } else { min_local }
+                    };
+                    let overflow = payload > local;
+                    let cell_end = c + a + b + local as usize + if overflow { 4 } else { 0 };
+                    let mut cut = cell_end > present;
+                    if overflow && !cut {
+                        let at = c + a + b + local as usize;
+                        let mut next = page.get(at..at + 4).map_or(0, |p| {
+                            u64::from(u32::from_be_bytes(p.try_into().expect("4 bytes")))
+                        });
+                        let mut left = (payload - local).div_ceil(usable - 4);
+                        while left > 0 && !cut {
+                            if next == 0 || next > pages || !read(next, &mut ovfl) {
+                                break; // a broken chain: SQLite reports it
+                            }
+                            left -= 1;
+                            if next * page_size > len {
+                                cut = true;
+                            }
+                            next = u64::from(u32::from_be_bytes(
+                                ovfl[..4].try_into().expect("4 bytes"),
+                            ));
+                        }
+                        cut |= left > 0 && next > pages;
+                    }
+                    if cut {
+                        out.insert(rowid as i64);
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    out
+}
+
+/// The messages table's root page when its rows can be read straight from
+/// the pages: exactly the columns `id INTEGER PRIMARY KEY` (the rowid),
+/// `topic_id`, `timestamp`, `data`, in that order.
+fn direct_scan_root(conn: &Connection) -> Option<u32> {
+    let mut stmt = conn.prepare("PRAGMA table_info(messages)").ok()?;
+    let cols: Vec<(String, String, i64)> = stmt
+        .query_map((), |r| Ok((r.get(1)?, r.get(2)?, r.get(5)?)))
+        .ok()?
+        .collect::<rusqlite::Result<_>>()
+        .ok()?;
+    let names: Vec<&str> = cols.iter().map(|c| c.0.as_str()).collect();
+    let rowid_alias = cols
+        .first()
+        .is_some_and(|c| c.1.eq_ignore_ascii_case("INTEGER") && c.2 == 1)
+        && cols.iter().skip(1).all(|c| c.2 == 0);
+    if names != ["id", "topic_id", "timestamp", "data"] || !rowid_alias {
+        return None;
+    }
+    let root = conn
+        .query_row(
+            "SELECT rootpage FROM sqlite_master WHERE type = 'table' AND name = 'messages'",
+            (),
+            |r| r.get::<_, i64>(0),
+        )
+        .ok()?;
+    u32::try_from(root).ok().filter(|&r| r > 1)
+}
+
+/// Where a message's bytes are.
+#[derive(Debug, Clone, Copy)]
+enum At {
+    /// Row `i` of the batch.
+    Batch(usize),
+    /// A byte range of the direct scan's map.
+    Map(usize, usize),
+    /// The overflow buffer.
+    Overflow,
+}
+
+/// One step of a [`FastScan`].
+enum Fast {
+    Row {
+        id: i64,
+        topic_id: i64,
+        timestamp: i64,
+        data: At,
+    },
+    End,
+    /// Something a plain rosbag2 file does not hold: SQLite takes over.
+    Surprise(&'static str),
+}
+
+/// The messages of one whole, unshared file (no WAL) read straight from its
+/// pages through a memory map, in rowid order, without copying: an in-order
+/// walk of the table's b-tree, its cells and records decoded as SQLite's file
+/// format defines them. Anything unexpected — a page or cell that does not
+/// parse, ids out of order, a record that is not (NULL, integer, integer,
+/// blob), a broken overflow chain — ends the walk, and SQLite reads on from
+/// the last row given; so damage is always judged by SQLite.
+struct FastScan {
+    map: Mmap,
+    page_size: usize,
+    usable: usize,
+    pages: u32,
+    /// The root, until the walk starts.
+    root: Option<u32>,
+    /// Interior pages on the way down: (page, next child).
+    stack: Vec<(u32, u16)>,
+    /// The leaf being read: (page, next cell, cells).
+    leaf: Option<(u32, u16, u16)>,
+    last_id: Option<i64>,
+    /// Pages entered, bounded by the file's page count (no cycles).
+    entered: u32,
+}
+
+const MAX_DEPTH: usize = 40;
+
+fn be16(b: &[u8], at: usize) -> usize {
+    usize::from(u16::from_be_bytes([b[at], b[at + 1]]))
+}
+
+fn be32(b: &[u8], at: usize) -> u32 {
+    u32::from_be_bytes([b[at], b[at + 1], b[at + 2], b[at + 3]])
+}
+
+/// Bytes of a record column of serial type `t`: `None` for types other than
+/// integers, blobs and text.
+fn serial_size(t: u64) -> Option<usize> {
+    Some(match t {
+        0 | 8 | 9 => 0,
+        1..=4 => t as usize,
+        5 => 6,
+        6 => 8,
+        t if t >= 12 => ((t - 12) / 2) as usize,
+        _ => return None,
+    })
+}
+
+/// A big-endian two's complement integer column.
+fn serial_int(t: u64, b: &[u8]) -> i64 {
+    match t {
+        8 => 0,
+        9 => 1,
+        _ => b
+            .iter()
+            .fold(if b[0] & 0x80 != 0 { -1i64 } else { 0 }, |v, &x| {
+                (v << 8) | i64::from(x)
+            }),
+    }
+}
+
+impl FastScan {
+    fn open(path: &Path, root: u32) -> Option<FastScan> {
+        let file = std::fs::File::open(path).ok()?;
+        // SAFETY: read-only and private to this reader; a bag is not modified
+        // while it is read (as for the MCAP reader's map).
+        let map = unsafe { Mmap::map(&file) }.ok()?;
+        let page_size = page_size(map.get(..100)?)? as usize;
+        let usable = page_size.checked_sub(usize::from(map[20]))?;
+        if usable < 480 || map.len() % page_size != 0 {
+            return None;
+        }
+        let pages = u32::try_from(map.len() / page_size).ok()?;
+        Some(FastScan {
+            map,
+            page_size,
+            usable,
+            pages,
+            root: Some(root),
+            stack: Vec::new(),
+            leaf: None,
+            last_id: None,
+            entered: 0,
+        })
+    }
+
+    fn page(&self, n: u32) -> &[u8] {
+        let start = (n as usize - 1) * self.page_size;
+        &self.map[start..start + self.usable]
+    }
+
+    fn next(&mut self, overflow: &mut Vec<u8>) -> Fast {
+        loop {
+            if let Some((page, cell, cells)) = self.leaf {
+                if cell < cells {
+                    self.leaf = Some((page, cell + 1, cells));
+                    return self.cell(page, cell as usize, cells as usize, overflow);
+                }
+                self.leaf = None;
+            }
+            let target = match self.root.take() {
+                Some(root) => root,
+                None => loop {
+                    let Some(&(page, next)) = self.stack.last() else {
+                        return Fast::End;
+                    };
+                    let p = self.page(page);
+                    let cells = be16(p, 3);
+                    if usize::from(next) < cells {
+                        let at = be16(p, 12 + 2 * usize::from(next));
+                        if at + 4 > self.usable {
+                            return Fast::Surprise("interior cell out of its page");
+                        }
+                        let child = be32(p, at);
+                        self.stack.last_mut().expect("a page").1 += 1;
+                        break child;
+                    }
+                    if usize::from(next) == cells {
+                        let child = be32(p, 8);
+                        self.stack.last_mut().expect("a page").1 += 1;
+                        break child;
+                    }
+                    self.stack.pop();
+                },
+            };
+            if target < 2 || target > self.pages {
+                return Fast::Surprise("child page out of the file");
+            }
+            self.entered += 1;
+            if self.entered > self.pages || self.stack.len() >= MAX_DEPTH {
+                return Fast::Surprise("pages entered twice");
+            }
+            let p = self.page(target);
+            let cells = be16(p, 3);
+            match p[0] {
+                0x05 if 12 + 2 * cells <= self.usable => self.stack.push((target, 0)),
+                0x0d if 8 + 2 * cells <= self.usable => self.leaf = Some((target, 0, cells as u16)),
+                _ => return Fast::Surprise("not a table b-tree page"),
+            }
+        }
+    }
+
+    /// Decode cell `k` of leaf `page`.
+    fn cell(&mut self, page: u32, k: usize, cells: usize, overflow: &mut Vec<u8>) -> Fast {
+        let usable = self.usable;
+        let base = (page as usize - 1) * self.page_size;
+        let p = self.page(page);
+        let at = be16(p, 8 + 2 * k);
+        if at < 8 + 2 * cells || at >= usable {
+            return Fast::Surprise("cell out of its page");
+        }
+        let Some((payload, a)) = varint(&p[at..]) else {
+            return Fast::Surprise("cell cut");
+        };
+        let Some((rowid, b)) = varint(&p[at + a..]) else {
+            return Fast::Surprise("cell cut");
+        };
+        let id = rowid as i64;
+        if self.last_id.is_some_and(|last| id <= last) {
+            return Fast::Surprise("row ids out of order");
+        }
+        if payload > self.map.len() as u64 {
+            return Fast::Surprise("payload larger than the file");
+        }
+        let payload = payload as usize;
+        let (max_local, min_local) = (usable - 35, (usable - 12) * 32 / 255 - 23);
+        let local = if payload <= max_local {
+            payload
+        } else {
+            let k = min_local + (payload - min_local) % (usable - 4);
+            if k <= max_local { k } else { min_local }
+        };
+        let start = at + a + b;
+        let spills = payload > local;
+        if start + local + if spills { 4 } else { 0 } > usable {
+            return Fast::Surprise("cell past its page");
+        }
+        let rec = &p[start..start + local];
+        // Record: header size, then serial types (NULL id, topic_id, timestamp, data).
+        let Some((header, mut h)) = varint(rec) else {
+            return Fast::Surprise("record cut");
+        };
+        let header = header as usize;
+        let mut types = [0u64; 4];
+        for t in &mut types {
+            let Some((v, n)) = varint(&rec[h.min(rec.len())..]) else {
+                return Fast::Surprise("record header cut");
+            };
+            *t = v;
+            h += n;
+        }
+        let (Some(s1), Some(s2), Some(s3)) = (
+            serial_size(types[1]),
+            serial_size(types[2]),
+            serial_size(types[3]),
+        ) else {
+            return Fast::Surprise("record column of another type");
+        };
+        let ints = |t: u64| matches!(t, 1..=6 | 8 | 9);
+        if h != header
+            || types[0] != 0
+            || !ints(types[1])
+            || !ints(types[2])
+            || types[3] < 12
+            || header + s1 + s2 > local
+            || header + s1 + s2 + s3 != payload
+        {
+            return Fast::Surprise("record is not (NULL, integer, integer, blob)");
+        }
+        let topic_id = serial_int(types[1], &rec[header..header + s1]);
+        let timestamp = serial_int(types[2], &rec[header + s1..header + s1 + s2]);
+        let off = header + s1 + s2;
+        let data = if !spills {
+            At::Map(base + start + off, base + start + off + s3)
+        } else {
+            // The blob runs on through the overflow chain.
+            overflow.clear();
+            overflow.extend_from_slice(&rec[off..]);
+            let mut next = be32(p, start + local);
+            let mut left = payload - local;
+            let mut hops = 0u32;
+            while left > 0 {
+                hops += 1;
+                if next < 2 || next > self.pages || hops > self.pages {
+                    return Fast::Surprise("overflow chain out of the file");
+                }
+                let o = self.page(next);
+                let take = left.min(usable - 4);
+                overflow.extend_from_slice(&o[4..4 + take]);
+                left -= take;
+                next = be32(o, 0);
+            }
+            At::Overflow
+        };
+        self.last_id = Some(id);
+        Fast::Row {
+            id,
+            topic_id,
+            timestamp,
+            data,
         }
     }
 }
@@ -772,6 +1454,25 @@ fn column_names(conn: &Connection, table: &str) -> rusqlite::Result<Vec<String>>
     names.collect()
 }
 
+/// Count the ids between the one expected and `id` as lost: rosbag2 numbers
+/// its rows 1, 2, 3, … and never deletes one, so a gap is rows a damaged
+/// b-tree no longer reaches (SQLite passes over such cells without an error).
+/// The file's row count, when known, settles the number at the end.
+fn id_gap(next_id: Option<i64>, lost_by_id: &mut u64, path: &Path, id: i64, damage: &mut Damage) {
+    let Some(expected) = next_id.filter(|&n| id > n) else {
+        return;
+    };
+    let gap = (i128::from(id) - i128::from(expected)) as u64;
+    *lost_by_id += gap;
+    damage.messages_lost += gap;
+    damage.row_ranges_skipped += 1;
+    damage.note(format!(
+        "{}: ids {expected} to {} missing (read past without an error)",
+        path.display(),
+        id - 1
+    ));
+}
+
 /// Copy the next rows of `cur` into `batch`; on an SQLite error, note it and
 /// move `cur.next_id` past the unreadable rows (or end the file).
 fn fill_batch(
@@ -794,23 +1495,30 @@ fn fill_batch(
                 match rows.next() {
                     Ok(Some(row)) => {
                         fetched += 1;
-                        let Ok(ValueRef::Integer(id)) = row.get_ref(0) else {
+                        // The statement has its four columns: `_unwrap` cannot panic
+                        // (and spares building a Result per column).
+                        let ValueRef::Integer(id) = row.get_ref_unwrap(0) else {
                             continue;
                         };
                         if cur.next_id.is_none_or(|n| id < n) {
                             continue; // out of order: a damaged b-tree; never go back
                         }
                         advanced = true;
+                        id_gap(cur.next_id, &mut cur.lost_by_id, path, id, damage);
                         cur.next_id = id.checked_add(1);
                         cur.rows_seen += 1;
-                        let topic_id = row.get_ref(1);
-                        let timestamp = row.get_ref(2);
-                        let data = row.get_ref(3);
+                        if meta.past_end.contains(&id) {
+                            damage.messages_lost += 1;
+                            continue;
+                        }
+                        let topic_id = row.get_ref_unwrap(1);
+                        let timestamp = row.get_ref_unwrap(2);
+                        let data = row.get_ref_unwrap(3);
                         match (topic_id, timestamp, data) {
                             (
-                                Ok(ValueRef::Integer(topic_id)),
-                                Ok(ValueRef::Integer(t)),
-                                Ok(ValueRef::Blob(d) | ValueRef::Text(d)),
+                                ValueRef::Integer(topic_id),
+                                ValueRef::Integer(t),
+                                ValueRef::Blob(d) | ValueRef::Text(d),
                             ) if t >= 0 => {
                                 let start = batch.data.len();
                                 batch.data.extend_from_slice(d);
@@ -854,6 +1562,9 @@ fn fill_batch(
     let text = match resumed {
         Some(next) => {
             let skipped = (next as i128 - at as i128) as u64;
+            if skipped > 0 {
+                damage.row_ranges_skipped += 1;
+            }
             cur.lost_by_id += skipped;
             damage.messages_lost += skipped;
             cur.next_id = Some(next);
@@ -864,6 +1575,7 @@ fn fill_batch(
         }
         None => {
             cur.next_id = None;
+            damage.row_ranges_skipped += 1;
             let skipped = meta
                 .max_id
                 .filter(|&m| m >= at)
@@ -919,16 +1631,23 @@ fn resume(cur: &mut Cursor, meta: &FileMeta, at: i64) -> Option<i64> {
                 if hi >= end {
                     return None;
                 }
-                hi = hi.saturating_add(step).min(end);
-                step = step.saturating_mul(2);
+                // rosbag2's ids start at 1: from below, try 1 first.
+                let next = if hi < 1 {
+                    1
+                } else {
+                    let n = hi.saturating_add(step);
+                    step = step.saturating_mul(2);
+                    n
+                };
+                hi = next.min(end);
             }
             other => break other,
         }
     };
     // Narrow down to the first start that reads: (lo fails, hi reads).
     if hi > at {
-        while hi - lo > 1 {
-            let mid = lo + (hi - lo) / 2;
+        while i128::from(hi) - i128::from(lo) > 1 {
+            let mid = ((i128::from(lo) + i128::from(hi)) / 2) as i64;
             match probe(mid)? {
                 Probe::Fail => lo = mid,
                 other => {
@@ -1002,6 +1721,16 @@ mod tests {
     }
 
     #[test]
+    fn per_file_counts_are_read_from_the_metadata() {
+        let y = "rosbag2_bagfile_information:\n  files:\n  - duration:\n      nanoseconds: 5\n    message_count: 26\n    path: t1_0.db3\n  - path: \"t1_1.db3\"\n    message_count: 4\n  message_count: 30\n  relative_file_paths:\n  - t1_0.db3\n";
+        let c = yaml_file_counts(y);
+        assert_eq!(
+            (c.get("t1_0.db3"), c.get("t1_1.db3"), c.len()),
+            (Some(&26), Some(&4), 2)
+        );
+    }
+
+    #[test]
     fn uris_escape_what_sqlite_would_parse() {
         assert_eq!(
             file_uri(Path::new("/tmp/a b?#%.db3"), true),
@@ -1055,6 +1784,63 @@ mod tests {
         );
         // Never written: no journal, WAL or shm file appeared.
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn the_direct_scan_and_sqlite_give_the_same_rows() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("b.db3");
+        // Small rows, rows of every integer width, and rows spilling onto
+        // one or several overflow pages.
+        let rows: Vec<(i64, i64, Vec<u8>)> = (0..3000)
+            .map(|i: i64| {
+                let len = match i % 50 {
+                    7 => 5000,
+                    13 => 20_000,
+                    21 => 0,
+                    _ => (i % 97) as usize,
+                };
+                let t = [
+                    0,
+                    1,
+                    127,
+                    -3,
+                    40_000,
+                    1 << 40,
+                    i64::MAX,
+                    1_700_000_000_000_000_000 + i,
+                ][(i % 8) as usize];
+                (
+                    1 + i % 2,
+                    t.max(0),
+                    (0..len).map(|k| (k as i64 * 31 + i) as u8).collect(),
+                )
+            })
+            .collect();
+        humble_bag(&path, &rows);
+        let mut direct = Db3Reader::open(&path).unwrap();
+        assert!(direct.next_raw().is_some());
+        assert!(direct.cur.as_ref().unwrap().fast.is_some(), "read directly");
+        let mut direct = Db3Reader::open(&path).unwrap();
+        let fast = read(&mut direct);
+        let slow = read(&mut Db3Reader::open(&path).unwrap().direct_scan(false));
+        assert_eq!(fast.len(), rows.len());
+        assert_eq!(fast, slow);
+        assert_eq!(fast.iter().map(|r| r.2.len()).max(), Some(20_000));
+        // A direct scan that meets something unusual hands over to SQLite
+        // without losing or repeating a row: here a float where topic_id is.
+        let c = Connection::open(&path).unwrap();
+        c.execute("UPDATE messages SET topic_id = 1.5 WHERE id = 1500", ())
+            .unwrap();
+        drop(c);
+        let mut r = Db3Reader::open(&path).unwrap();
+        let got = read(&mut r);
+        assert_eq!(got.len(), rows.len() - 1);
+        assert_eq!(r.damage().messages_lost, 1, "{}", r.damage().summary());
+        assert_eq!(
+            [&got[..1499], &got[1499..]].concat(),
+            [&slow[..1499], &slow[1500..]].concat()
+        );
     }
 
     #[test]

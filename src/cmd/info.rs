@@ -36,7 +36,9 @@ pub fn run(args: InfoArgs, global: &Global) -> Result<()> {
     if info.files.len() > 1 {
         println!("  files: {}", info.files.len());
     }
-    println!("  profile: {}", info.profile.as_deref().unwrap_or("(none)"));
+    if let Some(profile) = &info.profile {
+        println!("  profile: {profile}");
+    }
     println!("  messages: {}   duration: {:.3} s", info.messages, info.duration_s);
     println!("  topics:");
     let width = info.topics.iter().map(|t| t.topic.len()).max().unwrap_or(0);
@@ -55,8 +57,8 @@ pub fn run(args: InfoArgs, global: &Global) -> Result<()> {
         println!("  metadata record: {name}");
     }
     println!("  mocap:");
-    print_dropouts("A", info.pose_a.as_ref(), map.topic_of(Stream::PoseA));
-    print_dropouts("B", info.pose_b.as_ref(), map.topic_of(Stream::PoseB));
+    print_dropouts("A", info.pose_a.as_ref(), map.body_a.as_deref().or(map.topic_of(Stream::PoseA)));
+    print_dropouts("B", info.pose_b.as_ref(), map.body_b.as_deref().or(map.topic_of(Stream::PoseB)));
     if info.tf_unresolved > 0 {
         println!("    {} /tf body poses could not be expressed in the common frame", info.tf_unresolved);
     }
