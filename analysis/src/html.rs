@@ -64,6 +64,10 @@ pub struct ReportSink {
     mocap: MocapGaps,
     /// Error and predicted σ of the lowest point's x, y, z.
     trust: Vec<TrustSeries>,
+    /// The load (`replay --load`): the force-balance estimate and the mass
+    /// hung on the cable, kg.
+    load: Option<[MinMaxDecimator; 2]>,
+    max_points: usize,
 }
 
 /// How many event times the report keeps.
@@ -84,7 +88,19 @@ impl ReportSink {
             .map(|a| Quantity { estimated: d(), desired: d(), quads: matches!(a, Axis::X | Axis::Y | Axis::Z).then(|| [d(), d()]) })
             .collect();
         let trust = (0..3).map(|_| TrustSeries { error: d(), estimate_error: d(), std: d() }).collect();
-        ReportSink { quantities, t_range: None, frames: 0, non_finite_times_s: Vec::new(), non_finite: 0, dropout_stamps_ns: Vec::new(), t0_ns: None, mocap: MocapGaps::default(), trust }
+        ReportSink {
+            quantities,
+            t_range: None,
+            frames: 0,
+            non_finite_times_s: Vec::new(),
+            non_finite: 0,
+            dropout_stamps_ns: Vec::new(),
+            t0_ns: None,
+            mocap: MocapGaps::default(),
+            trust,
+            load: None,
+            max_points,
+        }
     }
 
     /// Frames pushed.
@@ -115,6 +131,7 @@ impl ReportSink {
         if let Ok(r) = &report {
             html.push_str(&self.uncertainty_section(r)?);
         }
+        html.push_str(&self.load_section()?);
         if report.is_ok() {
             html.push_str(&histograms_section(stats)?);
         }
@@ -212,6 +229,21 @@ impl ReportSink {
         Ok(out)
     }
 
+    /// The load's mass over time, when the replay had a load.
+    fn load_section(&self) -> Result<String, AnalysisError> {
+        let Some([estimate, hung]) = &self.load else { return Ok(String::new()) };
+        let (est, hung) = (estimate.points(), hung.points());
+        let mut out = String::from("<h2>Load</h2>\n<p>The load's mass: the force-balance estimate (<code>--load auto</code>) solid, the mass the estimator hung on the cable dashed.</p>\n");
+        let mut series = Vec::with_capacity(2);
+        if !est.is_empty() {
+            series.push(TimeSeries { label: "estimated from the force balance".into(), kind: LineKind::Estimated, color: ESTIMATED, points: &est });
+        }
+        series.push(TimeSeries { label: "hung on the cable".into(), kind: LineKind::Desired, color: DESIRED, points: &hung });
+        let svg = time_plot("load mass", "m [kg]", &series)?;
+        let _ = writeln!(out, "<figure class=\"plot\" id=\"plot-load\">{svg}</figure>");
+        Ok(out)
+    }
+
     fn dropouts_section(&self, stats: &StatsSink) -> Result<String, AnalysisError> {
         let c = stats.counts();
         let mut out = String::from("<h2>Dropouts</h2>\n<table class=\"kv\">\n");
@@ -278,6 +310,14 @@ impl Sink for ReportSink {
             }
         }
         self.push_trust(frame);
+        if let Some(l) = &frame.load {
+            let n = self.max_points;
+            let [estimate, hung] = self.load.get_or_insert_with(|| [MinMaxDecimator::new(n), MinMaxDecimator::new(n)]);
+            if let Some(m) = l.estimate_kg {
+                estimate.push(t, m);
+            }
+            hung.push(t, l.mass_kg);
+        }
         let errs = &frame.errors;
         if ![errs.x, errs.y, errs.z, errs.psi, errs.s].iter().all(|v| v.is_finite()) {
             self.non_finite += 1;

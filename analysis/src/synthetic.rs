@@ -101,6 +101,7 @@ pub fn template() -> Result<Frame, CatenaryError> {
         control_b: control,
         errors: Errors::default(),
         uncertainty: Default::default(),
+        load: None,
     })
 }
 

@@ -118,4 +118,6 @@ pub struct Frame {
     pub errors: Errors,
     /// How far to trust `estimate.lowest_point`.
     pub uncertainty: LowestPointUncertainty,
+    /// The load on the cable (`None`: the replay has no load setting).
+    pub load: Option<crate::load::FrameLoad>,
 }

@@ -10,6 +10,7 @@
 //! - [`step`]: the pure replay step (estimator, mapping, controller, errors);
 //! - [`uncertainty`], [`noise`]: the lowest point's covariance, and the mocap
 //!   noise measured from the pose streams;
+//! - [`load`]: a known load on the cable, or one found from the force balance;
 //! - [`run`]: the streaming loop over a [`Source`] into the sinks;
 //! - [`skip`]: bad samples, counted per reason and reported to the sinks;
 //! - [`log_source`]: a flight log or foreign bag as a source;
@@ -19,6 +20,7 @@
 pub mod associate;
 pub mod event;
 pub mod frame;
+pub mod load;
 pub mod log_source;
 pub mod mcap_sink;
 pub mod noise;
@@ -37,6 +39,7 @@ pub mod velocity;
 pub use associate::{AssociationConfig, Associator};
 pub use event::{Event, IterSource, Source, SourceError};
 pub use frame::{Errors, Frame, LowestPointUncertainty, MeasuredNoise, Pose, Sample, Truth};
+pub use load::{FrameLoad, LoadEstimator, LoadSetting};
 pub use log_source::LogSource;
 pub use mcap_sink::McapSink;
 pub use reference::ReferenceSource;

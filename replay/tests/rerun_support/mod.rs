@@ -76,7 +76,7 @@ pub fn frame(index: u64, rate_hz: f64, truth: bool) -> Frame {
     // The replay step's covariance, for 1 mm of mocap noise and 5 mm on the length.
     let noise = replay::UncertaintyParams { mocap_sigma_m: Some(1e-3), cable_length_sigma_m: 5e-3 };
     let uncertainty = replay::uncertainty::lowest_point_uncertainty(&estimate, EstimatorKind::General, CABLE.length, &sample, &noise);
-    Frame { sample, t, estimate, desired, setpoint_a, setpoint_b, control_a, control_b, errors, uncertainty }
+    Frame { sample, t, estimate, desired, setpoint_a, setpoint_b, control_a, control_b, errors, uncertainty, load: None }
 }
 
 /// `n` frames at `rate_hz`.
