@@ -138,7 +138,7 @@ fn auto_load(scenario: &str, seconds: Option<f64>) -> (record::Params, Loads) {
     let mut source = replay::LogSource::open(&path, record::TopicMap::default()).unwrap();
     let meta = source.params().unwrap();
     let cfg = ReplayConfig {
-        step: StepParams { cable: meta.cable().unwrap(), gains: meta.gains.unwrap(), estimator: EstimatorKind::General },
+        step: StepParams { cable: meta.cable().unwrap(), gains: meta.gains.unwrap(), estimator: EstimatorKind::General, uncertainty: Default::default() },
         reference: ReferenceSource::Logged,
         load: replay::LoadSetting::Auto { hook: catenary::Hook::Sliding },
         ..config()
