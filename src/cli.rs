@@ -120,6 +120,7 @@ pub fn one_line(err: &anyhow::Error) -> String {
 }
 
 #[cfg(test)]
+#[allow(clippy::items_after_test_module)] // init_logging below belongs with main above
 mod tests {
     use super::one_line;
 

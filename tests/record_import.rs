@@ -23,8 +23,11 @@ macro_rules! args {
 }
 
 
-/// Poses of A and B in an imported log: (stamp, log time, position, quaternion) as bits.
-fn poses(log: &Path) -> [Vec<(i64, u64, [u64; 3], [u64; 4])>; 2] {
+/// One pose as bits: (stamp, log time, position, quaternion).
+type PoseBits = (i64, u64, [u64; 3], [u64; 4]);
+
+/// Poses of A and B in an imported log.
+fn poses(log: &Path) -> [Vec<PoseBits>; 2] {
     let mut out = [Vec::new(), Vec::new()];
     for e in FlightReader::open(log).unwrap() {
         let (Some(s), Message::Pose(p)) = (e.stream, &e.message) else { continue };
@@ -145,7 +148,7 @@ fn motive_csv_in_millimetres_and_metres_becomes_z_up_with_dropouts() {
     let h = std::f64::consts::FRAC_1_SQRT_2;
     let rows_mm = [
         format!("0,0.000000,0,0,0,1,100,1500,-200,0.0001,0,{h},0,{h},-300,1200,400,0.0002,1"),
-        format!("1,0.010000,0,0,0,1,110,1500,-200,0.0001,,,,,,,,,1"),
+        "1,0.010000,0,0,0,1,110,1500,-200,0.0001,,,,,,,,,1".to_string(),
         format!("2,0.020000,0,0,0,1,120,1500,-200,0.0001,0,{h},0,{h},-300,1200,400,0.0002,1"),
     ];
     let rows_m: Vec<String> = ["0,0.0,0,0,0,1,0.1,1.5,-0.2,0,0,0,0,1,1,1,1,0"].iter().map(|s| s.to_string()).collect();

@@ -186,9 +186,7 @@ impl ReportSink {
         }
         out.push_str("<table class=\"stats\" id=\"stats-uncertainty\">\n<tr><th></th><th>x [m]</th><th>y [m]</th><th>z [m]</th></tr>\n");
         let cell = |v: Option<f64>| v.map_or_else(|| "-".to_string(), format_value);
-        let rows: [(&str, fn(&crate::PredictedAxis) -> Option<f64>); 3] =
-            [("predicted σ, median", |a| Some(a.median_std)), ("predicted σ, p95", |a| Some(a.p95_std)), ("error budget (σ² share)", |a| a.explained_var_share)];
-        for (label, get) in rows {
+        for (label, get) in crate::terminal::UNCERTAINTY_ROWS {
             let _ = write!(out, "<tr><th>{}</th>", escape(label));
             for k in 0..3 {
                 let _ = write!(out, "<td>{}</td>", cell(u.axis(k).and_then(get)));
@@ -343,7 +341,8 @@ fn statistics_section(r: &StatsReport) -> String {
         let _ = write!(out, "<th>{} [{}]</th>", a.symbol(), a.unit());
     }
     out.push_str("</tr>\n");
-    let rows: [(&str, fn(&crate::AxisStats) -> f64); 7] = [
+    type Row = (&'static str, fn(&crate::AxisStats) -> f64);
+    let rows: [Row; 7] = [
         ("μ", |a| a.mean),
         ("σ", |a| a.std),
         ("mean |e|", |a| a.mean_abs),

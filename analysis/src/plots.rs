@@ -109,7 +109,8 @@ pub fn histogram_bins(values: &[f64], bins: usize) -> Vec<(f64, f64, u64)> {
 
 /// Bin the finite `values` in [lo, hi] (lo < hi) into `bins` equal bins.
 pub fn histogram_bins_over(values: &[f64], lo: f64, hi: f64, bins: usize) -> Vec<(f64, f64, u64)> {
-    if bins == 0 || !(hi > lo) {
+    // Written so that NaN bounds fail too.
+    if bins == 0 || hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
         return Vec::new();
     }
     let width = (hi - lo) / bins as f64;

@@ -99,7 +99,8 @@ impl TableFormat {
     }
 }
 
-/// A batched polars writer of either format.
+/// A batched polars writer of either format (one per table: its size does not matter).
+#[allow(clippy::large_enum_variant)]
 pub(crate) enum TableWriter {
     Parquet(polars::io::parquet::write::BatchedWriter<File>),
     Csv(polars::io::csv::write::BatchedWriter<File>),

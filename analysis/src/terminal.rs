@@ -41,6 +41,13 @@ pub fn format_value(v: f64) -> String {
     }
 }
 
+/// The uncertainty table's rows (shared with the HTML report).
+pub(crate) const UNCERTAINTY_ROWS: [Row<crate::PredictedAxis, Option<f64>>; 3] = [
+    ("predicted σ, median", |a| Some(a.median_std)),
+    ("predicted σ, p95", |a| Some(a.p95_std)),
+    ("error budget (σ² share)", |a| a.explained_var_share),
+];
+
 fn new_table(style: TableStyle) -> Table {
     let mut t = Table::new();
     match style {
@@ -68,13 +75,16 @@ fn right_align(t: &mut Table, from: usize) {
     }
 }
 
+/// A table row: its label and the statistic it shows.
+type Row<T, V> = (&'static str, fn(&T) -> V);
+
 /// The per-axis table: a column per axis (`x [m]` … `ψ [rad]`), a row per statistic.
 pub fn axis_table(report: &StatsReport, style: TableStyle, detail: TableDetail) -> String {
     let mut t = new_table(style);
     let mut header = vec!["".to_string()];
     header.extend(Axis::ALL.iter().map(|a| format!("{} [{}]", a.symbol(), a.unit())));
     t.set_header(header);
-    let mut rows: Vec<(&str, fn(&crate::AxisStats) -> f64)> = vec![("μ", |a| a.mean), ("σ", |a| a.std)];
+    let mut rows: Vec<Row<crate::AxisStats, f64>> = vec![("μ", |a| a.mean), ("σ", |a| a.std)];
     if detail == TableDetail::Full {
         rows.extend([
             ("mean |e|", (|a: &crate::AxisStats| a.mean_abs) as fn(&crate::AxisStats) -> f64),
@@ -114,12 +124,7 @@ pub fn uncertainty_table(report: &StatsReport, style: TableStyle) -> Option<Stri
     let mut t = new_table(style);
     t.set_header(vec!["estimate", "x [m]", "y [m]", "z [m]"]);
     let cell = |v: Option<f64>| v.map_or_else(|| "-".to_string(), format_value);
-    let rows: [(&str, fn(&crate::PredictedAxis) -> Option<f64>); 3] = [
-        ("predicted σ, median", |a| Some(a.median_std)),
-        ("predicted σ, p95", |a| Some(a.p95_std)),
-        ("error budget (σ² share)", |a| a.explained_var_share),
-    ];
-    for (label, get) in rows {
+    for (label, get) in UNCERTAINTY_ROWS {
         let mut row = vec![cell_text(label, style)];
         row.extend((0..3).map(|k| cell(u.axis(k).and_then(get))));
         t.add_row(row);

@@ -140,9 +140,9 @@ impl UncertaintyAccumulator {
             let s = [a.x, a.y, a.z, b.x, b.y, b.z];
             if s.iter().all(|v| v.is_finite()) {
                 self.mocap_frames += 1;
-                for k in 0..6 {
-                    self.mocap_sum[k] += s[k];
-                    self.mocap_sum_sq[k] += s[k] * s[k];
+                for ((sum, sum_sq), v) in self.mocap_sum.iter_mut().zip(&mut self.mocap_sum_sq).zip(s) {
+                    *sum += v;
+                    *sum_sq += v * v;
                 }
             }
         }

@@ -107,6 +107,7 @@ fn min_snap_meets_its_constraints() {
         assert!(path.derivative_on(2, knots[3], order).norm() < 1e-10);
     }
     // Continuity of derivatives 1..6 at interior knots.
+    #[allow(clippy::needless_range_loop)] // k indexes the segments and the knots alike
     for k in 1..3 {
         for order in 1..=6 {
             let l = path.derivative_on(k - 1, knots[k], order);

@@ -45,6 +45,9 @@ impl Default for AssociationConfig {
 }
 
 /// What the associator hands on: a sample, or a skipped message.
+// Samples move by value through the batches on purpose (boxing each would
+// allocate per sample); skips are rare.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq)]
 pub enum Associated {
     Sample(Sample),
@@ -67,6 +70,7 @@ pub fn interpolate_pose(t0_ns: i64, p0: &Pose, t1_ns: i64, p1: &Pose, t_ns: i64)
 }
 
 /// Verdict on a stamp against those before it in the same stream.
+#[allow(clippy::enum_variant_names)] // `OutOfOrder` reads as the verdict it is
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Order {
     Accept,
@@ -150,8 +154,11 @@ fn exactly_at<T: Clone>(q: &mut VecDeque<(i64, T)>, t: i64) -> Option<T> {
     q.front().filter(|(s, _)| *s == t).map(|(_, v)| v.clone())
 }
 
+/// What a sample gets from the side messages: setpoint, controller outputs, truth.
+type Attached = (Option<CatenarySetpoint>, Option<Box<[ControlOutput; 2]>>, Option<Box<Truth>>);
+
 impl Side {
-    fn attach(&mut self, t: i64) -> (Option<CatenarySetpoint>, Option<Box<[ControlOutput; 2]>>, Option<Box<Truth>>) {
+    fn attach(&mut self, t: i64) -> Attached {
         let setpoint = at_or_before(&mut self.setpoints, t);
         let ca = exactly_at(&mut self.control_a, t);
         let cb = exactly_at(&mut self.control_b, t);

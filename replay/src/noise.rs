@@ -71,13 +71,9 @@ impl NoiseMeter {
             self.ring.push(v);
         } else {
             let old = std::mem::replace(&mut self.ring[self.next], v);
-            for k in 0..3 {
-                self.sum[k] -= old[k];
-            }
+            self.sum.iter_mut().zip(old).for_each(|(s, o)| *s -= o);
         }
-        for k in 0..3 {
-            self.sum[k] += v[k];
-        }
+        self.sum.iter_mut().zip(v).for_each(|(s, x)| *s += x);
         self.next += 1;
         if self.next == self.capacity {
             self.next = 0;

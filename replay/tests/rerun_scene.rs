@@ -100,7 +100,8 @@ fn a_flight_to_rrd_is_verified_and_read_back_with_every_entity() {
     assert!(approx(got, want, 1e-5), "ellipsoid half sizes sum {got} vs {want}");
 
     // Time series: every sample, in 3 batches of 500/500/200, with the values pushed.
-    let series: [(&str, fn(&replay::Frame) -> f64); 8] = [
+    type Series = (&'static str, fn(&replay::Frame) -> f64);
+    let series: [Series; 8] = [
         ("/series/x/estimated", |f| f.estimate.lowest_point.x),
         ("/series/z/desired", |f| f.desired.lowest_point.z),
         ("/series/psi/estimated", |f| f.estimate.yaw),

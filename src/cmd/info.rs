@@ -63,10 +63,10 @@ pub fn run(args: InfoArgs, global: &Global) -> Result<()> {
         println!("    {} /tf body poses could not be expressed in the common frame", info.tf_unresolved);
     }
     println!("  damage: {}", info.damage.summary());
-    if let Some(n) = info.damage.expected_messages {
-        if n != info.messages {
-            println!("  summary says {n} messages; {} were readable", info.messages);
-        }
+    if let Some(n) = info.damage.expected_messages
+        && n != info.messages
+    {
+        println!("  summary says {n} messages; {} were readable", info.messages);
     }
     Ok(())
 }

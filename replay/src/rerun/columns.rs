@@ -129,7 +129,7 @@ impl EntityColumns {
                 rec.send_columns(self.path, times, Points3D::new(positions.drain(..)).columns_of_unit_batches()?)?;
             }
             Data::Strips { strips, per_row } => {
-                let lengths: Vec<usize> = per_row.drain(..).collect();
+                let lengths: Vec<usize> = std::mem::take(per_row);
                 rec.send_columns(self.path, times, LineStrips3D::new(strips.drain(..)).columns(lengths)?)?;
             }
             Data::Arrows { vectors, origins, labels } => {

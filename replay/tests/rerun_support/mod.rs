@@ -84,8 +84,9 @@ pub fn flight(n: u64, rate_hz: f64, truth: bool) -> Vec<Frame> {
     (0..n).map(|i| frame(i, rate_hz, truth)).collect()
 }
 
-/// The Python interpreter of the venv with rerun-sdk, from `CATBENCH_PYTHON`.
-/// `None` (with a note) when unset, unless `CI` is set: then the test fails.
+// The Python interpreter of the venv with rerun-sdk, from `CATBENCH_PYTHON`
+// (`python`, above): `None` (with a note) when unset, unless `CI` is set:
+// then the test fails.
 
 /// A command with `RERUN` removed from its environment (`RERUN=off` would
 /// silence the SDK).
