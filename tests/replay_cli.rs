@@ -249,6 +249,138 @@ fn warnings_on_a_pipe_have_no_colour_codes() {
     assert!(!err.contains('\u{1b}'), "colour codes on a pipe: {err:?}");
 }
 
+/// Trajectory files pair up, A then B: one alone, an odd number, or one
+/// beside a log is a usage error on one line naming the file (exit 2).
+#[test]
+fn trajectory_files_must_come_in_pairs_and_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let tum = |name: &str, y: f64| {
+        let p = dir.path().join(name);
+        let rows: String = (0..50).map(|k| format!("{}.{:09} {} {y} 1.5 0 0 0 1\n", 100 + k / 100, (k % 100) * 10_000_000, k as f64 * 0.01)).collect();
+        std::fs::write(&p, format!("# timestamp tx ty tz qx qy qz qw\n{rows}")).unwrap();
+        p
+    };
+    let (a, b, c) = (tum("a.txt", -0.5), tum("b.txt", 0.5), tum("c.txt", 0.0));
+    let log = dir.path().join("flight.mcap");
+    replay::synthetic::write_log(&log, &replay::synthetic::SyntheticFlight::flower(1.0)).unwrap();
+    let cases: [(&[&std::path::Path], &str); 3] = [
+        (&[&a], "a.txt: one trajectory file alone"),
+        (&[&a, &b, &c], "c.txt: 3 trajectory files"),
+        (&[&a, &b, &log], "a.txt: a trajectory file given beside logs or bags"),
+    ];
+    for (inputs, want) in cases {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_catbench")).arg("replay").args(inputs).args(["--reference", "hover", "-q"]).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{inputs:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(err.contains(want), "want {want:?} in {err}");
+    }
+    // The pair itself replays (the file names do not matter: content does).
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_catbench"))
+        .arg("replay")
+        .args([&a, &b])
+        .args(["--reference", "hover", "--cable-length", "2", "--cable-mass", "0.05", "-q", "--json", "-"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(j["samples"], 50);
+}
+
+/// A navigation-style `/tf` (odom → base_link → left_wheel) and a mocap
+/// tree (world → cf1) share no frame: naming a body of each is one line
+/// naming both chains (exit 2), where it used to pass the wheel's transform
+/// off as a world pose. In base_link's own tree the bodies replay.
+#[test]
+fn bodies_without_a_common_tf_frame_are_one_line_naming_both_chains() {
+    use record::msg::{Header, Quaternion, TfMessage, Transform, TransformStamped, Vector3};
+    let dir = tempfile::tempdir().unwrap();
+    let bag = dir.path().join("nav.mcap");
+    let mut w = record::LogWriter::create(&bag, &record::WriterOptions::default()).unwrap();
+    let tf = w.channel_for::<TfMessage>("/tf").unwrap();
+    let t = |parent: &str, child: &str, ns: i64, x: f64, y: f64| TransformStamped {
+        header: Header::new(ns, parent),
+        child_frame_id: child.into(),
+        transform: Transform { translation: Vector3 { x, y, z: 1.0 }, rotation: Quaternion::default() },
+    };
+    for k in 0..200i64 {
+        let ns = 1_000_000_000 + k * 10_000_000;
+        let msg = TfMessage {
+            transforms: vec![t("odom", "base_link", ns, k as f64 * 0.01, 0.0), t("base_link", "left_wheel", ns, 0.0, 1.0), t("world", "cf1", ns, 0.0, -0.5)],
+        };
+        w.write(tf, 0, ns as u64, ns as u64, &record::cdr::encode(&msg).unwrap()).unwrap();
+    }
+    w.finish().unwrap();
+    let run = |a: &str, b: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_catbench"))
+            .arg("replay")
+            .arg(&bag)
+            .args(["--body-a", a, "--body-b", b, "--reference", "hover", "--cable-length", "2", "--cable-mass", "0.05", "-q", "--json", "-"])
+            .output()
+            .unwrap()
+    };
+    let out = run("cf1", "left_wheel");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(err.contains("no common frame") && err.contains("cf1 → world") && err.contains("left_wheel → base_link → odom"), "{err}");
+    // base_link and left_wheel share odom: the wheel 1 m to the side, in odom.
+    let out = run("base_link", "left_wheel");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(j["samples"].as_u64().unwrap() >= 198, "{}", j["samples"]);
+    let s_mean = j["errors"]["s"]["mean"].as_f64().unwrap();
+    // hover's half-span minus the estimated one (0.5 m: half of the 1 m between the bodies).
+    let hover_s = datasets::builtin("hover").unwrap().setpoint(0.0).half_span;
+    assert!((s_mean - (hover_s - 0.5)).abs() < 1e-9, "s error {s_mean} with hover s {hover_s}");
+}
+
+#[test]
+fn a_negative_or_non_finite_sigma_is_refused_with_one_line_naming_the_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = flower_log(dir.path(), "f.mcap", 2.0, |_| {});
+    for (flag, value) in [("--mocap-sigma", "-0.001"), ("--mocap-sigma", "nan"), ("--cable-length-sigma", "-1"), ("--cable-length-sigma", "inf"), ("--trust-threshold", "-0.01")] {
+        for cmd in ["replay", "regress"] {
+            let out = run(catbench().arg(cmd).arg(&log).args([flag, value, "-q"]));
+            assert_eq!(out.status.code(), Some(2), "{cmd} {flag} {value}");
+            let err = text(&out.stderr);
+            assert!(err.trim_end().lines().count() == 1 && err.contains(flag), "{cmd} {flag} {value}: {err}");
+        }
+    }
+}
+
+#[test]
+fn the_json_carries_the_uncertainty_measured_or_given() {
+    // The synthetic flower has 0.5 mm of white noise on every axis of both quadrotors.
+    let dir = tempfile::tempdir().unwrap();
+    let log = flower_log(dir.path(), "f.mcap", 10.0, |_| {});
+    let (measured, given) = (dir.path().join("m.json"), dir.path().join("g.json"));
+    let out = run(catbench().arg("replay").arg(&log).args(["-q", "--json"]).arg(&measured));
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let u = &json(&measured)["uncertainty"];
+    assert_eq!(u["mocap_sigma_source"], "measured");
+    // B's stamps lag A's by 3 ms: its σ is measured on its own stream, before interpolation.
+    for key in ["mocap_sigma_a_m", "mocap_sigma_b_m"] {
+        for s in u[key].as_array().unwrap() {
+            let s = s.as_f64().unwrap();
+            assert!((s / 5e-4 - 1.0).abs() < 0.15, "{key}: measured σ {s} m vs 0.5 mm");
+        }
+    }
+    assert_eq!(u["cable_length_sigma_m"], 0.005);
+    // The first 32 residuals take 34 poses: the first samples have no covariance yet.
+    let waiting = u["no_noise_estimate"].as_u64().unwrap();
+    assert!((30..=40).contains(&waiting), "{waiting}");
+    let out = run(catbench().arg("replay").arg(&log).args(["-q", "--mocap-sigma", "0.002", "--cable-length-sigma", "0", "--trust-threshold", "0.0005", "--json"]).arg(&given));
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let g = &json(&given)["uncertainty"];
+    assert!((g["mocap_sigma_m"].as_f64().unwrap() / 0.002 - 1.0).abs() < 1e-12 && g["mocap_sigma_source"] == "given", "{g}");
+    assert_eq!(g["no_noise_estimate"], 0);
+    // 2 mm on both ends, nothing on the length: x is about 2 mm/√2 wherever the cable is.
+    let x = g["x"]["median_std"].as_f64().unwrap();
+    assert!((x / (0.002 / 2f64.sqrt()) - 1.0).abs() < 0.1, "{x}");
+    assert_eq!(g["flagged"], json(&given)["samples"], "every sample is above 0.5 mm");
+}
+
 #[test]
 fn load_flags_refuse_bad_values_and_auto_needs_logged_controls() {
     let dir = tempfile::tempdir().unwrap();

@@ -25,6 +25,7 @@ const ESTIMATED: RGBColor = RGBColor(31, 119, 180);
 const DESIRED: RGBColor = RGBColor(214, 39, 40);
 const QUAD_A: RGBColor = RGBColor(44, 160, 44);
 const QUAD_B: RGBColor = RGBColor(255, 127, 14);
+const TRUTH: RGBColor = RGBColor(120, 120, 120);
 
 /// Decimated series of one quantity.
 #[derive(Debug, Clone)]
@@ -33,6 +34,17 @@ struct Quantity {
     desired: MinMaxDecimator,
     /// Quadrotor A's and B's positions on this axis (x, y, z only).
     quads: Option<[MinMaxDecimator; 2]>,
+}
+
+/// Decimated series of one lowest-point axis for the uncertainty plots.
+#[derive(Debug, Clone)]
+struct TrustSeries {
+    /// Tracking error, desired − estimated.
+    error: MinMaxDecimator,
+    /// True − estimated (simulated flights).
+    estimate_error: MinMaxDecimator,
+    /// Predicted σ.
+    std: MinMaxDecimator,
 }
 
 /// Collects what the HTML report plots; render it with [`ReportSink::render`].
@@ -50,6 +62,8 @@ pub struct ReportSink {
     t0_ns: Option<i64>,
     /// Frames the mocap never delivered, from gaps in A's stamps.
     mocap: MocapGaps,
+    /// Error and predicted σ of the lowest point's x, y, z.
+    trust: Vec<TrustSeries>,
     /// The load (`replay --load`): the force-balance estimate and the mass
     /// hung on the cable, kg.
     load: Option<[MinMaxDecimator; 2]>,
@@ -73,6 +87,7 @@ impl ReportSink {
             .iter()
             .map(|a| Quantity { estimated: d(), desired: d(), quads: matches!(a, Axis::X | Axis::Y | Axis::Z).then(|| [d(), d()]) })
             .collect();
+        let trust = (0..3).map(|_| TrustSeries { error: d(), estimate_error: d(), std: d() }).collect();
         ReportSink {
             quantities,
             t_range: None,
@@ -82,6 +97,7 @@ impl ReportSink {
             dropout_stamps_ns: Vec::new(),
             t0_ns: None,
             mocap: MocapGaps::default(),
+            trust,
             load: None,
             max_points,
         }
@@ -112,6 +128,9 @@ impl ReportSink {
             html.push_str(&statistics_section(r));
         }
         html.push_str(&self.plots_section()?);
+        if let Ok(r) = &report {
+            html.push_str(&self.uncertainty_section(r)?);
+        }
         html.push_str(&self.load_section()?);
         if report.is_ok() {
             html.push_str(&histograms_section(stats)?);
@@ -170,6 +189,40 @@ impl ReportSink {
             };
             let svg = time_plot(&title, &format!("{} [{}]", axis.symbol(), axis.unit()), &series)?;
             let _ = writeln!(out, "<figure class=\"plot\" id=\"plot-{}\">{svg}</figure>", axis.key());
+        }
+        Ok(out)
+    }
+
+    /// The estimate's predicted σ over time beside its error, per axis, and the error budget.
+    fn uncertainty_section(&self, r: &StatsReport) -> Result<String, AnalysisError> {
+        let (Some(caption), Some(u)) = (crate::terminal::uncertainty_caption(r), r.uncertainty.as_ref()) else { return Ok(String::new()) };
+        let mut out = format!("<h2>Estimate uncertainty</h2>\n<p class=\"caption\">{}</p>\n", escape(&caption));
+        if u.samples == 0 {
+            out.push_str("<p>No sample had a covariance.</p>\n");
+            return Ok(out);
+        }
+        out.push_str("<table class=\"stats\" id=\"stats-uncertainty\">\n<tr><th></th><th>x [m]</th><th>y [m]</th><th>z [m]</th></tr>\n");
+        let cell = |v: Option<f64>| v.map_or_else(|| "-".to_string(), format_value);
+        for (label, get) in crate::terminal::UNCERTAINTY_ROWS {
+            let _ = write!(out, "<tr><th>{}</th>", escape(label));
+            for k in 0..3 {
+                let _ = write!(out, "<td>{}</td>", cell(u.axis(k).and_then(get)));
+            }
+            out.push_str("</tr>\n");
+        }
+        out.push_str("</table>\n<p>Tracking error (desired − estimated) solid, ±predicted σ of the estimate dashed; grey: true − estimated where the log holds the truth.</p>\n");
+        for (axis, s) in [Axis::X, Axis::Y, Axis::Z].iter().zip(&self.trust) {
+            let (error, truth, std) = (s.error.points(), s.estimate_error.points(), s.std.points());
+            let minus: Vec<(f64, f64)> = std.iter().map(|&(t, v)| (t, -v)).collect();
+            let sym = axis.symbol();
+            let mut series = vec![TimeSeries { label: format!("e_{sym}"), kind: LineKind::Estimated, color: ESTIMATED, points: &error }];
+            if !truth.is_empty() {
+                series.push(TimeSeries { label: format!("true − estimated {sym}"), kind: LineKind::Quadrotor, color: TRUTH, points: &truth });
+            }
+            series.push(TimeSeries { label: format!("+σ_{sym} predicted"), kind: LineKind::Desired, color: DESIRED, points: &std });
+            series.push(TimeSeries { label: format!("−σ_{sym} predicted"), kind: LineKind::Desired, color: DESIRED, points: &minus });
+            let svg = time_plot(&format!("lowest point {sym}: error and predicted σ"), &format!("{sym} [m]"), &series)?;
+            let _ = writeln!(out, "<figure class=\"plot\" id=\"plot-sigma-{}\">{svg}</figure>", axis.key());
         }
         Ok(out)
     }
@@ -254,6 +307,7 @@ impl Sink for ReportSink {
                 b.push(t, pb[i]);
             }
         }
+        self.push_trust(frame);
         if let Some(l) = &frame.load {
             let n = self.max_points;
             let [estimate, hung] = self.load.get_or_insert_with(|| [MinMaxDecimator::new(n), MinMaxDecimator::new(n)]);
@@ -286,6 +340,24 @@ impl Sink for ReportSink {
     }
 }
 
+impl ReportSink {
+    fn push_trust(&mut self, frame: &Frame) {
+        let t = frame.t;
+        let e = &frame.errors;
+        let std = frame.uncertainty.std();
+        let truth = frame.sample.truth.as_ref().and_then(|truth| truth.lowest_point).map(|p| p - frame.estimate.lowest_point);
+        for (k, s) in self.trust.iter_mut().enumerate() {
+            s.error.push(t, [e.x, e.y, e.z][k]);
+            if let Some(sd) = std {
+                s.std.push(t, sd[k]);
+            }
+            if let Some(d) = truth {
+                s.estimate_error.push(t, d[k]);
+            }
+        }
+    }
+}
+
 fn parameters_section(run: &RunInfo, stats: &StatsSink) -> String {
     let mut out = String::from("<h2>Flight parameters</h2>\n<table class=\"kv\">\n");
     let w = stats.window();
@@ -309,7 +381,8 @@ fn statistics_section(r: &StatsReport) -> String {
         let _ = write!(out, "<th>{} [{}]</th>", a.symbol(), a.unit());
     }
     out.push_str("</tr>\n");
-    let rows: [(&str, fn(&crate::AxisStats) -> f64); 7] = [
+    type Row = (&'static str, fn(&crate::AxisStats) -> f64);
+    let rows: [Row; 7] = [
         ("μ", |a| a.mean),
         ("σ", |a| a.std),
         ("mean |e|", |a| a.mean_abs),

@@ -8,6 +8,8 @@
 //!
 //! - [`associate`]: A's stamps as the sample clock, B interpolated to them;
 //! - [`step`]: the pure replay step (estimator, mapping, controller, errors);
+//! - [`uncertainty`], [`noise`]: the lowest point's covariance, and the mocap
+//!   noise measured from the pose streams;
 //! - [`load`]: a known load on the cable, or one found from the force balance;
 //! - [`run`]: the streaming loop over a [`Source`] into the sinks;
 //! - [`skip`]: bad samples, counted per reason and reported to the sinks;
@@ -21,6 +23,7 @@ pub mod frame;
 pub mod load;
 pub mod log_source;
 pub mod mcap_sink;
+pub mod noise;
 pub mod reference;
 pub mod regress;
 #[cfg(feature = "rerun")]
@@ -30,11 +33,12 @@ pub mod sink;
 pub mod skip;
 pub mod step;
 pub mod synthetic;
+pub mod uncertainty;
 pub mod velocity;
 
 pub use associate::{AssociationConfig, Associator};
 pub use event::{Event, IterSource, Source, SourceError};
-pub use frame::{Errors, Frame, Pose, Sample, Truth};
+pub use frame::{Errors, Frame, LowestPointUncertainty, MeasuredNoise, Pose, Sample, Truth};
 pub use load::{FrameLoad, LoadEstimator, LoadSetting};
 pub use log_source::LogSource;
 pub use mcap_sink::McapSink;
@@ -44,4 +48,5 @@ pub use run::{run, ReplayConfig, ReplayError, RunSummary};
 pub use sink::{Sink, SinkError};
 pub use skip::{Skip, SkipCounts, SkipReason};
 pub use step::{replay_step, replay_step_in_place, StepParams, Velocities};
+pub use uncertainty::UncertaintyParams;
 pub use velocity::VelocityEstimator;

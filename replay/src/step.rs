@@ -1,11 +1,13 @@
 //! The replay step: a pure function from one sample, the flight parameters
-//! and the reference setpoint at its time to a [`Frame`] — the estimate, the
-//! mapped quadrotor setpoints, the re-run controller outputs and the errors.
+//! and the reference setpoint at its time to a [`Frame`] — the estimate and
+//! its uncertainty, the mapped quadrotor setpoints, the re-run controller
+//! outputs and the errors.
 
 use catenary::{position_control, wrap_angle, Catenary, CatenaryError, CatenarySetpoint, EstimatorKind, Gains, Vec3};
 
 use crate::load;
 use crate::skip::SkipReason;
+use crate::uncertainty::{lowest_point_uncertainty, UncertaintyParams};
 use crate::{Errors, Frame, Sample};
 
 /// What the replay step needs besides the sample.
@@ -14,6 +16,8 @@ pub struct StepParams {
     pub cable: Catenary,
     pub gains: Gains,
     pub estimator: EstimatorKind,
+    /// The noise propagated to the lowest point's covariance.
+    pub uncertainty: UncertaintyParams,
 }
 
 /// The velocities the re-run controller uses for A and B, m/s.
@@ -64,6 +68,12 @@ pub fn replay_step_in_place(frame: &mut Frame, t: f64, p: &StepParams, desired: 
     if let Some(l) = frame.load.as_mut() {
         l.hook_point = hook;
     }
+    // The covariance is the unloaded model's: under a hung load it is left
+    // out (no covariance, counted), never a wrong one.
+    frame.uncertainty = lowest_point_uncertainty(&frame.estimate, p.estimator, p.cable.length, &frame.sample, &p.uncertainty);
+    if hook.is_some() {
+        frame.uncertainty.covariance = None;
+    }
     (frame.setpoint_a, frame.setpoint_b) = load::map_with(frame.load.as_ref(), &p.cable, &desired).map_err(|_| SkipReason::ReferenceUnreachable)?;
     let est = &frame.estimate;
     frame.control_a = position_control(&p.gains, &frame.setpoint_a, &pa, &vel.a, &forces[0]);
@@ -92,11 +102,16 @@ mod tests {
 
     fn sample(a: Vec3, b: Vec3) -> Sample {
         let pose = |p| Pose { position: p, orientation: UnitQuaternion::identity() };
-        Sample { stamp_ns: 0, index: 0, pose_a: pose(a), pose_b: pose(b), logged_setpoint: None, logged_control: None, truth: None }
+        Sample { stamp_ns: 0, index: 0, pose_a: pose(a), pose_b: pose(b), ..Default::default() }
     }
 
     fn params() -> StepParams {
-        StepParams { cable: Catenary { length: 2.0, mass: 0.0076 }, gains: Gains::paper_defaults(), estimator: EstimatorKind::General }
+        StepParams {
+            cable: Catenary { length: 2.0, mass: 0.0076 },
+            gains: Gains::paper_defaults(),
+            estimator: EstimatorKind::General,
+            uncertainty: UncertaintyParams { mocap_sigma_m: Some(1e-3), cable_length_sigma_m: 0.005 },
+        }
     }
 
     #[test]
