@@ -115,9 +115,12 @@ fn an_interrupted_run_replays_what_was_read_and_finishes() {
     assert!(sink.order.len() as u64 - frames <= 1);
 }
 
-/// The frames' load: (t, estimate kg, hooked, the step's mass kg, hooked at, released at).
+/// One frame's load: (t, estimate kg, hooked, the step's mass kg, hooked at, released at).
+type FrameLoadRow = (f64, Option<f64>, bool, f64, Option<f64>, Option<f64>);
+
+/// The frames' loads.
 #[derive(Default)]
-struct Loads(Vec<(f64, Option<f64>, bool, f64, Option<f64>, Option<f64>)>);
+struct Loads(Vec<FrameLoadRow>);
 
 impl Sink for Loads {
     fn push(&mut self, f: &Frame) -> Result<(), SinkError> {

@@ -53,26 +53,6 @@ pub fn check_liftable(flag: &str, load: &Load, gains: &Gains, cable: &Catenary) 
     Ok(())
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn hooks_parse_and_off_cable_hooks_are_refused() {
-        assert_eq!(parse_hook("sliding", 2.0).unwrap(), Hook::Sliding);
-        assert_eq!(parse_hook("fixed:0.5", 2.0).unwrap(), Hook::Fixed { arc_length: 0.5 });
-        for bad in ["fixed:0", "fixed:2", "fixed:-1", "fixed:x", "fixed:nan", "hanging"] {
-            let e = parse_hook(bad, 2.0).unwrap_err().to_string();
-            assert!(e.starts_with(&format!("--hook {bad}")), "{e}");
-        }
-        assert!(check_mass("--load", -0.1).is_err() && check_mass("--load", 0.0).is_ok());
-        let (gains, cable) = (Gains::paper_defaults(), Catenary { length: 2.0, mass: 0.0076 });
-        let max = liftable_kg(&gains, &cable);
-        assert!(max > 0.3 && max < 1.0, "{max}");
-        let heavy = Load { mass: max + 0.01, hook: Hook::Sliding };
-        assert!(check_liftable("--load", &heavy, &gains, &cable).is_err());
-    }
-}
 
 /// `replay --load KG|auto [--hook …]` against the log's metadata: a given
 /// mass, the force balance, or (without `--load`) the log's `load_mass`
@@ -113,4 +93,25 @@ pub fn replay_setting(load: Option<&str>, hook: Option<&str>, meta: &record::Par
     check_liftable("--load", &load, gains, cable)?;
     let in_controller = extra("load_known_to_controller") == Some("true");
     Ok(replay::LoadSetting::Known { load, from_s: number("hook_time")?, until_s: number("release_time")?, in_controller })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hooks_parse_and_off_cable_hooks_are_refused() {
+        assert_eq!(parse_hook("sliding", 2.0).unwrap(), Hook::Sliding);
+        assert_eq!(parse_hook("fixed:0.5", 2.0).unwrap(), Hook::Fixed { arc_length: 0.5 });
+        for bad in ["fixed:0", "fixed:2", "fixed:-1", "fixed:x", "fixed:nan", "hanging"] {
+            let e = parse_hook(bad, 2.0).unwrap_err().to_string();
+            assert!(e.starts_with(&format!("--hook {bad}")), "{e}");
+        }
+        assert!(check_mass("--load", -0.1).is_err() && check_mass("--load", 0.0).is_ok());
+        let (gains, cable) = (Gains::paper_defaults(), Catenary { length: 2.0, mass: 0.0076 });
+        let max = liftable_kg(&gains, &cable);
+        assert!(max > 0.3 && max < 1.0, "{max}");
+        let heavy = Load { mass: max + 0.01, hook: Hook::Sliding };
+        assert!(check_liftable("--load", &heavy, &gains, &cable).is_err());
+    }
 }
