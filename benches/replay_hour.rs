@@ -19,7 +19,7 @@ use std::time::{Duration, Instant};
 
 use analysis::{RunInfo, StatsSink, Window};
 use catenary::{EstimatorKind, Gains};
-use replay::synthetic::{write_log, SyntheticFlight};
+use replay::synthetic::{SyntheticFlight, write_log};
 use replay::{AssociationConfig, LogSource, ReferenceSource, ReplayConfig, StepParams};
 
 /// CPU time (user + system) of this process so far.
@@ -57,8 +57,8 @@ fn read_decode(path: &Path) -> u64 {
 
 /// The reader stage alone: decode, convert to events, associate.
 fn read_associate(path: &Path) -> u64 {
-    use replay::associate::{Associated, Associator};
     use replay::Source;
+    use replay::associate::{Associated, Associator};
     let mut source = LogSource::open(path, record::TopicMap::default()).expect("log opens");
     // As the replay runs it by default: measuring the mocap noise of both streams.
     let mut asc = Associator::new(AssociationConfig::default()).with_noise_meters(replay::noise::DEFAULT_WINDOW);
@@ -105,8 +105,7 @@ fn children_max_rss() -> u64 {
 
 fn self_peak_rss() -> u64 {
     let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
-    status.lines().find_map(|l| l.strip_prefix("VmHWM:")).and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok()).unwrap_or(0)
-        * 1024
+    status.lines().find_map(|l| l.strip_prefix("VmHWM:")).and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok()).unwrap_or(0) * 1024
 }
 
 fn main() {
@@ -156,13 +155,7 @@ fn main() {
     let mut wall = Vec::new();
     for _ in 0..3 {
         let start = Instant::now();
-        let out = Command::new(exe)
-            .arg("replay")
-            .arg(&log)
-            .args(["--reference", "flower", "-q", "--json"])
-            .arg(&json)
-            .output()
-            .expect("catbench runs");
+        let out = Command::new(exe).arg("replay").arg(&log).args(["--reference", "flower", "-q", "--json"]).arg(&json).output().expect("catbench runs");
         wall.push(start.elapsed());
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     }

@@ -38,7 +38,9 @@ pub enum Command {
     #[command(after_help = "Examples:\n  catbench demo                       # writes ./catbench-demo/\n  catbench demo --out /tmp/demo --seed 7")]
     Demo(cmd::demo::DemoArgs),
     /// Fly a scenario in the closed-loop simulator and record the flight log (ground truth on /sim/…).
-    #[command(after_help = "Examples:\n  catbench simulate --scenario flower -o flower.mcap\n  catbench simulate --scenario flower --cable chain --no-tension-compensation --seed 3 -o chain-off.mcap\n  catbench simulate --reference ref.csv --duration 30 --noise-mm 1 -o csv.mcap\n  catbench simulate --scenario line --realtime -o live.mcap   # paced like a live flight\n  catbench simulate --scenario umbrella -o umbrella.mcap --rrd umbrella.rrd   # with the Rerun scene\n  catbench simulate --scenario transport --load 0.05 --no-load-compensation -o transport-off.mcap")]
+    #[command(
+        after_help = "Examples:\n  catbench simulate --scenario flower -o flower.mcap\n  catbench simulate --scenario flower --cable chain --no-tension-compensation --seed 3 -o chain-off.mcap\n  catbench simulate --reference ref.csv --duration 30 --noise-mm 1 -o csv.mcap\n  catbench simulate --scenario line --realtime -o live.mcap   # paced like a live flight\n  catbench simulate --scenario umbrella -o umbrella.mcap --rrd umbrella.rrd   # with the Rerun scene\n  catbench simulate --scenario transport --load 0.05 --no-load-compensation -o transport-off.mcap"
+    )]
     Simulate(cmd::simulate::SimulateArgs),
     /// The catenary between two points: parameter, lowest point, sag, end forces.
     Shape(cmd::shape::ShapeArgs),
@@ -46,19 +48,27 @@ pub enum Command {
     #[command(after_help = "Example:\n  catbench completions bash > ~/.local/share/bash-completion/completions/catbench")]
     Completions(cmd::completions::CompletionsArgs),
     /// Rerun estimator and controller over logged mocap; per-axis errors (μ, σ …), reports.
-    #[command(after_help = "Examples:\n  catbench replay flight.mcap --json stats.json --report report.html\n  catbench replay bag/ --pose-a /cf1/pose --pose-b /cf2/pose --reference ref.csv --cable-length 2\n  catbench replay a.mcap b.mcap c.mcap --summary summary.parquet")]
+    #[command(
+        after_help = "Examples:\n  catbench replay flight.mcap --json stats.json --report report.html\n  catbench replay bag/ --pose-a /cf1/pose --pose-b /cf2/pose --reference ref.csv --cable-length 2\n  catbench replay a.mcap b.mcap c.mcap --summary summary.parquet"
+    )]
     Replay(cmd::replay::ReplayArgs),
     /// Controller CI on a recorded flight: rerun and compare with the logged outputs, or with a baseline.
-    #[command(after_help = "Examples:\n  catbench regress flight.mcap\n  catbench regress flight.mcap --gains new-gains.toml\n  catbench regress flight.mcap --baseline stats.json")]
+    #[command(
+        after_help = "Examples:\n  catbench regress flight.mcap\n  catbench regress flight.mcap --gains new-gains.toml\n  catbench regress flight.mcap --baseline stats.json"
+    )]
     Regress(cmd::regress::RegressArgs),
     /// A log's topics, counts, rates, duration, parameters, mocap dropouts and damage.
-    #[command(after_help = "Examples:\n  catbench info flight.mcap\n  catbench info bag/ --pose-a /cf1/pose --pose-b /cf2/pose\n  catbench info bag/ --body-a cf1 --body-b cf2     # /tf child frames or NamedPoseArray names")]
+    #[command(
+        after_help = "Examples:\n  catbench info flight.mcap\n  catbench info bag/ --pose-a /cf1/pose --pose-b /cf2/pose\n  catbench info bag/ --body-a cf1 --body-b cf2     # /tf child frames or NamedPoseArray names"
+    )]
     Info(cmd::info::InfoArgs),
     /// Rewrite a truncated, unfinished or damaged log as a valid indexed file.
     #[command(after_help = "Example:\n  catbench recover crashed.mcap -o fixed.mcap    # prints how many messages were kept")]
     Recover(cmd::recover::RecoverArgs),
     /// A ROS 2 bag or an OptiTrack Motive CSV export to a catbench log (format found from the input).
-    #[command(after_help = "Examples:\n  catbench import bag/ -o flight.mcap --pose-a /cf1/pose --pose-b /cf2/pose --cable-length 2 --cable-mass 0.056\n  catbench import bag.mcap -o flight.mcap --body-a cf1 --body-b cf2   # /tf or NamedPoseArray\n  catbench import take.csv -o flight.mcap --body-a cfA --body-b cfB --cable-length 2")]
+    #[command(
+        after_help = "Examples:\n  catbench import bag/ -o flight.mcap --pose-a /cf1/pose --pose-b /cf2/pose --cable-length 2 --cable-mass 0.056\n  catbench import bag.mcap -o flight.mcap --body-a cf1 --body-b cf2   # /tf or NamedPoseArray\n  catbench import take.csv -o flight.mcap --body-a cfA --body-b cfB --cable-length 2"
+    )]
     Import(cmd::import::ImportArgs),
 }
 

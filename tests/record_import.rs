@@ -22,7 +22,6 @@ macro_rules! args {
     ($($x:expr),* $(,)?) => { vec![$(OsString::from(&$x)),*] };
 }
 
-
 /// One pose as bits: (stamp, log time, position, quaternion).
 type PoseBits = (i64, u64, [u64; 3], [u64; 4]);
 
@@ -37,7 +36,12 @@ fn poses(log: &Path) -> [Vec<PoseBits>; 2] {
             _ => continue,
         };
         let (a, q) = (p.pose.position, p.pose.orientation);
-        out[i].push((p.header.stamp_ns, e.log_time_ns, [a.x.to_bits(), a.y.to_bits(), a.z.to_bits()], [q.x.to_bits(), q.y.to_bits(), q.z.to_bits(), q.w.to_bits()]));
+        out[i].push((
+            p.header.stamp_ns,
+            e.log_time_ns,
+            [a.x.to_bits(), a.y.to_bits(), a.z.to_bits()],
+            [q.x.to_bits(), q.y.to_bits(), q.z.to_bits(), q.w.to_bits()],
+        ));
     }
     out
 }
@@ -59,7 +63,12 @@ fn a_bag_written_by_rosbags_imports_by_topic_by_tf_and_by_named_poses() {
             .filter(|w| w["q"].as_array().unwrap().iter().all(|b| f64::from_bits(b.as_u64().unwrap()).is_finite()))
             .map(|w| {
                 let v = |k: &str, i: usize| w[k][i].as_u64().unwrap();
-                (w["stamp_ns"].as_i64().unwrap(), w["log_time"].as_u64().unwrap(), [v("p", 0), v("p", 1), v("p", 2)], [v("q", 0), v("q", 1), v("q", 2), v("q", 3)])
+                (
+                    w["stamp_ns"].as_i64().unwrap(),
+                    w["log_time"].as_u64().unwrap(),
+                    [v("p", 0), v("p", 1), v("p", 2)],
+                    [v("q", 0), v("q", 1), v("q", 2), v("q", 3)],
+                )
             })
             .collect()
     };

@@ -9,7 +9,7 @@ mod reliability;
 
 use std::process::Command;
 
-use record::{msg, topics, Params, Recorder, RecorderOptions};
+use record::{Params, Recorder, RecorderOptions, msg, topics};
 
 const RATE_HZ: f64 = 120.0;
 const N: usize = 480;
@@ -105,7 +105,9 @@ fn bad_samples_are_counted_reported_and_kept_out_of_the_statistics() {
     let out = reliability::run_ok(&["info", log.to_str().expect("utf-8")]);
     let text = String::from_utf8_lossy(&out.stdout);
     println!("{text}");
-    let line = |which: &str| text.lines().find(|l| l.trim_start().starts_with(&format!("{which}: "))).unwrap_or_else(|| panic!("no mocap line for {which}")).to_string();
+    let line = |which: &str| {
+        text.lines().find(|l| l.trim_start().starts_with(&format!("{which}: "))).unwrap_or_else(|| panic!("no mocap line for {which}")).to_string()
+    };
     let (a, b) = (line("A"), line("B"));
     assert_eq!(count_before(&a, "non-finite"), inj.non_finite_a, "{a}");
     assert_eq!(count_before(&b, "non-finite"), inj.non_finite_b, "{b}");
@@ -114,13 +116,7 @@ fn bad_samples_are_counted_reported_and_kept_out_of_the_statistics() {
 
     // replay: JSON with the skips per reason and finite statistics.
     let json = dir.path().join("stats.json");
-    let out = Command::new(reliability::bin())
-        .args(["replay", "--reference", "hover"])
-        .arg(&log)
-        .arg("--json")
-        .arg(&json)
-        .output()
-        .expect("replay");
+    let out = Command::new(reliability::bin()).args(["replay", "--reference", "hover"]).arg(&log).arg("--json").arg(&json).output().expect("replay");
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "replay failed: {err}");
     assert!(!err.contains("panicked"), "{err}");

@@ -16,7 +16,7 @@ use std::path::Path;
 use std::sync::Mutex;
 use std::time::Duration;
 
-use reliability::{run_bounded, Rng};
+use reliability::{Rng, run_bounded};
 
 /// Damaged copies (override with CATBENCH_DAMAGE_COPIES).
 const COPIES: usize = 1000;
@@ -217,15 +217,22 @@ fn damaged_logs_never_crash_or_hang_the_readers() {
     let workers = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(2).clamp(2, 4);
     std::thread::scope(|s| {
         for _ in 0..workers {
-            s.spawn(|| loop {
-                let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                let Some(copy) = plan.get(i) else { break };
-                check_copy(dir.path(), i, copy, full_count, &tally);
+            s.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    let Some(copy) = plan.get(i) else { break };
+                    check_copy(dir.path(), i, copy, full_count, &tally);
+                }
             });
         }
     });
     let t = tally.into_inner().expect("tally");
-    println!("reliability_damage: {} damaged copies of a {}-byte log ({} chunks, {full_count} messages), each through info, replay, recover, import", t.copies, bytes.len(), chunks.len());
+    println!(
+        "reliability_damage: {} damaged copies of a {}-byte log ({} chunks, {full_count} messages), each through info, replay, recover, import",
+        t.copies,
+        bytes.len(),
+        chunks.len()
+    );
     println!("  damage kinds: {per_kind:?}");
     for ((cmd, outcome), n) in &t.outcomes {
         println!("  {cmd:8} {outcome:20} {n}");

@@ -24,7 +24,8 @@ fn seeds(target: &str) -> Vec<Vec<u8>> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/corpus").join(target);
     let mut files: Vec<_> = std::fs::read_dir(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display())).filter_map(|e| e.ok().map(|e| e.path())).collect();
     files.sort();
-    let out: Vec<Vec<u8>> = files.iter().filter(|p| p.file_name().is_some_and(|n| n.to_string_lossy().starts_with("seed-"))).map(|p| std::fs::read(p).expect("seed")).collect();
+    let out: Vec<Vec<u8>> =
+        files.iter().filter(|p| p.file_name().is_some_and(|n| n.to_string_lossy().starts_with("seed-"))).map(|p| std::fs::read(p).expect("seed")).collect();
     assert!(!out.is_empty(), "no seeds in {}", dir.display());
     out
 }

@@ -13,7 +13,7 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use reliability::{raw_messages, run_ok, Rng, RawMsg};
+use reliability::{RawMsg, Rng, raw_messages, run_ok};
 
 /// Simulated seconds of each killed run (it is killed long before).
 const DURATION: &str = "5";

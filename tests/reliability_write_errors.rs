@@ -9,7 +9,7 @@ use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-use record::{msg, topics, Params, Recorder, RecorderOptions};
+use record::{Params, Recorder, RecorderOptions, msg, topics};
 
 fn pose(i: u64) -> msg::PoseStamped {
     let mut p = msg::PoseStamped { header: msg::Header::new(i as i64 * 1_000_000, topics::WORLD_FRAME), ..Default::default() };

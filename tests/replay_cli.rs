@@ -7,7 +7,7 @@ mod cli_support;
 use cli_support::{catbench, run, text};
 use std::path::{Path, PathBuf};
 
-use replay::synthetic::{write_log, SyntheticFlight};
+use replay::synthetic::{SyntheticFlight, write_log};
 
 fn flower_log(dir: &Path, name: &str, seconds: f64, tweak: impl FnOnce(&mut SyntheticFlight)) -> PathBuf {
     let path = dir.join(name);
@@ -339,7 +339,9 @@ fn bodies_without_a_common_tf_frame_are_one_line_naming_both_chains() {
 fn a_negative_or_non_finite_sigma_is_refused_with_one_line_naming_the_flag() {
     let dir = tempfile::tempdir().unwrap();
     let log = flower_log(dir.path(), "f.mcap", 2.0, |_| {});
-    for (flag, value) in [("--mocap-sigma", "-0.001"), ("--mocap-sigma", "nan"), ("--cable-length-sigma", "-1"), ("--cable-length-sigma", "inf"), ("--trust-threshold", "-0.01")] {
+    for (flag, value) in
+        [("--mocap-sigma", "-0.001"), ("--mocap-sigma", "nan"), ("--cable-length-sigma", "-1"), ("--cable-length-sigma", "inf"), ("--trust-threshold", "-0.01")]
+    {
         for cmd in ["replay", "regress"] {
             let out = run(catbench().arg(cmd).arg(&log).args([flag, value, "-q"]));
             assert_eq!(out.status.code(), Some(2), "{cmd} {flag} {value}");
@@ -370,7 +372,11 @@ fn the_json_carries_the_uncertainty_measured_or_given() {
     // The first 32 residuals take 34 poses: the first samples have no covariance yet.
     let waiting = u["no_noise_estimate"].as_u64().unwrap();
     assert!((30..=40).contains(&waiting), "{waiting}");
-    let out = run(catbench().arg("replay").arg(&log).args(["-q", "--mocap-sigma", "0.002", "--cable-length-sigma", "0", "--trust-threshold", "0.0005", "--json"]).arg(&given));
+    let out = run(catbench()
+        .arg("replay")
+        .arg(&log)
+        .args(["-q", "--mocap-sigma", "0.002", "--cable-length-sigma", "0", "--trust-threshold", "0.0005", "--json"])
+        .arg(&given));
     assert!(out.status.success(), "{}", text(&out.stderr));
     let g = &json(&given)["uncertainty"];
     assert!((g["mocap_sigma_m"].as_f64().unwrap() / 0.002 - 1.0).abs() < 1e-12 && g["mocap_sigma_source"] == "given", "{g}");

@@ -6,16 +6,16 @@
 //! bin first on PATH for `evo_ape`). Unset: skipped with a note, unless `CI`
 //! is set, then the test fails.
 
-#[path = "support/python.rs"]
-mod python_support;
 #[path = "support/cli.rs"]
 mod cli_support;
+#[path = "support/python.rs"]
+mod python_support;
 use cli_support::{run, text};
 use python_support::python;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use replay::synthetic::{write_log, SyntheticFlight};
+use replay::synthetic::{SyntheticFlight, write_log};
 
 fn script(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/python").join(name)
@@ -63,14 +63,7 @@ fn evo_ape_on_the_mcap_output_matches_our_position_norm_statistics() {
     write_log(&log, &flight).unwrap();
     let out_mcap = dir.path().join("replayed.mcap");
     let stats = dir.path().join("stats.json");
-    let out = run(Command::new(env!("CARGO_BIN_EXE_catbench"))
-        .arg("replay")
-        .arg(&log)
-        .arg("--mcap")
-        .arg(&out_mcap)
-        .arg("--json")
-        .arg(&stats)
-        .arg("-q"));
+    let out = run(Command::new(env!("CARGO_BIN_EXE_catbench")).arg("replay").arg(&log).arg("--mcap").arg(&out_mcap).arg("--json").arg(&stats).arg("-q"));
     assert!(out.status.success(), "{}", text(&out.stderr));
     let out = run(Command::new(&py).arg(script("replay_evo.py")).arg(&out_mcap).arg(&stats).arg(dir.path()));
     let stdout = text(&out.stdout);

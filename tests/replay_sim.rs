@@ -8,7 +8,7 @@ use cli_support::{catbench, run, text};
 use std::ops::ControlFlow;
 use std::path::Path;
 
-use datasets::{simulate_to_log, LogOptions, Scenario, SimConfig};
+use datasets::{LogOptions, Scenario, SimConfig, simulate_to_log};
 use replay::{Frame, LogSource, Sink, SinkError};
 
 fn simulate(path: &Path, seconds: f64, config: impl FnOnce(&mut SimConfig)) {
@@ -34,7 +34,12 @@ fn replay_against_truth(path: &Path) -> Vec<catenary::Vec3> {
     let mut source = LogSource::open(path, record::TopicMap::default()).unwrap();
     let meta = source.params().unwrap();
     let cfg = replay::ReplayConfig {
-        step: replay::StepParams { cable: meta.cable().unwrap(), gains: meta.gains.unwrap(), estimator: catenary::EstimatorKind::General, uncertainty: Default::default() },
+        step: replay::StepParams {
+            cable: meta.cable().unwrap(),
+            gains: meta.gains.unwrap(),
+            estimator: catenary::EstimatorKind::General,
+            uncertainty: Default::default(),
+        },
         association: replay::AssociationConfig::default(),
         reference: replay::ReferenceSource::Logged,
         t0_ns: None,
@@ -110,7 +115,11 @@ fn regress_against_a_baseline_fails_when_the_flight_tracks_worse() {
     let dir = tempfile::tempdir().unwrap();
     let fly = |name: &str, extra: &[&str]| {
         let p = dir.path().join(name);
-        let out = run(catbench().args(["simulate", "--scenario", "flower", "--cable", "chain", "--duration", "15", "--seed", "4", "-q"]).args(extra).arg("-o").arg(&p));
+        let out = run(catbench()
+            .args(["simulate", "--scenario", "flower", "--cable", "chain", "--duration", "15", "--seed", "4", "-q"])
+            .args(extra)
+            .arg("-o")
+            .arg(&p));
         assert!(out.status.success(), "{}", text(&out.stderr));
         p
     };

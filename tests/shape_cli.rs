@@ -133,7 +133,11 @@ fn json_jacobian_matches_finite_differences_of_the_lowest_point_it_prints() {
         for col in 0..3 {
             let shifted = |s: f64| {
                 let (mut a2, mut b2) = (a, b);
-                if end == 0 { a2[col] += s } else { b2[col] += s }
+                if end == 0 {
+                    a2[col] += s
+                } else {
+                    b2[col] += s
+                }
                 vec3(&lowest(a2, b2, l), "lowest_point")
             };
             let (p, q) = (shifted(h), shifted(-h));

@@ -77,8 +77,7 @@ fn realtime_reports_flushed_counts_as_it_goes() {
     let elapsed = start.elapsed().as_secs_f64();
     assert!(out.status.success(), "{}", text(&out.stderr));
     assert!(elapsed >= 0.95, "1 s of flight took {elapsed} s: not paced");
-    let counts: Vec<u64> =
-        text(&out.stderr).lines().filter_map(|l| l.strip_prefix("flushed ")).map(|n| n.parse().unwrap()).collect();
+    let counts: Vec<u64> = text(&out.stderr).lines().filter_map(|l| l.strip_prefix("flushed ")).map(|n| n.parse().unwrap()).collect();
     // A flush every 100 ms over 1 s, counts growing, the last one the total.
     assert!(counts.len() >= 5, "{counts:?}");
     assert!(counts.windows(2).all(|w| w[0] <= w[1]), "{counts:?}");
@@ -86,15 +85,25 @@ fn realtime_reports_flushed_counts_as_it_goes() {
     assert_eq!(*counts.last().unwrap(), total);
 }
 
-
 #[test]
 fn python_mcap_clients_read_the_simulated_flight() {
     let Some(py) = python() else { return };
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("chain.mcap");
     let out = catbench(&[
-        "simulate", "--scenario", "flower", "--cable", "chain", "--no-tension-compensation", "--duration", "12", "--seed", "4",
-        "-q", "-o", s(&path),
+        "simulate",
+        "--scenario",
+        "flower",
+        "--cable",
+        "chain",
+        "--no-tension-compensation",
+        "--duration",
+        "12",
+        "--seed",
+        "4",
+        "-q",
+        "-o",
+        s(&path),
     ]);
     assert!(out.status.success(), "{}", text(&out.stderr));
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/python/simulate_check.py");

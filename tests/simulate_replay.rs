@@ -17,11 +17,7 @@ fn replay_of_a_simulated_flight_gives_the_simulators_statistics() {
     let log = dir.path().join("line.mcap");
     let json = dir.path().join("stats.json");
     let bin = env!("CARGO_BIN_EXE_catbench");
-    let out = Command::new(bin)
-        .args(["simulate", "--scenario", "line", "--duration", "15", "--seed", "2", "-q", "-o"])
-        .arg(&log)
-        .output()
-        .unwrap();
+    let out = Command::new(bin).args(["simulate", "--scenario", "line", "--duration", "15", "--seed", "2", "-q", "-o"]).arg(&log).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let out = Command::new(bin).arg("replay").arg(&log).arg("--json").arg(&json).arg("-q").env_remove("RERUN").output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));

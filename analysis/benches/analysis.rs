@@ -8,8 +8,8 @@
 use std::hint::black_box;
 use std::time::Duration;
 
-use analysis::{synthetic, ReportSink, RunInfo, StatsSink, TableSink, Window};
-use criterion::{criterion_group, criterion_main, Criterion};
+use analysis::{ReportSink, RunInfo, StatsSink, TableSink, Window, synthetic};
+use criterion::{Criterion, criterion_group, criterion_main};
 use replay::{Errors, Sink};
 
 const FRAMES: usize = 864_000;

@@ -29,10 +29,7 @@ impl Bucket {
     }
 
     fn merge(self, later: Bucket) -> Bucket {
-        Bucket {
-            min: if later.min.1 < self.min.1 { later.min } else { self.min },
-            max: if later.max.1 > self.max.1 { later.max } else { self.max },
-        }
+        Bucket { min: if later.min.1 < self.min.1 { later.min } else { self.min }, max: if later.max.1 > self.max.1 { later.max } else { self.max } }
     }
 }
 
@@ -124,7 +121,15 @@ mod tests {
         let mut d = MinMaxDecimator::new(1000);
         let n = 864_000;
         // A single spike in the middle and a dip near the end.
-        let value = |i: usize| if i == 400_001 { 50.0 } else if i == 800_003 { -70.0 } else { (i as f64 / 120.0 * 0.3).sin() };
+        let value = |i: usize| {
+            if i == 400_001 {
+                50.0
+            } else if i == 800_003 {
+                -70.0
+            } else {
+                (i as f64 / 120.0 * 0.3).sin()
+            }
+        };
         for i in 0..n {
             d.push(i as f64 / 120.0, value(i));
         }

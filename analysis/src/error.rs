@@ -8,14 +8,10 @@ use std::path::PathBuf;
 pub enum AnalysisError {
     /// Nothing to compute statistics over: every frame was outside the window
     /// or non-finite, or none arrived. Never turned into NaN.
-    #[error("no samples for statistics ({seen} frames: {outside_window} outside the window, {non_finite} non-finite; {dropped} samples dropped, {flagged} flagged)")]
-    NoSamples {
-        seen: u64,
-        outside_window: u64,
-        non_finite: u64,
-        dropped: u64,
-        flagged: u64,
-    },
+    #[error(
+        "no samples for statistics ({seen} frames: {outside_window} outside the window, {non_finite} non-finite; {dropped} samples dropped, {flagged} flagged)"
+    )]
+    NoSamples { seen: u64, outside_window: u64, non_finite: u64, dropped: u64, flagged: u64 },
     /// A computed statistic is not finite (the errors overflow f64).
     #[error("statistic {name} is not finite ({value})")]
     NonFiniteStatistic { name: String, value: f64 },

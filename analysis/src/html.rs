@@ -14,7 +14,7 @@ use replay::{Frame, Sink, SinkError, Skip, SkipReason};
 
 use crate::decimate::MinMaxDecimator;
 use crate::gaps::MocapGaps;
-use crate::plots::{histogram_plot, time_plot, timeline_plot, LineKind, TimeSeries};
+use crate::plots::{LineKind, TimeSeries, histogram_plot, time_plot, timeline_plot};
 use crate::terminal::format_value;
 use crate::{AnalysisError, Axis, RunInfo, StatsReport, StatsSink};
 
@@ -83,10 +83,8 @@ impl ReportSink {
     /// A report sink plotting at most `max_points` points per series.
     pub fn new(max_points: usize) -> Self {
         let d = || MinMaxDecimator::new(max_points);
-        let quantities = Axis::ALL
-            .iter()
-            .map(|a| Quantity { estimated: d(), desired: d(), quads: matches!(a, Axis::X | Axis::Y | Axis::Z).then(|| [d(), d()]) })
-            .collect();
+        let quantities =
+            Axis::ALL.iter().map(|a| Quantity { estimated: d(), desired: d(), quads: matches!(a, Axis::X | Axis::Y | Axis::Z).then(|| [d(), d()]) }).collect();
         let trust = (0..3).map(|_| TrustSeries { error: d(), estimate_error: d(), std: d() }).collect();
         ReportSink {
             quantities,
@@ -114,7 +112,13 @@ impl ReportSink {
         let report = stats.report(run);
         let mut html = String::with_capacity(1 << 20);
         let title = if run.title.is_empty() { "catbench flight report".to_string() } else { format!("catbench flight report: {}", run.title) };
-        let _ = write!(html, "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{}</title>\n<style>{}</style>\n</head>\n<body>\n<h1>{}</h1>\n", escape(&title), CSS, escape(&title));
+        let _ = write!(
+            html,
+            "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{}</title>\n<style>{}</style>\n</head>\n<body>\n<h1>{}</h1>\n",
+            escape(&title),
+            CSS,
+            escape(&title)
+        );
         match &report {
             Ok(r) => {
                 let _ = writeln!(html, "<p class=\"caption\">{}</p>", escape(&crate::terminal::caption(r)));
@@ -231,7 +235,9 @@ impl ReportSink {
     fn load_section(&self) -> Result<String, AnalysisError> {
         let Some([estimate, hung]) = &self.load else { return Ok(String::new()) };
         let (est, hung) = (estimate.points(), hung.points());
-        let mut out = String::from("<h2>Load</h2>\n<p>The load's mass: the force-balance estimate (<code>--load auto</code>) solid, the mass the estimator hung on the cable dashed.</p>\n");
+        let mut out = String::from(
+            "<h2>Load</h2>\n<p>The load's mass: the force-balance estimate (<code>--load auto</code>) solid, the mass the estimator hung on the cable dashed.</p>\n",
+        );
         let mut series = Vec::with_capacity(2);
         if !est.is_empty() {
             series.push(TimeSeries { label: "estimated from the force balance".into(), kind: LineKind::Estimated, color: ESTIMATED, points: &est });
@@ -376,7 +382,9 @@ fn parameters_section(run: &RunInfo, stats: &StatsSink) -> String {
 }
 
 fn statistics_section(r: &StatsReport) -> String {
-    let mut out = String::from("<h2>Error statistics</h2>\n<p>Errors are desired − estimated; σ is the population standard deviation; p95 interpolates linearly.</p>\n<table class=\"stats\" id=\"stats-axes\">\n<tr><th></th>");
+    let mut out = String::from(
+        "<h2>Error statistics</h2>\n<p>Errors are desired − estimated; σ is the population standard deviation; p95 interpolates linearly.</p>\n<table class=\"stats\" id=\"stats-axes\">\n<tr><th></th>",
+    );
     for a in Axis::ALL {
         let _ = write!(out, "<th>{} [{}]</th>", a.symbol(), a.unit());
     }

@@ -89,7 +89,13 @@ impl LoadSink {
         let from_first = |t: Option<f64>| t.map(|t| t - self.first_t.unwrap_or(0.0));
         if let Some(k) = self.known {
             let released = k.last.filter(|&l| l < k.last_t);
-            return Some(LoadReport { mass_kg: k.mass_kg, mass_std_kg: 0.0, hooked_at_s: from_first(k.first), released_at_s: from_first(released), source: "known".into() });
+            return Some(LoadReport {
+                mass_kg: k.mass_kg,
+                mass_std_kg: 0.0,
+                hooked_at_s: from_first(k.first),
+                released_at_s: from_first(released),
+                source: "known".into(),
+            });
         }
         let (hooked_at, released_at) = self.events;
         let (mass_kg, mass_std_kg) = match hooked_at {

@@ -132,7 +132,8 @@ pub fn histogram_plot(title: &str, x_label: &str, values: &[f64], color: RGBColo
         (Some(a), Some(b)) => (a.0, b.1),
         _ => (0.0, 1.0),
     };
-    let bars = Bars { size: HISTOGRAM_SIZE, title, x_range, x_desc: x_label, y_desc: "samples", labels: (6, 10), headroom: 1.08, style: color.mix(0.75).filled() };
+    let bars =
+        Bars { size: HISTOGRAM_SIZE, title, x_range, x_desc: x_label, y_desc: "samples", labels: (6, 10), headroom: 1.08, style: color.mix(0.75).filled() };
     bar_plot(&bars, &bins)
 }
 
@@ -141,7 +142,8 @@ pub fn timeline_plot(title: &str, times_s: &[f64], t0: f64, t1: f64) -> Result<S
     let (t0, t1) = if t1 > t0 { (t0, t1) } else { padded_range([t0, t1].into_iter()) };
     let clipped: Vec<f64> = times_s.iter().copied().filter(|t| t.is_finite()).map(|t| t.clamp(t0, t1)).collect();
     let bins = histogram_bins_over(&clipped, t0, t1, 200);
-    let bars = Bars { size: TIMELINE_SIZE, title, x_range: (t0, t1), x_desc: "t [s]", y_desc: "count", labels: (10, 3), headroom: 1.1, style: RED.mix(0.8).filled() };
+    let bars =
+        Bars { size: TIMELINE_SIZE, title, x_range: (t0, t1), x_desc: "t [s]", y_desc: "count", labels: (10, 3), headroom: 1.1, style: RED.mix(0.8).filled() };
     bar_plot(&bars, &bins)
 }
 
@@ -182,9 +184,7 @@ fn bar_plot(bars: &Bars, bins: &[(f64, f64, u64)]) -> Result<String, AnalysisErr
             .light_line_style(RGBColor(235, 235, 235))
             .draw()
             .map_err(e)?;
-        chart
-            .draw_series(bins.iter().filter(|b| b.2 > 0).map(|&(a, b, c)| Rectangle::new([(a, 0.0), (b, c as f64)], bars.style)))
-            .map_err(e)?;
+        chart.draw_series(bins.iter().filter(|b| b.2 > 0).map(|&(a, b, c)| Rectangle::new([(a, 0.0), (b, c as f64)], bars.style))).map_err(e)?;
         Ok(())
     })
 }

@@ -194,11 +194,7 @@ impl Comparison {
     /// One line per regression (`z.rmse: 0.0123 → 0.0150 (+0.0027 > 1e-9)`),
     /// or a one-line pass.
     pub fn describe(&self) -> String {
-        let mut text = if self.passed() {
-            format!("all {} statistics within tolerance of the baseline", self.changes.len())
-        } else {
-            self.regression_lines()
-        };
+        let mut text = if self.passed() { format!("all {} statistics within tolerance of the baseline", self.changes.len()) } else { self.regression_lines() };
         if !self.budget.is_empty() {
             let share = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |s| format!("{:.1} %", 100.0 * s));
             let parts: Vec<String> = self.budget.iter().map(|b| format!("{} {} -> {}", b.axis, share(b.baseline), share(b.current))).collect();

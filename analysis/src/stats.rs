@@ -37,8 +37,8 @@
 use replay::{Errors, Frame, Sink, SinkError, Skip, SkipCounts, SkipReason};
 use serde::{Deserialize, Serialize};
 
-use crate::uncertainty::{EstimateErrorStats, UncertaintyAccumulator, UncertaintyStats, DEFAULT_TRUST_THRESHOLD_M};
 use crate::AnalysisError;
+use crate::uncertainty::{DEFAULT_TRUST_THRESHOLD_M, EstimateErrorStats, UncertaintyAccumulator, UncertaintyStats};
 
 /// The five error axes of the paper's tables.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -204,15 +204,7 @@ impl ErrorStats {
             }
         }
         let n = &self.position_norm;
-        for (name, v) in [
-            ("rmse", n.rmse),
-            ("mean", n.mean),
-            ("median", n.median),
-            ("std", n.std),
-            ("min", n.min),
-            ("max", n.max),
-            ("sse", n.sse),
-        ] {
+        for (name, v) in [("rmse", n.rmse), ("mean", n.mean), ("median", n.median), ("std", n.std), ("min", n.min), ("max", n.max), ("sse", n.sse)] {
             out.push((format!("position_norm.{name}"), v));
         }
         out

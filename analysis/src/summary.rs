@@ -24,8 +24,7 @@ pub struct SummaryRow {
 
 /// The summary's column names, in order.
 pub fn summary_columns() -> Vec<String> {
-    let mut names: Vec<String> =
-        ["file", "error", "samples", "dropped", "flagged", "non_finite", "duration_s", "estimator"].map(String::from).into();
+    let mut names: Vec<String> = ["file", "error", "samples", "dropped", "flagged", "non_finite", "duration_s", "estimator"].map(String::from).into();
     names.extend(stat_names());
     names
 }

@@ -5,7 +5,7 @@
 //! quadrotors hang at ± s from the estimated lowest point along ψ. The
 //! estimate's `shape` is a fixed real one (it is not plotted or tabulated).
 
-use catenary::{Catenary, CatenaryError, CatenarySetpoint, ControlOutput, EstimatorKind, QuadSetpoint, Vec3, G};
+use catenary::{Catenary, CatenaryError, CatenarySetpoint, ControlOutput, EstimatorKind, G, QuadSetpoint, Vec3};
 use nalgebra::{Rotation3, UnitQuaternion};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -113,13 +113,7 @@ pub fn flight_errors(n: usize, seed: u64) -> Vec<Errors> {
     (0..n)
         .map(|i| {
             let spike = if i % 997 == 13 { 5.0 } else { 1.0 };
-            Errors {
-                x: 0.023 + 0.022 * spike * r(),
-                y: -0.019 + 0.034 * r(),
-                z: 0.09 + 0.2 * r(),
-                psi: 0.0107 + 0.006 * r(),
-                s: 0.0035 + 0.017 * spike * r(),
-            }
+            Errors { x: 0.023 + 0.022 * spike * r(), y: -0.019 + 0.034 * r(), z: 0.09 + 0.2 * r(), psi: 0.0107 + 0.006 * r(), s: 0.0035 + 0.017 * spike * r() }
         })
         .collect()
 }

@@ -254,10 +254,8 @@ pub fn read_table(path: &Path) -> Result<DataFrame, AnalysisError> {
             let file = File::open(path).map_err(|source| AnalysisError::Io { path: path.to_path_buf(), source })?;
             ParquetReader::new(file).finish().map_err(table_err)
         }
-        TableFormat::Csv => CsvReadOptions::default()
-            .with_has_header(true)
-            .try_into_reader_with_file_path(Some(path.to_path_buf()))
-            .and_then(|r| r.finish())
-            .map_err(table_err),
+        TableFormat::Csv => {
+            CsvReadOptions::default().with_has_header(true).try_into_reader_with_file_path(Some(path.to_path_buf())).and_then(|r| r.finish()).map_err(table_err)
+        }
     }
 }

@@ -2,7 +2,7 @@
 //! units) for the terminal, or Markdown for a pull request (`--markdown`).
 //! Drawn by comfy-table.
 
-use comfy_table::{presets, CellAlignment, ContentArrangement, Table};
+use comfy_table::{CellAlignment, ContentArrangement, Table, presets};
 
 use crate::{Axis, StatsReport};
 
@@ -42,11 +42,8 @@ pub fn format_value(v: f64) -> String {
 }
 
 /// The uncertainty table's rows (shared with the HTML report).
-pub(crate) const UNCERTAINTY_ROWS: [Row<crate::PredictedAxis, Option<f64>>; 3] = [
-    ("predicted σ, median", |a| Some(a.median_std)),
-    ("predicted σ, p95", |a| Some(a.p95_std)),
-    ("error budget (σ² share)", |a| a.explained_var_share),
-];
+pub(crate) const UNCERTAINTY_ROWS: [Row<crate::PredictedAxis, Option<f64>>; 3] =
+    [("predicted σ, median", |a| Some(a.median_std)), ("predicted σ, p95", |a| Some(a.p95_std)), ("error budget (σ² share)", |a| a.explained_var_share)];
 
 fn new_table(style: TableStyle) -> Table {
     let mut t = Table::new();

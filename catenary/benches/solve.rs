@@ -13,10 +13,9 @@
 use std::hint::black_box;
 
 use catenary::{
-    estimate, map_setpoint, position_control, solve_a, solve_a_bisection, Catenary, CatenarySetpoint, EstimatorKind, Gains,
-    Hook, Load, Uncertainty, Vec3,
+    Catenary, CatenarySetpoint, EstimatorKind, Gains, Hook, Load, Uncertainty, Vec3, estimate, map_setpoint, position_control, solve_a, solve_a_bisection,
 };
-use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 
 /// 64 (s, ℓ) pairs: ratios log-spaced over 1e-7 ..= 0.5 and gaps 1 − ratio
 /// log-spaced over 0.5 ..= 1e-9, lengths cycling through 0.5, 1, 2, 3.7 m.
@@ -211,9 +210,8 @@ fn bench_loaded(c: &mut Criterion) {
         cases.iter().map(|&(_, _, _, mass, l1)| Load { mass, hook: if sliding { Hook::Sliding } else { Hook::Fixed { arc_length: l1 } } }).collect()
     };
     let (sliding, fixed) = (hooks(true), hooks(false));
-    let evaluations = |loads: &[Load]| -> u32 {
-        cases.iter().zip(loads).map(|((cable, a, b, ..), ld)| cable.between_loaded(a, b, ld).unwrap().iterations).sum()
-    };
+    let evaluations =
+        |loads: &[Load]| -> u32 { cases.iter().zip(loads).map(|((cable, a, b, ..), ld)| cable.between_loaded(a, b, ld).unwrap().iterations).sum() };
     println!("loaded: {} sliding and {} fixed evaluations of the residual over {} cables", evaluations(&sliding), evaluations(&fixed), cases.len());
     let mut g = c.benchmark_group("loaded");
     g.throughput(Throughput::Elements(cases.len() as u64));

@@ -140,10 +140,7 @@ pub fn position_control(gains: &Gains, sp: &QuadSetpoint, position: &Vec3, veloc
     let e_p = sp.position - position;
     let e_v = sp.velocity - velocity;
     let cable_compensation = if gains.tension_compensation { -cable_force } else { Vec3::zeros() };
-    let force_desired = gains.kp.component_mul(&e_p)
-        + gains.kv.component_mul(&e_v)
-        + gains.quad_mass * (sp.acceleration + G * Vec3::z())
-        + cable_compensation;
+    let force_desired = gains.kp.component_mul(&e_p) + gains.kv.component_mul(&e_v) + gains.quad_mass * (sp.acceleration + G * Vec3::z()) + cable_compensation;
     let attitude_desired = desired_attitude(&force_desired, sp.yaw);
     let thrust = force_desired.dot(&(attitude_desired * Vec3::z()));
     let thrust = if thrust.is_finite() { thrust.clamp(0.0, gains.max_thrust) } else { 0.0 };

@@ -127,11 +127,7 @@ impl Common {
 /// D = ξ cosh ξ − sinh ξ > 0; below ξ = 1 as ξ³ Σ 2n ξ^(2n−2)/(2n+1)! (no cancellation).
 #[inline]
 fn big_d(xi: f64, sinh_xi: f64, cosh_xi: f64) -> f64 {
-    if xi < 1.0 {
-        xi * xi * xi * small_series(xi).1
-    } else {
-        xi * cosh_xi - sinh_xi
-    }
+    if xi < 1.0 { xi * xi * xi * small_series(xi).1 } else { xi * cosh_xi - sinh_xi }
 }
 
 fn all_finite(values: &[f64]) -> bool {
@@ -143,17 +139,7 @@ fn all_finite(values: &[f64]) -> bool {
 fn end_columns(s: &Side, n: &Vector2<f64>, span: f64, dz_dd: f64) -> Matrix3<f64> {
     let m = Vector2::new(-n.y, n.x);
     let xy: Matrix2<f64> = n * n.transpose() * s.du_dd + m * m.transpose() * (s.u / span);
-    Matrix3::new(
-        xy[(0, 0)],
-        xy[(0, 1)],
-        n.x * s.du_dh,
-        xy[(1, 0)],
-        xy[(1, 1)],
-        n.y * s.du_dh,
-        dz_dd * n.x,
-        dz_dd * n.y,
-        s.dz_dh,
-    )
+    Matrix3::new(xy[(0, 0)], xy[(0, 1)], n.x * s.du_dh, xy[(1, 0)], xy[(1, 1)], n.y * s.du_dh, dz_dd * n.x, dz_dd * n.y, s.dz_dh)
 }
 
 impl Shape {
@@ -183,38 +169,23 @@ impl Shape {
     #[inline]
     fn lowest_point_jacobian_unchecked(&self, length: f64) -> Result<LowestPointJacobian, CatenaryError> {
         let j = if !self.vertex_inside {
-            let (lower_a, id, zero) = (
-                self.vertex_offset < 0.0,
-                Matrix3::identity(),
-                Matrix3::zeros(),
-            );
+            let (lower_a, id, zero) = (self.vertex_offset < 0.0, Matrix3::identity(), Matrix3::zeros());
             let (d_a, d_b) = if lower_a { (id, zero) } else { (zero, id) };
-            LowestPointJacobian {
-                d_a,
-                d_b,
-                d_length: Vector3::zeros(),
-            }
+            LowestPointJacobian { d_a, d_b, d_length: Vector3::zeros() }
         } else {
             self.vertex_jacobian(length)
         };
-        if all_finite(j.d_a.as_slice())
-            && all_finite(j.d_b.as_slice())
-            && all_finite(j.d_length.as_slice())
-        {
+        if all_finite(j.d_a.as_slice()) && all_finite(j.d_b.as_slice()) && all_finite(j.d_length.as_slice()) {
             Ok(j)
         } else {
-            Err(CatenaryError::NonFinite {
-                field: "lowest-point Jacobian",
-            })
+            Err(CatenaryError::NonFinite { field: "lowest-point Jacobian" })
         }
     }
 
     /// The checks of [`Catenary::between`], on a shape that may have been built by hand.
     fn check_for_jacobian(&self, length: f64) -> Result<(), CatenaryError> {
         if !length.is_finite() {
-            return Err(CatenaryError::NonFinite {
-                field: "cable length",
-            });
+            return Err(CatenaryError::NonFinite { field: "cable length" });
         }
         if length <= 0.0 {
             return Err(CatenaryError::NonPositiveLength { length });
@@ -227,20 +198,13 @@ impl Shape {
         }
         let chord2 = (self.end_b - self.end_a).norm_squared();
         if chord2 >= length * length {
-            return Err(CatenaryError::Taut {
-                distance: chord2.sqrt(),
-                length,
-            });
+            return Err(CatenaryError::Taut { distance: chord2.sqrt(), length });
         }
         if !(self.span > 0.0 && self.span.is_finite()) {
-            return Err(CatenaryError::NonPositiveSpan {
-                half_span: 0.5 * self.span,
-            });
+            return Err(CatenaryError::NonPositiveSpan { half_span: 0.5 * self.span });
         }
         if !(self.a > 0.0 && self.a.is_finite() && self.vertex_offset.is_finite()) {
-            return Err(CatenaryError::NonFinite {
-                field: "catenary parameter",
-            });
+            return Err(CatenaryError::NonFinite { field: "catenary parameter" });
         }
         Ok(())
     }
@@ -259,21 +223,12 @@ impl Shape {
         let sinh_xi = 0.5 / inv_2s;
         let cosh_xi = (1.0 + sinh_xi * sinh_xi).sqrt();
         let inv_2d = 0.5 / big_d(xi, sinh_xi, cosh_xi);
-        let common = Common {
-            xi,
-            inv_2d,
-            inv_2e: cosh_xi * inv_2d,
-            inv_2s,
-            cosh_beta: l * inv_q,
-        };
+        let common = Common { xi, inv_2d, inv_2e: cosh_xi * inv_2d, inv_2s, cosh_beta: l * inv_q };
         let sinh_beta = h * inv_q;
         let beta = xi - u0 / a;
         let inv_a = 1.0 / a;
         let (sinh_ea, sinh_eb) = (-self.arc_a * inv_a, self.arc_b * inv_a);
-        let (cosh_ea, cosh_eb) = (
-            (1.0 + sinh_ea * sinh_ea).sqrt(),
-            (1.0 + sinh_eb * sinh_eb).sqrt(),
-        );
+        let (cosh_ea, cosh_eb) = ((1.0 + sinh_ea * sinh_ea).sqrt(), (1.0 + sinh_eb * sinh_eb).sqrt());
         // sinh(η_A/2) sinh(η_B/2) = sinh η_A sinh η_B / (2 sqrt((1 + cosh η_A)(1 + cosh η_B))).
         let dz_dd = sinh_ea * sinh_eb * inv_2d / ((1.0 + cosh_ea) * (1.0 + cosh_eb)).sqrt();
         let from_a = common.side(u0, beta, sinh_beta, sinh_ea, cosh_ea);
@@ -290,11 +245,7 @@ impl Shape {
 impl Catenary {
     /// The shape between `a` and `b` and the Jacobian of its lowest point:
     /// [`Catenary::between`] then [`Shape::lowest_point_jacobian`].
-    pub fn lowest_point_jacobian(
-        &self,
-        a: &Vec3,
-        b: &Vec3,
-    ) -> Result<(Shape, LowestPointJacobian), CatenaryError> {
+    pub fn lowest_point_jacobian(&self, a: &Vec3, b: &Vec3) -> Result<(Shape, LowestPointJacobian), CatenaryError> {
         let shape = self.between(a, b)?;
         let jacobian = shape.lowest_point_jacobian(self.length)?;
         Ok((shape, jacobian))
@@ -333,11 +284,7 @@ impl Estimate {
 impl Uncertainty {
     /// A checked `Uncertainty`: every σ finite and non-negative.
     pub fn new(sigma_a: Vec3, sigma_b: Vec3, sigma_length: f64) -> Result<Self, CatenaryError> {
-        let u = Self {
-            sigma_a,
-            sigma_b,
-            sigma_length,
-        };
+        let u = Self { sigma_a, sigma_b, sigma_length };
         u.validate()?;
         Ok(u)
     }
@@ -356,15 +303,7 @@ impl Uncertainty {
     /// The error naming the first bad σ of `values` (x, y, z of A and of B, then ℓ).
     #[cold]
     fn first_bad(values: &[f64; 7]) -> Result<(), CatenaryError> {
-        const NAMES: [&str; 7] = [
-            "sigma_a.x",
-            "sigma_a.y",
-            "sigma_a.z",
-            "sigma_b.x",
-            "sigma_b.y",
-            "sigma_b.z",
-            "sigma_length",
-        ];
+        const NAMES: [&str; 7] = ["sigma_a.x", "sigma_a.y", "sigma_a.z", "sigma_b.x", "sigma_b.y", "sigma_b.z", "sigma_length"];
         for (&field, &sigma) in NAMES.iter().zip(values) {
             if !sigma.is_finite() {
                 return Err(CatenaryError::NonFinite { field });
@@ -383,15 +322,9 @@ impl Uncertainty {
     /// `Σ_k σ_Ak² J_A[r,k] J_A[c,k] + σ_Bk² J_B[r,k] J_B[c,k] + σ_ℓ² j_ℓ[r] j_ℓ[c]`,
     /// and mirrored (exactly symmetric).
     #[inline]
-    pub fn lowest_point_covariance(
-        &self,
-        jacobian: &LowestPointJacobian,
-    ) -> Result<Matrix3<f64>, CatenaryError> {
+    pub fn lowest_point_covariance(&self, jacobian: &LowestPointJacobian) -> Result<Matrix3<f64>, CatenaryError> {
         self.validate()?;
-        let (va, vb) = (
-            self.sigma_a.component_mul(&self.sigma_a),
-            self.sigma_b.component_mul(&self.sigma_b),
-        );
+        let (va, vb) = (self.sigma_a.component_mul(&self.sigma_a), self.sigma_b.component_mul(&self.sigma_b));
         let vl = self.sigma_length * self.sigma_length;
         let (ja, jb, jl) = (&jacobian.d_a, &jacobian.d_b, &jacobian.d_length);
         let entry = |r: usize, c: usize| {
@@ -401,14 +334,7 @@ impl Uncertainty {
             }
             s
         };
-        let (xx, xy, xz, yy, yz, zz) = (
-            entry(0, 0),
-            entry(0, 1),
-            entry(0, 2),
-            entry(1, 1),
-            entry(1, 2),
-            entry(2, 2),
-        );
+        let (xx, xy, xz, yy, yz, zz) = (entry(0, 0), entry(0, 1), entry(0, 2), entry(1, 1), entry(1, 2), entry(2, 2));
         Ok(Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz))
     }
 }

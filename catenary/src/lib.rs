@@ -42,14 +42,14 @@ pub mod mapping;
 pub mod shape;
 pub mod solve;
 
-pub use controller::{attitude_moment, desired_attitude, position_control, ControlOutput, Gains, QuadState};
+pub use controller::{ControlOutput, Gains, QuadState, attitude_moment, desired_attitude, position_control};
 pub use error::CatenaryError;
-pub use estimator::{estimate, estimate_loaded, yaw_of, Estimate, EstimatorKind};
+pub use estimator::{Estimate, EstimatorKind, estimate, estimate_loaded, yaw_of};
 pub use jacobian::{LowestPointJacobian, Uncertainty};
 pub use loaded::{Hook, Load, LoadedShape};
-pub use mapping::{map_setpoint, map_setpoint_loaded, CatenarySetpoint, QuadSetpoint};
+pub use mapping::{CatenarySetpoint, QuadSetpoint, map_setpoint, map_setpoint_loaded};
 pub use shape::{Catenary, Shape};
-pub use solve::{a_derivatives, solve_a, solve_a_bisection, ParamRates};
+pub use solve::{ParamRates, a_derivatives, solve_a, solve_a_bisection};
 
 /// Standard gravity used throughout, m/s².
 pub const G: f64 = 9.81;

@@ -152,17 +152,11 @@ impl LoadedShape {
         let total = self.arcs[0].arc_length + self.arcs[1].arc_length;
         let steps = |arc: &Shape| {
             let share = n.saturating_sub(1) as f64 * arc.arc_length / total;
-            if arc.arc_length > 0.0 {
-                (share.round() as usize).max(1)
-            } else {
-                0
-            }
+            if arc.arc_length > 0.0 { (share.round() as usize).max(1) } else { 0 }
         };
         let (k1, k2) = (steps(&self.arcs[0]), steps(&self.arcs[1]));
         let mut out = Vec::with_capacity(k1 + k2 + 1);
-        let along = |arc: &Shape, k: usize, i: usize| {
-            arc.point_at_arc(arc.arc_a + (arc.arc_b - arc.arc_a) * i as f64 / k as f64)
-        };
+        let along = |arc: &Shape, k: usize, i: usize| arc.point_at_arc(arc.arc_a + (arc.arc_b - arc.arc_a) * i as f64 / k as f64);
         out.extend((0..k1).map(|i| along(&self.arcs[0], k1, i)));
         out.push(self.hook);
         out.extend((1..=k2).map(|i| along(&self.arcs[1], k2, i)));
@@ -185,22 +179,11 @@ impl Catenary {
     /// fixed hook's arc length not finite or not in (0, ℓ)
     /// (`HookOffCable`); a load on a massless cable (`MasslessCable`);
     /// more than [`MAX_ITERATIONS`] evaluations (`NoConvergence`).
-    pub fn between_loaded(
-        &self,
-        a: &Vec3,
-        b: &Vec3,
-        load: &Load,
-    ) -> Result<LoadedShape, CatenaryError> {
+    pub fn between_loaded(&self, a: &Vec3, b: &Vec3, load: &Load) -> Result<LoadedShape, CatenaryError> {
         self.loaded_with_budget(a, b, load, MAX_ITERATIONS)
     }
 
-    fn loaded_with_budget(
-        &self,
-        a: &Vec3,
-        b: &Vec3,
-        load: &Load,
-        budget: u32,
-    ) -> Result<LoadedShape, CatenaryError> {
+    fn loaded_with_budget(&self, a: &Vec3, b: &Vec3, load: &Load, budget: u32) -> Result<LoadedShape, CatenaryError> {
         self.validate()?;
         check_load(self, load)?;
         let unloaded = self.between(a, b)?;
@@ -209,11 +192,7 @@ impl Catenary {
         let chord = unloaded.span.hypot(h);
         let p = Problem {
             length: l,
-            load: if load.mass == 0.0 {
-                0.0
-            } else {
-                load.mass / self.mass * l
-            },
+            load: if load.mass == 0.0 { 0.0 } else { load.mass / self.mass * l },
             d: unloaded.span,
             h,
             q: ((l - h) * (l + h)).sqrt(),
@@ -241,21 +220,14 @@ fn check_load(cable: &Catenary, load: &Load) -> Result<(), CatenaryError> {
     }
     if let Hook::Fixed { arc_length } = load.hook {
         if !arc_length.is_finite() {
-            return Err(CatenaryError::NonFinite {
-                field: "hook arc length",
-            });
+            return Err(CatenaryError::NonFinite { field: "hook arc length" });
         }
         if !(arc_length > 0.0 && arc_length < cable.length) {
-            return Err(CatenaryError::HookOffCable {
-                arc_length,
-                length: cable.length,
-            });
+            return Err(CatenaryError::HookOffCable { arc_length, length: cable.length });
         }
     }
     if cable.mass == 0.0 && load.mass > 0.0 {
-        return Err(CatenaryError::MasslessCable {
-            load_mass: load.mass,
-        });
+        return Err(CatenaryError::MasslessCable { load_mass: load.mass });
     }
     Ok(())
 }
@@ -270,16 +242,7 @@ fn vertex_from(start: &Vec3, dir: &Vec3, a: f64, s0: f64) -> Vec3 {
 
 /// One arc as a [`Shape`] (forces in newtons, weight `w` per metre).
 #[allow(clippy::too_many_arguments)]
-fn arc_shape(
-    a: f64,
-    w: f64,
-    dir: &Vec3,
-    start: Vec3,
-    end: Vec3,
-    s0: f64,
-    s1: f64,
-    span: f64,
-) -> Shape {
+fn arc_shape(a: f64, w: f64, dir: &Vec3, start: Vec3, end: Vec3, s0: f64, s1: f64, span: f64) -> Shape {
     let vertex = vertex_from(&start, dir, a, s0);
     let vertex_inside = s0 <= 0.0 && s1 >= 0.0;
     let lowest_point = if vertex_inside {
@@ -310,15 +273,7 @@ fn arc_shape(
 
 /// The shape from the solution: parameter `ca`, σ₁ on arc 1's side of the
 /// hook, and the hook's arc length `l1`.
-fn assemble(
-    cable: &Catenary,
-    p: &Problem,
-    unloaded: &Shape,
-    ca: f64,
-    s1: f64,
-    l1: f64,
-    iterations: u32,
-) -> LoadedShape {
+fn assemble(cable: &Catenary, p: &Problem, unloaded: &Shape, ca: f64, s1: f64, l1: f64, iterations: u32) -> LoadedShape {
     let (end_a, end_b, dir) = (unloaded.end_a, unloaded.end_b, unloaded.direction);
     let w = cable.weight_per_length();
     let (sa, s2) = (s1 - l1, s1 + p.load);
@@ -326,11 +281,7 @@ fn assemble(
     let sb = s2 + rest;
     let r1 = run(ca, sa, s1, l1);
     // (A sliding hook that slid to B is B itself.)
-    let hook = if rest == 0.0 {
-        end_b
-    } else {
-        end_a + r1.du * dir + r1.dz * Vec3::z()
-    };
+    let hook = if rest == 0.0 { end_b } else { end_a + r1.du * dir + r1.dz * Vec3::z() };
     let arc1 = arc_shape(ca, w, &dir, end_a, hook, sa, s1, r1.du);
     let arc2 = arc_shape(ca, w, &dir, hook, end_b, s2, sb, run(ca, s2, sb, rest).du);
     let lowest_point = if s1 <= 0.0 && s2 >= 0.0 {
@@ -340,18 +291,7 @@ fn assemble(
     } else {
         arc2.lowest_point
     };
-    LoadedShape {
-        a: ca,
-        end_a,
-        end_b,
-        hook,
-        hook_arc_length: l1,
-        lowest_point,
-        force_a: arc1.force_a,
-        force_b: arc2.force_b,
-        arcs: [arc1, arc2],
-        iterations,
-    }
+    LoadedShape { a: ca, end_a, end_b, hook, hook_arc_length: l1, lowest_point, force_a: arc1.force_a, force_b: arc2.force_b, arcs: [arc1, arc2], iterations }
 }
 
 #[cfg(test)]
@@ -360,26 +300,15 @@ mod tests {
 
     #[test]
     fn a_budget_too_small_is_a_typed_error() {
-        let cable = Catenary {
-            length: 3.0,
-            mass: 0.3,
-        };
+        let cable = Catenary { length: 3.0, mass: 0.3 };
         let (a, b) = (Vec3::new(0.0, 0.0, 0.0), Vec3::new(2.0, 0.0, 0.5));
         for hook in [Hook::Sliding, Hook::Fixed { arc_length: 1.0 }] {
             let load = Load { mass: 2.0, hook };
             let full = cable.between_loaded(&a, &b, &load).unwrap();
             assert!(full.iterations >= 2, "{hook:?}: {}", full.iterations);
             let short = cable.loaded_with_budget(&a, &b, &load, full.iterations - 1);
-            assert_eq!(
-                short,
-                Err(CatenaryError::NoConvergence {
-                    iterations: full.iterations - 1
-                })
-            );
-            assert_eq!(
-                cable.loaded_with_budget(&a, &b, &load, full.iterations),
-                Ok(full)
-            );
+            assert_eq!(short, Err(CatenaryError::NoConvergence { iterations: full.iterations - 1 }));
+            assert_eq!(cable.loaded_with_budget(&a, &b, &load, full.iterations), Ok(full));
         }
     }
 }

@@ -89,12 +89,7 @@ fn place(sp: &CatenarySetpoint, z: f64, zd: f64, zdd: f64) -> (QuadSetpoint, Qua
             position: sp.lowest_point + rotate(&p),
             velocity: sp.velocity + rotate(&(pd + sp.yaw_rate * e3_cross(&p))),
             acceleration: sp.acceleration
-                + rotate(
-                    &(pdd
-                        + sp.yaw_accel * e3_cross(&p)
-                        + sp.yaw_rate * sp.yaw_rate * e3_cross(&e3_cross(&p))
-                        + 2.0 * sp.yaw_rate * e3_cross(&pd)),
-                ),
+                + rotate(&(pdd + sp.yaw_accel * e3_cross(&p) + sp.yaw_rate * sp.yaw_rate * e3_cross(&e3_cross(&p)) + 2.0 * sp.yaw_rate * e3_cross(&pd))),
             yaw: sp.yaw,
         }
     };

@@ -51,22 +51,20 @@ pub(crate) fn lambda_of(span: f64, length: f64, gap: f64) -> f64 {
 #[inline]
 pub(crate) fn small_series(xi: f64) -> (f64, f64) {
     let t = xi * xi;
-    let y = t * (1.0 / 6.0
-        + t * (1.0 / 120.0
-            + t * (1.0 / 5040.0
-                + t * (1.0 / 362_880.0
-                    + t * (1.0 / 39_916_800.0
-                        + t * (1.0 / 6_227_020_800.0
-                            + t * (1.0 / 1_307_674_368_000.0
-                                + t * (1.0 / 355_687_428_096_000.0 + t / 121_645_100_408_832_000.0))))))));
+    let y = t
+        * (1.0 / 6.0
+            + t * (1.0 / 120.0
+                + t * (1.0 / 5040.0
+                    + t * (1.0 / 362_880.0
+                        + t * (1.0 / 39_916_800.0
+                            + t * (1.0 / 6_227_020_800.0
+                                + t * (1.0 / 1_307_674_368_000.0 + t * (1.0 / 355_687_428_096_000.0 + t / 121_645_100_408_832_000.0))))))));
     let dq = 1.0 / 3.0
         + t * (1.0 / 30.0
             + t * (1.0 / 840.0
                 + t * (1.0 / 45_360.0
                     + t * (1.0 / 3_991_680.0
-                        + t * (1.0 / 518_918_400.0
-                            + t * (1.0 / 93_405_312_000.0
-                                + t * (1.0 / 22_230_464_256_000.0 + t / 6_758_061_133_824_000.0)))))));
+                        + t * (1.0 / 518_918_400.0 + t * (1.0 / 93_405_312_000.0 + t * (1.0 / 22_230_464_256_000.0 + t / 6_758_061_133_824_000.0)))))));
     (y, dq)
 }
 
@@ -97,11 +95,7 @@ pub(crate) fn g_and_slopes(xi: f64) -> (f64, f64, f64) {
 pub(crate) fn xi_from_lambda(lambda: f64) -> f64 {
     // Small-λ series guess ξ² ≈ 6λ + 1.2λ² (relative error ≤ 4e-3 for λ < 7);
     // for large λ the asymptotic ξ ≈ λ + ln 2ξ, two fixed-point steps (≤ 4e-3).
-    let mut xi = if lambda < 7.0 {
-        (lambda * (6.0 + 1.2 * lambda)).sqrt()
-    } else {
-        lambda + (2.0 * (lambda + (2.0 * lambda).ln())).ln()
-    };
+    let mut xi = if lambda < 7.0 { (lambda * (6.0 + 1.2 * lambda)).sqrt() } else { lambda + (2.0 * (lambda + (2.0 * lambda).ln())).ln() };
     for _ in 0..16 {
         let (g, g1, g2) = g_and_slopes(xi);
         let f = g - lambda;
@@ -220,12 +214,7 @@ pub fn a_derivatives(half_span: f64, s_dot: f64, s_ddot: f64, length: f64) -> Re
 
 /// [`a_derivatives`], with the [`Scaled`] functions of ξ = s/a it computed
 /// (the mapping reuses them for the sag slopes).
-pub(crate) fn a_derivatives_scaled(
-    half_span: f64,
-    s_dot: f64,
-    s_ddot: f64,
-    length: f64,
-) -> Result<(ParamRates, Scaled), CatenaryError> {
+pub(crate) fn a_derivatives_scaled(half_span: f64, s_dot: f64, s_ddot: f64, length: f64) -> Result<(ParamRates, Scaled), CatenaryError> {
     if !s_dot.is_finite() {
         return Err(CatenaryError::NonFinite { field: "half-span rate" });
     }
@@ -297,12 +286,7 @@ mod tests {
             let sc = scaled(xi);
             let (sinh_minus_xi, cosh_minus_1) = if xi < 2.0 { series_differences(xi) } else { (xi.sinh() - xi, xi.cosh() - 1.0) };
             let cosh = xi.cosh();
-            let mut checks = vec![
-                ("cosh", sc.cosh, cosh),
-                ("t", sc.t, xi.tanh()),
-                ("p", sc.p, sinh_minus_xi / cosh),
-                ("q", sc.q, cosh_minus_1 / cosh),
-            ];
+            let mut checks = vec![("cosh", sc.cosh, cosh), ("t", sc.t, xi.tanh()), ("p", sc.p, sinh_minus_xi / cosh), ("q", sc.q, cosh_minus_1 / cosh)];
             // e = ξ − tanh ξ cancels in this reference below ξ = 1; there it
             // is checked through ȧ against the 40-digit tables instead.
             if xi >= 1.0 {

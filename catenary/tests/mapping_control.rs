@@ -3,9 +3,7 @@
 //! included), and the controller and attitude moment against their defining
 //! properties.
 
-use catenary::{
-    attitude_moment, estimate, map_setpoint, position_control, Catenary, CatenarySetpoint, EstimatorKind, Gains, QuadSetpoint, QuadState, Vec3, G,
-};
+use catenary::{Catenary, CatenarySetpoint, EstimatorKind, G, Gains, QuadSetpoint, QuadState, Vec3, attitude_moment, estimate, map_setpoint, position_control};
 use nalgebra::{Rotation3, Vector3};
 
 /// A smooth catenary trajectory with every component moving (the paper's

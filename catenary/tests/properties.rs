@@ -8,8 +8,8 @@
 
 use catenary::loaded::MAX_ITERATIONS;
 use catenary::{
-    estimate, map_setpoint, solve_a, wrap_angle, Catenary, CatenaryError, CatenarySetpoint, EstimatorKind, Hook, Load, LoadedShape,
-    LowestPointJacobian, Uncertainty, Vec3, G,
+    Catenary, CatenaryError, CatenarySetpoint, EstimatorKind, G, Hook, Load, LoadedShape, LowestPointJacobian, Uncertainty, Vec3, estimate, map_setpoint,
+    solve_a, wrap_angle,
 };
 use nalgebra::Matrix3;
 use proptest::prelude::*;
@@ -685,7 +685,13 @@ fn loaded_converges_within_the_bound() {
         let cable = Catenary { length: (b - a).norm() * 30f64.powf(next()) * 1.001, mass: 0.001 + next() };
         let ratio = 10f64.powf(-2.0 + next() * (50f64.log10() + 2.0));
         let u = next();
-        let frac = if u < 0.1 { 10f64.powf(-9.0 + 8.0 * next()) } else if u < 0.2 { 1.0 - 10f64.powf(-9.0 + 8.0 * next()) } else { next() };
+        let frac = if u < 0.1 {
+            10f64.powf(-9.0 + 8.0 * next())
+        } else if u < 0.2 {
+            1.0 - 10f64.powf(-9.0 + 8.0 * next())
+        } else {
+            next()
+        };
         let hook = if i % 2 == 0 { Hook::Sliding } else { Hook::Fixed { arc_length: (frac * cable.length).max(1e-12) } };
         let shape = cable.between_loaded(&a, &b, &load(&cable, ratio, hook)).unwrap();
         most[i % 2] = most[i % 2].max(shape.iterations);

@@ -5,7 +5,7 @@
 //! The inputs in the tables (s, ℓ, coordinates) are exact doubles, so the
 //! only error measured is that of our arithmetic.
 
-use catenary::{a_derivatives, solve_a, solve_a_bisection, Catenary, Hook, Load, Vec3, G};
+use catenary::{Catenary, G, Hook, Load, Vec3, a_derivatives, solve_a, solve_a_bisection};
 
 /// The rows of a reference table as maps from column name to value.
 fn table(text: &str) -> Vec<std::collections::HashMap<String, f64>> {

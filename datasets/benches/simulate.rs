@@ -9,8 +9,8 @@
 
 use std::hint::black_box;
 
-use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use datasets::{simulate_to_log, LogOptions, Scenario, SimConfig, Simulator};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use datasets::{LogOptions, Scenario, SimConfig, Simulator, simulate_to_log};
 
 const SIM_SECONDS: f64 = 10.0;
 

@@ -9,7 +9,7 @@
 //!
 //! Run: `cargo run --release -p datasets --example experiments`
 
-use catenary::{estimate, estimate_loaded, Gains, Hook, Load, Vec3};
+use catenary::{Gains, Hook, Load, Vec3, estimate, estimate_loaded};
 use datasets::{CableKind, Scenario, SimConfig, Simulator};
 
 /// Errors x, y, z (m), ψ (rad), s (m) of every sample.
@@ -123,13 +123,27 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!(
             "| {label} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             errors.len(),
-            f(s[0].0), f(s[1].0), f(s[2].0), f(s[3].0), f(s[4].0),
-            f(s[0].1), f(s[1].1), f(s[2].1), f(s[3].1), f(s[4].1)
+            f(s[0].0),
+            f(s[1].0),
+            f(s[2].0),
+            f(s[3].0),
+            f(s[4].0),
+            f(s[0].1),
+            f(s[1].1),
+            f(s[2].1),
+            f(s[3].1),
+            f(s[4].1)
         );
         abs_rows.push(format!(
             "| {label} | {} | {} | {} | {} | {} | taut steps {}, estimator failures {}, saturations {} |",
-            f(s[0].2), f(s[1].2), f(s[2].2), f(s[3].2), f(s[4].2),
-            counters.taut_steps, counters.estimator_failures, counters.thrust_saturations
+            f(s[0].2),
+            f(s[1].2),
+            f(s[2].2),
+            f(s[3].2),
+            f(s[4].2),
+            counters.taut_steps,
+            counters.estimator_failures,
+            counters.thrust_saturations
         ));
     }
     println!("\n| run | mean abs x | y | z | ψ | s | events |");

@@ -17,10 +17,9 @@ pub mod scenario;
 pub mod sim;
 
 pub use error::{ScenarioError, SimError};
-pub use log::{load_times, simulate_to_log, LoadTimes, LogOptions, Progress, SimSummary};
+pub use log::{LoadTimes, LogOptions, Progress, SimSummary, load_times, simulate_to_log};
 pub use scenario::{
-    builtin, CableKind, CsvReference, Flower, Hover, Line, MinSnap, Payload, Pickup, Reference, Scenario, Stand,
-    Transport, Umbrella, BUILTIN_NAMES,
+    BUILTIN_NAMES, CableKind, CsvReference, Flower, Hover, Line, MinSnap, Payload, Pickup, Reference, Scenario, Stand, Transport, Umbrella, builtin,
 };
 pub use sim::config::SimConfig;
 pub use sim::{ControlTick, SimCounters, Simulator};

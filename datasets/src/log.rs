@@ -86,10 +86,7 @@ pub fn load_times(scenario: &Scenario, config: &SimConfig, duration_s: f64) -> R
     }
     let t0 = first_pose.unwrap_or(0.0);
     let load = sim.load();
-    Ok(LoadTimes {
-        hooked_at: load.and_then(|l| l.hooked_at).map(|t| t - t0),
-        released_at: load.and_then(|l| l.released_at).map(|t| t - t0),
-    })
+    Ok(LoadTimes { hooked_at: load.and_then(|l| l.hooked_at).map(|t| t - t0), released_at: load.and_then(|l| l.released_at).map(|t| t - t0) })
 }
 
 /// The `catbench` metadata of a simulated flight.
@@ -148,10 +145,7 @@ pub fn simulate_to_log(
     }
     let times = if scenario.payload.is_some() { load_times(&scenario, &config, options.duration_s)? } else { LoadTimes::default() };
     let params = params_with_load(&scenario, &config, options.duration_s, &times);
-    let rec_options = RecorderOptions {
-        flush_interval: if options.realtime { options.flush_interval } else { NO_FLUSH },
-        ..RecorderOptions::default()
-    };
+    let rec_options = RecorderOptions { flush_interval: if options.realtime { options.flush_interval } else { NO_FLUSH }, ..RecorderOptions::default() };
     let capacity = rec_options.queue_capacity as u64;
     let recorder = Recorder::create(path, &params, rec_options)?;
     let mut sim = Simulator::new(scenario, config)?;

@@ -4,7 +4,7 @@
 
 use std::collections::BTreeMap;
 
-use datasets::{simulate_to_log, LogOptions, Scenario, SimConfig};
+use datasets::{LogOptions, Scenario, SimConfig, simulate_to_log};
 use record::{FlightReader, Message, Stream};
 
 fn record(seed: u64, path: &std::path::Path) -> datasets::SimSummary {

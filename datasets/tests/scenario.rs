@@ -3,7 +3,7 @@
 //! and the CSV reader against good and malformed files.
 
 use catenary::{CatenarySetpoint, Vec3};
-use datasets::{builtin, CableKind, CsvReference, MinSnap, Reference, Scenario, ScenarioError, Umbrella};
+use datasets::{CableKind, CsvReference, MinSnap, Reference, Scenario, ScenarioError, Umbrella, builtin};
 use nalgebra::{DMatrix, DVector};
 
 /// Central differences of the setpoint's values at t (step h).

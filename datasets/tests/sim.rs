@@ -4,9 +4,9 @@
 
 use std::sync::Arc;
 
-use catenary::{estimate, map_setpoint, EstimatorKind, Vec3, G};
-use datasets::sim::cable::{payload_forces, CableModel};
-use datasets::{builtin, CableKind, ControlTick, Hover, Scenario, SimConfig, Simulator};
+use catenary::{EstimatorKind, G, Vec3, estimate, map_setpoint};
+use datasets::sim::cable::{CableModel, payload_forces};
+use datasets::{CableKind, ControlTick, Hover, Scenario, SimConfig, Simulator, builtin};
 
 fn wrap(a: f64) -> f64 {
     (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
@@ -23,10 +23,7 @@ fn estimator_returns_the_scenario_on_exact_setpoints() {
             let sp = reference.setpoint(t);
             let (a, b) = map_setpoint(&cable, &sp).unwrap();
             let e = estimate(EstimatorKind::General, &cable, &a.position, &b.position).unwrap();
-            worst = worst
-                .max((e.lowest_point - sp.lowest_point).norm())
-                .max(wrap(e.yaw - sp.yaw).abs())
-                .max((e.half_span - sp.half_span).abs());
+            worst = worst.max((e.lowest_point - sp.lowest_point).norm()).max(wrap(e.yaw - sp.yaw).abs()).max((e.half_span - sp.half_span).abs());
         }
         assert!(worst < 1e-9, "{name}: worst error {worst}");
     }
@@ -332,7 +329,6 @@ fn bad_settings_are_typed_errors_naming_the_setting() {
         assert!(err.to_string().contains(field));
     }
     let dir = tempfile::tempdir().unwrap();
-    let err = datasets::simulate_to_log(scenario, base, &dir.path().join("x.mcap"), datasets::LogOptions::new(-1.0), |_| {})
-        .unwrap_err();
+    let err = datasets::simulate_to_log(scenario, base, &dir.path().join("x.mcap"), datasets::LogOptions::new(-1.0), |_| {}).unwrap_err();
     assert!(err.to_string().contains("duration"), "{err}");
 }

@@ -16,17 +16,8 @@ fn pose(i: u64) -> PoseStamped {
     PoseStamped {
         header: Header::new(1_700_000_000_000_000_000 + i as i64 * 1_000_000, "world"),
         pose: Pose {
-            position: Point {
-                x: x.sin(),
-                y: x.cos(),
-                z: 1.0 + 0.1 * x,
-            },
-            orientation: Quaternion {
-                x: 0.0,
-                y: 0.0,
-                z: (x / 2.0).sin(),
-                w: (x / 2.0).cos(),
-            },
+            position: Point { x: x.sin(), y: x.cos(), z: 1.0 + 0.1 * x },
+            orientation: Quaternion { x: 0.0, y: 0.0, z: (x / 2.0).sin(), w: (x / 2.0).cos() },
         },
     }
 }
@@ -231,7 +222,13 @@ fn db3_figures(quick: bool) {
     write_mcap(&mcap_zstd, n, true);
     write_mcap(&mcap_plain, n, false);
     let size = |p: &std::path::Path| std::fs::metadata(p).map_or(0, |m| m.len()) as f64 / 1e6;
-    println!("db3: {} ({:.1} MB); MCAP zstd {:.1} MB, uncompressed {:.1} MB; {n} poses; best of 7, warm cache", db3.display(), size(&db3), size(&mcap_zstd), size(&mcap_plain));
+    println!(
+        "db3: {} ({:.1} MB); MCAP zstd {:.1} MB, uncompressed {:.1} MB; {n} poses; best of 7, warm cache",
+        db3.display(),
+        size(&db3),
+        size(&mcap_zstd),
+        size(&mcap_plain)
+    );
     let runs = 7;
     let report = |what: &str, ((wall, cpu), (m, _)): ((f64, f64), (u64, u64))| {
         println!("  {what:<56} {m} msgs: wall {:>6.1} ms, CPU {:>6.1} ms = {:>5.2} M msg/s", wall * 1e3, cpu * 1e3, m as f64 / cpu / 1e6);
@@ -239,49 +236,37 @@ fn db3_figures(quick: bool) {
     };
     let t_db3 = report("Db3Reader::next_raw (direct page scan, the default)", best_of(runs, || drain!(record::db3::Db3Reader::open(&db3).unwrap())));
     for rows in [256, 1024, 4096, 16384] {
-        report(&format!("Db3Reader::next_raw, SQLite only, batches of {rows}"), best_of(runs, || {
-            drain!(record::db3::Db3Reader::open(&db3).unwrap().direct_scan(false).with_batch_rows(rows))
-        }));
+        report(
+            &format!("Db3Reader::next_raw, SQLite only, batches of {rows}"),
+            best_of(runs, || drain!(record::db3::Db3Reader::open(&db3).unwrap().direct_scan(false).with_batch_rows(rows))),
+        );
     }
     for mmap in [0u64, 1 << 40] {
-    report(&format!("SQLite only, one statement for all rows, mmap {}", if mmap > 0 { "on" } else { "off" }), best_of(runs, || {
-        // The reader's flags: without NO_MUTEX every column access takes a lock.
-        let c = rusqlite::Connection::open_with_flags(&db3, rusqlite::OpenFlags::SQLITE_OPEN_READ_ONLY | rusqlite::OpenFlags::SQLITE_OPEN_NO_MUTEX).unwrap();
-        c.execute_batch(&format!("PRAGMA mmap_size = {mmap};")).unwrap();
-        let mut stmt = c.prepare("SELECT id, topic_id, timestamp, data FROM messages ORDER BY id").unwrap();
-        let mut rows = stmt.query(()).unwrap();
-        let (mut m, mut bytes) = (0u64, 0u64);
-        while let Some(row) = rows.next().unwrap() {
-            let (id, topic, t) = (row.get_ref_unwrap(0).as_i64().unwrap(), row.get_ref_unwrap(1).as_i64().unwrap(), row.get_ref_unwrap(2).as_i64().unwrap());
-            let d = row.get_ref_unwrap(3).as_blob().unwrap();
-            m += 1;
-            bytes += d.len() as u64 + u64::from(d[d.len() - 1]) + (id ^ topic ^ t) as u64 % 2;
-        }
-        (m, bytes)
-    }));
+        report(
+            &format!("SQLite only, one statement for all rows, mmap {}", if mmap > 0 { "on" } else { "off" }),
+            best_of(runs, || {
+                // The reader's flags: without NO_MUTEX every column access takes a lock.
+                let c = rusqlite::Connection::open_with_flags(&db3, rusqlite::OpenFlags::SQLITE_OPEN_READ_ONLY | rusqlite::OpenFlags::SQLITE_OPEN_NO_MUTEX)
+                    .unwrap();
+                c.execute_batch(&format!("PRAGMA mmap_size = {mmap};")).unwrap();
+                let mut stmt = c.prepare("SELECT id, topic_id, timestamp, data FROM messages ORDER BY id").unwrap();
+                let mut rows = stmt.query(()).unwrap();
+                let (mut m, mut bytes) = (0u64, 0u64);
+                while let Some(row) = rows.next().unwrap() {
+                    let (id, topic, t) =
+                        (row.get_ref_unwrap(0).as_i64().unwrap(), row.get_ref_unwrap(1).as_i64().unwrap(), row.get_ref_unwrap(2).as_i64().unwrap());
+                    let d = row.get_ref_unwrap(3).as_blob().unwrap();
+                    m += 1;
+                    bytes += d.len() as u64 + u64::from(d[d.len() - 1]) + (id ^ topic ^ t) as u64 % 2;
+                }
+                (m, bytes)
+            }),
+        );
     }
-    report("Db3Reader::next_raw + cdr::decode", best_of(runs, || {
-        let mut r = record::db3::Db3Reader::open(&db3).unwrap();
-        let (mut m, mut sum) = (0u64, 0u64);
-        while let Some(raw) = r.next_raw() {
-            let p: PoseStamped = record::cdr::decode(raw.data).unwrap();
-            m += 1;
-            sum = sum.wrapping_add(p.pose.position.x.to_bits());
-        }
-        (m, sum)
-    }));
-    let other_mcap = std::env::var_os("CATBENCH_MCAP").map(std::path::PathBuf::from);
-    let mut mcaps = vec![("RawReader::next_raw, MCAP zstd (LogWriter)", mcap_zstd.clone()), ("RawReader::next_raw, MCAP uncompressed (LogWriter)", mcap_plain.clone())];
-    mcaps.extend(other_mcap.map(|p| ("RawReader::next_raw, CATBENCH_MCAP", p)));
-    for (what, path) in &mcaps {
-        let t = report(what, best_of(runs, || {
-            drain!(RawReader::open(path).unwrap())
-        }));
-        println!("    Db3Reader CPU / this = {:.2}x", t_db3 / t);
-    }
-    if external.is_none() {
-        report("RawReader::next_raw + cdr::decode, MCAP zstd", best_of(runs, || {
-            let mut r = RawReader::open(&mcap_zstd).unwrap();
+    report(
+        "Db3Reader::next_raw + cdr::decode",
+        best_of(runs, || {
+            let mut r = record::db3::Db3Reader::open(&db3).unwrap();
             let (mut m, mut sum) = (0u64, 0u64);
             while let Some(raw) = r.next_raw() {
                 let p: PoseStamped = record::cdr::decode(raw.data).unwrap();
@@ -289,7 +274,30 @@ fn db3_figures(quick: bool) {
                 sum = sum.wrapping_add(p.pose.position.x.to_bits());
             }
             (m, sum)
-        }));
+        }),
+    );
+    let other_mcap = std::env::var_os("CATBENCH_MCAP").map(std::path::PathBuf::from);
+    let mut mcaps =
+        vec![("RawReader::next_raw, MCAP zstd (LogWriter)", mcap_zstd.clone()), ("RawReader::next_raw, MCAP uncompressed (LogWriter)", mcap_plain.clone())];
+    mcaps.extend(other_mcap.map(|p| ("RawReader::next_raw, CATBENCH_MCAP", p)));
+    for (what, path) in &mcaps {
+        let t = report(what, best_of(runs, || drain!(RawReader::open(path).unwrap())));
+        println!("    Db3Reader CPU / this = {:.2}x", t_db3 / t);
+    }
+    if external.is_none() {
+        report(
+            "RawReader::next_raw + cdr::decode, MCAP zstd",
+            best_of(runs, || {
+                let mut r = RawReader::open(&mcap_zstd).unwrap();
+                let (mut m, mut sum) = (0u64, 0u64);
+                while let Some(raw) = r.next_raw() {
+                    let p: PoseStamped = record::cdr::decode(raw.data).unwrap();
+                    m += 1;
+                    sum = sum.wrapping_add(p.pose.position.x.to_bits());
+                }
+                (m, sum)
+            }),
+        );
     }
 }
 
@@ -305,21 +313,11 @@ fn main() {
 
     let n = (3_000_000.0 * scale) as u64;
     let flat = flat_out_write(&path, n);
-    println!(
-        "write, flat out (no loss, waits on a full queue): {n} PoseStamped, {:.2} M msg/s",
-        flat / 1e6
-    );
+    println!("write, flat out (no loss, waits on a full queue): {n} PoseStamped, {:.2} M msg/s", flat / 1e6);
     let alone = writer_alone(&path, n);
-    println!(
-        "write, LogWriter alone (one thread, pre-encoded): {:.2} M msg/s",
-        alone / 1e6
-    );
+    println!("write, LogWriter alone (one thread, pre-encoded): {:.2} M msg/s", alone / 1e6);
     let (written, dropped, rate) = paced_write(&path, 1_000_000.0, 3.0 * scale);
-    println!(
-        "write, paced at 1.0 M msg/s for {:.1} s: {written} written, {dropped} dropped, {:.2} M msg/s achieved",
-        3.0 * scale,
-        rate / 1e6
-    );
+    println!("write, paced at 1.0 M msg/s for {:.1} s: {written} written, {dropped} dropped, {:.2} M msg/s achieved", 3.0 * scale, rate / 1e6);
 
     let size = std::fs::metadata(&path).unwrap().len();
     let (count, typed, raw) = read_decode(&path);

@@ -15,10 +15,7 @@ pub const CDR_LE_HEADER: [u8; 4] = [0x00, 0x01, 0x00, 0x00];
 /// Append the CDR encoding of `msg` (header included) to `out`.
 pub fn encode_into<T: RosMessage>(msg: &T, out: &mut Vec<u8>) -> Result<()> {
     out.extend_from_slice(&CDR_LE_HEADER);
-    cdr_encoding::to_writer::<T, LittleEndian, _>(&mut *out, msg).map_err(|e| RecordError::Cdr {
-        type_name: T::TYPE,
-        what: e.to_string(),
-    })
+    cdr_encoding::to_writer::<T, LittleEndian, _>(&mut *out, msg).map_err(|e| RecordError::Cdr { type_name: T::TYPE, what: e.to_string() })
 }
 
 /// The CDR encoding of `msg`, header included.
@@ -31,28 +28,18 @@ pub fn encode<T: RosMessage>(msg: &T) -> Result<Vec<u8>> {
 /// Decode a CDR payload (header included). Accepts the little-endian header
 /// (`00 01`); a big-endian payload (`00 00`) is refused with an error.
 pub fn decode<T: RosMessage>(data: &[u8]) -> Result<T> {
-    let err = |what: String| RecordError::Cdr {
-        type_name: T::TYPE,
-        what,
-    };
+    let err = |what: String| RecordError::Cdr { type_name: T::TYPE, what };
     let Some((head, body)) = data.split_first_chunk::<4>() else {
-        return Err(err(format!(
-            "payload of {} bytes is shorter than the 4-byte encapsulation header",
-            data.len()
-        )));
+        return Err(err(format!("payload of {} bytes is shorter than the 4-byte encapsulation header", data.len())));
     };
     match head[..2] {
         [0x00, 0x01] => {}
         [0x00, 0x00] => return Err(err("big-endian CDR is not supported".into())),
         _ => {
-            return Err(err(format!(
-                "unknown encapsulation {:02x} {:02x}",
-                head[0], head[1]
-            )));
+            return Err(err(format!("unknown encapsulation {:02x} {:02x}", head[0], head[1])));
         }
     }
-    let (msg, _used) =
-        cdr_encoding::from_bytes::<T, LittleEndian>(body).map_err(|e| err(e.to_string()))?;
+    let (msg, _used) = cdr_encoding::from_bytes::<T, LittleEndian>(body).map_err(|e| err(e.to_string()))?;
     Ok(msg)
 }
 
@@ -65,14 +52,7 @@ mod tests {
     fn pose_stamped_bytes_match_the_ros2_layout() {
         let msg = PoseStamped {
             header: Header::new(1_500_000_002, "world"),
-            pose: Pose {
-                position: Point {
-                    x: 1.0,
-                    y: 2.0,
-                    z: 3.0,
-                },
-                orientation: Quaternion::default(),
-            },
+            pose: Pose { position: Point { x: 1.0, y: 2.0, z: 3.0 }, orientation: Quaternion::default() },
         };
         let bytes = encode(&msg).unwrap();
         let mut want = vec![0, 1, 0, 0];
@@ -91,10 +71,7 @@ mod tests {
 
     #[test]
     fn negative_stamps_split_into_floor_seconds() {
-        let msg = PointStamped {
-            header: Header::new(-1, "w"),
-            point: Point::default(),
-        };
+        let msg = PointStamped { header: Header::new(-1, "w"), point: Point::default() };
         let bytes = encode(&msg).unwrap();
         assert_eq!(&bytes[4..8], &(-1i32).to_le_bytes());
         assert_eq!(&bytes[8..12], &999_999_999u32.to_le_bytes());
@@ -103,16 +80,8 @@ mod tests {
 
     #[test]
     fn stamps_beyond_int32_seconds_are_refused() {
-        let msg = PointStamped {
-            header: Header::new(i64::MAX, "w"),
-            point: Point::default(),
-        };
-        assert!(
-            encode(&msg)
-                .unwrap_err()
-                .to_string()
-                .contains("outside ROS time")
-        );
+        let msg = PointStamped { header: Header::new(i64::MAX, "w"), point: Point::default() };
+        assert!(encode(&msg).unwrap_err().to_string().contains("outside ROS time"));
     }
 
     #[test]
@@ -136,12 +105,7 @@ mod tests {
     #[test]
     fn short_or_foreign_payloads_are_errors() {
         assert!(decode::<PoseStamped>(&[0, 1]).is_err());
-        assert!(
-            decode::<PoseStamped>(&[0, 0, 0, 0, 1, 2, 3])
-                .unwrap_err()
-                .to_string()
-                .contains("big-endian")
-        );
+        assert!(decode::<PoseStamped>(&[0, 0, 0, 0, 1, 2, 3]).unwrap_err().to_string().contains("big-endian"));
         let bytes = encode(&PoseStamped::default()).unwrap();
         assert!(decode::<PoseStamped>(&bytes[..bytes.len() - 1]).is_err());
     }

@@ -18,52 +18,26 @@ pub(crate) struct ChunkLoad {
 
 /// Decompress and check a chunk body into `out`. With `may_be_cut`, a body
 /// shorter than its compressed size is salvaged up to the cut.
-pub(crate) fn decode_chunk(
-    body: &[u8],
-    may_be_cut: bool,
-    out: &mut Vec<u8>,
-) -> Result<ChunkLoad, String> {
+pub(crate) fn decode_chunk(body: &[u8], may_be_cut: bool, out: &mut Vec<u8>) -> Result<ChunkLoad, String> {
     let header = wire::chunk_header(body).map_err(|e| e.0)?;
     let records = &body[header.header_len as usize..];
     if header.uncompressed_size > MAX_CHUNK_BYTES && header.uncompressed_size != u64::MAX {
-        return Err(format!(
-            "claims {} uncompressed bytes (limit {MAX_CHUNK_BYTES})",
-            header.uncompressed_size
-        ));
+        return Err(format!("claims {} uncompressed bytes (limit {MAX_CHUNK_BYTES})", header.uncompressed_size));
     }
     let partial = header.compressed_size > records.len() as u64;
     if partial && !may_be_cut {
-        return Err(format!(
-            "compressed size {} exceeds the record ({} bytes)",
-            header.compressed_size,
-            records.len()
-        ));
+        return Err(format!("compressed size {} exceeds the record ({} bytes)", header.compressed_size, records.len()));
     }
-    let compressed = if partial {
-        records
-    } else {
-        &records[..header.compressed_size as usize]
-    };
-    let limit = if partial {
-        MAX_CHUNK_BYTES
-    } else {
-        header.uncompressed_size.min(MAX_CHUNK_BYTES)
-    };
+    let compressed = if partial { records } else { &records[..header.compressed_size as usize] };
+    let limit = if partial { MAX_CHUNK_BYTES } else { header.uncompressed_size.min(MAX_CHUNK_BYTES) };
     out.clear();
     let decoded = match header.compression.as_str() {
         "" => {
             out.extend_from_slice(&compressed[..compressed.len().min(limit as usize)]);
             Ok(())
         }
-        "zstd" => zstd::stream::read::Decoder::with_buffer(compressed)
-            .map_err(|e| format!("zstd: {e}"))
-            .and_then(|d| read_bounded(d, limit, out, "zstd")),
-        "lz4" => read_bounded(
-            lz4_flex::frame::FrameDecoder::new(compressed),
-            limit,
-            out,
-            "lz4",
-        ),
+        "zstd" => zstd::stream::read::Decoder::with_buffer(compressed).map_err(|e| format!("zstd: {e}")).and_then(|d| read_bounded(d, limit, out, "zstd")),
+        "lz4" => read_bounded(lz4_flex::frame::FrameDecoder::new(compressed), limit, out, "lz4"),
         other => return Err(format!("unsupported compression {other:?}")),
     };
     // A cut chunk keeps what decompressed before the cut.
@@ -74,19 +48,12 @@ pub(crate) fn decode_chunk(
     }
     if !partial {
         if out.len() as u64 != header.uncompressed_size {
-            return Err(format!(
-                "decompressed to {} bytes, header says {}",
-                out.len(),
-                header.uncompressed_size
-            ));
+            return Err(format!("decompressed to {} bytes, header says {}", out.len(), header.uncompressed_size));
         }
         if header.uncompressed_crc != 0 {
             let crc = crc32fast::hash(out);
             if crc != header.uncompressed_crc {
-                return Err(format!(
-                    "CRC mismatch (stored {:08x}, computed {crc:08x})",
-                    header.uncompressed_crc
-                ));
+                return Err(format!("CRC mismatch (stored {:08x}, computed {crc:08x})", header.uncompressed_crc));
             }
         }
     }
@@ -94,27 +61,15 @@ pub(crate) fn decode_chunk(
     // A zeroed chunk header reads as a valid empty chunk: bytes left in the
     // record after the records field mean the header is damaged.
     if !may_be_cut && next < body.len() {
-        return Err(format!(
-            "{} bytes after the chunk's records (damaged chunk header)",
-            body.len() - next
-        ));
+        return Err(format!("{} bytes after the chunk's records (damaged chunk header)", body.len() - next));
     }
     Ok(ChunkLoad { partial, next })
 }
 
 /// Decompress all of `stream` into `out`, but at most `limit` + 1 bytes (one
 /// more than allowed shows a size mismatch without inflating a bomb).
-fn read_bounded(
-    stream: impl Read,
-    limit: u64,
-    out: &mut Vec<u8>,
-    what: &str,
-) -> Result<(), String> {
-    stream
-        .take(limit.saturating_add(1))
-        .read_to_end(out)
-        .map(drop)
-        .map_err(|e| format!("{what}: {e}"))
+fn read_bounded(stream: impl Read, limit: u64, out: &mut Vec<u8>, what: &str) -> Result<(), String> {
+    stream.take(limit.saturating_add(1)).read_to_end(out).map(drop).map_err(|e| format!("{what}: {e}"))
 }
 
 /// Whether `data` starts with a chunk record that decodes and checks.
@@ -125,10 +80,7 @@ pub(crate) fn plausible_chunk(data: &[u8], scratch: &mut Vec<u8>) -> bool {
     let Ok(h) = wire::chunk_header(body) else {
         return false;
     };
-    if h.uncompressed_crc == 0
-        || h.compressed_size > body.len() as u64 - h.header_len
-        || h.uncompressed_size > MAX_CHUNK_BYTES
-    {
+    if h.uncompressed_crc == 0 || h.compressed_size > body.len() as u64 - h.header_len || h.uncompressed_size > MAX_CHUNK_BYTES {
         return false;
     }
     decode_chunk(body, false, scratch).is_ok()
@@ -166,7 +118,5 @@ pub(crate) fn summary_records(map: &[u8]) -> impl Iterator<Item = (u8, &[u8])> {
 /// The message count in the summary's Statistics record, if the file is
 /// finished and its footer and summary parse.
 pub(crate) fn expected_messages(map: &[u8]) -> Option<u64> {
-    summary_records(map)
-        .find(|(opcode, _)| *opcode == 0x0B)
-        .and_then(|(_, body)| wire::Cursor::new(body, "statistics").u64().ok())
+    summary_records(map).find(|(opcode, _)| *opcode == 0x0B).and_then(|(_, body)| wire::Cursor::new(body, "statistics").u64().ok())
 }

@@ -15,8 +15,8 @@ use crate::error::{RecordError, Result};
 use crate::import::motive_reader::MotiveReader;
 use crate::input::FlightInput;
 use crate::reader::{Damage, McapReader, RawMessage};
-use crate::trajectory::{detect_trajectory, TrajectoryFormat, TrajectoryPair};
 use crate::topics::METADATA_NAME;
+use crate::trajectory::{TrajectoryFormat, TrajectoryPair, detect_trajectory};
 use crate::wire::MAGIC;
 
 /// The container a flight is read from (`catbench info --json`'s `format`).
@@ -218,11 +218,7 @@ impl RawReader {
         if topics.is_empty() {
             return "none".into();
         }
-        topics
-            .iter()
-            .map(|(t, s)| format!("{t} ({s})"))
-            .collect::<Vec<_>>()
-            .join(", ")
+        topics.iter().map(|(t, s)| format!("{t} ({s})")).collect::<Vec<_>>().join(", ")
     }
 
     /// The files being read.

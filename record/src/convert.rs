@@ -9,11 +9,7 @@ use crate::msg::{self, Header, Point, Quaternion, Vector3};
 
 impl From<Vec3> for Point {
     fn from(v: Vec3) -> Self {
-        Point {
-            x: v.x,
-            y: v.y,
-            z: v.z,
-        }
+        Point { x: v.x, y: v.y, z: v.z }
     }
 }
 impl From<Point> for Vec3 {
@@ -23,11 +19,7 @@ impl From<Point> for Vec3 {
 }
 impl From<Vec3> for Vector3 {
     fn from(v: Vec3) -> Self {
-        Vector3 {
-            x: v.x,
-            y: v.y,
-            z: v.z,
-        }
+        Vector3 { x: v.x, y: v.y, z: v.z }
     }
 }
 impl From<Vector3> for Vec3 {
@@ -37,12 +29,7 @@ impl From<Vector3> for Vec3 {
 }
 impl From<UnitQuaternion<f64>> for Quaternion {
     fn from(q: UnitQuaternion<f64>) -> Self {
-        Quaternion {
-            x: q.i,
-            y: q.j,
-            z: q.k,
-            w: q.w,
-        }
+        Quaternion { x: q.i, y: q.j, z: q.k, w: q.w }
     }
 }
 impl From<Rotation3<f64>> for Quaternion {
@@ -96,23 +83,12 @@ impl From<&msg::CatenarySetpoint> for catenary::CatenarySetpoint {
 impl msg::QuadSetpoint {
     /// The wire message for a quadrotor setpoint stamped `header`.
     pub fn new(header: Header, sp: &catenary::QuadSetpoint) -> Self {
-        msg::QuadSetpoint {
-            header,
-            position: sp.position.into(),
-            velocity: sp.velocity.into(),
-            acceleration: sp.acceleration.into(),
-            yaw: sp.yaw,
-        }
+        msg::QuadSetpoint { header, position: sp.position.into(), velocity: sp.velocity.into(), acceleration: sp.acceleration.into(), yaw: sp.yaw }
     }
 }
 impl From<&msg::QuadSetpoint> for catenary::QuadSetpoint {
     fn from(m: &msg::QuadSetpoint) -> Self {
-        catenary::QuadSetpoint {
-            position: m.position.into(),
-            velocity: m.velocity.into(),
-            acceleration: m.acceleration.into(),
-            yaw: m.yaw,
-        }
+        catenary::QuadSetpoint { position: m.position.into(), velocity: m.velocity.into(), acceleration: m.acceleration.into(), yaw: m.yaw }
     }
 }
 
@@ -131,10 +107,7 @@ impl msg::QuadControl {
 impl From<&msg::QuadControl> for catenary::ControlOutput {
     /// A non-finite or zero attitude quaternion becomes the identity.
     fn from(m: &msg::QuadControl) -> Self {
-        let attitude = m
-            .attitude_desired
-            .to_unit()
-            .unwrap_or_else(UnitQuaternion::identity);
+        let attitude = m.attitude_desired.to_unit().unwrap_or_else(UnitQuaternion::identity);
         catenary::ControlOutput {
             force_desired: m.force_desired.into(),
             thrust: m.thrust,
@@ -158,12 +131,7 @@ impl msg::CatenaryState {
             vertex_inside: e.vertex_inside,
             force_a: e.force_a.into(),
             force_b: e.force_b.into(),
-            curve: e
-                .shape
-                .sample(curve_points)
-                .into_iter()
-                .map(Point::from)
-                .collect(),
+            curve: e.shape.sample(curve_points).into_iter().map(Point::from).collect(),
         }
     }
 }
@@ -171,22 +139,13 @@ impl msg::CatenaryState {
 impl msg::PoseStamped {
     /// A pose at `position` (m) with `orientation`.
     pub fn new(header: Header, position: Vec3, orientation: UnitQuaternion<f64>) -> Self {
-        msg::PoseStamped {
-            header,
-            pose: msg::Pose {
-                position: position.into(),
-                orientation: orientation.into(),
-            },
-        }
+        msg::PoseStamped { header, pose: msg::Pose { position: position.into(), orientation: orientation.into() } }
     }
 }
 
 impl msg::PointStamped {
     pub fn new(header: Header, point: Vec3) -> Self {
-        msg::PointStamped {
-            header,
-            point: point.into(),
-        }
+        msg::PointStamped { header, point: point.into() }
     }
 }
 
@@ -204,10 +163,7 @@ impl msg::PoseWithCovarianceStamped {
         msg::PoseWithCovarianceStamped {
             header,
             pose: msg::PoseWithCovariance {
-                pose: msg::Pose {
-                    position: point.into(),
-                    orientation: msg::Quaternion::default(),
-                },
+                pose: msg::Pose { position: point.into(), orientation: msg::Quaternion::default() },
                 covariance: msg::Covariance6(c),
             },
         }
@@ -221,30 +177,13 @@ impl msg::TransformStamped {
         msg::TransformStamped {
             header,
             child_frame_id: child_frame_id.into(),
-            transform: msg::Transform {
-                translation: Vector3 {
-                    x: p.x,
-                    y: p.y,
-                    z: p.z,
-                },
-                rotation: pose.orientation,
-            },
+            transform: msg::Transform { translation: Vector3 { x: p.x, y: p.y, z: p.z }, rotation: pose.orientation },
         }
     }
     /// The child's pose in the parent frame.
     pub fn pose(&self) -> msg::PoseStamped {
         let t = self.transform.translation;
-        msg::PoseStamped {
-            header: self.header.clone(),
-            pose: msg::Pose {
-                position: Point {
-                    x: t.x,
-                    y: t.y,
-                    z: t.z,
-                },
-                orientation: self.transform.rotation,
-            },
-        }
+        msg::PoseStamped { header: self.header.clone(), pose: msg::Pose { position: Point { x: t.x, y: t.y, z: t.z }, orientation: self.transform.rotation } }
     }
 }
 
@@ -267,27 +206,14 @@ mod tests {
         };
         let m = msg::CatenarySetpoint::new(Header::new(5, "world"), &sp);
         assert_eq!(catenary::CatenarySetpoint::from(&m), sp);
-        let q = catenary::QuadSetpoint {
-            position: Vec3::new(1.0, 2.0, 3.0),
-            velocity: Vec3::x(),
-            acceleration: Vec3::y(),
-            yaw: 0.5,
-        };
-        assert_eq!(
-            catenary::QuadSetpoint::from(&msg::QuadSetpoint::new(Header::default(), &q)),
-            q
-        );
+        let q = catenary::QuadSetpoint { position: Vec3::new(1.0, 2.0, 3.0), velocity: Vec3::x(), acceleration: Vec3::y(), yaw: 0.5 };
+        assert_eq!(catenary::QuadSetpoint::from(&msg::QuadSetpoint::new(Header::default(), &q)), q);
     }
 
     #[test]
     fn attitude_survives_the_quaternion_round_trip() {
         let r = Rotation3::from_euler_angles(0.1, -0.4, 2.0);
-        let c = catenary::ControlOutput {
-            force_desired: Vec3::z(),
-            thrust: 0.3,
-            attitude_desired: r,
-            cable_compensation: Vec3::x(),
-        };
+        let c = catenary::ControlOutput { force_desired: Vec3::z(), thrust: 0.3, attitude_desired: r, cable_compensation: Vec3::x() };
         let back = catenary::ControlOutput::from(&msg::QuadControl::new(Header::default(), &c));
         assert!((back.attitude_desired.matrix() - r.matrix()).abs().max() < 1e-15);
         assert_eq!(back.thrust, c.thrust);
@@ -295,25 +221,7 @@ mod tests {
 
     #[test]
     fn nan_orientation_is_not_a_unit_quaternion() {
-        assert!(
-            Quaternion {
-                x: f64::NAN,
-                y: 0.0,
-                z: 0.0,
-                w: 1.0
-            }
-            .to_unit()
-            .is_none()
-        );
-        assert!(
-            Quaternion {
-                x: 0.0,
-                y: 0.0,
-                z: 0.0,
-                w: 0.0
-            }
-            .to_unit()
-            .is_none()
-        );
+        assert!(Quaternion { x: f64::NAN, y: 0.0, z: 0.0, w: 1.0 }.to_unit().is_none());
+        assert!(Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 0.0 }.to_unit().is_none());
     }
 }

@@ -62,8 +62,7 @@ const MAX_MESSAGE_BYTES: u64 = 256 << 20;
 /// Schema encoding of a ROS 2 type without a stored definition.
 const ROS2MSG: &str = "ros2msg";
 
-const SELECT_FROM: &str =
-    "SELECT id, topic_id, timestamp, data FROM messages WHERE id >= ?1 ORDER BY id LIMIT ?2";
+const SELECT_FROM: &str = "SELECT id, topic_id, timestamp, data FROM messages WHERE id >= ?1 ORDER BY id LIMIT ?2";
 
 /// Whether `head` (a file's first bytes) is an SQLite 3 database.
 pub fn is_sqlite(head: &[u8]) -> bool {
@@ -95,10 +94,7 @@ fn sorted_files(dir: &Path) -> Vec<PathBuf> {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return Vec::new();
     };
-    let mut files: Vec<PathBuf> = entries
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.is_file())
-        .collect();
+    let mut files: Vec<PathBuf> = entries.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.is_file()).collect();
     files.sort();
     files
 }
@@ -106,9 +102,7 @@ fn sorted_files(dir: &Path) -> Vec<PathBuf> {
 /// The first 100 bytes (the SQLite header) of a file, or fewer if shorter.
 fn read_head(path: &Path) -> std::io::Result<Vec<u8>> {
     let mut head = Vec::with_capacity(100);
-    std::fs::File::open(path)?
-        .take(100)
-        .read_to_end(&mut head)?;
+    std::fs::File::open(path)?.take(100).read_to_end(&mut head)?;
     Ok(head)
 }
 
@@ -122,19 +116,12 @@ enum Compression {
 
 /// The compression named by a rosbag2 metadata text.
 fn compression_of(path: &Path, yaml: &str) -> Result<Compression> {
-    let mode = yaml_scalar(yaml, "compression_mode")
-        .unwrap_or_default()
-        .to_ascii_lowercase();
-    let format = yaml_scalar(yaml, "compression_format")
-        .unwrap_or_default()
-        .to_ascii_lowercase();
+    let mode = yaml_scalar(yaml, "compression_mode").unwrap_or_default().to_ascii_lowercase();
+    let format = yaml_scalar(yaml, "compression_format").unwrap_or_default().to_ascii_lowercase();
     match (mode.as_str(), format.as_str()) {
         ("" | "none", _) | ("file", _) => Ok(Compression::None),
         ("message", "zstd") => Ok(Compression::MessageZstd),
-        (m, f) => Err(RecordError::bad_file(
-            path,
-            format!("compression mode {m:?} with format {f:?} is not supported"),
-        )),
+        (m, f) => Err(RecordError::bad_file(path, format!("compression mode {m:?} with format {f:?} is not supported"))),
     }
 }
 
@@ -195,22 +182,15 @@ fn file_uri(path: &Path, immutable: bool) -> String {
             uri.push_str(&format!("%{b:02X}"));
         }
     }
-    uri.push_str(if immutable {
-        "?mode=ro&immutable=1"
-    } else {
-        "?mode=ro"
-    });
+    uri.push_str(if immutable { "?mode=ro&immutable=1" } else { "?mode=ro" });
     uri
 }
 
 /// Open `path` read-only. `immutable` unless a WAL beside it holds data
 /// (then SQLite must read it; the connection still never writes the bag).
 fn connect(path: &Path, immutable: bool) -> Result<Connection> {
-    let flags = OpenFlags::SQLITE_OPEN_READ_ONLY
-        | OpenFlags::SQLITE_OPEN_URI
-        | OpenFlags::SQLITE_OPEN_NO_MUTEX;
-    let err =
-        |e: rusqlite::Error| RecordError::bad_file(path, format!("cannot open as SQLite: {e}"));
+    let flags = OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_URI | OpenFlags::SQLITE_OPEN_NO_MUTEX;
+    let err = |e: rusqlite::Error| RecordError::bad_file(path, format!("cannot open as SQLite: {e}"));
     let conn = Connection::open_with_flags(file_uri(path, immutable), flags).map_err(err)?;
     for (cfg, on) in [
         (DbConfig::SQLITE_DBCONFIG_NO_CKPT_ON_CLOSE, true),
@@ -225,10 +205,7 @@ fn connect(path: &Path, immutable: bool) -> Result<Connection> {
     // Pages are read through a memory map (no copy per page: a scan runs
     // about 1.7× faster); SQLite maps only the bytes the file has (at most
     // 2 GiB, reading the rest), so a file cut short is read safely.
-    conn.execute_batch(
-        "PRAGMA query_only = ON; PRAGMA cell_size_check = ON; PRAGMA mmap_size = 1099511627776;",
-    )
-    .map_err(err)?;
+    conn.execute_batch("PRAGMA query_only = ON; PRAGMA cell_size_check = ON; PRAGMA mmap_size = 1099511627776;").map_err(err)?;
     Ok(conn)
 }
 
@@ -326,31 +303,12 @@ impl Db3Reader {
         let (files, yaml) = if path.is_dir() {
             let yaml = std::fs::read_to_string(path.join("metadata.yaml")).ok();
             if let Some(s) = storage_of_folder(path).filter(|s| s != "sqlite3") {
-                return Err(RecordError::bad_file(
-                    path,
-                    format!("rosbag2 storage is {s:?}, not sqlite3"),
-                ));
+                return Err(RecordError::bad_file(path, format!("rosbag2 storage is {s:?}, not sqlite3")));
             }
-            let listed: Vec<PathBuf> = yaml
-                .as_deref()
-                .map(yaml_file_list)
-                .unwrap_or_default()
-                .iter()
-                .map(|f| path.join(f))
-                .collect();
-            let files = if listed.is_empty() {
-                sorted_files(path)
-                    .into_iter()
-                    .filter(|p| read_head(p).is_ok_and(|h| is_sqlite(&h)))
-                    .collect()
-            } else {
-                listed
-            };
+            let listed: Vec<PathBuf> = yaml.as_deref().map(yaml_file_list).unwrap_or_default().iter().map(|f| path.join(f)).collect();
+            let files = if listed.is_empty() { sorted_files(path).into_iter().filter(|p| read_head(p).is_ok_and(|h| is_sqlite(&h))).collect() } else { listed };
             if files.is_empty() {
-                return Err(RecordError::bad_file(
-                    path,
-                    "folder holds no sqlite3 bag file",
-                ));
+                return Err(RecordError::bad_file(path, "folder holds no sqlite3 bag file"));
             }
             (files, yaml)
         } else {
@@ -389,9 +347,7 @@ impl Db3Reader {
             }
         }
         if reader.files.is_empty() {
-            return Err(
-                first_err.unwrap_or_else(|| RecordError::bad_file(path, "no sqlite3 bag file"))
-            );
+            return Err(first_err.unwrap_or_else(|| RecordError::bad_file(path, "no sqlite3 bag file")));
         }
         // A folder's metadata.yaml rules; a lone file may carry its own copy.
         if let Some(y) = yaml.or(lone_yaml) {
@@ -400,17 +356,10 @@ impl Db3Reader {
             // by the metadata, so that rows lost without an error still show.
             let listed = yaml_file_counts(&y);
             for f in reader.files.iter_mut().filter(|f| f.count.is_none()) {
-                let name = f
-                    .path
-                    .file_name()
-                    .map(|n| n.to_string_lossy().into_owned())
-                    .unwrap_or_default();
+                let name = f.path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
                 if let Some(&n) = listed.get(&name) {
                     f.count = Some(n);
-                    reader.damage.note(format!(
-                        "{}: counted by the bag's metadata: {n} messages",
-                        f.path.display()
-                    ));
+                    reader.damage.note(format!("{}: counted by the bag's metadata: {n} messages", f.path.display()));
                 }
             }
         }
@@ -452,11 +401,7 @@ impl Db3Reader {
         if self.topics.is_empty() {
             return "none".into();
         }
-        self.topics
-            .iter()
-            .map(|(t, s)| format!("{t} ({s})"))
-            .collect::<Vec<_>>()
-            .join(", ")
+        self.topics.iter().map(|(t, s)| format!("{t} ({s})")).collect::<Vec<_>>().join(", ")
     }
 
     /// The files being read (those that opened), in order.
@@ -472,109 +417,54 @@ impl Db3Reader {
 
     /// Open one file and read its definitions. Returns the file and the
     /// metadata text its `metadata` table holds, if any.
-    fn check_file(
-        &mut self,
-        path: &Path,
-        shared: &mut HashMap<(String, String, String, Vec<u8>), Arc<ChannelInfo>>,
-    ) -> Result<(FileMeta, Option<String>)> {
+    fn check_file(&mut self, path: &Path, shared: &mut HashMap<(String, String, String, Vec<u8>), Arc<ChannelInfo>>) -> Result<(FileMeta, Option<String>)> {
         let head = read_head(path).map_err(|e| RecordError::io(path, e))?;
         if head.starts_with(&ZSTD_MAGIC) {
-            return Err(RecordError::bad_file(
-                path,
-                "zstd-compressed file (rosbag2 file compression): decompress it first (zstd -d)",
-            ));
+            return Err(RecordError::bad_file(path, "zstd-compressed file (rosbag2 file compression): decompress it first (zstd -d)"));
         }
         if !is_sqlite(&head) {
-            let what = if head.len() < SQLITE_MAGIC.len() {
-                "too short to be an SQLite database"
-            } else {
-                "not an SQLite database (bad magic)"
-            };
+            let what = if head.len() < SQLITE_MAGIC.len() { "too short to be an SQLite database" } else { "not an SQLite database (bad magic)" };
             return Err(RecordError::bad_file(path, what));
         }
         if head.len() < 100 {
-            return Err(RecordError::bad_file(
-                path,
-                "too short to be an SQLite database (header cut)",
-            ));
+            return Err(RecordError::bad_file(path, "too short to be an SQLite database (header cut)"));
         }
-        let have = std::fs::metadata(path)
-            .map_err(|e| RecordError::io(path, e))?
-            .len();
+        let have = std::fs::metadata(path).map_err(|e| RecordError::io(path, e))?.len();
         let page_size = page_size(&head);
         let want = header_file_len(&head);
         let cut_short = want.is_some_and(|w| have < w) || page_size.is_some_and(|p| have % p != 0);
         if let Some(want) = want.filter(|&w| have < w) {
             self.damage.bytes_unread += want - have;
-            let text = format!(
-                "{}: file of {have} bytes, its header says {want}: cut short",
-                path.display()
-            );
+            let text = format!("{}: file of {have} bytes, its header says {want}: cut short", path.display());
             self.damage.note(text);
         }
         let wal = wal_has_data(path);
-        let (conn, tables) =
-            match connect(path, !wal).and_then(|c| table_names(path, &c).map(|t| (c, t))) {
-                Ok(ok) => ok,
-                Err(e) if wal => {
-                    self.damage.note(format!(
-                        "{}: its -wal file cannot be read ({e}); reading the main file alone",
-                        path.display()
-                    ));
-                    let c = connect(path, true)?;
-                    let t = table_names(path, &c)?;
-                    (c, t)
-                }
-                Err(e) => return Err(e),
-            };
-        let missing: Vec<&str> = ["topics", "messages"]
-            .into_iter()
-            .filter(|t| !tables.iter().any(|n| n == t))
-            .collect();
-        if !missing.is_empty() {
-            return Err(RecordError::bad_file(
-                path,
-                format!(
-                    "an SQLite database but not a rosbag2 bag: no {} table",
-                    missing.join(" or ")
-                ),
-            ));
-        }
-        let bad =
-            |what: &str, e: rusqlite::Error| RecordError::bad_file(path, format!("{what}: {e}"));
-        let msg_cols =
-            column_names(&conn, "messages").map_err(|e| bad("messages table unreadable", e))?;
-        if let Some(c) = ["id", "topic_id", "timestamp", "data"]
-            .into_iter()
-            .find(|c| !msg_cols.iter().any(|n| n == c))
-        {
-            return Err(RecordError::bad_file(
-                path,
-                format!("messages table has no {c} column"),
-            ));
-        }
-        let defs = if tables.iter().any(|t| t == "message_definitions") {
-            self.definitions(path, &conn)
-        } else {
-            HashMap::new()
-        };
-        let topic_cols =
-            column_names(&conn, "topics").map_err(|e| bad("topics table unreadable", e))?;
-        let col = |name: &str, default: &str| {
-            if topic_cols.iter().any(|n| n == name) {
-                name.to_string()
-            } else {
-                format!("'{default}'")
+        let (conn, tables) = match connect(path, !wal).and_then(|c| table_names(path, &c).map(|t| (c, t))) {
+            Ok(ok) => ok,
+            Err(e) if wal => {
+                self.damage.note(format!("{}: its -wal file cannot be read ({e}); reading the main file alone", path.display()));
+                let c = connect(path, true)?;
+                let t = table_names(path, &c)?;
+                (c, t)
             }
+            Err(e) => return Err(e),
         };
-        if let Some(c) = ["id", "name", "type"]
-            .into_iter()
-            .find(|c| !topic_cols.iter().any(|n| n == c))
-        {
-            return Err(RecordError::bad_file(
-                path,
-                format!("topics table has no {c} column"),
-            ));
+        let missing: Vec<&str> = ["topics", "messages"].into_iter().filter(|t| !tables.iter().any(|n| n == t)).collect();
+        if !missing.is_empty() {
+            return Err(RecordError::bad_file(path, format!("an SQLite database but not a rosbag2 bag: no {} table", missing.join(" or "))));
+        }
+        let bad = |what: &str, e: rusqlite::Error| RecordError::bad_file(path, format!("{what}: {e}"));
+        let msg_cols = column_names(&conn, "messages").map_err(|e| bad("messages table unreadable", e))?;
+        if let Some(c) = ["id", "topic_id", "timestamp", "data"].into_iter().find(|c| !msg_cols.iter().any(|n| n == c)) {
+            return Err(RecordError::bad_file(path, format!("messages table has no {c} column")));
+        }
+        let defs = if tables.iter().any(|t| t == "message_definitions") { self.definitions(path, &conn) } else { HashMap::new() };
+        let topic_cols = column_names(&conn, "topics").map_err(|e| bad("topics table unreadable", e))?;
+        let col = |name: &str, default: &str| {
+            if topic_cols.iter().any(|n| n == name) { name.to_string() } else { format!("'{default}'") }
+        };
+        if let Some(c) = ["id", "name", "type"].into_iter().find(|c| !topic_cols.iter().any(|n| n == c)) {
+            return Err(RecordError::bad_file(path, format!("topics table has no {c} column")));
         }
         let sql = format!(
             "SELECT id, name, type, {}, {}, {} FROM topics ORDER BY id",
@@ -584,28 +474,17 @@ impl Db3Reader {
         );
         let mut channels: Vec<(i64, Arc<ChannelInfo>)> = Vec::new();
         {
-            let mut stmt = conn
-                .prepare(&sql)
-                .map_err(|e| bad("topics table unreadable", e))?;
-            let mut rows = stmt
-                .query(())
-                .map_err(|e| bad("topics table unreadable", e))?;
+            let mut stmt = conn.prepare(&sql).map_err(|e| bad("topics table unreadable", e))?;
+            let mut rows = stmt.query(()).map_err(|e| bad("topics table unreadable", e))?;
             loop {
                 match rows.next() {
                     Ok(Some(row)) => {
                         let text = |i: usize| match row.get_ref(i) {
-                            Ok(ValueRef::Text(t) | ValueRef::Blob(t)) => {
-                                Some(String::from_utf8_lossy(t).into_owned())
-                            }
+                            Ok(ValueRef::Text(t) | ValueRef::Blob(t)) => Some(String::from_utf8_lossy(t).into_owned()),
                             _ => None,
                         };
-                        let (Ok(ValueRef::Integer(id)), Some(topic), Some(type_name)) =
-                            (row.get_ref(0), text(1), text(2))
-                        else {
-                            self.damage.note(format!(
-                                "{}: a topics row has an unusable id, name or type; skipped",
-                                path.display()
-                            ));
+                        let (Ok(ValueRef::Integer(id)), Some(topic), Some(type_name)) = (row.get_ref(0), text(1), text(2)) else {
+                            self.damage.note(format!("{}: a topics row has an unusable id, name or type; skipped", path.display()));
                             continue;
                         };
                         let format = text(3).unwrap_or_else(|| "cdr".into());
@@ -615,16 +494,8 @@ impl Db3Reader {
                                 metadata.insert(key.to_string(), v);
                             }
                         }
-                        let (schema_encoding, schema_data) = defs
-                            .get(&type_name)
-                            .cloned()
-                            .unwrap_or_else(|| (ROS2MSG.to_string(), Vec::new()));
-                        let key = (
-                            topic.clone(),
-                            type_name.clone(),
-                            format.clone(),
-                            schema_data.clone(),
-                        );
+                        let (schema_encoding, schema_data) = defs.get(&type_name).cloned().unwrap_or_else(|| (ROS2MSG.to_string(), Vec::new()));
+                        let key = (topic.clone(), type_name.clone(), format.clone(), schema_data.clone());
                         let info = shared
                             .entry(key)
                             .or_insert_with(|| {
@@ -646,10 +517,7 @@ impl Db3Reader {
                     Ok(None) => break,
                     Err(e) if channels.is_empty() => return Err(bad("topics table unreadable", e)),
                     Err(e) => {
-                        self.damage.note(format!(
-                            "{}: topics table partly unreadable: {e}",
-                            path.display()
-                        ));
+                        self.damage.note(format!("{}: topics table partly unreadable: {e}", path.display()));
                         break;
                     }
                 }
@@ -659,10 +527,7 @@ impl Db3Reader {
         let count = match one("SELECT count(*) FROM messages") {
             Ok(n) => n.and_then(|n| u64::try_from(n).ok()),
             Err(e) => {
-                self.damage.note(format!(
-                    "{}: messages cannot be counted: {e}",
-                    path.display()
-                ));
+                self.damage.note(format!("{}: messages cannot be counted: {e}", path.display()));
                 None
             }
         };
@@ -672,64 +537,30 @@ impl Db3Reader {
             self.schema_version = one("SELECT max(schema_version) FROM schema").ok().flatten();
         }
         let stored_yaml = if tables.iter().any(|t| t == "metadata") {
-            conn.query_row(
-                "SELECT metadata FROM metadata ORDER BY id DESC LIMIT 1",
-                (),
-                |r| r.get::<_, String>(0),
-            )
-            .ok()
+            conn.query_row("SELECT metadata FROM metadata ORDER BY id DESC LIMIT 1", (), |r| r.get::<_, String>(0)).ok()
         } else {
             None
         };
         channels.sort_by_key(|c| c.0);
         let mut past_end = HashSet::new();
         if let (true, false, Some(page_size)) = (cut_short, wal_has_data(path), page_size) {
-            let root = conn.query_row(
-                "SELECT rootpage FROM sqlite_master WHERE type = 'table' AND name = 'messages'",
-                (),
-                |r| r.get::<_, i64>(0),
-            );
+            let root = conn.query_row("SELECT rootpage FROM sqlite_master WHERE type = 'table' AND name = 'messages'", (), |r| r.get::<_, i64>(0));
             if let Ok(root) = root {
                 past_end = rows_past_end(path, &head, page_size, have, root);
             }
             if !past_end.is_empty() {
                 self.damage.row_ranges_skipped += 1;
-                let text = format!(
-                    "{}: {} rows have bytes past the end of the file (read as zeros); skipped",
-                    path.display(),
-                    past_end.len()
-                );
+                let text = format!("{}: {} rows have bytes past the end of the file (read as zeros); skipped", path.display(), past_end.len());
                 self.damage.note(text);
             }
         }
         // A whole file with rosbag2's own messages table is scanned directly.
-        let fast_root = if cut_short || wal_has_data(path) {
-            None
-        } else {
-            direct_scan_root(&conn)
-        };
-        Ok((
-            FileMeta {
-                path: path.to_path_buf(),
-                conn: Some(conn),
-                channels,
-                count,
-                min_id,
-                max_id,
-                unknown_noted: false,
-                past_end,
-                fast_root,
-            },
-            stored_yaml,
-        ))
+        let fast_root = if cut_short || wal_has_data(path) { None } else { direct_scan_root(&conn) };
+        Ok((FileMeta { path: path.to_path_buf(), conn: Some(conn), channels, count, min_id, max_id, unknown_noted: false, past_end, fast_root }, stored_yaml))
     }
 
     /// `message_definitions` (schema 4+): type → (encoding, definition text).
-    fn definitions(
-        &mut self,
-        path: &Path,
-        conn: &Connection,
-    ) -> HashMap<String, (String, Vec<u8>)> {
+    fn definitions(&mut self, path: &Path, conn: &Connection) -> HashMap<String, (String, Vec<u8>)> {
         let mut out = HashMap::new();
         let sql = "SELECT topic_type, encoding, encoded_message_definition FROM message_definitions ORDER BY id";
         let res = conn.prepare(sql).and_then(|mut stmt| {
@@ -741,22 +572,14 @@ impl Db3Reader {
                 };
                 if let (Some(name), Some(enc), Some(def)) = (text(0), text(1), text(2)) {
                     let enc = String::from_utf8_lossy(&enc).into_owned();
-                    let enc = if enc.is_empty() {
-                        ROS2MSG.to_string()
-                    } else {
-                        enc
-                    };
-                    out.entry(String::from_utf8_lossy(&name).into_owned())
-                        .or_insert((enc, def));
+                    let enc = if enc.is_empty() { ROS2MSG.to_string() } else { enc };
+                    out.entry(String::from_utf8_lossy(&name).into_owned()).or_insert((enc, def));
                 }
             }
             Ok(())
         });
         if let Err(e) = res {
-            self.damage.note(format!(
-                "{}: message_definitions unreadable: {e}",
-                path.display()
-            ));
+            self.damage.note(format!("{}: message_definitions unreadable: {e}", path.display()));
         }
         out
     }
@@ -768,29 +591,15 @@ impl Db3Reader {
             let (id, timestamp, file, channel, at) = loop {
                 if let Some(step) = self.fast_step() {
                     match step {
-                        Fast::Row {
-                            id,
-                            topic_id,
-                            timestamp,
-                            data,
-                        } => {
+                        Fast::Row { id, topic_id, timestamp, data } => {
                             let cur = self.cur.as_mut().expect("a fast scan has a cursor");
-                            id_gap(
-                                cur.next_id,
-                                &mut cur.lost_by_id,
-                                &self.files[cur.file].path,
-                                id,
-                                &mut self.damage,
-                            );
+                            id_gap(cur.next_id, &mut cur.lost_by_id, &self.files[cur.file].path, id, &mut self.damage);
                             cur.rows_seen += 1;
                             cur.next_id = id.checked_add(1);
                             let file = cur.file;
                             if timestamp < 0 {
                                 self.damage.messages_lost += 1;
-                                let text = format!(
-                                    "{}: row id {id}: negative timestamp; skipped",
-                                    self.files[file].path.display()
-                                );
+                                let text = format!("{}: row id {id}: negative timestamp; skipped", self.files[file].path.display());
                                 self.damage.note(text);
                                 continue;
                             }
@@ -807,11 +616,7 @@ impl Db3Reader {
                         Fast::Surprise(what) => {
                             // SQLite reads on from the last row given (and judges the damage, if any).
                             let cur = self.cur.as_mut().expect("a fast scan has a cursor");
-                            tracing::debug!(
-                                "{}: direct scan stops ({what}); SQLite reads on from id {:?}",
-                                self.files[cur.file].path.display(),
-                                cur.next_id
-                            );
+                            tracing::debug!("{}: direct scan stops ({what}); SQLite reads on from id {:?}", self.files[cur.file].path.display(), cur.next_id);
                             cur.fast = None;
                         }
                     }
@@ -837,13 +642,10 @@ impl Db3Reader {
                 let mut out = std::mem::take(&mut self.scratch);
                 out.clear();
                 let src = self.bytes(at);
-                let res = zstd::stream::read::Decoder::new(src)
-                    .and_then(|d| d.take(MAX_MESSAGE_BYTES + 1).read_to_end(&mut out));
+                let res = zstd::stream::read::Decoder::new(src).and_then(|d| d.take(MAX_MESSAGE_BYTES + 1).read_to_end(&mut out));
                 self.scratch = out;
                 let what = match res {
-                    Ok(n) if n as u64 > MAX_MESSAGE_BYTES => Some(format!(
-                        "decompresses to more than {MAX_MESSAGE_BYTES} bytes"
-                    )),
+                    Ok(n) if n as u64 > MAX_MESSAGE_BYTES => Some(format!("decompresses to more than {MAX_MESSAGE_BYTES} bytes")),
                     Ok(_) => None,
                     Err(e) => Some(format!("zstd: {e}")),
                 };
@@ -861,13 +663,7 @@ impl Db3Reader {
             Compression::MessageZstd => &self.scratch[..],
         };
         let channel = &self.files[file].channels[channel].1;
-        Some(RawMessage {
-            channel,
-            sequence: id as u32,
-            log_time: timestamp,
-            publish_time: timestamp,
-            data,
-        })
+        Some(RawMessage { channel, sequence: id as u32, log_time: timestamp, publish_time: timestamp, data })
     }
 
     /// The bytes of a message where they lie.
@@ -877,14 +673,7 @@ impl Db3Reader {
                 let row = &self.batch.rows[i];
                 &self.batch.data[row.start..row.end]
             }
-            At::Map(start, end) => {
-                &self
-                    .cur
-                    .as_ref()
-                    .and_then(|c| c.fast.as_ref())
-                    .expect("a fast scan holds the map")
-                    .map[start..end]
-            }
+            At::Map(start, end) => &self.cur.as_ref().and_then(|c| c.fast.as_ref()).expect("a fast scan holds the map").map[start..end],
             At::Overflow => &self.overflow[..],
         }
     }
@@ -905,10 +694,7 @@ impl Db3Reader {
                 self.damage.unknown_channel += 1;
                 if !meta.unknown_noted {
                     meta.unknown_noted = true;
-                    let text = format!(
-                        "{}: row id {id}: topic id {topic_id} is not in the topics table",
-                        meta.path.display()
-                    );
+                    let text = format!("{}: row id {id}: topic id {topic_id} is not in the topics table", meta.path.display());
                     self.damage.note(text);
                 }
                 None
@@ -931,13 +717,7 @@ impl Db3Reader {
             }
             self.batch.file = cur.file;
             let meta = &self.files[cur.file];
-            fill_batch(
-                cur,
-                meta,
-                &mut self.batch,
-                self.batch_rows,
-                &mut self.damage,
-            );
+            fill_batch(cur, meta, &mut self.batch, self.batch_rows, &mut self.damage);
             if cur.next_id.is_none() {
                 self.finish_file();
             }
@@ -965,19 +745,8 @@ impl Db3Reader {
             // rosbag2 numbers rows from 1: rows below the first SQLite finds
             // are missing ones (see `id_gap`).
             let next_id = Some(meta.min_id.map_or(1, |m| m.min(1)));
-            let fast = meta
-                .fast_root
-                .filter(|_| self.direct)
-                .and_then(|root| FastScan::open(&meta.path, root));
-            self.cur = Some(Cursor {
-                file: i,
-                conn,
-                next_id,
-                rows_seen: 0,
-                lost_by_id: 0,
-                probes: 0,
-                fast,
-            });
+            let fast = meta.fast_root.filter(|_| self.direct).and_then(|root| FastScan::open(&meta.path, root));
+            self.cur = Some(Cursor { file: i, conn, next_id, rows_seen: 0, lost_by_id: 0, probes: 0, fast });
             return true;
         }
         false
@@ -1072,22 +841,15 @@ fn rows_past_end(path: &Path, head: &[u8], page_size: u64, len: u64, root: i64) 
         let kind = page[base];
         let cells = u16::from_be_bytes([page[base + 3], page[base + 4]]) as usize;
         let header = base + if kind == 0x05 { 12 } else { 8 };
-        let pointer = |k: usize| {
-            page.get(header + 2 * k..header + 2 * k + 2)
-                .map(|b| u16::from_be_bytes([b[0], b[1]]) as usize)
-        };
+        let pointer = |k: usize| page.get(header + 2 * k..header + 2 * k + 2).map(|b| u16::from_be_bytes([b[0], b[1]]) as usize);
         match kind {
             0x05 => {
                 for k in 0..cells {
                     if let Some(child) = pointer(k).and_then(|c| page.get(c..c + 4)) {
-                        stack.push(u64::from(u32::from_be_bytes(
-                            child.try_into().expect("4 bytes"),
-                        )));
+                        stack.push(u64::from(u32::from_be_bytes(child.try_into().expect("4 bytes"))));
                     }
                 }
-                stack.push(u64::from(u32::from_be_bytes(
-                    page[base + 8..base + 12].try_into().expect("4 bytes"),
-                )));
+                stack.push(u64::from(u32::from_be_bytes(page[base + 8..base + 12].try_into().expect("4 bytes"))));
             }
             0x0d => {
                 for k in 0..cells {
@@ -1111,9 +873,7 @@ fn rows_past_end(path: &Path, head: &[u8], page_size: u64, len: u64, root: i64) 
                     let mut cut = cell_end > present;
                     if overflow && !cut {
                         let at = c + a + b + local as usize;
-                        let mut next = page.get(at..at + 4).map_or(0, |p| {
-                            u64::from(u32::from_be_bytes(p.try_into().expect("4 bytes")))
-                        });
+                        let mut next = page.get(at..at + 4).map_or(0, |p| u64::from(u32::from_be_bytes(p.try_into().expect("4 bytes"))));
                         let mut left = (payload - local).div_ceil(usable - 4);
                         while left > 0 && !cut {
                             if next == 0 || next > pages || !read(next, &mut ovfl) {
@@ -1123,9 +883,7 @@ fn rows_past_end(path: &Path, head: &[u8], page_size: u64, len: u64, root: i64) 
                             if next * page_size > len {
                                 cut = true;
                             }
-                            next = u64::from(u32::from_be_bytes(
-                                ovfl[..4].try_into().expect("4 bytes"),
-                            ));
+                            next = u64::from(u32::from_be_bytes(ovfl[..4].try_into().expect("4 bytes")));
                         }
                         cut |= left > 0 && next > pages;
                     }
@@ -1145,26 +903,13 @@ fn rows_past_end(path: &Path, head: &[u8], page_size: u64, len: u64, root: i64) 
 /// `topic_id`, `timestamp`, `data`, in that order.
 fn direct_scan_root(conn: &Connection) -> Option<u32> {
     let mut stmt = conn.prepare("PRAGMA table_info(messages)").ok()?;
-    let cols: Vec<(String, String, i64)> = stmt
-        .query_map((), |r| Ok((r.get(1)?, r.get(2)?, r.get(5)?)))
-        .ok()?
-        .collect::<rusqlite::Result<_>>()
-        .ok()?;
+    let cols: Vec<(String, String, i64)> = stmt.query_map((), |r| Ok((r.get(1)?, r.get(2)?, r.get(5)?))).ok()?.collect::<rusqlite::Result<_>>().ok()?;
     let names: Vec<&str> = cols.iter().map(|c| c.0.as_str()).collect();
-    let rowid_alias = cols
-        .first()
-        .is_some_and(|c| c.1.eq_ignore_ascii_case("INTEGER") && c.2 == 1)
-        && cols.iter().skip(1).all(|c| c.2 == 0);
+    let rowid_alias = cols.first().is_some_and(|c| c.1.eq_ignore_ascii_case("INTEGER") && c.2 == 1) && cols.iter().skip(1).all(|c| c.2 == 0);
     if names != ["id", "topic_id", "timestamp", "data"] || !rowid_alias {
         return None;
     }
-    let root = conn
-        .query_row(
-            "SELECT rootpage FROM sqlite_master WHERE type = 'table' AND name = 'messages'",
-            (),
-            |r| r.get::<_, i64>(0),
-        )
-        .ok()?;
+    let root = conn.query_row("SELECT rootpage FROM sqlite_master WHERE type = 'table' AND name = 'messages'", (), |r| r.get::<_, i64>(0)).ok()?;
     u32::try_from(root).ok().filter(|&r| r > 1)
 }
 
@@ -1243,11 +988,7 @@ fn serial_int(t: u64, b: &[u8]) -> i64 {
     match t {
         8 => 0,
         9 => 1,
-        _ => b
-            .iter()
-            .fold(if b[0] & 0x80 != 0 { -1i64 } else { 0 }, |v, &x| {
-                (v << 8) | i64::from(x)
-            }),
+        _ => b.iter().fold(if b[0] & 0x80 != 0 { -1i64 } else { 0 }, |v, &x| (v << 8) | i64::from(x)),
     }
 }
 
@@ -1263,17 +1004,7 @@ impl FastScan {
             return None;
         }
         let pages = u32::try_from(map.len() / page_size).ok()?;
-        Some(FastScan {
-            map,
-            page_size,
-            usable,
-            pages,
-            root: Some(root),
-            stack: Vec::new(),
-            leaf: None,
-            last_id: None,
-            entered: 0,
-        })
+        Some(FastScan { map, page_size, usable, pages, root: Some(root), stack: Vec::new(), leaf: None, last_id: None, entered: 0 })
     }
 
     fn page(&self, n: u32) -> &[u8] {
@@ -1381,22 +1112,11 @@ impl FastScan {
             *t = v;
             h += n;
         }
-        let (Some(s1), Some(s2), Some(s3)) = (
-            serial_size(types[1]),
-            serial_size(types[2]),
-            serial_size(types[3]),
-        ) else {
+        let (Some(s1), Some(s2), Some(s3)) = (serial_size(types[1]), serial_size(types[2]), serial_size(types[3])) else {
             return Fast::Surprise("record column of another type");
         };
         let ints = |t: u64| matches!(t, 1..=6 | 8 | 9);
-        if h != header
-            || types[0] != 0
-            || !ints(types[1])
-            || !ints(types[2])
-            || types[3] < 12
-            || header + s1 + s2 > local
-            || header + s1 + s2 + s3 != payload
-        {
+        if h != header || types[0] != 0 || !ints(types[1]) || !ints(types[2]) || types[3] < 12 || header + s1 + s2 > local || header + s1 + s2 + s3 != payload {
             return Fast::Surprise("record is not (NULL, integer, integer, blob)");
         }
         let topic_id = serial_int(types[1], &rec[header..header + s1]);
@@ -1425,27 +1145,16 @@ impl FastScan {
             At::Overflow
         };
         self.last_id = Some(id);
-        Fast::Row {
-            id,
-            topic_id,
-            timestamp,
-            data,
-        }
+        Fast::Row { id, topic_id, timestamp, data }
     }
 }
 
 /// The table names of a database (`type = 'table'`).
 fn table_names(path: &Path, conn: &Connection) -> Result<Vec<String>> {
-    let err = |e: rusqlite::Error| {
-        RecordError::bad_file(path, format!("cannot read the SQLite schema: {e}"))
-    };
-    let mut stmt = conn
-        .prepare("SELECT name FROM sqlite_master WHERE type = 'table'")
-        .map_err(err)?;
+    let err = |e: rusqlite::Error| RecordError::bad_file(path, format!("cannot read the SQLite schema: {e}"));
+    let mut stmt = conn.prepare("SELECT name FROM sqlite_master WHERE type = 'table'").map_err(err)?;
     let names = stmt.query_map((), |r| r.get::<_, String>(0)).map_err(err)?;
-    names
-        .collect::<std::result::Result<Vec<_>, _>>()
-        .map_err(err)
+    names.collect::<std::result::Result<Vec<_>, _>>().map_err(err)
 }
 
 fn column_names(conn: &Connection, table: &str) -> rusqlite::Result<Vec<String>> {
@@ -1466,22 +1175,12 @@ fn id_gap(next_id: Option<i64>, lost_by_id: &mut u64, path: &Path, id: i64, dama
     *lost_by_id += gap;
     damage.messages_lost += gap;
     damage.row_ranges_skipped += 1;
-    damage.note(format!(
-        "{}: ids {expected} to {} missing (read past without an error)",
-        path.display(),
-        id - 1
-    ));
+    damage.note(format!("{}: ids {expected} to {} missing (read past without an error)", path.display(), id - 1));
 }
 
 /// Copy the next rows of `cur` into `batch`; on an SQLite error, note it and
 /// move `cur.next_id` past the unreadable rows (or end the file).
-fn fill_batch(
-    cur: &mut Cursor,
-    meta: &FileMeta,
-    batch: &mut Batch,
-    limit: usize,
-    damage: &mut Damage,
-) {
+fn fill_batch(cur: &mut Cursor, meta: &FileMeta, batch: &mut Batch, limit: usize, damage: &mut Damage) {
     let Some(from) = cur.next_id else { return };
     let path = &meta.path;
     let mut failure = None;
@@ -1515,20 +1214,10 @@ fn fill_batch(
                         let timestamp = row.get_ref_unwrap(2);
                         let data = row.get_ref_unwrap(3);
                         match (topic_id, timestamp, data) {
-                            (
-                                ValueRef::Integer(topic_id),
-                                ValueRef::Integer(t),
-                                ValueRef::Blob(d) | ValueRef::Text(d),
-                            ) if t >= 0 => {
+                            (ValueRef::Integer(topic_id), ValueRef::Integer(t), ValueRef::Blob(d) | ValueRef::Text(d)) if t >= 0 => {
                                 let start = batch.data.len();
                                 batch.data.extend_from_slice(d);
-                                batch.rows.push(Row {
-                                    id,
-                                    topic_id,
-                                    timestamp: t as u64,
-                                    start,
-                                    end: batch.data.len(),
-                                });
+                                batch.rows.push(Row { id, topic_id, timestamp: t as u64, start, end: batch.data.len() });
                             }
                             _ => {
                                 damage.messages_lost += 1;
@@ -1568,27 +1257,18 @@ fn fill_batch(
             cur.lost_by_id += skipped;
             damage.messages_lost += skipped;
             cur.next_id = Some(next);
-            format!(
-                "{}: messages from id {at}: {e}; resumed at id {next} ({skipped} ids skipped)",
-                path.display()
-            )
+            format!("{}: messages from id {at}: {e}; resumed at id {next} ({skipped} ids skipped)", path.display())
         }
         None => {
             cur.next_id = None;
             damage.row_ranges_skipped += 1;
-            let skipped = meta
-                .max_id
-                .filter(|&m| m >= at)
-                .map(|m| (m as i128 - at as i128 + 1) as u64);
+            let skipped = meta.max_id.filter(|&m| m >= at).map(|m| (m as i128 - at as i128 + 1) as u64);
             if let Some(n) = skipped {
                 cur.lost_by_id += n;
                 damage.messages_lost += n;
             }
             let n = skipped.map_or("an unknown number of".to_string(), |n| n.to_string());
-            format!(
-                "{}: messages from id {at}: {e}; nothing readable after it ({n} ids lost)",
-                path.display()
-            )
+            format!("{}: messages from id {at}: {e}; nothing readable after it ({n} ids lost)", path.display())
         }
     };
     damage.note(text);
@@ -1683,11 +1363,7 @@ mod tests {
         .unwrap();
         let tx = c.unchecked_transaction().unwrap();
         for (topic, t, data) in rows {
-            tx.execute(
-                "INSERT INTO messages (topic_id, timestamp, data) VALUES (?1, ?2, ?3)",
-                (topic, t, data),
-            )
-            .unwrap();
+            tx.execute("INSERT INTO messages (topic_id, timestamp, data) VALUES (?1, ?2, ?3)", (topic, t, data)).unwrap();
         }
         tx.commit().unwrap();
     }
@@ -1710,11 +1386,7 @@ mod tests {
         // No metadata.yaml: the file's bytes decide, whatever its name.
         humble_bag(&dir.path().join("bag_0.mcap"), &[]);
         assert_eq!(storage_of_folder(dir.path()).as_deref(), Some("sqlite3"));
-        std::fs::write(
-            dir.path().join("metadata.yaml"),
-            "rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: mcap\n",
-        )
-        .unwrap();
+        std::fs::write(dir.path().join("metadata.yaml"), "rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: mcap\n").unwrap();
         assert_eq!(storage_of_folder(dir.path()).as_deref(), Some("mcap"));
         let e = Db3Reader::open(dir.path()).err().unwrap().to_string();
         assert!(e.contains("not sqlite3"), "{e}");
@@ -1724,64 +1396,33 @@ mod tests {
     fn per_file_counts_are_read_from_the_metadata() {
         let y = "rosbag2_bagfile_information:\n  files:\n  - duration:\n      nanoseconds: 5\n    message_count: 26\n    path: t1_0.db3\n  - path: \"t1_1.db3\"\n    message_count: 4\n  message_count: 30\n  relative_file_paths:\n  - t1_0.db3\n";
         let c = yaml_file_counts(y);
-        assert_eq!(
-            (c.get("t1_0.db3"), c.get("t1_1.db3"), c.len()),
-            (Some(&26), Some(&4), 2)
-        );
+        assert_eq!((c.get("t1_0.db3"), c.get("t1_1.db3"), c.len()), (Some(&26), Some(&4), 2));
     }
 
     #[test]
     fn uris_escape_what_sqlite_would_parse() {
-        assert_eq!(
-            file_uri(Path::new("/tmp/a b?#%.db3"), true),
-            "file:/tmp/a%20b%3F%23%25.db3?mode=ro&immutable=1"
-        );
-        assert_eq!(
-            file_uri(Path::new("rel/x.db3"), false),
-            "file:rel/x.db3?mode=ro"
-        );
+        assert_eq!(file_uri(Path::new("/tmp/a b?#%.db3"), true), "file:/tmp/a%20b%3F%23%25.db3?mode=ro&immutable=1");
+        assert_eq!(file_uri(Path::new("rel/x.db3"), false), "file:rel/x.db3?mode=ro");
     }
 
     #[test]
     fn a_humble_bag_streams_in_id_order_across_batches() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("odd name?#.db3");
-        let rows: Vec<(i64, i64, Vec<u8>)> = (0..1000)
-            .map(|i| (1 + i % 2, 5_000 - i, vec![i as u8; (i % 7) as usize]))
-            .collect();
+        let rows: Vec<(i64, i64, Vec<u8>)> = (0..1000).map(|i| (1 + i % 2, 5_000 - i, vec![i as u8; (i % 7) as usize])).collect();
         humble_bag(&path, &rows);
         let mut r = Db3Reader::open(&path).unwrap().with_batch_rows(33);
         assert_eq!(r.damage().expected_messages, Some(1000));
         assert_eq!(r.schema_version(), Some(3));
-        assert_eq!(
-            r.topics_line(),
-            "/cf1/pose (geometry_msgs/msg/PoseStamped), /cf2/pose (geometry_msgs/msg/PoseStamped)"
-        );
+        assert_eq!(r.topics_line(), "/cf1/pose (geometry_msgs/msg/PoseStamped), /cf2/pose (geometry_msgs/msg/PoseStamped)");
         let got = read(&mut r);
         // File (id) order, not timestamp order.
-        let want: Vec<_> = rows
-            .iter()
-            .map(|(t, ts, d)| (format!("/cf{t}/pose"), *ts as u64, d.clone()))
-            .collect();
+        let want: Vec<_> = rows.iter().map(|(t, ts, d)| (format!("/cf{t}/pose"), *ts as u64, d.clone())).collect();
         assert_eq!(got, want);
         assert!(r.damage().is_clean(), "{}", r.damage().summary());
-        let m = Db3Reader::open(&path)
-            .unwrap()
-            .next_raw()
-            .map(|m| (*m.channel).clone())
-            .unwrap();
-        assert_eq!(
-            (
-                m.message_encoding.as_str(),
-                m.schema_encoding.as_str(),
-                m.schema_data.len()
-            ),
-            ("cdr", "ros2msg", 0)
-        );
-        assert_eq!(
-            m.metadata.get("offered_qos_profiles").map(String::as_str),
-            Some("- history: 3")
-        );
+        let m = Db3Reader::open(&path).unwrap().next_raw().map(|m| (*m.channel).clone()).unwrap();
+        assert_eq!((m.message_encoding.as_str(), m.schema_encoding.as_str(), m.schema_data.len()), ("cdr", "ros2msg", 0));
+        assert_eq!(m.metadata.get("offered_qos_profiles").map(String::as_str), Some("- history: 3"));
         // Never written: no journal, WAL or shm file appeared.
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
     }
@@ -1800,21 +1441,8 @@ mod tests {
                     21 => 0,
                     _ => (i % 97) as usize,
                 };
-                let t = [
-                    0,
-                    1,
-                    127,
-                    -3,
-                    40_000,
-                    1 << 40,
-                    i64::MAX,
-                    1_700_000_000_000_000_000 + i,
-                ][(i % 8) as usize];
-                (
-                    1 + i % 2,
-                    t.max(0),
-                    (0..len).map(|k| (k as i64 * 31 + i) as u8).collect(),
-                )
+                let t = [0, 1, 127, -3, 40_000, 1 << 40, i64::MAX, 1_700_000_000_000_000_000 + i][(i % 8) as usize];
+                (1 + i % 2, t.max(0), (0..len).map(|k| (k as i64 * 31 + i) as u8).collect())
             })
             .collect();
         humble_bag(&path, &rows);
@@ -1830,65 +1458,37 @@ mod tests {
         // A direct scan that meets something unusual hands over to SQLite
         // without losing or repeating a row: here a float where topic_id is.
         let c = Connection::open(&path).unwrap();
-        c.execute("UPDATE messages SET topic_id = 1.5 WHERE id = 1500", ())
-            .unwrap();
+        c.execute("UPDATE messages SET topic_id = 1.5 WHERE id = 1500", ()).unwrap();
         drop(c);
         let mut r = Db3Reader::open(&path).unwrap();
         let got = read(&mut r);
         assert_eq!(got.len(), rows.len() - 1);
         assert_eq!(r.damage().messages_lost, 1, "{}", r.damage().summary());
-        assert_eq!(
-            [&got[..1499], &got[1499..]].concat(),
-            [&slow[..1499], &slow[1500..]].concat()
-        );
+        assert_eq!([&got[..1499], &got[1499..]].concat(), [&slow[..1499], &slow[1500..]].concat());
     }
 
     #[test]
     fn unknown_topics_and_bad_rows_are_counted_not_fatal() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("b.db3");
-        humble_bag(
-            &path,
-            &[(1, 10, vec![1]), (7, 11, vec![2]), (2, 12, vec![3])],
-        );
+        humble_bag(&path, &[(1, 10, vec![1]), (7, 11, vec![2]), (2, 12, vec![3])]);
         let c = Connection::open(&path).unwrap();
-        c.execute(
-            "INSERT INTO messages (topic_id, timestamp, data) VALUES (1, -5, x'00')",
-            (),
-        )
-        .unwrap();
-        c.execute(
-            "INSERT INTO messages (topic_id, timestamp, data) VALUES (1, 'soon', x'00')",
-            (),
-        )
-        .unwrap();
+        c.execute("INSERT INTO messages (topic_id, timestamp, data) VALUES (1, -5, x'00')", ()).unwrap();
+        c.execute("INSERT INTO messages (topic_id, timestamp, data) VALUES (1, 'soon', x'00')", ()).unwrap();
         drop(c);
         let mut r = Db3Reader::open(&path).unwrap();
         let got = read(&mut r);
         assert_eq!(got.iter().map(|m| m.1).collect::<Vec<_>>(), [10, 12]);
         let d = r.damage();
-        assert_eq!(
-            (d.unknown_channel, d.messages_lost, d.expected_messages),
-            (1, 2, Some(5))
-        );
-        assert!(
-            d.errors
-                .iter()
-                .any(|e| e.contains("b.db3") && e.contains("topic id 7")),
-            "{:?}",
-            d.errors
-        );
+        assert_eq!((d.unknown_channel, d.messages_lost, d.expected_messages), (1, 2, Some(5)));
+        assert!(d.errors.iter().any(|e| e.contains("b.db3") && e.contains("topic id 7")), "{:?}", d.errors);
     }
 
     #[test]
     fn sqlite_files_that_are_not_bags_are_one_line_errors() {
         let dir = tempfile::tempdir().unwrap();
         let cases: [(&str, &[u8], &str); 3] = [
-            (
-                "text.db3",
-                b"hello, this is not a bag at all\n",
-                "not an SQLite database",
-            ),
+            ("text.db3", b"hello, this is not a bag at all\n", "not an SQLite database"),
             ("short.db3", b"SQLite form", "too short"),
             ("z.db3", &[0x28, 0xb5, 0x2f, 0xfd, 0, 0], "zstd-compressed"),
         ];
@@ -1896,25 +1496,13 @@ mod tests {
             let p = dir.path().join(name);
             std::fs::write(&p, bytes).unwrap();
             let e = Db3Reader::open(&p).err().unwrap().to_string();
-            assert!(
-                e.contains(name) && e.contains(want) && !e.contains('\n'),
-                "{e}"
-            );
+            assert!(e.contains(name) && e.contains(want) && !e.contains('\n'), "{e}");
         }
         let p = dir.path().join("other.db3");
-        Connection::open(&p)
-            .unwrap()
-            .execute_batch("CREATE TABLE t(x); CREATE TABLE topics(id, name, type);")
-            .unwrap();
+        Connection::open(&p).unwrap().execute_batch("CREATE TABLE t(x); CREATE TABLE topics(id, name, type);").unwrap();
         let e = Db3Reader::open(&p).err().unwrap().to_string();
-        assert!(
-            e.contains("other.db3") && e.contains("no messages table"),
-            "{e}"
-        );
-        let e = Db3Reader::open(dir.path().join("absent.db3"))
-            .err()
-            .unwrap()
-            .to_string();
+        assert!(e.contains("other.db3") && e.contains("no messages table"), "{e}");
+        let e = Db3Reader::open(dir.path().join("absent.db3")).err().unwrap().to_string();
         assert!(e.contains("absent.db3"), "{e}");
     }
 
@@ -1922,39 +1510,24 @@ mod tests {
     fn a_folder_reads_its_files_in_metadata_order() {
         let dir = tempfile::tempdir().unwrap();
         humble_bag(&dir.path().join("b_0.db3"), &[(1, 1, vec![0])]);
-        humble_bag(
-            &dir.path().join("a_1.db3"),
-            &[(2, 2, vec![1]), (1, 3, vec![2])],
-        );
+        humble_bag(&dir.path().join("a_1.db3"), &[(2, 2, vec![1]), (1, 3, vec![2])]);
         std::fs::write(dir.path().join("notes.txt"), "x").unwrap();
         let yaml = "rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: sqlite3\n  relative_file_paths:\n    - b_0.db3\n    - a_1.db3\n";
         std::fs::write(dir.path().join("metadata.yaml"), yaml).unwrap();
         let mut r = Db3Reader::open(dir.path()).unwrap();
-        assert_eq!(
-            read(&mut r).iter().map(|m| m.1).collect::<Vec<_>>(),
-            [1, 2, 3]
-        );
+        assert_eq!(read(&mut r).iter().map(|m| m.1).collect::<Vec<_>>(), [1, 2, 3]);
         assert_eq!(r.damage().expected_messages, Some(3));
         // Without metadata.yaml: every SQLite file, by name.
         std::fs::remove_file(dir.path().join("metadata.yaml")).unwrap();
         let mut r = Db3Reader::open(dir.path()).unwrap();
-        assert_eq!(
-            read(&mut r).iter().map(|m| m.1).collect::<Vec<_>>(),
-            [2, 3, 1]
-        );
+        assert_eq!(read(&mut r).iter().map(|m| m.1).collect::<Vec<_>>(), [2, 3, 1]);
     }
 
     #[test]
     fn message_compressed_bags_are_decompressed() {
         let dir = tempfile::tempdir().unwrap();
         let payload = b"\x00\x01\x00\x00 a payload".to_vec();
-        humble_bag(
-            &dir.path().join("c_0.db3"),
-            &[
-                (1, 1, zstd::encode_all(&payload[..], 3).unwrap()),
-                (1, 2, b"not zstd".to_vec()),
-            ],
-        );
+        humble_bag(&dir.path().join("c_0.db3"), &[(1, 1, zstd::encode_all(&payload[..], 3).unwrap()), (1, 2, b"not zstd".to_vec())]);
         let yaml = "rosbag2_bagfile_information:\n  storage_identifier: sqlite3\n  relative_file_paths:\n  - c_0.db3\n  compression_format: zstd\n  compression_mode: MESSAGE\n";
         std::fs::write(dir.path().join("metadata.yaml"), yaml).unwrap();
         let mut r = Db3Reader::open(dir.path()).unwrap();

@@ -10,12 +10,12 @@ use std::sync::Arc;
 
 use crate::cdr;
 use crate::container::RawReader;
-use crate::input::FlightInput;
 use crate::error::{RecordError, Result};
+use crate::input::FlightInput;
 use crate::msg::*;
 use crate::params::Params;
 use crate::reader::{ChannelInfo, Damage};
-use crate::ros1::{ros2_type_name, Ros1Decoder};
+use crate::ros1::{Ros1Decoder, ros2_type_name};
 use crate::tf::{BodyPose, TfTree};
 use crate::topics::{METADATA_NAME, Stream, TopicMap};
 
@@ -47,15 +47,11 @@ impl Message {
             "geometry_msgs/msg/PointStamped" => |d| cdr::decode(d).map(Message::Point),
             "geometry_msgs/msg/TransformStamped" => |d| cdr::decode(d).map(Message::Transform),
             "tf2_msgs/msg/TFMessage" => |d| cdr::decode(d).map(Message::Tf),
-            "catenary_msgs/msg/CatenarySetpoint" => {
-                |d| cdr::decode(d).map(Message::CatenarySetpoint)
-            }
+            "catenary_msgs/msg/CatenarySetpoint" => |d| cdr::decode(d).map(Message::CatenarySetpoint),
             "catenary_msgs/msg/QuadSetpoint" => |d| cdr::decode(d).map(Message::QuadSetpoint),
             "catenary_msgs/msg/CatenaryState" => |d| cdr::decode(d).map(Message::CatenaryState),
             "catenary_msgs/msg/QuadControl" => |d| cdr::decode(d).map(Message::QuadControl),
-            "motion_capture_tracking_interfaces/msg/NamedPoseArray" => {
-                |d| cdr::decode(d).map(Message::NamedPoses)
-            }
+            "motion_capture_tracking_interfaces/msg/NamedPoseArray" => |d| cdr::decode(d).map(Message::NamedPoses),
             _ => return None,
         })
     }
@@ -170,8 +166,7 @@ impl FlightReader {
             FlightInput::Pair(..) => TopicMap::default(),
             FlightInput::Log(_) => map,
         };
-        let tf = (map.body_a.is_some() || map.body_b.is_some())
-            .then(|| TfTree::new(map.body_a.clone(), map.body_b.clone(), map.frame.clone()));
+        let tf = (map.body_a.is_some() || map.body_b.is_some()).then(|| TfTree::new(map.body_a.clone(), map.body_b.clone(), map.frame.clone()));
         Ok(FlightReader {
             tf,
             tf_out: Vec::new(),
@@ -241,10 +236,7 @@ impl FlightReader {
     /// carried the body: a bag with both `/tf` and NamedPoseArray would
     /// otherwise give each pose twice; `/tf` and `/tf_static` count as one).
     fn body_source(&mut self, name: &str, topic: &Arc<str>) -> bool {
-        let source = self
-            .body_topics
-            .entry(name.to_string())
-            .or_insert_with(|| topic.clone());
+        let source = self.body_topics.entry(name.to_string()).or_insert_with(|| topic.clone());
         Arc::ptr_eq(source, topic) || **source == **topic
     }
 
@@ -259,16 +251,8 @@ impl FlightReader {
                     };
                     if self.body_source(&p.name, topic) {
                         let topic: Arc<str> = format!("{topic}#{}", p.name).into();
-                        let pose = PoseStamped {
-                            header: a.header.clone(),
-                            pose: p.pose,
-                        };
-                        self.pending.push_back(Entry {
-                            topic,
-                            stream: Some(stream),
-                            log_time_ns,
-                            message: Message::Pose(pose),
-                        });
+                        let pose = PoseStamped { header: a.header.clone(), pose: p.pose };
+                        self.pending.push_back(Entry { topic, stream: Some(stream), log_time_ns, message: Message::Pose(pose) });
                     }
                 }
                 return;
@@ -280,10 +264,7 @@ impl FlightReader {
         let mut out = std::mem::take(&mut self.tf_out);
         for t in transforms {
             if let Err(e) = tree.push(t, is_static, log_time_ns, &mut out) {
-                self.error = Some(RecordError::BadMessage {
-                    topic: topic.to_string(),
-                    what: e.to_string(),
-                });
+                self.error = Some(RecordError::BadMessage { topic: topic.to_string(), what: e.to_string() });
             }
         }
         self.emit_tf(&mut out);
@@ -301,12 +282,7 @@ impl FlightReader {
             .unwrap_or_default();
             if self.body_source(&name, &tf_topic) {
                 let topic: Arc<str> = format!("{TF_SOURCE}#{name}").into();
-                self.pending.push_back(Entry {
-                    topic,
-                    stream: Some(p.stream),
-                    log_time_ns: p.log_time_ns,
-                    message: Message::Pose(p.pose),
-                });
+                self.pending.push_back(Entry { topic, stream: Some(p.stream), log_time_ns: p.log_time_ns, message: Message::Pose(p.pose) });
             }
         }
     }
@@ -316,20 +292,12 @@ impl FlightReader {
         let Some(tree) = self.tf.as_mut() else { return };
         let mut out = Vec::new();
         if let Err(e) = tree.finish(&mut out) {
-            self.error = Some(RecordError::BadMessage {
-                topic: TF_SOURCE.into(),
-                what: e.to_string(),
-            });
+            self.error = Some(RecordError::BadMessage { topic: TF_SOURCE.into(), what: e.to_string() });
         }
-        let (n, frame) = (
-            tree.unresolved(),
-            tree.frame().unwrap_or("(none)").to_string(),
-        );
+        let (n, frame) = (tree.unresolved(), tree.frame().unwrap_or("(none)").to_string());
         self.emit_tf(&mut out);
         if n > 0 {
-            tracing::warn!(
-                "{n} /tf body poses could not be expressed in frame {frame} (no transform of an ancestor around their stamps)"
-            );
+            tracing::warn!("{n} /tf body poses could not be expressed in frame {frame} (no transform of an ancestor around their stamps)");
         }
     }
 }
@@ -362,34 +330,12 @@ impl FlightReader {
                 continue;
             };
             observe(raw.channel, raw.log_time);
-            let i = match self
-                .channels
-                .iter()
-                .position(|c| Arc::ptr_eq(&c.0, raw.channel))
-            {
+            let i = match self.channels.iter().position(|c| Arc::ptr_eq(&c.0, raw.channel)) {
                 Some(i) => i,
                 None => {
                     let ch = Arc::clone(raw.channel);
-                    let Self {
-                        channels,
-                        map,
-                        only,
-                        all_topics,
-                        wrong_type_noted,
-                        notes,
-                        ..
-                    } = self;
-                    plan(
-                        ch,
-                        channels,
-                        &Planning {
-                            map,
-                            only: only.as_deref(),
-                            all_topics: *all_topics,
-                        },
-                        wrong_type_noted,
-                        notes,
-                    )
+                    let Self { channels, map, only, all_topics, wrong_type_noted, notes, .. } = self;
+                    plan(ch, channels, &Planning { map, only: only.as_deref(), all_topics: *all_topics }, wrong_type_noted, notes)
                 }
             };
             let (_, topic, stream, decoder) = &self.channels[i];
@@ -410,12 +356,7 @@ impl FlightReader {
                         self.push_bodies(&topic, log_time_ns, &message);
                     }
                     if stream.is_some() || self.all_topics {
-                        return Some(Entry {
-                            topic,
-                            stream,
-                            log_time_ns,
-                            message,
-                        });
+                        return Some(Entry { topic, stream, log_time_ns, message });
                     }
                 }
             }
@@ -433,25 +374,12 @@ struct Planning<'a> {
 /// Decide once per channel: its topic, the stream it carries and its
 /// decoder (`None`: skip undecoded). Returns its index in `channels`; what
 /// is worth a note goes to `notes`.
-fn plan(
-    ch: Arc<ChannelInfo>,
-    channels: &mut Vec<ChannelPlan>,
-    p: &Planning,
-    wrong_type_noted: &mut HashMap<String, ()>,
-    notes: &mut Vec<String>,
-) -> usize {
+fn plan(ch: Arc<ChannelInfo>, channels: &mut Vec<ChannelPlan>, p: &Planning, wrong_type_noted: &mut HashMap<String, ()>, notes: &mut Vec<String>) -> usize {
     let type_name = type_name(&ch);
-    let stream = p
-        .map
-        .stream_of(&ch.topic)
-        .filter(|s| p.only.is_none_or(|only| only.contains(s)));
+    let stream = p.map.stream_of(&ch.topic).filter(|s| p.only.is_none_or(|only| only.contains(s)));
     let bodies = p.map.body_a.is_some() || p.map.body_b.is_some();
-    let body_type = matches!(
-        type_name.as_ref(),
-        "tf2_msgs/msg/TFMessage"
-            | "geometry_msgs/msg/TransformStamped"
-            | "motion_capture_tracking_interfaces/msg/NamedPoseArray"
-    );
+    let body_type =
+        matches!(type_name.as_ref(), "tf2_msgs/msg/TFMessage" | "geometry_msgs/msg/TransformStamped" | "motion_capture_tracking_interfaces/msg/NamedPoseArray");
     let mut decoder = None;
     if stream.is_some() || p.all_topics || (bodies && body_type) {
         match Decoder::for_channel(&ch) {
@@ -463,12 +391,7 @@ fn plan(
     if let Some(s) = stream.filter(|s| s.message_type() != type_name) {
         decoder = None;
         if wrong_type_noted.insert(ch.topic.clone(), ()).is_none() {
-            notes.push(format!(
-                "topic {}: type {}, expected {}; ignored",
-                ch.topic,
-                ch.schema_name,
-                s.message_type()
-            ));
+            notes.push(format!("topic {}: type {}, expected {}; ignored", ch.topic, ch.schema_name, s.message_type()));
         }
     }
     let topic: Arc<str> = ch.topic.as_str().into();

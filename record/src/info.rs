@@ -30,11 +30,7 @@ impl TopicInfo {
     /// Messages per second over the topic's span (0 for fewer than 2).
     pub fn rate_hz(&self) -> f64 {
         let span = self.last_log_ns.saturating_sub(self.first_log_ns) as f64 * 1e-9;
-        if self.count < 2 || span <= 0.0 {
-            0.0
-        } else {
-            (self.count - 1) as f64 / span
-        }
+        if self.count < 2 || span <= 0.0 { 0.0 } else { (self.count - 1) as f64 / span }
     }
 }
 
@@ -103,12 +99,7 @@ impl PoseTrack {
         if self.stamps.is_empty() {
             return None;
         }
-        let mut d = Dropouts {
-            source: self.source,
-            poses: self.stamps.len() as u64,
-            non_finite: self.non_finite,
-            ..Default::default()
-        };
+        let mut d = Dropouts { source: self.source, poses: self.stamps.len() as u64, non_finite: self.non_finite, ..Default::default() };
         let mut periods = Vec::with_capacity(self.stamps.len());
         for w in self.stamps.windows(2) {
             match w[1].cmp(&w[0]) {
@@ -180,17 +171,14 @@ impl LogInfo {
 /// Whether every position and orientation component is finite.
 pub fn pose_is_finite(p: &Pose) -> bool {
     let (a, q) = (p.position, p.orientation);
-    [a.x, a.y, a.z, q.x, q.y, q.z, q.w]
-        .iter()
-        .all(|v| v.is_finite())
+    [a.x, a.y, a.z, q.x, q.y, q.z, q.w].iter().all(|v| v.is_finite())
 }
 
 /// Read `path` once and summarise it; `progress` gets messages read every 64k.
 /// The pose streams are decoded as `replay` decodes them (the same
 /// [`FlightReader`], `/tf` bodies resolved through the tree).
 pub fn info(path: &Path, map: &TopicMap, progress: &mut dyn FnMut(u64)) -> Result<LogInfo> {
-    let mut reader =
-        FlightReader::with_map(path, map.clone())?.only_streams(&[Stream::PoseA, Stream::PoseB]);
+    let mut reader = FlightReader::with_map(path, map.clone())?.only_streams(&[Stream::PoseA, Stream::PoseB]);
     let format = reader.raw().format();
     let mut topics: BTreeMap<String, TopicInfo> = BTreeMap::new();
     let mut tracks = [PoseTrack::default(), PoseTrack::default()];
@@ -214,9 +202,7 @@ pub fn info(path: &Path, map: &TopicMap, progress: &mut dyn FnMut(u64)) -> Resul
         info.last_log_ns = info.last_log_ns.max(t);
     };
     while let Some(entry) = reader.next_with(&mut observe) {
-        if let (Some(s @ (Stream::PoseA | Stream::PoseB)), Message::Pose(p)) =
-            (entry.stream, &entry.message)
-        {
+        if let (Some(s @ (Stream::PoseA | Stream::PoseB)), Message::Pose(p)) = (entry.stream, &entry.message) {
             tracks[usize::from(s == Stream::PoseB)].push(&entry.topic, p);
         }
     }
@@ -224,18 +210,8 @@ pub fn info(path: &Path, map: &TopicMap, progress: &mut dyn FnMut(u64)) -> Resul
         return Err(e);
     }
     let raw = reader.raw();
-    let params = raw
-        .metadata()
-        .iter()
-        .find(|(n, _)| n == METADATA_NAME)
-        .map(|(_, m)| m.clone())
-        .unwrap_or_default();
-    let other_metadata = raw
-        .metadata()
-        .iter()
-        .filter(|(n, _)| n != METADATA_NAME)
-        .map(|(n, _)| n.clone())
-        .collect();
+    let params = raw.metadata().iter().find(|(n, _)| n == METADATA_NAME).map(|(_, m)| m.clone()).unwrap_or_default();
+    let other_metadata = raw.metadata().iter().filter(|(n, _)| n != METADATA_NAME).map(|(n, _)| n.clone()).collect();
     let [a, b] = tracks;
     Ok(LogInfo {
         files: raw.files().to_vec(),
@@ -243,11 +219,7 @@ pub fn info(path: &Path, map: &TopicMap, progress: &mut dyn FnMut(u64)) -> Resul
         profile: raw.profile().map(str::to_string),
         topics: topics.into_values().collect(),
         messages,
-        duration_s: if messages == 0 {
-            0.0
-        } else {
-            (last - first) as f64 * 1e-9
-        },
+        duration_s: if messages == 0 { 0.0 } else { (last - first) as f64 * 1e-9 },
         params,
         other_metadata,
         pose_a: a.dropouts(),
@@ -266,10 +238,7 @@ mod tests {
     fn gaps_nan_and_order_are_counted() {
         let mut t = PoseTrack::default();
         let mut push = |ns: i64, x: f64| {
-            let mut p = PoseStamped {
-                header: Header::new(ns, "world"),
-                ..Default::default()
-            };
+            let mut p = PoseStamped { header: Header::new(ns, "world"), ..Default::default() };
             p.pose.position.x = x;
             t.push("/cf_a/pose", &p);
         };
@@ -279,17 +248,7 @@ mod tests {
         }
         push(100_000_000, f64::NAN);
         let d = t.dropouts().unwrap();
-        assert_eq!(
-            (
-                d.poses,
-                d.gaps,
-                d.missing_frames,
-                d.non_finite,
-                d.duplicated,
-                d.out_of_order
-            ),
-            (10, 1, 3, 1, 1, 1)
-        );
+        assert_eq!((d.poses, d.gaps, d.missing_frames, d.non_finite, d.duplicated, d.out_of_order), (10, 1, 3, 1, 1, 1));
         assert!((d.median_period_s - 0.010).abs() < 1e-12);
         assert!((d.longest_gap_s - 0.040).abs() < 1e-12);
     }

@@ -5,7 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::container::{detect, Format};
+use crate::container::{Format, detect};
 use crate::error::{RecordError, Result};
 
 /// One flight to read.
@@ -76,7 +76,10 @@ pub fn flights(args: &[PathBuf]) -> Result<Flights> {
         }
     }
     if !trajectories.is_empty() && logs > 0 {
-        return Err(RecordError::bad_file(&trajectories[0], "a trajectory file given beside logs or bags: trajectory files come in pairs (A then B) and alone"));
+        return Err(RecordError::bad_file(
+            &trajectories[0],
+            "a trajectory file given beside logs or bags: trajectory files come in pairs (A then B) and alone",
+        ));
     }
     if trajectories.len() % 2 == 1 {
         let last = &trajectories[trajectories.len() - 1];

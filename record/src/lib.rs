@@ -55,12 +55,12 @@ pub mod trajectory;
 pub mod wire;
 pub mod writer;
 
-pub use container::{detect, Format, RawReader};
-pub use input::{flights, is_bag_folder, FlightInput, Flights};
+pub use container::{Format, RawReader, detect};
 pub use error::{RecordError, Result};
 pub use flight::{Decoder, Entry, FlightReader, Message};
-pub use import::{import, ImportReport, PoseSources};
+pub use import::{ImportReport, PoseSources, import};
 pub use info::{Dropouts, LogInfo, TopicInfo, info};
+pub use input::{FlightInput, Flights, flights, is_bag_folder};
 pub use msg::RosMessage;
 pub use params::Params;
 pub use reader::{ChannelInfo, Damage, McapReader, RawMessage};

@@ -39,24 +39,13 @@ const AXES: [&str; 3] = ["x", "y", "z"];
 impl Params {
     /// Parameters stamped with this crate's version.
     pub fn new() -> Self {
-        Params {
-            catbench_version: Some(env!("CARGO_PKG_VERSION").to_string()),
-            ..Default::default()
-        }
+        Params { catbench_version: Some(env!("CARGO_PKG_VERSION").to_string()), ..Default::default() }
     }
 
     /// The cable, if both its length and mass are known.
     pub fn cable(&self) -> Result<Catenary> {
-        let need = |v: Option<f64>, key: &str| {
-            v.ok_or_else(|| RecordError::Param {
-                key: key.into(),
-                what: "missing from the catbench metadata".into(),
-            })
-        };
-        Ok(Catenary {
-            length: need(self.cable_length, "cable_length")?,
-            mass: need(self.cable_mass, "cable_mass")?,
-        })
+        let need = |v: Option<f64>, key: &str| v.ok_or_else(|| RecordError::Param { key: key.into(), what: "missing from the catbench metadata".into() });
+        Ok(Catenary { length: need(self.cable_length, "cable_length")?, mass: need(self.cable_mass, "cable_mass")? })
     }
 
     /// The metadata record's key/value map.
@@ -69,10 +58,7 @@ impl Params {
         };
         num("cable_length", self.cable_length);
         num("cable_mass", self.cable_mass);
-        num(
-            "quad_mass",
-            self.gains.map(|g| g.quad_mass).or(self.quad_mass),
-        );
+        num("quad_mass", self.gains.map(|g| g.quad_mass).or(self.quad_mass));
         if let Some(g) = &self.gains {
             for (name, v) in GAIN_VECTORS.iter().zip(gain_vectors(g)) {
                 for (axis, x) in AXES.iter().zip(v.iter()) {
@@ -80,10 +66,7 @@ impl Params {
                 }
             }
             m.insert("max_thrust".into(), format!("{}", g.max_thrust));
-            m.insert(
-                "tension_compensation".into(),
-                g.tension_compensation.to_string(),
-            );
+            m.insert("tension_compensation".into(), g.tension_compensation.to_string());
         }
         if let Some(s) = &self.scenario {
             m.insert("scenario".into(), s.clone());
@@ -98,20 +81,13 @@ impl Params {
     /// its key; gains are present only if every gain key is.
     pub fn from_metadata(map: &BTreeMap<String, String>) -> Result<Params> {
         let mut rest = map.clone();
-        let take_f64 = |rest: &mut BTreeMap<String, String>, key: &str| -> Result<Option<f64>> {
-            rest.remove(key).map(|v| parse_f64(key, &v)).transpose()
-        };
+        let take_f64 = |rest: &mut BTreeMap<String, String>, key: &str| -> Result<Option<f64>> { rest.remove(key).map(|v| parse_f64(key, &v)).transpose() };
         let cable_length = take_f64(&mut rest, "cable_length")?;
         let cable_mass = take_f64(&mut rest, "cable_mass")?;
         let quad_mass = take_f64(&mut rest, "quad_mass")?;
-        let mut gain_keys: Vec<String> = GAIN_VECTORS
-            .iter()
-            .flat_map(|n| AXES.iter().map(move |a| format!("{n}_{a}")))
-            .collect();
+        let mut gain_keys: Vec<String> = GAIN_VECTORS.iter().flat_map(|n| AXES.iter().map(move |a| format!("{n}_{a}"))).collect();
         gain_keys.extend(["max_thrust".to_string(), "tension_compensation".to_string()]);
-        let gains = if let (true, Some(quad_mass)) =
-            (gain_keys.iter().all(|k| rest.contains_key(k)), quad_mass)
-        {
+        let gains = if let (true, Some(quad_mass)) = (gain_keys.iter().all(|k| rest.contains_key(k)), quad_mass) {
             let mut v = [Vec3::zeros(); 5];
             for (i, name) in GAIN_VECTORS.iter().enumerate() {
                 for (j, axis) in AXES.iter().enumerate() {
@@ -120,20 +96,9 @@ impl Params {
             }
             let max_thrust = take_f64(&mut rest, "max_thrust")?.unwrap_or_default();
             let tc = rest.remove("tension_compensation").unwrap_or_default();
-            let tension_compensation = tc.parse::<bool>().map_err(|_| RecordError::Param {
-                key: "tension_compensation".into(),
-                what: format!("{tc:?} is not true or false"),
-            })?;
-            Some(Gains {
-                kp: v[0],
-                kv: v[1],
-                kr: v[2],
-                komega: v[3],
-                quad_mass,
-                inertia: v[4],
-                max_thrust,
-                tension_compensation,
-            })
+            let tension_compensation =
+                tc.parse::<bool>().map_err(|_| RecordError::Param { key: "tension_compensation".into(), what: format!("{tc:?} is not true or false") })?;
+            Some(Gains { kp: v[0], kv: v[1], kr: v[2], komega: v[3], quad_mass, inertia: v[4], max_thrust, tension_compensation })
         } else {
             None
         };
@@ -154,10 +119,7 @@ fn gain_vectors(g: &Gains) -> [Vec3; 5] {
 }
 
 fn parse_f64(key: &str, v: &str) -> Result<f64> {
-    v.trim().parse::<f64>().map_err(|_| RecordError::Param {
-        key: key.into(),
-        what: format!("{v:?} is not a decimal number"),
-    })
+    v.trim().parse::<f64>().map_err(|_| RecordError::Param { key: key.into(), what: format!("{v:?} is not a decimal number") })
 }
 
 #[cfg(test)]

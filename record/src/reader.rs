@@ -79,7 +79,13 @@ pub struct Damage {
 impl Damage {
     /// No data was lost (an unfinished file read to its end is clean).
     pub fn is_clean(&self) -> bool {
-        self.bytes_unread == 0 && self.chunks_skipped == 0 && self.chunks_partial == 0 && self.messages_lost == 0 && self.row_ranges_skipped == 0 && self.unknown_channel == 0 && self.undecodable == 0
+        self.bytes_unread == 0
+            && self.chunks_skipped == 0
+            && self.chunks_partial == 0
+            && self.messages_lost == 0
+            && self.row_ranges_skipped == 0
+            && self.unknown_channel == 0
+            && self.undecodable == 0
     }
 
     pub(crate) fn note(&mut self, text: String) {
@@ -92,11 +98,7 @@ impl Damage {
     /// One line: what was lost, or "no damage".
     pub fn summary(&self) -> String {
         if self.is_clean() {
-            return if self.unfinished_files > 0 {
-                "no damage (recording unfinished: no summary)".into()
-            } else {
-                "no damage".into()
-            };
+            return if self.unfinished_files > 0 { "no damage (recording unfinished: no summary)".into() } else { "no damage".into() };
         }
         let mut parts = Vec::new();
         if self.bytes_unread > 0 {
@@ -115,10 +117,7 @@ impl Damage {
             parts.push(format!("{} damaged row ranges skipped", self.row_ranges_skipped));
         }
         if self.unknown_channel > 0 {
-            parts.push(format!(
-                "{} messages on undefined channels",
-                self.unknown_channel
-            ));
+            parts.push(format!("{} messages on undefined channels", self.unknown_channel));
         }
         if self.undecodable > 0 {
             parts.push(format!("{} messages undecodable", self.undecodable));
@@ -160,22 +159,8 @@ pub struct McapReader {
 }
 
 enum Found {
-    InChunk {
-        channel_id: u16,
-        sequence: u32,
-        log_time: u64,
-        publish_time: u64,
-        start: usize,
-        end: usize,
-    },
-    InFile {
-        channel_id: u16,
-        sequence: u32,
-        log_time: u64,
-        publish_time: u64,
-        start: usize,
-        end: usize,
-    },
+    InChunk { channel_id: u16, sequence: u32, log_time: u64, publish_time: u64, start: usize, end: usize },
+    InFile { channel_id: u16, sequence: u32, log_time: u64, publish_time: u64, start: usize, end: usize },
 }
 
 /// Register a Schema or Channel record of a file (other opcodes: nothing).
@@ -190,20 +175,15 @@ fn register_definition(
     match opcode {
         op::SCHEMA => {
             let s = wire::schema(body)?;
-            schemas
-                .entry(s.id)
-                .or_insert_with(|| (s.name.to_string(), s.encoding.to_string(), s.data.to_vec()));
+            schemas.entry(s.id).or_insert_with(|| (s.name.to_string(), s.encoding.to_string(), s.data.to_vec()));
         }
         op::CHANNEL => {
             let c = wire::channel(body)?;
             if channels.contains_key(&c.id) {
                 return Ok(());
             }
-            let (schema_name, schema_encoding, schema_data) =
-                schemas.get(&c.schema_id).cloned().unwrap_or_default();
-            topics
-                .entry(c.topic.to_string())
-                .or_insert_with(|| schema_name.clone());
+            let (schema_name, schema_encoding, schema_data) = schemas.get(&c.schema_id).cloned().unwrap_or_default();
+            topics.entry(c.topic.to_string()).or_insert_with(|| schema_name.clone());
             let info = ChannelInfo {
                 topic: c.topic.to_string(),
                 message_encoding: c.message_encoding.to_string(),
@@ -228,12 +208,7 @@ impl McapReader {
             files,
             next_file: 0,
             file: None,
-            chunk: Chunk {
-                buf: Vec::new(),
-                pos: 0,
-                start: 0,
-                partial: false,
-            },
+            chunk: Chunk { buf: Vec::new(), pos: 0, start: 0, partial: false },
             in_chunk: false,
             damage: Damage::default(),
             metadata: Vec::new(),
@@ -313,24 +288,13 @@ impl McapReader {
         // modified while it is read (a concurrent truncation would fault).
         let map = unsafe { Mmap::map(&file) }.map_err(|e| RecordError::io(&path, e))?;
         if map.len() < MAGIC.len() || &map[..MAGIC.len()] != MAGIC {
-            let what = if map.len() < MAGIC.len() {
-                "too short to be an MCAP file"
-            } else {
-                "not an MCAP file (bad magic)"
-            };
+            let what = if map.len() < MAGIC.len() { "too short to be an MCAP file" } else { "not an MCAP file (bad magic)" };
             return Err(RecordError::bad_file(&path, what));
         }
         if let Some(n) = expected_messages(&map) {
             *self.damage.expected_messages.get_or_insert(0) += n;
         }
-        self.file = Some(FileState {
-            path,
-            map,
-            pos: MAGIC.len(),
-            schemas: HashMap::new(),
-            channels: HashMap::new(),
-            saw_footer: false,
-        });
+        self.file = Some(FileState { path, map, pos: MAGIC.len(), schemas: HashMap::new(), channels: HashMap::new(), saw_footer: false });
         self.define_from_summary();
         Ok(true)
     }
@@ -341,13 +305,7 @@ impl McapReader {
     /// every later message of the file on an undefined channel. Definitions
     /// met in the data later change nothing (the first one stays).
     fn define_from_summary(&mut self) {
-        let Some(FileState {
-            map,
-            schemas,
-            channels,
-            ..
-        }) = self.file.as_mut()
-        else {
+        let Some(FileState { map, schemas, channels, .. }) = self.file.as_mut() else {
             return;
         };
         for pass in [op::SCHEMA, op::CHANNEL] {
@@ -367,51 +325,15 @@ impl McapReader {
                 break f;
             }
         };
-        let file = self
-            .file
-            .as_ref()
-            .expect("a file is open while messages are found");
+        let file = self.file.as_ref().expect("a file is open while messages are found");
         let (channel_id, sequence, log_time, publish_time, data) = match found {
-            Found::InChunk {
-                channel_id,
-                sequence,
-                log_time,
-                publish_time,
-                start,
-                end,
-            } => (
-                channel_id,
-                sequence,
-                log_time,
-                publish_time,
-                &self.chunk.buf[start..end],
-            ),
-            Found::InFile {
-                channel_id,
-                sequence,
-                log_time,
-                publish_time,
-                start,
-                end,
-            } => (
-                channel_id,
-                sequence,
-                log_time,
-                publish_time,
-                &file.map[start..end],
-            ),
+            Found::InChunk { channel_id, sequence, log_time, publish_time, start, end } => {
+                (channel_id, sequence, log_time, publish_time, &self.chunk.buf[start..end])
+            }
+            Found::InFile { channel_id, sequence, log_time, publish_time, start, end } => (channel_id, sequence, log_time, publish_time, &file.map[start..end]),
         };
-        let channel = file
-            .channels
-            .get(&channel_id)
-            .expect("step checks the channel");
-        Some(RawMessage {
-            channel,
-            sequence,
-            log_time,
-            publish_time,
-            data,
-        })
+        let channel = file.channels.get(&channel_id).expect("step checks the channel");
+        Some(RawMessage { channel, sequence, log_time, publish_time, data })
     }
 
     /// Advance over one record; `Some` when it is a message.
@@ -445,10 +367,7 @@ impl McapReader {
                     self.load_chunk(offset, None);
                 } else {
                     let n = rest.len();
-                    let what = format!(
-                        "record 0x{opcode:02x} claims {claimed} bytes, {} remain",
-                        n - 9
-                    );
+                    let what = format!("record 0x{opcode:02x} claims {claimed} bytes, {} remain", n - 9);
                     self.resync(offset, &what);
                 }
                 None
@@ -470,13 +389,7 @@ impl McapReader {
         false
     }
 
-    fn top_record(
-        &mut self,
-        offset: usize,
-        opcode: u8,
-        body_len: usize,
-        used: usize,
-    ) -> Option<Found> {
+    fn top_record(&mut self, offset: usize, opcode: u8, body_len: usize, used: usize) -> Option<Found> {
         let file = self.file.as_mut().expect("a file is open");
         let body_start = offset + 9;
         let body = &file.map[body_start..body_start + body_len];
@@ -523,8 +436,7 @@ impl McapReader {
             op::SCHEMA | op::CHANNEL | op::METADATA => {
                 let path = file.path.clone();
                 if let Err(e) = self.definition(opcode, body_start, body_len, false) {
-                    self.damage
-                        .note(format!("{}: offset {offset}: {}", path.display(), e.0));
+                    self.damage.note(format!("{}: offset {offset}: {}", path.display(), e.0));
                 }
             }
             0x07..=0x0E => {}
@@ -539,19 +451,9 @@ impl McapReader {
     }
 
     /// Register a schema/channel/metadata record from the file map or the chunk.
-    fn definition(
-        &mut self,
-        opcode: u8,
-        start: usize,
-        len: usize,
-        in_chunk: bool,
-    ) -> Result<(), wire::WireError> {
+    fn definition(&mut self, opcode: u8, start: usize, len: usize, in_chunk: bool) -> Result<(), wire::WireError> {
         let file = self.file.as_mut().expect("a file is open");
-        let body = if in_chunk {
-            &self.chunk.buf[start..start + len]
-        } else {
-            &file.map[start..start + len]
-        };
+        let body = if in_chunk { &self.chunk.buf[start..start + len] } else { &file.map[start..start + len] };
         if opcode == op::METADATA {
             let m = wire::metadata(body)?;
             if !self.metadata.contains(&m) {
@@ -559,13 +461,7 @@ impl McapReader {
             }
             return Ok(());
         }
-        register_definition(
-            &mut file.schemas,
-            &mut file.channels,
-            &mut self.topics,
-            opcode,
-            body,
-        )
+        register_definition(&mut file.schemas, &mut file.channels, &mut self.topics, opcode, body)
     }
 
     fn step_chunk(&mut self) -> Option<Found> {
@@ -581,11 +477,7 @@ impl McapReader {
                 self.in_chunk = false;
                 if !self.chunk.partial {
                     let file = self.file.as_ref().expect("a file is open");
-                    let text = format!(
-                        "{}: chunk at offset {}: a record runs past the chunk's end",
-                        file.path.display(),
-                        self.chunk.start
-                    );
+                    let text = format!("{}: chunk at offset {}: a record runs past the chunk's end", file.path.display(), self.chunk.start);
                     self.damage.note(text);
                 }
                 self.damage.bytes_unread += n as u64;
@@ -598,8 +490,7 @@ impl McapReader {
                     let m = match wire::message(body) {
                         Ok(m) => m,
                         Err(e) => {
-                            self.damage
-                                .note(format!("chunk at offset {}: {}", self.chunk.start, e.0));
+                            self.damage.note(format!("chunk at offset {}: {}", self.chunk.start, e.0));
                             return None;
                         }
                     };
@@ -620,8 +511,7 @@ impl McapReader {
                 }
                 let len = body.len();
                 if let Err(e) = self.definition(opcode, start, len, true) {
-                    self.damage
-                        .note(format!("chunk at offset {}: {}", self.chunk.start, e.0));
+                    self.damage.note(format!("chunk at offset {}: {}", self.chunk.start, e.0));
                 }
                 None
             }
@@ -639,17 +529,10 @@ impl McapReader {
         };
         match decode_chunk(avail, used.is_none(), &mut self.chunk.buf) {
             Ok(ChunkLoad { partial, next }) => {
-                file.pos = if partial {
-                    file.map.len()
-                } else {
-                    used.map_or(offset + 9 + next, |u| offset + u)
-                };
+                file.pos = if partial { file.map.len() } else { used.map_or(offset + 9 + next, |u| offset + u) };
                 if partial {
                     self.damage.chunks_partial += 1;
-                    let text = format!(
-                        "{}: chunk at offset {offset} cut by the end of the file; its readable part was kept",
-                        file.path.display()
-                    );
+                    let text = format!("{}: chunk at offset {offset} cut by the end of the file; its readable part was kept", file.path.display());
                     self.damage.note(text);
                 }
                 self.chunk.pos = 0;
@@ -663,10 +546,7 @@ impl McapReader {
                     Some(u) => {
                         file.pos = offset + u;
                         self.damage.bytes_unread += u as u64;
-                        let text = format!(
-                            "{}: chunk at offset {offset} skipped: {what}",
-                            file.path.display()
-                        );
+                        let text = format!("{}: chunk at offset {offset} skipped: {what}", file.path.display());
                         self.damage.note(text);
                     }
                     None => self.resync(offset, &format!("chunk {what}")),
@@ -688,11 +568,7 @@ impl McapReader {
                 break;
             }
         }
-        let text = format!(
-            "{}: offset {offset}: {what}; skipped {} bytes",
-            file.path.display(),
-            next - offset
-        );
+        let text = format!("{}: offset {offset}: {what}; skipped {} bytes", file.path.display(), next - offset);
         self.damage.bytes_unread += (next - offset) as u64;
         file.pos = next;
         self.damage.note(text);
@@ -701,10 +577,7 @@ impl McapReader {
     fn lose_tail(&mut self, offset: usize, n: usize, what: &str) {
         let file = self.file.as_mut().expect("a file is open");
         file.pos = file.map.len();
-        let text = format!(
-            "{}: offset {offset}: {what} ({n} bytes)",
-            file.path.display()
-        );
+        let text = format!("{}: offset {offset}: {what} ({n} bytes)", file.path.display());
         self.damage.bytes_unread += n as u64;
         self.damage.note(text);
     }

@@ -37,11 +37,7 @@ pub struct RecorderOptions {
 
 impl Default for RecorderOptions {
     fn default() -> Self {
-        RecorderOptions {
-            flush_interval: Duration::from_millis(100),
-            queue_capacity: 1 << 18,
-            writer: WriterOptions::default(),
-        }
+        RecorderOptions { flush_interval: Duration::from_millis(100), queue_capacity: 1 << 18, writer: WriterOptions::default() }
     }
 }
 
@@ -70,16 +66,8 @@ pub struct RecordStats {
 }
 
 enum Job {
-    Channel {
-        id: u16,
-        topic: String,
-        schema: SchemaSpec,
-    },
-    Message {
-        id: u16,
-        log_time: u64,
-        data: Vec<u8>,
-    },
+    Channel { id: u16, topic: String, schema: SchemaSpec },
+    Message { id: u16, log_time: u64, data: Vec<u8> },
 }
 
 #[derive(Default)]
@@ -117,11 +105,7 @@ macro_rules! typed_log {
 impl Recorder {
     /// Create `path`, write the header and the `catbench` metadata record,
     /// register the default channels and start the writer thread.
-    pub fn create(
-        path: impl AsRef<Path>,
-        params: &Params,
-        options: RecorderOptions,
-    ) -> Result<Recorder> {
+    pub fn create(path: impl AsRef<Path>, params: &Params, options: RecorderOptions) -> Result<Recorder> {
         let path = path.as_ref().to_path_buf();
         let mut writer = LogWriter::create(&path, &options.writer)?;
         writer.write_metadata(METADATA_NAME, params.to_metadata())?;
@@ -135,14 +119,7 @@ impl Recorder {
             .name("catbench-recorder".into())
             .spawn(move || writer_loop(writer, rx, &pool_tx, &thread_shared, interval))
             .map_err(|e| RecordError::Recorder(format!("cannot start the writer thread: {e}")))?;
-        Ok(Recorder {
-            tx: Some(tx),
-            pool,
-            shared,
-            channels: Mutex::new(HashMap::new()),
-            thread: Some(thread),
-            path,
-        })
+        Ok(Recorder { tx: Some(tx), pool, shared, channels: Mutex::new(HashMap::new()), thread: Some(thread), path })
     }
 
     /// The log being written.
@@ -156,19 +133,12 @@ impl Recorder {
     pub fn log<T: RosMessage>(&self, topic: &str, msg: &T, log_time_ns: u64) -> Result<Logged> {
         self.check_error()?;
         let id = self.channel_id::<T>(topic)?;
-        let mut data = self
-            .pool
-            .try_recv()
-            .unwrap_or_else(|_| Vec::with_capacity(128));
+        let mut data = self.pool.try_recv().unwrap_or_else(|_| Vec::with_capacity(128));
         data.clear();
         cdr::encode_into(msg, &mut data)?;
         self.shared.logged.fetch_add(1, Ordering::Relaxed);
         let tx = self.tx.as_ref().expect("sender lives until finish");
-        match tx.try_send(Job::Message {
-            id,
-            log_time: log_time_ns,
-            data,
-        }) {
+        match tx.try_send(Job::Message { id, log_time: log_time_ns, data }) {
             Ok(()) => Ok(Logged::Queued),
             Err(TrySendError::Full(_)) => {
                 self.shared.dropped.fetch_add(1, Ordering::Relaxed);
@@ -245,37 +215,23 @@ impl Recorder {
         let Some(thread) = self.thread.take() else {
             return Err(RecordError::Recorder("already finished".into()));
         };
-        let bytes = thread
-            .join()
-            .map_err(|_| RecordError::Recorder("the writer thread panicked".into()))??;
+        let bytes = thread.join().map_err(|_| RecordError::Recorder("the writer thread panicked".into()))??;
         let mut stats = self.stats();
         stats.bytes = bytes;
         Ok(stats)
     }
 
     fn channel_id<T: RosMessage>(&self, topic: &str) -> Result<u16> {
-        let mut channels = self
-            .channels
-            .lock()
-            .map_err(|_| RecordError::Recorder("channel table poisoned".into()))?;
+        let mut channels = self.channels.lock().map_err(|_| RecordError::Recorder("channel table poisoned".into()))?;
         if let Some(&(id, ty)) = channels.get(topic) {
             if ty != T::TYPE {
-                return Err(RecordError::BadMessage {
-                    topic: topic.into(),
-                    what: format!("already has type {ty}, not {}", T::TYPE),
-                });
+                return Err(RecordError::BadMessage { topic: topic.into(), what: format!("already has type {ty}, not {}", T::TYPE) });
             }
             return Ok(id);
         }
-        let id = u16::try_from(channels.len())
-            .map_err(|_| RecordError::Recorder("too many topics".into()))?;
+        let id = u16::try_from(channels.len()).map_err(|_| RecordError::Recorder("too many topics".into()))?;
         let tx = self.tx.as_ref().expect("sender lives until finish");
-        tx.send(Job::Channel {
-            id,
-            topic: topic.to_string(),
-            schema: SchemaSpec::of::<T>(),
-        })
-        .map_err(|_| self.stopped_error())?;
+        tx.send(Job::Channel { id, topic: topic.to_string(), schema: SchemaSpec::of::<T>() }).map_err(|_| self.stopped_error())?;
         channels.insert(topic.to_string(), (id, T::TYPE));
         Ok(id)
     }
@@ -308,23 +264,14 @@ impl Drop for Recorder {
 
 /// Nanoseconds since the Unix epoch, by the wall clock.
 pub fn now_ns() -> u64 {
-    SystemTime::now()
-        .duration_since(SystemTime::UNIX_EPOCH)
-        .map(|d| d.as_nanos() as u64)
-        .unwrap_or(0)
+    SystemTime::now().duration_since(SystemTime::UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(0)
 }
 
 /// How often the writer thread polls the queue. Polling (rather than blocking
 /// on the channel) means a `log_*` call never pays for waking the writer.
 const POLL: Duration = Duration::from_millis(1);
 
-fn writer_loop(
-    mut writer: LogWriter,
-    rx: Receiver<Job>,
-    pool: &Sender<Vec<u8>>,
-    shared: &Shared,
-    interval: Duration,
-) -> Result<u64> {
+fn writer_loop(mut writer: LogWriter, rx: Receiver<Job>, pool: &Sender<Vec<u8>>, shared: &Shared, interval: Duration) -> Result<u64> {
     let mut ids: Vec<u16> = Vec::new();
     let mut sequence = 0u32;
     let mut next_flush = Instant::now() + interval;
@@ -344,28 +291,22 @@ fn writer_loop(
                 continue;
             }
             let step = match job {
-                Job::Channel { id, topic, schema } => writer
-                    .channel(&topic, &schema, "cdr", &Default::default())
-                    .map(|mcap_id| {
-                        if ids.len() <= id as usize {
-                            ids.resize(id as usize + 1, 0);
-                        }
-                        ids[id as usize] = mcap_id;
-                    }),
+                Job::Channel { id, topic, schema } => writer.channel(&topic, &schema, "cdr", &Default::default()).map(|mcap_id| {
+                    if ids.len() <= id as usize {
+                        ids.resize(id as usize + 1, 0);
+                    }
+                    ids[id as usize] = mcap_id;
+                }),
                 Job::Message { id, log_time, data } => {
                     sequence = sequence.wrapping_add(1);
-                    let written = writer
-                        .write(ids[id as usize], sequence, log_time, log_time, &data)
-                        .map(|()| {
-                            shared.written.fetch_add(1, Ordering::Relaxed);
-                        });
+                    let written = writer.write(ids[id as usize], sequence, log_time, log_time, &data).map(|()| {
+                        shared.written.fetch_add(1, Ordering::Relaxed);
+                    });
                     let _ = pool.try_send(data);
                     written
                 }
             };
-            if let Err(e) =
-                step.and_then(|()| flush_if_due(&mut writer, shared, &mut next_flush, interval))
-            {
+            if let Err(e) = step.and_then(|()| flush_if_due(&mut writer, shared, &mut next_flush, interval)) {
                 let _ = shared.error.set(sticky_text(&e));
                 failed = Some(e);
             }
@@ -400,12 +341,7 @@ fn sticky_text(e: &RecordError) -> String {
     }
 }
 
-fn flush_if_due(
-    writer: &mut LogWriter,
-    shared: &Shared,
-    next_flush: &mut Instant,
-    interval: Duration,
-) -> Result<()> {
+fn flush_if_due(writer: &mut LogWriter, shared: &Shared, next_flush: &mut Instant, interval: Duration) -> Result<()> {
     let now = Instant::now();
     if now < *next_flush {
         return Ok(());

@@ -30,12 +30,7 @@ impl RecoverReport {
             Some(n) if n > self.kept => format!(" ({} lost of {n} in the summary)", n - self.kept),
             _ => String::new(),
         };
-        format!(
-            "kept {} messages{lost}, {} metadata records; {}",
-            self.kept,
-            self.metadata,
-            self.damage.summary()
-        )
+        format!("kept {} messages{lost}, {} metadata records; {}", self.kept, self.metadata, self.damage.summary())
     }
 }
 
@@ -45,11 +40,7 @@ pub fn recover(broken: &Path, fixed: &Path) -> Result<RecoverReport> {
 }
 
 /// [`recover`], calling `progress` with the messages kept so far every 64k.
-pub fn recover_with(
-    broken: &Path,
-    fixed: &Path,
-    progress: &mut dyn FnMut(u64),
-) -> Result<RecoverReport> {
+pub fn recover_with(broken: &Path, fixed: &Path, progress: &mut dyn FnMut(u64)) -> Result<RecoverReport> {
     let mut reader = RawReader::open(broken)?;
     let mut writer = LogWriter::create(fixed, &WriterOptions::default())?;
     let mut metadata_written = 0usize;
@@ -59,11 +50,7 @@ pub fn recover_with(
         let Some(m) = next else { break };
         let ch = m.channel.clone();
         let (seq, log, publish) = (m.sequence, m.log_time, m.publish_time);
-        let schema = SchemaSpec {
-            name: ch.schema_name.clone(),
-            encoding: ch.schema_encoding.clone(),
-            data: ch.schema_data.clone(),
-        };
+        let schema = SchemaSpec { name: ch.schema_name.clone(), encoding: ch.schema_encoding.clone(), data: ch.schema_data.clone() };
         let id = writer.channel(&ch.topic, &schema, &ch.message_encoding, &ch.metadata)?;
         writer.write(id, seq, log, publish, m.data)?;
         kept += 1;
@@ -74,12 +61,7 @@ pub fn recover_with(
     }
     metadata_written = copy_metadata(&reader, &mut writer, metadata_written)?;
     let bytes = writer.finish()?;
-    Ok(RecoverReport {
-        kept,
-        metadata: metadata_written as u64,
-        damage: reader.damage().clone(),
-        bytes,
-    })
+    Ok(RecoverReport { kept, metadata: metadata_written as u64, damage: reader.damage().clone(), bytes })
 }
 
 fn copy_metadata(reader: &RawReader, writer: &mut LogWriter, done: usize) -> Result<usize> {

@@ -11,20 +11,11 @@ pub fn log_files(path: &Path) -> Result<Vec<PathBuf>> {
     if !path.is_dir() {
         return Ok(vec![path.to_path_buf()]);
     }
-    let listed = std::fs::read_to_string(path.join("metadata.yaml"))
-        .map(|y| yaml_file_list(&y))
-        .unwrap_or_default();
-    let mut files: Vec<PathBuf> = listed
-        .iter()
-        .map(|f| path.join(f))
-        .filter(|p| p.is_file())
-        .collect();
+    let listed = std::fs::read_to_string(path.join("metadata.yaml")).map(|y| yaml_file_list(&y)).unwrap_or_default();
+    let mut files: Vec<PathBuf> = listed.iter().map(|f| path.join(f)).filter(|p| p.is_file()).collect();
     if files.is_empty() {
         let entries = std::fs::read_dir(path).map_err(|e| RecordError::io(path, e))?;
-        files = entries
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
-            .collect();
+        files = entries.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "mcap")).collect();
         files.sort();
     }
     if files.is_empty() {
@@ -44,9 +35,7 @@ pub(crate) fn yaml_file_list(yaml: &str) -> Vec<String> {
             in_list = Some(indent);
         } else if let Some(base) = in_list {
             match t.strip_prefix("- ") {
-                Some(item) if indent >= base => {
-                    out.push(item.trim().trim_matches(['"', '\'']).to_string())
-                }
+                Some(item) if indent >= base => out.push(item.trim().trim_matches(['"', '\'']).to_string()),
                 _ => in_list = None,
             }
         }

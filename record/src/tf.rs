@@ -19,9 +19,7 @@
 
 use std::collections::{HashMap, VecDeque};
 
-use nalgebra::{
-    Isometry3, Quaternion as NQuaternion, Translation3, UnitQuaternion, Vector3 as NVector3,
-};
+use nalgebra::{Isometry3, Quaternion as NQuaternion, Translation3, UnitQuaternion, Vector3 as NVector3};
 
 use crate::msg::{Header, Point, Pose, PoseStamped, Quaternion, TransformStamped};
 use crate::topics::Stream;
@@ -82,15 +80,7 @@ impl TfTree {
     /// A tree for bodies A and B (either may be absent), in frame `frame`
     /// (`None`: the root).
     pub fn new(body_a: Option<String>, body_b: Option<String>, frame: Option<String>) -> TfTree {
-        TfTree {
-            bodies: [body_a, body_b],
-            asked: frame,
-            frame: None,
-            edges: HashMap::new(),
-            pending: VecDeque::new(),
-            unresolved: 0,
-            newest: i64::MIN,
-        }
+        TfTree { bodies: [body_a, body_b], asked: frame, frame: None, edges: HashMap::new(), pending: VecDeque::new(), unresolved: 0, newest: i64::MIN }
     }
 
     /// The frame poses are expressed in, once known.
@@ -105,21 +95,11 @@ impl TfTree {
 
     /// Take one transform (`is_static`: from `/tf_static`); resolved body
     /// poses go to `out`, in stamp order per body.
-    pub fn push(
-        &mut self,
-        t: &TransformStamped,
-        is_static: bool,
-        log_time_ns: u64,
-        out: &mut Vec<BodyPose>,
-    ) -> Result<(), NoCommonFrame> {
+    pub fn push(&mut self, t: &TransformStamped, is_static: bool, log_time_ns: u64, out: &mut Vec<BodyPose>) -> Result<(), NoCommonFrame> {
         let child = t.child_frame_id.as_str();
         let stamp = t.header.stamp_ns;
         self.newest = self.newest.max(stamp);
-        let edge = self.edges.entry(child.to_string()).or_insert_with(|| Edge {
-            parent: t.header.frame_id.clone(),
-            is_static,
-            samples: VecDeque::new(),
-        });
+        let edge = self.edges.entry(child.to_string()).or_insert_with(|| Edge { parent: t.header.frame_id.clone(), is_static, samples: VecDeque::new() });
         edge.parent.clone_from(&t.header.frame_id);
         edge.is_static |= is_static;
         if edge.is_static {
@@ -136,24 +116,13 @@ impl TfTree {
         // fixed to a moving frame come with that frame's transforms.
         for which in 0..2 {
             if !is_static && self.moves_body(which, child) {
-                let stream = if which == 0 {
-                    Stream::PoseA
-                } else {
-                    Stream::PoseB
-                };
-                self.pending.push_back(Pending {
-                    stream,
-                    stamp_ns: stamp,
-                    log_time_ns,
-                });
+                let stream = if which == 0 { Stream::PoseA } else { Stream::PoseB };
+                self.pending.push_back(Pending { stream, stamp_ns: stamp, log_time_ns });
             }
         }
         // The frame is decided when a pose first needs it, so that the tree
         // has had every transform up to then (a latched /tf_static first).
-        let stale = self
-            .pending
-            .front()
-            .is_some_and(|p| self.newest - p.stamp_ns > MAX_WAIT_NS);
+        let stale = self.pending.front().is_some_and(|p| self.newest - p.stamp_ns > MAX_WAIT_NS);
         if !self.pending.is_empty() {
             self.fix_frame(stale)?;
         }
@@ -212,37 +181,21 @@ impl TfTree {
             return Ok(());
         }
         let named: Vec<&String> = self.bodies.iter().flatten().collect();
-        let present: Vec<&String> = named
-            .iter()
-            .copied()
-            .filter(|b| self.edges.contains_key(b.as_str()))
-            .collect();
+        let present: Vec<&String> = named.iter().copied().filter(|b| self.edges.contains_key(b.as_str())).collect();
         if present.is_empty() || (!force && present.len() < named.len()) {
             return Ok(());
         }
         let chains: Vec<Vec<String>> = present.iter().map(|b| self.chain(b)).collect();
-        let shown = |i: usize| {
-            chains
-                .get(i)
-                .map_or_else(|| "-".to_string(), |c| c.join(" → "))
-        };
+        let shown = |i: usize| chains.get(i).map_or_else(|| "-".to_string(), |c| c.join(" → "));
         let frame = match &self.asked {
             Some(f) if chains.iter().all(|c| c.contains(f)) => f.clone(),
             Some(f) => {
-                return Err(NoCommonFrame {
-                    what: format!("frame {f} is not above both bodies"),
-                    chain_a: shown(0),
-                    chain_b: shown(1),
-                });
+                return Err(NoCommonFrame { what: format!("frame {f} is not above both bodies"), chain_a: shown(0), chain_b: shown(1) });
             }
             None => {
                 let roots: Vec<&String> = chains.iter().filter_map(|c| c.last()).collect();
                 if roots.iter().any(|r| *r != roots[0]) {
-                    return Err(NoCommonFrame {
-                        what: "bodies A and B have no common frame in /tf".into(),
-                        chain_a: shown(0),
-                        chain_b: shown(1),
-                    });
+                    return Err(NoCommonFrame { what: "bodies A and B have no common frame in /tf".into(), chain_a: shown(0), chain_b: shown(1) });
                 }
                 roots[0].clone()
             }
@@ -262,17 +215,11 @@ impl TfTree {
             return;
         };
         while let Some(p) = self.pending.front() {
-            let body = self.bodies[usize::from(p.stream == Stream::PoseB)]
-                .clone()
-                .unwrap_or_default();
+            let body = self.bodies[usize::from(p.stream == Stream::PoseB)].clone().unwrap_or_default();
             match self.pose_at(&body, &frame, p.stamp_ns) {
                 Lookup::Ready(pose) => {
                     let p = self.pending.pop_front().expect("front exists");
-                    out.push(BodyPose {
-                        stream: p.stream,
-                        log_time_ns: p.log_time_ns,
-                        pose,
-                    });
+                    out.push(BodyPose { stream: p.stream, log_time_ns: p.log_time_ns, pose });
                 }
                 Lookup::Never => {
                     self.pending.pop_front();
@@ -294,11 +241,7 @@ impl TfTree {
         let mut child = body;
         for _ in 0..=self.edges.len() {
             if child == frame {
-                return Lookup::Ready(pose_stamped(
-                    stamp,
-                    frame,
-                    &iso.unwrap_or_else(Isometry3::identity),
-                ));
+                return Lookup::Ready(pose_stamped(stamp, frame, &iso.unwrap_or_else(Isometry3::identity)));
             }
             let Some(e) = self.edges.get(child) else {
                 return Lookup::Never;
@@ -321,19 +264,11 @@ impl TfTree {
     /// before the oldest pending stamp (or the newest stamp seen), keeping
     /// one before that; give up on poses pending longer than [`MAX_WAIT_NS`].
     fn trim(&mut self) {
-        while self
-            .pending
-            .front()
-            .is_some_and(|p| self.newest - p.stamp_ns > MAX_WAIT_NS)
-        {
+        while self.pending.front().is_some_and(|p| self.newest - p.stamp_ns > MAX_WAIT_NS) {
             self.pending.pop_front();
             self.unresolved += 1;
         }
-        let cutoff = self
-            .pending
-            .front()
-            .map_or(self.newest, |p| p.stamp_ns)
-            .saturating_sub(WINDOW_NS);
+        let cutoff = self.pending.front().map_or(self.newest, |p| p.stamp_ns).saturating_sub(WINDOW_NS);
         for e in self.edges.values_mut() {
             while e.samples.len() > 1 && e.samples[1].0 <= cutoff {
                 e.samples.pop_front();
@@ -353,16 +288,10 @@ enum Lookup<T = PoseStamped> {
 /// An edge's transform at `stamp`, interpolated between its samples.
 fn at(e: &Edge, stamp: i64) -> Lookup<Isometry3<f64>> {
     if e.is_static {
-        return e
-            .samples
-            .back()
-            .map_or(Lookup::Never, |(_, t)| Lookup::Ready(*t));
+        return e.samples.back().map_or(Lookup::Never, |(_, t)| Lookup::Ready(*t));
     }
     let i = e.samples.partition_point(|(s, _)| *s < stamp);
-    match (
-        i.checked_sub(1).and_then(|j| e.samples.get(j)),
-        e.samples.get(i),
-    ) {
+    match (i.checked_sub(1).and_then(|j| e.samples.get(j)), e.samples.get(i)) {
         (_, Some((s1, t1))) if *s1 == stamp => Lookup::Ready(*t1),
         (Some((s0, t0)), Some((s1, t1))) => {
             let f = (stamp - s0) as f64 / (s1 - s0) as f64;
@@ -383,11 +312,7 @@ fn isometry(t: &TransformStamped) -> Isometry3<f64> {
 fn normalized(t: &Isometry3<f64>) -> Isometry3<f64> {
     let q = t.rotation.into_inner();
     let n = q.norm();
-    let q = if n > 0.0 && n.is_finite() {
-        q / n
-    } else {
-        NQuaternion::new(f64::NAN, f64::NAN, f64::NAN, f64::NAN)
-    };
+    let q = if n > 0.0 && n.is_finite() { q / n } else { NQuaternion::new(f64::NAN, f64::NAN, f64::NAN, f64::NAN) };
     Isometry3::from_parts(t.translation, UnitQuaternion::new_unchecked(q))
 }
 
@@ -395,19 +320,7 @@ fn pose_stamped(stamp: i64, frame: &str, iso: &Isometry3<f64>) -> PoseStamped {
     let (t, q) = (iso.translation.vector, iso.rotation.into_inner());
     PoseStamped {
         header: Header::new(stamp, frame),
-        pose: Pose {
-            position: Point {
-                x: t.x,
-                y: t.y,
-                z: t.z,
-            },
-            orientation: Quaternion {
-                x: q.i,
-                y: q.j,
-                z: q.k,
-                w: q.w,
-            },
-        },
+        pose: Pose { position: Point { x: t.x, y: t.y, z: t.z }, orientation: Quaternion { x: q.i, y: q.j, z: q.k, w: q.w } },
     }
 }
 

@@ -109,16 +109,12 @@ impl Stream {
     /// The ROS message type the stream carries.
     pub fn message_type(self) -> &'static str {
         match self {
-            Stream::PoseA | Stream::PoseB | Stream::SimPoseA | Stream::SimPoseB => {
-                "geometry_msgs/msg/PoseStamped"
-            }
+            Stream::PoseA | Stream::PoseB | Stream::SimPoseA | Stream::SimPoseB => "geometry_msgs/msg/PoseStamped",
             Stream::Tf => "tf2_msgs/msg/TFMessage",
             Stream::CatenarySetpoint => "catenary_msgs/msg/CatenarySetpoint",
             Stream::SetpointA | Stream::SetpointB => "catenary_msgs/msg/QuadSetpoint",
             Stream::CatenaryState | Stream::SimCable => "catenary_msgs/msg/CatenaryState",
-            Stream::LowestPoint | Stream::LowestPointDesired | Stream::SimLowestPoint | Stream::SimHook => {
-                "geometry_msgs/msg/PointStamped"
-            }
+            Stream::LowestPoint | Stream::LowestPointDesired | Stream::SimLowestPoint | Stream::SimHook => "geometry_msgs/msg/PointStamped",
             Stream::ControlA | Stream::ControlB => "catenary_msgs/msg/QuadControl",
         }
     }
@@ -139,15 +135,7 @@ pub struct TopicMap {
 
 impl Default for TopicMap {
     fn default() -> Self {
-        TopicMap {
-            topics: Stream::ALL
-                .iter()
-                .map(|s| (s.topic().to_string(), *s))
-                .collect(),
-            body_a: None,
-            body_b: None,
-            frame: None,
-        }
+        TopicMap { topics: Stream::ALL.iter().map(|s| (s.topic().to_string(), *s)).collect(), body_a: None, body_b: None, frame: None }
     }
 }
 
@@ -175,10 +163,7 @@ impl TopicMap {
     }
     /// The topic a stream is read from.
     pub fn topic_of(&self, stream: Stream) -> Option<&str> {
-        self.topics
-            .iter()
-            .find(|(_, s)| **s == stream)
-            .map(|(t, _)| t.as_str())
+        self.topics.iter().find(|(_, s)| **s == stream).map(|(t, _)| t.as_str())
     }
     /// The pose stream a named body (tf child frame / NamedPose name) feeds.
     pub fn stream_of_body(&self, name: &str) -> Option<Stream> {

@@ -42,16 +42,7 @@ use crate::topics::{POSE_A, POSE_B, WORLD_FRAME};
 const MAX_LINE: u64 = 64 << 10;
 const UTF8_BOM: &[u8] = b"\xef\xbb\xbf";
 const TUM_COLUMNS: [&str; 8] = ["timestamp", "tx", "ty", "tz", "qx", "qy", "qz", "qw"];
-const EUROC_COLUMNS: [&str; 8] = [
-    "#timestamp",
-    "p_x",
-    "p_y",
-    "p_z",
-    "q_w",
-    "q_x",
-    "q_y",
-    "q_z",
-];
+const EUROC_COLUMNS: [&str; 8] = ["#timestamp", "p_x", "p_y", "p_z", "q_w", "q_x", "q_y", "q_z"];
 
 /// A trajectory file format.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -82,13 +73,7 @@ pub fn detect_trajectory(head: &[u8]) -> Option<TrajectoryFormat> {
         if t.is_empty() {
             continue;
         }
-        if first
-            && t.contains(',')
-            && t.trim_start_matches(['#', ' '])
-                .to_ascii_lowercase()
-                .starts_with("timestamp")
-            && t.starts_with('#')
-        {
+        if first && t.contains(',') && t.trim_start_matches(['#', ' ']).to_ascii_lowercase().starts_with("timestamp") && t.starts_with('#') {
             return Some(TrajectoryFormat::Euroc);
         }
         first = false;
@@ -97,21 +82,17 @@ pub fn detect_trajectory(head: &[u8]) -> Option<TrajectoryFormat> {
         }
         if t.contains(',') {
             let fields: Vec<&str> = t.split(',').collect();
-            return (fields.len() >= 8 && fields[..8].iter().all(|f| numeric(f)))
-                .then_some(TrajectoryFormat::Euroc);
+            return (fields.len() >= 8 && fields[..8].iter().all(|f| numeric(f))).then_some(TrajectoryFormat::Euroc);
         }
         let fields: Vec<&str> = t.split_whitespace().collect();
-        return (fields.len() == 8 && fields.iter().all(|f| numeric(f)))
-            .then_some(TrajectoryFormat::Tum);
+        return (fields.len() == 8 && fields.iter().all(|f| numeric(f))).then_some(TrajectoryFormat::Tum);
     }
     None
 }
 
 /// The body a trajectory file belongs to: its file stem (`cf1.tum` → `cf1`).
 pub fn body_name(path: &Path) -> String {
-    path.file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default()
+    path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
 }
 
 /// A decimal number (`-12.5`, `1.4e+09`, `7`) times 10^`scale`, as an
@@ -129,9 +110,7 @@ pub fn parse_decimal_scaled(text: &str, scale: i32) -> std::result::Result<i64, 
         None => (s, None),
     };
     let (int, frac) = mantissa.split_once('.').unwrap_or((mantissa, ""));
-    if int.is_empty() && frac.is_empty()
-        || !int.bytes().chain(frac.bytes()).all(|b| b.is_ascii_digit())
-    {
+    if int.is_empty() && frac.is_empty() || !int.bytes().chain(frac.bytes()).all(|b| b.is_ascii_digit()) {
         return Err("not a decimal number");
     }
     let exp: i64 = match exp {
@@ -143,11 +122,7 @@ pub fn parse_decimal_scaled(text: &str, scale: i32) -> std::result::Result<i64, 
             }
             // Beyond ±10⁷ the value is 0 or out of range anyway.
             let trimmed = digits.trim_start_matches('0');
-            let e = if trimmed.len() > 7 {
-                10_000_000
-            } else {
-                trimmed.parse().unwrap_or(0)
-            };
+            let e = if trimmed.len() > 7 { 10_000_000 } else { trimmed.parse().unwrap_or(0) };
             if exp.starts_with('-') { -e } else { e }
         }
     };
@@ -169,15 +144,10 @@ pub fn parse_decimal_scaled(text: &str, scale: i32) -> std::result::Result<i64, 
     }
     // Round what lies past `cut`: half to even.
     let rest = |i: i64| {
-        if i >= 0 && i < n {
-            digits[i as usize]
-        } else {
-            0
-        }
+        if i >= 0 && i < n { digits[i as usize] } else { 0 }
     };
     let first = rest(cut);
-    let more =
-        (cut.max(0) + 1..n).any(|i| rest(i) != 0) || (cut < 0 && digits.iter().any(|&d| d != 0));
+    let more = (cut.max(0) + 1..n).any(|i| rest(i) != 0) || (cut < 0 && digits.iter().any(|&d| d != 0));
     let up = match first {
         6..=9 => true,
         5 => more || value % 2 == 1,
@@ -191,11 +161,7 @@ pub fn parse_decimal_scaled(text: &str, scale: i32) -> std::result::Result<i64, 
             return Err("out of range");
         }
     }
-    Ok(if negative {
-        (value as i128).wrapping_neg() as i64
-    } else {
-        value as i64
-    })
+    Ok(if negative { (value as i128).wrapping_neg() as i64 } else { value as i64 })
 }
 
 /// Nanoseconds from decimal seconds, exactly (see [`parse_decimal_scaled`]).
@@ -204,11 +170,7 @@ pub fn seconds_to_ns(text: &str) -> std::result::Result<i64, &'static str> {
 }
 
 fn csv_err(path: &Path, row: u64, what: impl Into<String>) -> RecordError {
-    RecordError::Csv {
-        path: PathBuf::from(path),
-        row,
-        what: what.into(),
-    }
+    RecordError::Csv { path: PathBuf::from(path), row, what: what.into() }
 }
 
 /// Streams the poses of one trajectory file: `(stamp_ns, PoseStamped)` in
@@ -231,10 +193,7 @@ impl TrajectoryReader {
         let path = path.as_ref();
         let mut file = File::open(path).map_err(|e| RecordError::io(path, e))?;
         let mut head = Vec::with_capacity(4096);
-        (&mut file)
-            .take(4096)
-            .read_to_end(&mut head)
-            .map_err(|e| RecordError::io(path, e))?;
+        (&mut file).take(4096).read_to_end(&mut head).map_err(|e| RecordError::io(path, e))?;
         let format = detect_trajectory(&head).ok_or_else(|| {
             RecordError::bad_file(path, "not a trajectory file: neither TUM (8 numbers a line: timestamp tx ty tz qx qy qz qw) nor EuRoC CSV (#timestamp [ns],p_x,p_y,p_z,q_w,q_x,q_y,q_z)")
         })?;
@@ -242,10 +201,7 @@ impl TrajectoryReader {
     }
 
     /// Open a file known to be in `format`.
-    pub fn with_format(
-        path: impl AsRef<Path>,
-        format: TrajectoryFormat,
-    ) -> Result<TrajectoryReader> {
+    pub fn with_format(path: impl AsRef<Path>, format: TrajectoryFormat) -> Result<TrajectoryReader> {
         let path = path.as_ref();
         let file = File::open(path).map_err(|e| RecordError::io(path, e))?;
         Ok(TrajectoryReader {
@@ -278,9 +234,7 @@ impl TrajectoryReader {
             return None;
         }
         self.line.clear();
-        let read = (&mut self.input)
-            .take(MAX_LINE + 1)
-            .read_until(b'\n', &mut self.line);
+        let read = (&mut self.input).take(MAX_LINE + 1).read_until(b'\n', &mut self.line);
         match read {
             Ok(0) => {
                 self.done = true;
@@ -295,11 +249,7 @@ impl TrajectoryReader {
         self.row += 1;
         if self.line.len() as u64 > MAX_LINE {
             self.done = true;
-            return Some(Err(csv_err(
-                &self.path,
-                self.row,
-                format!("line longer than {MAX_LINE} bytes"),
-            )));
+            return Some(Err(csv_err(&self.path, self.row, format!("line longer than {MAX_LINE} bytes"))));
         }
         if self.row == 1 && self.line.starts_with(UTF8_BOM) {
             self.line.drain(..UTF8_BOM.len());
@@ -330,28 +280,14 @@ impl TrajectoryReader {
             TrajectoryFormat::Tum => {
                 let f: Vec<&str> = t.split_whitespace().collect();
                 if f.len() != 8 {
-                    return Some(Err(csv_err(
-                        path,
-                        row,
-                        format!(
-                            "{} fields, expected 8 (timestamp tx ty tz qx qy qz qw)",
-                            f.len()
-                        ),
-                    )));
+                    return Some(Err(csv_err(path, row, format!("{} fields, expected 8 (timestamp tx ty tz qx qy qz qw)", f.len()))));
                 }
                 (f, &TUM_COLUMNS)
             }
             TrajectoryFormat::Euroc => {
                 let f: Vec<&str> = t.split(',').map(str::trim).collect();
                 if f.len() < 8 {
-                    return Some(Err(csv_err(
-                        path,
-                        row,
-                        format!(
-                            "{} fields, expected at least 8 (#timestamp [ns],p_x,p_y,p_z,q_w,q_x,q_y,q_z)",
-                            f.len()
-                        ),
-                    )));
+                    return Some(Err(csv_err(path, row, format!("{} fields, expected at least 8 (#timestamp [ns],p_x,p_y,p_z,q_w,q_x,q_y,q_z)", f.len()))));
                 }
                 (f, &EUROC_COLUMNS)
             }
@@ -364,20 +300,8 @@ impl TrajectoryReader {
         let stamp = match stamp {
             Ok(s) => s,
             Err(why) => {
-                let unit = if self.format == TrajectoryFormat::Tum {
-                    "seconds"
-                } else {
-                    "nanoseconds"
-                };
-                return Some(Err(csv_err(
-                    path,
-                    row,
-                    format!(
-                        "{}: {:?} is {why} ({unit} as a decimal)",
-                        column(0),
-                        fields[0]
-                    ),
-                )));
+                let unit = if self.format == TrajectoryFormat::Tum { "seconds" } else { "nanoseconds" };
+                return Some(Err(csv_err(path, row, format!("{}: {:?} is {why} ({unit} as a decimal)", column(0), fields[0]))));
             }
         };
         let mut v = [0f64; 7];
@@ -386,71 +310,26 @@ impl TrajectoryReader {
             *slot = match f.parse::<f64>() {
                 Ok(x) if x.is_finite() => x,
                 Ok(_) => {
-                    return Some(Err(csv_err(
-                        path,
-                        row,
-                        format!("{}: {f:?} is not finite", column(k + 1)),
-                    )));
+                    return Some(Err(csv_err(path, row, format!("{}: {f:?} is not finite", column(k + 1)))));
                 }
                 Err(_) => {
-                    return Some(Err(csv_err(
-                        path,
-                        row,
-                        format!("{}: {f:?} is not a number", column(k + 1)),
-                    )));
+                    return Some(Err(csv_err(path, row, format!("{}: {f:?} is not a number", column(k + 1)))));
                 }
             };
         }
         let orientation = match self.format {
-            TrajectoryFormat::Tum => Quaternion {
-                x: v[3],
-                y: v[4],
-                z: v[5],
-                w: v[6],
-            },
-            TrajectoryFormat::Euroc => Quaternion {
-                w: v[3],
-                x: v[4],
-                y: v[5],
-                z: v[6],
-            },
+            TrajectoryFormat::Tum => Quaternion { x: v[3], y: v[4], z: v[5], w: v[6] },
+            TrajectoryFormat::Euroc => Quaternion { w: v[3], x: v[4], y: v[5], z: v[6] },
         };
-        if [orientation.x, orientation.y, orientation.z, orientation.w]
-            .iter()
-            .all(|&c| c == 0.0)
-        {
-            return Some(Err(csv_err(
-                path,
-                row,
-                "the quaternion is zero (no rotation is)",
-            )));
+        if [orientation.x, orientation.y, orientation.z, orientation.w].iter().all(|&c| c == 0.0) {
+            return Some(Err(csv_err(path, row, "the quaternion is zero (no rotation is)")));
         }
         if let Some(last) = self.last_stamp.filter(|&l| stamp < l) {
-            return Some(Err(csv_err(
-                path,
-                row,
-                format!(
-                    "stamp {} ns is before the previous pose's {last} ns (stamps must not go backwards)",
-                    stamp
-                ),
-            )));
+            return Some(Err(csv_err(path, row, format!("stamp {} ns is before the previous pose's {last} ns (stamps must not go backwards)", stamp))));
         }
         self.last_stamp = Some(stamp);
-        let pose = Pose {
-            position: Point {
-                x: v[0],
-                y: v[1],
-                z: v[2],
-            },
-            orientation,
-        };
-        Some(Ok((
-            stamp,
-            PoseStamped {
-                header: Header::new(stamp, WORLD_FRAME),
-                pose,
-            },
-        )))
+        let pose = Pose { position: Point { x: v[0], y: v[1], z: v[2] }, orientation };
+        Some(Ok((stamp, PoseStamped { header: Header::new(stamp, WORLD_FRAME), pose })))
     }
 }
 
@@ -458,24 +337,12 @@ impl TrajectoryReader {
 /// `p_…_x`, `q_…_w` pattern: positions x y z, then the quaternion w x y z.
 fn check_euroc_header(path: &Path, row: u64, line: &str) -> Result<()> {
     let names: Vec<&str> = line.split(',').map(str::trim).collect();
-    let want = [
-        ("p", "x"),
-        ("p", "y"),
-        ("p", "z"),
-        ("q", "w"),
-        ("q", "x"),
-        ("q", "y"),
-        ("q", "z"),
-    ];
+    let want = [("p", "x"), ("p", "y"), ("p", "z"), ("q", "w"), ("q", "x"), ("q", "y"), ("q", "z")];
     for (i, (kind, axis)) in want.iter().enumerate() {
         let Some(name) = names.get(i + 1) else {
             return Ok(());
         };
-        let base = name
-            .split([' ', '['])
-            .next()
-            .unwrap_or("")
-            .to_ascii_lowercase();
+        let base = name.split([' ', '[']).next().unwrap_or("").to_ascii_lowercase();
         let (Some(k), Some(a)) = (base.split('_').next(), base.rsplit('_').next()) else {
             return Ok(());
         };
@@ -483,14 +350,7 @@ fn check_euroc_header(path: &Path, row: u64, line: &str) -> Result<()> {
             return Ok(()); // not the p_/q_ naming: go by position, as evo does
         }
         if (k, a) != (*kind, *axis) {
-            return Err(csv_err(
-                path,
-                row,
-                format!(
-                    "column {} is {name:?}, expected {kind}_{axis} (EuRoC order: p_x p_y p_z q_w q_x q_y q_z)",
-                    i + 2
-                ),
-            ));
+            return Err(csv_err(path, row, format!("column {} is {name:?}, expected {kind}_{axis} (EuRoC order: p_x p_y p_z q_w q_x q_y q_z)", i + 2)));
         }
     }
     Ok(())
@@ -566,34 +426,16 @@ impl TrajectoryPair {
             let next = match reader.next() {
                 Some(Ok(first)) if first.0 >= 0 => first,
                 Some(Ok(first)) => {
-                    return Err(csv_err(
-                        path,
-                        reader.row,
-                        format!("stamp {} ns is negative: not a log time", first.0),
-                    ));
+                    return Err(csv_err(path, reader.row, format!("stamp {} ns is negative: not a log time", first.0)));
                 }
                 Some(Err(e)) => return Err(e),
                 None => return Err(csv_err(path, reader.row, "no poses in the file")),
             };
-            Ok(Side {
-                reader,
-                next: Some(next),
-                channel: pose_channel(topic),
-                sequence: 0,
-            })
+            Ok(Side { reader, next: Some(next), channel: pose_channel(topic), sequence: 0 })
         };
         let sides = files.iter().zip([POSE_A, POSE_B]).map(|(f, topic)| side(f, topic)).collect::<Result<Vec<Side>>>()?;
-        let topics = [POSE_A, POSE_B][..sides.len()]
-            .iter()
-            .map(|t| (t.to_string(), PoseStamped::TYPE.to_string()))
-            .collect();
-        Ok(TrajectoryPair {
-            sides,
-            buf: Vec::with_capacity(128),
-            damage: Damage::default(),
-            first_error: None,
-            topics,
-        })
+        let topics = [POSE_A, POSE_B][..sides.len()].iter().map(|t| (t.to_string(), PoseStamped::TYPE.to_string())).collect();
+        Ok(TrajectoryPair { sides, buf: Vec::with_capacity(128), damage: Damage::default(), first_error: None, topics })
     }
 
     /// The bodies' names (file stems), A then B.
@@ -633,11 +475,7 @@ impl TrajectoryPair {
                 None => break None,
                 Some(Ok(p)) if p.0 >= 0 => break Some(p),
                 Some(Ok(p)) => {
-                    let e = csv_err(
-                        &side.reader.path,
-                        side.reader.row,
-                        format!("stamp {} ns is negative: not a log time", p.0),
-                    );
+                    let e = csv_err(&side.reader.path, side.reader.row, format!("stamp {} ns is negative: not a log time", p.0));
                     Self::skip(&mut self.damage, &mut self.first_error, e);
                 }
                 Some(Err(e)) => {
@@ -672,13 +510,7 @@ impl TrajectoryPair {
                     let side = &mut self.sides[i];
                     let sequence = side.sequence;
                     side.sequence = side.sequence.wrapping_add(1);
-                    return Some(RawMessage {
-                        channel: &side.channel,
-                        sequence,
-                        log_time: stamp as u64,
-                        publish_time: stamp as u64,
-                        data: &self.buf,
-                    });
+                    return Some(RawMessage { channel: &side.channel, sequence, log_time: stamp as u64, publish_time: stamp as u64, data: &self.buf });
                 }
                 Err(e) => {
                     let path = self.sides[i].reader.path.clone();
@@ -728,61 +560,23 @@ mod tests {
         ] {
             assert_eq!(seconds_to_ns(text), Ok(ns), "{text}");
         }
-        for bad in [
-            "",
-            ".",
-            "1.2.3",
-            "abc",
-            "1e",
-            "1e+",
-            "nan",
-            "inf",
-            "0x10",
-            "1_000",
-            "- 1",
-            "9223372036.854775808",
-            "1e19",
-            "1e99999999999",
-        ] {
+        for bad in ["", ".", "1.2.3", "abc", "1e", "1e+", "nan", "inf", "0x10", "1_000", "- 1", "9223372036.854775808", "1e19", "1e99999999999"] {
             assert!(seconds_to_ns(bad).is_err(), "{bad:?}");
         }
-        assert_eq!(
-            parse_decimal_scaled("1403636579758555699", 0),
-            Ok(1_403_636_579_758_555_699)
-        );
+        assert_eq!(parse_decimal_scaled("1403636579758555699", 0), Ok(1_403_636_579_758_555_699));
         assert_eq!(parse_decimal_scaled("1e-99999999999", 0), Ok(0));
     }
 
     #[test]
     fn formats_are_found_from_content() {
         use TrajectoryFormat::*;
-        assert_eq!(
-            detect_trajectory(b"# comment\n\n1.5 1 2 3 0 0 0 1\n"),
-            Some(Tum)
-        );
-        assert_eq!(
-            detect_trajectory(b"1.5\t1  2 3 0 0 0 1\r\n2 1 2 3 0 0"),
-            Some(Tum)
-        );
-        assert_eq!(
-            detect_trajectory(
-                b"#timestamp [ns],p_x [m],p_y [m],p_z [m],q_w [],q_x [],q_y [],q_z []\n1,2"
-            ),
-            Some(Euroc)
-        );
-        assert_eq!(
-            detect_trajectory(b"\xef\xbb\xbf#timestamp, p_RS_R_x [m], p_RS_R_y [m]\n"),
-            Some(Euroc)
-        );
-        assert_eq!(
-            detect_trajectory(b"1403636579758555699,1,2,3,1,0,0,0,9\n"),
-            Some(Euroc)
-        );
+        assert_eq!(detect_trajectory(b"# comment\n\n1.5 1 2 3 0 0 0 1\n"), Some(Tum));
+        assert_eq!(detect_trajectory(b"1.5\t1  2 3 0 0 0 1\r\n2 1 2 3 0 0"), Some(Tum));
+        assert_eq!(detect_trajectory(b"#timestamp [ns],p_x [m],p_y [m],p_z [m],q_w [],q_x [],q_y [],q_z []\n1,2"), Some(Euroc));
+        assert_eq!(detect_trajectory(b"\xef\xbb\xbf#timestamp, p_RS_R_x [m], p_RS_R_y [m]\n"), Some(Euroc));
+        assert_eq!(detect_trajectory(b"1403636579758555699,1,2,3,1,0,0,0,9\n"), Some(Euroc));
         assert_eq!(detect_trajectory(b"1.5 1 2 3 0 0 0\n"), None);
-        assert_eq!(
-            detect_trajectory(b"Format Version,1.23,Take Name,x\n"),
-            None
-        );
+        assert_eq!(detect_trajectory(b"Format Version,1.23,Take Name,x\n"), None);
         assert_eq!(detect_trajectory(b"\x89MCAP0\r\n"), None);
         assert_eq!(detect_trajectory(b"# only comments\n"), None);
     }
@@ -804,27 +598,9 @@ mod tests {
         let b = read_trajectory(&euroc).unwrap();
         assert_eq!(a, b);
         assert_eq!(a[0].0, 1_403_636_579_758_555_699);
-        assert_eq!(
-            a[0].1.header,
-            Header::new(1_403_636_579_758_555_699, "world")
-        );
-        assert_eq!(
-            a[0].1.pose.orientation,
-            Quaternion {
-                x: 0.1,
-                y: 0.2,
-                z: 0.3,
-                w: 0.9
-            }
-        );
-        assert_eq!(
-            a[0].1.pose.position,
-            Point {
-                x: 1.0,
-                y: -2.5,
-                z: 0.3
-            }
-        );
+        assert_eq!(a[0].1.header, Header::new(1_403_636_579_758_555_699, "world"));
+        assert_eq!(a[0].1.pose.orientation, Quaternion { x: 0.1, y: 0.2, z: 0.3, w: 0.9 });
+        assert_eq!(a[0].1.pose.position, Point { x: 1.0, y: -2.5, z: 0.3 });
         assert_eq!(TrajectoryReader::open(&tum).unwrap().body(), "cf1");
     }
 
@@ -835,33 +611,13 @@ mod tests {
         for (text, line, want) in [
             ("1 0 0 0 0 0 1\n", 1, "7 fields, expected 8"),
             ("1 0 0 0 0 0 0 1 9\n", 1, "9 fields"),
-            (
-                "1 0 zero 0 0 0 0 1\n",
-                1,
-                "column 3 (ty): \"zero\" is not a number",
-            ),
-            (
-                "1x 0 0 0 0 0 0 1\n",
-                1,
-                "column 1 (timestamp): \"1x\" is not a decimal number",
-            ),
-            (
-                "1 0 0 0 nan 0 0 1\n",
-                1,
-                "column 5 (qx): \"nan\" is not finite",
-            ),
-            (
-                "1 0 0 inf 0 0 0 1\n",
-                1,
-                "column 4 (tz): \"inf\" is not finite",
-            ),
+            ("1 0 zero 0 0 0 0 1\n", 1, "column 3 (ty): \"zero\" is not a number"),
+            ("1x 0 0 0 0 0 0 1\n", 1, "column 1 (timestamp): \"1x\" is not a decimal number"),
+            ("1 0 0 0 nan 0 0 1\n", 1, "column 5 (qx): \"nan\" is not finite"),
+            ("1 0 0 inf 0 0 0 1\n", 1, "column 4 (tz): \"inf\" is not finite"),
             ("1 0 0 0 0 0 0 0\n", 1, "quaternion is zero"),
             ("1 0 0 0 0 -0 0 0.0\n", 1, "quaternion is zero"),
-            (
-                "2 0 0 0 0 0 0 1\n# c\n1.5 0 0 0 0 0 0 1\n",
-                3,
-                "stamps must not go backwards",
-            ),
+            ("2 0 0 0 0 0 0 1\n# c\n1.5 0 0 0 0 0 0 1\n", 3, "stamps must not go backwards"),
             ("1e30 0 0 0 0 0 0 1\n", 1, "out of range"),
         ] {
             let p = write(dir.path(), "t.tum", &format!("{good}{text}"));
@@ -869,42 +625,19 @@ mod tests {
             let mut r = TrajectoryReader::open(&p).unwrap();
             assert!(r.next().unwrap().is_ok());
             let e = r.find_map(|x| x.err()).unwrap().to_string();
-            assert!(
-                e.starts_with(&format!("{}:{}: ", p.display(), line + 1))
-                    && e.contains(want)
-                    && !e.contains('\n'),
-                "{text:?}: {e}"
-            );
+            assert!(e.starts_with(&format!("{}:{}: ", p.display(), line + 1)) && e.contains(want) && !e.contains('\n'), "{text:?}: {e}");
         }
-        let p = write(
-            dir.path(),
-            "e.csv",
-            "#timestamp [ns],p_x [m],p_y [m],p_z [m],q_x [],q_y [],q_z [],q_w []\n1,0,0,0,0,0,0,1\n",
-        );
+        let p = write(dir.path(), "e.csv", "#timestamp [ns],p_x [m],p_y [m],p_z [m],q_x [],q_y [],q_z [],q_w []\n1,0,0,0,0,0,0,1\n");
         let e = read_trajectory(&p).unwrap_err().to_string();
-        assert!(
-            e.contains("e.csv:1: column 5 is \"q_x []\", expected q_w"),
-            "{e}"
-        );
-        let p = write(
-            dir.path(),
-            "e2.csv",
-            "#timestamp [ns],p_x [m],p_y [m],p_z [m],q_w [],q_x [],q_y [],q_z []\n1.5,0,0,0,1,0,0\n",
-        );
+        assert!(e.contains("e.csv:1: column 5 is \"q_x []\", expected q_w"), "{e}");
+        let p = write(dir.path(), "e2.csv", "#timestamp [ns],p_x [m],p_y [m],p_z [m],q_w [],q_x [],q_y [],q_z []\n1.5,0,0,0,1,0,0\n");
         let e = read_trajectory(&p).unwrap_err().to_string();
         assert!(e.contains("e2.csv:2: 7 fields, expected at least 8"), "{e}");
         let p = write(dir.path(), "n.txt", "hello\n");
         let e = read_trajectory(&p).unwrap_err().to_string();
-        assert!(
-            e.contains("n.txt") && e.contains("not a trajectory file"),
-            "{e}"
-        );
+        assert!(e.contains("n.txt") && e.contains("not a trajectory file"), "{e}");
         // A bad line is skipped: reading goes on after it.
-        let p = write(
-            dir.path(),
-            "s.tum",
-            "1 0 0 0 0 0 0 1\n2 0 0 0 0 0 0\n3 0 0 0 0 0 0 1\n",
-        );
+        let p = write(dir.path(), "s.tum", "1 0 0 0 0 0 0 1\n2 0 0 0 0 0 0\n3 0 0 0 0 0 0 1\n");
         let r: Vec<_> = TrajectoryReader::open(&p).unwrap().collect();
         assert!(r[0].is_ok() && r[1].is_err() && r[2].as_ref().unwrap().0 == 3_000_000_000);
     }
@@ -932,16 +665,10 @@ mod tests {
             }
             std::fs::write(&path, &b).unwrap();
             match read_trajectory(&path) {
-                Ok(poses) => assert!(
-                    poses.windows(2).all(|w| w[0].0 <= w[1].0),
-                    "trial {trial}: stamps in order"
-                ),
+                Ok(poses) => assert!(poses.windows(2).all(|w| w[0].0 <= w[1].0), "trial {trial}: stamps in order"),
                 Err(e) => {
                     let e = e.to_string();
-                    assert!(
-                        e.contains("m.txt") && !e.contains('\n'),
-                        "trial {trial}: {e}"
-                    );
+                    assert!(e.contains("m.txt") && !e.contains('\n'), "trial {trial}: {e}");
                 }
             }
         }
@@ -950,11 +677,7 @@ mod tests {
     #[test]
     fn a_pair_merges_in_stamp_order_as_cdr_poses() {
         let dir = tempfile::tempdir().unwrap();
-        let a = write(
-            dir.path(),
-            "cf1.tum",
-            "0.010 1 0 0 0 0 0 1\n0.030 2 0 0 0 0 0 1\nbad line\n0.050 3 0 0 0 0 0 1\n",
-        );
+        let a = write(dir.path(), "cf1.tum", "0.010 1 0 0 0 0 0 1\n0.030 2 0 0 0 0 0 1\nbad line\n0.050 3 0 0 0 0 0 1\n");
         let b = write(
             dir.path(),
             "cf2.csv",
@@ -964,13 +687,7 @@ mod tests {
         assert_eq!(pair.bodies(), ["cf1".to_string(), "cf2".to_string()]);
         let mut got = Vec::new();
         while let Some(m) = pair.next_raw() {
-            assert_eq!(
-                (
-                    m.channel.schema_name.as_str(),
-                    m.channel.message_encoding.as_str()
-                ),
-                ("geometry_msgs/msg/PoseStamped", "cdr")
-            );
+            assert_eq!((m.channel.schema_name.as_str(), m.channel.message_encoding.as_str()), ("geometry_msgs/msg/PoseStamped", "cdr"));
             let p: PoseStamped = cdr::decode(m.data).unwrap();
             assert_eq!(p.header.stamp_ns as u64, m.log_time);
             got.push((m.channel.topic.clone(), m.log_time, p.pose.position.x));

@@ -41,11 +41,7 @@ impl<'a> Cursor<'a> {
     }
     pub fn bytes(&mut self, n: u64) -> WireResult<&'a [u8]> {
         if n > self.rest.len() as u64 {
-            return Err(WireError(format!(
-                "{}: field of {n} bytes but only {} remain",
-                self.what,
-                self.rest.len()
-            )));
+            return Err(WireError(format!("{}: field of {n} bytes but only {} remain", self.what, self.rest.len())));
         }
         let (head, tail) = self.rest.split_at(n as usize);
         self.rest = tail;
@@ -96,12 +92,7 @@ pub fn schema(body: &[u8]) -> WireResult<Schema<'_>> {
     let name = c.string()?;
     let encoding = c.string()?;
     let n = c.u32()?;
-    Ok(Schema {
-        id,
-        name,
-        encoding,
-        data: c.bytes(u64::from(n))?,
-    })
+    Ok(Schema { id, name, encoding, data: c.bytes(u64::from(n))? })
 }
 
 /// A Channel record.
@@ -116,13 +107,7 @@ pub struct Channel<'a> {
 
 pub fn channel(body: &[u8]) -> WireResult<Channel<'_>> {
     let mut c = Cursor::new(body, "channel record");
-    Ok(Channel {
-        id: c.u16()?,
-        schema_id: c.u16()?,
-        topic: c.string()?,
-        message_encoding: c.string()?,
-        metadata: c.string_map()?,
-    })
+    Ok(Channel { id: c.u16()?, schema_id: c.u16()?, topic: c.string()?, message_encoding: c.string()?, metadata: c.string_map()? })
 }
 
 /// A Message record.
@@ -137,13 +122,7 @@ pub struct Message<'a> {
 
 pub fn message(body: &[u8]) -> WireResult<Message<'_>> {
     let mut c = Cursor::new(body, "message record");
-    Ok(Message {
-        channel_id: c.u16()?,
-        sequence: c.u32()?,
-        log_time: c.u64()?,
-        publish_time: c.u64()?,
-        data: c.rest(),
-    })
+    Ok(Message { channel_id: c.u16()?, sequence: c.u32()?, log_time: c.u64()?, publish_time: c.u64()?, data: c.rest() })
 }
 
 /// A Metadata record.
@@ -174,15 +153,7 @@ pub fn chunk_header(body: &[u8]) -> WireResult<ChunkHeader> {
     let compression = c.string()?.to_string();
     let compressed_size = c.u64()?;
     let header_len = (body.len() - c.rest().len()) as u64;
-    Ok(ChunkHeader {
-        message_start_time,
-        message_end_time,
-        uncompressed_size,
-        uncompressed_crc,
-        compression,
-        compressed_size,
-        header_len,
-    })
+    Ok(ChunkHeader { message_start_time, message_end_time, uncompressed_size, uncompressed_crc, compression, compressed_size, header_len })
 }
 
 /// A record: opcode, body, bytes used including opcode and length.
@@ -240,10 +211,7 @@ mod tests {
         body.extend_from_slice(&(map.len() as u32).to_le_bytes());
         body.extend_from_slice(&map);
         let c = channel(&body).unwrap();
-        assert_eq!(
-            (c.id, c.schema_id, c.topic, c.message_encoding),
-            (7, 2, "/cf_a/pose", "cdr")
-        );
+        assert_eq!((c.id, c.schema_id, c.topic, c.message_encoding), (7, 2, "/cf_a/pose", "cdr"));
         assert_eq!(c.metadata["k"], "v");
     }
 }

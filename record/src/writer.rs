@@ -29,12 +29,7 @@ pub struct WriterOptions {
 
 impl Default for WriterOptions {
     fn default() -> Self {
-        WriterOptions {
-            chunk_size: 1 << 20,
-            compression: true,
-            sync_on_flush: false,
-            zstd_level: 1,
-        }
+        WriterOptions { chunk_size: 1 << 20, compression: true, sync_on_flush: false, zstd_level: 1 }
     }
 }
 
@@ -85,11 +80,7 @@ pub struct SchemaSpec {
 impl SchemaSpec {
     /// The `ros2msg` schema of one of this crate's message types.
     pub fn of<T: RosMessage>() -> SchemaSpec {
-        SchemaSpec {
-            name: T::TYPE.into(),
-            encoding: "ros2msg".into(),
-            data: T::schema().as_bytes().to_vec(),
-        }
+        SchemaSpec { name: T::TYPE.into(), encoding: "ros2msg".into(), data: T::schema().as_bytes().to_vec() }
     }
 }
 
@@ -97,10 +88,7 @@ impl LogWriter {
     /// Create (truncate) `path` and write the header (profile `ros2`).
     pub fn create(path: &Path, opts: &WriterOptions) -> Result<LogWriter> {
         let file = File::create(path).map_err(|e| RecordError::io(path, e))?;
-        let sink = FileSink {
-            inner: BufWriter::with_capacity(64 << 10, file),
-            sync_on_flush: opts.sync_on_flush,
-        };
+        let sink = FileSink { inner: BufWriter::with_capacity(64 << 10, file), sync_on_flush: opts.sync_on_flush };
         let options = mcap::WriteOptions::new()
             .profile("ros2")
             .library(concat!("catbench-record ", env!("CARGO_PKG_VERSION")))
@@ -108,12 +96,7 @@ impl LogWriter {
             .compression(opts.compression.then_some(mcap::Compression::Zstd))
             .compression_level(opts.zstd_level);
         let mcap = options.create(sink).map_err(|e| write_error(path, e))?;
-        Ok(LogWriter {
-            mcap,
-            channels: HashMap::new(),
-            path: path.to_path_buf(),
-            messages: 0,
-        })
+        Ok(LogWriter { mcap, channels: HashMap::new(), path: path.to_path_buf(), messages: 0 })
     }
 
     pub fn path(&self) -> &Path {
@@ -127,26 +110,14 @@ impl LogWriter {
 
     /// The channel id for `topic` with `schema`, adding schema and channel on
     /// first use (one channel per topic and schema name).
-    pub fn channel(
-        &mut self,
-        topic: &str,
-        schema: &SchemaSpec,
-        message_encoding: &str,
-        metadata: &BTreeMap<String, String>,
-    ) -> Result<u16> {
+    pub fn channel(&mut self, topic: &str, schema: &SchemaSpec, message_encoding: &str, metadata: &BTreeMap<String, String>) -> Result<u16> {
         let key = (topic.to_string(), schema.name.clone());
         if let Some(id) = self.channels.get(&key) {
             return Ok(*id);
         }
         let path = &self.path;
-        let schema_id = self
-            .mcap
-            .add_schema(&schema.name, &schema.encoding, &schema.data)
-            .map_err(|e| write_error(path, e))?;
-        let id = self
-            .mcap
-            .add_channel(schema_id, topic, message_encoding, metadata)
-            .map_err(|e| write_error(path, e))?;
+        let schema_id = self.mcap.add_schema(&schema.name, &schema.encoding, &schema.data).map_err(|e| write_error(path, e))?;
+        let id = self.mcap.add_channel(schema_id, topic, message_encoding, metadata).map_err(|e| write_error(path, e))?;
         self.channels.insert(key, id);
         Ok(id)
     }
@@ -157,35 +128,16 @@ impl LogWriter {
     }
 
     /// Write one message's encoded bytes; times in nanoseconds.
-    pub fn write(
-        &mut self,
-        channel_id: u16,
-        sequence: u32,
-        log_time: u64,
-        publish_time: u64,
-        data: &[u8],
-    ) -> Result<()> {
-        let header = MessageHeader {
-            channel_id,
-            sequence,
-            log_time,
-            publish_time,
-        };
-        self.mcap
-            .write_to_known_channel(&header, data)
-            .map_err(|e| write_error(&self.path, e))?;
+    pub fn write(&mut self, channel_id: u16, sequence: u32, log_time: u64, publish_time: u64, data: &[u8]) -> Result<()> {
+        let header = MessageHeader { channel_id, sequence, log_time, publish_time };
+        self.mcap.write_to_known_channel(&header, data).map_err(|e| write_error(&self.path, e))?;
         self.messages += 1;
         Ok(())
     }
 
     /// Write a metadata record.
     pub fn write_metadata(&mut self, name: &str, metadata: BTreeMap<String, String>) -> Result<()> {
-        self.mcap
-            .write_metadata(&Metadata {
-                name: name.into(),
-                metadata,
-            })
-            .map_err(|e| write_error(&self.path, e))
+        self.mcap.write_metadata(&Metadata { name: name.into(), metadata }).map_err(|e| write_error(&self.path, e))
     }
 
     /// End the open chunk and hand everything to the OS (and disk, if
@@ -199,9 +151,7 @@ impl LogWriter {
         self.mcap.finish().map_err(|e| write_error(&self.path, e))?;
         let mut sink = self.mcap.into_inner();
         sink.flush().map_err(|e| RecordError::io(&self.path, e))?;
-        sink.inner
-            .stream_position()
-            .map_err(|e| RecordError::io(&self.path, e))
+        sink.inner.stream_position().map_err(|e| RecordError::io(&self.path, e))
     }
 }
 

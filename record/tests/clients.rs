@@ -15,31 +15,16 @@ use python_support::python;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use serde_json::{json, Value};
+use serde_json::{Value, json};
 
 fn script(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../tests/python")
-        .join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/python").join(name)
 }
 
 fn run_decode(py: &Path, mode: &str, log: &Path) -> Vec<Value> {
-    let out = Command::new(py)
-        .arg(script("record_decode.py"))
-        .arg(mode)
-        .arg(log)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{mode}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect()
+    let out = Command::new(py).arg(script("record_decode.py")).arg(mode).arg(log).output().unwrap();
+    assert!(out.status.success(), "{mode}: {}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8(out.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect()
 }
 
 /// Floats as their bit patterns, the way the Python side prints them.
@@ -88,11 +73,7 @@ fn expected(steps: u64) -> Vec<(String, u64, Value)> {
                 record::Message::QuadControl(x) => serde_json::to_value(x),
                 record::Message::NamedPoses(x) => serde_json::to_value(x),
             };
-            all.push((
-                topic.to_string(),
-                common::log_time(i),
-                float_bits(v.unwrap()),
-            ));
+            all.push((topic.to_string(), common::log_time(i), float_bits(v.unwrap())));
         }
     }
     all
@@ -103,11 +84,7 @@ fn assert_same(client: &str, got: &[Value], want: &[(String, u64, Value)]) {
     for (g, (topic, t, msg)) in got.iter().zip(want) {
         assert_eq!(g["topic"], Value::from(topic.as_str()), "{client}");
         assert_eq!(g["log_time"], Value::from(*t), "{client}: {topic}");
-        assert_eq!(
-            lift_stamps(g["msg"].clone()),
-            *msg,
-            "{client}: {topic} at {t}"
-        );
+        assert_eq!(lift_stamps(g["msg"].clone()), *msg, "{client}: {topic} at {t}");
     }
 }
 
@@ -125,14 +102,8 @@ fn mcap_ros2_support_and_rosbags_decode_every_message_exactly() {
     let summary = &run_decode(&py, "summary", &log)[0];
     assert_eq!(summary["profile"], "ros2");
     assert_eq!(summary["messages"], Value::from(want.len() as u64));
-    assert_eq!(
-        summary["topics"]["/cf_a/pose"]["schema"],
-        "geometry_msgs/msg/PoseStamped"
-    );
-    assert_eq!(
-        summary["topics"]["/catenary/state"]["schema_encoding"],
-        "ros2msg"
-    );
+    assert_eq!(summary["topics"]["/cf_a/pose"]["schema"], "geometry_msgs/msg/PoseStamped");
+    assert_eq!(summary["topics"]["/catenary/state"]["schema_encoding"], "ros2msg");
     assert_eq!(summary["topics"]["/tf"]["message_encoding"], "cdr");
     assert_eq!(summary["topics"]["/sim/cable"]["count"], Value::from(steps));
     let params = &summary["metadata"]["catbench"];
@@ -149,31 +120,13 @@ fn rerun_converts_the_log_without_errors() {
     let log = dir.path().join("flight.mcap");
     let rrd = dir.path().join("flight.rrd");
     common::record_flight(&log, 30);
-    let out = Command::new("rerun")
-        .args(["mcap", "convert"])
-        .arg(&log)
-        .arg("-o")
-        .arg(&rrd)
-        .env_remove("RERUN")
-        .output()
-        .expect("rerun on PATH");
+    let out = Command::new("rerun").args(["mcap", "convert"]).arg(&log).arg("-o").arg(&rrd).env_remove("RERUN").output().expect("rerun on PATH");
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "rerun mcap convert failed: {stderr}");
     assert!(!stderr.contains("ERROR"), "rerun reported errors: {stderr}");
-    assert!(
-        stderr.contains("/cf_a/pose") && stderr.contains("/catenary/state"),
-        "{stderr}"
-    );
-    let verify = Command::new("rerun")
-        .args(["rrd", "verify"])
-        .arg(&rrd)
-        .output()
-        .unwrap();
-    assert!(
-        verify.status.success(),
-        "{}",
-        String::from_utf8_lossy(&verify.stderr)
-    );
+    assert!(stderr.contains("/cf_a/pose") && stderr.contains("/catenary/state"), "{stderr}");
+    let verify = Command::new("rerun").args(["rrd", "verify"]).arg(&rrd).output().unwrap();
+    assert!(verify.status.success(), "{}", String::from_utf8_lossy(&verify.stderr));
 }
 
 #[test]
@@ -192,19 +145,9 @@ fn evo_reads_the_pose_and_lowest_point_topics() {
         .output()
         .expect("evo_traj on PATH");
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "evo_traj failed: {stdout}{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(
-        stdout.contains("name:\t/cf_a/pose\ninfos:\t40 poses"),
-        "{stdout}"
-    );
-    assert!(
-        stdout.contains("name:\t/catenary/lowest_point\ninfos:\t40 poses"),
-        "{stdout}"
-    );
+    assert!(out.status.success(), "evo_traj failed: {stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("name:\t/cf_a/pose\ninfos:\t40 poses"), "{stdout}");
+    assert!(stdout.contains("name:\t/catenary/lowest_point\ninfos:\t40 poses"), "{stdout}");
 }
 
 fn float_bits_of(v: &[f64]) -> Vec<u64> {
@@ -242,7 +185,11 @@ fn check_ros1_bag(label: &str, mut r: record::bag1::Bag1Reader, written: &[ros1_
     while let Some(m) = r.next_raw() {
         let w = &written[n];
         let ch = m.channel;
-        assert_eq!((ch.topic.as_str(), ch.schema_name.as_str(), m.log_time, m.publish_time), (w.topic.as_str(), w.type_name.as_str(), w.log_time, w.log_time), "{label}: message {n}");
+        assert_eq!(
+            (ch.topic.as_str(), ch.schema_name.as_str(), m.log_time, m.publish_time),
+            (w.topic.as_str(), w.type_name.as_str(), w.log_time, w.log_time),
+            "{label}: message {n}"
+        );
         assert_eq!((ch.message_encoding.as_str(), ch.schema_encoding.as_str(), m.sequence), ("ros1", "ros1msg", 0), "{label}");
         assert_eq!(ch.metadata["md5sum"].len(), 32, "{label}: {:?}", ch.metadata);
         let d = decoders.entry(ch.topic.clone()).or_insert_with(|| Ros1Decoder::for_channel(ch).unwrap());

@@ -64,26 +64,11 @@ fn a_log_cut_anywhere_yields_every_complete_chunk_and_recovers() {
         let cut_path = dir.path().join("cut.mcap");
         std::fs::write(&cut_path, &bytes[..cut]).unwrap();
         let (got, damage) = read_all(&cut_path);
-        let complete: u64 = ends
-            .iter()
-            .filter(|(end, _)| *end as usize <= cut)
-            .map(|(_, n)| n)
-            .sum();
-        assert!(
-            got.len() as u64 >= complete,
-            "trial {trial} cut {cut}: read {} < {complete} in complete chunks",
-            got.len()
-        );
-        assert_eq!(
-            &all[..got.len()],
-            &got[..],
-            "trial {trial}: messages read are a prefix of the log"
-        );
+        let complete: u64 = ends.iter().filter(|(end, _)| *end as usize <= cut).map(|(_, n)| n).sum();
+        assert!(got.len() as u64 >= complete, "trial {trial} cut {cut}: read {} < {complete} in complete chunks", got.len());
+        assert_eq!(&all[..got.len()], &got[..], "trial {trial}: messages read are a prefix of the log");
         if (got.len() as u64) < total {
-            assert!(
-                !damage.is_clean() || damage.unfinished_files > 0,
-                "trial {trial}: loss must be reported"
-            );
+            assert!(!damage.is_clean() || damage.unfinished_files > 0, "trial {trial}: loss must be reported");
         }
 
         let fixed = dir.path().join("fixed.mcap");
@@ -91,9 +76,7 @@ fn a_log_cut_anywhere_yields_every_complete_chunk_and_recovers() {
         assert_eq!(report.kept, got.len() as u64);
         // The recovered file is valid and indexed for the mcap crate too.
         let fixed_bytes = std::fs::read(&fixed).unwrap();
-        let summary = mcap::Summary::read(&fixed_bytes)
-            .unwrap()
-            .expect("recovered file has a summary");
+        let summary = mcap::Summary::read(&fixed_bytes).unwrap().expect("recovered file has a summary");
         assert_eq!(summary.stats.unwrap().message_count, report.kept);
         let (again, d2) = read_all(&fixed);
         assert_eq!(again, got);
@@ -131,10 +114,7 @@ fn corrupt_one_chunk(index: usize) {
     assert_eq!(damage.chunks_skipped, 1, "{}", damage.summary());
     assert_eq!(damage.unknown_channel, 0, "{}", damage.summary());
     assert_eq!(got.len(), all.len() - lost);
-    let before: u64 = summary.chunk_indexes[..index]
-        .iter()
-        .map(|c| summary.stream_chunk(&bytes, c).unwrap().count() as u64)
-        .sum();
+    let before: u64 = summary.chunk_indexes[..index].iter().map(|c| summary.stream_chunk(&bytes, c).unwrap().count() as u64).sum();
     assert_eq!(&got[..before as usize], &all[..before as usize]);
     assert_eq!(&got[before as usize..], &all[before as usize + lost..]);
     assert!(damage.summary().contains("chunks skipped"));
@@ -195,10 +175,7 @@ fn hostile_lengths_fail_cleanly() {
         let path = dir.path().join("hostile.mcap");
         std::fs::write(&path, &hostile).unwrap();
         let (got, damage) = read_all(&path);
-        assert!(
-            !damage.is_clean() || !damage.errors.is_empty(),
-            "hostile record must be reported"
-        );
+        assert!(!damage.is_clean() || !damage.errors.is_empty(), "hostile record must be reported");
         assert_eq!(got.len(), all.len(), "{}", damage.summary());
     }
 }
@@ -209,10 +186,7 @@ fn not_an_mcap_file_is_a_one_line_error_naming_it() {
     let path = dir.path().join("notes.txt");
     std::fs::write(&path, "hello, this is not a log\n").unwrap();
     let e = FlightReader::open(&path).err().unwrap().to_string();
-    assert!(
-        e.contains("notes.txt") && e.contains("unknown format: not MCAP") && !e.contains('\n'),
-        "{e}"
-    );
+    assert!(e.contains("notes.txt") && e.contains("unknown format: not MCAP") && !e.contains('\n'), "{e}");
 }
 
 #[test]
@@ -222,11 +196,7 @@ fn hundreds_of_damaged_copies_read_and_recover_without_panic() {
     small_chunk_flight(&full, 120);
     let bytes = std::fs::read(&full).unwrap();
     let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
-    let chunks: Vec<(usize, usize)> = summary
-        .chunk_indexes
-        .iter()
-        .map(|c| (c.chunk_start_offset as usize, c.chunk_length as usize))
-        .collect();
+    let chunks: Vec<(usize, usize)> = summary.chunk_indexes.iter().map(|c| (c.chunk_start_offset as usize, c.chunk_length as usize)).collect();
     let mut rng = ChaCha8Rng::seed_from_u64(42);
     let path = dir.path().join("damaged.mcap");
     let fixed = dir.path().join("fixed.mcap");
@@ -261,62 +231,33 @@ fn hundreds_of_damaged_copies_read_and_recover_without_panic() {
                 let n = reader.by_ref().count();
                 let _ = (n, reader.damage().summary());
                 let report = recover(&path, &fixed).unwrap();
-                assert!(
-                    mcap::Summary::read(&std::fs::read(&fixed).unwrap())
-                        .unwrap()
-                        .is_some()
-                );
+                assert!(mcap::Summary::read(&std::fs::read(&fixed).unwrap()).unwrap().is_some());
                 let _ = report.summary();
             }
             Err(e) => assert!(!e.to_string().contains('\n')),
         }
-        assert!(
-            start.elapsed().as_secs() < 10,
-            "trial {trial} took too long"
-        );
+        assert!(start.elapsed().as_secs() < 10, "trial {trial} took too long");
     }
 }
 
 /// A genuine ROS 1 bag of `n` frames (Debian's rosbag), its messages as our
 /// reader gives them intact, and its chunks' (end, messages) from rosbag's index.
-fn ros1_bag(
-    py: &Path,
-    dir: &Path,
-    compression: &str,
-    n: u32,
-) -> (Vec<u8>, Vec<ros1_bags::Raw>, Vec<(usize, usize)>) {
+fn ros1_bag(py: &Path, dir: &Path, compression: &str, n: u32) -> (Vec<u8>, Vec<ros1_bags::Raw>, Vec<(usize, usize)>) {
     let path = dir.join(format!("full-{compression}.bag"));
     let written = ros1_bags::write_bag(py, "rosbag", &path, n, compression);
     let bytes = std::fs::read(&path).unwrap();
     let ends = ros1_bags::chunk_ends(py, &path);
     let (all, undecodable, damage) = read_bag(&bytes);
-    assert_eq!(
-        (all.len(), undecodable),
-        (written.len(), 0),
-        "{compression}"
-    );
-    assert!(
-        damage.is_clean() && damage.errors.is_empty(),
-        "{compression}: {}",
-        damage.summary()
-    );
+    assert_eq!((all.len(), undecodable), (written.len(), 0), "{compression}");
+    assert!(damage.is_clean() && damage.errors.is_empty(), "{compression}: {}", damage.summary());
     assert_eq!(ends.iter().map(|(_, n)| n).sum::<usize>(), all.len());
-    assert!(
-        ends.len() >= 5,
-        "{compression}: want many chunks, got {}",
-        ends.len()
-    );
+    assert!(ends.len() >= 5, "{compression}: want many chunks, got {}", ends.len());
     (bytes, all, ends)
 }
 
 /// `got` is the first messages of `all`, data and all (reported by the first difference).
 fn assert_prefix(all: &[ros1_bags::Raw], got: &[ros1_bags::Raw], label: &str) {
-    assert!(
-        got.len() <= all.len(),
-        "{label}: {} messages read, the bag has {}",
-        got.len(),
-        all.len()
-    );
+    assert!(got.len() <= all.len(), "{label}: {} messages read, the bag has {}", got.len(), all.len());
     if let Some(i) = (0..got.len()).find(|&i| got[i] != all[i]) {
         panic!(
             "{label}: message {i} differs: read {} at {} ({} bytes), the bag has {} at {} ({} bytes)",
@@ -331,8 +272,7 @@ fn assert_prefix(all: &[ros1_bags::Raw], got: &[ros1_bags::Raw], label: &str) {
 }
 
 fn read_bag(bytes: &[u8]) -> (Vec<ros1_bags::Raw>, usize, record::Damage) {
-    let mut r =
-        record::bag1::Bag1Reader::from_bytes(bytes.to_vec(), Path::new("damaged.bag")).unwrap();
+    let mut r = record::bag1::Bag1Reader::from_bytes(bytes.to_vec(), Path::new("damaged.bag")).unwrap();
     let (raw, undecodable) = ros1_bags::read_raw(&mut r);
     (raw, undecodable, r.damage().clone())
 }
@@ -351,45 +291,26 @@ fn a_ros1_bag_cut_anywhere_keeps_every_complete_chunk_and_salvages_the_cut_one()
         let (mut salvaged, trials) = (0, cuts.len());
         for cut in cuts {
             let (got, undecodable, damage) = read_bag(&bytes[..cut]);
-            let complete: usize = ends
-                .iter()
-                .filter(|(end, _)| *end <= cut)
-                .map(|(_, n)| n)
-                .sum();
-            assert!(
-                got.len() >= complete,
-                "{compression} cut {cut}: read {} < {complete} in complete chunks",
-                got.len()
-            );
+            let complete: usize = ends.iter().filter(|(end, _)| *end <= cut).map(|(_, n)| n).sum();
+            assert!(got.len() >= complete, "{compression} cut {cut}: read {} < {complete} in complete chunks", got.len());
             assert_prefix(&all, &got, &format!("{compression} cut {cut}"));
-            assert_eq!(
-                undecodable, 0,
-                "{compression} cut {cut}: every message kept decodes"
-            );
+            assert_eq!(undecodable, 0, "{compression} cut {cut}: every message kept decodes");
             if got.len() < all.len() {
-                assert!(
-                    !damage.is_clean(),
-                    "{compression} cut {cut}: the loss must be counted"
-                );
-                assert!(
-                    damage
-                        .errors
-                        .iter()
-                        .any(|e| e.contains("damaged.bag") && e.contains("offset")),
-                    "{compression} cut {cut}: {:?}",
-                    damage.errors
-                );
+                assert!(!damage.is_clean(), "{compression} cut {cut}: the loss must be counted");
+                assert!(damage.errors.iter().any(|e| e.contains("damaged.bag") && e.contains("offset")), "{compression} cut {cut}: {:?}", damage.errors);
             }
             salvaged += usize::from(got.len() > complete);
         }
-        println!("{compression}: {} bytes, {} chunks, {} messages; {trials} cuts, {salvaged} kept messages of the cut chunk", bytes.len(), ends.len(), all.len());
+        println!(
+            "{compression}: {} bytes, {} chunks, {} messages; {trials} cuts, {salvaged} kept messages of the cut chunk",
+            bytes.len(),
+            ends.len(),
+            all.len()
+        );
         // The cut chunk's complete messages are kept: uncompressed, always;
         // lz4 block by block; bz2 only once a whole block decompresses.
         if compression != "bz2" {
-            assert!(
-                salvaged > 20,
-                "{compression}: messages of a cut chunk were salvaged only {salvaged} times"
-            );
+            assert!(salvaged > 20, "{compression}: messages of a cut chunk were salvaged only {salvaged} times");
         }
     }
 }
@@ -406,47 +327,28 @@ fn flipped_bytes_in_a_ros1_bag_keep_the_messages_before_them() {
         let (mut skipped, mut lossy, mut kept) = (0, 0, 0);
         for trial in 0..150 {
             let mut b = bytes.clone();
-            let flips: Vec<usize> = (0..rng.random_range(1..=8))
-                .map(|_| rng.random_range(13..b.len()))
-                .collect();
+            let flips: Vec<usize> = (0..rng.random_range(1..=8)).map(|_| rng.random_range(13..b.len())).collect();
             for &at in &flips {
                 b[at] ^= 1u8 << rng.random_range(0..8);
             }
             let first = *flips.iter().min().unwrap();
-            let before: usize = ends
-                .iter()
-                .take_while(|(end, _)| *end <= first)
-                .map(|(_, n)| n)
-                .sum();
+            let before: usize = ends.iter().take_while(|(end, _)| *end <= first).map(|(_, n)| n).sum();
             let (got, _, damage) = read_bag(&b);
-            assert!(
-                got.len() >= before,
-                "{compression} trial {trial}: read {} < {before} before the first flip at {first}",
-                got.len()
-            );
-            assert_prefix(
-                &all,
-                &got[..before],
-                &format!("{compression} trial {trial}"),
-            );
+            assert!(got.len() >= before, "{compression} trial {trial}: read {} < {before} before the first flip at {first}", got.len());
+            assert_prefix(&all, &got[..before], &format!("{compression} trial {trial}"));
             if got.len() < all.len() {
-                assert!(
-                    !damage.is_clean(),
-                    "{compression} trial {trial}: the loss must be counted ({} of {})",
-                    got.len(),
-                    all.len()
-                );
+                assert!(!damage.is_clean(), "{compression} trial {trial}: the loss must be counted ({} of {})", got.len(), all.len());
             }
             skipped += damage.chunks_skipped;
             lossy += usize::from(got.len() < all.len());
             kept += got.len();
         }
-        println!("{compression}: 150 copies with 1-8 flipped bits: {skipped} chunks skipped, {lossy} copies lost messages (each counted), {kept} of {} messages read", 150 * all.len());
+        println!(
+            "{compression}: 150 copies with 1-8 flipped bits: {skipped} chunks skipped, {lossy} copies lost messages (each counted), {kept} of {} messages read",
+            150 * all.len()
+        );
         if compression != "none" {
-            assert!(
-                skipped > 30,
-                "{compression}: a flip in compressed data must skip its chunk ({skipped} skipped)"
-            );
+            assert!(skipped > 30, "{compression}: a flip in compressed data must skip its chunk ({skipped} skipped)");
         }
     }
 }
@@ -461,74 +363,24 @@ fn hostile_ros1_records_are_skipped_and_the_bag_still_reads() {
         let (bytes, all, _) = ros1_bag(&py, dir.path(), compression, 40);
         // The first chunk starts right after the bag header record.
         let header_len = u32::from_le_bytes(bytes[13..17].try_into().unwrap()) as usize;
-        let data_len =
-            u32::from_le_bytes(bytes[17 + header_len..21 + header_len].try_into().unwrap())
-                as usize;
+        let data_len = u32::from_le_bytes(bytes[17 + header_len..21 + header_len].try_into().unwrap()) as usize;
         let first_chunk = 13 + 8 + header_len + data_len;
-        let field = |name: &str, v: &[u8]| {
-            [
-                &((name.len() + 1 + v.len()) as u32).to_le_bytes()[..],
-                name.as_bytes(),
-                b"=",
-                v,
-            ]
-            .concat()
-        };
-        let rec = |fields: Vec<u8>, data_len: u32, data: &[u8]| {
-            [
-                &(fields.len() as u32).to_le_bytes()[..],
-                &fields,
-                &data_len.to_le_bytes(),
-                data,
-            ]
-            .concat()
-        };
-        let chunk = |c: &[u8], size: u32| {
-            [
-                field("op", &[5]),
-                field("compression", c),
-                field("size", &size.to_le_bytes()),
-            ]
-            .concat()
-        };
-        let message = [
-            field("op", &[2]),
-            field("conn", &99u32.to_le_bytes()),
-            field("time", &[0; 8]),
-        ]
-        .concat();
+        let field = |name: &str, v: &[u8]| [&((name.len() + 1 + v.len()) as u32).to_le_bytes()[..], name.as_bytes(), b"=", v].concat();
+        let rec = |fields: Vec<u8>, data_len: u32, data: &[u8]| [&(fields.len() as u32).to_le_bytes()[..], &fields, &data_len.to_le_bytes(), data].concat();
+        let chunk = |c: &[u8], size: u32| [field("op", &[5]), field("compression", c), field("size", &size.to_le_bytes())].concat();
+        let message = [field("op", &[2]), field("conn", &99u32.to_le_bytes()), field("time", &[0; 8])].concat();
         for (what, patch) in [
             ("a header claiming 4 GiB", u32::MAX.to_le_bytes().to_vec()),
-            (
-                "a chunk claiming 4 GiB uncompressed",
-                rec(chunk(b"lz4", u32::MAX), 40, &[0x55; 40]),
-            ),
-            (
-                "an uncompressed chunk claiming 4 GiB of data",
-                rec(chunk(b"none", 10), u32::MAX - 3, b""),
-            ),
-            (
-                "an lz4 chunk claiming 4 GiB of data",
-                rec(chunk(b"lz4", 10), u32::MAX - 3, b""),
-            ),
-            (
-                "a message on an undefined connection",
-                rec(message.clone(), 4, b"data"),
-            ),
+            ("a chunk claiming 4 GiB uncompressed", rec(chunk(b"lz4", u32::MAX), 40, &[0x55; 40])),
+            ("an uncompressed chunk claiming 4 GiB of data", rec(chunk(b"none", 10), u32::MAX - 3, b"")),
+            ("an lz4 chunk claiming 4 GiB of data", rec(chunk(b"lz4", 10), u32::MAX - 3, b"")),
+            ("a message on an undefined connection", rec(message.clone(), 4, b"data")),
             ("zstd", rec(chunk(b"zstd", 4), 4, b"data")),
         ] {
             let hostile = [&bytes[..first_chunk], &patch, &bytes[first_chunk..]].concat();
             let (got, undecodable, damage) = read_bag(&hostile);
-            assert!(
-                !damage.is_clean(),
-                "{compression}, {what}: must be reported"
-            );
-            assert_eq!(
-                (got.len(), undecodable),
-                (all.len(), 0),
-                "{compression}, {what}: {}",
-                damage.summary()
-            );
+            assert!(!damage.is_clean(), "{compression}, {what}: must be reported");
+            assert_eq!((got.len(), undecodable), (all.len(), 0), "{compression}, {what}: {}", damage.summary());
             assert_prefix(&all, &got, &format!("{compression}, {what}"));
         }
     }
@@ -538,28 +390,16 @@ fn hostile_ros1_records_are_skipped_and_the_bag_still_reads() {
 fn a_non_bag_is_a_one_line_error_naming_it_and_garbage_after_the_magic_reads_nothing() {
     use record::bag1::Bag1Reader;
     let dir = tempfile::tempdir().unwrap();
-    for (name, content, needle) in [
-        ("empty.bag", &b""[..], "too short"),
-        ("short.bag", b"#ROSBAG", "too short"),
-        (
-            "notes.bag",
-            b"hello, this is not a bag\n",
-            "not a ROS 1 bag",
-        ),
-    ] {
+    for (name, content, needle) in
+        [("empty.bag", &b""[..], "too short"), ("short.bag", b"#ROSBAG", "too short"), ("notes.bag", b"hello, this is not a bag\n", "not a ROS 1 bag")]
+    {
         let path = dir.path().join(name);
         std::fs::write(&path, content).unwrap();
         let e = Bag1Reader::open(&path).err().unwrap().to_string();
-        assert!(
-            e.contains(name) && e.contains(needle) && !e.contains('\n'),
-            "{e}"
-        );
+        assert!(e.contains(name) && e.contains(needle) && !e.contains('\n'), "{e}");
         assert!(Bag1Reader::from_bytes(content.to_vec(), &path).is_err());
     }
-    assert!(matches!(
-        Bag1Reader::open(&dir.path().join("missing.bag")),
-        Err(record::RecordError::Io { .. })
-    ));
+    assert!(matches!(Bag1Reader::open(&dir.path().join("missing.bag")), Err(record::RecordError::Io { .. })));
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     for len in [0usize, 1, 7, 100, 5000] {
         let mut b = record::bag1::MAGIC.to_vec();
@@ -568,11 +408,7 @@ fn a_non_bag_is_a_one_line_error_naming_it_and_garbage_after_the_magic_reads_not
         assert!(r.next_raw().is_none(), "len {len}");
         let d = r.damage();
         assert_eq!(d.bytes_unread, len as u64, "len {len}: {}", d.summary());
-        assert!(
-            d.errors.iter().all(|e| e.contains("garbage.bag")) && !d.errors.is_empty(),
-            "{:?}",
-            d.errors
-        );
+        assert!(d.errors.iter().all(|e| e.contains("garbage.bag")) && !d.errors.is_empty(), "{:?}", d.errors);
     }
 }
 
@@ -639,7 +475,10 @@ fn db3_bag_framed(path: &Path, n: u64, frame: &str) -> Vec<Db3Row> {
         let x = i as f64 * 1e-3;
         let pose = PoseStamped {
             header: Header::new(stamp, frame),
-            pose: Pose { position: Point { x: x.sin(), y: x.cos(), z: 1.0 + x }, orientation: Quaternion { x: 0.0, y: 0.0, z: (x / 2.0).sin(), w: (x / 2.0).cos() } },
+            pose: Pose {
+                position: Point { x: x.sin(), y: x.cos(), z: 1.0 + x },
+                orientation: Quaternion { x: 0.0, y: 0.0, z: (x / 2.0).sin(), w: (x / 2.0).cos() },
+            },
         };
         let data = record::cdr::encode(&pose).unwrap();
         let topic = 1 + i % 2;
@@ -879,7 +718,8 @@ fn a_db3_folder_with_one_unusable_file_reads_the_others() {
     let first = db3_bag(&bag.join("bag_0.db3"), 20);
     std::fs::write(bag.join("bag_1.db3"), b"SQLite format 3\0 but nothing after the magic").unwrap();
     let third = db3_bag(&bag.join("bag_2.db3"), 30);
-    let yaml = "rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: sqlite3\n  relative_file_paths:\n  - bag_0.db3\n  - bag_1.db3\n  - bag_2.db3\n";
+    let yaml =
+        "rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: sqlite3\n  relative_file_paths:\n  - bag_0.db3\n  - bag_1.db3\n  - bag_2.db3\n";
     std::fs::write(bag.join("metadata.yaml"), yaml).unwrap();
     let (got, damage) = read_db3(&bag).unwrap();
     let rows: Vec<Db3Row> = got.into_iter().map(|(_, r)| r).collect();

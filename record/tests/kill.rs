@@ -17,14 +17,7 @@ fn pose(i: u64) -> PoseStamped {
     let x = i as f64;
     PoseStamped {
         header: Header::new(i as i64 * 500_000, "world"),
-        pose: Pose {
-            position: Point {
-                x,
-                y: -x / 7.0,
-                z: x.sqrt(),
-            },
-            orientation: Quaternion::default(),
-        },
+        pose: Pose { position: Point { x, y: -x / 7.0, z: x.sqrt() }, orientation: Quaternion::default() },
     }
 }
 
@@ -55,25 +48,12 @@ fn sigkill_loses_at_most_the_last_flush_interval() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    let seed = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .unwrap()
-        .subsec_nanos() as u64;
+    let seed = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().subsec_nanos() as u64;
     for trial in 0..4u64 {
         let path = dir.path().join(format!("killed{trial}.mcap"));
         let mut cmd = Command::new(std::env::current_exe().unwrap());
-        cmd.args([
-            "--exact",
-            "sigkill_loses_at_most_the_last_flush_interval",
-            "--nocapture",
-            "--test-threads=1",
-        ]);
-        let mut proc = cmd
-            .env("RECORD_KILL_CHILD", &path)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap();
+        cmd.args(["--exact", "sigkill_loses_at_most_the_last_flush_interval", "--nocapture", "--test-threads=1"]);
+        let mut proc = cmd.env("RECORD_KILL_CHILD", &path).stdout(Stdio::piped()).stderr(Stdio::null()).spawn().unwrap();
         // Kill after a random number (3..=12) of flushes, mid-interval.
         let target = 3 + (seed.wrapping_mul(2654435761).wrapping_add(trial * 7919) >> 7) % 10;
         let mut lines = BufReader::new(proc.stdout.take().unwrap()).lines();
@@ -92,28 +72,16 @@ fn sigkill_loses_at_most_the_last_flush_interval() {
 
         let fixed = dir.path().join(format!("fixed{trial}.mcap"));
         let report = recover(&path, &fixed).unwrap();
-        assert!(
-            report.kept >= flushed,
-            "trial {trial}: recovered {} < {flushed} flushed",
-            report.kept
-        );
+        assert!(report.kept >= flushed, "trial {trial}: recovered {} < {flushed} flushed", report.kept);
         for (file, what) in [(&path, "killed"), (&fixed, "recovered")] {
             let mut n = 0u64;
             for entry in FlightReader::open(file).unwrap() {
-                assert_eq!(
-                    entry.message,
-                    Message::Pose(pose(n)),
-                    "trial {trial} {what}: message {n}"
-                );
+                assert_eq!(entry.message, Message::Pose(pose(n)), "trial {trial} {what}: message {n}");
                 assert_eq!(entry.log_time_ns, n);
                 n += 1;
             }
             assert!(n >= flushed, "trial {trial} {what}: {n} < {flushed}");
         }
-        eprintln!(
-            "trial {trial}: killed after {flushed} flushed; {} kept ({})",
-            report.kept,
-            report.damage.summary()
-        );
+        eprintln!("trial {trial}: killed after {flushed} flushed; {} kept ({})", report.kept, report.damage.summary());
     }
 }

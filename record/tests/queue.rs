@@ -15,10 +15,7 @@ fn a_full_queue_drops_the_newest_and_counts_every_drop() {
     let mut kept = Vec::new();
     let mut dropped = 0u64;
     for i in 0..200_000u64 {
-        let m = PointStamped {
-            header: Header::new(i as i64, "world"),
-            ..Default::default()
-        };
+        let m = PointStamped { header: Header::new(i as i64, "world"), ..Default::default() };
         match rec.log_lowest_point(&m, i).unwrap() {
             Logged::Queued => kept.push(i),
             Logged::Dropped => dropped += 1,

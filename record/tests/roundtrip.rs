@@ -16,8 +16,7 @@ fn every_message_and_the_params_read_back_identically() {
     assert_eq!(stats.dropped, 0);
 
     let mut reader = FlightReader::open(&path).unwrap().all_topics(true);
-    let mut expected =
-        (0..steps).flat_map(|i| common::step(i).into_iter().map(move |(t, m)| (i, t, m)));
+    let mut expected = (0..steps).flat_map(|i| common::step(i).into_iter().map(move |(t, m)| (i, t, m)));
     let mut n = 0;
     for entry in reader.by_ref() {
         let (i, topic, msg) = expected.next().expect("no more messages than recorded");

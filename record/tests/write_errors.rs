@@ -17,32 +17,20 @@ fn a_full_device_fails_at_create() {
         eprintln!("note: no /dev/full; skipped");
         return;
     }
-    let e = Recorder::create("/dev/full", &Params::new(), RecorderOptions::default())
-        .err()
-        .expect("writing to /dev/full fails");
+    let e = Recorder::create("/dev/full", &Params::new(), RecorderOptions::default()).err().expect("writing to /dev/full fails");
     assert!(matches!(e, RecordError::Write(_)), "{e:?}");
     assert!(e.to_string().contains("/dev/full"), "{e}");
 }
 
 fn point(i: u64) -> PointStamped {
-    PointStamped {
-        header: Header::new(i as i64, "world"),
-        point: record::msg::Point {
-            x: i as f64,
-            y: 0.5,
-            z: -1.0,
-        },
-    }
+    PointStamped { header: Header::new(i as i64, "world"), point: record::msg::Point { x: i as f64, y: 0.5, z: -1.0 } }
 }
 
 fn child(path: &Path) {
     // Writes beyond 256 KiB fail with EFBIG (SIGXFSZ ignored), like a full disk.
     unsafe {
         libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
-        let lim = libc::rlimit {
-            rlim_cur: 256 << 10,
-            rlim_max: 256 << 10,
-        };
+        let lim = libc::rlimit { rlim_cur: 256 << 10, rlim_max: 256 << 10 };
         assert_eq!(libc::setrlimit(libc::RLIMIT_FSIZE, &lim), 0);
     }
     let mut opts = RecorderOptions { flush_interval: Duration::from_millis(5), ..Default::default() };
@@ -77,46 +65,23 @@ fn a_write_error_sticks_and_what_was_flushed_is_recoverable() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("limited.mcap");
     let out = Command::new(std::env::current_exe().unwrap())
-        .args([
-            "--exact",
-            "a_write_error_sticks_and_what_was_flushed_is_recoverable",
-            "--nocapture",
-            "--test-threads=1",
-        ])
+        .args(["--exact", "a_write_error_sticks_and_what_was_flushed_is_recoverable", "--nocapture", "--test-threads=1"])
         .env("RECORD_WRITE_ERROR_CHILD", &path)
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "child failed: {stdout}{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "child failed: {stdout}{}", String::from_utf8_lossy(&out.stderr));
     // libtest may print its "test … " prefix on the child's first line.
-    let field = |k: &str| {
-        stdout
-            .lines()
-            .find_map(|l| l.split_once(k).map(|(_, v)| v.to_string()))
-            .unwrap_or_else(|| panic!("no {k} in {stdout}"))
-    };
+    let field = |k: &str| stdout.lines().find_map(|l| l.split_once(k).map(|(_, v)| v.to_string())).unwrap_or_else(|| panic!("no {k} in {stdout}"));
     let err = field("error ");
-    assert!(
-        err.contains("write failed")
-            && err.contains("limited.mcap")
-            && err.contains("File too large"),
-        "{err}"
-    );
+    assert!(err.contains("write failed") && err.contains("limited.mcap") && err.contains("File too large"), "{err}");
     assert_eq!(field("finish "), "err");
     let flushed: u64 = field("flushed ").parse().unwrap();
     assert!(flushed > 1000, "{stdout}");
 
     let fixed = dir.path().join("fixed.mcap");
     let report = recover(&path, &fixed).unwrap();
-    assert!(
-        report.kept >= flushed,
-        "kept {} < flushed {flushed}",
-        report.kept
-    );
+    assert!(report.kept >= flushed, "kept {} < flushed {flushed}", report.kept);
     for (n, e) in FlightReader::open(&fixed).unwrap().enumerate() {
         assert_eq!(e.message, record::Message::Point(point(n as u64)));
     }

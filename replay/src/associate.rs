@@ -325,16 +325,7 @@ impl Associator {
                 Some(pose_b) => {
                     let (logged_setpoint, logged_control, truth) = self.side.attach(t);
                     let measured_noise = self.measured_noise();
-                    self.out.push(Associated::Sample(Sample {
-                        stamp_ns: t,
-                        index: 0,
-                        pose_a,
-                        pose_b,
-                        logged_setpoint,
-                        logged_control,
-                        truth,
-                        measured_noise,
-                    }));
+                    self.out.push(Associated::Sample(Sample { stamp_ns: t, index: 0, pose_a, pose_b, logged_setpoint, logged_control, truth, measured_noise }));
                 }
                 None => self.skip(t, SkipReason::NoBracketingB),
             }

@@ -57,7 +57,13 @@ fn slerp_halfway_between_two_yaws_is_the_mean_yaw() {
     // A quarter of the way, about an oblique axis.
     let axis = nalgebra::Unit::new_normalize(Vector3::new(1.0, -2.0, 0.5));
     let q1 = UnitQuaternion::from_axis_angle(&axis, 1.2);
-    let p = interpolate_pose(0, &Pose { position: Vec3::zeros(), orientation: UnitQuaternion::identity() }, 4, &Pose { position: Vec3::zeros(), orientation: q1 }, 1);
+    let p = interpolate_pose(
+        0,
+        &Pose { position: Vec3::zeros(), orientation: UnitQuaternion::identity() },
+        4,
+        &Pose { position: Vec3::zeros(), orientation: q1 },
+        1,
+    );
     assert!(p.orientation.angle_to(&UnitQuaternion::from_axis_angle(&axis, 0.3)) < 1e-12);
 }
 
@@ -241,13 +247,7 @@ fn logged_setpoint_is_the_last_at_or_before_and_control_must_match_the_stamp() {
 
 #[test]
 fn truth_is_attached_when_the_log_has_it() {
-    let events = vec![
-        Event::TruthLowestPoint { stamp_ns: 0, point: Vec3::new(1.0, 2.0, 3.0) },
-        b(0, 0.0),
-        a(0, 0.0),
-        a(10, 0.0),
-        b(10, 0.0),
-    ];
+    let events = vec![Event::TruthLowestPoint { stamp_ns: 0, point: Vec3::new(1.0, 2.0, 3.0) }, b(0, 0.0), a(0, 0.0), a(10, 0.0), b(10, 0.0)];
     let (samples, _, _) = run(events);
     assert_eq!(samples[0].truth.as_ref().unwrap().lowest_point, Some(Vec3::new(1.0, 2.0, 3.0)));
     assert_eq!(samples[0].truth.as_ref().unwrap().position_a, None);

@@ -32,8 +32,8 @@
 //! either end.
 
 use catenary::{
-    estimate, estimate_loaded, map_setpoint, map_setpoint_loaded, Catenary, CatenaryError, CatenarySetpoint, Estimate,
-    EstimatorKind, Hook, Load, QuadSetpoint, Vec3, G,
+    Catenary, CatenaryError, CatenarySetpoint, Estimate, EstimatorKind, G, Hook, Load, QuadSetpoint, Vec3, estimate, estimate_loaded, map_setpoint,
+    map_setpoint_loaded,
 };
 use nalgebra::UnitQuaternion;
 
@@ -155,13 +155,8 @@ impl LoadEstimator {
     pub fn update(&mut self, t: f64, z: [f64; 2], attitude: [&UnitQuaternion<f64>; 2], thrust: Option<[f64; 2]>) -> Option<f64> {
         let thrust = thrust?;
         let lift_now: f64 = (0..2).map(|i| thrust[i] * (attitude[i] * Vec3::z()).z).sum();
-        let st = self.state.get_or_insert(State {
-            t0: t,
-            last_t: t,
-            z: [Cascade::at(z[0]), Cascade::at(z[1])],
-            lift: Cascade::at(lift_now),
-            lift_prev: lift_now,
-        });
+        let st =
+            self.state.get_or_insert(State { t0: t, last_t: t, z: [Cascade::at(z[0]), Cascade::at(z[1])], lift: Cascade::at(lift_now), lift_prev: lift_now });
         let dt = t - st.last_t;
         if dt < 0.0 {
             return None;
@@ -297,7 +292,13 @@ fn hung(load: Option<&FrameLoad>) -> Option<Load> {
 /// cable's lowest point and forces when a load hangs), the hook, and the
 /// cable forces on A and B the re-run controller compensates (the unloaded
 /// ones unless the controller models the load).
-pub fn estimate_with(load: Option<&FrameLoad>, kind: EstimatorKind, cable: &Catenary, a: &Vec3, b: &Vec3) -> Result<(Estimate, Option<Vec3>, [Vec3; 2]), CatenaryError> {
+pub fn estimate_with(
+    load: Option<&FrameLoad>,
+    kind: EstimatorKind,
+    cable: &Catenary,
+    a: &Vec3,
+    b: &Vec3,
+) -> Result<(Estimate, Option<Vec3>, [Vec3; 2]), CatenaryError> {
     let Some(hung) = hung(load) else {
         let e = estimate(kind, cable, a, b)?;
         let forces = [e.force_a, e.force_b];

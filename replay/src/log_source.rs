@@ -8,22 +8,14 @@ use std::path::{Path, PathBuf};
 
 use catenary::Vec3;
 use nalgebra::{Quaternion, UnitQuaternion};
-use record::{msg, Entry, FlightInput, FlightReader, Message, Params, RawReader, Stream, TopicMap};
+use record::{Entry, FlightInput, FlightReader, Message, Params, RawReader, Stream, TopicMap, msg};
 
-use crate::event::{Event, Source, SourceError};
 use crate::Pose;
+use crate::event::{Event, Source, SourceError};
 
 /// The streams a replay reads.
-const REPLAY_STREAMS: [Stream; 8] = [
-    Stream::PoseA,
-    Stream::PoseB,
-    Stream::CatenarySetpoint,
-    Stream::ControlA,
-    Stream::ControlB,
-    Stream::SimLowestPoint,
-    Stream::SimPoseA,
-    Stream::SimPoseB,
-];
+const REPLAY_STREAMS: [Stream; 8] =
+    [Stream::PoseA, Stream::PoseB, Stream::CatenarySetpoint, Stream::ControlA, Stream::ControlB, Stream::SimLowestPoint, Stream::SimPoseA, Stream::SimPoseB];
 
 /// A log read as replay events.
 pub struct LogSource {
@@ -71,9 +63,7 @@ impl LogSource {
         Some(match (stream, &entry.message) {
             (Stream::PoseA, Message::Pose(p)) => Event::PoseA { stamp_ns: p.header.stamp_ns, pose: pose(&p.pose) },
             (Stream::PoseB, Message::Pose(p)) => Event::PoseB { stamp_ns: p.header.stamp_ns, pose: pose(&p.pose) },
-            (Stream::CatenarySetpoint, Message::CatenarySetpoint(m)) => {
-                Event::Setpoint { stamp_ns: m.header.stamp_ns, setpoint: m.into() }
-            }
+            (Stream::CatenarySetpoint, Message::CatenarySetpoint(m)) => Event::Setpoint { stamp_ns: m.header.stamp_ns, setpoint: m.into() },
             (Stream::ControlA, Message::QuadControl(m)) => Event::ControlA { stamp_ns: m.header.stamp_ns, control: m.into() },
             (Stream::ControlB, Message::QuadControl(m)) => Event::ControlB { stamp_ns: m.header.stamp_ns, control: m.into() },
             (Stream::SimLowestPoint, Message::Point(m)) => Event::TruthLowestPoint { stamp_ns: m.header.stamp_ns, point: m.point.into() },

@@ -72,9 +72,7 @@ impl McapSink {
             state: w.channel_for::<msg::CatenaryState>(topics::CATENARY_STATE).map_err(sink_err)?,
             lowest_point: w.channel_for::<msg::PointStamped>(topics::LOWEST_POINT).map_err(sink_err)?,
             lowest_point_desired: w.channel_for::<msg::PointStamped>(topics::LOWEST_POINT_DESIRED).map_err(sink_err)?,
-            lowest_point_covariance: w
-                .channel_for::<msg::PoseWithCovarianceStamped>(topics::LOWEST_POINT_COVARIANCE)
-                .map_err(sink_err)?,
+            lowest_point_covariance: w.channel_for::<msg::PoseWithCovarianceStamped>(topics::LOWEST_POINT_COVARIANCE).map_err(sink_err)?,
             control_a: w.channel_for::<msg::QuadControl>(topics::CONTROL_A).map_err(sink_err)?,
             control_b: w.channel_for::<msg::QuadControl>(topics::CONTROL_B).map_err(sink_err)?,
         };

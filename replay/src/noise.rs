@@ -127,7 +127,19 @@ mod tests {
     #[test]
     fn nothing_before_the_minimum_then_only_the_window() {
         let mut meter = NoiseMeter::new(64, 50_000_000);
-        let at = |k: i64, big: bool| Vec3::new(if k % 2 == 0 { 0.0 } else if big { 0.1 } else { 0.001 }, 0.0, 0.0);
+        let at = |k: i64, big: bool| {
+            Vec3::new(
+                if k % 2 == 0 {
+                    0.0
+                } else if big {
+                    0.1
+                } else {
+                    0.001
+                },
+                0.0,
+                0.0,
+            )
+        };
         // The first two poses give no residual: 32 residuals take 34 poses.
         let first = MIN_RESIDUALS as i64 + 2;
         for k in 0..first {

@@ -4,8 +4,8 @@
 
 use catenary::CatenarySetpoint;
 
-use crate::skip::SkipReason;
 use crate::Sample;
+use crate::skip::SkipReason;
 
 /// The reference a replay tracks against.
 pub enum ReferenceSource {

@@ -9,14 +9,8 @@ use nalgebra::{Rotation3, UnitQuaternion};
 use crate::{Frame, Sink, SinkError};
 
 /// The outputs compared, per quadrotor: name and unit.
-pub const OUTPUTS: [(&str, &str); 6] = [
-    ("force_desired.x", "N"),
-    ("force_desired.y", "N"),
-    ("force_desired.z", "N"),
-    ("thrust", "N"),
-    ("attitude_desired", "rad"),
-    ("cable_compensation", "N"),
-];
+pub const OUTPUTS: [(&str, &str); 6] =
+    [("force_desired.x", "N"), ("force_desired.y", "N"), ("force_desired.z", "N"), ("thrust", "N"), ("attitude_desired", "rad"), ("cable_compensation", "N")];
 
 /// |re-run − logged| for each of [`OUTPUTS`]: the force components and the
 /// thrust directly, the attitude as the angle between the two desired
@@ -104,16 +98,8 @@ impl RegressionSink {
 
     pub fn report(&self) -> RegressionReport {
         let n = self.compared.max(1) as f64;
-        let outputs = (0..12)
-            .map(|i| OutputStats { name: Self::name(i), unit: OUTPUTS[i % 6].1, max: self.max[i], mean: self.sum[i] / n })
-            .collect();
-        RegressionReport {
-            tolerance: self.tolerance,
-            compared: self.compared,
-            unmatched: self.unmatched,
-            outputs,
-            first_divergence: self.first.clone(),
-        }
+        let outputs = (0..12).map(|i| OutputStats { name: Self::name(i), unit: OUTPUTS[i % 6].1, max: self.max[i], mean: self.sum[i] / n }).collect();
+        RegressionReport { tolerance: self.tolerance, compared: self.compared, unmatched: self.unmatched, outputs, first_divergence: self.first.clone() }
     }
 }
 

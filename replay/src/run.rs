@@ -13,16 +13,16 @@
 
 use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
+use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 
 use rayon::prelude::*;
 
 use crate::associate::{Associated, AssociationConfig, Associator};
 use crate::event::{Event, Source, SourceError};
-use crate::load::{frame_load, FrameLoad, LoadEstimator, LoadSetting};
+use crate::load::{FrameLoad, LoadEstimator, LoadSetting, frame_load};
 use crate::reference::ReferenceSource;
 use crate::skip::{Skip, SkipCounts, SkipReason};
-use crate::step::{replay_step_in_place, StepParams, Velocities};
+use crate::step::{StepParams, Velocities, replay_step_in_place};
 use crate::velocity::VelocityEstimator;
 use crate::{Frame, Sample, Sink, SinkError};
 

@@ -83,10 +83,7 @@ impl SkipReason {
     /// Whether the association of the mocap streams finds (and counts)
     /// this reason; the others come from the reference and the replay step.
     pub fn is_association_reason(self) -> bool {
-        !matches!(
-            self,
-            SkipReason::SpanAtCableLength | SkipReason::NoSetpoint | SkipReason::ReferenceUnreachable | SkipReason::ModelFailed
-        )
+        !matches!(self, SkipReason::SpanAtCableLength | SkipReason::NoSetpoint | SkipReason::ReferenceUnreachable | SkipReason::ModelFailed)
     }
 
     fn index(self) -> usize {

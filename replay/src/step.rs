@@ -3,11 +3,11 @@
 //! its uncertainty, the mapped quadrotor setpoints, the re-run controller
 //! outputs and the errors.
 
-use catenary::{position_control, wrap_angle, Catenary, CatenaryError, CatenarySetpoint, EstimatorKind, Gains, Vec3};
+use catenary::{Catenary, CatenaryError, CatenarySetpoint, EstimatorKind, Gains, Vec3, position_control, wrap_angle};
 
 use crate::load;
 use crate::skip::SkipReason;
-use crate::uncertainty::{lowest_point_uncertainty, UncertaintyParams};
+use crate::uncertainty::{UncertaintyParams, lowest_point_uncertainty};
 use crate::{Errors, Frame, Sample};
 
 /// What the replay step needs besides the sample.

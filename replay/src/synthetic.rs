@@ -9,7 +9,7 @@
 
 use std::path::Path;
 
-use catenary::{estimate, map_setpoint, Catenary, EstimatorKind, Vec3};
+use catenary::{Catenary, EstimatorKind, Vec3, estimate, map_setpoint};
 use nalgebra::{UnitQuaternion, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -118,8 +118,8 @@ pub fn write_log(path: &Path, flight: &SyntheticFlight) -> Result<u64, RecordErr
         // B, seen `b_offset_ns` later: where the trajectory puts it then.
         let stamp_b = stamp + flight.b_offset_ns;
         let tb = (stamp_b - flight.t0_ns) as f64 * 1e-9;
-        let (_, qb_later) = map_setpoint(&flight.cable, &flight.reference.setpoint(tb))
-            .map_err(|e| RecordError::Write(format!("synthetic flight at t = {tb} s: {e}")))?;
+        let (_, qb_later) =
+            map_setpoint(&flight.cable, &flight.reference.setpoint(tb)).map_err(|e| RecordError::Write(format!("synthetic flight at t = {tb} s: {e}")))?;
         let hb = Header::new(stamp_b, WORLD_FRAME);
         put(&mut w, pose_b, stamp_b, &enc(&msg::PoseStamped::new(hb, qb_later.position + noise.vec3(flight.noise_m), att)))?;
     }

@@ -65,24 +65,13 @@ impl UncertaintyParams {
 /// The uncertainty of `estimate` (made by `kind` from `sample`'s positions
 /// with a cable of `length` metres): the noise that goes in and, where the
 /// Jacobian is defined, the first-order covariance of the lowest point.
-pub fn lowest_point_uncertainty(
-    estimate: &Estimate,
-    kind: EstimatorKind,
-    length: f64,
-    sample: &Sample,
-    p: &UncertaintyParams,
-) -> LowestPointUncertainty {
+pub fn lowest_point_uncertainty(estimate: &Estimate, kind: EstimatorKind, length: f64, sample: &Sample, p: &UncertaintyParams) -> LowestPointUncertainty {
     let mocap_sigma = p.mocap_sigma(sample);
     let covariance = mocap_sigma.and_then(|[a, b]| {
         let jacobian = estimate.lowest_point_jacobian(kind, length).ok()?;
         Uncertainty { sigma_a: a, sigma_b: b, sigma_length: p.cable_length_sigma_m }.lowest_point_covariance(&jacobian).ok()
     });
-    LowestPointUncertainty {
-        mocap_sigma,
-        mocap_sigma_measured: p.measures_noise(),
-        cable_length_sigma_m: p.cable_length_sigma_m,
-        covariance,
-    }
+    LowestPointUncertainty { mocap_sigma, mocap_sigma_measured: p.measures_noise(), cable_length_sigma_m: p.cable_length_sigma_m, covariance }
 }
 
 #[cfg(test)]

@@ -10,14 +10,11 @@ mod collect;
 
 use std::ops::ControlFlow;
 
+use catenary::{Catenary, ControlOutput, EstimatorKind, Gains, Vec3, map_setpoint};
 use collect::Collect;
-use catenary::{map_setpoint, Catenary, ControlOutput, EstimatorKind, Gains, Vec3};
 use nalgebra::UnitQuaternion;
-use replay::velocity::{VelocityEstimator, DEFAULT_CUTOFF_HZ};
-use replay::{
-    replay_step, run, AssociationConfig, Event, IterSource, Pose, ReferenceSource, ReplayConfig, Skip, SkipReason, StepParams,
-    Velocities,
-};
+use replay::velocity::{DEFAULT_CUTOFF_HZ, VelocityEstimator};
+use replay::{AssociationConfig, Event, IterSource, Pose, ReferenceSource, ReplayConfig, Skip, SkipReason, StepParams, Velocities, replay_step, run};
 
 const T0_NS: i64 = 1_700_000_000_000_000_000;
 const PERIOD_NS: i64 = 8_333_333;
@@ -26,7 +23,12 @@ const SAMPLES: i64 = 3 * 2048 + 500;
 
 fn config() -> ReplayConfig {
     ReplayConfig {
-        step: StepParams { cable: Catenary { length: 2.0, mass: 0.05 }, gains: Gains::paper_defaults(), estimator: EstimatorKind::General, uncertainty: Default::default() },
+        step: StepParams {
+            cable: Catenary { length: 2.0, mass: 0.05 },
+            gains: Gains::paper_defaults(),
+            estimator: EstimatorKind::General,
+            uncertainty: Default::default(),
+        },
         association: AssociationConfig::default(),
         reference: ReferenceSource::Trajectory(datasets::builtin("flower").unwrap()),
         t0_ns: None,

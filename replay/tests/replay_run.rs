@@ -4,11 +4,9 @@
 
 use std::ops::ControlFlow;
 
-use catenary::{map_setpoint, Catenary, CatenarySetpoint, EstimatorKind, Gains, Vec3};
+use catenary::{Catenary, CatenarySetpoint, EstimatorKind, Gains, Vec3, map_setpoint};
 use nalgebra::UnitQuaternion;
-use replay::{
-    run, AssociationConfig, Event, Frame, IterSource, Pose, ReferenceSource, ReplayConfig, Sink, SinkError, Skip, SkipReason, StepParams,
-};
+use replay::{AssociationConfig, Event, Frame, IterSource, Pose, ReferenceSource, ReplayConfig, Sink, SinkError, Skip, SkipReason, StepParams, run};
 
 const CABLE: Catenary = Catenary { length: 2.0, mass: 0.0076 };
 const PERIOD_NS: i64 = 8_333_333;
@@ -171,7 +169,9 @@ fn auto_load_finds_the_transported_objects_mass_and_hook_time() {
     let last = loads.0.last().unwrap();
     let (found_hook, found_release) = (last.4.unwrap(), last.5.unwrap());
     let (mu, sigma) = hooked_mass(&loads, replay::load::SETTLE_S);
-    println!("transport: mass {mu:.5} ± {sigma:.5} kg (truth {m}), hooked at {found_hook:.3} s (truth {hook}), released at {found_release:.3} s (truth {release})");
+    println!(
+        "transport: mass {mu:.5} ± {sigma:.5} kg (truth {m}), hooked at {found_hook:.3} s (truth {hook}), released at {found_release:.3} s (truth {release})"
+    );
     assert!((mu - m).abs() < 0.1 * m, "{mu} vs {m}");
     assert!((found_hook - hook).abs() < 0.5, "{found_hook} vs {hook}");
     assert!((found_release - release).abs() < 0.5, "{found_release} vs {release}");

@@ -7,10 +7,10 @@ mod monte_carlo;
 
 use std::ops::ControlFlow;
 
-use collect::Collect;
 use catenary::{EstimatorKind, Gains};
-use replay::synthetic::{write_log, SyntheticFlight};
-use replay::{run, AssociationConfig, LogSource, ReferenceSource, ReplayConfig, RunSummary, Skip, StepParams};
+use collect::Collect;
+use replay::synthetic::{SyntheticFlight, write_log};
+use replay::{AssociationConfig, LogSource, ReferenceSource, ReplayConfig, RunSummary, Skip, StepParams, run};
 
 fn replay_log(path: &std::path::Path, flight: &SyntheticFlight, reference: ReferenceSource) -> (Collect, RunSummary) {
     let mut source = LogSource::open(path, record::TopicMap::default()).unwrap();
@@ -46,11 +46,7 @@ fn without_noise_the_estimate_is_the_truth_and_the_errors_vanish() {
     assert_eq!(summary.dropped(), 1);
     assert_eq!(sink.skips, vec![Skip { stamp_ns: flight.t0_ns, reason: replay::SkipReason::NoBracketingB }]);
     assert_eq!(summary.dropout_times_s, vec![0.0]);
-    let worst = sink
-        .frames
-        .iter()
-        .map(|f| (f.estimate.lowest_point - f.sample.truth.as_ref().unwrap().lowest_point.unwrap()).norm())
-        .fold(0.0, f64::max);
+    let worst = sink.frames.iter().map(|f| (f.estimate.lowest_point - f.sample.truth.as_ref().unwrap().lowest_point.unwrap()).norm()).fold(0.0, f64::max);
     // Only B's linear interpolation over 8.3 ms of a curved path remains.
     assert!(worst < 2e-5, "worst lowest-point error {worst} m");
     let worst_psi = sink.frames.iter().map(|f| f.errors.psi.abs()).fold(0.0, f64::max);
@@ -67,8 +63,7 @@ fn with_mocap_noise_the_estimate_stays_within_the_noise_of_the_truth() {
     let flight = SyntheticFlight::flower(30.0);
     write_log(&path, &flight).unwrap();
     let (sink, _) = replay_log(&path, &flight, ReferenceSource::Logged);
-    let d: Vec<catenary::Vec3> =
-        sink.frames.iter().map(|f| f.estimate.lowest_point - f.sample.truth.as_ref().unwrap().lowest_point.unwrap()).collect();
+    let d: Vec<catenary::Vec3> = sink.frames.iter().map(|f| f.estimate.lowest_point - f.sample.truth.as_ref().unwrap().lowest_point.unwrap()).collect();
     let rms_xy = rms(d.iter().flat_map(|v| [v.x, v.y]));
     let rms_z = rms(d.iter().map(|v| v.z));
     let sigma = flight.noise_m;

@@ -41,11 +41,8 @@ fn a_live_stream_reaches_a_rerun_receiver_with_every_entity() {
     let port = support::free_port();
     let receiver = support::Receiver::start(&python, &saved, port);
     let outputs = Outputs { connect: Some(format!("rerun+http://127.0.0.1:{port}/proxy")), ..Outputs::default() };
-    let opts = SceneOptions {
-        series_batch_rows: replay::rerun::LIVE_BATCH_ROWS,
-        scene_batch_rows: replay::rerun::LIVE_SCENE_BATCH_ROWS,
-        ..SceneOptions::default()
-    };
+    let opts =
+        SceneOptions { series_batch_rows: replay::rerun::LIVE_BATCH_ROWS, scene_batch_rows: replay::rerun::LIVE_SCENE_BATCH_ROWS, ..SceneOptions::default() };
     let stats = stream(RerunSink::open(&outputs, opts).expect("the receiver takes the stream"), 600);
     assert_eq!(stats.scene_frames, 150);
     // The receiver writes what it got; give it a moment, then stop it.
@@ -147,10 +144,8 @@ fn wait_closed(port: u16, within: Duration) -> bool {
 
 #[test]
 fn spawn_without_a_viewer_executable_is_a_clear_error() {
-    let outputs = Outputs {
-        spawn: Some(SpawnViewer { executable: Some(PathBuf::from("/nonexistent/rerun")), port: support::free_port() }),
-        ..Outputs::default()
-    };
+    let outputs =
+        Outputs { spawn: Some(SpawnViewer { executable: Some(PathBuf::from("/nonexistent/rerun")), port: support::free_port() }), ..Outputs::default() };
     let err = RerunSink::open(&outputs, SceneOptions::default()).err().expect("nothing to start");
     assert!(matches!(err, RerunError::Spawn(_)), "{err}");
 
@@ -172,11 +167,8 @@ fn a_viewer_that_goes_away_mid_stream_is_an_error_not_a_hang() {
     let port = support::free_port();
     let receiver = support::Receiver::start(&python, &dir.path().join("gone.rrd"), port);
     let outputs = Outputs { connect: Some(format!("rerun+http://127.0.0.1:{port}/proxy")), ..Outputs::default() };
-    let opts = SceneOptions {
-        series_batch_rows: replay::rerun::LIVE_BATCH_ROWS,
-        scene_batch_rows: replay::rerun::LIVE_SCENE_BATCH_ROWS,
-        ..SceneOptions::default()
-    };
+    let opts =
+        SceneOptions { series_batch_rows: replay::rerun::LIVE_BATCH_ROWS, scene_batch_rows: replay::rerun::LIVE_SCENE_BATCH_ROWS, ..SceneOptions::default() };
     let mut sink = RerunSink::open(&outputs, opts).unwrap();
     let frames = support::flight(2400, 120.0, false);
     for frame in &frames[..600] {

@@ -22,7 +22,9 @@ fn rrd_outputs(path: &std::path::Path) -> Outputs {
 }
 
 fn entity<'a>(summary: &'a Value, path: &str) -> &'a Value {
-    summary["entities"].get(path).unwrap_or_else(|| panic!("entity {path} missing; have {:?}", summary["entities"].as_object().map(|o| o.keys().collect::<Vec<_>>())))
+    summary["entities"]
+        .get(path)
+        .unwrap_or_else(|| panic!("entity {path} missing; have {:?}", summary["entities"].as_object().map(|o| o.keys().collect::<Vec<_>>())))
 }
 
 fn approx(a: f64, b: f64, tol: f64) -> bool {
@@ -84,7 +86,10 @@ fn a_flight_to_rrd_is_verified_and_read_back_with_every_entity() {
     assert!(approx(cable["flight_time_max_s"].as_f64().unwrap(), 1196.0 / RATE_HZ, 1e-9));
     assert_eq!(entity(&summary, "/world/quad_a")["rows"], 300);
     assert!(entity(&summary, "/world/quad_a")["components"].as_array().unwrap().iter().any(|c| c == "Transform3D:quaternion"));
-    assert_eq!(entity(&summary, "/world/forces/cable")["components"].as_array().unwrap().iter().filter(|c| c.as_str().unwrap().starts_with("Arrows3D:")).count(), 5);
+    assert_eq!(
+        entity(&summary, "/world/forces/cable")["components"].as_array().unwrap().iter().filter(|c| c.as_str().unwrap().starts_with("Arrows3D:")).count(),
+        5
+    );
     assert!(entity(&summary, "/world")["components"].as_array().unwrap().iter().any(|c| c == "ViewCoordinates:xyz"));
     assert_eq!(entity(&summary, "/world/quad_a/body")["static_rows"], 1);
     // The covariance ellipsoid of every drawn frame: half sizes ×10 the σ

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use clap::Parser;
 
-use crate::cli::{dispatch, Cli, Global};
+use crate::cli::{Cli, Global, dispatch};
 
 /// Arguments of `catbench demo`.
 #[derive(clap::Args, Debug)]

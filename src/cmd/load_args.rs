@@ -2,8 +2,8 @@
 //! sliding|fixed:L1`, checked in one place so that `shape`, `simulate` and
 //! `replay` refuse bad values with the same one-line messages (exit 2).
 
-use anyhow::{bail, Result};
-use catenary::{Catenary, Gains, Hook, Load, G};
+use anyhow::{Result, bail};
+use catenary::{Catenary, G, Gains, Hook, Load};
 
 /// `sliding` or `fixed:L1` (L1 in metres from A, in (0, ℓ)) for a cable of
 /// `length` metres.
@@ -52,7 +52,6 @@ pub fn check_liftable(flag: &str, load: &Load, gains: &Gains, cable: &Catenary) 
     }
     Ok(())
 }
-
 
 /// `replay --load KG|auto [--hook …]` against the log's metadata: a given
 /// mass, the force balance, or (without `--load`) the log's `load_mass`

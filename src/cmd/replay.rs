@@ -282,7 +282,11 @@ fn load_line(l: &analysis::LoadReport) -> String {
     if l.source == "auto" && l.hooked_at_s.is_none() {
         return "load (force balance): none found".into();
     }
-    let how = if l.source == "auto" { format!("{:.2} ± {:.2} g (force balance)", l.mass_kg * 1e3, l.mass_std_kg * 1e3) } else { format!("{} g (given)", l.mass_kg * 1e3) };
+    let how = if l.source == "auto" {
+        format!("{:.2} ± {:.2} g (force balance)", l.mass_kg * 1e3, l.mass_std_kg * 1e3)
+    } else {
+        format!("{} g (given)", l.mass_kg * 1e3)
+    };
     format!("load: {how}, hooked at {}, set down at {} (from the first pose)", at(l.hooked_at_s), at(l.released_at_s))
 }
 
@@ -399,7 +403,13 @@ pub fn run(args: ReplayArgs, global: &Global) -> Result<()> {
     let archive = args.logs.iter().any(|p| p.is_dir() && !record::is_bag_folder(p));
     let single = flights.len() == 1 && rejected.is_empty() && !archive;
     if !single {
-        let per_flight = [("--json", args.json.is_some()), ("--table", args.table.is_some()), ("--report", args.report.is_some()), ("--mcap", args.mcap.is_some()), ("--rrd/--connect/--spawn", args.rerun.requested())];
+        let per_flight = [
+            ("--json", args.json.is_some()),
+            ("--table", args.table.is_some()),
+            ("--report", args.report.is_some()),
+            ("--mcap", args.mcap.is_some()),
+            ("--rrd/--connect/--spawn", args.rerun.requested()),
+        ];
         if let Some((flag, _)) = per_flight.iter().find(|(_, set)| *set) {
             bail!("{flag} takes one flight; with several, or a folder of them, use --summary FILE");
         }

@@ -18,9 +18,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
 
 use anyhow::Context as _;
-use replay::rerun::{
-    DEFAULT_BATCH_ROWS, DEFAULT_SCENE_BATCH_ROWS, LIVE_BATCH_ROWS, LIVE_SCENE_BATCH_ROWS, Outputs, RerunSink, SceneOptions, SpawnViewer,
-};
+use replay::rerun::{DEFAULT_BATCH_ROWS, DEFAULT_SCENE_BATCH_ROWS, LIVE_BATCH_ROWS, LIVE_SCENE_BATCH_ROWS, Outputs, RerunSink, SceneOptions, SpawnViewer};
 
 /// Rerun viewer / .rrd output flags, for `#[command(flatten)]`.
 #[derive(clap::Args, Debug, Clone, PartialEq)]
@@ -61,11 +59,7 @@ impl RerunArgs {
 
     /// The outputs these flags ask for.
     pub fn outputs(&self) -> Outputs {
-        Outputs {
-            rrd: self.rrd.clone(),
-            connect: self.connect.clone(),
-            spawn: self.spawn.then(SpawnViewer::default),
-        }
+        Outputs { rrd: self.rrd.clone(), connect: self.connect.clone(), spawn: self.spawn.then(SpawnViewer::default) }
     }
 
     /// The scene options these flags ask for; `recording_name` is shown by the viewer.

@@ -5,8 +5,8 @@
 //! catenary (a point load on a sliding or fixed hook): the same quantities,
 //! plus the hook and its arc length from A.
 
-use anyhow::{bail, Context};
-use catenary::{Catenary, Load, LoadedShape, LowestPointJacobian, Shape, Vec3, G};
+use anyhow::{Context, bail};
+use catenary::{Catenary, G, Load, LoadedShape, LowestPointJacobian, Shape, Vec3};
 use serde_json::json;
 
 use crate::cli::Global;
@@ -148,7 +148,14 @@ fn loaded_json(cable: &Catenary, load: &Load, shape: &LoadedShape, points: Optio
 
 fn print_loaded_text(load: &Load, shape: &LoadedShape, points: Option<&[Vec3]>) {
     println!("a              {:.12} m", shape.a);
-    println!("load           {} kg on a {} hook", load.mass, match load.hook { catenary::Hook::Sliding => "sliding", catenary::Hook::Fixed { .. } => "fixed" });
+    println!(
+        "load           {} kg on a {} hook",
+        load.mass,
+        match load.hook {
+            catenary::Hook::Sliding => "sliding",
+            catenary::Hook::Fixed { .. } => "fixed",
+        }
+    );
     println!("hook           {} m, {:.12} m along the cable from A", fmt3(&shape.hook), shape.hook_arc_length);
     println!("lowest point   {} m{}", fmt3(&shape.lowest_point), if shape.lowest_point == shape.hook { " (the hook)" } else { "" });
     println!("sag            {:.12} m below the higher end", shape.end_a.z.max(shape.end_b.z) - shape.lowest_point.z);

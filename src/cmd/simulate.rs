@@ -5,13 +5,13 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result, bail};
 use datasets::{CableKind, CsvReference, LogOptions, Scenario, SimConfig};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::cli::Global;
 use crate::cmd::load_args;
-use crate::cmd::replay::{open_flight, progress_bar, run_with_progress, SourceArgs};
+use crate::cmd::replay::{SourceArgs, open_flight, progress_bar, run_with_progress};
 use crate::cmd::rerun_args::RerunArgs;
 
 /// Arguments of `catbench simulate`.

@@ -25,9 +25,10 @@ impl Rng {
     /// Seeded from `CATBENCH_SEED` if set, else from the clock (printed, so
     /// a failing run can be repeated).
     pub fn from_env_or_time(test: &str) -> Rng {
-        let seed = std::env::var("CATBENCH_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or_else(|| {
-            std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(1)
-        });
+        let seed = std::env::var("CATBENCH_SEED")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or_else(|| std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(1));
         println!("{test}: seed {seed} (repeat with CATBENCH_SEED={seed})");
         Rng::seeded(seed)
     }

@@ -11,13 +11,9 @@ use std::path::PathBuf;
 pub fn python() -> Option<PathBuf> {
     match std::env::var_os("CATBENCH_PYTHON") {
         Some(p) => Some(PathBuf::from(p)),
-        None if std::env::var_os("CI").is_some() => panic!(
-            "CATBENCH_PYTHON is unset and CI is set: the real-client checks cannot be skipped"
-        ),
+        None if std::env::var_os("CI").is_some() => panic!("CATBENCH_PYTHON is unset and CI is set: the real-client checks cannot be skipped"),
         None => {
-            eprintln!(
-                "note: CATBENCH_PYTHON is unset: skipping the real-client checks (run ./scripts/test)"
-            );
+            eprintln!("note: CATBENCH_PYTHON is unset: skipping the real-client checks (run ./scripts/test)");
             None
         }
     }

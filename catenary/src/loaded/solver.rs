@@ -46,33 +46,17 @@ pub(super) fn run(a: f64, s0: f64, s1: f64, len: f64) -> Run {
     } else {
         r1.asinh() - r0.asinh()
     };
-    Run {
-        du: a * turn,
-        dz: len * (r0 + r1) / (q0 + q1),
-        cos0: 1.0 / q0,
-        sin0: r0 / q0,
-        cos1: 1.0 / q1,
-        sin1: r1 / q1,
-    }
+    Run { du: a * turn, dz: len * (r0 + r1) / (q0 + q1), cos0: 1.0 / q0, sin0: r0 / q0, cos1: 1.0 / q1, sin1: r1 / q1 }
 }
 
 /// Count one evaluation; fail past the budget.
 fn tick(count: &mut u32, budget: u32) -> Result<(), CatenaryError> {
     *count += 1;
-    if *count > budget {
-        Err(CatenaryError::NoConvergence { iterations: budget })
-    } else {
-        Ok(())
-    }
+    if *count > budget { Err(CatenaryError::NoConvergence { iterations: budget }) } else { Ok(()) }
 }
 
 /// The sliding hook: `(a, σ₁, l₁)` with σ₁ the arc-1 side of the hook.
-pub(super) fn sliding(
-    p: &Problem,
-    unloaded: &Shape,
-    count: &mut u32,
-    budget: u32,
-) -> Result<(f64, f64, f64), CatenaryError> {
+pub(super) fn sliding(p: &Problem, unloaded: &Shape, count: &mut u32, budget: u32) -> Result<(f64, f64, f64), CatenaryError> {
     let half = 0.5 * p.load;
     // Slid to an end: the unloaded cable rises from it at least as steeply
     // as the hook's arcs would meet it.
@@ -194,28 +178,16 @@ fn eval_fixed(p: &Problem, a: f64, sa: f64, l1: f64) -> FixedEval {
         z_sigma,
         z_a,
         noise_span: 8.0 * f64::EPSILON * (r1.du + r2.du + p.d) + 4.0 * z_a.abs() * sigma_ulp,
-        noise_height: 8.0 * f64::EPSILON * (r1.dz.abs() + r2.dz.abs() + p.h.abs())
-            + 4.0 * z_sigma * sigma_ulp,
+        noise_height: 8.0 * f64::EPSILON * (r1.dz.abs() + r2.dz.abs() + p.h.abs()) + 4.0 * z_sigma * sigma_ulp,
     }
 }
 
 /// σ_A such that the arcs at parameter a rise by h (inner solve), from
 /// `guess`, with the residual evaluated there.
-fn settle(
-    p: &Problem,
-    a: f64,
-    l1: f64,
-    guess: f64,
-    count: &mut u32,
-    budget: u32,
-) -> Result<(f64, FixedEval), CatenaryError> {
+fn settle(p: &Problem, a: f64, l1: f64, guess: f64, count: &mut u32, budget: u32) -> Result<(f64, FixedEval), CatenaryError> {
     let top = a * p.h / p.q;
     let (mut lo, mut hi) = (top - p.length - p.load, top);
-    let mut s = if guess.is_finite() {
-        guess.clamp(lo, hi)
-    } else {
-        0.5 * (lo + hi)
-    };
+    let mut s = if guess.is_finite() { guess.clamp(lo, hi) } else { 0.5 * (lo + hi) };
     loop {
         tick(count, budget)?;
         let e = eval_fixed(p, a, s, l1);
@@ -229,11 +201,7 @@ fn settle(
             lo = s;
         }
         let newton = s - g / e.z_sigma;
-        let next = if newton > lo && newton < hi {
-            newton
-        } else {
-            0.5 * (lo + hi)
-        };
+        let next = if newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
         if next == s || hi - lo <= f64::EPSILON * lo.abs().max(hi.abs()) {
             return Ok((s, e));
         }
@@ -242,23 +210,13 @@ fn settle(
 }
 
 /// The fixed hook at `l1`: (a, σ_A), from the unloaded shape.
-pub(super) fn fixed(
-    p: &Problem,
-    l1: f64,
-    unloaded: &Shape,
-    count: &mut u32,
-    budget: u32,
-) -> Result<(f64, f64), CatenaryError> {
+pub(super) fn fixed(p: &Problem, l1: f64, unloaded: &Shape, count: &mut u32, budget: u32) -> Result<(f64, f64), CatenaryError> {
     const CAP: f64 = 2.0;
     let (mut ca, mut sa) = (unloaded.a, unloaded.arc_a);
     // First order in the load: dσ_A/dλ = −(sin θ_B − sin θ_hook)/(sin θ_B − sin θ_A)
     // on the unloaded cable (A takes the share of the load that a lever would).
     let sin = |s: f64| s / ca.hypot(s);
-    let (sin_a, sin_b, sin_hook) = (
-        sin(unloaded.arc_a),
-        sin(unloaded.arc_b),
-        sin(unloaded.arc_a + l1),
-    );
+    let (sin_a, sin_b, sin_hook) = (sin(unloaded.arc_a), sin(unloaded.arc_b), sin(unloaded.arc_a + l1));
     sa -= p.load * (sin_b - sin_hook) / (sin_b - sin_a);
     let (mut lo, mut hi) = (0.0f64, f64::INFINITY);
     let mut last = f64::INFINITY;
@@ -266,11 +224,7 @@ pub(super) fn fixed(
         let (s, e) = settle(p, ca, l1, sa, count, budget)?;
         sa = s;
         let f = e.span - p.d;
-        let ratio = if e.z_sigma > 0.0 {
-            e.z_a / e.z_sigma
-        } else {
-            0.0
-        };
+        let ratio = if e.z_sigma > 0.0 { e.z_a / e.z_sigma } else { 0.0 };
         if f.abs() <= e.noise_span + ratio.abs() * e.noise_height {
             return Ok(polish(ca, sa, f, e.height - p.h, &e));
         }
@@ -283,8 +237,7 @@ pub(super) fn fixed(
         }
         let bounded = lo > 0.0 && hi.is_finite();
         let newton = -f / slope;
-        let inside =
-            slope > 0.0 && newton.abs() <= CAP && ca * newton.exp() > lo && ca * newton.exp() < hi;
+        let inside = slope > 0.0 && newton.abs() <= CAP && ca * newton.exp() > lo && ca * newton.exp() < hi;
         // Newton while it halves the residual; else bisect the bracket (in ln a).
         let step = if inside && !(bounded && f.abs() > 0.5 * last) {
             newton
@@ -314,11 +267,7 @@ fn polish(ca: f64, sa: f64, f: f64, g: f64, e: &FixedEval) -> (f64, f64) {
     let det = d_a * e.z_sigma - e.z_a * e.z_a;
     let da = -(f * e.z_sigma - e.z_a * g) / det;
     let ds = -(d_a * g - e.z_a * f) / det;
-    if da.is_finite() && ds.is_finite() && da.abs() <= 1e-6 * ca {
-        (ca + da, sa + ds)
-    } else {
-        (ca, sa)
-    }
+    if da.is_finite() && ds.is_finite() && da.abs() <= 1e-6 * ca { (ca + da, sa + ds) } else { (ca, sa) }
 }
 
 #[cfg(test)]
@@ -327,27 +276,13 @@ mod tests {
 
     #[test]
     fn run_matches_the_plain_formulas() {
-        for (a, s0, len) in [
-            (0.7, -2.0, 3.1),
-            (0.01, 3.0, 2.0),
-            (5.0, -9.0, 1.5),
-            (1.0, 0.0, 0.0),
-            (2.0, -1.0, 1.0),
-        ] {
+        for (a, s0, len) in [(0.7, -2.0, 3.1), (0.01, 3.0, 2.0), (5.0, -9.0, 1.5), (1.0, 0.0, 0.0), (2.0, -1.0, 1.0)] {
             let s1 = s0 + len;
             let r = run(a, s0, s1, len);
             let du = a * ((s1 / a).asinh() - (s0 / a).asinh());
             let dz = a.hypot(s1) - a.hypot(s0);
-            assert!(
-                (r.du - du).abs() <= 1e-14 * (1.0 + du.abs()),
-                "du {} vs {du}",
-                r.du
-            );
-            assert!(
-                (r.dz - dz).abs() <= 1e-14 * (1.0 + dz.abs()),
-                "dz {} vs {dz}",
-                r.dz
-            );
+            assert!((r.du - du).abs() <= 1e-14 * (1.0 + du.abs()), "du {} vs {du}", r.du);
+            assert!((r.dz - dz).abs() <= 1e-14 * (1.0 + dz.abs()), "dz {} vs {dz}", r.dz);
             assert!((r.cos1.hypot(r.sin1) - 1.0).abs() <= 1e-15);
         }
     }

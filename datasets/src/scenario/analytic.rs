@@ -23,13 +23,7 @@ pub struct Flower {
 impl Flower {
     /// The paper's parameters.
     pub fn paper() -> Flower {
-        Flower {
-            lowest_point: Vec3::new(0.0, 0.0, 0.4),
-            yaw_rate: 0.1,
-            mean_half_span: 0.35,
-            half_span_amplitude: 0.15,
-            omega: 1.0,
-        }
+        Flower { lowest_point: Vec3::new(0.0, 0.0, 0.4), yaw_rate: 0.1, mean_half_span: 0.35, half_span_amplitude: 0.15, omega: 1.0 }
     }
 }
 
@@ -83,11 +77,8 @@ impl Reference for Line {
         let pi = std::f64::consts::PI;
         let widening = (4.0 * pi..5.0 * pi).contains(&t);
         let (sin, cos) = t.sin_cos();
-        let (s, s_dot, s_ddot) = if widening {
-            (self.half_span + self.widening * sin, self.widening * cos, -self.widening * sin)
-        } else {
-            (self.half_span, 0.0, 0.0)
-        };
+        let (s, s_dot, s_ddot) =
+            if widening { (self.half_span + self.widening * sin, self.widening * cos, -self.widening * sin) } else { (self.half_span, 0.0, 0.0) };
         CatenarySetpoint {
             lowest_point: Vec3::new(self.speed * t, 0.0, self.height),
             velocity: Vec3::new(self.speed, 0.0, 0.0),

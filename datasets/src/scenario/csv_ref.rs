@@ -89,11 +89,7 @@ impl CsvReference {
         let mut record = csv::ByteRecord::new();
         let line_of = |r: &csv::ByteRecord| line_at(r.position());
         let text = |field: &[u8]| String::from_utf8_lossy(field.trim_ascii()).into_owned();
-        let read_err = |e: csv::Error, file: &PathBuf| ScenarioError::BadRecord {
-            file: file.clone(),
-            line: line_at(e.position()),
-            reason: e.to_string(),
-        };
+        let read_err = |e: csv::Error, file: &PathBuf| ScenarioError::BadRecord { file: file.clone(), line: line_at(e.position()), reason: e.to_string() };
         if !rdr.read_byte_record(&mut record).map_err(|e| read_err(e, &file))? {
             return Err(ScenarioError::BadHeader { file, line: 1, found: String::new() });
         }

@@ -42,9 +42,7 @@ impl MinSnap {
     pub fn new(waypoints: &[Vec3], durations: &[f64], start_time: f64) -> Result<MinSnap, ScenarioError> {
         let m = durations.len();
         if waypoints.len() < 2 || waypoints.len() != m + 1 {
-            return Err(ScenarioError::MinSnap {
-                reason: format!("need ≥ 2 waypoints and one duration per segment, got {} and {}", waypoints.len(), m),
-            });
+            return Err(ScenarioError::MinSnap { reason: format!("need ≥ 2 waypoints and one duration per segment, got {} and {}", waypoints.len(), m) });
         }
         if let Some(d) = durations.iter().find(|d| !(d.is_finite() && **d > 0.0)) {
             return Err(ScenarioError::MinSnap { reason: format!("segment duration {d} s is not positive") });
@@ -96,9 +94,7 @@ impl MinSnap {
         if x.iter().any(|v| !v.is_finite()) {
             return Err(ScenarioError::MinSnap { reason: "the solution is not finite".into() });
         }
-        let coeffs = (0..m)
-            .map(|seg| std::array::from_fn(|k| Vec3::new(x[(col(seg, k), 0)], x[(col(seg, k), 1)], x[(col(seg, k), 2)])))
-            .collect();
+        let coeffs = (0..m).map(|seg| std::array::from_fn(|k| Vec3::new(x[(col(seg, k), 0)], x[(col(seg, k), 1)], x[(col(seg, k), 2)]))).collect();
         let mut starts = Vec::with_capacity(m);
         let mut t = start_time;
         for d in durations {

@@ -105,10 +105,10 @@ impl CableKind {
 impl FromStr for CableKind {
     type Err = ScenarioError;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        CableKind::ALL.into_iter().find(|k| k.name() == s).ok_or_else(|| ScenarioError::UnknownCable {
-            name: s.to_string(),
-            valid: CableKind::ALL.map(CableKind::name).join(", "),
-        })
+        CableKind::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| ScenarioError::UnknownCable { name: s.to_string(), valid: CableKind::ALL.map(CableKind::name).join(", ") })
     }
 }
 

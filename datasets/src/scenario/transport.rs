@@ -36,10 +36,7 @@ pub struct Transport {
 
 impl Transport {
     /// The stand the object starts on and the one it is set down on.
-    pub const STANDS: [Stand; 2] = [
-        Stand { hook: Vec3::new(0.0, 0.0, 0.35), radius_m: 0.1 },
-        Stand { hook: Vec3::new(1.2, 0.6, 0.35), radius_m: 0.1 },
-    ];
+    pub const STANDS: [Stand; 2] = [Stand { hook: Vec3::new(0.0, 0.0, 0.35), radius_m: 0.1 }, Stand { hook: Vec3::new(1.2, 0.6, 0.35), radius_m: 0.1 }];
     /// (lowest point at the end of the leg [m], leg duration [s], pause after it [s]),
     /// from the start point [-1, 0, 0.2]: take-off climb, in under the hook
     /// (10 cm below it), up (the lift), carry, down (the set-down), out of

@@ -19,7 +19,7 @@
 //!   unloaded lowest point and is carried to the ends by two straight strands
 //!   ([`payload_forces`]), the model before the loaded catenary existed.
 
-use catenary::{Catenary, Hook, Load, LoadedShape, Shape, Vec3, G};
+use catenary::{Catenary, G, Hook, Load, LoadedShape, Shape, Vec3};
 
 /// The forces of the cable (and payload) on A and B, and what the cable looks like.
 #[derive(Debug, Clone, PartialEq)]

@@ -5,7 +5,7 @@
 //! m ẍ = −m g e₃ + f R e₃ + F_cable,  Ṙ = R Ω̂,  J Ω̇ = −Ω × J Ω + τ.
 //! After each step R is re-orthonormalised (Gram–Schmidt on its columns).
 
-use catenary::{Vec3, G};
+use catenary::{G, Vec3};
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion};
 
 /// The true state of one quadrotor.
@@ -99,13 +99,7 @@ impl RigidBody {
 
 /// One RK4 step of both bodies. `cable` gives the cable forces on A and B
 /// for their positions at each of the four stages (it may hold a value).
-pub fn rk4_step(
-    plant: &Plant,
-    bodies: [RigidBody; 2],
-    inputs: [Inputs; 2],
-    h: f64,
-    mut cable: impl FnMut(&Vec3, &Vec3) -> [Vec3; 2],
-) -> [RigidBody; 2] {
+pub fn rk4_step(plant: &Plant, bodies: [RigidBody; 2], inputs: [Inputs; 2], h: f64, mut cable: impl FnMut(&Vec3, &Vec3) -> [Vec3; 2]) -> [RigidBody; 2] {
     let [a, b] = bodies;
     let f1 = cable(&a.position, &b.position);
     let k1 = [plant.deriv(&a, &inputs[0], &f1[0]), plant.deriv(&b, &inputs[1], &f1[1])];

@@ -39,14 +39,7 @@ pub struct Mocap {
 
 impl Mocap {
     pub fn new(seed: u64, noise_m: f64, dropout_probability: f64, latency_s: f64) -> Mocap {
-        Mocap {
-            rng: ChaCha8Rng::seed_from_u64(seed),
-            noise: noise_m,
-            dropout: dropout_probability,
-            latency: latency_s,
-            in_flight: VecDeque::new(),
-            dropped: 0,
-        }
+        Mocap { rng: ChaCha8Rng::seed_from_u64(seed), noise: noise_m, dropout: dropout_probability, latency: latency_s, in_flight: VecDeque::new(), dropped: 0 }
     }
 
     /// Measure the true poses at frame `index`, time `t`; queue the frame

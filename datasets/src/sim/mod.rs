@@ -26,8 +26,8 @@ pub mod load;
 pub mod mocap;
 
 use catenary::{
-    attitude_moment, estimate, estimate_loaded, map_setpoint, map_setpoint_loaded, position_control, CatenarySetpoint,
-    ControlOutput, Estimate, Hook, Load, QuadSetpoint, QuadState, Vec3,
+    CatenarySetpoint, ControlOutput, Estimate, Hook, Load, QuadSetpoint, QuadState, Vec3, attitude_moment, estimate, estimate_loaded, map_setpoint,
+    map_setpoint_loaded, position_control,
 };
 use nalgebra::Rotation3;
 
@@ -197,12 +197,7 @@ impl Simulator {
         }
         let inputs = [0, 1].map(|i| {
             let b = &self.bodies[i];
-            let state = QuadState {
-                position: b.position,
-                velocity: b.velocity,
-                attitude: b.rotation(),
-                angular_velocity: b.angular_velocity,
-            };
+            let state = QuadState { position: b.position, velocity: b.velocity, attitude: b.rotation(), angular_velocity: b.angular_velocity };
             Inputs { thrust: self.thrust[i], moment: attitude_moment(&self.config.gains, &state, &self.attitude_desired[i]) }
         });
         let cable = self.scenario.cable;
@@ -269,9 +264,11 @@ impl Simulator {
         let (ma, mb) = (frame.position[0], frame.position[1]);
         let modelled_load_kg = self.modelled_load.as_mut().map_or(0.0, |l| l.update(frame.t, &cable, &ma, &mb));
         let setpoints = if modelled_load_kg > 0.0 {
-            map_setpoint_loaded(&cable, modelled_load_kg, &desired)
-                .map(|(a, b)| [a, b])
-                .map_err(|err| SimError::Reference { reference: self.scenario.reference.name().to_string(), t: frame.t, err })?
+            map_setpoint_loaded(&cable, modelled_load_kg, &desired).map(|(a, b)| [a, b]).map_err(|err| SimError::Reference {
+                reference: self.scenario.reference.name().to_string(),
+                t: frame.t,
+                err,
+            })?
         } else {
             map(&self.scenario, frame.t, &desired)?
         };
@@ -292,9 +289,7 @@ impl Simulator {
                 None
             }
         };
-        let control = [0, 1].map(|i| {
-            position_control(&self.config.gains, &setpoints[i], &frame.position[i], &velocity[i], &self.cable_force_estimate[i])
-        });
+        let control = [0, 1].map(|i| position_control(&self.config.gains, &setpoints[i], &frame.position[i], &velocity[i], &self.cable_force_estimate[i]));
         for (i, c) in control.iter().enumerate() {
             self.attitude_desired[i] = c.attitude_desired;
             self.thrust[i] = c.thrust;
@@ -308,7 +303,5 @@ impl Simulator {
 }
 
 fn map(scenario: &Scenario, t: f64, desired: &CatenarySetpoint) -> Result<[QuadSetpoint; 2], SimError> {
-    map_setpoint(&scenario.cable, desired)
-        .map(|(a, b)| [a, b])
-        .map_err(|err| SimError::Reference { reference: scenario.reference.name().to_string(), t, err })
+    map_setpoint(&scenario.cable, desired).map(|(a, b)| [a, b]).map_err(|err| SimError::Reference { reference: scenario.reference.name().to_string(), t, err })
 }

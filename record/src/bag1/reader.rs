@@ -102,19 +102,9 @@ impl Bag1Reader {
             return Err(RecordError::bad_file(path, "too short to be a ROS 1 bag"));
         }
         if !super::is_bag1(&bytes) {
-            return Err(RecordError::bad_file(
-                path,
-                "not a ROS 1 bag (no #ROSBAG V2.0 magic)",
-            ));
+            return Err(RecordError::bad_file(path, "not a ROS 1 bag (no #ROSBAG V2.0 magic)"));
         }
-        let mut reader = Bag1Reader {
-            path: path.to_path_buf(),
-            bytes,
-            st: State {
-                pos: MAGIC.len(),
-                ..State::default()
-            },
-        };
+        let mut reader = Bag1Reader { path: path.to_path_buf(), bytes, st: State { pos: MAGIC.len(), ..State::default() } };
         reader.st.read_bag_header(&reader.path, &reader.bytes);
         Ok(reader)
     }
@@ -148,23 +138,9 @@ impl Bag1Reader {
                 break f;
             }
         };
-        let data = if found.in_chunk {
-            &self.st.chunk.buf[found.start..found.end]
-        } else {
-            &self.bytes[found.start..found.end]
-        };
-        let channel = self
-            .st
-            .conns
-            .get(&found.conn)
-            .expect("step checks the connection");
-        Some(RawMessage {
-            channel,
-            sequence: 0,
-            log_time: found.time,
-            publish_time: found.time,
-            data,
-        })
+        let data = if found.in_chunk { &self.st.chunk.buf[found.start..found.end] } else { &self.bytes[found.start..found.end] };
+        let channel = self.st.conns.get(&found.conn).expect("step checks the connection");
+        Some(RawMessage { channel, sequence: 0, log_time: found.time, publish_time: found.time, data })
     }
 }
 
@@ -174,9 +150,7 @@ impl State {
     fn read_bag_header(&mut self, path: &Path, bytes: &[u8]) {
         let at = self.pos;
         let header = match next_record(&bytes[at..]) {
-            Next::Record(r) if r.op == op::BAG_HEADER => {
-                record::bag_header(&r.fields).map(|h| (h, r.len))
-            }
+            Next::Record(r) if r.op == op::BAG_HEADER => record::bag_header(&r.fields).map(|h| (h, r.len)),
             Next::Record(r) => Err(format!("op 0x{:02x} where the bag header belongs", r.op)),
             Next::Cut(_) => Err("the bag header is cut by the end of the file".into()),
             Next::Bad(what) => Err(what),
@@ -202,14 +176,15 @@ impl State {
             // The file was cut: at least the bytes up to the index are missing.
             let missing = index_pos - bytes.len() as u64;
             self.damage.bytes_unread += missing;
-            self.damage.note(format!("{}: the file ends at offset {} before its index at {index_pos}: it was cut, {missing} bytes or more are missing", path.display(), bytes.len()));
+            self.damage.note(format!(
+                "{}: the file ends at offset {} before its index at {index_pos}: it was cut, {missing} bytes or more are missing",
+                path.display(),
+                bytes.len()
+            ));
             return;
         }
         if start < self.pos {
-            self.damage.note(format!(
-                "{}: the bag header puts the index at offset {index_pos}, inside the header",
-                path.display()
-            ));
+            self.damage.note(format!("{}: the bag header puts the index at offset {index_pos}, inside the header", path.display()));
             return;
         }
         let (mut at, mut infos, mut messages) = (start, 0u32, 0u64);
@@ -217,9 +192,7 @@ impl State {
             match r.op {
                 op::CONNECTION => match record::connection(&r.fields, r.data) {
                     Ok((conn, info)) => {
-                        self.topics
-                            .entry(info.topic.clone())
-                            .or_insert_with(|| info.schema_name.clone());
+                        self.topics.entry(info.topic.clone()).or_insert_with(|| info.schema_name.clone());
                         self.index_conns.entry(conn).or_insert(info);
                     }
                     Err(_) => break,
@@ -233,10 +206,7 @@ impl State {
             at += r.len;
         }
         if at == start && start < bytes.len() {
-            self.damage.note(format!(
-                "{}: no index record at offset {start}, where the bag header puts the index",
-                path.display()
-            ));
+            self.damage.note(format!("{}: no index record at offset {start}, where the bag header puts the index", path.display()));
             return;
         }
         self.index_pos = Some(start);
@@ -266,12 +236,7 @@ impl State {
                 None
             }
             Next::Cut(r) => {
-                self.resync(
-                    path,
-                    bytes,
-                    offset,
-                    &format!("record op 0x{:02x} runs past the end of the file", r.op),
-                );
+                self.resync(path, bytes, offset, &format!("record op 0x{:02x} runs past the end of the file", r.op));
                 None
             }
             Next::Bad(what) => {
@@ -286,35 +251,17 @@ impl State {
             op::MESSAGE => match record::message_header(&r.fields) {
                 Ok((conn, time)) => {
                     let (start, end) = (offset + r.data_at, offset + r.len);
-                    return self.known(conn).then_some(Found {
-                        conn,
-                        time,
-                        start,
-                        end,
-                        in_chunk: false,
-                    });
+                    return self.known(conn).then_some(Found { conn, time, start, end, in_chunk: false });
                 }
-                Err(e) => self.lose(
-                    format!("{}: offset {offset}: message record: {e}", path.display()),
-                    r.len,
-                ),
+                Err(e) => self.lose(format!("{}: offset {offset}: message record: {e}", path.display()), r.len),
             },
             op::CHUNK => self.load_chunk(path, bytes, offset, r, false),
             op::CONNECTION => match record::connection(&r.fields, r.data) {
                 Ok((conn, info)) => self.register(conn, info),
-                Err(e) => self.damage.note(format!(
-                    "{}: offset {offset}: connection record: {e}",
-                    path.display()
-                )),
+                Err(e) => self.damage.note(format!("{}: offset {offset}: connection record: {e}", path.display())),
             },
             op::BAG_HEADER | op::INDEX_DATA | op::CHUNK_INFO => {}
-            other => self.lose(
-                format!(
-                    "{}: offset {offset}: unknown record op 0x{other:02x}; skipped",
-                    path.display()
-                ),
-                r.len,
-            ),
+            other => self.lose(format!("{}: offset {offset}: unknown record op 0x{other:02x}; skipped", path.display()), r.len),
         }
         None
     }
@@ -324,9 +271,7 @@ impl State {
         if self.conns.contains_key(&conn) {
             return;
         }
-        self.topics
-            .entry(info.topic.clone())
-            .or_insert_with(|| info.schema_name.clone());
+        self.topics.entry(info.topic.clone()).or_insert_with(|| info.schema_name.clone());
         self.conns.insert(conn, Arc::new(info));
     }
 
@@ -382,10 +327,8 @@ impl State {
 
     fn note_partial(&mut self, path: &Path, offset: usize, have: usize) {
         self.damage.chunks_partial += 1;
-        let text = format!(
-            "{}: chunk at offset {offset} runs past the end of the file ({have} bytes of its data left); its readable part was kept",
-            path.display()
-        );
+        let text =
+            format!("{}: chunk at offset {offset} runs past the end of the file ({have} bytes of its data left); its readable part was kept", path.display());
         self.damage.note(text);
     }
 
@@ -415,40 +358,19 @@ impl State {
             op::MESSAGE => match record::message_header(&r.fields) {
                 Ok((conn, time)) => {
                     let (start, end) = (at + r.data_at, at + r.len);
-                    return self.known(conn).then_some(Found {
-                        conn,
-                        time,
-                        start,
-                        end,
-                        in_chunk: true,
-                    });
+                    return self.known(conn).then_some(Found { conn, time, start, end, in_chunk: true });
                 }
-                Err(e) => self.lose(
-                    format!(
-                        "{}: chunk at offset {}: message record: {e}",
-                        path.display(),
-                        self.chunk.offset
-                    ),
-                    r.len,
-                ),
+                Err(e) => self.lose(format!("{}: chunk at offset {}: message record: {e}", path.display(), self.chunk.offset), r.len),
             },
             op::CONNECTION => {
                 let conn = record::connection(&r.fields, r.data);
                 match conn {
                     Ok((conn, info)) => self.register(conn, info),
-                    Err(e) => self.damage.note(format!(
-                        "{}: chunk at offset {}: connection record: {e}",
-                        path.display(),
-                        self.chunk.offset
-                    )),
+                    Err(e) => self.damage.note(format!("{}: chunk at offset {}: connection record: {e}", path.display(), self.chunk.offset)),
                 }
             }
             other => {
-                let text = format!(
-                    "{}: chunk at offset {}: record op 0x{other:02x} inside a chunk; skipped",
-                    path.display(),
-                    self.chunk.offset
-                );
+                let text = format!("{}: chunk at offset {}: record op 0x{other:02x} inside a chunk; skipped", path.display(), self.chunk.offset);
                 self.lose(text, r.len);
             }
         }
@@ -461,12 +383,7 @@ impl State {
         self.damage.bytes_unread += (next - at) as u64;
         // The tail of a cut chunk is the expected loss, already noted.
         if !(self.chunk.partial && next == self.chunk.buf.len()) {
-            let text = format!(
-                "{}: chunk at offset {}: {what} at byte {at} of its records; skipped {} bytes",
-                path.display(),
-                self.chunk.offset,
-                next - at
-            );
+            let text = format!("{}: chunk at offset {}: {what} at byte {at} of its records; skipped {} bytes", path.display(), self.chunk.offset, next - at);
             self.damage.note(text);
         }
         self.chunk.pos = next;
@@ -480,11 +397,7 @@ impl State {
         if let Some(index) = self.index_pos.filter(|&i| i > offset) {
             next = next.min(index);
         }
-        let text = format!(
-            "{}: offset {offset}: {what}; skipped {} bytes",
-            path.display(),
-            next - offset
-        );
+        let text = format!("{}: offset {offset}: {what}; skipped {} bytes", path.display(), next - offset);
         self.lose(text, next - offset);
         self.pos = next;
     }

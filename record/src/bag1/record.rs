@@ -43,20 +43,14 @@ fn take_u32(b: &[u8]) -> Option<(u32, &[u8])> {
 impl<'a> Fields<'a> {
     /// Parse `b` as fields; every byte must belong to one.
     pub fn parse(mut b: &'a [u8]) -> Result<Fields<'a>, String> {
-        let mut f = Fields {
-            items: [(&[], &[]); MAX_FIELDS],
-            n: 0,
-        };
+        let mut f = Fields { items: [(&[], &[]); MAX_FIELDS], n: 0 };
         while !b.is_empty() {
             let (len, rest) = take_u32(b).ok_or("a field length is cut")?;
             if len as usize > rest.len() {
                 return Err(format!("a field claims {len} bytes, {} remain", rest.len()));
             }
             let (field, rest) = rest.split_at(len as usize);
-            let eq = field
-                .iter()
-                .position(|&c| c == b'=')
-                .ok_or("a field has no '='")?;
+            let eq = field.iter().position(|&c| c == b'=').ok_or("a field has no '='")?;
             let (name, value) = (&field[..eq], &field[eq + 1..]);
             if f.n < MAX_FIELDS && f.get_bytes(name).is_none() {
                 f.items[f.n] = (name, value);
@@ -68,10 +62,7 @@ impl<'a> Fields<'a> {
     }
 
     fn get_bytes(&self, name: &[u8]) -> Option<&'a [u8]> {
-        self.items[..self.n]
-            .iter()
-            .find(|(n, _)| *n == name)
-            .map(|(_, v)| *v)
+        self.items[..self.n].iter().find(|(n, _)| *n == name).map(|(_, v)| *v)
     }
 
     pub fn get(&self, name: &str) -> Option<&'a [u8]> {
@@ -80,8 +71,7 @@ impl<'a> Fields<'a> {
 
     fn fixed<const N: usize>(&self, name: &str) -> Result<[u8; N], String> {
         let v = self.get(name).ok_or_else(|| format!("no {name} field"))?;
-        v.try_into()
-            .map_err(|_| format!("field {name} has {} bytes, expected {N}", v.len()))
+        v.try_into().map_err(|_| format!("field {name} has {} bytes, expected {N}", v.len()))
     }
 
     pub fn u32(&self, name: &str) -> Result<u32, String> {
@@ -134,17 +124,11 @@ pub(crate) enum Next<'a> {
 /// Parse the record at the start of `b`.
 pub(crate) fn next_record(b: &[u8]) -> Next<'_> {
     let Some((header_len, rest)) = take_u32(b) else {
-        return Next::Bad(format!(
-            "a record header length is cut ({} bytes left)",
-            b.len()
-        ));
+        return Next::Bad(format!("a record header length is cut ({} bytes left)", b.len()));
     };
     let header_len = header_len as usize;
     if header_len > rest.len() {
-        return Next::Bad(format!(
-            "a record header claims {header_len} bytes, {} remain",
-            rest.len()
-        ));
+        return Next::Bad(format!("a record header claims {header_len} bytes, {} remain", rest.len()));
     }
     let (header, rest) = rest.split_at(header_len);
     let fields = match Fields::parse(header) {
@@ -157,31 +141,13 @@ pub(crate) fn next_record(b: &[u8]) -> Next<'_> {
     };
     let data_at = 4 + header_len + 4;
     let Some((data_len, rest)) = take_u32(rest) else {
-        return Next::Cut(Record {
-            op,
-            fields,
-            data: &[],
-            data_at: b.len(),
-            len: b.len(),
-        });
+        return Next::Cut(Record { op, fields, data: &[], data_at: b.len(), len: b.len() });
     };
     let data_len = data_len as usize;
     if data_len > rest.len() {
-        return Next::Cut(Record {
-            op,
-            fields,
-            data: rest,
-            data_at,
-            len: b.len(),
-        });
+        return Next::Cut(Record { op, fields, data: rest, data_at, len: b.len() });
     }
-    Next::Record(Record {
-        op,
-        fields,
-        data: &rest[..data_len],
-        data_at,
-        len: data_at + data_len,
-    })
+    Next::Record(Record { op, fields, data: &rest[..data_len], data_at, len: data_at + data_len })
 }
 
 /// The bag header record (op 0x03).
@@ -193,11 +159,7 @@ pub(crate) struct BagHeader {
 }
 
 pub(crate) fn bag_header(f: &Fields) -> Result<BagHeader, String> {
-    Ok(BagHeader {
-        index_pos: f.u64("index_pos")?,
-        conn_count: f.u32("conn_count")?,
-        chunk_count: f.u32("chunk_count")?,
-    })
+    Ok(BagHeader { index_pos: f.u64("index_pos")?, conn_count: f.u32("conn_count")?, chunk_count: f.u32("chunk_count")? })
 }
 
 /// A chunk's compression and uncompressed size.
@@ -209,10 +171,7 @@ pub(crate) struct ChunkHeader<'a> {
 
 pub(crate) fn chunk_header<'a>(f: &Fields<'a>) -> Result<ChunkHeader<'a>, String> {
     let compression = f.get("compression").ok_or("no compression field")?;
-    Ok(ChunkHeader {
-        compression,
-        size: f.u32("size")?,
-    })
+    Ok(ChunkHeader { compression, size: f.u32("size")? })
 }
 
 /// A message data record's connection id and record time (ns).
@@ -227,9 +186,7 @@ pub(crate) fn connection(f: &Fields, data: &[u8]) -> Result<(u32, ChannelInfo), 
     let conn = f.u32("conn")?;
     let topic = f.string("topic")?;
     let d = Fields::parse(data).map_err(|e| format!("connection {conn}: {e}"))?;
-    let schema_name = d
-        .string("type")
-        .map_err(|e| format!("connection {conn}: {e}"))?;
+    let schema_name = d.string("type").map_err(|e| format!("connection {conn}: {e}"))?;
     let definition = d.get("message_definition").unwrap_or_default();
     let mut metadata = BTreeMap::new();
     for key in ["md5sum", "callerid", "latching"] {
@@ -237,14 +194,8 @@ pub(crate) fn connection(f: &Fields, data: &[u8]) -> Result<(u32, ChannelInfo), 
             metadata.insert(key.to_string(), String::from_utf8_lossy(v).into_owned());
         }
     }
-    let info = ChannelInfo {
-        topic,
-        message_encoding: "ros1".into(),
-        metadata,
-        schema_name,
-        schema_encoding: "ros1msg".into(),
-        schema_data: definition.to_vec(),
-    };
+    let info =
+        ChannelInfo { topic, message_encoding: "ros1".into(), metadata, schema_name, schema_encoding: "ros1msg".into(), schema_data: definition.to_vec() };
     Ok((conn, info))
 }
 
@@ -258,15 +209,9 @@ pub(crate) fn chunk_info_count(f: &Fields, data: &[u8]) -> Result<u64, String> {
     f.u64("chunk_pos")?;
     let count = f.u32("count")? as usize;
     if data.len() / 8 != count || !data.len().is_multiple_of(8) {
-        return Err(format!(
-            "chunk info lists {count} connections in {} bytes",
-            data.len()
-        ));
+        return Err(format!("chunk info lists {count} connections in {} bytes", data.len()));
     }
-    Ok(data
-        .chunks_exact(8)
-        .map(|e| u64::from(u32::from_le_bytes([e[4], e[5], e[6], e[7]])))
-        .sum())
+    Ok(data.chunks_exact(8).map(|e| u64::from(u32::from_le_bytes([e[4], e[5], e[6], e[7]]))).sum())
 }
 
 /// Whether an index data record (op 0x04) is well formed.
@@ -278,8 +223,7 @@ fn index_data_ok(f: &Fields, data: &[u8]) -> bool {
 /// at `b` (a chunk may be cut by the end). Used to resynchronise after damage.
 pub(crate) fn plausible(b: &[u8], ops: &[u8]) -> bool {
     match take_u32(b) {
-        Some((n, rest))
-            if (8..=PLAUSIBLE_HEADER).contains(&(n as usize)) && n as usize <= rest.len() => {}
+        Some((n, rest)) if (8..=PLAUSIBLE_HEADER).contains(&(n as usize)) && n as usize <= rest.len() => {}
         _ => return false,
     }
     let (r, cut) = match next_record(b) {
@@ -292,9 +236,7 @@ pub(crate) fn plausible(b: &[u8], ops: &[u8]) -> bool {
     }
     match r.op {
         op::MESSAGE => message_header(&r.fields).is_ok(),
-        op::CHUNK => chunk_header(&r.fields).is_ok_and(|h| {
-            known_compression(h.compression) && u64::from(h.size) <= MAX_CHUNK_BYTES
-        }),
+        op::CHUNK => chunk_header(&r.fields).is_ok_and(|h| known_compression(h.compression) && u64::from(h.size) <= MAX_CHUNK_BYTES),
         op::CONNECTION => connection(&r.fields, r.data).is_ok(),
         op::CHUNK_INFO => chunk_info_count(&r.fields, r.data).is_ok(),
         op::INDEX_DATA => index_data_ok(&r.fields, r.data),
@@ -310,22 +252,14 @@ pub(crate) fn known_compression(c: &[u8]) -> bool {
 /// The first offset at or after `from` where a plausible record of `ops`
 /// starts, or `b.len()`.
 pub(crate) fn seek_plausible(b: &[u8], from: usize, ops: &[u8]) -> usize {
-    (from..b.len())
-        .find(|&i| plausible(&b[i..], ops))
-        .unwrap_or(b.len())
+    (from..b.len()).find(|&i| plausible(&b[i..], ops)).unwrap_or(b.len())
 }
 
 /// Records that stand only at the top level of a bag, never inside a chunk.
 const STRUCTURAL: &[u8] = &[op::CHUNK, op::INDEX_DATA, op::CHUNK_INFO];
 /// Records looked for when resynchronising at the top level: the structural
 /// ones, and the message and connection records of an uncompressed chunk.
-const TOP_OPS: &[u8] = &[
-    op::CHUNK,
-    op::INDEX_DATA,
-    op::CHUNK_INFO,
-    op::MESSAGE,
-    op::CONNECTION,
-];
+const TOP_OPS: &[u8] = &[op::CHUNK, op::INDEX_DATA, op::CHUNK_INFO, op::MESSAGE, op::CONNECTION];
 /// Records of a run checked before a message or connection record found by
 /// resynchronising is believed.
 const MAX_RUN: usize = 64;
@@ -343,11 +277,7 @@ pub(crate) fn plausible_top(b: &[u8]) -> bool {
     for _ in 0..MAX_RUN {
         let rest = &b[at..];
         match next_record(rest) {
-            Next::Record(r)
-                if matches!(r.op, op::MESSAGE | op::CONNECTION) && plausible(rest, &[r.op]) =>
-            {
-                at += r.len
-            }
+            Next::Record(r) if matches!(r.op, op::MESSAGE | op::CONNECTION) && plausible(rest, &[r.op]) => at += r.len,
             Next::Record(_) => return plausible(rest, STRUCTURAL),
             Next::Cut(_) => return true,
             Next::Bad(_) => return rest.is_empty(),
@@ -358,9 +288,7 @@ pub(crate) fn plausible_top(b: &[u8]) -> bool {
 
 /// The first offset at or after `from` where [`plausible_top`] holds, or `b.len()`.
 pub(crate) fn seek_top(b: &[u8], from: usize) -> usize {
-    (from..b.len())
-        .find(|&i| plausible_top(&b[i..]))
-        .unwrap_or(b.len())
+    (from..b.len()).find(|&i| plausible_top(&b[i..])).unwrap_or(b.len())
 }
 
 #[cfg(test)]
@@ -368,9 +296,7 @@ pub(crate) mod tests {
     use super::*;
 
     pub fn field(name: &str, value: &[u8]) -> Vec<u8> {
-        let mut f = ((name.len() + 1 + value.len()) as u32)
-            .to_le_bytes()
-            .to_vec();
+        let mut f = ((name.len() + 1 + value.len()) as u32).to_le_bytes().to_vec();
         f.extend_from_slice(name.as_bytes());
         f.push(b'=');
         f.extend_from_slice(value);
@@ -389,21 +315,9 @@ pub(crate) mod tests {
     #[test]
     fn a_record_parses_and_its_cut_prefixes_do_not() {
         let time = [1, 0, 0, 0, 2, 0, 0, 0];
-        let r = record(
-            &[
-                ("op", &[op::MESSAGE]),
-                ("conn", &7u32.to_le_bytes()),
-                ("time", &time),
-            ],
-            b"payload",
-        );
-        let Next::Record(rec) = next_record(&r) else {
-            panic!()
-        };
-        assert_eq!(
-            (rec.op, rec.data, rec.len),
-            (op::MESSAGE, &b"payload"[..], r.len())
-        );
+        let r = record(&[("op", &[op::MESSAGE]), ("conn", &7u32.to_le_bytes()), ("time", &time)], b"payload");
+        let Next::Record(rec) = next_record(&r) else { panic!() };
+        assert_eq!((rec.op, rec.data, rec.len), (op::MESSAGE, &b"payload"[..], r.len()));
         assert_eq!(message_header(&rec.fields), Ok((7, 1_000_000_002)));
         assert!(plausible(&r, &[op::MESSAGE]) && !plausible(&r, &[op::CHUNK]));
         for cut in 0..r.len() {
@@ -422,10 +336,7 @@ pub(crate) mod tests {
         r[4..8].copy_from_slice(&u32::MAX.to_le_bytes());
         assert!(matches!(next_record(&r), Next::Bad(_)));
         assert!(matches!(next_record(&u32::MAX.to_le_bytes()), Next::Bad(_)));
-        assert!(
-            Fields::parse(&field("op", b"x")[..4]).is_err(),
-            "a field claiming more than is left"
-        );
+        assert!(Fields::parse(&field("op", b"x")[..4]).is_err(), "a field claiming more than is left");
         assert!(Fields::parse(b"\x08\0\0\0noequals").is_err());
     }
 }

@@ -12,10 +12,10 @@ pub mod motive_reader;
 
 use std::path::Path;
 
-use crate::container::{detect, Format};
+use crate::container::{Format, detect};
 use crate::error::{RecordError, Result};
-use crate::input::FlightInput;
 use crate::flight::{FlightReader, Message};
+use crate::input::FlightInput;
 use crate::msg::{PoseStamped, RosMessage, TfMessage, TransformStamped};
 use crate::params::Params;
 use crate::reader::Damage;
@@ -75,34 +75,14 @@ pub fn import(input: &FlightInput, output: &Path, sources: &PoseSources, params:
 }
 
 /// Write a pose of A or B (pose topic and `/tf`) at `log_time` ns.
-pub(crate) fn write_pose(
-    out: &mut LogWriter,
-    b: bool,
-    pose: &PoseStamped,
-    log_time: u64,
-) -> Result<()> {
-    let (topic, frame) = if b {
-        (topics::POSE_B, topics::FRAME_B)
-    } else {
-        (topics::POSE_A, topics::FRAME_A)
-    };
+pub(crate) fn write_pose(out: &mut LogWriter, b: bool, pose: &PoseStamped, log_time: u64) -> Result<()> {
+    let (topic, frame) = if b { (topics::POSE_B, topics::FRAME_B) } else { (topics::POSE_A, topics::FRAME_A) };
     write_msg(out, topic, pose, log_time)?;
-    let tf = TfMessage {
-        transforms: vec![TransformStamped::from_pose(
-            pose.header.clone(),
-            frame,
-            &pose.pose,
-        )],
-    };
+    let tf = TfMessage { transforms: vec![TransformStamped::from_pose(pose.header.clone(), frame, &pose.pose)] };
     write_msg(out, topics::TF, &tf, log_time)
 }
 
-pub(crate) fn write_msg<T: RosMessage>(
-    out: &mut LogWriter,
-    topic: &str,
-    msg: &T,
-    log_time: u64,
-) -> Result<()> {
+pub(crate) fn write_msg<T: RosMessage>(out: &mut LogWriter, topic: &str, msg: &T, log_time: u64) -> Result<()> {
     let id = out.channel_for::<T>(topic)?;
     let data = crate::cdr::encode(msg)?;
     out.write(id, 0, log_time, log_time, &data)
@@ -126,16 +106,8 @@ fn import_bag(input: &FlightInput, format: Format, s: &PoseSources, out: &mut Lo
         other: 0,
         dropouts_a: 0,
         dropouts_b: 0,
-        source_a: s
-            .body_a
-            .clone()
-            .or(s.topic_a.clone())
-            .unwrap_or_else(|| topics::POSE_A.into()),
-        source_b: s
-            .body_b
-            .clone()
-            .or(s.topic_b.clone())
-            .unwrap_or_else(|| topics::POSE_B.into()),
+        source_a: s.body_a.clone().or(s.topic_a.clone()).unwrap_or_else(|| topics::POSE_A.into()),
+        source_b: s.body_b.clone().or(s.topic_b.clone()).unwrap_or_else(|| topics::POSE_B.into()),
         damage: Damage::default(),
     };
     for entry in reader.by_ref() {
@@ -144,11 +116,7 @@ fn import_bag(input: &FlightInput, format: Format, s: &PoseSources, out: &mut Lo
             (Stream::PoseA | Stream::PoseB, Message::Pose(p)) => {
                 let b = stream == Stream::PoseB;
                 if !crate::info::pose_is_finite(&p.pose) {
-                    *(if b {
-                        &mut r.dropouts_b
-                    } else {
-                        &mut r.dropouts_a
-                    }) += 1;
+                    *(if b { &mut r.dropouts_b } else { &mut r.dropouts_a }) += 1;
                     continue;
                 }
                 write_pose(out, b, p, entry.log_time_ns)?;

@@ -12,8 +12,8 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use crate::error::{RecordError, Result};
 use crate::container::Format;
+use crate::error::{RecordError, Result};
 use crate::import::{ImportReport, PoseSources, write_pose};
 use crate::msg::{Header, Point, Pose, PoseStamped, Quaternion};
 use crate::reader::Damage;
@@ -37,42 +37,23 @@ pub struct MotiveHeader {
 }
 
 pub(crate) fn csv_err(path: &Path, row: u64, what: impl Into<String>) -> RecordError {
-    RecordError::Csv {
-        path: PathBuf::from(path),
-        row,
-        what: what.into(),
-    }
+    RecordError::Csv { path: PathBuf::from(path), row, what: what.into() }
 }
 
 /// Parse rows 1–7 (given as cell vectors).
 pub fn parse_header(path: &Path, rows: &[Vec<String>]) -> Result<MotiveHeader> {
     if rows.len() < 7 {
-        return Err(csv_err(
-            path,
-            rows.len() as u64 + 1,
-            "file ends inside the 7 header rows",
-        ));
+        return Err(csv_err(path, rows.len() as u64 + 1, "file ends inside the 7 header rows"));
     }
-    let settings: BTreeMap<String, String> = rows[0]
-        .chunks(2)
-        .filter(|kv| kv.len() == 2)
-        .map(|kv| (kv[0].trim().to_string(), kv[1].trim().to_string()))
-        .collect();
+    let settings: BTreeMap<String, String> =
+        rows[0].chunks(2).filter(|kv| kv.len() == 2).map(|kv| (kv[0].trim().to_string(), kv[1].trim().to_string())).collect();
     if !settings.contains_key("Format Version") {
-        return Err(csv_err(
-            path,
-            1,
-            "first cell is not \"Format Version\": not a Motive export",
-        ));
+        return Err(csv_err(path, 1, "first cell is not \"Format Version\": not a Motive export"));
     }
     match settings.get("Rotation Type").map(String::as_str) {
         Some("Quaternion") | None => {}
         Some(other) => {
-            return Err(csv_err(
-                path,
-                1,
-                format!("Rotation Type {other:?} is not supported; export quaternions"),
-            ));
+            return Err(csv_err(path, 1, format!("Rotation Type {other:?} is not supported; export quaternions")));
         }
     }
     let scale = match settings.get("Length Units").map(String::as_str) {
@@ -80,24 +61,12 @@ pub fn parse_header(path: &Path, rows: &[Vec<String>]) -> Result<MotiveHeader> {
         Some("Centimeters") => 0.01,
         Some("Millimeters") => 0.001,
         Some(other) => {
-            return Err(csv_err(
-                path,
-                1,
-                format!("Length Units {other:?} is not Meters, Centimeters or Millimeters"),
-            ));
+            return Err(csv_err(path, 1, format!("Length Units {other:?} is not Meters, Centimeters or Millimeters")));
         }
     };
     let expect = |row: usize, col: usize, want: &str| -> Result<()> {
         let got = rows[row].get(col).map(|s| s.trim()).unwrap_or("");
-        if got == want {
-            Ok(())
-        } else {
-            Err(csv_err(
-                path,
-                row as u64 + 1,
-                format!("column {} is {got:?}, expected {want:?}", col + 1),
-            ))
-        }
+        if got == want { Ok(()) } else { Err(csv_err(path, row as u64 + 1, format!("column {} is {got:?}, expected {want:?}", col + 1))) }
     };
     expect(2, 1, "Type")?;
     expect(3, 1, "Name")?;
@@ -136,15 +105,7 @@ pub fn parse_header(path: &Path, rows: &[Vec<String>]) -> Result<MotiveHeader> {
                     7,
                     format!(
                         "rigid body {name}: no {} column",
-                        [
-                            "Rotation X",
-                            "Rotation Y",
-                            "Rotation Z",
-                            "Rotation W",
-                            "Position X",
-                            "Position Y",
-                            "Position Z"
-                        ][i]
+                        ["Rotation X", "Rotation Y", "Rotation Z", "Rotation W", "Position X", "Position Y", "Position Z"][i]
                     ),
                 )
             })?;
@@ -154,63 +115,21 @@ pub fn parse_header(path: &Path, rows: &[Vec<String>]) -> Result<MotiveHeader> {
     if bodies.is_empty() {
         return Err(csv_err(path, 3, "no Rigid Body columns"));
     }
-    Ok(MotiveHeader {
-        settings,
-        scale,
-        bodies,
-    })
+    Ok(MotiveHeader { settings, scale, bodies })
 }
 
 /// A Motive (Y-up) pose in file units turned into a Z-up pose in metres.
 pub fn to_z_up(v: [f64; 7], scale: f64) -> Pose {
     let [qx, qy, qz, qw, px, py, pz] = v;
-    Pose {
-        position: Point {
-            x: px * scale,
-            y: -pz * scale,
-            z: py * scale,
-        },
-        orientation: Quaternion {
-            x: qx,
-            y: -qz,
-            z: qy,
-            w: qw,
-        },
-    }
+    Pose { position: Point { x: px * scale, y: -pz * scale, z: py * scale }, orientation: Quaternion { x: qx, y: -qz, z: qy, w: qw } }
 }
 
-fn pick<'a>(
-    header: &'a MotiveHeader,
-    path: &Path,
-    wanted: Option<&str>,
-    index: usize,
-) -> Result<&'a BodyColumns> {
-    let names = || {
-        header
-            .bodies
-            .iter()
-            .map(|b| b.name.as_str())
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
+fn pick<'a>(header: &'a MotiveHeader, path: &Path, wanted: Option<&str>, index: usize) -> Result<&'a BodyColumns> {
+    let names = || header.bodies.iter().map(|b| b.name.as_str()).collect::<Vec<_>>().join(", ");
     match wanted {
-        Some(w) => header.bodies.iter().find(|b| b.name == w).ok_or_else(|| {
-            csv_err(
-                path,
-                4,
-                format!("rigid body {w} not found; bodies present: {}", names()),
-            )
-        }),
+        Some(w) => header.bodies.iter().find(|b| b.name == w).ok_or_else(|| csv_err(path, 4, format!("rigid body {w} not found; bodies present: {}", names()))),
         None if header.bodies.len() == 2 => Ok(&header.bodies[index]),
-        None => Err(csv_err(
-            path,
-            4,
-            format!(
-                "{} rigid bodies; name A and B with --body-a/--body-b (present: {})",
-                header.bodies.len(),
-                names()
-            ),
-        )),
+        None => Err(csv_err(path, 4, format!("{} rigid bodies; name A and B with --body-a/--body-b (present: {})", header.bodies.len(), names()))),
     }
 }
 
@@ -233,11 +152,7 @@ pub(crate) fn read_header_rows(path: &Path, rows: &mut impl Iterator<Item = csv:
 
 /// Import a Motive CSV: rows of A and B become pose messages.
 pub fn import_csv(path: &Path, s: &PoseSources, out: &mut LogWriter) -> Result<ImportReport> {
-    let mut rdr = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .flexible(true)
-        .from_path(path)
-        .map_err(|e| csv_err(path, 0, e.to_string()))?;
+    let mut rdr = csv::ReaderBuilder::new().has_headers(false).flexible(true).from_path(path).map_err(|e| csv_err(path, 0, e.to_string()))?;
     let mut rows = rdr.records();
     let head = read_header_rows(path, &mut rows)?;
     let header = parse_header(path, &head)?;
@@ -261,38 +176,19 @@ pub fn import_csv(path: &Path, s: &PoseSources, out: &mut LogWriter) -> Result<I
         if time.is_empty() {
             return Err(csv_err(path, line, "column 2 (Time (Seconds)) is blank"));
         }
-        let t: f64 = time.parse().map_err(|_| {
-            csv_err(
-                path,
-                line,
-                format!("column 2 (Time (Seconds)): {time:?} is not a number"),
-            )
-        })?;
+        let t: f64 = time.parse().map_err(|_| csv_err(path, line, format!("column 2 (Time (Seconds)): {time:?} is not a number")))?;
         if !t.is_finite() || t < 0.0 {
-            return Err(csv_err(
-                path,
-                line,
-                format!("column 2 (Time (Seconds)): {time:?} is not a time ≥ 0"),
-            ));
+            return Err(csv_err(path, line, format!("column 2 (Time (Seconds)): {time:?} is not a time ≥ 0")));
         }
         let stamp = (t * 1e9).round() as i64;
         for (body, is_b) in [(&a, false), (&b, true)] {
             match body_cells(path, line, &row, body)? {
                 Some(v) if v.iter().all(|x| x.is_finite()) => {
-                    let pose = PoseStamped {
-                        header: Header::new(stamp, WORLD_FRAME),
-                        pose: to_z_up(v, header.scale),
-                    };
+                    let pose = PoseStamped { header: Header::new(stamp, WORLD_FRAME), pose: to_z_up(v, header.scale) };
                     write_pose(out, is_b, &pose, stamp as u64)?;
                     *(if is_b { &mut r.poses_b } else { &mut r.poses_a }) += 1;
                 }
-                _ => {
-                    *(if is_b {
-                        &mut r.dropouts_b
-                    } else {
-                        &mut r.dropouts_a
-                    }) += 1
-                }
+                _ => *(if is_b { &mut r.dropouts_b } else { &mut r.dropouts_a }) += 1,
             }
         }
     }
@@ -300,12 +196,7 @@ pub fn import_csv(path: &Path, s: &PoseSources, out: &mut LogWriter) -> Result<I
 }
 
 /// A body's seven cells; `None` if any is blank (occluded).
-pub(crate) fn body_cells(
-    path: &Path,
-    line: u64,
-    row: &csv::StringRecord,
-    body: &BodyColumns,
-) -> Result<Option<[f64; 7]>> {
+pub(crate) fn body_cells(path: &Path, line: u64, row: &csv::StringRecord, body: &BodyColumns) -> Result<Option<[f64; 7]>> {
     let mut v = [0.0; 7];
     for (k, &col) in body.cols.iter().enumerate() {
         let cell = row.get(col).map(str::trim).unwrap_or("");
@@ -313,24 +204,8 @@ pub(crate) fn body_cells(
             return Ok(None);
         }
         v[k] = cell.parse().map_err(|_| {
-            let field = [
-                "Rotation X",
-                "Rotation Y",
-                "Rotation Z",
-                "Rotation W",
-                "Position X",
-                "Position Y",
-                "Position Z",
-            ][k];
-            csv_err(
-                path,
-                line,
-                format!(
-                    "column {} ({} {field}): {cell:?} is not a number",
-                    col + 1,
-                    body.name
-                ),
-            )
+            let field = ["Rotation X", "Rotation Y", "Rotation Z", "Rotation W", "Position X", "Position Y", "Position Z"][k];
+            csv_err(path, line, format!("column {} ({} {field}): {cell:?} is not a number", col + 1, body.name))
         })?;
     }
     Ok(Some(v))

@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use crate::error::Result;
-use crate::import::motive::{body_cells, csv_err, parse_header, read_header_rows, to_z_up, MotiveHeader};
+use crate::import::motive::{MotiveHeader, body_cells, csv_err, parse_header, read_header_rows, to_z_up};
 use crate::msg::{Header, NamedPose, NamedPoseArray, Point, Pose, Quaternion, RosMessage};
 use crate::reader::{ChannelInfo, Damage, RawMessage};
 use crate::topics::WORLD_FRAME;

@@ -29,10 +29,7 @@ pub struct Header {
 
 impl Header {
     pub fn new(stamp_ns: i64, frame_id: impl Into<String>) -> Self {
-        Header {
-            stamp_ns,
-            frame_id: frame_id.into(),
-        }
+        Header { stamp_ns, frame_id: frame_id.into() }
     }
 }
 
@@ -57,31 +54,17 @@ struct WireHeader<'a> {
 
 impl Serialize for Header {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        let (sec, nanosec) = ros_time(self.stamp_ns).ok_or_else(|| {
-            serde::ser::Error::custom(format!(
-                "stamp {} ns is outside ROS time (int32 seconds)",
-                self.stamp_ns
-            ))
-        })?;
-        WireHeader {
-            sec,
-            nanosec,
-            frame_id: self.frame_id.as_str().into(),
-        }
-        .serialize(s)
+        let (sec, nanosec) =
+            ros_time(self.stamp_ns).ok_or_else(|| serde::ser::Error::custom(format!("stamp {} ns is outside ROS time (int32 seconds)", self.stamp_ns)))?;
+        WireHeader { sec, nanosec, frame_id: self.frame_id.as_str().into() }.serialize(s)
     }
 }
 
 impl<'de> Deserialize<'de> for Header {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         let w = WireHeader::deserialize(d)?;
-        let stamp_ns = from_ros_time(w.sec, w.nanosec).ok_or_else(|| {
-            serde::de::Error::custom(format!("header stamp nanosec {} ≥ 1e9", w.nanosec))
-        })?;
-        Ok(Header {
-            stamp_ns,
-            frame_id: w.frame_id.into_owned(),
-        })
+        let stamp_ns = from_ros_time(w.sec, w.nanosec).ok_or_else(|| serde::de::Error::custom(format!("header stamp nanosec {} ≥ 1e9", w.nanosec)))?;
+        Ok(Header { stamp_ns, frame_id: w.frame_id.into_owned() })
     }
 }
 
@@ -112,12 +95,7 @@ pub struct Quaternion {
 
 impl Default for Quaternion {
     fn default() -> Self {
-        Quaternion {
-            x: 0.0,
-            y: 0.0,
-            z: 0.0,
-            w: 1.0,
-        }
+        Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 1.0 }
     }
 }
 
@@ -175,9 +153,7 @@ impl<'de> Deserialize<'de> for Covariance6 {
             fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Covariance6, A::Error> {
                 let mut out = [0.0; 36];
                 for (i, slot) in out.iter_mut().enumerate() {
-                    *slot = seq
-                        .next_element()?
-                        .ok_or_else(|| serde::de::Error::invalid_length(i, &self))?;
+                    *slot = seq.next_element()?.ok_or_else(|| serde::de::Error::invalid_length(i, &self))?;
                 }
                 Ok(Covariance6(out))
             }

@@ -10,31 +10,15 @@ use std::sync::OnceLock;
 
 /// (type, `.msg` text, dependencies in order of first use).
 const DEFINITIONS: &[(&str, &str, &[&str])] = &[
-    (
-        "builtin_interfaces/msg/Time",
-        "# Time since the Unix epoch.\nint32 sec\nuint32 nanosec\n",
-        &[],
-    ),
+    ("builtin_interfaces/msg/Time", "# Time since the Unix epoch.\nint32 sec\nuint32 nanosec\n", &[]),
     (
         "std_msgs/msg/Header",
         "# Standard metadata for higher-level stamped data types.\nbuiltin_interfaces/Time stamp\nstring frame_id\n",
         &["builtin_interfaces/msg/Time"],
     ),
-    (
-        "geometry_msgs/msg/Point",
-        "# Position in free space.\nfloat64 x\nfloat64 y\nfloat64 z\n",
-        &[],
-    ),
-    (
-        "geometry_msgs/msg/Vector3",
-        "# A vector in free space.\nfloat64 x\nfloat64 y\nfloat64 z\n",
-        &[],
-    ),
-    (
-        "geometry_msgs/msg/Quaternion",
-        "# An orientation in free space in quaternion form.\nfloat64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n",
-        &[],
-    ),
+    ("geometry_msgs/msg/Point", "# Position in free space.\nfloat64 x\nfloat64 y\nfloat64 z\n", &[]),
+    ("geometry_msgs/msg/Vector3", "# A vector in free space.\nfloat64 x\nfloat64 y\nfloat64 z\n", &[]),
+    ("geometry_msgs/msg/Quaternion", "# An orientation in free space in quaternion form.\nfloat64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n", &[]),
     (
         "geometry_msgs/msg/Pose",
         "# A pose in free space: position and orientation.\nPoint position\nQuaternion orientation\n",
@@ -70,11 +54,7 @@ const DEFINITIONS: &[(&str, &str, &[&str])] = &[
         "# The transform from header.frame_id to child_frame_id.\nstd_msgs/Header header\nstring child_frame_id\nTransform transform\n",
         &["std_msgs/msg/Header", "geometry_msgs/msg/Transform"],
     ),
-    (
-        "tf2_msgs/msg/TFMessage",
-        "geometry_msgs/TransformStamped[] transforms\n",
-        &["geometry_msgs/msg/TransformStamped"],
-    ),
+    ("tf2_msgs/msg/TFMessage", "geometry_msgs/TransformStamped[] transforms\n", &["geometry_msgs/msg/TransformStamped"]),
     (
         "catenary_msgs/msg/CatenarySetpoint",
         "# Desired state of a cable carried by two quadrotors.\n\
@@ -88,11 +68,7 @@ float64 yaw_accel                       # rad/s^2\n\
 float64 half_span                       # s, half the horizontal distance between the ends, m\n\
 float64 half_span_rate                  # m/s\n\
 float64 half_span_accel                 # m/s^2\n",
-        &[
-            "std_msgs/msg/Header",
-            "geometry_msgs/msg/Point",
-            "geometry_msgs/msg/Vector3",
-        ],
+        &["std_msgs/msg/Header", "geometry_msgs/msg/Point", "geometry_msgs/msg/Vector3"],
     ),
     (
         "catenary_msgs/msg/QuadSetpoint",
@@ -102,11 +78,7 @@ geometry_msgs/Point position            # m, world frame\n\
 geometry_msgs/Vector3 velocity          # m/s\n\
 geometry_msgs/Vector3 acceleration      # m/s^2\n\
 float64 yaw                             # rad\n",
-        &[
-            "std_msgs/msg/Header",
-            "geometry_msgs/msg/Point",
-            "geometry_msgs/msg/Vector3",
-        ],
+        &["std_msgs/msg/Header", "geometry_msgs/msg/Point", "geometry_msgs/msg/Vector3"],
     ),
     (
         "catenary_msgs/msg/CatenaryState",
@@ -121,11 +93,7 @@ bool vertex_inside                      # the vertex lies between the two ends\n
 geometry_msgs/Vector3 force_a           # force of the cable on quadrotor A, N, world frame\n\
 geometry_msgs/Vector3 force_b           # force of the cable on quadrotor B, N, world frame\n\
 geometry_msgs/Point[] curve             # the cable sampled from A to B, m\n",
-        &[
-            "std_msgs/msg/Header",
-            "geometry_msgs/msg/Point",
-            "geometry_msgs/msg/Vector3",
-        ],
+        &["std_msgs/msg/Header", "geometry_msgs/msg/Point", "geometry_msgs/msg/Vector3"],
     ),
     (
         "catenary_msgs/msg/QuadControl",
@@ -135,30 +103,18 @@ geometry_msgs/Vector3 force_desired     # f^d, N, world frame\n\
 float64 thrust                          # collective thrust, N\n\
 geometry_msgs/Quaternion attitude_desired  # R^d\n\
 geometry_msgs/Vector3 cable_compensation   # N, world frame\n",
-        &[
-            "std_msgs/msg/Header",
-            "geometry_msgs/msg/Vector3",
-            "geometry_msgs/msg/Quaternion",
-        ],
+        &["std_msgs/msg/Header", "geometry_msgs/msg/Vector3", "geometry_msgs/msg/Quaternion"],
     ),
-    (
-        "motion_capture_tracking_interfaces/msg/NamedPose",
-        "string name\ngeometry_msgs/Pose pose\n",
-        &["geometry_msgs/msg/Pose"],
-    ),
+    ("motion_capture_tracking_interfaces/msg/NamedPose", "string name\ngeometry_msgs/Pose pose\n", &["geometry_msgs/msg/Pose"]),
     (
         "motion_capture_tracking_interfaces/msg/NamedPoseArray",
         "std_msgs/Header header\nNamedPose[] poses\n",
-        &[
-            "std_msgs/msg/Header",
-            "motion_capture_tracking_interfaces/msg/NamedPose",
-        ],
+        &["std_msgs/msg/Header", "motion_capture_tracking_interfaces/msg/NamedPose"],
     ),
 ];
 
 /// The delimiter line before each dependency: 80 `=`.
-pub const DELIMITER: &str =
-    "================================================================================";
+pub const DELIMITER: &str = "================================================================================";
 
 fn definitions() -> &'static HashMap<&'static str, (&'static str, &'static [&'static str])> {
     static MAP: OnceLock<HashMap<&str, (&str, &[&str])>> = OnceLock::new();
@@ -169,12 +125,7 @@ fn definitions() -> &'static HashMap<&'static str, (&'static str, &'static [&'st
 /// if this crate does not define it.
 pub fn schema_text(type_name: &str) -> Option<&'static str> {
     static TEXTS: OnceLock<HashMap<&str, &'static str>> = OnceLock::new();
-    let texts = TEXTS.get_or_init(|| {
-        DEFINITIONS
-            .iter()
-            .map(|&(n, _, _)| (n, &*Box::leak(compose(n).into_boxed_str())))
-            .collect()
-    });
+    let texts = TEXTS.get_or_init(|| DEFINITIONS.iter().map(|&(n, _, _)| (n, &*Box::leak(compose(n).into_boxed_str()))).collect());
     texts.get(type_name).copied()
 }
 
@@ -208,20 +159,8 @@ mod tests {
     #[test]
     fn pose_stamped_lists_each_dependency_once_after_delimiters() {
         let text = schema_text("geometry_msgs/msg/PoseStamped").unwrap();
-        let deps: Vec<&str> = text
-            .lines()
-            .filter_map(|l| l.strip_prefix("MSG: "))
-            .collect();
-        assert_eq!(
-            deps,
-            [
-                "std_msgs/Header",
-                "builtin_interfaces/Time",
-                "geometry_msgs/Pose",
-                "geometry_msgs/Point",
-                "geometry_msgs/Quaternion"
-            ]
-        );
+        let deps: Vec<&str> = text.lines().filter_map(|l| l.strip_prefix("MSG: ")).collect();
+        assert_eq!(deps, ["std_msgs/Header", "builtin_interfaces/Time", "geometry_msgs/Pose", "geometry_msgs/Point", "geometry_msgs/Quaternion"]);
         assert_eq!(text.matches(DELIMITER).count(), 5);
         assert!(text.lines().all(|l| !l.starts_with('=') || l == DELIMITER));
     }
@@ -230,10 +169,7 @@ mod tests {
     fn every_dependency_is_defined() {
         for (name, _, deps) in DEFINITIONS {
             for d in *deps {
-                assert!(
-                    definitions().contains_key(d),
-                    "{name} depends on undefined {d}"
-                );
+                assert!(definitions().contains_key(d), "{name} depends on undefined {d}");
             }
         }
     }

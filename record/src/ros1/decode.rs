@@ -8,10 +8,7 @@
 use std::fmt;
 
 use super::msgdef::{Arity, Builtin, Definition, Field, FieldType, MsgType};
-use crate::msg::{
-    Header, Point, PointStamped, Pose, PoseStamped, Quaternion, TfMessage, Transform,
-    TransformStamped, Vector3,
-};
+use crate::msg::{Header, Point, PointStamped, Pose, PoseStamped, Quaternion, TfMessage, Transform, TransformStamped, Vector3};
 
 /// What one of our structs needs of a field.
 #[derive(Debug, Clone, Copy)]
@@ -60,11 +57,7 @@ pub(crate) enum Plan {
 #[derive(Debug)]
 pub(crate) enum Step {
     Skip(Skip),
-    Take {
-        slot: usize,
-        name: String,
-        plan: Plan,
-    },
+    Take { slot: usize, name: String, plan: Plan },
 }
 
 /// Deepest nesting of types accepted (a recursive definition hits it).
@@ -78,10 +71,7 @@ struct Compiler<'d> {
 }
 
 /// Compile the plan for the definition's main type into `want`.
-pub(crate) fn compile(
-    def: &Definition,
-    want: &'static [(&'static str, Want)],
-) -> Result<Plan, String> {
+pub(crate) fn compile(def: &Definition, want: &'static [(&'static str, Want)]) -> Result<Plan, String> {
     let main = def.types.first().ok_or("empty definition")?;
     Compiler { def, nodes: 0 }.msg(main, want, "", 0)
 }
@@ -90,49 +80,30 @@ impl<'d> Compiler<'d> {
     fn count(&mut self, depth: usize, name: &str) -> Result<(), String> {
         self.nodes += 1;
         if depth > MAX_DEPTH {
-            return Err(format!(
-                "{name}: types nested deeper than {MAX_DEPTH} (a recursive definition?)"
-            ));
+            return Err(format!("{name}: types nested deeper than {MAX_DEPTH} (a recursive definition?)"));
         }
         if self.nodes > MAX_NODES {
-            return Err(format!(
-                "definition too large (over {MAX_NODES} fields when expanded)"
-            ));
+            return Err(format!("definition too large (over {MAX_NODES} fields when expanded)"));
         }
         Ok(())
     }
 
     fn lookup(&self, name: &str) -> Result<&'d MsgType, String> {
         let def: &'d Definition = self.def;
-        def.get(name)
-            .ok_or_else(|| format!("type {name} is not defined"))
+        def.get(name).ok_or_else(|| format!("type {name} is not defined"))
     }
 
-    fn msg(
-        &mut self,
-        ty: &MsgType,
-        want: &'static [(&'static str, Want)],
-        path: &str,
-        depth: usize,
-    ) -> Result<Plan, String> {
+    fn msg(&mut self, ty: &MsgType, want: &'static [(&'static str, Want)], path: &str, depth: usize) -> Result<Plan, String> {
         self.count(depth, &ty.name)?;
-        if let Some((name, _)) = want
-            .iter()
-            .find(|(n, _)| !ty.fields.iter().any(|f| f.name == *n))
-        {
+        if let Some((name, _)) = want.iter().find(|(n, _)| !ty.fields.iter().any(|f| f.name == *n)) {
             return Err(format!("{}: no field {path}{name}", ty.name));
         }
         let mut steps = Vec::new();
         for f in &ty.fields {
             match want.iter().position(|(n, _)| *n == f.name) {
                 Some(slot) => {
-                    let plan =
-                        self.field(ty, f, want[slot].1, &format!("{path}{}", f.name), depth)?;
-                    steps.push(Step::Take {
-                        slot,
-                        name: f.name.clone(),
-                        plan,
-                    });
+                    let plan = self.field(ty, f, want[slot].1, &format!("{path}{}", f.name), depth)?;
+                    steps.push(Step::Take { slot, name: f.name.clone(), plan });
                 }
                 None => match (self.skip(f, depth)?, steps.last_mut()) {
                     (Skip::Fixed(n), Some(Step::Skip(Skip::Fixed(m)))) => *m += n,
@@ -143,14 +114,7 @@ impl<'d> Compiler<'d> {
         Ok(Plan::Msg(steps))
     }
 
-    fn field(
-        &mut self,
-        ty: &MsgType,
-        f: &Field,
-        want: Want,
-        path: &str,
-        depth: usize,
-    ) -> Result<Plan, String> {
+    fn field(&mut self, ty: &MsgType, f: &Field, want: Want, path: &str, depth: usize) -> Result<Plan, String> {
         let sub = format!("{path}.");
         match (want, &f.ty, f.arity) {
             (Want::F64, FieldType::Builtin(Builtin::Float64), Arity::Scalar)
@@ -164,17 +128,9 @@ impl<'d> Compiler<'d> {
                 let t = self.lookup(name)?;
                 let elem = self.msg(t, w, &sub, depth + 1)?;
                 let min = min_size(&self.skip_msg(t, depth + 1)?)?;
-                Ok(Plan::List {
-                    elem: Box::new(elem),
-                    min,
-                })
+                Ok(Plan::List { elem: Box::new(elem), min })
             }
-            _ => Err(format!(
-                "{}: field {path} has type {}, expected {}",
-                ty.name,
-                f.type_text(),
-                want.describe()
-            )),
+            _ => Err(format!("{}: field {path} has type {}, expected {}", ty.name, f.type_text(), want.describe())),
         }
     }
 
@@ -190,38 +146,22 @@ impl<'d> Compiler<'d> {
         let too_big = || format!("field {} is too large", f.name);
         Ok(match (f.arity, elem) {
             (Arity::Scalar, e) => e,
-            (Arity::Fixed(n), Skip::Fixed(k)) => {
-                Skip::Fixed(k.checked_mul(n as usize).ok_or_else(too_big)?)
-            }
+            (Arity::Fixed(n), Skip::Fixed(k)) => Skip::Fixed(k.checked_mul(n as usize).ok_or_else(too_big)?),
             (Arity::Fixed(0), _) => Skip::Fixed(0),
-            (Arity::Fixed(n), e) => Skip::Seq {
-                count: Some(n),
-                min: min_size(&e)?,
-                elem: Box::new(e),
-            },
-            (Arity::Var, e) => Skip::Seq {
-                count: None,
-                min: min_size(&e)?,
-                elem: Box::new(e),
-            },
+            (Arity::Fixed(n), e) => Skip::Seq { count: Some(n), min: min_size(&e)?, elem: Box::new(e) },
+            (Arity::Var, e) => Skip::Seq { count: None, min: min_size(&e)?, elem: Box::new(e) },
         })
     }
 
     fn skip_msg(&mut self, t: &MsgType, depth: usize) -> Result<Skip, String> {
         self.count(depth, &t.name)?;
-        let parts = t
-            .fields
-            .iter()
-            .map(|f| self.skip(f, depth))
-            .collect::<Result<Vec<_>, _>>()?;
+        let parts = t.fields.iter().map(|f| self.skip(f, depth)).collect::<Result<Vec<_>, _>>()?;
         if parts.iter().all(|p| matches!(p, Skip::Fixed(_))) {
             let n = parts.iter().try_fold(0usize, |acc, p| match p {
                 Skip::Fixed(k) => acc.checked_add(*k),
                 _ => None,
             });
-            return n
-                .map(Skip::Fixed)
-                .ok_or_else(|| format!("{} is too large", t.name));
+            return n.map(Skip::Fixed).ok_or_else(|| format!("{} is too large", t.name));
         }
         Ok(Skip::Msg(parts))
     }
@@ -233,14 +173,8 @@ fn min_size(s: &Skip) -> Result<usize, String> {
     match s {
         Skip::Fixed(n) => Ok(*n),
         Skip::Str | Skip::Seq { count: None, .. } => Ok(4),
-        Skip::Seq {
-            count: Some(n),
-            min,
-            ..
-        } => min.checked_mul(*n as usize).ok_or_else(too_big),
-        Skip::Msg(parts) => parts.iter().try_fold(0usize, |acc, p| {
-            acc.checked_add(min_size(p)?).ok_or_else(too_big)
-        }),
+        Skip::Seq { count: Some(n), min, .. } => min.checked_mul(*n as usize).ok_or_else(too_big),
+        Skip::Msg(parts) => parts.iter().try_fold(0usize, |acc, p| acc.checked_add(min_size(p)?).ok_or_else(too_big)),
     }
 }
 
@@ -253,10 +187,7 @@ pub(crate) struct DecodeError {
 
 impl DecodeError {
     fn new(what: String) -> Self {
-        DecodeError {
-            path: String::new(),
-            what,
-        }
+        DecodeError { path: String::new(), what }
     }
 
     fn within(mut self, name: &str) -> Self {
@@ -297,11 +228,7 @@ impl<'a> Cursor<'a> {
 
     fn take(&mut self, n: usize) -> Dec<&'a [u8]> {
         if n > self.remaining() {
-            return Err(DecodeError::new(format!(
-                "needs {n} bytes at offset {}, {} remain",
-                self.pos,
-                self.remaining()
-            )));
+            return Err(DecodeError::new(format!("needs {n} bytes at offset {}, {} remain", self.pos, self.remaining())));
         }
         self.pos += n;
         Ok(&self.b[self.pos - n..self.pos])
@@ -322,10 +249,7 @@ impl<'a> Cursor<'a> {
     fn string(&mut self) -> Dec<String> {
         let n = self.u32()? as usize;
         if n > self.remaining() {
-            return Err(DecodeError::new(format!(
-                "string claims {n} bytes, {} remain",
-                self.remaining()
-            )));
+            return Err(DecodeError::new(format!("string claims {n} bytes, {} remain", self.remaining())));
         }
         Ok(String::from_utf8_lossy(self.take(n)?).into_owned())
     }
@@ -342,14 +266,8 @@ impl<'a> Cursor<'a> {
     /// A count of elements at least `min` bytes each, checked against what is left.
     fn count(&mut self, n: u32, min: usize) -> Dec<usize> {
         let n = n as usize;
-        if min == 0
-            || n.checked_mul(min)
-                .is_none_or(|need| need > self.remaining())
-        {
-            return Err(DecodeError::new(format!(
-                "array claims {n} elements of at least {min} bytes, {} remain",
-                self.remaining()
-            )));
+        if min == 0 || n.checked_mul(min).is_none_or(|need| need > self.remaining()) {
+            return Err(DecodeError::new(format!("array claims {n} elements of at least {min} bytes, {} remain", self.remaining())));
         }
         Ok(n)
     }
@@ -367,9 +285,7 @@ impl<'a> Cursor<'a> {
                     None => self.u32()?,
                 };
                 if let Skip::Fixed(k) = **elem {
-                    let bytes = (n as usize)
-                        .checked_mul(k)
-                        .ok_or_else(|| DecodeError::new(format!("array of {n} × {k} bytes")))?;
+                    let bytes = (n as usize).checked_mul(k).ok_or_else(|| DecodeError::new(format!("array of {n} × {k} bytes")))?;
                     return self.take(bytes).map(drop);
                 }
                 for _ in 0..self.count(n, *min)? {
@@ -397,9 +313,7 @@ pub(crate) fn decode_msg<T: Target>(plan: &Plan, c: &mut Cursor) -> Dec<T> {
     for step in steps {
         match step {
             Step::Skip(s) => c.skip(s)?,
-            Step::Take { slot, name, plan } => {
-                t.take(*slot, plan, c).map_err(|e| e.within(name))?
-            }
+            Step::Take { slot, name, plan } => t.take(*slot, plan, c).map_err(|e| e.within(name))?,
         }
     }
     Ok(t)
@@ -410,16 +324,13 @@ fn decode_list<T: Target>(plan: &Plan, c: &mut Cursor) -> Dec<Vec<T>> {
         return Err(DecodeError::new("plan is not a list's".into()));
     };
     let n = c.u32()?;
-    (0..c.count(n, *min)?)
-        .map(|i| decode_msg(elem, c).map_err(|e| e.within(&format!("[{i}]"))))
-        .collect()
+    (0..c.count(n, *min)?).map(|i| decode_msg(elem, c).map_err(|e| e.within(&format!("[{i}]")))).collect()
 }
 
 macro_rules! xyz_target {
     ($t:ty) => {
         impl Target for $t {
-            const WANT: &'static [(&'static str, Want)] =
-                &[("x", Want::F64), ("y", Want::F64), ("z", Want::F64)];
+            const WANT: &'static [(&'static str, Want)] = &[("x", Want::F64), ("y", Want::F64), ("z", Want::F64)];
             fn take(&mut self, slot: usize, _: &Plan, c: &mut Cursor) -> Dec<()> {
                 let v = c.f64()?;
                 *[&mut self.x, &mut self.y, &mut self.z][slot.min(2)] = v;
@@ -432,12 +343,7 @@ xyz_target!(Point);
 xyz_target!(Vector3);
 
 impl Target for Quaternion {
-    const WANT: &'static [(&'static str, Want)] = &[
-        ("x", Want::F64),
-        ("y", Want::F64),
-        ("z", Want::F64),
-        ("w", Want::F64),
-    ];
+    const WANT: &'static [(&'static str, Want)] = &[("x", Want::F64), ("y", Want::F64), ("z", Want::F64), ("w", Want::F64)];
     fn take(&mut self, slot: usize, _: &Plan, c: &mut Cursor) -> Dec<()> {
         let v = c.f64()?;
         *[&mut self.x, &mut self.y, &mut self.z, &mut self.w][slot.min(3)] = v;
@@ -458,10 +364,7 @@ impl Target for Header {
 }
 
 impl Target for Pose {
-    const WANT: &'static [(&'static str, Want)] = &[
-        ("position", Want::Msg(Point::WANT)),
-        ("orientation", Want::Msg(Quaternion::WANT)),
-    ];
+    const WANT: &'static [(&'static str, Want)] = &[("position", Want::Msg(Point::WANT)), ("orientation", Want::Msg(Quaternion::WANT))];
     fn take(&mut self, slot: usize, plan: &Plan, c: &mut Cursor) -> Dec<()> {
         match slot {
             0 => self.position = decode_msg(plan, c)?,
@@ -472,10 +375,7 @@ impl Target for Pose {
 }
 
 impl Target for PoseStamped {
-    const WANT: &'static [(&'static str, Want)] = &[
-        ("header", Want::Msg(Header::WANT)),
-        ("pose", Want::Msg(Pose::WANT)),
-    ];
+    const WANT: &'static [(&'static str, Want)] = &[("header", Want::Msg(Header::WANT)), ("pose", Want::Msg(Pose::WANT))];
     fn take(&mut self, slot: usize, plan: &Plan, c: &mut Cursor) -> Dec<()> {
         match slot {
             0 => self.header = decode_msg(plan, c)?,
@@ -486,10 +386,7 @@ impl Target for PoseStamped {
 }
 
 impl Target for PointStamped {
-    const WANT: &'static [(&'static str, Want)] = &[
-        ("header", Want::Msg(Header::WANT)),
-        ("point", Want::Msg(Point::WANT)),
-    ];
+    const WANT: &'static [(&'static str, Want)] = &[("header", Want::Msg(Header::WANT)), ("point", Want::Msg(Point::WANT))];
     fn take(&mut self, slot: usize, plan: &Plan, c: &mut Cursor) -> Dec<()> {
         match slot {
             0 => self.header = decode_msg(plan, c)?,
@@ -500,10 +397,7 @@ impl Target for PointStamped {
 }
 
 impl Target for Transform {
-    const WANT: &'static [(&'static str, Want)] = &[
-        ("translation", Want::Msg(Vector3::WANT)),
-        ("rotation", Want::Msg(Quaternion::WANT)),
-    ];
+    const WANT: &'static [(&'static str, Want)] = &[("translation", Want::Msg(Vector3::WANT)), ("rotation", Want::Msg(Quaternion::WANT))];
     fn take(&mut self, slot: usize, plan: &Plan, c: &mut Cursor) -> Dec<()> {
         match slot {
             0 => self.translation = decode_msg(plan, c)?,
@@ -514,11 +408,8 @@ impl Target for Transform {
 }
 
 impl Target for TransformStamped {
-    const WANT: &'static [(&'static str, Want)] = &[
-        ("header", Want::Msg(Header::WANT)),
-        ("child_frame_id", Want::Str),
-        ("transform", Want::Msg(Transform::WANT)),
-    ];
+    const WANT: &'static [(&'static str, Want)] =
+        &[("header", Want::Msg(Header::WANT)), ("child_frame_id", Want::Str), ("transform", Want::Msg(Transform::WANT))];
     fn take(&mut self, slot: usize, plan: &Plan, c: &mut Cursor) -> Dec<()> {
         match slot {
             0 => self.header = decode_msg(plan, c)?,
@@ -530,8 +421,7 @@ impl Target for TransformStamped {
 }
 
 impl Target for TfMessage {
-    const WANT: &'static [(&'static str, Want)] =
-        &[("transforms", Want::List(TransformStamped::WANT))];
+    const WANT: &'static [(&'static str, Want)] = &[("transforms", Want::List(TransformStamped::WANT))];
     fn take(&mut self, _: usize, plan: &Plan, c: &mut Cursor) -> Dec<()> {
         self.transforms = decode_list(plan, c)?;
         Ok(())

@@ -47,10 +47,7 @@ impl Ros1Decoder {
             "tf2_msgs/TFMessage" | "tf/tfMessage" => Kind::Tf,
             _ => return Ok(None),
         };
-        let err = |what: String| RecordError::Ros1 {
-            type_name: type_name.to_string(),
-            what,
-        };
+        let err = |what: String| RecordError::Ros1 { type_name: type_name.to_string(), what };
         let def = Definition::parse(type_name, definition).map_err(err)?;
         let want = match kind {
             Kind::Pose => PoseStamped::WANT,
@@ -59,11 +56,7 @@ impl Ros1Decoder {
             Kind::Tf => TfMessage::WANT,
         };
         let plan = compile(&def, want).map_err(err)?;
-        Ok(Some(Ros1Decoder {
-            type_name: type_name.to_string(),
-            kind,
-            plan,
-        }))
+        Ok(Some(Ros1Decoder { type_name: type_name.to_string(), kind, plan }))
     }
 
     /// The decoder for a channel of a ROS 1 bag (`message_encoding` `ros1`:
@@ -73,10 +66,7 @@ impl Ros1Decoder {
         if channel.message_encoding != "ros1" {
             return Ok(None);
         }
-        Self::new(
-            &channel.schema_name,
-            &String::from_utf8_lossy(&channel.schema_data),
-        )
+        Self::new(&channel.schema_name, &String::from_utf8_lossy(&channel.schema_data))
     }
 
     /// The ROS 1 type decoded.
@@ -93,17 +83,11 @@ impl Ros1Decoder {
             Kind::Transform => decode_msg(&self.plan, &mut c).map(Message::Transform),
             Kind::Tf => decode_msg(&self.plan, &mut c).map(Message::Tf),
         };
-        let err = |what: String| RecordError::Ros1 {
-            type_name: self.type_name.clone(),
-            what,
-        };
+        let err = |what: String| RecordError::Ros1 { type_name: self.type_name.clone(), what };
         let message = decoded.map_err(|e| err(e.to_string()))?;
         match c.remaining() {
             0 => Ok(message),
-            n => Err(err(format!(
-                "{n} bytes left after the message ({} bytes)",
-                data.len()
-            ))),
+            n => Err(err(format!("{n} bytes left after the message ({} bytes)", data.len()))),
         }
     }
 }

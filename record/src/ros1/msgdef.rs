@@ -112,10 +112,7 @@ pub struct Definition {
 impl Definition {
     /// Parse the definition of `type_name` (`pkg/Type`).
     pub fn parse(type_name: &str, text: &str) -> Result<Definition, String> {
-        let mut types = vec![MsgType {
-            name: type_name.to_string(),
-            fields: Vec::new(),
-        }];
+        let mut types = vec![MsgType { name: type_name.to_string(), fields: Vec::new() }];
         let mut expect_name = false;
         for (n, raw) in text.lines().enumerate() {
             let line = raw.trim();
@@ -127,28 +124,15 @@ impl Definition {
                 continue;
             }
             if expect_name {
-                let name = line.strip_prefix("MSG:").ok_or_else(|| {
-                    format!(
-                        "line {}: expected MSG: pkg/Type after a separator, found {line:?}",
-                        n + 1
-                    )
-                })?;
-                types.push(MsgType {
-                    name: name.trim().to_string(),
-                    fields: Vec::new(),
-                });
+                let name = line.strip_prefix("MSG:").ok_or_else(|| format!("line {}: expected MSG: pkg/Type after a separator, found {line:?}", n + 1))?;
+                types.push(MsgType { name: name.trim().to_string(), fields: Vec::new() });
                 expect_name = false;
                 continue;
             }
             if let Some(field) = parse_line(line).map_err(|e| format!("line {}: {e}", n + 1))? {
                 let current = types.last_mut().expect("the main type is first");
                 if current.fields.iter().any(|f| f.name == field.name) {
-                    return Err(format!(
-                        "line {}: field {} of {} defined twice",
-                        n + 1,
-                        field.name,
-                        current.name
-                    ));
+                    return Err(format!("line {}: field {} of {} defined twice", n + 1, field.name, current.name));
                 }
                 current.fields.push(field);
             }
@@ -172,12 +156,8 @@ impl Definition {
                 let FieldType::Msg(written) = &f.ty else {
                     continue;
                 };
-                let full = resolve_name(written, package, &names).ok_or_else(|| {
-                    format!(
-                        "field {} of {}: type {written} has no MSG: section",
-                        f.name, t.name
-                    )
-                })?;
+                let full =
+                    resolve_name(written, package, &names).ok_or_else(|| format!("field {} of {}: type {written} has no MSG: section", f.name, t.name))?;
                 f.ty = FieldType::Msg(full);
             }
         }
@@ -206,16 +186,14 @@ fn resolve_name(written: &str, package: &str, names: &[String]) -> Option<String
 
 fn is_ident(s: &str) -> bool {
     let mut c = s.chars();
-    c.next().is_some_and(|f| f.is_ascii_alphabetic())
-        && c.all(|x| x.is_ascii_alphanumeric() || x == '_')
+    c.next().is_some_and(|f| f.is_ascii_alphabetic()) && c.all(|x| x.is_ascii_alphanumeric() || x == '_')
 }
 
 /// A field, or `None` for a constant.
 fn parse_line(line: &str) -> Result<Option<Field>, String> {
     let eq = line.find('=');
     let hash = line.find('#');
-    let is_constant = matches!((eq, hash), (Some(e), None) if e > 0)
-        || matches!((eq, hash), (Some(e), Some(h)) if e < h);
+    let is_constant = matches!((eq, hash), (Some(e), None) if e > 0) || matches!((eq, hash), (Some(e), Some(h)) if e < h);
     let code = match hash {
         Some(h) if !is_constant => &line[..h],
         _ => line,
@@ -223,44 +201,30 @@ fn parse_line(line: &str) -> Result<Option<Field>, String> {
     let mut words = code.split_whitespace();
     let ty = words.next().ok_or("empty field")?;
     if is_constant {
-        return Builtin::parse(ty)
-            .map(|_| None)
-            .ok_or_else(|| format!("constant of non-builtin type {ty:?}"));
+        return Builtin::parse(ty).map(|_| None).ok_or_else(|| format!("constant of non-builtin type {ty:?}"));
     }
-    let name = words
-        .next()
-        .ok_or_else(|| format!("field of type {ty} has no name"))?;
+    let name = words.next().ok_or_else(|| format!("field of type {ty} has no name"))?;
     if words.next().is_some() || !is_ident(name) {
         return Err(format!("bad field line {line:?}"));
     }
     let (base, arity) = parse_array(ty)?;
     let ty = match Builtin::parse(base) {
         Some(b) => FieldType::Builtin(b),
-        None if base.split('/').all(is_ident) && base.split('/').count() <= 2 => {
-            FieldType::Msg(base.to_string())
-        }
+        None if base.split('/').all(is_ident) && base.split('/').count() <= 2 => FieldType::Msg(base.to_string()),
         None => return Err(format!("bad type {base:?}")),
     };
-    Ok(Some(Field {
-        name: name.to_string(),
-        ty,
-        arity,
-    }))
+    Ok(Some(Field { name: name.to_string(), ty, arity }))
 }
 
 fn parse_array(ty: &str) -> Result<(&str, Arity), String> {
     let Some(open) = ty.find('[') else {
         return Ok((ty, Arity::Scalar));
     };
-    let inner = ty[open + 1..]
-        .strip_suffix(']')
-        .ok_or_else(|| format!("bad array type {ty:?}"))?;
+    let inner = ty[open + 1..].strip_suffix(']').ok_or_else(|| format!("bad array type {ty:?}"))?;
     if inner.is_empty() {
         return Ok((&ty[..open], Arity::Var));
     }
-    let n = inner
-        .parse::<u32>()
-        .map_err(|_| format!("bad array length in {ty:?}"))?;
+    let n = inner.parse::<u32>().map_err(|_| format!("bad array length in {ty:?}"))?;
     Ok((&ty[..open], Arity::Fixed(n)))
 }
 
@@ -276,52 +240,22 @@ mod tests {
         ================================================================================\nMSG: geometry_msgs/Quaternion\n\nfloat64 x\nfloat64 y\nfloat64 z\nfloat64 w\n";
 
     fn f(name: &str, ty: FieldType, arity: Arity) -> Field {
-        Field {
-            name: name.into(),
-            ty,
-            arity,
-        }
+        Field { name: name.into(), ty, arity }
     }
 
     #[test]
     fn the_genuine_pose_stamped_definition_parses_with_resolved_types() {
         let d = Definition::parse("geometry_msgs/PoseStamped", POSE_STAMPED).unwrap();
         let names: Vec<&str> = d.types.iter().map(|t| t.name.as_str()).collect();
-        assert_eq!(
-            names,
-            [
-                "geometry_msgs/PoseStamped",
-                "std_msgs/Header",
-                "geometry_msgs/Pose",
-                "geometry_msgs/Point",
-                "geometry_msgs/Quaternion"
-            ]
-        );
+        assert_eq!(names, ["geometry_msgs/PoseStamped", "std_msgs/Header", "geometry_msgs/Pose", "geometry_msgs/Point", "geometry_msgs/Quaternion"]);
         assert_eq!(
             d.types[0].fields,
-            [
-                f(
-                    "header",
-                    FieldType::Msg("std_msgs/Header".into()),
-                    Arity::Scalar
-                ),
-                f(
-                    "pose",
-                    FieldType::Msg("geometry_msgs/Pose".into()),
-                    Arity::Scalar
-                )
-            ]
+            [f("header", FieldType::Msg("std_msgs/Header".into()), Arity::Scalar), f("pose", FieldType::Msg("geometry_msgs/Pose".into()), Arity::Scalar)]
         );
         let header = d.get("std_msgs/Header").unwrap();
-        assert_eq!(
-            header.fields[0],
-            f("seq", FieldType::Builtin(Builtin::UInt32), Arity::Scalar)
-        );
+        assert_eq!(header.fields[0], f("seq", FieldType::Builtin(Builtin::UInt32), Arity::Scalar));
         assert_eq!(header.fields[1].ty, FieldType::Builtin(Builtin::Time));
-        assert_eq!(
-            d.get("geometry_msgs/Pose").unwrap().fields[1].ty,
-            FieldType::Msg("geometry_msgs/Quaternion".into())
-        );
+        assert_eq!(d.get("geometry_msgs/Pose").unwrap().fields[1].ty, FieldType::Msg("geometry_msgs/Quaternion".into()));
         assert_eq!(d.get("geometry_msgs/Quaternion").unwrap().fields.len(), 4);
     }
 
@@ -331,18 +265,8 @@ mod tests {
         let d = Definition::parse("p/T", text).unwrap();
         let fields = &d.types[0].fields;
         assert_eq!(fields.len(), 5, "{fields:?}");
-        assert_eq!(
-            fields[0],
-            f(
-                "covariance",
-                FieldType::Builtin(Builtin::Float64),
-                Arity::Fixed(9)
-            )
-        );
-        assert_eq!(
-            fields[1],
-            f("names", FieldType::Builtin(Builtin::String), Arity::Var)
-        );
+        assert_eq!(fields[0], f("covariance", FieldType::Builtin(Builtin::Float64), Arity::Fixed(9)));
+        assert_eq!(fields[1], f("names", FieldType::Builtin(Builtin::String), Arity::Var));
         assert_eq!(fields[2].ty, FieldType::Builtin(Builtin::UInt8));
         assert_eq!(fields[3].ty, FieldType::Builtin(Builtin::Int8));
         assert_eq!(fields[0].type_text(), "float64[9]");
@@ -370,9 +294,6 @@ mod tests {
     fn an_unqualified_type_resolves_to_the_only_one_of_that_name() {
         let text = "Thing t\n===\nMSG: other_pkg/Thing\nint8 a";
         let d = Definition::parse("p/T", text).unwrap();
-        assert_eq!(
-            d.types[0].fields[0].ty,
-            FieldType::Msg("other_pkg/Thing".into())
-        );
+        assert_eq!(d.types[0].fields[0].ty, FieldType::Msg("other_pkg/Thing".into()));
     }
 }

@@ -17,28 +17,15 @@ pub fn params() -> Params {
 
 fn v(i: u64, k: f64) -> Vector3 {
     let t = i as f64;
-    Vector3 {
-        x: (t * 0.1 + k).sin(),
-        y: (t * 0.013 - k).cos() / 3.0,
-        z: t * 1e-3 + k,
-    }
+    Vector3 { x: (t * 0.1 + k).sin(), y: (t * 0.013 - k).cos() / 3.0, z: t * 1e-3 + k }
 }
 fn p3(i: u64, k: f64) -> Point {
     let v = v(i, k);
-    Point {
-        x: v.x,
-        y: v.y,
-        z: v.z,
-    }
+    Point { x: v.x, y: v.y, z: v.z }
 }
 fn q(i: u64) -> Quaternion {
     let a = i as f64 * 0.01;
-    Quaternion {
-        x: 0.0,
-        y: 0.0,
-        z: (a / 2.0).sin(),
-        w: (a / 2.0).cos(),
-    }
+    Quaternion { x: 0.0, y: 0.0, z: (a / 2.0).sin(), w: (a / 2.0).cos() }
 }
 
 /// The messages of step `i`: (topic, message), stamps `1.7e18 + i ms` so the
@@ -46,13 +33,7 @@ fn q(i: u64) -> Quaternion {
 pub fn step(i: u64) -> Vec<(&'static str, Message)> {
     let stamp = 1_700_000_000_000_000_000i64 + i as i64 * 1_000_000 + 7;
     let h = |f: &str| Header::new(stamp, f);
-    let pose = |k: f64| PoseStamped {
-        header: h(topics::WORLD_FRAME),
-        pose: Pose {
-            position: p3(i, k),
-            orientation: q(i),
-        },
-    };
+    let pose = |k: f64| PoseStamped { header: h(topics::WORLD_FRAME), pose: Pose { position: p3(i, k), orientation: q(i) } };
     let tf = TfMessage {
         transforms: vec![
             TransformStamped::from_pose(h("world"), topics::FRAME_A, &pose(0.0).pose),
@@ -92,42 +73,15 @@ pub fn step(i: u64) -> Vec<(&'static str, Message)> {
         ),
         (
             topics::SETPOINT_A,
-            Message::QuadSetpoint(QuadSetpoint {
-                header: h("world"),
-                position: p3(i, 8.0),
-                velocity: v(i, 9.0),
-                acceleration: v(i, 10.0),
-                yaw: 0.7,
-            }),
+            Message::QuadSetpoint(QuadSetpoint { header: h("world"), position: p3(i, 8.0), velocity: v(i, 9.0), acceleration: v(i, 10.0), yaw: 0.7 }),
         ),
         (
             topics::SETPOINT_B,
-            Message::QuadSetpoint(QuadSetpoint {
-                header: h("world"),
-                position: p3(i, 11.0),
-                velocity: v(i, 12.0),
-                acceleration: v(i, 13.0),
-                yaw: -0.7,
-            }),
+            Message::QuadSetpoint(QuadSetpoint { header: h("world"), position: p3(i, 11.0), velocity: v(i, 12.0), acceleration: v(i, 13.0), yaw: -0.7 }),
         ),
-        (
-            topics::CATENARY_STATE,
-            Message::CatenaryState(state.clone()),
-        ),
-        (
-            topics::LOWEST_POINT,
-            Message::Point(PointStamped {
-                header: h("world"),
-                point: p3(i, 14.0),
-            }),
-        ),
-        (
-            topics::LOWEST_POINT_DESIRED,
-            Message::Point(PointStamped {
-                header: h("world"),
-                point: p3(i, 15.0),
-            }),
-        ),
+        (topics::CATENARY_STATE, Message::CatenaryState(state.clone())),
+        (topics::LOWEST_POINT, Message::Point(PointStamped { header: h("world"), point: p3(i, 14.0) })),
+        (topics::LOWEST_POINT_DESIRED, Message::Point(PointStamped { header: h("world"), point: p3(i, 15.0) })),
         (
             topics::CONTROL_A,
             Message::QuadControl(QuadControl {
@@ -148,13 +102,7 @@ pub fn step(i: u64) -> Vec<(&'static str, Message)> {
                 cable_compensation: v(i, 19.0),
             }),
         ),
-        (
-            topics::SIM_LOWEST_POINT,
-            Message::Point(PointStamped {
-                header: h("world"),
-                point: p3(i, 20.0),
-            }),
-        ),
+        (topics::SIM_LOWEST_POINT, Message::Point(PointStamped { header: h("world"), point: p3(i, 20.0) })),
         (topics::SIM_POSE_A, Message::Pose(pose(21.0))),
         (topics::SIM_POSE_B, Message::Pose(pose(22.0))),
         (topics::SIM_CABLE, Message::CatenaryState(state)),
@@ -167,12 +115,7 @@ pub fn log_time(i: u64) -> u64 {
 }
 
 /// Log one message of any type through the recorder.
-pub fn log(
-    rec: &record::Recorder,
-    topic: &str,
-    m: &Message,
-    t: u64,
-) -> record::Result<record::Logged> {
+pub fn log(rec: &record::Recorder, topic: &str, m: &Message, t: u64) -> record::Result<record::Logged> {
     match m {
         Message::Pose(x) => rec.log(topic, x, t),
         Message::Point(x) => rec.log(topic, x, t),
@@ -191,10 +134,7 @@ pub fn record_flight(path: &std::path::Path, steps: u64) -> record::RecordStats 
     let rec = record::Recorder::create(path, &params(), Default::default()).unwrap();
     for i in 0..steps {
         for (topic, m) in step(i) {
-            assert_eq!(
-                log(&rec, topic, &m, log_time(i)).unwrap(),
-                record::Logged::Queued
-            );
+            assert_eq!(log(&rec, topic, &m, log_time(i)).unwrap(), record::Logged::Queued);
         }
     }
     rec.finish().unwrap()

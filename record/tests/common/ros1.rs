@@ -14,14 +14,8 @@ use serde_json::Value;
 
 /// The interpreter with Debian's `rosbag`, or `None` (with a note) outside CI.
 pub fn rosbag_python() -> Option<PathBuf> {
-    let py = std::env::var_os("CATBENCH_ROS1_PYTHON")
-        .map_or_else(|| PathBuf::from("/usr/bin/python3"), PathBuf::from);
-    let probe = Command::new(&py)
-        .args([
-            "-c",
-            "import rosbag, genpy, geometry_msgs.msg, tf2_msgs.msg, std_msgs.msg",
-        ])
-        .output();
+    let py = std::env::var_os("CATBENCH_ROS1_PYTHON").map_or_else(|| PathBuf::from("/usr/bin/python3"), PathBuf::from);
+    let probe = Command::new(&py).args(["-c", "import rosbag, genpy, geometry_msgs.msg, tf2_msgs.msg, std_msgs.msg"]).output();
     match probe {
         Ok(o) if o.status.success() => Some(py),
         _ if std::env::var_os("CI").is_some() => {
@@ -56,18 +50,8 @@ pub struct Written {
 /// Write `n` frames to `path` with `writer` (`rosbag` or `rosbags`) in
 /// `compression`; the messages written, in order.
 pub fn write_bag(py: &Path, writer: &str, path: &Path, n: u32, compression: &str) -> Vec<Written> {
-    let out = Command::new(py)
-        .arg(script())
-        .args([writer])
-        .arg(path)
-        .args([&n.to_string(), compression])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{writer} {compression}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = Command::new(py).arg(script()).args([writer]).arg(path).args([&n.to_string(), compression]).output().unwrap();
+    assert!(out.status.success(), "{writer} {compression}: {}", String::from_utf8_lossy(&out.stderr));
     let lines = String::from_utf8(out.stdout).unwrap();
     lines
         .lines()
@@ -87,21 +71,9 @@ pub fn write_bag(py: &Path, writer: &str, path: &Path, n: u32, compression: &str
 /// own index of the bag.
 pub fn chunk_ends(py: &Path, path: &Path) -> Vec<(usize, usize)> {
     let code = "import json, sys, rosbag\nb = rosbag.Bag(sys.argv[1])\nfor c in b._chunks:\n    h = b._chunk_headers[c.pos]\n    print(json.dumps([h.data_pos + h.compressed_size, sum(c.connection_counts.values())]))";
-    let out = Command::new(py)
-        .args(["-c", code])
-        .arg(path)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str::<(usize, usize)>(l).unwrap())
-        .collect()
+    let out = Command::new(py).args(["-c", code]).arg(path).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8(out.stdout).unwrap().lines().map(|l| serde_json::from_str::<(usize, usize)>(l).unwrap()).collect()
 }
 
 /// A raw message: topic, ROS 1 type, record time, data.
@@ -116,12 +88,7 @@ pub fn read_raw(reader: &mut Bag1Reader) -> (Vec<Raw>, usize) {
         if let Ok(Some(d)) = record::ros1::Ros1Decoder::for_channel(m.channel) {
             undecodable += usize::from(d.decode(m.data).is_err());
         }
-        out.push((
-            m.channel.topic.clone(),
-            m.channel.schema_name.clone(),
-            m.log_time,
-            m.data.to_vec(),
-        ));
+        out.push((m.channel.topic.clone(), m.channel.schema_name.clone(), m.log_time, m.data.to_vec()));
     }
     (out, undecodable)
 }

@@ -3,9 +3,7 @@
 //! error, over the legend. Sent with the recording as its default blueprint,
 //! so a user's own layout changes are kept until they reset it.
 
-use rerun::blueprint::{
-    Blueprint, ContainerLike, Horizontal, Spatial3DView, TextDocumentView, TimePanel, TimeSeriesView, Vertical,
-};
+use rerun::blueprint::{Blueprint, ContainerLike, Horizontal, Spatial3DView, TextDocumentView, TimePanel, TimeSeriesView, Vertical};
 
 use super::scene::path;
 use super::series::AXES;
@@ -28,7 +26,5 @@ pub fn default_blueprint() -> Blueprint {
     rows.push(TextDocumentView::new("legend").with_origin(format!("/{}", path::LEGEND)).into());
     let plots = Vertical::new(rows).with_row_shares([1.0, 1.0, 1.0, 1.0, 1.0, 0.8]);
     let root = Horizontal::new([scene.into(), plots.into()]).with_column_shares([3.0, 2.0]);
-    Blueprint::new(root)
-        .with_auto_views(false)
-        .with_time_panel(TimePanel::new().with_timeline(super::TIMELINE_FLIGHT_TIME))
+    Blueprint::new(root).with_auto_views(false).with_time_panel(TimePanel::new().with_timeline(super::TIMELINE_FLIGHT_TIME))
 }

@@ -120,9 +120,7 @@ impl EntityColumns {
         ];
         match &mut self.data {
             Data::Transform { translations, quaternions } => {
-                let transforms = Transform3D::update_fields()
-                    .with_many_translation(translations.drain(..))
-                    .with_many_quaternion(quaternions.drain(..));
+                let transforms = Transform3D::update_fields().with_many_translation(translations.drain(..)).with_many_quaternion(quaternions.drain(..));
                 rec.send_columns(self.path, times, transforms.columns_of_unit_batches()?)?;
             }
             Data::Point { positions } => {
@@ -137,10 +135,8 @@ impl EntityColumns {
                 rec.send_columns(self.path, times, arrows.columns(std::iter::repeat_n(2, rows))?)?;
             }
             Data::Ellipsoid { centers, half_sizes, quaternions } => {
-                let ellipsoids = Ellipsoids3D::update_fields()
-                    .with_centers(centers.drain(..))
-                    .with_half_sizes(half_sizes.drain(..))
-                    .with_quaternions(quaternions.drain(..));
+                let ellipsoids =
+                    Ellipsoids3D::update_fields().with_centers(centers.drain(..)).with_half_sizes(half_sizes.drain(..)).with_quaternions(quaternions.drain(..));
                 rec.send_columns(self.path, times, ellipsoids.columns_of_unit_batches()?)?;
             }
         }

@@ -156,8 +156,6 @@ pub fn open_stream(outputs: &Outputs, builder: RecordingStreamBuilder, timeout: 
 /// gRPC connection works (an error names the URL).
 pub fn check_live(rec: &RecordingStream, what: &str, timeout: Duration) -> Result<(), RerunError> {
     let started = Instant::now();
-    rec.flush_with_timeout(timeout).map_err(|err| RerunError::NoViewer {
-        url: what.to_owned(),
-        reason: format!("no flush within {:.1} s: {err}", started.elapsed().as_secs_f64()),
-    })
+    rec.flush_with_timeout(timeout)
+        .map_err(|err| RerunError::NoViewer { url: what.to_owned(), reason: format!("no flush within {:.1} s: {err}", started.elapsed().as_secs_f64()) })
 }

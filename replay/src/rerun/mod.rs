@@ -30,10 +30,10 @@ use std::time::Duration;
 
 use rerun::{RecordingStream, RecordingStreamBuilder};
 
-pub use connect::{Outputs, SpawnViewer, find_executable, parse_proxy_url, probe_viewer};
-pub use scene::path;
 /// The viewer's standard local gRPC address, and its port.
 pub use ::rerun::{DEFAULT_CONNECT_URL, DEFAULT_SERVER_PORT};
+pub use connect::{Outputs, SpawnViewer, find_executable, parse_proxy_url, probe_viewer};
+pub use scene::path;
 
 use crate::{Frame, Sink, SinkError};
 

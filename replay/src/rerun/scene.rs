@@ -10,10 +10,7 @@ use std::collections::VecDeque;
 
 use catenary::Vec3;
 use rerun::components::FillMode;
-use rerun::{
-    Arrows3D, Ellipsoids3D, LineStrips3D, Points3D, Quaternion, RecordingStream, TextDocument, TransformAxes3D,
-    ViewCoordinates,
-};
+use rerun::{Arrows3D, Ellipsoids3D, LineStrips3D, Points3D, Quaternion, RecordingStream, TextDocument, TransformAxes3D, ViewCoordinates};
 
 use super::columns::EntityColumns;
 use super::style::{self, with_alpha};
@@ -220,9 +217,7 @@ impl Scene {
     /// force scales.
     pub fn log_static(&self, rec: &RecordingStream, opts: &SceneOptions) -> Result<(), RerunError> {
         rec.log_static(path::WORLD, &ViewCoordinates::RIGHT_HAND_Z_UP())?;
-        for (quad, body, color, name) in
-            [(path::QUAD_A, path::BODY_A, style::QUAD_A, "A"), (path::QUAD_B, path::BODY_B, style::QUAD_B, "B")]
-        {
+        for (quad, body, color, name) in [(path::QUAD_A, path::BODY_A, style::QUAD_A, "A"), (path::QUAD_B, path::BODY_B, style::QUAD_B, "B")] {
             rec.log_static(quad, &TransformAxes3D::new(style::AXIS_LENGTH_M))?;
             let ellipsoid = Ellipsoids3D::from_half_sizes([style::BODY_HALF_SIZE_M])
                 .with_colors([with_alpha(color, 200)])
@@ -234,9 +229,7 @@ impl Scene {
         for (path, color) in [(path::CABLE_ESTIMATED, style::ESTIMATED), (path::CABLE_TRUE, style::TRUE)] {
             rec.log_static(path, &LineStrips3D::update_fields().with_colors([color]).with_radii([style::CABLE_RADIUS_M]))?;
         }
-        for (path, color) in
-            [(path::LOWEST_ESTIMATED, style::ESTIMATED), (path::LOWEST_DESIRED, style::DESIRED), (path::LOWEST_TRUE, style::TRUE)]
-        {
+        for (path, color) in [(path::LOWEST_ESTIMATED, style::ESTIMATED), (path::LOWEST_DESIRED, style::DESIRED), (path::LOWEST_TRUE, style::TRUE)] {
             rec.log_static(path, &Points3D::update_fields().with_colors([color]).with_radii([style::POINT_RADIUS_M]))?;
         }
         let ellipsoid = Ellipsoids3D::update_fields()

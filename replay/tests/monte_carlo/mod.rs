@@ -32,8 +32,8 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use rayon::prelude::*;
-use replay::noise::{NoiseMeter, DEFAULT_WINDOW};
-use replay::{replay_step, Pose, Sample, StepParams, UncertaintyParams, Velocities};
+use replay::noise::{DEFAULT_WINDOW, NoiseMeter};
+use replay::{Pose, Sample, StepParams, UncertaintyParams, Velocities, replay_step};
 
 const SEEDS: u64 = 200;
 const MOCAP_SIGMA_M: f64 = 0.0005;
@@ -93,12 +93,7 @@ fn fly(config: &Config, seed: u64) -> Flight {
             let pose = |p: Vec3| Pose { position: p, orientation: nalgebra::UnitQuaternion::identity() };
             let sample = Sample { stamp_ns, pose_a: pose(f.position[0]), pose_b: pose(f.position[1]), ..Default::default() };
             let length = cable.length + length_error.sample(&mut length_rng);
-            let step = StepParams {
-                cable: Catenary { length, ..cable },
-                gains,
-                estimator,
-                uncertainty,
-            };
+            let step = StepParams { cable: Catenary { length, ..cable }, gains, estimator, uncertainty };
             let Ok(frame) = replay_step(sample, f.t, &step, tick.desired, &Velocities::default()) else { continue };
             let Some(std) = frame.uncertainty.std() else { continue };
             let span = 0.5 * (f.true_position[1] - f.true_position[0]).xy().norm();
@@ -151,9 +146,7 @@ fn run(config: &Config) -> Outcome {
 
 fn configs() -> Vec<Config> {
     let hover = |s: f64| Arc::new(Hover { half_span: s, ..Hover::default() }) as Arc<dyn Reference>;
-    let flower = |mean: f64, amplitude: f64| {
-        Arc::new(Flower { mean_half_span: mean, half_span_amplitude: amplitude, ..Flower::paper() }) as Arc<dyn Reference>
-    };
+    let flower = |mean: f64, amplitude: f64| Arc::new(Flower { mean_half_span: mean, half_span_amplitude: amplitude, ..Flower::paper() }) as Arc<dyn Reference>;
     let period = std::f64::consts::TAU;
     let flights: [(&'static str, Arc<dyn Reference>, f64); 4] = [
         ("hover, s = 0.5 m (mid-span)", hover(0.5), 1.0),

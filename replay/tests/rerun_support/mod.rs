@@ -66,11 +66,7 @@ pub fn frame(index: u64, rate_hz: f64, truth: bool) -> Frame {
         pose_b: Pose { position: pb, orientation: tilt(1.3) },
         logged_setpoint: None,
         logged_control: None,
-        truth: truth.then(|| Box::new(Truth {
-            lowest_point: Some(lowest + Vec3::new(0.0, 0.0, 0.002)),
-            position_a: Some(pa),
-            position_b: Some(pb),
-        })),
+        truth: truth.then(|| Box::new(Truth { lowest_point: Some(lowest + Vec3::new(0.0, 0.0, 0.002)), position_a: Some(pa), position_b: Some(pb) })),
         measured_noise: None,
     };
     // The replay step's covariance, for 1 mm of mocap noise and 5 mm on the length.
