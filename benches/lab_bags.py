@@ -23,6 +23,9 @@ from rosbags.rosbag1 import Writer as Writer1
 from rosbags.rosbag2 import StoragePlugin, Writer as Writer2
 from rosbags.typesys import Stores, get_typestore
 
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests" / "python"))
+from catenary_truth import solve_a  # noqa: E402
+
 RATE_HZ = 120.0
 T0_NS = 1_700_000_000_000_000_000
 LENGTH = 2.0
@@ -34,15 +37,7 @@ def path_at(t):
 
 
 def a_of(s):
-    target = LENGTH / (2.0 * s)
-    lo, hi = 1e-9, 50.0
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        if math.sinh(mid) / mid < target:
-            lo = mid
-        else:
-            hi = mid
-    return s / (0.5 * (lo + hi))
+    return solve_a(s, LENGTH, steps=60)
 
 
 def cdr(stamp, p, q):

@@ -32,6 +32,8 @@ from rosbags.rosbag1 import Writer as Writer1
 from rosbags.rosbag2 import StoragePlugin, Writer as Writer2
 from rosbags.typesys import Stores, get_typestore
 
+from catenary_truth import solve_a
+
 LENGTH = 2.0
 RATE_HZ = 100.0
 T0_NS = 1_700_000_000_123_456_789
@@ -40,17 +42,6 @@ NOISE_M = 0.001
 TOPICS = ["/vrpn_client_node/cf1/pose", "/vrpn_client_node/cf2/pose"]
 
 
-def solve_a(s: float, length: float) -> float:
-    """a with length/2 = a sinh(s/a), by bisection on xi = s/a."""
-    target = length / (2.0 * s)
-    lo, hi = 1e-9, 50.0
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        if math.sinh(mid) / mid < target:
-            lo = mid
-        else:
-            hi = mid
-    return s / (0.5 * (lo + hi))
 
 
 def reference(t: float):

@@ -21,6 +21,8 @@ from pathlib import Path
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
+from catenary_truth import solve_a
+
 LENGTH = 2.0
 HALF_SPAN = 0.5
 Z_C = 0.6
@@ -32,17 +34,6 @@ B_LAG_NS = 4_000_000
 NAN_INDEX = 50
 
 
-def solve_a(s: float, length: float) -> float:
-    """a with length/2 = a sinh(s/a), by bisection on ξ = s/a."""
-    target = length / (2.0 * s)
-    lo, hi = 1e-9, 50.0
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        if math.sinh(mid) / mid < target:
-            lo = mid
-        else:
-            hi = mid
-    return s / (0.5 * (lo + hi))
 
 
 def main() -> int:
