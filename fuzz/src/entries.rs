@@ -1,7 +1,7 @@
 //! The functions each fuzz target calls with the fuzzer's bytes. Each must
 //! return normally for any input: an `Err` is fine, a panic, a hang or an
 //! unbounded allocation is a bug. Shared by cargo-fuzz (`fuzz/`) and the CI
-//! test `tests/reliability_fuzz.rs` (corpus replay + random mutations).
+//! test `tests/it/reliability_fuzz.rs` (corpus replay + random mutations).
 
 use std::io::Write;
 use std::path::PathBuf;

@@ -1,6 +1,6 @@
 //! Writes a small sample log with every topic: `cargo run --release -p record --example record_sample -- OUT.mcap [STEPS]`.
 
-#[path = "../tests/common/mod.rs"]
+#[path = "../tests/it/common/mod.rs"]
 mod common;
 
 fn main() {

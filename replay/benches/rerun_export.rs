@@ -6,7 +6,7 @@
 //! Run: `cargo bench --release -p replay --features rerun --bench rerun_export`
 //! (`RERUN_BENCH_RUNS=N` sets the number of runs, default 5).
 
-#[path = "../tests/rerun_support/mod.rs"]
+#[path = "../tests/it/rerun_support/mod.rs"]
 mod rerun_support;
 
 use std::time::Instant;

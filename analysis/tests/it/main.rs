@@ -1,0 +1,9 @@
+//! The one integration-test binary of this crate: every file here is a
+//! module, so the suite is one link step (ripgrep's `tests/integration`).
+
+mod common;
+
+mod html;
+mod python_stats;
+mod stats;
+mod table;

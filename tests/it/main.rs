@@ -1,0 +1,30 @@
+//! The one integration-test binary of this crate: every file here is a
+//! module, so the suite is one link step (ripgrep's `tests/integration`).
+
+#[path = "support/cli.rs"]
+mod cli_support;
+#[path = "../../fuzz/src/entries.rs"]
+mod entries;
+#[path = "support/python.rs"]
+mod python_support;
+mod reliability;
+#[path = "../../replay/tests/it/rerun_support/mod.rs"]
+mod rerun_support;
+
+mod record_import;
+mod reliability_bad_samples;
+mod reliability_damage;
+mod reliability_fuzz;
+mod reliability_kill;
+mod reliability_motive;
+mod reliability_write_errors;
+mod replay_cli;
+mod replay_python;
+mod replay_sim;
+mod report_chromium;
+mod report_dropouts;
+mod rerun_cli;
+mod shape_cli;
+mod simulate_cli;
+mod simulate_replay;
+mod simulate_rerun;
