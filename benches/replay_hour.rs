@@ -19,8 +19,8 @@ use std::time::{Duration, Instant};
 
 use analysis::{RunInfo, StatsSink, Window};
 use catenary::{EstimatorKind, Gains};
-use replay::synthetic::{SyntheticFlight, write_log};
 use replay::{AssociationConfig, LogSource, ReferenceSource, ReplayConfig, StepParams};
+use testkit::log::{SyntheticFlight, write_log};
 
 /// CPU time (user + system) of this process so far.
 fn cpu_time() -> Duration {

@@ -87,6 +87,8 @@ pub fn main() -> ExitCode {
         }
     };
     init_logging(&cli.global);
+    // One Ctrl-C/SIGTERM handler for every command: long work stops and finishes its outputs.
+    crate::interrupt::flag();
     let result = dispatch(cli.command, &cli.global);
     match result {
         Ok(()) => ExitCode::SUCCESS,

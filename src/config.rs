@@ -24,9 +24,10 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
-use catenary::{Catenary, Gains, Vec3};
+use anyhow::{Context, Result};
+use catenary::Vec3;
 use clap::Args;
+use replay::{GainOverrides, Overrides};
 use serde::Deserialize;
 
 /// The name looked for in the working directory when no `--config` is given.
@@ -177,72 +178,49 @@ pub fn parse_axes(s: &str) -> std::result::Result<Vec3, String> {
     }
 }
 
-/// The parameters of a replay, resolved from every layer.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Resolved {
-    pub cable: Catenary,
-    pub gains: Gains,
-    /// Topic overrides from the file (the flags `--pose-a/--pose-b` win).
-    pub pose_a_topic: Option<String>,
-    pub pose_b_topic: Option<String>,
-}
-
-/// Resolve metadata < file < flags. `log` names the log in errors.
-pub fn resolve(meta: &record::Params, file: &FileConfig, flags: &FlightArgs, log: &Path) -> Result<Resolved> {
-    let length = flags.masses.cable_length.or(file.cable.length).or(meta.cable_length);
-    let Some(length) = length else {
-        bail!("{}: no cable length in the log's metadata or the configuration: give --cable-length M", log.display());
-    };
-    let mass = flags.masses.cable_mass.or(file.cable.mass).or(meta.cable_mass);
-    let mass = mass.unwrap_or_else(|| {
-        tracing::warn!("{}: no cable mass given: using 0 kg (no cable force); give --cable-mass KG", log.display());
-        0.0
-    });
-    let cable = Catenary { length, mass };
-    cable.validate().with_context(|| format!("{}: cable", log.display()))?;
-
-    let mut gains = meta.gains.unwrap_or_else(|| {
-        tracing::info!("{}: no gains in the log: using the paper's defaults", log.display());
-        Gains::paper_defaults()
-    });
-    if let Some(m) = flags.masses.quad_mass.or(file.masses.quad).or(meta.quad_mass) {
-        gains.quad_mass = m;
-    }
+/// The file and the flags as the library's overrides of a log's own
+/// values (flags win over the file; `replay::Flight::open` lays both over
+/// the log's metadata). Topics, reference and the rest are the caller's.
+pub fn overrides(file: &FileConfig, flags: &FlightArgs) -> Overrides {
     let g = &file.gains;
-    let pick = |flag: Option<Vec3>, file: Option<Axes>, cur: Vec3| flag.or(file.map(Axes::vector)).unwrap_or(cur);
-    gains.kp = pick(flags.kp, g.kp, gains.kp);
-    gains.kv = pick(flags.kv, g.kv, gains.kv);
-    gains.kr = pick(None, g.kr, gains.kr);
-    gains.komega = pick(None, g.komega, gains.komega);
-    gains.inertia = pick(None, g.inertia, gains.inertia);
-    gains.max_thrust = flags.max_thrust.or(g.max_thrust).unwrap_or(gains.max_thrust);
-    gains.tension_compensation = if flags.no_tension_compensation { false } else { g.tension_compensation.unwrap_or(gains.tension_compensation) };
-    check_gains(&gains).with_context(|| format!("{}: gains", log.display()))?;
-    Ok(Resolved { cable, gains, pose_a_topic: file.topics.pose_a.clone(), pose_b_topic: file.topics.pose_b.clone() })
-}
-
-fn check_gains(g: &Gains) -> Result<()> {
-    let vectors = [("kp", g.kp), ("kv", g.kv), ("kr", g.kr), ("komega", g.komega), ("inertia", g.inertia)];
-    for (name, v) in vectors {
-        if !v.iter().all(|x| x.is_finite() && *x >= 0.0) {
-            bail!("{name} must be finite and ≥ 0, got [{}, {}, {}]", v.x, v.y, v.z);
-        }
+    let from_file = GainOverrides {
+        kp: g.kp.map(Axes::vector),
+        kv: g.kv.map(Axes::vector),
+        kr: g.kr.map(Axes::vector),
+        komega: g.komega.map(Axes::vector),
+        inertia: g.inertia.map(Axes::vector),
+        max_thrust: g.max_thrust,
+        tension_compensation: g.tension_compensation,
+    };
+    let from_flags = GainOverrides {
+        kp: flags.kp,
+        kv: flags.kv,
+        max_thrust: flags.max_thrust,
+        tension_compensation: flags.no_tension_compensation.then_some(false),
+        ..Default::default()
+    };
+    Overrides {
+        cable_length_m: flags.masses.cable_length.or(file.cable.length),
+        cable_mass_kg: flags.masses.cable_mass.or(file.cable.mass),
+        quad_mass_kg: flags.masses.quad_mass.or(file.masses.quad),
+        gains: from_flags.or(from_file),
+        ..Default::default()
     }
-    if !(g.quad_mass.is_finite() && g.quad_mass > 0.0) {
-        bail!("quad mass must be positive, got {} kg", g.quad_mass);
-    }
-    if !(g.max_thrust.is_finite() && g.max_thrust > 0.0) {
-        bail!("max_thrust must be positive, got {} N", g.max_thrust);
-    }
-    Ok(())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    use catenary::{Catenary, Gains};
+
     fn file(text: &str) -> Result<FileConfig> {
         FileConfig::parse(text, Path::new("catbench.toml"))
+    }
+
+    /// The log's metadata < the file < the flags, as a replay resolves them.
+    fn resolve(meta: &record::Params, file: &FileConfig, flags: &FlightArgs, log: &Path) -> Result<(Catenary, Gains)> {
+        Ok(replay::flight::cable_and_gains(meta, &overrides(file, flags), log)?)
     }
 
     #[test]
@@ -250,12 +228,12 @@ mod tests {
         let meta = record::Params { cable_length: Some(1.0), cable_mass: Some(0.01), quad_mass: Some(0.2), ..Default::default() };
         let f = file("[cable]\nlength = 1.5\n[masses]\nquad = 0.3\n[gains]\nkp = [1, 2, 3]\nkv = 0.5\n").unwrap();
         let flags = FlightArgs { masses: MassArgs { cable_length: Some(2.0), ..Default::default() }, kv: Some(Vec3::repeat(0.7)), ..Default::default() };
-        let r = resolve(&meta, &f, &flags, Path::new("x.mcap")).unwrap();
-        assert_eq!(r.cable, Catenary { length: 2.0, mass: 0.01 });
-        assert_eq!(r.gains.quad_mass, 0.3);
-        assert_eq!(r.gains.kp, Vec3::new(1.0, 2.0, 3.0));
-        assert_eq!(r.gains.kv, Vec3::repeat(0.7));
-        assert_eq!(r.gains.kr, Gains::paper_defaults().kr);
+        let (cable, gains) = resolve(&meta, &f, &flags, Path::new("x.mcap")).unwrap();
+        assert_eq!(cable, Catenary { length: 2.0, mass: 0.01 });
+        assert_eq!(gains.quad_mass, 0.3);
+        assert_eq!(gains.kp, Vec3::new(1.0, 2.0, 3.0));
+        assert_eq!(gains.kv, Vec3::repeat(0.7));
+        assert_eq!(gains.kr, Gains::paper_defaults().kr);
     }
 
     #[test]
@@ -264,8 +242,8 @@ mod tests {
         g.kp = Vec3::new(9.0, 8.0, 7.0);
         g.tension_compensation = false;
         let meta = record::Params { cable_length: Some(2.0), cable_mass: Some(0.0076), gains: Some(g), ..Default::default() };
-        let r = resolve(&meta, &FileConfig::default(), &FlightArgs::default(), Path::new("x.mcap")).unwrap();
-        assert_eq!(r.gains, g);
+        let (_, gains) = resolve(&meta, &FileConfig::default(), &FlightArgs::default(), Path::new("x.mcap")).unwrap();
+        assert_eq!(gains, g);
     }
 
     #[test]
@@ -290,12 +268,12 @@ mod tests {
     }
 
     #[test]
-    fn topics_come_from_the_file() {
-        let f = file("[topics]\npose_a = \"/cf1/pose\"\npose_b = \"/cf2/pose\"\n").unwrap();
-        let flags = FlightArgs { masses: MassArgs { cable_length: Some(2.0), ..Default::default() }, ..Default::default() };
-        let r = resolve(&record::Params::default(), &f, &flags, Path::new("x")).unwrap();
-        assert_eq!(r.pose_a_topic.as_deref(), Some("/cf1/pose"));
-        assert_eq!(r.pose_b_topic.as_deref(), Some("/cf2/pose"));
+    fn no_tension_compensation_wins_over_the_file() {
+        let f = file("[gains]\ntension_compensation = true\nmax_thrust = 3.0\n").unwrap();
+        let flags = FlightArgs { no_tension_compensation: true, max_thrust: Some(5.0), ..Default::default() };
+        let g = overrides(&f, &flags).gains;
+        assert_eq!((g.tension_compensation, g.max_thrust), (Some(false), Some(5.0)));
+        assert_eq!(overrides(&f, &FlightArgs::default()).gains.tension_compensation, Some(true));
     }
 
     #[test]

@@ -7,6 +7,8 @@
 mod cli;
 mod cmd;
 mod config;
+mod interrupt;
+mod progress;
 
 use std::process::ExitCode;
 

@@ -8,9 +8,10 @@
 use std::hint::black_box;
 use std::time::Duration;
 
-use analysis::{ReportSink, RunInfo, StatsSink, TableSink, Window, synthetic};
+use analysis::{ReportSink, RunInfo, StatsSink, TableSink, Window};
 use criterion::{Criterion, criterion_group, criterion_main};
 use replay::{Errors, Sink};
+use testkit::frames as synthetic;
 
 const FRAMES: usize = 864_000;
 
@@ -53,7 +54,7 @@ fn benches(c: &mut Criterion) {
         b.iter(|| {
             let mut t = TableSink::create(&dir.path().join("samples.parquet")).expect("create");
             drive(&errors, |f| t.push(f).expect("push"));
-            t.finish().expect("finish");
+            t.finish(&replay::RunSummary::default()).expect("finish");
             black_box(t.rows())
         })
     });
@@ -61,7 +62,7 @@ fn benches(c: &mut Criterion) {
         b.iter(|| {
             let mut t = TableSink::create(&dir.path().join("samples.csv")).expect("create");
             drive(&errors, |f| t.push(f).expect("push"));
-            t.finish().expect("finish");
+            t.finish(&replay::RunSummary::default()).expect("finish");
             black_box(t.rows())
         })
     });

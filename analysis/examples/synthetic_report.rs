@@ -4,6 +4,7 @@
 
 use analysis::*;
 use replay::{Sink, Skip, SkipReason};
+use testkit::frames as synthetic;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
@@ -19,14 +20,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         synthetic::set(&mut frame, i as u64, i as f64 / 120.0, e);
         if i % 3001 == 1000 {
             let skip = Skip { stamp_ns: frame.sample.stamp_ns + 4_000_000, reason: SkipReason::NoBracketingB };
-            stats.skipped(&skip)?;
-            report.skipped(&skip)?;
+            let _ = (&mut stats, &mut report).skipped(&skip)?;
         }
-        stats.push(&frame)?;
-        table.push(&frame)?;
-        report.push(&frame)?;
+        let _ = (&mut stats, &mut table, &mut report).push(&frame)?;
     }
-    table.finish()?;
+    table.finish(&replay::RunSummary::default())?;
     let run = RunInfo {
         title: "synthetic flight".into(),
         estimator: "general".into(),

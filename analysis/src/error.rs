@@ -55,6 +55,6 @@ pub enum AnalysisError {
 
 impl From<AnalysisError> for replay::SinkError {
     fn from(e: AnalysisError) -> Self {
-        replay::SinkError(e.to_string())
+        replay::SinkError::wrap(e)
     }
 }

@@ -10,13 +10,13 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use plotters::style::RGBColor;
-use replay::{Frame, Sink, SinkError, Skip, SkipReason};
+use replay::{CONTINUE, Flow, Frame, Sink, SinkError, Skip, SkipReason};
 
 use crate::decimate::MinMaxDecimator;
-use crate::gaps::MocapGaps;
 use crate::plots::{LineKind, TimeSeries, histogram_plot, time_plot, timeline_plot};
 use crate::terminal::format_value;
 use crate::{AnalysisError, Axis, RunInfo, StatsReport, StatsSink};
+use replay::MocapGaps;
 
 /// Points per plotted series by default (≤ 2 per bucket, see [`MinMaxDecimator`]).
 pub const DEFAULT_MAX_POINTS: usize = 2000;
@@ -287,7 +287,7 @@ impl ReportSink {
 }
 
 impl Sink for ReportSink {
-    fn push(&mut self, frame: &Frame) -> Result<(), SinkError> {
+    fn push(&mut self, frame: &Frame) -> Result<Flow, SinkError> {
         let t = frame.t;
         self.frames += 1;
         self.mocap.observe(frame.sample.stamp_ns);
@@ -329,10 +329,10 @@ impl Sink for ReportSink {
                 self.non_finite_times_s.push(t);
             }
         }
-        Ok(())
+        Ok(CONTINUE)
     }
 
-    fn skipped(&mut self, skip: &Skip) -> Result<(), SinkError> {
+    fn skipped(&mut self, skip: &Skip) -> Result<Flow, SinkError> {
         // A sample that arrived but was dropped is no mocap gap; a stamp out of
         // A's timeline is no arrival on it.
         let on_timeline = !matches!(skip.reason, SkipReason::OutOfOrderA | SkipReason::DuplicateA | SkipReason::StampJumpA);
@@ -342,7 +342,7 @@ impl Sink for ReportSink {
         if skip.reason.drops_sample() && self.dropout_stamps_ns.len() < MAX_TIMES {
             self.dropout_stamps_ns.push(skip.stamp_ns);
         }
-        Ok(())
+        Ok(CONTINUE)
     }
 }
 

@@ -20,14 +20,13 @@
 //! let mut stats = StatsSink::new(Window::new(Some(10.0), Some(60.0))?);
 //! let mut table = TableSink::create("samples.parquet".as_ref())?; // or .csv
 //! let mut report = ReportSink::default(); // for --report
+//! // A tuple of sinks is a sink (what `replay::run` is handed).
+//! let mut sinks = (&mut stats, &mut table, &mut report);
 //! for frame in frames() {
-//!     stats.push(&frame)?;
-//!     table.push(&frame)?;
-//!     report.push(&frame)?;
+//!     sinks.push(&frame)?;
 //! }
-//! // …and for each replay::Skip: stats.skipped(&skip)?; report.skipped(&skip)?;
-//! stats.finish()?;
-//! table.finish()?; // the table file is complete only now
+//! // …and for each replay::Skip: sinks.skipped(&skip)?;
+//! sinks.finish(&replay::RunSummary::default())?; // the table file is complete only now
 //!
 //! let run = RunInfo {
 //!     title: "flight.mcap".into(),
@@ -57,14 +56,14 @@
 
 pub mod decimate;
 pub mod error;
-pub mod gaps;
 pub mod html;
 pub mod load;
 pub mod plots;
+pub mod regress;
 pub mod report;
+mod run_info;
 pub mod stats;
 pub mod summary;
-pub mod synthetic;
 pub mod table;
 pub mod terminal;
 pub mod uncertainty;
@@ -72,6 +71,7 @@ pub mod uncertainty;
 pub use error::AnalysisError;
 pub use html::ReportSink;
 pub use load::{LoadReport, LoadSink};
+pub use regress::{RegressionReport, RegressionSink};
 pub use report::{BudgetChange, Comparison, RunInfo, StatChange, StatsReport, Tolerance, compare};
 pub use stats::{Axis, AxisStats, Counts, ErrorStats, NormStats, StatsSink, Window};
 pub use summary::{SummaryRow, summary_columns, summary_dataframe, write_summary};

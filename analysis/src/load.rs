@@ -8,7 +8,7 @@
 //! before the release, so the lift and the set-down are left out.
 
 use replay::load::SETTLE_S;
-use replay::{Frame, Sink, SinkError};
+use replay::{CONTINUE, Flow, Frame, Sink, SinkError};
 use serde::{Deserialize, Serialize};
 
 use crate::decimate::MinMaxDecimator;
@@ -120,14 +120,14 @@ impl LoadSink {
 }
 
 impl Sink for LoadSink {
-    fn push(&mut self, frame: &Frame) -> Result<(), SinkError> {
+    fn push(&mut self, frame: &Frame) -> Result<Flow, SinkError> {
         let t = frame.t;
         self.first_t.get_or_insert(t);
-        let Some(load) = frame.load else { return Ok(()) };
+        let Some(load) = frame.load else { return Ok(CONTINUE) };
         self.frames += 1;
         if !load.auto {
             self.known_frame(t, load.mass_kg);
-            return Ok(());
+            return Ok(CONTINUE);
         }
         self.events = (load.hooked_at, load.released_at);
         if let Some(m) = load.estimate_kg {
@@ -137,7 +137,7 @@ impl Sink for LoadSink {
                 self.hooked.push((t, m));
             }
         }
-        Ok(())
+        Ok(CONTINUE)
     }
 }
 

@@ -34,7 +34,7 @@
 //! The same frames feed the statistics of the estimate's uncertainty and,
 //! with simulator truth, of its own error ([`crate::uncertainty`]).
 
-use replay::{Errors, Frame, Sink, SinkError, Skip, SkipCounts, SkipReason};
+use replay::{CONTINUE, Errors, Flow, Frame, Sink, SinkError, Skip, SkipCounts, SkipReason};
 use serde::{Deserialize, Serialize};
 
 use crate::AnalysisError;
@@ -409,21 +409,21 @@ impl StatsSink {
 }
 
 impl Sink for StatsSink {
-    fn push(&mut self, frame: &Frame) -> Result<(), SinkError> {
+    fn push(&mut self, frame: &Frame) -> Result<Flow, SinkError> {
         if self.accept(frame.t, &frame.errors) {
             self.uncertainty.push(frame, self.trust_threshold_m);
         }
-        Ok(())
+        Ok(CONTINUE)
     }
 
-    fn skipped(&mut self, skip: &Skip) -> Result<(), SinkError> {
+    fn skipped(&mut self, skip: &Skip) -> Result<Flow, SinkError> {
         self.skips.add(skip.reason);
         if skip.reason == SkipReason::SpanAtCableLength {
             self.counts.flagged += 1;
         } else if skip.reason.drops_sample() {
             self.counts.dropped += 1;
         }
-        Ok(())
+        Ok(CONTINUE)
     }
 }
 

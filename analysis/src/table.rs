@@ -16,7 +16,7 @@ use std::fs::File;
 use std::path::{Path, PathBuf};
 
 use polars::prelude::*;
-use replay::{Frame, Sink, SinkError};
+use replay::{CONTINUE, Flow, Frame, RunSummary, Sink, SinkError};
 
 use crate::AnalysisError;
 
@@ -223,16 +223,16 @@ impl TableSink {
 }
 
 impl Sink for TableSink {
-    fn push(&mut self, frame: &Frame) -> Result<(), SinkError> {
+    fn push(&mut self, frame: &Frame) -> Result<Flow, SinkError> {
         self.batch.push(frame);
         self.rows += 1;
         if self.batch.len() >= BATCH_ROWS {
             self.flush()?;
         }
-        Ok(())
+        Ok(CONTINUE)
     }
 
-    fn finish(&mut self) -> Result<(), SinkError> {
+    fn finish(&mut self, _summary: &RunSummary) -> Result<(), SinkError> {
         self.flush()?;
         let path = self.path.clone();
         match self.writer.take() {

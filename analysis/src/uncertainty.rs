@@ -168,7 +168,7 @@ impl UncertaintyAccumulator {
 
     /// The `uncertainty` object; `error_variance` is each axis's tracking-error
     /// σ². `None` if no frame carried an uncertainty (frames not made by the
-    /// replay step, e.g. `analysis::synthetic`).
+    /// replay step, e.g. `testkit::frames`).
     pub(crate) fn stats(&self, error_variance: [f64; 3], trust_threshold_m: f64) -> Option<UncertaintyStats> {
         if !self.seen {
             return None;

@@ -23,6 +23,9 @@
 //!   derivatives) to the two quadrotors' [`QuadSetpoint`]s (paper eqs. 6–10);
 //! - [`position_control`] and [`attitude_moment`] with [`Gains`] (eq. 11
 //!   corrected; Lee et al. 2010);
+//! - [`Reference`], a desired trajectory of flight time (the scenarios
+//!   implement it in `datasets`), and [`VelocityFilter`], the controller's
+//!   velocity from mocap positions (the simulator and the replay share it);
 //! - [`estimate`] → [`Estimate`]: the cable from the two positions, in the
 //!   `General` or the `Paper` model; [`estimate_loaded`] with a known load,
 //!   and [`map_setpoint_loaded`], the mapping for a cable carrying one;
@@ -39,8 +42,10 @@ pub mod estimator;
 pub mod jacobian;
 pub mod loaded;
 pub mod mapping;
+pub mod reference;
 pub mod shape;
 pub mod solve;
+pub mod velocity_filter;
 
 pub use controller::{ControlOutput, Gains, QuadState, attitude_moment, desired_attitude, position_control};
 pub use error::CatenaryError;
@@ -48,8 +53,10 @@ pub use estimator::{Estimate, EstimatorKind, estimate, estimate_loaded, yaw_of};
 pub use jacobian::{LowestPointJacobian, Uncertainty};
 pub use loaded::{Hook, Load, LoadedShape};
 pub use mapping::{CatenarySetpoint, QuadSetpoint, map_setpoint, map_setpoint_loaded};
+pub use reference::Reference;
 pub use shape::{Catenary, Shape};
 pub use solve::{ParamRates, a_derivatives, solve_a, solve_a_bisection};
+pub use velocity_filter::VelocityFilter;
 
 /// Standard gravity used throughout, m/s².
 pub const G: f64 = 9.81;

@@ -11,6 +11,7 @@ use crate::container::Format;
 use crate::error::Result;
 use crate::flight::FlightReader;
 use crate::flight::Message;
+use crate::gaps::MocapGaps;
 use crate::msg::{Pose, PoseStamped};
 use crate::reader::{ChannelInfo, Damage};
 use crate::topics::{METADATA_NAME, Stream, TopicMap};
@@ -40,11 +41,11 @@ pub struct Dropouts {
     /// The stream's source (topic, or topic#body).
     pub source: String,
     pub poses: u64,
-    /// Median period between consecutive stamps, seconds.
+    /// The nominal period (the median of the first intervals), seconds.
     pub median_period_s: f64,
-    /// Gaps longer than 1.5× the median period.
+    /// Gaps longer than 1.5× the period ([`MocapGaps`], as the report).
     pub gaps: u64,
-    /// Frames missing in those gaps (gap / median − 1, rounded).
+    /// Frames missing in those gaps (gap / period − 1, rounded, at least 1).
     pub missing_frames: u64,
     pub longest_gap_s: f64,
     /// Poses with a NaN or infinite component.
@@ -80,8 +81,12 @@ pub struct LogInfo {
 #[derive(Default)]
 struct PoseTrack {
     source: String,
-    stamps: Vec<i64>,
+    poses: u64,
+    last_ns: Option<i64>,
+    gaps: MocapGaps,
     non_finite: u64,
+    out_of_order: u64,
+    duplicated: u64,
 }
 
 impl PoseTrack {
@@ -92,38 +97,33 @@ impl PoseTrack {
         if !pose_is_finite(&p.pose) {
             self.non_finite += 1;
         }
-        self.stamps.push(p.header.stamp_ns);
+        let stamp = p.header.stamp_ns;
+        match self.last_ns.map(|last| stamp.cmp(&last)) {
+            Some(std::cmp::Ordering::Less) => self.out_of_order += 1,
+            Some(std::cmp::Ordering::Equal) => self.duplicated += 1,
+            _ => {}
+        }
+        self.last_ns = Some(stamp);
+        self.poses += 1;
+        self.gaps.observe(stamp);
     }
 
     fn dropouts(self) -> Option<Dropouts> {
-        if self.stamps.is_empty() {
+        if self.poses == 0 {
             return None;
         }
-        let mut d = Dropouts { source: self.source, poses: self.stamps.len() as u64, non_finite: self.non_finite, ..Default::default() };
-        let mut periods = Vec::with_capacity(self.stamps.len());
-        for w in self.stamps.windows(2) {
-            match w[1].cmp(&w[0]) {
-                std::cmp::Ordering::Less => d.out_of_order += 1,
-                std::cmp::Ordering::Equal => d.duplicated += 1,
-                std::cmp::Ordering::Greater => periods.push(w[1] - w[0]),
-            }
-        }
-        if periods.is_empty() {
-            return Some(d);
-        }
-        let mut sorted = periods.clone();
-        sorted.sort_unstable();
-        let median = sorted[sorted.len() / 2] as f64;
-        d.median_period_s = median * 1e-9;
-        for p in periods {
-            let p = p as f64;
-            if p > 1.5 * median {
-                d.gaps += 1;
-                d.missing_frames += ((p / median).round() as u64).saturating_sub(1);
-                d.longest_gap_s = d.longest_gap_s.max(p * 1e-9);
-            }
-        }
-        Some(d)
+        let g = &self.gaps;
+        Some(Dropouts {
+            source: self.source,
+            poses: self.poses,
+            median_period_s: g.period_ns().map_or(0.0, |p| p as f64 * 1e-9),
+            gaps: g.gaps(),
+            missing_frames: g.missing_frames(),
+            longest_gap_s: g.longest_gap_ns() as f64 * 1e-9,
+            non_finite: self.non_finite,
+            out_of_order: self.out_of_order,
+            duplicated: self.duplicated,
+        })
     }
 }
 

@@ -22,9 +22,9 @@ fn export(frames: &[replay::Frame], path: &std::path::Path, rate_hz: f64) -> (f6
     let outputs = Outputs { rrd: Some(path.to_owned()), ..Outputs::default() };
     let mut sink = RerunSink::open(&outputs, SceneOptions { rate_hz, ..SceneOptions::default() }).expect("open the .rrd");
     for frame in frames {
-        sink.push(frame).expect("push");
+        assert!(sink.push(frame).expect("push").is_continue());
     }
-    sink.finish().expect("finish");
+    sink.finish(&replay::RunSummary::default()).expect("finish");
     let seconds = start.elapsed().as_secs_f64();
     (seconds, std::fs::metadata(path).expect("the .rrd exists").len(), sink.stats())
 }

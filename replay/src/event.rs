@@ -4,7 +4,7 @@
 
 use catenary::{CatenarySetpoint, ControlOutput, Vec3};
 
-use crate::Pose;
+use crate::{Pose, SourceError};
 
 /// One message of a flight, with its header stamp (nanoseconds).
 #[derive(Debug, Clone, PartialEq)]
@@ -26,11 +26,6 @@ pub enum Event {
     /// Simulator ground truth: the true position of B, metres.
     TruthPositionB { stamp_ns: i64, position: Vec3 },
 }
-
-/// Why a source could not go on. The message names the file or topic.
-#[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct SourceError(pub String);
 
 /// A stream of events in log order. Time order within each topic is expected
 /// but not trusted: the replay counts and drops what breaks it.

@@ -11,7 +11,8 @@ use nalgebra::{Quaternion, UnitQuaternion};
 use record::{Entry, FlightInput, FlightReader, Message, Params, RawReader, Stream, TopicMap, msg};
 
 use crate::Pose;
-use crate::event::{Event, Source, SourceError};
+use crate::SourceError;
+use crate::event::{Event, Source};
 
 /// The streams a replay reads.
 const REPLAY_STREAMS: [Stream; 8] =
@@ -40,7 +41,7 @@ impl LogSource {
     /// Open one flight: a log or bag, or a pair of trajectory files.
     pub fn open_input(input: &FlightInput, map: TopicMap) -> Result<LogSource, SourceError> {
         let path = input.path();
-        let reader = FlightReader::open_input(input, map.clone()).map_err(|e| SourceError(e.to_string()))?;
+        let reader = FlightReader::open_input(input, map.clone()).map_err(SourceError::wrap)?;
         // Streams the replay does not read stay undecoded.
         let mut reader = reader.only_streams(&REPLAY_STREAMS);
         let peeked = reader.next();
@@ -50,7 +51,7 @@ impl LogSource {
     /// The flight parameters of the log's `catbench` metadata record (which
     /// catbench writes before any message).
     pub fn params(&self) -> Result<Params, SourceError> {
-        self.reader.params().map_err(|e| SourceError(format!("{}: {e}", self.path.display())))
+        self.reader.params().map_err(|e| SourceError::context(self.path.display().to_string(), e))
     }
 
     /// What the reader could not read, once the stream has ended.
@@ -86,7 +87,7 @@ impl LogSource {
             Ok(t) => t.iter().map(|(topic, ty)| format!("{topic} ({ty})")).collect::<Vec<_>>().join(", "),
             Err(e) => format!("unknown ({e})"),
         };
-        SourceError(format!("{}: no poses on topic {topic} (choose one with {flag}); topics present: {present}", self.path.display()))
+        SourceError::msg(format!("{}: no poses on topic {topic} (choose one with {flag}); topics present: {present}", self.path.display()))
     }
 }
 
@@ -135,7 +136,7 @@ impl Source for LogSource {
         }
         self.ended = true;
         if let Some(e) = self.reader.take_error() {
-            return Some(Err(SourceError(format!("{}: {e}", self.path.display()))));
+            return Some(Err(SourceError::context(self.path.display().to_string(), e)));
         }
         let damage = self.reader.damage();
         if !damage.is_clean() {

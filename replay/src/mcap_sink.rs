@@ -24,7 +24,7 @@ use record::msg::{self, Header, RosMessage};
 use record::topics::{self, METADATA_NAME, WORLD_FRAME};
 use record::{LogWriter, Params, WriterOptions};
 
-use crate::{Frame, Sink, SinkError};
+use crate::{CONTINUE, Flow, Frame, RunSummary, Sink, SinkError};
 
 /// Points of the estimated curve in each `/catenary/state`.
 pub const CURVE_POINTS: usize = 16;
@@ -54,8 +54,8 @@ pub struct McapSink {
     sequence: u32,
 }
 
-fn sink_err(e: impl std::fmt::Display) -> SinkError {
-    SinkError(e.to_string())
+fn sink_err(e: impl std::error::Error + Send + Sync + 'static) -> SinkError {
+    SinkError::wrap(e)
 }
 
 impl McapSink {
@@ -81,8 +81,8 @@ impl McapSink {
 
     fn write<T: RosMessage>(&mut self, channel: u16, log_time: u64, m: &T) -> Result<(), SinkError> {
         self.buf.clear();
-        record::cdr::encode_into(m, &mut self.buf).map_err(|e| SinkError(format!("{}: {e}", self.path.display())))?;
-        let w = self.writer.as_mut().ok_or_else(|| SinkError(format!("{}: already finished", self.path.display())))?;
+        record::cdr::encode_into(m, &mut self.buf).map_err(|e| SinkError::context(self.path.display().to_string(), e))?;
+        let w = self.writer.as_mut().ok_or_else(|| SinkError::msg(format!("{}: already finished", self.path.display())))?;
         w.write(channel, self.sequence, log_time, log_time, &self.buf).map_err(sink_err)?;
         self.sequence = self.sequence.wrapping_add(1);
         Ok(())
@@ -90,7 +90,7 @@ impl McapSink {
 }
 
 impl Sink for McapSink {
-    fn push(&mut self, f: &Frame) -> Result<(), SinkError> {
+    fn push(&mut self, f: &Frame) -> Result<Flow, SinkError> {
         let stamp = f.sample.stamp_ns;
         let h = || Header::new(stamp, WORLD_FRAME);
         // MCAP log time is unsigned: a stamp before the epoch is logged at 0.
@@ -110,10 +110,10 @@ impl Sink for McapSink {
         }
         self.write(c.control_a, t, &msg::QuadControl::new(h(), &f.control_a))?;
         self.write(c.control_b, t, &msg::QuadControl::new(h(), &f.control_b))?;
-        Ok(())
+        Ok(CONTINUE)
     }
 
-    fn finish(&mut self) -> Result<(), SinkError> {
+    fn finish(&mut self, _summary: &RunSummary) -> Result<(), SinkError> {
         if let Some(w) = self.writer.take() {
             w.finish().map_err(sink_err)?;
         }

@@ -8,11 +8,13 @@ use crate::Sample;
 use crate::skip::SkipReason;
 
 /// The reference a replay tracks against.
+#[derive(Default)]
 pub enum ReferenceSource {
     /// The setpoint the log holds at or before each stamp.
+    #[default]
     Logged,
     /// A trajectory of flight time (seconds from t0).
-    Trajectory(Box<dyn datasets::Reference>),
+    Trajectory(Box<dyn catenary::Reference>),
 }
 
 impl std::fmt::Debug for ReferenceSource {

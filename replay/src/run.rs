@@ -17,10 +17,12 @@ use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 
 use rayon::prelude::*;
 
+use crate::SourceError;
 use crate::associate::{Associated, AssociationConfig, Associator};
-use crate::event::{Event, Source, SourceError};
+use crate::event::{Event, Source};
 use crate::load::{FrameLoad, LoadEstimator, LoadSetting, frame_load};
 use crate::reference::ReferenceSource;
+use crate::sink::{CONTINUE, Flow};
 use crate::skip::{Skip, SkipCounts, SkipReason};
 use crate::step::{StepParams, Velocities, replay_step_in_place};
 use crate::velocity::VelocityEstimator;
@@ -68,8 +70,18 @@ pub struct RunSummary {
     /// Flight times (s) of the samples of A that were lost, first
     /// [`RunSummary::MAX_DROPOUT_TIMES`] of them.
     pub dropout_times_s: Vec<f64>,
-    /// The progress callback stopped the run before the end of the source.
-    pub interrupted: bool,
+    /// Why the run ended before the end of the source; `None`: it did not.
+    pub stop: Option<Stop>,
+}
+
+/// Why a run ended before its source did. Neither is an error: the frames
+/// so far were handed out and every sink was finished.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stop {
+    /// The progress callback said stop (Ctrl-C): what was read is replayed.
+    Interrupted,
+    /// A sink said stop: nothing after that frame was handed out.
+    Sink,
 }
 
 impl RunSummary {
@@ -86,6 +98,11 @@ impl RunSummary {
     pub fn flagged(&self) -> u64 {
         self.counts.get(SkipReason::SpanAtCableLength)
     }
+
+    /// Whether Ctrl-C (the progress callback) stopped the run.
+    pub fn interrupted(&self) -> bool {
+        self.stop == Some(Stop::Interrupted)
+    }
 }
 
 /// Samples and skips per batch handed from the reader to the step.
@@ -100,15 +117,17 @@ enum Msg {
     Failed(SourceError),
 }
 
-/// Replay `source` into `sinks`. `progress(done, total)` is called after
-/// each batch with the source's progress (messages, say); when it returns
-/// `Break` (Ctrl-C) reading stops, and what was read is still replayed and
-/// finished. Each sink's `finish` is called at the end; an error from the
-/// source or a sink stops the run without it.
-pub fn run(
+/// Replay `source` into `sink` (one sink, or several as a tuple, a slice or
+/// a `Vec`: see [`Sink`]). `progress(done, total)` is called after each
+/// batch with the source's progress (messages, say); when it returns `Break`
+/// (Ctrl-C) reading stops, and what was read is still replayed. When a sink
+/// returns `Break`, nothing more is handed out. Either way every sink's
+/// `finish` is called with the summary; an error from the source or a sink
+/// stops the run without it.
+pub fn run<S: Sink + ?Sized>(
     source: &mut (dyn Source + Send),
     cfg: &ReplayConfig,
-    sinks: &mut [&mut dyn Sink],
+    sinks: &mut S,
     progress: &mut dyn FnMut(u64, Option<u64>) -> ControlFlow<()>,
 ) -> Result<RunSummary, ReplayError> {
     let stop = AtomicBool::new(false);
@@ -187,11 +206,11 @@ fn read_and_associate(
 
 /// The step stage, on the calling thread: reference, velocity, parallel
 /// replay step, sinks in order.
-fn consume(
+fn consume<S: Sink + ?Sized>(
     rx: Receiver<Msg>,
     recycle: &SyncSender<Vec<Associated>>,
     cfg: &ReplayConfig,
-    sinks: &mut [&mut dyn Sink],
+    sinks: &mut S,
     progress: &mut dyn FnMut(u64, Option<u64>) -> ControlFlow<()>,
     stop: &AtomicBool,
 ) -> Result<RunSummary, ReplayError> {
@@ -211,10 +230,18 @@ fn consume(
                 if state.summary.t0_ns.is_none() {
                     state.summary.t0_ns = t0_ns;
                 }
-                let emptied = state.batch(items, sinks)?;
-                let _ = recycle.try_send(emptied);
                 last_progress = (done, total);
-                if progress(done, total).is_break() {
+                if state.summary.stop == Some(Stop::Sink) {
+                    // A sink said stop: the rest is read to the end message and dropped.
+                    let _ = recycle.try_send(items);
+                    continue;
+                }
+                let (emptied, flow) = state.batch(items, sinks)?;
+                let _ = recycle.try_send(emptied);
+                if flow.is_break() {
+                    state.summary.stop = Some(Stop::Sink);
+                    stop.store(true, Ordering::Relaxed);
+                } else if progress(done, total).is_break() {
                     stop.store(true, Ordering::Relaxed);
                 }
             }
@@ -225,17 +252,17 @@ fn consume(
                 state.summary.counts.merge(&counts);
                 state.summary.side_out_of_order = side_out_of_order;
                 state.summary.events = events;
-                state.summary.interrupted = stopped;
-                let _ = progress(last_progress.0.max(events), last_progress.1);
-                for sink in sinks.iter_mut() {
-                    sink.finish()?;
+                if stopped && state.summary.stop.is_none() {
+                    state.summary.stop = Some(Stop::Interrupted);
                 }
+                let _ = progress(last_progress.0.max(events), last_progress.1);
+                sinks.finish(&state.summary)?;
                 return Ok(state.summary);
             }
         }
     }
     // The reader ended without its final message: it panicked.
-    Err(SourceError("the log reader stopped unexpectedly".into()).into())
+    Err(SourceError::msg("the log reader stopped unexpectedly").into())
 }
 
 /// What the sequential preparation gives each sample of a batch: its flight
@@ -278,8 +305,9 @@ impl StepState<'_> {
     }
 
     /// One batch: sequential preparation (reference, velocity filter), the
-    /// step in parallel, then the sinks in order. Returns the emptied batch.
-    fn batch(&mut self, mut items: Vec<Associated>, sinks: &mut [&mut dyn Sink]) -> Result<Vec<Associated>, SinkError> {
+    /// step in parallel, then the sinks in order, until one says stop.
+    /// Returns the emptied batch, and whether a sink said stop.
+    fn batch<S: Sink + ?Sized>(&mut self, mut items: Vec<Associated>, sinks: &mut S) -> Result<(Vec<Associated>, Flow), SinkError> {
         let mut slots = std::mem::take(&mut self.slots);
         if slots.len() < items.len() {
             slots.resize_with(items.len(), Slot::default);
@@ -293,21 +321,27 @@ impl StepState<'_> {
             slot.skip = step_item(item, slot, step, reference);
         });
         items.clear();
-        let result = slots_used.iter_mut().try_for_each(|slot| match slot.skip {
-            None => self.emit(&mut slot.frame, sinks),
-            Some(skip) => self.skipped(skip, sinks),
-        });
+        let mut result = Ok(CONTINUE);
+        for slot in slots_used.iter_mut() {
+            result = match slot.skip {
+                None => self.emit(&mut slot.frame, sinks),
+                Some(skip) => self.skipped(skip, sinks),
+            };
+            if !matches!(result, Ok(ControlFlow::Continue(()))) {
+                break;
+            }
+        }
         self.slots = slots;
-        result.map(|()| items)
+        result.map(|flow| (items, flow))
     }
 
     /// Hand a frame to the sinks, numbering it.
-    fn emit(&mut self, frame: &mut Frame, sinks: &mut [&mut dyn Sink]) -> Result<(), SinkError> {
+    fn emit<S: Sink + ?Sized>(&mut self, frame: &mut Frame, sinks: &mut S) -> Result<Flow, SinkError> {
         frame.sample.index = self.summary.frames;
         self.summary.frames += 1;
         self.summary.first_stamp_ns.get_or_insert(frame.sample.stamp_ns);
         self.summary.last_stamp_ns = Some(frame.sample.stamp_ns);
-        sinks.iter_mut().try_for_each(|s| s.push(frame))
+        sinks.push(frame)
     }
 
     /// What must run in order: the velocity filter (it sees every sample,
@@ -334,7 +368,7 @@ impl StepState<'_> {
 
     /// Report a skip to the sinks. Skips made here (reference, step) are
     /// counted here; the associator counts its own.
-    fn skipped(&mut self, skip: Skip, sinks: &mut [&mut dyn Sink]) -> Result<(), SinkError> {
+    fn skipped<S: Sink + ?Sized>(&mut self, skip: Skip, sinks: &mut S) -> Result<Flow, SinkError> {
         if !skip.reason.is_association_reason() {
             self.summary.counts.add(skip.reason);
         }
@@ -342,7 +376,7 @@ impl StepState<'_> {
             let t = self.t_of(skip.stamp_ns);
             self.summary.dropout_times_s.push(t);
         }
-        sinks.iter_mut().try_for_each(|s| s.skipped(&skip))
+        sinks.skipped(&skip)
     }
 }
 

@@ -1,27 +1,199 @@
-//! The consumer side of the frame stream.
+//! The consumer side of the frame stream, after ripgrep's grep-searcher
+//! `Sink`: the replay loop drives, a sink may say "stop" without failing
+//! ([`ControlFlow::Break`]: Ctrl-C, enough frames, a closed viewer), and
+//! every sink is told how the run ended ([`Sink::finish`] with the
+//! [`RunSummary`]), whether it ran to the end of the source or was stopped.
+//! An *error* from a sink stops the run without `finish`.
+//!
+//! Sinks compose: `&mut S`, `Box<S>`, `Option<S>` (absent: takes nothing),
+//! slices, arrays, `Vec`s and tuples of sinks are sinks, so a command hands
+//! the run one value, `(&mut stats, table.as_mut(), rerun.as_mut())`, in
+//! place of an if-let chain.
 
-use crate::{Frame, Skip};
+use std::ops::ControlFlow;
 
-/// Why a sink failed. The message names the file or stream involved.
-#[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct SinkError(pub String);
+use crate::{Frame, RunSummary, SinkError, Skip};
+
+/// What a sink says after each frame or skip: go on, or stop the run here
+/// (not an error: the run still finishes every sink).
+pub type Flow = ControlFlow<()>;
+
+/// Go on.
+pub const CONTINUE: Flow = ControlFlow::Continue(());
 
 /// Consumes frames one at a time (a push model, as ripgrep's `Sink`).
-/// The source drives; an error stops the run without `finish`.
 pub trait Sink {
-    /// Called once per frame, in stamp order.
-    fn push(&mut self, frame: &Frame) -> Result<(), SinkError>;
+    /// Called once per frame, in stamp order. `Ok(Break)` stops the run
+    /// after this frame: no more frames, then [`Sink::finish`] for all.
+    fn push(&mut self, frame: &Frame) -> Result<Flow, SinkError>;
+
     /// Called for each message or sample the replay skipped (NaN pose, no
     /// bracketing B, span at the cable length …), in stream order, between
     /// the frames around it. Skipped samples never reach `push`, so they stay
     /// out of the statistics; a sink that reports dropouts counts them here.
-    fn skipped(&mut self, skip: &Skip) -> Result<(), SinkError> {
+    fn skipped(&mut self, skip: &Skip) -> Result<Flow, SinkError> {
         let _ = skip;
+        Ok(CONTINUE)
+    }
+
+    /// Called once at the end, with the run's counts, whether the source
+    /// ended or the run was stopped (`summary.stop` says which).
+    fn finish(&mut self, summary: &RunSummary) -> Result<(), SinkError> {
+        let _ = summary;
         Ok(())
     }
-    /// Called once after the last frame.
-    fn finish(&mut self) -> Result<(), SinkError> {
-        Ok(())
+}
+
+impl<S: Sink + ?Sized> Sink for &mut S {
+    fn push(&mut self, frame: &Frame) -> Result<Flow, SinkError> {
+        (**self).push(frame)
+    }
+    fn skipped(&mut self, skip: &Skip) -> Result<Flow, SinkError> {
+        (**self).skipped(skip)
+    }
+    fn finish(&mut self, summary: &RunSummary) -> Result<(), SinkError> {
+        (**self).finish(summary)
+    }
+}
+
+impl<S: Sink + ?Sized> Sink for Box<S> {
+    fn push(&mut self, frame: &Frame) -> Result<Flow, SinkError> {
+        (**self).push(frame)
+    }
+    fn skipped(&mut self, skip: &Skip) -> Result<Flow, SinkError> {
+        (**self).skipped(skip)
+    }
+    fn finish(&mut self, summary: &RunSummary) -> Result<(), SinkError> {
+        (**self).finish(summary)
+    }
+}
+
+/// An output that was not asked for takes nothing and never stops the run.
+impl<S: Sink> Sink for Option<S> {
+    fn push(&mut self, frame: &Frame) -> Result<Flow, SinkError> {
+        self.as_mut().map_or(Ok(CONTINUE), |s| s.push(frame))
+    }
+    fn skipped(&mut self, skip: &Skip) -> Result<Flow, SinkError> {
+        self.as_mut().map_or(Ok(CONTINUE), |s| s.skipped(skip))
+    }
+    fn finish(&mut self, summary: &RunSummary) -> Result<(), SinkError> {
+        self.as_mut().map_or(Ok(()), |s| s.finish(summary))
+    }
+}
+
+/// Every sink of a fan-out sees the same frames: each is handed the frame,
+/// and the run stops after it if any of them said stop.
+fn fan_out<'a, S: Sink + 'a>(sinks: impl IntoIterator<Item = &'a mut S>, mut f: impl FnMut(&mut S) -> Result<Flow, SinkError>) -> Result<Flow, SinkError> {
+    let mut flow = CONTINUE;
+    for sink in sinks {
+        if f(sink)?.is_break() {
+            flow = ControlFlow::Break(());
+        }
+    }
+    Ok(flow)
+}
+
+impl<S: Sink> Sink for [S] {
+    fn push(&mut self, frame: &Frame) -> Result<Flow, SinkError> {
+        fan_out(self.iter_mut(), |s| s.push(frame))
+    }
+    fn skipped(&mut self, skip: &Skip) -> Result<Flow, SinkError> {
+        fan_out(self.iter_mut(), |s| s.skipped(skip))
+    }
+    fn finish(&mut self, summary: &RunSummary) -> Result<(), SinkError> {
+        self.iter_mut().try_for_each(|s| s.finish(summary))
+    }
+}
+
+impl<S: Sink, const N: usize> Sink for [S; N] {
+    fn push(&mut self, frame: &Frame) -> Result<Flow, SinkError> {
+        self.as_mut_slice().push(frame)
+    }
+    fn skipped(&mut self, skip: &Skip) -> Result<Flow, SinkError> {
+        self.as_mut_slice().skipped(skip)
+    }
+    fn finish(&mut self, summary: &RunSummary) -> Result<(), SinkError> {
+        self.as_mut_slice().finish(summary)
+    }
+}
+
+impl<S: Sink> Sink for Vec<S> {
+    fn push(&mut self, frame: &Frame) -> Result<Flow, SinkError> {
+        self.as_mut_slice().push(frame)
+    }
+    fn skipped(&mut self, skip: &Skip) -> Result<Flow, SinkError> {
+        self.as_mut_slice().skipped(skip)
+    }
+    fn finish(&mut self, summary: &RunSummary) -> Result<(), SinkError> {
+        self.as_mut_slice().finish(summary)
+    }
+}
+
+/// Tuples of sinks of different types fan out in order.
+macro_rules! tuple_sink {
+    ($($s:ident . $i:tt),+) => {
+        impl<$($s: Sink),+> Sink for ($($s,)+) {
+            fn push(&mut self, frame: &Frame) -> Result<Flow, SinkError> {
+                let mut flow = CONTINUE;
+                $( if self.$i.push(frame)?.is_break() { flow = ControlFlow::Break(()); } )+
+                Ok(flow)
+            }
+            fn skipped(&mut self, skip: &Skip) -> Result<Flow, SinkError> {
+                let mut flow = CONTINUE;
+                $( if self.$i.skipped(skip)?.is_break() { flow = ControlFlow::Break(()); } )+
+                Ok(flow)
+            }
+            fn finish(&mut self, summary: &RunSummary) -> Result<(), SinkError> {
+                $( self.$i.finish(summary)?; )+
+                Ok(())
+            }
+        }
+    };
+}
+
+tuple_sink!(A.0, B.1);
+tuple_sink!(A.0, B.1, C.2);
+tuple_sink!(A.0, B.1, C.2, D.3);
+tuple_sink!(A.0, B.1, C.2, D.3, E.4);
+tuple_sink!(A.0, B.1, C.2, D.3, E.4, F.5);
+tuple_sink!(A.0, B.1, C.2, D.3, E.4, F.5, G.6);
+tuple_sink!(A.0, B.1, C.2, D.3, E.4, F.5, G.6, H.7);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Counts what it is handed; stops after `stop_after` frames.
+    #[derive(Default)]
+    struct Count {
+        frames: u64,
+        finished: Option<u64>,
+        stop_after: Option<u64>,
+    }
+
+    impl Sink for Count {
+        fn push(&mut self, _: &Frame) -> Result<Flow, SinkError> {
+            self.frames += 1;
+            Ok(if self.stop_after.is_some_and(|n| self.frames >= n) { ControlFlow::Break(()) } else { CONTINUE })
+        }
+        fn finish(&mut self, summary: &RunSummary) -> Result<(), SinkError> {
+            self.finished = Some(summary.frames);
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn a_fan_out_hands_every_sink_the_frame_and_stops_if_any_says_so() {
+        let frame = Frame::default();
+        let (mut a, mut b) = (Count::default(), Count { stop_after: Some(2), ..Default::default() });
+        let mut absent: Option<Count> = None;
+        let mut all = (&mut a, &mut b, &mut absent);
+        assert!(all.push(&frame).unwrap().is_continue());
+        assert!(all.push(&frame).unwrap().is_break());
+        all.finish(&RunSummary { frames: 2, ..Default::default() }).unwrap();
+        assert_eq!((a.frames, b.frames), (2, 2));
+        assert_eq!((a.finished, b.finished), (Some(2), Some(2)));
+        let mut boxed: Vec<Box<dyn Sink>> = vec![Box::new(Count { stop_after: Some(1), ..Default::default() }), Box::new(Count::default())];
+        assert!(Sink::push(&mut boxed, &frame).unwrap().is_break());
     }
 }

@@ -1,6 +1,6 @@
 //! The velocity the re-run controller uses, from the mocap positions alone,
 //! computed exactly as the simulator's online controller computes it
-//! (`datasets::sim::mocap::VelocityFilter`: a finite difference of
+//! (`catenary::VelocityFilter`: a finite difference of
 //! successive samples through a first-order low-pass), so that a replay of
 //! an unchanged controller reproduces the logged outputs.
 //!
@@ -8,7 +8,7 @@
 //! quadrotor at the first sample (the simulator starts on the trajectory).
 
 use catenary::Vec3;
-use datasets::sim::mocap::VelocityFilter;
+use catenary::VelocityFilter;
 
 use crate::step::Velocities;
 

@@ -4,7 +4,6 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use indicatif::{ProgressBar, ProgressStyle};
 use record::{Dropouts, Stream, TopicMap};
 
 use crate::cli::Global;
@@ -24,7 +23,7 @@ pub struct InfoArgs {
 
 pub fn run(args: InfoArgs, global: &Global) -> Result<()> {
     let map = args.poses.apply(TopicMap::default());
-    let bar = spinner(global, "reading");
+    let bar = crate::progress::spinner(global, "reading");
     let info = record::info(&args.log, &map, &mut |n| bar.set_position(n))?;
     bar.finish_and_clear();
     if args.json {
@@ -88,15 +87,4 @@ fn print_dropouts(which: &str, d: Option<&Dropouts>, topic: Option<&str>) {
         d.out_of_order,
         d.duplicated
     );
-}
-
-/// A message-count spinner on stderr, hidden with --quiet.
-pub fn spinner(global: &Global, what: &str) -> ProgressBar {
-    if global.quiet {
-        return ProgressBar::hidden();
-    }
-    let bar = ProgressBar::new_spinner();
-    bar.set_style(ProgressStyle::with_template("{spinner} {msg} {pos} messages ({per_sec})").unwrap_or_else(|_| ProgressStyle::default_spinner()));
-    bar.set_message(what.to_string());
-    bar
 }

@@ -3,7 +3,8 @@
 //! `replay` refuse bad values with the same one-line messages (exit 2).
 
 use anyhow::{Result, bail};
-use catenary::{Catenary, G, Gains, Hook, Load};
+use catenary::{Catenary, Gains, Hook, Load};
+use replay::LoadChoice;
 
 /// `sliding` or `fixed:L1` (L1 in metres from A, in (0, ℓ)) for a cable of
 /// `length` metres.
@@ -19,7 +20,8 @@ pub fn parse_hook(text: &str, length: f64) -> Result<Hook> {
         Err(_) => bail!("--hook {text}: {l1:?} is not a number of metres"),
     };
     if !(arc_length.is_finite() && arc_length > 0.0 && arc_length < length) {
-        bail!("--hook {text}: the hook must be on the cable, at an arc length in (0, {length}) m from A");
+        let range = if length.is_finite() { format!("in (0, {length}) m") } else { "> 0 m".into() };
+        bail!("--hook {text}: the hook must be on the cable, at an arc length {range} from A");
     }
     Ok(Hook::Fixed { arc_length })
 }
@@ -32,66 +34,28 @@ pub fn check_mass(flag: &str, kg: f64) -> Result<f64> {
     Ok(kg)
 }
 
-/// The heaviest load (kg) two quadrotors of `gains` can hold up with `cable`
-/// at full thrust: `2 f_max / g − 2 m − m_cable`.
-pub fn liftable_kg(gains: &Gains, cable: &Catenary) -> f64 {
-    2.0 * gains.max_thrust / G - 2.0 * gains.quad_mass - cable.mass
+/// Refuse a load the quadrotors cannot hold up (`replay::flight::check_load`,
+/// the one check the replay makes too).
+pub fn check_liftable(load: &Load, gains: &Gains, cable: &Catenary) -> Result<()> {
+    Ok(replay::flight::check_load(load, gains, cable)?)
 }
 
-/// Refuse a load the quadrotors cannot hold up.
-pub fn check_liftable(flag: &str, load: &Load, gains: &Gains, cable: &Catenary) -> Result<()> {
-    let max = liftable_kg(gains, cable);
-    if load.mass > max {
-        bail!(
-            "{flag} {}: the quadrotors cannot lift it (two of {} kg with {:.3} N of thrust each hold up at most {:.3} kg besides the cable)",
-            load.mass,
-            gains.quad_mass,
-            gains.max_thrust,
-            max.max(0.0)
-        );
-    }
-    Ok(())
+/// `--hook` without a cable at hand (`replay`: the cable comes from the
+/// log; the library checks the hook is on it).
+pub fn parse_hook_text(text: &str) -> Result<Hook> {
+    parse_hook(text, f64::INFINITY)
 }
 
-/// `replay --load KG|auto [--hook …]` against the log's metadata: a given
-/// mass, the force balance, or (without `--load`) the log's `load_mass`
-/// between its `hook_time` and `release_time`. A known load hangs in the
-/// log's window when the log has one, else over the whole flight; the
-/// re-run controller models it if the log says its controller did
-/// (`load_known_to_controller`).
-pub fn replay_setting(load: Option<&str>, hook: Option<&str>, meta: &record::Params, cable: &Catenary, gains: &Gains) -> Result<replay::LoadSetting> {
-    let extra = |key: &str| meta.extra.get(key).map(String::as_str);
-    let number = |key: &str| -> Result<Option<f64>> {
-        match extra(key) {
-            None => Ok(None),
-            Some(v) => match v.trim().parse::<f64>() {
-                Ok(x) if x.is_finite() => Ok(Some(x)),
-                _ => bail!("metadata `{key}`: {v:?} is not a number"),
-            },
-        }
-    };
-    let hook = match hook {
-        Some(text) => parse_hook(text, cable.length)?,
-        None => Hook::Sliding,
-    };
-    let mass = match load {
-        Some("auto") => return Ok(replay::LoadSetting::Auto { hook }),
+/// `replay --load KG|auto`; none: the log's own `load_mass`, if any.
+pub fn load_choice(load: Option<&str>) -> Result<LoadChoice> {
+    match load {
+        None => Ok(LoadChoice::FromLog),
+        Some("auto") => Ok(LoadChoice::Auto),
         Some(text) => match text.trim().parse::<f64>() {
-            Ok(kg) => Some(check_mass("--load", kg)?),
+            Ok(kg) => Ok(LoadChoice::Mass(check_mass("--load", kg)?)),
             Err(_) => bail!("--load {text}: expected a mass in kilograms or `auto`"),
         },
-        None => number("load_mass")?,
-    };
-    let Some(mass) = mass else {
-        if hook != Hook::Sliding {
-            bail!("--hook needs a load: give --load KG|auto (the log has no load_mass)");
-        }
-        return Ok(replay::LoadSetting::None);
-    };
-    let load = Load { mass, hook };
-    check_liftable("--load", &load, gains, cable)?;
-    let in_controller = extra("load_known_to_controller") == Some("true");
-    Ok(replay::LoadSetting::Known { load, from_s: number("hook_time")?, until_s: number("release_time")?, in_controller })
+    }
 }
 
 #[cfg(test)]
@@ -108,9 +72,12 @@ mod tests {
         }
         assert!(check_mass("--load", -0.1).is_err() && check_mass("--load", 0.0).is_ok());
         let (gains, cable) = (Gains::paper_defaults(), Catenary { length: 2.0, mass: 0.0076 });
-        let max = liftable_kg(&gains, &cable);
+        let max = replay::flight::liftable_kg(&gains, &cable);
         assert!(max > 0.3 && max < 1.0, "{max}");
         let heavy = Load { mass: max + 0.01, hook: Hook::Sliding };
-        assert!(check_liftable("--load", &heavy, &gains, &cable).is_err());
+        assert!(check_liftable(&heavy, &gains, &cable).is_err());
+        assert_eq!(load_choice(Some("auto")).unwrap(), LoadChoice::Auto);
+        assert_eq!(load_choice(Some("0.03")).unwrap(), LoadChoice::Mass(0.03));
+        assert!(load_choice(Some("-1")).is_err() && load_choice(Some("heavy")).is_err());
     }
 }

@@ -1,4 +1,6 @@
-//! One module per subcommand: its clap arguments and its `run`.
+//! One module per subcommand: its clap arguments and its `run`. The
+//! `*_args` modules are flag groups that several subcommands share; no
+//! subcommand's module uses another's.
 
 pub mod completions;
 pub mod demo;
@@ -12,3 +14,4 @@ pub mod replay;
 pub mod rerun_args;
 pub mod shape;
 pub mod simulate;
+pub mod source_args;

@@ -21,7 +21,7 @@ pub fn run(args: RecoverArgs, global: &Global) -> Result<()> {
     if args.output == args.broken || std::fs::canonicalize(&args.output).ok() == std::fs::canonicalize(&args.broken).ok() && args.output.exists() {
         bail!("{}: the output must not be the input", args.output.display());
     }
-    let bar = super::info::spinner(global, "recovering");
+    let bar = crate::progress::spinner(global, "recovering");
     let report = record::recover::recover_with(&args.broken, &args.output, &mut |n| bar.set_position(n))?;
     bar.finish_and_clear();
     if !report.damage.is_clean() {

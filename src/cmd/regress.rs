@@ -13,16 +13,16 @@
 
 use std::path::{Path, PathBuf};
 
-use analysis::{StatsReport, Tolerance, Window};
+use analysis::{RegressionSink, RunInfo, StatsReport, Tolerance, Window};
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use replay::{RegressionSink, Sink};
-
 use record::FlightInput;
+use replay::Flight;
 
 use crate::cli::{CheckFailed, Global};
-use crate::cmd::replay::{SourceArgs, check_frames, open_flight_with, progress_bar, run_info, run_with_progress};
+use crate::cmd::source_args::SourceArgs;
 use crate::config::FileConfig;
+use crate::progress;
 
 #[derive(Args, Debug)]
 pub struct RegressArgs {
@@ -91,12 +91,10 @@ pub fn run(args: RegressArgs, global: &Global) -> Result<()> {
 fn against_logged_outputs(args: &RegressArgs, file: &FileConfig, global: &Global) -> Result<()> {
     let input = one_flight(&args.log)?;
     let log = input.path();
-    let mut flight = open_flight_with(&input, &args.source, file)?;
+    let mut flight = Flight::open(&input, args.source.overrides(file)?)?;
     let tolerance = args.tolerance.unwrap_or(OUTPUT_TOLERANCE);
     let mut sink = RegressionSink::new(tolerance);
-    let bar = progress_bar(global, log);
-    let summary = run_with_progress(&mut flight, &mut [&mut sink as &mut dyn Sink], &bar)?;
-    check_frames(log, &flight, &summary)?;
+    let summary = progress::run_flight(&mut flight, &mut sink, &progress::flight_bar(global, log))?;
     let report = sink.report();
     if report.compared == 0 {
         bail!("{}: no /cf_a/control and /cf_b/control at the mocap stamps: nothing to compare ({} samples replayed)", log.display(), summary.frames);
@@ -125,13 +123,12 @@ fn against_baseline(args: &RegressArgs, file: &FileConfig, baseline: &Path, glob
     let input = one_flight(&args.log)?;
     let log = input.path();
     let base = StatsReport::read(baseline)?;
-    let mut flight = open_flight_with(&input, &args.source, file)?;
+    let mut flight = Flight::open(&input, args.source.overrides(file)?)?;
     let window = base.window.unwrap_or_else(Window::all);
     let mut stats = args.source.stats_sink(window)?;
-    let bar = progress_bar(global, log);
-    let summary = run_with_progress(&mut flight, &mut [&mut stats as &mut dyn Sink], &bar)?;
-    check_frames(log, &flight, &summary)?;
-    let current = stats.report(&run_info(log, &flight, &summary)).with_context(|| log.display().to_string())?;
+    let summary = progress::run_flight(&mut flight, &mut stats, &progress::flight_bar(global, log))?;
+    let info = RunInfo::of_replay(&log.display().to_string(), flight.meta.scenario.as_deref(), &flight.config, &summary);
+    let current = stats.report(&info).with_context(|| log.display().to_string())?;
     let tol = match args.tolerance {
         Some(x) => Tolerance { absolute: x, relative: x },
         None => Tolerance::default(),

@@ -1,7 +1,7 @@
 //! The Rerun outputs any frame-producing command takes: `--rrd PATH`,
-//! `--connect [URL]`, `--spawn`, `--rrd-rate HZ`, and the Ctrl-C flag that
-//! lets a command close the recording cleanly (the .rrd footer is written
-//! when the sink is finished or dropped).
+//! `--connect [URL]`, `--spawn`, `--rrd-rate HZ`. The sink watches the
+//! process's Ctrl-C flag (`crate::interrupt`): on Ctrl-C it closes the
+//! recording at once (the .rrd footer is written) and says stop.
 //!
 //! Wiring into a command (two lines plus the loop check):
 //! ```ignore
@@ -9,13 +9,10 @@
 //! pub rerun: crate::cmd::rerun_args::RerunArgs,
 //! // in run():
 //! let mut rerun = args.rerun.open_sink("flight.mcap")?;      // Option<RerunSink>
-//! // push frames to `rerun` like any Sink; stop the loop when
-//! // `rerun_args::interrupted()` is true, then call `finish()` on every sink.
+//! // hand `rerun` to the run like any Sink (an `Option<RerunSink>` is one).
 //! ```
 
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, OnceLock};
 
 use anyhow::Context as _;
 use replay::rerun::{DEFAULT_BATCH_ROWS, DEFAULT_SCENE_BATCH_ROWS, LIVE_BATCH_ROWS, LIVE_SCENE_BATCH_ROWS, Outputs, RerunSink, SceneOptions, SpawnViewer};
@@ -74,21 +71,17 @@ impl RerunArgs {
         }
     }
 
-    /// Open the Rerun sink if any output was asked for, with the Ctrl-C
-    /// handler installed first. The command's loop must stop when
-    /// [`interrupted`] turns true and then `finish()` its sinks (as
-    /// `replay::run` does through its progress callback); a loop that cannot
-    /// check should use [`RerunSink::with_interrupt`]`(interrupt_flag())`, which
-    /// makes the sink finish itself and fail the next `push`.
+    /// Open the Rerun sink if any output was asked for. It watches the
+    /// process's Ctrl-C flag: on Ctrl-C it finishes the recording at once and
+    /// says stop, and the run finishes the other sinks.
     /// A missing viewer is an error within seconds.
     pub fn open_sink(&self, recording_name: &str) -> anyhow::Result<Option<RerunSink>> {
         let outputs = self.outputs();
         if !outputs.any() {
             return Ok(None);
         }
-        // The handler goes in first: from the moment the file exists, Ctrl-C finishes it.
-        interrupt_flag();
-        Ok(Some(RerunSink::open(&outputs, self.options(recording_name)).context("rerun")?))
+        let sink = RerunSink::open(&outputs, self.options(recording_name)).context("rerun")?;
+        Ok(Some(sink.with_interrupt(crate::interrupt::watch())))
     }
 }
 
@@ -101,36 +94,6 @@ fn parse_rate(text: &str) -> Result<f64, String> {
         Ok(hz) if hz.is_finite() && hz > 0.0 => Ok(hz),
         _ => Err(format!("{text:?} is not a positive number of Hz")),
     }
-}
-
-static INTERRUPT: OnceLock<Arc<AtomicBool>> = OnceLock::new();
-
-/// The process-wide Ctrl-C flag. The first call installs the handler: the
-/// first Ctrl-C sets the flag (the command stops and finishes its sinks), a
-/// second one exits at once with code 130.
-pub fn interrupt_flag() -> Arc<AtomicBool> {
-    INTERRUPT
-        .get_or_init(|| {
-            let flag = Arc::new(AtomicBool::new(false));
-            let handler_flag = flag.clone();
-            let installed = ctrlc::try_set_handler(move || {
-                if handler_flag.swap(true, Ordering::SeqCst) {
-                    eprintln!("catbench: interrupted twice: exiting without finishing the outputs");
-                    std::process::exit(130);
-                }
-                eprintln!("catbench: interrupted: finishing the outputs (Ctrl-C again to quit at once)");
-            });
-            if let Err(err) = installed {
-                tracing::warn!("cannot install the Ctrl-C handler: {err}");
-            }
-            flag
-        })
-        .clone()
-}
-
-/// Whether Ctrl-C was pressed since [`interrupt_flag`] was first called.
-pub fn interrupted() -> bool {
-    INTERRUPT.get().is_some_and(|flag| flag.load(Ordering::Relaxed))
 }
 
 #[cfg(test)]

@@ -11,8 +11,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::cli::Global;
 use crate::cmd::load_args;
-use crate::cmd::replay::{SourceArgs, open_flight, progress_bar, run_with_progress};
 use crate::cmd::rerun_args::RerunArgs;
+use crate::progress;
 
 /// Arguments of `catbench simulate`.
 #[derive(clap::Args, Debug)]
@@ -105,7 +105,7 @@ pub fn run(args: SimulateArgs, global: &Global) -> Result<()> {
     config.gains.tension_compensation = !args.no_tension_compensation;
     if let Some(p) = scenario.payload {
         let load = catenary::Load { mass: p.mass_kg, hook: catenary::Hook::Sliding };
-        load_args::check_liftable("--load", &load, &config.gains, &scenario.cable)?;
+        load_args::check_liftable(&load, &config.gains, &scenario.cable)?;
     }
     let options = LogOptions { realtime: args.realtime, ..LogOptions::new(duration) };
     let bar = if global.quiet {
@@ -160,13 +160,9 @@ pub fn run(args: SimulateArgs, global: &Global) -> Result<()> {
 /// Replay the log just written into the Rerun sink alone, with the replay's
 /// defaults (the log's own reference, parameters and estimator).
 fn scene(args: &SimulateArgs, global: &Global) -> Result<()> {
-    use clap::{Args, FromArgMatches};
-    let defaults = SourceArgs::augment_args(clap::Command::new("simulate")).get_matches_from(["simulate"]);
-    let source = SourceArgs::from_arg_matches(&defaults)?;
     let name = args.output.display().to_string();
-    let mut flight = open_flight(&record::FlightInput::Log(args.output.clone()), &source)?;
+    let mut flight = replay::Flight::open(&record::FlightInput::Log(args.output.clone()), replay::Overrides::default())?;
     let Some(mut sink) = args.rerun.open_sink(&name)? else { return Ok(()) };
-    let bar = progress_bar(global, &args.output);
-    run_with_progress(&mut flight, &mut [&mut sink], &bar)?;
+    progress::run_flight(&mut flight, &mut sink, &progress::flight_bar(global, &args.output))?;
     Ok(())
 }

@@ -11,6 +11,7 @@ mod reliability;
 #[path = "../../replay/tests/it/rerun_support/mod.rs"]
 mod rerun_support;
 
+mod architecture;
 mod record_import;
 mod reliability_bad_samples;
 mod reliability_damage;

@@ -6,7 +6,7 @@ use crate::cli_support;
 use cli_support::{catbench, run, text};
 use std::path::{Path, PathBuf};
 
-use replay::synthetic::{SyntheticFlight, write_log};
+use testkit::log::{SyntheticFlight, write_log};
 
 fn flower_log(dir: &Path, name: &str, seconds: f64, tweak: impl FnOnce(&mut SyntheticFlight)) -> PathBuf {
     let path = dir.join(name);
@@ -234,7 +234,7 @@ fn mcap_output_holds_one_lowest_point_per_frame_at_the_sample_stamps() {
 fn warnings_on_a_pipe_have_no_colour_codes() {
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("flight.mcap");
-    replay::synthetic::write_log(&log, &replay::synthetic::SyntheticFlight::flower(2.0)).unwrap();
+    testkit::log::write_log(&log, &testkit::log::SyntheticFlight::flower(2.0)).unwrap();
     // No cable mass anywhere: the replay warns that it uses 0 kg.
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_catbench"))
         .arg("replay")
@@ -261,7 +261,7 @@ fn trajectory_files_must_come_in_pairs_and_alone() {
     };
     let (a, b, c) = (tum("a.txt", -0.5), tum("b.txt", 0.5), tum("c.txt", 0.0));
     let log = dir.path().join("flight.mcap");
-    replay::synthetic::write_log(&log, &replay::synthetic::SyntheticFlight::flower(1.0)).unwrap();
+    testkit::log::write_log(&log, &testkit::log::SyntheticFlight::flower(1.0)).unwrap();
     let cases: [(&[&std::path::Path], &str); 3] = [
         (&[&a], "a.txt: one trajectory file alone"),
         (&[&a, &b, &c], "c.txt: 3 trajectory files"),

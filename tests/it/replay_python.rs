@@ -13,7 +13,7 @@ use python_support::python;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use replay::synthetic::{SyntheticFlight, write_log};
+use testkit::log::{SyntheticFlight, write_log};
 
 fn script(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/python").join(name)

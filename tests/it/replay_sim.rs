@@ -8,7 +8,7 @@ use std::ops::ControlFlow;
 use std::path::Path;
 
 use datasets::{LogOptions, Scenario, SimConfig, simulate_to_log};
-use replay::{Frame, LogSource, Sink, SinkError};
+use replay::{CONTINUE, Flow, Frame, LogSource, Sink, SinkError};
 
 fn simulate(path: &Path, seconds: f64, config: impl FnOnce(&mut SimConfig)) {
     let scenario = Scenario::builtin("flower").unwrap();
@@ -22,10 +22,10 @@ fn simulate(path: &Path, seconds: f64, config: impl FnOnce(&mut SimConfig)) {
 struct TruthErrors(Vec<catenary::Vec3>);
 
 impl Sink for TruthErrors {
-    fn push(&mut self, f: &Frame) -> Result<(), SinkError> {
+    fn push(&mut self, f: &Frame) -> Result<Flow, SinkError> {
         let truth = f.sample.truth.as_ref().and_then(|t| t.lowest_point).expect("the simulator logs the true lowest point");
         self.0.push(f.estimate.lowest_point - truth);
-        Ok(())
+        Ok(CONTINUE)
     }
 }
 

@@ -9,8 +9,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-use replay::synthetic::{SyntheticFlight, write_log};
 use rerun_support as support;
+use testkit::log::{SyntheticFlight, write_log};
 
 fn catbench() -> Command {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_catbench"));

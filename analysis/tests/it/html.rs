@@ -4,6 +4,7 @@
 
 use analysis::*;
 use replay::{Sink, Skip, SkipReason};
+use testkit::frames as synthetic;
 
 const RATE_HZ: f64 = 120.0;
 
@@ -26,11 +27,11 @@ fn fly(n: usize) -> (StatsSink, ReportSink) {
         if i % 10_000 == 5000 {
             // A dropout right after this frame, 1/240 s later.
             let skip = Skip { stamp_ns: f.sample.stamp_ns + 4_166_667, reason: SkipReason::NoBracketingB };
-            stats.skipped(&skip).unwrap();
-            report.skipped(&skip).unwrap();
+            assert!(stats.skipped(&skip).unwrap().is_continue());
+            assert!(report.skipped(&skip).unwrap().is_continue());
         }
-        stats.push(&f).unwrap();
-        report.push(&f).unwrap();
+        assert!(stats.push(&f).unwrap().is_continue());
+        assert!(report.push(&f).unwrap().is_continue());
     }
     (stats, report)
 }
@@ -118,8 +119,8 @@ fn the_predicted_sigma_is_plotted_beside_the_error_with_the_budget() {
             covariance: Some(nalgebra::Matrix3::from_diagonal_element(s * s)),
         };
         f.sample.truth = Some(Box::new(replay::Truth { lowest_point: Some(f.estimate.lowest_point), ..Default::default() }));
-        stats.push(&f).unwrap();
-        report.push(&f).unwrap();
+        assert!(stats.push(&f).unwrap().is_continue());
+        assert!(report.push(&f).unwrap().is_continue());
     }
     let html = report.render(&stats, &run_info()).unwrap();
     for id in ["plot-sigma-x", "plot-sigma-y", "plot-sigma-z", "stats-uncertainty"] {

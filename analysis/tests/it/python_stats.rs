@@ -32,12 +32,12 @@ fn check(name: &str, errors: &[Errors]) {
 
 #[test]
 fn flight_like_errors_agree_with_numpy() {
-    check("flight_like_errors_agree_with_numpy", &analysis::synthetic::flight_errors(200_000, 42));
+    check("flight_like_errors_agree_with_numpy", &testkit::frames::flight_errors(200_000, 42));
 }
 
 #[test]
 fn odd_count_agrees_with_numpy() {
-    check("odd_count_agrees_with_numpy", &analysis::synthetic::flight_errors(12_345, 3));
+    check("odd_count_agrees_with_numpy", &testkit::frames::flight_errors(12_345, 3));
 }
 
 #[test]

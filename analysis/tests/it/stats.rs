@@ -6,6 +6,7 @@ use crate::common;
 
 use analysis::*;
 use replay::{Errors, Sink, Skip, SkipReason};
+use testkit::frames as synthetic;
 
 fn sink_of(errors: &[Errors]) -> StatsSink {
     let mut s = StatsSink::new(Window::all());
@@ -116,7 +117,7 @@ fn window_keeps_only_its_segment() {
     let frames = synthetic::frames(&errors, 10.0).unwrap(); // t = 0.0 … 9.9 s
     let mut s = StatsSink::new(Window::new(Some(2.0), Some(4.0)).unwrap());
     for f in &frames {
-        s.push(f).unwrap();
+        assert!(s.push(f).unwrap().is_continue());
     }
     let c = s.counts();
     // t = 2.0 … 4.0 inclusive: x = 20 … 40 (21 samples).
@@ -129,7 +130,7 @@ fn window_keeps_only_its_segment() {
     assert_eq!(report.window, Some(Window { from_s: Some(2.0), to_s: Some(4.0) }));
 
     let mut empty = StatsSink::new(Window::new(Some(50.0), None).unwrap());
-    frames.iter().for_each(|f| empty.push(f).unwrap());
+    frames.iter().for_each(|f| assert!(empty.push(f).unwrap().is_continue()));
     assert!(matches!(empty.summary(), Err(AnalysisError::NoSamples { outside_window: 100, .. })));
     assert!(Window::new(Some(5.0), Some(1.0)).is_err());
     assert!(Window::new(Some(f64::NAN), None).is_err());
@@ -139,7 +140,7 @@ fn window_keeps_only_its_segment() {
 fn skips_are_counted_as_dropped_or_flagged() {
     let mut s = sink_of(&common::errors_from(&[1.0, 2.0]));
     for reason in [SkipReason::NoBracketingB, SkipReason::NonFinitePoseA, SkipReason::SpanAtCableLength, SkipReason::NonFinitePoseB] {
-        s.skipped(&Skip { stamp_ns: 5, reason }).unwrap();
+        assert!(s.skipped(&Skip { stamp_ns: 5, reason }).unwrap().is_continue());
     }
     let r = s.report(&RunInfo { estimator: "general".into(), ..Default::default() }).unwrap();
     // NonFinitePoseB loses no sample of A; the span skip is flagged, not dropped.
@@ -152,8 +153,8 @@ fn example_report() -> StatsReport {
     let errors = synthetic::flight_errors(5000, 7);
     let frames = synthetic::frames(&errors, 120.0).unwrap();
     let mut s = StatsSink::new(Window::all());
-    frames.iter().for_each(|f| s.push(f).unwrap());
-    s.skipped(&Skip { stamp_ns: 1, reason: SkipReason::NoBracketingB }).unwrap();
+    frames.iter().for_each(|f| assert!(s.push(f).unwrap().is_continue()));
+    assert!(s.skipped(&Skip { stamp_ns: 1, reason: SkipReason::NoBracketingB }).unwrap().is_continue());
     let run = RunInfo { title: "t".into(), estimator: "general".into(), params: vec![("cable length".into(), "1 m".into())] };
     s.report(&run).unwrap()
 }
@@ -294,7 +295,7 @@ fn uncertainty_statistics_hand_checked() {
     let sigmas = [[1e-3, 2e-3, 5e-3], [2e-3, 4e-3, 9e-3], [3e-3, 6e-3, 11e-3], [4e-3, 8e-3, 20e-3]];
     let mut s = StatsSink::new(Window::all());
     for f in frames_with_sigma(&[3e-3, 1e-3, 4e-3, 2e-3], &sigmas) {
-        s.push(&f).unwrap();
+        assert!(s.push(&f).unwrap().is_continue());
     }
     let r = s.report(&RunInfo { estimator: "general".into(), ..Default::default() }).unwrap();
     let u = r.uncertainty.as_ref().unwrap();
@@ -308,7 +309,7 @@ fn uncertainty_statistics_hand_checked() {
     assert_eq!(u.mocap_sigma_a_m, Some([1e-3; 3]));
     // A higher threshold flags fewer; a bad one is refused.
     let mut strict = StatsSink::new(Window::all()).with_trust_threshold(0.015).unwrap();
-    frames_with_sigma(&[3e-3, 1e-3, 4e-3, 2e-3], &sigmas).iter().for_each(|f| strict.push(f).unwrap());
+    frames_with_sigma(&[3e-3, 1e-3, 4e-3, 2e-3], &sigmas).iter().for_each(|f| assert!(strict.push(f).unwrap().is_continue()));
     assert_eq!(strict.uncertainty(&strict.summary().unwrap()).unwrap().flagged, 1);
     for bad in [-1e-3, f64::NAN, f64::INFINITY] {
         assert!(matches!(StatsSink::new(Window::all()).with_trust_threshold(bad), Err(AnalysisError::BadTrustThreshold { .. })));
@@ -330,13 +331,13 @@ fn samples_without_a_covariance_are_counted_never_nan() {
     frames[1].uncertainty.covariance = None; // noise known, Jacobian undefined
     frames[2].uncertainty = replay::LowestPointUncertainty { mocap_sigma_measured: true, ..Default::default() };
     let mut s = StatsSink::new(Window::all());
-    frames.iter().for_each(|f| s.push(f).unwrap());
+    frames.iter().for_each(|f| assert!(s.push(f).unwrap().is_continue()));
     let u = s.report(&RunInfo::default()).unwrap().uncertainty.unwrap();
     assert_eq!((u.samples, u.jacobian_undefined, u.no_noise_estimate), (1, 1, 1));
     assert_eq!(u.x.unwrap().median_std, 1e-3);
     // Constant errors: no variance to explain, so no share (null, not NaN or ∞).
     let mut flat = StatsSink::new(Window::all());
-    frames_with_sigma(&[1e-3, 1e-3], &[[1e-3; 3]; 2]).iter().for_each(|f| flat.push(f).unwrap());
+    frames_with_sigma(&[1e-3, 1e-3], &[[1e-3; 3]; 2]).iter().for_each(|f| assert!(flat.push(f).unwrap().is_continue()));
     let u = flat.report(&RunInfo::default()).unwrap().uncertainty.unwrap();
     assert_eq!(u.x.unwrap().explained_var_share, None);
     // No frame with a covariance at all (the noise still being measured):
@@ -344,7 +345,7 @@ fn samples_without_a_covariance_are_counted_never_nan() {
     let mut none = StatsSink::new(Window::all());
     let mut frames = synthetic::frames(&common::errors_from(&[1.0, 2.0]), 120.0).unwrap();
     frames.iter_mut().for_each(|f| f.uncertainty.mocap_sigma_measured = true);
-    frames.iter().for_each(|f| none.push(f).unwrap());
+    frames.iter().for_each(|f| assert!(none.push(f).unwrap().is_continue()));
     let r = none.report(&RunInfo::default()).unwrap();
     let u = r.uncertainty.as_ref().unwrap();
     assert_eq!((u.x, u.samples, u.no_noise_estimate, u.mocap_sigma_m), (None, 0, 2, None));
@@ -362,7 +363,7 @@ fn estimate_errors_are_true_minus_estimated_where_the_truth_is() {
         f.sample.truth = Some(Box::new(replay::Truth { lowest_point: Some(lowest), ..Default::default() }));
     }
     let mut s = StatsSink::new(Window::all());
-    frames.iter().for_each(|f| s.push(f).unwrap());
+    frames.iter().for_each(|f| assert!(s.push(f).unwrap().is_continue()));
     let r = s.report(&RunInfo::default()).unwrap();
     let e = r.estimate_errors.unwrap();
     assert_eq!(e.samples, 3);
@@ -377,7 +378,7 @@ fn estimate_errors_are_true_minus_estimated_where_the_truth_is() {
 fn baseline_comparison_covers_the_predicted_sigma_and_shows_the_budget() {
     let sigmas = [[1e-3, 2e-3, 5e-3], [2e-3, 4e-3, 9e-3], [3e-3, 6e-3, 11e-3], [4e-3, 8e-3, 20e-3]];
     let mut s = StatsSink::new(Window::all());
-    frames_with_sigma(&[3e-3, 1e-3, 4e-3, 2e-3], &sigmas).iter().for_each(|f| s.push(f).unwrap());
+    frames_with_sigma(&[3e-3, 1e-3, 4e-3, 2e-3], &sigmas).iter().for_each(|f| assert!(s.push(f).unwrap().is_continue()));
     let base = s.report(&RunInfo::default()).unwrap();
     let same = compare(&base, &base, Tolerance::default());
     assert!(same.passed());

@@ -8,6 +8,7 @@ use std::path::Path;
 use analysis::*;
 use polars::prelude::*;
 use replay::Sink;
+use testkit::frames as synthetic;
 
 /// More rows than one batch, so several row groups and flushes happen.
 const ROWS: usize = 150_000;
@@ -17,9 +18,9 @@ fn write_table(path: &Path, errors: &[replay::Errors]) -> u64 {
     let mut f = synthetic::template().unwrap();
     for (i, e) in errors.iter().enumerate() {
         synthetic::set(&mut f, i as u64, i as f64 / 120.0, *e);
-        sink.push(&f).unwrap();
+        assert!(sink.push(&f).unwrap().is_continue());
     }
-    sink.finish().unwrap();
+    sink.finish(&replay::RunSummary::default()).unwrap();
     sink.rows()
 }
 
@@ -85,7 +86,7 @@ fn summary_has_one_row_per_flight() {
     let dir = tempfile::tempdir().unwrap();
     let mut stats = StatsSink::new(Window::all());
     for f in synthetic::frames(&synthetic::flight_errors(1000, 1), 120.0).unwrap() {
-        stats.push(&f).unwrap();
+        assert!(stats.push(&f).unwrap().is_continue());
     }
     let report = stats.report(&RunInfo { estimator: "general".into(), ..Default::default() }).unwrap();
     let rows = vec![

@@ -17,7 +17,7 @@ mod transport;
 use std::str::FromStr;
 use std::sync::Arc;
 
-use catenary::{Catenary, CatenarySetpoint};
+use catenary::Catenary;
 
 use crate::ScenarioError;
 
@@ -26,16 +26,9 @@ pub use csv_ref::CsvReference;
 pub use minsnap::{MinSnap, Umbrella};
 pub use transport::{Stand, Transport};
 
-/// A desired trajectory of the catenary robot.
-pub trait Reference: Send + Sync {
-    /// The desired setpoint at `t` seconds from t0, with first and second
-    /// derivatives (analytic where the trajectory allows).
-    fn setpoint(&self, t: f64) -> CatenarySetpoint;
-    /// Where the trajectory ends, seconds from t0 (`None`: defined for all t).
-    fn duration(&self) -> Option<f64>;
-    /// A short name (`flower`, a file name …).
-    fn name(&self) -> &str;
-}
+/// The trait lives in `catenary` (trajectory maths, no I/O), so that the
+/// replay needs no simulator; re-exported here beside its implementations.
+pub use catenary::Reference;
 
 /// The names [`builtin`] accepts.
 pub const BUILTIN_NAMES: [&str; 5] = ["flower", "line", "umbrella", "transport", "hover"];

@@ -15,7 +15,8 @@
 //! is dropped. [`RerunSink::finish`] (and `Drop`, as a backstop) sends the
 //! buffered columns and drops the stream. On Ctrl-C, the owner sets the flag
 //! given to [`RerunSink::with_interrupt`]; the next `push` then finishes the
-//! file and returns an error, so the file is complete either way.
+//! file and says stop (`ControlFlow::Break`: not an error), so the file is
+//! complete either way and the run finishes the other sinks.
 
 pub mod blueprint;
 mod columns;
@@ -35,7 +36,7 @@ pub use ::rerun::{DEFAULT_CONNECT_URL, DEFAULT_SERVER_PORT};
 pub use connect::{Outputs, SpawnViewer, find_executable, parse_proxy_url, probe_viewer};
 pub use scene::path;
 
-use crate::{Frame, Sink, SinkError};
+use crate::{CONTINUE, Flow, Frame, RunSummary, Sink, SinkError};
 
 /// Name of the flight-time timeline (seconds from t0).
 pub const TIMELINE_FLIGHT_TIME: &str = "flight_time";
@@ -77,15 +78,13 @@ pub enum RerunError {
     Stream(#[from] rerun::RecordingStreamError),
     #[error("Rerun data: {0}")]
     Serialization(#[from] rerun::SerializationError),
-    #[error("interrupted: the Rerun recording was closed after {0} frames")]
-    Interrupted(u64),
     #[error("the Rerun sink is already finished")]
     Finished,
 }
 
 impl From<RerunError> for SinkError {
     fn from(err: RerunError) -> Self {
-        SinkError(err.to_string())
+        SinkError::wrap(err)
     }
 }
 
@@ -197,7 +196,7 @@ impl RerunSink {
     }
 
     /// Stop at the next `push` once `flag` is set (e.g. by a Ctrl-C handler):
-    /// the recording is finished and `push` returns [`RerunError::Interrupted`].
+    /// the recording is finished and `push` says stop.
     pub fn with_interrupt(mut self, flag: Arc<AtomicBool>) -> Self {
         self.interrupt = Some(flag);
         self
@@ -215,10 +214,12 @@ impl RerunSink {
     }
 
     /// Push one frame (the [`Sink`] impl wraps this with a [`SinkError`]).
-    pub fn push_frame(&mut self, frame: &Frame) -> Result<(), RerunError> {
-        if self.interrupt.as_ref().is_some_and(|flag| flag.load(Ordering::Relaxed)) {
+    /// `Break`: interrupted, and the recording is closed (complete).
+    pub fn push_frame(&mut self, frame: &Frame) -> Result<Flow, RerunError> {
+        if self.rec.is_some() && self.interrupt.as_ref().is_some_and(|flag| flag.load(Ordering::Relaxed)) {
             self.close()?;
-            return Err(RerunError::Interrupted(self.frames));
+            tracing::warn!("interrupted: the Rerun recording was closed after {} frames", self.frames);
+            return Ok(std::ops::ControlFlow::Break(()));
         }
         let rec = self.rec.as_ref().ok_or(RerunError::Finished)?;
         self.series.push(rec, frame)?;
@@ -226,7 +227,7 @@ impl RerunSink {
             self.scene.push(rec, frame)?;
         }
         self.frames += 1;
-        Ok(())
+        Ok(CONTINUE)
     }
 
     /// Send the buffered columns, flush, and drop the stream (which writes the
@@ -250,11 +251,11 @@ impl RerunSink {
 }
 
 impl Sink for RerunSink {
-    fn push(&mut self, frame: &Frame) -> Result<(), SinkError> {
+    fn push(&mut self, frame: &Frame) -> Result<Flow, SinkError> {
         Ok(self.push_frame(frame)?)
     }
 
-    fn finish(&mut self) -> Result<(), SinkError> {
+    fn finish(&mut self, _summary: &RunSummary) -> Result<(), SinkError> {
         Ok(self.close()?)
     }
 }

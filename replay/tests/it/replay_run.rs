@@ -6,7 +6,10 @@ use std::ops::ControlFlow;
 
 use catenary::{Catenary, CatenarySetpoint, EstimatorKind, Gains, Vec3, map_setpoint};
 use nalgebra::UnitQuaternion;
-use replay::{AssociationConfig, Event, Frame, IterSource, Pose, ReferenceSource, ReplayConfig, Sink, SinkError, Skip, SkipReason, StepParams, run};
+use replay::{
+    AssociationConfig, CONTINUE, Event, Flow, Frame, IterSource, Pose, ReferenceSource, ReplayConfig, RunSummary, Sink, SinkError, Skip, SkipReason,
+    StepParams, run,
+};
 
 const CABLE: Catenary = Catenary { length: 2.0, mass: 0.0076 };
 const PERIOD_NS: i64 = 8_333_333;
@@ -49,18 +52,18 @@ struct Log {
 }
 
 impl Sink for Log {
-    fn push(&mut self, f: &Frame) -> Result<(), SinkError> {
+    fn push(&mut self, f: &Frame) -> Result<Flow, SinkError> {
         if self.fail_at == Some(self.order.len()) {
-            return Err(SinkError("disk full".into()));
+            return Err(SinkError::msg("disk full"));
         }
         self.order.push((f.sample.stamp_ns, None));
-        Ok(())
+        Ok(CONTINUE)
     }
-    fn skipped(&mut self, s: &Skip) -> Result<(), SinkError> {
+    fn skipped(&mut self, s: &Skip) -> Result<Flow, SinkError> {
         self.order.push((s.stamp_ns, Some(s.reason)));
-        Ok(())
+        Ok(CONTINUE)
     }
-    fn finish(&mut self) -> Result<(), SinkError> {
+    fn finish(&mut self, _summary: &RunSummary) -> Result<(), SinkError> {
         self.finished = true;
         Ok(())
     }
@@ -104,7 +107,7 @@ fn an_interrupted_run_replays_what_was_read_and_finishes() {
         if calls >= 2 { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
     })
     .unwrap();
-    assert!(summary.interrupted);
+    assert_eq!(summary.stop, Some(replay::Stop::Interrupted));
     assert!(sink.finished);
     assert!(summary.frames > 0 && summary.frames < 100_000, "{}", summary.frames);
     let frames = sink.order.iter().filter(|(_, skip)| skip.is_none()).count() as u64;
@@ -121,10 +124,10 @@ type FrameLoadRow = (f64, Option<f64>, bool, f64, Option<f64>, Option<f64>);
 struct Loads(Vec<FrameLoadRow>);
 
 impl Sink for Loads {
-    fn push(&mut self, f: &Frame) -> Result<(), SinkError> {
+    fn push(&mut self, f: &Frame) -> Result<Flow, SinkError> {
         let l = f.load.expect("a load setting gives every frame a load");
         self.0.push((f.t, l.estimate_kg, l.hooked, l.mass_kg, l.hooked_at, l.released_at));
-        Ok(())
+        Ok(CONTINUE)
     }
 }
 
@@ -202,9 +205,9 @@ fn auto_load_finds_no_load_on_a_ten_minute_flower() {
 struct Lowest(Vec<(Vec3, Option<Vec3>)>);
 
 impl Sink for Lowest {
-    fn push(&mut self, f: &Frame) -> Result<(), SinkError> {
+    fn push(&mut self, f: &Frame) -> Result<Flow, SinkError> {
         self.0.push((f.estimate.lowest_point, f.load.and_then(|l| l.hook_point)));
-        Ok(())
+        Ok(CONTINUE)
     }
 }
 

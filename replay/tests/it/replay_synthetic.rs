@@ -3,14 +3,13 @@
 //! streaming memory bound, and the bad-sample accounting end to end.
 
 use crate::collect;
-use crate::monte_carlo;
 
 use std::ops::ControlFlow;
 
 use catenary::{EstimatorKind, Gains};
 use collect::Collect;
-use replay::synthetic::{SyntheticFlight, write_log};
 use replay::{AssociationConfig, LogSource, ReferenceSource, ReplayConfig, RunSummary, Skip, StepParams, run};
+use testkit::log::{SyntheticFlight, write_log};
 
 fn replay_log(path: &std::path::Path, flight: &SyntheticFlight, reference: ReferenceSource) -> (Collect, RunSummary) {
     let mut source = LogSource::open(path, record::TopicMap::default()).unwrap();

@@ -16,9 +16,9 @@ use rerun_support as support;
 /// Push `n` frames at 120 Hz into `sink` and finish it.
 fn stream(mut sink: RerunSink, n: u64) -> replay::rerun::SinkStats {
     for frame in &support::flight(n, 120.0, true) {
-        sink.push(frame).unwrap();
+        assert!(sink.push(frame).unwrap().is_continue());
     }
-    sink.finish().unwrap();
+    sink.finish(&replay::RunSummary::default()).unwrap();
     sink.stats()
 }
 
@@ -172,13 +172,13 @@ fn a_viewer_that_goes_away_mid_stream_is_an_error_not_a_hang() {
     let mut sink = RerunSink::open(&outputs, opts).unwrap();
     let frames = support::flight(2400, 120.0, false);
     for frame in &frames[..600] {
-        sink.push(frame).unwrap();
+        assert!(sink.push(frame).unwrap().is_continue());
     }
     drop(receiver);
     let start = Instant::now();
     // Pushing on never blocks; finishing reports that the viewer is gone.
-    let pushed: Result<(), _> = frames[600..].iter().try_for_each(|f| sink.push(f));
-    let finished = sink.finish();
+    let pushed: Result<(), _> = frames[600..].iter().try_for_each(|f| sink.push(f).map(|_| ()));
+    let finished = sink.finish(&replay::RunSummary::default());
     let elapsed = start.elapsed();
     eprintln!("viewer gone: pushes {pushed:?}, finish {finished:?}, after {elapsed:?}");
     assert!(elapsed < Duration::from_secs(15), "took {elapsed:?}");

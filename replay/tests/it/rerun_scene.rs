@@ -39,9 +39,9 @@ fn a_flight_to_rrd_is_verified_and_read_back_with_every_entity() {
     let opts = SceneOptions { series_batch_rows: 500, recording_name: Some("synthetic".into()), ..SceneOptions::default() };
     let mut sink = RerunSink::open(&rrd_outputs(&path), opts).unwrap();
     for frame in &frames {
-        sink.push(frame).unwrap();
+        assert!(sink.push(frame).unwrap().is_continue());
     }
-    sink.finish().unwrap();
+    sink.finish(&replay::RunSummary::default()).unwrap();
     let stats = sink.stats();
     // 120 Hz thinned to 30 Hz: every 4th frame, from the first.
     assert_eq!(stats.scene_frames, 1200 / 4);
@@ -139,9 +139,9 @@ fn the_scene_rate_sets_the_number_of_cable_frames() {
         let opts = SceneOptions { rate_hz, ..SceneOptions::default() };
         let mut sink = RerunSink::from_stream(rec, None, opts).unwrap();
         for frame in &frames {
-            sink.push(frame).unwrap();
+            assert!(sink.push(frame).unwrap().is_continue());
         }
-        sink.finish().unwrap();
+        sink.finish(&replay::RunSummary::default()).unwrap();
         assert_eq!(sink.stats().scene_frames, expected, "rate {rate_hz} Hz");
         assert_eq!(sink.stats().true_cable_frames, 0);
     }
@@ -158,11 +158,10 @@ fn ctrl_c_closes_the_file_at_once_and_it_is_complete() {
     let flag = Arc::new(AtomicBool::new(false));
     let mut sink = RerunSink::open(&rrd_outputs(&path), SceneOptions::default()).unwrap().with_interrupt(flag.clone());
     for frame in &frames[..400] {
-        sink.push(frame).unwrap();
+        assert!(sink.push(frame).unwrap().is_continue());
     }
     flag.store(true, Ordering::SeqCst);
-    let err = sink.push(&frames[400]).unwrap_err();
-    assert!(err.to_string().contains("interrupted"), "{err}");
+    assert!(sink.push(&frames[400]).unwrap().is_break(), "the interrupt says stop, without failing");
     assert!(sink.push(&frames[401]).is_err(), "nothing is taken after the interrupt");
 
     // The sink is still alive: the file was finished by the interrupt itself.
@@ -181,7 +180,7 @@ fn a_sink_dropped_without_finish_still_writes_a_complete_file() {
     {
         let mut sink = RerunSink::open(&rrd_outputs(&path), SceneOptions::default()).unwrap();
         for frame in &support::flight(240, RATE_HZ, false) {
-            sink.push(frame).unwrap();
+            assert!(sink.push(frame).unwrap().is_continue());
         }
         // An error elsewhere stops the run without finish(): the sink is dropped.
     }
@@ -215,9 +214,9 @@ fn a_hooked_load_is_drawn_as_a_box_at_the_hook_while_it_hangs() {
     let path = dir.path().join("load.rrd");
     let mut sink = RerunSink::open(&rrd_outputs(&path), SceneOptions::default()).unwrap();
     for frame in &frames {
-        sink.push(frame).unwrap();
+        assert!(sink.push(frame).unwrap().is_continue());
     }
-    sink.finish().unwrap();
+    sink.finish(&replay::RunSummary::default()).unwrap();
     let Some(python) = support::python() else { return };
     support::rrd_verify(&python, &path).expect("rerun rrd verify accepts the file");
     let summary = support::summarize(&python, &path);

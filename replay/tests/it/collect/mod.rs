@@ -2,7 +2,7 @@
 
 #![allow(dead_code)]
 
-use replay::{Frame, Sink, SinkError, Skip};
+use replay::{CONTINUE, Flow, Frame, RunSummary, Sink, SinkError, Skip};
 
 /// Keeps what the replay hands out.
 #[derive(Default)]
@@ -13,15 +13,15 @@ pub struct Collect {
 }
 
 impl Sink for Collect {
-    fn push(&mut self, f: &Frame) -> Result<(), SinkError> {
+    fn push(&mut self, f: &Frame) -> Result<Flow, SinkError> {
         self.frames.push(f.clone());
-        Ok(())
+        Ok(CONTINUE)
     }
-    fn skipped(&mut self, s: &Skip) -> Result<(), SinkError> {
+    fn skipped(&mut self, s: &Skip) -> Result<Flow, SinkError> {
         self.skips.push(*s);
-        Ok(())
+        Ok(CONTINUE)
     }
-    fn finish(&mut self) -> Result<(), SinkError> {
+    fn finish(&mut self, _summary: &RunSummary) -> Result<(), SinkError> {
         self.finished = true;
         Ok(())
     }

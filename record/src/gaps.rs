@@ -1,11 +1,15 @@
 //! Mocap gaps: frames the motion-capture system never delivered, found from
-//! the sample clock (A's header stamps) as intervals longer than 1.5× the
-//! nominal period. The period is the median of the first intervals, so the
-//! tracker streams: it keeps only those and the gaps it found.
+//! a pose stream's header stamps as intervals longer than 1.5× the nominal
+//! period. The period is the median of the first intervals, so the tracker
+//! streams: it keeps only those and the gaps it found.
+//!
+//! The one detector of the workbench: `catbench info` (per pose stream) and
+//! the HTML report (on the sample clock, A's stamps) both count with it, so
+//! they agree on the same log.
 
 /// Intervals used to find the nominal mocap period.
 const PERIOD_INTERVALS: usize = 64;
-/// An interval longer than this many periods is a gap (as `catbench info`).
+/// An interval longer than this many periods is a gap.
 const GAP_FACTOR: f64 = 1.5;
 /// Gap times kept for the report (the counts go on past it).
 const MAX_GAP_TIMES: usize = 10_000;
@@ -19,6 +23,7 @@ pub struct MocapGaps {
     period_ns: Option<i64>,
     gaps: u64,
     missing_frames: u64,
+    longest_gap_ns: i64,
     gap_stamps_ns: Vec<i64>,
 }
 
@@ -58,6 +63,11 @@ impl MocapGaps {
         self.settled().missing_frames
     }
 
+    /// The longest gap, ns (0 without one).
+    pub fn longest_gap_ns(&self) -> i64 {
+        self.settled().longest_gap_ns
+    }
+
     /// The stamps that end each gap, ns (at most the first 10,000).
     pub fn gap_stamps_ns(&self) -> Vec<i64> {
         self.settled().gap_stamps_ns
@@ -87,6 +97,7 @@ impl MocapGaps {
             return;
         }
         self.gaps += 1;
+        self.longest_gap_ns = self.longest_gap_ns.max(interval);
         self.missing_frames += ((interval as f64 / period as f64).round() as u64).saturating_sub(1).max(1);
         if self.gap_stamps_ns.len() < MAX_GAP_TIMES {
             self.gap_stamps_ns.push(stamp_ns);
@@ -111,6 +122,7 @@ mod tests {
         assert_eq!(g.gaps(), 3);
         assert_eq!(g.missing_frames(), 5);
         assert_eq!(g.gap_stamps_ns(), vec![103 * P, 301 * P, 778 * P]);
+        assert_eq!(g.longest_gap_ns(), 4 * P);
     }
 
     #[test]

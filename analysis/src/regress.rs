@@ -6,7 +6,7 @@
 use catenary::ControlOutput;
 use nalgebra::{Rotation3, UnitQuaternion};
 
-use crate::{Frame, Sink, SinkError};
+use replay::{CONTINUE, Flow, Frame, Sink, SinkError};
 
 /// The outputs compared, per quadrotor: name and unit.
 pub const OUTPUTS: [(&str, &str); 6] =
@@ -104,10 +104,10 @@ impl RegressionSink {
 }
 
 impl Sink for RegressionSink {
-    fn push(&mut self, f: &Frame) -> Result<(), SinkError> {
+    fn push(&mut self, f: &Frame) -> Result<Flow, SinkError> {
         let Some([la, lb]) = f.sample.logged_control.as_deref() else {
             self.unmatched += 1;
-            return Ok(());
+            return Ok(CONTINUE);
         };
         self.compared += 1;
         let da = output_differences(&f.control_a, la);
@@ -121,7 +121,7 @@ impl Sink for RegressionSink {
                 self.first = Some(Divergence { stamp_ns: f.sample.stamp_ns, t: f.t, output: Self::name(i), difference: d });
             }
         }
-        Ok(())
+        Ok(CONTINUE)
     }
 }
 

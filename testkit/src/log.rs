@@ -20,7 +20,7 @@ use record::{LogWriter, Params, RecordError, WriterOptions};
 
 /// What to write.
 pub struct SyntheticFlight {
-    pub reference: Box<dyn datasets::Reference>,
+    pub reference: Box<dyn catenary::Reference>,
     pub cable: Catenary,
     pub duration_s: f64,
     /// Mocap rate, Hz.

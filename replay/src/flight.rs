@@ -1,0 +1,420 @@
+//! One flight opened for replay with the CLI's defaults: the policy that
+//! turns a log's metadata and a caller's [`Overrides`] into a
+//! [`ReplayConfig`], so that a library user replays a flight exactly as
+//! `catbench replay` does.
+//!
+//! Precedence, lowest first: the defaults (the paper's gains, the general
+//! estimator, a 15 Hz velocity low-pass, t0 at A's first pose, no load),
+//! then the log's `catbench` metadata (cable, masses, gains, `estimator`,
+//! `velocity_filter_hz`, `epoch_ns`, `load_mass` hung between `hook_time`
+//! and `release_time`), then the overrides. A cable length must come from
+//! one of them.
+//!
+//! ```no_run
+//! use replay::{Flight, Overrides, Sink};
+//! # fn frames_of(mut sink: impl Sink) -> Result<(), replay::FlightError> {
+//! let input = record::FlightInput::Log("flight.mcap".into());
+//! let mut flight = Flight::open(&input, Overrides::default())?;
+//! let summary = flight.run(&mut sink, &mut |_, _| std::ops::ControlFlow::Continue(()))?;
+//! println!("{} frames", summary.frames);
+//! # Ok(()) }
+//! ```
+
+use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
+
+use catenary::{Catenary, CatenaryError, EstimatorKind, G, Gains, Hook, Load, Vec3};
+use record::{FlightInput, Params, TopicMap};
+
+use crate::associate::AssociationConfig;
+use crate::load::LoadSetting;
+use crate::reference::ReferenceSource;
+use crate::run::{ReplayConfig, ReplayError, RunSummary, run};
+use crate::skip::SkipReason;
+use crate::step::StepParams;
+use crate::uncertainty::UncertaintyParams;
+use crate::{LogSource, Sink, SourceError};
+
+/// The largest gap between the B samples around an A stamp when none is
+/// given, seconds.
+pub const DEFAULT_MAX_GAP_S: f64 = 0.05;
+
+/// What a caller sets over the log's own values; `None` (and
+/// `Overrides::default()`): the log's value, else the default.
+#[derive(Debug, Default)]
+pub struct Overrides {
+    /// Which topics hold A's and B's poses (foreign bags).
+    pub topics: TopicMap,
+    /// Cable length ℓ, metres.
+    pub cable_length_m: Option<f64>,
+    /// Cable mass, kilograms.
+    pub cable_mass_kg: Option<f64>,
+    /// Mass of each quadrotor, kilograms.
+    pub quad_mass_kg: Option<f64>,
+    pub gains: GainOverrides,
+    pub estimator: Option<EstimatorKind>,
+    /// Cut-off of the controller's velocity low-pass, Hz.
+    pub velocity_cutoff_hz: Option<f64>,
+    /// Reference time origin, ns.
+    pub t0_ns: Option<i64>,
+    /// Largest gap between the B samples around an A stamp, seconds.
+    pub max_gap_s: Option<f64>,
+    /// The reference tracked (default: the log's own setpoints).
+    pub reference: ReferenceSource,
+    pub uncertainty: UncertaintyParams,
+    /// The load on the cable.
+    pub load: LoadChoice,
+    /// How the load hangs (default: a sliding hook).
+    pub hook: Option<Hook>,
+}
+
+/// Gains laid over the log's (or the paper's) gains, field by field.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct GainOverrides {
+    /// K_p, N/m.
+    pub kp: Option<Vec3>,
+    /// K_v, N·s/m.
+    pub kv: Option<Vec3>,
+    /// K_R, N·m/rad.
+    pub kr: Option<Vec3>,
+    /// K_Ω, N·m·s/rad.
+    pub komega: Option<Vec3>,
+    /// Inertia diagonal, kg·m².
+    pub inertia: Option<Vec3>,
+    /// Thrust limit per quadrotor, N.
+    pub max_thrust: Option<f64>,
+    pub tension_compensation: Option<bool>,
+}
+
+impl GainOverrides {
+    /// `over` wins field by field.
+    pub fn or(self, under: GainOverrides) -> GainOverrides {
+        GainOverrides {
+            kp: self.kp.or(under.kp),
+            kv: self.kv.or(under.kv),
+            kr: self.kr.or(under.kr),
+            komega: self.komega.or(under.komega),
+            inertia: self.inertia.or(under.inertia),
+            max_thrust: self.max_thrust.or(under.max_thrust),
+            tension_compensation: self.tension_compensation.or(under.tension_compensation),
+        }
+    }
+
+    fn apply(&self, g: &mut Gains) {
+        let pick = |v: Option<Vec3>, cur: Vec3| v.unwrap_or(cur);
+        g.kp = pick(self.kp, g.kp);
+        g.kv = pick(self.kv, g.kv);
+        g.kr = pick(self.kr, g.kr);
+        g.komega = pick(self.komega, g.komega);
+        g.inertia = pick(self.inertia, g.inertia);
+        g.max_thrust = self.max_thrust.unwrap_or(g.max_thrust);
+        g.tension_compensation = self.tension_compensation.unwrap_or(g.tension_compensation);
+    }
+}
+
+/// The load asked for.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub enum LoadChoice {
+    /// The log's `load_mass` (in its `hook_time`–`release_time` window), if any.
+    #[default]
+    FromLog,
+    /// A known mass, kg, hung in the log's window if it has one.
+    Mass(f64),
+    /// Found from the force balance of the logged controls.
+    Auto,
+}
+
+/// Why a flight cannot be replayed. Each names the log or the flag.
+#[derive(Debug, thiserror::Error)]
+pub enum FlightError {
+    #[error(transparent)]
+    Source(#[from] SourceError),
+    #[error(transparent)]
+    Replay(#[from] ReplayError),
+    #[error("{}: no cable length in the log's metadata or the configuration: give --cable-length M", log.display())]
+    NoCableLength { log: PathBuf },
+    #[error("{}: {what}", log.display())]
+    Params {
+        log: PathBuf,
+        what: &'static str,
+        #[source]
+        source: CatenaryError,
+    },
+    #[error("{}: gains: {reason}", log.display())]
+    Gains { log: PathBuf, reason: String },
+    #[error("{flag}: {reason}")]
+    Flag { flag: &'static str, reason: String },
+    #[error("metadata `{key}`: {value:?} is not a number")]
+    Metadata { key: &'static str, value: String },
+    #[error("--hook needs a load: give --load KG|auto (the log has no load_mass)")]
+    HookWithoutLoad,
+    #[error("--hook fixed:{arc_length}: the hook must be on the cable, at an arc length in (0, {length}) m from A")]
+    HookOffCable { arc_length: f64, length: f64 },
+    #[error(
+        "--load {mass}: the quadrotors cannot lift it (two of {quad_mass} kg with {max_thrust:.3} N of thrust each hold up at most {max:.3} kg besides the cable)"
+    )]
+    TooHeavy { mass: f64, quad_mass: f64, max_thrust: f64, max: f64 },
+    #[error("{}: no /catenary/setpoint in the log: give --reference NAME|FILE.csv", log.display())]
+    NoSetpoint { log: PathBuf },
+    #[error("{}: no sample could be replayed ({why})", log.display())]
+    NoFrames { log: PathBuf, why: String },
+    #[error(
+        "{}: --load auto needs the logged controller outputs (/cf_a/control and /cf_b/control: the thrusts), and this flight has none",
+        log.display()
+    )]
+    NoControls { log: PathBuf },
+}
+
+/// A flight opened for replay.
+pub struct Flight {
+    /// The log or bag, as a source of events.
+    pub source: LogSource,
+    /// The log's own metadata (as read, before any override).
+    pub meta: Params,
+    /// What the replay runs with, every layer resolved.
+    pub config: ReplayConfig,
+    log: PathBuf,
+}
+
+impl Flight {
+    /// Open `input`, read its metadata, and resolve the replay's
+    /// configuration: defaults < metadata < `overrides`.
+    pub fn open(input: &FlightInput, overrides: Overrides) -> Result<Flight, FlightError> {
+        let log = input.path().to_path_buf();
+        let source = LogSource::open_input(input, overrides.topics.clone())?;
+        let meta = source.params()?;
+        let config = resolve(&meta, overrides, &log)?;
+        Ok(Flight { source, meta, config, log })
+    }
+
+    /// The log's path (the first file of a trajectory pair).
+    pub fn log(&self) -> &Path {
+        &self.log
+    }
+
+    /// Replay the flight into `sinks` (see [`run`]); a run that made no
+    /// frame is an error naming why.
+    pub fn run<S: Sink + ?Sized>(&mut self, sinks: &mut S, progress: &mut dyn FnMut(u64, Option<u64>) -> ControlFlow<()>) -> Result<RunSummary, FlightError> {
+        let summary = run(&mut self.source, &self.config, sinks, progress)?;
+        self.check_frames(&summary)?;
+        Ok(summary)
+    }
+
+    /// A replay with no frame is bad input: say why (no setpoints, which skips).
+    pub fn check_frames(&self, summary: &RunSummary) -> Result<(), FlightError> {
+        if summary.frames > 0 {
+            return Ok(());
+        }
+        let log = self.log.clone();
+        if matches!(self.config.reference, ReferenceSource::Logged) && summary.counts.get(SkipReason::NoSetpoint) > 0 {
+            return Err(FlightError::NoSetpoint { log });
+        }
+        let why: Vec<String> = summary.counts.nonzero().map(|(r, n)| format!("{n} {r}")).collect();
+        let why = if why.is_empty() { "no mocap samples".into() } else { why.join(", ") };
+        Err(FlightError::NoFrames { log, why })
+    }
+
+    /// `--load auto` found nothing to balance: the flight has no logged controls.
+    pub fn check_auto_load(&self, estimates: u64) -> Result<(), FlightError> {
+        match self.config.load {
+            LoadSetting::Auto { .. } if estimates == 0 => Err(FlightError::NoControls { log: self.log.clone() }),
+            _ => Ok(()),
+        }
+    }
+
+    /// The log's metadata with the resolved cable and gains: what a log of
+    /// this replay (`--mcap`) records.
+    pub fn output_params(&self) -> Params {
+        let mut p = self.meta.clone();
+        let step = &self.config.step;
+        p.cable_length = Some(step.cable.length);
+        p.cable_mass = Some(step.cable.mass);
+        p.quad_mass = Some(step.gains.quad_mass);
+        p.gains = Some(step.gains);
+        p.catbench_version = Some(env!("CARGO_PKG_VERSION").into());
+        p
+    }
+}
+
+/// Every layer resolved into the replay's configuration.
+pub fn resolve(meta: &Params, o: Overrides, log: &Path) -> Result<ReplayConfig, FlightError> {
+    let (cable, gains) = cable_and_gains(meta, &o, log)?;
+    let extra = |key: &str| meta.extra.get(key).map(String::as_str);
+    let estimator = match (o.estimator, extra("estimator")) {
+        (Some(e), _) => e,
+        (None, Some("paper")) => EstimatorKind::Paper,
+        (None, _) => EstimatorKind::General,
+    };
+    let positive = |key: &str| extra(key).and_then(|v| v.parse::<f64>().ok()).filter(|v| v.is_finite() && *v > 0.0);
+    let velocity_cutoff_hz = o.velocity_cutoff_hz.or_else(|| positive("velocity_filter_hz")).unwrap_or(crate::velocity::DEFAULT_CUTOFF_HZ);
+    let t0_ns = o.t0_ns.or_else(|| extra("epoch_ns").and_then(|v| v.parse::<i64>().ok()));
+    let max_gap_ns = (o.max_gap_s.unwrap_or(DEFAULT_MAX_GAP_S) * 1e9).round() as i64;
+    let association = AssociationConfig { max_gap_ns, horizon_ns: AssociationConfig::default().horizon_ns.max(20 * max_gap_ns) };
+    let load = load_setting(o.load, o.hook, meta, &cable, &gains)?;
+    let step = StepParams { cable, gains, estimator, uncertainty: o.uncertainty };
+    Ok(ReplayConfig { step, association, reference: o.reference, t0_ns, velocity_cutoff_hz, load })
+}
+
+/// The cable and the gains: metadata < overrides, checked.
+pub fn cable_and_gains(meta: &Params, o: &Overrides, log: &Path) -> Result<(Catenary, Gains), FlightError> {
+    let Some(length) = o.cable_length_m.or(meta.cable_length) else {
+        return Err(FlightError::NoCableLength { log: log.to_path_buf() });
+    };
+    let mass = o.cable_mass_kg.or(meta.cable_mass).unwrap_or_else(|| {
+        tracing::warn!("{}: no cable mass given: using 0 kg (no cable force); give --cable-mass KG", log.display());
+        0.0
+    });
+    let cable = Catenary { length, mass };
+    cable.validate().map_err(|source| FlightError::Params { log: log.to_path_buf(), what: "cable", source })?;
+    let mut gains = meta.gains.unwrap_or_else(|| {
+        tracing::info!("{}: no gains in the log: using the paper's defaults", log.display());
+        Gains::paper_defaults()
+    });
+    if let Some(m) = o.quad_mass_kg.or(meta.quad_mass) {
+        gains.quad_mass = m;
+    }
+    o.gains.apply(&mut gains);
+    check_gains(&gains).map_err(|reason| FlightError::Gains { log: log.to_path_buf(), reason })?;
+    Ok((cable, gains))
+}
+
+fn check_gains(g: &Gains) -> Result<(), String> {
+    let vectors = [("kp", g.kp), ("kv", g.kv), ("kr", g.kr), ("komega", g.komega), ("inertia", g.inertia)];
+    for (name, v) in vectors {
+        if !v.iter().all(|x| x.is_finite() && *x >= 0.0) {
+            return Err(format!("{name} must be finite and ≥ 0, got [{}, {}, {}]", v.x, v.y, v.z));
+        }
+    }
+    if !(g.quad_mass.is_finite() && g.quad_mass > 0.0) {
+        return Err(format!("quad mass must be positive, got {} kg", g.quad_mass));
+    }
+    if !(g.max_thrust.is_finite() && g.max_thrust > 0.0) {
+        return Err(format!("max_thrust must be positive, got {} N", g.max_thrust));
+    }
+    Ok(())
+}
+
+/// The heaviest load (kg) two quadrotors of `gains` can hold up with `cable`
+/// at full thrust: `2 f_max / g − 2 m − m_cable`.
+pub fn liftable_kg(gains: &Gains, cable: &Catenary) -> f64 {
+    2.0 * gains.max_thrust / G - 2.0 * gains.quad_mass - cable.mass
+}
+
+/// Refuse a load the quadrotors cannot hold up, or a hook off the cable.
+pub fn check_load(load: &Load, gains: &Gains, cable: &Catenary) -> Result<(), FlightError> {
+    if let Hook::Fixed { arc_length } = load.hook
+        && !(arc_length.is_finite() && arc_length > 0.0 && arc_length < cable.length)
+    {
+        return Err(FlightError::HookOffCable { arc_length, length: cable.length });
+    }
+    if !(load.mass.is_finite() && load.mass >= 0.0) {
+        return Err(FlightError::Flag { flag: "--load", reason: format!("{}: the load's mass must be a non-negative number of kilograms", load.mass) });
+    }
+    let max = liftable_kg(gains, cable);
+    if load.mass > max {
+        return Err(FlightError::TooHeavy { mass: load.mass, quad_mass: gains.quad_mass, max_thrust: gains.max_thrust, max: max.max(0.0) });
+    }
+    Ok(())
+}
+
+/// The load setting: the choice against the log's metadata. A known load
+/// hangs in the log's window when the log has one, else over the whole
+/// flight; the re-run controller models it if the log says its controller
+/// did (`load_known_to_controller`).
+fn load_setting(choice: LoadChoice, hook: Option<Hook>, meta: &Params, cable: &Catenary, gains: &Gains) -> Result<LoadSetting, FlightError> {
+    let extra = |key: &str| meta.extra.get(key).map(String::as_str);
+    let number = |key: &'static str| -> Result<Option<f64>, FlightError> {
+        match extra(key) {
+            None => Ok(None),
+            Some(v) => match v.trim().parse::<f64>() {
+                Ok(x) if x.is_finite() => Ok(Some(x)),
+                _ => Err(FlightError::Metadata { key, value: v.to_string() }),
+            },
+        }
+    };
+    let given_hook = hook.is_some();
+    let hook = hook.unwrap_or(Hook::Sliding);
+    let mass = match choice {
+        LoadChoice::Auto => {
+            check_load(&Load { mass: 0.0, hook }, gains, cable)?;
+            return Ok(LoadSetting::Auto { hook });
+        }
+        LoadChoice::Mass(kg) => Some(kg),
+        LoadChoice::FromLog => number("load_mass")?,
+    };
+    let Some(mass) = mass else {
+        if given_hook && hook != Hook::Sliding {
+            return Err(FlightError::HookWithoutLoad);
+        }
+        return Ok(LoadSetting::None);
+    };
+    let load = Load { mass, hook };
+    check_load(&load, gains, cable)?;
+    let in_controller = extra("load_known_to_controller") == Some("true");
+    Ok(LoadSetting::Known { load, from_s: number("hook_time")?, until_s: number("release_time")?, in_controller })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn meta() -> Params {
+        Params { cable_length: Some(1.0), cable_mass: Some(0.01), quad_mass: Some(0.2), ..Default::default() }
+    }
+
+    #[test]
+    fn overrides_win_over_the_metadata_which_wins_over_the_defaults() {
+        let o = Overrides {
+            cable_length_m: Some(2.0),
+            quad_mass_kg: Some(0.3),
+            gains: GainOverrides { kv: Some(Vec3::repeat(0.7)), ..Default::default() },
+            ..Default::default()
+        };
+        let (cable, gains) = cable_and_gains(&meta(), &o, Path::new("x.mcap")).unwrap();
+        assert_eq!(cable, Catenary { length: 2.0, mass: 0.01 });
+        assert_eq!(gains.quad_mass, 0.3);
+        assert_eq!(gains.kv, Vec3::repeat(0.7));
+        assert_eq!(gains.kp, Gains::paper_defaults().kp);
+    }
+
+    #[test]
+    fn the_metadata_chooses_estimator_cutoff_and_t0() {
+        let mut m = meta();
+        for (k, v) in [("estimator", "paper"), ("velocity_filter_hz", "9"), ("epoch_ns", "42")] {
+            m.extra.insert(k.into(), v.into());
+        }
+        let c = resolve(&m, Overrides::default(), Path::new("x")).unwrap();
+        assert_eq!((c.step.estimator, c.velocity_cutoff_hz, c.t0_ns), (EstimatorKind::Paper, 9.0, Some(42)));
+        let o = Overrides { estimator: Some(EstimatorKind::General), velocity_cutoff_hz: Some(3.0), t0_ns: Some(7), ..Default::default() };
+        let c = resolve(&m, o, Path::new("x")).unwrap();
+        assert_eq!((c.step.estimator, c.velocity_cutoff_hz, c.t0_ns), (EstimatorKind::General, 3.0, Some(7)));
+        let c = resolve(&meta(), Overrides::default(), Path::new("x")).unwrap();
+        assert_eq!((c.step.estimator, c.velocity_cutoff_hz, c.t0_ns), (EstimatorKind::General, crate::velocity::DEFAULT_CUTOFF_HZ, None));
+    }
+
+    #[test]
+    fn no_cable_length_anywhere_asks_for_the_flag() {
+        let e = resolve(&Params::default(), Overrides::default(), Path::new("bag.mcap")).unwrap_err().to_string();
+        assert!(e.contains("--cable-length") && e.contains("bag.mcap"), "{e}");
+    }
+
+    #[test]
+    fn the_logs_load_hangs_in_its_window_and_bad_loads_are_refused() {
+        let mut m = meta();
+        m.cable_length = Some(2.0);
+        for (k, v) in [("load_mass", "0.03"), ("hook_time", "4"), ("release_time", "9.5")] {
+            m.extra.insert(k.into(), v.into());
+        }
+        let c = resolve(&m, Overrides::default(), Path::new("x")).unwrap();
+        let LoadSetting::Known { load, from_s, until_s, in_controller } = c.load else { panic!("{:?}", c.load) };
+        assert_eq!((load.mass, from_s, until_s, in_controller), (0.03, Some(4.0), Some(9.5), false));
+        let heavy = Overrides { load: LoadChoice::Mass(5.0), ..Default::default() };
+        assert!(matches!(resolve(&m, heavy, Path::new("x")), Err(FlightError::TooHeavy { .. })));
+        let off = Overrides { hook: Some(Hook::Fixed { arc_length: 2.5 }), ..Default::default() };
+        assert!(matches!(resolve(&m, off, Path::new("x")), Err(FlightError::HookOffCable { .. })));
+        let fixed = Overrides { hook: Some(Hook::Fixed { arc_length: 0.5 }), ..Default::default() };
+        assert!(matches!(resolve(&meta(), fixed, Path::new("x")), Err(FlightError::HookWithoutLoad)));
+        m.extra.insert("load_mass".into(), "heavy".into());
+        assert!(matches!(resolve(&m, Overrides::default(), Path::new("x")), Err(FlightError::Metadata { key: "load_mass", .. })));
+    }
+}

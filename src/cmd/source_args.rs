@@ -1,0 +1,147 @@
+//! Where a flight comes from and how it is replayed: the flag group that
+//! `replay` and `regress` share, turned into the library's
+//! [`replay::Overrides`] (the log's metadata < the configuration file < these
+//! flags; the layering below the flags is `replay::Flight::open`'s).
+
+use std::path::Path;
+
+use analysis::{StatsSink, Window};
+use anyhow::{Result, bail};
+use catenary::EstimatorKind;
+use clap::{Args, ValueEnum};
+use record::TopicMap;
+use replay::{Overrides, ReferenceSource, UncertaintyParams};
+
+use crate::cmd::load_args;
+use crate::cmd::pose_args::PoseArgs;
+use crate::config::{FileConfig, FlightArgs};
+
+/// The cable model of the estimator.
+#[derive(ValueEnum, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum EstimatorArg {
+    /// Exact catenary between ends at any heights.
+    #[default]
+    General,
+    /// The paper's equal-altitude model.
+    Paper,
+}
+
+impl From<EstimatorArg> for EstimatorKind {
+    fn from(e: EstimatorArg) -> Self {
+        match e {
+            EstimatorArg::General => EstimatorKind::General,
+            EstimatorArg::Paper => EstimatorKind::Paper,
+        }
+    }
+}
+
+/// Where the flight comes from and how it is replayed (shared with `regress`).
+#[derive(Args, Debug, Clone)]
+pub struct SourceArgs {
+    /// Reference: `log` (the log's /catenary/setpoint), a built-in scenario (flower, line, umbrella, transport, hover) or a CSV file `t,x,y,z,yaw,s`.
+    #[arg(long, value_name = "log|NAME|FILE.csv", default_value = "log")]
+    pub reference: String,
+    /// Cable model of the estimator [default: the log's (metadata `estimator`), else general].
+    #[arg(long, value_enum)]
+    pub estimator: Option<EstimatorArg>,
+    /// Cut-off of the controller's velocity low-pass, Hz [default: the log's `velocity_filter_hz`, else 15].
+    #[arg(long, value_name = "HZ", value_parser = parse_positive)]
+    pub velocity_cutoff: Option<f64>,
+    #[command(flatten)]
+    pub poses: PoseArgs,
+    /// Largest gap between the B samples around an A stamp, seconds.
+    #[arg(long, value_name = "S", default_value_t = replay::flight::DEFAULT_MAX_GAP_S, value_parser = parse_seconds)]
+    pub max_gap: f64,
+    /// Reference time origin, ns [default: the log's `epoch_ns` (simulated flights), else the stamp of A's first pose].
+    #[arg(long, value_name = "NS")]
+    pub t0: Option<i64>,
+    /// Mocap noise σ per axis of both quadrotors, metres [default: measured from the pose streams].
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    pub mocap_sigma: Option<f64>,
+    /// Cable-length tolerance σ, metres, propagated to the lowest point.
+    #[arg(long, value_name = "M", default_value_t = replay::uncertainty::DEFAULT_CABLE_LENGTH_SIGMA_M, allow_negative_numbers = true)]
+    pub cable_length_sigma: f64,
+    /// Flag the samples whose predicted σ of the lowest point exceeds this, metres.
+    #[arg(long, value_name = "M", default_value_t = analysis::DEFAULT_TRUST_THRESHOLD_M, allow_negative_numbers = true)]
+    pub trust_threshold: f64,
+    /// A load on the cable: its mass in kg (the loaded estimator for the lowest point), or `auto`
+    /// to find it from the logged mocap and controls [default: the log's `load_mass`, hung between
+    /// its `hook_time` and `release_time`].
+    #[arg(long, value_name = "KG|auto", allow_hyphen_values = true)]
+    pub load: Option<String>,
+    /// How the load hangs: `sliding` (at the lowest point) or `fixed:L1` (L1 metres along the cable from A).
+    #[arg(long, value_name = "sliding|fixed:L1")]
+    pub hook: Option<String>,
+    #[command(flatten)]
+    pub flight: FlightArgs,
+}
+
+fn parse_positive(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("{s:?} is not a positive number")),
+    }
+}
+
+fn parse_seconds(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("{s:?} is not a positive number of seconds")),
+    }
+}
+
+/// A metres flag that must be finite and ≥ 0, or one line naming it.
+fn check_metres(flag: &str, v: f64) -> Result<f64> {
+    if !(v.is_finite() && v >= 0.0) {
+        bail!("{flag} {v}: must be a finite number of metres ≥ 0");
+    }
+    Ok(v)
+}
+
+impl SourceArgs {
+    /// The uncertainty flags, checked.
+    pub fn uncertainty(&self) -> Result<UncertaintyParams> {
+        let mocap = self.mocap_sigma.map(|v| check_metres("--mocap-sigma", v)).transpose()?;
+        let length = check_metres("--cable-length-sigma", self.cable_length_sigma)?;
+        check_metres("--trust-threshold", self.trust_threshold)?;
+        Ok(UncertaintyParams::new(mocap, length)?)
+    }
+
+    /// The statistics sink over `window`, flagging above `--trust-threshold`.
+    pub fn stats_sink(&self, window: Window) -> Result<StatsSink> {
+        Ok(StatsSink::new(window).with_trust_threshold(check_metres("--trust-threshold", self.trust_threshold)?)?)
+    }
+}
+
+impl SourceArgs {
+    /// The library's overrides: these flags over `file`.
+    pub fn overrides(&self, file: &FileConfig) -> Result<Overrides> {
+        let topics = self.poses.or_topics(file.topics.pose_a.as_ref(), file.topics.pose_b.as_ref()).apply(TopicMap::default());
+        let mut o = crate::config::overrides(file, &self.flight);
+        o.topics = topics;
+        o.estimator = self.estimator.map(Into::into);
+        o.velocity_cutoff_hz = self.velocity_cutoff;
+        o.t0_ns = self.t0;
+        o.max_gap_s = Some(self.max_gap);
+        o.reference = reference_source(&self.reference)?;
+        o.uncertainty = self.uncertainty()?;
+        o.load = load_args::load_choice(self.load.as_deref())?;
+        o.hook = self.hook.as_deref().map(load_args::parse_hook_text).transpose()?;
+        Ok(o)
+    }
+}
+
+/// `log`, a built-in scenario name, or a CSV file.
+pub fn reference_source(name: &str) -> Result<ReferenceSource> {
+    if name == "log" {
+        return Ok(ReferenceSource::Logged);
+    }
+    if datasets::BUILTIN_NAMES.contains(&name) {
+        return Ok(ReferenceSource::Trajectory(datasets::builtin(name)?));
+    }
+    let path = Path::new(name);
+    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) || path.is_file() {
+        return Ok(ReferenceSource::Trajectory(Box::new(datasets::CsvReference::from_path(path)?)));
+    }
+    bail!("--reference {name}: not `log`, a built-in scenario ({}) or a .csv file", datasets::BUILTIN_NAMES.join(", "))
+}
