@@ -50,7 +50,7 @@ impl MocapGaps {
 
     /// The nominal period, ns, once known (after the first intervals, or `finish`).
     pub fn period_ns(&self) -> Option<i64> {
-        self.period_ns
+        self.period_ns.or_else(|| self.settled().period_ns)
     }
 
     /// Intervals longer than 1.5 periods.

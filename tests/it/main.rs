@@ -12,6 +12,7 @@ mod reliability;
 mod rerun_support;
 
 mod architecture;
+mod interrupt_cli;
 mod record_import;
 mod reliability_bad_samples;
 mod reliability_damage;

@@ -214,19 +214,20 @@ impl RerunSink {
     }
 
     /// Push one frame (the [`Sink`] impl wraps this with a [`SinkError`]).
-    /// `Break`: interrupted, and the recording is closed (complete).
+    /// `Break`: interrupted; this frame was the last, and the recording is
+    /// closed (complete), so it holds every frame the other sinks saw.
     pub fn push_frame(&mut self, frame: &Frame) -> Result<Flow, RerunError> {
-        if self.rec.is_some() && self.interrupt.as_ref().is_some_and(|flag| flag.load(Ordering::Relaxed)) {
-            self.close()?;
-            tracing::warn!("interrupted: the Rerun recording was closed after {} frames", self.frames);
-            return Ok(std::ops::ControlFlow::Break(()));
-        }
         let rec = self.rec.as_ref().ok_or(RerunError::Finished)?;
         self.series.push(rec, frame)?;
         if self.scene.due(frame.t) {
             self.scene.push(rec, frame)?;
         }
         self.frames += 1;
+        if self.interrupt.as_ref().is_some_and(|flag| flag.load(Ordering::Relaxed)) {
+            self.close()?;
+            tracing::warn!("interrupted: the Rerun recording was closed after {} frames", self.frames);
+            return Ok(std::ops::ControlFlow::Break(()));
+        }
         Ok(CONTINUE)
     }
 

@@ -229,3 +229,33 @@ fn a_taut_loaded_cable_is_flagged_and_the_rest_hang_the_load() {
         assert!((low - exact.hook).norm() < 1e-12 && low.z < desired.z - 0.02, "{low:?} vs {desired:?}");
     }
 }
+
+/// Stops the run after `n` frames, without failing.
+struct StopAfter {
+    n: u64,
+    seen: u64,
+    finished_with: Option<u64>,
+}
+
+impl Sink for StopAfter {
+    fn push(&mut self, _: &Frame) -> Result<Flow, SinkError> {
+        self.seen += 1;
+        Ok(if self.seen >= self.n { ControlFlow::Break(()) } else { CONTINUE })
+    }
+    fn finish(&mut self, summary: &RunSummary) -> Result<(), SinkError> {
+        self.finished_with = Some(summary.frames);
+        Ok(())
+    }
+}
+
+#[test]
+fn a_sink_that_says_stop_ends_the_run_and_every_sink_is_finished() {
+    let mut source = IterSource::new(hover_events(20_000, None).into_iter(), Some(40_000));
+    let (mut stop, mut all) = (StopAfter { n: 5_000, seen: 0, finished_with: None }, Log::default());
+    let summary = run(&mut source, &config(), &mut (&mut all, &mut stop), &mut |_, _| ControlFlow::Continue(())).unwrap();
+    assert_eq!(summary.stop, Some(replay::Stop::Sink));
+    assert_eq!(summary.frames, 5_000, "nothing is handed out after the frame that said stop");
+    assert_eq!(stop.finished_with, Some(5_000));
+    assert!(all.finished, "the other sinks are finished too");
+    assert_eq!(all.order.iter().filter(|(_, skip)| skip.is_none()).count(), 5_000, "every sink saw the same frames");
+}

@@ -161,15 +161,16 @@ fn ctrl_c_closes_the_file_at_once_and_it_is_complete() {
         assert!(sink.push(frame).unwrap().is_continue());
     }
     flag.store(true, Ordering::SeqCst);
-    assert!(sink.push(&frames[400]).unwrap().is_break(), "the interrupt says stop, without failing");
+    assert!(sink.push(&frames[400]).unwrap().is_break(), "the interrupt says stop after this frame, without failing");
     assert!(sink.push(&frames[401]).is_err(), "nothing is taken after the interrupt");
 
     // The sink is still alive: the file was finished by the interrupt itself.
     let Some(python) = support::python() else { return };
     support::rrd_verify(&python, &path).expect("an interrupted recording has its footer");
     let summary = support::summarize(&python, &path);
-    assert_eq!(entity(&summary, "/world/cable/estimated")["rows"], 100);
-    assert_eq!(entity(&summary, "/series/x/estimated")["scalar_count"], 400);
+    // Frames 0 … 400: the last one, pushed after the interrupt, is in the file too.
+    assert_eq!(entity(&summary, "/world/cable/estimated")["rows"], 101);
+    assert_eq!(entity(&summary, "/series/x/estimated")["scalar_count"], 401);
     drop(sink);
 }
 
