@@ -43,17 +43,17 @@ fn benches(c: &mut Criterion) {
     g.bench_function("stats_push_and_report", |b| {
         b.iter(|| {
             let mut s = StatsSink::new(Window::all());
-            drive(&errors, |f| s.push(f).expect("push"));
+            drive(&errors, |f| assert!(s.push(f).expect("push").is_continue()));
             black_box(s.report(&run_info()).expect("report"))
         })
     });
     let mut filled = StatsSink::new(Window::all());
-    drive(&errors, |f| filled.push(f).expect("push"));
+    drive(&errors, |f| assert!(filled.push(f).expect("push").is_continue()));
     g.bench_function("stats_report_only", |b| b.iter(|| black_box(filled.report(&run_info()).expect("report"))));
     g.bench_function("table_parquet", |b| {
         b.iter(|| {
             let mut t = TableSink::create(&dir.path().join("samples.parquet")).expect("create");
-            drive(&errors, |f| t.push(f).expect("push"));
+            drive(&errors, |f| assert!(t.push(f).expect("push").is_continue()));
             t.finish(&replay::RunSummary::default()).expect("finish");
             black_box(t.rows())
         })
@@ -61,7 +61,7 @@ fn benches(c: &mut Criterion) {
     g.bench_function("table_csv", |b| {
         b.iter(|| {
             let mut t = TableSink::create(&dir.path().join("samples.csv")).expect("create");
-            drive(&errors, |f| t.push(f).expect("push"));
+            drive(&errors, |f| assert!(t.push(f).expect("push").is_continue()));
             t.finish(&replay::RunSummary::default()).expect("finish");
             black_box(t.rows())
         })
@@ -69,7 +69,7 @@ fn benches(c: &mut Criterion) {
     g.bench_function("report_push_and_render", |b| {
         b.iter(|| {
             let mut r = ReportSink::default();
-            drive(&errors, |f| r.push(f).expect("push"));
+            drive(&errors, |f| assert!(r.push(f).expect("push").is_continue()));
             black_box(r.render(&filled, &run_info()).expect("render").len())
         })
     });

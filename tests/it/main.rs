@@ -5,11 +5,11 @@
 mod cli_support;
 #[path = "../../fuzz/src/entries.rs"]
 mod entries;
-#[path = "support/python.rs"]
-mod python_support;
 mod reliability;
 #[path = "../../replay/tests/it/rerun_support/mod.rs"]
 mod rerun_support;
+// `support/python.rs`, compiled once (the Rerun helpers include it too).
+use rerun_support::python_support;
 
 mod architecture;
 mod interrupt_cli;

@@ -5,7 +5,7 @@
 #![allow(dead_code)]
 
 #[path = "../../../../tests/it/support/python.rs"]
-mod python_support;
+pub mod python_support;
 #[allow(unused_imports)] // the bench includes this module but runs no Python
 pub use python_support::python;
 use std::net::{TcpListener, TcpStream};
