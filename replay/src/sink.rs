@@ -44,29 +44,28 @@ pub trait Sink {
     }
 }
 
-impl<S: Sink + ?Sized> Sink for &mut S {
-    fn push(&mut self, frame: &Frame) -> Result<Flow, SinkError> {
-        (**self).push(frame)
-    }
-    fn skipped(&mut self, skip: &Skip) -> Result<Flow, SinkError> {
-        (**self).skipped(skip)
-    }
-    fn finish(&mut self, summary: &RunSummary) -> Result<(), SinkError> {
-        (**self).finish(summary)
-    }
+/// `$ty` is a sink by handing every call to `$inner` (a reborrow or a slice).
+macro_rules! forward_sink {
+    ([$($generics:tt)*] $ty:ty, |$this:ident| $inner:expr) => {
+        impl<$($generics)*> Sink for $ty {
+            fn push(&mut self, frame: &Frame) -> Result<Flow, SinkError> {
+                let $this = self;
+                $inner.push(frame)
+            }
+            fn skipped(&mut self, skip: &Skip) -> Result<Flow, SinkError> {
+                let $this = self;
+                $inner.skipped(skip)
+            }
+            fn finish(&mut self, summary: &RunSummary) -> Result<(), SinkError> {
+                let $this = self;
+                $inner.finish(summary)
+            }
+        }
+    };
 }
 
-impl<S: Sink + ?Sized> Sink for Box<S> {
-    fn push(&mut self, frame: &Frame) -> Result<Flow, SinkError> {
-        (**self).push(frame)
-    }
-    fn skipped(&mut self, skip: &Skip) -> Result<Flow, SinkError> {
-        (**self).skipped(skip)
-    }
-    fn finish(&mut self, summary: &RunSummary) -> Result<(), SinkError> {
-        (**self).finish(summary)
-    }
-}
+forward_sink!([S: Sink + ?Sized] &mut S, |s| (**s));
+forward_sink!([S: Sink + ?Sized] Box<S>, |s| (**s));
 
 /// An output that was not asked for takes nothing and never stops the run.
 impl<S: Sink> Sink for Option<S> {
@@ -105,29 +104,8 @@ impl<S: Sink> Sink for [S] {
     }
 }
 
-impl<S: Sink, const N: usize> Sink for [S; N] {
-    fn push(&mut self, frame: &Frame) -> Result<Flow, SinkError> {
-        self.as_mut_slice().push(frame)
-    }
-    fn skipped(&mut self, skip: &Skip) -> Result<Flow, SinkError> {
-        self.as_mut_slice().skipped(skip)
-    }
-    fn finish(&mut self, summary: &RunSummary) -> Result<(), SinkError> {
-        self.as_mut_slice().finish(summary)
-    }
-}
-
-impl<S: Sink> Sink for Vec<S> {
-    fn push(&mut self, frame: &Frame) -> Result<Flow, SinkError> {
-        self.as_mut_slice().push(frame)
-    }
-    fn skipped(&mut self, skip: &Skip) -> Result<Flow, SinkError> {
-        self.as_mut_slice().skipped(skip)
-    }
-    fn finish(&mut self, summary: &RunSummary) -> Result<(), SinkError> {
-        self.as_mut_slice().finish(summary)
-    }
-}
+forward_sink!([S: Sink, const N: usize] [S; N], |s| s.as_mut_slice());
+forward_sink!([S: Sink] Vec<S>, |s| s.as_mut_slice());
 
 /// Tuples of sinks of different types fan out in order.
 macro_rules! tuple_sink {
