@@ -1,4 +1,4 @@
-//! The geometric controller (paper eq. 11, corrected) and Lee's SO(3)
+//! The geometric controller (paper eq. 13, corrected) and Lee's SO(3)
 //! attitude controller (Lee, Leok, McClamroch 2010).
 
 use nalgebra::{Rotation3, Vector3};
@@ -131,7 +131,7 @@ impl Default for Gains {
 /// force of the cable on this quadrotor (newtons); it is compensated when
 /// `gains.tension_compensation` is set.
 ///
-/// `f_d = K_p e_p + K_v e_v + m ẍ_d + m g e3 − f_cable` (eq. 11 with the sign
+/// `f_d = K_p e_p + K_v e_v + m ẍ_d + m g e3 − f_cable` (eq. 13 with the sign
 /// of gravity corrected and the cable term written as the force on the
 /// quadrotor), `z_d = f_d/|f_d|`, `y_d = z_d × x_c / |·|` with
 /// `x_c = Rot_z(ψ) e1`, `x_d = y_d × z_d`, thrust `f = f_d · R_d e3`

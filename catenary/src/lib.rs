@@ -20,8 +20,8 @@
 //!   one horizontal tension: hook, lowest point, end forces, arc length to
 //!   the hook, [`LoadedShape::sample`]);
 //! - [`map_setpoint`]: a [`CatenarySetpoint`] (x_C, ψ, s and their
-//!   derivatives) to the two quadrotors' [`QuadSetpoint`]s (paper eqs. 6–10);
-//! - [`position_control`] and [`attitude_moment`] with [`Gains`] (eq. 11
+//!   derivatives) to the two quadrotors' [`QuadSetpoint`]s (paper eqs. 5–10);
+//! - [`position_control`] and [`attitude_moment`] with [`Gains`] (eq. 13
 //!   corrected; Lee et al. 2010);
 //! - [`estimate`] → [`Estimate`]: the cable from the two positions, in the
 //!   `General` or the `Paper` model; [`estimate_loaded`] with a known load,

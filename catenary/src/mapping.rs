@@ -1,4 +1,4 @@
-//! Trajectory mapping (paper eqs. 6–10): a catenary setpoint to each
+//! Trajectory mapping (paper eqs. 5–10): a catenary setpoint to each
 //! quadrotor's desired position, velocity and acceleration.
 
 use crate::solve::{a_derivatives_scaled, sag_and_slopes};
