@@ -16,6 +16,7 @@
 //! kp = 0.825          # N/m
 //! kv = [0.594, 0.594, 0.594]  # N·s/m
 //! max_thrust = 4.0    # N
+//! max_tilt = 0.785    # rad, in (0, π/2]; default π/4 (45°)
 //! tension_compensation = true
 //! [topics]
 //! pose_a = "/cf1/pose"
@@ -94,6 +95,8 @@ pub struct GainsConfig {
     pub inertia: Option<Axes>,
     /// Thrust limit per quadrotor, N.
     pub max_thrust: Option<f64>,
+    /// Tilt limit, rad (`catenary::Gains::max_tilt`).
+    pub max_tilt: Option<f64>,
     pub tension_compensation: Option<bool>,
 }
 
@@ -216,6 +219,7 @@ pub fn resolve(meta: &record::Params, file: &FileConfig, flags: &FlightArgs, log
     gains.komega = pick(None, g.komega, gains.komega);
     gains.inertia = pick(None, g.inertia, gains.inertia);
     gains.max_thrust = flags.max_thrust.or(g.max_thrust).unwrap_or(gains.max_thrust);
+    gains.max_tilt = g.max_tilt.unwrap_or(gains.max_tilt);
     gains.tension_compensation = if flags.no_tension_compensation { false } else { g.tension_compensation.unwrap_or(gains.tension_compensation) };
     check_gains(&gains).with_context(|| format!("{}: gains", log.display()))?;
     Ok(Resolved { cable, gains, pose_a_topic: file.topics.pose_a.clone(), pose_b_topic: file.topics.pose_b.clone() })
@@ -233,6 +237,9 @@ fn check_gains(g: &Gains) -> Result<()> {
     }
     if !(g.max_thrust.is_finite() && g.max_thrust > 0.0) {
         bail!("max_thrust must be positive, got {} N", g.max_thrust);
+    }
+    if !(g.max_tilt > 0.0 && g.max_tilt <= std::f64::consts::FRAC_PI_2) {
+        bail!("max_tilt must be in (0, π/2] rad, got {} rad", g.max_tilt);
     }
     Ok(())
 }
@@ -266,6 +273,19 @@ mod tests {
         let meta = record::Params { cable_length: Some(2.0), cable_mass: Some(0.0076), gains: Some(g), ..Default::default() };
         let r = resolve(&meta, &FileConfig::default(), &FlightArgs::default(), Path::new("x.mcap")).unwrap();
         assert_eq!(r.gains, g);
+    }
+
+    #[test]
+    fn the_tilt_limit_comes_from_the_file_in_radians() {
+        let meta = record::Params { cable_length: Some(2.0), ..Default::default() };
+        let r = resolve(&meta, &FileConfig::default(), &FlightArgs::default(), Path::new("x.mcap")).unwrap();
+        assert_eq!(r.gains.max_tilt, catenary::DEFAULT_MAX_TILT);
+        let r = resolve(&meta, &file("[gains]\nmax_tilt = 0.5\n").unwrap(), &FlightArgs::default(), Path::new("x.mcap")).unwrap();
+        assert_eq!(r.gains.max_tilt, 0.5);
+        // Degrees by mistake: one message naming the key and the unit.
+        let e = resolve(&meta, &file("[gains]\nmax_tilt = 45\n").unwrap(), &FlightArgs::default(), Path::new("x.mcap")).unwrap_err();
+        let msg = format!("{e:#}");
+        assert!(msg.contains("max_tilt") && msg.contains("rad") && msg.contains("45"), "{msg}");
     }
 
     #[test]

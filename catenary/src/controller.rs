@@ -1,5 +1,7 @@
-//! The geometric controller (paper eq. 13, corrected) and Lee's SO(3)
-//! attitude controller (Lee, Leok, McClamroch 2010).
+//! The geometric controller (paper eq. 13, corrected, with a tilt limit)
+//! and Lee's SO(3) attitude controller (Lee, Leok, McClamroch 2010).
+
+use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
 
 use nalgebra::{Rotation3, Vector3};
 
@@ -22,9 +24,18 @@ pub struct Gains {
     pub inertia: Vec3,
     /// Thrust limit per quadrotor, newtons.
     pub max_thrust: f64,
+    /// Tilt limit, radians, in (0, π/2): the largest angle between the
+    /// commanded thrust axis R_d e3 and the world's e3 (see [`limit_tilt`]).
+    /// Not in the paper; [`DEFAULT_MAX_TILT`] unless configured.
+    pub max_tilt: f64,
     /// Add the cable-force compensation term to the desired force.
     pub tension_compensation: bool,
 }
+
+/// The default tilt limit, radians: 45°, PX4's default (`MPC_TILTMAX_AIR`).
+/// Normal flight stays far inside it: hovering with the paper's heaviest
+/// chain tilts each quadrotor by a few degrees.
+pub const DEFAULT_MAX_TILT: f64 = FRAC_PI_4;
 
 /// A quadrotor's measured state.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -40,9 +51,10 @@ pub struct QuadState {
 /// identity attitude — a placeholder, not a command.)
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ControlOutput {
-    /// Desired force f^d, newtons, world frame.
+    /// Desired force f^d, newtons, world frame (eq. 13, before the tilt limit).
     pub force_desired: Vec3,
-    /// Collective thrust f, newtons (clamped to [0, max_thrust]).
+    /// Collective thrust f, newtons, from the tilt-limited force (clamped to
+    /// [0, max_thrust]).
     pub thrust: f64,
     /// Desired attitude R^d.
     pub attitude_desired: Rotation3<f64>,
@@ -70,6 +82,7 @@ impl Gains {
     /// - **Thrust limit**: 2.5 × the hover weight of one quadrotor carrying
     ///   half the heaviest cable of the paper (56.39 g plastic chain):
     ///   2.5 × (0.132 + 0.0282) × 9.81 ≈ 3.93 N.
+    /// - **Tilt limit**: [`DEFAULT_MAX_TILT`] (45°).
     /// - **Cable compensation**: on. The paper needs it for the chain.
     pub fn paper_defaults() -> Self {
         let quad_mass = 0.132;
@@ -91,6 +104,7 @@ impl Gains {
             quad_mass,
             inertia,
             max_thrust,
+            max_tilt: DEFAULT_MAX_TILT,
             tension_compensation: true,
         }
     }
@@ -103,9 +117,10 @@ impl Gains {
     /// - k1 = diag(15, 15, 15), k2 = diag(5, 5, 10), kR = 200, kΩ = 1.
     ///
     /// They are for that 0.3 kg model, not the paper's 132 g quadrotor, so
-    /// they are kept for comparison, not as the default. The thrust limit and
-    /// compensation flag are as in [`Gains::paper_defaults`], with the limit
-    /// scaled to the 0.3 kg mass. The MATLAB model has no limit and no cable force.
+    /// they are kept for comparison, not as the default. The thrust and tilt
+    /// limits and the compensation flag are as in [`Gains::paper_defaults`],
+    /// with the thrust limit scaled to the 0.3 kg mass. The MATLAB model has
+    /// no limits and no cable force.
     pub fn authors_matlab() -> Self {
         let quad_mass = 0.3;
         Self {
@@ -116,6 +131,7 @@ impl Gains {
             quad_mass,
             inertia: Vec3::new(0.557, 0.557, 1.05) * 10e-2,
             max_thrust: 2.5 * (quad_mass + 0.5 * 0.05639) * G,
+            max_tilt: DEFAULT_MAX_TILT,
             tension_compensation: true,
         }
     }
@@ -133,18 +149,50 @@ impl Default for Gains {
 ///
 /// `f_d = K_p e_p + K_v e_v + m ẍ_d + m g e3 − f_cable` (eq. 13 with the sign
 /// of gravity corrected and the cable term written as the force on the
-/// quadrotor), `z_d = f_d/|f_d|`, `y_d = z_d × x_c / |·|` with
-/// `x_c = Rot_z(ψ) e1`, `x_d = y_d × z_d`, thrust `f = f_d · R_d e3`
-/// clamped to `[0, max_thrust]`.
+/// quadrotor). The attitude and thrust follow the tilt-limited force
+/// `f_l = limit_tilt(f_d, max_tilt)` (equal to f_d in normal flight):
+/// `z_d = f_l/|f_l|`, `y_d = z_d × x_c / |·|` with `x_c = Rot_z(ψ) e1`,
+/// `x_d = y_d × z_d`, thrust `f = f_l · R_d e3` clamped to `[0, max_thrust]`.
 pub fn position_control(gains: &Gains, sp: &QuadSetpoint, position: &Vec3, velocity: &Vec3, cable_force: &Vec3) -> ControlOutput {
     let e_p = sp.position - position;
     let e_v = sp.velocity - velocity;
     let cable_compensation = if gains.tension_compensation { -cable_force } else { Vec3::zeros() };
     let force_desired = gains.kp.component_mul(&e_p) + gains.kv.component_mul(&e_v) + gains.quad_mass * (sp.acceleration + G * Vec3::z()) + cable_compensation;
-    let attitude_desired = desired_attitude(&force_desired, sp.yaw);
-    let thrust = force_desired.dot(&(attitude_desired * Vec3::z()));
+    let force_limited = limit_tilt(&force_desired, gains.max_tilt);
+    let attitude_desired = desired_attitude(&force_limited, sp.yaw);
+    let thrust = force_limited.dot(&(attitude_desired * Vec3::z()));
     let thrust = if thrust.is_finite() { thrust.clamp(0.0, gains.max_thrust) } else { 0.0 };
     ControlOutput { force_desired, thrust, attitude_desired, cable_compensation }
+}
+
+/// A desired force, newtons, bounded to the cone of half-angle `max_tilt`
+/// (radians, in (0, π/2)) about the world's e3, as flight stacks bound the
+/// tilt (PX4's `MPC_TILTMAX_AIR`, priority to altitude):
+/// - inside the cone, the force unchanged;
+/// - outside it with an upward part `f_z > 0`, the vertical part kept and
+///   the horizontal part shortened, along its direction, to `f_z tan(max_tilt)`;
+/// - with no upward part (`f_z ≤ 0`, e.g. far above the setpoint), zero:
+///   a rotor cannot push down, so the quadrotor falls level at zero thrust
+///   rather than turning upside down at full thrust.
+///
+/// A non-finite force is returned as it is ([`position_control`] then
+/// commands a level attitude at zero thrust). A `max_tilt` outside
+/// [0, π/2] is taken as the nearest end of it (NaN as π/2: no bound).
+pub fn limit_tilt(force: &Vec3, max_tilt: f64) -> Vec3 {
+    if !force.iter().all(|c| c.is_finite()) {
+        return *force;
+    }
+    if force.z <= 0.0 {
+        return Vec3::zeros();
+    }
+    let max_tilt = if max_tilt.is_nan() { FRAC_PI_2 } else { max_tilt.clamp(0.0, FRAC_PI_2) };
+    let horizontal = force.xy().norm();
+    let allowed = force.z * max_tilt.tan();
+    if horizontal <= allowed {
+        return *force;
+    }
+    let scale = allowed / horizontal;
+    Vec3::new(force.x * scale, force.y * scale, force.z)
 }
 
 /// R_d = [x_d, y_d, z_d] from the desired force and the yaw ψ. A zero or

@@ -22,7 +22,7 @@
 //! - [`map_setpoint`]: a [`CatenarySetpoint`] (x_C, ψ, s and their
 //!   derivatives) to the two quadrotors' [`QuadSetpoint`]s (paper eqs. 5–10);
 //! - [`position_control`] and [`attitude_moment`] with [`Gains`] (eq. 13
-//!   corrected; Lee et al. 2010);
+//!   corrected, the tilt bounded by [`limit_tilt`]; Lee et al. 2010);
 //! - [`estimate`] → [`Estimate`]: the cable from the two positions, in the
 //!   `General` or the `Paper` model; [`estimate_loaded`] with a known load,
 //!   and [`map_setpoint_loaded`], the mapping for a cable carrying one;
@@ -42,7 +42,7 @@ pub mod mapping;
 pub mod shape;
 pub mod solve;
 
-pub use controller::{ControlOutput, Gains, QuadState, attitude_moment, desired_attitude, position_control};
+pub use controller::{ControlOutput, DEFAULT_MAX_TILT, Gains, QuadState, attitude_moment, desired_attitude, limit_tilt, position_control};
 pub use error::CatenaryError;
 pub use estimator::{Estimate, EstimatorKind, estimate, estimate_loaded, yaw_of};
 pub use jacobian::{LowestPointJacobian, Uncertainty};

@@ -6,11 +6,12 @@
 //! `scenario`, `catbench_version`, and with gains: `kp_x/y/z` (N/m),
 //! `kv_x/y/z` (N·s/m), `kr_x/y/z` (N·m/rad), `komega_x/y/z` (N·m·s/rad),
 //! `inertia_x/y/z` (kg·m²), `max_thrust` (N), `tension_compensation`
-//! (`true`/`false`).
+//! (`true`/`false`), and `max_tilt` (rad; optional: a log written before
+//! the tilt limit reads as [`catenary::DEFAULT_MAX_TILT`]).
 
 use std::collections::BTreeMap;
 
-use catenary::{Catenary, Gains, Vec3};
+use catenary::{Catenary, DEFAULT_MAX_TILT, Gains, Vec3};
 
 use crate::error::{RecordError, Result};
 
@@ -66,6 +67,7 @@ impl Params {
                 }
             }
             m.insert("max_thrust".into(), format!("{}", g.max_thrust));
+            m.insert("max_tilt".into(), format!("{}", g.max_tilt));
             m.insert("tension_compensation".into(), g.tension_compensation.to_string());
         }
         if let Some(s) = &self.scenario {
@@ -78,7 +80,8 @@ impl Params {
     }
 
     /// Parse a metadata record's map. A malformed number is an error naming
-    /// its key; gains are present only if every gain key is.
+    /// its key; gains are present only if every gain key is (`max_tilt`
+    /// aside: it defaults to [`DEFAULT_MAX_TILT`]).
     pub fn from_metadata(map: &BTreeMap<String, String>) -> Result<Params> {
         let mut rest = map.clone();
         let take_f64 = |rest: &mut BTreeMap<String, String>, key: &str| -> Result<Option<f64>> { rest.remove(key).map(|v| parse_f64(key, &v)).transpose() };
@@ -95,10 +98,11 @@ impl Params {
                 }
             }
             let max_thrust = take_f64(&mut rest, "max_thrust")?.unwrap_or_default();
+            let max_tilt = take_f64(&mut rest, "max_tilt")?.unwrap_or(DEFAULT_MAX_TILT);
             let tc = rest.remove("tension_compensation").unwrap_or_default();
             let tension_compensation =
                 tc.parse::<bool>().map_err(|_| RecordError::Param { key: "tension_compensation".into(), what: format!("{tc:?} is not true or false") })?;
-            Some(Gains { kp: v[0], kv: v[1], kr: v[2], komega: v[3], quad_mass, inertia: v[4], max_thrust, tension_compensation })
+            Some(Gains { kp: v[0], kv: v[1], kr: v[2], komega: v[3], quad_mass, inertia: v[4], max_thrust, max_tilt, tension_compensation })
         } else {
             None
         };
@@ -135,6 +139,7 @@ mod tests {
             quad_mass: 0.0365,
             inertia: Vec3::new(1.43e-5, 1.43e-5, 2.89e-5),
             max_thrust: 0.6,
+            max_tilt: 0.35,
             tension_compensation: true,
         }
     }
@@ -153,6 +158,20 @@ mod tests {
         let back = Params::from_metadata(&m).unwrap();
         assert_eq!(back, p);
         assert_eq!(back.gains.unwrap().kp.x.to_bits(), (1.0f64 / 3.0).to_bits());
+    }
+
+    #[test]
+    fn a_log_without_a_tilt_limit_reads_with_the_default() {
+        let mut p = Params::new();
+        p.quad_mass = Some(0.0365);
+        p.gains = Some(gains());
+        let mut m = p.to_metadata();
+        assert_eq!(m.remove("max_tilt").as_deref(), Some("0.35"));
+        let back = Params::from_metadata(&m).unwrap().gains.unwrap();
+        assert_eq!(back, Gains { max_tilt: DEFAULT_MAX_TILT, ..gains() });
+        m.insert("max_tilt".into(), "45deg".into());
+        let e = Params::from_metadata(&m).unwrap_err().to_string();
+        assert!(e.contains("max_tilt") && e.contains("45deg"), "{e}");
     }
 
     #[test]

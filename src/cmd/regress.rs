@@ -65,6 +65,7 @@ fn layered_config(args: &RegressArgs) -> Result<FileConfig> {
         a.komega = b.komega.or(a.komega);
         a.inertia = b.inertia.or(a.inertia);
         a.max_thrust = b.max_thrust.or(a.max_thrust);
+        a.max_tilt = b.max_tilt.or(a.max_tilt);
         a.tension_compensation = b.tension_compensation.or(a.tension_compensation);
         file.masses.quad = g.masses.quad.or(file.masses.quad);
     }

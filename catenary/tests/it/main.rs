@@ -4,3 +4,4 @@
 mod mapping_control;
 mod properties;
 mod reference;
+mod tilt_limit;

@@ -127,10 +127,12 @@ fn controller_feedback_signs_and_thrust_limit() {
     let far = sp.position - Vec3::new(0.0, 0.0, 100.0);
     let out = position_control(&gains, &sp, &far, &Vec3::zeros(), &Vec3::zeros());
     assert_eq!(out.thrust, gains.max_thrust);
-    // Far above: the desired force points down; thrust clamps to zero.
+    // Far above: the desired force points down; the thrust is zero and the
+    // attitude level (tilt_limit::far_above_the_setpoint_…).
     let far = sp.position + Vec3::new(0.0, 0.0, 100.0);
     let out = position_control(&gains, &sp, &far, &Vec3::zeros(), &Vec3::zeros());
-    assert!(out.thrust >= 0.0);
+    assert_eq!(out.thrust, 0.0);
+    assert_eq!(out.attitude_desired * Vec3::z(), Vec3::z());
 }
 
 #[test]

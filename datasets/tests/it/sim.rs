@@ -281,9 +281,9 @@ fn umbrella_truth_is_the_exact_loaded_cable() {
 
 #[test]
 fn taut_cable_is_counted_not_fatal() {
-    // A CSV reference that widens to s = 0.9999 m: within the taut margin
-    // of the 2 m cable, so the clamped model takes over.
-    let csv = "t,x,y,z,yaw,s\n0,0,0,0.4,0,0.9\n2,0,0,0.4,0,0.9999\n4,0,0,0.4,0,0.9999\n";
+    // A CSV reference at s = 0.9999 m: the quadrotors start within the taut
+    // margin of the 2 m cable, so the clamped model takes over.
+    let csv = "t,x,y,z,yaw,s\n0,0,0,0.4,0,0.9999\n4,0,0,0.4,0,0.9999\n";
     let reference = datasets::CsvReference::from_reader(csv.as_bytes(), "taut.csv").unwrap();
     let scenario = Scenario::from_reference(Arc::new(reference), 5.0);
     let config = SimConfig::for_scenario(&scenario);
@@ -292,6 +292,31 @@ fn taut_cable_is_counted_not_fatal() {
     println!("taut run: {c:?}");
     assert!(c.taut_steps > 0, "{c:?}");
     assert!(sim.bodies().iter().all(|b| b.position.iter().all(|v| v.is_finite())));
+}
+
+#[test]
+fn near_taut_the_commanded_tilt_stays_bounded() {
+    // Widening to s = 0.9999 m: near taut, the estimated cable force on the
+    // noisy ends spikes and f_d points down for a few frames. The command
+    // stays within the tilt bound, and is level at zero thrust then (the
+    // paper's z_d = f_d/|f_d| would turn the quadrotor over at full thrust).
+    let csv = "t,x,y,z,yaw,s\n0,0,0,0.4,0,0.9\n2,0,0,0.4,0,0.9999\n4,0,0,0.4,0,0.9999\n";
+    let reference = datasets::CsvReference::from_reader(csv.as_bytes(), "taut.csv").unwrap();
+    let scenario = Scenario::from_reference(Arc::new(reference), 5.0);
+    let config = SimConfig::for_scenario(&scenario);
+    let max_tilt = config.gains.max_tilt;
+    let mut downward = 0;
+    run(scenario, config, 5.0, |_, tick| {
+        for c in &tick.control {
+            let axis = c.attitude_desired * Vec3::z();
+            assert!(axis.z.clamp(-1.0, 1.0).acos() <= max_tilt + 1e-12, "t {}: axis {axis:?}", tick.frame.t);
+            if c.force_desired.z <= 0.0 {
+                downward += 1;
+                assert!(c.thrust == 0.0 && (axis - Vec3::z()).norm() < 1e-15, "t {}: {c:?}", tick.frame.t);
+            }
+        }
+    });
+    assert!(downward > 0, "f_d never pointed down: the case is not exercised");
 }
 
 #[test]
