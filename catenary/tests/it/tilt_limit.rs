@@ -114,6 +114,11 @@ fn force() -> impl Strategy<Value = Vec3> {
     (-20.0..20.0f64, -20.0..20.0f64, -20.0..20.0f64).prop_map(|(x, y, z)| Vec3::new(x, y, z))
 }
 
+/// A force with an upward part of at least 1 mN.
+fn upward_force() -> impl Strategy<Value = Vec3> {
+    (-20.0..20.0f64, -20.0..20.0f64, 1e-3..20.0f64).prop_map(|(x, y, z)| Vec3::new(x, y, z))
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(1024))]
 
@@ -132,8 +137,7 @@ proptest! {
     /// vertical part of f_d and the direction of its horizontal part, and is
     /// f_d itself inside the bound.
     #[test]
-    fn the_vertical_part_and_the_heading_of_the_force_are_kept(f in force(), max_tilt in 0.05..1.55f64) {
-        prop_assume!(f.z > 1e-3);
+    fn the_vertical_part_and_the_heading_of_the_force_are_kept(f in upward_force(), max_tilt in 0.05..1.55f64) {
         let out = commanding(&unclamped(max_tilt), f);
         let t = thrust_vector(&out);
         let scale = f.norm();
