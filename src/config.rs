@@ -26,7 +26,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use catenary::{Catenary, Gains, Vec3};
+use catenary::{Catenary, Compact, Gains, Vec3};
 use clap::Args;
 use serde::Deserialize;
 
@@ -229,17 +229,17 @@ fn check_gains(g: &Gains) -> Result<()> {
     let vectors = [("kp", g.kp), ("kv", g.kv), ("kr", g.kr), ("komega", g.komega), ("inertia", g.inertia)];
     for (name, v) in vectors {
         if !v.iter().all(|x| x.is_finite() && *x >= 0.0) {
-            bail!("{name} must be finite and ≥ 0, got [{}, {}, {}]", v.x, v.y, v.z);
+            bail!("{name} must be finite and ≥ 0, got [{}, {}, {}]", Compact(v.x), Compact(v.y), Compact(v.z));
         }
     }
     if !(g.quad_mass.is_finite() && g.quad_mass > 0.0) {
-        bail!("quad mass must be positive, got {} kg", g.quad_mass);
+        bail!("quad mass must be positive, got {} kg", Compact(g.quad_mass));
     }
     if !(g.max_thrust.is_finite() && g.max_thrust > 0.0) {
-        bail!("max_thrust must be positive, got {} N", g.max_thrust);
+        bail!("max_thrust must be positive, got {} N", Compact(g.max_thrust));
     }
     if !(g.max_tilt > 0.0 && g.max_tilt <= std::f64::consts::FRAC_PI_2) {
-        bail!("max_tilt must be in (0, π/2] rad, got {} rad", g.max_tilt);
+        bail!("max_tilt must be in (0, π/2] rad, got {} rad", Compact(g.max_tilt));
     }
     Ok(())
 }

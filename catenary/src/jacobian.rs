@@ -152,7 +152,7 @@ impl Shape {
     ///
     /// Errors: non-finite input or a shape not solved by `between`
     /// (`NonFinite`), non-positive length, ends vertically aligned
-    /// (`NonPositiveSpan`), ends at least `length` apart (`Taut`), an entry
+    /// (`VerticalEnds`), ends at least `length` apart (`Taut`), an entry
     /// that overflows (`NonFinite`; only for cables folded beyond ξ ≈ 350):
     /// where the lowest point is not differentiable or not defined. At the
     /// kink itself (vertex exactly at an end) it returns the vertex's one-sided
@@ -199,6 +199,9 @@ impl Shape {
         let chord2 = (self.end_b - self.end_a).norm_squared();
         if chord2 >= length * length {
             return Err(CatenaryError::Taut { distance: chord2.sqrt(), length });
+        }
+        if self.span == 0.0 {
+            return Err(CatenaryError::VerticalEnds);
         }
         if !(self.span > 0.0 && self.span.is_finite()) {
             return Err(CatenaryError::NonPositiveSpan { half_span: 0.5 * self.span });

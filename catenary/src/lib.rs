@@ -43,7 +43,7 @@ pub mod shape;
 pub mod solve;
 
 pub use controller::{ControlOutput, DEFAULT_MAX_TILT, Gains, QuadState, attitude_moment, desired_attitude, limit_tilt, position_control};
-pub use error::CatenaryError;
+pub use error::{CatenaryError, Compact};
 pub use estimator::{Estimate, EstimatorKind, estimate, estimate_loaded, yaw_of};
 pub use jacobian::{LowestPointJacobian, Uncertainty};
 pub use loaded::{Hook, Load, LoadedShape};

@@ -174,7 +174,7 @@ impl Catenary {
     /// (see the module docs for the equations).
     ///
     /// Errors: those of [`Catenary::between`] (non-finite input, non-positive
-    /// length, ends vertically aligned: `NonPositiveSpan`, ends at least a
+    /// length, ends vertically aligned: `VerticalEnds`, ends at least a
     /// cable length apart: `Taut`); a non-finite or negative load mass; a
     /// fixed hook's arc length not finite or not in (0, ℓ)
     /// (`HookOffCable`); a load on a massless cable (`MasslessCable`);

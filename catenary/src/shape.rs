@@ -88,8 +88,10 @@ impl Catenary {
     /// The shape of this cable hanging between `a` and `b`.
     ///
     /// Errors: non-finite input, non-positive length, ends at the same
-    /// horizontal position (a vertical cable: `NonPositiveSpan`), or ends at
-    /// least a cable length apart (`Taut`).
+    /// horizontal position (a vertical cable: `VerticalEnds`), ends at
+    /// least a cable length apart (`Taut`), or a cable so much longer than
+    /// its span that the shape overflows double precision (`TooLong`:
+    /// ℓ beyond about 10¹⁵⁴ m, or ℓ/span beyond about 10³⁰⁵).
     pub fn between(&self, a: &Vec3, b: &Vec3) -> Result<Shape, CatenaryError> {
         self.validate()?;
         if !a.iter().all(|v| v.is_finite()) {
@@ -107,13 +109,21 @@ impl Catenary {
             return Err(CatenaryError::Taut { distance: chord, length: l });
         }
         if d <= 0.0 {
-            return Err(CatenaryError::NonPositiveSpan { half_span: 0.5 * d });
+            return Err(CatenaryError::VerticalEnds);
         }
         // q = sqrt(ℓ² − h²) and q − d = (ℓ − c)(ℓ + c)/(q + d), both without cancellation.
         let q = ((l - h) * (l + h)).sqrt();
         let gap = (l - chord) * (l + chord) / (q + d);
-        let xi = xi_from_lambda(lambda_of(d, q, gap));
+        if !(q.is_finite() && gap.is_finite()) {
+            return Err(CatenaryError::TooLong { length: l, span: d });
+        }
+        let lambda = lambda_of(d, q, gap);
+        let xi = xi_from_lambda(lambda);
         let ca = 0.5 * d / xi;
+        // ξ → ∞ (q/d overflows): too long; ξ → 0 (the gap underflows): taut.
+        if lambda == f64::INFINITY || ca == 0.0 {
+            return Err(CatenaryError::TooLong { length: l, span: d });
+        }
         if !(ca.is_finite() && ca > 0.0) {
             return Err(CatenaryError::Taut { distance: chord, length: l });
         }
@@ -142,6 +152,11 @@ impl Catenary {
         // sinh(u0/a) = 2 sinh(u0/2a) cosh(u0/2a), from s0.
         let arc_a = -ca * 2.0 * s0 * s0.mul_add(s0, 1.0).sqrt();
         let arc_b = ca * ((d - u0) / ca).sinh();
+        let arc_length = 2.0 * ca * sinh_xi * (l / q);
+        let finite = |v: &Vec3| v.iter().all(|c| c.is_finite());
+        if !(finite(&vertex) && finite(&force_a) && finite(&force_b) && arc_length.is_finite() && arc_a.is_finite() && arc_b.is_finite()) {
+            return Err(CatenaryError::TooLong { length: l, span: d });
+        }
         Ok(Shape {
             a: ca,
             end_a: *a,
@@ -152,7 +167,7 @@ impl Catenary {
             sag,
             // = arc_b − arc_a = 2a sinh ξ cosh β, without the cancellation of the
             // difference when the vertex lies far outside (steep, nearly taut cables).
-            arc_length: 2.0 * ca * sinh_xi * (l / q),
+            arc_length,
             force_a,
             force_b,
             direction: dir,

@@ -3,7 +3,7 @@
 //! `replay` refuse bad values with the same one-line messages (exit 2).
 
 use anyhow::{Result, bail};
-use catenary::{Catenary, G, Gains, Hook, Load};
+use catenary::{Catenary, Compact, G, Gains, Hook, Load};
 
 /// `sliding` or `fixed:L1` (L1 in metres from A, in (0, ℓ)) for a cable of
 /// `length` metres.
@@ -19,7 +19,7 @@ pub fn parse_hook(text: &str, length: f64) -> Result<Hook> {
         Err(_) => bail!("--hook {text}: {l1:?} is not a number of metres"),
     };
     if !(arc_length.is_finite() && arc_length > 0.0 && arc_length < length) {
-        bail!("--hook {text}: the hook must be on the cable, at an arc length in (0, {length}) m from A");
+        bail!("--hook {text}: the hook must be on the cable, at an arc length in (0, {}) m from A", Compact(length));
     }
     Ok(Hook::Fixed { arc_length })
 }
@@ -27,7 +27,7 @@ pub fn parse_hook(text: &str, length: f64) -> Result<Hook> {
 /// A load mass from `flag`: finite and not negative, kilograms.
 pub fn check_mass(flag: &str, kg: f64) -> Result<f64> {
     if !kg.is_finite() || kg < 0.0 {
-        bail!("{flag} {kg}: the load's mass must be a non-negative number of kilograms");
+        bail!("{flag} {}: the load's mass must be a non-negative number of kilograms", Compact(kg));
     }
     Ok(kg)
 }
@@ -44,10 +44,10 @@ pub fn check_liftable(flag: &str, load: &Load, gains: &Gains, cable: &Catenary) 
     if load.mass > max {
         bail!(
             "{flag} {}: the quadrotors cannot lift it (two of {} kg with {:.3} N of thrust each hold up at most {:.3} kg besides the cable)",
-            load.mass,
-            gains.quad_mass,
-            gains.max_thrust,
-            max.max(0.0)
+            Compact(load.mass),
+            Compact(gains.quad_mass),
+            Compact(gains.max_thrust),
+            Compact(max.max(0.0))
         );
     }
     Ok(())

@@ -6,7 +6,7 @@
 //! plus the hook and its arc length from A.
 
 use anyhow::{Context, bail};
-use catenary::{Catenary, G, Load, LoadedShape, LowestPointJacobian, Shape, Vec3};
+use catenary::{Catenary, Compact, G, Load, LoadedShape, LowestPointJacobian, Shape, Vec3};
 use serde_json::json;
 
 use crate::cli::Global;
@@ -78,7 +78,7 @@ pub fn run(args: ShapeArgs, _global: &Global) -> anyhow::Result<()> {
     if let Some(kg) = args.load {
         return run_loaded(&args, &cable, kg);
     }
-    let shape = cable.between(&args.a, &args.b).context("shape")?;
+    let shape = cable.between(&args.a, &args.b).with_context(|| inputs(&args))?;
     tracing::debug!(a = shape.a, "catenary solved");
     let points = args.points.map(|n| shape.sample(n as usize));
     let unit = if args.mass.is_some() { "N" } else { "per unit weight (w = 1 N/m)" };
@@ -90,15 +90,23 @@ pub fn run(args: ShapeArgs, _global: &Global) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The flags that fix the geometry, for an error's context:
+/// `--a X,Y,Z --b X,Y,Z --length L [--mass KG]`, numbers compact.
+fn inputs(args: &ShapeArgs) -> String {
+    let point = |v: &Vec3| format!("{},{},{}", Compact(v.x), Compact(v.y), Compact(v.z));
+    let mass = args.mass.map_or(String::new(), |m| format!(" --mass {}", Compact(m)));
+    format!("--a {} --b {} --length {}{mass}", point(&args.a), point(&args.b), Compact(args.length))
+}
+
 /// `--load`: the loaded catenary.
 fn run_loaded(args: &ShapeArgs, cable: &Catenary, kg: f64) -> anyhow::Result<()> {
     let mass = load_args::check_mass("--load", kg)?;
     if !(cable.mass.is_finite() && cable.mass > 0.0) {
-        bail!("--mass {}: a load needs a cable of positive mass (a massless cable with a load is two straight segments)", cable.mass);
+        bail!("--mass {}: a load needs a cable of positive mass (a massless cable with a load is two straight segments)", Compact(cable.mass));
     }
     let hook = load_args::parse_hook(&args.hook, args.length)?;
     let load = Load { mass, hook };
-    let shape = cable.between_loaded(&args.a, &args.b, &load).context("shape")?;
+    let shape = cable.between_loaded(&args.a, &args.b, &load).with_context(|| inputs(args))?;
     tracing::debug!(a = shape.a, iterations = shape.iterations, "loaded catenary solved");
     let points = args.points.map(|n| shape.sample(n as usize));
     if args.json {
@@ -147,24 +155,24 @@ fn loaded_json(cable: &Catenary, load: &Load, shape: &LoadedShape, points: Optio
 }
 
 fn print_loaded_text(load: &Load, shape: &LoadedShape, points: Option<&[Vec3]>) {
-    println!("a              {:.12} m", shape.a);
+    println!("a              {:.12} m", Compact(shape.a));
     println!(
         "load           {} kg on a {} hook",
-        load.mass,
+        Compact(load.mass),
         match load.hook {
             catenary::Hook::Sliding => "sliding",
             catenary::Hook::Fixed { .. } => "fixed",
         }
     );
-    println!("hook           {} m, {:.12} m along the cable from A", fmt3(&shape.hook), shape.hook_arc_length);
+    println!("hook           {} m, {:.12} m along the cable from A", fmt3(&shape.hook), Compact(shape.hook_arc_length));
     println!("lowest point   {} m{}", fmt3(&shape.lowest_point), if shape.lowest_point == shape.hook { " (the hook)" } else { "" });
-    println!("sag            {:.12} m below the higher end", shape.end_a.z.max(shape.end_b.z) - shape.lowest_point.z);
+    println!("sag            {:.12} m below the higher end", Compact(shape.end_a.z.max(shape.end_b.z) - shape.lowest_point.z));
     println!("force on A     {} N", fmt3(&shape.force_a));
     println!("force on B     {} N", fmt3(&shape.force_b));
     if let Some(points) = points {
         println!("points ({}, along the cable through the hook, m):", points.len());
         for p in points {
-            println!("  {:.9} {:.9} {:.9}", p.x, p.y, p.z);
+            println!("  {:.9} {:.9} {:.9}", Compact(p.x), Compact(p.y), Compact(p.z));
         }
     }
 }
@@ -208,22 +216,22 @@ fn jacobian_json(j: &LowestPointJacobian) -> serde_json::Value {
 }
 
 fn fmt3(v: &Vec3) -> String {
-    // `+ 0.0` prints −0 as 0.
-    format!("({:.9}, {:.9}, {:.9})", v.x + 0.0, v.y + 0.0, v.z + 0.0)
+    // `+ 0.0` prints −0 as 0; `Compact` keeps a huge coordinate short.
+    format!("({:.9}, {:.9}, {:.9})", Compact(v.x + 0.0), Compact(v.y + 0.0), Compact(v.z + 0.0))
 }
 
 fn print_text(shape: &Shape, unit: &str, points: Option<&[Vec3]>) {
-    println!("a              {:.12} m", shape.a);
+    println!("a              {:.12} m", Compact(shape.a));
     println!("lowest point   {} m", fmt3(&shape.lowest_point));
     println!("vertex inside  {}", if shape.vertex_inside { "yes" } else { "no (the lowest point is the lower end)" });
     println!("vertex         {} m", fmt3(&shape.vertex));
-    println!("sag            {:.12} m below the higher end", shape.sag);
+    println!("sag            {:.12} m below the higher end", Compact(shape.sag));
     println!("force on A     {} {unit}", fmt3(&shape.force_a));
     println!("force on B     {} {unit}", fmt3(&shape.force_b));
     if let Some(points) = points {
         println!("points ({}, equally spaced along the cable, m):", points.len());
         for p in points {
-            println!("  {:.9} {:.9} {:.9}", p.x, p.y, p.z);
+            println!("  {:.9} {:.9} {:.9}", Compact(p.x), Compact(p.y), Compact(p.z));
         }
     }
 }

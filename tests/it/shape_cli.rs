@@ -106,11 +106,44 @@ fn impossible_geometry_exits_2_with_one_line() {
     }
     let err = String::from_utf8(catbench(cases[0]).stderr).unwrap();
     assert!(err.contains("cable length"), "{err}");
+    // One end above the other: said so, naming the flags, not as a "half-span".
+    let err = String::from_utf8(catbench(cases[2]).stderr).unwrap();
+    assert!(err.contains("vertically aligned") && err.contains("--a 0,0,0 --b 0,0,1") && !err.contains("half-span"), "{err}");
     // A malformed point is a usage error (clap's format): exit 2, naming the flag.
     let out = catbench(&["shape", "--a", "0,0", "--b", "0,1,1", "--length", "2"]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(err.lines().next().unwrap().contains("--a"), "{err}");
+}
+
+/// The longest run of decimal digits in `text`.
+fn longest_digit_run(text: &str) -> usize {
+    text.split(|c: char| !c.is_ascii_digit()).map(str::len).max().unwrap_or(0)
+}
+
+#[test]
+fn extreme_numbers_are_printed_compactly() {
+    // 1e308 m over 0.8 m: beyond double precision (ℓ² overflows), said in
+    // one line with the length as 1e308, not 309 digits, and not as taut.
+    let out = catbench(&["shape", "--a", "0,-0.4,1", "--b", "0,0.4,1.2", "--length", "1e308"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(out.stdout.is_empty());
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert_eq!(err.trim_end().lines().count(), 1, "{err:?}");
+    assert!(err.contains("--length 1e308") && err.contains("double precision") && !err.contains("apart"), "{err}");
+    assert!(longest_digit_run(&err) < 20, "{err}");
+    // A tiny length is taut, with the length as 1e-300.
+    let err = String::from_utf8(catbench(&["shape", "--a", "0,-0.4,1", "--b", "0,0.4,1.2", "--length", "1e-300"]).stderr).unwrap();
+    assert!(err.contains("cable length 1e-300 m") && longest_digit_run(&err) < 20, "{err}");
+    // 1e150 m is within range: the text output prints its sag (≈ ℓ/2) and
+    // the vertical forces in scientific notation, every other number as before.
+    let out = catbench(&["shape", "--a", "0,-0.4,1", "--b", "0,0.4,1.2", "--length", "1e150"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(longest_digit_run(&text) < 20, "{text}");
+    let sag = text.lines().find(|l| l.starts_with("sag")).unwrap();
+    let value: f64 = sag.split_whitespace().nth(1).unwrap().parse().unwrap();
+    assert!((value / 5e149 - 1.0).abs() < 1e-9, "{sag}");
 }
 
 #[test]

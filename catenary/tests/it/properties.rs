@@ -160,12 +160,29 @@ proptest! {
     }
 }
 
+/// Lengths the arithmetic cannot hold (ℓ² overflows beyond about 10¹⁵⁴ m, or
+/// sinh(ξ) beyond ℓ/span ≈ 10³⁰⁵) are `TooLong`, not `Taut`; a long cable
+/// within range still balances its weight.
+#[test]
+fn a_cable_beyond_double_precision_is_too_long_not_taut() {
+    let (a, b) = (Vec3::new(0.0, -0.4, 1.0), Vec3::new(0.0, 0.4, 1.2));
+    for length in [1e160, 1e308] {
+        let r = Catenary { length, mass: 1.0 }.between(&a, &b);
+        assert!(matches!(r, Err(CatenaryError::TooLong { length: l, span }) if l == length && span == 0.8), "{length:e}: {r:?}");
+    }
+    let r = Catenary { length: 1e100, mass: 1.0 }.between(&Vec3::zeros(), &Vec3::new(0.0, 1e-210, 0.0));
+    assert!(matches!(r, Err(CatenaryError::TooLong { .. })), "{r:?}");
+    let shape = Catenary { length: 1e150, mass: 1.0 }.between(&a, &b).unwrap();
+    assert!((shape.force_a.z + shape.force_b.z + G).abs() < 1e-12 * G, "{:?} {:?}", shape.force_a, shape.force_b);
+}
+
 #[test]
 fn vertical_cable_is_a_typed_error() {
     let cable = Catenary { length: 2.0, mass: 0.1 };
     let a = Vec3::new(1.0, 2.0, 0.0);
-    assert_eq!(cable.between(&a, &Vec3::new(1.0, 2.0, 1.0)), Err(CatenaryError::NonPositiveSpan { half_span: 0.0 }));
-    assert!(matches!(cable.between(&a, &a), Err(CatenaryError::NonPositiveSpan { .. })));
+    assert_eq!(cable.between(&a, &Vec3::new(1.0, 2.0, 1.0)), Err(CatenaryError::VerticalEnds));
+    assert_eq!(cable.between(&a, &a), Err(CatenaryError::VerticalEnds));
+    assert_eq!(estimate(EstimatorKind::Paper, &cable, &a, &Vec3::new(1.0, 2.0, 1.0)).unwrap_err(), CatenaryError::VerticalEnds);
     assert!(matches!(solve_a(0.0, 1.0), Err(CatenaryError::NonPositiveSpan { .. })));
     assert!(matches!(solve_a(0.5, 1.0), Err(CatenaryError::Taut { .. })));
     assert!(matches!(solve_a(f64::NAN, 1.0), Err(CatenaryError::NonFinite { .. })));
@@ -366,12 +383,12 @@ fn jacobian_errors_are_typed() {
     let cable = Catenary { length: 2.0, mass: 0.1 };
     let a = Vec3::new(1.0, 2.0, 0.0);
     let vertical = cable.lowest_point_jacobian(&a, &Vec3::new(1.0, 2.0, 1.0));
-    assert_eq!(vertical, Err(CatenaryError::NonPositiveSpan { half_span: 0.0 }));
+    assert_eq!(vertical, Err(CatenaryError::VerticalEnds));
     let taut = cable.lowest_point_jacobian(&a, &(a + Vec3::new(2.0, 0.0, 0.0)));
     assert!(matches!(taut, Err(CatenaryError::Taut { .. })), "{taut:?}");
     let nan = cable.lowest_point_jacobian(&a, &Vec3::new(f64::NAN, 0.0, 0.0));
     assert_eq!(nan, Err(CatenaryError::NonFinite { field: "end B" }));
-    assert!(matches!(catenary::Shape::default().lowest_point_jacobian(1.0), Err(CatenaryError::NonPositiveSpan { .. })));
+    assert_eq!(catenary::Shape::default().lowest_point_jacobian(1.0), Err(CatenaryError::VerticalEnds));
     let shape = cable.between(&a, &Vec3::new(2.0, 2.5, 0.3)).unwrap();
     assert!(shape.lowest_point_jacobian(2.0).is_ok());
     assert_eq!(shape.lowest_point_jacobian(f64::INFINITY), Err(CatenaryError::NonFinite { field: "cable length" }));
@@ -655,7 +672,7 @@ proptest! {
                 | (Err(CatenaryError::NegativeLoad { .. }), 1)
                 | (Err(CatenaryError::HookOffCable { .. }), 3 | 4)
                 | (Err(CatenaryError::Taut { .. } | CatenaryError::NonPositiveLength { .. }), 5)
-                | (Err(CatenaryError::NonPositiveSpan { .. } | CatenaryError::Taut { .. }), 6)
+                | (Err(CatenaryError::VerticalEnds | CatenaryError::Taut { .. }), 6)
                 | (Err(CatenaryError::MasslessCable { .. }), 7)
         );
         prop_assert!(ok, "case {which}: {result:?}");
