@@ -16,6 +16,7 @@
 //! kp = 0.825          # N/m
 //! kv = [0.594, 0.594, 0.594]  # N·s/m
 //! max_thrust = 4.0    # N
+//! max_tilt = 0.785    # rad, in (0, π/2]; default π/4 (45°)
 //! tension_compensation = true
 //! [topics]
 //! pose_a = "/cf1/pose"
@@ -95,6 +96,8 @@ pub struct GainsConfig {
     pub inertia: Option<Axes>,
     /// Thrust limit per quadrotor, N.
     pub max_thrust: Option<f64>,
+    /// Tilt limit, rad (`catenary::Gains::max_tilt`).
+    pub max_tilt: Option<f64>,
     pub tension_compensation: Option<bool>,
 }
 
@@ -190,6 +193,7 @@ pub fn overrides(file: &FileConfig, flags: &FlightArgs) -> Overrides {
         komega: g.komega.map(Axes::vector),
         inertia: g.inertia.map(Axes::vector),
         max_thrust: g.max_thrust,
+        max_tilt: g.max_tilt,
         tension_compensation: g.tension_compensation,
     };
     let from_flags = GainOverrides {
@@ -244,6 +248,19 @@ mod tests {
         let meta = record::Params { cable_length: Some(2.0), cable_mass: Some(0.0076), gains: Some(g), ..Default::default() };
         let (_, gains) = resolve(&meta, &FileConfig::default(), &FlightArgs::default(), Path::new("x.mcap")).unwrap();
         assert_eq!(gains, g);
+    }
+
+    #[test]
+    fn the_tilt_limit_comes_from_the_file_in_radians() {
+        let meta = record::Params { cable_length: Some(2.0), ..Default::default() };
+        let r = resolve(&meta, &FileConfig::default(), &FlightArgs::default(), Path::new("x.mcap")).unwrap();
+        assert_eq!(r.1.max_tilt, catenary::DEFAULT_MAX_TILT);
+        let r = resolve(&meta, &file("[gains]\nmax_tilt = 0.5\n").unwrap(), &FlightArgs::default(), Path::new("x.mcap")).unwrap();
+        assert_eq!(r.1.max_tilt, 0.5);
+        // Degrees by mistake: one message naming the key and the unit.
+        let e = resolve(&meta, &file("[gains]\nmax_tilt = 45\n").unwrap(), &FlightArgs::default(), Path::new("x.mcap")).unwrap_err();
+        let msg = format!("{e:#}");
+        assert!(msg.contains("max_tilt") && msg.contains("rad") && msg.contains("45"), "{msg}");
     }
 
     #[test]

@@ -20,9 +20,9 @@
 //!   one horizontal tension: hook, lowest point, end forces, arc length to
 //!   the hook, [`LoadedShape::sample`]);
 //! - [`map_setpoint`]: a [`CatenarySetpoint`] (x_C, ψ, s and their
-//!   derivatives) to the two quadrotors' [`QuadSetpoint`]s (paper eqs. 6–10);
-//! - [`position_control`] and [`attitude_moment`] with [`Gains`] (eq. 11
-//!   corrected; Lee et al. 2010);
+//!   derivatives) to the two quadrotors' [`QuadSetpoint`]s (paper eqs. 5–10);
+//! - [`position_control`] and [`attitude_moment`] with [`Gains`] (eq. 13
+//!   corrected, the tilt bounded by [`limit_tilt`]; Lee et al. 2010);
 //! - [`Reference`], a desired trajectory of flight time (the scenarios
 //!   implement it in `datasets`), and [`VelocityFilter`], the controller's
 //!   velocity from mocap positions (the simulator and the replay share it);
@@ -47,8 +47,8 @@ pub mod shape;
 pub mod solve;
 pub mod velocity_filter;
 
-pub use controller::{ControlOutput, Gains, QuadState, attitude_moment, desired_attitude, position_control};
-pub use error::CatenaryError;
+pub use controller::{ControlOutput, DEFAULT_MAX_TILT, Gains, QuadState, attitude_moment, desired_attitude, limit_tilt, position_control};
+pub use error::{CatenaryError, Compact};
 pub use estimator::{Estimate, EstimatorKind, estimate, estimate_loaded, yaw_of};
 pub use jacobian::{LowestPointJacobian, Uncertainty};
 pub use loaded::{Hook, Load, LoadedShape};

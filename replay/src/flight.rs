@@ -23,7 +23,7 @@
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 
-use catenary::{Catenary, CatenaryError, EstimatorKind, G, Gains, Hook, Load, Vec3};
+use catenary::{Catenary, CatenaryError, Compact, EstimatorKind, G, Gains, Hook, Load, Vec3};
 use record::{FlightInput, Params, TopicMap};
 
 use crate::associate::AssociationConfig;
@@ -83,6 +83,8 @@ pub struct GainOverrides {
     pub inertia: Option<Vec3>,
     /// Thrust limit per quadrotor, N.
     pub max_thrust: Option<f64>,
+    /// Largest tilt of the thrust from vertical, rad.
+    pub max_tilt: Option<f64>,
     pub tension_compensation: Option<bool>,
 }
 
@@ -96,6 +98,7 @@ impl GainOverrides {
             komega: self.komega.or(under.komega),
             inertia: self.inertia.or(under.inertia),
             max_thrust: self.max_thrust.or(under.max_thrust),
+            max_tilt: self.max_tilt.or(under.max_tilt),
             tension_compensation: self.tension_compensation.or(under.tension_compensation),
         }
     }
@@ -108,6 +111,7 @@ impl GainOverrides {
         g.komega = pick(self.komega, g.komega);
         g.inertia = pick(self.inertia, g.inertia);
         g.max_thrust = self.max_thrust.unwrap_or(g.max_thrust);
+        g.max_tilt = self.max_tilt.unwrap_or(g.max_tilt);
         g.tension_compensation = self.tension_compensation.unwrap_or(g.tension_compensation);
     }
 }
@@ -148,10 +152,14 @@ pub enum FlightError {
     Metadata { key: &'static str, value: String },
     #[error("--hook needs a load: give --load KG|auto (the log has no load_mass)")]
     HookWithoutLoad,
-    #[error("--hook fixed:{arc_length}: the hook must be on the cable, at an arc length in (0, {length}) m from A")]
+    #[error("--hook fixed:{}: the hook must be on the cable, at an arc length in (0, {}) m from A", Compact(*arc_length), Compact(*length))]
     HookOffCable { arc_length: f64, length: f64 },
     #[error(
-        "--load {mass}: the quadrotors cannot lift it (two of {quad_mass} kg with {max_thrust:.3} N of thrust each hold up at most {max:.3} kg besides the cable)"
+        "--load {}: the quadrotors cannot lift it (two of {} kg with {:.3} N of thrust each hold up at most {:.3} kg besides the cable)",
+        Compact(*mass),
+        Compact(*quad_mass),
+        Compact(*max_thrust),
+        Compact(*max)
     )]
     TooHeavy { mass: f64, quad_mass: f64, max_thrust: f64, max: f64 },
     #[error("{}: no /catenary/setpoint in the log: give --reference NAME|FILE.csv", log.display())]
@@ -282,14 +290,17 @@ fn check_gains(g: &Gains) -> Result<(), String> {
     let vectors = [("kp", g.kp), ("kv", g.kv), ("kr", g.kr), ("komega", g.komega), ("inertia", g.inertia)];
     for (name, v) in vectors {
         if !v.iter().all(|x| x.is_finite() && *x >= 0.0) {
-            return Err(format!("{name} must be finite and ≥ 0, got [{}, {}, {}]", v.x, v.y, v.z));
+            return Err(format!("{name} must be finite and ≥ 0, got [{}, {}, {}]", Compact(v.x), Compact(v.y), Compact(v.z)));
         }
     }
     if !(g.quad_mass.is_finite() && g.quad_mass > 0.0) {
-        return Err(format!("quad mass must be positive, got {} kg", g.quad_mass));
+        return Err(format!("quad mass must be positive, got {} kg", Compact(g.quad_mass)));
     }
     if !(g.max_thrust.is_finite() && g.max_thrust > 0.0) {
-        return Err(format!("max_thrust must be positive, got {} N", g.max_thrust));
+        return Err(format!("max_thrust must be positive, got {} N", Compact(g.max_thrust)));
+    }
+    if !(g.max_tilt > 0.0 && g.max_tilt <= std::f64::consts::FRAC_PI_2) {
+        return Err(format!("max_tilt must be in (0, π/2] rad, got {} rad", Compact(g.max_tilt)));
     }
     Ok(())
 }

@@ -3,7 +3,7 @@
 //! `replay` refuse bad values with the same one-line messages (exit 2).
 
 use anyhow::{Result, bail};
-use catenary::{Catenary, Gains, Hook, Load};
+use catenary::{Catenary, Compact, Gains, Hook, Load};
 use replay::LoadChoice;
 
 /// `sliding` or `fixed:L1` (L1 in metres from A, in (0, ℓ)) for a cable of
@@ -20,7 +20,7 @@ pub fn parse_hook(text: &str, length: f64) -> Result<Hook> {
         Err(_) => bail!("--hook {text}: {l1:?} is not a number of metres"),
     };
     if !(arc_length.is_finite() && arc_length > 0.0 && arc_length < length) {
-        let range = if length.is_finite() { format!("in (0, {length}) m") } else { "> 0 m".into() };
+        let range = if length.is_finite() { format!("in (0, {}) m", Compact(length)) } else { "> 0 m".into() };
         bail!("--hook {text}: the hook must be on the cable, at an arc length {range} from A");
     }
     Ok(Hook::Fixed { arc_length })
@@ -29,7 +29,7 @@ pub fn parse_hook(text: &str, length: f64) -> Result<Hook> {
 /// A load mass from `flag`: finite and not negative, kilograms.
 pub fn check_mass(flag: &str, kg: f64) -> Result<f64> {
     if !kg.is_finite() || kg < 0.0 {
-        bail!("{flag} {kg}: the load's mass must be a non-negative number of kilograms");
+        bail!("{flag} {}: the load's mass must be a non-negative number of kilograms", Compact(kg));
     }
     Ok(kg)
 }
