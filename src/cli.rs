@@ -54,7 +54,7 @@ pub enum Command {
     Replay(cmd::replay::ReplayArgs),
     /// Controller CI on a recorded flight: rerun and compare with the logged outputs, or with a baseline.
     #[command(
-        after_help = "Examples:\n  catbench regress flight.mcap\n  catbench regress flight.mcap --gains new-gains.toml\n  catbench regress flight.mcap --baseline stats.json"
+        after_help = "Examples:\n  catbench regress flight.mcap\n  catbench regress flight.mcap --gains new-gains.toml\n  catbench regress flight.mcap --baseline stats.json\n  catbench regress flight.mcap --closed-loop --gains new-gains.toml --seeds 5 --json cl.json --report cl.html\n  catbench regress flight.mcap --closed-loop --cable chain --load 0.02 --check z.rmse,z.mean\n\nWith --closed-loop, --load KG is the candidate's load (the recorded flight keeps the log's own)."
     )]
     Regress(cmd::regress::RegressArgs),
     /// A log's topics, counts, rates, duration, parameters, mocap dropouts and damage.

@@ -185,6 +185,18 @@ impl ErrorStats {
         }
     }
 
+    /// The statistic named as in [`ErrorStats::entries`] (`z.rmse` …).
+    pub fn get(&self, name: &str) -> Option<f64> {
+        self.entries().into_iter().find(|(n, _)| n == name).map(|(_, v)| v)
+    }
+
+    /// The names of [`ErrorStats::entries`], `x.mean` to `position_norm.sse`.
+    pub fn names() -> impl Iterator<Item = String> {
+        let a = AxisStats::default();
+        let n = NormStats { rmse: 0.0, mean: 0.0, median: 0.0, std: 0.0, min: 0.0, max: 0.0, sse: 0.0 };
+        ErrorStats { x: a, y: a, z: a, psi: a, s: a, position_norm: n }.entries().into_iter().map(|(name, _)| name)
+    }
+
     /// Every statistic as (`"x.mean"`-style name, value), in JSON order.
     pub fn entries(&self) -> Vec<(String, f64)> {
         let mut out = Vec::with_capacity(42);

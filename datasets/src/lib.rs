@@ -10,16 +10,20 @@
 //!   the online estimator) configured by [`SimConfig`].
 //! - [`log`]: [`simulate_to_log`] records a simulated flight through the
 //!   `record` crate's recorder, ground truth on `/sim/…`.
+//! - [`closed_loop`]: a recorded flight flown again ([`FlightPlan`]), as it
+//!   was or with other gains, cable or load.
 
+pub mod closed_loop;
 pub mod error;
 pub mod log;
 pub mod scenario;
 pub mod sim;
 
+pub use closed_loop::{Assumption, CableChange, Changes, FlightPlan, LoggedReference, MeasuredMocap, RecordedReference, Recording};
 pub use error::{ScenarioError, SimError};
 pub use log::{LoadTimes, LogOptions, Progress, SimSummary, load_times, simulate_to_log};
 pub use scenario::{
     BUILTIN_NAMES, CableKind, CsvReference, Flower, Hover, Line, MinSnap, Payload, Pickup, Reference, Scenario, Stand, Transport, Umbrella, builtin,
 };
 pub use sim::config::SimConfig;
-pub use sim::{ControlTick, SimCounters, Simulator};
+pub use sim::{ControlTick, SimCounters, Simulator, Start};

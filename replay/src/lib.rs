@@ -15,9 +15,13 @@
 //! - [`skip`]: bad samples, counted per reason and reported to the sinks;
 //! - [`log_source`]: a flight log or foreign bag as a source;
 //! - [`mcap_sink`]: `--mcap`, the replay written back as a flight log;
-//! - [`regress`]: re-run vs logged controller outputs.
+//! - [`regress`]: re-run vs logged controller outputs;
+//! - [`closed_loop`]: a recorded flight flown again in the simulator, as a
+//!   source ([`SimSource`]), and what the replay of the recording tells it
+//!   ([`FlightProbe`]).
 
 pub mod associate;
+pub mod closed_loop;
 pub mod event;
 pub mod frame;
 pub mod load;
@@ -37,6 +41,7 @@ pub mod uncertainty;
 pub mod velocity;
 
 pub use associate::{AssociationConfig, Associator};
+pub use closed_loop::{FlightOutcome, FlightProbe, SimSource, fly, flight_config};
 pub use event::{Event, IterSource, Source, SourceError};
 pub use frame::{Errors, Frame, LowestPointUncertainty, MeasuredNoise, Pose, Sample, Truth};
 pub use load::{FrameLoad, LoadEstimator, LoadSetting};

@@ -1,5 +1,6 @@
 //! One module per subcommand: its clap arguments and its `run`.
 
+pub mod closed_loop;
 pub mod completions;
 pub mod demo;
 pub mod import;

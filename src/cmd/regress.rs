@@ -10,6 +10,9 @@
 //!
 //! `--gains FILE.toml` tries other gains (a `[gains]` table, as in
 //! catbench.toml) on the same flight.
+//!
+//! With `--closed-loop` the flight is flown again in the simulator instead
+//! (`closed_loop.rs`).
 
 use std::path::{Path, PathBuf};
 
@@ -21,6 +24,7 @@ use replay::{RegressionSink, Sink};
 use record::FlightInput;
 
 use crate::cli::{CheckFailed, Global};
+use crate::cmd::closed_loop::{self, ClosedLoopArgs};
 use crate::cmd::replay::{SourceArgs, check_frames, open_flight_with, progress_bar, run_info, run_with_progress};
 use crate::config::FileConfig;
 
@@ -30,7 +34,8 @@ pub struct RegressArgs {
     #[arg(value_name = "LOG", required = true, num_args = 1..=2)]
     pub log: Vec<PathBuf>,
     /// Allowed difference: N or rad per controller output [default: 1e-6]; with
-    /// --baseline, how much a statistic may worsen (absolute, and relative to the baseline) [default: 1e-9].
+    /// --baseline, how much a statistic may worsen (absolute, and relative to the baseline) [default: 1e-9];
+    /// with --closed-loop, the fraction of the baseline's statistic the candidate may add beyond the seed spread [default: 0.05].
     #[arg(long, value_name = "X", value_parser = parse_tolerance)]
     pub tolerance: Option<f64>,
     /// Gains to try instead of the log's (a TOML file with a [gains] table).
@@ -41,6 +46,8 @@ pub struct RegressArgs {
     pub baseline: Option<PathBuf>,
     #[command(flatten)]
     pub source: SourceArgs,
+    #[command(flatten)]
+    pub closed: ClosedLoopArgs,
 }
 
 /// Default tolerance on controller outputs, N or rad.
@@ -72,7 +79,7 @@ fn layered_config(args: &RegressArgs) -> Result<FileConfig> {
 }
 
 /// The one flight `paths` name.
-fn one_flight(paths: &[PathBuf]) -> Result<FlightInput> {
+pub(crate) fn one_flight(paths: &[PathBuf]) -> Result<FlightInput> {
     let mut f = record::flights(paths)?;
     if f.flights.len() != 1 || !f.rejected.is_empty() {
         bail!("regress takes one flight: a log or bag, or two trajectory files (A then B); got {}", paths.len());
@@ -81,6 +88,10 @@ fn one_flight(paths: &[PathBuf]) -> Result<FlightInput> {
 }
 
 pub fn run(args: RegressArgs, global: &Global) -> Result<()> {
+    if args.closed.closed_loop {
+        return closed_loop::run(&args, global);
+    }
+    args.closed.refuse_without()?;
     let file = layered_config(&args)?;
     match args.baseline.clone() {
         Some(baseline) => against_baseline(&args, &file, &baseline, global),

@@ -12,6 +12,7 @@ mod reliability;
 mod rerun_support;
 
 mod record_import;
+mod regress_closed_loop;
 mod reliability_bad_samples;
 mod reliability_damage;
 mod reliability_fuzz;

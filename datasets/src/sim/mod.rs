@@ -17,7 +17,9 @@
 //!
 //! Start: both quadrotors on the mapped desired positions at t = 0 (plus
 //! the scenario's `start_offset`), moving with the desired velocities, at
-//! the attitude and thrust the controller commands there.
+//! the attitude and thrust the controller commands there; or, with
+//! [`Simulator::starting_at`], at a given [`Start`] (a recorded flight's
+//! first sample), at the attitude and thrust commanded there.
 
 pub mod cable;
 pub mod config;
@@ -58,6 +60,14 @@ pub struct ControlTick {
     /// The load's mass the controller's model puts on the cable, kg (0 when
     /// the controller does not model the load).
     pub modelled_load_kg: f64,
+}
+
+/// Where both quadrotors start: positions (m) and velocities (m/s), world,
+/// A then B.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Start {
+    pub position: [Vec3; 2],
+    pub velocity: [Vec3; 2],
 }
 
 /// Counts of the events of a run.
@@ -108,6 +118,20 @@ fn check(field: &'static str, ok: bool, value: f64) -> Result<(), SimError> {
 impl Simulator {
     /// A simulator at t = 0, hovering on the reference.
     pub fn new(scenario: Scenario, config: SimConfig) -> Result<Simulator, SimError> {
+        Self::starting(scenario, config, None)
+    }
+
+    /// A simulator at t = 0 with both quadrotors at `start` (a recorded
+    /// flight's first sample) instead of on the reference.
+    pub fn starting_at(scenario: Scenario, config: SimConfig, start: Start) -> Result<Simulator, SimError> {
+        let finite = start.position.iter().chain(&start.velocity).all(|v| v.iter().all(|x| x.is_finite()));
+        if !finite {
+            return Err(SimError::Config { field: "start", reason: "a position or velocity is not finite".into() });
+        }
+        Self::starting(scenario, config, Some(start))
+    }
+
+    fn starting(scenario: Scenario, config: SimConfig, start: Option<Start>) -> Result<Simulator, SimError> {
         let c = &config;
         check("physics_hz", c.physics_hz.is_finite() && c.physics_hz >= 10.0, c.physics_hz)?;
         check("mocap_hz", c.mocap_hz.is_finite() && c.mocap_hz > 0.0 && c.mocap_hz <= c.physics_hz, c.mocap_hz)?;
@@ -121,7 +145,8 @@ impl Simulator {
         let model = CableModel { cable: scenario.cable, taut_margin: config.taut_margin, taut_stiffness: config.taut_stiffness_n_per_m };
         let desired = scenario.reference.setpoint(0.0);
         let sp = map(&scenario, 0.0, &desired)?;
-        let mut bodies = [0, 1].map(|i| RigidBody::at(sp[i].position + scenario.start_offset, sp[i].velocity, Rotation3::identity()));
+        let start = start.unwrap_or(Start { position: sp.map(|s| s.position + scenario.start_offset), velocity: sp.map(|s| s.velocity) });
+        let mut bodies = [0, 1].map(|i| RigidBody::at(start.position[i], start.velocity[i], Rotation3::identity()));
         // Initial command from a perfect measurement.
         let forces = model.forces(&bodies[0].position, &bodies[1].position, 0.0);
         let est_forces = [forces.on_a, forces.on_b];
@@ -129,7 +154,7 @@ impl Simulator {
         for i in 0..2 {
             bodies[i].attitude = *control[i].attitude_desired.matrix();
         }
-        let velocity = [0, 1].map(|i| VelocityFilter::new(config.velocity_filter_hz, sp[i].velocity));
+        let velocity = [0, 1].map(|i| VelocityFilter::new(config.velocity_filter_hz, start.velocity[i]));
         let mocap = Mocap::new(config.seed, config.mocap_noise_m, config.dropout_probability, config.mocap_latency_s);
         let mut sim = Simulator {
             dt: 1.0 / config.physics_hz,
