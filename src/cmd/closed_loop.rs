@@ -164,7 +164,8 @@ fn defaulted(flight: &OpenFlight, file: &FileConfig, args: &RegressArgs) -> Vec<
         note("quadrotor mass", format!("{} kg (default)", g.quad_mass));
     }
     if meta.gains.is_none() {
-        note("gains", format!("K_p {:?} N/m, K_v {:?} N·s/m (the paper's defaults, with any the configuration gives)", g.kp.as_slice(), g.kv.as_slice()));
+        let v = |v: catenary::Vec3| format!("[{}]", v.iter().map(|x| format!("{}", (x * 1e9).round() / 1e9)).collect::<Vec<_>>().join(", "));
+        note("gains", format!("K_p {} N/m, K_v {} N·s/m (the paper's defaults, with any the configuration gives)", v(g.kp), v(g.kv)));
     }
     out
 }

@@ -126,7 +126,7 @@ fn list(items: &[String]) -> String {
 fn setup_section(r: &ClosedLoopReport) -> String {
     let mut out = String::from("<h2>Set-up</h2>\n<table class=\"kv\">\n");
     let seeds: Vec<String> = r.seeds.iter().map(u64::to_string).collect();
-    for (k, v) in [("seeds", seeds.join(", ")), ("baseline", r.baseline.setup.join("; ")), ("candidate", r.candidate.setup.join("; "))] {
+    for (k, v) in [("seeds", seeds.join(", ")), ("baseline", r.baseline.setup.join("; ")), ("candidate (what differs)", table::candidate_changes(r).join("; "))] {
         let _ = writeln!(out, "<tr><th>{}</th><td>{}</td></tr>", escape(k), escape(&v));
     }
     out.push_str("</table>\n");

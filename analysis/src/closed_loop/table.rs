@@ -45,7 +45,13 @@ pub fn flights_line(name: &str, a: &ArmReport) -> String {
     let flown = a.runs.iter().filter(|r| r.errors.is_some()).count();
     let sat: u64 = a.runs.iter().map(|r| r.thrust_saturations).sum();
     let taut: u64 = a.runs.iter().map(|r| r.taut_steps).sum();
-    format!("{name}: {flown} of {} flights flown; {sat} thrust saturations, {taut} taut steps in all", a.runs.len())
+    format!("{name} {flown} of {} flown ({sat} thrust saturations, {taut} taut steps)", a.runs.len())
+}
+
+/// The candidate's set-up lines that differ from the baseline's.
+pub fn candidate_changes(r: &ClosedLoopReport) -> Vec<String> {
+    let changed: Vec<String> = r.candidate.setup.iter().filter(|l| !r.baseline.setup.contains(l)).cloned().collect();
+    if changed.is_empty() { vec!["the baseline's set-up (nothing changed)".into()] } else { changed }
 }
 
 /// The verdict in one line.
@@ -89,8 +95,12 @@ pub fn render(r: &ClosedLoopReport) -> String {
     }
     let seeds: Vec<String> = r.seeds.iter().map(u64::to_string).collect();
     let mut out = format!("closed loop: {}, {} seeds ({}); ± is the spread over the seeds\n{t}\n", r.log, r.seeds.len(), seeds.join(", "));
-    out.push_str(&format!("baseline: {}\ncandidate: {}\n", r.baseline.setup.join("; "), r.candidate.setup.join("; ")));
-    out.push_str(&format!("{}\n{}\n", flights_line("baseline", &r.baseline), flights_line("candidate", &r.candidate)));
+    out.push_str("baseline:\n");
+    for line in &r.baseline.setup {
+        out.push_str(&format!("  {line}\n"));
+    }
+    out.push_str(&format!("candidate: {}\n", candidate_changes(r).join("\n  ")));
+    out.push_str(&format!("flights: {}; {}\n", flights_line("baseline", &r.baseline), flights_line("candidate", &r.candidate)));
     out.push_str(&format!("checks (tolerance {} % of the baseline, beyond the seed spread):\n", r.tolerance * 100.0));
     for c in &r.checks {
         out.push_str(&format!("  {}\n", c.describe()));

@@ -237,21 +237,23 @@ impl FlightPlan {
     /// What this plan flies, one line each: gains, cable, load, mocap.
     pub fn describe(&self) -> Vec<String> {
         let g = &self.config.gains;
-        let v = |v: Vec3| format!("[{}, {}, {}]", v.x, v.y, v.z);
+        // Rounded to 1e-9 of the unit: 0.825, not 0.8250000000000001.
+        let n = |x: f64| (x * 1e9).round() / 1e9;
+        let v = |v: Vec3| if v.x == v.y && v.y == v.z { format!("{}", n(v.x)) } else { format!("[{}, {}, {}]", n(v.x), n(v.y), n(v.z)) };
         let (s, c) = (&self.scenario, &self.config);
         let load = match s.payload {
             None => "no load".to_string(),
             Some(p) => format!("load {} kg{}", p.mass_kg, if p.known_to_controller { ", known to the controller" } else { ", unknown to the controller" }),
         };
         vec![
-            format!("K_p {} N/m, K_v {} N·s/m, max thrust {} N, tension compensation {}", v(g.kp), v(g.kv), g.max_thrust, if g.tension_compensation { "on" } else { "off" }),
+            format!("K_p {} N/m, K_v {} N·s/m, max thrust {} N, tension compensation {}", v(g.kp), v(g.kv), n(g.max_thrust), if g.tension_compensation { "on" } else { "off" }),
             format!("cable {} m, {} kg ({:.5} kg/m); quadrotors {} kg; {load}", s.cable.length, s.cable.mass, s.cable.mass / s.cable.length, s.quad_mass_kg),
             format!(
                 "mocap {} Hz, noise {} mm, latency {} ms, dropouts {} %; {:.2} s from {}",
-                c.mocap_hz,
-                c.mocap_noise_m * 1e3,
-                c.mocap_latency_s * 1e3,
-                c.dropout_probability * 1e2,
+                n(c.mocap_hz),
+                n(c.mocap_noise_m * 1e3),
+                n(c.mocap_latency_s * 1e3),
+                n(c.dropout_probability * 1e2),
                 self.duration_s,
                 if self.start.is_some() { "the first sample's state" } else { "the reference" }
             ),

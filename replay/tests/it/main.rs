@@ -5,6 +5,7 @@ mod collect;
 mod monte_carlo;
 mod rerun_support;
 
+mod closed_loop;
 mod replay_batches;
 mod replay_run;
 mod replay_synthetic;
