@@ -178,7 +178,14 @@ impl SimSource {
     /// Fly `plan` with mocap seed `seed`.
     pub fn new(plan: &FlightPlan, seed: u64) -> Result<SimSource, SimError> {
         let sim = plan.simulator(seed)?;
-        Ok(SimSource { sim, duration_s: plan.duration_s, epoch_ns: plan.epoch_ns(), queue: VecDeque::with_capacity(64), outcome: FlightOutcome::default(), done: false })
+        Ok(SimSource {
+            sim,
+            duration_s: plan.duration_s,
+            epoch_ns: plan.epoch_ns(),
+            queue: VecDeque::with_capacity(64),
+            outcome: FlightOutcome::default(),
+            done: false,
+        })
     }
 
     /// How the flight went (complete once the source is exhausted).
@@ -262,7 +269,9 @@ pub fn flight_config(base: &ReplayConfig, plan: &FlightPlan) -> ReplayConfig {
 fn load_setting(base: &LoadSetting, plan: &FlightPlan) -> LoadSetting {
     let Some(p) = plan.scenario.payload else { return LoadSetting::None };
     match *base {
-        LoadSetting::Known { load, from_s, until_s, in_controller } => LoadSetting::Known { load: Load { mass: p.mass_kg, ..load }, from_s, until_s, in_controller },
+        LoadSetting::Known { load, from_s, until_s, in_controller } => {
+            LoadSetting::Known { load: Load { mass: p.mass_kg, ..load }, from_s, until_s, in_controller }
+        }
         _ => {
             let from_s = match p.pickup {
                 Pickup::AtTime { time_s } if time_s > 0.0 => Some(time_s),
@@ -275,7 +284,13 @@ fn load_setting(base: &LoadSetting, plan: &FlightPlan) -> LoadSetting {
 
 /// Fly `plan` with `seed` into `sinks` (replayed with `cfg`, see
 /// [`flight_config`]); `progress` gets the simulated milliseconds flown so far.
-pub fn fly(plan: &FlightPlan, seed: u64, cfg: &ReplayConfig, sinks: &mut [&mut dyn Sink], progress: &mut dyn FnMut(u64)) -> Result<(FlightOutcome, RunSummary), ReplayError> {
+pub fn fly(
+    plan: &FlightPlan,
+    seed: u64,
+    cfg: &ReplayConfig,
+    sinks: &mut [&mut dyn Sink],
+    progress: &mut dyn FnMut(u64),
+) -> Result<(FlightOutcome, RunSummary), ReplayError> {
     let mut source = match SimSource::new(plan, seed) {
         Ok(s) => s,
         // A reference the candidate's cable cannot fly from the start: a result, not bad input.

@@ -41,7 +41,7 @@ pub mod uncertainty;
 pub mod velocity;
 
 pub use associate::{AssociationConfig, Associator};
-pub use closed_loop::{FlightOutcome, FlightProbe, SimSource, fly, flight_config};
+pub use closed_loop::{FlightOutcome, FlightProbe, SimSource, flight_config, fly};
 pub use event::{Event, IterSource, Source, SourceError};
 pub use frame::{Errors, Frame, LowestPointUncertainty, MeasuredNoise, Pose, Sample, Truth};
 pub use load::{FrameLoad, LoadEstimator, LoadSetting};

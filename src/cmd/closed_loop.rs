@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use analysis::closed_loop::checks::{self, Check};
-use analysis::closed_loop::html::{Tracks, TrackSink};
+use analysis::closed_loop::html::{TrackSink, Tracks};
 use analysis::closed_loop::{Assumed, ClosedLoopReport, Setup};
 use analysis::{StatsReport, Window};
 use anyhow::{Context, Result, bail};
@@ -58,7 +58,13 @@ pub const DEFAULT_SEEDS: u64 = 5;
 impl ClosedLoopArgs {
     /// Refuse the closed loop's flags without `--closed-loop`.
     pub fn refuse_without(&self) -> Result<()> {
-        let given = [("--cable", self.cable.is_some()), ("--seeds", self.seeds.is_some()), ("--check", self.check.is_some()), ("--json", self.json.is_some()), ("--report", self.report.is_some())];
+        let given = [
+            ("--cable", self.cable.is_some()),
+            ("--seeds", self.seeds.is_some()),
+            ("--check", self.check.is_some()),
+            ("--json", self.json.is_some()),
+            ("--report", self.report.is_some()),
+        ];
         if let Some((flag, _)) = given.iter().find(|(_, set)| *set) {
             bail!("{flag} needs --closed-loop");
         }
@@ -179,7 +185,12 @@ fn trajectory(name: &str) -> Result<Option<Arc<dyn datasets::Reference>>> {
 }
 
 /// The recording replayed: its statistics, its probe and its track.
-fn replay_recording(flight: &mut OpenFlight, args: &RegressArgs, keep_reference: bool, global: &Global) -> Result<(StatsReport, FlightProbe, Option<TrackSink>, replay::RunSummary)> {
+fn replay_recording(
+    flight: &mut OpenFlight,
+    args: &RegressArgs,
+    keep_reference: bool,
+    global: &Global,
+) -> Result<(StatsReport, FlightProbe, Option<TrackSink>, replay::RunSummary)> {
     let log = args.log[0].as_path();
     let mut stats = args.source.stats_sink(Window::all())?;
     let mut probe = FlightProbe::new(keep_reference);

@@ -28,7 +28,15 @@ fn closed_loop(log: &Path, args: &[&str]) -> (Output, serde_json::Value) {
 fn gains_file(dir: &Path, name: &str, scale: f64, extra: &str) -> PathBuf {
     let g = catenary::Gains::paper_defaults();
     let path = dir.join(name);
-    let body = format!("[gains]\nkp = [{}, {}, {}]\nkv = [{}, {}, {}]\n{extra}", g.kp.x * scale, g.kp.y * scale, g.kp.z * scale, g.kv.x * scale, g.kv.y * scale, g.kv.z * scale);
+    let body = format!(
+        "[gains]\nkp = [{}, {}, {}]\nkv = [{}, {}, {}]\n{extra}",
+        g.kp.x * scale,
+        g.kp.y * scale,
+        g.kp.z * scale,
+        g.kv.x * scale,
+        g.kv.y * scale,
+        g.kv.z * scale
+    );
     std::fs::write(&path, body).unwrap();
     path
 }

@@ -126,7 +126,8 @@ fn list(items: &[String]) -> String {
 fn setup_section(r: &ClosedLoopReport) -> String {
     let mut out = String::from("<h2>Set-up</h2>\n<table class=\"kv\">\n");
     let seeds: Vec<String> = r.seeds.iter().map(u64::to_string).collect();
-    for (k, v) in [("seeds", seeds.join(", ")), ("baseline", r.baseline.setup.join("; ")), ("candidate (what differs)", table::candidate_changes(r).join("; "))] {
+    for (k, v) in [("seeds", seeds.join(", ")), ("baseline", r.baseline.setup.join("; ")), ("candidate (what differs)", table::candidate_changes(r).join("; "))]
+    {
         let _ = writeln!(out, "<tr><th>{}</th><td>{}</td></tr>", escape(k), escape(&v));
     }
     out.push_str("</table>\n");
@@ -192,7 +193,11 @@ fn flights_section(r: &ClosedLoopReport) -> String {
 
 fn plots_section(tracks: Tracks) -> Result<String, AnalysisError> {
     let mut out = String::from("<h2>Tracks</h2>\n<p>The recorded flight, the baseline and the candidate (first seed) over the reference.</p>\n");
-    let arms = [("recorded", tracks.recorded, RECORDED, LineKind::Estimated), ("baseline", tracks.baseline, BASELINE, LineKind::Quadrotor), ("candidate", tracks.candidate, CANDIDATE, LineKind::Quadrotor)];
+    let arms = [
+        ("recorded", tracks.recorded, RECORDED, LineKind::Estimated),
+        ("baseline", tracks.baseline, BASELINE, LineKind::Quadrotor),
+        ("candidate", tracks.candidate, CANDIDATE, LineKind::Quadrotor),
+    ];
     for (k, axis) in Axis::ALL.into_iter().enumerate() {
         let mut series = Vec::new();
         if let Some(d) = arms.iter().find_map(|a| a.1) {

@@ -24,7 +24,7 @@ pub mod html;
 pub mod table;
 
 use rayon::prelude::*;
-use replay::{FlightOutcome, ReplayConfig, ReplayError, Sink, fly, flight_config};
+use replay::{FlightOutcome, ReplayConfig, ReplayError, Sink, flight_config, fly};
 use serde::Serialize;
 
 use crate::{AxisStats, ErrorStats, NormStats, StatsReport, StatsSink, Window};
@@ -244,8 +244,7 @@ impl ClosedLoopReport {
         let base = ArmReport::new(setup.baseline, baseline);
         let cand = ArmReport::new(setup.candidate, candidate);
         let gap = base.errors.map(|b| from_values(&values(&recorded.errors).iter().zip(values(&b)).map(|(r, b)| r - b).collect::<Vec<_>>()));
-        let pairs: Vec<(u64, &ErrorStats, &ErrorStats)> =
-            baseline.iter().zip(candidate).filter_map(|(b, c)| Some((b.seed, b.flown()?, c.flown()?))).collect();
+        let pairs: Vec<(u64, &ErrorStats, &ErrorStats)> = baseline.iter().zip(candidate).filter_map(|(b, c)| Some((b.seed, b.flown()?, c.flown()?))).collect();
         let diffs: Vec<Vec<f64>> = pairs.iter().map(|(_, b, c)| values(c).iter().zip(values(b)).map(|(c, b)| c - b).collect()).collect();
         let change = mean_and_spread(&diffs).map(|(mean, spread)| ChangeReport { seeds: pairs.iter().map(|p| p.0).collect(), mean, spread });
         let checks: Vec<CheckResult> = setup.checks.iter().filter_map(|c| c.evaluate(&pairs, setup.tolerance)).collect();

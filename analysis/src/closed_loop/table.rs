@@ -57,7 +57,10 @@ pub fn candidate_changes(r: &ClosedLoopReport) -> Vec<String> {
 /// The verdict in one line.
 pub fn verdict(r: &ClosedLoopReport) -> String {
     if r.passed {
-        return format!("verdict: the candidate is no worse than the baseline ({} checked)", r.checks.iter().map(|c| c.stat.as_str()).collect::<Vec<_>>().join(", "));
+        return format!(
+            "verdict: the candidate is no worse than the baseline ({} checked)",
+            r.checks.iter().map(|c| c.stat.as_str()).collect::<Vec<_>>().join(", ")
+        );
     }
     let worse: Vec<&str> = r.checks.iter().filter(|c| c.worse).map(|c| c.stat.as_str()).collect();
     let mut why = Vec::new();

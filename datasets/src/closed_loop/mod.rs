@@ -107,7 +107,12 @@ pub struct FlightPlan {
 
 impl std::fmt::Debug for FlightPlan {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("FlightPlan").field("scenario", &self.scenario).field("config", &self.config).field("start", &self.start).field("duration_s", &self.duration_s).finish()
+        f.debug_struct("FlightPlan")
+            .field("scenario", &self.scenario)
+            .field("config", &self.config)
+            .field("start", &self.start)
+            .field("duration_s", &self.duration_s)
+            .finish()
     }
 }
 
@@ -246,7 +251,13 @@ impl FlightPlan {
             Some(p) => format!("load {} kg{}", p.mass_kg, if p.known_to_controller { ", known to the controller" } else { ", unknown to the controller" }),
         };
         vec![
-            format!("K_p {} N/m, K_v {} N·s/m, max thrust {} N, tension compensation {}", v(g.kp), v(g.kv), n(g.max_thrust), if g.tension_compensation { "on" } else { "off" }),
+            format!(
+                "K_p {} N/m, K_v {} N·s/m, max thrust {} N, tension compensation {}",
+                v(g.kp),
+                v(g.kv),
+                n(g.max_thrust),
+                if g.tension_compensation { "on" } else { "off" }
+            ),
             format!("cable {} m, {} kg ({:.5} kg/m); quadrotors {} kg; {load}", s.cable.length, s.cable.mass, s.cable.mass / s.cable.length, s.quad_mass_kg),
             format!(
                 "mocap {} Hz, noise {} mm, latency {} ms, dropouts {} %; {:.2} s from {}",

@@ -8,7 +8,7 @@ use std::path::Path;
 
 use catenary::{EstimatorKind, Vec3};
 use datasets::{FlightPlan, LogOptions, Scenario, SimConfig};
-use replay::{AssociationConfig, FlightProbe, LoadSetting, ReferenceSource, ReplayConfig, StepParams, UncertaintyParams, fly, flight_config, run};
+use replay::{AssociationConfig, FlightProbe, LoadSetting, ReferenceSource, ReplayConfig, StepParams, UncertaintyParams, flight_config, fly, run};
 
 use crate::collect::Collect;
 
@@ -30,7 +30,12 @@ fn replay_config(meta: &record::Params) -> ReplayConfig {
 }
 
 /// Simulate `config` into `path` and replay the log into a collector and a probe.
-fn record_and_replay(scenario: Scenario, config: SimConfig, seconds: f64, path: &Path) -> (record::Params, ReplayConfig, Collect, FlightProbe, replay::RunSummary) {
+fn record_and_replay(
+    scenario: Scenario,
+    config: SimConfig,
+    seconds: f64,
+    path: &Path,
+) -> (record::Params, ReplayConfig, Collect, FlightProbe, replay::RunSummary) {
     datasets::simulate_to_log(scenario, config, path, LogOptions::new(seconds), |_| {}).unwrap();
     let mut source = replay::LogSource::open(path, record::TopicMap::default()).unwrap();
     let meta = source.params().unwrap();
