@@ -235,6 +235,10 @@ pub fn run(args: &RegressArgs, global: &Global) -> Result<()> {
     let (baseline, assumed) = FlightPlan::baseline(&recording).with_context(|| log.display().to_string())?;
     let candidate = baseline.with_changes(&opts.changes(&baseline, args.gains.as_deref())?)?;
     let seeds: Vec<u64> = (0..opts.seeds).map(|k| baseline.config.seed.wrapping_add(k)).collect();
+    tracing::info!("{}: flying {:.2} s again, seeds {seeds:?}; baseline: {}", log.display(), baseline.duration_s, baseline.describe().join("; "));
+    for a in &assumed {
+        tracing::info!("{}: not in the log: {}: {}", log.display(), a.what, a.value);
+    }
     let bar = flights_bar(global, 2 * opts.seeds, baseline.duration_s);
     let [b_runs, c_runs] = analysis::closed_loop::fly_both([&baseline, &candidate], &flight.config, &seeds, track.is_some(), &|ms| bar.inc(ms))?;
     bar.finish_and_clear();

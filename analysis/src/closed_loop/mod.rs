@@ -95,6 +95,7 @@ fn fly_one(plan: &datasets::FlightPlan, base: &ReplayConfig, seed: u64, keep_tra
         })?
     };
     progress(((plan.duration_s * 1e3) as u64).saturating_sub(shown));
+    tracing::debug!(seed, ?outcome, frames = stats.counts().used, "flown");
     let (errors, problem) = if outcome.failed() {
         (None, None)
     } else {
