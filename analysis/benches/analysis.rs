@@ -8,9 +8,10 @@
 use std::hint::black_box;
 use std::time::Duration;
 
-use analysis::{ReportSink, RunInfo, StatsSink, TableSink, Window, synthetic};
+use analysis::{ReportSink, RunInfo, StatsSink, TableSink, Window};
 use criterion::{Criterion, criterion_group, criterion_main};
 use replay::{Errors, Sink};
+use testkit::frames as synthetic;
 
 const FRAMES: usize = 864_000;
 
@@ -42,33 +43,33 @@ fn benches(c: &mut Criterion) {
     g.bench_function("stats_push_and_report", |b| {
         b.iter(|| {
             let mut s = StatsSink::new(Window::all());
-            drive(&errors, |f| s.push(f).expect("push"));
+            drive(&errors, |f| assert!(s.push(f).expect("push").is_continue()));
             black_box(s.report(&run_info()).expect("report"))
         })
     });
     let mut filled = StatsSink::new(Window::all());
-    drive(&errors, |f| filled.push(f).expect("push"));
+    drive(&errors, |f| assert!(filled.push(f).expect("push").is_continue()));
     g.bench_function("stats_report_only", |b| b.iter(|| black_box(filled.report(&run_info()).expect("report"))));
     g.bench_function("table_parquet", |b| {
         b.iter(|| {
             let mut t = TableSink::create(&dir.path().join("samples.parquet")).expect("create");
-            drive(&errors, |f| t.push(f).expect("push"));
-            t.finish().expect("finish");
+            drive(&errors, |f| assert!(t.push(f).expect("push").is_continue()));
+            t.finish(&replay::RunSummary::default()).expect("finish");
             black_box(t.rows())
         })
     });
     g.bench_function("table_csv", |b| {
         b.iter(|| {
             let mut t = TableSink::create(&dir.path().join("samples.csv")).expect("create");
-            drive(&errors, |f| t.push(f).expect("push"));
-            t.finish().expect("finish");
+            drive(&errors, |f| assert!(t.push(f).expect("push").is_continue()));
+            t.finish(&replay::RunSummary::default()).expect("finish");
             black_box(t.rows())
         })
     });
     g.bench_function("report_push_and_render", |b| {
         b.iter(|| {
             let mut r = ReportSink::default();
-            drive(&errors, |f| r.push(f).expect("push"));
+            drive(&errors, |f| assert!(r.push(f).expect("push").is_continue()));
             black_box(r.render(&filled, &run_info()).expect("render").len())
         })
     });

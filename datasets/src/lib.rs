@@ -19,7 +19,9 @@ pub mod log;
 pub mod scenario;
 pub mod sim;
 
-pub use closed_loop::{Assumption, CableChange, Changes, FlightPlan, LoggedReference, MeasuredMocap, RecordedReference, Recording};
+pub use closed_loop::{
+    Assumption, CableChange, Changes, FlightOutcome, FlightPlan, FlightProbe, LoggedReference, MeasuredMocap, RecordedReference, Recording, SimSource,
+};
 pub use error::{ScenarioError, SimError};
 pub use log::{LoadTimes, LogOptions, Progress, SimSummary, load_times, simulate_to_log};
 pub use scenario::{

@@ -4,29 +4,30 @@
 //! flight, both arms, the sim-to-real gap and the change per axis; exit 1
 //! when the candidate is worse on a checked statistic or cannot fly it.
 //!
-//! The wiring only: the flight's re-creation is `datasets::closed_loop`, the
-//! simulated flights' replay `replay::closed_loop`, the statistics, verdict
-//! and reports `analysis::closed_loop`.
+//! The wiring only: the flight's re-creation and the flights themselves
+//! (through the replay engine) are `datasets::closed_loop`; the statistics,
+//! verdict and reports `analysis::closed_loop`.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use analysis::closed_loop::checks::{self, Check};
 use analysis::closed_loop::html::{TrackSink, Tracks};
-use analysis::closed_loop::{Assumed, ClosedLoopReport, Setup};
-use analysis::{StatsReport, Window};
+use analysis::closed_loop::{Assumed, ClosedLoopReport, Flown, SeedRun, Setup};
+use analysis::{RunInfo, StatsReport, StatsSink, Window};
 use anyhow::{Context, Result, bail};
 use catenary::{Gains, Hook, Load};
 use clap::Args;
-use datasets::{CableChange, Changes, FlightPlan};
-use indicatif::{ProgressBar, ProgressStyle};
-use replay::{FlightProbe, ReferenceSource, Sink};
+use datasets::closed_loop::{FlightOutcome, fly_seeds};
+use datasets::{CableChange, Changes, FlightPlan, FlightProbe};
+use replay::{Flight, LoadChoice, ReferenceSource, ReplayConfig, RunSummary};
 
 use crate::cli::{CheckFailed, Global};
 use crate::cmd::load_args;
 use crate::cmd::regress::{RegressArgs, one_flight};
-use crate::cmd::replay::{OpenFlight, check_frames, open_flight_with, progress_bar, reference_source, run_info, run_with_progress};
+use crate::cmd::source_args::reference_source;
 use crate::config::{FileConfig, GainsConfig};
+use crate::progress;
 
 /// The flags of `regress --closed-loop` (besides `--gains`, `--load`, `--tolerance`).
 #[derive(Args, Debug, Clone, Default)]
@@ -118,7 +119,7 @@ impl Options {
                 Some(c) => c.catenary(baseline.scenario.cable.length)?,
                 None => baseline.scenario.cable,
             };
-            load_args::check_liftable("--load", &Load { mass: kg, hook: Hook::Sliding }, &gains.unwrap_or(baseline.config.gains), &cable)?;
+            load_args::check_liftable(&Load { mass: kg, hook: Hook::Sliding }, &gains.unwrap_or(baseline.config.gains), &cable)?;
         }
         Ok(changes)
     }
@@ -159,8 +160,8 @@ fn candidate_gains(base: Gains, g: &GainsConfig) -> Result<Gains> {
 }
 
 /// The cable, masses and gains that came from no layer (log, file, flags).
-fn defaulted(flight: &OpenFlight, file: &FileConfig, args: &RegressArgs) -> Vec<Assumed> {
-    let (meta, flags, g) = (&flight.meta, &args.source.flight, &flight.resolved.gains);
+fn defaulted(flight: &Flight, file: &FileConfig, args: &RegressArgs) -> Vec<Assumed> {
+    let (meta, flags, g) = (&flight.meta, &args.source.flight, &flight.config.step.gains);
     let mut out = Vec::new();
     let mut note = |what: &str, value: String| out.push(Assumed { what: what.into(), value });
     if meta.cable_mass.is_none() && flags.masses.cable_mass.is_none() && file.cable.mass.is_none() {
@@ -186,38 +187,44 @@ fn trajectory(name: &str) -> Result<Option<Arc<dyn datasets::Reference>>> {
 
 /// The recording replayed: its statistics, its probe and its track.
 fn replay_recording(
-    flight: &mut OpenFlight,
+    flight: &mut Flight,
     args: &RegressArgs,
     keep_reference: bool,
     global: &Global,
-) -> Result<(StatsReport, FlightProbe, Option<TrackSink>, replay::RunSummary)> {
+) -> Result<(StatsReport, FlightProbe, Option<TrackSink>, RunSummary)> {
     let log = args.log[0].as_path();
     let mut stats = args.source.stats_sink(Window::all())?;
     let mut probe = FlightProbe::new(keep_reference);
     let mut track = args.closed.report.is_some().then(TrackSink::default);
-    let bar = progress_bar(global, log);
-    let summary = {
-        let mut sinks: Vec<&mut dyn Sink> = vec![&mut stats, &mut probe];
-        if let Some(t) = track.as_mut() {
-            sinks.push(t);
-        }
-        run_with_progress(flight, &mut sinks, &bar)?
-    };
-    check_frames(log, flight, &summary)?;
-    let recorded = stats.report(&run_info(log, flight, &summary)).with_context(|| log.display().to_string())?;
+    let summary = progress::run_flight(flight, &mut (&mut stats, &mut probe, &mut track), &progress::flight_bar(global, log))?;
+    let info = RunInfo::of_replay(&log.display().to_string(), flight.meta.scenario.as_deref(), &flight.config, &summary);
+    let recorded = stats.report(&info).with_context(|| log.display().to_string())?;
     Ok((recorded, probe, track, summary))
 }
 
-fn flights_bar(global: &Global, flights: u64, duration_s: f64) -> ProgressBar {
-    if global.quiet {
-        return ProgressBar::hidden();
+/// How a flight went, as the analysis counts it.
+fn flown(o: &FlightOutcome) -> Flown {
+    let c = &o.counters;
+    Flown {
+        flown_s: o.flown_s,
+        thrust_saturations: c.thrust_saturations,
+        taut_steps: c.taut_steps,
+        estimator_failures: c.estimator_failures,
+        diverged_at_s: o.diverged_at_s,
+        stopped: o.stopped.clone(),
     }
-    let bar = ProgressBar::new(flights * (duration_s * 1e3) as u64);
-    if let Ok(style) = ProgressStyle::with_template("{msg} [{bar:30}] {percent:>3}% simulated, {elapsed}") {
-        bar.set_style(style.progress_chars("=> "));
-    }
-    bar.set_message(format!("closed loop: {flights} flights"));
-    bar
+}
+
+/// Fly one arm over `seeds` (in parallel) into the statistics, the first
+/// seed's track too when `track`.
+fn fly_arm(plan: &FlightPlan, base: &ReplayConfig, seeds: &[u64], track: bool, bar: &indicatif::ProgressBar) -> Result<Vec<SeedRun>> {
+    let make = |k: usize| {
+        let mut stats = StatsSink::new(Window::all());
+        stats.reserve((plan.duration_s * plan.config.mocap_hz) as usize + 1);
+        (stats, (track && k == 0).then(TrackSink::default))
+    };
+    let flights = fly_seeds(plan, base, seeds, make, &|ms| bar.inc(ms))?;
+    Ok(flights.into_iter().zip(seeds).map(|((o, (stats, t)), &seed)| SeedRun::new(seed, flown(&o), &stats, t.map(|t| t.track()))).collect())
 }
 
 pub fn run(args: &RegressArgs, global: &Global) -> Result<()> {
@@ -226,9 +233,9 @@ pub fn run(args: &RegressArgs, global: &Global) -> Result<()> {
     let input = one_flight(&args.log)?;
     let log = input.path().to_path_buf();
     // --load is the candidate's: the recording replays with the log's own load.
-    let mut source = args.source.clone();
-    source.load = None;
-    let mut flight = open_flight_with(&input, &source, &file)?;
+    let mut overrides = args.source.overrides(&file)?;
+    overrides.load = LoadChoice::FromLog;
+    let mut flight = Flight::open(&input, overrides)?;
     let trajectory = trajectory(&args.source.reference)?;
     let (recorded, probe, track, summary) = replay_recording(&mut flight, args, trajectory.is_none(), global)?;
     let recording = probe.recording(&flight.meta, &flight.config, trajectory, &summary);
@@ -239,8 +246,12 @@ pub fn run(args: &RegressArgs, global: &Global) -> Result<()> {
     for a in &assumed {
         tracing::info!("{}: not in the log: {}: {}", log.display(), a.what, a.value);
     }
-    let bar = flights_bar(global, 2 * opts.seeds, baseline.duration_s);
-    let [b_runs, c_runs] = analysis::closed_loop::fly_both([&baseline, &candidate], &flight.config, &seeds, track.is_some(), &|ms| bar.inc(ms))?;
+    let flights = 2 * opts.seeds;
+    let bar = progress::count_bar(global, flights * (baseline.duration_s * 1e3) as u64, "{msg} [{bar:30}] {percent:>3}% simulated, {elapsed}");
+    bar.set_message(format!("closed loop: {flights} flights"));
+    let keep = track.is_some();
+    let (b_runs, c_runs) = rayon::join(|| fly_arm(&baseline, &flight.config, &seeds, keep, &bar), || fly_arm(&candidate, &flight.config, &seeds, keep, &bar));
+    let (b_runs, c_runs) = (b_runs?, c_runs?);
     bar.finish_and_clear();
     let mut all_assumed = defaulted(&flight, &file, args);
     all_assumed.extend(assumed.into_iter().map(|a| Assumed { what: a.what.into(), value: a.value }));

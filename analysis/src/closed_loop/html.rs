@@ -12,7 +12,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use plotters::style::RGBColor;
-use replay::{Frame, Sink, SinkError};
+use replay::{CONTINUE, Flow, Frame, Sink, SinkError};
 
 use super::{ClosedLoopReport, table};
 use crate::decimate::MinMaxDecimator;
@@ -69,14 +69,14 @@ fn desired_of(frame: &Frame, axis: Axis) -> f64 {
 }
 
 impl Sink for TrackSink {
-    fn push(&mut self, frame: &Frame) -> Result<(), SinkError> {
+    fn push(&mut self, frame: &Frame) -> Result<Flow, SinkError> {
         for (s, axis) in self.series.iter_mut().zip(Axis::ALL) {
             let (d, e) = (desired_of(frame, axis), axis.of(&frame.errors));
             s[0].push(frame.t, d - e);
             s[1].push(frame.t, d);
             s[2].push(frame.t, e);
         }
-        Ok(())
+        Ok(CONTINUE)
     }
 }
 

@@ -18,24 +18,52 @@
 //! seeds. A candidate flight that diverges, stops, or saturates the thrust
 //! or pulls the cable taut more often than the baseline flight of its seed
 //! fails the verdict too: it is counted and shown, never a crash.
+//!
+//! The flights themselves are flown elsewhere (`datasets::closed_loop`:
+//! this crate reads frames and never runs the simulator); each comes here
+//! as a [`SeedRun`]: how it went ([`Flown`]) and the statistics its replay
+//! gave.
 
 pub mod checks;
 pub mod html;
 pub mod table;
 
-use rayon::prelude::*;
-use replay::{FlightOutcome, ReplayConfig, ReplayError, Sink, flight_config, fly};
 use serde::Serialize;
 
-use crate::{AxisStats, ErrorStats, NormStats, StatsReport, StatsSink, Window};
+use crate::{AxisStats, ErrorStats, NormStats, StatsReport, StatsSink};
 use checks::{Check, CheckResult};
-use html::{Track, TrackSink};
+use html::Track;
+
+/// How one flight went, in numbers (the simulator's outcome, as the
+/// caller that flew it reports it).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Flown {
+    /// Simulated seconds flown.
+    pub flown_s: f64,
+    /// Controller outputs whose thrust hit the limit.
+    pub thrust_saturations: u64,
+    /// Physics steps with the cable taut.
+    pub taut_steps: u64,
+    /// Samples on which the online estimator failed.
+    pub estimator_failures: u64,
+    /// The state stopped being finite at this time, s.
+    pub diverged_at_s: Option<f64>,
+    /// Why the flight ended early otherwise.
+    pub stopped: Option<String>,
+}
+
+impl Flown {
+    /// It diverged or stopped early.
+    pub fn failed(&self) -> bool {
+        self.diverged_at_s.is_some() || self.stopped.is_some()
+    }
+}
 
 /// One flight of one arm with one seed.
 #[derive(Debug, Clone)]
 pub struct SeedRun {
     pub seed: u64,
-    pub outcome: FlightOutcome,
+    pub outcome: Flown,
     /// Frames in the statistics.
     pub samples: u64,
     /// The replay's error statistics (`None`: the flight failed, or gave none).
@@ -47,64 +75,24 @@ pub struct SeedRun {
 }
 
 impl SeedRun {
+    /// The run of `seed` that went as `outcome`, from the statistics sink
+    /// its replay fed.
+    pub fn new(seed: u64, outcome: Flown, stats: &StatsSink, track: Option<Track>) -> SeedRun {
+        let (errors, problem) = if outcome.failed() {
+            (None, None)
+        } else {
+            match stats.summary() {
+                Ok(e) => (Some(e), None),
+                Err(e) => (None, Some(e.to_string())),
+            }
+        };
+        SeedRun { seed, outcome, samples: stats.counts().used, errors, problem, track }
+    }
+
     /// Statistics that can be compared.
     pub fn flown(&self) -> Option<&ErrorStats> {
         if self.outcome.failed() { None } else { self.errors.as_ref() }
     }
-}
-
-/// Fly `plan` with each of `seeds` (in parallel), replayed with
-/// `flight_config(base, plan)`; `progress` gets simulated milliseconds as
-/// they are flown; the first seed keeps its track when `track` is set.
-pub fn fly_seeds(
-    plan: &datasets::FlightPlan,
-    base: &ReplayConfig,
-    seeds: &[u64],
-    track: bool,
-    progress: &(dyn Fn(u64) + Sync),
-) -> Result<Vec<SeedRun>, ReplayError> {
-    seeds.par_iter().enumerate().map(|(k, &seed)| fly_one(plan, base, seed, track && k == 0, progress)).collect()
-}
-
-/// [`fly_seeds`] for the baseline and the candidate at once.
-pub fn fly_both(
-    plans: [&datasets::FlightPlan; 2],
-    base: &ReplayConfig,
-    seeds: &[u64],
-    track: bool,
-    progress: &(dyn Fn(u64) + Sync),
-) -> Result<[Vec<SeedRun>; 2], ReplayError> {
-    let (b, c) = rayon::join(|| fly_seeds(plans[0], base, seeds, track, progress), || fly_seeds(plans[1], base, seeds, track, progress));
-    Ok([b?, c?])
-}
-
-fn fly_one(plan: &datasets::FlightPlan, base: &ReplayConfig, seed: u64, keep_track: bool, progress: &(dyn Fn(u64) + Sync)) -> Result<SeedRun, ReplayError> {
-    let cfg = flight_config(base, plan);
-    let mut stats = StatsSink::new(Window::all());
-    stats.reserve((plan.duration_s * plan.config.mocap_hz) as usize + 1);
-    let mut tracks = keep_track.then(TrackSink::default);
-    let mut shown = 0u64;
-    let (outcome, _) = {
-        let mut sinks: Vec<&mut dyn Sink> = vec![&mut stats];
-        if let Some(t) = tracks.as_mut() {
-            sinks.push(t);
-        }
-        fly(plan, seed, &cfg, &mut sinks, &mut |ms| {
-            progress(ms.saturating_sub(shown));
-            shown = shown.max(ms);
-        })?
-    };
-    progress(((plan.duration_s * 1e3) as u64).saturating_sub(shown));
-    tracing::debug!(seed, ?outcome, frames = stats.counts().used, "flown");
-    let (errors, problem) = if outcome.failed() {
-        (None, None)
-    } else {
-        match stats.summary() {
-            Ok(e) => (Some(e), None),
-            Err(e) => (None, Some(e.to_string())),
-        }
-    };
-    Ok(SeedRun { seed, outcome, samples: stats.counts().used, errors, problem, track: tracks.map(|t| t.track()) })
 }
 
 /// Every statistic of `ErrorStats` as one slice, in [`ErrorStats::entries`] order.
@@ -151,7 +139,7 @@ pub struct RunReport {
 
 impl From<&SeedRun> for RunReport {
     fn from(r: &SeedRun) -> Self {
-        let c = &r.outcome.counters;
+        let c = &r.outcome;
         RunReport {
             seed: r.seed,
             samples: r.samples,
@@ -287,7 +275,7 @@ impl ClosedLoopReport {
 fn unflyable(baseline: &[SeedRun], candidate: &[SeedRun]) -> Vec<String> {
     let mut out = Vec::new();
     for (b, c) in baseline.iter().zip(candidate) {
-        let (bc, cc) = (&b.outcome.counters, &c.outcome.counters);
+        let (bc, cc) = (&b.outcome, &c.outcome);
         let seed = c.seed;
         if let Some(t) = c.outcome.diverged_at_s {
             out.push(format!("seed {seed}: diverged at t = {t:.3} s"));

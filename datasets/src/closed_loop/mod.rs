@@ -22,8 +22,15 @@
 //!
 //! [`Changes`] (other gains, cable or load) turn the baseline into the
 //! candidate, which flies the same reference from the same start.
+//!
+//! - [`probe`]: [`FlightProbe`], the sink on the recording's replay that
+//!   gives the [`Recording`];
+//! - [`fly`]: [`SimSource`], the simulator as a replay source, and
+//!   [`fly()`]/[`fly_seeds`], a plan flown through the replay engine.
 
+pub mod fly;
 mod logged;
+pub mod probe;
 
 use std::str::FromStr;
 use std::sync::Arc;
@@ -35,7 +42,9 @@ use crate::sim::Start;
 use crate::sim::config::SimConfig;
 use crate::{BUILTIN_NAMES, CableKind, Payload, Pickup, Reference, Scenario, ScenarioError, SimError, Simulator};
 
+pub use fly::{FlightOutcome, SimSource, flight_config, fly, fly_seeds};
 pub use logged::{LoggedReference, Shifted};
+pub use probe::FlightProbe;
 
 /// What the replay measured of a recording's mocap (`None`: not measured).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

@@ -1,4 +1,4 @@
-//! The closed loop's replay side: a flight flown again from a recorded log's
+//! The closed loop through the replay engine: a flight flown again from a recorded log's
 //! metadata gives the recorded frames back, frame for frame (the recorder
 //! and the log reader are the independent path); the probe measures the
 //! mocap the simulator was told to make; a diverging candidate is an outcome.
@@ -7,10 +7,34 @@ use std::ops::ControlFlow;
 use std::path::Path;
 
 use catenary::{EstimatorKind, Vec3};
-use datasets::{FlightPlan, LogOptions, Scenario, SimConfig};
-use replay::{AssociationConfig, FlightProbe, LoadSetting, ReferenceSource, ReplayConfig, StepParams, UncertaintyParams, flight_config, fly, run};
+use datasets::closed_loop::{flight_config, fly};
+use datasets::{FlightPlan, FlightProbe, LogOptions, Scenario, SimConfig};
+use replay::{
+    AssociationConfig, CONTINUE, Flow, Frame, LoadSetting, ReferenceSource, ReplayConfig, RunSummary, Sink, SinkError, Skip, StepParams, UncertaintyParams, run,
+};
 
-use crate::collect::Collect;
+/// Keeps every frame and skip the replay hands out.
+#[derive(Default)]
+struct Collect {
+    frames: Vec<Frame>,
+    skips: Vec<Skip>,
+    finished: bool,
+}
+
+impl Sink for Collect {
+    fn push(&mut self, f: &Frame) -> Result<Flow, SinkError> {
+        self.frames.push(f.clone());
+        Ok(CONTINUE)
+    }
+    fn skipped(&mut self, s: &Skip) -> Result<Flow, SinkError> {
+        self.skips.push(*s);
+        Ok(CONTINUE)
+    }
+    fn finish(&mut self, _: &RunSummary) -> Result<(), SinkError> {
+        self.finished = true;
+        Ok(())
+    }
+}
 
 /// The replay configuration `catbench replay` gives a simulated log.
 fn replay_config(meta: &record::Params) -> ReplayConfig {
@@ -41,7 +65,7 @@ fn record_and_replay(
     let meta = source.params().unwrap();
     let cfg = replay_config(&meta);
     let (mut frames, mut probe) = (Collect::default(), FlightProbe::new(true));
-    let summary = run(&mut source, &cfg, &mut [&mut frames, &mut probe], &mut |_, _| ControlFlow::Continue(())).unwrap();
+    let summary = run(&mut source, &cfg, &mut (&mut frames, &mut probe), &mut |_, _| ControlFlow::Continue(())).unwrap();
     (meta, cfg, frames, probe, summary)
 }
 
@@ -54,7 +78,7 @@ fn a_flight_flown_again_from_its_log_gives_the_recorded_frames() {
     let (meta, cfg, recorded, probe, summary) = record_and_replay(scenario, config, 6.0, &dir.path().join("line.mcap"));
     let (plan, _) = FlightPlan::baseline(&probe.recording(&meta, &cfg, None, &summary)).unwrap();
     let mut again = Collect::default();
-    let (outcome, _) = fly(&plan, 4, &flight_config(&cfg, &plan), &mut [&mut again], &mut |_| {}).unwrap();
+    let (outcome, _) = fly(&plan, 4, &flight_config(&cfg, &plan), &mut again, &mut |_| {}).unwrap();
     assert!(!outcome.failed() && (outcome.flown_s - 6.0).abs() < 0.01, "{outcome:?}");
     assert!(recorded.frames.len() > 700 && again.finished);
     assert_eq!(again.frames.len(), recorded.frames.len());
@@ -106,7 +130,7 @@ fn a_diverging_candidate_is_an_outcome_not_an_error() {
     (gains.kr, gains.komega, gains.max_thrust) = (Vec3::repeat(50.0), Vec3::repeat(5.0), 1e3);
     let wild = plan.with_changes(&datasets::Changes { gains: Some(gains), ..Default::default() }).unwrap();
     let mut frames = Collect::default();
-    let (outcome, _) = fly(&wild, 0, &flight_config(&cfg, &wild), &mut [&mut frames], &mut |_| {}).unwrap();
+    let (outcome, _) = fly(&wild, 0, &flight_config(&cfg, &wild), &mut frames, &mut |_| {}).unwrap();
     println!("{outcome:?}, {} frames", frames.frames.len());
     let t = outcome.diverged_at_s.expect("the flight diverges");
     assert!(t < 2.0 && outcome.failed() && (outcome.flown_s - t).abs() < 1e-9);
