@@ -197,6 +197,9 @@ fn replay_recording(
     let mut probe = FlightProbe::new(keep_reference);
     let mut track = args.closed.report.is_some().then(TrackSink::default);
     let summary = progress::run_flight(flight, &mut (&mut stats, &mut probe, &mut track), &progress::flight_bar(global, log))?;
+    if summary.stop.is_some() {
+        bail!("{}: interrupted before the recording was read: nothing flown", log.display());
+    }
     let info = RunInfo::of_replay(&log.display().to_string(), flight.meta.scenario.as_deref(), &flight.config, &summary);
     let recorded = stats.report(&info).with_context(|| log.display().to_string())?;
     Ok((recorded, probe, track, summary))
