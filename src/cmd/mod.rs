@@ -2,6 +2,7 @@
 //! `*_args` modules are flag groups that several subcommands share; no
 //! subcommand's module uses another's.
 
+pub mod closed_loop;
 pub mod completions;
 pub mod demo;
 pub mod import;

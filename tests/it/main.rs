@@ -14,6 +14,7 @@ use rerun_support::python_support;
 mod architecture;
 mod interrupt_cli;
 mod record_import;
+mod regress_closed_loop;
 mod reliability_bad_samples;
 mod reliability_damage;
 mod reliability_fuzz;
