@@ -2,11 +2,24 @@
 //! time (estimated solid, desired dashed, quadrotor positions thin), an error
 //! histogram, and a dropout timeline. The SVG's `xmlns` attribute is removed:
 //! inline SVG in HTML5 needs none, and the report then holds no URL at all.
+//! Axis ticks and labels come from [`ticks`] (matplotlib's choice), not from
+//! plotters.
+
+pub mod ticks;
+
+use std::ops::Range;
 
 use plotters::coord::Shift;
+use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint};
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use crate::AnalysisError;
+pub use ticks::Ticks;
+
+/// Tick labels on the time axis and on a value axis, at most.
+const TIME_TICKS: usize = 10;
+const VALUE_TICKS: usize = 8;
 
 /// Plot size in pixels.
 pub const TIME_PLOT_SIZE: (u32, u32) = (960, 300);
@@ -47,6 +60,37 @@ fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
+/// An f64 axis whose key points are given: the ticks (bold mesh and labels)
+/// and, for the light mesh, the ticks of five times as many. Labels come from
+/// the mesh's label formatter ([`Ticks::label`]).
+struct Ticked {
+    inner: RangedCoordf64,
+    bold: Vec<f64>,
+    light: Vec<f64>,
+}
+
+impl Ranged for Ticked {
+    type FormatOption = DefaultFormatting;
+    type ValueType = f64;
+
+    fn map(&self, value: &f64, limit: (i32, i32)) -> i32 {
+        self.inner.map(value, limit)
+    }
+
+    fn key_points<Hint: KeyPointHint>(&self, hint: Hint) -> Vec<f64> {
+        if hint.weight().allow_light_points() { self.light.clone() } else { self.bold.clone() }
+    }
+
+    fn range(&self) -> Range<f64> {
+        self.inner.range()
+    }
+}
+
+/// The axis [lo, hi] with `ticks` and the light mesh of `5 × max_ticks`.
+fn ticked(lo: f64, hi: f64, ticks: &Ticks, max_ticks: usize) -> Ticked {
+    Ticked { inner: (lo..hi).into(), bold: ticks.values.clone(), light: Ticks::new(lo, hi, 5 * max_ticks).values }
+}
+
 /// Drop the SVG namespace URI (not a fetched resource, but no URL is simpler).
 fn inline_svg(svg: String) -> String {
     svg.replacen(" xmlns=\"http://www.w3.org/2000/svg\"", "", 1)
@@ -67,6 +111,7 @@ fn with_svg(size: (u32, u32), plot: &str, draw: impl FnOnce(&DrawingArea<SVGBack
 pub fn time_plot(title: &str, y_label: &str, series: &[TimeSeries]) -> Result<String, AnalysisError> {
     let (t0, t1) = padded_range(series.iter().flat_map(|s| s.points.iter().map(|p| p.0)));
     let (y0, y1) = padded_range(series.iter().flat_map(|s| s.points.iter().map(|p| p.1)));
+    let (x_ticks, y_ticks) = (Ticks::new(t0, t1, TIME_TICKS), Ticks::new(y0, y1, VALUE_TICKS));
     with_svg(TIME_PLOT_SIZE, title, |root| {
         let e = |e: plotters::drawing::DrawingAreaErrorKind<_>| e.to_string();
         let mut chart = ChartBuilder::on(root)
@@ -74,9 +119,17 @@ pub fn time_plot(title: &str, y_label: &str, series: &[TimeSeries]) -> Result<St
             .margin(8)
             .x_label_area_size(36)
             .y_label_area_size(64)
-            .build_cartesian_2d(t0..t1, y0..y1)
+            .build_cartesian_2d(ticked(t0, t1, &x_ticks, TIME_TICKS), ticked(y0, y1, &y_ticks, VALUE_TICKS))
             .map_err(e)?;
-        chart.configure_mesh().x_desc("t [s]").y_desc(y_label).light_line_style(RGBColor(235, 235, 235)).draw().map_err(e)?;
+        chart
+            .configure_mesh()
+            .x_desc(x_ticks.describe("t [s]"))
+            .y_desc(y_ticks.describe(y_label))
+            .x_label_formatter(&|v| x_ticks.label(*v))
+            .y_label_formatter(&|v| y_ticks.label(*v))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(e)?;
         for s in series {
             let pts = s.points.iter().copied();
             let color = s.color;
@@ -154,7 +207,7 @@ struct Bars<'a> {
     x_range: (f64, f64),
     x_desc: &'a str,
     y_desc: &'a str,
-    /// Number of tick labels on x and y.
+    /// Most tick labels on x and on y.
     labels: (usize, usize),
     /// Top of the y axis as a multiple of the tallest bar.
     headroom: f64,
@@ -164,6 +217,8 @@ struct Bars<'a> {
 /// Bins as bars; empty bins are not drawn.
 fn bar_plot(bars: &Bars, bins: &[(f64, f64, u64)]) -> Result<String, AnalysisError> {
     let top = bins.iter().map(|b| b.2).max().unwrap_or(1).max(1) as f64 * bars.headroom;
+    let (x0, x1) = bars.x_range;
+    let (x_ticks, y_ticks) = (Ticks::new(x0, x1, bars.labels.0), Ticks::integer(0.0, top, bars.labels.1));
     with_svg(bars.size, bars.title, |root| {
         let e = |e: plotters::drawing::DrawingAreaErrorKind<_>| e.to_string();
         let mut chart = ChartBuilder::on(root)
@@ -171,20 +226,47 @@ fn bar_plot(bars: &Bars, bins: &[(f64, f64, u64)]) -> Result<String, AnalysisErr
             .margin(8)
             .x_label_area_size(34)
             .y_label_area_size(56)
-            .build_cartesian_2d(bars.x_range.0..bars.x_range.1, 0.0..top)
+            .build_cartesian_2d(ticked(x0, x1, &x_ticks, bars.labels.0), ticked(0.0, top, &y_ticks, bars.labels.1))
             .map_err(e)?;
-        let count = |v: &f64| format!("{v:.0}");
         chart
             .configure_mesh()
-            .x_desc(bars.x_desc)
-            .y_desc(bars.y_desc)
-            .x_labels(bars.labels.0)
-            .y_labels(bars.labels.1)
-            .y_label_formatter(&count)
+            .x_desc(x_ticks.describe(bars.x_desc))
+            .y_desc(y_ticks.describe(bars.y_desc))
+            .x_label_formatter(&|v| x_ticks.label(*v))
+            .y_label_formatter(&|v| y_ticks.label(*v))
             .light_line_style(RGBColor(235, 235, 235))
             .draw()
             .map_err(e)?;
         chart.draw_series(bins.iter().filter(|b| b.2 > 0).map(|&(a, b, c)| Rectangle::new([(a, 0.0), (b, c as f64)], bars.style))).map_err(e)?;
         Ok(())
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The contents of every `<text>` element of an SVG.
+    fn texts(svg: &str) -> Vec<String> {
+        svg.split("<text").skip(1).filter_map(|t| Some(t.split_once('>')?.1.split_once("</text>")?.0.trim().to_string())).collect()
+    }
+
+    #[test]
+    fn a_nearly_flat_series_gets_distinct_labels_and_an_offset() {
+        // 0.45 ± 10 µm over 10 s (padded by 5 %): matplotlib labels it
+        // −1.0 … 1.0 in units of 1e-5 about 0.45 (see ticks::tests).
+        let points: Vec<(f64, f64)> = (0..=1000).map(|k| (0.01 * k as f64, 0.45 + 1e-5 * (0.01 * k as f64 * std::f64::consts::FRAC_PI_2).sin())).collect();
+        let series = [TimeSeries { label: "z".into(), kind: LineKind::Estimated, color: BLUE, points: &points }];
+        let svg = time_plot("lowest point z", "z [m]", &series).unwrap();
+        let texts = texts(&svg);
+        for label in ["-1.0", "-0.5", "0.0", "0.5", "1.0"] {
+            assert_eq!(texts.iter().filter(|t| *t == label).count(), 1, "{label} in {texts:?}");
+        }
+        assert!(texts.iter().any(|t| t == "z [m]  (×1e-5 +0.45)"), "{texts:?}");
+        assert!(!texts.iter().any(|t| t.starts_with("0.4")), "{texts:?}");
+        // The time axis, padded to [−0.5, 10.5] s: steps of 2 (steps of 1 would be 11 ticks, over 10).
+        for label in ["0", "2", "4", "6", "8", "10"] {
+            assert!(texts.iter().any(|t| t == label), "{label} in {texts:?}");
+        }
+    }
 }
