@@ -67,6 +67,8 @@ mod tests {
         }
         assert_eq!(bytes, want);
         assert_eq!(decode::<PoseStamped>(&bytes).unwrap(), msg);
+        // docs/PERFORMANCE.md quotes this size for the benches' poses (frame "world").
+        assert_eq!(bytes.len(), 84);
     }
 
     #[test]

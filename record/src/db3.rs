@@ -58,7 +58,7 @@ const MAX_PROBES_PER_HOLE: u32 = 256;
 /// Queries spent on damage in one file before its rest is given up.
 const MAX_PROBES_PER_FILE: u32 = 20_000;
 /// Largest decompressed message accepted (message-compressed bags).
-const MAX_MESSAGE_BYTES: u64 = 256 << 20;
+pub(crate) const MAX_MESSAGE_BYTES: u64 = 256 << 20;
 /// Schema encoding of a ROS 2 type without a stored definition.
 const ROS2MSG: &str = "ros2msg";
 

@@ -37,6 +37,8 @@ mod chunk;
 pub mod container;
 mod convert;
 pub mod db3;
+#[cfg(test)]
+mod documented;
 pub mod error;
 pub mod flight;
 pub mod import;

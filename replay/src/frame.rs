@@ -43,6 +43,14 @@ pub struct Sample {
     pub measured_noise: Option<MeasuredNoise>,
 }
 
+/// The most a [`Sample`] may take, bytes. A 1-hour flight moves 432,000
+/// samples from the reader to the step, so the rarely present parts (logged
+/// controller outputs, simulator truth) are boxed. Checked at compile time,
+/// so the figure cannot drift from the type (docs/ARCHITECTURE.md refers
+/// here rather than quoting it).
+pub const SAMPLE_MAX_BYTES: usize = 328;
+const _: () = assert!(size_of::<Sample>() <= SAMPLE_MAX_BYTES, "Sample grew past SAMPLE_MAX_BYTES: box the new part or raise the bound");
+
 /// Per-axis variances of A's and B's mocap positions, m², measured from the
 /// pose streams themselves ([`crate::noise::NoiseMeter`]).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
