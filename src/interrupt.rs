@@ -29,8 +29,10 @@ pub fn flag() -> Arc<AtomicBool> {
                 }
                 eprintln!("catbench: interrupted: finishing the outputs (Ctrl-C again to quit at once)");
             });
+            // Refused when the parent ignores SIGINT (a job started with `&` or
+            // `nohup`): then nobody can interrupt us, and there is nothing to say.
             if let Err(err) = installed {
-                tracing::warn!("cannot install the Ctrl-C handler: {err}");
+                tracing::debug!("no Ctrl-C handler: {err}");
             }
             flag
         })

@@ -27,6 +27,7 @@ fn interrupted_replay(log: &Path, dir: &Path, signal: &str) -> (std::process::Ou
     let (table, stats) = (dir.join(format!("{signal}.parquet")), dir.join(format!("{signal}.json")));
     let mut cmd = catbench();
     cmd.arg("replay").arg(log).arg("--table").arg(&table).arg("--json").arg(&stats).arg("--quiet");
+    crate::reliability::default_signals(&mut cmd);
     let child = cmd.stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
     // Wait on the event (the first row group written), with a deadline.
     let deadline = Instant::now() + Duration::from_secs(120);

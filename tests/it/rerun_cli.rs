@@ -104,7 +104,9 @@ fn ctrl_c_during_replay_leaves_a_complete_rrd_with_the_frames_so_far() {
     let log = dir.path().join("long.mcap");
     write_log(&log, &SyntheticFlight::flower(300.0)).unwrap();
     let (rrd, stats) = (dir.path().join("cut.rrd"), dir.path().join("cut.json"));
-    let child = catbench()
+    let mut cmd = catbench();
+    crate::reliability::default_signals(&mut cmd);
+    let child = cmd
         .arg("replay")
         .arg(&log)
         .args(["--quiet", "--rrd-rate", "120", "--rrd"])
