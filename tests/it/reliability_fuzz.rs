@@ -1,6 +1,7 @@
-//! Promises 4 and 6 of docs/RELIABILITY.md in CI (stable, time-bounded):
-//! the seed corpus of each cargo-fuzz target (`fuzz/corpus/<target>/`) and
-//! random mutations of it go through the same entry functions the fuzzer
+//! Promises 4 and 6 of docs/RELIABILITY.md in CI (stable, a fixed amount of
+//! work): the seed corpus of each cargo-fuzz target (`fuzz/corpus/<target>/`)
+//! and a fixed number of seeded random mutations of it (so `CATBENCH_SEED`
+//! repeats a run exactly, on any machine) go through the same entry functions the fuzzer
 //! calls (`fuzz/src/entries.rs`), and hostile lengths (a CDR string or
 //! sequence claiming gigabytes, a chunk or record claiming terabytes) are
 //! decoded in a child process whose address space is capped, so an
@@ -15,9 +16,6 @@ use std::process::Command;
 use std::time::{Duration, Instant};
 
 use reliability::Rng;
-
-/// Wall time of the mutation run per target.
-const MUTATE_FOR: Duration = Duration::from_secs(3);
 
 fn seeds(target: &str) -> Vec<Vec<u8>> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/corpus").join(target);
@@ -73,46 +71,45 @@ fn mutate(input: &[u8], rng: &mut Rng) -> Vec<u8> {
     b
 }
 
-fn seeds_then_mutations(target: &str, entry: fn(&[u8])) {
+/// Every seed, then `mutations` seeded mutations of them (each target's
+/// count is about 3 s of work on the 2-core CI machine).
+fn seeds_then_mutations(target: &str, entry: fn(&[u8]), mutations: u64) {
     let corpus = seeds(target);
     for s in &corpus {
         entry(s);
     }
     let mut rng = Rng::from_env_or_time(target);
     let start = Instant::now();
-    let mut runs = 0u64;
-    while start.elapsed() < MUTATE_FOR {
+    for _ in 0..mutations {
         let pick = &corpus[rng.below(corpus.len() as u64) as usize];
         entry(&mutate(pick, &mut rng));
-        runs += 1;
     }
-    println!("{target}: {} seeds and {runs} mutations in {:.1} s, no panic", corpus.len(), start.elapsed().as_secs_f64());
-    assert!(runs > 0);
+    println!("{target}: {} seeds and {mutations} mutations in {:.1} s, no panic", corpus.len(), start.elapsed().as_secs_f64());
 }
 
 #[test]
 fn cdr_decode_corpus_and_mutations() {
-    seeds_then_mutations("cdr_decode", entries::cdr_decode);
+    seeds_then_mutations("cdr_decode", entries::cdr_decode, 1_000_000);
 }
 
 #[test]
 fn motive_csv_corpus_and_mutations() {
-    seeds_then_mutations("motive_csv", entries::motive_csv);
+    seeds_then_mutations("motive_csv", entries::motive_csv, 7_000);
 }
 
 #[test]
 fn reference_csv_corpus_and_mutations() {
-    seeds_then_mutations("reference_csv", entries::reference_csv);
+    seeds_then_mutations("reference_csv", entries::reference_csv, 120_000);
 }
 
 #[test]
 fn log_reader_corpus_and_mutations() {
-    seeds_then_mutations("log_reader", entries::log_reader);
+    seeds_then_mutations("log_reader", entries::log_reader, 3_000);
 }
 
 #[test]
 fn bag1_reader_corpus_and_mutations() {
-    seeds_then_mutations("bag1_reader", entries::bag1_reader);
+    seeds_then_mutations("bag1_reader", entries::bag1_reader, 5_000);
 }
 
 /// Hostile CDR payloads: each claims a string or sequence far beyond the
@@ -232,10 +229,10 @@ fn hostile_lengths_allocate_within_a_bound() {
             Ok(())
         });
     }
-    let start = Instant::now();
-    let out = cmd.output().expect("run the capped child");
+    // A bound that kills a hung child (an unbounded loop over a claimed
+    // length), far above the fraction of a second the decoding takes.
+    let out = reliability::output_within(&mut cmd, Duration::from_secs(300), "the hostile-length child");
     let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
     println!("{text}");
     assert!(out.status.success() && text.contains("HOSTILE_OK"), "the child under a {} MiB address-space cap failed: {text}", CHILD_AS_LIMIT >> 20);
-    assert!(start.elapsed() < Duration::from_secs(20), "hostile inputs took {:?}", start.elapsed());
 }

@@ -2,14 +2,21 @@
 //! every network path closed, it must draw its plots, and nothing in it may
 //! point to a remote resource.
 //!
-//! Needs Debian's `chromium` (installed by `.ci/run`) and the venv's Python
-//! (for Pillow). Missing either: skipped with a note, unless `CI` is set.
+//! Needs Chromium: `CATBENCH_CHROMIUM` if set (a path, which must exist),
+//! else Debian's `/usr/bin/chromium` (installed by `.ci/run`); and the venv's
+//! Python (`CATBENCH_PYTHON`, for Pillow). Missing either: skipped with a
+//! note, unless `CI` is set.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+/// The program `var` names (it must exist), else `default` if it exists.
 fn tool(var: &str, default: &str) -> Option<PathBuf> {
-    let found = std::env::var_os(var).map(PathBuf::from).or_else(|| Some(PathBuf::from(default)).filter(|p| p.exists()));
+    if let Some(p) = std::env::var_os(var).map(PathBuf::from) {
+        assert!(p.exists(), "{var}={}: no such file", p.display());
+        return Some(p);
+    }
+    let found = Some(PathBuf::from(default)).filter(|p| p.exists());
     if found.is_none() {
         assert!(std::env::var_os("CI").is_none(), "{var} / {default} missing on CI");
         eprintln!("note: {default} not found: skipping the Chromium report test");
@@ -17,8 +24,8 @@ fn tool(var: &str, default: &str) -> Option<PathBuf> {
     found
 }
 
-fn chromium(extra: &[&str], page: &Path, profile: &Path) -> std::process::Output {
-    Command::new("/usr/bin/chromium")
+fn chromium(program: &Path, extra: &[&str], page: &Path, profile: &Path) -> std::process::Output {
+    Command::new(program)
         .args([
             "--headless",
             "--no-sandbox",
@@ -61,8 +68,8 @@ fn fetchable_references(html: &str) -> Vec<String> {
 
 #[test]
 fn the_report_renders_offline_with_its_plots_and_no_remote_reference() {
-    let Some(_) = tool("CATBENCH_CHROMIUM", "/usr/bin/chromium") else { return };
-    let Some(py) = std::env::var_os("CATBENCH_PYTHON").map(PathBuf::from).or_else(|| tool("CATBENCH_PYTHON", "/nonexistent")) else { return };
+    let Some(browser) = tool("CATBENCH_CHROMIUM", "/usr/bin/chromium") else { return };
+    let Some(py) = crate::python_support::python() else { return };
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("flight.mcap");
     let report = dir.path().join("report.html");
@@ -75,7 +82,7 @@ fn the_report_renders_offline_with_its_plots_and_no_remote_reference() {
     assert_eq!(fetchable_references(&html), Vec::<String>::new(), "the report must not fetch anything");
 
     // The DOM after rendering: the plots are inline SVGs with drawn paths.
-    let dom = chromium(&["--dump-dom"], &report, &dir.path().join("p1"));
+    let dom = chromium(&browser, &["--dump-dom"], &report, &dir.path().join("p1"));
     let dom = String::from_utf8_lossy(&dom.stdout);
     let svgs = dom.matches("<svg").count();
     assert!(svgs >= 6, "expected x, y, z, ψ, s plots and histograms, found {svgs} SVGs");
@@ -83,7 +90,7 @@ fn the_report_renders_offline_with_its_plots_and_no_remote_reference() {
 
     // The screenshot: the page is really painted, with colored plot lines.
     let shot = dir.path().join("report.png");
-    let out = chromium(&[&format!("--screenshot={}", shot.display())], &report, &dir.path().join("p2"));
+    let out = chromium(&browser, &[&format!("--screenshot={}", shot.display())], &report, &dir.path().join("p2"));
     assert!(shot.exists(), "no screenshot: {}", String::from_utf8_lossy(&out.stderr));
     let px = Command::new(&py).arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/python/report_pixels.py")).arg(&shot).output().unwrap();
     assert!(px.status.success(), "{}", String::from_utf8_lossy(&px.stderr));

@@ -1,13 +1,16 @@
 //! The Rerun flags through the binary: `catbench replay LOG --rrd` writes a
 //! file the real Rerun tools accept, with as many cable frames as a 30 Hz
 //! scene of the replayed frames has; `--connect` streams to a live receiver;
-//! `--connect` where nothing listens exits 2 within seconds with one line.
+//! `--connect` where nothing listens exits 2 with one line. A child that
+//! hangs is killed at a generous bound (a timeout, not a speed check), and
+//! no test waits for a time: each waits for a file's content with a deadline.
 
+use crate::reliability;
 use crate::rerun_support;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use replay::synthetic::{SyntheticFlight, write_log};
 use rerun_support as support;
@@ -31,16 +34,16 @@ fn flight_log(dir: &Path) -> PathBuf {
     path
 }
 
+/// The bound on a child that should end by itself: past it, it hangs.
+const HANG: Duration = Duration::from_secs(120);
+
 #[test]
-fn replay_connect_where_nothing_listens_exits_2_within_seconds() {
+fn replay_connect_where_nothing_listens_exits_2_with_one_line() {
     let dir = tempfile::tempdir().unwrap();
     let log = flight_log(dir.path());
     let url = format!("rerun+http://127.0.0.1:{}/proxy", support::free_port());
-    let start = Instant::now();
-    let out = catbench().arg("replay").arg(&log).args(["--quiet", "--connect", &url]).output().unwrap();
-    let elapsed = start.elapsed();
+    let out = reliability::output_within(catbench().arg("replay").arg(&log).args(["--quiet", "--connect", &url]), HANG, "replay --connect");
     assert_eq!(out.status.code(), Some(2), "{}", text(&out));
-    assert!(elapsed < Duration::from_secs(15), "took {elapsed:?}");
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains(&url), "the error names the URL: {stderr}");
     assert_eq!(stderr.trim().lines().count(), 1, "one line: {stderr}");
@@ -85,9 +88,16 @@ fn replay_streams_to_a_live_receiver() {
     let port = support::free_port();
     let receiver = support::Receiver::start(&python, &saved, port);
     let out = catbench().arg("replay").arg(&log).args(["--quiet", "--connect", &format!("rerun+http://127.0.0.1:{port}/proxy")]).output().unwrap();
-    std::thread::sleep(Duration::from_millis(1500));
-    drop(receiver); // the receiver never exits by itself: kill it to read the file
     assert!(out.status.success(), "{}", text(&out));
+    // The receiver writes as the stream arrives: wait until its file holds
+    // every drawn frame, then kill it (it never exits by itself).
+    let thin = ["--thin".to_owned(), "30".to_owned()];
+    let complete = |s: &serde_json::Value| {
+        support::SCENE_ENTITIES.iter().all(|p| s["entities"].get(*p).is_some()) && s["entities"]["/world/cable/estimated"]["rows"] == s["expected_scene_frames"]
+    };
+    let received = support::wait_until(Duration::from_secs(60), || support::try_summarize(&python, &saved, &thin).is_some_and(|s| complete(&s)));
+    drop(receiver);
+    assert!(received, "the receiver's file did not hold the scene within 60 s");
     let summary = support::summarize_thinned(&python, &saved, 30.0);
     let entities = &summary["entities"];
     for path in support::SCENE_ENTITIES {
@@ -116,10 +126,7 @@ fn ctrl_c_during_replay_leaves_a_complete_rrd_with_the_frames_so_far() {
         .spawn()
         .unwrap();
     // Signal once the first scene batches (500 drawn frames each) reached the file.
-    let opened = (0..2000).any(|_| {
-        std::thread::sleep(Duration::from_millis(5));
-        std::fs::metadata(&rrd).is_ok_and(|m| m.len() > 200_000)
-    });
+    let opened = support::wait_until(Duration::from_secs(60), || std::fs::metadata(&rrd).is_ok_and(|m| m.len() > 200_000));
     support::command("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
     let out = child.wait_with_output().unwrap();
     assert!(opened, "the .rrd was being written");

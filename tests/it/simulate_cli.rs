@@ -71,13 +71,12 @@ fn bad_input_is_one_line_and_exit_2() {
 fn realtime_reports_flushed_counts_as_it_goes() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("live.mcap");
-    let start = std::time::Instant::now();
     let out = catbench(&["simulate", "--scenario", "flower", "--duration", "1", "--realtime", "-q", "-o", s(&path)]);
-    let elapsed = start.elapsed().as_secs_f64();
     assert!(out.status.success(), "{}", text(&out.stderr));
-    assert!(elapsed >= 0.95, "1 s of flight took {elapsed} s: not paced");
     let counts: Vec<u64> = text(&out.stderr).lines().filter_map(|l| l.strip_prefix("flushed ")).map(|n| n.parse().unwrap()).collect();
-    // A flush every 100 ms over 1 s, counts growing, the last one the total.
+    // A flush every 100 ms of wall time over 1 s of paced flight, counts
+    // growing, the last one the total. (Unpaced, the second of flight is
+    // written in milliseconds, within one flush interval: one or two counts.)
     assert!(counts.len() >= 5, "{counts:?}");
     assert!(counts.windows(2).all(|w| w[0] <= w[1]), "{counts:?}");
     let total = record::FlightReader::open(&path).unwrap().count() as u64;

@@ -1,5 +1,5 @@
-//! Write errors reach the caller. A full device (`/dev/full`) fails at
-//! `create`. A file-size limit hit mid-recording (RLIMIT_FSIZE in a child
+//! Write errors reach the caller. A full device (`/dev/full`; missing: the
+//! check is skipped with a note, unless `CI` is set) fails at `create`. A file-size limit hit mid-recording (RLIMIT_FSIZE in a child
 //! process, the way a full disk fails a write) makes the error stick: later
 //! `log_*` calls and `finish()` return it, and what was flushed before stays
 //! recoverable.
@@ -14,7 +14,9 @@ use record::{FlightReader, Params, RecordError, Recorder, RecorderOptions, recov
 #[test]
 fn a_full_device_fails_at_create() {
     if !Path::new("/dev/full").exists() {
-        eprintln!("note: no /dev/full; skipped");
+        // Linux has it; CI runs on Linux, so there its absence is a failure.
+        assert!(std::env::var_os("CI").is_none(), "/dev/full is missing and CI is set: the full-device check cannot be skipped");
+        eprintln!("note: no /dev/full: skipping the full-device check");
         return;
     }
     let e = Recorder::create("/dev/full", &Params::new(), RecorderOptions::default()).err().expect("writing to /dev/full fails");

@@ -82,6 +82,31 @@ pub fn run_bounded(args: &[&std::ffi::OsStr], bound: Duration) -> Run {
     Run { code, stdout: read(&out_path), stderr: read(&err_path), timed_out, elapsed: start.elapsed() }
 }
 
+/// Run `cmd` to its end, its stdout and stderr captured (through files, so a
+/// chatty child never blocks on a full pipe); past `bound` it is killed and
+/// the test fails naming `what`. The bound catches a hang, not a slow run:
+/// give it ample room.
+pub fn output_within(cmd: &mut Command, bound: Duration, what: &str) -> Output {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (out_path, err_path) = (dir.path().join("out"), dir.path().join("err"));
+    let mut child = cmd
+        .stdin(Stdio::null())
+        .stdout(std::fs::File::create(&out_path).expect("stdout file"))
+        .stderr(std::fs::File::create(&err_path).expect("stderr file"))
+        .spawn()
+        .unwrap_or_else(|e| panic!("{what}: cannot start: {e}"));
+    let status = match child.wait_timeout(bound).expect("wait") {
+        Some(status) => status,
+        None => {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{what}: still running after {bound:?}, killed (a hang)");
+        }
+    };
+    let read = |p: &Path| std::fs::read(p).unwrap_or_default();
+    Output { status, stdout: read(&out_path), stderr: read(&err_path) }
+}
+
 /// [`run_bounded`] without the time bound's bookkeeping, for setup steps.
 pub fn run_ok(args: &[&str]) -> Output {
     let out = Command::new(bin()).args(args).output().expect("run catbench");

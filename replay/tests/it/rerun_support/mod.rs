@@ -103,15 +103,42 @@ pub fn free_port() -> u16 {
     TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
 }
 
-pub fn wait_for_port(port: u16, within: Duration) -> bool {
+/// Poll `done` until it holds, for at most `within`; false if it never did.
+/// For waiting on an event (a port, a file's content, a count), never for
+/// letting time pass.
+pub fn wait_until(within: Duration, mut done: impl FnMut() -> bool) -> bool {
     let start = Instant::now();
-    while start.elapsed() < within {
-        if TcpStream::connect_timeout(&([127, 0, 0, 1], port).into(), Duration::from_millis(200)).is_ok() {
+    loop {
+        if done() {
             return true;
         }
-        std::thread::sleep(Duration::from_millis(100));
+        if start.elapsed() >= within {
+            return false;
+        }
+        std::thread::sleep(Duration::from_millis(10));
     }
-    false
+}
+
+/// Whether something listens on loopback `port`.
+fn listening(port: u16) -> bool {
+    TcpStream::connect_timeout(&([127, 0, 0, 1], port).into(), Duration::from_millis(200)).is_ok()
+}
+
+pub fn wait_for_port(port: u16, within: Duration) -> bool {
+    wait_until(within, || listening(port))
+}
+
+/// Until nothing listens on `port` any more, for at most `within`.
+pub fn wait_closed(port: u16, within: Duration) -> bool {
+    wait_until(within, || !listening(port))
+}
+
+/// Until `saved` (what a `rerun --save` receiver writes) holds `complete`
+/// according to the real SDK's reader, for at most `within`: the receiver
+/// writes as the stream arrives, so the test waits for the content, not for
+/// a time. The file may be mid-write: a summary that fails is "not yet".
+pub fn wait_for_content(python: &Path, saved: &Path, within: Duration, mut complete: impl FnMut(&serde_json::Value) -> bool) -> bool {
+    wait_until(within, || saved.is_file() && try_summarize(python, saved, &[]).is_some_and(|s| complete(&s)))
 }
 
 /// A `rerun --save FILE` receiver; killed when dropped (it never exits by itself).
@@ -167,15 +194,25 @@ pub fn summarize_thinned(python: &Path, rrd: &Path, rate_hz: f64) -> serde_json:
 }
 
 fn summarize_with(python: &Path, rrd: &Path, extra: &[String]) -> serde_json::Value {
+    let out = run_check(python, rrd, extra);
+    assert!(out.status.success(), "rerun_check.py failed: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("rerun_check.py prints JSON")
+}
+
+/// The summary, or `None` if the script fails (a file still being written).
+pub fn try_summarize(python: &Path, rrd: &Path, extra: &[String]) -> Option<serde_json::Value> {
+    let out = run_check(python, rrd, extra);
+    if out.status.success() { serde_json::from_slice(&out.stdout).ok() } else { None }
+}
+
+fn run_check(python: &Path, rrd: &Path, extra: &[String]) -> std::process::Output {
     // The workspace root's tests/python, from the replay crate or the root package.
     let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
     let script = [manifest.join("tests/python/rerun_check.py"), manifest.join("../tests/python/rerun_check.py")]
         .into_iter()
         .find(|p| p.is_file())
         .expect("tests/python/rerun_check.py");
-    let out = command(python).arg(&script).arg(rrd).args(extra).output().expect("running the Python check");
-    assert!(out.status.success(), "rerun_check.py failed: {}", String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice(&out.stdout).expect("rerun_check.py prints JSON")
+    command(python).arg(&script).arg(rrd).args(extra).output().expect("running the Python check")
 }
 
 /// Every entity the scene must have (a frame with truth adds the `true` ones).
