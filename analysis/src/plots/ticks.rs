@@ -151,7 +151,8 @@ fn multiples(step: Step, lo: f64, hi: f64) -> Vec<f64> {
     let s = step.value();
     let first = (lo / s - 1e-10).ceil();
     let last = (hi / s + 1e-10).floor();
-    if !(last - first < 1e4) {
+    // NaN or too many: no ticks.
+    if (last - first).is_nan() || last - first >= 1e4 {
         return Vec::new();
     }
     let mut n = first;
@@ -202,10 +203,10 @@ fn decimals_of(ticks: &[f64], offset: f64, exponent: i32) -> usize {
     let scaled: Vec<f64> = ticks.iter().map(|t| (t - offset) / 10f64.powi(exponent)).collect();
     let (lo, hi) = scaled.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
     let mut range = hi - lo;
-    if !(range > 0.0) {
+    if range.is_nan() || range <= 0.0 {
         range = scaled.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     }
-    if !(range > 0.0) {
+    if range.is_nan() || range <= 0.0 {
         range = 1.0;
     }
     let range_oom = range.log10().floor() as i32;
@@ -269,7 +270,8 @@ mod tests {
     #[test]
     fn integer_ticks_match_matplotlib() {
         // MaxNLocator(…, integer=True), as above.
-        let cases: [((f64, f64, usize), &[f64], &[&str]); 4] = [
+        type Case<'a> = ((f64, f64, usize), &'a [f64], &'a [&'a str]);
+        let cases: [Case; 4] = [
             ((0.0, 3.3, 10), &[0.0, 1.0, 2.0, 3.0], &["0", "1", "2", "3"]),
             ((0.0, 1.1, 3), &[0.0, 1.0], &["0", "1"]),
             ((0.0, 1100.0, 10), &[0.0, 200.0, 400.0, 600.0, 800.0, 1000.0], &["0", "200", "400", "600", "800", "1000"]),
@@ -299,7 +301,7 @@ mod tests {
             let centre = (uniform() - 0.5) * 10f64.powf(uniform() * 16.0 - 8.0);
             let width = 10f64.powf(uniform() * 14.0 - 10.0) * centre.abs().max(1e-3);
             let (lo, hi) = (centre - width * uniform(), centre + width * uniform() + 1e-300);
-            if !(hi > lo) || (hi - lo) < 1e-12 * lo.abs().max(hi.abs()) {
+            if hi.is_nan() || lo.is_nan() || hi <= lo || (hi - lo) < 1e-12 * lo.abs().max(hi.abs()) {
                 continue;
             }
             let max = 3 + (uniform() * 10.0) as usize;
