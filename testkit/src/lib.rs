@@ -4,7 +4,10 @@
 //!
 //! - [`log`]: synthetic flight logs (a reference flown perfectly, seen by
 //!   noisy mocap) written through record's `LogWriter`;
+//! - [`collect`]: a sink that keeps every frame and skip, and whether it
+//!   was finished;
 //! - [`frames`]: synthetic replay frames with chosen errors, for the sinks.
 
+pub mod collect;
 pub mod frames;
 pub mod log;

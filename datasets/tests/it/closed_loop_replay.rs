@@ -9,32 +9,8 @@ use std::path::Path;
 use catenary::{EstimatorKind, Vec3};
 use datasets::closed_loop::{flight_config, fly};
 use datasets::{FlightPlan, FlightProbe, LogOptions, Scenario, SimConfig};
-use replay::{
-    AssociationConfig, CONTINUE, Flow, Frame, LoadSetting, ReferenceSource, ReplayConfig, RunSummary, Sink, SinkError, Skip, StepParams, UncertaintyParams, run,
-};
-
-/// Keeps every frame and skip the replay hands out.
-#[derive(Default)]
-struct Collect {
-    frames: Vec<Frame>,
-    skips: Vec<Skip>,
-    finished: bool,
-}
-
-impl Sink for Collect {
-    fn push(&mut self, f: &Frame) -> Result<Flow, SinkError> {
-        self.frames.push(f.clone());
-        Ok(CONTINUE)
-    }
-    fn skipped(&mut self, s: &Skip) -> Result<Flow, SinkError> {
-        self.skips.push(*s);
-        Ok(CONTINUE)
-    }
-    fn finish(&mut self, _: &RunSummary) -> Result<(), SinkError> {
-        self.finished = true;
-        Ok(())
-    }
-}
+use replay::{AssociationConfig, LoadSetting, ReferenceSource, ReplayConfig, StepParams, UncertaintyParams, run};
+use testkit::collect::Collect;
 
 /// The replay configuration `catbench replay` gives a simulated log.
 fn replay_config(meta: &record::Params) -> ReplayConfig {

@@ -1,7 +1,6 @@
 //! The one integration-test binary of this crate: every file here is a
 //! module, so the suite is one link step (ripgrep's `tests/integration`).
 
-mod collect;
 mod monte_carlo;
 mod rerun_support;
 

@@ -6,15 +6,13 @@
 //! logged controller outputs on only some samples (so a reused slot that kept
 //! a stale part would show).
 
-use crate::collect;
-
 use std::ops::ControlFlow;
 
 use catenary::{Catenary, ControlOutput, EstimatorKind, Gains, Vec3, map_setpoint};
-use collect::Collect;
 use nalgebra::UnitQuaternion;
 use replay::velocity::{DEFAULT_CUTOFF_HZ, VelocityEstimator};
 use replay::{AssociationConfig, Event, IterSource, Pose, ReferenceSource, ReplayConfig, Skip, SkipReason, StepParams, Velocities, replay_step, run};
+use testkit::collect::Collect;
 
 const T0_NS: i64 = 1_700_000_000_000_000_000;
 const PERIOD_NS: i64 = 8_333_333;

@@ -2,13 +2,11 @@
 //! estimate against the ground truth in the log, the reference errors, the
 //! streaming memory bound, and the bad-sample accounting end to end.
 
-use crate::collect;
-
 use std::ops::ControlFlow;
 
 use catenary::{EstimatorKind, Gains};
-use collect::Collect;
 use replay::{AssociationConfig, LogSource, ReferenceSource, ReplayConfig, RunSummary, Skip, StepParams, run};
+use testkit::collect::Collect;
 use testkit::log::{SyntheticFlight, write_log};
 
 fn replay_log(path: &std::path::Path, flight: &SyntheticFlight, reference: ReferenceSource) -> (Collect, RunSummary) {

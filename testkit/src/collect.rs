@@ -1,6 +1,4 @@
-//! A sink that keeps everything a replay hands out, for the replay tests.
-
-#![allow(dead_code)]
+//! A sink that keeps everything a replay hands out, for the tests.
 
 use replay::{CONTINUE, Flow, Frame, RunSummary, Sink, SinkError, Skip};
 
