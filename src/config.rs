@@ -108,6 +108,22 @@ pub struct TopicsConfig {
     pub pose_b: Option<String>,
 }
 
+impl GainsConfig {
+    /// The table as the library's gain overrides.
+    pub fn overrides(&self) -> GainOverrides {
+        GainOverrides {
+            kp: self.kp.map(Axes::vector),
+            kv: self.kv.map(Axes::vector),
+            kr: self.kr.map(Axes::vector),
+            komega: self.komega.map(Axes::vector),
+            inertia: self.inertia.map(Axes::vector),
+            max_thrust: self.max_thrust,
+            max_tilt: self.max_tilt,
+            tension_compensation: self.tension_compensation,
+        }
+    }
+}
+
 impl FileConfig {
     /// Parse TOML text; `file` names the source in errors.
     pub fn parse(text: &str, file: &Path) -> Result<FileConfig> {
@@ -185,17 +201,7 @@ pub fn parse_axes(s: &str) -> std::result::Result<Vec3, String> {
 /// values (flags win over the file; `replay::Flight::open` lays both over
 /// the log's metadata). Topics, reference and the rest are the caller's.
 pub fn overrides(file: &FileConfig, flags: &FlightArgs) -> Overrides {
-    let g = &file.gains;
-    let from_file = GainOverrides {
-        kp: g.kp.map(Axes::vector),
-        kv: g.kv.map(Axes::vector),
-        kr: g.kr.map(Axes::vector),
-        komega: g.komega.map(Axes::vector),
-        inertia: g.inertia.map(Axes::vector),
-        max_thrust: g.max_thrust,
-        max_tilt: g.max_tilt,
-        tension_compensation: g.tension_compensation,
-    };
+    let from_file = file.gains.overrides();
     let from_flags = GainOverrides {
         kp: flags.kp,
         kv: flags.kv,

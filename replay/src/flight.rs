@@ -103,7 +103,8 @@ impl GainOverrides {
         }
     }
 
-    fn apply(&self, g: &mut Gains) {
+    /// Lay these over `g`, field by field.
+    pub fn apply(&self, g: &mut Gains) {
         let pick = |v: Option<Vec3>, cur: Vec3| v.unwrap_or(cur);
         g.kp = pick(self.kp, g.kp);
         g.kv = pick(self.kv, g.kv);
@@ -286,7 +287,9 @@ pub fn cable_and_gains(meta: &Params, o: &Overrides, log: &Path) -> Result<(Cate
     Ok((cable, gains))
 }
 
-fn check_gains(g: &Gains) -> Result<(), String> {
+/// Gains a controller can fly: finite, non-negative gains and inertia, a
+/// positive mass and thrust limit, a tilt bound in (0, π/2].
+pub fn check_gains(g: &Gains) -> Result<(), String> {
     let vectors = [("kp", g.kp), ("kv", g.kv), ("kr", g.kr), ("komega", g.komega), ("inertia", g.inertia)];
     for (name, v) in vectors {
         if !v.iter().all(|x| x.is_finite() && *x >= 0.0) {

@@ -135,27 +135,12 @@ fn gains_file(path: &Path) -> Result<GainsConfig> {
     Ok(FileConfig::parse(&text, path)?.gains)
 }
 
-/// `base` with the file's gains laid over it, checked.
+/// `base` with the file's gains laid over it, checked as every replay's
+/// gains are (`replay::flight::check_gains`).
 fn candidate_gains(base: Gains, g: &GainsConfig) -> Result<Gains> {
-    let pick = |v: Option<crate::config::Axes>, cur| v.map_or(cur, crate::config::Axes::vector);
-    let out = Gains {
-        kp: pick(g.kp, base.kp),
-        kv: pick(g.kv, base.kv),
-        kr: pick(g.kr, base.kr),
-        komega: pick(g.komega, base.komega),
-        inertia: pick(g.inertia, base.inertia),
-        max_thrust: g.max_thrust.unwrap_or(base.max_thrust),
-        tension_compensation: g.tension_compensation.unwrap_or(base.tension_compensation),
-        ..base
-    };
-    for (name, v) in [("kp", out.kp), ("kv", out.kv), ("kr", out.kr), ("komega", out.komega), ("inertia", out.inertia)] {
-        if !v.iter().all(|x| x.is_finite() && *x >= 0.0) {
-            bail!("{name} must be finite and ≥ 0, got [{}, {}, {}]", v.x, v.y, v.z);
-        }
-    }
-    if !(out.max_thrust.is_finite() && out.max_thrust > 0.0) {
-        bail!("max_thrust must be positive, got {} N", out.max_thrust);
-    }
+    let mut out = base;
+    g.overrides().apply(&mut out);
+    replay::flight::check_gains(&out).map_err(anyhow::Error::msg)?;
     Ok(out)
 }
 
