@@ -1,0 +1,330 @@
+#!/usr/bin/env python3
+"""The lab of the live tests: Eclipse Cyclone DDS (the RMW ROS 2 ships) in
+the roles a real flight gives it, with the ROS 2 names rmw_cyclonedds uses
+(DDS topic `rt/<topic>`, type `<pkg>::msg::dds_::<Type>_`). No ROS needed.
+
+Every participant is loopback-only: run it with the CYCLONEDDS_URI of the
+tests (NetworkInterface 127.0.0.1, no multicast, peer 127.0.0.1).
+
+usage:
+  dds_lab.py flight OUT.json --a TOPIC --b TOPIC --count N [--rate HZ]
+             [--faults] [--listen TOPIC] [--domain D]
+      Two quadrotors' PoseStamped: A best-effort, B reliable, at HZ each.
+      Prints `matched` once catbench's readers (and, with --listen, its
+      lowest-point writer) are matched, waits for `go` on stdin, publishes,
+      prints `half` and `published`; with --listen it then prints
+      `received` once the lowest point of A's last-but-one pose has come
+      back. It ends on EOF of stdin, writing OUT.json: the poses published
+      (floats as IEEE-754 bits), the faults sent, and the lowest points
+      received.
+      --faults also sends, on A's topic: a truncated sample (a writer of a
+      shorter type under PoseStamped's name), a NaN pose and a pose whose
+      stamp goes backwards.
+  dds_lab.py wrong-type TOPIC [--domain D]
+      Publishes PointStamped on TOPIC until EOF of stdin (prints `matched`
+      when a reader matches).
+  dds_lab.py listen OUT.json --topic T [--topic T …] --count N [--domain D]
+             [--best-effort]
+      Subscribes to PoseStamped topics (reliable, or best-effort) and records each message
+      with its arrival time (time.monotonic_ns) until N have come or stdin
+      ends (prints `matched` when every reader is matched, `received` at N).
+"""
+import argparse
+import json
+import math
+import select
+import struct
+import sys
+import threading
+import time
+from dataclasses import dataclass
+
+from cyclonedds.core import Policy, Qos
+from cyclonedds.domain import DomainParticipant
+from cyclonedds.idl import IdlStruct
+from cyclonedds.idl import annotations as annotate
+from cyclonedds.idl.types import float64, int32, uint32
+from cyclonedds.pub import DataWriter
+from cyclonedds.sub import DataReader
+from cyclonedds.topic import Topic
+
+
+@dataclass
+@annotate.final
+class Time(IdlStruct, typename="builtin_interfaces::msg::dds_::Time_"):
+    sec: int32
+    nanosec: uint32
+
+
+@dataclass
+@annotate.final
+class Header(IdlStruct, typename="std_msgs::msg::dds_::Header_"):
+    stamp: Time
+    frame_id: str
+
+
+@dataclass
+@annotate.final
+class Point(IdlStruct, typename="geometry_msgs::msg::dds_::Point_"):
+    x: float64
+    y: float64
+    z: float64
+
+
+@dataclass
+@annotate.final
+class Quaternion(IdlStruct, typename="geometry_msgs::msg::dds_::Quaternion_"):
+    x: float64
+    y: float64
+    z: float64
+    w: float64
+
+
+@dataclass
+@annotate.final
+class Pose(IdlStruct, typename="geometry_msgs::msg::dds_::Pose_"):
+    position: Point
+    orientation: Quaternion
+
+
+@dataclass
+@annotate.final
+class PoseStamped(IdlStruct, typename="geometry_msgs::msg::dds_::PoseStamped_"):
+    header: Header
+    pose: Pose
+
+
+@dataclass
+@annotate.final
+class PointStamped(IdlStruct, typename="geometry_msgs::msg::dds_::PointStamped_"):
+    header: Header
+    point: Point
+
+
+@dataclass
+@annotate.final
+class TruncatedPose(IdlStruct, typename="geometry_msgs::msg::dds_::PoseStamped_"):
+    """A PoseStamped cut after its header's stamp: what a broken driver sends."""
+    stamp: Time
+
+
+BEST_EFFORT = Qos(Policy.Reliability.BestEffort, Policy.History.KeepLast(100))
+RELIABLE = Qos(Policy.Reliability.Reliable(1_000_000_000), Policy.History.KeepLast(1000))
+MATCH_TIMEOUT_S = 60.0
+
+
+def bits(x):
+    return struct.unpack("<Q", struct.pack("<d", x))[0]
+
+
+def say(line):
+    print(line, flush=True)
+
+
+def dds_topic(dp, name, ty):
+    return Topic(dp, "rt" + name, ty)
+
+
+def wait_matched(entities, timeout_s=MATCH_TIMEOUT_S):
+    """Until every writer has a matched reader and every reader a writer."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        done = True
+        for e in entities:
+            matched = e.get_matched_subscriptions() if isinstance(e, DataWriter) else e.get_matched_publications()
+            done = done and len(matched) > 0
+        if done:
+            return
+        time.sleep(0.01)  # poll interval of the match status
+    sys.exit("dds_lab: no match within %.0f s" % timeout_s)
+
+
+def stdin_line():
+    return sys.stdin.readline().strip()
+
+
+def stamped(stamp_ns, frame):
+    return Header(stamp=Time(sec=stamp_ns // 1_000_000_000, nanosec=stamp_ns % 1_000_000_000), frame_id=frame)
+
+
+def pose_at(k, which, stamp_ns):
+    """A's and B's poses: a slow circle, B 0.8 m from A across y."""
+    t = k * 0.005
+    x = 0.2 * math.cos(0.5 * t) + 1e-4 * math.sin(37.0 * t)
+    y = (-0.4 if which == "a" else 0.4) + 0.1 * math.sin(0.5 * t)
+    z = (1.0 if which == "a" else 1.1) + 0.05 * math.sin(0.3 * t)
+    yaw = 0.1 * math.sin(0.2 * t)
+    q = Quaternion(x=0.0, y=0.0, z=math.sin(yaw / 2), w=math.cos(yaw / 2))
+    return PoseStamped(header=stamped(stamp_ns, "world"), pose=Pose(position=Point(x=x, y=y, z=z), orientation=q))
+
+
+def pose_json(msg):
+    h, p = msg.header, msg.pose
+    return {
+        "stamp_ns": h.stamp.sec * 1_000_000_000 + h.stamp.nanosec,
+        "frame_id": h.frame_id,
+        "bits": [bits(v) for v in (p.position.x, p.position.y, p.position.z, p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w)],
+    }
+
+
+class Listener:
+    """Takes every sample of `reader` on a thread, with its arrival time."""
+
+    def __init__(self, reader, convert):
+        self.reader, self.convert = reader, convert
+        self.got, self.lock, self.stop = [], threading.Lock(), False
+        self.thread = threading.Thread(target=self.run, daemon=True)
+        self.thread.start()
+
+    def run(self):
+        while not self.stop:
+            for s in self.reader.take(N=256):
+                item = self.convert(s)
+                item["arrival_ns"] = time.monotonic_ns()
+                with self.lock:
+                    self.got.append(item)
+            time.sleep(0.0005)  # poll interval of the reader
+
+    def items(self):
+        with self.lock:
+            return list(self.got)
+
+
+def point_json(s):
+    h = s.header
+    return {"stamp_ns": h.stamp.sec * 1_000_000_000 + h.stamp.nanosec, "frame_id": h.frame_id, "bits": [bits(s.point.x), bits(s.point.y), bits(s.point.z)]}
+
+
+def flight(args):
+    dp = DomainParticipant(args.domain)
+    wa = DataWriter(dp, dds_topic(dp, args.a, PoseStamped), qos=BEST_EFFORT)
+    wb = DataWriter(dp, dds_topic(dp, args.b, PoseStamped), qos=RELIABLE)
+    entities = [wa, wb]
+    listener = None
+    if args.listen:
+        reader = DataReader(dp, dds_topic(dp, args.listen, PointStamped), qos=RELIABLE)
+        entities.append(reader)
+        listener = Listener(reader, point_json)
+    bad = None
+    if args.faults:
+        # A second participant: the shorter type under PoseStamped's name.
+        dp_bad = DomainParticipant(args.domain)
+        bad = DataWriter(dp_bad, dds_topic(dp_bad, args.a, TruncatedPose), qos=RELIABLE)
+        entities.append(bad)
+    wait_matched(entities)
+    say("matched")
+    if stdin_line() != "go":
+        return
+    period_ns = int(1e9 / args.rate)
+    t0 = time.time_ns() // 1_000_000 * 1_000_000
+    published = {"a": [], "b": []}
+    faults = []
+    start = time.monotonic_ns()
+    for k in range(args.count):
+        # Pace on the monotonic clock: the k-th pair leaves at start + k·period.
+        while time.monotonic_ns() < start + k * period_ns:
+            time.sleep(min(0.001, max(0.0, (start + k * period_ns - time.monotonic_ns()) / 1e9)))
+        stamp = t0 + k * period_ns
+        a = pose_at(k, "a", stamp)
+        if args.faults and k == args.count // 4:
+            a.pose.position.x = float("nan")
+            faults.append({"kind": "nan", "stamp_ns": stamp})
+        if args.faults and k == args.count // 3:
+            a.header = stamped(stamp - 3 * period_ns, "world")
+            faults.append({"kind": "backwards", "stamp_ns": stamp - 3 * period_ns})
+        wa.write(a)
+        published["a"].append(pose_json(a))
+        b = pose_at(k, "b", stamp + period_ns // 2)
+        wb.write(b)
+        published["b"].append(pose_json(b))
+        if bad is not None and k == args.count // 5:
+            bad.write(TruncatedPose(stamp=Time(sec=stamp // 1_000_000_000, nanosec=stamp % 1_000_000_000)))
+            faults.append({"kind": "truncated", "stamp_ns": stamp})
+        if k == args.count // 2:
+            say("half")
+    wb.wait_for_acks(1_000_000_000)
+    if bad is not None:
+        bad.wait_for_acks(1_000_000_000)
+    say("published")
+    if listener is not None:
+        last = published["a"][-2]["stamp_ns"]
+        deadline = time.monotonic() + MATCH_TIMEOUT_S
+        while time.monotonic() < deadline and not any(p["stamp_ns"] >= last for p in listener.items()):
+            time.sleep(0.005)  # poll interval of the received list
+        say("received")
+    while sys.stdin.readline():
+        pass
+    received = []
+    if listener is not None:
+        # Samples catbench sent before it exited are in the reader's queue already.
+        end = time.monotonic() + 0.5
+        while time.monotonic() < end and len(listener.items()) < len(published["a"]):
+            time.sleep(0.01)  # poll interval: what catbench flushed on exit
+        listener.stop = True
+        listener.thread.join()
+        received = listener.items()
+    with open(args.out, "w") as f:
+        json.dump({"published": published, "faults": faults, "received": received}, f)
+
+
+def wrong_type(args):
+    dp = DomainParticipant(args.domain)
+    w = DataWriter(dp, dds_topic(dp, args.topic, PointStamped), qos=RELIABLE)
+    say("ready")
+    p = PointStamped(header=stamped(time.time_ns(), "world"), point=Point(x=0.0, y=0.0, z=1.0))
+    while True:
+        w.write(p)
+        ready, _, _ = select.select([sys.stdin], [], [], 0.05)
+        if ready and not sys.stdin.readline():
+            return
+
+
+def listen(args):
+    dp = DomainParticipant(args.domain)
+    listeners = []
+    for topic in args.topic:
+        qos = BEST_EFFORT if args.best_effort else RELIABLE
+        reader = DataReader(dp, dds_topic(dp, topic, PoseStamped), qos=qos)
+        listeners.append((topic, reader, Listener(reader, pose_json)))
+    wait_matched([r for _, r, _ in listeners])
+    say("matched")
+    deadline = time.monotonic() + 600
+    while time.monotonic() < deadline and sum(len(l.items()) for _, _, l in listeners) < args.count:
+        time.sleep(0.005)  # poll interval of the received lists
+    say("received")
+    out = {}
+    for topic, _, l in listeners:
+        l.stop = True
+        l.thread.join()
+        out[topic] = l.items()
+    with open(args.out, "w") as f:
+        json.dump(out, f)
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    sub = parser.add_subparsers(dest="mode", required=True)
+    f = sub.add_parser("flight")
+    f.add_argument("out")
+    f.add_argument("--a", required=True)
+    f.add_argument("--b", required=True)
+    f.add_argument("--count", type=int, required=True)
+    f.add_argument("--rate", type=float, default=200.0)
+    f.add_argument("--faults", action="store_true")
+    f.add_argument("--listen")
+    f.add_argument("--domain", type=int, default=0)
+    w = sub.add_parser("wrong-type")
+    w.add_argument("topic")
+    w.add_argument("--domain", type=int, default=0)
+    li = sub.add_parser("listen")
+    li.add_argument("out")
+    li.add_argument("--topic", action="append", required=True)
+    li.add_argument("--count", type=int, required=True)
+    li.add_argument("--domain", type=int, default=0)
+    li.add_argument("--best-effort", action="store_true")
+    args = parser.parse_args()
+    {"flight": flight, "wrong-type": wrong_type, "listen": listen}[args.mode](args)
+
+
+if __name__ == "__main__":
+    main()
