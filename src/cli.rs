@@ -70,6 +70,11 @@ pub enum Command {
         after_help = "Examples:\n  catbench import bag/ -o flight.mcap --pose-a /cf1/pose --pose-b /cf2/pose --cable-length 2 --cable-mass 0.056\n  catbench import bag.mcap -o flight.mcap --body-a cf1 --body-b cf2   # /tf or NamedPoseArray\n  catbench import take.csv -o flight.mcap --body-a cfA --body-b cfB --cable-length 2"
     )]
     Import(cmd::import::ImportArgs),
+    /// Record a live flight from ROS 2 over DDS (no ROS installation) and estimate the cable as it flies.
+    #[command(
+        after_help = "Examples:\n  catbench record --ros2 -o flight.mcap --pose-a /cf1/pose --pose-b /cf2/pose --reference flower --cable-length 2 --cable-mass 0.056\n  catbench record --ros2 -o flight.mcap --pose-a /cf1/pose --pose-b /cf2/pose --reference ref.csv --cable-length 2 --publish --spawn\n  ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST catbench record --ros2 --domain 7 --duration 60 …   # this host only\n\nDiscovery follows ROS 2: ROS_DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE (SUBNET, LOCALHOST, OFF), ROS_STATIC_PEERS."
+    )]
+    Record(cmd::record::RecordArgs),
 }
 
 /// A check that ran and failed (a regression, a tolerance): exit code 1.
@@ -111,6 +116,7 @@ pub fn dispatch(command: Command, global: &Global) -> anyhow::Result<()> {
         Command::Info(args) => cmd::info::run(args, global),
         Command::Recover(args) => cmd::recover::run(args, global),
         Command::Import(args) => cmd::import::run(args, global),
+        Command::Record(args) => cmd::record::run(args, global),
     }
 }
 

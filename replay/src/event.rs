@@ -37,6 +37,13 @@ pub trait Source {
     fn progress(&self) -> (u64, Option<u64>) {
         (0, None)
     }
+
+    /// Whether nothing more is ready right now: a live source waiting on the
+    /// network. The replay then hands out what it has associated at once,
+    /// instead of filling a batch first. A file is never idle.
+    fn idle(&self) -> bool {
+        false
+    }
 }
 
 /// A source over any iterator of events (tests, synthetic flights).

@@ -186,7 +186,8 @@ fn read_and_associate(
         events += 1;
         asc.push(event);
         asc.drain_ready(&mut items);
-        if items.len() >= BATCH {
+        // A live source that is waiting hands out at once what is ready.
+        if items.len() >= BATCH || (!items.is_empty() && source.idle()) {
             if !send(&mut items, t0_ns, source) {
                 return;
             }

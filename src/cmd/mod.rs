@@ -9,6 +9,7 @@ pub mod import;
 pub mod info;
 pub mod load_args;
 pub mod pose_args;
+pub mod record;
 pub mod recover;
 pub mod regress;
 pub mod replay;

@@ -69,4 +69,12 @@ fn heavy_crates_stay_where_the_map_puts_them() {
     }
     assert!(!has("analysis", "record"), "analysis reads frames, never logs");
     assert!(!has("replay", "polars") && !has("record", "polars"), "polars lives only in analysis");
+    // DDS (RustDDS, and ros2-client should it come) only in the live crate and the binary.
+    for (krate, d) in &deps {
+        for dds in ["rustdds", "ros2-client"] {
+            assert!(!d.contains(dds) || krate == "live" || krate == "catbench", "{krate} depends on {dds}: DDS lives only in `live` (and the binary)");
+        }
+    }
+    assert!(has("live", "rustdds"), "the live crate is where DDS lives");
+    assert!(!has("live", "rerun") && !has("live", "polars"), "live does not pull in the scene or the tables");
 }

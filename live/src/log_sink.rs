@@ -1,0 +1,58 @@
+//! The estimate of each frame into the live log, through the recorder that
+//! also holds the raw poses (never blocking: a full queue drops and counts):
+//! `/catenary/state` (with its curve), `/catenary/lowest_point`,
+//! `/catenary/lowest_point_desired`, `/catenary/lowest_point_covariance`
+//! and the quadrotors' setpoints `/cf_a|b/setpoint`, each stamped with the
+//! sample's mocap stamp, logged at the time it was computed.
+//!
+//! The re-run controller's outputs are not logged on `/cf_a|b/control`:
+//! those topics hold what the flight's own controller commanded, and the
+//! lab's controller is not catbench's.
+
+use std::sync::Arc;
+
+use record::msg::{self, Header, RosMessage};
+use record::topics::{self, WORLD_FRAME};
+use record::{Logged, Recorder, now_ns};
+use replay::mcap_sink::CURVE_POINTS;
+use replay::{CONTINUE, Flow, Frame, Sink, SinkError};
+
+/// Writes each frame's estimate; see the module doc.
+pub struct LogSink {
+    recorder: Arc<Recorder>,
+    /// Messages the recorder's queue dropped.
+    pub dropped: u64,
+}
+
+impl LogSink {
+    pub fn new(recorder: Arc<Recorder>) -> LogSink {
+        LogSink { recorder, dropped: 0 }
+    }
+
+    fn log<T: RosMessage>(&mut self, topic: &str, m: &T, log_time: u64) -> Result<(), SinkError> {
+        match self.recorder.log(topic, m, log_time) {
+            Ok(Logged::Queued) => Ok(()),
+            Ok(Logged::Dropped) => {
+                self.dropped += 1;
+                Ok(())
+            }
+            Err(e) => Err(SinkError::context(self.recorder.path().display().to_string(), e)),
+        }
+    }
+}
+
+impl Sink for LogSink {
+    fn push(&mut self, f: &Frame) -> Result<Flow, SinkError> {
+        let h = || Header::new(f.sample.stamp_ns, WORLD_FRAME);
+        let t = now_ns();
+        self.log(topics::CATENARY_STATE, &msg::CatenaryState::new(h(), &f.estimate, CURVE_POINTS), t)?;
+        self.log(topics::LOWEST_POINT, &msg::PointStamped::new(h(), f.estimate.lowest_point), t)?;
+        self.log(topics::LOWEST_POINT_DESIRED, &msg::PointStamped::new(h(), f.desired.lowest_point), t)?;
+        if let Some(cov) = &f.uncertainty.covariance {
+            self.log(topics::LOWEST_POINT_COVARIANCE, &msg::PoseWithCovarianceStamped::point(h(), f.estimate.lowest_point, cov), t)?;
+        }
+        self.log(topics::SETPOINT_A, &msg::QuadSetpoint::new(h(), &f.setpoint_a), t)?;
+        self.log(topics::SETPOINT_B, &msg::QuadSetpoint::new(h(), &f.setpoint_b), t)?;
+        Ok(CONTINUE)
+    }
+}

@@ -1,0 +1,159 @@
+//! A live flight from start to end: join the graph, wait for the pose
+//! topics, then the replay engine over the network source into the log
+//! (raw poses and setpoints from the source, estimates from [`LogSink`]),
+//! the publisher (`--publish`) and the caller's sinks (the Rerun scene),
+//! and a finished, indexed log whatever ended it.
+
+use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+use std::time::Duration;
+
+use record::{Params, RecordStats, Recorder, RecorderOptions};
+use replay::{ReferenceSource, ReplayConfig, RunSummary, Sink};
+
+use crate::dds::{Participant, PublishSink};
+use crate::discovery::{Discovery, DiscoveryError};
+use crate::inlet::{self, LiveStream};
+use crate::latency::Latency;
+use crate::log_sink::LogSink;
+use crate::source::{Ended, LiveSource, SourceCounts};
+
+/// What a live recording listens to and how long.
+#[derive(Debug, Clone)]
+pub struct LiveOptions {
+    pub discovery: Discovery,
+    /// A's and B's PoseStamped topics (ROS 2 names, `/cf1/pose`).
+    pub pose_a: String,
+    pub pose_b: String,
+    /// How long a pose topic may take to appear.
+    pub wait: Duration,
+    /// Record this long, then stop (`None`: until the stop flag).
+    pub duration: Option<Duration>,
+    /// Publish the estimate back into ROS 2.
+    pub publish: bool,
+    /// Samples the hand-over queue holds before it drops.
+    pub queue_capacity: usize,
+}
+
+/// Why a live recording could not be made; each names its topic, domain or file.
+#[derive(Debug, thiserror::Error)]
+pub enum LiveError {
+    #[error(transparent)]
+    Discovery(#[from] DiscoveryError),
+    #[error("ROS 2 domain {domain}: {what}")]
+    Dds { domain: u16, what: String },
+    #[error("{topic}: no publisher on ROS 2 domain {domain} after {waited_s} s (DDS topic {dds_topic}, geometry_msgs/msg/PoseStamped)")]
+    NoTopic { topic: String, domain: u16, waited_s: f64, dds_topic: String },
+    #[error("{topic}: published as {found} on ROS 2 domain {domain}, expected {expected}")]
+    WrongType { topic: String, domain: u16, found: String, expected: String },
+    #[error("{}: {source}", path.display())]
+    Log {
+        path: PathBuf,
+        #[source]
+        source: record::RecordError,
+    },
+    #[error(transparent)]
+    Replay(#[from] replay::ReplayError),
+}
+
+/// What a live recording did.
+#[derive(Debug, Clone)]
+pub struct LiveReport {
+    pub summary: RunSummary,
+    pub source: SourceCounts,
+    /// Per stream (A, B): taken from DDS, dropped by the full queue, lost on the way (sequence gaps).
+    pub inlet: [(u64, u64, u64); 2],
+    pub recorder: RecordStats,
+    pub ended: Option<Ended>,
+    /// Arrival → publication, when publishing.
+    pub latency: Option<Latency>,
+    /// Estimates published.
+    pub published: u64,
+    pub topics: [String; 2],
+    pub domain: u16,
+}
+
+impl LiveReport {
+    /// The summary printed at the end: poses per quadrotor, dropouts, estimator failures.
+    pub fn describe(&self, output: &Path) -> String {
+        let mut lines = vec![format!("recorded {} ({}): {} frames", output.display(), self.ended.map_or("ended".into(), |e| e.to_string()), self.summary.frames)];
+        for s in LiveStream::ALL {
+            let i = s.index();
+            let (received, queue_dropped, lost) = self.inlet[i];
+            lines.push(format!(
+                "  {} {}: {} poses logged of {received} received; {} dropouts; {} malformed; {queue_dropped} dropped (queue full); {lost} lost in transit",
+                s.quad(),
+                self.topics[i],
+                self.source.poses[i],
+                self.source.dropouts[i],
+                self.source.malformed[i],
+            ));
+        }
+        let skipped: Vec<String> = self.summary.counts.nonzero().map(|(r, n)| format!("{n} {r}")).collect();
+        let skipped = if skipped.is_empty() { "none".into() } else { skipped.join(", ") };
+        lines.push(format!("  samples skipped (kept out of the estimate): {skipped}"));
+        lines.push(format!("  estimator failures: {}", self.summary.counts.get(replay::SkipReason::ModelFailed)));
+        let r = &self.recorder;
+        lines.push(format!("  log: {} messages written, {} dropped, {} bytes", r.written, r.dropped + self.source.log_dropped, r.bytes));
+        if let Some(l) = &self.latency {
+            lines.push(format!("  published {} estimates; latency arrival → publication: {}", self.published, l.describe()));
+        }
+        lines.join("\n")
+    }
+}
+
+/// Record a live flight into `output`; see the module doc. `config` is
+/// the replay's configuration; a trajectory reference is followed by the
+/// source (its setpoints are logged), so a later replay of the log gives the
+/// same frames. `stop` ends the recording (Ctrl-C); `progress` is told the
+/// poses taken so far.
+pub fn record<S: Sink + ?Sized>(
+    options: &LiveOptions,
+    output: &Path,
+    params: &Params,
+    mut config: ReplayConfig,
+    sinks: &mut S,
+    stop: Arc<AtomicBool>,
+    progress: &mut dyn FnMut(u64, Option<u64>) -> ControlFlow<()>,
+) -> Result<LiveReport, LiveError> {
+    let domain = options.discovery.domain;
+    let participant = Participant::join(&options.discovery)?;
+    let (inlet, outlet) = inlet::queue(options.queue_capacity);
+    let topics = [options.pose_a.clone(), options.pose_b.clone()];
+    let listener = participant.listen(&topics, inlet)?;
+    participant.wait_for_publishers(&topics, options.wait, &stop)?;
+    let log_err = |source| LiveError::Log { path: output.to_path_buf(), source };
+    let recorder = Arc::new(Recorder::create(output, params, RecorderOptions::default()).map_err(log_err)?);
+    let reference = match std::mem::take(&mut config.reference) {
+        ReferenceSource::Trajectory(r) => Some(r),
+        ReferenceSource::Logged => None,
+    };
+    let mut source = LiveSource::new(outlet, recorder.clone(), stop).with_reference(reference).with_duration(options.duration);
+    let mut publish = options.publish.then(|| participant.publisher(source.arrival_clock())).transpose()?;
+    let mut log = LogSink::new(recorder.clone());
+    let summary = replay::run(&mut source, &config, &mut (&mut log, &mut publish, sinks), progress);
+    drop(listener);
+    let inlet_counts = source.inlet_counts().clone();
+    let (counts, ended) = (source.counts(), source.ended());
+    drop(source);
+    drop(log);
+    let (latency, published) = publish.as_mut().map_or((None, 0), |p| (Some(p.finish_latency()), p.published()));
+    drop(publish);
+    // The source and the sinks are gone: the recorder is ours alone, and finishing it indexes the file.
+    let recorder = Arc::try_unwrap(recorder).map_err(|_| LiveError::Dds { domain, what: "the recorder is still shared".into() })?;
+    let stats = recorder.finish().map_err(log_err)?;
+    let summary = summary?;
+    Ok(LiveReport {
+        summary,
+        source: counts,
+        inlet: [inlet_counts.get(LiveStream::PoseA), inlet_counts.get(LiveStream::PoseB)],
+        recorder: stats,
+        ended,
+        latency,
+        published,
+        topics,
+        domain,
+    })
+}

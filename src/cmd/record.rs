@@ -1,0 +1,136 @@
+//! `catbench record --ros2`: join the lab's ROS 2 graph (DDS, no ROS
+//! installation), record a real flight into the catbench log format and
+//! estimate the cable live: the replay engine with the network as its
+//! source (the `live` crate), the log, the Rerun scene and, with
+//! `--publish`, the estimate sent back into ROS 2.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use anyhow::{Result, bail};
+use clap::Args;
+use live::{Discovery, LiveOptions, LiveReport};
+use record::Params;
+use replay::ReferenceSource;
+
+use crate::cli::Global;
+use crate::cmd::rerun_args::RerunArgs;
+use crate::cmd::source_args::SourceArgs;
+use crate::config::FileConfig;
+
+#[derive(Args, Debug)]
+pub struct RecordArgs {
+    /// Record from a ROS 2 graph over DDS (the only source for now; no ROS installation needed).
+    #[arg(long, required = true)]
+    pub ros2: bool,
+    /// The flight log to write (.mcap).
+    #[arg(short = 'o', long = "output", value_name = "FLIGHT.mcap")]
+    pub output: PathBuf,
+    #[command(flatten)]
+    pub source: SourceArgs,
+    /// DDS domain [default: ROS_DOMAIN_ID, else 0].
+    #[arg(long, value_name = "N")]
+    pub domain: Option<u16>,
+    /// Stop after this many seconds of recording [default: until Ctrl-C or SIGTERM].
+    #[arg(long, value_name = "S", value_parser = parse_seconds)]
+    pub duration: Option<f64>,
+    /// Give up when a pose topic has no publisher after this many seconds.
+    #[arg(long, value_name = "S", default_value_t = 10.0, value_parser = parse_seconds)]
+    pub wait: f64,
+    /// Publish the live estimate into ROS 2: /catenary/lowest_point (geometry_msgs/msg/PointStamped)
+    /// and /catenary/state (catenary_msgs/msg/CatenaryState), stamped with the mocap stamp.
+    #[arg(long)]
+    pub publish: bool,
+    #[command(flatten)]
+    pub rerun: RerunArgs,
+}
+
+fn parse_seconds(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("{s:?} is not a positive number of seconds")),
+    }
+}
+
+/// The log's metadata: the resolved cable and gains, and where it came from.
+fn params(config: &replay::ReplayConfig, args: &RecordArgs, discovery: &Discovery, reference: &str) -> Params {
+    let mut p = Params::new();
+    let step = &config.step;
+    p.cable_length = Some(step.cable.length);
+    p.cable_mass = Some(step.cable.mass);
+    p.quad_mass = Some(step.gains.quad_mass);
+    p.gains = Some(step.gains);
+    let extra = [
+        ("source", "ros2".to_string()),
+        ("reference", reference.to_string()),
+        ("ros_domain_id", discovery.domain.to_string()),
+        ("pose_a_topic", args.source.poses.pose_a.clone().unwrap_or_default()),
+        ("pose_b_topic", args.source.poses.pose_b.clone().unwrap_or_default()),
+        ("estimator", format!("{:?}", step.estimator).to_lowercase()),
+        ("velocity_filter_hz", format!("{}", config.velocity_cutoff_hz)),
+    ];
+    p.extra.extend(extra.into_iter().map(|(k, v)| (k.to_string(), v)));
+    p
+}
+
+/// What the flags ask of the live side, checked.
+fn live_options(args: &RecordArgs) -> Result<(LiveOptions, Discovery)> {
+    let poses = &args.source.poses;
+    if poses.body_a.is_some() || poses.body_b.is_some() {
+        bail!("--body-a/--body-b: not supported with --ros2 yet: give the PoseStamped topics with --pose-a/--pose-b");
+    }
+    let (Some(pose_a), Some(pose_b)) = (poses.pose_a.clone(), poses.pose_b.clone()) else {
+        bail!("--ros2 needs A's and B's pose topics: give --pose-a TOPIC --pose-b TOPIC (geometry_msgs/msg/PoseStamped)");
+    };
+    for (flag, topic) in [("--pose-a", &pose_a), ("--pose-b", &pose_b)] {
+        live::names::check_topic(flag, topic).map_err(anyhow::Error::msg)?;
+    }
+    if pose_a == pose_b {
+        bail!("--pose-a and --pose-b are both {pose_a}: give each quadrotor its own topic");
+    }
+    let discovery = Discovery::from_env(args.domain)?;
+    let options = LiveOptions {
+        discovery: discovery.clone(),
+        pose_a,
+        pose_b,
+        wait: Duration::from_secs_f64(args.wait),
+        duration: args.duration.map(Duration::from_secs_f64),
+        publish: args.publish,
+        queue_capacity: live::inlet::DEFAULT_CAPACITY,
+    };
+    Ok((options, discovery))
+}
+
+pub fn run(args: RecordArgs, global: &Global) -> Result<()> {
+    let (options, discovery) = live_options(&args)?;
+    let (file, _) = FileConfig::discover(args.source.flight.config.as_deref())?;
+    let overrides = args.source.overrides(&file)?;
+    if matches!(overrides.reference, ReferenceSource::Logged) {
+        bail!("--reference: a live flight has no logged setpoints: give --reference NAME|FILE.csv (a built-in scenario or a CSV reference)");
+    }
+    let reference = overrides.reference.name();
+    let config = replay::flight::resolve(&Params::default(), overrides, &args.output)?;
+    let params = params(&config, &args, &discovery, &reference);
+    let mut rerun = args.rerun.open_sink(&args.output.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "flight".into()))?;
+    let stop = crate::interrupt::watch();
+    let bar = crate::progress::spinner(global, "recording");
+    tracing::info!("joining the ROS 2 graph: {}", discovery.describe());
+    let mut progress = |done: u64, _| {
+        bar.set_position(done);
+        std::ops::ControlFlow::Continue(())
+    };
+    let report = live::record(&options, &args.output, &params, config, &mut rerun, stop, &mut progress);
+    drop(rerun);
+    bar.finish_and_clear();
+    let report = report?;
+    print_report(&report, &args, global);
+    Ok(())
+}
+
+/// What was recorded, on stdout (unless --quiet).
+fn print_report(r: &LiveReport, args: &RecordArgs, global: &Global) {
+    if global.quiet {
+        return;
+    }
+    println!("{}", r.describe(&args.output));
+}
