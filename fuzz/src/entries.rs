@@ -111,3 +111,40 @@ pub fn bag1_reader(data: &[u8]) {
     }
     let _ = (reader.damage().summary(), reader.topics().len());
 }
+
+/// The live recorder's sample path (`live::sample::decode_pose` is record's
+/// bounded CDR decoder, then `live::LiveSource` hands poses to the replay):
+/// the input is a run of samples, each a 1-byte stream pick (even: A, odd:
+/// B) and a 1-byte length, then that many payload bytes; every sample is
+/// decoded as a PoseStamped, turned into a replay pose and associated, and
+/// every sample the associator makes is replayed by the step (a 2 m cable,
+/// the paper's gains, a hover setpoint).
+pub fn live_samples(data: &[u8]) {
+    let mut asc = replay::Associator::new(replay::AssociationConfig::default());
+    let mut rest = data;
+    let mut ready = Vec::new();
+    while let [pick, len, tail @ ..] = rest {
+        let (payload, next) = tail.split_at((*len as usize).min(tail.len()));
+        rest = next;
+        let Ok(p) = record::cdr::decode::<record::msg::PoseStamped>(payload) else { continue };
+        let (stamp_ns, pose) = (p.header.stamp_ns, replay::log_source::pose(&p.pose));
+        asc.push(if pick % 2 == 0 { replay::Event::PoseA { stamp_ns, pose } } else { replay::Event::PoseB { stamp_ns, pose } });
+        asc.drain_ready(&mut ready);
+    }
+    asc.finish();
+    asc.drain_ready(&mut ready);
+    let params = replay::StepParams {
+        cable: catenary::Catenary { length: 2.0, mass: 0.056 },
+        gains: catenary::Gains::paper_defaults(),
+        estimator: catenary::EstimatorKind::General,
+        uncertainty: replay::UncertaintyParams::default(),
+    };
+    for item in ready {
+        if let replay::associate::Associated::Sample(sample) = item {
+            let desired = catenary::CatenarySetpoint::default();
+            if let Ok(frame) = replay::replay_step(sample, 0.0, &params, desired, &replay::Velocities::default()) {
+                assert!(frame.estimate.lowest_point.iter().all(|v| v.is_finite()), "a frame with a NaN lowest point");
+            }
+        }
+    }
+}

@@ -108,6 +108,11 @@ fn log_reader_corpus_and_mutations() {
 }
 
 #[test]
+fn live_samples_corpus_and_mutations() {
+    seeds_then_mutations("live_samples", entries::live_samples, 50_000);
+}
+
+#[test]
 fn bag1_reader_corpus_and_mutations() {
     seeds_then_mutations("bag1_reader", entries::bag1_reader, 5_000);
 }
