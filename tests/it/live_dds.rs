@@ -170,7 +170,7 @@ fn record(domain: u16, out: &Path, extra: &[&str]) -> Proc {
     let mut cmd = catbench_live();
     cmd.args(["record", "--ros2", "-o"]).arg(out);
     cmd.args(["--pose-a", "/cf1/pose", "--pose-b", "/cf2/pose", "--reference", "hover", "--cable-length", "2", "--cable-mass", "0.056"]);
-    cmd.args(["--domain", &domain.to_string(), "--wait", "60", "--quiet"]).args(extra);
+    cmd.args(["--domain", &domain.to_string(), "--wait", "60"]).args(extra);
     Proc::spawn("catbench record", cmd)
 }
 
