@@ -75,6 +75,11 @@ pub enum Command {
         after_help = "Examples:\n  catbench record --ros2 -o flight.mcap --pose-a /cf1/pose --pose-b /cf2/pose --reference flower --cable-length 2 --cable-mass 0.056\n  catbench record --ros2 -o flight.mcap --pose-a /cf1/pose --pose-b /cf2/pose --reference ref.csv --cable-length 2 --publish --spawn\n  ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST catbench record --ros2 --domain 7 --duration 60 …   # this host only\n\nDiscovery follows ROS 2: ROS_DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE (SUBNET, LOCALHOST, OFF), ROS_STATIC_PEERS."
     )]
     Record(cmd::record::RecordArgs),
+    /// Publish a log's mocap poses on their ROS 2 topics at their recorded pace (test a live set-up without flying).
+    #[command(
+        after_help = "Examples:\n  catbench play flight.mcap --ros2                                   # /cf_a/pose and /cf_b/pose\n  catbench play flight.mcap --ros2 --as-a /cf1/pose --as-b /cf2/pose --rate 2 --loop"
+    )]
+    Play(cmd::play::PlayArgs),
 }
 
 /// A check that ran and failed (a regression, a tolerance): exit code 1.
@@ -117,6 +122,7 @@ pub fn dispatch(command: Command, global: &Global) -> anyhow::Result<()> {
         Command::Recover(args) => cmd::recover::run(args, global),
         Command::Import(args) => cmd::import::run(args, global),
         Command::Record(args) => cmd::record::run(args, global),
+        Command::Play(args) => cmd::play::run(args, global),
     }
 }
 

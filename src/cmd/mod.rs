@@ -8,6 +8,7 @@ pub mod demo;
 pub mod import;
 pub mod info;
 pub mod load_args;
+pub mod play;
 pub mod pose_args;
 pub mod record;
 pub mod recover;

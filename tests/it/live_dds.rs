@@ -367,3 +367,51 @@ fn a_topic_that_never_appears_is_named_with_its_domain_and_a_wrong_type_with_bot
         assert!(line.contains("/cf1/pose") && line.contains("geometry_msgs/msg/PointStamped") && line.contains("geometry_msgs/msg/PoseStamped"), "{line}");
     });
 }
+
+#[test]
+fn play_publishes_every_pose_of_a_log_in_order_at_its_recorded_pace() {
+    let Some(py) = python() else { return };
+    loopback_only("play", || {
+        let dir = tempfile::tempdir().unwrap();
+        let log = dir.path().join("hover.mcap");
+        let out = catbench().args(["simulate", "--scenario", "hover", "--duration", "3", "--quiet", "-o"]).arg(&log).output().unwrap();
+        assert!(out.status.success(), "simulate: {}", text(&out.stderr));
+        let logged = decode(&py, &log);
+        let (want_a, want_b) = (poses(&logged, "/cf_a/pose"), poses(&logged, "/cf_b/pose"));
+        let log_times: Vec<u64> = logged.iter().filter(|m| m["topic"] == "/cf_a/pose").map(|m| m["log_time"].as_u64().unwrap()).collect();
+        let got_json = dir.path().join("got.json");
+        let total = (want_a.len() + want_b.len()).to_string();
+        let mut listener = lab(&py, 46, &["listen", got_json.to_str().unwrap(), "--topic", "/cf1/pose", "--topic", "/cf2/pose", "--count", &total]);
+        let mut cmd = catbench_live();
+        cmd.arg("play").arg(&log).args(["--ros2", "--as-a", "/cf1/pose", "--as-b", "/cf2/pose", "--domain", "46", "--wait", "60"]);
+        let player = Proc::spawn("catbench play", cmd);
+        listener.expect("matched");
+        listener.expect("received");
+        let (status, stdout, stderr) = player.wait();
+        assert!(status.success(), "play: {stderr}");
+        assert!(stdout.contains(&format!("published {} poses on /cf1/pose", want_a.len())), "{stdout}");
+        let (lstatus, _, lerr) = listener.wait();
+        assert!(lstatus.success(), "listener: {lerr}");
+        let got: Value = serde_json::from_str(&std::fs::read_to_string(&got_json).unwrap()).unwrap();
+        let as_poses = |topic: &str| -> Vec<(i64, String, Vec<u64>)> {
+            got[topic]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|p| (p["stamp_ns"].as_i64().unwrap(), p["frame_id"].as_str().unwrap().to_string(), p["bits"].as_array().unwrap().iter().map(|b| b.as_u64().unwrap()).collect()))
+                .collect()
+        };
+        assert_eq!(as_poses("/cf1/pose"), want_a, "every pose of A, in order, bit for bit");
+        assert_eq!(as_poses("/cf2/pose"), want_b, "every pose of B, in order, bit for bit");
+        // The pace: the span between A's first and last arrivals against the log's.
+        let arrivals: Vec<i64> = got["/cf1/pose"].as_array().unwrap().iter().map(|p| p["arrival_ns"].as_i64().unwrap()).collect();
+        let played = (arrivals[arrivals.len() - 1] - arrivals[0]) as f64;
+        let recorded = (log_times[log_times.len() - 1] - log_times[0]) as f64;
+        assert!((played / recorded - 1.0).abs() <= 0.05, "played over {:.3} s, recorded over {:.3} s", played * 1e-9, recorded * 1e-9);
+        // And no drift on the way: every arrival within 5 % of the span of its logged time.
+        for (k, (arrival, logged)) in arrivals.iter().zip(&log_times).enumerate() {
+            let (a, l) = ((arrival - arrivals[0]) as f64, (logged - log_times[0]) as f64);
+            assert!((a - l).abs() <= 0.05 * recorded, "pose {k} of A arrived {:.1} ms off its logged pace", (a - l) * 1e-6);
+        }
+    });
+}

@@ -1,0 +1,96 @@
+//! `catbench play LOG --ros2`: publish a log's mocap poses on their ROS 2
+//! topics at their recorded pace (the `live` crate), so a lab can test its
+//! live set-up without flying.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use anyhow::{Result, bail};
+use clap::Args;
+use live::Discovery;
+use live::play::PlayOptions;
+use record::TopicMap;
+
+use crate::cli::Global;
+use crate::cmd::pose_args::PoseArgs;
+
+#[derive(Args, Debug)]
+pub struct PlayArgs {
+    /// The flight log (or bag) whose poses to publish.
+    #[arg(value_name = "LOG")]
+    pub log: PathBuf,
+    /// Publish over ROS 2's DDS (the only output for now; no ROS installation needed).
+    #[arg(long, required = true)]
+    pub ros2: bool,
+    /// Where A's and B's poses are in the log (a foreign bag's topics or bodies).
+    #[command(flatten)]
+    pub poses: PoseArgs,
+    /// The ROS 2 topic A's poses go out on [default: the log's, /cf_a/pose].
+    #[arg(long, value_name = "TOPIC")]
+    pub as_a: Option<String>,
+    /// The ROS 2 topic B's poses go out on [default: /cf_b/pose].
+    #[arg(long, value_name = "TOPIC")]
+    pub as_b: Option<String>,
+    /// Speed factor: 2 plays twice as fast as recorded.
+    #[arg(long, value_name = "R", default_value_t = 1.0, value_parser = parse_rate)]
+    pub rate: f64,
+    /// Start over at the end (stamps keep going forward), until Ctrl-C.
+    #[arg(long = "loop")]
+    pub looping: bool,
+    /// DDS domain [default: ROS_DOMAIN_ID, else 0].
+    #[arg(long, value_name = "N")]
+    pub domain: Option<u16>,
+    /// Wait this long for a subscriber on each topic before publishing anyway, seconds.
+    #[arg(long, value_name = "S", default_value_t = 10.0, value_parser = parse_rate)]
+    pub wait: f64,
+}
+
+fn parse_rate(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("{s:?} is not a positive number")),
+    }
+}
+
+pub fn run(args: PlayArgs, global: &Global) -> Result<()> {
+    let topic_a = args.as_a.clone().unwrap_or_else(|| record::topics::POSE_A.into());
+    let topic_b = args.as_b.clone().unwrap_or_else(|| record::topics::POSE_B.into());
+    for (flag, topic) in [("--as-a", &topic_a), ("--as-b", &topic_b)] {
+        live::names::check_topic(flag, topic).map_err(anyhow::Error::msg)?;
+    }
+    if !args.log.exists() {
+        bail!("{}: no such file or folder", args.log.display());
+    }
+    let options = PlayOptions {
+        discovery: Discovery::from_env(args.domain)?,
+        topic_a,
+        topic_b,
+        rate: args.rate,
+        looping: args.looping,
+        wait: Duration::from_secs_f64(args.wait),
+    };
+    let map = args.poses.apply(TopicMap::default());
+    let stop = crate::interrupt::watch();
+    let bar = crate::progress::spinner(global, "publishing");
+    let mut progress = |n: u64| bar.set_position(n);
+    let input = record::FlightInput::Log(args.log.clone());
+    let report = live::play::play(&input, map, &options, &stop, &mut progress);
+    bar.finish_and_clear();
+    let report = report?;
+    if report.published == [0, 0] {
+        bail!("{}: no poses of A or B to publish (choose them with --pose-a/--pose-b or --body-a/--body-b)", args.log.display());
+    }
+    if !global.quiet {
+        let how = if report.interrupted { "interrupted" } else { "done" };
+        println!(
+            "published {} poses on {} and {} on {} ({} pass{}, {how})",
+            report.published[0],
+            options.topic_a,
+            report.published[1],
+            options.topic_b,
+            report.passes,
+            if report.passes == 1 { "" } else { "es" }
+        );
+    }
+    Ok(())
+}
