@@ -44,7 +44,7 @@ pub struct PlayReport {
 pub fn play(input: &FlightInput, map: TopicMap, options: &PlayOptions, stop: &AtomicBool, progress: &mut dyn FnMut(u64)) -> Result<PlayReport, LiveError> {
     let participant = Participant::join(&options.discovery)?;
     let writers = [participant.pose_writer(&options.topic_a)?, participant.pose_writer(&options.topic_b)?];
-    wait_for_subscribers(&writers, options.wait, stop);
+    wait_for_subscribers(&participant, &[&options.topic_a, &options.topic_b], options.wait, stop);
     let mut report = PlayReport::default();
     let mut shift_ns = 0i64;
     loop {
@@ -62,13 +62,14 @@ pub fn play(input: &FlightInput, map: TopicMap, options: &PlayOptions, stop: &At
     Ok(report)
 }
 
-/// Until every writer has a subscriber, `wait` is up or `stop` is set.
-fn wait_for_subscribers(writers: &[RawWriter], wait: Duration, stop: &AtomicBool) {
+/// Until every topic has a subscriber, `wait` is up or `stop` is set.
+fn wait_for_subscribers(participant: &Participant, topics: &[&String], wait: Duration, stop: &AtomicBool) {
     let deadline = Instant::now() + wait;
-    while !writers.iter().all(RawWriter::has_subscriber) && Instant::now() < deadline && !stop.load(Ordering::Relaxed) {
-        std::thread::sleep(Duration::from_millis(10)); // poll interval of the match status
+    let all = || topics.iter().all(|t| participant.has_subscriber(t));
+    while !all() && Instant::now() < deadline && !stop.load(Ordering::Relaxed) {
+        std::thread::sleep(Duration::from_millis(10)); // poll interval of the discovery database
     }
-    if !writers.iter().all(RawWriter::has_subscriber) {
+    if !all() {
         tracing::warn!("no subscriber on every topic after {:.0} s: publishing anyway", wait.as_secs_f64());
     }
 }

@@ -13,7 +13,7 @@ use std::time::Duration;
 use record::{Params, RecordStats, Recorder, RecorderOptions};
 use replay::{ReferenceSource, ReplayConfig, RunSummary, Sink};
 
-use crate::dds::{Participant, PublishSink};
+use crate::dds::Participant;
 use crate::discovery::{Discovery, DiscoveryError};
 use crate::inlet::{self, LiveStream};
 use crate::latency::Latency;
