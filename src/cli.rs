@@ -170,7 +170,9 @@ fn init_logging(global: &Global) {
         (false, 2) => "debug",
         _ => "trace",
     };
-    let filter = EnvFilter::try_from_env("CATBENCH_LOG").unwrap_or_else(|_| EnvFilter::new(level));
+    // RustDDS logs every discovery hiccup as a warning: its own lines only from -vvv on.
+    let dds = if global.verbose >= 3 { "" } else { ",rustdds=error" };
+    let filter = EnvFilter::try_from_env("CATBENCH_LOG").unwrap_or_else(|_| EnvFilter::new(format!("{level}{dds}")));
     // Colour only on a terminal, and never with NO_COLOR set (no-color.org).
     let ansi = std::io::IsTerminal::is_terminal(&std::io::stderr()) && std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty());
     let _ = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).with_ansi(ansi).with_target(false).try_init();
