@@ -90,11 +90,7 @@ impl SerializerAdapter<RawCdr> for RawAdapter {
 /// The pose readers' QoS: best-effort matches best-effort and reliable
 /// publishers alike (a reliable reader would refuse best-effort mocap drivers).
 fn reader_qos() -> QosPolicies {
-    QosPolicyBuilder::new()
-        .best_effort()
-        .history(policy::History::KeepLast { depth: 1000 })
-        .durability(policy::Durability::Volatile)
-        .build()
+    QosPolicyBuilder::new().best_effort().history(policy::History::KeepLast { depth: 1000 }).durability(policy::Durability::Volatile).build()
 }
 
 /// The writers' QoS: reliable matches reliable and best-effort
@@ -142,7 +138,9 @@ impl Participant {
 
     fn topic(&self, ros_topic: &str, ros_type_name: &str) -> Result<rustdds::Topic, LiveError> {
         let qos = QosPolicyBuilder::new().build();
-        self.dp.create_topic(dds_topic(ros_topic), dds_type(ros_type_name), &qos, TopicKind::NoKey).map_err(|e| dds_err(self.domain, format!("{ros_topic}: {e}")))
+        self.dp
+            .create_topic(dds_topic(ros_topic), dds_type(ros_type_name), &qos, TopicKind::NoKey)
+            .map_err(|e| dds_err(self.domain, format!("{ros_topic}: {e}")))
     }
 
     /// Subscribe to A's and B's PoseStamped topics; their samples go to `inlet` from a thread of their own.
@@ -151,7 +149,8 @@ impl Participant {
         let mut readers = Vec::new();
         for (stream, topic) in LiveStream::ALL.into_iter().zip(topics) {
             let t = self.topic(topic, msg::PoseStamped::TYPE)?;
-            let reader = subscriber.create_datareader_no_key::<RawCdr, RawAdapter>(&t, Some(reader_qos())).map_err(|e| dds_err(self.domain, format!("{topic}: {e}")))?;
+            let reader =
+                subscriber.create_datareader_no_key::<RawCdr, RawAdapter>(&t, Some(reader_qos())).map_err(|e| dds_err(self.domain, format!("{topic}: {e}")))?;
             readers.push((stream, reader));
         }
         let stop = Arc::new(AtomicBool::new(false));
@@ -209,7 +208,9 @@ impl Participant {
     fn raw_writer(&self, topic: &str, ros_type_name: &str, max_blocking: Duration) -> Result<RawWriter, LiveError> {
         let t = self.topic(topic, ros_type_name)?;
         let publisher = self.dp.create_publisher(&QosPolicyBuilder::new().build()).map_err(|e| dds_err(self.domain, e))?;
-        let writer = publisher.create_datawriter_no_key::<RawCdr, RawAdapter>(&t, Some(writer_qos(max_blocking))).map_err(|e| dds_err(self.domain, format!("{topic}: {e}")))?;
+        let writer = publisher
+            .create_datawriter_no_key::<RawCdr, RawAdapter>(&t, Some(writer_qos(max_blocking)))
+            .map_err(|e| dds_err(self.domain, format!("{topic}: {e}")))?;
         Ok(RawWriter { writer, topic: topic.to_string(), domain: self.domain })
     }
 }
@@ -378,7 +379,7 @@ mod tests {
 
     #[test]
     fn gaps_in_a_writers_sequence_numbers_are_counted_per_writer() {
-        let (a, b) = (GUID::UNKNOWN, GUID::new_participant_guid());
+        let (a, b) = (GUID::new_participant_guid(), GUID::new_participant_guid());
         let mut last = Vec::new();
         let gaps: Vec<u64> = [(a, 1), (a, 2), (a, 5), (b, 7), (a, 4), (a, 6), (b, 9)].into_iter().map(|(w, s)| sequence_gap(&mut last, w, s)).collect();
         assert_eq!(gaps, [0, 0, 2, 0, 0, 0, 1]);

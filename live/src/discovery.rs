@@ -122,7 +122,11 @@ fn parse_peers(text: &str) -> Result<Vec<IpAddr>, DiscoveryError> {
         match ip {
             Some(ip) => peers.push(ip),
             None => {
-                return Err(DiscoveryError { name: "ROS_STATIC_PEERS", value: text.into(), what: format!("{peer:?} is neither an address nor a host name that resolves") });
+                return Err(DiscoveryError {
+                    name: "ROS_STATIC_PEERS",
+                    value: text.into(),
+                    what: format!("{peer:?} is neither an address nor a host name that resolves"),
+                });
             }
         }
     }

@@ -78,7 +78,8 @@ pub struct LiveReport {
 impl LiveReport {
     /// The summary printed at the end: poses per quadrotor, dropouts, estimator failures.
     pub fn describe(&self, output: &Path) -> String {
-        let mut lines = vec![format!("recorded {} ({}): {} frames", output.display(), self.ended.map_or("ended".into(), |e| e.to_string()), self.summary.frames)];
+        let mut lines =
+            vec![format!("recorded {} ({}): {} frames", output.display(), self.ended.map_or("ended".into(), |e| e.to_string()), self.summary.frames)];
         for s in LiveStream::ALL {
             let i = s.index();
             let (received, queue_dropped, lost) = self.inlet[i];

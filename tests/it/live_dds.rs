@@ -215,7 +215,13 @@ fn published(lab_out: &Value, which: &str) -> Vec<(i64, String, Vec<u64>)> {
         .as_array()
         .unwrap()
         .iter()
-        .map(|p| (p["stamp_ns"].as_i64().unwrap(), p["frame_id"].as_str().unwrap().to_string(), p["bits"].as_array().unwrap().iter().map(|b| b.as_u64().unwrap()).collect()))
+        .map(|p| {
+            (
+                p["stamp_ns"].as_i64().unwrap(),
+                p["frame_id"].as_str().unwrap().to_string(),
+                p["bits"].as_array().unwrap().iter().map(|b| b.as_u64().unwrap()).collect(),
+            )
+        })
         .collect()
 }
 
@@ -232,7 +238,12 @@ fn received(lab_out: &Value) -> Vec<(i64, Vec<u64>)> {
 fn summary_count(stdout: &str, quad: &str, key: &str) -> u64 {
     let line = stdout.lines().find(|l| l.trim_start().starts_with(&format!("{quad} "))).unwrap_or_else(|| panic!("no line for {quad} in {stdout}"));
     let before = line.split(key).next().unwrap_or_else(|| panic!("no {key:?} in {line}"));
-    before.trim_end().rsplit([' ', ';', ':']).find(|w| !w.is_empty()).and_then(|w| w.parse().ok()).unwrap_or_else(|| panic!("no count before {key:?} in {line}"))
+    before
+        .trim_end()
+        .rsplit([' ', ';', ':'])
+        .find(|w| !w.is_empty())
+        .and_then(|w| w.parse().ok())
+        .unwrap_or_else(|| panic!("no count before {key:?} in {line}"))
 }
 
 /// One flight: the lab publishes `count` poses per quadrotor, catbench
@@ -335,8 +346,10 @@ fn sigterm_mid_flight_leaves_a_finished_log_and_says_what_was_recorded() {
         let info: Value = serde_json::from_slice(&out.stdout).unwrap();
         assert_eq!(info["damage"]["clean"], Value::Bool(true), "no damage: {info}");
         let poses_a = info["topics"].as_array().unwrap().iter().find(|t| t["topic"] == "/cf_a/pose").map(|t| t["messages"].as_u64().unwrap()).unwrap_or(0);
-        assert!(poses_a >= 2000 && poses_a < 4000, "{poses_a} poses of A: the flight was cut mid-way\n{stdout}");
-        let _ = stdout;
+        assert!((2000..4000).contains(&poses_a), "{poses_a} poses of A: the flight was cut mid-way\n{stdout}");
+        assert_eq!(info["damage"]["unfinished_files"], 0, "the log was finished (summary and indexes): {info}");
+        assert!(stdout.contains("(interrupted)"), "the summary says why it ended: {stdout}");
+        assert_eq!(summary_count(&stdout, "A", "poses logged"), poses_a, "the summary counts what the log holds: {stdout}");
     });
 }
 
@@ -398,7 +411,13 @@ fn play_publishes_every_pose_of_a_log_in_order_at_its_recorded_pace() {
                 .as_array()
                 .unwrap()
                 .iter()
-                .map(|p| (p["stamp_ns"].as_i64().unwrap(), p["frame_id"].as_str().unwrap().to_string(), p["bits"].as_array().unwrap().iter().map(|b| b.as_u64().unwrap()).collect()))
+                .map(|p| {
+                    (
+                        p["stamp_ns"].as_i64().unwrap(),
+                        p["frame_id"].as_str().unwrap().to_string(),
+                        p["bits"].as_array().unwrap().iter().map(|b| b.as_u64().unwrap()).collect(),
+                    )
+                })
                 .collect()
         };
         assert_eq!(as_poses("/cf1/pose"), want_a, "every pose of A, in order, bit for bit");
