@@ -179,6 +179,8 @@ class Listener:
     def run(self):
         while not self.stop:
             for s in self.reader.take(N=256):
+                if not hasattr(s, "header"):
+                    continue  # an InvalidSample: a writer left (dispose / unregister), no data
                 item = self.convert(s)
                 item["arrival_ns"] = time.monotonic_ns()
                 with self.lock:
