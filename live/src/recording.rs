@@ -71,6 +71,8 @@ pub struct LiveReport {
     pub latency: Option<Latency>,
     /// Estimates published.
     pub published: u64,
+    /// Messages `--publish` dropped (a full send window).
+    pub publish_dropped: u64,
     pub topics: [String; 2],
     pub domain: u16,
 }
@@ -99,7 +101,12 @@ impl LiveReport {
         let r = &self.recorder;
         lines.push(format!("  log: {} messages written, {} dropped, {} bytes", r.written, r.dropped + self.source.log_dropped, r.bytes));
         if let Some(l) = &self.latency {
-            lines.push(format!("  published {} estimates; latency arrival → publication: {}", self.published, l.describe()));
+            lines.push(format!(
+                "  published {} estimates ({} messages dropped, send window full); latency arrival → publication: {}",
+                self.published,
+                self.publish_dropped,
+                l.describe()
+            ));
         }
         lines.join("\n")
     }
@@ -137,10 +144,11 @@ pub fn record<S: Sink + ?Sized>(
     let summary = replay::run(&mut source, &config, &mut (&mut log, &mut publish, sinks), progress);
     drop(listener);
     let inlet_counts = source.inlet_counts().clone();
-    let (counts, ended) = (source.counts(), source.ended());
+    let (mut counts, ended) = (source.counts(), source.ended());
+    counts.log_dropped += log.dropped;
     drop(source);
     drop(log);
-    let (latency, published) = publish.as_mut().map_or((None, 0), |p| (Some(p.finish_latency()), p.published()));
+    let (latency, published, publish_dropped) = publish.as_ref().map_or((None, 0, 0), |p| (Some(p.finish_latency()), p.published(), p.dropped()));
     drop(publish);
     // The source and the sinks are gone: the recorder is ours alone, and finishing it indexes the file.
     let recorder = Arc::try_unwrap(recorder).map_err(|_| LiveError::Dds { domain, what: "the recorder is still shared".into() })?;
@@ -154,6 +162,7 @@ pub fn record<S: Sink + ?Sized>(
         ended,
         latency,
         published,
+        publish_dropped,
         topics,
         domain,
     })

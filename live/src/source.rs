@@ -9,7 +9,6 @@
 //! The source ends when the stop flag is set (Ctrl-C, SIGTERM), when the
 //! duration is up, or when the network side is gone.
 
-use std::collections::VecDeque;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
@@ -68,8 +67,6 @@ pub struct SourceCounts {
 /// The live source; see the module doc.
 pub struct LiveSource {
     outlet: Outlet,
-    /// Samples taken during the wait for the topics, handed out first.
-    early: VecDeque<Arrival>,
     recorder: Arc<Recorder>,
     reference: Option<Box<dyn Reference>>,
     t0_ns: Option<i64>,
@@ -90,7 +87,6 @@ impl LiveSource {
     pub fn new(outlet: Outlet, recorder: Arc<Recorder>, stop: Arc<AtomicBool>) -> LiveSource {
         LiveSource {
             outlet,
-            early: VecDeque::new(),
             recorder,
             reference: None,
             t0_ns: None,
@@ -115,12 +111,6 @@ impl LiveSource {
     /// End after `duration`, from now.
     pub fn with_duration(mut self, duration: Option<Duration>) -> Self {
         self.deadline = duration.map(|d| Instant::now() + d);
-        self
-    }
-
-    /// Samples that came before the recording started (while waiting for the topics).
-    pub fn with_early(mut self, early: VecDeque<Arrival>) -> Self {
-        self.early = early;
         self
     }
 
@@ -149,9 +139,6 @@ impl LiveSource {
 
     /// The next arrival, or `None` once the recording is to end.
     fn next_arrival(&mut self) -> Option<Arrival> {
-        if let Some(a) = self.early.pop_front() {
-            return Some(a);
-        }
         loop {
             if self.stop.load(Ordering::Relaxed) {
                 self.ended = Some(Ended::Interrupted);
@@ -254,6 +241,6 @@ impl Source for LiveSource {
     }
 
     fn idle(&self) -> bool {
-        self.queued.is_none() && self.early.is_empty() && self.outlet.is_empty()
+        self.queued.is_none() && self.outlet.is_empty()
     }
 }
