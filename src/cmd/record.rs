@@ -41,6 +41,9 @@ pub struct RecordArgs {
     /// and /catenary/state (catenary_msgs/msg/CatenaryState), stamped with the mocap stamp.
     #[arg(long)]
     pub publish: bool,
+    /// Samples the hand-over queue from the network holds; past it, new samples are dropped and counted.
+    #[arg(long, value_name = "N", default_value_t = live::inlet::DEFAULT_CAPACITY, value_parser = clap::value_parser!(usize))]
+    pub queue: usize,
     #[command(flatten)]
     pub rerun: RerunArgs,
 }
@@ -96,7 +99,7 @@ fn live_options(args: &RecordArgs) -> Result<(LiveOptions, Discovery)> {
         wait: Duration::from_secs_f64(args.wait),
         duration: args.duration.map(Duration::from_secs_f64),
         publish: args.publish,
-        queue_capacity: live::inlet::DEFAULT_CAPACITY,
+        queue_capacity: args.queue.max(1),
     };
     Ok((options, discovery))
 }

@@ -434,3 +434,46 @@ fn play_publishes_every_pose_of_a_log_in_order_at_its_recorded_pace() {
         }
     });
 }
+
+/// Peak resident memory of a process, KiB (`VmHWM`).
+fn peak_rss_kib(pid: u32) -> u64 {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap_or_default();
+    status.lines().find_map(|l| l.strip_prefix("VmHWM:")).and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok()).unwrap_or(0)
+}
+
+#[test]
+fn a_flood_is_dropped_and_counted_with_bounded_memory() {
+    let Some(py) = python() else { return };
+    loopback_only("flood", || {
+        let dir = tempfile::tempdir().unwrap();
+        let (log, lab_json) = (dir.path().join("flood.mcap"), dir.path().join("lab.json"));
+        // As fast as the lab can publish (a 20 kHz pace), into a queue of 4 samples.
+        let mut lab = lab(&py, 47, &["flight", lab_json.to_str().unwrap(), "--a", "/cf1/pose", "--b", "/cf2/pose", "--count", "20000", "--rate", "20000"]);
+        let mut rec = record(47, &log, &["--queue", "4"]);
+        lab.expect("matched");
+        lab.say("go");
+        lab.expect("published");
+        let rss = peak_rss_kib(rec.child.id());
+        rec.signal("TERM");
+        let (status, report, stderr) = rec.wait();
+        assert!(status.success(), "catbench record: {status}: {stderr}");
+        lab.close_stdin();
+        let _ = lab.wait();
+        let lab_out: Value = serde_json::from_str(&std::fs::read_to_string(&lab_json).unwrap()).unwrap();
+        println!("flood: peak RSS {rss} KiB\n{report}");
+        let logged = decode(&py, &log);
+        let mut dropped = 0;
+        for (quad, which, topic) in [("A", "a", "/cf_a/pose"), ("B", "b", "/cf_b/pose")] {
+            let sent = published(&lab_out, which);
+            let got = poses(&logged, topic);
+            let (queue, lost) = (summary_count(&report, quad, "dropped (queue full)"), summary_count(&report, quad, "lost in transit"));
+            assert!(got.len() as u64 + queue + lost <= sent.len() as u64, "{quad}: logged + counted ≤ published\n{report}");
+            let mut rest = sent.iter();
+            assert!(got.iter().all(|g| rest.any(|s| s == g)), "{quad}: what was logged was published, in order, bit for bit");
+            assert_eq!(summary_count(&report, quad, "poses logged"), got.len() as u64, "{quad}: the summary counts what the log holds\n{report}");
+            dropped += queue;
+        }
+        assert!(dropped > 0, "a 4-sample queue under a flood dropped nothing?\n{report}");
+        assert!(rss > 0 && rss < 300 * 1024, "peak RSS {rss} KiB under a flood of 40,000 samples");
+    });
+}
