@@ -140,6 +140,16 @@ impl Outlet {
         self.rx.is_empty()
     }
 
+    /// How many samples are waiting.
+    pub fn len(&self) -> usize {
+        self.rx.len()
+    }
+
+    /// A waiting sample, without waiting.
+    pub fn try_recv(&self) -> Option<Arrival> {
+        self.rx.try_recv().ok()
+    }
+
     pub fn counts(&self) -> &Arc<InletCounts> {
         &self.counts
     }

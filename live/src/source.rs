@@ -75,6 +75,8 @@ pub struct LiveSource {
     stop: Arc<AtomicBool>,
     deadline: Option<Instant>,
     ended: Option<Ended>,
+    /// Once ended: how many of the samples queued at the end are still to take.
+    draining: Option<usize>,
     counts: SourceCounts,
     gaps: [MocapGaps; 2],
     /// When the newest event arrived (ns after `epoch`): what the latency of a frame counts from.
@@ -95,6 +97,7 @@ impl LiveSource {
             stop,
             deadline: None,
             ended: None,
+            draining: None,
             counts: SourceCounts::default(),
             gaps: [MocapGaps::default(), MocapGaps::default()],
             last_arrival: Arc::new(AtomicU64::new(0)),
@@ -137,16 +140,27 @@ impl LiveSource {
         self.outlet.counts()
     }
 
-    /// The next arrival, or `None` once the recording is to end.
+    /// The next arrival, or `None` once the recording is to end. At the
+    /// end, the samples already queued are still taken (those received
+    /// before the stop), and nothing after them.
     fn next_arrival(&mut self) -> Option<Arrival> {
         loop {
+            if let Some(left) = self.draining.as_mut() {
+                if *left == 0 {
+                    return None;
+                }
+                *left -= 1;
+                return self.outlet.try_recv();
+            }
             if self.stop.load(Ordering::Relaxed) {
                 self.ended = Some(Ended::Interrupted);
-                return None;
+                self.draining = Some(self.outlet.len());
+                continue;
             }
             if self.deadline.is_some_and(|d| Instant::now() >= d) {
                 self.ended = Some(Ended::Duration);
-                return None;
+                self.draining = Some(self.outlet.len());
+                continue;
             }
             let wait = self.deadline.map_or(POLL, |d| d.saturating_duration_since(Instant::now()).min(POLL));
             match self.outlet.recv_timeout(wait) {
