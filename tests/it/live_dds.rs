@@ -272,6 +272,26 @@ fn fly(py: &Path, domain: u16, dir: &Path, count: usize, faults: bool) -> (Strin
     (format!("{stdout}\n{stderr}"), out, log)
 }
 
+/// What Cyclone heard back against the logged estimate: all of it, in
+/// order, bit for bit; or, when catbench counted publications dropped by a
+/// full send window, a subsequence of it with every missing one counted.
+fn check_received(lab_out: &Value, live: &[(i64, Vec<u64>)], report: &str) {
+    let got = received(lab_out);
+    let line = report.lines().find(|l| l.trim_start().starts_with("published ")).unwrap_or_else(|| panic!("no publish line in {report}"));
+    let number = |after: &str| -> u64 {
+        line.split(after).nth(1).and_then(|r| r.split_whitespace().next()).and_then(|w| w.trim_start_matches('(').parse().ok()).unwrap()
+    };
+    let (published, dropped) = (number("published "), number("estimates ("));
+    assert_eq!(got.len() as u64, published, "Cyclone received every estimate catbench published\n{report}");
+    if dropped == 0 {
+        assert_eq!(got, live, "Cyclone received the logged estimate, every one, in order, bit for bit");
+    } else {
+        let mut rest = live.iter();
+        assert!(got.iter().all(|g| rest.any(|l| l == g)), "Cyclone received logged estimates, in order, bit for bit");
+        assert!(published + dropped >= live.len() as u64, "every estimate not received was counted as dropped\n{report}");
+    }
+}
+
 #[test]
 fn a_live_flight_logs_every_pose_bit_for_bit_and_publishes_what_a_replay_of_its_log_gives() {
     let Some(py) = python() else { return };
@@ -296,7 +316,7 @@ fn a_live_flight_logs_every_pose_bit_for_bit_and_publishes_what_a_replay_of_its_
         let out = catbench().arg("replay").arg(&log).arg("--mcap").arg(&replayed).arg("--quiet").output().unwrap();
         assert!(out.status.success(), "replay: {}", text(&out.stderr));
         assert_eq!(points(&decode(&py, &replayed), "/catenary/lowest_point"), live, "the replay of the log gives the live lowest points");
-        assert_eq!(received(&lab_out), live, "Cyclone received the logged estimate, every one, in order");
+        check_received(&lab_out, &live, &report);
         let info = catbench().arg("info").arg(&log).output().unwrap();
         assert!(info.status.success(), "info: {}", text(&info.stderr));
     });
@@ -321,7 +341,7 @@ fn malformed_nan_and_backward_samples_are_counted_and_kept_out_of_the_estimate()
         let out = catbench().arg("replay").arg(&log).arg("--mcap").arg(&replayed).arg("--quiet").output().unwrap();
         assert!(out.status.success(), "replay: {}", text(&out.stderr));
         assert_eq!(points(&decode(&py, &replayed), "/catenary/lowest_point"), live, "the replay of the log gives the live lowest points");
-        assert_eq!(received(&lab_out), live, "Cyclone received the logged estimate");
+        check_received(&lab_out, &live, &report);
     });
 }
 
