@@ -114,21 +114,11 @@ pub fn dispatch(command: Command, global: &Global) -> anyhow::Result<()> {
     }
 }
 
-/// The error and its causes on one line, outermost first.
-/// The error and its causes on one line, `outer: inner: …`. A cause whose
-/// text the line already holds is left out, and a cause that holds the whole
-/// line so far replaces it, so that neither a path nor a message that a
-/// layer repeats (`F: F: …`, `x: x`) appears twice.
+/// The error and its causes on one line, outermost first: `outer: inner: …`.
+/// Each layer says only its own part (an error that shows its cause does not
+/// also return it as its `source`), so nothing is said twice.
 pub fn one_line(err: &anyhow::Error) -> String {
-    let mut line = String::new();
-    for text in err.chain().map(|e| e.to_string()) {
-        if text.contains(line.as_str()) {
-            line = text;
-        } else if !line.contains(text.as_str()) {
-            line = format!("{line}: {text}");
-        }
-    }
-    line.replace('\n', " ")
+    err.chain().map(|e| e.to_string()).collect::<Vec<_>>().join(": ").replace('\n', " ")
 }
 
 #[cfg(test)]
@@ -137,15 +127,24 @@ mod tests {
     use super::one_line;
 
     #[test]
-    fn one_line_joins_causes_and_drops_repeats() {
+    fn one_line_joins_causes_outermost_first() {
         let e = anyhow::anyhow!("no space left").context("write failed").context("out.mcap");
         assert_eq!(one_line(&e), "out.mcap: write failed: no space left");
-        // A context that the cause already names, and a cause its parent quotes.
-        let e = anyhow::anyhow!("f.mcap: no poses").context("f.mcap");
-        assert_eq!(one_line(&e), "f.mcap: no poses");
-        let e = anyhow::Error::from(std::io::Error::other("missing field `samples`")).context("base.json: not stats: missing field `samples`");
-        assert_eq!(one_line(&e), "base.json: not stats: missing field `samples`");
         assert_eq!(one_line(&anyhow::anyhow!("two\nlines")), "two lines");
+    }
+
+    /// The typed errors that carry a cause name it once: their text is their
+    /// own part, the cause comes from `source`.
+    #[test]
+    fn typed_errors_say_their_cause_once() {
+        let io = std::io::Error::new(std::io::ErrorKind::StorageFull, "no space left on device");
+        let e = analysis::AnalysisError::Io { path: "t.parquet".into(), source: io };
+        assert_eq!(one_line(&e.into()), "t.parquet: no space left on device");
+        let json = serde_json::from_str::<serde_json::Value>("{").unwrap_err();
+        let e = analysis::AnalysisError::Json { path: "b.json".into(), source: json };
+        assert_eq!(one_line(&e.into()), "b.json: not a catbench stats JSON: EOF while parsing an object at line 1 column 1");
+        let sink = replay::SinkError::context("out.mcap: write failed", std::io::Error::other("disk full"));
+        assert_eq!(one_line(&anyhow::Error::new(sink)), "out.mcap: write failed: disk full");
     }
 }
 

@@ -24,15 +24,15 @@ pub enum AnalysisError {
     /// The output's extension names no format we write.
     #[error("{}: unknown table format (use .parquet or .csv)", path.display())]
     UnknownFormat { path: PathBuf },
-    /// A file could not be read or written.
-    #[error("{}: {source}", path.display())]
+    /// A file could not be read or written (the cause is the `source`).
+    #[error("{}", path.display())]
     Io {
         path: PathBuf,
         #[source]
         source: std::io::Error,
     },
-    /// polars failed to build, write or read a table.
-    #[error("{}: {source}", path.display())]
+    /// polars failed to build, write or read a table (the cause is the `source`).
+    #[error("{}", path.display())]
     Table {
         path: PathBuf,
         #[source]
@@ -42,7 +42,7 @@ pub enum AnalysisError {
     #[error("{}: the table is already finished", path.display())]
     Finished { path: PathBuf },
     /// A stats JSON file could not be parsed.
-    #[error("{}: not a catbench stats JSON: {source}", path.display())]
+    #[error("{}: not a catbench stats JSON", path.display())]
     Json {
         path: PathBuf,
         #[source]

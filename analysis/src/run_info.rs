@@ -22,6 +22,7 @@ impl RunInfo {
             ("K_p".into(), format!("{} N/m", v(g.kp))),
             ("K_v".into(), format!("{} N·s/m", v(g.kv))),
             ("max thrust".into(), format!("{} N", n(g.max_thrust))),
+            ("max tilt".into(), format!("{}°", n(g.max_tilt.to_degrees()))),
             ("tension compensation".into(), g.tension_compensation.to_string()),
             ("reference".into(), c.reference.name()),
             ("max gap".into(), format!("{} s", c.association.max_gap_ns as f64 * 1e-9)),

@@ -22,12 +22,17 @@ fn duckdb_rows(py: &Path, table: &Path) -> Result<u64, String> {
 }
 
 /// Replay `log` into a table and a stats file, and send `signal` once the
-/// table's first row group is on disk (the replay is well under way).
-fn interrupted_replay(log: &Path, dir: &Path, signal: &str) -> (std::process::Output, u64) {
-    let (table, stats) = (dir.join(format!("{signal}.parquet")), dir.join(format!("{signal}.json")));
+/// table's first row group is on disk (the replay is well under way). With
+/// `nohup`, the replay starts with SIGHUP ignored, as `nohup` starts it.
+fn interrupted_replay(log: &Path, dir: &Path, signal: &str, nohup: bool) -> (std::process::Output, u64) {
+    let name = if nohup { format!("nohup-{signal}") } else { signal.to_string() };
+    let (table, stats) = (dir.join(format!("{name}.parquet")), dir.join(format!("{name}.json")));
     let mut cmd = catbench();
     cmd.arg("replay").arg(log).arg("--table").arg(&table).arg("--json").arg(&stats).arg("--quiet");
     crate::reliability::default_signals(&mut cmd);
+    if nohup {
+        crate::reliability::ignore_sighup(&mut cmd);
+    }
     let child = cmd.stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
     // Wait on the event (the first row group written), with a deadline.
     let deadline = Instant::now() + Duration::from_secs(120);
@@ -48,13 +53,22 @@ fn ctrl_c_and_sigterm_finish_the_table_and_the_statistics() {
     let log = dir.path().join("hour.mcap");
     // An hour at 120 Hz (432,000 samples): seconds to replay, so the signal comes mid-flight.
     write_log(&log, &SyntheticFlight::flower(3600.0)).unwrap();
-    for signal in ["INT", "TERM"] {
-        let (out, samples) = interrupted_replay(&log, dir.path(), signal);
+    // Under nohup too: SIGHUP ignored must not cost the SIGTERM handler.
+    for (signal, nohup) in [("INT", false), ("TERM", false), ("TERM", true)] {
+        let (out, samples) = interrupted_replay(&log, dir.path(), signal, nohup);
+        let signal = if nohup { format!("{signal} under nohup") } else { signal.to_string() };
         let stderr = text(&out.stderr);
         assert!(out.status.success(), "SIG{signal}: exit {:?}: {stderr}", out.status);
         assert!(stderr.contains("interrupted"), "SIG{signal}: {stderr}");
         assert!(samples > 0 && samples < 432_000, "SIG{signal}: the replay was cut short, with statistics: {samples} samples");
-        let rows = duckdb_rows(&py, &dir.path().join(format!("{signal}.parquet"))).unwrap_or_else(|e| panic!("SIG{signal}: the table is not complete: {e}"));
+        let table = dir.path().join(if nohup {
+            "nohup-TERM.parquet"
+        } else if signal == "INT" {
+            "INT.parquet"
+        } else {
+            "TERM.parquet"
+        });
+        let rows = duckdb_rows(&py, &table).unwrap_or_else(|e| panic!("SIG{signal}: the table is not complete: {e}"));
         assert_eq!(rows, samples, "SIG{signal}: the table holds every frame the statistics have");
     }
 }

@@ -78,7 +78,10 @@ fn bad_table_paths_are_named() {
     let err = TableSink::create("samples.xlsx".as_ref()).err().unwrap();
     assert!(err.to_string().contains("samples.xlsx"), "{err}");
     let err = TableSink::create("/nonexistent-dir/samples.parquet".as_ref()).err().unwrap();
-    assert!(err.to_string().starts_with("/nonexistent-dir/samples.parquet: "), "{err}");
+    // The path is the error's text; why it failed is its source, said once.
+    assert_eq!(err.to_string(), "/nonexistent-dir/samples.parquet");
+    let cause = std::error::Error::source(&err).map(ToString::to_string).unwrap_or_default();
+    assert!(cause.contains("No such file or directory"), "{cause}");
 }
 
 #[test]

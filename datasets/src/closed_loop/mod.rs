@@ -261,10 +261,11 @@ impl FlightPlan {
         };
         vec![
             format!(
-                "K_p {} N/m, K_v {} N·s/m, max thrust {} N, tension compensation {}",
+                "K_p {} N/m, K_v {} N·s/m, max thrust {} N, max tilt {}°, tension compensation {}",
                 v(g.kp),
                 v(g.kv),
                 n(g.max_thrust),
+                n(g.max_tilt.to_degrees()),
                 if g.tension_compensation { "on" } else { "off" }
             ),
             format!("cable {} m, {} kg ({:.5} kg/m); quadrotors {} kg; {load}", s.cable.length, s.cable.mass, s.cable.mass / s.cable.length, s.quad_mass_kg),

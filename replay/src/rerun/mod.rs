@@ -74,9 +74,9 @@ pub enum RerunError {
     File { path: std::path::PathBuf, reason: String },
     #[error("--rrd-rate {0}: the 3-D scene rate must be a positive number of Hz")]
     BadRate(f64),
-    #[error("Rerun stream: {0}")]
+    #[error("Rerun stream")]
     Stream(#[from] rerun::RecordingStreamError),
-    #[error("Rerun data: {0}")]
+    #[error("Rerun data")]
     Serialization(#[from] rerun::SerializationError),
     #[error("the Rerun sink is already finished")]
     Finished,

@@ -133,7 +133,19 @@ pub fn raw_messages(path: &Path) -> (Vec<RawMsg>, record::Damage) {
     (out, r.damage().clone())
 }
 
-/// Give `cmd` the default dispositions of SIGINT and SIGTERM, whatever the
+/// Start the child with SIGHUP ignored, as `nohup` does.
+pub fn ignore_sighup(cmd: &mut std::process::Command) {
+    use std::os::unix::process::CommandExt as _;
+    // SAFETY: signal(2) is async-signal-safe, as pre_exec requires.
+    unsafe {
+        cmd.pre_exec(|| {
+            libc::signal(libc::SIGHUP, libc::SIG_IGN);
+            Ok(())
+        });
+    }
+}
+
+/// Give `cmd` the default dispositions of SIGINT, SIGTERM and SIGHUP, whatever the
 /// test runner inherited: a shell's background job (`&`, `nohup`) ignores
 /// SIGINT, and an ignored signal would stay ignored in the child.
 pub fn default_signals(cmd: &mut std::process::Command) {
@@ -143,6 +155,7 @@ pub fn default_signals(cmd: &mut std::process::Command) {
         cmd.pre_exec(|| {
             libc::signal(libc::SIGINT, libc::SIG_DFL);
             libc::signal(libc::SIGTERM, libc::SIG_DFL);
+            libc::signal(libc::SIGHUP, libc::SIG_DFL);
             Ok(())
         });
     }
