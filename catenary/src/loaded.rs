@@ -145,9 +145,10 @@ pub struct LoadedShape {
 
 impl LoadedShape {
     /// About `n` points along the cable from A through the hook to B, metres:
-    /// each arc gets points equally spaced in its arc length, in number
-    /// proportional to its length (at least one step), and the hook appears
-    /// once, exactly. One allocation.
+    /// each arc gets steps in number proportional to its length (at least
+    /// one), sampled as [`Shape::sample`] does, so the ends, the hook (once)
+    /// and each arc's inside vertex are among the points, bit for bit, and
+    /// with them the lowest point. One allocation.
     pub fn sample(&self, n: usize) -> Vec<Vec3> {
         let total = self.arcs[0].arc_length + self.arcs[1].arc_length;
         let steps = |arc: &Shape| {
@@ -155,11 +156,17 @@ impl LoadedShape {
             if arc.arc_length > 0.0 { (share.round() as usize).max(1) } else { 0 }
         };
         let (k1, k2) = (steps(&self.arcs[0]), steps(&self.arcs[1]));
-        let mut out = Vec::with_capacity(k1 + k2 + 1);
-        let along = |arc: &Shape, k: usize, i: usize| arc.point_at_arc(arc.arc_a + (arc.arc_b - arc.arc_a) * i as f64 / k as f64);
-        out.extend((0..k1).map(|i| along(&self.arcs[0], k1, i)));
-        out.push(self.hook);
-        out.extend((1..=k2).map(|i| along(&self.arcs[1], k2, i)));
+        let mut out = Vec::with_capacity(k1 + k2 + 5);
+        if k1 > 0 {
+            // Arc 1 ends at the hook, which arc 2 starts with.
+            self.arcs[0].sample_into(k1 + 1, &mut out);
+            out.pop();
+        }
+        if k2 > 0 {
+            self.arcs[1].sample_into(k2 + 1, &mut out);
+        } else {
+            out.push(self.hook);
+        }
         out
     }
 

@@ -192,25 +192,47 @@ impl Shape {
         Vec3::new(self.end_a.x + u * self.direction.x, self.end_a.y + u * self.direction.y, self.vertex.z + dz)
     }
 
-    /// `n ≥ 2` points along the curve from A to B, metres, equally spaced in
-    /// arc length (n = 0 gives none, n = 1 gives A). One allocation.
+    /// Points along the curve from A to B, metres, for drawing: `n` of them
+    /// (at least 2, or 3 when the vertex lies inside), with **the ends and
+    /// the vertex among them, bit for bit** (`end_a` first, `end_b` last,
+    /// `vertex` where it lies inside), so the drawn cable passes through the
+    /// lowest point. Each side of the vertex gets points equally spaced in
+    /// arc length, in number proportional to its length (at least one step
+    /// each); without an inside vertex they are equally spaced from A to B.
+    /// One allocation.
     pub fn sample(&self, n: usize) -> Vec<Vec3> {
-        let mut out = Vec::with_capacity(n);
+        let mut out = Vec::with_capacity(n.max(3));
         self.sample_into(n, &mut out);
         out
     }
 
     /// Like [`Shape::sample`], appending to `out` (reuse a buffer each frame).
     pub fn sample_into(&self, n: usize, out: &mut Vec<Vec3>) {
-        out.reserve(n);
-        if n == 1 {
+        if !self.vertex_inside {
+            let steps = n.max(2) - 1;
+            out.reserve(steps + 1);
             out.push(self.end_a);
+            self.push_between(self.arc_a, self.arc_b, steps, out);
+            out.push(self.end_b);
             return;
         }
-        let step = (self.arc_b - self.arc_a) / (n.max(2) - 1) as f64;
-        for i in 0..n {
-            out.push(self.point_at_arc(self.arc_a + step * i as f64));
-        }
+        let steps = n.max(3) - 1;
+        out.reserve(steps + 1);
+        // Steps on A's side: its share of the arc length, rounded, at least 1 and leaving 1 to B's.
+        let share = steps as f64 * -self.arc_a / (self.arc_b - self.arc_a);
+        let k_a = (share.round() as usize).clamp(1, steps - 1);
+        out.push(self.end_a);
+        self.push_between(self.arc_a, 0.0, k_a, out);
+        out.push(self.vertex);
+        self.push_between(0.0, self.arc_b, steps - k_a, out);
+        out.push(self.end_b);
+    }
+
+    /// The `steps − 1` points strictly inside the arc `[from, to]` that cut it
+    /// into `steps` equal parts.
+    fn push_between(&self, from: f64, to: f64, steps: usize, out: &mut Vec<Vec3>) {
+        let step = (to - from) / steps as f64;
+        out.extend((1..steps).map(|i| self.point_at_arc(from + step * i as f64)));
     }
 
     /// Tension magnitude at A and at B, newtons (the norms of the end forces).

@@ -19,7 +19,7 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use catenary::Vec3;
+use catenary::{Catenary, Estimate, Hook, Load, Vec3};
 use nalgebra::UnitQuaternion;
 use record::msg::{self, Header};
 use record::topics::{FRAME_A, FRAME_B, WORLD_FRAME};
@@ -148,6 +148,7 @@ pub fn simulate_to_log(
     let rec_options = RecorderOptions { flush_interval: if options.realtime { options.flush_interval } else { NO_FLUSH }, ..RecorderOptions::default() };
     let capacity = rec_options.queue_capacity as u64;
     let recorder = Recorder::create(path, &params, rec_options)?;
+    let cable = scenario.cable;
     let mut sim = Simulator::new(scenario, config)?;
     let curve_points = sim.config().curve_points;
     let epoch = sim.config().epoch_ns;
@@ -155,7 +156,7 @@ pub fn simulate_to_log(
     let mut next_report = 0.0;
     while sim.time() < options.duration_s {
         for tick in sim.step()? {
-            log_tick(&recorder, tick, epoch, curve_points)?;
+            log_tick(&recorder, tick, epoch, &cable, curve_points)?;
         }
         let t = sim.time();
         if options.realtime {
@@ -228,8 +229,22 @@ fn true_cable(header: Header, truth: &CableForces, a: &Vec3, b: &Vec3, curve_poi
     }
 }
 
+/// The online estimate's curve, `points` about: the loaded cable's when the
+/// controller models a load (the estimate is then the loaded one; the same
+/// solve on the same ends gives it back bit for bit), else the estimate's
+/// shape. Either way the ends and the lowest point are among the points.
+fn estimated_curve(tick: &ControlTick, e: &Estimate, cable: &Catenary, points: usize) -> Vec<Vec3> {
+    if tick.modelled_load_kg > 0.0 {
+        let load = Load { mass: tick.modelled_load_kg, hook: Hook::Sliding };
+        if let Ok(loaded) = cable.between_loaded(&e.shape.end_a, &e.shape.end_b, &load) {
+            return loaded.sample(points);
+        }
+    }
+    e.shape.sample(points)
+}
+
 /// Every message of one control tick.
-fn log_tick(rec: &Recorder, tick: &ControlTick, epoch: i64, curve_points: usize) -> Result<(), SimError> {
+fn log_tick(rec: &Recorder, tick: &ControlTick, epoch: i64, cable: &Catenary, curve_points: usize) -> Result<(), SimError> {
     let f = &tick.frame;
     let header = Header::new(stamp_ns(epoch, f.t), WORLD_FRAME);
     let log_time = stamp_ns(epoch, f.arrival) as u64;
@@ -248,7 +263,9 @@ fn log_tick(rec: &Recorder, tick: &ControlTick, epoch: i64, curve_points: usize)
     rec.log_setpoint_a(&msg::QuadSetpoint::new(header.clone(), &tick.setpoints[0]), log_time)?;
     rec.log_setpoint_b(&msg::QuadSetpoint::new(header.clone(), &tick.setpoints[1]), log_time)?;
     if let Some(e) = &tick.estimate {
-        rec.log_catenary_state(&msg::CatenaryState::new(header.clone(), e, curve_points), log_time)?;
+        let curve = estimated_curve(tick, e, cable, curve_points);
+        rec.log_catenary_state(&msg::CatenaryState::with_curve(header.clone(), e, &curve), log_time)?;
+        rec.log_catenary_marker(&msg::Marker::cable(header.clone(), &curve), log_time)?;
         rec.log_lowest_point(&msg::PointStamped::new(header.clone(), e.lowest_point), log_time)?;
     }
     rec.log_lowest_point_desired(&msg::PointStamped::new(header.clone(), tick.desired.lowest_point), log_time)?;

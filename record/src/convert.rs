@@ -119,8 +119,14 @@ impl From<&msg::QuadControl> for catenary::ControlOutput {
 
 impl msg::CatenaryState {
     /// The wire message for an estimate, its curve sampled at `curve_points`
-    /// points from A to B.
+    /// points from A to B (`Shape::sample`: the ends and the lowest point among them).
     pub fn new(header: Header, e: &catenary::Estimate, curve_points: usize) -> Self {
+        Self::with_curve(header, e, &e.shape.sample(curve_points))
+    }
+
+    /// [`msg::CatenaryState::new`] with its curve given (the drawn cable,
+    /// e.g. the loaded one when a load hangs), metres, from A to B.
+    pub fn with_curve(header: Header, e: &catenary::Estimate, curve: &[Vec3]) -> Self {
         msg::CatenaryState {
             header,
             a: e.a,
@@ -131,7 +137,38 @@ impl msg::CatenaryState {
             vertex_inside: e.vertex_inside,
             force_a: e.force_a.into(),
             force_b: e.force_b.into(),
-            curve: e.shape.sample(curve_points).into_iter().map(Point::from).collect(),
+            curve: curve.iter().map(|p| Point::from(*p)).collect(),
+        }
+    }
+}
+
+impl msg::Marker {
+    /// The cable marker's namespace and id: one object, which each message replaces.
+    pub const CABLE_NS: &'static str = "catenary";
+    pub const CABLE_ID: i32 = 0;
+    /// The drawn cable's line width, metres (the Rerun strip's diameter).
+    pub const CABLE_WIDTH_M: f64 = 0.016;
+    /// The estimate's green, as in the Rerun scene.
+    pub const CABLE_COLOR: msg::ColorRgba = msg::ColorRgba { r: 40.0 / 255.0, g: 200.0 / 255.0, b: 90.0 / 255.0, a: 1.0 };
+
+    /// The cable as RViz and Foxglove draw it: a `LINE_STRIP` through
+    /// `curve` (metres, in `header.frame_id`, from A to B; catbench passes
+    /// the sampled curve, which holds the ends and the lowest point), added
+    /// in namespace `catenary` with id 0 so that each message replaces the
+    /// last; identity pose, `scale.x` the line width, one color, lifetime 0
+    /// (until replaced), not frame-locked, no texture, text or mesh.
+    pub fn cable(header: Header, curve: &[Vec3]) -> Self {
+        msg::Marker {
+            header,
+            ns: Self::CABLE_NS.into(),
+            id: Self::CABLE_ID,
+            kind: Self::LINE_STRIP,
+            action: Self::ADD,
+            pose: msg::Pose::default(),
+            scale: Vector3 { x: Self::CABLE_WIDTH_M, y: 0.0, z: 0.0 },
+            color: Self::CABLE_COLOR,
+            points: curve.iter().map(|p| Point::from(*p)).collect(),
+            ..Default::default()
         }
     }
 }
@@ -208,6 +245,44 @@ mod tests {
         assert_eq!(catenary::CatenarySetpoint::from(&m), sp);
         let q = catenary::QuadSetpoint { position: Vec3::new(1.0, 2.0, 3.0), velocity: Vec3::x(), acceleration: Vec3::y(), yaw: 0.5 };
         assert_eq!(catenary::QuadSetpoint::from(&msg::QuadSetpoint::new(Header::default(), &q)), q);
+    }
+
+    /// The cable marker's CDR, offsets worked out by hand from the CDR rules
+    /// (alignment to the primitive's size from after the 4-byte header;
+    /// strings as a length with the NUL, then the bytes and the NUL; an
+    /// empty string is 1 then a NUL) over Jazzy's field list, and decoded back.
+    #[test]
+    fn cable_marker_cdr_layout() {
+        let curve: Vec<Vec3> = (0..16).map(|i| Vec3::new(0.5 * i as f64, -1.0, 1.25)).collect();
+        let m = msg::Marker::cable(Header::new(1_500_000_000, "world"), &curve);
+        let bytes = crate::cdr::encode(&m).unwrap();
+        assert_eq!(bytes.len(), 4 + 233 + 24 * 16);
+        let at = |o: usize, n: usize| &bytes[4 + o..4 + o + n];
+        let u32_at = |o: usize| u32::from_le_bytes(at(o, 4).try_into().unwrap());
+        let f64_at = |o: usize| f64::from_le_bytes(at(o, 8).try_into().unwrap());
+        assert_eq!((u32_at(0), u32_at(4), u32_at(8), at(12, 6)), (1, 500_000_000, 6, &b"world\0"[..]));
+        assert_eq!((u32_at(20), at(24, 9)), (9, &b"catenary\0"[..]));
+        assert_eq!((u32_at(36), u32_at(40), u32_at(44)), (0, 4, 0), "id, LINE_STRIP, ADD");
+        assert_eq!((0..7).map(|k| f64_at(48 + 8 * k)).collect::<Vec<_>>(), [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0], "identity pose");
+        assert_eq!((f64_at(104), f64_at(112), f64_at(120)), (0.016, 0.0, 0.0), "scale.x: the line width");
+        assert_eq!(f32::from_le_bytes(at(140, 4).try_into().unwrap()), 1.0, "opaque");
+        assert_eq!((u32_at(144), u32_at(148), at(152, 1)), (0, 0, &[0u8][..]), "lifetime 0, not frame-locked");
+        assert_eq!((u32_at(156), f64_at(160 + 24 * 3), f64_at(160 + 24 * 15 + 16)), (16, 1.5, 1.25), "the points");
+        let tail = 160 + 24 * 16;
+        assert_eq!(u32_at(tail), 0, "no colors");
+        // Empty: a string is [1, 0, 0, 0, NUL], a sequence [0, 0, 0, 0]; pad to 4 before each.
+        let (string, seq, pad): (&[u8], &[u8], &[u8]) = (&[1, 0, 0, 0, 0], &[0, 0, 0, 0], &[0, 0, 0]);
+        let rest = [
+            string, // texture_resource
+            pad, &[0; 8], string, pad, string, pad, seq, // texture: header (stamp, frame_id), format, data
+            seq,    // uv_coordinates
+            string, // text
+            pad, string, // mesh_resource
+            pad, string, pad, seq, // mesh_file: filename, data
+            &[0],   // mesh_use_embedded_materials
+        ];
+        assert_eq!(&bytes[4 + tail + 4..], rest.concat());
+        assert_eq!(crate::cdr::decode::<msg::Marker>(&bytes).unwrap(), m);
     }
 
     #[test]

@@ -168,6 +168,8 @@ impl Recorder {
         log_setpoint_b(msg::QuadSetpoint) => topics::SETPOINT_B;
         /// Estimated cable on `/catenary/state`.
         log_catenary_state(msg::CatenaryState) => topics::CATENARY_STATE;
+        /// The estimated cable as a line strip on `/catenary/marker`.
+        log_catenary_marker(msg::Marker) => topics::CATENARY_MARKER;
         /// Estimated lowest point on `/catenary/lowest_point`.
         log_lowest_point(msg::PointStamped) => topics::LOWEST_POINT;
         /// Desired lowest point on `/catenary/lowest_point_desired`.

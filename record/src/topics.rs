@@ -23,6 +23,9 @@ pub const LOWEST_POINT_DESIRED: &str = "/catenary/lowest_point_desired";
 /// The estimated lowest point with its first-order position covariance
 /// (`geometry_msgs/msg/PoseWithCovarianceStamped`; written by `replay --mcap`).
 pub const LOWEST_POINT_COVARIANCE: &str = "/catenary/lowest_point_covariance";
+/// The estimated cable as a line strip for RViz and Foxglove
+/// (`visualization_msgs/msg/Marker`, frame `world`; see `msg::Marker::cable`).
+pub const CATENARY_MARKER: &str = "/catenary/marker";
 /// Controller outputs of A and B (`catenary_msgs/msg/QuadControl`).
 pub const CONTROL_A: &str = "/cf_a/control";
 pub const CONTROL_B: &str = "/cf_b/control";

@@ -18,7 +18,9 @@
 //!   the log's metadata under the caller's [`Overrides`]), and its run;
 //! - [`skip`]: bad samples, counted per reason and reported to the sinks;
 //! - [`log_source`]: a flight log or foreign bag as a source;
-//! - [`mcap_sink`]: `--mcap`, the replay written back as a flight log.
+//! - [`mcap_sink`]: `--mcap`, the replay written back as a flight log;
+//! - [`cable`]: the drawn cable of a frame (the Rerun strip, the `--mcap`
+//!   curve and `/catenary/marker`, a live publisher's [`cable::cable_marker`]).
 //!
 //! Where a sink lives: here when it writes the frames back out as data for
 //! another tool (the MCAP log, the Rerun scene); in `analysis` when it
@@ -26,6 +28,7 @@
 //! controller regression).
 
 pub mod associate;
+pub mod cable;
 pub mod error;
 pub mod event;
 pub mod flight;

@@ -74,6 +74,9 @@ pub struct FrameLoad {
     pub hooked: bool,
     /// Where the load hangs, metres (the loaded estimate's hook).
     pub hook_point: Option<Vec3>,
+    /// The cable the step hung the load on (the replay's), so that a sink
+    /// draws the very loaded cable the estimate solved (`crate::cable`).
+    pub cable: Option<Catenary>,
     /// The re-run controller models the load (its cable term and mapping).
     pub in_controller: bool,
     /// `--load auto`: the hook and release times found so far (flight

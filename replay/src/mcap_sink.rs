@@ -4,7 +4,9 @@
 //! Every frame writes, stamped with its sample's stamp (header stamp and
 //! MCAP log time alike): A's and B's poses as used (B interpolated),
 //! `/catenary/setpoint` (the reference at t), `/cf_a|b/setpoint`,
-//! `/catenary/state` (the estimate with its curve), `/catenary/lowest_point`
+//! `/catenary/state` (the estimate with its curve), `/catenary/marker` (the
+//! same curve as a `visualization_msgs/msg/Marker` line strip, which RViz
+//! and Foxglove draw; [`crate::cable`]), `/catenary/lowest_point`
 //! and `/catenary/lowest_point_desired` (PointStamped, for `evo_ape bag2`),
 //! and `/cf_a|b/control` (the re-run controller). Frames with a covariance
 //! also write `/catenary/lowest_point_covariance`
@@ -24,9 +26,9 @@ use record::msg::{self, Header, RosMessage};
 use record::topics::{self, METADATA_NAME, WORLD_FRAME};
 use record::{LogWriter, Params, WriterOptions};
 
-use crate::{CONTINUE, Flow, Frame, RunSummary, Sink, SinkError};
+use crate::{CONTINUE, Flow, Frame, RunSummary, Sink, SinkError, cable};
 
-/// Points of the estimated curve in each `/catenary/state`.
+/// Points of the estimated curve in each `/catenary/state` and `/catenary/marker`.
 pub const CURVE_POINTS: usize = 16;
 
 /// Channel ids of the topics written.
@@ -38,6 +40,7 @@ struct Channels {
     setpoint_a: u16,
     setpoint_b: u16,
     state: u16,
+    marker: u16,
     lowest_point: u16,
     lowest_point_desired: u16,
     lowest_point_covariance: u16,
@@ -51,6 +54,7 @@ pub struct McapSink {
     channels: Channels,
     path: PathBuf,
     buf: Vec<u8>,
+    curve: Vec<catenary::Vec3>,
     sequence: u32,
 }
 
@@ -70,13 +74,14 @@ impl McapSink {
             setpoint_a: w.channel_for::<msg::QuadSetpoint>(topics::SETPOINT_A).map_err(sink_err)?,
             setpoint_b: w.channel_for::<msg::QuadSetpoint>(topics::SETPOINT_B).map_err(sink_err)?,
             state: w.channel_for::<msg::CatenaryState>(topics::CATENARY_STATE).map_err(sink_err)?,
+            marker: w.channel_for::<msg::Marker>(topics::CATENARY_MARKER).map_err(sink_err)?,
             lowest_point: w.channel_for::<msg::PointStamped>(topics::LOWEST_POINT).map_err(sink_err)?,
             lowest_point_desired: w.channel_for::<msg::PointStamped>(topics::LOWEST_POINT_DESIRED).map_err(sink_err)?,
             lowest_point_covariance: w.channel_for::<msg::PoseWithCovarianceStamped>(topics::LOWEST_POINT_COVARIANCE).map_err(sink_err)?,
             control_a: w.channel_for::<msg::QuadControl>(topics::CONTROL_A).map_err(sink_err)?,
             control_b: w.channel_for::<msg::QuadControl>(topics::CONTROL_B).map_err(sink_err)?,
         };
-        Ok(McapSink { writer: Some(w), channels, path: path.to_path_buf(), buf: Vec::with_capacity(1024), sequence: 0 })
+        Ok(McapSink { writer: Some(w), channels, path: path.to_path_buf(), buf: Vec::with_capacity(1024), curve: Vec::new(), sequence: 0 })
     }
 
     fn write<T: RosMessage>(&mut self, channel: u16, log_time: u64, m: &T) -> Result<(), SinkError> {
@@ -102,7 +107,12 @@ impl Sink for McapSink {
         self.write(c.catenary_setpoint, t, &msg::CatenarySetpoint::new(h(), &f.desired))?;
         self.write(c.setpoint_a, t, &msg::QuadSetpoint::new(h(), &f.setpoint_a))?;
         self.write(c.setpoint_b, t, &msg::QuadSetpoint::new(h(), &f.setpoint_b))?;
-        self.write(c.state, t, &msg::CatenaryState::new(h(), &f.estimate, CURVE_POINTS))?;
+        let mut curve = std::mem::take(&mut self.curve);
+        curve.clear();
+        cable::estimated_curve_into(f, CURVE_POINTS, &mut curve);
+        self.write(c.state, t, &msg::CatenaryState::with_curve(h(), &f.estimate, &curve))?;
+        self.write(c.marker, t, &msg::Marker::cable(h(), &curve))?;
+        self.curve = curve;
         self.write(c.lowest_point, t, &msg::PointStamped::new(h(), f.estimate.lowest_point))?;
         self.write(c.lowest_point_desired, t, &msg::PointStamped::new(h(), f.desired.lowest_point))?;
         if let Some(cov) = &f.uncertainty.covariance {

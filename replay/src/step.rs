@@ -67,6 +67,7 @@ pub fn replay_step_in_place(frame: &mut Frame, t: f64, p: &StepParams, desired: 
     frame.estimate = est;
     if let Some(l) = frame.load.as_mut() {
         l.hook_point = hook;
+        l.cable = Some(p.cable);
     }
     // The covariance is the unloaded model's: under a hung load it is left
     // out (no covariance, counted), never a wrong one.

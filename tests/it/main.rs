@@ -13,6 +13,7 @@ use rerun_support::python_support;
 
 mod architecture;
 mod interrupt_cli;
+mod marker_python;
 mod record_import;
 mod regress_closed_loop;
 mod reliability_bad_samples;

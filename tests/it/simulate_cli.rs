@@ -109,7 +109,7 @@ fn python_mcap_clients_read_the_simulated_flight() {
     assert!(out.status.success(), "{}", text(&out.stderr));
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let counts = j["counts"].as_object().unwrap();
-    assert_eq!(counts.len(), 15, "{counts:?}");
+    assert_eq!(counts.len(), 16, "{counts:?}");
     let poses = counts["/cf_a/pose"].as_u64().unwrap();
     assert!(poses > 1400 && poses <= 1441, "{poses}");
     for (topic, n) in counts {

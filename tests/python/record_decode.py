@@ -24,6 +24,8 @@ def plain(value):
         return struct.unpack("<Q", struct.pack("<d", value))[0]
     if isinstance(value, (int, str)):
         return value
+    if isinstance(value, (bytes, bytearray)):  # uint8[] (mcap-ros2-support)
+        return list(value)
     if isinstance(value, (list, tuple)):
         return [plain(v) for v in value]
     if hasattr(value, "tolist"):  # numpy arrays (rosbags)

@@ -16,7 +16,9 @@ Output (one JSON object on stdout):
         "components": ["LineStrips3D:strips", ...], "timelines": ["flight_time", "sample"],
         "chunks": N, "scalar_sum": sum of Scalars (if any), "scalar_count": N,
         "strip_points": points in all strips (if any), "strip_coord_sum": sum of their x, y, z,
-        "sample_min": .., "sample_max": .., "flight_time_min_s": .., "flight_time_max_s": ..}}}
+        "sample_min": .., "sample_max": .., "flight_time_min_s": .., "flight_time_max_s": ..}},
+   "cable_through_lowest": {"rows": rows with a drawn cable and lowest point, "containing": rows whose
+        strip holds the point exactly, "max_distance_m": .., "max_below_m": ..}}
 
 Works on files without a footer (a killed `rerun --save`), as RrdReader does.
 """
@@ -29,6 +31,8 @@ import pyarrow.compute as pc
 from rerun.experimental import RrdReader
 
 CONTROL_COLUMNS = {"rerun.controls.RowId"}
+# The drawn cable and the drawn lowest point, row by row (by sample index).
+CABLE_LOWEST = {"/world/cable/estimated": "LineStrips3D:strips", "/world/lowest_point/estimated": "Points3D:positions"}
 TIMELINES = {"flight_time", "sample", "log_time", "log_tick"}
 
 
@@ -74,10 +78,29 @@ def blueprint_views(reader, origins=None):
     return counts
 
 
+def cable_through_lowest(rows):
+    """How the drawn lowest point sits on the drawn cable of the same sample:
+    rows with both, rows whose strip holds the point exactly, the largest
+    distance from the point to the nearest strip point, and the most the
+    point lies below the strip's lowest point (metres)."""
+    strips, lowest = rows["/world/cable/estimated"], rows["/world/lowest_point/estimated"]
+    out = {"rows": 0, "containing": 0, "max_distance_m": 0.0, "max_below_m": 0.0}
+    for sample, points in lowest.items():
+        if sample not in strips or not points:
+            continue
+        low, strip = tuple(points[0]), [tuple(p) for s in strips[sample] for p in s]
+        out["rows"] += 1
+        out["containing"] += low in strip
+        out["max_distance_m"] = max(out["max_distance_m"], min(sum((a - b) ** 2 for a, b in zip(low, p)) ** 0.5 for p in strip))
+        out["max_below_m"] = max(out["max_below_m"], min(p[2] for p in strip) - low[2])
+    return out
+
+
 def summarize(path, thin_hz=None):
     reader = RrdReader(path)
     series_times = []
     origins = set()
+    drawn = {entity: {} for entity in CABLE_LOWEST}
     out = {
         "recordings": [{"application_id": r.application_id, "recording_id": r.recording_id} for r in reader.recordings()],
         "blueprints": len(reader.blueprints()),
@@ -93,6 +116,10 @@ def summarize(path, thin_hz=None):
             entity, {"rows": 0, "static_rows": 0, "components": [], "timelines": [], "chunks": 0}
         )
         info["chunks"] += 1
+        component = CABLE_LOWEST.get(entity)
+        if component in batch.schema.names and "sample" in batch.schema.names and not chunk.is_static:
+            samples = batch.column("sample").cast(pa.int64()).to_pylist()
+            drawn[entity].update(zip(samples, batch.column(component).to_pylist()))
         if chunk.is_static:
             info["static_rows"] += batch.num_rows
         else:
@@ -130,6 +157,7 @@ def summarize(path, thin_hz=None):
                 coords = flat_values(column)
                 info["strip_coord_sum"] = info.get("strip_coord_sum", 0.0) + (pc.sum(coords.cast(pa.float64())).as_py() or 0.0)
     out["blueprint_origins"] = sorted(origins)
+    out["cable_through_lowest"] = cable_through_lowest(drawn)
     if thin_hz is not None:
         out["expected_scene_frames"] = thinned_count(series_times, thin_hz)
     for info in out["entities"].values():

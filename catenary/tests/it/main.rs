@@ -4,4 +4,5 @@
 mod mapping_control;
 mod properties;
 mod reference;
+mod sampling;
 mod tilt_limit;

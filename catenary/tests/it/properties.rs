@@ -25,9 +25,13 @@ fn hanging(slack: std::ops::Range<f64>) -> impl Strategy<Value = (Vec3, Vec3, Ca
         .prop_map(|(a, b, k, mass)| (a, b, Catenary { length: (b - a).norm() * k, mass }))
 }
 
-/// Polyline length of n points equally spaced in arc length.
+/// Polyline length of n points equally spaced in arc length from A to B
+/// (not `sample`, which splits the steps at the vertex: Richardson needs
+/// the finer polyline to halve every step of the coarser).
 fn polyline(shape: &catenary::Shape, n: usize) -> f64 {
-    shape.sample(n).windows(2).map(|w| (w[1] - w[0]).norm()).sum()
+    let step = (shape.arc_b - shape.arc_a) / (n - 1) as f64;
+    let pts: Vec<Vec3> = (0..n).map(|i| shape.point_at_arc(shape.arc_a + step * i as f64)).collect();
+    pts.windows(2).map(|w| (w[1] - w[0]).norm()).sum()
 }
 
 proptest! {

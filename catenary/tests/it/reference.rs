@@ -8,12 +8,12 @@
 use catenary::{Catenary, G, Hook, Load, Vec3, a_derivatives, solve_a, solve_a_bisection};
 
 /// The rows of a reference table as maps from column name to value.
-fn table(text: &str) -> Vec<std::collections::HashMap<String, f64>> {
+pub(crate) fn table(text: &str) -> Vec<std::collections::HashMap<String, f64>> {
     raw_table(text).into_iter().map(|r| r.into_iter().map(|(k, v)| (k, v.parse().expect("number"))).collect()).collect()
 }
 
 /// The rows as text, for columns whose decimal value matters exactly.
-fn raw_table(text: &str) -> Vec<std::collections::HashMap<String, String>> {
+pub(crate) fn raw_table(text: &str) -> Vec<std::collections::HashMap<String, String>> {
     let mut lines = text.lines();
     let header: Vec<String> = lines.next().expect("header").split(',').map(str::to_owned).collect();
     lines
@@ -37,11 +37,11 @@ fn decimal_rounding(text: &str) -> f64 {
     -x.mul_add(scale, -n) / scale
 }
 
-const SYMMETRIC: &str = include_str!("../data/symmetric.csv");
-const GENERAL: &str = include_str!("../data/general.csv");
+pub(crate) const SYMMETRIC: &str = include_str!("../data/symmetric.csv");
+pub(crate) const GENERAL: &str = include_str!("../data/general.csv");
 const DERIVATIVES: &str = include_str!("../data/derivatives.csv");
 const JACOBIAN: &str = include_str!("../data/jacobian.csv");
-const LOADED: &str = include_str!("../data/loaded.csv");
+pub(crate) const LOADED: &str = include_str!("../data/loaded.csv");
 
 fn rel(x: f64, truth: f64) -> f64 {
     ((x - truth) / truth).abs()

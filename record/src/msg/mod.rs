@@ -3,10 +3,12 @@
 //! ROS 2 tool expects. Units: metres, m/s, m/s², radians, newtons; stamps in
 //! nanoseconds since the Unix epoch (ROS `builtin_interfaces/Time` on the wire).
 
+mod marker;
 mod schema;
 
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
+pub use marker::{ColorRgba, CompressedImage, Duration, Marker, MeshFile, UvCoordinate};
 pub use schema::schema_text;
 
 /// A message type with its ROS 2 name and its `ros2msg` schema text.
@@ -289,4 +291,5 @@ ros_message! {
     CatenaryState => "catenary_msgs/msg/CatenaryState",
     QuadControl => "catenary_msgs/msg/QuadControl",
     NamedPoseArray => "motion_capture_tracking_interfaces/msg/NamedPoseArray",
+    Marker => "visualization_msgs/msg/Marker",
 }

@@ -105,6 +105,111 @@ geometry_msgs/Quaternion attitude_desired  # R^d\n\
 geometry_msgs/Vector3 cable_compensation   # N, world frame\n",
         &["std_msgs/msg/Header", "geometry_msgs/msg/Vector3", "geometry_msgs/msg/Quaternion"],
     ),
+    ("std_msgs/msg/ColorRGBA", "float32 r\nfloat32 g\nfloat32 b\nfloat32 a\n", &[]),
+    (
+        "builtin_interfaces/msg/Duration",
+        "# Duration defines a period between two time points.\nint32 sec\n# Nanoseconds in [0, 1e9), added to the seconds.\nuint32 nanosec\n",
+        &[],
+    ),
+    (
+        "sensor_msgs/msg/CompressedImage",
+        "# This message contains a compressed image.\n\
+std_msgs/Header header # acquisition time and optical frame of the image\n\
+string format          # e.g. jpeg, png, or \"ORIG_PIXFMT; CODEC compressed [COMPRESSED_PIXFMT]\"\n\
+uint8[] data           # Compressed image buffer\n",
+        &["std_msgs/msg/Header"],
+    ),
+    (
+        "visualization_msgs/msg/UVCoordinate",
+        "# Location of the pixel as a ratio of the width of a 2D texture.\n# Values should be in range: [0.0-1.0].\nfloat32 u\nfloat32 v\n",
+        &[],
+    ),
+    (
+        "visualization_msgs/msg/MeshFile",
+        "# Used to send raw mesh files.\n\
+# The filename is used for both debug purposes and to provide a file extension\n\
+# for whatever parser is used.\n\
+string filename\n\
+# This stores the raw text of the mesh file.\n\
+uint8[] data\n",
+        &[],
+    ),
+    (
+        // ROS 2 Jazzy (Humble has the same fields, without ARROW_STRIP).
+        "visualization_msgs/msg/Marker",
+        "# See the RViz marker display types for how each type is drawn.\n\
+int32 ARROW=0\n\
+int32 CUBE=1\n\
+int32 SPHERE=2\n\
+int32 CYLINDER=3\n\
+int32 LINE_STRIP=4\n\
+int32 LINE_LIST=5\n\
+int32 CUBE_LIST=6\n\
+int32 SPHERE_LIST=7\n\
+int32 POINTS=8\n\
+int32 TEXT_VIEW_FACING=9\n\
+int32 MESH_RESOURCE=10\n\
+int32 TRIANGLE_LIST=11\n\
+int32 ARROW_STRIP=12\n\
+\n\
+int32 ADD=0\n\
+int32 MODIFY=0\n\
+int32 DELETE=2\n\
+int32 DELETEALL=3\n\
+\n\
+# Header for timestamp and frame id.\n\
+std_msgs/Header header\n\
+# Namespace in which to place the object; with id, a unique name for it.\n\
+string ns\n\
+# Object ID used in conjunction with the namespace for manipulating and deleting the object later.\n\
+int32 id\n\
+# Type of object.\n\
+int32 type\n\
+# Action to take: 0 add/modify, 1 (deprecated), 2 delete (ns and id), 3 delete all (in ns if any).\n\
+int32 action\n\
+# Pose of the object with respect the frame_id specified in the header.\n\
+geometry_msgs/Pose pose\n\
+# Scale of the object; 1,1,1 means default (usually 1 meter square).\n\
+geometry_msgs/Vector3 scale\n\
+# Color of the object; in the range: [0.0-1.0]\n\
+std_msgs/ColorRGBA color\n\
+# How long the object should last before being automatically deleted; 0 indicates forever.\n\
+builtin_interfaces/Duration lifetime\n\
+# If this marker should be frame-locked, i.e. retransformed into its frame every timestep.\n\
+bool frame_locked\n\
+\n\
+# Only used if the type specified has some use for them (eg. POINTS, LINE_STRIP, ARROW_STRIP, etc.)\n\
+geometry_msgs/Point[] points\n\
+# Either empty or one per point (eg. POINTS, LINE_STRIP, etc.)\n\
+std_msgs/ColorRGBA[] colors\n\
+\n\
+# A texture file URI for resource_retriever, or \"embedded://texture_name\".\n\
+string texture_resource\n\
+# The texture image, used iff texture_resource is embedded.\n\
+sensor_msgs/CompressedImage texture\n\
+# Location of each vertex within the texture; in the range: [0.0-1.0]\n\
+UVCoordinate[] uv_coordinates\n\
+\n\
+# Only used for text markers\n\
+string text\n\
+\n\
+# Only used for MESH_RESOURCE markers: a mesh URI for resource_retriever,\n\
+# or \"embedded://mesh_name\" with the mesh in mesh_file.\n\
+string mesh_resource\n\
+MeshFile mesh_file\n\
+bool mesh_use_embedded_materials\n",
+        &[
+            "std_msgs/msg/Header",
+            "geometry_msgs/msg/Pose",
+            "geometry_msgs/msg/Vector3",
+            "std_msgs/msg/ColorRGBA",
+            "builtin_interfaces/msg/Duration",
+            "geometry_msgs/msg/Point",
+            "sensor_msgs/msg/CompressedImage",
+            "visualization_msgs/msg/UVCoordinate",
+            "visualization_msgs/msg/MeshFile",
+        ],
+    ),
     ("motion_capture_tracking_interfaces/msg/NamedPose", "string name\ngeometry_msgs/Pose pose\n", &["geometry_msgs/msg/Pose"]),
     (
         "motion_capture_tracking_interfaces/msg/NamedPoseArray",

@@ -15,7 +15,7 @@ use rerun::{Arrows3D, Ellipsoids3D, LineStrips3D, Points3D, Quaternion, Recordin
 use super::columns::EntityColumns;
 use super::style::{self, with_alpha};
 use super::{RerunError, SceneOptions};
-use crate::Frame;
+use crate::{Frame, cable};
 
 /// Entity paths of the scene (documented in docs/RERUN.md).
 pub mod path {
@@ -265,20 +265,15 @@ impl Scene {
         self.trails[TRAIL_B].push(t, n, pb);
 
         self.cable_buffer.clear();
-        match hung_load(frame).and_then(|load| loaded_curve(frame, &s.pose_a.position, &s.pose_b.position, &load, self.cable_points)) {
-            Some(curve) => self.cable_estimated.push_strips(t, n, [curve]),
-            None => {
-                frame.estimate.shape.sample_into(self.cable_points, &mut self.cable_buffer);
-                self.cable_estimated.push_strips(t, n, [self.cable_buffer.iter().map(f32x3).collect()]);
-            }
-        }
+        cable::estimated_curve_into(frame, self.cable_points, &mut self.cable_buffer);
+        self.cable_estimated.push_strips(t, n, [self.cable_buffer.iter().map(f32x3).collect()]);
         if let Some(l) = frame.load {
             // An empty row while nothing hangs, so the box leaves with the load.
             let hook = l.hook_point.filter(|_| l.mass_kg > 0.0);
             self.load.push_strips(t, n, hook.map(|h| load_box(&h)).unwrap_or_default());
         }
-        if let Some(curve) = true_cable(frame, self.cable_points) {
-            self.cable_true.push_strips(t, n, [curve]);
+        if let Some(curve) = cable::true_curve(frame, self.cable_points) {
+            self.cable_true.push_strips(t, n, [curve.iter().map(f32x3).collect()]);
             self.true_cable_frames += 1;
         }
 
@@ -363,22 +358,6 @@ pub fn ellipsoid_of(c: &nalgebra::Matrix3<f64>, scale: f64) -> Option<([f32; 3],
     finite.then(|| ([half.x, half.y, half.z], Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32])))
 }
 
-/// The load the frame hangs on the cable, if any.
-fn hung_load(frame: &Frame) -> Option<catenary::Load> {
-    let l = frame.load.filter(|l| l.mass_kg > 0.0)?;
-    Some(catenary::Load { mass: l.mass_kg, hook: l.hook.unwrap_or(catenary::Hook::Sliding) })
-}
-
-/// The loaded cable between `a` and `b` (the estimate's length and the
-/// frame's cable mass, recovered from the unloaded forces' weight).
-fn loaded_curve(frame: &Frame, a: &Vec3, b: &Vec3, load: &catenary::Load, points: usize) -> Option<Vec<[f32; 3]>> {
-    let shape = &frame.estimate.shape;
-    let mass = -(shape.force_a.z + shape.force_b.z) / catenary::G;
-    let cable = catenary::Catenary { length: shape.arc_length, mass };
-    let loaded = cable.between_loaded(a, b, load).map_err(|err| tracing::debug!("no loaded cable at t = {:.3} s: {err}", frame.t)).ok()?;
-    Some(loaded.sample(points).iter().map(f32x3).collect())
-}
-
 /// The load as a small box hanging under the hook, with its hanger: line strips.
 fn load_box(hook: &Vec3) -> Vec<Vec<[f32; 3]>> {
     let h = style::LOAD_HALF_SIZE_M;
@@ -392,28 +371,12 @@ fn load_box(hook: &Vec3) -> Vec<Vec<[f32; 3]>> {
     strips
 }
 
-/// The true cable curve in a simulated flight: the catenary of the cable's
-/// length (the estimate's arc length) between the true positions of A and B,
-/// loaded with the frame's load when one hangs.
-/// `None` without ground truth, or where no catenary fits (a taut cable).
-fn true_cable(frame: &Frame, points: usize) -> Option<Vec<[f32; 3]>> {
-    let truth = frame.sample.truth.as_ref()?;
-    let (a, b) = (truth.position_a?, truth.position_b?);
-    if let Some(load) = hung_load(frame) {
-        return loaded_curve(frame, &a, &b, &load, points);
-    }
-    // The mass only scales the forces; the curve depends on the length alone.
-    let cable = catenary::Catenary { length: frame.estimate.shape.arc_length, mass: 1.0 };
-    let shape = cable.between(&a, &b).map_err(|err| tracing::debug!("no true cable at t = {:.3} s: {err}", frame.t)).ok()?;
-    Some(shape.sample(points).iter().map(f32x3).collect())
-}
-
 /// The legend: what each element is and the scale of the force arrows.
 fn legend(opts: &SceneOptions) -> String {
     format!(
         "# catbench flight\n\n\
          * **Quadrotors**: A orange, B blue; body axes x red, y green, z blue ({axis} m long).\n\
-         * **Cable**: estimated green (resampled each drawn frame, {n} points); true grey (simulated flights).\n\
+         * **Cable**: estimated green (resampled each drawn frame, {n} points, through the ends and the lowest point); true grey (simulated flights).\n\
          * **Lowest point**: estimated green, desired magenta, true grey, with trails of the last {trail} s; \
          the translucent green ellipsoid around the estimate is its first-order 1σ covariance, **drawn ×{cov}**.\n\
          * **Load** (`replay --load`): a red box hanging at the hook while the cable carries it; the cables are then the loaded ones.\n\

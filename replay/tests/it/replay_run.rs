@@ -230,6 +230,41 @@ fn a_taut_loaded_cable_is_flagged_and_the_rest_hang_the_load() {
     }
 }
 
+/// The drawn cable of every frame (`replay::cable`), with its lowest point and ends.
+#[derive(Default)]
+struct Curves(Vec<(Vec3, [Vec3; 2], record::msg::Marker)>);
+
+impl Sink for Curves {
+    fn push(&mut self, f: &Frame) -> Result<Flow, SinkError> {
+        let curve = replay::cable::estimated_curve(f, 16);
+        let marker = replay::cable::cable_marker(f, 16);
+        assert_eq!(marker.points, curve.iter().map(|p| record::msg::Point::from(*p)).collect::<Vec<_>>(), "the marker is the drawn curve");
+        assert!(curve.contains(&f.estimate.lowest_point), "the lowest point {:?} is drawn: {curve:?}", f.estimate.lowest_point);
+        self.0.push((f.estimate.lowest_point, [f.sample.pose_a.position, f.sample.pose_b.position], marker));
+        assert_eq!((curve[0], curve[curve.len() - 1]), (self.0.last().unwrap().1[0], self.0.last().unwrap().1[1]), "from A to B");
+        Ok(CONTINUE)
+    }
+}
+
+/// With a load hung on the cable, the drawn cable is the loaded one the
+/// estimate solved: it passes through the hook (the lowest point) exactly,
+/// and the marker of a live publisher is that curve, stamped with the sample.
+#[test]
+fn the_drawn_loaded_cable_passes_through_the_hook() {
+    let load = catenary::Load { mass: 0.02, hook: catenary::Hook::Sliding };
+    let cfg = ReplayConfig { load: replay::LoadSetting::Known { load, from_s: None, until_s: None, in_controller: false }, ..config() };
+    let mut source = IterSource::new(hover_events(300, None).into_iter(), None);
+    let mut sink = Curves::default();
+    run(&mut source, &cfg, &mut [&mut sink], &mut |_, _| ControlFlow::Continue(())).unwrap();
+    assert_eq!(sink.0.len(), 299);
+    let (a, b) = map_setpoint(&CABLE, &datasets::builtin("hover").unwrap().setpoint(0.0)).unwrap();
+    let exact = CABLE.between_loaded(&a.position, &b.position, &load).unwrap();
+    for (low, _, marker) in &sink.0 {
+        assert!((low - exact.hook).norm() < 1e-12);
+        assert_eq!((marker.kind, marker.action, marker.header.frame_id.as_str()), (4, 0, "world"));
+    }
+}
+
 /// Stops the run after `n` frames, without failing.
 struct StopAfter {
     n: u64,

@@ -70,6 +70,11 @@ fn a_flight_to_rrd_is_verified_and_read_back_with_every_entity() {
     let cable = entity(&summary, "/world/cable/estimated");
     assert_eq!(cable["rows"], 300, "one cable per drawn frame");
     assert_eq!(cable["strip_points"], 300 * 32);
+    // The drawn cable passes through the drawn lowest point: read back from
+    // the file, row by row, the point is one of the strip's 32, its lowest.
+    let through = &summary["cable_through_lowest"];
+    assert_eq!((&through["rows"], &through["containing"]), (&Value::from(300), &Value::from(300)), "{through}");
+    assert_eq!((through["max_distance_m"].as_f64(), through["max_below_m"].as_f64()), (Some(0.0), Some(0.0)), "{through}");
     let true_cable = entity(&summary, "/world/cable/true");
     assert_eq!(true_cable["rows"], 300, "a true cable per drawn frame of a flight with truth");
     assert_eq!(true_cable["strip_points"], 300 * 32);
