@@ -274,12 +274,22 @@ mod tests {
         let (string, seq, pad): (&[u8], &[u8], &[u8]) = (&[1, 0, 0, 0, 0], &[0, 0, 0, 0], &[0, 0, 0]);
         let rest = [
             string, // texture_resource
-            pad, &[0; 8], string, pad, string, pad, seq, // texture: header (stamp, frame_id), format, data
+            pad,
+            &[0; 8],
+            string,
+            pad,
+            string,
+            pad,
+            seq,    // texture: header (stamp, frame_id), format, data
             seq,    // uv_coordinates
             string, // text
-            pad, string, // mesh_resource
-            pad, string, pad, seq, // mesh_file: filename, data
-            &[0],   // mesh_use_embedded_materials
+            pad,
+            string, // mesh_resource
+            pad,
+            string,
+            pad,
+            seq,  // mesh_file: filename, data
+            &[0], // mesh_use_embedded_materials
         ];
         assert_eq!(&bytes[4 + tail + 4..], rest.concat());
         assert_eq!(crate::cdr::decode::<msg::Marker>(&bytes).unwrap(), m);

@@ -31,6 +31,8 @@ pub enum Message {
     CatenaryState(CatenaryState),
     QuadControl(QuadControl),
     NamedPoses(NamedPoseArray),
+    /// `/catenary/marker`: decoded when asked for (`all_topics`), never a stream.
+    Marker(Box<Marker>),
 }
 
 impl Message {
@@ -52,6 +54,7 @@ impl Message {
             "catenary_msgs/msg/CatenaryState" => |d| cdr::decode(d).map(Message::CatenaryState),
             "catenary_msgs/msg/QuadControl" => |d| cdr::decode(d).map(Message::QuadControl),
             "motion_capture_tracking_interfaces/msg/NamedPoseArray" => |d| cdr::decode(d).map(Message::NamedPoses),
+            "visualization_msgs/msg/Marker" => |d| cdr::decode(d).map(|m| Message::Marker(Box::new(m))),
             _ => return None,
         })
     }
@@ -68,6 +71,7 @@ impl Message {
             Message::CatenaryState(m) => Some(m.header.stamp_ns),
             Message::QuadControl(m) => Some(m.header.stamp_ns),
             Message::NamedPoses(m) => Some(m.header.stamp_ns),
+            Message::Marker(m) => Some(m.header.stamp_ns),
         }
     }
 }

@@ -39,7 +39,9 @@ pub struct ShapeArgs {
     /// unit weight per length (w = 1 N/m; multiply by m g/ℓ for newtons).
     #[arg(long, value_name = "KG", allow_negative_numbers = true)]
     pub mass: Option<f64>,
-    /// Also print N points along the cable, equally spaced in arc length (N ≥ 2).
+    /// Also print N points along the cable from A to B (N ≥ 2): the ends and
+    /// the lowest point among them, equally spaced in arc length on each
+    /// side of the vertex (3 at least when the vertex lies inside).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(2..=100_000))]
     pub points: Option<u32>,
     /// A point load on the cable, kilograms (needs --mass): the exact loaded catenary.
@@ -229,7 +231,7 @@ fn print_text(shape: &Shape, unit: &str, points: Option<&[Vec3]>) {
     println!("force on A     {} {unit}", fmt3(&shape.force_a));
     println!("force on B     {} {unit}", fmt3(&shape.force_b));
     if let Some(points) = points {
-        println!("points ({}, equally spaced along the cable, m):", points.len());
+        println!("points ({}, along the cable through the ends and the lowest point, m):", points.len());
         for p in points {
             println!("  {:.9} {:.9} {:.9}", Compact(p.x), Compact(p.y), Compact(p.z));
         }

@@ -79,7 +79,8 @@ fn realtime_reports_flushed_counts_as_it_goes() {
     // written in milliseconds, within one flush interval: one or two counts.)
     assert!(counts.len() >= 5, "{counts:?}");
     assert!(counts.windows(2).all(|w| w[0] <= w[1]), "{counts:?}");
-    let total = record::FlightReader::open(&path).unwrap().count() as u64;
+    // Every message in the file, the marker (which no replay reads) too.
+    let total = record::FlightReader::open(&path).unwrap().all_topics(true).count() as u64;
     assert_eq!(*counts.last().unwrap(), total);
 }
 

@@ -28,11 +28,13 @@ def plain(value):
         return list(value)
     if isinstance(value, (list, tuple)):
         return [plain(v) for v in value]
-    if hasattr(value, "tolist"):  # numpy arrays (rosbags)
-        return [plain(v) for v in value.tolist()]
+    if hasattr(value, "tolist"):  # numpy arrays and scalars (rosbags)
+        value = value.tolist()
+        return [plain(v) for v in value] if isinstance(value, list) else plain(value)
     if hasattr(value, "__slots__") or hasattr(value, "__dataclass_fields__"):
         names = getattr(value, "__dataclass_fields__", None) or value.__slots__
-        return {n: plain(getattr(value, n)) for n in names if not n.startswith("_")}
+        # Fields only: not rosbags' constants (ROS names them in capitals, fields in lower case).
+        return {n: plain(getattr(value, n)) for n in names if not n.startswith("_") and not n.isupper()}
     raise TypeError(f"cannot convert {type(value)!r}")
 
 

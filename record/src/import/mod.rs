@@ -155,5 +155,6 @@ fn copy_message(out: &mut LogWriter, topic: &str, m: &Message, t: u64) -> Result
         Message::CatenaryState(x) => write_msg(out, topic, x, t),
         Message::QuadControl(x) => write_msg(out, topic, x, t),
         Message::NamedPoses(x) => write_msg(out, topic, x, t),
+        Message::Marker(x) => write_msg(out, topic, &**x, t),
     }
 }

@@ -70,6 +70,7 @@ fn expected(steps: u64) -> Vec<(String, u64, Value)> {
                 record::Message::CatenaryState(x) => serde_json::to_value(x),
                 record::Message::QuadControl(x) => serde_json::to_value(x),
                 record::Message::NamedPoses(x) => serde_json::to_value(x),
+                record::Message::Marker(x) => serde_json::to_value(x),
             };
             all.push((topic.to_string(), common::log_time(i), float_bits(v.unwrap())));
         }

@@ -22,7 +22,8 @@ fn every_message_and_the_params_read_back_identically() {
         let (i, topic, msg) = expected.next().expect("no more messages than recorded");
         assert_eq!(&*entry.topic, topic);
         assert_eq!(entry.log_time_ns, common::log_time(i));
-        assert_eq!(entry.stream.map(|s| s.topic()), Some(topic));
+        // Every topic is its stream's, but the marker's: only tools draw it.
+        assert_eq!(entry.stream.map(|s| s.topic()), (topic != record::topics::CATENARY_MARKER).then_some(topic));
         assert_eq!(entry.message, msg, "step {i} topic {topic}");
         if let (Message::Pose(a), Message::Pose(b)) = (&entry.message, &msg) {
             assert_eq!(a.pose.position.x.to_bits(), b.pose.position.x.to_bits());
@@ -43,6 +44,8 @@ fn default_map_yields_only_mapped_streams_and_skips_unmapped_topics() {
     let path = dir.path().join("flight.mcap");
     common::record_flight(&path, 10);
     let n = FlightReader::open(&path).unwrap().count();
-    // Every default topic is a stream, so nothing is skipped.
-    assert_eq!(n as u64, 10 * common::step(0).len() as u64);
+    // Every default topic is a stream but `/catenary/marker`, so only it is skipped.
+    let marker = common::step(0).iter().filter(|(t, _)| *t == record::topics::CATENARY_MARKER).count();
+    assert_eq!(marker, 1);
+    assert_eq!(n as u64, 10 * (common::step(0).len() - marker) as u64);
 }

@@ -80,6 +80,10 @@ pub fn step(i: u64) -> Vec<(&'static str, Message)> {
             Message::QuadSetpoint(QuadSetpoint { header: h("world"), position: p3(i, 11.0), velocity: v(i, 12.0), acceleration: v(i, 13.0), yaw: -0.7 }),
         ),
         (topics::CATENARY_STATE, Message::CatenaryState(state.clone())),
+        (
+            topics::CATENARY_MARKER,
+            Message::Marker(Box::new(Marker::cable(h("world"), &state.curve.iter().map(|p| (*p).into()).collect::<Vec<catenary::Vec3>>()))),
+        ),
         (topics::LOWEST_POINT, Message::Point(PointStamped { header: h("world"), point: p3(i, 14.0) })),
         (topics::LOWEST_POINT_DESIRED, Message::Point(PointStamped { header: h("world"), point: p3(i, 15.0) })),
         (
@@ -126,6 +130,7 @@ pub fn log(rec: &record::Recorder, topic: &str, m: &Message, t: u64) -> record::
         Message::CatenaryState(x) => rec.log(topic, x, t),
         Message::QuadControl(x) => rec.log(topic, x, t),
         Message::NamedPoses(x) => rec.log(topic, x, t),
+        Message::Marker(x) => rec.log(topic, &**x, t),
     }
 }
 
