@@ -256,7 +256,7 @@ fn the_drawn_loaded_cable_passes_through_the_hook() {
     let mut source = IterSource::new(hover_events(300, None).into_iter(), None);
     let mut sink = Curves::default();
     run(&mut source, &cfg, &mut [&mut sink], &mut |_, _| ControlFlow::Continue(())).unwrap();
-    assert_eq!(sink.0.len(), 299);
+    assert_eq!(sink.0.len(), 300);
     let (a, b) = map_setpoint(&CABLE, &datasets::builtin("hover").unwrap().setpoint(0.0)).unwrap();
     let exact = CABLE.between_loaded(&a.position, &b.position, &load).unwrap();
     for (low, _, marker) in &sink.0 {
