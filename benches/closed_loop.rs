@@ -1,5 +1,5 @@
 //! Benchmark of `catbench regress LOG --closed-loop`: a 60 s `flower` flight
-//! (recorded by the simulator, 15 topics), flown again as a baseline and a
+//! (recorded by the simulator, 16 topics), flown again as a baseline and a
 //! candidate (0.3× gains) over 5 seeds: ten 60 s flights, each replayed.
 //!
 //! Prints, from one run, medians of 5 runs of each command (child
