@@ -8,7 +8,7 @@ use std::path::PathBuf;
 
 /// The ROS types `record::Message::decode` knows, in the order the first
 /// input byte selects them.
-pub const TYPES: [&str; 9] = [
+pub const TYPES: [&str; 10] = [
     "geometry_msgs/msg/PoseStamped",
     "geometry_msgs/msg/PointStamped",
     "geometry_msgs/msg/TransformStamped",
@@ -18,11 +18,12 @@ pub const TYPES: [&str; 9] = [
     "catenary_msgs/msg/CatenaryState",
     "catenary_msgs/msg/QuadControl",
     "motion_capture_tracking_interfaces/msg/NamedPoseArray",
+    "visualization_msgs/msg/Marker",
 ];
 
 /// CDR decoding: byte 0 picks the type, the rest is the CDR payload
 /// (encapsulation header included). Every type is also tried on the whole
-/// input, so each input exercises all nine decoders.
+/// input, so each input exercises all ten decoders.
 pub fn cdr_decode(data: &[u8]) {
     if let Some((&pick, rest)) = data.split_first() {
         let ty = TYPES[pick as usize % TYPES.len()];
