@@ -79,6 +79,7 @@ pub enum Command {
 pub struct CheckFailed(pub String);
 
 pub fn main() -> ExitCode {
+    crate::interrupt::default_sigpipe();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {

@@ -75,6 +75,17 @@ fn ignored(signal: libc::c_int) -> bool {
     }
 }
 
+/// Let a closed stdout end the process quietly (`catbench info LOG | head`),
+/// as it ends `cat` or `grep`: the Rust runtime ignores SIGPIPE, so a
+/// `println!` into a closed pipe would panic instead. Sockets are not
+/// affected: std (and tokio through it) send with MSG_NOSIGNAL.
+pub fn default_sigpipe() {
+    // SAFETY: signal(2) with SIG_DFL, before any thread of ours is started.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 /// Whether Ctrl-C (or SIGTERM) arrived.
 pub fn interrupted() -> bool {
     INTERRUPT.get().is_some_and(|flag| flag.load(Ordering::Relaxed))

@@ -104,6 +104,23 @@ pub(crate) fn summary_section(map: &[u8]) -> Option<&[u8]> {
     Some(&map[summary_start..n - 8 - 29])
 }
 
+/// Where a finished file's data section ends (its Data End record is the
+/// 13 bytes before): the first of the summary start, the summary offset
+/// start and the footer. `None` when the footer does not parse.
+pub(crate) fn data_section_end(map: &[u8]) -> Option<usize> {
+    let n = map.len();
+    if n < 8 + 9 + 20 + 8 || &map[n - 8..] != MAGIC {
+        return None;
+    }
+    let footer_start = n - 8 - 29;
+    let footer = &map[footer_start..n - 8];
+    if footer[0] != op::FOOTER {
+        return None;
+    }
+    let at = |k: usize| u64::from_le_bytes(footer[k..k + 8].try_into().expect("8 bytes")) as usize;
+    [at(9), at(17)].into_iter().filter(|&start| start != 0 && start < footer_start).min().or(Some(footer_start))
+}
+
 /// The records of the summary section, `(opcode, body)`, up to the first
 /// that does not parse.
 pub(crate) fn summary_records(map: &[u8]) -> impl Iterator<Item = (u8, &[u8])> {

@@ -15,7 +15,7 @@ use std::sync::Arc;
 
 use memmap2::Mmap;
 
-use crate::chunk::{ChunkLoad, decode_chunk, expected_messages, plausible_chunk, summary_records};
+use crate::chunk::{ChunkLoad, data_section_end, decode_chunk, expected_messages, plausible_chunk, summary_records};
 use crate::error::{RecordError, Result};
 use crate::wire::{self, MAGIC, op};
 
@@ -427,11 +427,24 @@ impl McapReader {
                     self.profile = Some(profile.to_string());
                 }
             }
-            op::DATA_END => {
+            op::DATA_END => match data_section_end(&file.map) {
+                // A Data End record before the end its footer names is a
+                // damaged record (a flipped opcode): skip it, and read on.
+                Some(end) if offset + used < end => {
+                    let text = format!(
+                        "{}: offset {offset}: a Data End record {} bytes before the summary (a damaged record): skipped {used} bytes",
+                        file.path.display(),
+                        end - offset - used
+                    );
+                    self.damage.bytes_unread += used as u64;
+                    self.damage.note(text);
+                }
                 // The summary repeats schemas and channels but holds no messages.
-                file.pos = file.map.len();
-                file.saw_footer = true;
-            }
+                _ => {
+                    file.pos = file.map.len();
+                    file.saw_footer = true;
+                }
+            },
             op::FOOTER => file.saw_footer = true,
             op::SCHEMA | op::CHANNEL | op::METADATA => {
                 let path = file.path.clone();

@@ -409,3 +409,22 @@ fn load_flags_refuse_bad_values_and_auto_needs_logged_controls() {
     let out = run(catbench().arg("replay").arg(&log).args(["--load", "0.02", "--hook", "fixed:0.7", "-q"]));
     assert!(out.status.success(), "{}", text(&out.stderr));
 }
+
+/// `catbench info LOG | head`: a reader that closes the pipe ends the
+/// process quietly (SIGPIPE, as for `cat`), never with a panic.
+#[test]
+fn a_closed_stdout_ends_info_quietly() {
+    use std::os::unix::process::ExitStatusExt as _;
+    use std::process::Stdio;
+    let dir = tempfile::tempdir().unwrap();
+    let log = flower_log(dir.path(), "f.mcap", 2.0, |_| {});
+    for args in [vec!["info".as_ref(), log.as_os_str()], vec!["--help".as_ref()]] {
+        let mut child = catbench().args(&args).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
+        drop(child.stdout.take()); // the reader is gone before the first line
+        let out = child.wait_with_output().unwrap();
+        let stderr = text(&out.stderr);
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+        let quiet = out.status.success() || out.status.signal() == Some(libc::SIGPIPE);
+        assert!(quiet, "{args:?}: {:?}: {stderr}", out.status);
+    }
+}

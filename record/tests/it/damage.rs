@@ -119,6 +119,31 @@ fn corrupt_one_chunk(index: usize) {
     assert!(damage.summary().contains("chunks skipped"));
 }
 
+/// A flipped opcode that makes a chunk read as a Data End record must not
+/// end the file early and silently: the footer says where data ends.
+#[test]
+fn a_chunk_turned_into_data_end_is_damage_and_reading_goes_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let full = dir.path().join("full.mcap");
+    small_chunk_flight(&full, 200);
+    let mut bytes = std::fs::read(&full).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let victim = &summary.chunk_indexes[1];
+    let lost = summary.stream_chunk(&bytes, victim).unwrap().count();
+    let (all, _) = read_all(&full);
+    assert_eq!(bytes[victim.chunk_start_offset as usize], 0x06, "a chunk record");
+    bytes[victim.chunk_start_offset as usize] = 0x0F; // DATA_END
+    let bad = dir.path().join("bad.mcap");
+    std::fs::write(&bad, &bytes).unwrap();
+    let (got, damage) = read_all(&bad);
+    assert!(!damage.is_clean(), "a lost chunk reported as {}", damage.summary());
+    assert_eq!(damage.bytes_unread, victim.chunk_length, "{}", damage.summary());
+    assert_eq!(got.len(), all.len() - lost, "only the victim's messages are lost");
+    let before = summary.stream_chunk(&bytes, &summary.chunk_indexes[0]).unwrap().count();
+    assert_eq!(&got[..before], &all[..before]);
+    assert_eq!(&got[before..], &all[before + lost..]);
+}
+
 #[test]
 fn a_broken_chunk_length_resyncs_at_the_next_chunk() {
     let dir = tempfile::tempdir().unwrap();
