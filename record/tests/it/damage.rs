@@ -95,7 +95,20 @@ fn a_corrupted_first_chunk_loses_only_its_own_messages() {
     corrupt_one_chunk(0);
 }
 
-fn corrupt_one_chunk(index: usize) {
+/// One chunk of a 200-step log damaged by `corrupt` (given the file's bytes
+/// and the chunk's start and length), read back.
+struct OneChunkDamaged {
+    /// The intact file's messages, and the damaged file's.
+    all: Vec<(String, u64, Vec<u8>)>,
+    got: Vec<(String, u64, Vec<u8>)>,
+    damage: record::Damage,
+    /// The victim's messages, those of the chunks before it, its length.
+    lost: usize,
+    before: usize,
+    chunk_length: u64,
+}
+
+fn damage_one_chunk(index: usize, corrupt: impl FnOnce(&mut [u8], usize, usize)) -> OneChunkDamaged {
     let dir = tempfile::tempdir().unwrap();
     let full = dir.path().join("full.mcap");
     small_chunk_flight(&full, 200);
@@ -103,65 +116,53 @@ fn corrupt_one_chunk(index: usize) {
     let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
     let victim = &summary.chunk_indexes[index];
     let lost = summary.stream_chunk(&bytes, victim).unwrap().count();
+    let before = summary.chunk_indexes[..index].iter().map(|c| summary.stream_chunk(&bytes, c).unwrap().count()).sum();
     let (all, _) = read_all(&full);
-    // Flip a byte in the middle of the chunk's compressed records.
-    let at = (victim.chunk_start_offset + victim.chunk_length / 2) as usize;
-    bytes[at] ^= 0x40;
+    corrupt(&mut bytes, victim.chunk_start_offset as usize, victim.chunk_length as usize);
     let bad = dir.path().join("bad.mcap");
     std::fs::write(&bad, &bytes).unwrap();
     let (got, damage) = read_all(&bad);
-    assert_eq!(damage.chunks_skipped, 1, "{}", damage.summary());
-    assert_eq!(damage.unknown_channel, 0, "{}", damage.summary());
-    assert_eq!(got.len(), all.len() - lost);
-    let before: u64 = summary.chunk_indexes[..index].iter().map(|c| summary.stream_chunk(&bytes, c).unwrap().count() as u64).sum();
-    assert_eq!(&got[..before as usize], &all[..before as usize]);
-    assert_eq!(&got[before as usize..], &all[before as usize + lost..]);
-    assert!(damage.summary().contains("chunks skipped"));
+    OneChunkDamaged { all, got, damage, lost, before, chunk_length: victim.chunk_length }
+}
+
+impl OneChunkDamaged {
+    /// Exactly the victim's messages are missing, the rest in order.
+    fn lost_only_the_victim(&self) {
+        let (all, got, before, lost) = (&self.all, &self.got, self.before, self.lost);
+        assert_eq!(got.len(), all.len() - lost, "{}", self.damage.summary());
+        assert_eq!(&got[..before], &all[..before]);
+        assert_eq!(&got[before..], &all[before + lost..]);
+    }
+}
+
+fn corrupt_one_chunk(index: usize) {
+    // Flip a byte in the middle of the chunk's compressed records.
+    let r = damage_one_chunk(index, |b, start, len| b[start + len / 2] ^= 0x40);
+    assert_eq!(r.damage.chunks_skipped, 1, "{}", r.damage.summary());
+    assert_eq!(r.damage.unknown_channel, 0, "{}", r.damage.summary());
+    r.lost_only_the_victim();
+    assert!(r.damage.summary().contains("chunks skipped"));
 }
 
 /// A flipped opcode that makes a chunk read as a Data End record must not
 /// end the file early and silently: the footer says where data ends.
 #[test]
 fn a_chunk_turned_into_data_end_is_damage_and_reading_goes_on() {
-    let dir = tempfile::tempdir().unwrap();
-    let full = dir.path().join("full.mcap");
-    small_chunk_flight(&full, 200);
-    let mut bytes = std::fs::read(&full).unwrap();
-    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
-    let victim = &summary.chunk_indexes[1];
-    let lost = summary.stream_chunk(&bytes, victim).unwrap().count();
-    let (all, _) = read_all(&full);
-    assert_eq!(bytes[victim.chunk_start_offset as usize], 0x06, "a chunk record");
-    bytes[victim.chunk_start_offset as usize] = 0x0F; // DATA_END
-    let bad = dir.path().join("bad.mcap");
-    std::fs::write(&bad, &bytes).unwrap();
-    let (got, damage) = read_all(&bad);
-    assert!(!damage.is_clean(), "a lost chunk reported as {}", damage.summary());
-    assert_eq!(damage.bytes_unread, victim.chunk_length, "{}", damage.summary());
-    assert_eq!(got.len(), all.len() - lost, "only the victim's messages are lost");
-    let before = summary.stream_chunk(&bytes, &summary.chunk_indexes[0]).unwrap().count();
-    assert_eq!(&got[..before], &all[..before]);
-    assert_eq!(&got[before..], &all[before + lost..]);
+    let r = damage_one_chunk(1, |b, start, _| {
+        assert_eq!(b[start], 0x06, "a chunk record");
+        b[start] = 0x0F; // DATA_END
+    });
+    assert!(!r.damage.is_clean(), "a lost chunk reported as {}", r.damage.summary());
+    assert_eq!(r.damage.bytes_unread, r.chunk_length, "{}", r.damage.summary());
+    r.lost_only_the_victim();
 }
 
 #[test]
 fn a_broken_chunk_length_resyncs_at_the_next_chunk() {
-    let dir = tempfile::tempdir().unwrap();
-    let full = dir.path().join("full.mcap");
-    small_chunk_flight(&full, 200);
-    let mut bytes = std::fs::read(&full).unwrap();
-    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
-    let victim = &summary.chunk_indexes[3];
-    let lost = summary.stream_chunk(&bytes, victim).unwrap().count();
-    let (all, _) = read_all(&full);
     // Zero the chunk's opcode and length: the record is unrecognisable.
-    let at = victim.chunk_start_offset as usize;
-    bytes[at..at + 9].fill(0);
-    let bad = dir.path().join("bad.mcap");
-    std::fs::write(&bad, &bytes).unwrap();
-    let (got, damage) = read_all(&bad);
-    assert_eq!(got.len(), all.len() - lost, "{}", damage.summary());
-    assert!(damage.bytes_unread >= victim.chunk_length);
+    let r = damage_one_chunk(3, |b, start, _| b[start..start + 9].fill(0));
+    assert_eq!(r.got.len(), r.all.len() - r.lost, "{}", r.damage.summary());
+    assert!(r.damage.bytes_unread >= r.chunk_length);
 }
 
 #[test]
