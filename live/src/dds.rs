@@ -191,7 +191,8 @@ impl Participant {
     pub fn publisher(&self, arrival: (Arc<AtomicU64>, Instant)) -> Result<PublishSink, LiveError> {
         let lowest_point = self.raw_writer(topics::LOWEST_POINT, msg::PointStamped::TYPE, Duration::ZERO)?;
         let state = self.raw_writer(topics::CATENARY_STATE, msg::CatenaryState::TYPE, Duration::ZERO)?;
-        Ok(PublishSink { lowest_point, state, arrival, latency: Latency::default(), published: 0, dropped: 0, buf: Vec::with_capacity(1024) })
+        let marker = self.raw_writer(topics::CATENARY_MARKER, msg::Marker::TYPE, Duration::ZERO)?;
+        Ok(PublishSink { lowest_point, state, marker, arrival, latency: Latency::default(), published: 0, dropped: 0, buf: Vec::with_capacity(1024) })
     }
 
     /// Whether a subscriber to `topic` has been discovered.
@@ -307,12 +308,13 @@ impl RawWriter {
     }
 }
 
-/// `--publish`: each frame's lowest point and state into ROS 2, stamped
+/// `--publish`: each frame's lowest point, state and marker into ROS 2, stamped
 /// with the mocap stamp. A full send window drops the estimate and counts
 /// it; the recording goes on.
 pub struct PublishSink {
     lowest_point: RawWriter,
     state: RawWriter,
+    marker: RawWriter,
     arrival: (Arc<AtomicU64>, Instant),
     latency: Latency,
     published: u64,
@@ -324,7 +326,11 @@ impl PublishSink {
     fn send<T: RosMessage>(&mut self, which: usize, m: &T) -> Result<bool, SinkError> {
         self.buf.clear();
         record::cdr::encode_into(m, &mut self.buf).map_err(SinkError::wrap)?;
-        let w = if which == 0 { &self.lowest_point } else { &self.state };
+        let w = match which {
+            0 => &self.lowest_point,
+            1 => &self.state,
+            _ => &self.marker,
+        };
         match w.write(&self.buf) {
             Ok(()) => Ok(true),
             Err(e) => {
@@ -362,6 +368,7 @@ impl Sink for PublishSink {
         let now = epoch.elapsed().as_nanos() as u64;
         self.latency.add(now.saturating_sub(arrived.load(Ordering::Relaxed)) / 1000);
         self.send(1, &msg::CatenaryState::new(h, &f.estimate, CURVE_POINTS))?;
+        self.send(2, &replay::cable::cable_marker(f, CURVE_POINTS))?;
         Ok(CONTINUE)
     }
 
@@ -369,6 +376,7 @@ impl Sink for PublishSink {
         // What was written reaches the subscribers before the participant leaves.
         self.lowest_point.wait_for_acknowledgments(Duration::from_secs(2));
         self.state.wait_for_acknowledgments(Duration::from_secs(2));
+        self.marker.wait_for_acknowledgments(Duration::from_secs(2));
         Ok(())
     }
 }

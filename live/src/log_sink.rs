@@ -1,6 +1,7 @@
 //! The estimate of each frame into the live log, through the recorder that
 //! also holds the raw poses (never blocking: a full queue drops and counts):
-//! `/catenary/state` (with its curve), `/catenary/lowest_point`,
+//! `/catenary/state` (with its curve), `/catenary/marker` (the same curve
+//! as a `visualization_msgs/msg/Marker` line strip), `/catenary/lowest_point`,
 //! `/catenary/lowest_point_desired`, `/catenary/lowest_point_covariance`
 //! and the quadrotors' setpoints `/cf_a|b/setpoint`, each stamped with the
 //! sample's mocap stamp, logged at the time it was computed.
@@ -20,13 +21,14 @@ use replay::{CONTINUE, Flow, Frame, Sink, SinkError};
 /// Writes each frame's estimate; see the module doc.
 pub struct LogSink {
     recorder: Arc<Recorder>,
+    curve: Vec<catenary::Vec3>,
     /// Messages the recorder's queue dropped.
     pub dropped: u64,
 }
 
 impl LogSink {
     pub fn new(recorder: Arc<Recorder>) -> LogSink {
-        LogSink { recorder, dropped: 0 }
+        LogSink { recorder, curve: Vec::with_capacity(CURVE_POINTS + 2), dropped: 0 }
     }
 
     fn log<T: RosMessage>(&mut self, topic: &str, m: &T, log_time: u64) -> Result<(), SinkError> {
@@ -45,7 +47,13 @@ impl Sink for LogSink {
     fn push(&mut self, f: &Frame) -> Result<Flow, SinkError> {
         let h = || Header::new(f.sample.stamp_ns, WORLD_FRAME);
         let t = now_ns();
-        self.log(topics::CATENARY_STATE, &msg::CatenaryState::new(h(), &f.estimate, CURVE_POINTS), t)?;
+        // The drawn cable of `replay --mcap`: the state's curve and the marker hold the same points.
+        let mut curve = std::mem::take(&mut self.curve);
+        curve.clear();
+        replay::cable::estimated_curve_into(f, CURVE_POINTS, &mut curve);
+        self.log(topics::CATENARY_STATE, &msg::CatenaryState::with_curve(h(), &f.estimate, &curve), t)?;
+        self.log(topics::CATENARY_MARKER, &msg::Marker::cable(h(), &curve), t)?;
+        self.curve = curve;
         self.log(topics::LOWEST_POINT, &msg::PointStamped::new(h(), f.estimate.lowest_point), t)?;
         self.log(topics::LOWEST_POINT_DESIRED, &msg::PointStamped::new(h(), f.desired.lowest_point), t)?;
         if let Some(cov) = &f.uncertainty.covariance {

@@ -37,8 +37,9 @@ pub struct RecordArgs {
     /// Give up when a pose topic has no publisher after this many seconds.
     #[arg(long, value_name = "S", default_value_t = 10.0, value_parser = parse_seconds)]
     pub wait: f64,
-    /// Publish the live estimate into ROS 2: /catenary/lowest_point (geometry_msgs/msg/PointStamped)
-    /// and /catenary/state (catenary_msgs/msg/CatenaryState), stamped with the mocap stamp.
+    /// Publish the live estimate into ROS 2: /catenary/lowest_point (geometry_msgs/msg/PointStamped),
+    /// /catenary/state (catenary_msgs/msg/CatenaryState) and /catenary/marker (visualization_msgs/msg/Marker),
+    /// stamped with the mocap stamp.
     #[arg(long)]
     pub publish: bool,
     /// Samples the hand-over queue from the network holds; past it, new samples are dropped and counted.

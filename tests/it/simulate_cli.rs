@@ -79,7 +79,8 @@ fn realtime_reports_flushed_counts_as_it_goes() {
     // written in milliseconds, within one flush interval: one or two counts.)
     assert!(counts.len() >= 5, "{counts:?}");
     assert!(counts.windows(2).all(|w| w[0] <= w[1]), "{counts:?}");
-    let total = record::FlightReader::open(&path).unwrap().count() as u64;
+    // Every message in the file, the marker (which no replay reads) too.
+    let total = record::FlightReader::open(&path).unwrap().all_topics(true).count() as u64;
     assert_eq!(*counts.last().unwrap(), total);
 }
 
@@ -109,7 +110,7 @@ fn python_mcap_clients_read_the_simulated_flight() {
     assert!(out.status.success(), "{}", text(&out.stderr));
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let counts = j["counts"].as_object().unwrap();
-    assert_eq!(counts.len(), 15, "{counts:?}");
+    assert_eq!(counts.len(), 16, "{counts:?}");
     let poses = counts["/cf_a/pose"].as_u64().unwrap();
     assert!(poses > 1400 && poses <= 1441, "{poses}");
     for (topic, n) in counts {
