@@ -312,6 +312,8 @@ fn a_live_flight_logs_every_pose_bit_for_bit_and_publishes_what_a_replay_of_its_
         // The live estimate, the log and a later replay of the log agree bit for bit.
         let live = points(&logged, "/catenary/lowest_point");
         assert!(live.len() >= 390, "{} lowest points logged of 400 poses\n{report}", live.len());
+        let markers = logged.iter().filter(|m| m["topic"] == "/catenary/marker").count();
+        assert_eq!(markers, live.len(), "a /catenary/marker (decoded by mcap-ros2-support) with every estimate");
         let replayed = dir.path().join("replayed.mcap");
         let out = catbench().arg("replay").arg(&log).arg("--mcap").arg(&replayed).arg("--quiet").output().unwrap();
         assert!(out.status.success(), "replay: {}", text(&out.stderr));
