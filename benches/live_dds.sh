@@ -19,8 +19,8 @@ mkfifo "$DIR/lab_in"
 "$PY" tests/python/dds_lab.py flight "$DIR/lab.json" --a /cf1/pose --b /cf2/pose --count "$N" --listen /catenary/lowest_point --domain $DOMAIN <"$DIR/lab_in" >"$DIR/lab_out" &
 LAB=$!
 exec 3>"$DIR/lab_in"
-# A job started with & has SIGINT ignored, and catbench then keeps no handler
-# for SIGTERM either (docs/RELIABILITY.md): restore SIGINT's default first.
+# A job started with & has SIGINT ignored; SIGINT's default is restored
+# anyway, so the figures were taken as from a shell (SIGTERM ends it cleanly either way).
 ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST "$PY" -c 'import os, signal, sys; signal.signal(signal.SIGINT, signal.SIG_DFL); os.execv(sys.argv[1], sys.argv[1:])' "$BIN" record --ros2 -o "$DIR/flight.mcap" --pose-a /cf1/pose --pose-b /cf2/pose \
   --reference hover --cable-length 2 --cable-mass 0.056 --domain $DOMAIN --wait 60 --publish >"$DIR/report" 2>"$DIR/err" &
 REC=$!
