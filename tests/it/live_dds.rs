@@ -211,18 +211,19 @@ fn points(log: &[Value], topic: &str) -> Vec<(i64, Vec<u64>)> {
 
 /// The lab's published poses of one quadrotor, as `poses` gives them.
 fn published(lab_out: &Value, which: &str) -> Vec<(i64, String, Vec<u64>)> {
-    lab_out["published"][which]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|p| {
-            (
-                p["stamp_ns"].as_i64().unwrap(),
-                p["frame_id"].as_str().unwrap().to_string(),
-                p["bits"].as_array().unwrap().iter().map(|b| b.as_u64().unwrap()).collect(),
-            )
-        })
-        .collect()
+    pose_list(&lab_out["published"][which])
+}
+
+/// A JSON list of `{stamp_ns, frame_id, bits}` poses (dds_lab.py's).
+fn pose_list(list: &Value) -> Vec<(i64, String, Vec<u64>)> {
+    let pose = |p: &Value| {
+        (
+            p["stamp_ns"].as_i64().unwrap(),
+            p["frame_id"].as_str().unwrap().to_string(),
+            p["bits"].as_array().unwrap().iter().map(|b| b.as_u64().unwrap()).collect(),
+        )
+    };
+    list.as_array().unwrap().iter().map(pose).collect()
 }
 
 fn received(lab_out: &Value) -> Vec<(i64, Vec<u64>)> {
@@ -433,20 +434,7 @@ fn play_publishes_every_pose_of_a_log_in_order_at_its_recorded_pace() {
         let (lstatus, _, lerr) = listener.wait();
         assert!(lstatus.success(), "listener: {lerr}");
         let got: Value = serde_json::from_str(&std::fs::read_to_string(&got_json).unwrap()).unwrap();
-        let as_poses = |topic: &str| -> Vec<(i64, String, Vec<u64>)> {
-            got[topic]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|p| {
-                    (
-                        p["stamp_ns"].as_i64().unwrap(),
-                        p["frame_id"].as_str().unwrap().to_string(),
-                        p["bits"].as_array().unwrap().iter().map(|b| b.as_u64().unwrap()).collect(),
-                    )
-                })
-                .collect()
-        };
+        let as_poses = |topic: &str| pose_list(&got[topic]);
         assert_eq!(as_poses("/cf1/pose"), want_a, "every pose of A, in order, bit for bit");
         assert_eq!(as_poses("/cf2/pose"), want_b, "every pose of B, in order, bit for bit");
         // The pace: the span between A's first and last arrivals against the log's.
