@@ -86,39 +86,38 @@ pub(crate) fn plausible_chunk(data: &[u8], scratch: &mut Vec<u8>) -> bool {
     decode_chunk(body, false, scratch).is_ok()
 }
 
-/// The summary section of a finished file (the records between the summary
-/// start its footer names and the footer), if the footer parses.
-pub(crate) fn summary_section(map: &[u8]) -> Option<&[u8]> {
+/// A finished file's footer: where it starts, and the summary start and
+/// summary offset start it names (0: none). `None` when it does not parse.
+fn footer(map: &[u8]) -> Option<(usize, usize, usize)> {
     let n = map.len();
     if n < 8 + 9 + 20 + 8 || &map[n - 8..] != MAGIC {
         return None;
     }
-    let footer = &map[n - 8 - 29..n - 8];
+    let start = n - 8 - 29;
+    let footer = &map[start..n - 8];
     if footer[0] != op::FOOTER {
         return None;
     }
-    let summary_start = u64::from_le_bytes(footer[9..17].try_into().ok()?) as usize;
-    if summary_start == 0 || summary_start >= n - 8 - 29 {
+    let at = |k: usize| u64::from_le_bytes(footer[k..k + 8].try_into().expect("8 bytes")) as usize;
+    Some((start, at(9), at(17)))
+}
+
+/// The summary section of a finished file (the records between the summary
+/// start its footer names and the footer), if the footer parses.
+pub(crate) fn summary_section(map: &[u8]) -> Option<&[u8]> {
+    let (footer_start, summary_start, _) = footer(map)?;
+    if summary_start == 0 || summary_start >= footer_start {
         return None;
     }
-    Some(&map[summary_start..n - 8 - 29])
+    Some(&map[summary_start..footer_start])
 }
 
 /// Where a finished file's data section ends (its Data End record is the
 /// 13 bytes before): the first of the summary start, the summary offset
 /// start and the footer. `None` when the footer does not parse.
 pub(crate) fn data_section_end(map: &[u8]) -> Option<usize> {
-    let n = map.len();
-    if n < 8 + 9 + 20 + 8 || &map[n - 8..] != MAGIC {
-        return None;
-    }
-    let footer_start = n - 8 - 29;
-    let footer = &map[footer_start..n - 8];
-    if footer[0] != op::FOOTER {
-        return None;
-    }
-    let at = |k: usize| u64::from_le_bytes(footer[k..k + 8].try_into().expect("8 bytes")) as usize;
-    [at(9), at(17)].into_iter().filter(|&start| start != 0 && start < footer_start).min().or(Some(footer_start))
+    let (footer_start, summary_start, offsets_start) = footer(map)?;
+    [summary_start, offsets_start].into_iter().filter(|&start| start != 0 && start < footer_start).min().or(Some(footer_start))
 }
 
 /// The records of the summary section, `(opcode, body)`, up to the first
