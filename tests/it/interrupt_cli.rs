@@ -2,7 +2,7 @@
 //! it read, and finishes every output, with or without a Rerun sink. The
 //! per-sample table is read back by DuckDB, which needs its footer.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -24,7 +24,7 @@ fn duckdb_rows(py: &Path, table: &Path) -> Result<u64, String> {
 /// Replay `log` into a table and a stats file, and send `signal` once the
 /// table's first row group is on disk (the replay is well under way). With
 /// `nohup`, the replay starts with SIGHUP ignored, as `nohup` starts it.
-fn interrupted_replay(log: &Path, dir: &Path, signal: &str, nohup: bool) -> (std::process::Output, u64) {
+fn interrupted_replay(log: &Path, dir: &Path, signal: &str, nohup: bool) -> (std::process::Output, u64, PathBuf) {
     let name = if nohup { format!("nohup-{signal}") } else { signal.to_string() };
     let (table, stats) = (dir.join(format!("{name}.parquet")), dir.join(format!("{name}.json")));
     let mut cmd = catbench();
@@ -43,7 +43,7 @@ fn interrupted_replay(log: &Path, dir: &Path, signal: &str, nohup: bool) -> (std
     Command::new("kill").args([&format!("-{signal}"), &pid]).status().unwrap();
     let out = child.wait_with_output().unwrap();
     let samples = std::fs::read_to_string(&stats).ok().and_then(|s| serde_json::from_str::<serde_json::Value>(&s).ok()).and_then(|v| v["samples"].as_u64());
-    (out, samples.unwrap_or(0))
+    (out, samples.unwrap_or(0), table)
 }
 
 #[test]
@@ -55,19 +55,12 @@ fn ctrl_c_and_sigterm_finish_the_table_and_the_statistics() {
     write_log(&log, &SyntheticFlight::flower(3600.0)).unwrap();
     // Under nohup too: SIGHUP ignored must not cost the SIGTERM handler.
     for (signal, nohup) in [("INT", false), ("TERM", false), ("TERM", true)] {
-        let (out, samples) = interrupted_replay(&log, dir.path(), signal, nohup);
+        let (out, samples, table) = interrupted_replay(&log, dir.path(), signal, nohup);
         let signal = if nohup { format!("{signal} under nohup") } else { signal.to_string() };
         let stderr = text(&out.stderr);
         assert!(out.status.success(), "SIG{signal}: exit {:?}: {stderr}", out.status);
         assert!(stderr.contains("interrupted"), "SIG{signal}: {stderr}");
         assert!(samples > 0 && samples < 432_000, "SIG{signal}: the replay was cut short, with statistics: {samples} samples");
-        let table = dir.path().join(if nohup {
-            "nohup-TERM.parquet"
-        } else if signal == "INT" {
-            "INT.parquet"
-        } else {
-            "TERM.parquet"
-        });
         let rows = duckdb_rows(&py, &table).unwrap_or_else(|e| panic!("SIG{signal}: the table is not complete: {e}"));
         assert_eq!(rows, samples, "SIG{signal}: the table holds every frame the statistics have");
     }
