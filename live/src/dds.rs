@@ -145,10 +145,21 @@ impl Participant {
 
     /// Subscribe to A's and B's PoseStamped topics; their samples go to `inlet` from a thread of their own.
     pub fn listen(&self, topics: &[String; 2], inlet: Inlet) -> Result<Listener, LiveError> {
+        let streams: Vec<(LiveStream, &str)> = LiveStream::ALL.into_iter().zip(topics.iter().map(String::as_str)).collect();
+        self.listen_to(&streams, inlet)
+    }
+
+    /// Subscribe to `/tf`, `/tf_static` and `/poses`, which carry named bodies.
+    pub fn listen_bodies(&self, inlet: Inlet) -> Result<Listener, LiveError> {
+        let streams: Vec<(LiveStream, &str)> = LiveStream::BODIES.into_iter().filter_map(|s| Some((s, s.body_topic()?))).collect();
+        self.listen_to(&streams, inlet)
+    }
+
+    fn listen_to(&self, streams: &[(LiveStream, &str)], inlet: Inlet) -> Result<Listener, LiveError> {
         let subscriber = self.dp.create_subscriber(&QosPolicyBuilder::new().build()).map_err(|e| dds_err(self.domain, e))?;
         let mut readers = Vec::new();
-        for (stream, topic) in LiveStream::ALL.into_iter().zip(topics) {
-            let t = self.topic(topic, msg::PoseStamped::TYPE)?;
+        for &(stream, topic) in streams {
+            let t = self.topic(topic, stream.ros_type())?;
             let reader =
                 subscriber.create_datareader_no_key::<RawCdr, RawAdapter>(&t, Some(reader_qos())).map_err(|e| dds_err(self.domain, format!("{topic}: {e}")))?;
             readers.push((stream, reader));

@@ -20,24 +20,55 @@ pub enum LiveStream {
     PoseA,
     /// B's mocap poses (`--pose-b`).
     PoseB,
+    /// `/tf` (`--body-a/--body-b`: child frames).
+    Tf,
+    /// `/tf_static`.
+    TfStatic,
+    /// `/poses`, Crazyswarm2's NamedPoseArray (`--body-a/--body-b`: names).
+    NamedPoses,
 }
 
 impl LiveStream {
     pub const ALL: [LiveStream; 2] = [LiveStream::PoseA, LiveStream::PoseB];
+    /// The streams that carry named bodies.
+    pub const BODIES: [LiveStream; 3] = [LiveStream::Tf, LiveStream::TfStatic, LiveStream::NamedPoses];
 
     /// Index into per-stream counters.
     pub fn index(self) -> usize {
         match self {
             LiveStream::PoseA => 0,
             LiveStream::PoseB => 1,
+            LiveStream::Tf => 2,
+            LiveStream::TfStatic => 3,
+            LiveStream::NamedPoses => 4,
         }
     }
 
-    /// `A` or `B`, for the summary.
+    /// `A` or `B` for a pose stream, the topic for a body stream, for the summary.
     pub fn quad(self) -> &'static str {
         match self {
             LiveStream::PoseA => "A",
             LiveStream::PoseB => "B",
+            s => s.body_topic().unwrap_or_default(),
+        }
+    }
+
+    /// A body stream's ROS 2 topic (`/tf`, `/tf_static`, `/poses`).
+    pub fn body_topic(self) -> Option<&'static str> {
+        match self {
+            LiveStream::Tf => Some("/tf"),
+            LiveStream::TfStatic => Some("/tf_static"),
+            LiveStream::NamedPoses => Some("/poses"),
+            _ => None,
+        }
+    }
+
+    /// The ROS 2 type of the stream's messages.
+    pub fn ros_type(self) -> &'static str {
+        match self {
+            LiveStream::Tf | LiveStream::TfStatic => "tf2_msgs/msg/TFMessage",
+            LiveStream::NamedPoses => "motion_capture_tracking_interfaces/msg/NamedPoseArray",
+            _ => "geometry_msgs/msg/PoseStamped",
         }
     }
 }
@@ -68,7 +99,7 @@ pub struct StreamCounts {
 /// Every counter of the network side.
 #[derive(Debug, Default)]
 pub struct InletCounts {
-    pub streams: [StreamCounts; 2],
+    pub streams: [StreamCounts; 5],
 }
 
 impl InletCounts {

@@ -25,6 +25,7 @@
 //! DDS (RustDDS) lives here and in the binary only, so no other crate
 //! builds it.
 
+pub mod bodies;
 pub mod dds;
 pub mod discovery;
 pub mod inlet;

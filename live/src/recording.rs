@@ -4,16 +4,18 @@
 //! the publisher (`--publish`) and the caller's sinks (the Rerun scene),
 //! and a finished, indexed log whatever ended it.
 
+use std::collections::VecDeque;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
-use record::{Params, RecordStats, Recorder, RecorderOptions};
+use record::{Params, RecordStats, Recorder, RecorderOptions, TopicMap};
 use replay::{ReferenceSource, ReplayConfig, RunSummary, Sink};
 
-use crate::dds::Participant;
+use crate::bodies::{LiveBodies, wait_for_bodies};
+use crate::dds::{Listener, Participant};
 use crate::discovery::{Discovery, DiscoveryError};
 use crate::inlet::{self, LiveStream};
 use crate::latency::Latency;
@@ -27,6 +29,9 @@ pub struct LiveOptions {
     /// A's and B's PoseStamped topics (ROS 2 names, `/cf1/pose`).
     pub pose_a: String,
     pub pose_b: String,
+    /// `--body-a/--body-b` (and `--frame`): the bodies of `/tf`, `/tf_static`
+    /// and `/poses` instead of the pose topics.
+    pub bodies: Option<TopicMap>,
     /// How long a pose topic may take to appear.
     pub wait: Duration,
     /// Record this long, then stop (`None`: until the stop flag).
@@ -46,6 +51,10 @@ pub enum LiveError {
     Dds { domain: u16, what: String },
     #[error("{topic}: no publisher on ROS 2 domain {domain} after {waited_s} s (DDS topic {dds_topic}, geometry_msgs/msg/PoseStamped)")]
     NoTopic { topic: String, domain: u16, waited_s: f64, dds_topic: String },
+    #[error(
+        "{flag} {body}: in no sample of /tf, /tf_static (tf2_msgs/msg/TFMessage child frames) or /poses (motion_capture_tracking_interfaces/msg/NamedPoseArray names) on ROS 2 domain {domain} after {waited_s} s"
+    )]
+    NoBody { flag: &'static str, body: String, domain: u16, waited_s: f64 },
     #[error("{topic}: published as {found} on ROS 2 domain {domain}, expected {expected}")]
     WrongType { topic: String, domain: u16, found: String, expected: String },
     #[error("{}: {source}", path.display())]
@@ -63,8 +72,9 @@ pub enum LiveError {
 pub struct LiveReport {
     pub summary: RunSummary,
     pub source: SourceCounts,
-    /// Per stream (A, B): taken from DDS, dropped by the full queue, lost on the way (sequence gaps).
-    pub inlet: [(u64, u64, u64); 2],
+    /// Per live stream (A, B, `/tf`, `/tf_static`, `/poses`): taken from DDS,
+    /// dropped by the full queue, lost on the way (sequence gaps).
+    pub inlet: [(u64, u64, u64); 5],
     pub recorder: RecordStats,
     pub ended: Option<Ended>,
     /// Arrival → publication, when publishing.
@@ -73,7 +83,10 @@ pub struct LiveReport {
     pub published: u64,
     /// Messages `--publish` dropped (a full send window).
     pub publish_dropped: u64,
+    /// Where A's and B's poses came from: their topics, or their bodies.
     pub topics: [String; 2],
+    /// Whether the poses came from named bodies.
+    pub bodies: bool,
     pub domain: u16,
 }
 
@@ -85,6 +98,10 @@ impl LiveReport {
         for s in LiveStream::ALL {
             let i = s.index();
             let (received, queue_dropped, lost) = self.inlet[i];
+            if self.bodies {
+                lines.push(format!("  {} body {}: {} poses; {} dropouts", s.quad(), self.topics[i], self.source.poses[i], self.source.dropouts[i]));
+                continue;
+            }
             lines.push(format!(
                 "  {} {}: {} poses logged of {received} received; {} dropouts; {} malformed; {queue_dropped} dropped (queue full); {lost} lost in transit",
                 s.quad(),
@@ -96,6 +113,16 @@ impl LiveReport {
         }
         let skipped: Vec<String> = self.summary.counts.nonzero().map(|(r, n)| format!("{n} {r}")).collect();
         let skipped = if skipped.is_empty() { "none".into() } else { skipped.join(", ") };
+        if self.bodies {
+            for s in LiveStream::BODIES {
+                let (received, queue_dropped, lost) = self.inlet[s.index()];
+                lines.push(format!(
+                    "  {} topic: {received} received; {} malformed; {queue_dropped} dropped (queue full); {lost} lost in transit",
+                    s.quad(),
+                    self.source.malformed[s.index()]
+                ));
+            }
+        }
         lines.push(format!("  samples skipped (kept out of the estimate): {skipped}"));
         lines.push(format!("  estimator failures: {}", self.summary.counts.get(replay::SkipReason::ModelFailed)));
         let r = &self.recorder;
@@ -129,16 +156,15 @@ pub fn record<S: Sink + ?Sized>(
     let domain = options.discovery.domain;
     let participant = Participant::join(&options.discovery)?;
     let (inlet, outlet) = inlet::queue(options.queue_capacity);
-    let topics = [options.pose_a.clone(), options.pose_b.clone()];
-    let listener = participant.listen(&topics, inlet)?;
-    participant.wait_for_publishers(&topics, options.wait, &stop)?;
+    let (topics, listener, waiting) = listen(options, &participant, inlet, &outlet, &stop)?;
     let log_err = |source| LiveError::Log { path: output.to_path_buf(), source };
     let recorder = Arc::new(Recorder::create(output, params, RecorderOptions::default()).map_err(log_err)?);
     let reference = match std::mem::take(&mut config.reference) {
         ReferenceSource::Trajectory(r) => Some(r),
         ReferenceSource::Logged => None,
     };
-    let mut source = LiveSource::new(outlet, recorder.clone(), stop).with_reference(reference).with_duration(options.duration);
+    let bodies = options.bodies.as_ref().and_then(LiveBodies::new);
+    let mut source = LiveSource::new(outlet, recorder.clone(), stop).with_reference(reference).with_duration(options.duration).with_bodies(bodies, waiting);
     let mut publish = options.publish.then(|| participant.publisher(source.arrival_clock())).transpose()?;
     let mut log = LogSink::new(recorder.clone());
     let summary = replay::run(&mut source, &config, &mut (&mut log, &mut publish, sinks), progress);
@@ -157,13 +183,35 @@ pub fn record<S: Sink + ?Sized>(
     Ok(LiveReport {
         summary,
         source: counts,
-        inlet: [inlet_counts.get(LiveStream::PoseA), inlet_counts.get(LiveStream::PoseB)],
+        inlet: [LiveStream::PoseA, LiveStream::PoseB, LiveStream::Tf, LiveStream::TfStatic, LiveStream::NamedPoses].map(|s| inlet_counts.get(s)),
         recorder: stats,
         ended,
         latency,
         published,
         publish_dropped,
         topics,
+        bodies: options.bodies.is_some(),
         domain,
     })
+}
+
+/// Subscribe to the pose topics (and wait for their publishers) or to the
+/// body topics (and wait for both bodies, keeping the samples taken).
+fn listen(
+    options: &LiveOptions,
+    participant: &Participant,
+    inlet: inlet::Inlet,
+    outlet: &inlet::Outlet,
+    stop: &AtomicBool,
+) -> Result<([String; 2], Listener, VecDeque<inlet::Arrival>), LiveError> {
+    if let Some(map) = &options.bodies {
+        let listener = participant.listen_bodies(inlet)?;
+        let waiting = wait_for_bodies(outlet, map, options.wait, stop, options.discovery.domain, options.queue_capacity)?;
+        let topics = [map.body_a.clone().unwrap_or_default(), map.body_b.clone().unwrap_or_default()];
+        return Ok((topics, listener, waiting));
+    }
+    let topics = [options.pose_a.clone(), options.pose_b.clone()];
+    let listener = participant.listen(&topics, inlet)?;
+    participant.wait_for_publishers(&topics, options.wait, stop)?;
+    Ok((topics, listener, VecDeque::new()))
 }

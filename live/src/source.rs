@@ -6,9 +6,17 @@
 //! A's stamps (`/catenary/setpoint`), so the live run and a later replay of
 //! its log read the same events in the same order and give the same frames.
 //!
+//! With `--body-a/--body-b` the samples are `/tf`, `/tf_static` and
+//! `/poses` messages: each is logged as it came, on its own topic, and its
+//! bodies' poses are resolved by [`LiveBodies`] (record's resolver, the
+//! replay's), so a replay of the log with the same `--body-a/--body-b`
+//! reads the same poses in the same order; A's setpoints follow the poses of
+//! the message that gave them, as the log holds them.
+//!
 //! The source ends when the stop flag is set (Ctrl-C, SIGTERM), when the
 //! duration is up, or when the network side is gone.
 
+use std::collections::VecDeque;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
@@ -17,9 +25,10 @@ use catenary::Reference;
 use crossbeam_channel::RecvTimeoutError;
 use record::msg::{self, RosMessage};
 use record::topics::{self, FRAME_A, FRAME_B};
-use record::{Logged, MocapGaps, Recorder};
+use record::{Logged, Message, MocapGaps, Recorder, Stream};
 use replay::{Event, Source, SourceError};
 
+use crate::bodies::{LiveBodies, decode_body};
 use crate::inlet::{Arrival, LiveStream, Outlet};
 use crate::sample::decode_pose;
 
@@ -52,8 +61,9 @@ impl std::fmt::Display for Ended {
 pub struct SourceCounts {
     /// Poses decoded and logged.
     pub poses: [u64; 2],
-    /// Samples that were not a PoseStamped's CDR (malformed, truncated).
-    pub malformed: [u64; 2],
+    /// Per live stream (A, B, `/tf`, `/tf_static`, `/poses`): samples that
+    /// were not their type's CDR (malformed, truncated).
+    pub malformed: [u64; 5],
     /// Messages the recorder's queue dropped (the disk fell behind).
     pub log_dropped: u64,
     /// Setpoints of the reference written and handed on.
@@ -71,7 +81,13 @@ pub struct LiveSource {
     reference: Option<Box<dyn Reference>>,
     t0_ns: Option<i64>,
     last_setpoint_ns: Option<i64>,
-    queued: Option<Event>,
+    queued: VecDeque<Event>,
+    /// A's stamps of the current sample, whose setpoints follow its poses.
+    setpoint_stamps: Vec<i64>,
+    bodies: Option<LiveBodies>,
+    /// Samples taken before the recording began (the wait for the bodies), first.
+    waiting: VecDeque<Arrival>,
+    finished: bool,
     stop: Arc<AtomicBool>,
     deadline: Option<Instant>,
     ended: Option<Ended>,
@@ -93,7 +109,11 @@ impl LiveSource {
             reference: None,
             t0_ns: None,
             last_setpoint_ns: None,
-            queued: None,
+            queued: VecDeque::new(),
+            setpoint_stamps: Vec::new(),
+            bodies: None,
+            waiting: VecDeque::new(),
+            finished: false,
             stop,
             deadline: None,
             ended: None,
@@ -108,6 +128,14 @@ impl LiveSource {
     /// Follow `reference` (seconds from A's first stamp): its setpoint at each of A's stamps.
     pub fn with_reference(mut self, reference: Option<Box<dyn Reference>>) -> Self {
         self.reference = reference;
+        self
+    }
+
+    /// Take A's and B's poses from the bodies of `/tf`, `/tf_static` and
+    /// `/poses`; `waiting`: the samples taken before, handed out first.
+    pub fn with_bodies(mut self, bodies: Option<LiveBodies>, waiting: VecDeque<Arrival>) -> Self {
+        self.bodies = bodies;
+        self.waiting = waiting;
         self
     }
 
@@ -144,6 +172,9 @@ impl LiveSource {
     /// end, the samples already queued are still taken (those received
     /// before the stop), and nothing after them.
     fn next_arrival(&mut self) -> Option<Arrival> {
+        if let Some(a) = self.waiting.pop_front() {
+            return Some(a);
+        }
         loop {
             if let Some(left) = self.draining.as_mut() {
                 if *left == 0 {
@@ -185,27 +216,102 @@ impl LiveSource {
         }
     }
 
-    /// Log one decoded pose (and its `/tf`), and turn it into an event.
-    fn pose_event(&mut self, a: &Arrival, p: msg::PoseStamped) -> Result<Event, SourceError> {
-        let (topic, frame) = match a.stream {
-            LiveStream::PoseA => (topics::POSE_A, FRAME_A),
-            LiveStream::PoseB => (topics::POSE_B, FRAME_B),
+    /// A PoseStamped sample: logged (with its `/tf`) and queued as an event.
+    fn pose_arrival(&mut self, a: &Arrival) -> Result<(), SourceError> {
+        let p = match decode_pose(&a.payload) {
+            Ok(p) => p,
+            Err(e) => {
+                self.count_malformed(a.stream, &e);
+                return Ok(());
+            }
+        };
+        let (topic, frame, stream) = match a.stream {
+            LiveStream::PoseB => (topics::POSE_B, FRAME_B, Stream::PoseB),
+            _ => (topics::POSE_A, FRAME_A, Stream::PoseA),
         };
         self.log(topic, &p, a.received_ns)?;
         let tf = msg::TfMessage { transforms: vec![msg::TransformStamped::from_pose(p.header.clone(), frame, &p.pose)] };
         self.log(topics::TF, &tf, a.received_ns)?;
-        let i = a.stream.index();
+        self.take_pose(stream, &p);
+        self.queue_setpoints(a.received_ns)
+    }
+
+    /// A `/tf`, `/tf_static` or `/poses` sample: logged as it came on its
+    /// topic, and its bodies' poses queued as events.
+    fn body_arrival(&mut self, a: &Arrival) -> Result<(), SourceError> {
+        let m = match decode_body(a.stream, &a.payload) {
+            Ok(m) => m,
+            Err(e) => {
+                self.count_malformed(a.stream, &e);
+                return Ok(());
+            }
+        };
+        let topic = a.stream.body_topic().unwrap_or(topics::TF);
+        match &m {
+            Message::Tf(tf) => self.log(topic, tf, a.received_ns)?,
+            Message::NamedPoses(poses) => self.log(topic, poses, a.received_ns)?,
+            _ => {}
+        }
+        let Some(mut bodies) = self.bodies.take() else { return Ok(()) };
+        for e in bodies.push(a.stream, a.received_ns, &m) {
+            self.take_entry(&e);
+        }
+        let error = bodies.take_error();
+        self.bodies = Some(bodies);
+        match error {
+            Some(e) => Err(SourceError::context(topic.to_string(), e)),
+            None => self.queue_setpoints(a.received_ns),
+        }
+    }
+
+    /// The flight has ended: the bodies' last poses (with no setpoint, as
+    /// in a replay, which resolves them after the log's last message).
+    fn finish_bodies(&mut self) -> Result<(), SourceError> {
+        let Some(mut bodies) = self.bodies.take().filter(|_| !self.finished) else { return Ok(()) };
+        self.finished = true;
+        for e in bodies.finish() {
+            self.take_entry(&e);
+        }
+        self.setpoint_stamps.clear();
+        match bodies.take_error() {
+            Some(e) => Err(SourceError::context(topics::TF.to_string(), e)),
+            None => Ok(()),
+        }
+    }
+
+    fn take_entry(&mut self, e: &record::Entry) {
+        if let (Some(stream @ (Stream::PoseA | Stream::PoseB)), Message::Pose(p)) = (e.stream, &e.message) {
+            self.take_pose(stream, p);
+        }
+    }
+
+    fn count_malformed(&mut self, stream: LiveStream, e: &record::RecordError) {
+        self.counts.malformed[stream.index()] += 1;
+        tracing::debug!("{}: malformed sample: {e}", stream.quad());
+        self.counts.first_malformed.get_or_insert_with(|| e.to_string());
+    }
+
+    /// Count A's or B's pose and queue its event (A's stamp awaits its setpoint).
+    fn take_pose(&mut self, stream: Stream, p: &msg::PoseStamped) {
+        let i = usize::from(stream == Stream::PoseB);
         self.counts.poses[i] += 1;
         let stamp_ns = p.header.stamp_ns;
         self.gaps[i].observe(stamp_ns);
         let pose = replay::log_source::pose(&p.pose);
-        Ok(match a.stream {
-            LiveStream::PoseA => {
-                self.queue_setpoint(stamp_ns, a.received_ns)?;
-                Event::PoseA { stamp_ns, pose }
-            }
-            LiveStream::PoseB => Event::PoseB { stamp_ns, pose },
-        })
+        if stream == Stream::PoseA {
+            self.setpoint_stamps.push(stamp_ns);
+            self.queued.push_back(Event::PoseA { stamp_ns, pose });
+        } else {
+            self.queued.push_back(Event::PoseB { stamp_ns, pose });
+        }
+    }
+
+    /// The setpoints at A's stamps of the current sample, after its poses.
+    fn queue_setpoints(&mut self, log_time: u64) -> Result<(), SourceError> {
+        for stamp_ns in std::mem::take(&mut self.setpoint_stamps) {
+            self.queue_setpoint(stamp_ns, log_time)?;
+        }
+        Ok(())
     }
 
     /// The reference's setpoint at A's stamp, logged and queued after A's pose
@@ -221,31 +327,30 @@ impl LiveSource {
         let m = msg::CatenarySetpoint::new(msg::Header::new(stamp_ns, topics::WORLD_FRAME), &setpoint);
         self.log(topics::CATENARY_SETPOINT, &m, log_time)?;
         self.counts.setpoints += 1;
-        self.queued = Some(Event::Setpoint { stamp_ns, setpoint });
+        self.queued.push_back(Event::Setpoint { stamp_ns, setpoint });
         Ok(())
     }
 }
 
 impl Source for LiveSource {
     fn next_event(&mut self) -> Option<Result<Event, SourceError>> {
-        if let Some(e) = self.queued.take() {
-            return Some(Ok(e));
-        }
         loop {
-            let arrival = self.next_arrival()?;
-            match decode_pose(&arrival.payload) {
-                Ok(p) => {
-                    let event = self.pose_event(&arrival, p);
-                    let since = arrival.at.saturating_duration_since(self.epoch).as_nanos() as u64;
-                    self.last_arrival.store(since, Ordering::Relaxed);
-                    return Some(event);
+            if let Some(e) = self.queued.pop_front() {
+                return Some(Ok(e));
+            }
+            let Some(arrival) = self.next_arrival() else {
+                if let Err(e) = self.finish_bodies() {
+                    return Some(Err(e));
                 }
-                Err(e) => {
-                    let i = arrival.stream.index();
-                    self.counts.malformed[i] += 1;
-                    tracing::debug!("{} pose: malformed sample: {e}", arrival.stream.quad());
-                    self.counts.first_malformed.get_or_insert_with(|| e.to_string());
-                }
+                return self.queued.pop_front().map(Ok);
+            };
+            let taken = if arrival.stream.body_topic().is_some() { self.body_arrival(&arrival) } else { self.pose_arrival(&arrival) };
+            if let Err(e) = taken {
+                return Some(Err(e));
+            }
+            if !self.queued.is_empty() {
+                let since = arrival.at.saturating_duration_since(self.epoch).as_nanos() as u64;
+                self.last_arrival.store(since, Ordering::Relaxed);
             }
         }
     }
@@ -255,6 +360,6 @@ impl Source for LiveSource {
     }
 
     fn idle(&self) -> bool {
-        self.queued.is_none() && self.outlet.is_empty()
+        self.queued.is_empty() && self.waiting.is_empty() && self.outlet.is_empty()
     }
 }

@@ -8,6 +8,7 @@ use std::collections::{HashMap, VecDeque};
 use std::path::Path;
 use std::sync::Arc;
 
+use crate::bodies::BodyResolver;
 use crate::cdr;
 use crate::container::RawReader;
 use crate::error::{RecordError, Result};
@@ -16,7 +17,6 @@ use crate::msg::*;
 use crate::params::Params;
 use crate::reader::{ChannelInfo, Damage};
 use crate::ros1::{Ros1Decoder, ros2_type_name};
-use crate::tf::{BodyPose, TfTree};
 use crate::topics::{METADATA_NAME, Stream, TopicMap};
 
 /// A decoded message of one of the crate's types.
@@ -134,22 +134,14 @@ pub struct FlightReader {
     /// Per channel (by identity): its topic, stream and decoder (none: skip).
     channels: Vec<ChannelPlan>,
     wrong_type_noted: HashMap<String, ()>,
-    /// The topic each body's poses are taken from: the first that carries it
-    /// (a bag with both `/tf` and NamedPoseArray would otherwise give each pose twice).
-    body_topics: HashMap<String, Arc<str>>,
-    /// The `/tf` tree, when bodies are named.
-    tf: Option<TfTree>,
-    tf_out: Vec<BodyPose>,
+    /// The bodies' poses (`/tf`, NamedPoseArray), when bodies are named.
+    bodies: Option<BodyResolver>,
     finished: bool,
-    error: Option<RecordError>,
     /// The streams to decode (`None`: all the map names).
     only: Option<Vec<Stream>>,
     /// Notes from planning a channel, for the damage report.
     notes: Vec<String>,
 }
-
-/// The source name of poses resolved through the `/tf` tree.
-const TF_SOURCE: &str = "/tf";
 
 impl FlightReader {
     /// Open a log or bag with the default topics.
@@ -170,12 +162,9 @@ impl FlightReader {
             FlightInput::Pair(..) => TopicMap::default(),
             FlightInput::Log(_) => map,
         };
-        let tf = (map.body_a.is_some() || map.body_b.is_some()).then(|| TfTree::new(map.body_a.clone(), map.body_b.clone(), map.frame.clone()));
         Ok(FlightReader {
-            tf,
-            tf_out: Vec::new(),
+            bodies: BodyResolver::new(&map),
             finished: false,
-            error: None,
             only: None,
             notes: Vec::new(),
             raw: RawReader::open_input(input)?,
@@ -184,7 +173,6 @@ impl FlightReader {
             pending: VecDeque::new(),
             channels: Vec::new(),
             wrong_type_noted: HashMap::new(),
-            body_topics: HashMap::new(),
         })
     }
 
@@ -222,86 +210,24 @@ impl FlightReader {
     /// A `/tf` body's poses could not be expressed in the common frame (see
     /// [`crate::tf`]): how many, once the iterator has ended.
     pub fn tf_unresolved(&self) -> u64 {
-        self.tf.as_ref().map_or(0, TfTree::unresolved)
+        self.bodies.as_ref().map_or(0, BodyResolver::tf_unresolved)
     }
 
     /// The frame `/tf` bodies are expressed in, once known.
     pub fn tf_frame(&self) -> Option<&str> {
-        self.tf.as_ref().and_then(TfTree::frame)
+        self.bodies.as_ref().and_then(BodyResolver::tf_frame)
     }
 
     /// An error that ended the stream early (A and B with no common `/tf`
     /// frame); take it once the iterator has returned `None`.
     pub fn take_error(&mut self) -> Option<RecordError> {
-        self.error.take()
-    }
-
-    /// Whether `name`'s poses come from `topic` (the first topic that
-    /// carried the body: a bag with both `/tf` and NamedPoseArray would
-    /// otherwise give each pose twice; `/tf` and `/tf_static` count as one).
-    fn body_source(&mut self, name: &str, topic: &Arc<str>) -> bool {
-        let source = self.body_topics.entry(name.to_string()).or_insert_with(|| topic.clone());
-        Arc::ptr_eq(source, topic) || **source == **topic
-    }
-
-    fn push_bodies(&mut self, topic: &Arc<str>, log_time_ns: u64, message: &Message) {
-        let transforms: &[TransformStamped] = match message {
-            Message::Tf(tf) => &tf.transforms,
-            Message::Transform(t) => std::slice::from_ref(t),
-            Message::NamedPoses(a) => {
-                for p in &a.poses {
-                    let Some(stream) = self.map.stream_of_body(&p.name) else {
-                        continue;
-                    };
-                    if self.body_source(&p.name, topic) {
-                        let topic: Arc<str> = format!("{topic}#{}", p.name).into();
-                        let pose = PoseStamped { header: a.header.clone(), pose: p.pose };
-                        self.pending.push_back(Entry { topic, stream: Some(stream), log_time_ns, message: Message::Pose(pose) });
-                    }
-                }
-                return;
-            }
-            _ => return,
-        };
-        let Some(tree) = self.tf.as_mut() else { return };
-        let is_static = topic.ends_with("tf_static");
-        let mut out = std::mem::take(&mut self.tf_out);
-        for t in transforms {
-            if let Err(e) = tree.push(t, is_static, log_time_ns, &mut out) {
-                self.error = Some(RecordError::BadMessage { topic: topic.to_string(), what: e.to_string() });
-            }
-        }
-        self.emit_tf(&mut out);
-        self.tf_out = out;
-    }
-
-    /// Queue the poses the tree resolved, for bodies whose source is `/tf`.
-    fn emit_tf(&mut self, out: &mut Vec<BodyPose>) {
-        let tf_topic: Arc<str> = TF_SOURCE.into();
-        for p in out.drain(..) {
-            let name = match p.stream {
-                Stream::PoseA => self.map.body_a.clone(),
-                _ => self.map.body_b.clone(),
-            }
-            .unwrap_or_default();
-            if self.body_source(&name, &tf_topic) {
-                let topic: Arc<str> = format!("{TF_SOURCE}#{name}").into();
-                self.pending.push_back(Entry { topic, stream: Some(p.stream), log_time_ns: p.log_time_ns, message: Message::Pose(p.pose) });
-            }
-        }
+        self.bodies.as_mut().and_then(BodyResolver::take_error)
     }
 
     /// The stream has ended: flush the tree's last poses.
     fn finish_tf(&mut self) {
-        let Some(tree) = self.tf.as_mut() else { return };
-        let mut out = Vec::new();
-        if let Err(e) = tree.finish(&mut out) {
-            self.error = Some(RecordError::BadMessage { topic: TF_SOURCE.into(), what: e.to_string() });
-        }
-        let (n, frame) = (tree.unresolved(), tree.frame().unwrap_or("(none)").to_string());
-        self.emit_tf(&mut out);
-        if n > 0 {
-            tracing::warn!("{n} /tf body poses could not be expressed in frame {frame} (no transform of an ancestor around their stamps)");
+        if let Some(bodies) = self.bodies.as_mut() {
+            bodies.finish(&mut self.pending);
         }
     }
 }
@@ -322,7 +248,7 @@ impl FlightReader {
             if let Some(e) = self.pending.pop_front() {
                 return Some(e);
             }
-            if self.error.is_some() {
+            if self.bodies.as_ref().is_some_and(BodyResolver::failed) {
                 return None;
             }
             let Some(raw) = self.raw.next_raw() else {
@@ -356,8 +282,8 @@ impl FlightReader {
                     d.note(format!("topic {topic}: {e}"));
                 }
                 Ok(message) => {
-                    if self.tf.is_some() || self.map.body_a.is_some() || self.map.body_b.is_some() {
-                        self.push_bodies(&topic, log_time_ns, &message);
+                    if let Some(bodies) = self.bodies.as_mut() {
+                        bodies.push(&topic, log_time_ns, &message, &mut self.pending);
                     }
                     if stream.is_some() || self.all_topics {
                         return Some(Entry { topic, stream, log_time_ns, message });

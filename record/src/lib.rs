@@ -32,6 +32,7 @@
 //! [`cdr`], topic names in [`topics`].
 
 pub mod bag1;
+pub mod bodies;
 pub mod cdr;
 mod chunk;
 pub mod container;

@@ -10,10 +10,11 @@ use std::time::Duration;
 use anyhow::{Result, bail};
 use clap::Args;
 use live::{Discovery, LiveOptions, LiveReport};
-use record::Params;
+use record::{Params, TopicMap};
 use replay::ReferenceSource;
 
 use crate::cli::Global;
+use crate::cmd::pose_args::PoseArgs;
 use crate::cmd::rerun_args::RerunArgs;
 use crate::cmd::source_args::SourceArgs;
 use crate::config::FileConfig;
@@ -70,6 +71,8 @@ fn params(config: &replay::ReplayConfig, args: &RecordArgs, discovery: &Discover
         ("ros_domain_id", discovery.domain.to_string()),
         ("pose_a_topic", args.source.poses.pose_a.clone().unwrap_or_default()),
         ("pose_b_topic", args.source.poses.pose_b.clone().unwrap_or_default()),
+        ("body_a", args.source.poses.body_a.clone().unwrap_or_default()),
+        ("body_b", args.source.poses.body_b.clone().unwrap_or_default()),
         ("estimator", format!("{:?}", step.estimator).to_lowercase()),
         ("velocity_filter_hz", format!("{}", config.velocity_cutoff_hz)),
     ];
@@ -79,12 +82,37 @@ fn params(config: &replay::ReplayConfig, args: &RecordArgs, discovery: &Discover
 
 /// What the flags ask of the live side, checked.
 fn live_options(args: &RecordArgs) -> Result<(LiveOptions, Discovery)> {
-    let poses = &args.source.poses;
+    let (pose_a, pose_b, bodies) = pose_sources(&args.source.poses)?;
+    let discovery = Discovery::from_env(args.domain)?;
+    let options = LiveOptions {
+        discovery: discovery.clone(),
+        pose_a,
+        pose_b,
+        bodies,
+        wait: Duration::from_secs_f64(args.wait),
+        duration: args.duration.map(Duration::from_secs_f64),
+        publish: args.publish,
+        queue_capacity: args.queue.max(1),
+    };
+    Ok((options, discovery))
+}
+
+/// A's and B's pose topics, or (`--body-a/--body-b`) the bodies of `/tf`
+/// and `/poses` as the replay's topic map names them.
+fn pose_sources(poses: &PoseArgs) -> Result<(String, String, Option<TopicMap>)> {
     if poses.body_a.is_some() || poses.body_b.is_some() {
-        bail!("--body-a/--body-b: not supported with --ros2 yet: give the PoseStamped topics with --pose-a/--pose-b");
+        let (Some(a), Some(b)) = (&poses.body_a, &poses.body_b) else {
+            bail!("--body-a/--body-b: give both quadrotors' bodies (a /tf child frame or a /poses name each)");
+        };
+        if a == b {
+            bail!("--body-a and --body-b are both {a}: give each quadrotor its own body");
+        }
+        return Ok((String::new(), String::new(), Some(poses.apply(TopicMap::default()))));
     }
     let (Some(pose_a), Some(pose_b)) = (poses.pose_a.clone(), poses.pose_b.clone()) else {
-        bail!("--ros2 needs A's and B's pose topics: give --pose-a TOPIC --pose-b TOPIC (geometry_msgs/msg/PoseStamped)");
+        bail!(
+            "--ros2 needs A's and B's poses: give --pose-a TOPIC --pose-b TOPIC (geometry_msgs/msg/PoseStamped) or --body-a NAME --body-b NAME (/tf, /poses)"
+        );
     };
     for (flag, topic) in [("--pose-a", &pose_a), ("--pose-b", &pose_b)] {
         live::names::check_topic(flag, topic).map_err(anyhow::Error::msg)?;
@@ -92,17 +120,7 @@ fn live_options(args: &RecordArgs) -> Result<(LiveOptions, Discovery)> {
     if pose_a == pose_b {
         bail!("--pose-a and --pose-b are both {pose_a}: give each quadrotor its own topic");
     }
-    let discovery = Discovery::from_env(args.domain)?;
-    let options = LiveOptions {
-        discovery: discovery.clone(),
-        pose_a,
-        pose_b,
-        wait: Duration::from_secs_f64(args.wait),
-        duration: args.duration.map(Duration::from_secs_f64),
-        publish: args.publish,
-        queue_capacity: args.queue.max(1),
-    };
-    Ok((options, discovery))
+    Ok((pose_a, pose_b, None))
 }
 
 pub fn run(args: RecordArgs, global: &Global) -> Result<()> {

@@ -166,7 +166,7 @@ pub fn catbench_live() -> Command {
 }
 
 /// `catbench record --ros2` of the lab's flight on `domain` into `out`.
-fn record(domain: u16, out: &Path, extra: &[&str]) -> Proc {
+pub fn record(domain: u16, out: &Path, extra: &[&str]) -> Proc {
     let mut cmd = catbench_live();
     cmd.args(["record", "--ros2", "-o"]).arg(out);
     cmd.args(["--pose-a", "/cf1/pose", "--pose-b", "/cf2/pose", "--reference", "hover", "--cable-length", "2", "--cable-mass", "0.056"]);
@@ -175,19 +175,19 @@ fn record(domain: u16, out: &Path, extra: &[&str]) -> Proc {
 }
 
 /// Every message of a log as JSON (mcap + mcap-ros2-support; floats as bits).
-fn decode(py: &Path, log: &Path) -> Vec<Value> {
+pub fn decode(py: &Path, log: &Path) -> Vec<Value> {
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/python/record_decode.py");
     let out = Command::new(py).arg(script).arg("mcap").arg(log).output().unwrap();
     assert!(out.status.success(), "record_decode {}: {}", log.display(), text(&out.stderr));
     text(&out.stdout).lines().map(|l| serde_json::from_str(l).unwrap()).collect()
 }
 
-fn stamp_ns(header: &Value) -> i64 {
+pub fn stamp_ns(header: &Value) -> i64 {
     header["stamp"]["sec"].as_i64().unwrap() * 1_000_000_000 + header["stamp"]["nanosec"].as_i64().unwrap()
 }
 
 /// The poses on `topic` as the lab writes them: (stamp, frame, 7 float bit patterns).
-fn poses(log: &[Value], topic: &str) -> Vec<(i64, String, Vec<u64>)> {
+pub fn poses(log: &[Value], topic: &str) -> Vec<(i64, String, Vec<u64>)> {
     log.iter()
         .filter(|m| m["topic"] == topic)
         .map(|m| {
@@ -199,7 +199,7 @@ fn poses(log: &[Value], topic: &str) -> Vec<(i64, String, Vec<u64>)> {
 }
 
 /// The points on `topic`: (stamp, 3 float bit patterns).
-fn points(log: &[Value], topic: &str) -> Vec<(i64, Vec<u64>)> {
+pub fn points(log: &[Value], topic: &str) -> Vec<(i64, Vec<u64>)> {
     log.iter()
         .filter(|m| m["topic"] == topic)
         .map(|m| {
@@ -210,7 +210,7 @@ fn points(log: &[Value], topic: &str) -> Vec<(i64, Vec<u64>)> {
 }
 
 /// The lab's published poses of one quadrotor, as `poses` gives them.
-fn published(lab_out: &Value, which: &str) -> Vec<(i64, String, Vec<u64>)> {
+pub fn published(lab_out: &Value, which: &str) -> Vec<(i64, String, Vec<u64>)> {
     lab_out["published"][which]
         .as_array()
         .unwrap()
@@ -225,7 +225,7 @@ fn published(lab_out: &Value, which: &str) -> Vec<(i64, String, Vec<u64>)> {
         .collect()
 }
 
-fn received(lab_out: &Value) -> Vec<(i64, Vec<u64>)> {
+pub fn received(lab_out: &Value) -> Vec<(i64, Vec<u64>)> {
     lab_out["received"]
         .as_array()
         .unwrap()
@@ -235,7 +235,7 @@ fn received(lab_out: &Value) -> Vec<(i64, Vec<u64>)> {
 }
 
 /// The number after `key` in catbench's summary line of quadrotor `quad`.
-fn summary_count(stdout: &str, quad: &str, key: &str) -> u64 {
+pub fn summary_count(stdout: &str, quad: &str, key: &str) -> u64 {
     let line = stdout.lines().find(|l| l.trim_start().starts_with(&format!("{quad} "))).unwrap_or_else(|| panic!("no line for {quad} in {stdout}"));
     let before = line.split(key).next().unwrap_or_else(|| panic!("no {key:?} in {line}"));
     before
@@ -275,7 +275,7 @@ fn fly(py: &Path, domain: u16, dir: &Path, count: usize, faults: bool) -> (Strin
 /// What Cyclone heard back against the logged estimate: all of it, in
 /// order, bit for bit; or, when catbench counted publications dropped by a
 /// full send window, a subsequence of it with every missing one counted.
-fn check_received(lab_out: &Value, live: &[(i64, Vec<u64>)], report: &str) {
+pub fn check_received(lab_out: &Value, live: &[(i64, Vec<u64>)], report: &str) {
     let got = received(lab_out);
     let line = report.lines().find(|l| l.trim_start().starts_with("published ")).unwrap_or_else(|| panic!("no publish line in {report}"));
     let number = |after: &str| -> u64 {

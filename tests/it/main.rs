@@ -14,6 +14,7 @@ use rerun_support::python_support;
 mod architecture;
 mod interrupt_cli;
 mod live_dds;
+mod live_dds_bodies;
 mod marker_python;
 mod record_import;
 mod regress_closed_loop;

@@ -20,6 +20,14 @@ usage:
       --faults also sends, on A's topic: a truncated sample (a writer of a
       shorter type under PoseStamped's name), a NaN pose and a pose whose
       stamp goes backwards.
+  dds_lab.py bodies OUT.json --via tf|poses --count N [--rate HZ] [--listen TOPIC] [--domain D]
+      Three bodies (cf1, cf2, cf3) in one message per stamp, as
+      motion_capture_tracking publishes them: tf2_msgs/msg/TFMessage on /tf
+      (world → cfN, reliable) or Crazyswarm2's NamedPoseArray on /poses
+      (best-effort). Prints `matched`, waits for `go`, publishes, prints
+      `published` (and, with --listen, `received` as for `flight`); ends
+      on EOF of stdin, writing OUT.json: each message's CDR as Cyclone
+      serialized it (hex), and the lowest points received.
   dds_lab.py wrong-type TOPIC [--domain D]
       Publishes PointStamped on TOPIC until EOF of stdin (prints `matched`
       when a reader matches).
@@ -43,7 +51,7 @@ from cyclonedds.core import Policy, Qos
 from cyclonedds.domain import DomainParticipant
 from cyclonedds.idl import IdlStruct
 from cyclonedds.idl import annotations as annotate
-from cyclonedds.idl.types import float64, int32, uint32
+from cyclonedds.idl.types import float64, int32, sequence, uint32
 from cyclonedds.pub import DataWriter
 from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
@@ -99,6 +107,49 @@ class PoseStamped(IdlStruct, typename="geometry_msgs::msg::dds_::PoseStamped_"):
 class PointStamped(IdlStruct, typename="geometry_msgs::msg::dds_::PointStamped_"):
     header: Header
     point: Point
+
+
+@dataclass
+@annotate.final
+class Vector3(IdlStruct, typename="geometry_msgs::msg::dds_::Vector3_"):
+    x: float64
+    y: float64
+    z: float64
+
+
+@dataclass
+@annotate.final
+class Transform(IdlStruct, typename="geometry_msgs::msg::dds_::Transform_"):
+    translation: Vector3
+    rotation: Quaternion
+
+
+@dataclass
+@annotate.final
+class TransformStamped(IdlStruct, typename="geometry_msgs::msg::dds_::TransformStamped_"):
+    header: Header
+    child_frame_id: str
+    transform: Transform
+
+
+@dataclass
+@annotate.final
+class TFMessage(IdlStruct, typename="tf2_msgs::msg::dds_::TFMessage_"):
+    transforms: sequence[TransformStamped]
+
+
+@dataclass
+@annotate.final
+class NamedPose(IdlStruct, typename="motion_capture_tracking_interfaces::msg::dds_::NamedPose_"):
+    name: str
+    pose: Pose
+
+
+@dataclass
+@annotate.final
+class NamedPoseArray(IdlStruct, typename="motion_capture_tracking_interfaces::msg::dds_::NamedPoseArray_"):
+    header: Header
+    poses: sequence[NamedPose]
 
 
 @dataclass
@@ -269,6 +320,66 @@ def flight(args):
         json.dump({"published": published, "faults": faults, "received": received}, f)
 
 
+def body_message(via, k, stamp_ns):
+    """One message of cf1, cf2 (A's and B's poses of the flight) and cf3 at one stamp."""
+    poses = {name: pose_at(k, which, stamp_ns).pose for name, which in (("cf1", "a"), ("cf2", "b"), ("cf3", "b"))}
+    poses["cf3"].position.x += 5.0
+    if via == "poses":
+        return NamedPoseArray(header=stamped(stamp_ns, "world"), poses=[NamedPose(name=n, pose=p) for n, p in poses.items()])
+    transforms = []
+    for n, p in poses.items():
+        t = Transform(translation=Vector3(x=p.position.x, y=p.position.y, z=p.position.z), rotation=p.orientation)
+        transforms.append(TransformStamped(header=stamped(stamp_ns, "world"), child_frame_id=n, transform=t))
+    return TFMessage(transforms=transforms)
+
+
+def bodies(args):
+    dp = DomainParticipant(args.domain)
+    topic, ty, qos = ("/tf", TFMessage, RELIABLE) if args.via == "tf" else ("/poses", NamedPoseArray, BEST_EFFORT)
+    w = DataWriter(dp, dds_topic(dp, topic, ty), qos=qos)
+    entities, listener = [w], None
+    if args.listen:
+        reader = DataReader(dp, dds_topic(dp, args.listen, PointStamped), qos=RELIABLE)
+        entities.append(reader)
+        listener = Listener(reader, point_json)
+    wait_matched(entities)
+    say("matched")
+    if stdin_line() != "go":
+        return
+    period_ns = int(1e9 / args.rate)
+    t0 = time.time_ns() // 1_000_000 * 1_000_000
+    published = {"cdr": []}
+    start = time.monotonic_ns()
+    for k in range(args.count):
+        while time.monotonic_ns() < start + k * period_ns:
+            time.sleep(min(0.001, max(0.0, (start + k * period_ns - time.monotonic_ns()) / 1e9)))
+        stamp = t0 + k * period_ns
+        m = body_message(args.via, k, stamp)
+        w.write(m)
+        published["cdr"].append(m.serialize().hex())
+    if args.via == "tf":
+        w.wait_for_acks(1_000_000_000)
+    say("published")
+    received = []
+    if listener is not None:
+        last = t0 + (args.count - 2) * period_ns
+        deadline = time.monotonic() + MATCH_TIMEOUT_S
+        while time.monotonic() < deadline and not any(p["stamp_ns"] >= last for p in listener.items()):
+            time.sleep(0.005)  # poll interval of the received list
+        say("received")
+    while sys.stdin.readline():
+        pass
+    if listener is not None:
+        end = time.monotonic() + 0.5
+        while time.monotonic() < end and len(listener.items()) < args.count:
+            time.sleep(0.01)  # poll interval: what catbench flushed on exit
+        listener.stop = True
+        listener.thread.join()
+        received = listener.items()
+    with open(args.out, "w") as f:
+        json.dump({"published": published, "topic": topic, "received": received}, f)
+
+
 def wrong_type(args):
     dp = DomainParticipant(args.domain)
     w = DataWriter(dp, dds_topic(dp, args.topic, PointStamped), qos=RELIABLE)
@@ -315,6 +426,13 @@ def main():
     f.add_argument("--faults", action="store_true")
     f.add_argument("--listen")
     f.add_argument("--domain", type=int, default=0)
+    bo = sub.add_parser("bodies")
+    bo.add_argument("out")
+    bo.add_argument("--via", choices=["tf", "poses"], required=True)
+    bo.add_argument("--count", type=int, required=True)
+    bo.add_argument("--rate", type=float, default=200.0)
+    bo.add_argument("--listen")
+    bo.add_argument("--domain", type=int, default=0)
     w = sub.add_parser("wrong-type")
     w.add_argument("topic")
     w.add_argument("--domain", type=int, default=0)
@@ -325,7 +443,7 @@ def main():
     li.add_argument("--domain", type=int, default=0)
     li.add_argument("--best-effort", action="store_true")
     args = parser.parse_args()
-    {"flight": flight, "wrong-type": wrong_type, "listen": listen}[args.mode](args)
+    {"flight": flight, "bodies": bodies, "wrong-type": wrong_type, "listen": listen}[args.mode](args)
 
 
 if __name__ == "__main__":
