@@ -8,8 +8,8 @@ use std::collections::VecDeque;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::sync::atomic::AtomicBool;
-use std::time::Duration;
+use std::sync::atomic::{AtomicBool, AtomicU64};
+use std::time::{Duration, Instant};
 
 use record::{Params, RecordStats, Recorder, RecorderOptions, TopicMap};
 use replay::{ReferenceSource, ReplayConfig, RunSummary, Sink};
@@ -156,6 +156,9 @@ pub fn record<S: Sink + ?Sized>(
     let domain = options.discovery.domain;
     let participant = Participant::join(&options.discovery)?;
     let (inlet, outlet) = inlet::queue(options.queue_capacity);
+    // The writers of --publish exist before the wait, so the lab's subscribers can match them meanwhile.
+    let clock = (Arc::new(AtomicU64::new(0)), Instant::now());
+    let mut publish = options.publish.then(|| participant.publisher(clock.clone())).transpose()?;
     let (topics, listener, waiting) = listen(options, &participant, inlet, &outlet, &stop)?;
     let log_err = |source| LiveError::Log { path: output.to_path_buf(), source };
     let recorder = Arc::new(Recorder::create(output, params, RecorderOptions::default()).map_err(log_err)?);
@@ -164,8 +167,11 @@ pub fn record<S: Sink + ?Sized>(
         ReferenceSource::Logged => None,
     };
     let bodies = options.bodies.as_ref().and_then(LiveBodies::new);
-    let mut source = LiveSource::new(outlet, recorder.clone(), stop).with_reference(reference).with_duration(options.duration).with_bodies(bodies, waiting);
-    let mut publish = options.publish.then(|| participant.publisher(source.arrival_clock())).transpose()?;
+    let mut source = LiveSource::new(outlet, recorder.clone(), stop)
+        .with_reference(reference)
+        .with_duration(options.duration)
+        .with_bodies(bodies, waiting)
+        .with_arrival_clock(clock);
     let mut log = LogSink::new(recorder.clone());
     let summary = replay::run(&mut source, &config, &mut (&mut log, &mut publish, sinks), progress);
     drop(listener);

@@ -139,6 +139,12 @@ impl LiveSource {
         self
     }
 
+    /// Count arrivals on `clock` (the shared ns counter, its epoch), one made before the source.
+    pub fn with_arrival_clock(mut self, clock: (Arc<AtomicU64>, Instant)) -> Self {
+        (self.last_arrival, self.epoch) = clock;
+        self
+    }
+
     /// End after `duration`, from now.
     pub fn with_duration(mut self, duration: Option<Duration>) -> Self {
         self.deadline = duration.map(|d| Instant::now() + d);
