@@ -49,7 +49,7 @@ pub fn wait_for_bodies(outlet: &Outlet, map: &TopicMap, wait: Duration, stop: &A
         let left = deadline.saturating_duration_since(Instant::now());
         if stop.load(Ordering::Relaxed) || left.is_zero() {
             let (flag, body) = &bodies[usize::from(seen[0])];
-            return Err(LiveError::NoBody { flag: *flag, body: body.clone(), domain, waited_s: wait.as_secs_f64() });
+            return Err(LiveError::NoBody { flag, body: body.clone(), domain, waited_s: wait.as_secs_f64() });
         }
         let a = match outlet.recv_timeout(left.min(Duration::from_millis(50))) {
             Ok(a) => a,
@@ -110,7 +110,7 @@ mod tests {
     use crate::inlet;
 
     fn tf_arrival(children: &[&str]) -> Arrival {
-        let transforms = children.iter().map(|c| TransformStamped::from_pose(Header::new(1_000, "world"), c, &Pose::default())).collect();
+        let transforms = children.iter().map(|c| TransformStamped::from_pose(Header::new(1_000, "world"), *c, &Pose::default())).collect();
         let payload = record::cdr::encode(&TfMessage { transforms }).unwrap();
         Arrival { stream: LiveStream::Tf, payload, received_ns: 1, at: Instant::now() }
     }
