@@ -143,19 +143,9 @@ impl Participant {
             .map_err(|e| dds_err(self.domain, format!("{ros_topic}: {e}")))
     }
 
-    /// Subscribe to A's and B's PoseStamped topics; their samples go to `inlet` from a thread of their own.
-    pub fn listen(&self, topics: &[String; 2], inlet: Inlet) -> Result<Listener, LiveError> {
-        let streams: Vec<(LiveStream, &str)> = LiveStream::ALL.into_iter().zip(topics.iter().map(String::as_str)).collect();
-        self.listen_to(&streams, inlet)
-    }
-
-    /// Subscribe to `/tf`, `/tf_static` and `/poses`, which carry named bodies.
-    pub fn listen_bodies(&self, inlet: Inlet) -> Result<Listener, LiveError> {
-        let streams: Vec<(LiveStream, &str)> = LiveStream::BODIES.into_iter().filter_map(|s| Some((s, s.body_topic()?))).collect();
-        self.listen_to(&streams, inlet)
-    }
-
-    fn listen_to(&self, streams: &[(LiveStream, &str)], inlet: Inlet) -> Result<Listener, LiveError> {
+    /// Subscribe to each (stream, ROS 2 topic) of `streams`, the stream's
+    /// type; their samples go to `inlet` from a thread of their own.
+    pub fn listen(&self, streams: &[(LiveStream, &str)], inlet: Inlet) -> Result<Listener, LiveError> {
         let subscriber = self.dp.create_subscriber(&QosPolicyBuilder::new().build()).map_err(|e| dds_err(self.domain, e))?;
         let mut readers = Vec::new();
         for &(stream, topic) in streams {
@@ -176,7 +166,7 @@ impl Participant {
     /// Until each topic has a publisher of PoseStamped, `wait` is up, or `stop`
     /// is set. A topic with none names itself and the domain; one published
     /// with another type names both types.
-    pub fn wait_for_publishers(&self, topics: &[String; 2], wait: Duration, stop: &AtomicBool) -> Result<(), LiveError> {
+    pub fn wait_for_publishers(&self, topics: &[String], wait: Duration, stop: &AtomicBool) -> Result<(), LiveError> {
         let expected = dds_type(msg::PoseStamped::TYPE);
         let deadline = Instant::now() + wait;
         loop {

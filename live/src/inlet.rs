@@ -13,6 +13,9 @@ use crossbeam_channel::{Receiver, RecvTimeoutError, Sender, TrySendError};
 /// Samples the queue holds before it drops: 20 s of two 200 Hz streams.
 pub const DEFAULT_CAPACITY: usize = 8192;
 
+/// How many kinds of [`LiveStream`] there are (the length of per-stream counters).
+pub const COUNT: usize = 7;
+
 /// The live streams a recording subscribes to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum LiveStream {
@@ -26,12 +29,21 @@ pub enum LiveStream {
     TfStatic,
     /// `/poses`, Crazyswarm2's NamedPoseArray (`--body-a/--body-b`: names).
     NamedPoses,
+    /// The lab planner's PoseStamped setpoints of A (`--setpoint-a`).
+    SetpointA,
+    /// The lab planner's PoseStamped setpoints of B (`--setpoint-b`).
+    SetpointB,
 }
 
 impl LiveStream {
     pub const ALL: [LiveStream; 2] = [LiveStream::PoseA, LiveStream::PoseB];
     /// The streams that carry named bodies.
     pub const BODIES: [LiveStream; 3] = [LiveStream::Tf, LiveStream::TfStatic, LiveStream::NamedPoses];
+    /// The planner's setpoints of A and B.
+    pub const SETPOINTS: [LiveStream; 2] = [LiveStream::SetpointA, LiveStream::SetpointB];
+    /// Every stream, in [`LiveStream::index`] order.
+    pub const EVERY: [LiveStream; COUNT] =
+        [LiveStream::PoseA, LiveStream::PoseB, LiveStream::Tf, LiveStream::TfStatic, LiveStream::NamedPoses, LiveStream::SetpointA, LiveStream::SetpointB];
 
     /// Index into per-stream counters.
     pub fn index(self) -> usize {
@@ -41,6 +53,8 @@ impl LiveStream {
             LiveStream::Tf => 2,
             LiveStream::TfStatic => 3,
             LiveStream::NamedPoses => 4,
+            LiveStream::SetpointA => 5,
+            LiveStream::SetpointB => 6,
         }
     }
 
@@ -49,6 +63,8 @@ impl LiveStream {
         match self {
             LiveStream::PoseA => "A",
             LiveStream::PoseB => "B",
+            LiveStream::SetpointA => "A setpoint",
+            LiveStream::SetpointB => "B setpoint",
             s => s.body_topic().unwrap_or_default(),
         }
     }
@@ -99,7 +115,7 @@ pub struct StreamCounts {
 /// Every counter of the network side.
 #[derive(Debug, Default)]
 pub struct InletCounts {
-    pub streams: [StreamCounts; 5],
+    pub streams: [StreamCounts; COUNT],
 }
 
 impl InletCounts {

@@ -20,6 +20,7 @@
 //! - [`log_sink`]: each frame's estimate into the log;
 //! - [`latency`]: arrival → publication, per frame;
 //! - [`recording`]: [`record`], the whole flight;
+//! - [`planner`]: the lab planner's setpoints and the desired catenary between them;
 //! - [`play`]: a log's poses published at their recorded pace (`catbench play --ros2`).
 //!
 //! DDS (RustDDS) lives here and in the binary only, so no other crate
@@ -32,6 +33,7 @@ pub mod inlet;
 pub mod latency;
 pub mod log_sink;
 pub mod names;
+pub mod planner;
 pub mod play;
 pub mod recording;
 pub mod sample;

@@ -3,8 +3,9 @@
 //! `/catenary/state` (with its curve), `/catenary/marker` (the same curve
 //! as a `visualization_msgs/msg/Marker` line strip), `/catenary/lowest_point`,
 //! `/catenary/lowest_point_desired`, `/catenary/lowest_point_covariance`
-//! and the quadrotors' setpoints `/cf_a|b/setpoint`, each stamped with the
-//! sample's mocap stamp, logged at the time it was computed.
+//! and the quadrotors' setpoints `/cf_a|b/setpoint` (unless the lab's
+//! planner gives them: the source logs those as they come), each stamped
+//! with the sample's mocap stamp, logged at the time it was computed.
 //!
 //! The re-run controller's outputs are not logged on `/cf_a|b/control`:
 //! those topics hold what the flight's own controller commanded, and the
@@ -22,13 +23,21 @@ use replay::{CONTINUE, Flow, Frame, Sink, SinkError};
 pub struct LogSink {
     recorder: Arc<Recorder>,
     curve: Vec<catenary::Vec3>,
+    /// Whether to write the setpoints mapped from the desired catenary.
+    quad_setpoints: bool,
     /// Messages the recorder's queue dropped.
     pub dropped: u64,
 }
 
 impl LogSink {
     pub fn new(recorder: Arc<Recorder>) -> LogSink {
-        LogSink { recorder, curve: Vec::with_capacity(CURVE_POINTS + 2), dropped: 0 }
+        LogSink { recorder, curve: Vec::with_capacity(CURVE_POINTS + 2), quad_setpoints: true, dropped: 0 }
+    }
+
+    /// Leave `/cf_a|b/setpoint` to the planner's setpoints (`--setpoint-a/--setpoint-b`).
+    pub fn without_quad_setpoints(mut self) -> LogSink {
+        self.quad_setpoints = false;
+        self
     }
 
     fn log<T: RosMessage>(&mut self, topic: &str, m: &T, log_time: u64) -> Result<(), SinkError> {
@@ -59,8 +68,10 @@ impl Sink for LogSink {
         if let Some(cov) = &f.uncertainty.covariance {
             self.log(topics::LOWEST_POINT_COVARIANCE, &msg::PoseWithCovarianceStamped::point(h(), f.estimate.lowest_point, cov), t)?;
         }
-        self.log(topics::SETPOINT_A, &msg::QuadSetpoint::new(h(), &f.setpoint_a), t)?;
-        self.log(topics::SETPOINT_B, &msg::QuadSetpoint::new(h(), &f.setpoint_b), t)?;
+        if self.quad_setpoints {
+            self.log(topics::SETPOINT_A, &msg::QuadSetpoint::new(h(), &f.setpoint_a), t)?;
+            self.log(topics::SETPOINT_B, &msg::QuadSetpoint::new(h(), &f.setpoint_b), t)?;
+        }
         Ok(CONTINUE)
     }
 }

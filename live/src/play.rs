@@ -3,6 +3,9 @@
 //! log time, the time they were received), so a lab can test its live
 //! chain without flying. `--rate` scales the pace; `--loop` starts over,
 //! each pass's stamps shifted by the log's span so they keep going forward.
+//! With setpoint topics, the log's quadrotor setpoints (`/cf_a|b/setpoint`)
+//! go out too, in their place among the poses, as PoseStamped (position,
+//! and the rotation by their yaw): what a lab's planner publishes.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -21,6 +24,8 @@ pub struct PlayOptions {
     /// The ROS 2 topics A's and B's poses go out on.
     pub topic_a: String,
     pub topic_b: String,
+    /// The ROS 2 topics A's and B's setpoints go out on (`None`: not published).
+    pub setpoint_topics: Option<[String; 2]>,
     /// Speed: 2 plays twice as fast as recorded.
     pub rate: f64,
     /// Start over at the end, until stopped.
@@ -34,6 +39,8 @@ pub struct PlayOptions {
 pub struct PlayReport {
     /// Poses of A and B published.
     pub published: [u64; 2],
+    /// Setpoints of A and B published.
+    pub setpoints: [u64; 2],
     /// Passes over the log started.
     pub passes: u64,
     /// Stopped by Ctrl-C or SIGTERM.
@@ -43,8 +50,10 @@ pub struct PlayReport {
 /// Publish `input`'s poses (topics mapped by `map`); see the module doc.
 pub fn play(input: &FlightInput, map: TopicMap, options: &PlayOptions, stop: &AtomicBool, progress: &mut dyn FnMut(u64)) -> Result<PlayReport, LiveError> {
     let participant = Participant::join(&options.discovery)?;
-    let writers = [participant.pose_writer(&options.topic_a)?, participant.pose_writer(&options.topic_b)?];
-    wait_for_subscribers(&participant, &[&options.topic_a, &options.topic_b], options.wait, stop);
+    let mut topics = vec![&options.topic_a, &options.topic_b];
+    topics.extend(options.setpoint_topics.iter().flatten());
+    let writers = topics.iter().map(|t| participant.pose_writer(t)).collect::<Result<Vec<_>, _>>()?;
+    wait_for_subscribers(&participant, &topics, options.wait, stop);
     let mut report = PlayReport::default();
     let mut shift_ns = 0i64;
     loop {
@@ -80,7 +89,7 @@ fn one_pass(
     input: &FlightInput,
     map: &TopicMap,
     options: &PlayOptions,
-    writers: &[RawWriter; 2],
+    writers: &[RawWriter],
     shift_ns: i64,
     stop: &AtomicBool,
     report: &mut PlayReport,
@@ -88,7 +97,9 @@ fn one_pass(
 ) -> Result<Option<i64>, LiveError> {
     let log_err = |source| LiveError::Log { path: input.path().to_path_buf(), source };
     let reader = FlightReader::open_input(input, map.clone()).map_err(log_err)?;
-    let mut reader = reader.only_streams(&[Stream::PoseA, Stream::PoseB]);
+    let streams: &[Stream] =
+        if writers.len() == 4 { &[Stream::PoseA, Stream::PoseB, Stream::SetpointA, Stream::SetpointB] } else { &[Stream::PoseA, Stream::PoseB] };
+    let mut reader = reader.only_streams(streams);
     let start = Instant::now();
     let (mut first_log, mut stamps) = (None::<u64>, None::<(i64, i64)>);
     let mut buf = Vec::with_capacity(256);
@@ -98,6 +109,9 @@ fn one_pass(
         }
         let log_time = entry.log_time_ns;
         let Some((which, mut pose)) = pose_of(entry) else { continue };
+        if which >= writers.len() {
+            continue;
+        }
         let first = *first_log.get_or_insert(log_time);
         let due = start + Duration::from_secs_f64(log_time.saturating_sub(first) as f64 * 1e-9 / options.rate);
         sleep_until(due, stop);
@@ -107,8 +121,11 @@ fn one_pass(
         buf.clear();
         record::cdr::encode_into(&pose, &mut buf).map_err(log_err)?;
         writers[which].write(&buf)?;
-        report.published[which] += 1;
-        progress(report.published[0] + report.published[1]);
+        match which {
+            0 | 1 => report.published[which] += 1,
+            _ => report.setpoints[which - 2] += 1,
+        }
+        progress(report.published[0] + report.published[1] + report.setpoints[0] + report.setpoints[1]);
     }
     if let Some(e) = reader.take_error() {
         return Err(log_err(e));
@@ -117,11 +134,13 @@ fn one_pass(
     Ok(stamps.map(|(lo, hi)| hi - lo + 10_000_000))
 }
 
-/// A's (0) or B's (1) pose in an entry.
+/// A's (0) or B's (1) pose, or A's (2) or B's (3) setpoint as a pose, in an entry.
 fn pose_of(entry: Entry) -> Option<(usize, PoseStamped)> {
     match (entry.stream?, entry.message) {
         (Stream::PoseA, Message::Pose(p)) => Some((0, p)),
         (Stream::PoseB, Message::Pose(p)) => Some((1, p)),
+        (Stream::SetpointA, Message::QuadSetpoint(s)) => Some((2, PoseStamped::from_setpoint(&s))),
+        (Stream::SetpointB, Message::QuadSetpoint(s)) => Some((3, PoseStamped::from_setpoint(&s))),
         _ => None,
     }
 }

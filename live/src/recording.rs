@@ -20,6 +20,7 @@ use crate::discovery::{Discovery, DiscoveryError};
 use crate::inlet::{self, LiveStream};
 use crate::latency::Latency;
 use crate::log_sink::LogSink;
+use crate::planner::PlannerSetpoints;
 use crate::source::{Ended, LiveSource, SourceCounts};
 
 /// What a live recording listens to and how long.
@@ -32,6 +33,9 @@ pub struct LiveOptions {
     /// `--body-a/--body-b` (and `--frame`): the bodies of `/tf`, `/tf_static`
     /// and `/poses` instead of the pose topics.
     pub bodies: Option<TopicMap>,
+    /// `--setpoint-a/--setpoint-b`: the lab planner's PoseStamped setpoint
+    /// topics of A and B, the desired catenary between them (`crate::planner`).
+    pub setpoints: Option<[String; 2]>,
     /// How long a pose topic may take to appear.
     pub wait: Duration,
     /// Record this long, then stop (`None`: until the stop flag).
@@ -72,9 +76,9 @@ pub enum LiveError {
 pub struct LiveReport {
     pub summary: RunSummary,
     pub source: SourceCounts,
-    /// Per live stream (A, B, `/tf`, `/tf_static`, `/poses`): taken from DDS,
-    /// dropped by the full queue, lost on the way (sequence gaps).
-    pub inlet: [(u64, u64, u64); 5],
+    /// Per live stream ([`LiveStream::index`]): taken from DDS, dropped by
+    /// the full queue, lost on the way (sequence gaps).
+    pub inlet: [(u64, u64, u64); inlet::COUNT],
     pub recorder: RecordStats,
     pub ended: Option<Ended>,
     /// Arrival → publication, when publishing.
@@ -87,6 +91,8 @@ pub struct LiveReport {
     pub topics: [String; 2],
     /// Whether the poses came from named bodies.
     pub bodies: bool,
+    /// The planner's setpoint topics of A and B, if the flight followed them.
+    pub setpoints: Option<[String; 2]>,
     pub domain: u16,
 }
 
@@ -123,6 +129,9 @@ impl LiveReport {
                 ));
             }
         }
+        if let Some(topics) = &self.setpoints {
+            lines.extend(self.describe_setpoints(topics));
+        }
         lines.push(format!("  samples skipped (kept out of the estimate): {skipped}"));
         lines.push(format!("  estimator failures: {}", self.summary.counts.get(replay::SkipReason::ModelFailed)));
         let r = &self.recorder;
@@ -136,6 +145,28 @@ impl LiveReport {
             ));
         }
         lines.join("\n")
+    }
+
+    /// The planner's setpoints: what came per quadrotor, and the desired catenaries they gave.
+    fn describe_setpoints(&self, topics: &[String; 2]) -> Vec<String> {
+        let p = &self.source.planner;
+        let mut lines: Vec<String> = LiveStream::SETPOINTS
+            .into_iter()
+            .zip(topics)
+            .enumerate()
+            .map(|(i, (s, topic))| {
+                let (received, queue_dropped, lost) = self.inlet[s.index()];
+                format!(
+                    "  {} {topic}: {} held of {received} received; {} kept out (not finite, or older than the held one); {} malformed; {queue_dropped} dropped (queue full); {lost} lost in transit",
+                    s.quad(),
+                    p.taken[i],
+                    p.rejected[i],
+                    self.source.malformed[s.index()],
+                )
+            })
+            .collect();
+        lines.push(format!("  desired catenaries from the planner's setpoints: {}; {} with no cable between the setpoints", self.source.setpoints, p.failures));
+        lines
     }
 }
 
@@ -173,6 +204,10 @@ pub fn record<S: Sink + ?Sized>(
         .with_bodies(bodies, waiting)
         .with_arrival_clock(clock);
     let mut log = LogSink::new(recorder.clone());
+    if options.setpoints.is_some() {
+        source = source.with_planner(PlannerSetpoints::new(&config));
+        log = log.without_quad_setpoints();
+    }
     let summary = replay::run(&mut source, &config, &mut (&mut log, &mut publish, sinks), progress);
     drop(listener);
     let inlet_counts = source.inlet_counts().clone();
@@ -189,7 +224,7 @@ pub fn record<S: Sink + ?Sized>(
     Ok(LiveReport {
         summary,
         source: counts,
-        inlet: [LiveStream::PoseA, LiveStream::PoseB, LiveStream::Tf, LiveStream::TfStatic, LiveStream::NamedPoses].map(|s| inlet_counts.get(s)),
+        inlet: LiveStream::EVERY.map(|s| inlet_counts.get(s)),
         recorder: stats,
         ended,
         latency,
@@ -197,12 +232,14 @@ pub fn record<S: Sink + ?Sized>(
         publish_dropped,
         topics,
         bodies: options.bodies.is_some(),
+        setpoints: options.setpoints.clone(),
         domain,
     })
 }
 
 /// Subscribe to the pose topics (and wait for their publishers) or to the
-/// body topics (and wait for both bodies, keeping the samples taken).
+/// body topics (and wait for both bodies, keeping the samples taken), and
+/// to the planner's setpoint topics (and wait for their publishers).
 fn listen(
     options: &LiveOptions,
     participant: &Participant,
@@ -210,14 +247,24 @@ fn listen(
     outlet: &inlet::Outlet,
     stop: &AtomicBool,
 ) -> Result<([String; 2], Listener, VecDeque<inlet::Arrival>), LiveError> {
+    let setpoints: Vec<(LiveStream, &str)> =
+        options.setpoints.iter().flat_map(|t| LiveStream::SETPOINTS.into_iter().zip(t.iter().map(String::as_str))).collect();
+    let setpoint_topics: Vec<String> = setpoints.iter().map(|(_, t)| t.to_string()).collect();
     if let Some(map) = &options.bodies {
-        let listener = participant.listen_bodies(inlet)?;
+        let mut streams: Vec<(LiveStream, &str)> = LiveStream::BODIES.into_iter().filter_map(|s| Some((s, s.body_topic()?))).collect();
+        streams.extend_from_slice(&setpoints);
+        let listener = participant.listen(&streams, inlet)?;
         let waiting = wait_for_bodies(outlet, map, options.wait, stop, options.discovery.domain, options.queue_capacity)?;
+        participant.wait_for_publishers(&setpoint_topics, options.wait, stop)?;
         let topics = [map.body_a.clone().unwrap_or_default(), map.body_b.clone().unwrap_or_default()];
         return Ok((topics, listener, waiting));
     }
     let topics = [options.pose_a.clone(), options.pose_b.clone()];
-    let listener = participant.listen(&topics, inlet)?;
-    participant.wait_for_publishers(&topics, options.wait, stop)?;
+    let mut streams: Vec<(LiveStream, &str)> = LiveStream::ALL.into_iter().zip(topics.iter().map(String::as_str)).collect();
+    streams.extend_from_slice(&setpoints);
+    let listener = participant.listen(&streams, inlet)?;
+    let mut wanted = topics.to_vec();
+    wanted.extend(setpoint_topics);
+    participant.wait_for_publishers(&wanted, options.wait, stop)?;
     Ok((topics, listener, VecDeque::new()))
 }

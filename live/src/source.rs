@@ -6,6 +6,12 @@
 //! A's stamps (`/catenary/setpoint`), so the live run and a later replay of
 //! its log read the same events in the same order and give the same frames.
 //!
+//! With `--setpoint-a/--setpoint-b` the lab planner's PoseStamped
+//! setpoints are logged as they came as `/cf_a|b/setpoint` (header and
+//! position, the orientation's yaw) and the desired catenary at each of A's
+//! stamps is the one between the newest two ([`crate::planner`]), logged and
+//! handed on as a trajectory's is.
+//!
 //! With `--body-a/--body-b` the samples are `/tf`, `/tf_static` and
 //! `/poses` messages: each is logged as it came, on its own topic, and its
 //! bodies' poses are resolved by [`LiveBodies`] (record's resolver, the
@@ -29,7 +35,8 @@ use record::{Logged, Message, MocapGaps, Recorder, Stream};
 use replay::{Event, Source, SourceError};
 
 use crate::bodies::{LiveBodies, decode_body};
-use crate::inlet::{Arrival, LiveStream, Outlet};
+use crate::inlet::{self, Arrival, LiveStream, Outlet};
+use crate::planner::{PlannerCounts, PlannerSetpoints};
 use crate::sample::decode_pose;
 
 /// How often the source looks at the stop flag while the network is quiet.
@@ -61,24 +68,36 @@ impl std::fmt::Display for Ended {
 pub struct SourceCounts {
     /// Poses decoded and logged.
     pub poses: [u64; 2],
-    /// Per live stream (A, B, `/tf`, `/tf_static`, `/poses`): samples that
-    /// were not their type's CDR (malformed, truncated).
-    pub malformed: [u64; 5],
+    /// Per live stream ([`LiveStream::index`]): samples that were not
+    /// their type's CDR (malformed, truncated).
+    pub malformed: [u64; inlet::COUNT],
     /// Messages the recorder's queue dropped (the disk fell behind).
     pub log_dropped: u64,
     /// Setpoints of the reference written and handed on.
     pub setpoints: u64,
+    /// The lab planner's setpoints (`--setpoint-a/--setpoint-b`).
+    pub planner: PlannerCounts,
     /// Mocap dropouts per stream, as `catbench info` counts them.
     pub dropouts: [u64; 2],
     /// The first decoding error, for the summary.
     pub first_malformed: Option<String>,
 }
 
+/// What the desired catenary at each of A's stamps comes from.
+enum Desired {
+    /// Nothing: the flight has no setpoints.
+    None,
+    /// A trajectory of flight time (a scenario, a CSV file).
+    Trajectory(Box<dyn Reference>),
+    /// The lab planner's setpoints of A and B.
+    Planner(PlannerSetpoints),
+}
+
 /// The live source; see the module doc.
 pub struct LiveSource {
     outlet: Outlet,
     recorder: Arc<Recorder>,
-    reference: Option<Box<dyn Reference>>,
+    desired: Desired,
     t0_ns: Option<i64>,
     last_setpoint_ns: Option<i64>,
     queued: VecDeque<Event>,
@@ -106,7 +125,7 @@ impl LiveSource {
         LiveSource {
             outlet,
             recorder,
-            reference: None,
+            desired: Desired::None,
             t0_ns: None,
             last_setpoint_ns: None,
             queued: VecDeque::new(),
@@ -127,7 +146,14 @@ impl LiveSource {
 
     /// Follow `reference` (seconds from A's first stamp): its setpoint at each of A's stamps.
     pub fn with_reference(mut self, reference: Option<Box<dyn Reference>>) -> Self {
-        self.reference = reference;
+        self.desired = reference.map_or(Desired::None, Desired::Trajectory);
+        self
+    }
+
+    /// Follow the lab planner's setpoints (`--setpoint-a/--setpoint-b`): the
+    /// desired catenary between them at each of A's stamps (`crate::planner`).
+    pub fn with_planner(mut self, planner: PlannerSetpoints) -> Self {
+        self.desired = Desired::Planner(planner);
         self
     }
 
@@ -155,6 +181,9 @@ impl LiveSource {
     pub fn counts(&self) -> SourceCounts {
         let mut c = self.counts.clone();
         c.dropouts = [self.gaps[0].missing_frames(), self.gaps[1].missing_frames()];
+        if let Desired::Planner(p) = &self.desired {
+            c.planner = p.counts;
+        }
         c
     }
 
@@ -242,6 +271,25 @@ impl LiveSource {
         self.queue_setpoints(a.received_ns)
     }
 
+    /// A planner's setpoint: logged as a quadrotor setpoint (`/cf_a|b/setpoint`,
+    /// its header and position as they came, the yaw of its orientation) and
+    /// held for the desired catenary of A's next stamps.
+    fn setpoint_arrival(&mut self, a: &Arrival) -> Result<(), SourceError> {
+        let p = match decode_pose(&a.payload) {
+            Ok(p) => p,
+            Err(e) => {
+                self.count_malformed(a.stream, &e);
+                return Ok(());
+            }
+        };
+        let (i, topic) = if a.stream == LiveStream::SetpointB { (1, topics::SETPOINT_B) } else { (0, topics::SETPOINT_A) };
+        self.log(topic, &msg::QuadSetpoint::from_pose(&p), a.received_ns)?;
+        if let Desired::Planner(planner) = &mut self.desired {
+            planner.take(i, &p);
+        }
+        Ok(())
+    }
+
     /// A `/tf`, `/tf_static` or `/poses` sample: logged as it came on its
     /// topic, and its bodies' poses queued as events.
     fn body_arrival(&mut self, a: &Arrival) -> Result<(), SourceError> {
@@ -320,16 +368,26 @@ impl LiveSource {
         Ok(())
     }
 
-    /// The reference's setpoint at A's stamp, logged and queued after A's pose
+    /// The desired catenary at A's stamp, logged and queued after A's pose
     /// (only for a stamp later than the last: a stamp that goes back gets none).
     fn queue_setpoint(&mut self, stamp_ns: i64, log_time: u64) -> Result<(), SourceError> {
-        let Some(reference) = &self.reference else { return Ok(()) };
+        if matches!(self.desired, Desired::None) {
+            return Ok(());
+        }
         let t0 = *self.t0_ns.get_or_insert(stamp_ns);
         if self.last_setpoint_ns.is_some_and(|last| stamp_ns <= last) {
             return Ok(());
         }
         self.last_setpoint_ns = Some(stamp_ns);
-        let setpoint = reference.setpoint((stamp_ns - t0) as f64 * 1e-9);
+        let t_s = (stamp_ns - t0) as f64 * 1e-9;
+        let setpoint = match &mut self.desired {
+            Desired::Trajectory(reference) => reference.setpoint(t_s),
+            Desired::Planner(planner) => match planner.desired(t_s) {
+                Some(setpoint) => setpoint,
+                None => return Ok(()),
+            },
+            Desired::None => return Ok(()),
+        };
         let m = msg::CatenarySetpoint::new(msg::Header::new(stamp_ns, topics::WORLD_FRAME), &setpoint);
         self.log(topics::CATENARY_SETPOINT, &m, log_time)?;
         self.counts.setpoints += 1;
@@ -350,7 +408,11 @@ impl Source for LiveSource {
                 }
                 return self.queued.pop_front().map(Ok);
             };
-            let taken = if arrival.stream.body_topic().is_some() { self.body_arrival(&arrival) } else { self.pose_arrival(&arrival) };
+            let taken = match arrival.stream {
+                LiveStream::SetpointA | LiveStream::SetpointB => self.setpoint_arrival(&arrival),
+                s if s.body_topic().is_some() => self.body_arrival(&arrival),
+                _ => self.pose_arrival(&arrival),
+            };
             if let Err(e) = taken {
                 return Some(Err(e));
             }

@@ -86,6 +86,26 @@ impl msg::QuadSetpoint {
         msg::QuadSetpoint { header, position: sp.position.into(), velocity: sp.velocity.into(), acceleration: sp.acceleration.into(), yaw: sp.yaw }
     }
 }
+impl msg::QuadSetpoint {
+    /// A planner's pose setpoint (`geometry_msgs/PoseStamped`, as a lab's
+    /// planner publishes it) as a quadrotor setpoint: its header and
+    /// position as they came, the yaw of its orientation (radians, of any
+    /// non-zero quaternion; NaN if the orientation is not finite or zero),
+    /// no velocity or acceleration (a pose says none).
+    pub fn from_pose(p: &msg::PoseStamped) -> Self {
+        let yaw = p.pose.orientation.to_unit().map_or(f64::NAN, |q| q.euler_angles().2);
+        msg::QuadSetpoint { header: p.header.clone(), position: p.pose.position, velocity: Vector3::default(), acceleration: Vector3::default(), yaw }
+    }
+}
+impl msg::PoseStamped {
+    /// A quadrotor setpoint as a pose, for a ROS node that takes pose
+    /// setpoints: its header and position as they are, orientation the
+    /// rotation by its yaw about z (velocity and acceleration have no place in a pose).
+    pub fn from_setpoint(s: &msg::QuadSetpoint) -> Self {
+        let orientation = UnitQuaternion::from_axis_angle(&nalgebra::Vector3::z_axis(), s.yaw).into();
+        msg::PoseStamped { header: s.header.clone(), pose: msg::Pose { position: s.position, orientation } }
+    }
+}
 impl From<&msg::QuadSetpoint> for catenary::QuadSetpoint {
     fn from(m: &msg::QuadSetpoint) -> Self {
         catenary::QuadSetpoint { position: m.position.into(), velocity: m.velocity.into(), acceleration: m.acceleration.into(), yaw: m.yaw }
@@ -245,6 +265,32 @@ mod tests {
         assert_eq!(catenary::CatenarySetpoint::from(&m), sp);
         let q = catenary::QuadSetpoint { position: Vec3::new(1.0, 2.0, 3.0), velocity: Vec3::x(), acceleration: Vec3::y(), yaw: 0.5 };
         assert_eq!(catenary::QuadSetpoint::from(&msg::QuadSetpoint::new(Header::default(), &q)), q);
+    }
+
+    /// A planner's pose setpoint and back: header and position as they
+    /// came, the yaw of the orientation (against ψ = atan2(2(wz + xy),
+    /// 1 − 2(y² + z²)) of the unit quaternion written out by hand).
+    #[test]
+    fn pose_setpoints_keep_their_position_and_yaw() {
+        let (half, tilt) = (0.6_f64 / 2.0, 0.2_f64 / 2.0);
+        // Rz(0.6)·Rx(0.2): a yaw of 0.6 with some roll, not normalised (×2).
+        let q = Quaternion {
+            x: 2.0 * half.cos() * tilt.sin(),
+            y: 2.0 * half.sin() * tilt.sin(),
+            z: 2.0 * half.sin() * tilt.cos(),
+            w: 2.0 * half.cos() * tilt.cos(),
+        };
+        let p = msg::PoseStamped { header: Header::new(7, "world"), pose: msg::Pose { position: Point { x: 0.1, y: -2.5, z: 1e-300 }, orientation: q } };
+        let s = msg::QuadSetpoint::from_pose(&p);
+        assert_eq!((s.header.clone(), s.position, s.velocity, s.acceleration), (p.header.clone(), p.pose.position, Vector3::default(), Vector3::default()));
+        let n = (q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w).sqrt();
+        let (x, y, z, w) = (q.x / n, q.y / n, q.z / n, q.w / n);
+        assert!((s.yaw - (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z))).abs() < 1e-15 && (s.yaw - 0.6).abs() < 1e-15);
+        let back = msg::PoseStamped::from_setpoint(&s);
+        assert_eq!((back.header.clone(), back.pose.position), (p.header.clone(), p.pose.position));
+        assert!((msg::QuadSetpoint::from_pose(&back).yaw - 0.6).abs() < 1e-15);
+        let nan = msg::PoseStamped { pose: msg::Pose { orientation: Quaternion { x: f64::NAN, ..Default::default() }, ..p.pose }, ..p };
+        assert!(msg::QuadSetpoint::from_pose(&nan).yaw.is_nan(), "no yaw from a NaN orientation");
     }
 
     /// The cable marker's CDR, offsets worked out by hand from the CDR rules

@@ -31,6 +31,13 @@ pub struct PlayArgs {
     /// The ROS 2 topic B's poses go out on [default: /cf_b/pose].
     #[arg(long, value_name = "TOPIC")]
     pub as_b: Option<String>,
+    /// Publish the log's setpoints of A (/cf_a/setpoint) on this topic too, as geometry_msgs/msg/PoseStamped
+    /// (position and yaw): what a lab's planner publishes, for `record --setpoint-a`.
+    #[arg(long, value_name = "TOPIC")]
+    pub setpoint_a: Option<String>,
+    /// Publish the log's setpoints of B (/cf_b/setpoint) on this topic (with --setpoint-a).
+    #[arg(long, value_name = "TOPIC")]
+    pub setpoint_b: Option<String>,
     /// Speed factor: 2 plays twice as fast as recorded.
     #[arg(long, value_name = "R", default_value_t = 1.0, value_parser = parse_rate)]
     pub rate: f64,
@@ -55,8 +62,18 @@ fn parse_rate(s: &str) -> Result<f64, String> {
 pub fn run(args: PlayArgs, global: &Global) -> Result<()> {
     let topic_a = args.as_a.clone().unwrap_or_else(|| record::topics::POSE_A.into());
     let topic_b = args.as_b.clone().unwrap_or_else(|| record::topics::POSE_B.into());
-    for (flag, topic) in [("--as-a", &topic_a), ("--as-b", &topic_b)] {
+    let setpoint_topics = match (&args.setpoint_a, &args.setpoint_b) {
+        (None, None) => None,
+        (Some(a), Some(b)) => Some([a.clone(), b.clone()]),
+        _ => bail!("--setpoint-a/--setpoint-b: give both quadrotors' setpoint topics"),
+    };
+    let mut all = vec![("--as-a", &topic_a), ("--as-b", &topic_b)];
+    all.extend(["--setpoint-a", "--setpoint-b"].into_iter().zip(setpoint_topics.iter().flatten()));
+    for (i, &(flag, topic)) in all.iter().enumerate() {
         live::names::check_topic(flag, topic).map_err(anyhow::Error::msg)?;
+        if let Some((other, _)) = all[..i].iter().find(|(_, t)| *t == topic) {
+            bail!("{other} and {flag} are both {topic}: give each its own topic");
+        }
     }
     if !args.log.exists() {
         bail!("{}: no such file or folder", args.log.display());
@@ -65,6 +82,7 @@ pub fn run(args: PlayArgs, global: &Global) -> Result<()> {
         discovery: Discovery::from_env(args.domain)?,
         topic_a,
         topic_b,
+        setpoint_topics,
         rate: args.rate,
         looping: args.looping,
         wait: Duration::from_secs_f64(args.wait),
@@ -80,6 +98,9 @@ pub fn run(args: PlayArgs, global: &Global) -> Result<()> {
     if report.published == [0, 0] {
         bail!("{}: no poses of A or B to publish (choose them with --pose-a/--pose-b or --body-a/--body-b)", args.log.display());
     }
+    if options.setpoint_topics.is_some() && report.setpoints == [0, 0] {
+        tracing::warn!("{}: no setpoints of A or B (/cf_a/setpoint, /cf_b/setpoint) to publish", args.log.display());
+    }
     if !global.quiet {
         let how = if report.interrupted { "interrupted" } else { "done" };
         println!(
@@ -91,6 +112,9 @@ pub fn run(args: PlayArgs, global: &Global) -> Result<()> {
             report.passes,
             if report.passes == 1 { "" } else { "es" }
         );
+        if let Some([a, b]) = &options.setpoint_topics {
+            println!("published {} setpoints on {a} and {} on {b}", report.setpoints[0], report.setpoints[1]);
+        }
     }
     Ok(())
 }

@@ -29,6 +29,13 @@ pub struct RecordArgs {
     pub output: PathBuf,
     #[command(flatten)]
     pub source: SourceArgs,
+    /// The lab planner's setpoints of A (geometry_msgs/msg/PoseStamped), instead of a --reference: the
+    /// errors are against the catenary hanging between A's and B's newest setpoints. Logged as /cf_a/setpoint.
+    #[arg(long, value_name = "TOPIC")]
+    pub setpoint_a: Option<String>,
+    /// The lab planner's setpoints of B (with --setpoint-a). Logged as /cf_b/setpoint.
+    #[arg(long, value_name = "TOPIC")]
+    pub setpoint_b: Option<String>,
     /// DDS domain [default: ROS_DOMAIN_ID, else 0].
     #[arg(long, value_name = "N")]
     pub domain: Option<u16>,
@@ -73,6 +80,8 @@ fn params(config: &replay::ReplayConfig, args: &RecordArgs, discovery: &Discover
         ("pose_b_topic", args.source.poses.pose_b.clone().unwrap_or_default()),
         ("body_a", args.source.poses.body_a.clone().unwrap_or_default()),
         ("body_b", args.source.poses.body_b.clone().unwrap_or_default()),
+        ("setpoint_a_topic", args.setpoint_a.clone().unwrap_or_default()),
+        ("setpoint_b_topic", args.setpoint_b.clone().unwrap_or_default()),
         ("estimator", format!("{:?}", step.estimator).to_lowercase()),
         ("velocity_filter_hz", format!("{}", config.velocity_cutoff_hz)),
     ];
@@ -89,6 +98,7 @@ fn live_options(args: &RecordArgs) -> Result<(LiveOptions, Discovery)> {
         pose_a,
         pose_b,
         bodies,
+        setpoints: setpoint_topics(args)?,
         wait: Duration::from_secs_f64(args.wait),
         duration: args.duration.map(Duration::from_secs_f64),
         publish: args.publish,
@@ -123,14 +133,42 @@ fn pose_sources(poses: &PoseArgs) -> Result<(String, String, Option<TopicMap>)> 
     Ok((pose_a, pose_b, None))
 }
 
+/// `--setpoint-a/--setpoint-b`: both or neither, each its own topic.
+fn setpoint_topics(args: &RecordArgs) -> Result<Option<[String; 2]>> {
+    let (a, b) = match (&args.setpoint_a, &args.setpoint_b) {
+        (None, None) => return Ok(None),
+        (Some(a), Some(b)) => (a.clone(), b.clone()),
+        _ => bail!("--setpoint-a/--setpoint-b: give both quadrotors' setpoint topics (geometry_msgs/msg/PoseStamped)"),
+    };
+    for (flag, topic) in [("--setpoint-a", &a), ("--setpoint-b", &b)] {
+        live::names::check_topic(flag, topic).map_err(anyhow::Error::msg)?;
+    }
+    if a == b {
+        bail!("--setpoint-a and --setpoint-b are both {a}: give each quadrotor its own topic");
+    }
+    Ok(Some([a, b]))
+}
+
+/// What the flight is meant to follow, for the metadata: a trajectory's
+/// name, or `planner` for the lab planner's setpoints.
+fn reference_name(reference: &ReferenceSource, options: &LiveOptions) -> Result<String> {
+    match (reference, &options.setpoints) {
+        (ReferenceSource::Logged, Some(_)) => Ok("planner".into()),
+        (ReferenceSource::Trajectory(_), Some(_)) => {
+            bail!("--reference and --setpoint-a/--setpoint-b: give one of them (a trajectory, or the lab planner's setpoints)")
+        }
+        (ReferenceSource::Logged, None) => bail!(
+            "--reference: a live flight has no logged setpoints: give --reference NAME|FILE.csv (a built-in scenario or a CSV reference) or the lab planner's --setpoint-a TOPIC --setpoint-b TOPIC"
+        ),
+        (r, None) => Ok(r.name()),
+    }
+}
+
 pub fn run(args: RecordArgs, global: &Global) -> Result<()> {
     let (options, discovery) = live_options(&args)?;
     let (file, _) = FileConfig::discover(args.source.flight.config.as_deref())?;
     let overrides = args.source.overrides(&file)?;
-    if matches!(overrides.reference, ReferenceSource::Logged) {
-        bail!("--reference: a live flight has no logged setpoints: give --reference NAME|FILE.csv (a built-in scenario or a CSV reference)");
-    }
-    let reference = overrides.reference.name();
+    let reference = reference_name(&overrides.reference, &options)?;
     let config = replay::flight::resolve(&Params::default(), overrides, &args.output)?;
     let params = params(&config, &args, &discovery, &reference);
     let mut rerun = args.rerun.open_sink(&args.output.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "flight".into()))?;
