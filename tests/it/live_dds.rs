@@ -165,11 +165,16 @@ pub fn catbench_live() -> Command {
     cmd
 }
 
-/// `catbench record --ros2` of the lab's flight on `domain` into `out`.
+/// `catbench record --ros2` of the lab's flight on `domain` into `out`, following `hover`.
 pub fn record(domain: u16, out: &Path, extra: &[&str]) -> Proc {
+    record_following(domain, out, &["--reference", "hover"], extra)
+}
+
+/// `catbench record --ros2` of the lab's flight, following what `following` names.
+pub fn record_following(domain: u16, out: &Path, following: &[&str], extra: &[&str]) -> Proc {
     let mut cmd = catbench_live();
-    cmd.args(["record", "--ros2", "-o"]).arg(out);
-    cmd.args(["--pose-a", "/cf1/pose", "--pose-b", "/cf2/pose", "--reference", "hover", "--cable-length", "2", "--cable-mass", "0.056"]);
+    cmd.args(["record", "--ros2", "-o"]).arg(out).args(following);
+    cmd.args(["--pose-a", "/cf1/pose", "--pose-b", "/cf2/pose", "--cable-length", "2", "--cable-mass", "0.056"]);
     cmd.args(["--domain", &domain.to_string(), "--wait", "60"]).args(extra);
     Proc::spawn("catbench record", cmd)
 }
@@ -215,7 +220,7 @@ pub fn published(lab_out: &Value, which: &str) -> Vec<(i64, String, Vec<u64>)> {
 }
 
 /// A JSON list of `{stamp_ns, frame_id, bits}` poses (dds_lab.py's).
-fn pose_list(list: &Value) -> Vec<(i64, String, Vec<u64>)> {
+pub fn pose_list(list: &Value) -> Vec<(i64, String, Vec<u64>)> {
     let pose = |p: &Value| {
         (
             p["stamp_ns"].as_i64().unwrap(),
@@ -251,14 +256,17 @@ pub fn summary_count(stdout: &str, quad: &str, key: &str) -> u64 {
 /// records and publishes, the lab hears the lowest points back; catbench is
 /// stopped by SIGTERM once the lab has heard the last estimate.
 fn fly(py: &Path, domain: u16, dir: &Path, count: usize, faults: bool) -> (String, Value, PathBuf) {
+    fly_following(py, domain, dir, count, if faults { &["--faults"] } else { &[] }, &["--reference", "hover"])
+}
+
+/// [`fly`], the lab given `lab_extra`, catbench following what `following` names.
+pub fn fly_following(py: &Path, domain: u16, dir: &Path, count: usize, lab_extra: &[&str], following: &[&str]) -> (String, Value, PathBuf) {
     let (log, lab_json) = (dir.join("flight.mcap"), dir.join("lab.json"));
     let count = count.to_string();
     let mut args = vec!["flight", lab_json.to_str().unwrap(), "--a", "/cf1/pose", "--b", "/cf2/pose", "--count", &count, "--listen", "/catenary/lowest_point"];
-    if faults {
-        args.push("--faults");
-    }
+    args.extend_from_slice(lab_extra);
     let mut lab = lab(py, domain, &args);
-    let mut rec = record(domain, &log, &["--publish", "-v"]);
+    let mut rec = record_following(domain, &log, following, &["--publish", "-v"]);
     lab.expect("matched");
     lab.say("go");
     lab.expect("published");

@@ -17,6 +17,9 @@ usage:
       back. It ends on EOF of stdin, writing OUT.json: the poses published
       (floats as IEEE-754 bits), the faults sent, and the lowest points
       received.
+      --setpoint-a TOPIC --setpoint-b TOPIC also publishes a planner's
+      PoseStamped setpoints of A and B (reliable) before every 4th pose of A:
+      the j-th pair at (0, ∓s_j, 1.2), s_j = 0.5 + 0.004 j, yaw 0.05 j.
       --faults also sends, on A's topic: a truncated sample (a writer of a
       shorter type under PoseStamped's name), a NaN pose and a pose whose
       stamp goes backwards.
@@ -209,6 +212,13 @@ def pose_at(k, which, stamp_ns):
     return PoseStamped(header=stamped(stamp_ns, "world"), pose=Pose(position=Point(x=x, y=y, z=z), orientation=q))
 
 
+def setpoints_at(j, stamp_ns):
+    """The planner's j-th setpoints of A and B: 2 s_j apart across y at 1.2 m."""
+    s, yaw = 0.5 + 0.004 * j, 0.05 * j
+    q = Quaternion(x=0.0, y=0.0, z=math.sin(yaw / 2), w=math.cos(yaw / 2))
+    return [PoseStamped(header=stamped(stamp_ns, "world"), pose=Pose(position=Point(x=0.0, y=y, z=1.2), orientation=q)) for y in (-s, s)]
+
+
 def pose_json(msg):
     h, p = msg.header, msg.pose
     return {
@@ -253,6 +263,10 @@ def flight(args):
     wa = DataWriter(dp, dds_topic(dp, args.a, PoseStamped), qos=BEST_EFFORT)
     wb = DataWriter(dp, dds_topic(dp, args.b, PoseStamped), qos=RELIABLE)
     entities = [wa, wb]
+    setpoint_writers = []
+    if args.setpoint_a:
+        setpoint_writers = [DataWriter(dp, dds_topic(dp, t, PoseStamped), qos=RELIABLE) for t in (args.setpoint_a, args.setpoint_b)]
+        entities += setpoint_writers
     listener = None
     if args.listen:
         reader = DataReader(dp, dds_topic(dp, args.listen, PointStamped), qos=RELIABLE)
@@ -270,7 +284,7 @@ def flight(args):
         return
     period_ns = int(1e9 / args.rate)
     t0 = time.time_ns() // 1_000_000 * 1_000_000
-    published = {"a": [], "b": []}
+    published = {"a": [], "b": [], "setpoint_a": [], "setpoint_b": []}
     faults = []
     start = time.monotonic_ns()
     for k in range(args.count):
@@ -278,6 +292,10 @@ def flight(args):
         while time.monotonic_ns() < start + k * period_ns:
             time.sleep(min(0.001, max(0.0, (start + k * period_ns - time.monotonic_ns()) / 1e9)))
         stamp = t0 + k * period_ns
+        if setpoint_writers and k % 4 == 0:
+            for w, which, sp in zip(setpoint_writers, ("setpoint_a", "setpoint_b"), setpoints_at(k // 4, stamp)):
+                w.write(sp)
+                published[which].append(pose_json(sp))
         a = pose_at(k, "a", stamp)
         if args.faults and k == args.count // 4:
             a.pose.position.x = float("nan")
@@ -296,6 +314,8 @@ def flight(args):
         if k == args.count // 2:
             say("half")
     wb.wait_for_acks(1_000_000_000)
+    for w in setpoint_writers:
+        w.wait_for_acks(1_000_000_000)
     if bad is not None:
         bad.wait_for_acks(1_000_000_000)
     say("published")
@@ -424,6 +444,8 @@ def main():
     f.add_argument("--count", type=int, required=True)
     f.add_argument("--rate", type=float, default=200.0)
     f.add_argument("--faults", action="store_true")
+    f.add_argument("--setpoint-a")
+    f.add_argument("--setpoint-b")
     f.add_argument("--listen")
     f.add_argument("--domain", type=int, default=0)
     bo = sub.add_parser("bodies")
