@@ -61,7 +61,11 @@ pub struct Overrides {
     pub max_gap_s: Option<f64>,
     /// The reference tracked (default: the log's own setpoints).
     pub reference: ReferenceSource,
-    pub uncertainty: UncertaintyParams,
+    /// σ of every mocap axis, metres (else the log's `mocap_sigma_m`, else measured).
+    pub mocap_sigma_m: Option<f64>,
+    /// σ of the cable length, metres (else the log's `cable_length_sigma_m`, else
+    /// [`crate::uncertainty::DEFAULT_CABLE_LENGTH_SIGMA_M`]).
+    pub cable_length_sigma_m: Option<f64>,
     /// The load on the cable.
     pub load: LoadChoice,
     /// How the load hangs (default: a sliding hook).
@@ -257,11 +261,33 @@ pub fn resolve(meta: &Params, o: Overrides, log: &Path) -> Result<ReplayConfig, 
     let positive = |key: &str| extra(key).and_then(|v| v.parse::<f64>().ok()).filter(|v| v.is_finite() && *v > 0.0);
     let velocity_cutoff_hz = o.velocity_cutoff_hz.or_else(|| positive("velocity_filter_hz")).unwrap_or(crate::velocity::DEFAULT_CUTOFF_HZ);
     let t0_ns = o.t0_ns.or_else(|| extra("epoch_ns").and_then(|v| v.parse::<i64>().ok()));
-    let max_gap_ns = (o.max_gap_s.unwrap_or(DEFAULT_MAX_GAP_S) * 1e9).round() as i64;
+    let max_gap_ns = (o.max_gap_s.or_else(|| positive("max_gap_s")).unwrap_or(DEFAULT_MAX_GAP_S) * 1e9).round() as i64;
     let association = AssociationConfig { max_gap_ns, horizon_ns: AssociationConfig::default().horizon_ns.max(20 * max_gap_ns) };
     let load = load_setting(o.load, o.hook, meta, &cable, &gains)?;
-    let step = StepParams { cable, gains, estimator, uncertainty: o.uncertainty };
+    let uncertainty = uncertainty(&o, meta, log)?;
+    let step = StepParams { cable, gains, estimator, uncertainty };
     Ok(ReplayConfig { step, association, reference: o.reference, t0_ns, velocity_cutoff_hz, load })
+}
+
+/// The noise the step propagates: overrides < metadata (`mocap_sigma_m`,
+/// `cable_length_sigma_m`, which a live log records) < defaults, checked.
+fn uncertainty(o: &Overrides, meta: &Params, log: &Path) -> Result<UncertaintyParams, FlightError> {
+    let from_log = |key: &'static str| -> Result<Option<f64>, FlightError> {
+        let Some(v) = meta.extra.get(key) else { return Ok(None) };
+        match v.trim().parse::<f64>() {
+            Ok(x) if x.is_finite() && x >= 0.0 => Ok(Some(x)),
+            _ => Err(FlightError::Metadata { key, value: v.clone() }),
+        }
+    };
+    let mocap = match o.mocap_sigma_m {
+        Some(v) => Some(v),
+        None => from_log("mocap_sigma_m")?,
+    };
+    let length = match o.cable_length_sigma_m {
+        Some(v) => v,
+        None => from_log("cable_length_sigma_m")?.unwrap_or(crate::uncertainty::DEFAULT_CABLE_LENGTH_SIGMA_M),
+    };
+    UncertaintyParams::new(mocap, length).map_err(|source| FlightError::Params { log: log.to_path_buf(), what: "uncertainty", source })
 }
 
 /// The cable and the gains: metadata < overrides, checked.
@@ -335,6 +361,18 @@ pub fn check_load(load: &Load, gains: &Gains, cable: &Catenary) -> Result<(), Fl
 /// hangs in the log's window when the log has one, else over the whole
 /// flight; the re-run controller models it if the log says its controller
 /// did (`load_known_to_controller`).
+/// The log's `load_hook`: `sliding` (also when absent) or `fixed:L1` (L1 metres along the cable from A).
+fn logged_hook(text: Option<&str>) -> Result<Hook, FlightError> {
+    let Some(text) = text.map(str::trim) else { return Ok(Hook::Sliding) };
+    if text == "sliding" {
+        return Ok(Hook::Sliding);
+    }
+    match text.strip_prefix("fixed:").map(|l| l.trim().parse::<f64>()) {
+        Some(Ok(arc_length)) if arc_length.is_finite() => Ok(Hook::Fixed { arc_length }),
+        _ => Err(FlightError::Metadata { key: "load_hook", value: text.to_string() }),
+    }
+}
+
 fn load_setting(choice: LoadChoice, hook: Option<Hook>, meta: &Params, cable: &Catenary, gains: &Gains) -> Result<LoadSetting, FlightError> {
     let extra = |key: &str| meta.extra.get(key).map(String::as_str);
     let number = |key: &'static str| -> Result<Option<f64>, FlightError> {
@@ -347,7 +385,10 @@ fn load_setting(choice: LoadChoice, hook: Option<Hook>, meta: &Params, cable: &C
         }
     };
     let given_hook = hook.is_some();
-    let hook = hook.unwrap_or(Hook::Sliding);
+    let hook = match hook {
+        Some(h) => h,
+        None => logged_hook(extra("load_hook"))?,
+    };
     let mass = match choice {
         LoadChoice::Auto => {
             check_load(&Load { mass: 0.0, hook }, gains, cable)?;
@@ -404,6 +445,33 @@ mod tests {
         assert_eq!((c.step.estimator, c.velocity_cutoff_hz, c.t0_ns), (EstimatorKind::General, 3.0, Some(7)));
         let c = resolve(&meta(), Overrides::default(), Path::new("x")).unwrap();
         assert_eq!((c.step.estimator, c.velocity_cutoff_hz, c.t0_ns), (EstimatorKind::General, crate::velocity::DEFAULT_CUTOFF_HZ, None));
+    }
+
+    /// What a live log records (`record --ros2`) comes back in its replay; flags still win.
+    #[test]
+    fn the_metadata_gives_the_gap_the_sigmas_and_the_hook() {
+        let mut m = meta();
+        m.cable_length = Some(2.0);
+        let keys = [("max_gap_s", "0.02"), ("mocap_sigma_m", "0.001"), ("cable_length_sigma_m", "0.01"), ("load_mass", "0.02"), ("load_hook", "fixed:0.9")];
+        for (k, v) in keys {
+            m.extra.insert(k.into(), v.into());
+        }
+        let c = resolve(&m, Overrides::default(), Path::new("x")).unwrap();
+        assert_eq!(c.association.max_gap_ns, 20_000_000);
+        assert_eq!(c.step.uncertainty, UncertaintyParams { mocap_sigma_m: Some(0.001), cable_length_sigma_m: 0.01 });
+        let LoadSetting::Known { load, .. } = c.load else { panic!("{:?}", c.load) };
+        assert_eq!(load, Load { mass: 0.02, hook: Hook::Fixed { arc_length: 0.9 } });
+        let o =
+            Overrides { max_gap_s: Some(0.1), mocap_sigma_m: Some(0.002), cable_length_sigma_m: Some(0.0), hook: Some(Hook::Sliding), ..Default::default() };
+        let c = resolve(&m, o, Path::new("x")).unwrap();
+        assert_eq!((c.association.max_gap_ns, c.step.uncertainty.mocap_sigma_m, c.step.uncertainty.cable_length_sigma_m), (100_000_000, Some(0.002), 0.0));
+        assert!(matches!(c.load, LoadSetting::Known { load: Load { hook: Hook::Sliding, .. }, .. }));
+        for (key, bad) in [("load_hook", "hanging"), ("mocap_sigma_m", "-1")] {
+            let mut m = m.clone();
+            m.extra.insert(key.into(), bad.into());
+            let e = resolve(&m, Overrides::default(), Path::new("x")).unwrap_err();
+            assert!(matches!(e, FlightError::Metadata { key: k, .. } if k == key), "{key}: {e}");
+        }
     }
 
     #[test]

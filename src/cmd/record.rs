@@ -86,7 +86,29 @@ fn params(config: &replay::ReplayConfig, args: &RecordArgs, discovery: &Discover
         ("velocity_filter_hz", format!("{}", config.velocity_cutoff_hz)),
     ];
     p.extra.extend(extra.into_iter().map(|(k, v)| (k.to_string(), v)));
+    p.extra.extend(replay_settings(config).into_iter().map(|(k, v)| (k.to_string(), v)));
     p
+}
+
+/// The settings a replay of the log reads back, so that it gives the live
+/// frames with no flag repeated: the association's gap, the uncertainty's
+/// σs and a known load (`replay::flight::resolve` reads these keys).
+fn replay_settings(config: &replay::ReplayConfig) -> Vec<(&'static str, String)> {
+    let u = &config.step.uncertainty;
+    let mut settings =
+        vec![("max_gap_s", format!("{}", config.association.max_gap_ns as f64 / 1e9)), ("cable_length_sigma_m", format!("{}", u.cable_length_sigma_m))];
+    if let Some(sigma) = u.mocap_sigma_m {
+        settings.push(("mocap_sigma_m", format!("{sigma}")));
+    }
+    if let replay::LoadSetting::Known { load, .. } = config.load {
+        settings.push(("load_mass", format!("{}", load.mass)));
+        let hook = match load.hook {
+            catenary::Hook::Sliding => "sliding".to_string(),
+            catenary::Hook::Fixed { arc_length } => format!("fixed:{arc_length}"),
+        };
+        settings.push(("load_hook", hook));
+    }
+    settings
 }
 
 /// What the flags ask of the live side, checked.

@@ -49,18 +49,18 @@ pub struct SourceArgs {
     pub velocity_cutoff: Option<f64>,
     #[command(flatten)]
     pub poses: PoseArgs,
-    /// Largest gap between the B samples around an A stamp, seconds.
-    #[arg(long, value_name = "S", default_value_t = replay::flight::DEFAULT_MAX_GAP_S, value_parser = parse_seconds)]
-    pub max_gap: f64,
+    /// Largest gap between the B samples around an A stamp, seconds [default: the log's `max_gap_s`, else 0.05].
+    #[arg(long, value_name = "S", value_parser = parse_seconds)]
+    pub max_gap: Option<f64>,
     /// Reference time origin, ns [default: the log's `epoch_ns` (simulated flights), else the stamp of A's first pose].
     #[arg(long, value_name = "NS")]
     pub t0: Option<i64>,
-    /// Mocap noise σ per axis of both quadrotors, metres [default: measured from the pose streams].
+    /// Mocap noise σ per axis of both quadrotors, metres [default: the log's `mocap_sigma_m`, else measured from the pose streams].
     #[arg(long, value_name = "M", allow_negative_numbers = true)]
     pub mocap_sigma: Option<f64>,
-    /// Cable-length tolerance σ, metres, propagated to the lowest point.
-    #[arg(long, value_name = "M", default_value_t = replay::uncertainty::DEFAULT_CABLE_LENGTH_SIGMA_M, allow_negative_numbers = true)]
-    pub cable_length_sigma: f64,
+    /// Cable-length tolerance σ, metres, propagated to the lowest point [default: the log's `cable_length_sigma_m`, else 0.005].
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    pub cable_length_sigma: Option<f64>,
     /// Flag the samples whose predicted σ of the lowest point exceeds this, metres.
     #[arg(long, value_name = "M", default_value_t = analysis::DEFAULT_TRUST_THRESHOLD_M, allow_negative_numbers = true)]
     pub trust_threshold: f64,
@@ -99,12 +99,13 @@ fn check_metres(flag: &str, v: f64) -> Result<f64> {
 }
 
 impl SourceArgs {
-    /// The uncertainty flags, checked.
-    pub fn uncertainty(&self) -> Result<UncertaintyParams> {
+    /// The uncertainty flags, checked: (mocap σ, cable-length σ), metres, each if given.
+    pub fn uncertainty(&self) -> Result<(Option<f64>, Option<f64>)> {
         let mocap = self.mocap_sigma.map(|v| check_metres("--mocap-sigma", v)).transpose()?;
-        let length = check_metres("--cable-length-sigma", self.cable_length_sigma)?;
+        let length = self.cable_length_sigma.map(|v| check_metres("--cable-length-sigma", v)).transpose()?;
         check_metres("--trust-threshold", self.trust_threshold)?;
-        Ok(UncertaintyParams::new(mocap, length)?)
+        UncertaintyParams::new(mocap, length.unwrap_or(replay::uncertainty::DEFAULT_CABLE_LENGTH_SIGMA_M))?;
+        Ok((mocap, length))
     }
 
     /// The statistics sink over `window`, flagging above `--trust-threshold`.
@@ -122,9 +123,9 @@ impl SourceArgs {
         o.estimator = self.estimator.map(Into::into);
         o.velocity_cutoff_hz = self.velocity_cutoff;
         o.t0_ns = self.t0;
-        o.max_gap_s = Some(self.max_gap);
+        o.max_gap_s = self.max_gap;
         o.reference = reference_source(&self.reference)?;
-        o.uncertainty = self.uncertainty()?;
+        (o.mocap_sigma_m, o.cable_length_sigma_m) = self.uncertainty()?;
         o.load = load_args::load_choice(self.load.as_deref())?;
         o.hook = self.hook.as_deref().map(load_args::parse_hook_text).transpose()?;
         Ok(o)

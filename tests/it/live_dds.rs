@@ -306,7 +306,9 @@ fn a_live_flight_logs_every_pose_bit_for_bit_and_publishes_what_a_replay_of_its_
     let Some(py) = python() else { return };
     loopback_only("live flight", || {
         let dir = tempfile::tempdir().unwrap();
-        let (report, lab_out, log) = fly(&py, 41, dir.path(), 400, false);
+        // A known load on a fixed hook: the log's metadata carries it, so a replay with no flags gives the live frames.
+        let following = ["--reference", "hover", "--load", "0.02", "--hook", "fixed:0.9"];
+        let (report, lab_out, log) = fly_following(&py, 41, dir.path(), 400, &[], &following);
         let logged = decode(&py, &log);
         // Every pose, bit for bit, apart from the drops catbench counted (and says).
         for (quad, which, topic) in [("A", "a", "/cf_a/pose"), ("B", "b", "/cf_b/pose")] {

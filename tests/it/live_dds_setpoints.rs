@@ -89,7 +89,9 @@ fn a_flight_that_follows_the_planners_setpoints_logs_them_and_errs_against_the_c
     let Some(py) = python() else { return };
     loopback_only("planner setpoints", || {
         let dir = tempfile::tempdir().unwrap();
-        let (report, lab_out, log) = fly_following(&py, 55, dir.path(), 400, &FOLLOW, &FOLLOW);
+        // Settings the log's metadata carries, so that a replay with no flags gives the live frames.
+        let settings = ["--max-gap", "0.02", "--mocap-sigma", "0.001", "--cable-length-sigma", "0.01"];
+        let (report, lab_out, log) = fly_following(&py, 55, dir.path(), 400, &FOLLOW, &[&FOLLOW[..], &settings].concat());
         let logged = decode(&py, &log);
         check_logged_setpoints(&lab_out, &logged);
         let desired = check_desired(&lab_out, &logged);
@@ -103,12 +105,17 @@ fn a_flight_that_follows_the_planners_setpoints_logs_them_and_errs_against_the_c
         let out = catbench().arg("replay").arg(&log).arg("--mcap").arg(&replayed).arg("--quiet").output().unwrap();
         assert!(out.status.success(), "replay: {}", text(&out.stderr));
         let again = decode(&py, &replayed);
-        for topic in ["/catenary/lowest_point", "/catenary/lowest_point_desired"] {
+        for topic in ["/catenary/lowest_point", "/catenary/lowest_point_desired", "/catenary/lowest_point_covariance"] {
             assert!(points(&logged, topic).len() >= 390, "{topic}\n{report}");
             assert_eq!(points(&again, topic), points(&logged, topic), "{topic}: the replay of the log gives the live run's");
         }
         let info: Value = serde_json::from_slice(&catbench().arg("info").arg(&log).arg("--json").output().unwrap().stdout).unwrap();
-        assert_eq!(info["params"]["reference"], "planner", "{}", info["params"]);
+        let params = &info["params"];
+        assert_eq!(
+            [&params["reference"], &params["max_gap_s"], &params["mocap_sigma_m"], &params["cable_length_sigma_m"]],
+            ["planner", "0.02", "0.001", "0.01"],
+            "{params}"
+        );
     });
 }
 
