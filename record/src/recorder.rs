@@ -1,6 +1,6 @@
 //! The recorder: a live control loop hands messages to a writer thread over a
 //! bounded queue and never blocks. Messages are CDR-encoded on the caller's
-//! side (the writer thread, polling the queue every millisecond, only
+//! side (the writer thread, polling the queue every 5 ms, only
 //! compresses and writes). When the queue is
 //! full the newest message is dropped and counted (`Logged::Dropped`,
 //! `RecordStats::dropped`). The writer ends a chunk and flushes it to the OS
@@ -271,7 +271,9 @@ pub fn now_ns() -> u64 {
 
 /// How often the writer thread polls the queue. Polling (rather than blocking
 /// on the channel) means a `log_*` call never pays for waking the writer.
-const POLL: Duration = Duration::from_millis(1);
+/// 5 ms: at 1 M msg/s the queue holds 5,000 messages (of 262,144) at a
+/// wake-up, and an idle recorder wakes 200 times a second, not 1,000.
+const POLL: Duration = Duration::from_millis(5);
 
 fn writer_loop(mut writer: LogWriter, rx: Receiver<Job>, pool: &Sender<Vec<u8>>, shared: &Shared, interval: Duration) -> Result<u64> {
     let mut ids: Vec<u16> = Vec::new();

@@ -107,6 +107,9 @@ impl RunSummary {
 
 /// Samples and skips per batch handed from the reader to the step.
 const BATCH: usize = 2048;
+/// The fewest items the step hands to the thread pool at once; a smaller
+/// batch (a live source's) is stepped on the calling thread.
+const PARALLEL_MIN: usize = 64;
 /// Batches in flight between the two stages.
 const BATCHES_IN_FLIGHT: usize = 3;
 
@@ -318,9 +321,13 @@ impl StepState<'_> {
             slot.prepared = self.prepare(item);
         }
         let (step, reference) = (&self.cfg.step, &self.cfg.reference);
-        items.par_iter_mut().zip(slots_used.par_iter_mut()).with_min_len(64).for_each(|(item, slot)| {
-            slot.skip = step_item(item, slot, step, reference);
-        });
+        let step_one = |(item, slot): (&mut Associated, &mut Slot)| slot.skip = step_item(item, slot, step, reference);
+        if items.len() < PARALLEL_MIN {
+            // A live source's few samples: handing them to the pool and back would cost more than the step.
+            items.iter_mut().zip(slots_used.iter_mut()).for_each(step_one);
+        } else {
+            items.par_iter_mut().zip(slots_used.par_iter_mut()).with_min_len(PARALLEL_MIN).for_each(step_one);
+        }
         items.clear();
         let mut result = Ok(CONTINUE);
         for slot in slots_used.iter_mut() {
