@@ -2,5 +2,5 @@
 #![no_main]
 
 libfuzzer_sys::fuzz_target!(|data: &[u8]| {
-    catbench_fuzz::entries::live_samples(data);
+    let _ = catbench_fuzz::entries::live_samples(data);
 });

@@ -113,25 +113,59 @@ pub fn bag1_reader(data: &[u8]) {
     let _ = (reader.damage().summary(), reader.topics().len());
 }
 
+/// A pose as an entry of no stream yet.
+fn body_entry(p: record::msg::PoseStamped) -> record::Entry {
+    record::Entry { stream: None, topic: "/fuzz".into(), log_time_ns: 0, message: record::Message::Pose(p) }
+}
+
+/// A's and B's poses among `entries` (taken), into the associator.
+fn associate_poses(asc: &mut replay::Associator, entries: &mut std::collections::VecDeque<record::Entry>) {
+    for e in entries.drain(..) {
+        let (Some(stream @ (record::Stream::PoseA | record::Stream::PoseB)), record::Message::Pose(p)) = (e.stream, e.message) else { continue };
+        let (stamp_ns, pose) = (p.header.stamp_ns, replay::log_source::pose(&p.pose));
+        asc.push(if stream == record::Stream::PoseA { replay::Event::PoseA { stamp_ns, pose } } else { replay::Event::PoseB { stamp_ns, pose } });
+    }
+}
+
 /// The live recorder's sample path (`live::sample::decode_pose` is record's
 /// bounded CDR decoder, then `live::LiveSource` hands poses to the replay):
-/// the input is a run of samples, each a 1-byte stream pick (even: A, odd:
-/// B) and a 1-byte length, then that many payload bytes; every sample is
-/// decoded as a PoseStamped, turned into a replay pose and associated, and
-/// every sample the associator makes is replayed by the step (a 2 m cable,
-/// the paper's gains, a hover setpoint).
-pub fn live_samples(data: &[u8]) {
+/// the input is a run of samples, each a 1-byte stream pick and a 1-byte
+/// length, then that many payload bytes. Pick mod 4: 0 and 1 are A's and B's
+/// PoseStamped, 2 a `/tf` TFMessage and 3 a `/poses` NamedPoseArray, decoded
+/// as `live::bodies::decode_body` does and resolved by record's
+/// `BodyResolver` (bodies `cf1`, `cf2`: `live::bodies::LiveBodies`). Every
+/// pose is turned into a replay pose and associated, and every sample the
+/// associator makes is replayed by the step (a 2 m cable, the paper's
+/// gains, a hover setpoint: the lowest point at 0.6 m, s = 0.4 m); returns
+/// the frames it made, so a test can see the seeds reach the step.
+pub fn live_samples(data: &[u8]) -> usize {
+    use record::{Message, Stream};
     let mut asc = replay::Associator::new(replay::AssociationConfig::default());
-    let mut rest = data;
-    let mut ready = Vec::new();
+    let mut map = record::TopicMap::default();
+    (map.body_a, map.body_b) = (Some("cf1".into()), Some("cf2".into()));
+    let mut bodies = record::bodies::BodyResolver::new(&map).expect("two bodies");
+    let topics: [std::sync::Arc<str>; 2] = ["/tf".into(), "/poses".into()];
+    let (mut rest, mut ready, mut resolved) = (data, Vec::new(), std::collections::VecDeque::new());
     while let [pick, len, tail @ ..] = rest {
         let (payload, next) = tail.split_at((*len as usize).min(tail.len()));
         rest = next;
-        let Ok(p) = record::cdr::decode::<record::msg::PoseStamped>(payload) else { continue };
-        let (stamp_ns, pose) = (p.header.stamp_ns, replay::log_source::pose(&p.pose));
-        asc.push(if pick % 2 == 0 { replay::Event::PoseA { stamp_ns, pose } } else { replay::Event::PoseB { stamp_ns, pose } });
+        let message = match pick % 4 {
+            0 | 1 => record::cdr::decode::<record::msg::PoseStamped>(payload).ok().map(|p| (if pick % 4 == 0 { Stream::PoseA } else { Stream::PoseB }, p)),
+            k => {
+                let ty = if k == 2 { "tf2_msgs/msg/TFMessage" } else { "motion_capture_tracking_interfaces/msg/NamedPoseArray" };
+                if let Some(Ok(m)) = Message::decode(ty, payload) {
+                    bodies.push(&topics[usize::from(k == 3)], 0, &m, &mut resolved);
+                }
+                None
+            }
+        };
+        resolved.extend(message.map(|(stream, p)| record::Entry { stream: Some(stream), ..body_entry(p) }));
+        associate_poses(&mut asc, &mut resolved);
         asc.drain_ready(&mut ready);
     }
+    bodies.finish(&mut resolved);
+    let _ = bodies.take_error();
+    associate_poses(&mut asc, &mut resolved);
     asc.finish();
     asc.drain_ready(&mut ready);
     let params = replay::StepParams {
@@ -140,12 +174,15 @@ pub fn live_samples(data: &[u8]) {
         estimator: catenary::EstimatorKind::General,
         uncertainty: replay::UncertaintyParams::default(),
     };
+    let mut frames = 0;
     for item in ready {
         if let replay::associate::Associated::Sample(sample) = item {
-            let desired = catenary::CatenarySetpoint::default();
+            let desired = catenary::CatenarySetpoint { lowest_point: catenary::Vec3::new(0.0, 0.0, 0.6), half_span: 0.4, ..Default::default() };
             if let Ok(frame) = replay::replay_step(sample, 0.0, &params, desired, &replay::Velocities::default()) {
                 assert!(frame.estimate.lowest_point.iter().all(|v| v.is_finite()), "a frame with a NaN lowest point");
+                frames += 1;
             }
         }
     }
+    frames
 }

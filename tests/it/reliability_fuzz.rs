@@ -109,7 +109,19 @@ fn log_reader_corpus_and_mutations() {
 
 #[test]
 fn live_samples_corpus_and_mutations() {
-    seeds_then_mutations("live_samples", entries::live_samples, 50_000);
+    seeds_then_mutations(
+        "live_samples",
+        |d| {
+            entries::live_samples(d);
+        },
+        50_000,
+    );
+    // The seeds reach the step: poses from PoseStamped samples and from /tf bodies alike.
+    for seed in ["seed-two-streams", "seed-tf-bodies"] {
+        let bytes = std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/corpus/live_samples").join(seed)).unwrap();
+        let n = entries::live_samples(&bytes);
+        assert!(n >= 5, "{seed}: {n} frames from its samples");
+    }
 }
 
 #[test]
