@@ -253,13 +253,7 @@ impl LiveSource {
 
     /// A PoseStamped sample: logged (with its `/tf`) and queued as an event.
     fn pose_arrival(&mut self, a: &Arrival) -> Result<(), SourceError> {
-        let p = match decode_pose(&a.payload) {
-            Ok(p) => p,
-            Err(e) => {
-                self.count_malformed(a.stream, &e);
-                return Ok(());
-            }
-        };
+        let Some(p) = self.counted(a.stream, decode_pose(&a.payload)) else { return Ok(()) };
         let (topic, frame, stream) = match a.stream {
             LiveStream::PoseB => (topics::POSE_B, FRAME_B, Stream::PoseB),
             _ => (topics::POSE_A, FRAME_A, Stream::PoseA),
@@ -275,13 +269,7 @@ impl LiveSource {
     /// its header and position as they came, the yaw of its orientation) and
     /// held for the desired catenary of A's next stamps.
     fn setpoint_arrival(&mut self, a: &Arrival) -> Result<(), SourceError> {
-        let p = match decode_pose(&a.payload) {
-            Ok(p) => p,
-            Err(e) => {
-                self.count_malformed(a.stream, &e);
-                return Ok(());
-            }
-        };
+        let Some(p) = self.counted(a.stream, decode_pose(&a.payload)) else { return Ok(()) };
         let (i, topic) = if a.stream == LiveStream::SetpointB { (1, topics::SETPOINT_B) } else { (0, topics::SETPOINT_A) };
         self.log(topic, &msg::QuadSetpoint::from_pose(&p), a.received_ns)?;
         if let Desired::Planner(planner) = &mut self.desired {
@@ -293,13 +281,7 @@ impl LiveSource {
     /// A `/tf`, `/tf_static` or `/poses` sample: logged as it came on its
     /// topic, and its bodies' poses queued as events.
     fn body_arrival(&mut self, a: &Arrival) -> Result<(), SourceError> {
-        let m = match decode_body(a.stream, &a.payload) {
-            Ok(m) => m,
-            Err(e) => {
-                self.count_malformed(a.stream, &e);
-                return Ok(());
-            }
-        };
+        let Some(m) = self.counted(a.stream, decode_body(a.stream, &a.payload)) else { return Ok(()) };
         let topic = a.stream.body_topic().unwrap_or(topics::TF);
         match &m {
             Message::Tf(tf) => self.log(topic, tf, a.received_ns)?,
@@ -339,10 +321,17 @@ impl LiveSource {
         }
     }
 
-    fn count_malformed(&mut self, stream: LiveStream, e: &record::RecordError) {
-        self.counts.malformed[stream.index()] += 1;
-        tracing::debug!("{}: malformed sample: {e}", stream.quad());
-        self.counts.first_malformed.get_or_insert_with(|| e.to_string());
+    /// A sample of `stream` decoded, or `None` with the failure counted.
+    fn counted<T>(&mut self, stream: LiveStream, decoded: Result<T, record::RecordError>) -> Option<T> {
+        match decoded {
+            Ok(v) => Some(v),
+            Err(e) => {
+                self.counts.malformed[stream.index()] += 1;
+                tracing::debug!("{}: malformed sample: {e}", stream.quad());
+                self.counts.first_malformed.get_or_insert_with(|| e.to_string());
+                None
+            }
+        }
     }
 
     /// Count A's or B's pose and queue its event (A's stamp awaits its setpoint).

@@ -214,6 +214,15 @@ pub fn points(log: &[Value], topic: &str) -> Vec<(i64, Vec<u64>)> {
         .collect()
 }
 
+/// A simulated flight of `scenario` for `seconds` in `dir`, and every message of it (`decode`).
+pub fn simulated(py: &Path, dir: &Path, scenario: &str, seconds: &str) -> (PathBuf, Vec<Value>) {
+    let log = dir.join(format!("{scenario}.mcap"));
+    let out = catbench().args(["simulate", "--scenario", scenario, "--duration", seconds, "--quiet", "-o"]).arg(&log).output().unwrap();
+    assert!(out.status.success(), "simulate: {}", text(&out.stderr));
+    let logged = decode(py, &log);
+    (log, logged)
+}
+
 /// The lab's published poses of one quadrotor, as `poses` gives them.
 pub fn published(lab_out: &Value, which: &str) -> Vec<(i64, String, Vec<u64>)> {
     pose_list(&lab_out["published"][which])
@@ -265,8 +274,14 @@ pub fn fly_following(py: &Path, domain: u16, dir: &Path, count: usize, lab_extra
     let count = count.to_string();
     let mut args = vec!["flight", lab_json.to_str().unwrap(), "--a", "/cf1/pose", "--b", "/cf2/pose", "--count", &count, "--listen", "/catenary/lowest_point"];
     args.extend_from_slice(lab_extra);
-    let mut lab = lab(py, domain, &args);
-    let mut rec = record_following(domain, &log, following, &["--publish", "-v"]);
+    let (report, out) = run_flight(lab(py, domain, &args), record_following(domain, &log, following, &["--publish", "-v"]), &lab_json);
+    (report, out, log)
+}
+
+/// The lab flies (once catbench's readers match) and hears the estimates
+/// back; catbench is stopped by SIGTERM then. catbench's output and the
+/// lab's `lab_json`.
+pub fn run_flight(mut lab: Proc, mut rec: Proc, lab_json: &Path) -> (String, Value) {
     lab.expect("matched");
     lab.say("go");
     lab.expect("published");
@@ -277,8 +292,8 @@ pub fn fly_following(py: &Path, domain: u16, dir: &Path, count: usize, lab_extra
     lab.close_stdin();
     let (lab_status, _, lab_err) = lab.wait();
     assert!(lab_status.success(), "dds_lab: {lab_status}: {lab_err}");
-    let out: Value = serde_json::from_str(&std::fs::read_to_string(&lab_json).unwrap()).unwrap();
-    (format!("{stdout}\n{stderr}"), out, log)
+    let out: Value = serde_json::from_str(&std::fs::read_to_string(lab_json).unwrap()).unwrap();
+    (format!("{stdout}\n{stderr}"), out)
 }
 
 /// What Cyclone heard back against the logged estimate: all of it, in
@@ -424,10 +439,7 @@ fn play_publishes_every_pose_of_a_log_in_order_at_its_recorded_pace() {
     let Some(py) = python() else { return };
     loopback_only("play", || {
         let dir = tempfile::tempdir().unwrap();
-        let log = dir.path().join("hover.mcap");
-        let out = catbench().args(["simulate", "--scenario", "hover", "--duration", "3", "--quiet", "-o"]).arg(&log).output().unwrap();
-        assert!(out.status.success(), "simulate: {}", text(&out.stderr));
-        let logged = decode(&py, &log);
+        let (log, logged) = simulated(&py, dir.path(), "hover", "3");
         let (want_a, want_b) = (poses(&logged, "/cf_a/pose"), poses(&logged, "/cf_b/pose"));
         let log_times: Vec<u64> = logged.iter().filter(|m| m["topic"] == "/cf_a/pose").map(|m| m["log_time"].as_u64().unwrap()).collect();
         let got_json = dir.path().join("got.json");

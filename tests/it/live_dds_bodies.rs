@@ -8,10 +8,8 @@
 use std::path::Path;
 use std::process::Command;
 
-use serde_json::Value;
-
 use crate::cli_support::{catbench, text};
-use crate::live_dds::{Proc, catbench_live, check_received, decode, lab, loopback_only, points, summary_count};
+use crate::live_dds::{Proc, catbench_live, check_received, decode, lab, loopback_only, points, run_flight, summary_count};
 use crate::python_support::python;
 
 /// `catbench record --ros2 --body-a cf1 --body-b cf2` on `domain` into `out`.
@@ -47,20 +45,9 @@ fn fly_bodies(domain: u16, via: &str, count: usize) {
         let dir = tempfile::tempdir().unwrap();
         let (log, lab_json) = (dir.path().join("flight.mcap"), dir.path().join("lab.json"));
         let n = count.to_string();
-        let mut lab = lab(&py, domain, &["bodies", lab_json.to_str().unwrap(), "--via", via, "--count", &n, "--listen", "/catenary/lowest_point"]);
-        let mut rec = Proc::spawn("catbench record", record_bodies(domain, &log, ["cf1", "cf2"], "60"));
-        lab.expect("matched");
-        lab.say("go");
-        lab.expect("published");
-        lab.expect("received");
-        rec.signal("TERM");
-        let (status, stdout, stderr) = rec.wait();
-        assert!(status.success(), "catbench record: {status}: {stderr}");
-        lab.close_stdin();
-        let (lab_status, _, lab_err) = lab.wait();
-        assert!(lab_status.success(), "dds_lab: {lab_status}: {lab_err}");
-        let report = format!("{stdout}\n{stderr}");
-        let lab_out: Value = serde_json::from_str(&std::fs::read_to_string(&lab_json).unwrap()).unwrap();
+        let lab = lab(&py, domain, &["bodies", lab_json.to_str().unwrap(), "--via", via, "--count", &n, "--listen", "/catenary/lowest_point"]);
+        let rec = Proc::spawn("catbench record", record_bodies(domain, &log, ["cf1", "cf2"], "60"));
+        let (report, lab_out) = run_flight(lab, rec, &lab_json);
         let topic = lab_out["topic"].as_str().unwrap();
         // Each message as Cyclone serialized it, bit for bit, in order, apart from the drops catbench counted.
         let sent: Vec<&str> = lab_out["published"]["cdr"].as_array().unwrap().iter().map(|c| c.as_str().unwrap()).collect();

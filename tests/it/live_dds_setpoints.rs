@@ -6,7 +6,7 @@
 use serde_json::Value;
 
 use crate::cli_support::{catbench, text};
-use crate::live_dds::{Proc, catbench_live, decode, fly_following, lab, loopback_only, pose_list, poses, published, stamp_ns};
+use crate::live_dds::{Proc, catbench_live, decode, fly_following, lab, loopback_only, pose_list, poses, published, simulated, stamp_ns};
 use crate::python_support::python;
 
 const FOLLOW: [&str; 4] = ["--setpoint-a", "/cf1/setpoint", "--setpoint-b", "/cf2/setpoint"];
@@ -124,10 +124,7 @@ fn play_publishes_a_logs_setpoints_as_a_planner_does() {
     let Some(py) = python() else { return };
     loopback_only("play setpoints", || {
         let dir = tempfile::tempdir().unwrap();
-        let log = dir.path().join("flower.mcap");
-        let out = catbench().args(["simulate", "--scenario", "flower", "--duration", "2", "--quiet", "-o"]).arg(&log).output().unwrap();
-        assert!(out.status.success(), "simulate: {}", text(&out.stderr));
-        let logged = decode(&py, &log);
+        let (log, logged) = simulated(&py, dir.path(), "flower", "2");
         let want = [quad_setpoints(&logged, "/cf_a/setpoint"), quad_setpoints(&logged, "/cf_b/setpoint")];
         assert!(want[0].len() > 100 && want[0].iter().any(|s| s.3 != 0.0), "the log has setpoints, with some yaw");
         let total = poses(&logged, "/cf_a/pose").len() + poses(&logged, "/cf_b/pose").len() + want[0].len() + want[1].len();
