@@ -19,7 +19,9 @@ use record::topics::{self, WORLD_FRAME};
 use replay::mcap_sink::CURVE_POINTS;
 use replay::{CONTINUE, Flow, Frame, RunSummary, Sink, SinkError};
 use rustdds::no_key::{DataReader, DataWriter, Decode, DefaultDecoder, DeserializerAdapter, SerializerAdapter};
-use rustdds::{DomainParticipant, DomainParticipantBuilder, GUID, QosPolicies, QosPolicyBuilder, RepresentationIdentifier, TopicKind, mio1, policy};
+use rustdds::{
+    DomainParticipant, DomainParticipantBuilder, GUID, QosPolicies, QosPolicyBuilder, RTPSEntity, RepresentationIdentifier, TopicKind, mio1, policy,
+};
 
 use crate::discovery::{Discovery, Range};
 use crate::inlet::{Arrival, Inlet, LiveStream};
@@ -107,6 +109,8 @@ fn writer_qos(max_blocking: Duration) -> QosPolicies {
 pub struct Participant {
     dp: DomainParticipant,
     domain: u16,
+    /// `ROS_STATIC_PEERS`: the participant's announcements sent on to them.
+    _relay: Option<crate::static_peers::StaticPeerRelay>,
 }
 
 fn dds_err(domain: u16, what: impl std::fmt::Display) -> LiveError {
@@ -121,19 +125,15 @@ impl Participant {
         if let Some(networks) = discovery.only_networks() {
             builder = builder.with_only_networks(networks);
         }
-        let remote: Vec<String> = discovery.static_peers.iter().filter(|p| !p.is_loopback()).map(|p| p.to_string()).collect();
-        if !remote.is_empty() {
-            tracing::warn!(
-                "ROS_STATIC_PEERS {}: RustDDS 0.15 cannot contact peers first; list this host in their ROS_STATIC_PEERS and they will find catbench",
-                remote.join(", ")
-            );
-        }
         if discovery.range == Range::Off {
-            tracing::info!("ROS_AUTOMATIC_DISCOVERY_RANGE=OFF: on the loopback interface only, reached by the static peers");
+            tracing::info!("ROS_AUTOMATIC_DISCOVERY_RANGE=OFF: no multicast beyond the interfaces towards the static peers");
         }
         let dp = builder.build().map_err(|e| dds_err(domain, format!("cannot join: {e}")))?;
         tracing::info!("joined ROS 2 domain {domain} as a DDS participant ({})", discovery.describe());
-        Ok(Participant { dp, domain })
+        let mut prefix = [0u8; 12];
+        prefix.copy_from_slice(dp.guid().prefix.as_ref());
+        let relay = (!discovery.static_peers.is_empty()).then(|| crate::static_peers::start(domain, prefix, &discovery.static_peers)).flatten();
+        Ok(Participant { dp, domain, _relay: relay })
     }
 
     fn topic(&self, ros_topic: &str, ros_type_name: &str) -> Result<rustdds::Topic, LiveError> {

@@ -9,9 +9,9 @@
 //!   host), `OFF` (no automatic discovery: only the static peers), or
 //!   `SYSTEM_DEFAULT` (as `SUBNET`).
 //! - `ROS_STATIC_PEERS`: `;`-separated addresses always contacted, whatever
-//!   the range.
+//!   the range (`crate::static_peers`).
 
-use std::net::{IpAddr, Ipv4Addr, ToSocketAddrs};
+use std::net::{IpAddr, Ipv4Addr, ToSocketAddrs, UdpSocket};
 
 /// The largest domain id whose ports fit the RTPS port mapping (7400 + 250 d).
 pub const MAX_DOMAIN_ID: u16 = 232;
@@ -83,12 +83,20 @@ impl Discovery {
         Ok(Discovery { domain, range, static_peers })
     }
 
-    /// The interfaces the participant is pinned to (`None`: every interface).
+    /// The interfaces the participant is pinned to (`None`: every interface):
+    /// for `LOCALHOST` and `OFF` the loopback one, and the one the route to
+    /// each remote static peer leaves by (so that the peer can answer).
     pub fn only_networks(&self) -> Option<Vec<IpAddr>> {
-        match self.range {
-            Range::Subnet => None,
-            Range::Localhost | Range::Off => Some(vec![IpAddr::V4(Ipv4Addr::LOCALHOST)]),
+        if self.range == Range::Subnet {
+            return None;
         }
+        let mut networks = vec![IpAddr::V4(Ipv4Addr::LOCALHOST)];
+        for local in self.static_peers.iter().filter(|p| !p.is_loopback()).filter_map(|p| local_address_towards(*p)) {
+            if !networks.contains(&local) {
+                networks.push(local);
+            }
+        }
+        Some(networks)
     }
 
     /// One line for the log: domain, range, peers.
@@ -102,6 +110,14 @@ impl Discovery {
         let peers = if peers.is_empty() { String::new() } else { format!(", static peers {}", peers.join(", ")) };
         format!("domain {}, discovery {range}{peers}", self.domain)
     }
+}
+
+/// The local address the route to `peer` leaves from. A UDP `connect`
+/// sends nothing: it only chooses the route.
+fn local_address_towards(peer: IpAddr) -> Option<IpAddr> {
+    let socket = UdpSocket::bind((Ipv4Addr::UNSPECIFIED, 0)).ok()?;
+    socket.connect((peer, 7400)).ok()?;
+    Some(socket.local_addr().ok()?.ip())
 }
 
 fn check_domain(name: &'static str, value: String) -> Result<u16, DiscoveryError> {

@@ -14,6 +14,7 @@
 //! - [`dds`]: the RustDDS participant pinned to the chosen interfaces, the
 //!   readers (best-effort: they match best-effort and reliable publishers),
 //!   the wait for the topics, and the publisher;
+//! - [`static_peers`]: `ROS_STATIC_PEERS` contacted (a relay of the participant's own announcements);
 //! - [`inlet`]: the bounded hand-over from the network side;
 //! - [`sample`]: one sample's bytes decoded (the fuzzed path);
 //! - [`source`]: [`LiveSource`], the replay source that also logs what came;
@@ -38,6 +39,7 @@ pub mod play;
 pub mod recording;
 pub mod sample;
 pub mod source;
+pub mod static_peers;
 
 pub use discovery::{Discovery, DiscoveryError, Range};
 pub use recording::{LiveError, LiveOptions, LiveReport, record};

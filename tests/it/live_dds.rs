@@ -153,8 +153,13 @@ pub fn lab_script() -> PathBuf {
 
 /// `dds_lab.py ARGS --domain D` with the loopback-only Cyclone settings.
 pub fn lab(py: &Path, domain: u16, args: &[&str]) -> Proc {
+    lab_with(py, domain, CYCLONEDDS_URI, args)
+}
+
+/// `dds_lab.py ARGS --domain D` with the Cyclone settings `uri`.
+pub fn lab_with(py: &Path, domain: u16, uri: &str, args: &[&str]) -> Proc {
     let mut cmd = Command::new(py);
-    cmd.arg(lab_script()).args(args).args(["--domain", &domain.to_string()]).env("CYCLONEDDS_URI", CYCLONEDDS_URI);
+    cmd.arg(lab_script()).args(args).args(["--domain", &domain.to_string()]).env("CYCLONEDDS_URI", uri);
     Proc::spawn("dds_lab", cmd)
 }
 

@@ -15,6 +15,7 @@ mod architecture;
 mod interrupt_cli;
 mod live_dds;
 mod live_dds_bodies;
+mod live_dds_peers;
 mod live_dds_setpoints;
 mod marker_python;
 mod record_import;
