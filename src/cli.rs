@@ -170,8 +170,10 @@ fn init_logging(global: &Global) {
         (false, 2) => "debug",
         _ => "trace",
     };
-    // RustDDS logs every discovery hiccup as a warning: its own lines only from -vvv on.
-    let dds = if global.verbose >= 3 { "" } else { ",rustdds=error" };
+    // RustDDS logs every discovery hiccup as a warning: its own lines only from -vvv on. Its
+    // listeners, dropped at the end, report as errors that they cannot leave a multicast group
+    // they joined on the loopback interface only (they leave "any interface"): not a fault.
+    let dds = if global.verbose >= 3 { "" } else { ",rustdds=error,rustdds::network::udp_listener=off" };
     let filter = EnvFilter::try_from_env("CATBENCH_LOG").unwrap_or_else(|_| EnvFilter::new(format!("{level}{dds}")));
     // Colour only on a terminal, and never with NO_COLOR set (no-color.org).
     let ansi = std::io::IsTerminal::is_terminal(&std::io::stderr()) && std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty());

@@ -397,6 +397,7 @@ fn sigterm_mid_flight_leaves_a_finished_log_and_says_what_was_recorded() {
         rec.signal("TERM");
         let (status, stdout, stderr) = rec.wait();
         assert!(status.success(), "catbench record after SIGTERM: {status}: {stderr}");
+        assert!(!stderr.contains("ERROR"), "a clean stop logs no error: {stderr}");
         lab.close_stdin();
         let _ = lab.wait();
         let out = catbench().arg("info").arg(&log).arg("--json").output().unwrap();
