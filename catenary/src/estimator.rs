@@ -43,7 +43,17 @@ pub struct Estimate {
 /// In both, ψ = atan2(−(x_B − x_A), y_B − y_A) and s is half the horizontal
 /// distance between A and B.
 pub fn estimate(kind: EstimatorKind, cable: &Catenary, a: &Vec3, b: &Vec3) -> Result<Estimate, CatenaryError> {
-    let shape = match kind {
+    let mut est = Estimate::default();
+    estimate_into(kind, cable, a, b, &mut est)?;
+    Ok(est)
+}
+
+/// [`estimate`] written into `out`, field by field: an estimate is a few
+/// hundred bytes, and the replay writes each straight into its frame rather
+/// than building it apart and moving it there. On an error `out` is left
+/// unchanged.
+pub fn estimate_into(kind: EstimatorKind, cable: &Catenary, a: &Vec3, b: &Vec3, out: &mut Estimate) -> Result<(), CatenaryError> {
+    out.shape = match kind {
         EstimatorKind::General => cable.between(a, b)?,
         EstimatorKind::Paper => {
             if !(a.iter().chain(b.iter()).all(|v| v.is_finite())) {
@@ -53,17 +63,11 @@ pub fn estimate(kind: EstimatorKind, cable: &Catenary, a: &Vec3, b: &Vec3) -> Re
             cable.between(&Vec3::new(a.x, a.y, mean_z), &Vec3::new(b.x, b.y, mean_z))?
         }
     };
-    Ok(Estimate {
-        lowest_point: shape.lowest_point,
-        yaw: yaw_of(a, b),
-        half_span: 0.5 * shape.span,
-        a: shape.a,
-        sag: shape.sag,
-        vertex_inside: shape.vertex_inside,
-        force_a: shape.force_a,
-        force_b: shape.force_b,
-        shape,
-    })
+    let shape = &out.shape;
+    (out.lowest_point, out.half_span, out.a, out.sag) = (shape.lowest_point, 0.5 * shape.span, shape.a, shape.sag);
+    (out.vertex_inside, out.force_a, out.force_b) = (shape.vertex_inside, shape.force_a, shape.force_b);
+    out.yaw = yaw_of(a, b);
+    Ok(())
 }
 
 /// [`estimate`] for a cable carrying `load`: the lowest point, sag, `a` and

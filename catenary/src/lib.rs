@@ -49,7 +49,7 @@ pub mod velocity_filter;
 
 pub use controller::{ControlOutput, DEFAULT_MAX_TILT, Gains, QuadState, attitude_moment, desired_attitude, limit_tilt, position_control};
 pub use error::{CatenaryError, Compact};
-pub use estimator::{Estimate, EstimatorKind, estimate, estimate_loaded, yaw_of};
+pub use estimator::{Estimate, EstimatorKind, estimate, estimate_into, estimate_loaded, yaw_of};
 pub use jacobian::{LowestPointJacobian, Uncertainty};
 pub use loaded::{Hook, Load, LoadedShape};
 pub use mapping::{CatenarySetpoint, QuadSetpoint, map_setpoint, map_setpoint_loaded};

@@ -8,7 +8,7 @@
 //! Every length taken from the file is bounded by the bytes present; a
 //! chunk's decompressed size is also capped at [`MAX_CHUNK_BYTES`].
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::BTreeMap;
 use std::fs::File;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -17,7 +17,7 @@ use memmap2::Mmap;
 
 use crate::chunk::{ChunkLoad, data_section_end, decode_chunk, expected_messages, plausible_chunk, summary_records};
 use crate::error::{RecordError, Result};
-use crate::wire::{self, MAGIC, op};
+use crate::wire::{self, IdMap, MAGIC, op};
 
 pub use crate::source::log_files;
 
@@ -140,8 +140,8 @@ struct FileState {
     path: PathBuf,
     map: Mmap,
     pos: usize,
-    schemas: HashMap<u16, (String, String, Vec<u8>)>,
-    channels: HashMap<u16, Arc<ChannelInfo>>,
+    schemas: IdMap<(String, String, Vec<u8>)>,
+    channels: IdMap<Arc<ChannelInfo>>,
     saw_footer: bool,
 }
 
@@ -166,8 +166,8 @@ enum Found {
 /// Register a Schema or Channel record of a file (other opcodes: nothing).
 /// A channel keeps its first definition.
 fn register_definition(
-    schemas: &mut HashMap<u16, (String, String, Vec<u8>)>,
-    channels: &mut HashMap<u16, Arc<ChannelInfo>>,
+    schemas: &mut IdMap<(String, String, Vec<u8>)>,
+    channels: &mut IdMap<Arc<ChannelInfo>>,
     topics: &mut BTreeMap<String, String>,
     opcode: u8,
     body: &[u8],
@@ -294,7 +294,7 @@ impl McapReader {
         if let Some(n) = expected_messages(&map) {
             *self.damage.expected_messages.get_or_insert(0) += n;
         }
-        self.file = Some(FileState { path, map, pos: MAGIC.len(), schemas: HashMap::new(), channels: HashMap::new(), saw_footer: false });
+        self.file = Some(FileState { path, map, pos: MAGIC.len(), schemas: IdMap::default(), channels: IdMap::default(), saw_footer: false });
         self.define_from_summary();
         Ok(true)
     }

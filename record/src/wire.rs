@@ -215,3 +215,27 @@ mod tests {
         assert_eq!(c.metadata["k"], "v");
     }
 }
+
+/// A map keyed by MCAP schema or channel id. Looked up once per message:
+/// the ids are small integers the file chose, so they are spread by one
+/// multiplication (Fibonacci hashing) rather than SipHash, which was 2 % of
+/// a replay of poses.
+pub(crate) type IdMap<V> = std::collections::HashMap<u16, V, std::hash::BuildHasherDefault<IdHasher>>;
+
+/// The hasher of [`IdMap`]: the id times 2⁶⁴/φ.
+#[derive(Debug, Default, Clone, Copy)]
+pub(crate) struct IdHasher(u64);
+
+impl std::hash::Hasher for IdHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        for b in bytes {
+            self.0 = (self.0 << 8 | u64::from(*b)).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        }
+    }
+    fn write_u16(&mut self, id: u16) {
+        self.0 = u64::from(id).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    }
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}

@@ -32,7 +32,7 @@
 //! either end.
 
 use catenary::{
-    Catenary, CatenaryError, CatenarySetpoint, Estimate, EstimatorKind, G, Hook, Load, QuadSetpoint, Vec3, estimate, estimate_loaded, map_setpoint,
+    Catenary, CatenaryError, CatenarySetpoint, Estimate, EstimatorKind, G, Hook, Load, QuadSetpoint, Vec3, estimate_into, estimate_loaded, map_setpoint,
     map_setpoint_loaded,
 };
 use nalgebra::UnitQuaternion;
@@ -292,26 +292,27 @@ fn hung(load: Option<&FrameLoad>) -> Option<Load> {
     load.filter(|l| l.mass_kg > 0.0).map(|l| Load { mass: l.mass_kg, hook: l.hook.unwrap_or(Hook::Sliding) })
 }
 
-/// The step's estimate with the frame's load: the estimate (the loaded
-/// cable's lowest point and forces when a load hangs), the hook, and the
-/// cable forces on A and B the re-run controller compensates (the unloaded
-/// ones unless the controller models the load).
+/// The step's estimate with the frame's load, written into `out` (the
+/// loaded cable's lowest point and forces when a load hangs); returns the
+/// hook and the cable forces on A and B the re-run controller compensates
+/// (the unloaded ones unless the controller models the load).
 pub fn estimate_with(
     load: Option<&FrameLoad>,
     kind: EstimatorKind,
     cable: &Catenary,
-    a: &Vec3,
-    b: &Vec3,
-) -> Result<(Estimate, Option<Vec3>, [Vec3; 2]), CatenaryError> {
+    ends: [&Vec3; 2],
+    out: &mut Estimate,
+) -> Result<(Option<Vec3>, [Vec3; 2]), CatenaryError> {
+    let [a, b] = ends;
     let Some(hung) = hung(load) else {
-        let e = estimate(kind, cable, a, b)?;
-        let forces = [e.force_a, e.force_b];
-        return Ok((e, None, forces));
+        estimate_into(kind, cable, a, b, out)?;
+        return Ok((None, [out.force_a, out.force_b]));
     };
     let (e, shape) = estimate_loaded(kind, cable, &hung, a, b)?;
     let modelled = load.is_some_and(|l| l.in_controller);
     let forces = if modelled { [e.force_a, e.force_b] } else { [e.shape.force_a, e.shape.force_b] };
-    Ok((e, Some(shape.hook), forces))
+    *out = e;
+    Ok((Some(shape.hook), forces))
 }
 
 /// The mapping the re-run controller uses: loaded when it models a load

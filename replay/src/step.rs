@@ -63,8 +63,7 @@ pub fn replay_step_in_place(frame: &mut Frame, t: f64, p: &StepParams, desired: 
         return Err(SkipReason::SpanAtCableLength);
     }
     let (pa, pb) = (frame.sample.pose_a.position, frame.sample.pose_b.position);
-    let (est, hook, forces) = load::estimate_with(frame.load.as_ref(), p.estimator, &p.cable, &pa, &pb).map_err(model_reason)?;
-    frame.estimate = est;
+    let (hook, forces) = load::estimate_with(frame.load.as_ref(), p.estimator, &p.cable, [&pa, &pb], &mut frame.estimate).map_err(model_reason)?;
     if let Some(l) = frame.load.as_mut() {
         l.hook_point = hook;
         l.cable = Some(p.cable);

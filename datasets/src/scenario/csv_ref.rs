@@ -77,71 +77,130 @@ impl CsvReference {
         // exact (csv reports a record after blank lines at the first blank).
         let mut bytes = Vec::new();
         reader.read_to_end(&mut bytes).map_err(|err| ScenarioError::Io { file: file.clone(), err })?;
-        let line_at = |pos: Option<&csv::Position>| -> u64 {
-            let Some(p) = pos else { return 0 };
-            let skipped = bytes.get(p.byte() as usize..).unwrap_or(&[]).iter().take_while(|b| matches!(b, b'\n' | b'\r'));
-            p.line() + skipped.filter(|b| **b == b'\n').count() as u64
-        };
-        // Bytes, trimmed by hand: the csv crate's own trimming re-validates
-        // and re-allocates every record, a fifth of a replay's time on a
-        // 100 Hz hour-long reference.
-        let mut rdr = csv::ReaderBuilder::new().has_headers(false).flexible(true).from_reader(bytes.as_slice());
-        let mut record = csv::ByteRecord::new();
-        let line_of = |r: &csv::ByteRecord| line_at(r.position());
-        let text = |field: &[u8]| String::from_utf8_lossy(field.trim_ascii()).into_owned();
-        let read_err = |e: csv::Error, file: &PathBuf| ScenarioError::BadRecord { file: file.clone(), line: line_at(e.position()), reason: e.to_string() };
-        if !rdr.read_byte_record(&mut record).map_err(|e| read_err(e, &file))? {
+        Self::parse(&bytes, file, name, plain(&bytes))
+    }
+
+    /// The reference in `bytes`, split by hand if `by_hand` (only for a
+    /// [`plain`] file), else by the csv crate.
+    fn parse(bytes: &[u8], file: PathBuf, name: String, by_hand: bool) -> Result<CsvReference, ScenarioError> {
+        let mut rows = Rows { file: &file, rows: Vec::with_capacity(bytes.len() / 48), header_seen: false };
+        if by_hand {
+            // A third of the cost of reading an hour-long reference is the csv crate's.
+            let mut fields = Vec::with_capacity(8);
+            for (line, n) in bytes.split(|b| *b == b'\n').zip(1u64..).filter(|(line, _)| !line.is_empty()) {
+                fields.clear();
+                fields.extend(line.split(|b| *b == b','));
+                rows.record(n, &fields)?;
+            }
+        } else {
+            rows_by_csv(bytes, &mut rows)?;
+        }
+        let Rows { rows, header_seen, .. } = rows;
+        if !header_seen {
             return Err(ScenarioError::BadHeader { file, line: 1, found: String::new() });
-        }
-        let header: Vec<String> = record.iter().map(text).collect();
-        let header_ok = header.len() == 6 && header.iter().zip(CSV_HEADER).all(|(h, want)| h.trim_start_matches('\u{feff}') == want);
-        if !header_ok {
-            return Err(ScenarioError::BadHeader { file, line: line_of(&record), found: header.join(",") });
-        }
-        let mut rows: Vec<Row> = Vec::with_capacity(bytes.len() / 48);
-        while rdr.read_byte_record(&mut record).map_err(|e| read_err(e, &file))? {
-            let line = line_of(&record);
-            if record.len() == 1 && record[0].trim_ascii().is_empty() {
-                continue; // a blank line
-            }
-            if record.len() != 6 {
-                return Err(ScenarioError::BadRecord { file, line, reason: format!("expected 6 fields, found {}", record.len()) });
-            }
-            let mut row = [0.0; 6];
-            for (i, field) in CSV_HEADER.iter().enumerate() {
-                let cell = record[i].trim_ascii();
-                let value = std::str::from_utf8(cell).ok().and_then(|c| c.parse::<f64>().ok()).ok_or_else(|| ScenarioError::BadField {
-                    file: file.clone(),
-                    line,
-                    field,
-                    reason: format!("`{}` is not a number", text(cell)),
-                })?;
-                if !value.is_finite() {
-                    return Err(ScenarioError::BadField { file, line, field, reason: format!("`{}` is not finite", text(cell)) });
-                }
-                row[i] = value;
-            }
-            if row[5] <= 0.0 {
-                return Err(ScenarioError::BadField { file, line, field: "s", reason: format!("half-span must be > 0, got {}", row[5]) });
-            }
-            if let Some(prev) = rows.last() {
-                if row[0] <= prev[0] {
-                    return Err(ScenarioError::BadField {
-                        file,
-                        line,
-                        field: "t",
-                        reason: format!("t must increase strictly, {} follows {}", row[0], prev[0]),
-                    });
-                }
-                row[4] = prev[4] + wrap_pi(row[4] - prev[4]);
-            }
-            rows.push(row);
         }
         if rows.is_empty() {
             return Err(ScenarioError::Empty { file });
         }
         Ok(CsvReference { name, rows })
     }
+}
+
+/// Whether the file has no quotes, no carriage returns and no byte-order
+/// mark: then splitting it at commas and newlines by hand reads what the
+/// csv crate reads (no field is quoted, every line ends at `\n`, empty
+/// lines are not records).
+fn plain(bytes: &[u8]) -> bool {
+    !bytes.starts_with(b"\xef\xbb\xbf") && !bytes.iter().any(|b| matches!(b, b'"' | b'\r'))
+}
+
+/// The records as the csv crate reads them (quotes, `\r\n`), each with
+/// its exact line.
+fn rows_by_csv(bytes: &[u8], rows: &mut Rows) -> Result<(), ScenarioError> {
+    let line_at = |pos: Option<&csv::Position>| -> u64 {
+        let Some(p) = pos else { return 0 };
+        let skipped = bytes.get(p.byte() as usize..).unwrap_or(&[]).iter().take_while(|b| matches!(b, b'\n' | b'\r'));
+        p.line() + skipped.filter(|b| **b == b'\n').count() as u64
+    };
+    // Bytes, trimmed by hand: the csv crate's own trimming re-validates
+    // and re-allocates every record.
+    let mut rdr = csv::ReaderBuilder::new().has_headers(false).flexible(true).from_reader(bytes);
+    let mut record = csv::ByteRecord::new();
+    let file = rows.file;
+    while rdr.read_byte_record(&mut record).map_err(|e| ScenarioError::BadRecord {
+        file: file.to_path_buf(),
+        line: line_at(e.position()),
+        reason: e.to_string(),
+    })? {
+        let fields: Vec<&[u8]> = record.iter().collect();
+        rows.record(line_at(record.position()), &fields)?;
+    }
+    Ok(())
+}
+
+/// The rows read so far, checked, yaw unwrapped.
+struct Rows<'f> {
+    file: &'f Path,
+    rows: Vec<Row>,
+    header_seen: bool,
+}
+
+impl Rows<'_> {
+    /// Take in the record at `line` (from 1): the header first, then rows.
+    fn record(&mut self, line: u64, fields: &[&[u8]]) -> Result<(), ScenarioError> {
+        let file = || self.file.to_path_buf();
+        if !self.header_seen {
+            let header: Vec<String> = fields.iter().map(|f| text(f)).collect();
+            let header_ok = header.len() == 6 && header.iter().zip(CSV_HEADER).all(|(h, want)| h.trim_start_matches('\u{feff}') == want);
+            if !header_ok {
+                return Err(ScenarioError::BadHeader { file: file(), line, found: header.join(",") });
+            }
+            self.header_seen = true;
+            return Ok(());
+        }
+        if fields.len() == 1 && fields[0].trim_ascii().is_empty() {
+            return Ok(()); // a blank line
+        }
+        let mut row = row_of(fields, line, self.file)?;
+        if let Some(prev) = self.rows.last() {
+            if row[0] <= prev[0] {
+                let reason = format!("t must increase strictly, {} follows {}", row[0], prev[0]);
+                return Err(ScenarioError::BadField { file: file(), line, field: "t", reason });
+            }
+            row[4] = prev[4] + wrap_pi(row[4] - prev[4]);
+        }
+        self.rows.push(row);
+        Ok(())
+    }
+}
+
+/// A field as text for a message: trimmed, invalid UTF-8 replaced.
+fn text(field: &[u8]) -> String {
+    String::from_utf8_lossy(field.trim_ascii()).into_owned()
+}
+
+/// One data record as a row: six finite numbers, s > 0.
+fn row_of(record: &[&[u8]], line: u64, file: &Path) -> Result<Row, ScenarioError> {
+    let file = || file.to_path_buf();
+    if record.len() != 6 {
+        return Err(ScenarioError::BadRecord { file: file(), line, reason: format!("expected 6 fields, found {}", record.len()) });
+    }
+    let mut row = [0.0; 6];
+    for (i, field) in CSV_HEADER.iter().enumerate() {
+        let cell = record[i].trim_ascii();
+        let value = std::str::from_utf8(cell).ok().and_then(|c| c.parse::<f64>().ok());
+        let Some(value) = value else {
+            return Err(ScenarioError::BadField { file: file(), line, field, reason: format!("`{}` is not a number", text(cell)) });
+        };
+        if !value.is_finite() {
+            return Err(ScenarioError::BadField { file: file(), line, field, reason: format!("`{}` is not finite", text(cell)) });
+        }
+        row[i] = value;
+    }
+    if row[5] <= 0.0 {
+        return Err(ScenarioError::BadField { file: file(), line, field: "s", reason: format!("half-span must be > 0, got {}", row[5]) });
+    }
+    Ok(row)
 }
 
 /// An angle wrapped to (−π, π].
@@ -187,5 +246,48 @@ impl Reference for CsvReference {
     }
     fn name(&self) -> &str {
         &self.name
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Both readers on `text`: the rows, or the error as the user sees it.
+    fn both(text: &str) -> [Result<Vec<Row>, String>; 2] {
+        [true, false].map(|by_hand| {
+            let r = CsvReference::parse(text.as_bytes(), "r.csv".into(), "r".into(), by_hand);
+            r.map(|r| r.rows).map_err(|e| e.to_string())
+        })
+    }
+
+    #[test]
+    fn splitting_by_hand_reads_what_the_csv_crate_reads() {
+        let head = "t,x,y,z,yaw,s\n";
+        let cases = [
+            String::new(),
+            "\n\n".into(),
+            "t,x,y\n".into(),
+            " t , x,y,z,yaw, s \n0,1,2,3,3.1,0.5".into(),
+            format!("\n\n{head}\n0,1,2,3,0,0.5\n\n  \n1,1,2,3,-3.1,0.6\n\n"),
+            format!("{head}0,1,2,3,0,0.5\n0,1,2,3,0,0.5\n"),
+            format!("{head}0,1,2,3,0,0.5\n\n\n1,1,2\n"),
+            format!("{head}0,1,2,3,0,0.5\n1,1,2,3,0,0.5,7\n"),
+            format!("{head}\n\n0,one,2,3,0,0.5\n"),
+            format!("{head}0,1,2,inf,0,0.5\n"),
+            format!("{head}0,1,2,3,0,-1\n"),
+            format!("{head}0,1,2,3,0,0.5\n,\n"),
+            format!("{head}\n"),
+            format!("{head}0,1,2,3,0,0.5\n1,\u{e9},2,3,0,0.5\n"),
+        ];
+        for text in &cases {
+            assert!(plain(text.as_bytes()), "{text:?}");
+            let [by_hand, by_csv] = both(text);
+            assert_eq!(by_hand, by_csv, "{text:?}");
+        }
+        // Where they would differ, the csv crate reads.
+        for text in ["t,x,y,z,yaw,s\r\n0,1,2,3,0,0.5\r\n", "\"t\",x,y,z,yaw,s\n0,1,2,3,0,0.5\n", "\u{feff}t,x\n"] {
+            assert!(!plain(text.as_bytes()), "{text:?}");
+        }
     }
 }
