@@ -7,7 +7,7 @@
 use byteorder::LittleEndian;
 
 use crate::error::{RecordError, Result};
-use crate::msg::RosMessage;
+use crate::msg::{Header, Point, Pose, PoseStamped, Quaternion, RosMessage, from_ros_time};
 
 /// The encapsulation header for little-endian plain CDR.
 pub const CDR_LE_HEADER: [u8; 4] = [0x00, 0x01, 0x00, 0x00];
@@ -41,6 +41,33 @@ pub fn decode<T: RosMessage>(data: &[u8]) -> Result<T> {
     }
     let (msg, _used) = cdr_encoding::from_bytes::<T, LittleEndian>(body).map_err(|e| err(e.to_string()))?;
     Ok(msg)
+}
+
+/// [`decode`] for `geometry_msgs/msg/PoseStamped`, the message of every
+/// mocap stream: read at its offsets (stamp, frame id, then seven doubles
+/// at the next multiple of 8), as the benches' decode-only floor reads it;
+/// serde's decoding was a third of the reader's time. A payload it does
+/// not recognise as a well-formed pose (short, big-endian, a frame id
+/// without its NUL or not UTF-8, nanoseconds ≥ 10⁹) goes to [`decode`],
+/// so errors, and what is accepted, stay serde's.
+pub fn decode_pose_stamped(data: &[u8]) -> Result<PoseStamped> {
+    pose_stamped_at_offsets(data).map_or_else(|| decode(data), Ok)
+}
+
+fn pose_stamped_at_offsets(data: &[u8]) -> Option<PoseStamped> {
+    let body = data.strip_prefix(&CDR_LE_HEADER[..2])?.get(2..)?;
+    let word = |at: usize| body.get(at..at + 4).and_then(|b| b.try_into().ok()).map(u32::from_le_bytes);
+    let (sec, nanosec, len) = (word(0)? as i32, word(4)?, word(8)? as usize);
+    let (0, frame_id) = body.get(12..12 + len)?.split_last()? else {
+        return None;
+    };
+    let frame_id = std::str::from_utf8(frame_id).ok()?;
+    let start = (12 + len).next_multiple_of(8);
+    let doubles = body.get(start..start + 56)?;
+    let v: [f64; 7] = std::array::from_fn(|k| f64::from_le_bytes(doubles[8 * k..8 * k + 8].try_into().expect("8 bytes")));
+    let header = Header { stamp_ns: from_ros_time(sec, nanosec)?, frame_id: frame_id.to_owned() };
+    let pose = Pose { position: Point { x: v[0], y: v[1], z: v[2] }, orientation: Quaternion { x: v[3], y: v[4], z: v[5], w: v[6] } };
+    Some(PoseStamped { header, pose })
 }
 
 #[cfg(test)]
@@ -110,5 +137,35 @@ mod tests {
         assert!(decode::<PoseStamped>(&[0, 0, 0, 0, 1, 2, 3]).unwrap_err().to_string().contains("big-endian"));
         let bytes = encode(&PoseStamped::default()).unwrap();
         assert!(decode::<PoseStamped>(&bytes[..bytes.len() - 1]).is_err());
+    }
+
+    #[test]
+    fn poses_at_offsets_decode_as_serde_does() {
+        let as_text = |r: Result<PoseStamped>| r.map_err(|e| e.to_string());
+        let mut payloads = Vec::new();
+        for frame in ["", "w", "world", "mocap_w", "a_frame_of_nine"] {
+            for stamp_ns in [0, 1_700_000_000_123_456_789, -1] {
+                let q = Quaternion { x: 0.1, y: -0.2, z: 0.3, w: 0.9 };
+                let msg = PoseStamped { header: Header::new(stamp_ns, frame), pose: Pose { position: Point { x: 1.5, y: -2.0, z: 1e-300 }, orientation: q } };
+                let bytes = encode(&msg).unwrap();
+                assert_eq!(decode_pose_stamped(&bytes).unwrap(), msg);
+                payloads.extend((0..bytes.len()).map(|n| bytes[..n].to_vec()));
+                payloads.push([bytes.as_slice(), &[7; 9]].concat());
+                payloads.push(bytes);
+            }
+        }
+        let good = encode(&PoseStamped { header: Header::new(5, "world"), pose: Pose::default() }).unwrap();
+        let with = |at: usize, b: u8| {
+            let mut d = good.clone();
+            d[at] = b;
+            d
+        };
+        // Big-endian, another encapsulation, options set; nanoseconds ≥ 1e9;
+        // a frame id without its NUL, not UTF-8, longer than the payload, empty.
+        payloads.extend([with(1, 0), with(1, 2), with(3, 1), with(11, 0x3c), with(21, b'x'), with(16, 0xff), with(12, 200)]);
+        payloads.push([&good[..12], &0u32.to_le_bytes(), &[0; 60]].concat());
+        for p in &payloads {
+            assert_eq!(as_text(decode_pose_stamped(p)), as_text(decode::<PoseStamped>(p)), "{p:?}");
+        }
     }
 }

@@ -45,7 +45,7 @@ impl Message {
     /// The CDR decoder for the ROS 2 type `type_name`, if this crate knows it.
     pub fn decoder(type_name: &str) -> Option<CdrDecoder> {
         Some(match type_name {
-            "geometry_msgs/msg/PoseStamped" => |d| cdr::decode(d).map(Message::Pose),
+            "geometry_msgs/msg/PoseStamped" => |d| cdr::decode_pose_stamped(d).map(Message::Pose),
             "geometry_msgs/msg/PointStamped" => |d| cdr::decode(d).map(Message::Point),
             "geometry_msgs/msg/TransformStamped" => |d| cdr::decode(d).map(Message::Transform),
             "tf2_msgs/msg/TFMessage" => |d| cdr::decode(d).map(Message::Tf),

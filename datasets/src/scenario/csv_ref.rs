@@ -33,9 +33,10 @@ impl CsvReference {
     /// Read the reference in `path`.
     pub fn from_path(path: impl AsRef<Path>) -> Result<CsvReference, ScenarioError> {
         let path = path.as_ref();
-        let file = std::fs::File::open(path).map_err(|err| ScenarioError::Io { file: path.to_path_buf(), err })?;
+        // Read whole, into a buffer of the file's size (no growing copies).
+        let bytes = std::fs::read(path).map_err(|err| ScenarioError::Io { file: path.to_path_buf(), err })?;
         let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "csv".into());
-        Self::read(std::io::BufReader::new(file), path.to_path_buf(), name)
+        Self::parse(&bytes, path.to_path_buf(), name, plain(&bytes))
     }
 
     /// Read a reference from any reader; `file` names it in errors.
@@ -80,16 +81,16 @@ impl CsvReference {
         Self::parse(&bytes, file, name, plain(&bytes))
     }
 
-    /// The reference in `bytes`, split by hand if `by_hand` (only for a
-    /// [`plain`] file), else by the csv crate.
-    fn parse(bytes: &[u8], file: PathBuf, name: String, by_hand: bool) -> Result<CsvReference, ScenarioError> {
+    /// The reference in `bytes`, split by hand if it is `plain` text (see
+    /// [`plain`]), else by the csv crate.
+    fn parse(bytes: &[u8], file: PathBuf, name: String, plain: Option<&str>) -> Result<CsvReference, ScenarioError> {
         let mut rows = Rows { file: &file, rows: Vec::with_capacity(bytes.len() / 48), header_seen: false };
-        if by_hand {
-            // A third of the cost of reading an hour-long reference is the csv crate's.
+        if let Some(text) = plain {
+            // Two thirds of the cost of reading an hour-long reference were the csv crate's.
             let mut fields = Vec::with_capacity(8);
-            for (line, n) in bytes.split(|b| *b == b'\n').zip(1u64..).filter(|(line, _)| !line.is_empty()) {
+            for (line, n) in text.split('\n').zip(1u64..).filter(|(line, _)| !line.is_empty()) {
                 fields.clear();
-                fields.extend(line.split(|b| *b == b','));
+                fields.extend(line.split(','));
                 rows.record(n, &fields)?;
             }
         } else {
@@ -106,12 +107,15 @@ impl CsvReference {
     }
 }
 
-/// Whether the file has no quotes, no carriage returns and no byte-order
-/// mark: then splitting it at commas and newlines by hand reads what the
-/// csv crate reads (no field is quoted, every line ends at `\n`, empty
-/// lines are not records).
-fn plain(bytes: &[u8]) -> bool {
-    !bytes.starts_with(b"\xef\xbb\xbf") && !bytes.iter().any(|b| matches!(b, b'"' | b'\r'))
+/// The file as text if it is UTF-8 without quotes, carriage returns or a
+/// byte-order mark: then splitting it at commas and newlines by hand reads
+/// what the csv crate reads (no field is quoted, every line ends at `\n`,
+/// empty lines are not records).
+fn plain(bytes: &[u8]) -> Option<&str> {
+    let text = std::str::from_utf8(bytes).ok()?;
+    // A fold, not `any`: without the early exit it runs a block at a time.
+    let special = bytes.chunks(4096).any(|c| c.iter().fold(false, |any, b| any | (*b == b'"') | (*b == b'\r')));
+    (!special && !text.starts_with('\u{feff}')).then_some(text)
 }
 
 /// The records as the csv crate reads them (quotes, `\r\n`), each with
@@ -123,7 +127,8 @@ fn rows_by_csv(bytes: &[u8], rows: &mut Rows) -> Result<(), ScenarioError> {
         p.line() + skipped.filter(|b| **b == b'\n').count() as u64
     };
     // Bytes, trimmed by hand: the csv crate's own trimming re-validates
-    // and re-allocates every record.
+    // and re-allocates every record. Invalid UTF-8 becomes U+FFFD, which
+    // no number or header name holds.
     let mut rdr = csv::ReaderBuilder::new().has_headers(false).flexible(true).from_reader(bytes);
     let mut record = csv::ByteRecord::new();
     let file = rows.file;
@@ -132,8 +137,8 @@ fn rows_by_csv(bytes: &[u8], rows: &mut Rows) -> Result<(), ScenarioError> {
         line: line_at(e.position()),
         reason: e.to_string(),
     })? {
-        let fields: Vec<&[u8]> = record.iter().collect();
-        rows.record(line_at(record.position()), &fields)?;
+        let fields: Vec<_> = record.iter().map(String::from_utf8_lossy).collect();
+        rows.record(line_at(record.position()), &fields.iter().map(|f| f.as_ref()).collect::<Vec<_>>())?;
     }
     Ok(())
 }
@@ -147,7 +152,7 @@ struct Rows<'f> {
 
 impl Rows<'_> {
     /// Take in the record at `line` (from 1): the header first, then rows.
-    fn record(&mut self, line: u64, fields: &[&[u8]]) -> Result<(), ScenarioError> {
+    fn record(&mut self, line: u64, fields: &[&str]) -> Result<(), ScenarioError> {
         let file = || self.file.to_path_buf();
         if !self.header_seen {
             let header: Vec<String> = fields.iter().map(|f| text(f)).collect();
@@ -174,13 +179,13 @@ impl Rows<'_> {
     }
 }
 
-/// A field as text for a message: trimmed, invalid UTF-8 replaced.
-fn text(field: &[u8]) -> String {
-    String::from_utf8_lossy(field.trim_ascii()).into_owned()
+/// A field as text for a message: trimmed.
+fn text(field: &str) -> String {
+    field.trim_ascii().to_string()
 }
 
 /// One data record as a row: six finite numbers, s > 0.
-fn row_of(record: &[&[u8]], line: u64, file: &Path) -> Result<Row, ScenarioError> {
+fn row_of(record: &[&str], line: u64, file: &Path) -> Result<Row, ScenarioError> {
     let file = || file.to_path_buf();
     if record.len() != 6 {
         return Err(ScenarioError::BadRecord { file: file(), line, reason: format!("expected 6 fields, found {}", record.len()) });
@@ -188,7 +193,7 @@ fn row_of(record: &[&[u8]], line: u64, file: &Path) -> Result<Row, ScenarioError
     let mut row = [0.0; 6];
     for (i, field) in CSV_HEADER.iter().enumerate() {
         let cell = record[i].trim_ascii();
-        let value = std::str::from_utf8(cell).ok().and_then(|c| c.parse::<f64>().ok());
+        let value = cell.parse::<f64>().ok();
         let Some(value) = value else {
             return Err(ScenarioError::BadField { file: file(), line, field, reason: format!("`{}` is not a number", text(cell)) });
         };
@@ -255,8 +260,8 @@ mod tests {
 
     /// Both readers on `text`: the rows, or the error as the user sees it.
     fn both(text: &str) -> [Result<Vec<Row>, String>; 2] {
-        [true, false].map(|by_hand| {
-            let r = CsvReference::parse(text.as_bytes(), "r.csv".into(), "r".into(), by_hand);
+        [plain(text.as_bytes()), None].map(|plain| {
+            let r = CsvReference::parse(text.as_bytes(), "r.csv".into(), "r".into(), plain);
             r.map(|r| r.rows).map_err(|e| e.to_string())
         })
     }
@@ -281,13 +286,17 @@ mod tests {
             format!("{head}0,1,2,3,0,0.5\n1,\u{e9},2,3,0,0.5\n"),
         ];
         for text in &cases {
-            assert!(plain(text.as_bytes()), "{text:?}");
+            assert!(plain(text.as_bytes()).is_some(), "{text:?}");
             let [by_hand, by_csv] = both(text);
             assert_eq!(by_hand, by_csv, "{text:?}");
         }
         // Where they would differ, the csv crate reads.
         for text in ["t,x,y,z,yaw,s\r\n0,1,2,3,0,0.5\r\n", "\"t\",x,y,z,yaw,s\n0,1,2,3,0,0.5\n", "\u{feff}t,x\n"] {
-            assert!(!plain(text.as_bytes()), "{text:?}");
+            assert_eq!(plain(text.as_bytes()), None, "{text:?}");
         }
+        let bytes = b"t,x,y,z,yaw,s\n0,1,2,3,0,\xff\n";
+        assert_eq!(plain(bytes), None);
+        let by_csv = CsvReference::parse(bytes, "r.csv".into(), "r".into(), None).unwrap_err().to_string();
+        assert_eq!(by_csv, "r.csv: line 2: field `s`: `\u{fffd}` is not a number");
     }
 }
