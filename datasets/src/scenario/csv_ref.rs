@@ -84,18 +84,15 @@ impl CsvReference {
     /// The reference in `bytes`, split by hand if it is `plain` text (see
     /// [`plain`]), else by the csv crate.
     fn parse(bytes: &[u8], file: PathBuf, name: String, plain: Option<&str>) -> Result<CsvReference, ScenarioError> {
-        let mut rows = Rows { file: &file, rows: Vec::with_capacity(bytes.len() / 48), header_seen: false };
-        if let Some(text) = plain {
-            // Two thirds of the cost of reading an hour-long reference were the csv crate's.
-            let mut fields = Vec::with_capacity(8);
-            for (line, n) in text.split('\n').zip(1u64..).filter(|(line, _)| !line.is_empty()) {
-                fields.clear();
-                fields.extend(line.split(','));
-                rows.record(n, &fields)?;
+        let rows = match plain {
+            Some(text) if text.len() >= HALVES_FROM_BYTES => rows_in_halves(text, &file).map_or_else(|| rows_by_hand(text, &file, true, true), Ok)?,
+            Some(text) => rows_by_hand(text, &file, true, true)?,
+            None => {
+                let mut rows = Rows::new(&file, true);
+                rows_by_csv(bytes, &mut rows)?;
+                rows
             }
-        } else {
-            rows_by_csv(bytes, &mut rows)?;
-        }
+        };
         let Rows { rows, header_seen, .. } = rows;
         if !header_seen {
             return Err(ScenarioError::BadHeader { file, line: 1, found: String::new() });
@@ -105,6 +102,59 @@ impl CsvReference {
         }
         Ok(CsvReference { name, rows })
     }
+}
+
+/// From this size a plain file is read in two halves at once (an hour at
+/// 100 Hz is 32 MB: its reading is on the replay's path before the first
+/// sample).
+const HALVES_FROM_BYTES: usize = 1 << 20;
+
+/// The records of `text` (a [`plain`] file) split at newlines and commas
+/// by hand, from its first line, which is the header if `header`. Time
+/// order is checked and yaw unwrapped if `ordered`.
+fn rows_by_hand<'f>(text: &str, file: &'f Path, header: bool, ordered: bool) -> Result<Rows<'f>, ScenarioError> {
+    let mut rows = Rows::new(file, ordered);
+    rows.header_seen = !header;
+    rows.rows.reserve(text.len() / 48);
+    let mut fields = Vec::with_capacity(8);
+    for (line, n) in text.split('\n').zip(1u64..).filter(|(line, _)| !line.is_empty()) {
+        fields.clear();
+        let mut start = 0;
+        for (i, b) in line.bytes().enumerate() {
+            if b == b',' {
+                fields.push(&line[start..i]);
+                start = i + 1;
+            }
+        }
+        fields.push(&line[start..]);
+        rows.record(n, &fields)?;
+    }
+    Ok(rows)
+}
+
+/// [`rows_by_hand`] on the two halves of `text` at once, then time order
+/// and yaw unwrapping in one pass, as the reading in order does them: the
+/// same rows, bit for bit. `None` if either half, or the order, is wrong:
+/// reading in order then finds the first error and its line.
+fn rows_in_halves<'f>(text: &str, file: &'f Path) -> Option<Rows<'f>> {
+    let mid = text.len() / 2;
+    let cut = mid + text.get(mid..)?.find('\n')? + 1;
+    let (first, second) = text.split_at(cut);
+    let (first, second) = std::thread::scope(|s| {
+        let second = s.spawn(|| rows_by_hand(second, file, false, false));
+        (rows_by_hand(first, file, true, false), second.join())
+    });
+    let mut rows = first.ok().filter(|r| r.header_seen)?;
+    rows.rows.extend(second.ok()?.ok()?.rows);
+    let rows_mut = &mut rows.rows;
+    for k in 1..rows_mut.len() {
+        let prev = rows_mut[k - 1];
+        if rows_mut[k][0] <= prev[0] {
+            return None;
+        }
+        rows_mut[k][4] = prev[4] + wrap_pi(rows_mut[k][4] - prev[4]);
+    }
+    Some(rows)
 }
 
 /// The file as text if it is UTF-8 without quotes, carriage returns or a
@@ -143,14 +193,20 @@ fn rows_by_csv(bytes: &[u8], rows: &mut Rows) -> Result<(), ScenarioError> {
     Ok(())
 }
 
-/// The rows read so far, checked, yaw unwrapped.
+/// The rows read so far, checked, and if `ordered` checked for time order
+/// and yaw unwrapped.
 struct Rows<'f> {
     file: &'f Path,
     rows: Vec<Row>,
     header_seen: bool,
+    ordered: bool,
 }
 
-impl Rows<'_> {
+impl<'f> Rows<'f> {
+    fn new(file: &'f Path, ordered: bool) -> Self {
+        Rows { file, rows: Vec::new(), header_seen: false, ordered }
+    }
+
     /// Take in the record at `line` (from 1): the header first, then rows.
     fn record(&mut self, line: u64, fields: &[&str]) -> Result<(), ScenarioError> {
         let file = || self.file.to_path_buf();
@@ -167,7 +223,7 @@ impl Rows<'_> {
             return Ok(()); // a blank line
         }
         let mut row = row_of(fields, line, self.file)?;
-        if let Some(prev) = self.rows.last() {
+        if let Some(prev) = self.rows.last().filter(|_| self.ordered) {
             if row[0] <= prev[0] {
                 let reason = format!("t must increase strictly, {} follows {}", row[0], prev[0]);
                 return Err(ScenarioError::BadField { file: file(), line, field: "t", reason });
@@ -266,6 +322,39 @@ mod tests {
         })
     }
 
+    /// Reading `text` in halves gives the rows of reading it in order, or
+    /// defers to that reading (which then finds an error).
+    fn assert_halves_read_as_in_order(text: &str) {
+        let file = Path::new("r.csv");
+        let in_order = rows_by_hand(text, file, true, true).map_err(|e| e.to_string());
+        let in_order = in_order.and_then(|r| if r.header_seen { Ok(r.rows) } else { Err("no header".into()) });
+        match rows_in_halves(text, file) {
+            Some(halves) => assert_eq!(Ok(halves.rows), in_order, "{text:?}"),
+            None => assert!(in_order.is_err() || text.get(text.len() / 2..).is_none_or(|t| !t.contains('\n')), "{text:?}: halves failed on a good file"),
+        }
+    }
+
+    #[test]
+    fn halves_read_what_reading_in_order_reads() {
+        // Yaw wrapping across the cut, t out of order on either side of it
+        // or across it, a bad field in the second half, blank lines at the cut.
+        let rows = |n: usize, f: &dyn Fn(usize) -> String| (0..n).map(f).collect::<Vec<_>>().join("\n");
+        let wrapping = rows(400, &|i| format!("{},0,0,1,{},0.5", i, (i as f64 * 0.9) % 6.2 - 3.1));
+        let mut backwards: Vec<String> = (0..400).map(|i| format!("{i},0,0,1,0,0.5")).collect();
+        backwards.swap(200, 201);
+        let mut bad = backwards.clone();
+        bad.swap(200, 201);
+        bad[300] = "300,0,zero,1,0,0.5".into();
+        let mut late = backwards.clone();
+        late.swap(200, 201);
+        late.swap(398, 399);
+        for body in [wrapping, backwards.join("\n"), bad.join("\n"), late.join("\n"), rows(400, &|i| format!("{i},0,0,1,0,0.5\n\n  "))] {
+            assert_halves_read_as_in_order(&format!("t,x,y,z,yaw,s\n{body}\n"));
+        }
+        let good = format!("t,x,y,z,yaw,s\n{}\n", rows(400, &|i| format!("{i},0,0,1,{},0.5", (i as f64 * 2.9).sin() * 3.0)));
+        assert!(rows_in_halves(&good, Path::new("r.csv")).is_some());
+    }
+
     #[test]
     fn splitting_by_hand_reads_what_the_csv_crate_reads() {
         let head = "t,x,y,z,yaw,s\n";
@@ -289,6 +378,7 @@ mod tests {
             assert!(plain(text.as_bytes()).is_some(), "{text:?}");
             let [by_hand, by_csv] = both(text);
             assert_eq!(by_hand, by_csv, "{text:?}");
+            assert_halves_read_as_in_order(text);
         }
         // Where they would differ, the csv crate reads.
         for text in ["t,x,y,z,yaw,s\r\n0,1,2,3,0,0.5\r\n", "\"t\",x,y,z,yaw,s\n0,1,2,3,0,0.5\n", "\u{feff}t,x\n"] {
