@@ -33,10 +33,18 @@ impl CsvReference {
     /// Read the reference in `path`.
     pub fn from_path(path: impl AsRef<Path>) -> Result<CsvReference, ScenarioError> {
         let path = path.as_ref();
-        // Read whole, into a buffer of the file's size (no growing copies).
-        let bytes = std::fs::read(path).map_err(|err| ScenarioError::Io { file: path.to_path_buf(), err })?;
+        let io = |err| ScenarioError::Io { file: path.to_path_buf(), err };
         let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "csv".into());
-        Self::parse(&bytes, path.to_path_buf(), name, plain(&bytes))
+        let file = std::fs::File::open(path).map_err(io)?;
+        // A file is mapped, not copied (an hour at 100 Hz is 32 MB: the copy
+        // and its pages cost more than the reading itself); what cannot be
+        // mapped (a pipe) is read whole.
+        // SAFETY: the map is read-only and private to this call; a reference
+        // is not modified while it is read (a concurrent truncation would fault).
+        if let Ok(map) = unsafe { memmap2::Mmap::map(&file) } {
+            return Self::parse(&map, path.to_path_buf(), name, plain(&map));
+        }
+        Self::read(file, path.to_path_buf(), name)
     }
 
     /// Read a reference from any reader; `file` names it in errors.
