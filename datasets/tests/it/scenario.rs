@@ -282,6 +282,26 @@ fn csv_reference_reads_a_file() {
     std::fs::write(&bad, "t,x,y,z,yaw,s\n0,0,0,0.4,0,0.3\n\n1,0,0,0.4,nan,0.3\n").unwrap();
     let e = CsvReference::from_path(&bad).unwrap_err().to_string();
     assert!(e.contains("bad.csv: line 4: field `yaw`"), "{e}");
+    // A file is mapped: an empty one is an empty reference, not a crash.
+    let empty = dir.path().join("empty.csv");
+    std::fs::write(&empty, "").unwrap();
+    let e = CsvReference::from_path(&empty).unwrap_err().to_string();
+    assert!(e.contains("empty.csv: line 1: header must be exactly"), "{e}");
+}
+
+/// What cannot be mapped, a named pipe (`--reference <(…)`), is read whole.
+#[test]
+fn csv_reference_reads_a_pipe() {
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("fifo.csv");
+    assert!(std::process::Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    let writer = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::write(fifo, GOOD).unwrap())
+    };
+    let r = CsvReference::from_path(&fifo).unwrap();
+    writer.join().unwrap();
+    assert_eq!(r, CsvReference::from_reader(GOOD.as_bytes(), "fifo.csv").unwrap());
 }
 
 /// The segment lookup (a guess from the mean spacing, then a few steps or a
