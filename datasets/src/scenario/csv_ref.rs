@@ -33,9 +33,18 @@ impl CsvReference {
     /// Read the reference in `path`.
     pub fn from_path(path: impl AsRef<Path>) -> Result<CsvReference, ScenarioError> {
         let path = path.as_ref();
-        let file = std::fs::File::open(path).map_err(|err| ScenarioError::Io { file: path.to_path_buf(), err })?;
+        let io = |err| ScenarioError::Io { file: path.to_path_buf(), err };
         let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "csv".into());
-        Self::read(std::io::BufReader::new(file), path.to_path_buf(), name)
+        let file = std::fs::File::open(path).map_err(io)?;
+        // A file is mapped, not copied (an hour at 100 Hz is 32 MB: the copy
+        // and its pages cost more than the reading itself); what cannot be
+        // mapped (a pipe) is read whole.
+        // SAFETY: the map is read-only and private to this call; a reference
+        // is not modified while it is read (a concurrent truncation would fault).
+        if let Ok(map) = unsafe { memmap2::Mmap::map(&file) } {
+            return Self::parse(&map, path.to_path_buf(), name, plain(&map));
+        }
+        Self::read(file, path.to_path_buf(), name)
     }
 
     /// Read a reference from any reader; `file` names it in errors.
@@ -77,71 +86,191 @@ impl CsvReference {
         // exact (csv reports a record after blank lines at the first blank).
         let mut bytes = Vec::new();
         reader.read_to_end(&mut bytes).map_err(|err| ScenarioError::Io { file: file.clone(), err })?;
-        let line_at = |pos: Option<&csv::Position>| -> u64 {
-            let Some(p) = pos else { return 0 };
-            let skipped = bytes.get(p.byte() as usize..).unwrap_or(&[]).iter().take_while(|b| matches!(b, b'\n' | b'\r'));
-            p.line() + skipped.filter(|b| **b == b'\n').count() as u64
+        Self::parse(&bytes, file, name, plain(&bytes))
+    }
+
+    /// The reference in `bytes`, split by hand if it is `plain` text (see
+    /// [`plain`]), else by the csv crate.
+    fn parse(bytes: &[u8], file: PathBuf, name: String, plain: Option<&str>) -> Result<CsvReference, ScenarioError> {
+        let rows = match plain {
+            Some(text) if text.len() >= HALVES_FROM_BYTES => rows_in_halves(text, &file).map_or_else(|| rows_by_hand(text, &file, true, true), Ok)?,
+            Some(text) => rows_by_hand(text, &file, true, true)?,
+            None => {
+                let mut rows = Rows::new(&file, true);
+                rows_by_csv(bytes, &mut rows)?;
+                rows
+            }
         };
-        // Bytes, trimmed by hand: the csv crate's own trimming re-validates
-        // and re-allocates every record, a fifth of a replay's time on a
-        // 100 Hz hour-long reference.
-        let mut rdr = csv::ReaderBuilder::new().has_headers(false).flexible(true).from_reader(bytes.as_slice());
-        let mut record = csv::ByteRecord::new();
-        let line_of = |r: &csv::ByteRecord| line_at(r.position());
-        let text = |field: &[u8]| String::from_utf8_lossy(field.trim_ascii()).into_owned();
-        let read_err = |e: csv::Error, file: &PathBuf| ScenarioError::BadRecord { file: file.clone(), line: line_at(e.position()), reason: e.to_string() };
-        if !rdr.read_byte_record(&mut record).map_err(|e| read_err(e, &file))? {
+        let Rows { rows, header_seen, .. } = rows;
+        if !header_seen {
             return Err(ScenarioError::BadHeader { file, line: 1, found: String::new() });
-        }
-        let header: Vec<String> = record.iter().map(text).collect();
-        let header_ok = header.len() == 6 && header.iter().zip(CSV_HEADER).all(|(h, want)| h.trim_start_matches('\u{feff}') == want);
-        if !header_ok {
-            return Err(ScenarioError::BadHeader { file, line: line_of(&record), found: header.join(",") });
-        }
-        let mut rows: Vec<Row> = Vec::with_capacity(bytes.len() / 48);
-        while rdr.read_byte_record(&mut record).map_err(|e| read_err(e, &file))? {
-            let line = line_of(&record);
-            if record.len() == 1 && record[0].trim_ascii().is_empty() {
-                continue; // a blank line
-            }
-            if record.len() != 6 {
-                return Err(ScenarioError::BadRecord { file, line, reason: format!("expected 6 fields, found {}", record.len()) });
-            }
-            let mut row = [0.0; 6];
-            for (i, field) in CSV_HEADER.iter().enumerate() {
-                let cell = record[i].trim_ascii();
-                let value = std::str::from_utf8(cell).ok().and_then(|c| c.parse::<f64>().ok()).ok_or_else(|| ScenarioError::BadField {
-                    file: file.clone(),
-                    line,
-                    field,
-                    reason: format!("`{}` is not a number", text(cell)),
-                })?;
-                if !value.is_finite() {
-                    return Err(ScenarioError::BadField { file, line, field, reason: format!("`{}` is not finite", text(cell)) });
-                }
-                row[i] = value;
-            }
-            if row[5] <= 0.0 {
-                return Err(ScenarioError::BadField { file, line, field: "s", reason: format!("half-span must be > 0, got {}", row[5]) });
-            }
-            if let Some(prev) = rows.last() {
-                if row[0] <= prev[0] {
-                    return Err(ScenarioError::BadField {
-                        file,
-                        line,
-                        field: "t",
-                        reason: format!("t must increase strictly, {} follows {}", row[0], prev[0]),
-                    });
-                }
-                row[4] = prev[4] + wrap_pi(row[4] - prev[4]);
-            }
-            rows.push(row);
         }
         if rows.is_empty() {
             return Err(ScenarioError::Empty { file });
         }
         Ok(CsvReference { name, rows })
     }
+}
+
+/// From this size a plain file is read in two halves at once (an hour at
+/// 100 Hz is 32 MB: its reading is on the replay's path before the first
+/// sample).
+const HALVES_FROM_BYTES: usize = 1 << 20;
+
+/// The records of `text` (a [`plain`] file) split at newlines and commas
+/// by hand, from its first line, which is the header if `header`. Time
+/// order is checked and yaw unwrapped if `ordered`.
+fn rows_by_hand<'f>(text: &str, file: &'f Path, header: bool, ordered: bool) -> Result<Rows<'f>, ScenarioError> {
+    let mut rows = Rows::new(file, ordered);
+    rows.header_seen = !header;
+    rows.rows.reserve(text.len() / 48);
+    let mut fields = Vec::with_capacity(8);
+    for (line, n) in text.split('\n').zip(1u64..).filter(|(line, _)| !line.is_empty()) {
+        fields.clear();
+        let mut start = 0;
+        for (i, b) in line.bytes().enumerate() {
+            if b == b',' {
+                fields.push(&line[start..i]);
+                start = i + 1;
+            }
+        }
+        fields.push(&line[start..]);
+        rows.record(n, &fields)?;
+    }
+    Ok(rows)
+}
+
+/// [`rows_by_hand`] on the two halves of `text` at once, then time order
+/// and yaw unwrapping in one pass, as the reading in order does them: the
+/// same rows, bit for bit. `None` if either half, or the order, is wrong:
+/// reading in order then finds the first error and its line.
+fn rows_in_halves<'f>(text: &str, file: &'f Path) -> Option<Rows<'f>> {
+    let mid = text.len() / 2;
+    let cut = mid + text.get(mid..)?.find('\n')? + 1;
+    let (first, second) = text.split_at(cut);
+    let (first, second) = std::thread::scope(|s| {
+        let second = s.spawn(|| rows_by_hand(second, file, false, false));
+        (rows_by_hand(first, file, true, false), second.join())
+    });
+    let mut rows = first.ok().filter(|r| r.header_seen)?;
+    rows.rows.extend(second.ok()?.ok()?.rows);
+    let rows_mut = &mut rows.rows;
+    for k in 1..rows_mut.len() {
+        let prev = rows_mut[k - 1];
+        if rows_mut[k][0] <= prev[0] {
+            return None;
+        }
+        rows_mut[k][4] = prev[4] + wrap_pi(rows_mut[k][4] - prev[4]);
+    }
+    Some(rows)
+}
+
+/// The file as text if it is UTF-8 without quotes, carriage returns or a
+/// byte-order mark: then splitting it at commas and newlines by hand reads
+/// what the csv crate reads (no field is quoted, every line ends at `\n`,
+/// empty lines are not records).
+fn plain(bytes: &[u8]) -> Option<&str> {
+    let text = std::str::from_utf8(bytes).ok()?;
+    // A fold into a byte, not `any` or a fold into a bool: it runs sixteen
+    // bytes at a time, 2 ms for an hour at 100 Hz where those took 20.
+    let special = bytes.chunks(4096).any(|c| c.iter().fold(0u8, |any, &b| any | u8::from(b == b'"') | u8::from(b == b'\r')) != 0);
+    (!special && !text.starts_with('\u{feff}')).then_some(text)
+}
+
+/// The records as the csv crate reads them (quotes, `\r\n`), each with
+/// its exact line.
+fn rows_by_csv(bytes: &[u8], rows: &mut Rows) -> Result<(), ScenarioError> {
+    let line_at = |pos: Option<&csv::Position>| -> u64 {
+        let Some(p) = pos else { return 0 };
+        let skipped = bytes.get(p.byte() as usize..).unwrap_or(&[]).iter().take_while(|b| matches!(b, b'\n' | b'\r'));
+        p.line() + skipped.filter(|b| **b == b'\n').count() as u64
+    };
+    // Bytes, trimmed by hand: the csv crate's own trimming re-validates
+    // and re-allocates every record. Invalid UTF-8 becomes U+FFFD, which
+    // no number or header name holds.
+    let mut rdr = csv::ReaderBuilder::new().has_headers(false).flexible(true).from_reader(bytes);
+    let mut record = csv::ByteRecord::new();
+    let file = rows.file;
+    while rdr.read_byte_record(&mut record).map_err(|e| ScenarioError::BadRecord {
+        file: file.to_path_buf(),
+        line: line_at(e.position()),
+        reason: e.to_string(),
+    })? {
+        let fields: Vec<_> = record.iter().map(String::from_utf8_lossy).collect();
+        rows.record(line_at(record.position()), &fields.iter().map(|f| f.as_ref()).collect::<Vec<_>>())?;
+    }
+    Ok(())
+}
+
+/// The rows read so far, checked, and if `ordered` checked for time order
+/// and yaw unwrapped.
+struct Rows<'f> {
+    file: &'f Path,
+    rows: Vec<Row>,
+    header_seen: bool,
+    ordered: bool,
+}
+
+impl<'f> Rows<'f> {
+    fn new(file: &'f Path, ordered: bool) -> Self {
+        Rows { file, rows: Vec::new(), header_seen: false, ordered }
+    }
+
+    /// Take in the record at `line` (from 1): the header first, then rows.
+    fn record(&mut self, line: u64, fields: &[&str]) -> Result<(), ScenarioError> {
+        let file = || self.file.to_path_buf();
+        if !self.header_seen {
+            let header: Vec<String> = fields.iter().map(|f| text(f)).collect();
+            let header_ok = header.len() == 6 && header.iter().zip(CSV_HEADER).all(|(h, want)| h.trim_start_matches('\u{feff}') == want);
+            if !header_ok {
+                return Err(ScenarioError::BadHeader { file: file(), line, found: header.join(",") });
+            }
+            self.header_seen = true;
+            return Ok(());
+        }
+        if fields.len() == 1 && fields[0].trim_ascii().is_empty() {
+            return Ok(()); // a blank line
+        }
+        let mut row = row_of(fields, line, self.file)?;
+        if let Some(prev) = self.rows.last().filter(|_| self.ordered) {
+            if row[0] <= prev[0] {
+                let reason = format!("t must increase strictly, {} follows {}", row[0], prev[0]);
+                return Err(ScenarioError::BadField { file: file(), line, field: "t", reason });
+            }
+            row[4] = prev[4] + wrap_pi(row[4] - prev[4]);
+        }
+        self.rows.push(row);
+        Ok(())
+    }
+}
+
+/// A field as text for a message: trimmed.
+fn text(field: &str) -> String {
+    field.trim_ascii().to_string()
+}
+
+/// One data record as a row: six finite numbers, s > 0.
+fn row_of(record: &[&str], line: u64, file: &Path) -> Result<Row, ScenarioError> {
+    let file = || file.to_path_buf();
+    if record.len() != 6 {
+        return Err(ScenarioError::BadRecord { file: file(), line, reason: format!("expected 6 fields, found {}", record.len()) });
+    }
+    let mut row = [0.0; 6];
+    for (i, field) in CSV_HEADER.iter().enumerate() {
+        let cell = record[i].trim_ascii();
+        let value = cell.parse::<f64>().ok();
+        let Some(value) = value else {
+            return Err(ScenarioError::BadField { file: file(), line, field, reason: format!("`{}` is not a number", text(cell)) });
+        };
+        if !value.is_finite() {
+            return Err(ScenarioError::BadField { file: file(), line, field, reason: format!("`{}` is not finite", text(cell)) });
+        }
+        row[i] = value;
+    }
+    if row[5] <= 0.0 {
+        return Err(ScenarioError::BadField { file: file(), line, field: "s", reason: format!("half-span must be > 0, got {}", row[5]) });
+    }
+    Ok(row)
 }
 
 /// An angle wrapped to (−π, π].
@@ -187,5 +316,86 @@ impl Reference for CsvReference {
     }
     fn name(&self) -> &str {
         &self.name
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Both readers on `text`: the rows, or the error as the user sees it.
+    fn both(text: &str) -> [Result<Vec<Row>, String>; 2] {
+        [plain(text.as_bytes()), None].map(|plain| {
+            let r = CsvReference::parse(text.as_bytes(), "r.csv".into(), "r".into(), plain);
+            r.map(|r| r.rows).map_err(|e| e.to_string())
+        })
+    }
+
+    /// Reading `text` in halves gives the rows of reading it in order, or
+    /// defers to that reading (which then finds an error).
+    fn assert_halves_read_as_in_order(text: &str) {
+        let file = Path::new("r.csv");
+        let in_order = rows_by_hand(text, file, true, true).map_err(|e| e.to_string());
+        let in_order = in_order.and_then(|r| if r.header_seen { Ok(r.rows) } else { Err("no header".into()) });
+        match rows_in_halves(text, file) {
+            Some(halves) => assert_eq!(Ok(halves.rows), in_order, "{text:?}"),
+            None => assert!(in_order.is_err() || text.get(text.len() / 2..).is_none_or(|t| !t.contains('\n')), "{text:?}: halves failed on a good file"),
+        }
+    }
+
+    #[test]
+    fn halves_read_what_reading_in_order_reads() {
+        // Yaw wrapping across the cut, t out of order on either side of it
+        // or across it, a bad field in the second half, blank lines at the cut.
+        let rows = |n: usize, f: &dyn Fn(usize) -> String| (0..n).map(f).collect::<Vec<_>>().join("\n");
+        let wrapping = rows(400, &|i| format!("{},0,0,1,{},0.5", i, (i as f64 * 0.9) % 6.2 - 3.1));
+        let mut backwards: Vec<String> = (0..400).map(|i| format!("{i},0,0,1,0,0.5")).collect();
+        backwards.swap(200, 201);
+        let mut bad = backwards.clone();
+        bad.swap(200, 201);
+        bad[300] = "300,0,zero,1,0,0.5".into();
+        let mut late = backwards.clone();
+        late.swap(200, 201);
+        late.swap(398, 399);
+        for body in [wrapping, backwards.join("\n"), bad.join("\n"), late.join("\n"), rows(400, &|i| format!("{i},0,0,1,0,0.5\n\n  "))] {
+            assert_halves_read_as_in_order(&format!("t,x,y,z,yaw,s\n{body}\n"));
+        }
+        let good = format!("t,x,y,z,yaw,s\n{}\n", rows(400, &|i| format!("{i},0,0,1,{},0.5", (i as f64 * 2.9).sin() * 3.0)));
+        assert!(rows_in_halves(&good, Path::new("r.csv")).is_some());
+    }
+
+    #[test]
+    fn splitting_by_hand_reads_what_the_csv_crate_reads() {
+        let head = "t,x,y,z,yaw,s\n";
+        let cases = [
+            String::new(),
+            "\n\n".into(),
+            "t,x,y\n".into(),
+            " t , x,y,z,yaw, s \n0,1,2,3,3.1,0.5".into(),
+            format!("\n\n{head}\n0,1,2,3,0,0.5\n\n  \n1,1,2,3,-3.1,0.6\n\n"),
+            format!("{head}0,1,2,3,0,0.5\n0,1,2,3,0,0.5\n"),
+            format!("{head}0,1,2,3,0,0.5\n\n\n1,1,2\n"),
+            format!("{head}0,1,2,3,0,0.5\n1,1,2,3,0,0.5,7\n"),
+            format!("{head}\n\n0,one,2,3,0,0.5\n"),
+            format!("{head}0,1,2,inf,0,0.5\n"),
+            format!("{head}0,1,2,3,0,-1\n"),
+            format!("{head}0,1,2,3,0,0.5\n,\n"),
+            format!("{head}\n"),
+            format!("{head}0,1,2,3,0,0.5\n1,\u{e9},2,3,0,0.5\n"),
+        ];
+        for text in &cases {
+            assert!(plain(text.as_bytes()).is_some(), "{text:?}");
+            let [by_hand, by_csv] = both(text);
+            assert_eq!(by_hand, by_csv, "{text:?}");
+            assert_halves_read_as_in_order(text);
+        }
+        // Where they would differ, the csv crate reads.
+        for text in ["t,x,y,z,yaw,s\r\n0,1,2,3,0,0.5\r\n", "\"t\",x,y,z,yaw,s\n0,1,2,3,0,0.5\n", "\u{feff}t,x\n"] {
+            assert_eq!(plain(text.as_bytes()), None, "{text:?}");
+        }
+        let bytes = b"t,x,y,z,yaw,s\n0,1,2,3,0,\xff\n";
+        assert_eq!(plain(bytes), None);
+        let by_csv = CsvReference::parse(bytes, "r.csv".into(), "r".into(), None).unwrap_err().to_string();
+        assert_eq!(by_csv, "r.csv: line 2: field `s`: `\u{fffd}` is not a number");
     }
 }
