@@ -222,6 +222,9 @@ mod tests {
 /// a replay of poses.
 pub(crate) type IdMap<V> = std::collections::HashMap<u16, V, std::hash::BuildHasherDefault<IdHasher>>;
 
+/// [`IdMap`] for a ROS 1 bag's connection ids (u32, small integers too).
+pub(crate) type ConnMap<V> = std::collections::HashMap<u32, V, std::hash::BuildHasherDefault<IdHasher>>;
+
 /// The hasher of [`IdMap`]: the id times 2⁶⁴/φ.
 #[derive(Debug, Default, Clone, Copy)]
 pub(crate) struct IdHasher(u64);
@@ -233,6 +236,9 @@ impl std::hash::Hasher for IdHasher {
         }
     }
     fn write_u16(&mut self, id: u16) {
+        self.0 = u64::from(id).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    }
+    fn write_u32(&mut self, id: u32) {
         self.0 = u64::from(id).wrapping_mul(0x9e37_79b9_7f4a_7c15);
     }
     fn finish(&self) -> u64 {

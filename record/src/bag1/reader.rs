@@ -2,7 +2,7 @@
 //! owned) in file order, one chunk decompressed at a time, and tolerates
 //! damage: see the module doc of [`crate::bag1`].
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::BTreeMap;
 use std::fs::File;
 use std::ops::Deref;
 use std::path::{Path, PathBuf};
@@ -14,6 +14,7 @@ use super::decompress::decompress;
 use super::record::{self, MAGIC, Next, Record, next_record, op, seek_plausible, seek_top};
 use crate::error::{RecordError, Result};
 use crate::reader::{ChannelInfo, Damage, RawMessage};
+use crate::wire::ConnMap;
 
 /// Records looked for when resynchronising inside a chunk.
 const INNER_OPS: &[u8] = &[op::MESSAGE, op::CONNECTION];
@@ -33,16 +34,29 @@ impl Deref for Bytes {
     }
 }
 
-/// The decompressed records of the current chunk.
+/// The records of the current chunk: decompressed into `buf`, or, for an
+/// intact uncompressed chunk, where they lie in the bag (`in_place`: no copy).
 #[derive(Default)]
 struct Chunk {
     buf: Vec<u8>,
+    /// The records' range in the bag's bytes, when they are read in place.
+    in_place: Option<std::ops::Range<usize>>,
     pos: usize,
     /// File offset of the chunk record.
     offset: usize,
     /// Cut by the end of the file (or by a length past it).
     partial: bool,
     active: bool,
+}
+
+impl Chunk {
+    /// The chunk's records: in the bag's `bytes`, or decompressed.
+    fn records<'a>(&'a self, bytes: &'a [u8]) -> &'a [u8] {
+        match &self.in_place {
+            Some(range) => &bytes[range.clone()],
+            None => &self.buf,
+        }
+    }
 }
 
 /// A message found: connection, record time, and where its data lies.
@@ -62,10 +76,10 @@ struct State {
     /// Start of the index section, when the bag header names one that parses.
     index_pos: Option<usize>,
     chunk: Chunk,
-    conns: HashMap<u32, Arc<ChannelInfo>>,
+    conns: ConnMap<Arc<ChannelInfo>>,
     /// Connections of the index section, taken when a message needs one its
     /// chunks did not define (a damaged chunk held the definition).
-    index_conns: HashMap<u32, ChannelInfo>,
+    index_conns: ConnMap<ChannelInfo>,
     topics: BTreeMap<String, String>,
     damage: Damage,
 }
@@ -138,7 +152,7 @@ impl Bag1Reader {
                 break f;
             }
         };
-        let data = if found.in_chunk { &self.st.chunk.buf[found.start..found.end] } else { &self.bytes[found.start..found.end] };
+        let data = if found.in_chunk { &self.st.chunk.records(&self.bytes)[found.start..found.end] } else { &self.bytes[found.start..found.end] };
         let channel = self.st.conns.get(&found.conn).expect("step checks the connection");
         Some(RawMessage { channel, sequence: 0, log_time: found.time, publish_time: found.time, data })
     }
@@ -218,7 +232,7 @@ impl State {
     /// Advance over one record; `Some` when it is a message.
     fn step(&mut self, path: &Path, bytes: &[u8]) -> Option<Found> {
         if self.chunk.active {
-            return self.step_chunk(path);
+            return self.step_chunk(path, bytes);
         }
         if self.index_pos == Some(self.pos) {
             // The index section was read at open.
@@ -312,7 +326,10 @@ impl State {
             Ok(h) => h,
             Err(what) => return self.skip_chunk(path, bytes, offset, &what),
         };
-        if let Err(what) = decompress(&header, r.data, cut, &mut self.chunk.buf) {
+        self.chunk.in_place = None;
+        if header.compression == b"none" && !cut && r.data.len() == header.size as usize {
+            self.chunk.in_place = Some(data_start..data_start + r.data.len());
+        } else if let Err(what) = decompress(&header, r.data, cut, &mut self.chunk.buf) {
             return self.skip_chunk(path, bytes, offset, &what);
         }
         self.chunk.pos = 0;
@@ -339,8 +356,11 @@ impl State {
         self.resync(path, bytes, offset, &format!("chunk skipped: {what}"));
     }
 
-    fn step_chunk(&mut self, path: &Path) -> Option<Found> {
-        let buf = &self.chunk.buf;
+    fn step_chunk(&mut self, path: &Path, bytes: &[u8]) -> Option<Found> {
+        let buf = match &self.chunk.in_place {
+            Some(range) => &bytes[range.clone()],
+            None => &self.chunk.buf[..],
+        };
         let at = self.chunk.pos;
         if at >= buf.len() {
             self.chunk.active = false;
@@ -349,9 +369,9 @@ impl State {
         let r = match next_record(&buf[at..]) {
             Next::Record(r) => r,
             Next::Cut(_) => {
-                return self.chunk_resync(path, at, "a record runs past the chunk's end".into());
+                return self.chunk_resync(path, bytes, at, "a record runs past the chunk's end".into());
             }
-            Next::Bad(what) => return self.chunk_resync(path, at, what),
+            Next::Bad(what) => return self.chunk_resync(path, bytes, at, what),
         };
         self.chunk.pos = at + r.len;
         match r.op {
@@ -378,11 +398,12 @@ impl State {
     }
 
     /// Skip from `at` in the chunk to its next plausible record.
-    fn chunk_resync(&mut self, path: &Path, at: usize, what: String) -> Option<Found> {
-        let next = seek_plausible(&self.chunk.buf, at + 1, INNER_OPS);
+    fn chunk_resync(&mut self, path: &Path, bytes: &[u8], at: usize, what: String) -> Option<Found> {
+        let records = self.chunk.records(bytes);
+        let (next, len) = (seek_plausible(records, at + 1, INNER_OPS), records.len());
         self.damage.bytes_unread += (next - at) as u64;
         // The tail of a cut chunk is the expected loss, already noted.
-        if !(self.chunk.partial && next == self.chunk.buf.len()) {
+        if !(self.chunk.partial && next == len) {
             let text = format!("{}: chunk at offset {}: {what} at byte {at} of its records; skipped {} bytes", path.display(), self.chunk.offset, next - at);
             self.damage.note(text);
         }

@@ -21,18 +21,17 @@ pub(crate) mod op {
     pub const CONNECTION: u8 = 0x07;
 }
 
-/// Fields kept per header; real headers have at most six.
-const MAX_FIELDS: usize = 12;
 /// Largest record header taken as plausible when resynchronising (real ones
 /// are under a kilobyte: the definition is in a connection's data).
 const PLAUSIBLE_HEADER: usize = 1 << 16;
 
 /// The fields of a record header or of a connection's data, first
-/// occurrence of each name kept.
+/// occurrence of each name kept: the bytes, checked once by [`Fields::parse`]
+/// and scanned for a name when asked (a header has a handful of fields; a
+/// table of them, moved with every record, was a fifth of reading a bag).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Fields<'a> {
-    items: [(&'a [u8], &'a [u8]); MAX_FIELDS],
-    n: usize,
+    bytes: &'a [u8],
 }
 
 fn take_u32(b: &[u8]) -> Option<(u32, &[u8])> {
@@ -40,29 +39,36 @@ fn take_u32(b: &[u8]) -> Option<(u32, &[u8])> {
     Some((u32::from_le_bytes(*head), rest))
 }
 
+/// The first field of `b` as (name, value), and the bytes after it.
+fn split_field(b: &[u8]) -> Result<((&[u8], &[u8]), &[u8]), String> {
+    let (len, rest) = take_u32(b).ok_or("a field length is cut")?;
+    if len as usize > rest.len() {
+        return Err(format!("a field claims {len} bytes, {} remain", rest.len()));
+    }
+    let (field, rest) = rest.split_at(len as usize);
+    let eq = field.iter().position(|&c| c == b'=').ok_or("a field has no '='")?;
+    Ok(((&field[..eq], &field[eq + 1..]), rest))
+}
+
 impl<'a> Fields<'a> {
     /// Parse `b` as fields; every byte must belong to one.
-    pub fn parse(mut b: &'a [u8]) -> Result<Fields<'a>, String> {
-        let mut f = Fields { items: [(&[], &[]); MAX_FIELDS], n: 0 };
+    pub fn parse(bytes: &'a [u8]) -> Result<Fields<'a>, String> {
+        let mut b = bytes;
         while !b.is_empty() {
-            let (len, rest) = take_u32(b).ok_or("a field length is cut")?;
-            if len as usize > rest.len() {
-                return Err(format!("a field claims {len} bytes, {} remain", rest.len()));
-            }
-            let (field, rest) = rest.split_at(len as usize);
-            let eq = field.iter().position(|&c| c == b'=').ok_or("a field has no '='")?;
-            let (name, value) = (&field[..eq], &field[eq + 1..]);
-            if f.n < MAX_FIELDS && f.get_bytes(name).is_none() {
-                f.items[f.n] = (name, value);
-                f.n += 1;
-            }
-            b = rest;
+            b = split_field(b)?.1;
         }
-        Ok(f)
+        Ok(Fields { bytes })
     }
 
     fn get_bytes(&self, name: &[u8]) -> Option<&'a [u8]> {
-        self.items[..self.n].iter().find(|(n, _)| *n == name).map(|(_, v)| *v)
+        let mut b = self.bytes;
+        while let Ok(((n, v), rest)) = split_field(b) {
+            if n == name {
+                return Some(v);
+            }
+            b = rest;
+        }
+        None
     }
 
     pub fn get(&self, name: &str) -> Option<&'a [u8]> {

@@ -9,6 +9,7 @@
 //! refused with an error naming the field.
 
 mod decode;
+mod fast;
 pub mod msgdef;
 
 use decode::{Cursor, Plan, Target, compile, decode_msg};
@@ -33,6 +34,10 @@ pub struct Ros1Decoder {
     type_name: String,
     kind: Kind,
     plan: Plan,
+    /// The definition lays a PoseStamped out as `std_msgs/Header` then
+    /// `geometry_msgs/Pose` do (checked by the plan itself, see
+    /// [`fast::is_standard_pose`]): it is read at its offsets.
+    standard_pose: bool,
 }
 
 impl Ros1Decoder {
@@ -56,7 +61,9 @@ impl Ros1Decoder {
             Kind::Tf => TfMessage::WANT,
         };
         let plan = compile(&def, want).map_err(err)?;
-        Ok(Some(Ros1Decoder { type_name: type_name.to_string(), kind, plan }))
+        let mut decoder = Ros1Decoder { type_name: type_name.to_string(), kind, plan, standard_pose: false };
+        decoder.standard_pose = kind == Kind::Pose && fast::is_standard_pose(|d| decoder.decode_by_plan(d));
+        Ok(Some(decoder))
     }
 
     /// The decoder for a channel of a ROS 1 bag (`message_encoding` `ros1`:
@@ -76,6 +83,16 @@ impl Ros1Decoder {
 
     /// Decode one serialized message; it must use every byte.
     pub fn decode(&self, data: &[u8]) -> Result<Message> {
+        if self.standard_pose
+            && let Some(p) = fast::pose_at_offsets(data)
+        {
+            return Ok(Message::Pose(p));
+        }
+        self.decode_by_plan(data)
+    }
+
+    /// [`Ros1Decoder::decode`] field by field, as the definition says.
+    fn decode_by_plan(&self, data: &[u8]) -> Result<Message> {
         let mut c = Cursor::new(data);
         let decoded = match self.kind {
             Kind::Pose => decode_msg(&self.plan, &mut c).map(Message::Pose),

@@ -191,3 +191,31 @@ fn for_channel_takes_only_ros1_channels() {
     ch.message_encoding = "cdr".into();
     assert!(Ros1Decoder::for_channel(&ch).unwrap().is_none());
 }
+
+/// The standard layout is read at its offsets, giving what the plan gives
+/// for the message, every cut of it and every byte flipped; a definition
+/// laid out otherwise (the pose's fields swapped, a field more) is read by
+/// its plan only.
+#[test]
+fn a_standard_pose_stamped_is_read_at_its_offsets_exactly_as_by_its_plan() {
+    let d = pose_decoder(&pose_stamped_def("Point position\nQuaternion orientation\n"));
+    assert!(d.standard_pose);
+    let bytes = W::default().header(9, 1_700_000_123, 456_789, "world").f64s(&[1.5, -2.25, 1e-300, 0.0, -0.0, f64::MIN_POSITIVE, 1.0]).0;
+    assert_eq!(d.decode(&bytes).unwrap(), expected_pose());
+    let same = |b: &[u8]| match (d.decode(b), d.decode_by_plan(b)) {
+        (Ok(a), Ok(p)) => a == p,
+        (Err(a), Err(p)) => a.to_string() == p.to_string(),
+        _ => false,
+    };
+    for cut in 0..bytes.len() {
+        assert!(same(&bytes[..cut]), "cut at {cut}");
+    }
+    for at in 0..bytes.len() {
+        let mut b = bytes.clone();
+        b[at] ^= 0x80;
+        assert!(same(&b), "byte {at} flipped");
+    }
+    let swapped = pose_decoder(&pose_stamped_def("Quaternion orientation\nPoint position\n"));
+    let extra = pose_decoder(&pose_stamped_def("Point position\nQuaternion orientation\nfloat64 weight\n"));
+    assert!(!swapped.standard_pose && !extra.standard_pose);
+}
