@@ -39,8 +39,11 @@ fn take_u32(b: &[u8]) -> Option<(u32, &[u8])> {
     Some((u32::from_le_bytes(*head), rest))
 }
 
+/// A field's name and value.
+type Field<'a> = (&'a [u8], &'a [u8]);
+
 /// The first field of `b` as (name, value), and the bytes after it.
-fn split_field(b: &[u8]) -> Result<((&[u8], &[u8]), &[u8]), String> {
+fn split_field(b: &[u8]) -> Result<(Field<'_>, &[u8]), String> {
     let (len, rest) = take_u32(b).ok_or("a field length is cut")?;
     if len as usize > rest.len() {
         return Err(format!("a field claims {len} bytes, {} remain", rest.len()));
