@@ -97,12 +97,12 @@ fn reader_qos() -> QosPolicies {
 
 /// The writers' QoS: reliable matches reliable and best-effort
 /// subscribers; a full send window drops instead of blocking (`max_blocking`).
-fn writer_qos(max_blocking: Duration) -> QosPolicies {
-    QosPolicyBuilder::new()
-        .reliable(rustdds::Duration::from_std(max_blocking))
-        .history(policy::History::KeepLast { depth: 100 })
-        .durability(policy::Durability::Volatile)
-        .build()
+/// `durability`: `Volatile` for the live estimate; `TransientLocal` for
+/// `play`, so that a transient-local subscriber whose match comes a moment
+/// after the first samples (discovery is not symmetric) still gets them
+/// from the writer's last 100 (volatile subscribers match either way).
+fn writer_qos(max_blocking: Duration, durability: policy::Durability) -> QosPolicies {
+    QosPolicyBuilder::new().reliable(rustdds::Duration::from_std(max_blocking)).history(policy::History::KeepLast { depth: 100 }).durability(durability).build()
 }
 
 /// A participant of the lab's graph.
@@ -190,9 +190,10 @@ impl Participant {
 
     /// The writers of `--publish`; latency counts from `arrival` (the shared ns counter, its epoch).
     pub fn publisher(&self, arrival: (Arc<AtomicU64>, Instant)) -> Result<PublishSink, LiveError> {
-        let lowest_point = self.raw_writer(topics::LOWEST_POINT, msg::PointStamped::TYPE, Duration::ZERO)?;
-        let state = self.raw_writer(topics::CATENARY_STATE, msg::CatenaryState::TYPE, Duration::ZERO)?;
-        let marker = self.raw_writer(topics::CATENARY_MARKER, msg::Marker::TYPE, Duration::ZERO)?;
+        let live = || writer_qos(Duration::ZERO, policy::Durability::Volatile);
+        let lowest_point = self.raw_writer(topics::LOWEST_POINT, msg::PointStamped::TYPE, live())?;
+        let state = self.raw_writer(topics::CATENARY_STATE, msg::CatenaryState::TYPE, live())?;
+        let marker = self.raw_writer(topics::CATENARY_MARKER, msg::Marker::TYPE, live())?;
         Ok(PublishSink { lowest_point, state, marker, arrival, latency: Latency::default(), published: 0, dropped: 0, buf: Vec::with_capacity(1024) })
     }
 
@@ -204,15 +205,13 @@ impl Participant {
 
     /// A writer of PoseStamped on `topic` (`play`).
     pub fn pose_writer(&self, topic: &str) -> Result<RawWriter, LiveError> {
-        self.raw_writer(topic, msg::PoseStamped::TYPE, Duration::from_millis(100))
+        self.raw_writer(topic, msg::PoseStamped::TYPE, writer_qos(Duration::from_millis(100), policy::Durability::TransientLocal))
     }
 
-    fn raw_writer(&self, topic: &str, ros_type_name: &str, max_blocking: Duration) -> Result<RawWriter, LiveError> {
+    fn raw_writer(&self, topic: &str, ros_type_name: &str, qos: QosPolicies) -> Result<RawWriter, LiveError> {
         let t = self.topic(topic, ros_type_name)?;
         let publisher = self.dp.create_publisher(&QosPolicyBuilder::new().build()).map_err(|e| dds_err(self.domain, e))?;
-        let writer = publisher
-            .create_datawriter_no_key::<RawCdr, RawAdapter>(&t, Some(writer_qos(max_blocking)))
-            .map_err(|e| dds_err(self.domain, format!("{topic}: {e}")))?;
+        let writer = publisher.create_datawriter_no_key::<RawCdr, RawAdapter>(&t, Some(qos)).map_err(|e| dds_err(self.domain, format!("{topic}: {e}")))?;
         Ok(RawWriter { writer, topic: topic.to_string(), domain: self.domain })
     }
 }

@@ -36,7 +36,8 @@ usage:
       when a reader matches).
   dds_lab.py listen OUT.json --topic T [--topic T …] --count N [--domain D]
              [--best-effort]
-      Subscribes to PoseStamped topics (reliable, or best-effort) and records each message
+      Subscribes to PoseStamped topics (reliable and transient-local, so
+      that what was published before the match still comes; or best-effort) and records each message
       with its arrival time (time.monotonic_ns) until N have come or stdin
       ends (prints `matched` when every reader is matched, `received` at N).
 """
@@ -164,6 +165,9 @@ class TruncatedPose(IdlStruct, typename="geometry_msgs::msg::dds_::PoseStamped_"
 
 BEST_EFFORT = Qos(Policy.Reliability.BestEffort, Policy.History.KeepLast(100))
 RELIABLE = Qos(Policy.Reliability.Reliable(1_000_000_000), Policy.History.KeepLast(1000))
+# `listen`: a late-joining subscriber still gets what `play` published before it matched
+# (play's writers keep their last 100 samples for such readers).
+RELIABLE_LATE = Qos(Policy.Reliability.Reliable(1_000_000_000), Policy.History.KeepLast(1000), Policy.Durability.TransientLocal)
 MATCH_TIMEOUT_S = 60.0
 
 
@@ -416,7 +420,7 @@ def listen(args):
     dp = DomainParticipant(args.domain)
     listeners = []
     for topic in args.topic:
-        qos = BEST_EFFORT if args.best_effort else RELIABLE
+        qos = BEST_EFFORT if args.best_effort else RELIABLE_LATE
         reader = DataReader(dp, dds_topic(dp, topic, PoseStamped), qos=qos)
         listeners.append((topic, reader, Listener(reader, pose_json)))
     wait_matched([r for _, r, _ in listeners])
