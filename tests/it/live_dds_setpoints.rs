@@ -152,3 +152,24 @@ fn play_publishes_a_logs_setpoints_as_a_planner_does() {
         }
     });
 }
+
+/// Flags that cannot make a flight are one line each, exit 2, before any packet is sent.
+#[test]
+fn setpoint_flags_that_cannot_make_a_flight_are_refused_in_one_line() {
+    let cases: [(&[&str], &str); 3] = [
+        (&["--setpoint-a", "/cf1/setpoint"], "--setpoint-a/--setpoint-b: give both"),
+        (&["--setpoint-a", "/sp", "--setpoint-b", "/sp"], "both /sp"),
+        (&[&FOLLOW[..], &["--reference", "hover"]].concat(), "give one of them"),
+    ];
+    for (flags, want) in cases {
+        let dir = tempfile::tempdir().unwrap();
+        let mut cmd = catbench_live();
+        cmd.args(["record", "--ros2", "-o"]).arg(dir.path().join("f.mcap"));
+        cmd.args(["--pose-a", "/cf1/pose", "--pose-b", "/cf2/pose", "--cable-length", "2", "--domain", "58"]).args(flags);
+        let out = cmd.output().unwrap();
+        let stderr = text(&out.stderr);
+        let errors: Vec<&str> = stderr.lines().filter(|l| l.starts_with("catbench:")).collect();
+        assert_eq!(out.status.code(), Some(2), "{flags:?}: {stderr}");
+        assert!(errors.len() == 1 && errors[0].contains(want), "{flags:?}: {stderr}");
+    }
+}
