@@ -12,7 +12,7 @@ use live::play::PlayOptions;
 use record::TopicMap;
 
 use crate::cli::Global;
-use crate::cmd::pose_args::PoseArgs;
+use crate::cmd::pose_args::{PoseArgs, setpoint_topics};
 
 #[derive(Args, Debug)]
 pub struct PlayArgs {
@@ -62,11 +62,7 @@ fn parse_rate(s: &str) -> Result<f64, String> {
 pub fn run(args: PlayArgs, global: &Global) -> Result<()> {
     let topic_a = args.as_a.clone().unwrap_or_else(|| record::topics::POSE_A.into());
     let topic_b = args.as_b.clone().unwrap_or_else(|| record::topics::POSE_B.into());
-    let setpoint_topics = match (&args.setpoint_a, &args.setpoint_b) {
-        (None, None) => None,
-        (Some(a), Some(b)) => Some([a.clone(), b.clone()]),
-        _ => bail!("--setpoint-a/--setpoint-b: give both quadrotors' setpoint topics"),
-    };
+    let setpoint_topics = setpoint_topics(&args.setpoint_a, &args.setpoint_b)?;
     let mut all = vec![("--as-a", &topic_a), ("--as-b", &topic_b)];
     all.extend(["--setpoint-a", "--setpoint-b"].into_iter().zip(setpoint_topics.iter().flatten()));
     for (i, &(flag, topic)) in all.iter().enumerate() {

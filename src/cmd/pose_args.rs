@@ -52,3 +52,20 @@ impl PoseArgs {
         }
     }
 }
+
+/// `--setpoint-a/--setpoint-b` (`record --ros2`, `play --ros2`): both or
+/// neither, each a ROS 2 topic of its own.
+pub fn setpoint_topics(a: &Option<String>, b: &Option<String>) -> anyhow::Result<Option<[String; 2]>> {
+    let (a, b) = match (a, b) {
+        (None, None) => return Ok(None),
+        (Some(a), Some(b)) => (a.clone(), b.clone()),
+        _ => anyhow::bail!("--setpoint-a/--setpoint-b: give both quadrotors' setpoint topics (geometry_msgs/msg/PoseStamped)"),
+    };
+    for (flag, topic) in [("--setpoint-a", &a), ("--setpoint-b", &b)] {
+        live::names::check_topic(flag, topic).map_err(anyhow::Error::msg)?;
+    }
+    if a == b {
+        anyhow::bail!("--setpoint-a and --setpoint-b are both {a}: give each quadrotor its own topic");
+    }
+    Ok(Some([a, b]))
+}

@@ -14,7 +14,7 @@ use record::{Params, TopicMap};
 use replay::ReferenceSource;
 
 use crate::cli::Global;
-use crate::cmd::pose_args::PoseArgs;
+use crate::cmd::pose_args::{PoseArgs, setpoint_topics};
 use crate::cmd::rerun_args::RerunArgs;
 use crate::cmd::source_args::SourceArgs;
 use crate::config::FileConfig;
@@ -120,7 +120,7 @@ fn live_options(args: &RecordArgs) -> Result<(LiveOptions, Discovery)> {
         pose_a,
         pose_b,
         bodies,
-        setpoints: setpoint_topics(args)?,
+        setpoints: setpoint_topics(&args.setpoint_a, &args.setpoint_b)?,
         wait: Duration::from_secs_f64(args.wait),
         duration: args.duration.map(Duration::from_secs_f64),
         publish: args.publish,
@@ -153,22 +153,6 @@ fn pose_sources(poses: &PoseArgs) -> Result<(String, String, Option<TopicMap>)> 
         bail!("--pose-a and --pose-b are both {pose_a}: give each quadrotor its own topic");
     }
     Ok((pose_a, pose_b, None))
-}
-
-/// `--setpoint-a/--setpoint-b`: both or neither, each its own topic.
-fn setpoint_topics(args: &RecordArgs) -> Result<Option<[String; 2]>> {
-    let (a, b) = match (&args.setpoint_a, &args.setpoint_b) {
-        (None, None) => return Ok(None),
-        (Some(a), Some(b)) => (a.clone(), b.clone()),
-        _ => bail!("--setpoint-a/--setpoint-b: give both quadrotors' setpoint topics (geometry_msgs/msg/PoseStamped)"),
-    };
-    for (flag, topic) in [("--setpoint-a", &a), ("--setpoint-b", &b)] {
-        live::names::check_topic(flag, topic).map_err(anyhow::Error::msg)?;
-    }
-    if a == b {
-        bail!("--setpoint-a and --setpoint-b are both {a}: give each quadrotor its own topic");
-    }
-    Ok(Some([a, b]))
 }
 
 /// What the flight is meant to follow, for the metadata: a trajectory's

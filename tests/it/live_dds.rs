@@ -177,11 +177,18 @@ pub fn record(domain: u16, out: &Path, extra: &[&str]) -> Proc {
 
 /// `catbench record --ros2` of the lab's flight, following what `following` names.
 pub fn record_following(domain: u16, out: &Path, following: &[&str], extra: &[&str]) -> Proc {
+    let mut cmd = record_command(domain, out, following, "60");
+    cmd.args(extra);
+    Proc::spawn("catbench record", cmd)
+}
+
+/// The command line of [`record_following`], waiting `wait` seconds for the topics.
+pub fn record_command(domain: u16, out: &Path, following: &[&str], wait: &str) -> Command {
     let mut cmd = catbench_live();
     cmd.args(["record", "--ros2", "-o"]).arg(out).args(following);
     cmd.args(["--pose-a", "/cf1/pose", "--pose-b", "/cf2/pose", "--cable-length", "2", "--cable-mass", "0.056"]);
-    cmd.args(["--domain", &domain.to_string(), "--wait", "60"]).args(extra);
-    Proc::spawn("catbench record", cmd)
+    cmd.args(["--domain", &domain.to_string(), "--wait", wait]);
+    cmd
 }
 
 /// Every message of a log as JSON (mcap + mcap-ros2-support; floats as bits).

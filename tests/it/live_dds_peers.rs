@@ -4,7 +4,7 @@
 //! RustDDS announces to (0–11), so only catbench's relay can reach it
 //! (`live::static_peers`). Loopback-only, as every live test (`live_dds`).
 
-use crate::live_dds::{Proc, catbench_live, decode, lab_with, loopback_only, poses, run_flight};
+use crate::live_dds::{Proc, decode, lab_with, loopback_only, poses, record_command, run_flight};
 use crate::python_support::python;
 
 /// Cyclone on the loopback interface, participant index 20, contacting nobody.
@@ -12,10 +12,8 @@ const SILENT_NODE: &str = r#"<CycloneDDS><Domain><General><Interfaces><NetworkIn
 
 /// `record --ros2` on `domain` with `ROS_STATIC_PEERS=peers` (unset: `None`).
 fn record(domain: u16, out: &std::path::Path, peers: Option<&str>, wait: &str) -> Proc {
-    let mut cmd = catbench_live();
-    cmd.args(["record", "--ros2", "-o"]).arg(out);
-    cmd.args(["--pose-a", "/cf1/pose", "--pose-b", "/cf2/pose", "--reference", "hover", "--cable-length", "2", "--cable-mass", "0.056"]);
-    cmd.args(["--domain", &domain.to_string(), "--wait", wait, "--publish"]);
+    let mut cmd = record_command(domain, out, &["--reference", "hover"], wait);
+    cmd.arg("--publish");
     if let Some(p) = peers {
         cmd.env("ROS_STATIC_PEERS", p);
     }
