@@ -8,7 +8,7 @@
 //! before the release, so the lift and the set-down are left out.
 
 use replay::load::SETTLE_S;
-use replay::{CONTINUE, Flow, Frame, Sink, SinkError};
+use replay::{CONTINUE, Flow, Frame, Needs, Sink, SinkError};
 use serde::{Deserialize, Serialize};
 
 use crate::decimate::MinMaxDecimator;
@@ -120,6 +120,11 @@ impl LoadSink {
 }
 
 impl Sink for LoadSink {
+    /// The frame's load alone.
+    fn needs(&self) -> Needs {
+        Needs::ESTIMATE
+    }
+
     fn push(&mut self, frame: &Frame) -> Result<Flow, SinkError> {
         let t = frame.t;
         self.first_t.get_or_insert(t);

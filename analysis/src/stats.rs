@@ -34,7 +34,7 @@
 //! The same frames feed the statistics of the estimate's uncertainty and,
 //! with simulator truth, of its own error ([`crate::uncertainty`]).
 
-use replay::{CONTINUE, Errors, Flow, Frame, Sink, SinkError, Skip, SkipCounts, SkipReason};
+use replay::{CONTINUE, Errors, Flow, Frame, Needs, Sink, SinkError, Skip, SkipCounts, SkipReason};
 use serde::{Deserialize, Serialize};
 
 use crate::AnalysisError;
@@ -421,6 +421,11 @@ impl StatsSink {
 }
 
 impl Sink for StatsSink {
+    /// Errors and uncertainty: no controller.
+    fn needs(&self) -> Needs {
+        Needs::ESTIMATE
+    }
+
     fn push(&mut self, frame: &Frame) -> Result<Flow, SinkError> {
         if self.accept(frame.t, &frame.errors) {
             self.uncertainty.push(frame, self.trust_threshold_m);

@@ -52,7 +52,7 @@ pub use error::{CatenaryError, Compact};
 pub use estimator::{Estimate, EstimatorKind, estimate, estimate_into, estimate_loaded, yaw_of};
 pub use jacobian::{LowestPointJacobian, Uncertainty};
 pub use loaded::{Hook, Load, LoadedShape};
-pub use mapping::{CatenarySetpoint, QuadSetpoint, map_setpoint, map_setpoint_loaded};
+pub use mapping::{CatenarySetpoint, QuadSetpoint, check_setpoint, map_setpoint, map_setpoint_loaded};
 pub use reference::Reference;
 pub use shape::{Catenary, Shape};
 pub use solve::{ParamRates, a_derivatives, solve_a, solve_a_bisection};

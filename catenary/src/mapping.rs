@@ -1,7 +1,7 @@
 //! Trajectory mapping (paper eqs. 5–10): a catenary setpoint to each
 //! quadrotor's desired position, velocity and acceleration.
 
-use crate::solve::{a_derivatives_scaled, sag_and_slopes};
+use crate::solve::{a_derivatives_scaled, check_rates, check_span, sag_and_slopes};
 use crate::{Catenary, CatenaryError, Hook, Load, Vec3};
 
 /// A desired state of the catenary: lowest point x_C (m, m/s, m/s²), yaw ψ
@@ -38,12 +38,22 @@ pub struct QuadSetpoint {
 /// whose derivatives `ż = z′ ṡ`, `z̈ = z″ ṡ² + z′ s̈` are closed forms in ξ = s/a
 /// (equivalent to the paper's expressions, without their cancellation).
 pub fn map_setpoint(cable: &Catenary, sp: &CatenarySetpoint) -> Result<(QuadSetpoint, QuadSetpoint), CatenaryError> {
-    cable.validate()?;
-    check_finite(sp)?;
+    check_setpoint(cable, sp)?;
     let (rates, sc) = a_derivatives_scaled(sp.half_span, sp.half_span_rate, sp.half_span_accel, cable.length)?;
     let (z, z1, z2) = sag_and_slopes(rates.a, &sc);
     let (sd, sdd) = (sp.half_span_rate, sp.half_span_accel);
     Ok(place(sp, z, z1 * sd, z2 * sd * sd + z1 * sdd))
+}
+
+/// Whether [`map_setpoint`] maps `sp` for `cable`, without mapping it:
+/// `Err` exactly when it fails, with its error (its only failures are these
+/// checks). A replay whose outputs need no quadrotor setpoints still skips
+/// a reference the cable cannot reach.
+pub fn check_setpoint(cable: &Catenary, sp: &CatenarySetpoint) -> Result<(), CatenaryError> {
+    cable.validate()?;
+    check_finite(sp)?;
+    check_rates(sp.half_span_rate, sp.half_span_accel)?;
+    check_span(sp.half_span, cable.length)
 }
 
 /// [`map_setpoint`] for a cable carrying a load of `load_kg` on a sliding

@@ -11,6 +11,17 @@
 
 use crate::CatenaryError;
 
+/// Check that the half-span's rate and acceleration are finite.
+pub(crate) fn check_rates(s_dot: f64, s_ddot: f64) -> Result<(), CatenaryError> {
+    if !s_dot.is_finite() {
+        return Err(CatenaryError::NonFinite { field: "half-span rate" });
+    }
+    if !s_ddot.is_finite() {
+        return Err(CatenaryError::NonFinite { field: "half-span acceleration" });
+    }
+    Ok(())
+}
+
 /// `a` and its first two time derivatives (m, m/s, m/s²).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ParamRates {
@@ -215,12 +226,7 @@ pub fn a_derivatives(half_span: f64, s_dot: f64, s_ddot: f64, length: f64) -> Re
 /// [`a_derivatives`], with the [`Scaled`] functions of ξ = s/a it computed
 /// (the mapping reuses them for the sag slopes).
 pub(crate) fn a_derivatives_scaled(half_span: f64, s_dot: f64, s_ddot: f64, length: f64) -> Result<(ParamRates, Scaled), CatenaryError> {
-    if !s_dot.is_finite() {
-        return Err(CatenaryError::NonFinite { field: "half-span rate" });
-    }
-    if !s_ddot.is_finite() {
-        return Err(CatenaryError::NonFinite { field: "half-span acceleration" });
-    }
+    check_rates(s_dot, s_ddot)?;
     let a = solve_a(half_span, length)?;
     let sc = scaled(half_span / a);
     let a_dot = s_dot / sc.e;

@@ -59,7 +59,7 @@ pub use mcap_sink::McapSink;
 pub use record::MocapGaps;
 pub use reference::ReferenceSource;
 pub use run::{ReplayConfig, ReplayError, RunSummary, Stop, run};
-pub use sink::{CONTINUE, Flow, Sink};
+pub use sink::{CONTINUE, Flow, Needs, Sink};
 pub use skip::{Skip, SkipCounts, SkipReason};
 pub use step::{StepParams, Velocities, replay_step, replay_step_in_place};
 pub use uncertainty::UncertaintyParams;

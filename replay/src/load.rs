@@ -323,3 +323,12 @@ pub fn map_with(load: Option<&FrameLoad>, cable: &Catenary, desired: &CatenarySe
         _ => map_setpoint(cable, desired),
     }
 }
+
+/// Whether [`map_with`] maps `desired`, without the unloaded mapping (the
+/// loaded one has failures of its own, so it is run).
+pub fn check_with(load: Option<&FrameLoad>, cable: &Catenary, desired: &CatenarySetpoint) -> Result<(), CatenaryError> {
+    match hung(load) {
+        Some(_) if load.is_some_and(|f| f.in_controller) => map_with(load, cable, desired).map(|_| ()),
+        _ => catenary::check_setpoint(cable, desired),
+    }
+}

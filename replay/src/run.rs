@@ -22,9 +22,9 @@ use crate::associate::{Associated, AssociationConfig, Associator};
 use crate::event::{Event, Source};
 use crate::load::{FrameLoad, LoadEstimator, LoadSetting, frame_load};
 use crate::reference::ReferenceSource;
-use crate::sink::{CONTINUE, Flow};
+use crate::sink::{CONTINUE, Flow, Needs};
 use crate::skip::{Skip, SkipCounts, SkipReason};
-use crate::step::{StepParams, Velocities, replay_step_in_place};
+use crate::step::{StepParams, Velocities, replay_step_parts};
 use crate::velocity::VelocityEstimator;
 use crate::{Frame, Sample, Sink, SinkError};
 
@@ -220,6 +220,7 @@ fn consume<S: Sink + ?Sized>(
 ) -> Result<RunSummary, ReplayError> {
     let mut state = StepState {
         cfg,
+        needs: sinks.needs(),
         summary: RunSummary { t0_ns: cfg.t0_ns, ..Default::default() },
         velocity: VelocityEstimator::new(cfg.velocity_cutoff_hz),
         load: matches!(cfg.load, LoadSetting::Auto { .. }).then(|| LoadEstimator::new(cfg.step.cable, cfg.step.gains.quad_mass)),
@@ -292,6 +293,8 @@ struct Slot {
 
 struct StepState<'a> {
     cfg: &'a ReplayConfig,
+    /// What the sinks read: without the controller, no velocity filter either.
+    needs: Needs,
     summary: RunSummary,
     velocity: VelocityEstimator,
     /// `--load auto`: the force balance (sequential, like the velocity).
@@ -320,8 +323,8 @@ impl StepState<'_> {
         for (slot, item) in slots_used.iter_mut().zip(&items) {
             slot.prepared = self.prepare(item);
         }
-        let (step, reference) = (&self.cfg.step, &self.cfg.reference);
-        let step_one = |(item, slot): (&mut Associated, &mut Slot)| slot.skip = step_item(item, slot, step, reference);
+        let (step, reference, control) = (&self.cfg.step, &self.cfg.reference, self.needs.control);
+        let step_one = |(item, slot): (&mut Associated, &mut Slot)| slot.skip = step_item(item, slot, step, reference, control);
         if items.len() < PARALLEL_MIN {
             // A live source's few samples: handing them to the pool and back would cost more than the step.
             items.iter_mut().zip(slots_used.iter_mut()).for_each(step_one);
@@ -353,9 +356,9 @@ impl StepState<'_> {
     }
 
     /// What must run in order: the velocity filter (it sees every sample,
-    /// as the online controller does). The reference is evaluated in the
-    /// parallel step, except at the first sample, where it gives the
-    /// filters' starting velocities.
+    /// as the online controller does; only if a sink reads the controller).
+    /// The reference is evaluated in the parallel step, except at the first
+    /// sample, where it gives the filters' starting velocities.
     fn prepare(&mut self, a: &Associated) -> Prepared {
         match a {
             Associated::Skip(_) => Prepared::default(),
@@ -366,7 +369,8 @@ impl StepState<'_> {
                     Some((a, b)) => Velocities { a: a.velocity, b: b.velocity },
                     None => Velocities::default(),
                 };
-                let velocity = self.velocity.update(t, &sample.pose_a.position, &sample.pose_b.position, start);
+                let velocity =
+                    if self.needs.control { self.velocity.update(t, &sample.pose_a.position, &sample.pose_b.position, start) } else { Velocities::default() };
                 let since_first = t - *self.first_t.get_or_insert(t);
                 let load = frame_load(&cfg.load, self.load.as_mut(), t, since_first, sample);
                 Prepared { t, velocity, load }
@@ -388,9 +392,10 @@ impl StepState<'_> {
     }
 }
 
-/// The parallel part for one item: the reference at its time and the step,
-/// written into the slot's frame. `Some`: the item gives no frame, and why.
-fn step_item(item: &mut Associated, slot: &mut Slot, step: &StepParams, reference: &ReferenceSource) -> Option<Skip> {
+/// The parallel part for one item: the reference at its time and the step
+/// (with the controller if `control`), written into the slot's frame.
+/// `Some`: the item gives no frame, and why.
+fn step_item(item: &mut Associated, slot: &mut Slot, step: &StepParams, reference: &ReferenceSource, control: bool) -> Option<Skip> {
     let sample = match item {
         Associated::Sample(sample) => sample,
         Associated::Skip(skip) => return Some(*skip),
@@ -401,7 +406,7 @@ fn step_item(item: &mut Associated, slot: &mut Slot, step: &StepParams, referenc
     let stamp_ns = frame.sample.stamp_ns;
     reference
         .desired(&frame.sample, p.t)
-        .and_then(|desired| replay_step_in_place(frame, p.t, step, desired, &p.velocity))
+        .and_then(|desired| replay_step_parts(frame, p.t, step, desired, control.then_some(&p.velocity)))
         .err()
         .map(|reason| Skip { stamp_ns, reason })
 }

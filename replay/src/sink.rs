@@ -21,8 +21,40 @@ pub type Flow = ControlFlow<()>;
 /// Go on.
 pub const CONTINUE: Flow = ControlFlow::Continue(());
 
+/// The parts of a frame a sink reads, beyond what every frame has (the
+/// sample, the estimate with its uncertainty, the desired setpoint and the
+/// errors). The replay computes a part only if some sink reads it; a part
+/// no sink reads is left at its default. A sink that does not say reads
+/// everything.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Needs {
+    /// The mapped quadrotor setpoints and the re-run controller's outputs
+    /// (`setpoint_a/b`, `control_a/b`), with the velocity filter they take.
+    pub control: bool,
+}
+
+impl Needs {
+    /// Every part of the frame.
+    pub const ALL: Needs = Needs { control: true };
+    /// What every frame has, and nothing more.
+    pub const ESTIMATE: Needs = Needs { control: false };
+
+    /// What either of two sinks reads.
+    pub fn or(self, other: Needs) -> Needs {
+        Needs { control: self.control || other.control }
+    }
+}
+
 /// Consumes frames one at a time (a push model, as ripgrep's `Sink`).
 pub trait Sink {
+    /// The parts of a frame this sink reads, asked once before the first
+    /// frame. The default, everything, is always correct; a sink that reads
+    /// less says so and the run skips the rest (statistics alone need no
+    /// controller).
+    fn needs(&self) -> Needs {
+        Needs::ALL
+    }
+
     /// Called once per frame, in stamp order. `Ok(Break)` stops the run
     /// after this frame: no more frames, then [`Sink::finish`] for all.
     fn push(&mut self, frame: &Frame) -> Result<Flow, SinkError>;
@@ -48,6 +80,10 @@ pub trait Sink {
 macro_rules! forward_sink {
     ([$($generics:tt)*] $ty:ty, |$this:ident| $inner:expr) => {
         impl<$($generics)*> Sink for $ty {
+            fn needs(&self) -> Needs {
+                let $this = self;
+                $inner.needs()
+            }
             fn push(&mut self, frame: &Frame) -> Result<Flow, SinkError> {
                 let $this = self;
                 $inner.push(frame)
@@ -69,6 +105,9 @@ forward_sink!([S: Sink + ?Sized] Box<S>, |s| (**s));
 
 /// An output that was not asked for takes nothing and never stops the run.
 impl<S: Sink> Sink for Option<S> {
+    fn needs(&self) -> Needs {
+        self.as_ref().map_or(Needs::ESTIMATE, S::needs)
+    }
     fn push(&mut self, frame: &Frame) -> Result<Flow, SinkError> {
         self.as_mut().map_or(Ok(CONTINUE), |s| s.push(frame))
     }
@@ -93,6 +132,9 @@ fn fan_out<'a, S: Sink + 'a>(sinks: impl IntoIterator<Item = &'a mut S>, mut f: 
 }
 
 impl<S: Sink> Sink for [S] {
+    fn needs(&self) -> Needs {
+        self.iter().fold(Needs::ESTIMATE, |n, s| n.or(s.needs()))
+    }
     fn push(&mut self, frame: &Frame) -> Result<Flow, SinkError> {
         fan_out(self.iter_mut(), |s| s.push(frame))
     }
@@ -104,13 +146,16 @@ impl<S: Sink> Sink for [S] {
     }
 }
 
-forward_sink!([S: Sink, const N: usize] [S; N], |s| s.as_mut_slice());
-forward_sink!([S: Sink] Vec<S>, |s| s.as_mut_slice());
+forward_sink!([S: Sink, const N: usize] [S; N], |s| s[..]);
+forward_sink!([S: Sink] Vec<S>, |s| s[..]);
 
 /// Tuples of sinks of different types fan out in order.
 macro_rules! tuple_sink {
     ($($s:ident . $i:tt),+) => {
         impl<$($s: Sink),+> Sink for ($($s,)+) {
+            fn needs(&self) -> Needs {
+                Needs::ESTIMATE $( .or(self.$i.needs()) )+
+            }
             fn push(&mut self, frame: &Frame) -> Result<Flow, SinkError> {
                 let mut flow = CONTINUE;
                 $( if self.$i.push(frame)?.is_break() { flow = ControlFlow::Break(()); } )+

@@ -59,6 +59,14 @@ pub fn replay_step(sample: Sample, t: f64, p: &StepParams, desired: CatenarySetp
 /// it apart and moving it into place cost a tenth of the replay. On an error
 /// the frame is left partly written and must not be used.
 pub fn replay_step_in_place(frame: &mut Frame, t: f64, p: &StepParams, desired: CatenarySetpoint, vel: &Velocities) -> Result<(), SkipReason> {
+    replay_step_parts(frame, t, p, desired, Some(vel))
+}
+
+/// [`replay_step_in_place`], with the controller only if `vel` is given
+/// (some sink reads it: [`crate::Needs`]). Without it the reference is only
+/// checked, so the frame is skipped exactly when the mapping would fail, and
+/// the quadrotor setpoints and outputs are left as they are.
+pub(crate) fn replay_step_parts(frame: &mut Frame, t: f64, p: &StepParams, desired: CatenarySetpoint, vel: Option<&Velocities>) -> Result<(), SkipReason> {
     if span_reaches_cable(&frame.sample, &p.cable) {
         return Err(SkipReason::SpanAtCableLength);
     }
@@ -74,10 +82,15 @@ pub fn replay_step_in_place(frame: &mut Frame, t: f64, p: &StepParams, desired: 
     if hook.is_some() {
         frame.uncertainty.covariance = None;
     }
-    (frame.setpoint_a, frame.setpoint_b) = load::map_with(frame.load.as_ref(), &p.cable, &desired).map_err(|_| SkipReason::ReferenceUnreachable)?;
+    match vel {
+        Some(vel) => {
+            (frame.setpoint_a, frame.setpoint_b) = load::map_with(frame.load.as_ref(), &p.cable, &desired).map_err(|_| SkipReason::ReferenceUnreachable)?;
+            frame.control_a = position_control(&p.gains, &frame.setpoint_a, &pa, &vel.a, &forces[0]);
+            frame.control_b = position_control(&p.gains, &frame.setpoint_b, &pb, &vel.b, &forces[1]);
+        }
+        None => load::check_with(frame.load.as_ref(), &p.cable, &desired).map_err(|_| SkipReason::ReferenceUnreachable)?,
+    }
     let est = &frame.estimate;
-    frame.control_a = position_control(&p.gains, &frame.setpoint_a, &pa, &vel.a, &forces[0]);
-    frame.control_b = position_control(&p.gains, &frame.setpoint_b, &pb, &vel.b, &forces[1]);
     frame.errors = errors(&desired, &est.lowest_point, est.yaw, est.half_span);
     frame.t = t;
     frame.desired = desired;

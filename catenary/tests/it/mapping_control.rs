@@ -81,6 +81,45 @@ fn mapping_rejects_bad_setpoints() {
     assert!(map_setpoint(&CABLE, &sp).is_err());
 }
 
+#[test]
+fn the_check_fails_exactly_where_the_mapping_does_with_its_error() {
+    // Every field made non-finite in turn, half-spans across the taut limit,
+    // and cables that are not cables: the check says what mapping says.
+    let mut cases = Vec::new();
+    for k in 0..15 {
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let mut sp = trajectory(0.7);
+            match k {
+                0..3 => sp.lowest_point[k] = bad,
+                3..6 => sp.velocity[k - 3] = bad,
+                6..9 => sp.acceleration[k - 6] = bad,
+                9 => sp.yaw = bad,
+                10 => sp.yaw_rate = bad,
+                11 => sp.yaw_accel = bad,
+                12 => sp.half_span = bad,
+                13 => sp.half_span_rate = bad,
+                _ => sp.half_span_accel = bad,
+            }
+            cases.push((CABLE, sp));
+        }
+    }
+    let limit = CABLE.length / 2.0;
+    for s in [-1.0, 0.0, -0.0, 1e-300, 0.3, limit.next_down(), limit, limit.next_up(), 5.0] {
+        cases.push((CABLE, CatenarySetpoint { half_span: s, ..trajectory(1.1) }));
+    }
+    for cable in [Catenary { length: 0.0, ..CABLE }, Catenary { length: f64::NAN, ..CABLE }, Catenary { mass: -1.0, ..CABLE }] {
+        cases.push((cable, trajectory(0.2)));
+    }
+    let mut failures = 0;
+    for (cable, sp) in &cases {
+        let mapped = map_setpoint(cable, sp).map(|_| ());
+        failures += usize::from(mapped.is_err());
+        assert_eq!(catenary::check_setpoint(cable, sp), mapped, "{cable:?} {sp:?}");
+    }
+    // Every non-finite field, the three spans from zero down and the three at or past the limit, and the three cables.
+    assert_eq!(failures, 45 + 3 + 3 + 3);
+}
+
 fn hover_setpoint() -> QuadSetpoint {
     QuadSetpoint { position: Vec3::new(0.0, -0.3, 1.0), yaw: 0.4, ..Default::default() }
 }

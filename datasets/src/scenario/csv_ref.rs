@@ -126,6 +126,12 @@ fn rows_by_hand<'f>(text: &str, file: &'f Path, header: bool, ordered: bool) -> 
     rows.rows.reserve(text.len() / 48);
     let mut fields = Vec::with_capacity(8);
     for (line, n) in text.split('\n').zip(1u64..).filter(|(line, _)| !line.is_empty()) {
+        if rows.header_seen
+            && let Some(row) = plain_row(line.as_bytes())
+        {
+            rows.push(n, row)?;
+            continue;
+        }
         fields.clear();
         let mut start = 0;
         for (i, b) in line.bytes().enumerate() {
@@ -138,6 +144,29 @@ fn rows_by_hand<'f>(text: &str, file: &'f Path, header: bool, ordered: bool) -> 
         rows.record(n, &fields)?;
     }
     Ok(rows)
+}
+
+/// A data line of six plain numbers, `t,x,y,z,yaw,s`: no spaces, each
+/// field a whole decimal number (fast-float2, correctly rounded, so the
+/// value is the one `str::parse` gives), every value finite and s > 0.
+/// `None` for anything else, which [`Rows::record`] then reads field by
+/// field and reports. This is the hour-long reference's every line: one
+/// pass, no splitting first (the split and std's parse were 17 % of a
+/// replay's instructions).
+fn plain_row(line: &[u8]) -> Option<Row> {
+    let mut row = [0.0; 6];
+    let mut rest = line;
+    for (i, value) in row.iter_mut().enumerate() {
+        let (v, used) = fast_float2::parse_partial::<f64, _>(rest).ok()?;
+        *value = v;
+        let at_end = i == 5;
+        match rest.get(used) {
+            None if at_end => {}
+            Some(b',') if !at_end => rest = &rest[used + 1..],
+            _ => return None,
+        }
+    }
+    (row.iter().all(|v| v.is_finite()) && row[5] > 0.0).then_some(row)
 }
 
 /// [`rows_by_hand`] on the two halves of `text` at once, then time order
@@ -231,7 +260,13 @@ impl<'f> Rows<'f> {
         if fields.len() == 1 && fields[0].trim_ascii().is_empty() {
             return Ok(()); // a blank line
         }
-        let mut row = row_of(fields, line, self.file)?;
+        let row = row_of(fields, line, self.file)?;
+        self.push(line, row)
+    }
+
+    /// Take in the checked data row at `line`.
+    fn push(&mut self, line: u64, mut row: Row) -> Result<(), ScenarioError> {
+        let file = || self.file.to_path_buf();
         if let Some(prev) = self.rows.last().filter(|_| self.ordered) {
             if row[0] <= prev[0] {
                 let reason = format!("t must increase strictly, {} follows {}", row[0], prev[0]);
@@ -382,7 +417,26 @@ mod tests {
             format!("{head}0,1,2,3,0,0.5\n,\n"),
             format!("{head}\n"),
             format!("{head}0,1,2,3,0,0.5\n1,\u{e9},2,3,0,0.5\n"),
+            // Numbers at the edges of the grammar and of rounding, on the fast line path.
+            format!("{head}+1,1.,.5,1E2,-0,0.5\n2,1e-400,4.9e-324,2.2250738585072011e-308,0.1234567890123456789012345,1e-3\n"),
+            format!("{head}0,1,2,3,0,0.5\n1,1e309,2,3,0,0.5\n"),
+            format!("{head}0,1, 2,3,0,0.5\n1,1,2,3,0,0.5 \n"),
         ];
+        let odd = ["1e", "1e+", "0x10", "1_0", "--1", "+-1", ".", "-.", "1.2.3", "1e5e5", "NaN", "infinity", "-inf", "", "+", "-"];
+        let odd_cases = odd.iter().map(|f| format!("{head}0,1,2,3,0,0.5\n1,{f},2,3,0,0.5\n"));
+        // Random doubles as Display, LowerExp and 17 digits write them: the same bits either way.
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let random: Vec<String> = (0..300)
+            .map(|i| {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                let v = f64::from_bits(x & !(1 << 63)) * if i % 2 == 0 { 1.0 } else { -1.0 };
+                let v = if v.is_finite() { v } else { 1.5 };
+                format!("{i},{v},{v:e},{v:.17},{},0.5", v * 1e-3)
+            })
+            .collect();
+        let cases: Vec<String> = cases.into_iter().chain(odd_cases).chain([format!("{head}{}\n", random.join("\n"))]).collect();
         for text in &cases {
             assert!(plain(text.as_bytes()).is_some(), "{text:?}");
             let [by_hand, by_csv] = both(text);

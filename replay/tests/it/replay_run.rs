@@ -294,3 +294,95 @@ fn a_sink_that_says_stop_ends_the_run_and_every_sink_is_finished() {
     assert!(all.finished, "the other sinks are finished too");
     assert_eq!(all.order.iter().filter(|(_, skip)| skip.is_none()).count(), 5_000, "every sink saw the same frames");
 }
+
+/// The hover's reference with a half-span that swings past the 2 m cable's
+/// reach (s ≥ 1 m) for part of every second.
+struct Stretching;
+
+impl catenary::Reference for Stretching {
+    fn setpoint(&self, t: f64) -> CatenarySetpoint {
+        let hover = datasets::builtin("hover").unwrap().setpoint(t);
+        CatenarySetpoint {
+            half_span: 0.8 + 0.3 * (std::f64::consts::TAU * t).sin(),
+            half_span_rate: 0.3 * std::f64::consts::TAU * (std::f64::consts::TAU * t).cos(),
+            ..hover
+        }
+    }
+    fn duration(&self) -> Option<f64> {
+        None
+    }
+    fn name(&self) -> &str {
+        "stretching"
+    }
+}
+
+/// Every frame and skip whole, reading what `needs` says.
+struct Whole {
+    needs: replay::Needs,
+    frames: Vec<Frame>,
+    skips: Vec<Skip>,
+}
+
+impl Whole {
+    fn new(needs: replay::Needs) -> Self {
+        Whole { needs, frames: Vec::new(), skips: Vec::new() }
+    }
+}
+
+impl Sink for Whole {
+    fn needs(&self) -> replay::Needs {
+        self.needs
+    }
+    fn push(&mut self, f: &Frame) -> Result<Flow, SinkError> {
+        self.frames.push(f.clone());
+        Ok(CONTINUE)
+    }
+    fn skipped(&mut self, s: &Skip) -> Result<Flow, SinkError> {
+        self.skips.push(*s);
+        Ok(CONTINUE)
+    }
+}
+
+/// A hover flown with a wobble, against the stretching reference.
+fn wobbling_run(sinks: &mut dyn FnMut(&mut IterSource<std::vec::IntoIter<Event>>, &ReplayConfig) -> RunSummary) -> RunSummary {
+    let mut events = hover_events(3000, Some(1700));
+    for (k, e) in events.iter_mut().enumerate() {
+        if let Event::PoseA { pose, .. } | Event::PoseB { pose, .. } = e {
+            pose.position += Vec3::new(0.01 * (k as f64 * 0.01).sin(), 0.02 * (k as f64 * 0.003).cos(), 0.005 * (k as f64 * 0.02).sin());
+        }
+    }
+    let mut source = IterSource::new(events.into_iter(), None);
+    let cfg = ReplayConfig { reference: ReferenceSource::Trajectory(Box::new(Stretching)), ..config() };
+    sinks(&mut source, &cfg)
+}
+
+#[test]
+fn sinks_that_read_no_controller_get_the_same_frames_and_skips_without_it() {
+    let go = |source: &mut IterSource<_>, cfg: &ReplayConfig, sink: &mut dyn Sink| run(source, cfg, sink, &mut |_, _| ControlFlow::Continue(())).unwrap();
+    let mut full = Whole::new(replay::Needs::ALL);
+    let all = wobbling_run(&mut |src, cfg| go(src, cfg, &mut full));
+    let mut lean = Whole::new(replay::Needs::ESTIMATE);
+    let estimate_only = wobbling_run(&mut |src, cfg| go(src, cfg, &mut lean));
+    // The reference is out of reach for part of the run, one span is taut.
+    let unreachable = full.skips.iter().filter(|s| s.reason == SkipReason::ReferenceUnreachable).count();
+    assert!(unreachable > 500 && full.frames.len() > 1000, "{unreachable} {}", full.frames.len());
+    assert_eq!(all, estimate_only);
+    assert_eq!(full.skips, lean.skips);
+    assert_eq!(full.frames.len(), lean.frames.len());
+    let controlled = |f: &Frame| Frame {
+        setpoint_a: Default::default(),
+        setpoint_b: Default::default(),
+        control_a: Default::default(),
+        control_b: Default::default(),
+        ..f.clone()
+    };
+    for (f, l) in full.frames.iter().zip(&lean.frames) {
+        assert_ne!(f.control_a, l.control_a);
+        assert_eq!(controlled(f), *l, "only the controller's parts differ, and they are left at their defaults");
+    }
+    // With one sink that reads it, every sink of the fan-out sees the controller.
+    let (mut a, mut b) = (Whole::new(replay::Needs::ESTIMATE), Whole::new(replay::Needs::ALL));
+    wobbling_run(&mut |src, cfg| go(src, cfg, &mut (&mut a, Some(&mut b), None::<Whole>)));
+    assert_eq!(a.frames, full.frames);
+    assert_eq!(b.frames, full.frames);
+}
