@@ -14,10 +14,15 @@ pub(crate) struct ChunkLoad {
     pub partial: bool,
     /// Bytes of the chunk body used (header + compressed records).
     pub next: usize,
+    /// An intact uncompressed chunk's records, where they lie in the body:
+    /// read there, not copied (`out` is left empty).
+    pub in_place: Option<std::ops::Range<usize>>,
 }
 
-/// Decompress and check a chunk body into `out`. With `may_be_cut`, a body
-/// shorter than its compressed size is salvaged up to the cut.
+/// Decompress and check a chunk body into `out`, or, when it is intact and
+/// uncompressed, check it where it is ([`ChunkLoad::in_place`]). With
+/// `may_be_cut`, a body shorter than its compressed size is salvaged up to
+/// the cut.
 pub(crate) fn decode_chunk(body: &[u8], may_be_cut: bool, out: &mut Vec<u8>) -> Result<ChunkLoad, String> {
     let header = wire::chunk_header(body).map_err(|e| e.0)?;
     let records = &body[header.header_len as usize..];
@@ -31,7 +36,11 @@ pub(crate) fn decode_chunk(body: &[u8], may_be_cut: bool, out: &mut Vec<u8>) -> 
     let compressed = if partial { records } else { &records[..header.compressed_size as usize] };
     let limit = if partial { MAX_CHUNK_BYTES } else { header.uncompressed_size.min(MAX_CHUNK_BYTES) };
     out.clear();
+    // What an uncompressed chunk holds: its records, at most the declared size.
+    let stored = &compressed[..compressed.len().min(limit as usize)];
+    let in_place = header.compression.is_empty() && !partial;
     let decoded = match header.compression.as_str() {
+        "" if in_place => Ok(()),
         "" => {
             out.extend_from_slice(&compressed[..compressed.len().min(limit as usize)]);
             Ok(())
@@ -47,11 +56,12 @@ pub(crate) fn decode_chunk(body: &[u8], may_be_cut: bool, out: &mut Vec<u8>) -> 
         return Err(e);
     }
     if !partial {
-        if out.len() as u64 != header.uncompressed_size {
-            return Err(format!("decompressed to {} bytes, header says {}", out.len(), header.uncompressed_size));
+        let records = if in_place { stored } else { &out[..] };
+        if records.len() as u64 != header.uncompressed_size {
+            return Err(format!("decompressed to {} bytes, header says {}", records.len(), header.uncompressed_size));
         }
         if header.uncompressed_crc != 0 {
-            let crc = crc32fast::hash(out);
+            let crc = crc32fast::hash(records);
             if crc != header.uncompressed_crc {
                 return Err(format!("CRC mismatch (stored {:08x}, computed {crc:08x})", header.uncompressed_crc));
             }
@@ -63,7 +73,8 @@ pub(crate) fn decode_chunk(body: &[u8], may_be_cut: bool, out: &mut Vec<u8>) -> 
     if !may_be_cut && next < body.len() {
         return Err(format!("{} bytes after the chunk's records (damaged chunk header)", body.len() - next));
     }
-    Ok(ChunkLoad { partial, next })
+    let start = header.header_len as usize;
+    Ok(ChunkLoad { partial, next, in_place: in_place.then(|| start..start + stored.len()) })
 }
 
 /// Decompress all of `stream` into `out`, but at most `limit` + 1 bytes (one

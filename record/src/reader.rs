@@ -129,8 +129,23 @@ impl Damage {
     }
 }
 
+/// The current chunk's records: in the file map or in the chunk's buffer
+/// (a macro, so the borrow is of those fields alone).
+macro_rules! chunk_records {
+    ($reader:expr) => {
+        match &$reader.chunk.in_map {
+            Some(r) => &$reader.file.as_ref().expect("a chunk is read from an open file").map[r.clone()],
+            None => &$reader.chunk.buf[..],
+        }
+    };
+}
+
 struct Chunk {
+    /// A decompressed chunk's records.
     buf: Vec<u8>,
+    /// An uncompressed chunk's records in the file map, read in place (then
+    /// `buf` is unused).
+    in_map: Option<std::ops::Range<usize>>,
     pos: usize,
     start: u64,
     partial: bool,
@@ -208,7 +223,7 @@ impl McapReader {
             files,
             next_file: 0,
             file: None,
-            chunk: Chunk { buf: Vec::new(), pos: 0, start: 0, partial: false },
+            chunk: Chunk { buf: Vec::new(), in_map: None, pos: 0, start: 0, partial: false },
             in_chunk: false,
             damage: Damage::default(),
             metadata: Vec::new(),
@@ -328,7 +343,7 @@ impl McapReader {
         let file = self.file.as_ref().expect("a file is open while messages are found");
         let (channel_id, sequence, log_time, publish_time, data) = match found {
             Found::InChunk { channel_id, sequence, log_time, publish_time, start, end } => {
-                (channel_id, sequence, log_time, publish_time, &self.chunk.buf[start..end])
+                (channel_id, sequence, log_time, publish_time, &chunk_records!(self)[start..end])
             }
             Found::InFile { channel_id, sequence, log_time, publish_time, start, end } => (channel_id, sequence, log_time, publish_time, &file.map[start..end]),
         };
@@ -465,8 +480,14 @@ impl McapReader {
 
     /// Register a schema/channel/metadata record from the file map or the chunk.
     fn definition(&mut self, opcode: u8, start: usize, len: usize, in_chunk: bool) -> Result<(), wire::WireError> {
+        // Copied (definitions are few): the records may lie in the file map itself.
+        let body = if in_chunk {
+            chunk_records!(self)[start..start + len].to_vec()
+        } else {
+            self.file.as_ref().expect("a file is open").map[start..start + len].to_vec()
+        };
+        let body = &body[..];
         let file = self.file.as_mut().expect("a file is open");
-        let body = if in_chunk { &self.chunk.buf[start..start + len] } else { &file.map[start..start + len] };
         if opcode == op::METADATA {
             let m = wire::metadata(body)?;
             if !self.metadata.contains(&m) {
@@ -478,7 +499,7 @@ impl McapReader {
     }
 
     fn step_chunk(&mut self) -> Option<Found> {
-        let rest = &self.chunk.buf[self.chunk.pos..];
+        let rest = &chunk_records!(self)[self.chunk.pos..];
         if rest.is_empty() {
             self.in_chunk = false;
             return None;
@@ -541,7 +562,8 @@ impl McapReader {
             None => avail,
         };
         match decode_chunk(avail, used.is_none(), &mut self.chunk.buf) {
-            Ok(ChunkLoad { partial, next }) => {
+            Ok(ChunkLoad { partial, next, in_place }) => {
+                self.chunk.in_map = in_place.map(|r| offset + 9 + r.start..offset + 9 + r.end);
                 file.pos = if partial { file.map.len() } else { used.map_or(offset + 9 + next, |u| offset + u) };
                 if partial {
                     self.damage.chunks_partial += 1;

@@ -11,10 +11,16 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use record::{FlightReader, RawReader, Recorder, RecorderOptions, recover};
 
-/// Small chunks so a cut falls between many of them.
+/// Small chunks so a cut falls between many of them; zstd, or stored
+/// uncompressed (which the reader reads in place).
 fn small_chunk_flight(path: &Path, steps: u64) -> u64 {
+    small_chunk_flight_with(path, steps, true)
+}
+
+fn small_chunk_flight_with(path: &Path, steps: u64, compression: bool) -> u64 {
     let mut opts = RecorderOptions::default();
     opts.writer.chunk_size = 8 << 10;
+    opts.writer.compression = compression;
     let rec = Recorder::create(path, &common::params(), opts).unwrap();
     for i in 0..steps {
         for (topic, m) in common::step(i) {
@@ -47,9 +53,18 @@ fn read_all(path: &Path) -> (Vec<(String, u64, Vec<u8>)>, record::Damage) {
 
 #[test]
 fn a_log_cut_anywhere_yields_every_complete_chunk_and_recovers() {
+    cut_anywhere(true);
+}
+
+#[test]
+fn an_uncompressed_log_cut_anywhere_yields_every_complete_chunk_and_recovers() {
+    cut_anywhere(false);
+}
+
+fn cut_anywhere(compression: bool) {
     let dir = tempfile::tempdir().unwrap();
     let full = dir.path().join("full.mcap");
-    let total = small_chunk_flight(&full, 300);
+    let total = small_chunk_flight_with(&full, 300, compression);
     let bytes = std::fs::read(&full).unwrap();
     let ends = chunk_ends(&bytes);
     assert!(ends.len() > 20, "want many chunks, got {}", ends.len());
@@ -95,6 +110,16 @@ fn a_corrupted_first_chunk_loses_only_its_own_messages() {
     corrupt_one_chunk(0);
 }
 
+/// An uncompressed chunk is checked where it lies in the file (its CRC),
+/// not copied first: a flipped byte still loses that chunk alone.
+#[test]
+fn a_corrupted_uncompressed_chunk_is_skipped_and_reading_resumes_after_it() {
+    let r = damage_one_chunk_with(5, false, |b, start, len| b[start + len / 2] ^= 0x40);
+    assert_eq!(r.damage.chunks_skipped, 1, "{}", r.damage.summary());
+    assert!(r.damage.summary().contains("CRC mismatch"), "{}", r.damage.summary());
+    r.lost_only_the_victim();
+}
+
 /// One chunk of a 200-step log damaged by `corrupt` (given the file's bytes
 /// and the chunk's start and length), read back.
 struct OneChunkDamaged {
@@ -109,9 +134,13 @@ struct OneChunkDamaged {
 }
 
 fn damage_one_chunk(index: usize, corrupt: impl FnOnce(&mut [u8], usize, usize)) -> OneChunkDamaged {
+    damage_one_chunk_with(index, true, corrupt)
+}
+
+fn damage_one_chunk_with(index: usize, compression: bool, corrupt: impl FnOnce(&mut [u8], usize, usize)) -> OneChunkDamaged {
     let dir = tempfile::tempdir().unwrap();
     let full = dir.path().join("full.mcap");
-    small_chunk_flight(&full, 200);
+    small_chunk_flight_with(&full, 200, compression);
     let mut bytes = std::fs::read(&full).unwrap();
     let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
     let victim = &summary.chunk_indexes[index];
