@@ -51,10 +51,20 @@ pub fn decode<T: RosMessage>(data: &[u8]) -> Result<T> {
 /// without its NUL or not UTF-8, nanoseconds ≥ 10⁹) goes to [`decode`],
 /// so errors, and what is accepted, stay serde's.
 pub fn decode_pose_stamped(data: &[u8]) -> Result<PoseStamped> {
-    pose_stamped_at_offsets(data).map_or_else(|| decode(data), Ok)
+    pose_stamped_at_offsets(data, true).map_or_else(|| decode(data), Ok)
 }
 
-fn pose_stamped_at_offsets(data: &[u8]) -> Option<PoseStamped> {
+/// [`decode_pose_stamped`] with the frame id left empty (it is checked, not
+/// kept): the same poses and the same errors, without an allocation per
+/// message, for a reader whose consumer places poses by their topic.
+pub fn decode_pose_stamped_unframed(data: &[u8]) -> Result<PoseStamped> {
+    let mut pose = pose_stamped_at_offsets(data, false).map_or_else(|| decode::<PoseStamped>(data), Ok)?;
+    pose.header.frame_id = String::new();
+    Ok(pose)
+}
+
+/// The pose at its offsets, its frame id kept if `frame_id`.
+fn pose_stamped_at_offsets(data: &[u8], keep_frame_id: bool) -> Option<PoseStamped> {
     let body = data.strip_prefix(&CDR_LE_HEADER[..2])?.get(2..)?;
     let word = |at: usize| body.get(at..at + 4).and_then(|b| b.try_into().ok()).map(u32::from_le_bytes);
     let (sec, nanosec, len) = (word(0)? as i32, word(4)?, word(8)? as usize);
@@ -65,7 +75,8 @@ fn pose_stamped_at_offsets(data: &[u8]) -> Option<PoseStamped> {
     let start = (12 + len).next_multiple_of(8);
     let doubles = body.get(start..start + 56)?;
     let v: [f64; 7] = std::array::from_fn(|k| f64::from_le_bytes(doubles[8 * k..8 * k + 8].try_into().expect("8 bytes")));
-    let header = Header { stamp_ns: from_ros_time(sec, nanosec)?, frame_id: frame_id.to_owned() };
+    let frame_id = if keep_frame_id { frame_id.to_owned() } else { String::new() };
+    let header = Header { stamp_ns: from_ros_time(sec, nanosec)?, frame_id };
     let pose = Pose { position: Point { x: v[0], y: v[1], z: v[2] }, orientation: Quaternion { x: v[3], y: v[4], z: v[5], w: v[6] } };
     Some(PoseStamped { header, pose })
 }
@@ -164,8 +175,11 @@ mod tests {
         // a frame id without its NUL, not UTF-8, longer than the payload, empty.
         payloads.extend([with(1, 0), with(1, 2), with(3, 1), with(11, 0x3c), with(21, b'x'), with(16, 0xff), with(12, 200)]);
         payloads.push([&good[..12], &0u32.to_le_bytes(), &[0; 60]].concat());
+        let unframed = |r: Result<PoseStamped>| as_text(r.map(|mut m| (m.header.frame_id = String::new(), m).1));
         for p in &payloads {
             assert_eq!(as_text(decode_pose_stamped(p)), as_text(decode::<PoseStamped>(p)), "{p:?}");
+            // Without the frame id: the same poses and errors, the frame id empty.
+            assert_eq!(as_text(decode_pose_stamped_unframed(p)), unframed(decode::<PoseStamped>(p)), "{p:?}");
         }
     }
 }

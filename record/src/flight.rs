@@ -42,6 +42,15 @@ impl Message {
         Self::decoder(type_name).map(|d| d(data))
     }
 
+    /// [`Message::decoder`], with a pose's frame id left empty (see
+    /// [`FlightReader::without_frame_ids`]).
+    pub fn decoder_without_frame_ids(type_name: &str) -> Option<CdrDecoder> {
+        match type_name {
+            "geometry_msgs/msg/PoseStamped" => Some(|d| cdr::decode_pose_stamped_unframed(d).map(Message::Pose)),
+            _ => Self::decoder(type_name),
+        }
+    }
+
     /// The CDR decoder for the ROS 2 type `type_name`, if this crate knows it.
     pub fn decoder(type_name: &str) -> Option<CdrDecoder> {
         Some(match type_name {
@@ -94,8 +103,15 @@ impl Decoder {
     /// encoding this crate does not read, an error for a definition that
     /// does not have the expected fields.
     pub fn for_channel(ch: &ChannelInfo) -> Option<Result<Decoder>> {
+        Self::for_channel_with(ch, true)
+    }
+
+    /// [`Decoder::for_channel`]; without `frame_ids`, a CDR pose's frame id
+    /// is left empty.
+    fn for_channel_with(ch: &ChannelInfo, frame_ids: bool) -> Option<Result<Decoder>> {
+        let cdr = if frame_ids { Message::decoder } else { Message::decoder_without_frame_ids };
         match ch.message_encoding.as_str() {
-            "cdr" => Message::decoder(&ch.schema_name).map(|d| Ok(Decoder::Cdr(d))),
+            "cdr" => cdr(&ch.schema_name).map(|d| Ok(Decoder::Cdr(d))),
             "ros1" => Ros1Decoder::for_channel(ch).map(|d| d.map(|d| Decoder::Ros1(Arc::new(d)))).transpose(),
             _ => None,
         }
@@ -139,6 +155,8 @@ pub struct FlightReader {
     finished: bool,
     /// The streams to decode (`None`: all the map names).
     only: Option<Vec<Stream>>,
+    /// Whether a CDR pose keeps its frame id.
+    frame_ids: bool,
     /// Notes from planning a channel, for the damage report.
     notes: Vec<String>,
 }
@@ -166,6 +184,7 @@ impl FlightReader {
             bodies: BodyResolver::new(&map),
             finished: false,
             only: None,
+            frame_ids: true,
             notes: Vec::new(),
             raw: RawReader::open_input(input)?,
             map,
@@ -179,6 +198,15 @@ impl FlightReader {
     /// Decode only these streams; the others are skipped undecoded.
     pub fn only_streams(mut self, streams: &[Stream]) -> Self {
         self.only = Some(streams.to_vec());
+        self
+    }
+
+    /// Leave the frame id of every ROS 2 `PoseStamped` empty (it is still
+    /// checked, so the same payloads decode or fail). For a consumer that
+    /// places poses by their topic, as the replay does: it saves an
+    /// allocation per pose.
+    pub fn without_frame_ids(mut self) -> Self {
+        self.frame_ids = false;
         self
     }
 
@@ -264,8 +292,9 @@ impl FlightReader {
                 Some(i) => i,
                 None => {
                     let ch = Arc::clone(raw.channel);
-                    let Self { channels, map, only, all_topics, wrong_type_noted, notes, .. } = self;
-                    plan(ch, channels, &Planning { map, only: only.as_deref(), all_topics: *all_topics }, wrong_type_noted, notes)
+                    let Self { channels, map, only, all_topics, frame_ids, wrong_type_noted, notes, .. } = self;
+                    let planning = Planning { map, only: only.as_deref(), all_topics: *all_topics, frame_ids: *frame_ids };
+                    plan(ch, channels, &planning, wrong_type_noted, notes)
                 }
             };
             let (_, topic, stream, decoder) = &self.channels[i];
@@ -299,6 +328,7 @@ struct Planning<'a> {
     map: &'a TopicMap,
     only: Option<&'a [Stream]>,
     all_topics: bool,
+    frame_ids: bool,
 }
 
 /// Decide once per channel: its topic, the stream it carries and its
@@ -312,7 +342,7 @@ fn plan(ch: Arc<ChannelInfo>, channels: &mut Vec<ChannelPlan>, p: &Planning, wro
         matches!(type_name.as_ref(), "tf2_msgs/msg/TFMessage" | "geometry_msgs/msg/TransformStamped" | "motion_capture_tracking_interfaces/msg/NamedPoseArray");
     let mut decoder = None;
     if stream.is_some() || p.all_topics || (bodies && body_type) {
-        match Decoder::for_channel(&ch) {
+        match Decoder::for_channel_with(&ch, p.frame_ids) {
             Some(Ok(d)) => decoder = Some(d),
             Some(Err(e)) => notes.push(format!("topic {}: {e}", ch.topic)),
             None => {}

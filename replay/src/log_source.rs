@@ -42,8 +42,9 @@ impl LogSource {
     pub fn open_input(input: &FlightInput, map: TopicMap) -> Result<LogSource, SourceError> {
         let path = input.path();
         let reader = FlightReader::open_input(input, map.clone()).map_err(SourceError::wrap)?;
-        // Streams the replay does not read stay undecoded.
-        let mut reader = reader.only_streams(&REPLAY_STREAMS);
+        // Streams the replay does not read stay undecoded, and poses keep no
+        // frame id (the replay places them by their stream).
+        let mut reader = reader.only_streams(&REPLAY_STREAMS).without_frame_ids();
         let peeked = reader.next();
         Ok(LogSource { reader, path: path.to_path_buf(), map, read: 0, poses_a: 0, poses_b: 0, ended: false, peeked })
     }
