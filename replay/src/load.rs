@@ -318,17 +318,23 @@ pub fn estimate_with(
 /// The mapping the re-run controller uses: loaded when it models a load
 /// that hangs, else the paper's.
 pub fn map_with(load: Option<&FrameLoad>, cable: &Catenary, desired: &CatenarySetpoint) -> Result<(QuadSetpoint, QuadSetpoint), CatenaryError> {
-    match hung(load) {
-        Some(l) if load.is_some_and(|f| f.in_controller) => map_setpoint_loaded(cable, l.mass, desired),
-        _ => map_setpoint(cable, desired),
+    match mapped_load(load) {
+        Some(l) => map_setpoint_loaded(cable, l.mass, desired),
+        None => map_setpoint(cable, desired),
     }
 }
 
 /// Whether [`map_with`] maps `desired`, without the unloaded mapping (the
 /// loaded one has failures of its own, so it is run).
 pub fn check_with(load: Option<&FrameLoad>, cable: &Catenary, desired: &CatenarySetpoint) -> Result<(), CatenaryError> {
-    match hung(load) {
-        Some(_) if load.is_some_and(|f| f.in_controller) => map_with(load, cable, desired).map(|_| ()),
-        _ => catenary::check_setpoint(cable, desired),
+    match mapped_load(load) {
+        Some(l) => map_setpoint_loaded(cable, l.mass, desired).map(|_| ()),
+        None => catenary::check_setpoint(cable, desired),
     }
+}
+
+/// The load the controller's mapping models: one that hangs, if the
+/// controller knows of it.
+fn mapped_load(load: Option<&FrameLoad>) -> Option<Load> {
+    hung(load).filter(|_| load.is_some_and(|f| f.in_controller))
 }

@@ -10,6 +10,7 @@ use replay::{
     AssociationConfig, CONTINUE, Event, Flow, Frame, IterSource, Pose, ReferenceSource, ReplayConfig, RunSummary, Sink, SinkError, Skip, SkipReason,
     StepParams, run,
 };
+use testkit::collect::Collect;
 
 const CABLE: Catenary = Catenary { length: 2.0, mass: 0.0076 };
 const PERIOD_NS: i64 = 8_333_333;
@@ -316,33 +317,6 @@ impl catenary::Reference for Stretching {
     }
 }
 
-/// Every frame and skip whole, reading what `needs` says.
-struct Whole {
-    needs: replay::Needs,
-    frames: Vec<Frame>,
-    skips: Vec<Skip>,
-}
-
-impl Whole {
-    fn new(needs: replay::Needs) -> Self {
-        Whole { needs, frames: Vec::new(), skips: Vec::new() }
-    }
-}
-
-impl Sink for Whole {
-    fn needs(&self) -> replay::Needs {
-        self.needs
-    }
-    fn push(&mut self, f: &Frame) -> Result<Flow, SinkError> {
-        self.frames.push(f.clone());
-        Ok(CONTINUE)
-    }
-    fn skipped(&mut self, s: &Skip) -> Result<Flow, SinkError> {
-        self.skips.push(*s);
-        Ok(CONTINUE)
-    }
-}
-
 /// A hover flown with a wobble, against the stretching reference.
 fn wobbling_run(sinks: &mut dyn FnMut(&mut IterSource<std::vec::IntoIter<Event>>, &ReplayConfig) -> RunSummary) -> RunSummary {
     let mut events = hover_events(3000, Some(1700));
@@ -359,9 +333,9 @@ fn wobbling_run(sinks: &mut dyn FnMut(&mut IterSource<std::vec::IntoIter<Event>>
 #[test]
 fn sinks_that_read_no_controller_get_the_same_frames_and_skips_without_it() {
     let go = |source: &mut IterSource<_>, cfg: &ReplayConfig, sink: &mut dyn Sink| run(source, cfg, sink, &mut |_, _| ControlFlow::Continue(())).unwrap();
-    let mut full = Whole::new(replay::Needs::ALL);
+    let mut full = Collect::reading(replay::Needs::ALL);
     let all = wobbling_run(&mut |src, cfg| go(src, cfg, &mut full));
-    let mut lean = Whole::new(replay::Needs::ESTIMATE);
+    let mut lean = Collect::reading(replay::Needs::ESTIMATE);
     let estimate_only = wobbling_run(&mut |src, cfg| go(src, cfg, &mut lean));
     // The reference is out of reach for part of the run, one span is taut.
     let unreachable = full.skips.iter().filter(|s| s.reason == SkipReason::ReferenceUnreachable).count();
@@ -381,8 +355,8 @@ fn sinks_that_read_no_controller_get_the_same_frames_and_skips_without_it() {
         assert_eq!(controlled(f), *l, "only the controller's parts differ, and they are left at their defaults");
     }
     // With one sink that reads it, every sink of the fan-out sees the controller.
-    let (mut a, mut b) = (Whole::new(replay::Needs::ESTIMATE), Whole::new(replay::Needs::ALL));
-    wobbling_run(&mut |src, cfg| go(src, cfg, &mut (&mut a, Some(&mut b), None::<Whole>)));
+    let (mut a, mut b) = (Collect::reading(replay::Needs::ESTIMATE), Collect::reading(replay::Needs::ALL));
+    wobbling_run(&mut |src, cfg| go(src, cfg, &mut (&mut a, Some(&mut b), None::<Collect>)));
     assert_eq!(a.frames, full.frames);
     assert_eq!(b.frames, full.frames);
 }
