@@ -63,6 +63,7 @@ pub mod decimate;
 pub mod error;
 pub mod html;
 pub mod load;
+mod order;
 pub mod plots;
 pub mod regress;
 pub mod report;

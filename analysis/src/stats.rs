@@ -16,8 +16,8 @@
 //! flight keeps about 21 MB). Means, σ, RMSE, sse and extremes are passes
 //! over the stored slices with numpy's pairwise summation (so they agree
 //! with numpy to ~1e-15), σ by the corrected two-pass formula. The median
-//! and the percentile are one O(n) selection each
-//! (`select_nth_unstable_by(f64::total_cmp)`) in one reused scratch buffer.
+//! and the percentile are found by a radix pass each, without copying or
+//! reordering the values ([`crate::order`]).
 //! Why not a crate: polars' aggregations give the same numbers but need an
 //! owned copy of each column per statistic, and a fresh 7 MB buffer costs
 //! ≈ 7 ms of page faults on this machine — more than the statistics
@@ -38,6 +38,7 @@ use replay::{CONTINUE, Errors, Flow, Frame, Needs, Sink, SinkError, Skip, SkipCo
 use serde::{Deserialize, Serialize};
 
 use crate::AnalysisError;
+use crate::order::{self, Scratch};
 use crate::uncertainty::{DEFAULT_TRUST_THRESHOLD_M, EstimateErrorStats, UncertaintyAccumulator, UncertaintyStats};
 
 /// The five error axes of the paper's tables.
@@ -396,13 +397,13 @@ impl StatsSink {
         let (first, second) = axes.split_at_mut(3);
         let (_, position_norm) = rayon::join(
             || {
-                let mut scratch = Vec::with_capacity(self.values[0].len());
+                let mut scratch = Scratch::default();
                 for (out, values) in first.iter_mut().zip(&self.values[..3]) {
                     *out = axis_stats(values, &mut scratch);
                 }
             },
             || {
-                let mut scratch = Vec::with_capacity(self.values[0].len());
+                let mut scratch = Scratch::default();
                 for (out, values) in second.iter_mut().zip(&self.values[3..5]) {
                     *out = axis_stats(values, &mut scratch);
                 }
@@ -506,60 +507,17 @@ fn moments(values: &[f64]) -> Moments {
 }
 
 /// Statistics of a non-empty slice of finite signed errors; `scratch` is
-/// reused for the selections (allocating fresh 7 MB buffers per statistic
-/// costs more than the statistics: the page faults of new memory).
-pub(crate) fn axis_stats(values: &[f64], scratch: &mut Vec<f64>) -> AxisStats {
+/// reused for the order statistics ([`crate::order`]).
+pub(crate) fn axis_stats(values: &[f64], scratch: &mut Scratch) -> AxisStats {
     let m = moments(values);
-    scratch.clear();
-    scratch.extend_from_slice(values);
-    let median = median_select(scratch);
-    scratch.iter_mut().for_each(|v| *v = v.abs());
-    let p95_abs = quantile_linear_select(scratch, 0.95);
+    let median = order::median(values, |x| x, scratch);
+    let p95_abs = order::quantile_linear(values, f64::abs, 0.95, scratch);
     AxisStats { mean: m.mean, std: m.std, mean_abs: m.mean_abs, rmse: m.mean_sq.sqrt(), median, max_abs: m.max_abs, p95_abs }
 }
 
 /// Statistics of a non-empty slice of finite norms.
-pub(crate) fn norm_stats(values: &[f64], scratch: &mut Vec<f64>) -> NormStats {
+pub(crate) fn norm_stats(values: &[f64], scratch: &mut Scratch) -> NormStats {
     let m = moments(values);
-    scratch.clear();
-    scratch.extend_from_slice(values);
-    let median = median_select(scratch);
+    let median = order::median(values, |x| x, scratch);
     NormStats { rmse: m.mean_sq.sqrt(), mean: m.mean, median, std: m.std, min: m.min, max: m.max, sse: m.sum_sq }
-}
-
-/// The median of non-empty finite values (reordered in place): the middle
-/// value, or for an even count the mean of the two middle values.
-pub(crate) fn median_select(values: &mut [f64]) -> f64 {
-    let n = values.len();
-    if n == 0 {
-        return f64::NAN;
-    }
-    let (_, upper, _) = values.select_nth_unstable_by(n / 2, f64::total_cmp);
-    let upper = *upper;
-    if n % 2 == 1 {
-        return upper;
-    }
-    // After the selection everything left of n/2 is ≤ it: the lower middle is their maximum.
-    let lower = values[..n / 2].iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    0.5 * (lower + upper)
-}
-
-/// The `q` quantile (0 ≤ q ≤ 1) of non-empty finite values (reordered in
-/// place) by numpy's linear interpolation: h = q (n − 1),
-/// v⌊h⌋ + (h − ⌊h⌋)(v⌊h⌋₊₁ − v⌊h⌋) over the sorted values.
-pub(crate) fn quantile_linear_select(values: &mut [f64], q: f64) -> f64 {
-    let n = values.len();
-    if n == 0 {
-        return f64::NAN;
-    }
-    let h = q.clamp(0.0, 1.0) * (n - 1) as f64;
-    let k = (h.floor() as usize).min(n - 1);
-    let frac = h - k as f64;
-    let (_, lower, above) = values.select_nth_unstable_by(k, f64::total_cmp);
-    let lower = *lower;
-    if frac == 0.0 || above.is_empty() {
-        return lower;
-    }
-    let upper = above.iter().copied().fold(f64::INFINITY, f64::min);
-    lower + frac * (upper - lower)
 }

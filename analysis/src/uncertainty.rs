@@ -27,7 +27,8 @@
 use replay::Frame;
 use serde::{Deserialize, Serialize};
 
-use crate::stats::{axis_stats, median_select, norm_stats, pairwise_sum, quantile_linear_select};
+use crate::order::{self, Scratch};
+use crate::stats::{axis_stats, norm_stats, pairwise_sum};
 use crate::{AxisStats, NormStats};
 
 /// The default `--trust-threshold`, metres.
@@ -173,8 +174,8 @@ impl UncertaintyAccumulator {
         if !self.seen {
             return None;
         }
-        let mut scratch = Vec::new();
-        let axis = |k: usize, scratch: &mut Vec<f64>| predicted_axis(&self.std[k], error_variance[k], scratch);
+        let mut scratch = Scratch::default();
+        let axis = |k: usize, scratch: &mut Scratch| predicted_axis(&self.std[k], error_variance[k], scratch);
         let n = self.mocap_frames as f64;
         let mean = |k: usize| self.mocap_sum[k] / n;
         let known = self.mocap_frames > 0;
@@ -200,7 +201,7 @@ impl UncertaintyAccumulator {
         if self.truth[0].is_empty() {
             return None;
         }
-        let mut scratch = Vec::with_capacity(self.truth[0].len());
+        let mut scratch = Scratch::default();
         Some(EstimateErrorStats {
             samples: self.truth[0].len() as u64,
             x: axis_stats(&self.truth[0], &mut scratch),
@@ -217,15 +218,13 @@ impl UncertaintyAccumulator {
 }
 
 /// Median, p95 and error budget of one axis's predicted σ; `None` if empty.
-fn predicted_axis(std: &[f64], error_variance: f64, scratch: &mut Vec<f64>) -> Option<PredictedAxis> {
+fn predicted_axis(std: &[f64], error_variance: f64, scratch: &mut Scratch) -> Option<PredictedAxis> {
     if std.is_empty() {
         return None;
     }
     let mean_var = pairwise_sum(std, &|s| s * s) / std.len() as f64;
-    scratch.clear();
-    scratch.extend_from_slice(std);
-    let median_std = median_select(scratch);
-    let p95_std = quantile_linear_select(scratch, 0.95);
+    let median_std = order::median(std, |s| s, scratch);
+    let p95_std = order::quantile_linear(std, |s| s, 0.95, scratch);
     let share = mean_var / error_variance;
     Some(PredictedAxis { median_std, p95_std, explained_var_share: (error_variance > 0.0 && share.is_finite()).then_some(share) })
 }

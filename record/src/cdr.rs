@@ -71,11 +71,15 @@ fn pose_stamped_at_offsets(data: &[u8], keep_frame_id: bool) -> Option<PoseStamp
     let (0, frame_id) = body.get(12..12 + len)?.split_last()? else {
         return None;
     };
-    let frame_id = std::str::from_utf8(frame_id).ok()?;
+    // An ASCII frame id (as every one seen) is valid UTF-8 without the general check.
+    let frame_id = match keep_frame_id {
+        true => std::str::from_utf8(frame_id).ok()?.to_owned(),
+        false if frame_id.is_ascii() || std::str::from_utf8(frame_id).is_ok() => String::new(),
+        false => return None,
+    };
     let start = (12 + len).next_multiple_of(8);
     let doubles = body.get(start..start + 56)?;
     let v: [f64; 7] = std::array::from_fn(|k| f64::from_le_bytes(doubles[8 * k..8 * k + 8].try_into().expect("8 bytes")));
-    let frame_id = if keep_frame_id { frame_id.to_owned() } else { String::new() };
     let header = Header { stamp_ns: from_ros_time(sec, nanosec)?, frame_id };
     let pose = Pose { position: Point { x: v[0], y: v[1], z: v[2] }, orientation: Quaternion { x: v[3], y: v[4], z: v[5], w: v[6] } };
     Some(PoseStamped { header, pose })

@@ -361,6 +361,19 @@ impl Associator {
         into.append(&mut self.out);
     }
 
+    /// How many samples and skips are ready.
+    pub fn ready(&self) -> usize {
+        self.out.len()
+    }
+
+    /// Take every sample and skip that is ready, in stream order, leaving
+    /// `fresh` (emptied) to collect what comes next: the released samples
+    /// are built where the caller gets them, never copied.
+    pub fn take_ready(&mut self, mut fresh: Vec<Associated>) -> Vec<Associated> {
+        fresh.clear();
+        std::mem::replace(&mut self.out, fresh)
+    }
+
     /// End of stream: release everything still pending.
     pub fn finish(&mut self) {
         self.finishing = true;

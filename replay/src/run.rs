@@ -115,8 +115,21 @@ const BATCHES_IN_FLIGHT: usize = 3;
 
 /// What the reader thread sends.
 enum Msg {
-    Batch { items: Vec<Associated>, t0_ns: Option<i64>, done: u64, total: Option<u64> },
-    End { counts: SkipCounts, side_out_of_order: u64, events: u64, t0_ns: Option<i64>, stopped: bool },
+    /// `more`: another batch follows at once (the source was not idle).
+    Batch {
+        items: Vec<Associated>,
+        t0_ns: Option<i64>,
+        more: bool,
+        done: u64,
+        total: Option<u64>,
+    },
+    End {
+        counts: SkipCounts,
+        side_out_of_order: u64,
+        events: u64,
+        t0_ns: Option<i64>,
+        stopped: bool,
+    },
     Failed(SourceError),
 }
 
@@ -163,15 +176,16 @@ fn read_and_associate(
     if measure_noise {
         asc = asc.with_noise_meters(crate::noise::DEFAULT_WINDOW);
     }
-    let mut items = Vec::with_capacity(BATCH);
+    // The associator releases straight into the batch it hands on.
+    asc.take_ready(Vec::with_capacity(BATCH));
     let mut t0_ns = None;
     let mut events = 0u64;
     let mut stopped = false;
-    let send = |items: &mut Vec<Associated>, t0_ns, source: &dyn Source| {
+    let send = |asc: &mut Associator, t0_ns, more: bool, source: &dyn Source| {
         let (done, total) = source.progress();
         let fresh = recycled.try_recv().unwrap_or_else(|_| Vec::with_capacity(BATCH));
-        let batch = std::mem::replace(items, fresh);
-        tx.send(Msg::Batch { items: batch, t0_ns, done, total }).is_ok()
+        let items = asc.take_ready(fresh);
+        tx.send(Msg::Batch { items, t0_ns, more, done, total }).is_ok()
     };
     while let Some(event) = source.next_event() {
         let event = match event {
@@ -188,10 +202,9 @@ fn read_and_associate(
         }
         events += 1;
         asc.push(event);
-        asc.drain_ready(&mut items);
         // A live source that is waiting hands out at once what is ready.
-        if items.len() >= BATCH || (!items.is_empty() && source.idle()) {
-            if !send(&mut items, t0_ns, source) {
+        if asc.ready() >= BATCH || (asc.ready() > 0 && source.idle()) {
+            if !send(&mut asc, t0_ns, !source.idle(), source) {
                 return;
             }
             if stop.load(Ordering::Relaxed) {
@@ -201,8 +214,7 @@ fn read_and_associate(
         }
     }
     asc.finish();
-    asc.drain_ready(&mut items);
-    if !items.is_empty() && !send(&mut items, t0_ns, source) {
+    if asc.ready() > 0 && !send(&mut asc, t0_ns, false, source) {
         return;
     }
     let _ = tx.send(Msg::End { counts: *asc.counts(), side_out_of_order: asc.side_out_of_order(), events, t0_ns, stopped });
@@ -225,13 +237,19 @@ fn consume<S: Sink + ?Sized>(
         velocity: VelocityEstimator::new(cfg.velocity_cutoff_hz),
         load: matches!(cfg.load, LoadSetting::Auto { .. }).then(|| LoadEstimator::new(cfg.step.cable, cfg.step.gains.quad_mass)),
         first_t: None,
-        slots: Vec::new(),
+        prepared: Vec::new(),
+        pending: None,
+        spare: Vec::new(),
     };
     let mut last_progress = (0, None);
     for msg in rx.iter() {
         match msg {
-            Msg::Failed(e) => return Err(e.into()),
-            Msg::Batch { items, t0_ns, done, total } => {
+            Msg::Failed(e) => {
+                // The frames stepped before the failure are still handed out.
+                let _ = state.flush(sinks)?;
+                return Err(e.into());
+            }
+            Msg::Batch { items, t0_ns, more, done, total } => {
                 if state.summary.t0_ns.is_none() {
                     state.summary.t0_ns = t0_ns;
                 }
@@ -241,7 +259,7 @@ fn consume<S: Sink + ?Sized>(
                     let _ = recycle.try_send(items);
                     continue;
                 }
-                let (emptied, flow) = state.batch(items, sinks)?;
+                let (emptied, flow) = state.batch(items, more, sinks)?;
                 let _ = recycle.try_send(emptied);
                 if flow.is_break() {
                     state.summary.stop = Some(Stop::Sink);
@@ -251,6 +269,9 @@ fn consume<S: Sink + ?Sized>(
                 }
             }
             Msg::End { counts, side_out_of_order, events, t0_ns, stopped } => {
+                if state.flush(sinks)?.is_break() {
+                    state.summary.stop = Some(Stop::Sink);
+                }
                 if state.summary.t0_ns.is_none() {
                     state.summary.t0_ns = t0_ns;
                 }
@@ -279,16 +300,21 @@ struct Prepared {
     load: Option<FrameLoad>,
 }
 
-/// The step's working space for one item of a batch, kept between batches.
-/// A sample (a few hundred bytes) stays in its batch until the step moves it
+/// The step's result for one item of a batch, kept between batches. A
+/// sample (a few hundred bytes) stays in its batch until the step moves it
 /// into its frame, and the frame (over a kilobyte) is written in place:
 /// every copy of every sample shows in the profile.
 #[derive(Default)]
 struct Slot {
-    prepared: Prepared,
     frame: Frame,
     /// `None`: the frame holds this item's result; else why it was skipped.
     skip: Option<Skip>,
+}
+
+/// A stepped batch whose frames have not been handed out yet: `slots[..len]`.
+struct Stepped {
+    slots: Vec<Slot>,
+    len: usize,
 }
 
 struct StepState<'a> {
@@ -301,9 +327,15 @@ struct StepState<'a> {
     load: Option<LoadEstimator>,
     /// Flight time of the first sample, s (a known load's window counts from it).
     first_t: Option<f64>,
-    /// One per item of the largest batch so far, reused (no allocation, no
-    /// page faults per batch).
-    slots: Vec<Slot>,
+    /// The preparation of the batch being stepped, one per item (apart from
+    /// the slots, so that the sequential stage touches no frame).
+    prepared: Vec<Prepared>,
+    /// The last batch, stepped: its frames go to the sinks while the next
+    /// batch is stepped, so the thread pool is never idle while they do.
+    pending: Option<Stepped>,
+    /// Slots of batches handed out, reused (no allocation, no page faults
+    /// per batch): at most two batches' worth exist.
+    spare: Vec<Vec<Slot>>,
 }
 
 impl StepState<'_> {
@@ -311,29 +343,62 @@ impl StepState<'_> {
         (stamp_ns - self.summary.t0_ns.unwrap_or(stamp_ns)) as f64 * 1e-9
     }
 
-    /// One batch: sequential preparation (reference, velocity filter), the
-    /// step in parallel, then the sinks in order, until one says stop.
-    /// Returns the emptied batch, and whether a sink said stop.
-    fn batch<S: Sink + ?Sized>(&mut self, mut items: Vec<Associated>, sinks: &mut S) -> Result<(Vec<Associated>, Flow), SinkError> {
-        let mut slots = std::mem::take(&mut self.slots);
+    /// One batch: sequential preparation (reference, velocity filter), then
+    /// the step in parallel while the previous batch's frames go to the
+    /// sinks in order, until one says stop. When `more` (another batch
+    /// follows at once: a file), this batch's frames wait for the next one;
+    /// else (the last batch, or a live source that has nothing more yet)
+    /// they are handed out now. Returns the emptied batch, and whether a sink
+    /// said stop.
+    fn batch<S: Sink + ?Sized>(&mut self, mut items: Vec<Associated>, more: bool, sinks: &mut S) -> Result<(Vec<Associated>, Flow), SinkError> {
+        let mut prepared = std::mem::take(&mut self.prepared);
+        prepared.clear();
+        for item in &items {
+            prepared.push(self.prepare(item));
+        }
+        let mut slots = self.spare.pop().unwrap_or_default();
         if slots.len() < items.len() {
             slots.resize_with(items.len(), Slot::default);
         }
-        let slots_used = &mut slots[..items.len()];
-        for (slot, item) in slots_used.iter_mut().zip(&items) {
-            slot.prepared = self.prepare(item);
-        }
         let (step, reference, control) = (&self.cfg.step, &self.cfg.reference, self.needs.control);
-        let step_one = |(item, slot): (&mut Associated, &mut Slot)| slot.skip = step_item(item, slot, step, reference, control);
-        if items.len() < PARALLEL_MIN {
+        let step_one = |((item, slot), p): ((&mut Associated, &mut Slot), &Prepared)| slot.skip = step_item(item, slot, p, step, reference, control);
+        let (n, pending) = (items.len(), self.pending.take());
+        let mut flow = Ok(CONTINUE);
+        if n < PARALLEL_MIN {
             // A live source's few samples: handing them to the pool and back would cost more than the step.
-            items.iter_mut().zip(slots_used.iter_mut()).for_each(step_one);
+            flow = self.hand_out(pending, sinks);
+            items.iter_mut().zip(slots.iter_mut()).zip(&prepared).for_each(step_one);
         } else {
-            items.par_iter_mut().zip(slots_used.par_iter_mut()).with_min_len(PARALLEL_MIN).for_each(step_one);
+            let work = (&mut items, &mut slots[..n], &prepared);
+            rayon::in_place_scope(|scope| {
+                scope.spawn(move |_| work.0.par_iter_mut().zip(work.1.par_iter_mut()).zip(work.2).with_min_len(PARALLEL_MIN).for_each(step_one));
+                flow = self.hand_out(pending, sinks);
+            });
         }
         items.clear();
+        self.prepared = prepared;
+        let stepped = Stepped { slots, len: n };
+        match flow {
+            Ok(ControlFlow::Continue(())) if more => self.pending = Some(stepped),
+            Ok(ControlFlow::Continue(())) => flow = self.hand_out(Some(stepped), sinks),
+            // A sink said stop or failed: this batch is never handed out.
+            _ => self.spare.push(stepped.slots),
+        }
+        flow.map(|flow| (items, flow))
+    }
+
+    /// Hand out the pending batch, if any (at the end of the source).
+    fn flush<S: Sink + ?Sized>(&mut self, sinks: &mut S) -> Result<Flow, SinkError> {
+        let pending = self.pending.take();
+        self.hand_out(pending, sinks)
+    }
+
+    /// Each frame (or skip) of a stepped batch to the sinks in order, until
+    /// one says stop; its slots are kept for reuse.
+    fn hand_out<S: Sink + ?Sized>(&mut self, stepped: Option<Stepped>, sinks: &mut S) -> Result<Flow, SinkError> {
+        let Some(mut stepped) = stepped else { return Ok(CONTINUE) };
         let mut result = Ok(CONTINUE);
-        for slot in slots_used.iter_mut() {
+        for slot in &mut stepped.slots[..stepped.len] {
             result = match slot.skip {
                 None => self.emit(&mut slot.frame, sinks),
                 Some(skip) => self.skipped(skip, sinks),
@@ -342,8 +407,8 @@ impl StepState<'_> {
                 break;
             }
         }
-        self.slots = slots;
-        result.map(|flow| (items, flow))
+        self.spare.push(stepped.slots);
+        result
     }
 
     /// Hand a frame to the sinks, numbering it.
@@ -395,12 +460,12 @@ impl StepState<'_> {
 /// The parallel part for one item: the reference at its time and the step
 /// (with the controller if `control`), written into the slot's frame.
 /// `Some`: the item gives no frame, and why.
-fn step_item(item: &mut Associated, slot: &mut Slot, step: &StepParams, reference: &ReferenceSource, control: bool) -> Option<Skip> {
+fn step_item(item: &mut Associated, slot: &mut Slot, p: &Prepared, step: &StepParams, reference: &ReferenceSource, control: bool) -> Option<Skip> {
     let sample = match item {
         Associated::Sample(sample) => sample,
         Associated::Skip(skip) => return Some(*skip),
     };
-    let (frame, p) = (&mut slot.frame, &slot.prepared);
+    let frame = &mut slot.frame;
     move_sample(sample, &mut frame.sample);
     frame.load = p.load;
     let stamp_ns = frame.sample.stamp_ns;

@@ -125,11 +125,20 @@ fn rows_by_hand<'f>(text: &str, file: &'f Path, header: bool, ordered: bool) -> 
     rows.header_seen = !header;
     rows.rows.reserve(text.len() / 48);
     let mut fields = Vec::with_capacity(8);
-    for (line, n) in text.split('\n').zip(1u64..).filter(|(line, _)| !line.is_empty()) {
+    let (bytes, mut at, mut n) = (text.as_bytes(), 0, 0u64);
+    while at < bytes.len() {
+        n += 1;
         if rows.header_seen
-            && let Some(row) = plain_row(line.as_bytes())
+            && let Some((row, used)) = plain_row(&bytes[at..])
         {
             rows.push(n, row)?;
+            at += used;
+            continue;
+        }
+        let end = bytes[at..].iter().position(|&b| b == b'\n').map_or(bytes.len(), |i| at + i);
+        let line = &text[at..end];
+        at = end + 1;
+        if line.is_empty() {
             continue;
         }
         fields.clear();
@@ -146,27 +155,29 @@ fn rows_by_hand<'f>(text: &str, file: &'f Path, header: bool, ordered: bool) -> 
     Ok(rows)
 }
 
-/// A data line of six plain numbers, `t,x,y,z,yaw,s`: no spaces, each
-/// field a whole decimal number (fast-float2, correctly rounded, so the
-/// value is the one `str::parse` gives), every value finite and s > 0.
-/// `None` for anything else, which [`Rows::record`] then reads field by
-/// field and reports. This is the hour-long reference's every line: one
-/// pass, no splitting first (the split and std's parse were 17 % of a
-/// replay's instructions).
-fn plain_row(line: &[u8]) -> Option<Row> {
+/// A data line of six plain numbers, `t,x,y,z,yaw,s`, at the start of
+/// `text`: no spaces, each field a whole decimal number (fast-float2,
+/// correctly rounded, so the value is the one `str::parse` gives), ended by
+/// `\n` or the end of the text, every value finite and s > 0. Gives the row
+/// and the bytes it took (its `\n` included); `None` for anything else,
+/// which [`Rows::record`] then reads field by field and reports. This is
+/// the hour-long reference's every line: one pass, no search for the line's
+/// end nor split first (the split and std's parse were 17 % of a replay's
+/// instructions).
+fn plain_row(text: &[u8]) -> Option<(Row, usize)> {
     let mut row = [0.0; 6];
-    let mut rest = line;
+    let mut at = 0;
     for (i, value) in row.iter_mut().enumerate() {
-        let (v, used) = fast_float2::parse_partial::<f64, _>(rest).ok()?;
+        let (v, used) = fast_float2::parse_partial::<f64, _>(&text[at..]).ok()?;
         *value = v;
-        let at_end = i == 5;
-        match rest.get(used) {
-            None if at_end => {}
-            Some(b',') if !at_end => rest = &rest[used + 1..],
+        at += used;
+        match (text.get(at), i == 5) {
+            (None, true) => {}
+            (Some(b'\n'), true) | (Some(b','), false) => at += 1,
             _ => return None,
         }
     }
-    (row.iter().all(|v| v.is_finite()) && row[5] > 0.0).then_some(row)
+    (row.iter().all(|v| v.is_finite()) && row[5] > 0.0).then_some((row, at))
 }
 
 /// [`rows_by_hand`] on the two halves of `text` at once, then time order
@@ -421,6 +432,8 @@ mod tests {
             format!("{head}+1,1.,.5,1E2,-0,0.5\n2,1e-400,4.9e-324,2.2250738585072011e-308,0.1234567890123456789012345,1e-3\n"),
             format!("{head}0,1,2,3,0,0.5\n1,1e309,2,3,0,0.5\n"),
             format!("{head}0,1, 2,3,0,0.5\n1,1,2,3,0,0.5 \n"),
+            // The last line without its newline, and a line that is all newline.
+            format!("{head}0,1,2,3,0,0.5\n\n1,1,2,3,0,0.6"),
         ];
         let odd = ["1e", "1e+", "0x10", "1_0", "--1", "+-1", ".", "-.", "1.2.3", "1e5e5", "NaN", "infinity", "-inf", "", "+", "-"];
         let odd_cases = odd.iter().map(|f| format!("{head}0,1,2,3,0,0.5\n1,{f},2,3,0,0.5\n"));
