@@ -158,7 +158,16 @@ fn exactly_at<T: Clone>(q: &mut VecDeque<(i64, T)>, t: i64) -> Option<T> {
 type Attached = (Option<CatenarySetpoint>, Option<Box<[ControlOutput; 2]>>, Option<Box<Truth>>);
 
 impl Side {
+    fn is_empty(&self) -> bool {
+        let Side { setpoints, control_a, control_b, truth_lowest, truth_a, truth_b } = self;
+        setpoints.is_empty() && control_a.is_empty() && control_b.is_empty() && truth_lowest.is_empty() && truth_a.is_empty() && truth_b.is_empty()
+    }
+
     fn attach(&mut self, t: i64) -> Attached {
+        if self.is_empty() {
+            // A bag of poses only: nothing to attach, nothing to search.
+            return (None, None, None);
+        }
         let setpoint = at_or_before(&mut self.setpoints, t);
         let ca = exactly_at(&mut self.control_a, t);
         let cb = exactly_at(&mut self.control_b, t);
@@ -342,7 +351,10 @@ impl Associator {
             Some(j) => j.saturating_sub(1),
             None => w.len().saturating_sub(1),
         };
-        w.drain(..keep_from);
+        // One or two poses at most: popping them costs less than a `drain`.
+        for _ in 0..keep_from {
+            w.pop_front();
+        }
         let j = j.map(|j| j - keep_from)?;
         let (t1, p1) = w[j];
         if t1 == t {

@@ -634,10 +634,14 @@ proptest! {
         let tol = position_tol(&a, &b, &cable);
         // A load of `tiny` cable weights moves things by about that much of the cable's scale.
         let slack = tol + tiny * 1e3 * (1.0 + cable.length);
+        // It kinks the cable at the hook by W/H = tiny ℓ/a radians (W = tiny wℓ, H = wa):
+        // at the bottom of a very slack cable (ℓ/a in the tens of thousands) that
+        // moves a by more than `tiny` of itself (1.5e-9 for tiny = 1e-12, ℓ/a = 26,600).
+        let a_tol = 1e-13 + tiny * 1e3 * (1.0 + cable.length / unloaded.a);
         let ftol = 1e-13 * (unloaded.force_a.norm() + unloaded.force_b.norm()) + tiny * 1e3 * cable.weight();
         for hook in [Hook::Sliding, Hook::Fixed { arc_length: frac * cable.length }] {
             let shape = cable.between_loaded(&a, &b, &load(&cable, tiny, hook)).unwrap();
-            prop_assert!(((shape.a - unloaded.a) / unloaded.a).abs() <= 1e-13 + tiny * 1e3, "{hook:?}: a {} vs {}", shape.a, unloaded.a);
+            prop_assert!(((shape.a - unloaded.a) / unloaded.a).abs() <= a_tol, "{hook:?}: a {} vs {}", shape.a, unloaded.a);
             prop_assert!((shape.force_a - unloaded.force_a).amax() <= ftol && (shape.force_b - unloaded.force_b).amax() <= ftol, "{hook:?}");
             prop_assert!((shape.lowest_point - unloaded.lowest_point).amax() <= slack, "{hook:?}: {:?} vs {:?}", shape.lowest_point, unloaded.lowest_point);
             let on = unloaded.point_at_arc(unloaded.arc_a + shape.hook_arc_length);
