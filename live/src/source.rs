@@ -380,7 +380,7 @@ impl LiveSource {
         let m = msg::CatenarySetpoint::new(msg::Header::new(stamp_ns, topics::WORLD_FRAME), &setpoint);
         self.log(topics::CATENARY_SETPOINT, &m, log_time)?;
         self.counts.setpoints += 1;
-        self.queued.push_back(Event::Setpoint { stamp_ns, setpoint });
+        self.queued.push_back(Event::Setpoint { stamp_ns, setpoint: Box::new(setpoint) });
         Ok(())
     }
 }

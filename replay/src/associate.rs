@@ -261,9 +261,9 @@ impl Associator {
         match event {
             Event::PoseA { stamp_ns, pose } => self.push_a(stamp_ns, pose),
             Event::PoseB { stamp_ns, pose } => self.push_b(stamp_ns, pose),
-            Event::Setpoint { stamp_ns, setpoint } => push_ordered(&mut self.side.setpoints, stamp_ns, setpoint, d),
-            Event::ControlA { stamp_ns, control } => push_ordered(&mut self.side.control_a, stamp_ns, control, d),
-            Event::ControlB { stamp_ns, control } => push_ordered(&mut self.side.control_b, stamp_ns, control, d),
+            Event::Setpoint { stamp_ns, setpoint } => push_ordered(&mut self.side.setpoints, stamp_ns, *setpoint, d),
+            Event::ControlA { stamp_ns, control } => push_ordered(&mut self.side.control_a, stamp_ns, *control, d),
+            Event::ControlB { stamp_ns, control } => push_ordered(&mut self.side.control_b, stamp_ns, *control, d),
             Event::TruthLowestPoint { stamp_ns, point } => push_ordered(&mut self.side.truth_lowest, stamp_ns, point, d),
             Event::TruthPositionA { stamp_ns, position } => push_ordered(&mut self.side.truth_a, stamp_ns, position, d),
             Event::TruthPositionB { stamp_ns, position } => push_ordered(&mut self.side.truth_b, stamp_ns, position, d),

@@ -228,10 +228,10 @@ fn when_b_stops_the_window_stays_bounded_and_a_is_given_up() {
 fn logged_setpoint_is_the_last_at_or_before_and_control_must_match_the_stamp() {
     let sp = |z: f64| CatenarySetpoint { lowest_point: Vec3::new(0.0, 0.0, z), ..Default::default() };
     let events = vec![
-        Event::Setpoint { stamp_ns: 0, setpoint: sp(1.0) },
+        Event::Setpoint { stamp_ns: 0, setpoint: Box::new(sp(1.0)) },
         b(0, 0.0),
         a(0, 0.0),
-        Event::Setpoint { stamp_ns: 12 * MS, setpoint: sp(2.0) },
+        Event::Setpoint { stamp_ns: 12 * MS, setpoint: Box::new(sp(2.0)) },
         b(10, 0.0),
         a(10, 0.0),
         b(20, 0.0),

@@ -6,7 +6,10 @@ use catenary::{CatenarySetpoint, ControlOutput, Vec3};
 
 use crate::{Pose, SourceError};
 
-/// One message of a flight, with its header stamp (nanoseconds).
+/// One message of a flight, with its header stamp (nanoseconds). The
+/// setpoint and controller outputs (over 100 bytes each, and rare in lab
+/// bags) are boxed, so that an event is a pose's size: every pose of a
+/// flight is moved as an event from the source to the associator.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Event {
     /// Mocap pose of quadrotor A (the sample clock).
@@ -14,11 +17,11 @@ pub enum Event {
     /// Mocap pose of quadrotor B.
     PoseB { stamp_ns: i64, pose: Pose },
     /// The logged catenary setpoint (`/catenary/setpoint`).
-    Setpoint { stamp_ns: i64, setpoint: CatenarySetpoint },
+    Setpoint { stamp_ns: i64, setpoint: Box<CatenarySetpoint> },
     /// Logged controller outputs of A (`/cf_a/control`).
-    ControlA { stamp_ns: i64, control: ControlOutput },
+    ControlA { stamp_ns: i64, control: Box<ControlOutput> },
     /// Logged controller outputs of B (`/cf_b/control`).
-    ControlB { stamp_ns: i64, control: ControlOutput },
+    ControlB { stamp_ns: i64, control: Box<ControlOutput> },
     /// Simulator ground truth: the true lowest point of the cable, metres.
     TruthLowestPoint { stamp_ns: i64, point: Vec3 },
     /// Simulator ground truth: the true position of A, metres.
@@ -26,6 +29,10 @@ pub enum Event {
     /// Simulator ground truth: the true position of B, metres.
     TruthPositionB { stamp_ns: i64, position: Vec3 },
 }
+
+/// The most an [`Event`] may take, bytes: a pose and its stamp, tagged.
+pub const EVENT_MAX_BYTES: usize = 72;
+const _: () = assert!(size_of::<Event>() <= EVENT_MAX_BYTES, "Event grew past EVENT_MAX_BYTES: box the new variant's payload");
 
 /// A stream of events in log order. Time order within each topic is expected
 /// but not trusted: the replay counts and drops what breaks it.

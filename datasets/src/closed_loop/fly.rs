@@ -80,9 +80,9 @@ impl SimSource {
                     queue.extend([
                         Event::PoseA { stamp_ns, pose: pose(0) },
                         Event::PoseB { stamp_ns, pose: pose(1) },
-                        Event::Setpoint { stamp_ns, setpoint: tick.desired },
-                        Event::ControlA { stamp_ns, control: tick.control[0] },
-                        Event::ControlB { stamp_ns, control: tick.control[1] },
+                        Event::Setpoint { stamp_ns, setpoint: Box::new(tick.desired) },
+                        Event::ControlA { stamp_ns, control: Box::new(tick.control[0]) },
+                        Event::ControlB { stamp_ns, control: Box::new(tick.control[1]) },
                         Event::TruthLowestPoint { stamp_ns, point: tick.truth.lowest_point },
                         Event::TruthPositionA { stamp_ns, position: f.true_position[0] },
                         Event::TruthPositionB { stamp_ns, position: f.true_position[1] },

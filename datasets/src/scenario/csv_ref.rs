@@ -42,7 +42,7 @@ impl CsvReference {
         // SAFETY: the map is read-only and private to this call; a reference
         // is not modified while it is read (a concurrent truncation would fault).
         if let Ok(map) = unsafe { memmap2::Mmap::map(&file) } {
-            return Self::parse(&map, path.to_path_buf(), name, plain(&map));
+            return Self::parse(&map, path.to_path_buf(), name, true);
         }
         Self::read(file, path.to_path_buf(), name)
     }
@@ -86,16 +86,18 @@ impl CsvReference {
         // exact (csv reports a record after blank lines at the first blank).
         let mut bytes = Vec::new();
         reader.read_to_end(&mut bytes).map_err(|err| ScenarioError::Io { file: file.clone(), err })?;
-        Self::parse(&bytes, file, name, plain(&bytes))
+        Self::parse(&bytes, file, name, true)
     }
 
-    /// The reference in `bytes`, split by hand if it is `plain` text (see
-    /// [`plain`]), else by the csv crate.
-    fn parse(bytes: &[u8], file: PathBuf, name: String, plain: Option<&str>) -> Result<CsvReference, ScenarioError> {
-        let rows = match plain {
-            Some(text) if text.len() >= HALVES_FROM_BYTES => rows_in_halves(text, &file).map_or_else(|| rows_by_hand(text, &file, true, true), Ok)?,
-            Some(text) => rows_by_hand(text, &file, true, true)?,
-            None => {
+    /// The reference in `bytes`: if `by_hand` and the text is [`plain`],
+    /// split by hand (in pieces at once from [`PIECES_FROM_BYTES`]), else by
+    /// the csv crate.
+    fn parse(bytes: &[u8], file: PathBuf, name: String, by_hand: bool) -> Result<CsvReference, ScenarioError> {
+        let pieces = (by_hand && bytes.len() >= PIECES_FROM_BYTES).then(|| rows_in_pieces(bytes, &file, PIECE_BYTES)).flatten();
+        let rows = match (pieces, by_hand.then(|| plain(bytes)).flatten()) {
+            (Some(rows), _) => rows,
+            (None, Some(text)) => rows_by_hand(text, &file, true, true)?,
+            (None, None) => {
                 let mut rows = Rows::new(&file, true);
                 rows_by_csv(bytes, &mut rows)?;
                 rows
@@ -112,10 +114,12 @@ impl CsvReference {
     }
 }
 
-/// From this size a plain file is read in two halves at once (an hour at
-/// 100 Hz is 32 MB: its reading is on the replay's path before the first
-/// sample).
-const HALVES_FROM_BYTES: usize = 1 << 20;
+/// From this size a file is read in pieces at once (an hour at 100 Hz is
+/// 32 MB: its reading is on the replay's path before the first sample).
+const PIECES_FROM_BYTES: usize = 1 << 20;
+/// About how much of the file is one piece: a few dozen pieces for an hour,
+/// so that the threads finish together.
+const PIECE_BYTES: usize = 1 << 20;
 
 /// The records of `text` (a [`plain`] file) split at newlines and commas
 /// by hand, from its first line, which is the header if `header`. Time
@@ -180,29 +184,54 @@ fn plain_row(text: &[u8]) -> Option<(Row, usize)> {
     (row.iter().all(|v| v.is_finite()) && row[5] > 0.0).then_some((row, at))
 }
 
-/// [`rows_by_hand`] on the two halves of `text` at once, then time order
-/// and yaw unwrapping in one pass, as the reading in order does them: the
-/// same rows, bit for bit. `None` if either half, or the order, is wrong:
-/// reading in order then finds the first error and its line.
-fn rows_in_halves<'f>(text: &str, file: &'f Path) -> Option<Rows<'f>> {
-    let mid = text.len() / 2;
-    let cut = mid + text.get(mid..)?.find('\n')? + 1;
-    let (first, second) = text.split_at(cut);
-    let (first, second) = std::thread::scope(|s| {
-        let second = s.spawn(|| rows_by_hand(second, file, false, false));
-        (rows_by_hand(first, file, true, false), second.join())
-    });
-    let mut rows = first.ok().filter(|r| r.header_seen)?;
-    rows.rows.extend(second.ok()?.ok()?.rows);
-    let rows_mut = &mut rows.rows;
-    for k in 1..rows_mut.len() {
-        let prev = rows_mut[k - 1];
-        if rows_mut[k][0] <= prev[0] {
-            return None;
-        }
-        rows_mut[k][4] = prev[4] + wrap_pi(rows_mut[k][4] - prev[4]);
+/// A file read in pieces of whole lines, about `piece_bytes` each, at once
+/// (rayon): each piece checked [`plain`] (so the UTF-8 check runs in
+/// parallel too) and split by hand, then the pieces put end to end, with
+/// time order checked and yaw unwrapped in one pass as the reading in order
+/// does them: the same rows, bit for bit. `None` if a piece is not plain or
+/// holds an error, or the order is wrong: the reading in order then finds
+/// the first error and its line (or the csv crate reads the file).
+fn rows_in_pieces<'f>(bytes: &[u8], file: &'f Path, piece_bytes: usize) -> Option<Rows<'f>> {
+    use rayon::prelude::*;
+    let cuts = piece_cuts(bytes, piece_bytes);
+    let pieces: Vec<Option<Rows<'f>>> =
+        cuts.par_windows(2).enumerate().map(|(k, w)| plain(&bytes[w[0]..w[1]]).and_then(|text| rows_by_hand(text, file, k == 0, false).ok())).collect();
+    let pieces: Vec<Rows<'f>> = pieces.into_iter().collect::<Option<_>>()?;
+    if !pieces.first()?.header_seen {
+        return None;
     }
+    // End to end in one pass: each row checked against, and unwrapped from, the one before.
+    let mut all: Vec<Row> = Vec::with_capacity(pieces.iter().map(|p| p.rows.len()).sum());
+    for mut row in pieces.into_iter().flat_map(|p| p.rows) {
+        if let Some(prev) = all.last() {
+            if row[0] <= prev[0] {
+                return None;
+            }
+            row[4] = prev[4] + wrap_pi(row[4] - prev[4]);
+        }
+        all.push(row);
+    }
+    let mut rows = Rows::new(file, true);
+    rows.header_seen = true;
+    rows.rows = all;
     Some(rows)
+}
+
+/// Where the pieces of `bytes` start, and its end: after a newline at least
+/// `piece_bytes` after the last cut.
+fn piece_cuts(bytes: &[u8], piece_bytes: usize) -> Vec<usize> {
+    let mut cuts = vec![0];
+    let mut at = piece_bytes.max(1);
+    while at < bytes.len() {
+        let Some(i) = bytes[at..].iter().position(|&b| b == b'\n') else { break };
+        at += i + 1;
+        cuts.push(at);
+        at += piece_bytes.max(1);
+    }
+    if cuts.last() != Some(&bytes.len()) {
+        cuts.push(bytes.len());
+    }
+    cuts
 }
 
 /// The file as text if it is UTF-8 without quotes, carriage returns or a
@@ -371,26 +400,33 @@ mod tests {
 
     /// Both readers on `text`: the rows, or the error as the user sees it.
     fn both(text: &str) -> [Result<Vec<Row>, String>; 2] {
-        [plain(text.as_bytes()), None].map(|plain| {
-            let r = CsvReference::parse(text.as_bytes(), "r.csv".into(), "r".into(), plain);
+        [true, false].map(|by_hand| {
+            let r = CsvReference::parse(text.as_bytes(), "r.csv".into(), "r".into(), by_hand);
             r.map(|r| r.rows).map_err(|e| e.to_string())
         })
     }
 
-    /// Reading `text` in halves gives the rows of reading it in order, or
-    /// defers to that reading (which then finds an error).
-    fn assert_halves_read_as_in_order(text: &str) {
+    /// Reading `text` in pieces of any size gives the rows of reading it in
+    /// order, or defers to that reading (which then finds an error, or the
+    /// csv crate reads a file that is not plain).
+    fn assert_pieces_read_as_in_order(text: &str) {
         let file = Path::new("r.csv");
-        let in_order = rows_by_hand(text, file, true, true).map_err(|e| e.to_string());
+        let in_order = match plain(text.as_bytes()) {
+            Some(plain) => rows_by_hand(plain, file, true, true).map_err(|e| e.to_string()),
+            None => Err("not plain".into()),
+        };
         let in_order = in_order.and_then(|r| if r.header_seen { Ok(r.rows) } else { Err("no header".into()) });
-        match rows_in_halves(text, file) {
-            Some(halves) => assert_eq!(Ok(halves.rows), in_order, "{text:?}"),
-            None => assert!(in_order.is_err() || text.get(text.len() / 2..).is_none_or(|t| !t.contains('\n')), "{text:?}: halves failed on a good file"),
+        for piece_bytes in [1, 7, 64, 1000, PIECE_BYTES] {
+            match rows_in_pieces(text.as_bytes(), file, piece_bytes) {
+                Some(pieces) => assert_eq!(Ok(pieces.rows), in_order, "{piece_bytes}: {text:?}"),
+                // A header after blank lines is not in a first piece of one line: reading in order finds it.
+                None => assert!(in_order.is_err() || text.starts_with('\n'), "{piece_bytes}: {text:?}: pieces failed on a good file"),
+            }
         }
     }
 
     #[test]
-    fn halves_read_what_reading_in_order_reads() {
+    fn pieces_read_what_reading_in_order_reads() {
         // Yaw wrapping across the cut, t out of order on either side of it
         // or across it, a bad field in the second half, blank lines at the cut.
         let rows = |n: usize, f: &dyn Fn(usize) -> String| (0..n).map(f).collect::<Vec<_>>().join("\n");
@@ -404,10 +440,24 @@ mod tests {
         late.swap(200, 201);
         late.swap(398, 399);
         for body in [wrapping, backwards.join("\n"), bad.join("\n"), late.join("\n"), rows(400, &|i| format!("{i},0,0,1,0,0.5\n\n  "))] {
-            assert_halves_read_as_in_order(&format!("t,x,y,z,yaw,s\n{body}\n"));
+            assert_pieces_read_as_in_order(&format!("t,x,y,z,yaw,s\n{body}\n"));
         }
         let good = format!("t,x,y,z,yaw,s\n{}\n", rows(400, &|i| format!("{i},0,0,1,{},0.5", (i as f64 * 2.9).sin() * 3.0)));
-        assert!(rows_in_halves(&good, Path::new("r.csv")).is_some());
+        for piece_bytes in [1, 100, 1 << 20] {
+            assert!(rows_in_pieces(good.as_bytes(), Path::new("r.csv"), piece_bytes).is_some(), "{piece_bytes}");
+        }
+        // Cuts fall after newlines, every byte in one piece.
+        for (len, piece_bytes) in [(0, 4), (1, 4), (5000, 1), (5000, 64), (5000, 1 << 20)] {
+            let bytes: Vec<u8> = (0..len).map(|i| if i % 13 == 12 { b'\n' } else { b'1' }).collect();
+            let cuts = piece_cuts(&bytes, piece_bytes);
+            if len == 0 {
+                assert_eq!(cuts, [0]);
+                continue;
+            }
+            assert_eq!((cuts[0], *cuts.last().unwrap()), (0, len));
+            assert!(cuts.windows(2).all(|w| w[0] < w[1]), "{cuts:?}");
+            assert!(cuts[1..cuts.len() - 1].iter().all(|&c| bytes[c - 1] == b'\n'), "{cuts:?}");
+        }
     }
 
     #[test]
@@ -454,7 +504,7 @@ mod tests {
             assert!(plain(text.as_bytes()).is_some(), "{text:?}");
             let [by_hand, by_csv] = both(text);
             assert_eq!(by_hand, by_csv, "{text:?}");
-            assert_halves_read_as_in_order(text);
+            assert_pieces_read_as_in_order(text);
         }
         // Where they would differ, the csv crate reads.
         for text in ["t,x,y,z,yaw,s\r\n0,1,2,3,0,0.5\r\n", "\"t\",x,y,z,yaw,s\n0,1,2,3,0,0.5\n", "\u{feff}t,x\n"] {
@@ -462,7 +512,7 @@ mod tests {
         }
         let bytes = b"t,x,y,z,yaw,s\n0,1,2,3,0,\xff\n";
         assert_eq!(plain(bytes), None);
-        let by_csv = CsvReference::parse(bytes, "r.csv".into(), "r".into(), None).unwrap_err().to_string();
+        let by_csv = CsvReference::parse(bytes, "r.csv".into(), "r".into(), false).unwrap_err().to_string();
         assert_eq!(by_csv, "r.csv: line 2: field `s`: `\u{fffd}` is not a number");
     }
 }

@@ -62,8 +62,8 @@ fn events(cfg: &ReplayConfig) -> Vec<Event> {
         out.push(Event::PoseA { stamp_ns, pose: pose_a });
         if has_control(k) {
             let control = ControlOutput { thrust: k as f64, ..ControlOutput::default() };
-            out.push(Event::ControlA { stamp_ns, control });
-            out.push(Event::ControlB { stamp_ns, control });
+            out.push(Event::ControlA { stamp_ns, control: Box::new(control) });
+            out.push(Event::ControlB { stamp_ns, control: Box::new(control) });
         }
         out.push(Event::PoseB { stamp_ns: stamp_ns + 3_000_000, pose: pose(b.position) });
     }
