@@ -1,76 +1,32 @@
-//! Order statistics (the median, numpy's linear quantile) of finite values,
-//! found without sorting or reordering them: one radix pass counts the
-//! values by the top bits of their order-preserving key, which names the
-//! bucket holding the wanted rank, and only that bucket's values are
-//! gathered and selected (`select_nth_unstable_by(f64::total_cmp)`). The
-//! order is `f64::total_cmp`'s (−0 before +0), so the values found are the
-//! ones a full sort would put at those ranks, bit for bit.
+//! Order statistics (the median, numpy's linear quantile) of finite values:
+//! `f(x)` of every value copied into one reused scratch buffer, then one
+//! O(n) selection (`select_nth_unstable_by(f64::total_cmp)`), so the order
+//! is `total_cmp`'s (−0 before +0) and the values found are the ones a full
+//! sort would put at those ranks, bit for bit.
 //!
-//! Why: the selections over every stored value were a twentieth of a
-//! replay's instructions, all at its end; a radix pass costs a few
-//! instructions per value and needs no copy of the values.
+//! A radix select (a pass counting the values by the top bits of their
+//! order-preserving key, then a selection among one bucket's values) was
+//! tried and measured (callgrind, the whole replay of the lab bench's
+//! bags): on a replay's errors and predicted σ, which crowd into a few
+//! buckets, it saved 1 % of the hour-long bag's instructions (3,766 M
+//! against 3,802 M) and nothing on a 5-minute one (326.6 M against
+//! 326.3 M), so the simpler selection stays.
 
-/// Reused working space: the bucket counts and the gathered bucket.
+/// Reused working space: the values being selected among.
 #[derive(Debug, Default)]
 pub(crate) struct Scratch {
-    counts: Vec<u32>,
-    bucket: Vec<f64>,
-}
-
-/// The key that orders as `f64::total_cmp` does: negative values have all
-/// their bits flipped, others only the sign.
-fn key(x: f64) -> u64 {
-    let bits = x.to_bits();
-    if bits >> 63 == 1 { !bits } else { bits | 1 << 63 }
-}
-
-/// The value of a key (the inverse of [`key`]).
-fn from_key(k: u64) -> f64 {
-    f64::from_bits(if k >> 63 == 1 { k ^ 1 << 63 } else { !k })
-}
-
-/// Bits of the key that name a bucket: 8 to 16 values per bucket on
-/// average (fewer buckets cost more to gather, more cost more to clear), at
-/// most 2¹⁶ buckets (256 KB of counts, reused).
-fn bucket_bits(n: usize) -> u32 {
-    (usize::BITS - n.leading_zeros()).saturating_sub(3).clamp(4, 16)
+    values: Vec<f64>,
 }
 
 /// The `k`-th smallest (from 0) of `f(x)` over the non-empty `values`, and
 /// the next one up (`None` when `k` is the last rank).
 pub(crate) fn ranked(values: &[f64], f: impl Fn(f64) -> f64, k: usize, s: &mut Scratch) -> (f64, Option<f64>) {
     assert!(k < values.len(), "rank {k} of {} values", values.len());
-    let shift = 64 - bucket_bits(values.len());
-    s.counts.clear();
-    s.counts.resize(1 << (64 - shift), 0);
-    for &x in values {
-        s.counts[(key(f(x)) >> shift) as usize] += 1;
-    }
-    let (mut below, mut b) = (0usize, 0usize);
-    while below + s.counts[b] as usize <= k {
-        below += s.counts[b] as usize;
-        b += 1;
-    }
-    // The bucket's values, and the smallest key above the bucket (for the next rank).
-    s.bucket.clear();
-    let mut above_min = u64::MAX;
-    for &x in values {
-        let y = f(x);
-        let kb = key(y);
-        let yb = (kb >> shift) as usize;
-        if yb == b {
-            s.bucket.push(y);
-        } else if yb > b && kb < above_min {
-            above_min = kb;
-        }
-    }
-    let (_, at, rest) = s.bucket.select_nth_unstable_by(k - below, f64::total_cmp);
-    let at = *at;
-    let next = match rest.iter().copied().min_by(f64::total_cmp) {
-        Some(v) => Some(v),
-        None => (above_min != u64::MAX).then(|| from_key(above_min)),
-    };
-    (at, next)
+    s.values.clear();
+    s.values.extend(values.iter().map(|&x| f(x)));
+    let (_, at, above) = s.values.select_nth_unstable_by(k, f64::total_cmp);
+    // After the selection everything right of k is ≥ it: the next rank is their minimum.
+    (*at, above.iter().copied().min_by(f64::total_cmp))
 }
 
 /// The median of `f(x)` over non-empty finite values: the middle value, or
@@ -111,8 +67,8 @@ mod tests {
 
     use super::*;
 
-    /// Every rank of awkward sets (signed zeros, repeats, one bucket, huge
-    /// spreads, |x|) against a full sort by `total_cmp`, bit for bit.
+    /// Every rank of awkward sets (signed zeros, repeats, huge spreads, |x|)
+    /// against a full sort by `total_cmp`, bit for bit.
     #[test]
     fn every_rank_is_the_sorted_value() {
         let mut rng = ChaCha8Rng::seed_from_u64(11);

@@ -80,9 +80,10 @@ pub struct StatsReport {
 impl StatsSink {
     /// The stats JSON of what was pushed, with the run's counts.
     pub fn report(&self, run: &RunInfo) -> Result<StatsReport, AnalysisError> {
-        let errors = self.summary()?;
+        let (errors, predicted) = self.summary_and_predicted();
+        let errors = errors?;
         let counts = self.counts();
-        let uncertainty = self.uncertainty(&errors);
+        let uncertainty = self.uncertainty_from(&errors, predicted);
         Ok(StatsReport {
             samples: counts.used,
             dropped: counts.dropped,

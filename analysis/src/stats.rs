@@ -16,8 +16,10 @@
 //! flight keeps about 21 MB). Means, σ, RMSE, sse and extremes are passes
 //! over the stored slices with numpy's pairwise summation (so they agree
 //! with numpy to ~1e-15), σ by the corrected two-pass formula. The median
-//! and the percentile are found by a radix pass each, without copying or
-//! reordering the values ([`crate::order`]).
+//! and the percentile are one O(n) selection each
+//! (`select_nth_unstable_by(f64::total_cmp)`) in a reused scratch buffer
+//! ([`crate::order`]); the five axes, the norm and the predicted σ are found
+//! at once (rayon), each task with its own buffer.
 //! Why not a crate: polars' aggregations give the same numbers but need an
 //! owned copy of each column per statistic, and a fresh 7 MB buffer costs
 //! ≈ 7 ms of page faults on this machine — more than the statistics
@@ -39,6 +41,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::AnalysisError;
 use crate::order::{self, Scratch};
+use crate::uncertainty::PredictedStd;
 use crate::uncertainty::{DEFAULT_TRUST_THRESHOLD_M, EstimateErrorStats, UncertaintyAccumulator, UncertaintyStats};
 
 /// The five error axes of the paper's tables.
@@ -293,8 +296,20 @@ impl StatsSink {
     /// budget against `errors` (this sink's [`StatsSink::summary`]); `None`
     /// if no frame carried an uncertainty.
     pub fn uncertainty(&self, errors: &ErrorStats) -> Option<UncertaintyStats> {
+        self.uncertainty_from(errors, self.uncertainty.predicted())
+    }
+
+    /// [`StatsSink::uncertainty`] with the predicted σ's order statistics
+    /// already found.
+    pub(crate) fn uncertainty_from(&self, errors: &ErrorStats, predicted: [Option<PredictedStd>; 3]) -> Option<UncertaintyStats> {
         let var = |a: &AxisStats| a.std * a.std;
-        self.uncertainty.stats([var(&errors.x), var(&errors.y), var(&errors.z)], self.trust_threshold_m)
+        self.uncertainty.stats(predicted, [var(&errors.x), var(&errors.y), var(&errors.z)], self.trust_threshold_m)
+    }
+
+    /// The error statistics and the predicted σ's order statistics, at once
+    /// (neither needs the other; the report's tail is these selections).
+    pub(crate) fn summary_and_predicted(&self) -> (Result<ErrorStats, AnalysisError>, [Option<PredictedStd>; 3]) {
+        rayon::join(|| self.summary(), || self.uncertainty.predicted())
     }
 
     /// True lowest point − estimated, where the frames hold the simulator's truth.
@@ -392,23 +407,12 @@ impl StatsSink {
                 flagged: c.flagged,
             });
         }
-        // Two halves in parallel, each with one reused scratch buffer.
+        // The five axes and the norm at once, each task with its own scratch.
+        use rayon::prelude::*;
         let mut axes = [AxisStats::default(); 5];
-        let (first, second) = axes.split_at_mut(3);
         let (_, position_norm) = rayon::join(
-            || {
-                let mut scratch = Scratch::default();
-                for (out, values) in first.iter_mut().zip(&self.values[..3]) {
-                    *out = axis_stats(values, &mut scratch);
-                }
-            },
-            || {
-                let mut scratch = Scratch::default();
-                for (out, values) in second.iter_mut().zip(&self.values[3..5]) {
-                    *out = axis_stats(values, &mut scratch);
-                }
-                norm_stats(&self.values[5], &mut scratch)
-            },
+            || axes.par_iter_mut().zip(&self.values[..5]).for_each_init(Scratch::default, |s, (out, values)| *out = axis_stats(values, s)),
+            || norm_stats(&self.values[5], &mut Scratch::default()),
         );
         let [x, y, z, psi, s] = axes;
         let stats = ErrorStats { x, y, z, psi, s, position_norm };

@@ -167,15 +167,25 @@ impl UncertaintyAccumulator {
         }
     }
 
-    /// The `uncertainty` object; `error_variance` is each axis's tracking-error
-    /// σ². `None` if no frame carried an uncertainty (frames not made by the
-    /// replay step, e.g. `testkit::frames`).
-    pub(crate) fn stats(&self, error_variance: [f64; 3], trust_threshold_m: f64) -> Option<UncertaintyStats> {
+    /// The order statistics of each axis's predicted σ ([`PredictedStd`]),
+    /// the three axes at once. They do not need the tracking errors, so the
+    /// report finds them while it finds those.
+    pub(crate) fn predicted(&self) -> [Option<PredictedStd>; 3] {
+        use rayon::prelude::*;
+        let mut out = [None; 3];
+        out.par_iter_mut().zip(&self.std).for_each_init(Scratch::default, |s, (out, std)| *out = PredictedStd::of(std, s));
+        out
+    }
+
+    /// The `uncertainty` object from `predicted` ([`Self::predicted`]);
+    /// `error_variance` is each axis's tracking-error σ². `None` if no frame
+    /// carried an uncertainty (frames not made by the replay step, e.g.
+    /// `testkit::frames`).
+    pub(crate) fn stats(&self, predicted: [Option<PredictedStd>; 3], error_variance: [f64; 3], trust_threshold_m: f64) -> Option<UncertaintyStats> {
         if !self.seen {
             return None;
         }
-        let mut scratch = Scratch::default();
-        let axis = |k: usize, scratch: &mut Scratch| predicted_axis(&self.std[k], error_variance[k], scratch);
+        let axis = |k: usize| predicted[k].map(|p| p.with_error_variance(error_variance[k]));
         let n = self.mocap_frames as f64;
         let mean = |k: usize| self.mocap_sum[k] / n;
         let known = self.mocap_frames > 0;
@@ -186,9 +196,9 @@ impl UncertaintyAccumulator {
             mocap_sigma_b_m: known.then(|| [mean(3), mean(4), mean(5)]),
             cable_length_sigma_m: self.cable_length_sigma_m,
             trust_threshold_m,
-            x: axis(0, &mut scratch),
-            y: axis(1, &mut scratch),
-            z: axis(2, &mut scratch),
+            x: axis(0),
+            y: axis(1),
+            z: axis(2),
             flagged: self.flagged,
             samples: self.std[0].len() as u64,
             no_noise_estimate: self.no_noise_estimate,
@@ -217,14 +227,30 @@ impl UncertaintyAccumulator {
     }
 }
 
-/// Median, p95 and error budget of one axis's predicted σ; `None` if empty.
-fn predicted_axis(std: &[f64], error_variance: f64, scratch: &mut Scratch) -> Option<PredictedAxis> {
-    if std.is_empty() {
-        return None;
+/// Median, p95 and mean square of one axis's predicted σ (m, m, m²).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PredictedStd {
+    median_std: f64,
+    p95_std: f64,
+    mean_var: f64,
+}
+
+impl PredictedStd {
+    /// `None` if `std` is empty.
+    fn of(std: &[f64], scratch: &mut Scratch) -> Option<PredictedStd> {
+        if std.is_empty() {
+            return None;
+        }
+        Some(PredictedStd {
+            mean_var: pairwise_sum(std, &|s| s * s) / std.len() as f64,
+            median_std: order::median(std, |s| s, scratch),
+            p95_std: order::quantile_linear(std, |s| s, 0.95, scratch),
+        })
     }
-    let mean_var = pairwise_sum(std, &|s| s * s) / std.len() as f64;
-    let median_std = order::median(std, |s| s, scratch);
-    let p95_std = order::quantile_linear(std, |s| s, 0.95, scratch);
-    let share = mean_var / error_variance;
-    Some(PredictedAxis { median_std, p95_std, explained_var_share: (error_variance > 0.0 && share.is_finite()).then_some(share) })
+
+    /// With the error budget: the mean predicted variance ÷ the error's.
+    fn with_error_variance(self, error_variance: f64) -> PredictedAxis {
+        let share = self.mean_var / error_variance;
+        PredictedAxis { median_std: self.median_std, p95_std: self.p95_std, explained_var_share: (error_variance > 0.0 && share.is_finite()).then_some(share) }
+    }
 }

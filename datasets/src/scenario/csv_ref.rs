@@ -186,7 +186,7 @@ fn plain_row(text: &[u8]) -> Option<(Row, usize)> {
 
 /// A file read in pieces of whole lines, about `piece_bytes` each, at once
 /// (rayon): each piece checked [`plain`] (so the UTF-8 check runs in
-/// parallel too) and split by hand, then the pieces put end to end, with
+/// parallel too) and split by hand, then the pieces put end to end, and
 /// time order checked and yaw unwrapped in one pass as the reading in order
 /// does them: the same rows, bit for bit. `None` if a piece is not plain or
 /// holds an error, or the order is wrong: the reading in order then finds
@@ -200,21 +200,19 @@ fn rows_in_pieces<'f>(bytes: &[u8], file: &'f Path, piece_bytes: usize) -> Optio
     if !pieces.first()?.header_seen {
         return None;
     }
-    // End to end in one pass: each row checked against, and unwrapped from, the one before.
     let mut all: Vec<Row> = Vec::with_capacity(pieces.iter().map(|p| p.rows.len()).sum());
-    for mut row in pieces.into_iter().flat_map(|p| p.rows) {
-        if let Some(prev) = all.last() {
-            if row[0] <= prev[0] {
-                return None;
-            }
-            row[4] = prev[4] + wrap_pi(row[4] - prev[4]);
-        }
-        all.push(row);
+    for piece in &pieces {
+        all.extend_from_slice(&piece.rows);
     }
-    let mut rows = Rows::new(file, true);
-    rows.header_seen = true;
-    rows.rows = all;
-    Some(rows)
+    // Each row checked against, and unwrapped from, the one before.
+    for k in 1..all.len() {
+        let prev = all[k - 1];
+        if all[k][0] <= prev[0] {
+            return None;
+        }
+        all[k][4] = prev[4] + wrap_pi(all[k][4] - prev[4]);
+    }
+    Some(Rows { file, rows: all, header_seen: true, ordered: true })
 }
 
 /// Where the pieces of `bytes` start, and its end: after a newline at least
