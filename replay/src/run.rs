@@ -8,8 +8,11 @@
 //! evaluates the reference and the velocity filter in order, runs the
 //! replay step of a batch in parallel (rayon; the step is a pure function),
 //! after the sequential load estimate when there is one (`--load auto`),
-//! and pushes the results to the sinks in order. The sinks never leave the
-//! calling thread.
+//! and pushes the results to the sinks in order. The step of a batch runs
+//! in the pool while the calling thread hands the previous batch's frames
+//! to the sinks (the last batch, and a live source's when it has nothing
+//! more yet, is handed out as soon as it is stepped). The sinks never leave
+//! the calling thread.
 
 use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicBool, Ordering};

@@ -98,6 +98,30 @@ fn a_sink_error_stops_the_run_without_finish() {
     assert_eq!(sink.order.len(), 3000);
 }
 
+/// A source that fails after its events, as a bag cut mid-record does.
+struct FailsAfter(std::vec::IntoIter<Event>);
+
+impl replay::Source for FailsAfter {
+    fn next_event(&mut self) -> Option<Result<Event, replay::SourceError>> {
+        Some(self.0.next().map(Ok).unwrap_or_else(|| Err(replay::SourceError::msg("the bag is cut"))))
+    }
+}
+
+/// The step of a batch overlaps the handing out of the one before, so a
+/// stepped batch waits for the next: a failure still hands it out. Here
+/// 9,999 samples are released before the failure, four full batches of
+/// 2,048 are sent, and the rest never leaves the reader.
+#[test]
+fn a_failing_source_still_hands_out_every_batch_read_before_it() {
+    let mut source = FailsAfter(hover_events(10_000, None).into_iter());
+    let mut sink = Log::default();
+    let err = run(&mut source, &config(), &mut [&mut sink], &mut |_, _| ControlFlow::Continue(())).unwrap_err();
+    assert!(err.to_string().contains("the bag is cut"), "{err}");
+    assert!(!sink.finished, "a failed run finishes no sink");
+    assert_eq!(sink.order.len(), 4 * 2048);
+    assert!(sink.order.windows(2).all(|w| w[0].0 < w[1].0) && sink.order.iter().all(|(_, skip)| skip.is_none()));
+}
+
 #[test]
 fn an_interrupted_run_replays_what_was_read_and_finishes() {
     let mut source = IterSource::new(hover_events(100_000, None).into_iter(), Some(200_000));
