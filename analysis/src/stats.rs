@@ -41,8 +41,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::AnalysisError;
 use crate::order::{self, Scratch};
-use crate::uncertainty::PredictedStd;
-use crate::uncertainty::{DEFAULT_TRUST_THRESHOLD_M, EstimateErrorStats, UncertaintyAccumulator, UncertaintyStats};
+use crate::uncertainty::{DEFAULT_TRUST_THRESHOLD_M, EstimateErrorStats, PredictedStd, UncertaintyAccumulator, UncertaintyStats};
 
 /// The five error axes of the paper's tables.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

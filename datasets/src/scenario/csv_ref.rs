@@ -94,14 +94,17 @@ impl CsvReference {
     /// the csv crate.
     fn parse(bytes: &[u8], file: PathBuf, name: String, by_hand: bool) -> Result<CsvReference, ScenarioError> {
         let pieces = (by_hand && bytes.len() >= PIECES_FROM_BYTES).then(|| rows_in_pieces(bytes, &file, PIECE_BYTES)).flatten();
-        let rows = match (pieces, by_hand.then(|| plain(bytes)).flatten()) {
-            (Some(rows), _) => rows,
-            (None, Some(text)) => rows_by_hand(text, &file, true, true)?,
-            (None, None) => {
-                let mut rows = Rows::new(&file, true);
-                rows_by_csv(bytes, &mut rows)?;
-                rows
-            }
+        // The whole file is checked plain only when the pieces did not read it.
+        let rows = match pieces {
+            Some(rows) => rows,
+            None => match by_hand.then(|| plain(bytes)).flatten() {
+                Some(text) => rows_by_hand(text, &file, true, true)?,
+                None => {
+                    let mut rows = Rows::new(&file, true);
+                    rows_by_csv(bytes, &mut rows)?;
+                    rows
+                }
+            },
         };
         let Rows { rows, header_seen, .. } = rows;
         if !header_seen {
@@ -204,13 +207,11 @@ fn rows_in_pieces<'f>(bytes: &[u8], file: &'f Path, piece_bytes: usize) -> Optio
     for piece in &pieces {
         all.extend_from_slice(&piece.rows);
     }
-    // Each row checked against, and unwrapped from, the one before.
     for k in 1..all.len() {
         let prev = all[k - 1];
-        if all[k][0] <= prev[0] {
+        if !follows(&prev, &mut all[k]) {
             return None;
         }
-        all[k][4] = prev[4] + wrap_pi(all[k][4] - prev[4]);
     }
     Some(Rows { file, rows: all, header_seen: true, ordered: true })
 }
@@ -218,13 +219,13 @@ fn rows_in_pieces<'f>(bytes: &[u8], file: &'f Path, piece_bytes: usize) -> Optio
 /// Where the pieces of `bytes` start, and its end: after a newline at least
 /// `piece_bytes` after the last cut.
 fn piece_cuts(bytes: &[u8], piece_bytes: usize) -> Vec<usize> {
-    let mut cuts = vec![0];
-    let mut at = piece_bytes.max(1);
+    let (mut cuts, step) = (vec![0], piece_bytes.max(1));
+    let mut at = step;
     while at < bytes.len() {
         let Some(i) = bytes[at..].iter().position(|&b| b == b'\n') else { break };
         at += i + 1;
         cuts.push(at);
-        at += piece_bytes.max(1);
+        at += step;
     }
     if cuts.last() != Some(&bytes.len()) {
         cuts.push(bytes.len());
@@ -305,16 +306,26 @@ impl<'f> Rows<'f> {
     /// Take in the checked data row at `line`.
     fn push(&mut self, line: u64, mut row: Row) -> Result<(), ScenarioError> {
         let file = || self.file.to_path_buf();
-        if let Some(prev) = self.rows.last().filter(|_| self.ordered) {
-            if row[0] <= prev[0] {
-                let reason = format!("t must increase strictly, {} follows {}", row[0], prev[0]);
-                return Err(ScenarioError::BadField { file: file(), line, field: "t", reason });
-            }
-            row[4] = prev[4] + wrap_pi(row[4] - prev[4]);
+        if let Some(prev) = self.rows.last().filter(|_| self.ordered)
+            && !follows(prev, &mut row)
+        {
+            let reason = format!("t must increase strictly, {} follows {}", row[0], prev[0]);
+            return Err(ScenarioError::BadField { file: file(), line, field: "t", reason });
         }
         self.rows.push(row);
         Ok(())
     }
+}
+
+/// Whether `row` comes strictly after `prev` in time; if so, its yaw is
+/// unwrapped from `prev`'s (the step taken the short way round). The one
+/// rule of reading in order and of putting the pieces end to end.
+fn follows(prev: &Row, row: &mut Row) -> bool {
+    if row[0] <= prev[0] {
+        return false;
+    }
+    row[4] = prev[4] + wrap_pi(row[4] - prev[4]);
+    true
 }
 
 /// A field as text for a message: trimmed.
