@@ -108,8 +108,12 @@ impl RunSummary {
     }
 }
 
-/// Samples and skips per batch handed from the reader to the step.
-const BATCH: usize = 2048;
+/// Samples and skips per batch handed from the reader to the step. Small
+/// enough that the batches in flight stay in the caches: a frame is 1.5 kB,
+/// so two batches of stepped frames are 1.6 MB (at 2,048 they were 6 MB,
+/// past this machine's 8 MB L3 with the rest; 512 took 4–6 % off the
+/// lab bench's wall and CPU time, see docs/PERFORMANCE.md).
+pub const BATCH_ITEMS: usize = 512;
 /// The fewest items the step hands to the thread pool at once; a smaller
 /// batch (a live source's) is stepped on the calling thread.
 const PARALLEL_MIN: usize = 64;
@@ -180,13 +184,13 @@ fn read_and_associate(
         asc = asc.with_noise_meters(crate::noise::DEFAULT_WINDOW);
     }
     // The associator releases straight into the batch it hands on.
-    asc.take_ready(Vec::with_capacity(BATCH));
+    asc.take_ready(Vec::with_capacity(BATCH_ITEMS));
     let mut t0_ns = None;
     let mut events = 0u64;
     let mut stopped = false;
     let send = |asc: &mut Associator, t0_ns, more: bool, source: &dyn Source| {
         let (done, total) = source.progress();
-        let fresh = recycled.try_recv().unwrap_or_else(|_| Vec::with_capacity(BATCH));
+        let fresh = recycled.try_recv().unwrap_or_else(|_| Vec::with_capacity(BATCH_ITEMS));
         let items = asc.take_ready(fresh);
         tx.send(Msg::Batch { items, t0_ns, more, done, total }).is_ok()
     };
@@ -206,7 +210,7 @@ fn read_and_associate(
         events += 1;
         asc.push(event);
         // A live source that is waiting hands out at once what is ready.
-        if asc.ready() >= BATCH || (asc.ready() > 0 && source.idle()) {
+        if asc.ready() >= BATCH_ITEMS || (asc.ready() > 0 && source.idle()) {
             if !send(&mut asc, t0_ns, !source.idle(), source) {
                 return;
             }

@@ -10,14 +10,15 @@ use std::ops::ControlFlow;
 
 use catenary::{Catenary, ControlOutput, EstimatorKind, Gains, Vec3, map_setpoint};
 use nalgebra::UnitQuaternion;
+use replay::run::BATCH_ITEMS;
 use replay::velocity::{DEFAULT_CUTOFF_HZ, VelocityEstimator};
 use replay::{AssociationConfig, Event, IterSource, Pose, ReferenceSource, ReplayConfig, Skip, SkipReason, StepParams, Velocities, replay_step, run};
 use testkit::collect::Collect;
 
 const T0_NS: i64 = 1_700_000_000_000_000_000;
 const PERIOD_NS: i64 = 8_333_333;
-/// Three full batches of 2,048 and a part.
-const SAMPLES: i64 = 3 * 2048 + 500;
+/// Three full batches and a part.
+const SAMPLES: i64 = 3 * BATCH_ITEMS as i64 + 500;
 
 fn config() -> ReplayConfig {
     ReplayConfig {

@@ -6,6 +6,7 @@ use std::ops::ControlFlow;
 
 use catenary::{Catenary, CatenarySetpoint, EstimatorKind, Gains, Vec3, map_setpoint};
 use nalgebra::UnitQuaternion;
+use replay::run::BATCH_ITEMS;
 use replay::{
     AssociationConfig, CONTINUE, Event, Flow, Frame, IterSource, Pose, ReferenceSource, ReplayConfig, RunSummary, Sink, SinkError, Skip, SkipReason,
     StepParams, run,
@@ -109,8 +110,8 @@ impl replay::Source for FailsAfter {
 
 /// The step of a batch overlaps the handing out of the one before, so a
 /// stepped batch waits for the next: a failure still hands it out. Here
-/// 9,999 samples are released before the failure, four full batches of
-/// 2,048 are sent, and the rest never leaves the reader.
+/// 9,999 samples are released before the failure, every full batch of
+/// them is sent, and the rest never leaves the reader.
 #[test]
 fn a_failing_source_still_hands_out_every_batch_read_before_it() {
     let mut source = FailsAfter(hover_events(10_000, None).into_iter());
@@ -118,7 +119,7 @@ fn a_failing_source_still_hands_out_every_batch_read_before_it() {
     let err = run(&mut source, &config(), &mut [&mut sink], &mut |_, _| ControlFlow::Continue(())).unwrap_err();
     assert!(err.to_string().contains("the bag is cut"), "{err}");
     assert!(!sink.finished, "a failed run finishes no sink");
-    assert_eq!(sink.order.len(), 4 * 2048);
+    assert_eq!(sink.order.len(), 9_999 / BATCH_ITEMS * BATCH_ITEMS);
     assert!(sink.order.windows(2).all(|w| w[0].0 < w[1].0) && sink.order.iter().all(|(_, skip)| skip.is_none()));
 }
 
