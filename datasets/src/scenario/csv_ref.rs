@@ -203,10 +203,7 @@ fn rows_in_pieces<'f>(bytes: &[u8], file: &'f Path, piece_bytes: usize) -> Optio
     if !pieces.first()?.header_seen {
         return None;
     }
-    let mut all: Vec<Row> = Vec::with_capacity(pieces.iter().map(|p| p.rows.len()).sum());
-    for piece in &pieces {
-        all.extend_from_slice(&piece.rows);
-    }
+    let mut all = joined(pieces);
     for k in 1..all.len() {
         let prev = all[k - 1];
         if !follows(&prev, &mut all[k]) {
@@ -214,6 +211,24 @@ fn rows_in_pieces<'f>(bytes: &[u8], file: &'f Path, piece_bytes: usize) -> Optio
         }
     }
     Some(Rows { file, rows: all, header_seen: true, ordered: true })
+}
+
+/// The pieces' rows end to end. The copies, the first touch of the new
+/// rows' pages (zeroed by the allocator, not written first) and the pieces'
+/// release run on both threads: done in turn they held the replay's one
+/// thread for about 15 ms of an hour's reference while the other idled.
+fn joined(pieces: Vec<Rows<'_>>) -> Vec<Row> {
+    use rayon::prelude::*;
+    let mut all: Vec<Row> = vec![[0.0; 6]; pieces.iter().map(|p| p.rows.len()).sum()];
+    let mut slots = Vec::with_capacity(pieces.len());
+    let mut rest = all.as_mut_slice();
+    for piece in pieces {
+        let (slot, after) = std::mem::take(&mut rest).split_at_mut(piece.rows.len());
+        slots.push((slot, piece.rows));
+        rest = after;
+    }
+    slots.into_par_iter().for_each(|(slot, rows)| slot.copy_from_slice(&rows));
+    all
 }
 
 /// Where the pieces of `bytes` start, and its end: after a newline at least
