@@ -3,6 +3,7 @@
 //! CRC, salvage a chunk cut by the end of the file; and the summary's message
 //! count, read from the footer of a finished file.
 
+use std::collections::BTreeMap;
 use std::io::Read;
 
 use crate::wire::{self, MAGIC, op};
@@ -140,6 +141,23 @@ pub(crate) fn summary_records(map: &[u8]) -> impl Iterator<Item = (u8, &[u8])> {
         rest = &rest[used..];
         Some((opcode, body))
     })
+}
+
+/// The metadata records the summary's metadata index points at; `None`
+/// when it has none, or one of them is not a metadata record where it
+/// points.
+pub(crate) fn indexed_metadata(map: &[u8]) -> Option<Vec<(String, BTreeMap<String, String>)>> {
+    let mut found = Vec::new();
+    for (_, body) in summary_records(map).filter(|(opcode, _)| *opcode == op::METADATA_INDEX) {
+        let offset = wire::Cursor::new(body, "metadata index").u64().ok()?;
+        let record = map.get(usize::try_from(offset).ok()?..)?;
+        let (opcode, body, _) = wire::next_record(record)?.ok()?;
+        if opcode != op::METADATA {
+            return None;
+        }
+        found.push(wire::metadata(body).ok()?);
+    }
+    (!found.is_empty()).then_some(found)
 }
 
 /// The message count in the summary's Statistics record, if the file is

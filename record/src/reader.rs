@@ -15,7 +15,7 @@ use std::sync::Arc;
 
 use memmap2::Mmap;
 
-use crate::chunk::{ChunkLoad, data_section_end, decode_chunk, expected_messages, plausible_chunk, summary_records};
+use crate::chunk::{ChunkLoad, data_section_end, decode_chunk, expected_messages, indexed_metadata, plausible_chunk, summary_records};
 use crate::error::{RecordError, Result};
 use crate::wire::{self, IdMap, MAGIC, op};
 
@@ -245,8 +245,9 @@ impl McapReader {
         &mut self.damage
     }
 
-    /// Metadata records: all those reachable at open (see `prescan_metadata`),
-    /// plus any found later past damage.
+    /// Metadata records: those known at open (see `prescan_metadata`), plus
+    /// any the reading has passed since (past damage, or left out of the
+    /// summary's index).
     pub fn metadata(&self) -> &[(String, BTreeMap<String, String>)] {
         &self.metadata
     }
@@ -266,9 +267,13 @@ impl McapReader {
         &self.files
     }
 
-    /// Collect the metadata records of `path` up front by walking its
-    /// top-level records (chunks are skipped by their length, not read), so
-    /// parameters are known before the first message. Stops at damage.
+    /// Collect the metadata records of `path` up front, so parameters are
+    /// known before the first message: those the summary's metadata index
+    /// points at (`indexed_metadata`), or else those found by walking the
+    /// top-level records (chunks are skipped by their length, not read; the
+    /// walk stops at damage). The index touches only the file's end; the
+    /// walk faults in a page at every chunk. A metadata record the index
+    /// leaves out is still taken in when the reading passes it.
     fn prescan_metadata(&mut self, path: &Path) {
         let Ok(file) = File::open(path) else { return };
         // SAFETY: as in `open_next`.
@@ -276,6 +281,10 @@ impl McapReader {
             return;
         };
         if map.len() < MAGIC.len() || &map[..MAGIC.len()] != MAGIC {
+            return;
+        }
+        if let Some(found) = indexed_metadata(&map) {
+            self.metadata.extend(found);
             return;
         }
         let mut rest = &map[MAGIC.len()..];

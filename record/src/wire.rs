@@ -17,6 +17,7 @@ pub mod op {
     pub const MESSAGE: u8 = 0x05;
     pub const CHUNK: u8 = 0x06;
     pub const METADATA: u8 = 0x0C;
+    pub const METADATA_INDEX: u8 = 0x0D;
     pub const DATA_END: u8 = 0x0F;
 }
 

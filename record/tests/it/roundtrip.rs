@@ -49,3 +49,86 @@ fn default_map_yields_only_mapped_streams_and_skips_unmapped_topics() {
     assert_eq!(marker, 1);
     assert_eq!(n as u64, 10 * (common::step(0).len() - marker) as u64);
 }
+
+/// An MCAP file of 3 chunks of messages with metadata records at the start
+/// and at the end, written by the mcap crate with `options`.
+fn metadata_file(options: mcap::WriteOptions) -> Vec<u8> {
+    let mut w = options.chunk_size(Some(256)).create(std::io::Cursor::new(Vec::new())).unwrap();
+    let meta = |name: &str, v: &str| mcap::records::Metadata { name: name.into(), metadata: [("k".to_string(), v.to_string())].into() };
+    w.write_metadata(&meta("first", "1")).unwrap();
+    let schema = w.add_schema("std_msgs/msg/Empty", "ros2msg", b"").unwrap();
+    let channel = w.add_channel(schema, "/x", "cdr", &Default::default()).unwrap();
+    for i in 0..30u64 {
+        let header = mcap::records::MessageHeader { channel_id: channel, sequence: i as u32, log_time: i, publish_time: i };
+        w.write_to_known_channel(&header, &[0, 1, 0, 0, 0, 0, 0, 0]).unwrap();
+    }
+    w.write_metadata(&meta("last", "2")).unwrap();
+    w.finish().unwrap();
+    w.into_inner().into_inner()
+}
+
+/// Where the summary's first metadata index record's offset field is.
+fn metadata_index_offset_field(bytes: &[u8]) -> usize {
+    let footer = bytes.len() - 8 - (1 + 8 + 20);
+    let summary_start = u64::from_le_bytes(bytes[footer + 9..footer + 17].try_into().unwrap()) as usize;
+    let mut at = summary_start;
+    while bytes[at] != 0x0D {
+        at += 9 + u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
+    }
+    at + 9
+}
+
+/// Metadata is known at open, before the first message: through the
+/// summary's metadata index when there is one, by walking the records when
+/// there is none or it points elsewhere.
+#[test]
+fn metadata_is_known_at_open_through_the_index_or_the_walk() {
+    let dir = tempfile::tempdir().unwrap();
+    let indexed = metadata_file(mcap::WriteOptions::new());
+    let mut misleading = indexed.clone();
+    let field = metadata_index_offset_field(&misleading);
+    misleading[field..field + 8].copy_from_slice(&8u64.to_le_bytes()); // the Header record
+    let cases = [
+        ("indexed", indexed),
+        ("not indexed", metadata_file(mcap::WriteOptions::new().emit_metadata_indexes(false))),
+        ("no summary", metadata_file(mcap::WriteOptions::new().emit_summary_records(false).emit_metadata_indexes(false))),
+        ("index pointing at the header", misleading),
+    ];
+    for (what, bytes) in cases {
+        let path = dir.path().join(format!("{what}.mcap"));
+        std::fs::write(&path, &bytes).unwrap();
+        let mut reader = record::reader::McapReader::open(&path).unwrap();
+        let names: Vec<&str> = reader.metadata().iter().map(|(name, _)| name.as_str()).collect();
+        assert_eq!(names, ["first", "last"], "{what}");
+        assert_eq!(reader.metadata()[1].1["k"], "2", "{what}");
+        let mut n = 0;
+        while reader.next_raw().is_some() {
+            n += 1;
+        }
+        assert_eq!(n, 30, "{what}");
+        assert_eq!(reader.metadata().len(), 2, "{what}: no record twice");
+        assert!(reader.damage().is_clean(), "{what}: {}", reader.damage().summary());
+    }
+    // A chunk whose length runs past the end stops the walk before the last
+    // record; the index still finds it at open.
+    for (indexes, names) in [(true, &["first", "last"][..]), (false, &["first"][..])] {
+        let mut bytes = metadata_file(mcap::WriteOptions::new().emit_metadata_indexes(indexes));
+        let chunk = first_chunk(&bytes);
+        bytes[chunk + 1..chunk + 9].copy_from_slice(&(u64::MAX / 2).to_le_bytes());
+        let path = dir.path().join(format!("damaged {indexes}.mcap"));
+        std::fs::write(&path, &bytes).unwrap();
+        let reader = record::reader::McapReader::open(&path).unwrap();
+        let found: Vec<&str> = reader.metadata().iter().map(|(name, _)| name.as_str()).collect();
+        assert_eq!(found, names, "indexes {indexes}");
+    }
+}
+
+/// Where the first Chunk record is: the top-level records walked from the
+/// header.
+fn first_chunk(bytes: &[u8]) -> usize {
+    let mut at = 8;
+    while bytes[at] != 0x06 {
+        at += 9 + u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
+    }
+    at
+}
