@@ -29,7 +29,14 @@ pub(super) fn page_size(head: &[u8]) -> Option<u64> {
 }
 
 /// An SQLite varint at the start of `b` and its length; `None` if cut.
+#[inline(always)]
 pub(super) fn varint(b: &[u8]) -> Option<(u64, usize)> {
+    // Most are one byte (a record's header size and serial types, small ids).
+    if let Some(&byte) = b.first()
+        && byte < 0x80
+    {
+        return Some((u64::from(byte), 1));
+    }
     let mut v = 0u64;
     for i in 0..9 {
         let byte = *b.get(i)?;
@@ -226,6 +233,7 @@ pub(super) fn serial_size(t: u64) -> Option<usize> {
 }
 
 /// A big-endian two's complement integer column.
+#[inline(always)]
 pub(super) fn serial_int(t: u64, b: &[u8]) -> i64 {
     match t {
         8 => 0,
