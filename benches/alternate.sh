@@ -20,7 +20,7 @@ for _ in $(seq "$N"); do
       --cable-length 2 --cable-mass 0.056 -q --json /dev/null --reference "$bag/ref.csv" >/dev/null 2>&1
     t1=$EPOCHREALTIME
     read -r u s < "$t"
-    echo "$b $(echo "($t1 - $t0) * 1000" | bc) $(echo "$u + $s" | bc)" >> "$raw"
+    echo "$b $t0 $t1 $u $s" | awk '{printf "%s %.3f %.2f\n", $1, ($3 - $2) * 1000, $4 + $5}' >> "$raw"
   done
 done
 for b in "$@"; do
