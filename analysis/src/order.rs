@@ -52,7 +52,12 @@ pub(crate) fn ranked(values: &[f64], f: impl Fn(f64) -> f64, k: usize, s: &mut S
 fn ranked_whole(values: &[f64], f: impl Fn(f64) -> f64, k: usize, s: &mut Scratch) -> (f64, Option<f64>) {
     s.values.clear();
     s.values.extend(values.iter().map(|&x| f(x)));
-    let (_, at, above) = s.values.select_nth_unstable_by(k, f64::total_cmp);
+    selected(&mut s.values, k)
+}
+
+/// The `k`-th smallest of `values` (reordered) and the next one up among them.
+fn selected(values: &mut [f64], k: usize) -> (f64, Option<f64>) {
+    let (_, at, above) = values.select_nth_unstable_by(k, f64::total_cmp);
     // After the selection everything right of k is ≥ it: the next rank is their minimum.
     (*at, above.iter().copied().min_by(f64::total_cmp))
 }
@@ -76,9 +81,8 @@ fn ranked_through_sample(values: &[f64], f: &impl Fn(f64) -> f64, k: usize, s: &
         }
     }
     let at = k.checked_sub(below).filter(|&i| i < s.values.len())?;
-    let (_, value, right) = s.values.select_nth_unstable_by(at, f64::total_cmp);
-    let next = right.iter().copied().min_by(f64::total_cmp).or_else(|| (k + 1 < n).then(|| from_order_key(least_above)));
-    Some((*value, next))
+    let (value, next) = selected(&mut s.values, at);
+    Some((value, next.or_else(|| (k + 1 < n).then(|| from_order_key(least_above)))))
 }
 
 /// The keys of two sample values that bracket rank `k` of the `n` values
@@ -102,14 +106,19 @@ fn pivots(values: &[f64], f: &impl Fn(f64) -> f64, k: usize, s: &mut Scratch) ->
 /// An integer whose order is `f64::total_cmp`'s (the same bit flip).
 #[inline]
 fn order_key(v: f64) -> i64 {
-    let bits = v.to_bits() as i64;
-    bits ^ (((bits >> 63) as u64) >> 1) as i64
+    flip(v.to_bits() as i64)
 }
 
 /// The value of an [`order_key`] (the flip is its own inverse).
 #[inline]
 fn from_order_key(key: i64) -> f64 {
-    f64::from_bits((key ^ (((key >> 63) as u64) >> 1) as i64) as u64)
+    f64::from_bits(flip(key) as u64)
+}
+
+/// `total_cmp`'s flip: a negative value's bits but the sign inverted.
+#[inline]
+fn flip(bits: i64) -> i64 {
+    bits ^ (((bits >> 63) as u64) >> 1) as i64
 }
 
 /// SplitMix64: the sample's places.

@@ -95,16 +95,14 @@ impl CsvReference {
     fn parse(bytes: &[u8], file: PathBuf, name: String, by_hand: bool) -> Result<CsvReference, ScenarioError> {
         let pieces = (by_hand && bytes.len() >= PIECES_FROM_BYTES).then(|| rows_in_pieces(bytes, &file, PIECE_BYTES)).flatten();
         // The whole file is checked plain only when the pieces did not read it.
-        let rows = match pieces {
-            Some(rows) => rows,
-            None => match by_hand.then(|| plain(bytes)).flatten() {
-                Some(text) => rows_by_hand(text, &file, true, true)?,
-                None => {
-                    let mut rows = Rows::new(&file, true);
-                    rows_by_csv(bytes, &mut rows)?;
-                    rows
-                }
-            },
+        let rows = if let Some(rows) = pieces {
+            rows
+        } else if let Some(text) = by_hand.then(|| plain(bytes)).flatten() {
+            rows_by_hand(text, &file, true, true)?
+        } else {
+            let mut rows = Rows::new(&file, true);
+            rows_by_csv(bytes, &mut rows)?;
+            rows
         };
         let Rows { rows, header_seen, .. } = rows;
         if !header_seen {

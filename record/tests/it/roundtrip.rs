@@ -67,15 +67,22 @@ fn metadata_file(options: mcap::WriteOptions) -> Vec<u8> {
     w.into_inner().into_inner()
 }
 
+/// Where the first record with `opcode` is, walking the records from `at`.
+fn first_record(bytes: &[u8], mut at: usize, opcode: u8) -> usize {
+    loop {
+        let (op, _, used) = record::wire::next_record(&bytes[at..]).unwrap().unwrap();
+        if op == opcode {
+            return at;
+        }
+        at += used;
+    }
+}
+
 /// Where the summary's first metadata index record's offset field is.
 fn metadata_index_offset_field(bytes: &[u8]) -> usize {
     let footer = bytes.len() - 8 - (1 + 8 + 20);
     let summary_start = u64::from_le_bytes(bytes[footer + 9..footer + 17].try_into().unwrap()) as usize;
-    let mut at = summary_start;
-    while bytes[at] != 0x0D {
-        at += 9 + u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
-    }
-    at + 9
+    first_record(bytes, summary_start, record::wire::op::METADATA_INDEX) + 9
 }
 
 /// Metadata is known at open, before the first message: through the
@@ -113,7 +120,7 @@ fn metadata_is_known_at_open_through_the_index_or_the_walk() {
     // record; the index still finds it at open.
     for (indexes, names) in [(true, &["first", "last"][..]), (false, &["first"][..])] {
         let mut bytes = metadata_file(mcap::WriteOptions::new().emit_metadata_indexes(indexes));
-        let chunk = first_chunk(&bytes);
+        let chunk = first_record(&bytes, record::wire::MAGIC.len(), record::wire::op::CHUNK);
         bytes[chunk + 1..chunk + 9].copy_from_slice(&(u64::MAX / 2).to_le_bytes());
         let path = dir.path().join(format!("damaged {indexes}.mcap"));
         std::fs::write(&path, &bytes).unwrap();
@@ -121,14 +128,4 @@ fn metadata_is_known_at_open_through_the_index_or_the_walk() {
         let found: Vec<&str> = reader.metadata().iter().map(|(name, _)| name.as_str()).collect();
         assert_eq!(found, names, "indexes {indexes}");
     }
-}
-
-/// Where the first Chunk record is: the top-level records walked from the
-/// header.
-fn first_chunk(bytes: &[u8]) -> usize {
-    let mut at = 8;
-    while bytes[at] != 0x06 {
-        at += 9 + u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
-    }
-    at
 }
