@@ -19,21 +19,29 @@ use crate::reader::{ChannelInfo, Damage};
 use crate::ros1::{Ros1Decoder, ros2_type_name};
 use crate::topics::{METADATA_NAME, Stream, TopicMap};
 
-/// A decoded message of one of the crate's types.
+/// A decoded message of one of the crate's types. Payloads larger than a
+/// pose are boxed, so that a message is a pose's size: every pose of a bag is
+/// moved, as a message inside an [`Entry`], from the decoder to the caller,
+/// and an entry of at most 128 bytes is moved inline rather than through a
+/// `memcpy` call (which took a fifth of the replay's reader thread).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Message {
     Pose(PoseStamped),
     Point(PointStamped),
-    Transform(TransformStamped),
+    Transform(Box<TransformStamped>),
     Tf(TfMessage),
-    CatenarySetpoint(CatenarySetpoint),
-    QuadSetpoint(QuadSetpoint),
-    CatenaryState(CatenaryState),
-    QuadControl(QuadControl),
+    CatenarySetpoint(Box<CatenarySetpoint>),
+    QuadSetpoint(Box<QuadSetpoint>),
+    CatenaryState(Box<CatenaryState>),
+    QuadControl(Box<QuadControl>),
     NamedPoses(NamedPoseArray),
     /// `/catenary/marker`: decoded when asked for (`all_topics`), never a stream.
     Marker(Box<Marker>),
 }
+
+/// The most an [`Entry`] may take, bytes (see [`Message`]).
+pub const ENTRY_MAX_BYTES: usize = 128;
+const _: () = assert!(size_of::<Entry>() <= ENTRY_MAX_BYTES, "Entry grew past ENTRY_MAX_BYTES: box the new message variant's payload");
 
 impl Message {
     /// Decode `data` (CDR) as the ROS type `type_name`; `None` for a type this
@@ -56,12 +64,12 @@ impl Message {
         Some(match type_name {
             "geometry_msgs/msg/PoseStamped" => |d| cdr::decode_pose_stamped(d).map(Message::Pose),
             "geometry_msgs/msg/PointStamped" => |d| cdr::decode(d).map(Message::Point),
-            "geometry_msgs/msg/TransformStamped" => |d| cdr::decode(d).map(Message::Transform),
+            "geometry_msgs/msg/TransformStamped" => |d| cdr::decode(d).map(|m| Message::Transform(Box::new(m))),
             "tf2_msgs/msg/TFMessage" => |d| cdr::decode(d).map(Message::Tf),
-            "catenary_msgs/msg/CatenarySetpoint" => |d| cdr::decode(d).map(Message::CatenarySetpoint),
-            "catenary_msgs/msg/QuadSetpoint" => |d| cdr::decode(d).map(Message::QuadSetpoint),
-            "catenary_msgs/msg/CatenaryState" => |d| cdr::decode(d).map(Message::CatenaryState),
-            "catenary_msgs/msg/QuadControl" => |d| cdr::decode(d).map(Message::QuadControl),
+            "catenary_msgs/msg/CatenarySetpoint" => |d| cdr::decode(d).map(|m| Message::CatenarySetpoint(Box::new(m))),
+            "catenary_msgs/msg/QuadSetpoint" => |d| cdr::decode(d).map(|m| Message::QuadSetpoint(Box::new(m))),
+            "catenary_msgs/msg/CatenaryState" => |d| cdr::decode(d).map(|m| Message::CatenaryState(Box::new(m))),
+            "catenary_msgs/msg/QuadControl" => |d| cdr::decode(d).map(|m| Message::QuadControl(Box::new(m))),
             "motion_capture_tracking_interfaces/msg/NamedPoseArray" => |d| cdr::decode(d).map(Message::NamedPoses),
             "visualization_msgs/msg/Marker" => |d| cdr::decode(d).map(|m| Message::Marker(Box::new(m))),
             _ => return None,

@@ -65,9 +65,9 @@ impl LogSource {
         Some(match (stream, &entry.message) {
             (Stream::PoseA, Message::Pose(p)) => Event::PoseA { stamp_ns: p.header.stamp_ns, pose: pose(&p.pose) },
             (Stream::PoseB, Message::Pose(p)) => Event::PoseB { stamp_ns: p.header.stamp_ns, pose: pose(&p.pose) },
-            (Stream::CatenarySetpoint, Message::CatenarySetpoint(m)) => Event::Setpoint { stamp_ns: m.header.stamp_ns, setpoint: Box::new(m.into()) },
-            (Stream::ControlA, Message::QuadControl(m)) => Event::ControlA { stamp_ns: m.header.stamp_ns, control: Box::new(m.into()) },
-            (Stream::ControlB, Message::QuadControl(m)) => Event::ControlB { stamp_ns: m.header.stamp_ns, control: Box::new(m.into()) },
+            (Stream::CatenarySetpoint, Message::CatenarySetpoint(m)) => Event::Setpoint { stamp_ns: m.header.stamp_ns, setpoint: Box::new(m.as_ref().into()) },
+            (Stream::ControlA, Message::QuadControl(m)) => Event::ControlA { stamp_ns: m.header.stamp_ns, control: Box::new(m.as_ref().into()) },
+            (Stream::ControlB, Message::QuadControl(m)) => Event::ControlB { stamp_ns: m.header.stamp_ns, control: Box::new(m.as_ref().into()) },
             (Stream::SimLowestPoint, Message::Point(m)) => Event::TruthLowestPoint { stamp_ns: m.header.stamp_ns, point: m.point.into() },
             (Stream::SimPoseA, Message::Pose(p)) => Event::TruthPositionA { stamp_ns: p.header.stamp_ns, position: p.pose.position.into() },
             (Stream::SimPoseB, Message::Pose(p)) => Event::TruthPositionB { stamp_ns: p.header.stamp_ns, position: p.pose.position.into() },

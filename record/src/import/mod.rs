@@ -148,12 +148,12 @@ fn copy_message(out: &mut LogWriter, topic: &str, m: &Message, t: u64) -> Result
     match m {
         Message::Pose(x) => write_msg(out, topic, x, t),
         Message::Point(x) => write_msg(out, topic, x, t),
-        Message::Transform(x) => write_msg(out, topic, x, t),
+        Message::Transform(x) => write_msg(out, topic, &**x, t),
         Message::Tf(x) => write_msg(out, topic, x, t),
-        Message::CatenarySetpoint(x) => write_msg(out, topic, x, t),
-        Message::QuadSetpoint(x) => write_msg(out, topic, x, t),
-        Message::CatenaryState(x) => write_msg(out, topic, x, t),
-        Message::QuadControl(x) => write_msg(out, topic, x, t),
+        Message::CatenarySetpoint(x) => write_msg(out, topic, &**x, t),
+        Message::QuadSetpoint(x) => write_msg(out, topic, &**x, t),
+        Message::CatenaryState(x) => write_msg(out, topic, &**x, t),
+        Message::QuadControl(x) => write_msg(out, topic, &**x, t),
         Message::NamedPoses(x) => write_msg(out, topic, x, t),
         Message::Marker(x) => write_msg(out, topic, &**x, t),
     }

@@ -97,7 +97,7 @@ impl Ros1Decoder {
         let decoded = match self.kind {
             Kind::Pose => decode_msg(&self.plan, &mut c).map(Message::Pose),
             Kind::Point => decode_msg(&self.plan, &mut c).map(Message::Point),
-            Kind::Transform => decode_msg(&self.plan, &mut c).map(Message::Transform),
+            Kind::Transform => decode_msg(&self.plan, &mut c).map(|m| Message::Transform(Box::new(m))),
             Kind::Tf => decode_msg(&self.plan, &mut c).map(Message::Tf),
         };
         let err = |what: String| RecordError::Ros1 { type_name: self.type_name.clone(), what };

@@ -58,7 +58,7 @@ pub fn step(i: u64) -> Vec<(&'static str, Message)> {
         (topics::TF, Message::Tf(tf)),
         (
             topics::CATENARY_SETPOINT,
-            Message::CatenarySetpoint(CatenarySetpoint {
+            Message::CatenarySetpoint(Box::new(CatenarySetpoint {
                 header: h("world"),
                 lowest_point: p3(i, 5.0),
                 velocity: v(i, 6.0),
@@ -69,17 +69,23 @@ pub fn step(i: u64) -> Vec<(&'static str, Message)> {
                 half_span: 0.4,
                 half_span_rate: 0.5,
                 half_span_accel: 0.6,
-            }),
+            })),
         ),
         (
             topics::SETPOINT_A,
-            Message::QuadSetpoint(QuadSetpoint { header: h("world"), position: p3(i, 8.0), velocity: v(i, 9.0), acceleration: v(i, 10.0), yaw: 0.7 }),
+            Message::QuadSetpoint(Box::new(QuadSetpoint { header: h("world"), position: p3(i, 8.0), velocity: v(i, 9.0), acceleration: v(i, 10.0), yaw: 0.7 })),
         ),
         (
             topics::SETPOINT_B,
-            Message::QuadSetpoint(QuadSetpoint { header: h("world"), position: p3(i, 11.0), velocity: v(i, 12.0), acceleration: v(i, 13.0), yaw: -0.7 }),
+            Message::QuadSetpoint(Box::new(QuadSetpoint {
+                header: h("world"),
+                position: p3(i, 11.0),
+                velocity: v(i, 12.0),
+                acceleration: v(i, 13.0),
+                yaw: -0.7,
+            })),
         ),
-        (topics::CATENARY_STATE, Message::CatenaryState(state.clone())),
+        (topics::CATENARY_STATE, Message::CatenaryState(Box::new(state.clone()))),
         (
             topics::CATENARY_MARKER,
             Message::Marker(Box::new(Marker::cable(h("world"), &state.curve.iter().map(|p| (*p).into()).collect::<Vec<catenary::Vec3>>()))),
@@ -88,28 +94,28 @@ pub fn step(i: u64) -> Vec<(&'static str, Message)> {
         (topics::LOWEST_POINT_DESIRED, Message::Point(PointStamped { header: h("world"), point: p3(i, 15.0) })),
         (
             topics::CONTROL_A,
-            Message::QuadControl(QuadControl {
+            Message::QuadControl(Box::new(QuadControl {
                 header: h("cf_a"),
                 force_desired: v(i, 16.0),
                 thrust: 0.35,
                 attitude_desired: q(i),
                 cable_compensation: v(i, 17.0),
-            }),
+            })),
         ),
         (
             topics::CONTROL_B,
-            Message::QuadControl(QuadControl {
+            Message::QuadControl(Box::new(QuadControl {
                 header: h("cf_b"),
                 force_desired: v(i, 18.0),
                 thrust: 0.36,
                 attitude_desired: q(i + 1),
                 cable_compensation: v(i, 19.0),
-            }),
+            })),
         ),
         (topics::SIM_LOWEST_POINT, Message::Point(PointStamped { header: h("world"), point: p3(i, 20.0) })),
         (topics::SIM_POSE_A, Message::Pose(pose(21.0))),
         (topics::SIM_POSE_B, Message::Pose(pose(22.0))),
-        (topics::SIM_CABLE, Message::CatenaryState(state)),
+        (topics::SIM_CABLE, Message::CatenaryState(Box::new(state))),
     ]
 }
 
@@ -123,12 +129,12 @@ pub fn log(rec: &record::Recorder, topic: &str, m: &Message, t: u64) -> record::
     match m {
         Message::Pose(x) => rec.log(topic, x, t),
         Message::Point(x) => rec.log(topic, x, t),
-        Message::Transform(x) => rec.log(topic, x, t),
+        Message::Transform(x) => rec.log(topic, &**x, t),
         Message::Tf(x) => rec.log(topic, x, t),
-        Message::CatenarySetpoint(x) => rec.log(topic, x, t),
-        Message::QuadSetpoint(x) => rec.log(topic, x, t),
-        Message::CatenaryState(x) => rec.log(topic, x, t),
-        Message::QuadControl(x) => rec.log(topic, x, t),
+        Message::CatenarySetpoint(x) => rec.log(topic, &**x, t),
+        Message::QuadSetpoint(x) => rec.log(topic, &**x, t),
+        Message::CatenaryState(x) => rec.log(topic, &**x, t),
+        Message::QuadControl(x) => rec.log(topic, &**x, t),
         Message::NamedPoses(x) => rec.log(topic, x, t),
         Message::Marker(x) => rec.log(topic, &**x, t),
     }
