@@ -62,11 +62,16 @@ pub fn pose_is_finite(p: &Pose) -> bool {
 /// The pose between `p0` (at `t0_ns`) and `p1` (at `t1_ns`) at `t_ns`:
 /// position linear, attitude by slerp (shortest arc). `t0_ns < t1_ns`.
 pub fn interpolate_pose(t0_ns: i64, p0: &Pose, t1_ns: i64, p1: &Pose, t_ns: i64) -> Pose {
-    let alpha = (t_ns - t0_ns) as f64 / (t1_ns - t0_ns) as f64;
-    let position = p0.position + (p1.position - p0.position) * alpha;
+    let (alpha, position) = interpolate_position(t0_ns, p0, t1_ns, p1, t_ns);
     // try_slerp is None only when both attitudes are the same to rounding.
     let orientation = p0.orientation.try_slerp(&p1.orientation, alpha, 1e-12).unwrap_or(p0.orientation);
     Pose { position, orientation: UnitQuaternion::new_normalize(orientation.into_inner()) }
+}
+
+/// [`interpolate_pose`]'s position, with its weight of `p1`.
+fn interpolate_position(t0_ns: i64, p0: &Pose, t1_ns: i64, p1: &Pose, t_ns: i64) -> (f64, Vec3) {
+    let alpha = (t_ns - t0_ns) as f64 / (t1_ns - t0_ns) as f64;
+    (alpha, p0.position + (p1.position - p0.position) * alpha)
 }
 
 /// Verdict on a stamp against those before it in the same stream.
@@ -201,6 +206,8 @@ pub struct Associator {
     finishing: bool,
     /// Noise meters of A's and B's pose streams, if measuring.
     noise: Option<Box<[NoiseMeter; 2]>>,
+    /// Whether B's attitude is slerped to A's stamps (else: B's at or before).
+    attitude: bool,
 }
 
 impl Associator {
@@ -217,7 +224,16 @@ impl Associator {
             side_out_of_order: 0,
             finishing: false,
             noise: None,
+            attitude: true,
         }
+    }
+
+    /// Whether to slerp B's attitude to A's stamps (the default). Without,
+    /// an interpolated B keeps the attitude of its sample at or before the
+    /// stamp, for a consumer that reads positions only ([`crate::Needs`]).
+    pub fn interpolating_attitude(mut self, yes: bool) -> Self {
+        self.attitude = yes;
+        self
     }
 
     /// Also measure the mocap noise of both pose streams over the last
@@ -364,7 +380,14 @@ impl Associator {
             return None;
         }
         let (t0, p0) = w[j - 1];
-        (t1 - t0 <= self.cfg.max_gap_ns).then(|| interpolate_pose(t0, &p0, t1, &p1, t))
+        if t1 - t0 > self.cfg.max_gap_ns {
+            return None;
+        }
+        Some(if self.attitude {
+            interpolate_pose(t0, &p0, t1, &p1, t)
+        } else {
+            Pose { position: interpolate_position(t0, &p0, t1, &p1, t).1, orientation: p0.orientation }
+        })
     }
 
     /// Move every sample and skip that is ready onto the end of `into`, in

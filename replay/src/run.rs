@@ -159,9 +159,13 @@ pub fn run<S: Sink + ?Sized>(
     let (recycle_tx, recycle_rx) = sync_channel::<Vec<Associated>>(BATCHES_IN_FLIGHT + 2);
     std::thread::scope(|scope| {
         let stop = &stop;
-        let association = cfg.association;
-        let measure_noise = cfg.step.uncertainty.measures_noise();
-        scope.spawn(move || read_and_associate(source, association, measure_noise, stop, &tx, &recycle_rx));
+        let reader = ReaderConfig {
+            association: cfg.association,
+            measure_noise: cfg.step.uncertainty.measures_noise(),
+            // The load estimator reads both attitudes, as do the sinks that say so.
+            attitude: sinks.needs().attitude || matches!(cfg.load, LoadSetting::Auto { .. }),
+        };
+        scope.spawn(move || read_and_associate(source, reader, stop, &tx, &recycle_rx));
         let result = consume(rx, &recycle_tx, cfg, sinks, progress, stop);
         // Dropping the receiver (inside `consume`) unblocks the reader.
         stop.store(true, Ordering::Relaxed);
@@ -169,18 +173,20 @@ pub fn run<S: Sink + ?Sized>(
     })
 }
 
-/// The reader stage: decode, associate (measuring the mocap noise if
-/// `measure_noise`), batch.
-fn read_and_associate(
-    source: &mut (dyn Source + Send),
+/// How the reader stage associates.
+#[derive(Clone, Copy)]
+struct ReaderConfig {
     association: AssociationConfig,
+    /// Measure the mocap noise of both pose streams.
     measure_noise: bool,
-    stop: &AtomicBool,
-    tx: &SyncSender<Msg>,
-    recycled: &Receiver<Vec<Associated>>,
-) {
-    let mut asc = Associator::new(association);
-    if measure_noise {
+    /// Slerp B's attitude to A's stamps ([`Needs::attitude`]).
+    attitude: bool,
+}
+
+/// The reader stage: decode, associate, batch.
+fn read_and_associate(source: &mut (dyn Source + Send), cfg: ReaderConfig, stop: &AtomicBool, tx: &SyncSender<Msg>, recycled: &Receiver<Vec<Associated>>) {
+    let mut asc = Associator::new(cfg.association).interpolating_attitude(cfg.attitude);
+    if cfg.measure_noise {
         asc = asc.with_noise_meters(crate::noise::DEFAULT_WINDOW);
     }
     // The associator releases straight into the batch it hands on.

@@ -31,17 +31,23 @@ pub struct Needs {
     /// The mapped quadrotor setpoints and the re-run controller's outputs
     /// (`setpoint_a/b`, `control_a/b`), with the velocity filter they take.
     pub control: bool,
+    /// B's attitude at A's stamp (`sample.pose_b.orientation`), by slerp
+    /// between the two B samples around it. Unread, it is that of the B
+    /// sample at or before the stamp (no slerp: an `acos` and two `sin`s per
+    /// sample). The estimate reads positions only; the controller reads
+    /// thrust, not attitude, so `control` does not imply it.
+    pub attitude: bool,
 }
 
 impl Needs {
     /// Every part of the frame.
-    pub const ALL: Needs = Needs { control: true };
+    pub const ALL: Needs = Needs { control: true, attitude: true };
     /// What every frame has, and nothing more.
-    pub const ESTIMATE: Needs = Needs { control: false };
+    pub const ESTIMATE: Needs = Needs { control: false, attitude: false };
 
     /// What either of two sinks reads.
     pub fn or(self, other: Needs) -> Needs {
-        Needs { control: self.control || other.control }
+        Needs { control: self.control || other.control, attitude: self.attitude || other.attitude }
     }
 }
 

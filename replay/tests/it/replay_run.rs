@@ -385,3 +385,38 @@ fn sinks_that_read_no_controller_get_the_same_frames_and_skips_without_it() {
     assert_eq!(a.frames, full.frames);
     assert_eq!(b.frames, full.frames);
 }
+
+#[test]
+fn sinks_that_read_no_attitude_get_b_unslerped_and_otherwise_the_same_frames() {
+    // B a third of a period after A, turning about z by 0.01 rad a sample.
+    let yaw_b = |k: i64| 0.01 * k as f64;
+    let (a, b) = map_setpoint(&CABLE, &datasets::builtin("hover").unwrap().setpoint(0.0)).unwrap();
+    let mut events = Vec::new();
+    for k in 0..2000 {
+        events.push(Event::PoseA { stamp_ns: k * PERIOD_NS, pose: pose(a.position) });
+        let orientation = UnitQuaternion::from_axis_angle(&Vec3::z_axis(), yaw_b(k));
+        events.push(Event::PoseB { stamp_ns: k * PERIOD_NS + PERIOD_NS / 3, pose: Pose { position: b.position, orientation } });
+    }
+    let replay = |needs| {
+        let mut sink = Collect::reading(needs);
+        let summary = run(&mut IterSource::new(events.clone().into_iter(), None), &config(), &mut sink, &mut |_, _| CONTINUE).unwrap();
+        (summary, sink)
+    };
+    let (full_summary, full) = replay(replay::Needs { attitude: true, ..replay::Needs::ESTIMATE });
+    let (lean_summary, lean) = replay(replay::Needs::ESTIMATE);
+    assert_eq!(full_summary, lean_summary);
+    assert_eq!(full.skips, lean.skips);
+    assert!(full.frames.len() > 1900, "{}", full.frames.len());
+    assert_eq!(full.frames.len(), lean.frames.len());
+    for (f, l) in full.frames.iter().zip(&lean.frames) {
+        // A at k periods: B's samples around it are k − 1 and k, about 2/3 of the way.
+        let k = f.sample.stamp_ns / PERIOD_NS;
+        let alpha = (PERIOD_NS - PERIOD_NS / 3) as f64 / PERIOD_NS as f64;
+        let off = |p: &Pose, yaw: f64| p.orientation.angle_to(&UnitQuaternion::from_axis_angle(&Vec3::z_axis(), yaw));
+        assert!(off(&f.sample.pose_b, yaw_b(k - 1) + 0.01 * alpha) < 1e-12, "slerped at sample {k}");
+        assert!(off(&l.sample.pose_b, yaw_b(k - 1)) < 1e-12, "the B sample before, at sample {k}");
+        let mut unslerped = f.clone();
+        unslerped.sample.pose_b.orientation = l.sample.pose_b.orientation;
+        assert_eq!(unslerped, *l, "only B's attitude differs");
+    }
+}
