@@ -102,9 +102,8 @@ impl Catenary {
         }
         let l = self.length;
         let delta = b - a;
-        let d = delta.x.hypot(delta.y);
         let h = delta.z;
-        let chord = d.hypot(h);
+        let (d, chord) = span_and_chord(&delta);
         if chord >= l {
             return Err(CatenaryError::Taut { distance: chord, length: l });
         }
@@ -238,5 +237,22 @@ impl Shape {
     /// Tension magnitude at A and at B, newtons (the norms of the end forces).
     pub fn tension(&self) -> (f64, f64) {
         (self.force_a.norm(), self.force_b.norm())
+    }
+}
+
+/// The horizontal distance and the chord of `delta` = B − A, metres: roots
+/// of sums of squares (accurate to about 1 ulp, as `hypot`), and `hypot`'s
+/// (a libm call, 3 % of a replay's time) only where the squares would
+/// overflow or underflow.
+#[inline]
+fn span_and_chord(delta: &Vec3) -> (f64, f64) {
+    const SAFE: std::ops::Range<f64> = 1e-300..1e300;
+    let d2 = delta.x * delta.x + delta.y * delta.y;
+    let c2 = d2 + delta.z * delta.z;
+    if SAFE.contains(&d2) && SAFE.contains(&c2) {
+        (d2.sqrt(), c2.sqrt())
+    } else {
+        let d = delta.x.hypot(delta.y);
+        (d, d.hypot(delta.z))
     }
 }
