@@ -110,7 +110,8 @@ pub fn pose(p: &msg::Pose) -> Pose {
     let q = Quaternion::new(p.orientation.w, p.orientation.x, p.orientation.y, p.orientation.z);
     let n = q.norm();
     let orientation = if n.is_finite() && n > 0.0 {
-        UnitQuaternion::from_quaternion(q)
+        // `from_quaternion`'s very division, without taking the norm again.
+        UnitQuaternion::new_unchecked(Quaternion::from(q.coords.unscale(n)))
     } else {
         UnitQuaternion::new_unchecked(Quaternion::new(f64::NAN, f64::NAN, f64::NAN, f64::NAN))
     };
