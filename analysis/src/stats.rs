@@ -430,6 +430,17 @@ impl Sink for StatsSink {
         Needs::ESTIMATE
     }
 
+    /// Room for the expected frames' values and a quarter more (an
+    /// extrapolation a little short would otherwise double every series at
+    /// the end), up to [`MAX_RESERVED_FRAMES`].
+    fn expect_frames(&mut self, frames: u64) {
+        let frames = usize::try_from(frames.saturating_add(frames / 4)).unwrap_or(usize::MAX).min(MAX_RESERVED_FRAMES);
+        for store in &mut self.values {
+            reserve_for(store, frames);
+        }
+        self.uncertainty.expect_frames(frames);
+    }
+
     fn push(&mut self, frame: &Frame) -> Result<Flow, SinkError> {
         if self.accept(frame.t, &frame.errors) {
             self.uncertainty.push(frame, self.trust_threshold_m);
@@ -446,6 +457,16 @@ impl Sink for StatsSink {
         }
         Ok(CONTINUE)
     }
+}
+
+/// The most frames a [`Sink::expect_frames`] hint reserves room for: 19
+/// hours at 120 Hz (a hint is only a hint; past it, the values grow).
+pub const MAX_RESERVED_FRAMES: usize = 1 << 23;
+
+/// Room in `store` for `frames` values in all, if the allocator has it.
+pub(crate) fn reserve_for(store: &mut Vec<f64>, frames: usize) {
+    // A hint the allocator cannot meet is ignored: the values still grow.
+    let _ = store.try_reserve(frames.saturating_sub(store.len()));
 }
 
 /// Σ f(x) by pairwise summation, numpy's scheme: blocks of up to 128 values

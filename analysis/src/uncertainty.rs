@@ -131,6 +131,13 @@ pub(crate) struct UncertaintyAccumulator {
 }
 
 impl UncertaintyAccumulator {
+    /// Room for the predicted σ of `frames` frames (the truth is rarer).
+    pub(crate) fn expect_frames(&mut self, frames: usize) {
+        for store in &mut self.std {
+            crate::stats::reserve_for(store, frames);
+        }
+    }
+
     /// Take in a frame that entered the statistics.
     pub(crate) fn push(&mut self, frame: &Frame, trust_threshold_m: f64) {
         let u = &frame.uncertainty;

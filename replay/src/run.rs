@@ -255,6 +255,7 @@ fn consume<S: Sink + ?Sized>(
         spare: Vec::new(),
     };
     let mut last_progress = (0, None);
+    let mut first_batch = true;
     for msg in rx.iter() {
         match msg {
             Msg::Failed(e) => {
@@ -265,6 +266,12 @@ fn consume<S: Sink + ?Sized>(
             Msg::Batch { items, t0_ns, more, done, total } => {
                 if state.summary.t0_ns.is_none() {
                     state.summary.t0_ns = t0_ns;
+                }
+                if std::mem::take(&mut first_batch)
+                    && let Some(frames) = frames_expected(items.len(), done, total)
+                {
+                    tracing::debug!("about {frames} frames expected");
+                    sinks.expect_frames(frames);
                 }
                 last_progress = (done, total);
                 if state.summary.stop == Some(Stop::Sink) {
@@ -302,6 +309,14 @@ fn consume<S: Sink + ?Sized>(
     }
     // The reader ended without its final message: it panicked.
     Err(SourceError::msg("the log reader stopped unexpectedly").into())
+}
+
+/// The frames a run will hand out, extrapolated from its first batch:
+/// `items` samples and skips from `done` of the source's `total` (say,
+/// messages). `None` when the source cannot tell.
+fn frames_expected(items: usize, done: u64, total: Option<u64>) -> Option<u64> {
+    let total = total.filter(|_| done > 0)?;
+    u64::try_from(items as u128 * u128::from(total) / u128::from(done)).ok()
 }
 
 /// What the sequential preparation gives each sample of a batch: its flight

@@ -61,6 +61,18 @@ pub trait Sink {
         Needs::ALL
     }
 
+    /// A hint, given at most once and before the first frame, when the
+    /// source can tell: about how many frames the run will hand out
+    /// (extrapolated from how far into the source its first batch reached).
+    /// A sink that keeps a value per frame may reserve room for them: a
+    /// 1-hour flight keeps 432,000 per series, and growing them by doubling
+    /// copies them and faults their pages in twice. The hint may be off
+    /// either way, or absurd (it rests on a file's own message count), so
+    /// reserve with a cap and `try_reserve`.
+    fn expect_frames(&mut self, frames: u64) {
+        let _ = frames;
+    }
+
     /// Called once per frame, in stamp order. `Ok(Break)` stops the run
     /// after this frame: no more frames, then [`Sink::finish`] for all.
     fn push(&mut self, frame: &Frame) -> Result<Flow, SinkError>;
@@ -90,6 +102,10 @@ macro_rules! forward_sink {
                 let $this = self;
                 $inner.needs()
             }
+            fn expect_frames(&mut self, frames: u64) {
+                let $this = self;
+                $inner.expect_frames(frames)
+            }
             fn push(&mut self, frame: &Frame) -> Result<Flow, SinkError> {
                 let $this = self;
                 $inner.push(frame)
@@ -113,6 +129,11 @@ forward_sink!([S: Sink + ?Sized] Box<S>, |s| (**s));
 impl<S: Sink> Sink for Option<S> {
     fn needs(&self) -> Needs {
         self.as_ref().map_or(Needs::ESTIMATE, S::needs)
+    }
+    fn expect_frames(&mut self, frames: u64) {
+        if let Some(s) = self.as_mut() {
+            s.expect_frames(frames);
+        }
     }
     fn push(&mut self, frame: &Frame) -> Result<Flow, SinkError> {
         self.as_mut().map_or(Ok(CONTINUE), |s| s.push(frame))
@@ -141,6 +162,9 @@ impl<S: Sink> Sink for [S] {
     fn needs(&self) -> Needs {
         self.iter().fold(Needs::ESTIMATE, |n, s| n.or(s.needs()))
     }
+    fn expect_frames(&mut self, frames: u64) {
+        self.iter_mut().for_each(|s| s.expect_frames(frames));
+    }
     fn push(&mut self, frame: &Frame) -> Result<Flow, SinkError> {
         fan_out(self.iter_mut(), |s| s.push(frame))
     }
@@ -161,6 +185,9 @@ macro_rules! tuple_sink {
         impl<$($s: Sink),+> Sink for ($($s,)+) {
             fn needs(&self) -> Needs {
                 Needs::ESTIMATE $( .or(self.$i.needs()) )+
+            }
+            fn expect_frames(&mut self, frames: u64) {
+                $( self.$i.expect_frames(frames); )+
             }
             fn push(&mut self, frame: &Frame) -> Result<Flow, SinkError> {
                 let mut flow = CONTINUE;

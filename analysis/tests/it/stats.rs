@@ -21,6 +21,22 @@ fn close(a: f64, b: f64) -> bool {
 }
 
 #[test]
+fn a_frame_count_hint_changes_nothing_even_when_absurd() {
+    let errors = common::errors_from(&(0..5000).map(|k| (k as f64 * 0.37).sin()).collect::<Vec<_>>());
+    let want = sink_of(&errors).summary().unwrap();
+    // Short of the frames, far beyond them, and more than any memory holds
+    // (a file's own count: capped, never an abort).
+    for hint in [10, 5000, 1 << 40, u64::MAX] {
+        let mut s = StatsSink::new(Window::all());
+        s.expect_frames(hint);
+        for (i, e) in errors.iter().enumerate() {
+            s.push_errors(i as f64 * 0.01, e);
+        }
+        assert_eq!(s.summary().unwrap(), want, "hint {hint}");
+    }
+}
+
+#[test]
 fn even_count_hand_checked() {
     // x = 1, 2, 3, 4: μ 2.5, σ² = (2.25 + 0.25 + 0.25 + 2.25)/4 = 1.25,
     // median (2 + 3)/2, RMSE √(30/4), p95 |e| at h = 0.95·3 = 2.85 → 3 + 0.85·1.

@@ -71,6 +71,37 @@ impl Sink for Log {
     }
 }
 
+/// Records the frame-count hints it is given, and the frames.
+#[derive(Default)]
+struct Hinted {
+    hints: Vec<u64>,
+    frames: u64,
+}
+
+impl Sink for Hinted {
+    fn expect_frames(&mut self, frames: u64) {
+        self.hints.push(frames);
+    }
+    fn push(&mut self, _: &Frame) -> Result<Flow, SinkError> {
+        self.frames += 1;
+        Ok(CONTINUE)
+    }
+}
+
+#[test]
+fn sinks_are_told_once_about_how_many_frames_come_when_the_source_knows() {
+    let events = hover_events(20_000, None);
+    let total = events.len() as u64;
+    let (mut known, mut unknown) = (Hinted::default(), Hinted::default());
+    run(&mut IterSource::new(events.clone().into_iter(), Some(total)), &config(), &mut (&mut known, None::<Hinted>), &mut |_, _| CONTINUE).unwrap();
+    run(&mut IterSource::new(events.into_iter(), None), &config(), &mut unknown, &mut |_, _| CONTINUE).unwrap();
+    assert_eq!(known.frames, 20_000);
+    // Extrapolated from the first batch, which is 2 × BATCH_ITEMS events in.
+    assert_eq!(known.hints.len(), 1, "{:?}", known.hints);
+    assert!((19_000..=21_000).contains(&known.hints[0]), "{:?}", known.hints);
+    assert!(unknown.hints.is_empty(), "{:?}", unknown.hints);
+}
+
 #[test]
 fn a_taut_span_is_flagged_counted_and_reported_in_stream_order() {
     let events = hover_events(5000, Some(2500));
