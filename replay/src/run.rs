@@ -109,11 +109,13 @@ impl RunSummary {
 }
 
 /// Samples and skips per batch handed from the reader to the step. Small
-/// enough that the batches in flight stay in the caches: a frame is 1.5 kB,
-/// so two batches of stepped frames are 1.6 MB (at 2,048 they were 6 MB,
-/// past this machine's 8 MB L3 with the rest; 512 took 4–6 % off the
-/// lab bench's wall and CPU time, see docs/PERFORMANCE.md).
-pub const BATCH_ITEMS: usize = 512;
+/// enough that the batches in flight stay in the caches (a frame is 1.5 kB,
+/// so two batches of stepped frames are 3 MB), large enough that the hand-
+/// offs between the threads (a channel, the pool's wake-ups) stay few. On
+/// the lab bench 512 was 4–6 % faster than 2,048, then, once the reader
+/// had less to do, 1,024 and 2,048 both 4–5 % faster than 512 (see
+/// docs/PERFORMANCE.md).
+pub const BATCH_ITEMS: usize = 1024;
 /// The fewest items the step hands to the thread pool at once; a smaller
 /// batch (a live source's) is stepped on the calling thread.
 const PARALLEL_MIN: usize = 64;
