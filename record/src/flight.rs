@@ -114,13 +114,16 @@ impl Decoder {
         Self::for_channel_with(ch, true)
     }
 
-    /// [`Decoder::for_channel`]; without `frame_ids`, a CDR pose's frame id
-    /// is left empty.
+    /// [`Decoder::for_channel`]; without `frame_ids`, a pose's frame id is
+    /// left empty.
     fn for_channel_with(ch: &ChannelInfo, frame_ids: bool) -> Option<Result<Decoder>> {
         let cdr = if frame_ids { Message::decoder } else { Message::decoder_without_frame_ids };
         match ch.message_encoding.as_str() {
             "cdr" => cdr(&ch.schema_name).map(|d| Ok(Decoder::Cdr(d))),
-            "ros1" => Ros1Decoder::for_channel(ch).map(|d| d.map(|d| Decoder::Ros1(Arc::new(d)))).transpose(),
+            "ros1" => {
+                let keep = |d: Ros1Decoder| if frame_ids { d } else { d.without_frame_ids() };
+                Ros1Decoder::for_channel(ch).map(|d| d.map(|d| Decoder::Ros1(Arc::new(keep(d))))).transpose()
+            }
             _ => None,
         }
     }
@@ -209,10 +212,10 @@ impl FlightReader {
         self
     }
 
-    /// Leave the frame id of every ROS 2 `PoseStamped` empty (it is still
-    /// checked, so the same payloads decode or fail). For a consumer that
-    /// places poses by their topic, as the replay does: it saves an
-    /// allocation per pose.
+    /// Leave the frame id of every `PoseStamped` empty: a ROS 2 one is still
+    /// checked, so the same payloads decode or fail; a ROS 1 one in the
+    /// standard layout is any bytes. For a consumer that places poses by
+    /// their topic, as the replay does: it saves an allocation per pose.
     pub fn without_frame_ids(mut self) -> Self {
         self.frame_ids = false;
         self

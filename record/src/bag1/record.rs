@@ -32,6 +32,8 @@ const PLAUSIBLE_HEADER: usize = 1 << 16;
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Fields<'a> {
     bytes: &'a [u8],
+    /// The `op` field's value, found by the parse (every record is asked).
+    op: Option<&'a [u8]>,
 }
 
 fn take_u32(b: &[u8]) -> Option<(u32, &[u8])> {
@@ -56,22 +58,29 @@ fn split_field(b: &[u8]) -> Result<(Field<'_>, &[u8]), String> {
 impl<'a> Fields<'a> {
     /// Parse `b` as fields; every byte must belong to one.
     pub fn parse(bytes: &'a [u8]) -> Result<Fields<'a>, String> {
-        let mut b = bytes;
+        let (mut b, mut op) = (bytes, None);
         while !b.is_empty() {
-            b = split_field(b)?.1;
-        }
-        Ok(Fields { bytes })
-    }
-
-    fn get_bytes(&self, name: &[u8]) -> Option<&'a [u8]> {
-        let mut b = self.bytes;
-        while let Ok(((n, v), rest)) = split_field(b) {
-            if n == name {
-                return Some(v);
+            let ((name, value), rest) = split_field(b)?;
+            if name == b"op" && op.is_none() {
+                op = Some(value);
             }
             b = rest;
         }
-        None
+        Ok(Fields { bytes, op })
+    }
+
+    /// Every field, in order.
+    fn iter(&self) -> impl Iterator<Item = Field<'a>> {
+        let mut b = self.bytes;
+        std::iter::from_fn(move || {
+            let (field, rest) = split_field(b).ok()?;
+            b = rest;
+            Some(field)
+        })
+    }
+
+    fn get_bytes(&self, name: &[u8]) -> Option<&'a [u8]> {
+        self.iter().find(|(n, _)| *n == name).map(|(_, v)| v)
     }
 
     pub fn get(&self, name: &str) -> Option<&'a [u8]> {
@@ -79,8 +88,7 @@ impl<'a> Fields<'a> {
     }
 
     fn fixed<const N: usize>(&self, name: &str) -> Result<[u8; N], String> {
-        let v = self.get(name).ok_or_else(|| format!("no {name} field"))?;
-        v.try_into().map_err(|_| format!("field {name} has {} bytes, expected {N}", v.len()))
+        fixed(name, self.get(name))
     }
 
     pub fn u32(&self, name: &str) -> Result<u32, String> {
@@ -91,22 +99,27 @@ impl<'a> Fields<'a> {
         self.fixed::<8>(name).map(u64::from_le_bytes)
     }
 
-    /// A ROS time field (u32 sec, u32 nsec) as nanoseconds.
-    pub fn time(&self, name: &str) -> Result<u64, String> {
-        let b = self.fixed::<8>(name)?;
-        let sec = u32::from_le_bytes([b[0], b[1], b[2], b[3]]);
-        let nsec = u32::from_le_bytes([b[4], b[5], b[6], b[7]]);
-        Ok(u64::from(sec) * 1_000_000_000 + u64::from(nsec))
-    }
-
     pub fn string(&self, name: &str) -> Result<String, String> {
         let v = self.get(name).ok_or_else(|| format!("no {name} field"))?;
         Ok(String::from_utf8_lossy(v).into_owned())
     }
 
     pub fn op(&self) -> Result<u8, String> {
-        self.fixed::<1>("op").map(|b| b[0])
+        fixed::<1>("op", self.op).map(|b| b[0])
     }
+}
+
+/// The value of the field `name`, if found, as `N` bytes.
+fn fixed<const N: usize>(name: &str, value: Option<&[u8]>) -> Result<[u8; N], String> {
+    let v = value.ok_or_else(|| format!("no {name} field"))?;
+    v.try_into().map_err(|_| format!("field {name} has {} bytes, expected {N}", v.len()))
+}
+
+/// A ROS time (u32 sec, u32 nsec) as nanoseconds.
+fn ros_time_ns(b: [u8; 8]) -> u64 {
+    let sec = u32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+    let nsec = u32::from_le_bytes([b[4], b[5], b[6], b[7]]);
+    u64::from(sec) * 1_000_000_000 + u64::from(nsec)
 }
 
 /// One record. `len` is its whole length in the bytes parsed (for a cut
@@ -185,7 +198,20 @@ pub(crate) fn chunk_header<'a>(f: &Fields<'a>) -> Result<ChunkHeader<'a>, String
 
 /// A message data record's connection id and record time (ns).
 pub(crate) fn message_header(f: &Fields) -> Result<(u32, u64), String> {
-    Ok((f.u32("conn")?, f.time("time")?))
+    // One walk for both (the first of each name, as `Fields::get`): every
+    // message of a bag is asked.
+    let (mut conn, mut time) = (None, None);
+    for (name, value) in f.iter() {
+        match name {
+            b"conn" if conn.is_none() => conn = Some(value),
+            b"time" if time.is_none() => time = Some(value),
+            _ => continue,
+        }
+        if conn.is_some() && time.is_some() {
+            break;
+        }
+    }
+    Ok((fixed::<4>("conn", conn).map(u32::from_le_bytes)?, fixed::<8>("time", time).map(ros_time_ns)?))
 }
 
 /// A connection record (op 0x07): its id and the channel it defines. The

@@ -7,14 +7,15 @@
 use crate::flight::Message;
 use crate::msg::{Header, Point, Pose, PoseStamped, Quaternion};
 
-/// The pose of `data` in the standard layout, using every byte; `None` if it is not one.
-pub(super) fn pose_at_offsets(data: &[u8]) -> Option<PoseStamped> {
+/// The pose of `data` in the standard layout, using every byte; `None` if
+/// it is not one. Without `frame_id` the frame id is left empty.
+pub(super) fn pose_at_offsets(data: &[u8], frame_id: bool) -> Option<PoseStamped> {
     let word = |at: usize| data.get(at..at + 4).and_then(|b| b.try_into().ok()).map(u32::from_le_bytes);
     let (sec, nsec, len) = (word(4)?, word(8)?, word(12)? as usize);
     if nsec >= 1_000_000_000 || data.len() != 16 + len.checked_add(56)? {
         return None;
     }
-    let frame_id = String::from_utf8_lossy(&data[16..16 + len]).into_owned();
+    let frame_id = if frame_id { String::from_utf8_lossy(&data[16..16 + len]).into_owned() } else { String::new() };
     let doubles = &data[16 + len..];
     let v: [f64; 7] = std::array::from_fn(|k| f64::from_le_bytes(doubles[8 * k..8 * k + 8].try_into().expect("8 bytes")));
     let header = Header { stamp_ns: i64::from(sec) * 1_000_000_000 + i64::from(nsec), frame_id };
@@ -44,6 +45,6 @@ fn probe() -> (Vec<u8>, PoseStamped) {
 /// to the probe's message, as [`pose_at_offsets`] does.
 pub(super) fn is_standard_pose(decode_by_plan: impl Fn(&[u8]) -> crate::Result<Message>) -> bool {
     let (bytes, want) = probe();
-    let fast = pose_at_offsets(&bytes);
+    let fast = pose_at_offsets(&bytes, true);
     matches!(decode_by_plan(&bytes), Ok(Message::Pose(p)) if p == want) && fast.as_ref() == Some(&want)
 }

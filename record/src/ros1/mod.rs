@@ -38,6 +38,8 @@ pub struct Ros1Decoder {
     /// `geometry_msgs/Pose` do (checked by the plan itself, see
     /// [`fast::is_standard_pose`]): it is read at its offsets.
     standard_pose: bool,
+    /// Whether a standard pose keeps its frame id ([`Ros1Decoder::without_frame_ids`]).
+    frame_ids: bool,
 }
 
 impl Ros1Decoder {
@@ -61,7 +63,7 @@ impl Ros1Decoder {
             Kind::Tf => TfMessage::WANT,
         };
         let plan = compile(&def, want).map_err(err)?;
-        let mut decoder = Ros1Decoder { type_name: type_name.to_string(), kind, plan, standard_pose: false };
+        let mut decoder = Ros1Decoder { type_name: type_name.to_string(), kind, plan, standard_pose: false, frame_ids: true };
         decoder.standard_pose = kind == Kind::Pose && fast::is_standard_pose(|d| decoder.decode_by_plan(d));
         Ok(Some(decoder))
     }
@@ -76,6 +78,14 @@ impl Ros1Decoder {
         Self::new(&channel.schema_name, &String::from_utf8_lossy(&channel.schema_data))
     }
 
+    /// Leave a standard pose's frame id empty (any bytes are a ROS 1
+    /// string, so nothing is lost but the copy): for a consumer that places
+    /// poses by their topic, as the replay does ([`crate::FlightReader::without_frame_ids`]).
+    pub fn without_frame_ids(mut self) -> Self {
+        self.frame_ids = false;
+        self
+    }
+
     /// The ROS 1 type decoded.
     pub fn type_name(&self) -> &str {
         &self.type_name
@@ -84,7 +94,7 @@ impl Ros1Decoder {
     /// Decode one serialized message; it must use every byte.
     pub fn decode(&self, data: &[u8]) -> Result<Message> {
         if self.standard_pose
-            && let Some(p) = fast::pose_at_offsets(data)
+            && let Some(p) = fast::pose_at_offsets(data, self.frame_ids)
         {
             return Ok(Message::Pose(p));
         }

@@ -67,6 +67,17 @@ fn a_pose_stamped_decodes_exactly_and_the_header_seq_is_dropped() {
 }
 
 #[test]
+fn without_frame_ids_a_pose_is_the_same_but_for_its_empty_frame_id() {
+    let data = W::default().header(42, 1_700_000_123, 456_789, "world").f64s(&[1.5, -2.25, 1e-300, 0.0, -0.0, f64::MIN_POSITIVE, 1.0]).0;
+    let d = pose_decoder(&pose_stamped_def("Point position\nQuaternion orientation\n")).without_frame_ids();
+    let Message::Pose(mut want) = expected_pose() else { panic!() };
+    want.header.frame_id.clear();
+    assert_eq!(d.decode(&data).unwrap(), Message::Pose(want));
+    // Cut, it is still an error.
+    assert!(d.decode(&data[..data.len() - 1]).is_err());
+}
+
+#[test]
 fn the_definition_drives_the_layout_not_fixed_offsets() {
     // Orientation first, and an unused array and string between them.
     let def = pose_stamped_def("Quaternion orientation\nfloat32[] extra\nstring note\nuint8[3] rgb\nPoint position\n");
