@@ -283,9 +283,30 @@ impl FlightReader {
     /// The next entry, showing `observe` every raw message read on the way
     /// (its channel and log time), decoded or not: `info` counts topics so.
     pub fn next_with(&mut self, observe: &mut dyn FnMut(&ChannelInfo, u64)) -> Option<Entry> {
+        Some(match self.next_found(observe)? {
+            Found::Made(entry) => entry,
+            Found::Decoded { plan, log_time_ns, message } => {
+                let (_, topic, stream, _) = &self.channels[plan];
+                Entry { topic: Arc::clone(topic), stream: *stream, log_time_ns, message }
+            }
+        })
+    }
+
+    /// The next entry without its topic: for a consumer that reads streams
+    /// only, as the replay does. The same entries as [`Iterator::next`], and
+    /// no reference count touched for a message on the way (two atomic
+    /// operations a message, on the replay's reader thread).
+    pub fn next_on_stream(&mut self) -> Option<StreamEntry> {
+        Some(match self.next_found(&mut |_, _| {})? {
+            Found::Made(e) => StreamEntry { stream: e.stream, log_time_ns: e.log_time_ns, message: e.message },
+            Found::Decoded { plan, log_time_ns, message } => StreamEntry { stream: self.channels[plan].2, log_time_ns, message },
+        })
+    }
+
+    fn next_found(&mut self, observe: &mut dyn FnMut(&ChannelInfo, u64)) -> Option<Found> {
         loop {
             if let Some(e) = self.pending.pop_front() {
-                return Some(e);
+                return Some(Found::Made(e));
             }
             if self.bodies.as_ref().is_some_and(BodyResolver::failed) {
                 return None;
@@ -308,13 +329,14 @@ impl FlightReader {
                     plan(ch, channels, &planning, wrong_type_noted, notes)
                 }
             };
-            let (_, topic, stream, decoder) = &self.channels[i];
+            let (_, _, stream, decoder) = &self.channels[i];
             let decoded = decoder.as_ref().map(|d| d.decode(raw.data));
-            let (topic, stream, log_time_ns) = (topic.clone(), *stream, raw.log_time);
+            let (stream, log_time_ns) = (*stream, raw.log_time);
             for text in self.notes.drain(..) {
                 self.raw.damage_mut().note(text);
             }
             let Some(decoded) = decoded else { continue };
+            let topic = &self.channels[i].1;
             match decoded {
                 Err(e) => {
                     let d = self.raw.damage_mut();
@@ -323,15 +345,32 @@ impl FlightReader {
                 }
                 Ok(message) => {
                     if let Some(bodies) = self.bodies.as_mut() {
-                        bodies.push(&topic, log_time_ns, &message, &mut self.pending);
+                        bodies.push(topic, log_time_ns, &message, &mut self.pending);
                     }
                     if stream.is_some() || self.all_topics {
-                        return Some(Entry { topic, stream, log_time_ns, message });
+                        return Some(Found::Decoded { plan: i, log_time_ns, message });
                     }
                 }
             }
         }
     }
+}
+
+/// What the reader found next: an entry made on the way (a body's pose
+/// from `/tf` or NamedPoseArray), or a message decoded on the channel of
+/// plan `plan` (an index into the plans).
+enum Found {
+    Made(Entry),
+    Decoded { plan: usize, log_time_ns: u64, message: Message },
+}
+
+/// An [`Entry`] without its topic ([`FlightReader::next_on_stream`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StreamEntry {
+    pub stream: Option<Stream>,
+    /// MCAP log time (record time), ns.
+    pub log_time_ns: u64,
+    pub message: Message,
 }
 
 /// What decides a channel's plan.

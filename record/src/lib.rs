@@ -61,7 +61,7 @@ pub mod writer;
 
 pub use container::{Format, RawReader, detect};
 pub use error::{RecordError, Result};
-pub use flight::{Decoder, Entry, FlightReader, Message};
+pub use flight::{Decoder, Entry, FlightReader, Message, StreamEntry};
 pub use gaps::MocapGaps;
 pub use import::{ImportReport, PoseSources, import};
 pub use info::{Dropouts, LogInfo, TopicInfo, info};

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use catenary::Vec3;
 use nalgebra::{Quaternion, UnitQuaternion};
-use record::{Entry, FlightInput, FlightReader, Message, Params, RawReader, Stream, TopicMap, msg};
+use record::{FlightInput, FlightReader, Message, Params, RawReader, Stream, StreamEntry, TopicMap, msg};
 
 use crate::Pose;
 use crate::SourceError;
@@ -29,7 +29,7 @@ pub struct LogSource {
     ended: bool,
     /// The first entry, read at open so that the metadata record before it
     /// (the flight parameters) has been seen.
-    peeked: Option<Entry>,
+    peeked: Option<StreamEntry>,
 }
 
 impl LogSource {
@@ -45,7 +45,7 @@ impl LogSource {
         // Streams the replay does not read stay undecoded, and poses keep no
         // frame id (the replay places them by their stream).
         let mut reader = reader.only_streams(&REPLAY_STREAMS).without_frame_ids();
-        let peeked = reader.next();
+        let peeked = reader.next_on_stream();
         Ok(LogSource { reader, path: path.to_path_buf(), map, read: 0, poses_a: 0, poses_b: 0, ended: false, peeked })
     }
 
@@ -60,7 +60,7 @@ impl LogSource {
         self.reader.damage()
     }
 
-    fn event(entry: &Entry) -> Option<Event> {
+    fn event(entry: &StreamEntry) -> Option<Event> {
         let stream = entry.stream?;
         Some(match (stream, &entry.message) {
             (Stream::PoseA, Message::Pose(p)) => Event::PoseA { stamp_ns: p.header.stamp_ns, pose: pose(&p.pose) },
@@ -123,7 +123,7 @@ impl Source for LogSource {
         if self.ended {
             return None;
         }
-        while let Some(entry) = self.peeked.take().or_else(|| self.reader.next()) {
+        while let Some(entry) = self.peeked.take().or_else(|| self.reader.next_on_stream()) {
             self.read += 1;
             if !entry.stream.is_some_and(|s| REPLAY_STREAMS.contains(&s)) {
                 continue;

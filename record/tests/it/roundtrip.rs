@@ -50,6 +50,22 @@ fn default_map_yields_only_mapped_streams_and_skips_unmapped_topics() {
     assert_eq!(n as u64, 10 * (common::step(0).len() - marker) as u64);
 }
 
+#[test]
+fn entries_on_stream_are_the_entries_without_their_topics() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("flight.mcap");
+    common::record_flight(&path, 50);
+    // The default map, and /tf bodies (entries the reader makes on the way).
+    let bodies = record::TopicMap::default().with_bodies(Some(record::topics::FRAME_A.into()), Some(record::topics::FRAME_B.into()));
+    for map in [record::TopicMap::default(), bodies] {
+        let want: Vec<_> = FlightReader::with_map(&path, map.clone()).unwrap().map(|e| (e.stream, e.log_time_ns, e.message)).collect();
+        let mut reader = FlightReader::with_map(&path, map).unwrap();
+        let got: Vec<_> = std::iter::from_fn(|| reader.next_on_stream()).map(|e| (e.stream, e.log_time_ns, e.message)).collect();
+        assert!(want.len() >= 50 * 10, "{}", want.len());
+        assert_eq!(got, want);
+    }
+}
+
 /// An MCAP file of 3 chunks of messages with metadata records at the start
 /// and at the end, written by the mcap crate with `options`.
 fn metadata_file(options: mcap::WriteOptions) -> Vec<u8> {
