@@ -53,16 +53,16 @@ pub fn estimate(kind: EstimatorKind, cable: &Catenary, a: &Vec3, b: &Vec3) -> Re
 /// than building it apart and moving it there. On an error `out` is left
 /// unchanged.
 pub fn estimate_into(kind: EstimatorKind, cable: &Catenary, a: &Vec3, b: &Vec3, out: &mut Estimate) -> Result<(), CatenaryError> {
-    out.shape = match kind {
-        EstimatorKind::General => cable.between(a, b)?,
+    match kind {
+        EstimatorKind::General => cable.between_into(a, b, &mut out.shape)?,
         EstimatorKind::Paper => {
             if !(a.iter().chain(b.iter()).all(|v| v.is_finite())) {
                 return Err(CatenaryError::NonFinite { field: if a.iter().all(|v| v.is_finite()) { "end B" } else { "end A" } });
             }
             let mean_z = 0.5 * (a.z + b.z);
-            cable.between(&Vec3::new(a.x, a.y, mean_z), &Vec3::new(b.x, b.y, mean_z))?
+            cable.between_into(&Vec3::new(a.x, a.y, mean_z), &Vec3::new(b.x, b.y, mean_z), &mut out.shape)?
         }
-    };
+    }
     let shape = &out.shape;
     (out.lowest_point, out.half_span, out.a, out.sag) = (shape.lowest_point, 0.5 * shape.span, shape.a, shape.sag);
     (out.vertex_inside, out.force_a, out.force_b) = (shape.vertex_inside, shape.force_a, shape.force_b);

@@ -93,6 +93,16 @@ impl Catenary {
     /// its span that the shape overflows double precision (`TooLong`:
     /// ℓ beyond about 10¹⁵⁴ m, or ℓ/span beyond about 10³⁰⁵).
     pub fn between(&self, a: &Vec3, b: &Vec3) -> Result<Shape, CatenaryError> {
+        let mut shape = Shape::default();
+        self.between_into(a, b, &mut shape)?;
+        Ok(shape)
+    }
+
+    /// [`Catenary::between`] written into `out` (unchanged on an error), for
+    /// a caller that keeps its shape in place: the replay writes each
+    /// sample's straight into its frame rather than moving it there (three
+    /// copies of its 232 bytes a sample).
+    pub fn between_into(&self, a: &Vec3, b: &Vec3, out: &mut Shape) -> Result<(), CatenaryError> {
         self.validate()?;
         if !a.iter().all(|v| v.is_finite()) {
             return Err(CatenaryError::NonFinite { field: "end A" });
@@ -156,7 +166,7 @@ impl Catenary {
         if !(finite(&vertex) && finite(&force_a) && finite(&force_b) && arc_length.is_finite() && arc_a.is_finite() && arc_b.is_finite()) {
             return Err(CatenaryError::TooLong { length: l, span: d });
         }
-        Ok(Shape {
+        *out = Shape {
             a: ca,
             end_a: *a,
             end_b: *b,
@@ -174,7 +184,8 @@ impl Catenary {
             vertex_offset: u0,
             arc_a,
             arc_b,
-        })
+        };
+        Ok(())
     }
 }
 

@@ -7,7 +7,7 @@ use catenary::{Catenary, CatenaryError, CatenarySetpoint, EstimatorKind, Gains, 
 
 use crate::load;
 use crate::skip::SkipReason;
-use crate::uncertainty::{UncertaintyParams, lowest_point_uncertainty};
+use crate::uncertainty::{UncertaintyParams, lowest_point_uncertainty_into};
 use crate::{Errors, Frame, Sample};
 
 /// What the replay step needs besides the sample.
@@ -78,7 +78,7 @@ pub(crate) fn replay_step_parts(frame: &mut Frame, t: f64, p: &StepParams, desir
     }
     // The covariance is the unloaded model's: under a hung load it is left
     // out (no covariance, counted), never a wrong one.
-    frame.uncertainty = lowest_point_uncertainty(&frame.estimate, p.estimator, p.cable.length, &frame.sample, &p.uncertainty);
+    lowest_point_uncertainty_into(&frame.estimate, p.estimator, p.cable.length, &frame.sample, &p.uncertainty, &mut frame.uncertainty);
     if hook.is_some() {
         frame.uncertainty.covariance = None;
     }

@@ -66,12 +66,28 @@ impl UncertaintyParams {
 /// with a cable of `length` metres): the noise that goes in and, where the
 /// Jacobian is defined, the first-order covariance of the lowest point.
 pub fn lowest_point_uncertainty(estimate: &Estimate, kind: EstimatorKind, length: f64, sample: &Sample, p: &UncertaintyParams) -> LowestPointUncertainty {
-    let mocap_sigma = p.mocap_sigma(sample);
-    let covariance = mocap_sigma.and_then(|[a, b]| {
+    let mut out = LowestPointUncertainty::default();
+    lowest_point_uncertainty_into(estimate, kind, length, sample, p, &mut out);
+    out
+}
+
+/// [`lowest_point_uncertainty`] written into `out` field by field: the
+/// step writes it straight into its frame rather than moving it there.
+pub(crate) fn lowest_point_uncertainty_into(
+    estimate: &Estimate,
+    kind: EstimatorKind,
+    length: f64,
+    sample: &Sample,
+    p: &UncertaintyParams,
+    out: &mut LowestPointUncertainty,
+) {
+    out.mocap_sigma = p.mocap_sigma(sample);
+    out.covariance = out.mocap_sigma.and_then(|[a, b]| {
         let jacobian = estimate.lowest_point_jacobian(kind, length).ok()?;
         Uncertainty { sigma_a: a, sigma_b: b, sigma_length: p.cable_length_sigma_m }.lowest_point_covariance(&jacobian).ok()
     });
-    LowestPointUncertainty { mocap_sigma, mocap_sigma_measured: p.measures_noise(), cable_length_sigma_m: p.cable_length_sigma_m, covariance }
+    out.mocap_sigma_measured = p.measures_noise();
+    out.cable_length_sigma_m = p.cable_length_sigma_m;
 }
 
 #[cfg(test)]

@@ -181,6 +181,20 @@ fn a_cable_beyond_double_precision_is_too_long_not_taut() {
 }
 
 #[test]
+fn a_shape_written_in_place_is_the_shape_and_an_error_leaves_it_alone() {
+    let cable = Catenary { length: 2.0, mass: 0.1 };
+    let (a, b) = (Vec3::new(0.1, -0.4, 1.0), Vec3::new(0.3, 0.5, 1.3));
+    let mut shape = cable.between(&Vec3::zeros(), &Vec3::new(1.0, 0.0, 0.0)).unwrap();
+    cable.between_into(&a, &b, &mut shape).unwrap();
+    assert_eq!(shape, cable.between(&a, &b).unwrap());
+    let before = shape.clone();
+    for (x, y) in [(a, a + Vec3::z()), (a, a + Vec3::x() * 3.0), (a, Vec3::new(f64::NAN, 0.0, 0.0))] {
+        assert_eq!(cable.between_into(&x, &y, &mut shape), cable.between(&x, &y).map(|_| ()));
+        assert_eq!(shape, before, "an error writes nothing");
+    }
+}
+
+#[test]
 fn vertical_cable_is_a_typed_error() {
     let cable = Catenary { length: 2.0, mass: 0.1 };
     let a = Vec3::new(1.0, 2.0, 0.0);
