@@ -238,6 +238,9 @@ pub(super) fn serial_int(t: u64, b: &[u8]) -> i64 {
     match t {
         8 => 0,
         9 => 1,
+        // The two a bag's rows hold (a small topic id, a nanosecond stamp), whole.
+        1 => i64::from(b[0] as i8),
+        6 => i64::from_be_bytes(b[..8].try_into().expect("an 8-byte column")),
         _ => b.iter().fold(if b[0] & 0x80 != 0 { -1i64 } else { 0 }, |v, &x| (v << 8) | i64::from(x)),
     }
 }

@@ -188,3 +188,20 @@ fn message_compressed_bags_are_decompressed() {
     assert_eq!(got, [("/cf1/pose".to_string(), 1, payload)]);
     assert_eq!(r.damage().undecodable, 1);
 }
+
+#[test]
+fn every_integer_serial_type_reads_as_sqlite_wrote_it() {
+    // Serial types 1–6 are big-endian two's complement of 1, 2, 3, 4, 6 and
+    // 8 bytes; 8 and 9 are the constants 0 and 1 (no bytes).
+    let widths = [(1u64, 1usize), (2, 2), (3, 3), (4, 4), (5, 6), (6, 8)];
+    let values = [0i64, 1, -1, 127, -128, 300, -300, 1 << 40, -(1 << 40), 1_700_000_000_123_456_789, i64::MIN, i64::MAX];
+    for (t, w) in widths {
+        for v in values {
+            let fits = w == 8 || (-(1i64 << (8 * w - 1))..(1i64 << (8 * w - 1))).contains(&v);
+            if fits {
+                assert_eq!(pages::serial_int(t, &v.to_be_bytes()[8 - w..]), v, "type {t}, {v}");
+            }
+        }
+    }
+    assert_eq!((pages::serial_int(8, &[]), pages::serial_int(9, &[])), (0, 1));
+}
