@@ -113,7 +113,7 @@ impl RunSummary {
 /// so two batches of stepped frames are 3 MB), large enough that the hand-
 /// offs between the threads (a channel, the pool's wake-ups) stay few. On
 /// the lab bench 512 was 4–6 % faster than 2,048, then, once the reader
-/// had less to do, 1,024 and 2,048 both 4–5 % faster than 512 (see
+/// had less to do, 1,024 and 2,048 both about 4 % faster than 512 (see
 /// docs/PERFORMANCE.md).
 pub const BATCH_ITEMS: usize = 1024;
 /// The fewest items the step hands to the thread pool at once; a smaller
