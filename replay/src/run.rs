@@ -159,16 +159,18 @@ pub fn run<S: Sink + ?Sized>(
     let (tx, rx) = sync_channel::<Msg>(BATCHES_IN_FLIGHT);
     // Emptied batches go back to the reader, so no batch is allocated twice.
     let (recycle_tx, recycle_rx) = sync_channel::<Vec<Associated>>(BATCHES_IN_FLIGHT + 2);
+    // What the sinks read, asked once: the reader and the step both follow it.
+    let needs = sinks.needs();
     std::thread::scope(|scope| {
         let stop = &stop;
         let reader = ReaderConfig {
             association: cfg.association,
             measure_noise: cfg.step.uncertainty.measures_noise(),
             // The load estimator reads both attitudes, as do the sinks that say so.
-            attitude: sinks.needs().attitude || matches!(cfg.load, LoadSetting::Auto { .. }),
+            attitude: needs.attitude || matches!(cfg.load, LoadSetting::Auto { .. }),
         };
         scope.spawn(move || read_and_associate(source, reader, stop, &tx, &recycle_rx));
-        let result = consume(rx, &recycle_tx, cfg, sinks, progress, stop);
+        let result = consume(rx, &recycle_tx, cfg, needs, sinks, progress, stop);
         // Dropping the receiver (inside `consume`) unblocks the reader.
         stop.store(true, Ordering::Relaxed);
         result
@@ -241,13 +243,14 @@ fn consume<S: Sink + ?Sized>(
     rx: Receiver<Msg>,
     recycle: &SyncSender<Vec<Associated>>,
     cfg: &ReplayConfig,
+    needs: Needs,
     sinks: &mut S,
     progress: &mut dyn FnMut(u64, Option<u64>) -> ControlFlow<()>,
     stop: &AtomicBool,
 ) -> Result<RunSummary, ReplayError> {
     let mut state = StepState {
         cfg,
-        needs: sinks.needs(),
+        needs,
         summary: RunSummary { t0_ns: cfg.t0_ns, ..Default::default() },
         velocity: VelocityEstimator::new(cfg.velocity_cutoff_hz),
         load: matches!(cfg.load, LoadSetting::Auto { .. }).then(|| LoadEstimator::new(cfg.step.cable, cfg.step.gains.quad_mass)),
