@@ -125,9 +125,7 @@ impl Source for LogSource {
         }
         while let Some(entry) = self.peeked.take().or_else(|| self.reader.next_on_stream()) {
             self.read += 1;
-            if !entry.stream.is_some_and(|s| REPLAY_STREAMS.contains(&s)) {
-                continue;
-            }
+            // An entry on no replay stream (or of another type) is no event.
             let Some(event) = Self::event(&entry) else { continue };
             match event {
                 Event::PoseA { .. } => self.poses_a += 1,
