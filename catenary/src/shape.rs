@@ -13,7 +13,7 @@
 //! these are `V_A,B = −ℓ/2 ± (h/q) a cosh ξ` (times w), which balance the
 //! cable's weight exactly: `f_A + f_B = −w ℓ e3`.
 
-use crate::solve::{lambda_of, sinh_cosh, xi_from_lambda};
+use crate::solve::{lambda_of, xi_from_lambda};
 use crate::{CatenaryError, G, Vec3};
 
 /// A cable: its length (metres) and mass (kilograms).
@@ -151,8 +151,12 @@ impl Catenary {
             *b
         };
         let sag = a.z.max(b.z) - lowest_point.z;
+        // The equation solved is q = 2a sinh ξ, so sinh ξ = q/(2a) and
+        // cosh ξ = sqrt(1 + sinh² ξ) need no exp (beyond 1e8, cosh ξ = sinh ξ
+        // to double precision, and the square would overflow from 1e154).
+        let sinh_xi = 0.5 * q / ca;
+        let cosh_xi = if sinh_xi < 1e8 { sinh_xi.mul_add(sinh_xi, 1.0).sqrt() } else { sinh_xi };
         // Vertical force per unit weight: −ℓ/2 ± (h/q) a cosh ξ (see module docs).
-        let (sinh_xi, cosh_xi) = sinh_cosh(xi);
         let skew = h / q * ca * cosh_xi;
         let (va, vb) = (-0.5 * l + skew, -0.5 * l - skew);
         let w = self.weight_per_length();
@@ -160,31 +164,21 @@ impl Catenary {
         let force_b = w * Vec3::new(-ca * dir.x, -ca * dir.y, vb);
         // sinh(u0/a) = 2 sinh(u0/2a) cosh(u0/2a), from s0.
         let arc_a = -ca * 2.0 * s0 * s0.mul_add(s0, 1.0).sqrt();
-        let arc_b = ca * ((d - u0) / ca).sinh();
-        let arc_length = 2.0 * ca * sinh_xi * (l / q);
+        // The arcs span the cable: arc_b − arc_a = 2a sinh ξ cosh β = q ℓ/q = ℓ.
+        // The difference is taken only where it keeps at least a quarter of
+        // ℓ (no cancellation: a few ulps); nearer B the vertex's sinh.
+        let arc_b = if arc_a >= -0.75 * l { l + arc_a } else { ca * ((d - u0) / ca).sinh() };
         let finite = |v: &Vec3| v.iter().all(|c| c.is_finite());
-        if !(finite(&vertex) && finite(&force_a) && finite(&force_b) && arc_length.is_finite() && arc_a.is_finite() && arc_b.is_finite()) {
+        if !(finite(&vertex) && finite(&force_a) && finite(&force_b) && arc_a.is_finite() && arc_b.is_finite()) {
             return Err(CatenaryError::TooLong { length: l, span: d });
         }
-        *out = Shape {
-            a: ca,
-            end_a: *a,
-            end_b: *b,
-            vertex,
-            vertex_inside,
-            lowest_point,
-            sag,
-            // = arc_b − arc_a = 2a sinh ξ cosh β, without the cancellation of the
-            // difference when the vertex lies far outside (steep, nearly taut cables).
-            arc_length,
-            force_a,
-            force_b,
-            direction: dir,
-            span: d,
-            vertex_offset: u0,
-            arc_a,
-            arc_b,
-        };
+        // Field by field: a whole `Shape` built apart would be copied in.
+        out.a = ca;
+        (out.end_a, out.end_b, out.vertex, out.vertex_inside, out.lowest_point, out.sag) = (*a, *b, vertex, vertex_inside, lowest_point, sag);
+        // The curve's length is the cable's (arc_b − arc_a, above).
+        out.arc_length = l;
+        (out.force_a, out.force_b, out.direction) = (force_a, force_b, dir);
+        (out.span, out.vertex_offset, out.arc_a, out.arc_b) = (d, u0, arc_a, arc_b);
         Ok(())
     }
 }

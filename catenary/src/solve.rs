@@ -166,8 +166,8 @@ pub fn solve_a_bisection(half_span: f64, length: f64, tol: f64) -> Result<f64, C
 }
 
 /// `(sinh x, cosh x)` from one `expm1`, each within a few ulps (the two
-/// separate libm calls cost twice as much; the replay takes both for every
-/// sample). With m = eˣ − 1 (x ≥ 0): `sinh x = m (m + 2) / (2 (m + 1))`,
+/// separate libm calls cost twice as much; the mapping takes both for every
+/// setpoint). With m = eˣ − 1 (x ≥ 0): `sinh x = m (m + 2) / (2 (m + 1))`,
 /// `cosh x = 1 + m² / (2 (m + 1))`; beyond |x| = 20, e^{−|x|} is below an
 /// ulp and both are `e^{|x|}/2`, taken as `(e^{|x|/2}/2) e^{|x|/2}` so that
 /// it stays finite as far as sinh itself does.
