@@ -216,6 +216,7 @@ impl Shape {
     /// transcendental function: sinh η_A and sinh η_B come from the shape's
     /// arc lengths (`arc_a = −a sinh η_A`, `arc_b = a sinh η_B`), the rest from
     /// square roots (cosh x = sqrt(1 + sinh² x), 2 cosh²(x/2) = 1 + cosh x).
+    #[inline]
     fn vertex_jacobian(&self, l: f64) -> LowestPointJacobian {
         let (a, d, u0) = (self.a, self.span, self.vertex_offset);
         let h = self.end_b.z - self.end_a.z;

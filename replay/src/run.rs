@@ -384,10 +384,14 @@ impl StepState<'_> {
     /// they are handed out now. Returns the emptied batch, and whether a sink
     /// said stop.
     fn batch<S: Sink + ?Sized>(&mut self, mut items: Vec<Associated>, more: bool, sinks: &mut S) -> Result<(Vec<Associated>, Flow), SinkError> {
+        // Written over in place, never pushed: a preparation (its optional
+        // load above all) built apart and moved into the vector is a copy.
         let mut prepared = std::mem::take(&mut self.prepared);
-        prepared.clear();
-        for item in &items {
-            prepared.push(self.prepare(item));
+        if prepared.len() < items.len() {
+            prepared.resize_with(items.len(), Prepared::default);
+        }
+        for (item, p) in items.iter().zip(prepared.iter_mut()) {
+            self.prepare(item, p);
         }
         let mut slots = self.spare.pop().unwrap_or_default();
         if slots.len() < items.len() {
@@ -402,7 +406,7 @@ impl StepState<'_> {
             flow = self.hand_out(pending, sinks);
             items.iter_mut().zip(slots.iter_mut()).zip(&prepared).for_each(step_one);
         } else {
-            let work = (&mut items, &mut slots[..n], &prepared);
+            let work = (&mut items, &mut slots[..n], &prepared[..n]);
             rayon::in_place_scope(|scope| {
                 scope.spawn(move |_| work.0.par_iter_mut().zip(work.1.par_iter_mut()).zip(work.2).with_min_len(PARALLEL_MIN).for_each(step_one));
                 flow = self.hand_out(pending, sinks);
@@ -457,22 +461,25 @@ impl StepState<'_> {
     /// as the online controller does; only if a sink reads the controller).
     /// The reference is evaluated in the parallel step, except at the first
     /// sample, where it gives the filters' starting velocities.
-    fn prepare(&mut self, a: &Associated) -> Prepared {
-        match a {
-            Associated::Skip(_) => Prepared::default(),
-            Associated::Sample(sample) => {
-                let t = self.t_of(sample.stamp_ns);
-                let cfg = self.cfg;
-                let start = || match cfg.reference.desired(sample, t).ok().and_then(|d| catenary::map_setpoint(&cfg.step.cable, &d).ok()) {
-                    Some((a, b)) => Velocities { a: a.velocity, b: b.velocity },
-                    None => Velocities::default(),
-                };
-                let velocity =
-                    if self.needs.control { self.velocity.update(t, &sample.pose_a.position, &sample.pose_b.position, start) } else { Velocities::default() };
-                let since_first = t - *self.first_t.get_or_insert(t);
-                let load = frame_load(&cfg.load, self.load.as_mut(), t, since_first, sample);
-                Prepared { t, velocity, load }
-            }
+    fn prepare(&mut self, a: &Associated, out: &mut Prepared) {
+        // The step reads nothing of a skip's preparation.
+        let Associated::Sample(sample) = a else { return };
+        let t = self.t_of(sample.stamp_ns);
+        let cfg = self.cfg;
+        let start = || match cfg.reference.desired(sample, t).ok().and_then(|d| catenary::map_setpoint(&cfg.step.cable, &d).ok()) {
+            Some((a, b)) => Velocities { a: a.velocity, b: b.velocity },
+            None => Velocities::default(),
+        };
+        out.velocity =
+            if self.needs.control { self.velocity.update(t, &sample.pose_a.position, &sample.pose_b.position, start) } else { Velocities::default() };
+        let since_first = t - *self.first_t.get_or_insert(t);
+        out.t = t;
+        // Without a load setting the slot's stays `None`: assigned, a `None`
+        // is built apart and copied in whole (136 bytes a sample).
+        if !matches!(cfg.load, LoadSetting::None) {
+            out.load = frame_load(&cfg.load, self.load.as_mut(), t, since_first, sample);
+        } else if out.load.is_some() {
+            out.load = None;
         }
     }
 
@@ -500,7 +507,10 @@ fn step_item(item: &mut Associated, slot: &mut Slot, p: &Prepared, step: &StepPa
     };
     let frame = &mut slot.frame;
     move_sample(sample, &mut frame.sample);
-    frame.load = p.load;
+    // A copy of the optional load only when there is one to write or clear.
+    if p.load.is_some() || frame.load.is_some() {
+        frame.load = p.load;
+    }
     let stamp_ns = frame.sample.stamp_ns;
     reference
         .desired(&frame.sample, p.t)
@@ -510,7 +520,13 @@ fn step_item(item: &mut Associated, slot: &mut Slot, p: &Prepared, step: &StepPa
 }
 
 /// Move a sample from its batch into its frame: the boxed parts are taken
-/// (the batch keeps `None`), the rest is plain data and copied once.
+/// (the batch keeps `None`), the rest is plain data and copied once, field
+/// by field (a whole `Sample` built apart went through a `memcpy` call).
 fn move_sample(from: &mut Sample, to: &mut Sample) {
-    *to = Sample { logged_control: from.logged_control.take(), truth: from.truth.take(), ..*from };
+    // Every field named, so that a new one cannot be left behind.
+    let Sample { stamp_ns, index, pose_a, pose_b, logged_setpoint, logged_control: _, truth: _, measured_noise } = *from;
+    (to.stamp_ns, to.index, to.pose_a, to.pose_b) = (stamp_ns, index, pose_a, pose_b);
+    (to.logged_setpoint, to.measured_noise) = (logged_setpoint, measured_noise);
+    to.logged_control = from.logged_control.take();
+    to.truth = from.truth.take();
 }
