@@ -474,23 +474,39 @@ pub(crate) fn reserve_for(store: &mut Vec<f64>, frames: usize) {
 /// rounding error grows as O(log n) (a plain loop: O(n)), and the blocks
 /// vectorise.
 pub(crate) fn pairwise_sum(values: &[f64], f: &impl Fn(f64) -> f64) -> f64 {
+    let [sum] = pairwise_sums(values, &|x| [f(x)]);
+    sum
+}
+
+/// [`pairwise_sum`] of `K` functions of the values at once, in one pass
+/// over them: each of the `K` sums is added in the very order it would be
+/// alone, so each is bit for bit its own `pairwise_sum` (the statistics of
+/// an hour's 432,000 values read them from memory once, not once a sum).
+pub(crate) fn pairwise_sums<const K: usize>(values: &[f64], f: &impl Fn(f64) -> [f64; K]) -> [f64; K] {
     if values.len() <= 128 {
-        let mut acc = [0.0f64; 8];
+        let mut acc = [[0.0f64; 8]; K];
         let chunks = values.chunks_exact(8);
         let rest = chunks.remainder();
         for c in chunks {
-            for (a, x) in acc.iter_mut().zip(c) {
-                *a += f(*x);
+            for (i, x) in c.iter().enumerate() {
+                let v = f(*x);
+                for k in 0..K {
+                    acc[k][i] += v[k];
+                }
             }
         }
-        let mut sum = ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]));
+        let mut sums = acc.map(|a| ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7])));
         for x in rest {
-            sum += f(*x);
+            let v = f(*x);
+            for k in 0..K {
+                sums[k] += v[k];
+            }
         }
-        sum
+        sums
     } else {
         let half = values.len() / 2 / 8 * 8;
-        pairwise_sum(&values[..half], f) + pairwise_sum(&values[half..], f)
+        let (low, high) = (pairwise_sums(&values[..half], f), pairwise_sums(&values[half..], f));
+        std::array::from_fn(|k| low[k] + high[k])
     }
 }
 
@@ -512,22 +528,13 @@ struct Moments {
 
 fn moments(values: &[f64]) -> Moments {
     let n = values.len() as f64;
-    let mean = pairwise_sum(values, &|x| x) / n;
-    let sum_sq = pairwise_sum(values, &|x| x * x);
-    let dev = pairwise_sum(values, &|x| x - mean);
-    let dev_sq = pairwise_sum(values, &|x| (x - mean) * (x - mean));
+    // Two passes over the values (the deviations need the mean), not five.
+    let [sum, sum_sq, sum_abs] = pairwise_sums(values, &|x| [x, x * x, x.abs()]);
+    let mean = sum / n;
+    let [dev, dev_sq] = pairwise_sums(values, &|x| [x - mean, (x - mean) * (x - mean)]);
     let variance = ((dev_sq - dev * dev / n) / n).max(0.0);
     let (min, max) = values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| (lo.min(x), hi.max(x)));
-    Moments {
-        mean,
-        std: variance.sqrt(),
-        mean_abs: pairwise_sum(values, &f64::abs) / n,
-        mean_sq: sum_sq / n,
-        sum_sq,
-        min,
-        max,
-        max_abs: max.abs().max(min.abs()),
-    }
+    Moments { mean, std: variance.sqrt(), mean_abs: sum_abs / n, mean_sq: sum_sq / n, sum_sq, min, max, max_abs: max.abs().max(min.abs()) }
 }
 
 /// Statistics of a non-empty slice of finite signed errors; `scratch` is
@@ -544,4 +551,29 @@ pub(crate) fn norm_stats(values: &[f64], scratch: &mut Scratch) -> NormStats {
     let m = moments(values);
     let median = order::median(values, |x| x, scratch);
     NormStats { rmse: m.mean_sq.sqrt(), mean: m.mean, median, std: m.std, min: m.min, max: m.max, sse: m.sum_sq }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sums_taken_together_are_each_sum_taken_alone_bit_for_bit() {
+        // Lengths about the block size and the split, values of mixed sign and scale.
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        for n in [1, 7, 8, 127, 128, 129, 1000, 100_003] {
+            let values: Vec<f64> = (0..n)
+                .map(|_| {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    (x as f64 / u64::MAX as f64 - 0.5) * 10f64.powi((x % 9) as i32 - 4)
+                })
+                .collect();
+            let [a, b, c] = pairwise_sums(&values, &|v| [v, v * v, v.abs()]);
+            assert_eq!(a.to_bits(), pairwise_sum(&values, &|v| v).to_bits(), "n = {n}");
+            assert_eq!(b.to_bits(), pairwise_sum(&values, &|v| v * v).to_bits(), "n = {n}");
+            assert_eq!(c.to_bits(), pairwise_sum(&values, &f64::abs).to_bits(), "n = {n}");
+        }
+    }
 }
