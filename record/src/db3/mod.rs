@@ -22,9 +22,13 @@
 //! resumes at the first readable id past the bad rows, found by probing
 //! (`WHERE id >= s LIMIT 1` for growing `s`, then bisection). Each range
 //! skipped counts in [`Damage::row_ranges_skipped`]; the rows lost in
-//! [`Damage::messages_lost`]: from the file's row count (`count(*)`, taken
-//! at open, often still answerable from the timestamp index) when it is
-//! known, else from the ids skipped (rosbag2's ids are consecutive). A row
+//! [`Damage::messages_lost`]: from the file's row count (`count(*)`, often
+//! still answerable from the timestamp index; taken at open, or for a file
+//! the direct scan can read when its reading ends: the rows read if the
+//! scan read the whole b-tree, else `count(*)` then) when it is known, else
+//! from the ids skipped (rosbag2's ids are consecutive). Until a deferred
+//! count is settled, [`Damage::expected_messages`] counts that file's ids
+//! (max − min + 1). A row
 //! with unusable fields (wrong type, negative time) is skipped and counted
 //! lost, and so are ids missing between the rows read (SQLite passes over
 //! cells a damaged b-tree no longer reaches without an error). A file shorter than its header says counts the missing bytes in
@@ -97,8 +101,17 @@ struct FileMeta {
     conn: Option<Connection>,
     /// By topic id, sorted (looked up once a message: no hashing).
     channels: Vec<(i64, Arc<ChannelInfo>)>,
-    /// `count(*)` of messages, if SQLite could answer.
+    /// `count(*)` of messages, if SQLite could answer; while
+    /// `count_deferred`, rosbag2's ids' count (max − min + 1) instead.
     count: Option<u64>,
+    /// A file the direct scan can read is counted when its reading ends,
+    /// not at open (`count(*)` walks a whole b-tree: a few per cent of
+    /// reading the file): by the rows read, when the direct scan read every
+    /// row of the table's b-tree to its end, else by `count(*)` then.
+    count_deferred: bool,
+    /// The count `metadata.yaml` lists for the file, for a deferred count
+    /// SQLite cannot give.
+    listed_count: Option<u64>,
     min_id: Option<i64>,
     max_id: Option<i64>,
     /// A row on an undefined topic id was noted already.
@@ -230,9 +243,12 @@ impl Db3Reader {
             // A file SQLite cannot count (its index damaged too) is counted
             // by the metadata, so that rows lost without an error still show.
             let listed = yaml_file_counts(&y);
-            for f in reader.files.iter_mut().filter(|f| f.count.is_none()) {
+            for f in reader.files.iter_mut() {
                 let name = f.path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-                if let Some(&n) = listed.get(&name) {
+                f.listed_count = listed.get(&name).copied();
+            }
+            for f in reader.files.iter_mut().filter(|f| f.count.is_none()) {
+                if let Some(n) = f.listed_count {
                     f.count = Some(n);
                     reader.damage.note(format!("{}: counted by the bag's metadata: {n} messages", f.path.display()));
                 }
@@ -433,6 +449,32 @@ impl Db3Reader {
         }
     }
 
+    /// The deferred row count of the file `cur` has just read: the rows it
+    /// read if the direct scan reached the end of the table's b-tree (every
+    /// row it holds), else `count(*)` now, as at open (the file is opened
+    /// immutable: the answer is the same), else the count `metadata.yaml`
+    /// lists. The expected messages follow. Once a file: out of line.
+    #[cold]
+    fn settle_count(&mut self, cur: &Cursor) {
+        let meta = &mut self.files[cur.file];
+        meta.count_deferred = false;
+        meta.count = if cur.fast.is_some() {
+            Some(cur.rows_seen)
+        } else {
+            match count_messages(&cur.conn, &meta.path) {
+                Ok(n) => n,
+                Err(note) => {
+                    self.damage.note(note);
+                    if let Some(n) = meta.listed_count {
+                        self.damage.note(format!("{}: counted by the bag's metadata: {n} messages", meta.path.display()));
+                    }
+                    meta.listed_count
+                }
+            }
+        };
+        self.damage.expected_messages = self.files.iter().map(|f| f.count).sum();
+    }
+
     fn start_next_file(&mut self) -> bool {
         while self.next_file < self.files.len() {
             let i = self.next_file;
@@ -461,6 +503,9 @@ impl Db3Reader {
     /// The current file is done: settle its loss by its row count, if known.
     fn finish_file(&mut self) {
         let Some(cur) = self.cur.take() else { return };
+        if self.files[cur.file].count_deferred {
+            self.settle_count(&cur);
+        }
         if let Some(count) = self.files[cur.file].count {
             let lost = count.saturating_sub(cur.rows_seen);
             self.damage.messages_lost = self.damage.messages_lost - cur.lost_by_id + lost;

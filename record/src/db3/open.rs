@@ -243,15 +243,23 @@ impl Db3Reader {
             }
         }
         let one = |sql: &str| conn.query_row(sql, (), |r| r.get::<_, Option<i64>>(0));
-        let count = match one("SELECT count(*) FROM messages") {
-            Ok(n) => n.and_then(|n| u64::try_from(n).ok()),
-            Err(e) => {
-                self.damage.note(format!("{}: messages cannot be counted: {e}", path.display()));
-                None
-            }
-        };
         let min_id = one("SELECT min(id) FROM messages").ok().flatten();
         let max_id = one("SELECT max(id) FROM messages").ok().flatten();
+        // A whole file with rosbag2's own messages table is scanned directly.
+        let fast_root = if cut_short || wal_has_data(path) { None } else { direct_scan_root(&conn) };
+        // Such a file is counted when its reading ends, if at all (see
+        // `FileMeta::count_deferred`); until then rosbag2's ids (1 to n) say.
+        let estimate = min_id.zip(max_id).and_then(|(lo, hi)| u64::try_from(i128::from(hi) - i128::from(lo) + 1).ok());
+        let (count, count_deferred) = match (fast_root, estimate) {
+            (Some(_), Some(n)) => (Some(n), true),
+            _ => match count_messages(&conn, path) {
+                Ok(n) => (n, false),
+                Err(note) => {
+                    self.damage.note(note);
+                    (None, false)
+                }
+            },
+        };
         if tables.iter().any(|t| t == "schema") && self.schema_version.is_none() {
             self.schema_version = one("SELECT max(schema_version) FROM schema").ok().flatten();
         }
@@ -273,9 +281,20 @@ impl Db3Reader {
                 self.damage.note(text);
             }
         }
-        // A whole file with rosbag2's own messages table is scanned directly.
-        let fast_root = if cut_short || wal_has_data(path) { None } else { direct_scan_root(&conn) };
-        Ok((FileMeta { path: path.to_path_buf(), conn: Some(conn), channels, count, min_id, max_id, unknown_noted: false, past_end, fast_root }, stored_yaml))
+        let meta = FileMeta {
+            path: path.to_path_buf(),
+            conn: Some(conn),
+            channels,
+            count,
+            count_deferred,
+            listed_count: None,
+            min_id,
+            max_id,
+            unknown_noted: false,
+            past_end,
+            fast_root,
+        };
+        Ok((meta, stored_yaml))
     }
 
     /// `message_definitions` (schema 4+): type → (encoding, definition text).
@@ -301,5 +320,14 @@ impl Db3Reader {
             self.damage.note(format!("{}: message_definitions unreadable: {e}", path.display()));
         }
         out
+    }
+}
+
+/// `count(*)` of the messages table (`None`: no usable number); `Err`: the
+/// note for a table SQLite cannot count.
+pub(super) fn count_messages(conn: &Connection, path: &Path) -> std::result::Result<Option<u64>, String> {
+    match conn.query_row("SELECT count(*) FROM messages", (), |r| r.get::<_, Option<i64>>(0)) {
+        Ok(n) => Ok(n.and_then(|n| u64::try_from(n).ok())),
+        Err(e) => Err(format!("{}: messages cannot be counted: {e}", path.display())),
     }
 }

@@ -265,6 +265,10 @@ impl FastScan {
         &self.map[start..start + self.usable]
     }
 
+    // `next` and `cell` are the scan's loop, one row a call: always inlined
+    // into `Db3Reader::next_raw` (left to the heuristics, they stopped
+    // being so when `next_raw` grew, at 3 % more instructions a row).
+    #[inline(always)]
     pub(super) fn next(&mut self, overflow: &mut Vec<u8>) -> Fast {
         loop {
             if let Some((page, cell, cells)) = self.leaf {
@@ -317,6 +321,7 @@ impl FastScan {
     }
 
     /// Decode cell `k` of leaf `page`.
+    #[inline(always)]
     fn cell(&mut self, page: u32, k: usize, cells: usize, overflow: &mut Vec<u8>) -> Fast {
         let usable = self.usable;
         let base = (page as usize - 1) * self.page_size;

@@ -205,3 +205,23 @@ fn every_integer_serial_type_reads_as_sqlite_wrote_it() {
     }
     assert_eq!((pages::serial_int(8, &[]), pages::serial_int(9, &[])), (0, 1));
 }
+
+#[test]
+fn a_file_the_direct_scan_can_read_is_counted_when_its_reading_ends() {
+    // Ten rows deleted: the ids (1 to 1000) stand for the count until the
+    // file is read; then the rows read (direct scan to the end) or
+    // count(*) (SQLite) give 990, and the gap is no loss.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("gaps.db3");
+    let rows: Vec<(i64, i64, Vec<u8>)> = (0..1000).map(|i| (1 + i % 2, i, vec![i as u8; 3])).collect();
+    humble_bag(&path, &rows);
+    Connection::open(&path).unwrap().execute("DELETE FROM messages WHERE id BETWEEN 101 AND 110", ()).unwrap();
+    for direct in [true, false] {
+        let mut r = Db3Reader::open(&path).unwrap().direct_scan(direct);
+        assert_eq!(r.damage().expected_messages, Some(1000), "direct {direct}");
+        assert_eq!(read(&mut r).len(), 990, "direct {direct}");
+        let d = r.damage();
+        assert_eq!((d.expected_messages, d.messages_lost, d.row_ranges_skipped), (Some(990), 0, 1), "direct {direct}: {}", d.summary());
+        assert!(d.errors.iter().any(|e| e.contains("ids 101 to 110 missing")), "{:?}", d.errors);
+    }
+}
