@@ -42,7 +42,11 @@ impl CsvReference {
         // SAFETY: the map is read-only and private to this call; a reference
         // is not modified while it is read (a concurrent truncation would fault).
         if let Ok(map) = unsafe { memmap2::Mmap::map(&file) } {
-            return Self::parse(&map, path.to_path_buf(), name, true);
+            let parsed = Self::parse(&map, path.to_path_buf(), name, true);
+            // Unmapping an hour's 32 MB takes milliseconds, which a pool
+            // thread spends while the caller goes on (the replay starts).
+            rayon::spawn(move || drop(map));
+            return parsed;
         }
         Self::read(file, path.to_path_buf(), name)
     }
@@ -337,7 +341,10 @@ fn follows(prev: &Row, row: &mut Row) -> bool {
     if row[0] <= prev[0] {
         return false;
     }
-    row[4] = prev[4] + wrap_pi(row[4] - prev[4]);
+    let step = row[4] - prev[4];
+    // Within ±3 rad, wrap_pi(step) is step itself, exactly ((step + π)/2π
+    // floors to 0): most rows need no `floor` call (a libm call per row here).
+    row[4] = prev[4] + if step.abs() < 3.0 { step } else { wrap_pi(step) };
     true
 }
 
@@ -419,6 +426,22 @@ impl Reference for CsvReference {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_yaw_step_within_three_radians_is_its_own_wrap() {
+        // `follows` skips wrap_pi below 3 rad: it must be the identity there, bit for bit.
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        for _ in 0..200_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let step = (x as f64 / u64::MAX as f64 * 2.0 - 1.0) * 3.0f64.next_down();
+            assert_eq!(wrap_pi(step).to_bits(), step.to_bits(), "{step}");
+        }
+        for step in [0.0, -0.0, 1e-300, -1e-300, 3.0f64.next_down(), -3.0f64.next_down()] {
+            assert_eq!(wrap_pi(step).to_bits(), step.to_bits(), "{step}");
+        }
+    }
 
     /// Both readers on `text`: the rows, or the error as the user sees it.
     fn both(text: &str) -> [Result<Vec<Row>, String>; 2] {
