@@ -124,13 +124,13 @@ fn e3_cross(v: &Vec3) -> Vec3 {
 }
 
 /// Whether every check of [`check_setpoint`] passes, in one branch (the
-/// replay asks for every sample): v − v is 0 for a finite v and NaN for an
+/// replay asks for every sample): v × 0 is ±0 for a finite v and NaN for an
 /// infinite or NaN one, so the sum is 0 exactly when every field is finite.
 #[inline]
 fn passes_every_check(cable: &Catenary, sp: &CatenarySetpoint) -> bool {
     let (p, v, a) = (&sp.lowest_point, &sp.velocity, &sp.acceleration);
     let fields = [p.x, p.y, p.z, v.x, v.y, v.z, a.x, a.y, a.z, sp.yaw, sp.yaw_rate, sp.yaw_accel, sp.half_span, sp.half_span_rate, sp.half_span_accel];
-    let probe: f64 = fields.iter().chain([&cable.length, &cable.mass]).map(|x| x - x).sum();
+    let probe: f64 = fields.iter().chain([&cable.length, &cable.mass]).map(|x| x * 0.0).sum();
     probe == 0.0 && cable.length > 0.0 && cable.mass >= 0.0 && sp.half_span > 0.0 && 2.0 * sp.half_span < cable.length
 }
 
