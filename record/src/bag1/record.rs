@@ -55,9 +55,28 @@ fn split_field(b: &[u8]) -> Result<(Field<'_>, &[u8]), String> {
     Ok(((&field[..eq], &field[eq + 1..]), rest))
 }
 
+/// A message record's header as both ROS 1 writers lay it out (the genuine
+/// `rosbag` and rosbags): `op=\x02`, `conn=` 4 bytes, `time=` 8 bytes, in
+/// that order, nothing else. Every message of a bag has it, so its fields
+/// are read at their offsets rather than walked (the walk was a fifth of
+/// reading a ROS 1 bag); any other header is walked.
+const STANDARD_MESSAGE_HEADER: usize = 38;
+
+/// `conn` and `time` of a header laid out as [`STANDARD_MESSAGE_HEADER`]
+/// says; `None` for any other.
+#[inline]
+fn standard_message_header(h: &[u8]) -> Option<([u8; 4], [u8; 8])> {
+    let h: &[u8; STANDARD_MESSAGE_HEADER] = h.try_into().ok()?;
+    let standard = h[..8] == *b"\x04\0\0\0op=\x02" && h[8..17] == *b"\x09\0\0\0conn=" && h[21..30] == *b"\x0d\0\0\0time=";
+    standard.then(|| (h[17..21].try_into().expect("4 bytes"), h[30..38].try_into().expect("8 bytes")))
+}
+
 impl<'a> Fields<'a> {
     /// Parse `b` as fields; every byte must belong to one.
     pub fn parse(bytes: &'a [u8]) -> Result<Fields<'a>, String> {
+        if standard_message_header(bytes).is_some() {
+            return Ok(Fields { bytes, op: Some(&bytes[7..8]) });
+        }
         let (mut b, mut op) = (bytes, None);
         while !b.is_empty() {
             let ((name, value), rest) = split_field(b)?;
@@ -198,6 +217,9 @@ pub(crate) fn chunk_header<'a>(f: &Fields<'a>) -> Result<ChunkHeader<'a>, String
 
 /// A message data record's connection id and record time (ns).
 pub(crate) fn message_header(f: &Fields) -> Result<(u32, u64), String> {
+    if let Some((conn, time)) = standard_message_header(f.bytes) {
+        return Ok((u32::from_le_bytes(conn), ros_time_ns(time)));
+    }
     // One walk for both (the first of each name, as `Fields::get`): every
     // message of a bag is asked.
     let (mut conn, mut time) = (None, None);
@@ -362,6 +384,29 @@ pub(crate) mod tests {
                 Next::Bad(_) => {}
             }
             assert!(!plausible(&r[..cut], &[op::MESSAGE]));
+        }
+    }
+
+    #[test]
+    fn a_standard_message_header_reads_as_the_walk_reads_it() {
+        // The writers' layout takes the offsets; any other order, an extra
+        // field or a value of another size takes the walk, with its answer.
+        let (conn, time) = (9u32.to_le_bytes(), [3, 0, 0, 0, 4, 0, 0, 0]);
+        let layouts: [&[(&str, &[u8])]; 5] = [
+            &[("op", &[op::MESSAGE]), ("conn", &conn), ("time", &time)],
+            &[("time", &time), ("conn", &conn), ("op", &[op::MESSAGE])],
+            &[("op", &[op::MESSAGE]), ("conn", &conn), ("time", &time), ("x", b"")],
+            &[("op", &[op::MESSAGE]), ("conn", &conn[..3]), ("time", &[0; 9])],
+            &[("op", &[op::MESSAGE]), ("conm", &conn), ("time", &time)],
+        ];
+        for (k, fields) in layouts.into_iter().enumerate() {
+            let r = record(fields, b"d");
+            let Next::Record(rec) = next_record(&r) else { panic!("layout {k}") };
+            let header = &r[4..4 + u32::from_le_bytes(r[..4].try_into().unwrap()) as usize];
+            assert_eq!(standard_message_header(header).is_some(), k == 0, "layout {k}");
+            assert_eq!(rec.op, op::MESSAGE, "layout {k}");
+            let want = if k < 3 { Ok((9, 3_000_000_004)) } else { Err(()) };
+            assert_eq!(message_header(&rec.fields).map_err(|_| ()), want, "layout {k}");
         }
     }
 
