@@ -25,6 +25,15 @@ fn hanging(slack: std::ops::Range<f64>) -> impl Strategy<Value = (Vec3, Vec3, Ca
         .prop_map(|(a, b, k, mass)| (a, b, Catenary { length: (b - a).norm() * k, mass }))
 }
 
+/// The larger miss of the shape's arc lengths from their definitions,
+/// `arc_a = −a sinh(u0/a)` and `arc_b = a sinh((d − u0)/a)` (metres): the
+/// shape takes `arc_b` as `ℓ + arc_a` where that loses nothing, so this
+/// checks that identity against the direct formula.
+fn arcs_by_their_definition(shape: &catenary::Shape) -> f64 {
+    let (a, d, u0) = (shape.a, shape.span, shape.vertex_offset);
+    (shape.arc_a + a * (u0 / a).sinh()).abs().max((shape.arc_b - a * ((d - u0) / a).sinh()).abs())
+}
+
 /// Polyline length of n points equally spaced in arc length from A to B
 /// (not `sample`, which splits the steps at the vertex: Richardson needs
 /// the finer polyline to halve every step of the coarser).
@@ -68,6 +77,7 @@ proptest! {
         // ≈ κ²Δ³/24 with curvature κ ≤ 1/a, so the relative error is O((Δ/a)²) and,
         // after extrapolation, O((Δ/a)⁴): keep Δ ≤ a/20 (deep, folded cables have a ≪ ℓ).
         prop_assert!((shape.arc_length - cable.length).abs() <= 1e-12 * cable.length);
+        prop_assert!(arcs_by_their_definition(&shape) <= 1e-11 * cable.length, "arcs {} {}", shape.arc_a, shape.arc_b);
         let n = (20.0 * cable.length / shape.a).clamp(2000.0, 4e6) as usize + 1;
         let (l1, l2) = (polyline(&shape, n), polyline(&shape, 2 * n - 1));
         let length = (4.0 * l2 - l1) / 3.0;
@@ -86,6 +96,7 @@ proptest! {
         let tol = 1e-12 * (1.0 + a.amax().max(b.amax()) + cable.length);
         prop_assert!((pts[0] - a).amax() <= tol && (pts[2] - b).amax() <= tol, "{pts:?} vs {a:?} {b:?}");
         prop_assert!((shape.arc_length - cable.length).abs() <= 1e-12 * cable.length);
+        prop_assert!(arcs_by_their_definition(&shape) <= 1e-11 * cable.length, "arcs {} {}", shape.arc_a, shape.arc_b);
         let net = shape.force_a + shape.force_b + cable.mass * G * Vec3::z();
         prop_assert!(net.norm() <= 1e-13 * (cable.mass * G + shape.force_a.norm() + shape.force_b.norm()));
         prop_assert!(shape.lowest_point.iter().all(|v| v.is_finite()) && shape.sag >= 0.0);
