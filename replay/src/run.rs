@@ -474,12 +474,11 @@ impl StepState<'_> {
             if self.needs.control { self.velocity.update(t, &sample.pose_a.position, &sample.pose_b.position, start) } else { Velocities::default() };
         let since_first = t - *self.first_t.get_or_insert(t);
         out.t = t;
-        // Without a load setting the slot's stays `None`: assigned, a `None`
-        // is built apart and copied in whole (136 bytes a sample).
+        // Without a load setting (one for the whole run) the slot's stays the
+        // `None` of `Prepared::default`: assigned, a `None` is built apart and
+        // copied in whole (136 bytes a sample).
         if !matches!(cfg.load, LoadSetting::None) {
             out.load = frame_load(&cfg.load, self.load.as_mut(), t, since_first, sample);
-        } else if out.load.is_some() {
-            out.load = None;
         }
     }
 

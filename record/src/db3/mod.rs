@@ -250,7 +250,7 @@ impl Db3Reader {
             for f in reader.files.iter_mut().filter(|f| f.count.is_none()) {
                 if let Some(n) = f.listed_count {
                     f.count = Some(n);
-                    reader.damage.note(format!("{}: counted by the bag's metadata: {n} messages", f.path.display()));
+                    reader.damage.note(counted_by_metadata(&f.path, n));
                 }
             }
         }
@@ -466,7 +466,7 @@ impl Db3Reader {
                 Err(note) => {
                     self.damage.note(note);
                     if let Some(n) = meta.listed_count {
-                        self.damage.note(format!("{}: counted by the bag's metadata: {n} messages", meta.path.display()));
+                        self.damage.note(counted_by_metadata(&meta.path, n));
                     }
                     meta.listed_count
                 }
@@ -511,6 +511,11 @@ impl Db3Reader {
             self.damage.messages_lost = self.damage.messages_lost - cur.lost_by_id + lost;
         }
     }
+}
+
+/// The note for a file counted by its bag's metadata, SQLite unable to.
+fn counted_by_metadata(path: &Path, n: u64) -> String {
+    format!("{}: counted by the bag's metadata: {n} messages", path.display())
 }
 
 mod batch;
