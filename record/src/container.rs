@@ -1,8 +1,12 @@
 //! One reader for every container: [`RawReader`] finds the format of a path
 //! from its contents (magic bytes, a rosbag2 folder's `metadata.yaml`
 //! storage identifier, the first line of a text file), never from its name,
-//! and streams its messages as [`RawMessage`]s in file order, whatever the
-//! container. Each container's own reader knows only its bytes; topic
+//! and streams its messages as [`RawMessage`]s in log-time order, whatever
+//! the container and whatever order its writer left them in (see
+//! [`crate::order`]): each container orders by its own index, and one with
+//! no index to tell is read through a bounded [`Window`]. Messages that
+//! still come out of order are counted here, for every container, in
+//! [`TimeOrder::late_messages`]. Each container's own reader knows only its bytes; topic
 //! mapping and decoding stay in [`crate::flight`].
 
 use std::collections::BTreeMap;
@@ -14,6 +18,7 @@ use crate::db3::{self, Db3Reader};
 use crate::error::{RecordError, Result};
 use crate::import::motive_reader::MotiveReader;
 use crate::input::FlightInput;
+use crate::order::{OrderMethod, TimeOrder, Window};
 use crate::reader::{Damage, McapReader, RawMessage};
 use crate::topics::METADATA_NAME;
 use crate::trajectory::{TrajectoryFormat, TrajectoryPair, detect_trajectory};
@@ -125,6 +130,11 @@ enum Inner {
 pub struct RawReader {
     inner: Inner,
     format: Format,
+    /// The re-ordering window, for a container with no index to tell.
+    window: Option<Window>,
+    /// The latest log time delivered, ns, and the messages delivered behind it.
+    latest: u64,
+    late: u64,
 }
 
 macro_rules! each {
@@ -158,7 +168,12 @@ impl RawReader {
             Inner::Mcap(r) if format == Format::Mcap => mcap_format(r),
             _ => format,
         };
-        Ok(RawReader { inner, format })
+        Ok(Self::new(inner, format))
+    }
+
+    fn new(inner: Inner, format: Format) -> RawReader {
+        let window = (each!(&inner, r => r.time_order()).method == OrderMethod::Window).then(Window::default);
+        RawReader { inner, format, window, latest: 0, late: 0 }
     }
 
     /// Open one flight: a log or bag, or a pair of trajectory files.
@@ -167,7 +182,7 @@ impl RawReader {
             FlightInput::Log(p) => Self::open(p),
             FlightInput::Pair(a, b) => {
                 let format = detect(a)?;
-                Ok(RawReader { inner: Inner::Trajectory(TrajectoryPair::open(a, b)?), format })
+                Ok(Self::new(Inner::Trajectory(TrajectoryPair::open(a, b)?), format))
             }
         }
     }
@@ -177,9 +192,34 @@ impl RawReader {
         self.format
     }
 
-    /// The next message, or `None` at the end.
+    /// The next message in log-time order, or `None` at the end.
     pub fn next_raw(&mut self) -> Option<RawMessage<'_>> {
-        each!(&mut self.inner, r => r.next_raw())
+        let RawReader { inner, window, latest, late, .. } = self;
+        let m = match window {
+            None => each!(inner, r => r.next_raw())?,
+            Some(w) => {
+                while w.wants_more() {
+                    match each!(&mut *inner, r => r.next_raw()) {
+                        Some(m) => w.hold(m),
+                        None => w.end(),
+                    }
+                }
+                w.release()?
+            }
+        };
+        if m.log_time < *latest {
+            *late += 1;
+        } else {
+            *latest = m.log_time;
+        }
+        Some(m)
+    }
+
+    /// What the container's index says of its time order, how it is read,
+    /// and the messages delivered out of order so far (complete once
+    /// iteration has ended).
+    pub fn time_order(&self) -> TimeOrder {
+        TimeOrder { late_messages: self.late, ..each!(&self.inner, r => r.time_order()) }
     }
 
     /// What has been lost so far (complete once iteration has ended).

@@ -13,6 +13,7 @@ use crate::flight::FlightReader;
 use crate::flight::Message;
 use crate::gaps::MocapGaps;
 use crate::msg::{Pose, PoseStamped};
+use crate::order::TimeOrder;
 use crate::reader::{ChannelInfo, Damage};
 use crate::topics::{METADATA_NAME, Stream, TopicMap};
 
@@ -76,6 +77,9 @@ pub struct LogInfo {
     /// `/tf` body poses that could not be expressed in the common frame.
     pub tf_unresolved: u64,
     pub damage: Damage,
+    /// What the container's index says of its time order, how it was read,
+    /// and the messages that still came out of order.
+    pub time_order: TimeOrder,
 }
 
 #[derive(Default)]
@@ -160,12 +164,21 @@ impl LogInfo {
             "other_metadata": self.other_metadata,
             "dropouts": {"a": dropouts(&self.pose_a), "b": dropouts(&self.pose_b)},
             "tf_unresolved": self.tf_unresolved,
+            "time_ordered": self.time_order.time_ordered,
+            "chunk_overlap": time_order_json(&self.time_order),
             "damage": {"clean": d.is_clean(), "summary": d.summary(), "bytes_unread": d.bytes_unread,
                        "chunks_skipped": d.chunks_skipped, "chunks_partial": d.chunks_partial,
                        "unknown_channel": d.unknown_channel, "undecodable": d.undecodable,
                        "unfinished_files": d.unfinished_files, "expected_messages": d.expected_messages, "errors": d.errors},
         })
     }
+}
+
+/// A [`TimeOrder`] as `info --json`'s `chunk_overlap` (and the replay's
+/// `time_order`) print it.
+pub fn time_order_json(o: &TimeOrder) -> serde_json::Value {
+    serde_json::json!({"time_ordered": o.time_ordered, "chunks": o.chunks, "overlapping_chunks": o.overlapping_chunks,
+                       "max_overlap": o.max_overlap, "method": o.method.name(), "late_messages": o.late_messages})
 }
 
 /// Whether every position and orientation component is finite.
@@ -226,6 +239,7 @@ pub fn info(path: &Path, map: &TopicMap, progress: &mut dyn FnMut(u64)) -> Resul
         pose_b: b.dropouts(),
         tf_unresolved: reader.tf_unresolved(),
         damage: reader.damage().clone(),
+        time_order: raw.time_order(),
     })
 }
 

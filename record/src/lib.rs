@@ -37,6 +37,7 @@ pub mod cdr;
 mod chunk;
 pub mod container;
 mod convert;
+mod mcap_order;
 pub mod db3;
 #[cfg(test)]
 mod documented;
@@ -51,6 +52,7 @@ pub mod params;
 pub mod reader;
 pub mod recorder;
 pub mod recover;
+pub mod order;
 pub mod ros1;
 mod source;
 pub mod tf;

@@ -17,6 +17,8 @@ use memmap2::Mmap;
 
 use crate::chunk::{ChunkLoad, data_section_end, decode_chunk, expected_messages, indexed_metadata, plausible_chunk, summary_records};
 use crate::error::{RecordError, Result};
+use crate::mcap_order::{Definitions, file_order, load_chunk};
+use crate::order::{Merge, TimeOrder};
 use crate::wire::{self, IdMap, MAGIC, op};
 
 pub use crate::source::log_files;
@@ -171,6 +173,12 @@ pub struct McapReader {
     metadata: Vec<(String, BTreeMap<String, String>)>,
     profile: Option<String>,
     topics: BTreeMap<String, String>,
+    /// Each file's order, by its summary's chunk indexes (taken at open).
+    orders: Vec<TimeOrder>,
+    /// The merge of the current file's chunks, when they overlap in time.
+    merge: Option<Merge>,
+    /// The most chunks a merge has held at once.
+    peak_chunks: usize,
 }
 
 enum Found {
@@ -180,7 +188,7 @@ enum Found {
 
 /// Register a Schema or Channel record of a file (other opcodes: nothing).
 /// A channel keeps its first definition.
-fn register_definition(
+pub(crate) fn register_definition(
     schemas: &mut IdMap<(String, String, Vec<u8>)>,
     channels: &mut IdMap<Arc<ChannelInfo>>,
     topics: &mut BTreeMap<String, String>,
@@ -229,6 +237,9 @@ impl McapReader {
             metadata: Vec::new(),
             profile: None,
             topics: BTreeMap::new(),
+            orders: Vec::new(),
+            merge: None,
+            peak_chunks: 0,
         };
         for f in reader.files.clone() {
             reader.prescan_metadata(&f);
@@ -267,6 +278,16 @@ impl McapReader {
         &self.files
     }
 
+    /// What the files' chunk indexes say of their time order, and how they
+    /// are read: in file order when no chunk starts before an earlier one
+    /// ends, by a merge of the chunks when one does, through the window
+    /// when a file has no chunk index.
+    pub fn time_order(&self) -> TimeOrder {
+        let order = self.orders.iter().copied().reduce(TimeOrder::combine).unwrap_or_default();
+        let peak = self.merge.as_ref().map_or(0, |m| m.peak).max(self.peak_chunks);
+        TimeOrder { peak_chunks_held: peak as u64, ..order }
+    }
+
     /// Collect the metadata records of `path` up front, so parameters are
     /// known before the first message: those the summary's metadata index
     /// points at (`indexed_metadata`), or else those found by walking the
@@ -275,14 +296,21 @@ impl McapReader {
     /// walk faults in a page at every chunk. A metadata record the index
     /// leaves out is still taken in when the reading passes it.
     fn prescan_metadata(&mut self, path: &Path) {
-        let Ok(file) = File::open(path) else { return };
+        let unknown = TimeOrder { method: crate::order::OrderMethod::Window, ..TimeOrder::default() };
+        let Ok(file) = File::open(path) else {
+            self.orders.push(unknown);
+            return;
+        };
         // SAFETY: as in `open_next`.
         let Ok(map) = (unsafe { Mmap::map(&file) }) else {
+            self.orders.push(unknown);
             return;
         };
         if map.len() < MAGIC.len() || &map[..MAGIC.len()] != MAGIC {
+            self.orders.push(unknown);
             return;
         }
+        self.orders.push(file_order(&map).0);
         if let Some(found) = indexed_metadata(&map) {
             self.metadata.extend(found);
             return;
@@ -318,8 +346,18 @@ impl McapReader {
         if let Some(n) = expected_messages(&map) {
             *self.damage.expected_messages.get_or_insert(0) += n;
         }
+        let spans = file_order(&map).1;
         self.file = Some(FileState { path, map, pos: MAGIC.len(), schemas: IdMap::default(), channels: IdMap::default(), saw_footer: false });
         self.define_from_summary();
+        if let Some(done) = self.merge.take() {
+            self.peak_chunks = self.peak_chunks.max(done.peak);
+        }
+        // Chunks that overlap in time are merged; in order, they are read
+        // in file order (the fast path), as is a file with no chunk index.
+        let overlap = spans.as_ref().is_some_and(|s| TimeOrder::of_spans(s.iter().map(|s| (s.start_ns, s.end_ns))).time_ordered == Some(false));
+        if overlap {
+            self.merge = spans.map(Merge::new);
+        }
         Ok(true)
     }
 
@@ -343,6 +381,14 @@ impl McapReader {
     /// The next message, or `None` at the end of the last file.
     #[allow(clippy::should_implement_trait)]
     pub fn next_raw(&mut self) -> Option<RawMessage<'_>> {
+        if self.merge.is_some()
+            && let Some((i, slot)) = self.merge_step()
+        {
+            let file = self.file.as_ref().expect("a merge reads an open file");
+            let data = &self.merge.as_ref().expect("a merge is on").loaded(i).records(&file.map)[slot.start..slot.end];
+            let channel = file.channels.get(&(slot.channel as u16)).expect("load_chunk checks the channel");
+            return Some(RawMessage { channel, sequence: slot.sequence, log_time: slot.log_time, publish_time: slot.publish_time, data });
+        }
         let found = loop {
             self.file.as_ref()?;
             if let Some(f) = self.step() {
@@ -358,6 +404,23 @@ impl McapReader {
         };
         let channel = file.channels.get(&channel_id).expect("step checks the channel");
         Some(RawMessage { channel, sequence, log_time, publish_time, data })
+    }
+
+    /// The next message of the current file's merge; at its end, the file
+    /// is done (its summary was read: it is finished) and the merge is off.
+    fn merge_step(&mut self) -> Option<(usize, crate::order::Slot)> {
+        let McapReader { merge, file, damage, topics, metadata, peak_chunks, .. } = self;
+        let (m, f) = (merge.as_mut()?, file.as_mut()?);
+        let FileState { path, map, schemas, channels, .. } = f;
+        let mut defs = Definitions { schemas, channels, topics, metadata };
+        let next = m.next(|span, out| load_chunk(path, map, span, out, &mut defs, damage));
+        if next.is_none() {
+            *peak_chunks = (*peak_chunks).max(m.peak);
+            *merge = None;
+            f.pos = f.map.len();
+            f.saw_footer = true;
+        }
+        next
     }
 
     /// Advance over one record; `Some` when it is a message.

@@ -61,6 +61,7 @@ pub fn run(args: InfoArgs, global: &Global) -> Result<()> {
     if info.tf_unresolved > 0 {
         println!("    {} /tf body poses could not be expressed in the common frame", info.tf_unresolved);
     }
+    println!("  time order: {}", info.time_order.summary());
     println!("  damage: {}", info.damage.summary());
     if let Some(n) = info.damage.expected_messages
         && n != info.messages

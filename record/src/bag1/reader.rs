@@ -124,6 +124,11 @@ impl Bag1Reader {
     }
 
     /// What has been lost so far (complete once `next_raw` has returned `None`).
+    /// What the bag's index says of its time order, and how it is read.
+    pub fn time_order(&self) -> crate::order::TimeOrder {
+        crate::order::TimeOrder::default()
+    }
+
     pub fn damage(&self) -> &Damage {
         &self.st.damage
     }

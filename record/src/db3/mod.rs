@@ -274,6 +274,11 @@ impl Db3Reader {
     }
 
     /// What has been lost so far (complete once iteration has ended).
+    /// What the bag's index says of its time order, and how it is read.
+    pub fn time_order(&self) -> crate::order::TimeOrder {
+        crate::order::TimeOrder::default()
+    }
+
     pub fn damage(&self) -> &Damage {
         &self.damage
     }

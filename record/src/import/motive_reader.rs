@@ -57,6 +57,12 @@ impl MotiveReader {
         &self.path
     }
 
+    /// Text rows are checked in stamp order as they are read (a row out of
+    /// order is refused): the file is in time order when it reads at all.
+    pub fn time_order(&self) -> crate::order::TimeOrder {
+        crate::order::TimeOrder { time_ordered: Some(true), method: crate::order::OrderMethod::Checked, ..Default::default() }
+    }
+
     pub fn damage(&self) -> &Damage {
         &self.damage
     }
