@@ -7,7 +7,12 @@ at 120 Hz each, in three containers, plus the 100 Hz CSV reference it flies:
     OUTDIR/ros1.bag   ROS 1 bag, uncompressed
     OUTDIR/ref.csv    t,x,y,z,yaw,s at 100 Hz
 
-Usage: lab_bags.py OUTDIR SECONDS
+Usage: lab_bags.py OUTDIR SECONDS [--by-topic]
+
+With --by-topic, the same three containers are written topic by topic (all
+of /cf1/pose's messages, then all of /cf2/pose's), as converters and
+merging tools write them: valid in every container, and out of time order
+(the time-order benchmark, benches/time_order.rs).
 
 Payloads are packed here with struct at the messages' fixed layouts (fast
 enough for 864,000 poses) and checked once against rosbags' own
@@ -63,9 +68,16 @@ def poses(seconds):
             yield which, T0_NS + k * period + which * 2_000_000, p, q
 
 
+def by_topic(messages):
+    """The messages of /cf1/pose, then those of /cf2/pose."""
+    messages = list(messages)
+    return [m for m in messages if m[0] == 0] + [m for m in messages if m[0] == 1]
+
+
 def main():
     out = Path(sys.argv[1])
     seconds = float(sys.argv[2])
+    order = by_topic if "--by-topic" in sys.argv[3:] else (lambda m: m)
     out.mkdir(parents=True, exist_ok=True)
     ts2 = get_typestore(Stores.ROS2_HUMBLE)
     ts1 = get_typestore(Stores.ROS1_NOETIC)
@@ -78,11 +90,11 @@ def main():
     for storage, name in ((StoragePlugin.MCAP, "mcap"), (StoragePlugin.SQLITE3, "sqlite3")):
         with Writer2(out / name, version=8, storage_plugin=storage) as w:
             conns = [w.add_connection(t, "geometry_msgs/msg/PoseStamped", typestore=ts2) for t in topics]
-            for which, stamp, p, q in poses(seconds):
+            for which, stamp, p, q in order(poses(seconds)):
                 w.write(conns[which], stamp, cdr(stamp, p, q))
     with Writer1(out / "ros1.bag") as w:
         conns = [w.add_connection(t, "geometry_msgs/msg/PoseStamped", typestore=ts1) for t in topics]
-        for seq, (which, stamp, p, q) in enumerate(poses(seconds)):
+        for seq, (which, stamp, p, q) in enumerate(order(poses(seconds))):
             w.write(conns[which], stamp, ros1(seq, stamp, p, q))
     with open(out / "ref.csv", "w") as f:
         f.write("t,x,y,z,yaw,s\n")

@@ -1,0 +1,111 @@
+//! Benchmark of time order: the lab bench's hour (`benches/lab_bags.py`:
+//! 864,000 PoseStamped that rosbags wrote, with a 100 Hz CSV reference) in
+//! each container, written in time order and written topic by topic (all
+//! of /cf1/pose's messages, then all of /cf2/pose's).
+//!
+//! Prints, from one run, for each container: `catbench replay`'s median
+//! wall time (7 runs, ordered and by-topic alternating) and peak RSS of
+//! each, and the by-topic run's ratios to the ordered one (target: peak
+//! RSS ≤ 2×). The replays' `--json` must agree, checked here too: a bench
+//! of a wrong answer would measure nothing.
+//!
+//! Run with `cargo bench --bench time_order` (CATBENCH_PYTHON names a
+//! Python with rosbags; the bags are made once under the target directory).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// The hour's bags written by `lab_bags.py` (with `--by-topic`, topic by topic).
+fn bags(by_topic: bool) -> PathBuf {
+    let target = std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| PathBuf::from("target"), PathBuf::from);
+    let dir = target.join(if by_topic { "lab-bench-3600-by-topic" } else { "lab-bench-3600" });
+    if dir.join("ref.csv").is_file() {
+        return dir;
+    }
+    let py = std::env::var_os("CATBENCH_PYTHON").unwrap_or_else(|| "python3".into());
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/lab_bags.py");
+    let tmp = dir.with_extension("tmp");
+    let _ = std::fs::remove_dir_all(&tmp);
+    let mut cmd = Command::new(py);
+    cmd.arg(script).arg(&tmp).arg("3600");
+    if by_topic {
+        cmd.arg("--by-topic");
+    }
+    assert!(cmd.status().expect("python runs").success(), "lab_bags.py failed");
+    std::fs::rename(&tmp, &dir).expect("rename");
+    dir
+}
+
+/// One `catbench replay` of `input`: wall time and peak RSS (bytes), its
+/// `--json` written to `json`.
+fn replay(input: &Path, reference: &Path, json: &Path) -> (Duration, u64) {
+    let exe = Path::new(env!("CARGO_BIN_EXE_catbench"));
+    let t = Instant::now();
+    let child = Command::new(exe)
+        .arg("replay")
+        .arg(input)
+        .args(["--pose-a", "/cf1/pose", "--pose-b", "/cf2/pose", "--cable-length", "2", "--cable-mass", "0.056", "-q", "--json"])
+        .arg(json)
+        .arg("--reference")
+        .arg(reference)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("catbench runs");
+    let pid = child.id() as libc::pid_t;
+    let mut status = 0;
+    // SAFETY: wait4 writes only the status and the struct it is given; the
+    // child is ours and waited for once, here.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    let waited = unsafe { libc::wait4(pid, &mut status, 0, &mut usage) };
+    let wall = t.elapsed();
+    assert_eq!(waited, pid, "wait4");
+    assert!(libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0, "{} failed", input.display());
+    (wall, usage.ru_maxrss as u64 * 1024)
+}
+
+fn median<T: Ord + Copy>(mut v: Vec<T>) -> T {
+    v.sort();
+    v[v.len() / 2]
+}
+
+/// The replay's statistics, without what names the input.
+fn statistics(json: &Path) -> serde_json::Value {
+    let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(json).expect("json written")).expect("json parses");
+    let obj = v.as_object_mut().expect("an object");
+    for key in ["log", "input", "files", "format", "time_order", "source"] {
+        obj.remove(key);
+    }
+    v
+}
+
+fn main() {
+    let (ordered, by_topic) = (bags(false), bags(true));
+    let reference = ordered.join("ref.csv");
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let (ja, jb) = (tmp.path().join("ordered.json"), tmp.path().join("by_topic.json"));
+    println!("{:16} {:>12} {:>12} {:>7} {:>10} {:>10} {:>7}", "container", "ordered ms", "by-topic ms", "ratio", "ordered MB", "by-topic MB", "ratio");
+    for (name, file) in [("rosbag2 MCAP", "mcap"), ("rosbag2 sqlite3", "sqlite3"), ("ROS 1 bag", "ros1.bag")] {
+        let (mut ta, mut tb, mut ra, mut rb) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        for _ in 0..7 {
+            let (t, r) = replay(&ordered.join(file), &reference, &ja);
+            ta.push(t);
+            ra.push(r);
+            let (t, r) = replay(&by_topic.join(file), &reference, &jb);
+            tb.push(t);
+            rb.push(r);
+        }
+        assert_eq!(statistics(&ja), statistics(&jb), "{name}: the by-topic bag replays as the ordered one");
+        let (ta, tb, ra, rb) = (median(ta), median(tb), median(ra), median(rb));
+        println!(
+            "{name:16} {:12.1} {:12.1} {:>7} {:10.1} {:10.1} {:>7}",
+            ta.as_secs_f64() * 1e3,
+            tb.as_secs_f64() * 1e3,
+            format!("×{:.2}", tb.as_secs_f64() / ta.as_secs_f64()),
+            ra as f64 / 1e6,
+            rb as f64 / 1e6,
+            format!("×{:.2}", rb as f64 / ra as f64)
+        );
+    }
+}
