@@ -13,7 +13,7 @@ use std::sync::Arc;
 use crate::chunk::{decode_chunk, summary_records};
 use crate::order::{Loaded, OrderMethod, Slot, Span, TimeOrder};
 use crate::reader::{ChannelInfo, Damage};
-use crate::wire::{self, Cursor, IdMap, op};
+use crate::wire::{self, Cursor, IdMap, MAGIC, op};
 
 /// The Chunk Index record's opcode.
 const CHUNK_INDEX: u8 = 0x08;
@@ -38,10 +38,40 @@ pub(crate) fn chunk_spans(map: &[u8]) -> Option<Vec<Span>> {
     Some(spans)
 }
 
-/// What a file's summary says of its order: by its chunk indexes, or, with
-/// none, unknown (read through the window).
+/// The chunks of a file without a usable summary, from the chunk records'
+/// own headers (each names its first and last log time), found by a walk
+/// over the top-level records that skips each chunk by its length. `None`
+/// unless the walk reaches the Data End record, the footer or the exact end
+/// of the file with nothing unusual on the way (a record cut short, one
+/// that does not parse, a message outside any chunk): then the window
+/// orders the file, and the file-order reading salvages what it can.
+pub(crate) fn walked_spans(map: &[u8]) -> Option<Vec<Span>> {
+    let mut spans = Vec::new();
+    let mut pos = MAGIC.len();
+    while pos < map.len() {
+        let (opcode, body, used) = wire::next_record(&map[pos..])?.ok()?;
+        match opcode {
+            op::CHUNK => {
+                let h = wire::chunk_header(body).ok()?;
+                if h.message_end_time < h.message_start_time {
+                    return None;
+                }
+                spans.push(Span { start_ns: h.message_start_time, end_ns: h.message_end_time, offset: pos as u64, len: used as u64 });
+            }
+            op::MESSAGE => return None,
+            op::DATA_END | op::FOOTER => break,
+            _ => {}
+        }
+        pos += used;
+    }
+    (!spans.is_empty()).then_some(spans)
+}
+
+/// What a file says of its order: by its summary's chunk indexes, else by
+/// its chunks' headers ([`walked_spans`]), else unknown (read through the
+/// window).
 pub(crate) fn file_order(map: &[u8]) -> (TimeOrder, Option<Vec<Span>>) {
-    match chunk_spans(map) {
+    match chunk_spans(map).or_else(|| walked_spans(map)) {
         Some(spans) => (TimeOrder::of_spans(spans.iter().map(|s| (s.start_ns, s.end_ns))), Some(spans)),
         None => (TimeOrder { method: OrderMethod::Window, ..TimeOrder::default() }, None),
     }
@@ -204,7 +234,10 @@ mod tests {
         assert_eq!(got.len(), 2000);
         assert!(got.windows(2).all(|w| w[0].0 <= w[1].0), "time order");
         assert_eq!(got, want, "the same messages as the file written in time order");
-        assert_eq!((order.time_ordered, order.method, order.chunks, order.overlapping_chunks, order.max_overlap), (Some(false), OrderMethod::IndexMerge, 10, 5, 2));
+        assert_eq!(
+            (order.time_ordered, order.method, order.chunks, order.overlapping_chunks, order.max_overlap),
+            (Some(false), OrderMethod::IndexMerge, 10, 5, 2)
+        );
         assert_eq!(order.peak_chunks_held, 2, "one chunk of each topic held at a time");
         assert_eq!(order.late_messages, 0);
         assert_eq!((want_order.time_ordered, want_order.method, want_order.overlapping_chunks), (Some(true), OrderMethod::FileOrder, 0));
@@ -225,16 +258,21 @@ mod tests {
         assert_eq!((order.time_ordered, order.overlapping_chunks, order.max_overlap), (Some(false), 4, 2));
     }
 
+    /// `path`'s bytes up to `end`, as `cut.mcap` beside it.
+    fn cut_at(path: &Path, end: impl FnOnce(&[u8]) -> usize) -> std::path::PathBuf {
+        let bytes = std::fs::read(path).unwrap();
+        let cut = path.with_file_name("cut.mcap");
+        std::fs::write(&cut, &bytes[..end(&bytes)]).unwrap();
+        cut
+    }
+
     #[test]
-    fn a_file_without_summary_goes_through_the_window_and_counts_what_is_late() {
+    fn a_file_without_summary_is_merged_by_its_chunk_headers() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("by_topic.mcap");
         write(&path, &by_topic());
-        let bytes = std::fs::read(&path).unwrap();
-        // Cut the summary and footer off: the data section alone, as a crash leaves it.
-        let end = crate::chunk::data_section_end(&bytes).unwrap();
-        let cut = dir.path().join("cut.mcap");
-        std::fs::write(&cut, &bytes[..end - 13]).unwrap();
+        // The data section alone (no Data End, summary or footer), as a crash leaves it.
+        let cut = cut_at(&path, |b| crate::chunk::data_section_end(b).unwrap() - 13);
         let mut r = RawReader::open(&cut).unwrap();
         let mut times = Vec::new();
         while let Some(m) = r.next_raw() {
@@ -242,7 +280,30 @@ mod tests {
         }
         let order = r.time_order();
         assert_eq!(times.len(), 2000, "nothing lost");
+        assert!(times.is_sorted());
+        assert_eq!((order.time_ordered, order.method, order.chunks, order.late_messages), (Some(false), OrderMethod::IndexMerge, 10, 0));
+        assert_eq!(r.damage().unfinished_files, 1, "still an unfinished recording");
+    }
+
+    #[test]
+    fn a_file_cut_in_a_chunk_goes_through_the_window_and_counts_what_is_late() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("by_topic.mcap");
+        write(&path, &by_topic());
+        // Cut in the middle of the last chunk: no index, no whole chunk list.
+        let cut = cut_at(&path, |b| {
+            let last = super::chunk_spans(b).unwrap().pop().unwrap();
+            (last.offset + last.len / 2) as usize
+        });
+        let mut r = RawReader::open(&cut).unwrap();
+        let mut times = Vec::new();
+        while let Some(m) = r.next_raw() {
+            times.push(m.log_time);
+        }
+        let order = r.time_order();
         assert_eq!((order.time_ordered, order.method), (None, OrderMethod::Window));
+        assert_eq!(r.damage().chunks_partial, 1, "{}", r.damage().summary());
+        assert!(times.len() >= 1800, "every whole chunk read: {}", times.len());
         // B's first 8 s or so arrive more than the window behind A's last:
         // they come out late, each counted (counted here from the output).
         let mut latest = 0;
@@ -256,15 +317,23 @@ mod tests {
             .count() as u64;
         assert_eq!(order.late_messages, behind);
         assert!((780..=800).contains(&behind), "{behind}");
-        // Within the window's span, B's last 2 s are put in their place.
-        let blocks = vec![(0u16, (0..100).map(|k| k * 10_000_000).collect()), (1u16, (0..100).map(|k| k * 10_000_000 + 5_000_000).collect())];
+        // Within the window's span, B is put in its place.
+        let blocks = vec![
+            (0u16, (0..100).map(|k| k * 10_000_000).collect()),
+            (1u16, (0..100).map(|k| k * 10_000_000 + 5_000_000).collect()),
+            (0u16, (100..120).map(|k| k * 10_000_000).collect()),
+        ];
         write(&path, &blocks);
-        let bytes = std::fs::read(&path).unwrap();
-        let end = crate::chunk::data_section_end(&bytes).unwrap();
-        std::fs::write(&cut, &bytes[..end - 13]).unwrap();
-        let (got, order) = read(&cut);
-        assert_eq!(got.len(), 200);
-        assert!(got.windows(2).all(|w| w[0].0 < w[1].0));
-        assert_eq!((order.method, order.late_messages), (OrderMethod::Window, 0));
+        let cut = cut_at(&path, |b| {
+            let last = super::chunk_spans(b).unwrap().pop().unwrap();
+            (last.offset + last.len / 2) as usize
+        });
+        let mut r = RawReader::open(&cut).unwrap();
+        let mut times = Vec::new();
+        while let Some(m) = r.next_raw() {
+            times.push(m.log_time);
+        }
+        assert!(times.len() == 200 && times.is_sorted(), "{times:?}");
+        assert_eq!((r.time_order().method, r.time_order().late_messages), (OrderMethod::Window, 0));
     }
 }

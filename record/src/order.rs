@@ -134,7 +134,9 @@ impl TimeOrder {
     pub fn summary(&self) -> String {
         let order = match self.time_ordered {
             Some(true) => "in time order".to_string(),
-            Some(false) => format!("not in time order ({} of {} chunks overlap an earlier one, up to {} at once)", self.overlapping_chunks, self.chunks, self.max_overlap),
+            Some(false) => {
+                format!("not in time order ({} of {} chunks overlap an earlier one, up to {} at once)", self.overlapping_chunks, self.chunks, self.max_overlap)
+            }
             None => "time order unknown (no index)".to_string(),
         };
         let late = if self.late_messages > 0 { format!(", {} messages still out of order", self.late_messages) } else { String::new() };
@@ -348,7 +350,11 @@ impl Window {
         self.newest = self.newest.max(m.log_time);
         // In order (the common case): at the back; else after the last
         // message at or before its time.
-        let at = if self.held.back().is_none_or(|b| b.log_time <= held.log_time) { self.held.len() } else { self.held.partition_point(|h| h.log_time <= held.log_time) };
+        let at = if self.held.back().is_none_or(|b| b.log_time <= held.log_time) {
+            self.held.len()
+        } else {
+            self.held.partition_point(|h| h.log_time <= held.log_time)
+        };
         self.held.insert(at, held);
     }
 }

@@ -18,7 +18,7 @@ use memmap2::Mmap;
 use crate::chunk::{ChunkLoad, data_section_end, decode_chunk, expected_messages, indexed_metadata, plausible_chunk, summary_records};
 use crate::error::{RecordError, Result};
 use crate::mcap_order::{Definitions, file_order, load_chunk};
-use crate::order::{Merge, TimeOrder};
+use crate::order::{Merge, Span, TimeOrder};
 use crate::wire::{self, IdMap, MAGIC, op};
 
 pub use crate::source::log_files;
@@ -173,8 +173,9 @@ pub struct McapReader {
     metadata: Vec<(String, BTreeMap<String, String>)>,
     profile: Option<String>,
     topics: BTreeMap<String, String>,
-    /// Each file's order, by its summary's chunk indexes (taken at open).
-    orders: Vec<TimeOrder>,
+    /// Each file's order, by its summary's chunk indexes or its chunks'
+    /// headers, and those chunks (taken at open).
+    orders: Vec<(TimeOrder, Option<Vec<Span>>)>,
     /// The merge of the current file's chunks, when they overlap in time.
     merge: Option<Merge>,
     /// The most chunks a merge has held at once.
@@ -283,7 +284,7 @@ impl McapReader {
     /// ends, by a merge of the chunks when one does, through the window
     /// when a file has no chunk index.
     pub fn time_order(&self) -> TimeOrder {
-        let order = self.orders.iter().copied().reduce(TimeOrder::combine).unwrap_or_default();
+        let order = self.orders.iter().map(|o| o.0).reduce(TimeOrder::combine).unwrap_or_default();
         let peak = self.merge.as_ref().map_or(0, |m| m.peak).max(self.peak_chunks);
         TimeOrder { peak_chunks_held: peak as u64, ..order }
     }
@@ -298,19 +299,19 @@ impl McapReader {
     fn prescan_metadata(&mut self, path: &Path) {
         let unknown = TimeOrder { method: crate::order::OrderMethod::Window, ..TimeOrder::default() };
         let Ok(file) = File::open(path) else {
-            self.orders.push(unknown);
+            self.orders.push((unknown, None));
             return;
         };
         // SAFETY: as in `open_next`.
         let Ok(map) = (unsafe { Mmap::map(&file) }) else {
-            self.orders.push(unknown);
+            self.orders.push((unknown, None));
             return;
         };
         if map.len() < MAGIC.len() || &map[..MAGIC.len()] != MAGIC {
-            self.orders.push(unknown);
+            self.orders.push((unknown, None));
             return;
         }
-        self.orders.push(file_order(&map).0);
+        self.orders.push(file_order(&map));
         if let Some(found) = indexed_metadata(&map) {
             self.metadata.extend(found);
             return;
@@ -346,7 +347,7 @@ impl McapReader {
         if let Some(n) = expected_messages(&map) {
             *self.damage.expected_messages.get_or_insert(0) += n;
         }
-        let spans = file_order(&map).1;
+        let spans = self.orders.get(self.next_file - 1).and_then(|o| o.1.clone());
         self.file = Some(FileState { path, map, pos: MAGIC.len(), schemas: IdMap::default(), channels: IdMap::default(), saw_footer: false });
         self.define_from_summary();
         if let Some(done) = self.merge.take() {
@@ -356,6 +357,7 @@ impl McapReader {
         // in file order (the fast path), as is a file with no chunk index.
         let overlap = spans.as_ref().is_some_and(|s| TimeOrder::of_spans(s.iter().map(|s| (s.start_ns, s.end_ns))).time_ordered == Some(false));
         if overlap {
+            self.define_from_top_level();
             self.merge = spans.map(Merge::new);
         }
         Ok(true)
@@ -375,6 +377,31 @@ impl McapReader {
                 // A summary record that does not parse is only a lost shortcut.
                 let _ = register_definition(schemas, channels, &mut self.topics, opcode, body);
             }
+        }
+    }
+
+    /// Take the schemas, channels and metadata records that lie outside
+    /// the chunks of a file to be merged (the merge reads only its chunks):
+    /// a file without summary may define its channels there.
+    fn define_from_top_level(&mut self) {
+        let Some(FileState { map, schemas, channels, .. }) = self.file.as_mut() else {
+            return;
+        };
+        let mut pos = MAGIC.len();
+        while let Some(Ok((opcode, body, used))) = wire::next_record(&map[pos..]) {
+            match opcode {
+                op::METADATA => {
+                    if let Ok(m) = wire::metadata(body)
+                        && !self.metadata.contains(&m)
+                    {
+                        self.metadata.push(m);
+                    }
+                }
+                op::DATA_END | op::FOOTER => break,
+                // As in the summary: a definition that does not parse is only a lost shortcut.
+                _ => drop(register_definition(schemas, channels, &mut self.topics, opcode, body)),
+            }
+            pos += used;
         }
     }
 
@@ -407,7 +434,7 @@ impl McapReader {
     }
 
     /// The next message of the current file's merge; at its end, the file
-    /// is done (its summary was read: it is finished) and the merge is off.
+    /// is done and the merge is off.
     fn merge_step(&mut self) -> Option<(usize, crate::order::Slot)> {
         let McapReader { merge, file, damage, topics, metadata, peak_chunks, .. } = self;
         let (m, f) = (merge.as_mut()?, file.as_mut()?);
@@ -418,7 +445,8 @@ impl McapReader {
             *peak_chunks = (*peak_chunks).max(m.peak);
             *merge = None;
             f.pos = f.map.len();
-            f.saw_footer = true;
+            // A file merged by its chunks' headers has no footer.
+            f.saw_footer = data_section_end(&f.map).is_some();
         }
         next
     }
@@ -527,9 +555,19 @@ impl McapReader {
                     self.damage.note(text);
                 }
                 // The summary repeats schemas and channels but holds no messages.
-                _ => {
+                Some(_) => {
                     file.pos = file.map.len();
                     file.saw_footer = true;
+                }
+                // A Data End record, and no footer: the file was cut in its
+                // summary. Every message was read; its index is lost.
+                None => {
+                    let rest = file.map.len() - (offset + used);
+                    let text =
+                        format!("{}: offset {}: the summary is cut short ({rest} bytes, no footer): its index is lost", file.path.display(), offset + used);
+                    self.damage.bytes_unread += rest as u64;
+                    self.damage.note(text);
+                    file.pos = file.map.len();
                 }
             },
             op::FOOTER => file.saw_footer = true,

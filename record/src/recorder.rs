@@ -275,10 +275,14 @@ pub fn now_ns() -> u64 {
 /// wake-up, and an idle recorder wakes 200 times a second, not 1,000.
 const POLL: Duration = Duration::from_millis(5);
 
+/// A message waiting for the next flush: its channel, log time and payload.
+type Pending = (u16, u64, Vec<u8>);
+/// Messages held for sorting at most; past it they are written (sorted)
+/// before the flush is due.
+const PENDING_MAX: usize = 65_536;
+
 fn writer_loop(mut writer: LogWriter, rx: Receiver<Job>, pool: &Sender<Vec<u8>>, shared: &Shared, interval: Duration) -> Result<u64> {
-    let mut ids: Vec<u16> = Vec::new();
-    let mut sequence = 0u32;
-    let mut next_flush = Instant::now() + interval;
+    let mut out = Out { ids: Vec::new(), sequence: 0, pending: Vec::new(), next_flush: Instant::now() + interval, interval };
     let mut failed: Option<RecordError> = None;
     let mut open = true;
     while open {
@@ -296,27 +300,24 @@ fn writer_loop(mut writer: LogWriter, rx: Receiver<Job>, pool: &Sender<Vec<u8>>,
             }
             let step = match job {
                 Job::Channel { id, topic, schema } => writer.channel(&topic, &schema, "cdr", &Default::default()).map(|mcap_id| {
-                    if ids.len() <= id as usize {
-                        ids.resize(id as usize + 1, 0);
+                    if out.ids.len() <= id as usize {
+                        out.ids.resize(id as usize + 1, 0);
                     }
-                    ids[id as usize] = mcap_id;
+                    out.ids[id as usize] = mcap_id;
                 }),
                 Job::Message { id, log_time, data } => {
-                    sequence = sequence.wrapping_add(1);
-                    let written = writer.write(ids[id as usize], sequence, log_time, log_time, &data).map(|()| {
-                        shared.written.fetch_add(1, Ordering::Relaxed);
-                    });
-                    let _ = pool.try_send(data);
-                    written
+                    out.pending.push((id, log_time, data));
+                    // Memory stays bounded whatever the flush interval.
+                    if out.pending.len() >= PENDING_MAX { out.write_pending(&mut writer, pool, shared) } else { Ok(()) }
                 }
             };
-            if let Err(e) = step.and_then(|()| flush_if_due(&mut writer, shared, &mut next_flush, interval)) {
+            if let Err(e) = step.and_then(|()| out.flush_if_due(&mut writer, pool, shared)) {
                 let _ = shared.error.set(sticky_text(&e));
                 failed = Some(e);
             }
         }
         if failed.is_none()
-            && let Err(e) = flush_if_due(&mut writer, shared, &mut next_flush, interval)
+            && let Err(e) = out.flush_if_due(&mut writer, pool, shared)
         {
             let _ = shared.error.set(sticky_text(&e));
             failed = Some(e);
@@ -324,6 +325,12 @@ fn writer_loop(mut writer: LogWriter, rx: Receiver<Job>, pool: &Sender<Vec<u8>>,
         if open {
             std::thread::sleep(POLL);
         }
+    }
+    if failed.is_none()
+        && let Err(e) = out.write_pending(&mut writer, pool, shared)
+    {
+        let _ = shared.error.set(sticky_text(&e));
+        failed = Some(e);
     }
     if let Some(e) = failed {
         return Err(e);
@@ -337,22 +344,55 @@ fn writer_loop(mut writer: LogWriter, rx: Receiver<Job>, pool: &Sender<Vec<u8>>,
     Ok(bytes)
 }
 
+/// The writer thread's output side: the messages since the last flush,
+/// written at each flush sorted by log time (stably). Callers on several
+/// threads (DDS callbacks, a control loop) take their log times apart from
+/// the order in which they queue, so the queue's order is not quite time
+/// order; sorted here, every flush's chunk is in time order, and nothing
+/// reaches the file later than it would have (a chunk goes to disk at a
+/// flush anyway). A message that arrives after the flush of a later one
+/// makes its chunk overlap the one before: the index says so, and the
+/// readers merge them (`record::order`).
+struct Out {
+    ids: Vec<u16>,
+    sequence: u32,
+    pending: Vec<Pending>,
+    next_flush: Instant,
+    interval: Duration,
+}
+
+impl Out {
+    fn write_pending(&mut self, writer: &mut LogWriter, pool: &Sender<Vec<u8>>, shared: &Shared) -> Result<()> {
+        if !self.pending.is_sorted_by_key(|p| p.1) {
+            self.pending.sort_by_key(|p| p.1);
+        }
+        for (id, log_time, data) in self.pending.drain(..) {
+            self.sequence = self.sequence.wrapping_add(1);
+            writer.write(self.ids[id as usize], self.sequence, log_time, log_time, &data)?;
+            shared.written.fetch_add(1, Ordering::Relaxed);
+            let _ = pool.try_send(data);
+        }
+        Ok(())
+    }
+
+    fn flush_if_due(&mut self, writer: &mut LogWriter, pool: &Sender<Vec<u8>>, shared: &Shared) -> Result<()> {
+        let now = Instant::now();
+        if now < self.next_flush {
+            return Ok(());
+        }
+        self.write_pending(writer, pool, shared)?;
+        writer.flush()?;
+        shared.flushes.fetch_add(1, Ordering::Relaxed);
+        shared.flushed.store(writer.messages(), Ordering::Release);
+        self.next_flush = now + self.interval;
+        Ok(())
+    }
+}
+
 /// The text `log_*` calls return as `RecordError::Write` once the writer failed.
 fn sticky_text(e: &RecordError) -> String {
     match e {
         RecordError::Write(text) => text.clone(),
         other => other.to_string(),
     }
-}
-
-fn flush_if_due(writer: &mut LogWriter, shared: &Shared, next_flush: &mut Instant, interval: Duration) -> Result<()> {
-    let now = Instant::now();
-    if now < *next_flush {
-        return Ok(());
-    }
-    writer.flush()?;
-    shared.flushes.fetch_add(1, Ordering::Relaxed);
-    shared.flushed.store(writer.messages(), Ordering::Release);
-    *next_flush = now + interval;
-    Ok(())
 }
