@@ -215,6 +215,10 @@ pub(crate) struct Merge {
     next: usize,
     active: Vec<Loaded>,
     spare: Vec<Loaded>,
+    /// The chunk the last message came from, and the (log time, offset)
+    /// its next message must come before to be the next one too.
+    cur: Option<usize>,
+    limit: (u64, u64),
     /// The most chunks held at once.
     pub peak: usize,
 }
@@ -231,7 +235,26 @@ impl Merge {
     /// and slots (cleared before; any slot order) and says whether it could
     /// be read (an unreadable chunk is the caller's damage to count). `None`
     /// once every chunk is read.
-    pub fn next(&mut self, mut load: impl FnMut(&Span, &mut Loaded) -> bool) -> Option<(usize, Slot)> {
+    ///
+    /// Most messages come from the chunk the last one came from: while its
+    /// next message is before every other chunk's head and the next chunk's
+    /// start (`limit`), it is taken with no search.
+    #[inline]
+    pub fn next(&mut self, load: impl FnMut(&Span, &mut Loaded) -> bool) -> Option<(usize, Slot)> {
+        if let Some(i) = self.cur {
+            let chunk = &mut self.active[i];
+            if let Some(&slot) = chunk.slots.get(chunk.pos)
+                && (slot.log_time, chunk.offset) < self.limit
+            {
+                chunk.pos += 1;
+                return Some((i, slot));
+            }
+        }
+        self.search(load)
+    }
+
+    /// [`Merge::next`] by a search over the held chunks, loading those due.
+    fn search(&mut self, mut load: impl FnMut(&Span, &mut Loaded) -> bool) -> Option<(usize, Slot)> {
         // A chunk read to its end is returned to the spares (its last
         // message was borrowed until this call).
         let mut k = 0;
@@ -243,33 +266,44 @@ impl Merge {
                 k += 1;
             }
         }
+        self.cur = None;
         loop {
             let head = self.active.iter().enumerate().filter_map(|(i, l)| l.head().map(|h| (h, i))).min();
             let due = self.plan.get(self.next).copied().filter(|s| head.is_none_or(|((t, _), _)| s.start_ns <= t));
             if let Some(span) = due {
                 self.next += 1;
-                let mut chunk = self.spare.pop().unwrap_or_default();
-                chunk.buf.clear();
-                chunk.in_map = None;
-                chunk.slots.clear();
-                chunk.pos = 0;
-                chunk.offset = span.offset;
-                if load(&span, &mut chunk) && !chunk.slots.is_empty() {
-                    if !chunk.slots.is_sorted_by_key(|s| s.log_time) {
-                        chunk.slots.sort_by_key(|s| s.log_time);
-                    }
-                    self.active.push(chunk);
-                    self.peak = self.peak.max(self.active.len());
-                } else {
-                    self.spare.push(chunk);
-                }
+                self.load(span, &mut load);
                 continue;
             }
             let (_, i) = head?;
             let chunk = &mut self.active[i];
             let slot = chunk.slots[chunk.pos];
             chunk.pos += 1;
+            // What the chunk's next message must come before to go next too.
+            let others = self.active.iter().enumerate().filter(|&(j, _)| j != i).filter_map(|(_, l)| l.head()).min();
+            let start = self.plan.get(self.next).map(|s| (s.start_ns, 0));
+            self.limit = others.into_iter().chain(start).min().unwrap_or((u64::MAX, u64::MAX));
+            self.cur = Some(i);
             return Some((i, slot));
+        }
+    }
+
+    /// Load the chunk of `span` and hold it (unless unreadable or empty).
+    fn load(&mut self, span: Span, load: &mut impl FnMut(&Span, &mut Loaded) -> bool) {
+        let mut chunk = self.spare.pop().unwrap_or_default();
+        chunk.buf.clear();
+        chunk.in_map = None;
+        chunk.slots.clear();
+        chunk.pos = 0;
+        chunk.offset = span.offset;
+        if load(&span, &mut chunk) && !chunk.slots.is_empty() {
+            if !chunk.slots.is_sorted_by_key(|s| s.log_time) {
+                chunk.slots.sort_by_key(|s| s.log_time);
+            }
+            self.active.push(chunk);
+            self.peak = self.peak.max(self.active.len());
+        } else {
+            self.spare.push(chunk);
         }
     }
 
@@ -388,7 +422,7 @@ mod tests {
             l.slots.extend(chunks[k].1.iter().map(|&t| Slot { log_time: t, publish_time: t, sequence: k as u32, channel: 0, start: 0, end: 0 }));
             chunks[k].0 != 0
         }) {
-            assert!(m.loaded(i).slots.len() > 0);
+            assert!(!m.loaded(i).slots.is_empty());
             out.push(s.log_time * 10 + u64::from(s.sequence));
         }
         (out, m.peak)

@@ -1,6 +1,9 @@
 //! The ROS 1 bag reader: walks the records of a bag held in memory (mapped or
 //! owned) in file order, one chunk decompressed at a time, and tolerates
-//! damage: see the module doc of [`crate::bag1`].
+//! damage: see the module doc of [`crate::bag1`]. It also reads the index
+//! section at open (connections, chunk infos), from which `merge` plans the
+//! time order; when the chunks overlap, `next_raw` hands over to the merge,
+//! which opens and walks each chunk with this module's chunk code.
 
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -11,15 +14,16 @@ use std::sync::Arc;
 use memmap2::Mmap;
 
 use super::decompress::decompress;
-use super::record::{self, MAGIC, Next, Record, next_record, op, seek_plausible, seek_top};
+use super::record::{self, ChunkHeader, ChunkInfo, MAGIC, Next, Record, next_record, op, seek_plausible, seek_top};
 use crate::error::{RecordError, Result};
+use crate::order::{Merge, TimeOrder};
 use crate::reader::{ChannelInfo, Damage, RawMessage};
 use crate::wire::ConnMap;
 
 /// Records looked for when resynchronising inside a chunk.
 const INNER_OPS: &[u8] = &[op::MESSAGE, op::CONNECTION];
 
-enum Bytes {
+pub(super) enum Bytes {
     Map(Mmap),
     Owned(Vec<u8>),
 }
@@ -37,16 +41,16 @@ impl Deref for Bytes {
 /// The records of the current chunk: decompressed into `buf`, or, for an
 /// intact uncompressed chunk, where they lie in the bag (`in_place`: no copy).
 #[derive(Default)]
-struct Chunk {
-    buf: Vec<u8>,
+pub(super) struct Chunk {
+    pub(super) buf: Vec<u8>,
     /// The records' range in the bag's bytes, when they are read in place.
-    in_place: Option<std::ops::Range<usize>>,
+    pub(super) in_place: Option<std::ops::Range<usize>>,
     pos: usize,
     /// File offset of the chunk record.
     offset: usize,
     /// Cut by the end of the file (or by a length past it).
     partial: bool,
-    active: bool,
+    pub(super) active: bool,
 }
 
 impl Chunk {
@@ -60,35 +64,43 @@ impl Chunk {
 }
 
 /// A message found: connection, record time, and where its data lies.
-struct Found {
-    conn: u32,
-    time: u64,
-    start: usize,
-    end: usize,
+pub(super) struct Found {
+    pub(super) conn: u32,
+    pub(super) time: u64,
+    pub(super) start: usize,
+    pub(super) end: usize,
     in_chunk: bool,
 }
 
 /// Everything but the bytes, so a record borrowed from the bytes can be
 /// handled while the state changes.
 #[derive(Default)]
-struct State {
-    pos: usize,
+pub(super) struct State {
+    pub(super) pos: usize,
     /// Start of the index section, when the bag header names one that parses.
-    index_pos: Option<usize>,
-    chunk: Chunk,
-    conns: ConnMap<Arc<ChannelInfo>>,
+    pub(super) index_pos: Option<usize>,
+    /// The index's chunk infos (in the index's order), when it lists one
+    /// per chunk the bag header counts; taken at open to plan the order.
+    pub(super) chunk_infos: Option<Vec<ChunkInfo>>,
+    pub(super) chunk: Chunk,
+    pub(super) conns: ConnMap<Arc<ChannelInfo>>,
     /// Connections of the index section, taken when a message needs one its
     /// chunks did not define (a damaged chunk held the definition).
     index_conns: ConnMap<ChannelInfo>,
     topics: BTreeMap<String, String>,
-    damage: Damage,
+    pub(super) damage: Damage,
 }
 
-/// Reads a ROS 1 bag's messages in file order; see the module doc.
+/// Reads a ROS 1 bag's messages in log-time order (in file order when the
+/// index shows that is time order); see the module doc.
 pub struct Bag1Reader {
-    path: PathBuf,
-    bytes: Bytes,
-    st: State,
+    pub(super) path: PathBuf,
+    pub(super) bytes: Bytes,
+    pub(super) st: State,
+    /// What the index says of the bag's time order, and how it is read.
+    order: TimeOrder,
+    /// The merge of the chunks by their time ranges, when they overlap.
+    pub(super) merge: Option<Merge>,
 }
 
 impl Bag1Reader {
@@ -118,17 +130,19 @@ impl Bag1Reader {
         if !super::is_bag1(&bytes) {
             return Err(RecordError::bad_file(path, "not a ROS 1 bag (no #ROSBAG V2.0 magic)"));
         }
-        let mut reader = Bag1Reader { path: path.to_path_buf(), bytes, st: State { pos: MAGIC.len(), ..State::default() } };
-        reader.st.read_bag_header(&reader.path, &reader.bytes);
-        Ok(reader)
+        let mut st = State { pos: MAGIC.len(), ..State::default() };
+        st.read_bag_header(path, &bytes);
+        let (order, merge) = super::merge::plan(path, &bytes, &mut st);
+        Ok(Bag1Reader { path: path.to_path_buf(), bytes, st, order, merge })
+    }
+
+    /// What the bag's index says of its time order, how it is read, and the
+    /// most chunks the merge has held at once so far.
+    pub fn time_order(&self) -> TimeOrder {
+        TimeOrder { peak_chunks_held: self.merge.as_ref().map_or(0, |m| m.peak as u64), ..self.order }
     }
 
     /// What has been lost so far (complete once `next_raw` has returned `None`).
-    /// What the bag's index says of its time order, and how it is read.
-    pub fn time_order(&self) -> crate::order::TimeOrder {
-        crate::order::TimeOrder::default()
-    }
-
     pub fn damage(&self) -> &Damage {
         &self.st.damage
     }
@@ -147,11 +161,15 @@ impl Bag1Reader {
         &self.path
     }
 
-    /// The next message in file order, or `None` at the end of the bag.
+    /// The next message in log-time order (file order when the index shows
+    /// that is time order, or when there is no index to tell), or `None` at
+    /// the end of the bag.
     pub fn next_raw(&mut self) -> Option<RawMessage<'_>> {
         let found = loop {
             if !self.st.chunk.active && self.st.pos >= self.bytes.len() {
-                return None;
+                // A merged bag starts at its end (no cost to a message read
+                // in file order).
+                return if self.merge.is_some() { self.next_merged() } else { None };
             }
             if let Some(f) = self.st.step(&self.path, &self.bytes) {
                 break f;
@@ -206,7 +224,7 @@ impl State {
             self.damage.note(format!("{}: the bag header puts the index at offset {index_pos}, inside the header", path.display()));
             return;
         }
-        let (mut at, mut infos, mut messages) = (start, 0u32, 0u64);
+        let (mut at, mut infos) = (start, Vec::new());
         while let Next::Record(r) = next_record(&bytes[at..]) {
             match r.op {
                 op::CONNECTION => match record::connection(&r.fields, r.data) {
@@ -216,8 +234,8 @@ impl State {
                     }
                     Err(_) => break,
                 },
-                op::CHUNK_INFO => match record::chunk_info_count(&r.fields, r.data) {
-                    Ok(n) => (infos, messages) = (infos + 1, messages + n),
+                op::CHUNK_INFO => match record::chunk_info(&r.fields, r.data) {
+                    Ok(info) => infos.push(info),
                     Err(_) => break,
                 },
                 _ => break,
@@ -229,8 +247,16 @@ impl State {
             return;
         }
         self.index_pos = Some(start);
-        if infos == chunk_count {
-            self.damage.expected_messages = Some(messages);
+        if infos.len() == chunk_count as usize {
+            self.damage.expected_messages = Some(infos.iter().map(|c| c.messages).sum());
+            self.chunk_infos = Some(infos);
+        } else {
+            let text = format!(
+                "{}: the index at offset {start} lists {} chunk infos, the bag header counts {chunk_count} chunks: the chunks' times are not known",
+                path.display(),
+                infos.len()
+            );
+            self.damage.note(text);
         }
     }
 
@@ -296,6 +322,7 @@ impl State {
 
     /// Whether connection `conn` is defined (taking the index's definition
     /// if the chunks gave none); counts the message as lost if not.
+    #[inline(always)]
     fn known(&mut self, conn: u32) -> bool {
         if !self.conns.contains_key(&conn) {
             match self.index_conns.remove(&conn) {
@@ -309,7 +336,7 @@ impl State {
         true
     }
 
-    fn lose(&mut self, text: String, n: usize) {
+    pub(super) fn lose(&mut self, text: String, n: usize) {
         self.damage.bytes_unread += n as u64;
         self.damage.note(text);
     }
@@ -331,20 +358,30 @@ impl State {
             Ok(h) => h,
             Err(what) => return self.skip_chunk(path, bytes, offset, &what),
         };
+        if let Err(what) = self.open_chunk(offset, &r, &header, cut) {
+            return self.skip_chunk(path, bytes, offset, &what);
+        }
+        if cut {
+            self.note_partial(path, offset, r.data.len());
+            self.pos = seek_top(bytes, data_start);
+        }
+    }
+
+    /// Make the chunk record `r` at `offset` the current chunk: its records
+    /// where they lie (an intact uncompressed chunk) or decompressed.
+    pub(super) fn open_chunk(&mut self, offset: usize, r: &Record, header: &ChunkHeader, cut: bool) -> std::result::Result<(), String> {
+        let data_start = offset + r.data_at.min(r.len);
         self.chunk.in_place = None;
         if header.compression == b"none" && !cut && r.data.len() == header.size as usize {
             self.chunk.in_place = Some(data_start..data_start + r.data.len());
-        } else if let Err(what) = decompress(&header, r.data, cut, &mut self.chunk.buf) {
-            return self.skip_chunk(path, bytes, offset, &what);
+        } else {
+            decompress(header, r.data, cut, &mut self.chunk.buf)?;
         }
         self.chunk.pos = 0;
         self.chunk.offset = offset;
         self.chunk.partial = cut;
         self.chunk.active = true;
-        if cut {
-            self.note_partial(path, offset, r.data.len());
-            self.pos = seek_top(bytes, data_start);
-        }
+        Ok(())
     }
 
     fn note_partial(&mut self, path: &Path, offset: usize, have: usize) {
@@ -361,7 +398,10 @@ impl State {
         self.resync(path, bytes, offset, &format!("chunk skipped: {what}"));
     }
 
-    fn step_chunk(&mut self, path: &Path, bytes: &[u8]) -> Option<Found> {
+    // Inlined into both callers (`next_raw`'s walk and the merge's): out
+    // of line, the calls cost the file-order read an eighth more instructions.
+    #[inline(always)]
+    pub(super) fn step_chunk(&mut self, path: &Path, bytes: &[u8]) -> Option<Found> {
         let buf = match &self.chunk.in_place {
             Some(range) => &bytes[range.clone()],
             None => &self.chunk.buf[..],

@@ -256,19 +256,33 @@ pub(crate) fn connection(f: &Fields, data: &[u8]) -> Result<(u32, ChannelInfo), 
     Ok((conn, info))
 }
 
-/// The message count of a chunk info record (op 0x06): the sum of its
-/// per-connection counts.
-pub(crate) fn chunk_info_count(f: &Fields, data: &[u8]) -> Result<u64, String> {
+/// A chunk info record (op 0x06): where its chunk record starts, the time
+/// range of its messages (ns) and how many it holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct ChunkInfo {
+    pub chunk_pos: u64,
+    pub start_ns: u64,
+    pub end_ns: u64,
+    /// The sum of its per-connection counts.
+    pub messages: u64,
+}
+
+/// A chunk info record's header fields (`ver` 1, `chunk_pos`, `start_time`,
+/// `end_time`, `count`) and data (`count` pairs of connection id, message
+/// count).
+pub(crate) fn chunk_info(f: &Fields, data: &[u8]) -> Result<ChunkInfo, String> {
     let ver = f.u32("ver")?;
     if ver != 1 {
         return Err(format!("chunk info version {ver}"));
     }
-    f.u64("chunk_pos")?;
+    let chunk_pos = f.u64("chunk_pos")?;
+    let (start_ns, end_ns) = (f.fixed::<8>("start_time").map(ros_time_ns)?, f.fixed::<8>("end_time").map(ros_time_ns)?);
     let count = f.u32("count")? as usize;
     if data.len() / 8 != count || !data.len().is_multiple_of(8) {
         return Err(format!("chunk info lists {count} connections in {} bytes", data.len()));
     }
-    Ok(data.chunks_exact(8).map(|e| u64::from(u32::from_le_bytes([e[4], e[5], e[6], e[7]]))).sum())
+    let messages = data.chunks_exact(8).map(|e| u64::from(u32::from_le_bytes([e[4], e[5], e[6], e[7]]))).sum();
+    Ok(ChunkInfo { chunk_pos, start_ns, end_ns, messages })
 }
 
 /// Whether an index data record (op 0x04) is well formed.
@@ -295,7 +309,7 @@ pub(crate) fn plausible(b: &[u8], ops: &[u8]) -> bool {
         op::MESSAGE => message_header(&r.fields).is_ok(),
         op::CHUNK => chunk_header(&r.fields).is_ok_and(|h| known_compression(h.compression) && u64::from(h.size) <= MAX_CHUNK_BYTES),
         op::CONNECTION => connection(&r.fields, r.data).is_ok(),
-        op::CHUNK_INFO => chunk_info_count(&r.fields, r.data).is_ok(),
+        op::CHUNK_INFO => chunk_info(&r.fields, r.data).is_ok(),
         op::INDEX_DATA => index_data_ok(&r.fields, r.data),
         op::BAG_HEADER => bag_header(&r.fields).is_ok(),
         _ => false,
