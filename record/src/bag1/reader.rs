@@ -247,6 +247,12 @@ impl State {
             return;
         }
         self.index_pos = Some(start);
+        if at < bytes.len() {
+            // The file walk stops at the index: what it could not read is counted here.
+            let rest = bytes.len() - at;
+            self.damage.bytes_unread += rest as u64;
+            self.damage.note(format!("{}: the index is cut short or damaged at offset {at}: {rest} bytes unread", path.display()));
+        }
         if infos.len() == chunk_count as usize {
             self.damage.expected_messages = Some(infos.iter().map(|c| c.messages).sum());
             self.chunk_infos = Some(infos);
