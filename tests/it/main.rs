@@ -36,3 +36,4 @@ mod shape_cli;
 mod simulate_cli;
 mod simulate_replay;
 mod simulate_rerun;
+mod time_order;
