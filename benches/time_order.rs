@@ -38,7 +38,9 @@ fn bags(by_topic: bool) -> PathBuf {
 }
 
 /// One `catbench replay` of `input`: wall time and peak RSS (bytes), its
-/// `--json` written to `json`.
+/// `--json` written to `json`. The child is reaped by `wait4`, for its own
+/// rusage (std's `wait` gives none), so clippy cannot see the wait.
+#[allow(clippy::zombie_processes)]
 fn replay(input: &Path, reference: &Path, json: &Path) -> (Duration, u64) {
     let exe = Path::new(env!("CARGO_BIN_EXE_catbench"));
     let t = Instant::now();
