@@ -79,7 +79,7 @@ pub use error::AnalysisError;
 pub use html::ReportSink;
 pub use load::{LoadReport, LoadSink};
 pub use regress::{RegressionReport, RegressionSink};
-pub use report::{BudgetChange, Comparison, RunInfo, StatChange, StatsReport, Tolerance, compare};
+pub use report::{BudgetChange, Comparison, RunInfo, StatChange, StatsReport, TimeOrderReport, Tolerance, compare};
 pub use stats::{Axis, AxisStats, Counts, ErrorStats, NormStats, StatsSink, Window};
 pub use summary::{SummaryRow, summary_columns, summary_dataframe, write_summary};
 pub use table::{TableFormat, TableSink, read_table, table_columns};

@@ -6,8 +6,11 @@
 //! `duration_s`, `estimator`, `errors` — and adds `flagged`, `non_finite`,
 //! `skipped` (counts per skip reason), `window`, `params` and `load`
 //! (`replay --load`: `mass_kg`, `mass_std_kg`, `hooked_at_s`,
-//! `released_at_s`, `source`). Reading accepts
-//! files without the added keys.
+//! `released_at_s`, `source`), `time_order` (how the log was read in time:
+//! `time_ordered`, true, false or null when no index tells, `method`,
+//! `late_messages`) and `stamps` (per stream, `header` or `log`: the
+//! stamps it was replayed on). Reading accepts files without the added
+//! keys.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -75,6 +78,24 @@ pub struct StatsReport {
     /// The load on the cable (`replay --load`), absent without one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub load: Option<crate::LoadReport>,
+    /// How the log was read in time, absent for a source that is no log.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_order: Option<TimeOrderReport>,
+    /// The stamps each stream was replayed on (`pose_a` → `header`|`log`).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub stamps: BTreeMap<String, String>,
+}
+
+/// How a log was read in time (`replay --json`'s `time_order`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TimeOrderReport {
+    /// Whether the file as written is in time order (`null`: no index tells).
+    pub time_ordered: Option<bool>,
+    /// How the reader delivered time order (`file-order`, `index-merge`,
+    /// `timestamp-query`, `window`, `checked`).
+    pub method: String,
+    /// Messages that still came out of time order.
+    pub late_messages: u64,
 }
 
 impl StatsSink {
@@ -98,11 +119,22 @@ impl StatsSink {
             window: (!self.window().is_all()).then(|| self.window()),
             params: run.params.iter().cloned().collect(),
             load: None,
+            time_order: None,
+            stamps: BTreeMap::new(),
         })
     }
 }
 
 impl StatsReport {
+    /// With what the replay's summary tells of its source: its time order
+    /// and the stamps of each stream.
+    pub fn with_source(mut self, summary: &replay::RunSummary) -> Self {
+        self.time_order =
+            summary.time_order.map(|o| TimeOrderReport { time_ordered: o.time_ordered, method: o.method.name().to_string(), late_messages: o.late_messages });
+        self.stamps = summary.stamps.iter().map(|s| (s.stream.to_string(), s.used.name().to_string())).collect();
+        self
+    }
+
     /// Pretty JSON text.
     pub fn to_json(&self) -> String {
         // Serialising plain structs of finite f64 and strings cannot fail.

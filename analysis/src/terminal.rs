@@ -161,6 +161,14 @@ pub fn caption(report: &StatsReport) -> String {
         let to = w.to_s.map_or("end".to_string(), |v| format!("{v} s"));
         s.push_str(&format!("; window {from} to {to}"));
     }
+    if let Some(o) = report.time_order.as_ref().filter(|o| o.late_messages > 0) {
+        let messages = if o.late_messages == 1 { "message" } else { "messages" };
+        s.push_str(&format!("; {} {messages} out of time order (read by {})", o.late_messages, o.method));
+    }
+    let on_log: Vec<&str> = report.stamps.iter().filter(|(_, used)| *used == "log").map(|(stream, _)| stream.as_str()).collect();
+    if !on_log.is_empty() {
+        s.push_str(&format!("; log times for {}", on_log.join(", ")));
+    }
     s
 }
 

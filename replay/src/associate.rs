@@ -23,6 +23,7 @@ use std::collections::VecDeque;
 use catenary::{CatenarySetpoint, ControlOutput, Vec3};
 use nalgebra::UnitQuaternion;
 
+use crate::cadence::{Cadence, PoseTimes};
 use crate::event::Event;
 use crate::noise::NoiseMeter;
 use crate::skip::{Skip, SkipCounts, SkipReason};
@@ -208,6 +209,10 @@ pub struct Associator {
     noise: Option<Box<[NoiseMeter; 2]>>,
     /// Whether B's attitude is slerped to A's stamps (else: B's at or before).
     attitude: bool,
+    /// The cadence of A's and B's accepted poses (for the reports).
+    cadence: [Cadence; 2],
+    /// A samples given up after waiting the horizon for a B after them.
+    ahead_of_b: u64,
 }
 
 impl Associator {
@@ -225,6 +230,8 @@ impl Associator {
             finishing: false,
             noise: None,
             attitude: true,
+            cadence: Default::default(),
+            ahead_of_b: 0,
         }
     }
 
@@ -264,6 +271,17 @@ impl Associator {
     /// Side messages dropped for breaking time order.
     pub fn side_out_of_order(&self) -> u64 {
         self.side_out_of_order
+    }
+
+    /// A's and B's accepted poses: their span and cadence.
+    pub fn pose_times(&self) -> [PoseTimes; 2] {
+        [self.cadence[0].times(), self.cadence[1].times()]
+    }
+
+    /// A samples given up with no B after them once A ran the association
+    /// horizon ahead (B behind in the file, or B stopped).
+    pub fn ahead_of_b(&self) -> u64 {
+        self.ahead_of_b
     }
 
     fn skip(&mut self, stamp_ns: i64, reason: SkipReason) {
@@ -308,6 +326,7 @@ impl Associator {
                 if last.is_some_and(|l| stamp - l > self.cfg.max_gap_ns) {
                     self.counts.stamp_jumps += 1;
                 }
+                self.cadence[0].push(stamp, last, self.cfg.max_gap_ns);
                 self.meter(0, stamp, &pose);
                 self.pending_a.push_back((stamp, pose));
             }
@@ -318,6 +337,7 @@ impl Associator {
         if !pose_is_finite(&pose) {
             return self.skip(stamp, SkipReason::NonFinitePoseB);
         }
+        let last = self.order_b.last();
         match self.order_b.check(stamp, self.cfg.max_gap_ns) {
             Order::Duplicate => self.skip(stamp, SkipReason::DuplicateB),
             Order::OutOfOrder => self.skip(stamp, SkipReason::OutOfOrderB),
@@ -329,6 +349,7 @@ impl Associator {
                 self.window_b.push_back((stamp, pose));
             }
             Order::Accept => {
+                self.cadence[1].push(stamp, last, self.cfg.max_gap_ns);
                 self.meter(1, stamp, &pose);
                 self.window_b.push_back((stamp, pose));
             }
@@ -352,9 +373,20 @@ impl Associator {
                     let measured_noise = self.measured_noise();
                     self.out.push(Associated::Sample(Sample { stamp_ns: t, index: 0, pose_a, pose_b, logged_setpoint, logged_control, truth, measured_noise }));
                 }
-                None => self.skip(t, SkipReason::NoBracketingB),
+                None => self.no_bracketing_b(t),
             }
         }
+    }
+
+    /// A sample at `t` with no B around it: given up, and counted apart when
+    /// it was released for A's lead alone (no B came after it in time).
+    /// Apart from [`Associator::release`]'s loop, which it would slow.
+    #[cold]
+    #[inline(never)]
+    fn no_bracketing_b(&mut self, t: i64) {
+        let b_passed = self.order_b.last().is_some_and(|b| b >= t);
+        self.ahead_of_b += u64::from(!self.finishing && !b_passed);
+        self.skip(t, SkipReason::NoBracketingB);
     }
 
     /// B's pose at `t` from the window, dropping B samples no later A needs.

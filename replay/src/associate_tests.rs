@@ -222,6 +222,25 @@ fn when_b_stops_the_window_stays_bounded_and_a_is_given_up() {
     assert!(max_pending <= 127, "{max_pending}");
     assert_eq!(dropped, 9_999);
     assert!(asc.window_b.len() <= 1);
+    // Given up for A's lead (the last second's waited for the end instead),
+    // and the streams' spans and cadence say why.
+    assert_eq!(asc.ahead_of_b(), 9_999 - 126);
+    let [ta, tb] = asc.pose_times();
+    assert_eq!((ta.poses, ta.median_gap_ns, ta.last_ns), (10_000, Some(8 * MS), Some(8 * 9_999 * MS)));
+    assert_eq!((tb.poses, tb.first_ns, tb.last_ns, tb.median_gap_ns), (1, Some(0), Some(0), None));
+}
+
+#[test]
+fn the_cadence_counts_accepted_poses_and_their_gaps_over_max_gap() {
+    // B at 20 ms with a 200 ms dropout; a repeated and a backward stamp are not poses.
+    let mut events: Vec<Event> =
+        (0..50).map(|k| b(20 * k, 0.0)).filter(|e| !matches!(e, Event::PoseB { stamp_ns, .. } if (300..500).contains(&(stamp_ns / MS)))).collect();
+    events.push(b(980, 0.0));
+    events.push(b(900, 0.0));
+    let mut asc = Associator::new(AssociationConfig::default());
+    events.into_iter().for_each(|e| asc.push(e));
+    let tb = asc.pose_times()[1];
+    assert_eq!((tb.poses, tb.median_gap_ns, tb.gaps_over_max, tb.longest_gap_ns), (40, Some(20 * MS), 1, Some(220 * MS)));
 }
 
 #[test]

@@ -1,9 +1,11 @@
 //! What a source hands the replay: typed log messages in log order, each with
-//! its header stamp. A source is a flight log, a foreign ROS 2 bag (through
+//! its stamp: its header stamp, or its log time where `--stamps` says so
+//! ([`crate::stamps`]). A source is a flight log, a foreign ROS 2 bag (through
 //! topic mapping) or a synthetic stream in tests.
 
 use catenary::{CatenarySetpoint, ControlOutput, Vec3};
 
+use crate::stamps::StreamStamps;
 use crate::{Pose, SourceError};
 
 /// One message of a flight, with its header stamp (nanoseconds). The
@@ -50,6 +52,17 @@ pub trait Source {
     /// instead of filling a batch first. A file is never idle.
     fn idle(&self) -> bool {
         false
+    }
+
+    /// Which stamps each stream was replayed on (a log's; asked at the end).
+    fn stamps(&self) -> Vec<StreamStamps> {
+        Vec::new()
+    }
+
+    /// How the container delivered time order, and what still came out of
+    /// order (a log's; asked at the end).
+    fn time_order(&self) -> Option<record::order::TimeOrder> {
+        None
     }
 }
 

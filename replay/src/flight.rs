@@ -31,6 +31,7 @@ use crate::load::LoadSetting;
 use crate::reference::ReferenceSource;
 use crate::run::{ReplayConfig, ReplayError, RunSummary, run};
 use crate::skip::SkipReason;
+use crate::stamps::StampChoice;
 use crate::step::StepParams;
 use crate::uncertainty::UncertaintyParams;
 use crate::{LogSource, Sink, SourceError};
@@ -70,6 +71,8 @@ pub struct Overrides {
     pub load: LoadChoice,
     /// How the load hangs (default: a sliding hook).
     pub hook: Option<Hook>,
+    /// Header stamps or log times (default: auto, per stream).
+    pub stamps: StampChoice,
 }
 
 /// Gains laid over the log's (or the paper's) gains, field by field.
@@ -194,7 +197,7 @@ impl Flight {
     /// configuration: defaults < metadata < `overrides`.
     pub fn open(input: &FlightInput, overrides: Overrides) -> Result<Flight, FlightError> {
         let log = input.path().to_path_buf();
-        let source = LogSource::open_input(input, overrides.topics.clone())?;
+        let source = LogSource::open_input(input, overrides.topics.clone())?.with_stamps(overrides.stamps);
         let meta = source.params()?;
         let config = resolve(&meta, overrides, &log)?;
         Ok(Flight { source, meta, config, log })
@@ -205,10 +208,14 @@ impl Flight {
         &self.log
     }
 
-    /// Replay the flight into `sinks` (see [`run`]); a run that made no
-    /// frame is an error naming why.
+    /// Replay the flight into `sinks` (see [`run`]); a run that gave up
+    /// more than 1 % of A's samples warns with why ([`crate::given_up`]),
+    /// and a run that made no frame is an error naming why.
     pub fn run<S: Sink + ?Sized>(&mut self, sinks: &mut S, progress: &mut dyn FnMut(u64, Option<u64>) -> ControlFlow<()>) -> Result<RunSummary, FlightError> {
         let summary = run(&mut self.source, &self.config, sinks, progress)?;
+        if let Some(w) = crate::given_up::warning(&summary, &self.config) {
+            tracing::warn!("{}: {w}", self.log.display());
+        }
         self.check_frames(&summary)?;
         Ok(summary)
     }

@@ -17,6 +17,9 @@
 //! - [`flight`]: a flight opened with the CLI's defaults ([`Flight::open`]:
 //!   the log's metadata under the caller's [`Overrides`]), and its run;
 //! - [`skip`]: bad samples, counted per reason and reported to the sinks;
+//!   [`given_up`]: the warning when a run gives up more than 1 % of A's
+//!   samples, with what it saw ([`cadence`]: the pose streams' gaps);
+//! - [`stamps`]: header stamps or log times (`--stamps`), per stream;
 //! - [`log_source`]: a flight log or foreign bag as a source;
 //! - [`mcap_sink`]: `--mcap`, the replay written back as a flight log;
 //! - [`cable`]: the drawn cable of a frame (the Rerun strip, the `--mcap`
@@ -29,10 +32,12 @@
 
 pub mod associate;
 pub mod cable;
+pub mod cadence;
 pub mod error;
 pub mod event;
 pub mod flight;
 pub mod frame;
+pub mod given_up;
 pub mod load;
 pub mod log_source;
 pub mod mcap_sink;
@@ -43,6 +48,7 @@ pub mod rerun;
 pub mod run;
 pub mod sink;
 pub mod skip;
+pub mod stamps;
 pub mod step;
 pub mod uncertainty;
 pub mod velocity;
@@ -57,10 +63,13 @@ pub use log_source::LogSource;
 pub use mcap_sink::McapSink;
 /// The one mocap-gap detector (record's, as `catbench info` counts them).
 pub use record::MocapGaps;
+/// How a log was read in time ([`RunSummary::time_order`]).
+pub use record::order::{OrderMethod, TimeOrder};
 pub use reference::ReferenceSource;
 pub use run::{ReplayConfig, ReplayError, RunSummary, Stop, run};
 pub use sink::{CONTINUE, Flow, Needs, Sink};
 pub use skip::{Skip, SkipCounts, SkipReason};
+pub use stamps::{StampChoice, StampKind, StreamStamps};
 pub use step::{StepParams, Velocities, replay_step, replay_step_in_place};
 pub use uncertainty::UncertaintyParams;
 pub use velocity::VelocityEstimator;

@@ -1,7 +1,9 @@
 //! A flight log (ours, or a foreign ROS 2 bag through a topic map) as a
 //! replay [`Source`]: record's streaming [`FlightReader`] with each entry
-//! turned into an [`Event`]. A log without A's or B's pose stream is an
-//! error that lists the topics the log holds.
+//! turned into an [`Event`] on the stamps `--stamps` chooses
+//! ([`crate::stamps`]). A log without A's or B's pose stream is an error
+//! that lists the topics the log holds; messages the container still
+//! delivered out of time order are warned of at the end.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -13,6 +15,7 @@ use record::{FlightInput, FlightReader, Message, Params, RawReader, Stream, Stre
 use crate::Pose;
 use crate::SourceError;
 use crate::event::{Event, Source};
+use crate::stamps::{Restamper, StampChoice, StreamStamps, Verdict};
 
 /// The streams a replay reads.
 const REPLAY_STREAMS: [Stream; 8] =
@@ -27,6 +30,9 @@ pub struct LogSource {
     poses_a: u64,
     poses_b: u64,
     ended: bool,
+    /// The reader has no more entries (held events may remain).
+    exhausted: bool,
+    stamps: Restamper,
     /// The first entry, read at open so that the metadata record before it
     /// (the flight parameters) has been seen.
     peeked: Option<StreamEntry>,
@@ -46,7 +52,14 @@ impl LogSource {
         // frame id (the replay places them by their stream).
         let mut reader = reader.only_streams(&REPLAY_STREAMS).without_frame_ids();
         let peeked = reader.next_on_stream();
-        Ok(LogSource { reader, path: path.to_path_buf(), map, read: 0, poses_a: 0, poses_b: 0, ended: false, peeked })
+        let stamps = Restamper::new(path.display().to_string(), StampChoice::Auto, stamped_topics(&map));
+        Ok(LogSource { reader, path: path.to_path_buf(), map, read: 0, poses_a: 0, poses_b: 0, ended: false, exhausted: false, stamps, peeked })
+    }
+
+    /// Replay on these stamps (default: [`StampChoice::Auto`]).
+    pub fn with_stamps(mut self, choice: StampChoice) -> Self {
+        self.stamps = Restamper::new(self.path.display().to_string(), choice, stamped_topics(&self.map));
+        self
     }
 
     /// The flight parameters of the log's `catbench` metadata record (which
@@ -60,12 +73,28 @@ impl LogSource {
         self.reader.damage()
     }
 
-    fn event(entry: &StreamEntry) -> Option<Event> {
+    /// The slot of an entry on a stream whose stamps are chosen
+    /// ([`crate::stamps::STAMPED`]), and its header stamp.
+    fn stamped(entry: &StreamEntry) -> Option<(usize, i64)> {
+        match (entry.stream?, &entry.message) {
+            (Stream::PoseA, Message::Pose(p)) => Some((0, p.header.stamp_ns)),
+            (Stream::PoseB, Message::Pose(p)) => Some((1, p.header.stamp_ns)),
+            (Stream::CatenarySetpoint, Message::CatenarySetpoint(m)) => Some((2, m.header.stamp_ns)),
+            _ => None,
+        }
+    }
+
+    /// The event of an entry on a replay stream; A's and B's poses and the
+    /// setpoints on their log times if `log`.
+    fn event(entry: &StreamEntry, log: bool) -> Option<Event> {
         let stream = entry.stream?;
+        let on = |header: i64| if log { entry.log_time_ns as i64 } else { header };
         Some(match (stream, &entry.message) {
-            (Stream::PoseA, Message::Pose(p)) => Event::PoseA { stamp_ns: p.header.stamp_ns, pose: pose(&p.pose) },
-            (Stream::PoseB, Message::Pose(p)) => Event::PoseB { stamp_ns: p.header.stamp_ns, pose: pose(&p.pose) },
-            (Stream::CatenarySetpoint, Message::CatenarySetpoint(m)) => Event::Setpoint { stamp_ns: m.header.stamp_ns, setpoint: Box::new(m.as_ref().into()) },
+            (Stream::PoseA, Message::Pose(p)) => Event::PoseA { stamp_ns: on(p.header.stamp_ns), pose: pose(&p.pose) },
+            (Stream::PoseB, Message::Pose(p)) => Event::PoseB { stamp_ns: on(p.header.stamp_ns), pose: pose(&p.pose) },
+            (Stream::CatenarySetpoint, Message::CatenarySetpoint(m)) => {
+                Event::Setpoint { stamp_ns: on(m.header.stamp_ns), setpoint: Box::new(m.as_ref().into()) }
+            }
             (Stream::ControlA, Message::QuadControl(m)) => Event::ControlA { stamp_ns: m.header.stamp_ns, control: Box::new(m.as_ref().into()) },
             (Stream::ControlB, Message::QuadControl(m)) => Event::ControlB { stamp_ns: m.header.stamp_ns, control: Box::new(m.as_ref().into()) },
             (Stream::SimLowestPoint, Message::Point(m)) => Event::TruthLowestPoint { stamp_ns: m.header.stamp_ns, point: m.point.into() },
@@ -77,11 +106,7 @@ impl LogSource {
 
     /// The error for a log without one of the pose streams.
     fn missing(&self, stream: Stream) -> SourceError {
-        let topic = match stream {
-            Stream::PoseA => self.map.body_a.clone().or_else(|| self.map.topic_of(stream).map(str::to_string)),
-            _ => self.map.body_b.clone().or_else(|| self.map.topic_of(stream).map(str::to_string)),
-        }
-        .unwrap_or_else(|| stream.topic().to_string());
+        let topic = topic_of(&self.map, stream);
         let flag = if stream == Stream::PoseA { "--pose-a" } else { "--pose-b" };
         let present = match topics_present(&self.path) {
             Ok(t) if t.is_empty() => "none".to_string(),
@@ -90,6 +115,21 @@ impl LogSource {
         };
         SourceError::msg(format!("{}: no poses on topic {topic} (choose one with {flag}); topics present: {present}", self.path.display()))
     }
+}
+
+/// The topic (or body) a stream is read from.
+fn topic_of(map: &TopicMap, stream: Stream) -> String {
+    let body = match stream {
+        Stream::PoseA => map.body_a.clone(),
+        Stream::PoseB => map.body_b.clone(),
+        _ => None,
+    };
+    body.or_else(|| map.topic_of(stream).map(str::to_string)).unwrap_or_else(|| stream.topic().to_string())
+}
+
+/// The topics of the streams whose stamps are chosen ([`crate::stamps::STAMPED`]).
+fn stamped_topics(map: &TopicMap) -> [String; 3] {
+    [Stream::PoseA, Stream::PoseB, Stream::CatenarySetpoint].map(|s| topic_of(map, s))
 }
 
 /// Every topic of a log with its message type, by a raw pass (the error path).
@@ -118,29 +158,20 @@ pub fn pose(p: &msg::Pose) -> Pose {
     Pose { position: Vec3::from(p.position), orientation }
 }
 
-impl Source for LogSource {
-    fn next_event(&mut self) -> Option<Result<Event, SourceError>> {
-        if self.ended {
-            return None;
-        }
-        while let Some(entry) = self.peeked.take().or_else(|| self.reader.next_on_stream()) {
-            self.read += 1;
-            // An entry on no replay stream (or of another type) is no event.
-            let Some(event) = Self::event(&entry) else { continue };
-            match event {
-                Event::PoseA { .. } => self.poses_a += 1,
-                Event::PoseB { .. } => self.poses_b += 1,
-                _ => {}
-            }
-            return Some(Ok(event));
-        }
-        self.ended = true;
+impl LogSource {
+    /// The end of the stream: an error that ended it, damage and disorder
+    /// warned of, a missing pose stream.
+    fn ending(&mut self) -> Option<Result<Event, SourceError>> {
         if let Some(e) = self.reader.take_error() {
             return Some(Err(SourceError::context(self.path.display().to_string(), e)));
         }
         let damage = self.reader.damage();
         if !damage.is_clean() {
             tracing::warn!("{}: {}", self.path.display(), damage.summary());
+        }
+        let order = self.reader.raw().time_order();
+        if order.late_messages > 0 {
+            tracing::warn!("{}: {}", self.path.display(), order.summary());
         }
         if self.poses_a == 0 {
             return Some(Err(self.missing(Stream::PoseA)));
@@ -150,8 +181,58 @@ impl Source for LogSource {
         }
         None
     }
+}
+
+impl Source for LogSource {
+    fn next_event(&mut self) -> Option<Result<Event, SourceError>> {
+        if self.ended {
+            return None;
+        }
+        loop {
+            if let Some(e) = self.stamps.pop() {
+                return Some(Ok(e));
+            }
+            let entry = if self.exhausted { None } else { self.peeked.take().or_else(|| self.reader.next_on_stream()) };
+            let Some(entry) = entry else {
+                if !self.exhausted {
+                    // Held events go once their streams are decided.
+                    self.exhausted = true;
+                    self.stamps.end();
+                    continue;
+                }
+                self.ended = true;
+                return self.ending();
+            };
+            self.read += 1;
+            let log_ns = entry.log_time_ns as i64;
+            let verdict = match Self::stamped(&entry) {
+                Some((slot, header)) => self.stamps.admit(slot, header, log_ns),
+                None => self.stamps.unstamped(),
+            };
+            // An entry on no replay stream (or of another type) is no event.
+            let Some(event) = Self::event(&entry, verdict == Verdict::Log) else { continue };
+            match event {
+                Event::PoseA { .. } => self.poses_a += 1,
+                Event::PoseB { .. } => self.poses_b += 1,
+                _ => {}
+            }
+            if verdict == Verdict::Hold {
+                self.stamps.hold(event, log_ns);
+                continue;
+            }
+            return Some(Ok(event));
+        }
+    }
 
     fn progress(&self) -> (u64, Option<u64>) {
         (self.read, self.reader.damage().expected_messages)
+    }
+
+    fn stamps(&self) -> Vec<StreamStamps> {
+        self.stamps.report()
+    }
+
+    fn time_order(&self) -> Option<record::order::TimeOrder> {
+        Some(self.reader.raw().time_order())
     }
 }

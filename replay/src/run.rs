@@ -22,11 +22,13 @@ use rayon::prelude::*;
 
 use crate::SourceError;
 use crate::associate::{Associated, AssociationConfig, Associator};
+use crate::cadence::PoseTimes;
 use crate::event::{Event, Source};
 use crate::load::{FrameLoad, LoadEstimator, LoadSetting, frame_load};
 use crate::reference::ReferenceSource;
 use crate::sink::{CONTINUE, Flow, Needs};
 use crate::skip::{Skip, SkipCounts, SkipReason};
+use crate::stamps::StreamStamps;
 use crate::step::{StepParams, Velocities, replay_step_parts};
 use crate::velocity::VelocityEstimator;
 use crate::{Frame, Sample, Sink, SinkError};
@@ -75,6 +77,16 @@ pub struct RunSummary {
     pub dropout_times_s: Vec<f64>,
     /// Why the run ended before the end of the source; `None`: it did not.
     pub stop: Option<Stop>,
+    /// A's and B's accepted poses: their span and cadence.
+    pub poses: [PoseTimes; 2],
+    /// A samples given up with no B after them once A ran the association
+    /// horizon ahead of B.
+    pub ahead_of_b: u64,
+    /// Which stamps each stream was replayed on (a log source's).
+    pub stamps: Vec<StreamStamps>,
+    /// How the container delivered time order, and what still came out of
+    /// order (a log source's).
+    pub time_order: Option<record::order::TimeOrder>,
 }
 
 /// Why a run ended before its source did. Neither is an error: the frames
@@ -133,10 +145,8 @@ enum Msg {
         total: Option<u64>,
     },
     End {
-        counts: SkipCounts,
-        side_out_of_order: u64,
-        events: u64,
-        t0_ns: Option<i64>,
+        /// The summary's counts and what the source and the associator saw.
+        tally: Box<RunSummary>,
         stopped: bool,
     },
     Failed(SourceError),
@@ -234,7 +244,18 @@ fn read_and_associate(source: &mut (dyn Source + Send), cfg: ReaderConfig, stop:
     if asc.ready() > 0 && !send(&mut asc, t0_ns, false, source) {
         return;
     }
-    let _ = tx.send(Msg::End { counts: *asc.counts(), side_out_of_order: asc.side_out_of_order(), events, t0_ns, stopped });
+    let tally = RunSummary {
+        events,
+        t0_ns,
+        counts: *asc.counts(),
+        side_out_of_order: asc.side_out_of_order(),
+        poses: asc.pose_times(),
+        ahead_of_b: asc.ahead_of_b(),
+        stamps: source.stamps(),
+        time_order: source.time_order(),
+        ..RunSummary::default()
+    };
+    let _ = tx.send(Msg::End { tally: Box::new(tally), stopped });
 }
 
 /// The step stage, on the calling thread: reference, velocity, parallel
@@ -293,16 +314,16 @@ fn consume<S: Sink + ?Sized>(
                     stop.store(true, Ordering::Relaxed);
                 }
             }
-            Msg::End { counts, side_out_of_order, events, t0_ns, stopped } => {
+            Msg::End { tally, stopped } => {
                 if state.flush(sinks)?.is_break() {
                     state.summary.stop = Some(Stop::Sink);
                 }
-                if state.summary.t0_ns.is_none() {
-                    state.summary.t0_ns = t0_ns;
-                }
-                state.summary.counts.merge(&counts);
-                state.summary.side_out_of_order = side_out_of_order;
-                state.summary.events = events;
+                let RunSummary { events, t0_ns, counts, side_out_of_order, poses, ahead_of_b, stamps, time_order, .. } = *tally;
+                let s = &mut state.summary;
+                s.t0_ns = s.t0_ns.or(t0_ns);
+                s.counts.merge(&counts);
+                (s.side_out_of_order, s.events, s.poses, s.ahead_of_b) = (side_out_of_order, events, poses, ahead_of_b);
+                (s.stamps, s.time_order) = (stamps, time_order);
                 if stopped && state.summary.stop.is_none() {
                     state.summary.stop = Some(Stop::Interrupted);
                 }

@@ -94,7 +94,7 @@ fn replay_one(input: &FlightInput, args: &ReplayArgs, global: &Global, single: b
     drop(rerun);
     flight.check_auto_load(load.as_ref().map_or(0, |l| l.estimates()))?;
     let info = RunInfo::of_replay(&log.display().to_string(), flight.meta.scenario.as_deref(), &flight.config, &summary);
-    let mut stats_report = stats.report(&info).with_context(|| log.display().to_string())?;
+    let mut stats_report = stats.report(&info).with_context(|| log.display().to_string())?.with_source(&summary);
     stats_report.load = load.as_ref().and_then(|l| l.report());
     if let (Some(r), Some(path)) = (report.as_ref(), args.report.as_deref()) {
         r.write_html(path, &stats, &info)?;

@@ -10,7 +10,7 @@ use anyhow::{Result, bail};
 use catenary::EstimatorKind;
 use clap::{Args, ValueEnum};
 use record::TopicMap;
-use replay::{Overrides, ReferenceSource, UncertaintyParams};
+use replay::{Overrides, ReferenceSource, StampChoice, UncertaintyParams};
 
 use crate::cmd::load_args;
 use crate::cmd::pose_args::PoseArgs;
@@ -24,6 +24,29 @@ pub enum EstimatorArg {
     General,
     /// The paper's equal-altitude model.
     Paper,
+}
+
+/// Which stamps the poses and setpoints are replayed on.
+#[derive(ValueEnum, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum StampsArg {
+    /// Per stream: the header stamps, unless its first messages' header stamps do not advance
+    /// (zero, or the one before) while their log times do; then its log times, with a warning.
+    #[default]
+    Auto,
+    /// The header stamps.
+    Header,
+    /// The log times (the container's record time).
+    Log,
+}
+
+impl From<StampsArg> for StampChoice {
+    fn from(s: StampsArg) -> Self {
+        match s {
+            StampsArg::Auto => StampChoice::Auto,
+            StampsArg::Header => StampChoice::Header,
+            StampsArg::Log => StampChoice::Log,
+        }
+    }
 }
 
 impl From<EstimatorArg> for EstimatorKind {
@@ -52,6 +75,10 @@ pub struct SourceArgs {
     /// Largest gap between the B samples around an A stamp, seconds [default: the log's `max_gap_s`, else 0.05].
     #[arg(long, value_name = "S", value_parser = parse_seconds)]
     pub max_gap: Option<f64>,
+    /// Stamps of A's and B's poses and the setpoints: their headers', their log times (the container's
+    /// record time), or per stream the log times when the header stamps do not advance.
+    #[arg(long, value_enum, default_value_t = StampsArg::Auto)]
+    pub stamps: StampsArg,
     /// Reference time origin, ns [default: the log's `epoch_ns` (simulated flights), else the stamp of A's first pose].
     #[arg(long, value_name = "NS")]
     pub t0: Option<i64>,
@@ -124,6 +151,7 @@ impl SourceArgs {
         o.velocity_cutoff_hz = self.velocity_cutoff;
         o.t0_ns = self.t0;
         o.max_gap_s = self.max_gap;
+        o.stamps = self.stamps.into();
         o.reference = reference_source(&self.reference)?;
         (o.mocap_sigma_m, o.cable_length_sigma_m) = self.uncertainty()?;
         o.load = load_args::load_choice(self.load.as_deref())?;

@@ -38,6 +38,30 @@ pub struct SyntheticFlight {
     pub truth: bool,
     /// Write cable length and mass into the `catbench` metadata record.
     pub params: bool,
+    /// The header stamps of the poses and setpoints (the log times are always the real ones).
+    pub header_stamps: HeaderStamps,
+}
+
+/// What a driver puts in the header stamps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum HeaderStamps {
+    /// The time of the mocap frame (as the log time).
+    #[default]
+    Real,
+    /// Zero, always (a driver that never sets them).
+    Zero,
+    /// This one stamp, always, ns.
+    Constant(i64),
+}
+
+impl HeaderStamps {
+    fn of(self, real: i64) -> i64 {
+        match self {
+            HeaderStamps::Real => real,
+            HeaderStamps::Zero => 0,
+            HeaderStamps::Constant(ns) => ns,
+        }
+    }
 }
 
 impl SyntheticFlight {
@@ -55,6 +79,7 @@ impl SyntheticFlight {
             setpoints: true,
             truth: true,
             params: true,
+            header_stamps: HeaderStamps::Real,
         }
     }
 }
@@ -104,9 +129,10 @@ pub fn write_log(path: &Path, flight: &SyntheticFlight) -> Result<u64, RecordErr
         let (qa, qb) = map_setpoint(&flight.cable, &sp).map_err(|e| RecordError::Write(format!("synthetic flight at t = {t} s: {e}")))?;
         let att = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), sp.yaw);
         let h = Header::new(stamp, WORLD_FRAME);
-        put(&mut w, pose_a, stamp, &enc(&msg::PoseStamped::new(h.clone(), qa.position + noise.vec3(flight.noise_m), att)))?;
+        let header = Header::new(flight.header_stamps.of(stamp), WORLD_FRAME);
+        put(&mut w, pose_a, stamp, &enc(&msg::PoseStamped::new(header.clone(), qa.position + noise.vec3(flight.noise_m), att)))?;
         if flight.setpoints {
-            put(&mut w, setpoint, stamp, &enc(&msg::CatenarySetpoint::new(h.clone(), &sp)))?;
+            put(&mut w, setpoint, stamp, &enc(&msg::CatenarySetpoint::new(header, &sp)))?;
         }
         if flight.truth {
             let truth = estimate(EstimatorKind::General, &flight.cable, &qa.position, &qb.position)
@@ -120,7 +146,7 @@ pub fn write_log(path: &Path, flight: &SyntheticFlight) -> Result<u64, RecordErr
         let tb = (stamp_b - flight.t0_ns) as f64 * 1e-9;
         let (_, qb_later) =
             map_setpoint(&flight.cable, &flight.reference.setpoint(tb)).map_err(|e| RecordError::Write(format!("synthetic flight at t = {tb} s: {e}")))?;
-        let hb = Header::new(stamp_b, WORLD_FRAME);
+        let hb = Header::new(flight.header_stamps.of(stamp_b), WORLD_FRAME);
         put(&mut w, pose_b, stamp_b, &enc(&msg::PoseStamped::new(hb, qb_later.position + noise.vec3(flight.noise_m), att)))?;
     }
     w.finish()?;

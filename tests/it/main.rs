@@ -29,6 +29,7 @@ mod reliability_write_errors;
 mod replay_cli;
 mod replay_python;
 mod replay_sim;
+mod replay_stamps;
 mod report_chromium;
 mod report_dropouts;
 mod rerun_cli;

@@ -205,6 +205,32 @@ fn json_has_the_issue_keys_in_order() {
     assert_eq!(v["params"]["cable length"], "1 m");
 }
 
+/// What the replay says of its source: how the log was read in time and
+/// the stamps of each stream, in the JSON and the caption; absent, the JSON
+/// is as before.
+#[test]
+fn json_and_caption_say_how_the_source_was_read() {
+    let plain = example_report();
+    let text = plain.to_json();
+    assert!(!text.contains("time_order") && !text.contains("\"stamps\""), "{text}");
+    let stamps = vec![replay::StreamStamps { stream: "pose_a", topic: "/cf1/pose".into(), used: replay::StampKind::Log, probed: 8, stuck: 8, log_advances: 7 }];
+    let order = replay::TimeOrder { time_ordered: None, method: replay::OrderMethod::Window, late_messages: 12, ..Default::default() };
+    let summary = replay::RunSummary { stamps, time_order: Some(order), ..Default::default() };
+    let r = example_report().with_source(&summary);
+    let v: serde_json::Value = serde_json::from_str(&r.to_json()).unwrap();
+    assert_eq!(v["time_order"], serde_json::json!({"time_ordered": null, "method": "window", "late_messages": 12}));
+    assert_eq!(v["stamps"], serde_json::json!({"pose_a": "log"}));
+    // Every other key as before.
+    let before: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let mut after = v.clone();
+    let obj = after.as_object_mut().unwrap();
+    obj.remove("time_order");
+    obj.remove("stamps");
+    assert_eq!(after, before);
+    let caption = render_tables(&r, TableStyle::Terminal, TableDetail::Paper);
+    assert!(caption.lines().next().unwrap().ends_with("; 12 messages out of time order (read by window); log times for pose_a"), "{caption}");
+}
+
 #[test]
 fn json_round_trips_through_a_file() {
     let r = example_report();

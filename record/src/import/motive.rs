@@ -7,7 +7,10 @@
 //! Z-up keeping X: `(X, Y, Z)_zup = (x, −z, y)` and the quaternion's vector
 //! part likewise. A frame with blank cells for a body (occluded) is a
 //! dropout: skipped and counted, never a zero pose. Stamps are the time
-//! column in nanoseconds from the take start.
+//! column in nanoseconds from the take start. Frames out of time order (a
+//! time before the row before's) are refused, naming the file and the
+//! first such row ([`check_time_order`]): skipped, they would drop every
+//! frame until the take's time came back.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -150,6 +153,44 @@ pub(crate) fn read_header_rows(path: &Path, rows: &mut impl Iterator<Item = csv:
     Ok(head)
 }
 
+/// The stamp of a frame row whose time column is `time` at `line`, checked
+/// against the frame before (`last`: its stamp, line and text), which it
+/// then becomes: a time before the one before is the error.
+pub(crate) fn check_frame_order(path: &Path, line: u64, time: &str, stamp: i64, last: &mut Option<(i64, u64, String)>) -> Result<()> {
+    if let Some((prev, prev_line, prev_text)) = last.as_ref()
+        && stamp < *prev
+    {
+        return Err(csv_err(
+            path,
+            line,
+            format!(
+                "column 2 (Time (Seconds)): {time} s is before row {prev_line}'s {prev_text} s: the frames are out of time order, and a Motive export out of order is refused (sort its frames by time)"
+            ),
+        ));
+    }
+    *last = Some((stamp, line, time.to_string()));
+    Ok(())
+}
+
+/// Refuse a Motive export whose frames are not in time order (see
+/// [`check_frame_order`]), by a pass over its time column. Rows that do not
+/// parse are left to the reader, which skips and counts them.
+pub fn check_time_order(path: &Path) -> Result<()> {
+    let rdr = csv::ReaderBuilder::new().has_headers(false).flexible(true).from_path(path).map_err(|e| csv_err(path, 0, e.to_string()))?;
+    let mut rows = rdr.into_records();
+    read_header_rows(path, &mut rows)?;
+    let mut last = None;
+    for (i, row) in rows.enumerate() {
+        let Ok(row) = row else { continue };
+        let time = row.get(1).map(str::trim).unwrap_or("");
+        match time.parse::<f64>() {
+            Ok(t) if t.is_finite() && t >= 0.0 => check_frame_order(path, i as u64 + 8, time, (t * 1e9).round() as i64, &mut last)?,
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
 /// Import a Motive CSV: rows of A and B become pose messages.
 pub fn import_csv(path: &Path, s: &PoseSources, out: &mut LogWriter) -> Result<ImportReport> {
     let mut rdr = csv::ReaderBuilder::new().has_headers(false).flexible(true).from_path(path).map_err(|e| csv_err(path, 0, e.to_string()))?;
@@ -169,6 +210,7 @@ pub fn import_csv(path: &Path, s: &PoseSources, out: &mut LogWriter) -> Result<I
         source_b: b.name.clone(),
         damage: Damage::default(),
     };
+    let mut last = None;
     for (i, row) in rows.enumerate() {
         let line = i as u64 + 8;
         let row = row.map_err(|e| csv_err(path, line, e.to_string()))?;
@@ -181,6 +223,7 @@ pub fn import_csv(path: &Path, s: &PoseSources, out: &mut LogWriter) -> Result<I
             return Err(csv_err(path, line, format!("column 2 (Time (Seconds)): {time:?} is not a time ≥ 0")));
         }
         let stamp = (t * 1e9).round() as i64;
+        check_frame_order(path, line, time, stamp, &mut last)?;
         for (body, is_b) in [(&a, false), (&b, true)] {
             match body_cells(path, line, &row, body)? {
                 Some(v) if v.iter().all(|x| x.is_finite()) => {
@@ -214,6 +257,23 @@ pub(crate) fn body_cells(path: &Path, line: u64, row: &csv::StringRecord, body: 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    const HEAD: &str = "Format Version,1.23,Rotation Type,Quaternion,Length Units,Meters\n\n,Type,Rigid Body,Rigid Body,Rigid Body,Rigid Body,Rigid Body,Rigid Body,Rigid Body\n,Name,a,a,a,a,a,a,a\n,ID,1,1,1,1,1,1,1\n,,Rotation,Rotation,Rotation,Rotation,Position,Position,Position\nFrame,Time (Seconds),X,Y,Z,W,X,Y,Z\n";
+
+    #[test]
+    fn frames_out_of_time_order_are_refused_naming_the_first() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("take.csv");
+        let rows = "0,0.00,0,0,0,1,0,1,0\n1,0.01,0,0,0,1,0,1,0\n2,x,0,0,0,1,0,1,0\n3,0.005,0,0,0,1,0,1,0\n4,0.001,0,0,0,1,0,1,0\n";
+        std::fs::write(&path, format!("{HEAD}{rows}")).unwrap();
+        let e = check_time_order(&path).unwrap_err().to_string();
+        assert!(e.starts_with(&format!("{}:11: column 2 (Time (Seconds)): 0.005 s is before row 9's 0.01 s", path.display())), "{e}");
+        assert!(e.contains("out of time order") && e.contains("refused"), "{e}");
+        let e = crate::import::motive_reader::MotiveReader::open(&path).err().unwrap().to_string();
+        assert!(e.contains("take.csv:11:"), "{e}");
+        std::fs::write(&path, format!("{HEAD}0,0.00,0,0,0,1,0,1,0\n1,0.00,0,0,0,1,0,1,0\n2,x,0,0,0,1,0,1,0\n3,0.01,0,0,0,1,0,1,0\n")).unwrap();
+        check_time_order(&path).unwrap();
+    }
 
     #[test]
     fn y_up_becomes_z_up_keeping_x() {

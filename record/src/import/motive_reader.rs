@@ -5,7 +5,9 @@
 //! by name, Z-up in metres as the importer turns them; `--body-a/--body-b`
 //! pick A and B. An occluded body (blank cells) is a NaN pose, which the
 //! replay counts as a dropout. A row that does not parse is skipped and
-//! counted in [`Damage`], naming its line.
+//! counted in [`Damage`], naming its line; frames out of time order refuse
+//! the file at open, naming the first such row
+//! ([`crate::import::motive::check_time_order`]).
 
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -13,7 +15,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use crate::error::Result;
-use crate::import::motive::{MotiveHeader, body_cells, csv_err, parse_header, read_header_rows, to_z_up};
+use crate::import::motive::{MotiveHeader, body_cells, check_time_order, csv_err, parse_header, read_header_rows, to_z_up};
 use crate::msg::{Header, NamedPose, NamedPoseArray, Point, Pose, Quaternion, RosMessage};
 use crate::reader::{ChannelInfo, Damage, RawMessage};
 use crate::topics::WORLD_FRAME;
@@ -34,9 +36,10 @@ pub struct MotiveReader {
 }
 
 impl MotiveReader {
-    /// Open `path` and read its header (rows 1–7); a bad header is an error
-    /// naming the row.
+    /// Open `path` and read its header (rows 1–7); a bad header, or frames
+    /// out of time order, is an error naming the row.
     pub fn open(path: &Path) -> Result<MotiveReader> {
+        check_time_order(path)?;
         let rdr = csv::ReaderBuilder::new().has_headers(false).flexible(true).from_path(path).map_err(|e| csv_err(path, 0, e.to_string()))?;
         let mut rows = rdr.into_records();
         let head = read_header_rows(path, &mut rows)?;
@@ -57,8 +60,8 @@ impl MotiveReader {
         &self.path
     }
 
-    /// Text rows are checked in stamp order as they are read (a row out of
-    /// order is refused): the file is in time order when it reads at all.
+    /// Frames are checked in time order when the file is opened (a frame
+    /// out of order is refused): a file that opens is in time order.
     pub fn time_order(&self) -> crate::order::TimeOrder {
         crate::order::TimeOrder { time_ordered: Some(true), method: crate::order::OrderMethod::Checked, ..Default::default() }
     }

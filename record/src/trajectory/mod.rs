@@ -24,7 +24,10 @@
 //! CDR-encoded PoseStamped [`RawMessage`]s on `/cf_a/pose` and `/cf_b/pose`
 //! (log time = stamp), so a pair reads like a bag: a bad line there is
 //! skipped and counted in its [`Damage`] (`undecodable`, the error text in
-//! `errors`) instead of ending the read.
+//! `errors`) instead of ending the read. Rows out of time order are not
+//! skipped: the pair is refused at open with the file and the first row
+//! whose stamp is before the row before it ([`check_time_order`]), since
+//! skipping them would drop every pose until the file's time came back.
 
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -368,6 +371,53 @@ impl Iterator for TrajectoryReader {
                 return Some(item);
             }
         }
+    }
+}
+
+/// Refuse a trajectory file whose rows are not in time order: the first
+/// row whose stamp is before the stamp of the row before it is the error,
+/// naming the file and both rows. Reads the stamps alone (the first field
+/// of each pose line); a row whose stamp does not read is left to the
+/// reader, which skips and counts it.
+pub fn check_time_order(path: impl AsRef<Path>) -> Result<()> {
+    let mut r = TrajectoryReader::open(path)?;
+    let mut last: Option<(i64, u64, String)> = None;
+    while let Some(line) = r.next_line() {
+        if line.is_err() {
+            // The reader meets the same error and reports it.
+            return Ok(());
+        }
+        let Some((stamp, text)) = r.line_stamp() else { continue };
+        if let Some((prev, prev_row, prev_text)) = &last
+            && stamp < *prev
+        {
+            let unit = if r.format == TrajectoryFormat::Tum { "s" } else { "ns" };
+            return Err(csv_err(
+                &r.path,
+                r.row,
+                format!(
+                    "stamp {text} {unit} is before row {prev_row}'s {prev_text} {unit}: the rows are out of time order, and a trajectory file out of order is refused (sort its rows by time)"
+                ),
+            ));
+        }
+        last = Some((stamp, r.row, text));
+    }
+    Ok(())
+}
+
+impl TrajectoryReader {
+    /// The stamp of the current line (and its text), if it is a pose line
+    /// whose stamp reads.
+    fn line_stamp(&self) -> Option<(i64, String)> {
+        let t = std::str::from_utf8(&self.line).ok()?.trim();
+        if t.is_empty() || t.starts_with('#') {
+            return None;
+        }
+        let (field, stamp) = match self.format {
+            TrajectoryFormat::Tum => t.split_whitespace().next().map(|f| (f, seconds_to_ns(f)))?,
+            TrajectoryFormat::Euroc => t.split(',').next().map(str::trim).map(|f| (f, parse_decimal_scaled(f, 0)))?,
+        };
+        stamp.ok().map(|s| (s, field.to_string()))
     }
 }
 

@@ -35,8 +35,10 @@ fn pose_channel(topic: &str) -> Arc<ChannelInfo> {
 
 impl TrajectoryPair {
     /// Open A's and B's files (each TUM or EuRoC, found from its content).
-    /// Fails when a file cannot be read, is not a trajectory, or its first
-    /// pose line is bad; later bad lines are skipped and counted.
+    /// Fails when a file cannot be read, is not a trajectory, has a row out
+    /// of time order ([`check_time_order`](super::check_time_order): the
+    /// file and the first such row named), or its first pose line is bad;
+    /// later bad lines are skipped and counted.
     pub fn open(a: impl AsRef<Path>, b: impl AsRef<Path>) -> Result<TrajectoryPair> {
         Self::open_files(&[a.as_ref(), b.as_ref()])
     }
@@ -48,6 +50,7 @@ impl TrajectoryPair {
 
     fn open_files(files: &[&Path]) -> Result<TrajectoryPair> {
         let side = |path: &Path, topic: &str| -> Result<Side> {
+            super::check_time_order(path)?;
             let mut reader = TrajectoryReader::open(path)?;
             let next = match reader.next() {
                 Some(Ok(first)) if first.0 >= 0 => first,
@@ -79,13 +82,13 @@ impl TrajectoryPair {
         &self.topics
     }
 
-    /// Bad lines skipped so far (`undecodable`, with their errors).
-    /// Text rows are checked in stamp order as they are read (a row out of
-    /// order is refused): the file is in time order when it reads at all.
+    /// Rows are checked in stamp order when the files are opened (a row
+    /// out of order is refused): a pair that opens is in time order.
     pub fn time_order(&self) -> crate::order::TimeOrder {
         crate::order::TimeOrder { time_ordered: Some(true), method: crate::order::OrderMethod::Checked, ..Default::default() }
     }
 
+    /// Bad lines skipped so far (`undecodable`, with their errors).
     pub fn damage(&self) -> &Damage {
         &self.damage
     }

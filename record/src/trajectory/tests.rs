@@ -187,3 +187,22 @@ fn a_pair_merges_in_stamp_order_as_cdr_poses() {
     let e = TrajectoryPair::open(&a, &c).err().unwrap().to_string();
     assert!(e.contains("cf3.tum:1: the quaternion is zero"), "{e}");
 }
+
+#[test]
+fn a_pair_with_a_row_out_of_time_order_is_refused_at_open_naming_the_row() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = write(dir.path(), "cf1.tum", "0.010 1 0 0 0 0 0 1\n0.030 2 0 0 0 0 0 1\n");
+    // Row 3 goes back; the bad line 4 and a comment do not matter; equal stamps are in order.
+    let b = write(dir.path(), "cf2.tum", "# t x y z qx qy qz qw\n0.020 1 0 0 0 0 0 1\n0.015 1 0 0 0 0 0 1\nbad\n0.015 1 0 0 0 0 0 1\n");
+    for e in [TrajectoryPair::open(&a, &b).err().unwrap(), TrajectoryPair::single(&b).err().unwrap(), check_time_order(&b).unwrap_err()] {
+        let e = e.to_string();
+        assert!(e.starts_with(&format!("{}:3: stamp 0.015 s is before row 2's 0.020 s", b.display())), "{e}");
+        assert!(e.contains("out of time order") && e.contains("refused") && !e.contains('\n'), "{e}");
+    }
+    let sorted = write(dir.path(), "ok.tum", "0.010 1 0 0 0 0 0 1\nbad line\n0.010 1 0 0 0 0 0 1\n0.020 1 0 0 0 0 0 1\n");
+    check_time_order(&sorted).unwrap();
+    let mut pair = TrajectoryPair::open(&a, &sorted).unwrap();
+    while pair.next_raw().is_some() {}
+    assert_eq!(pair.damage().undecodable, 1, "other bad lines stay skipped and counted");
+    assert_eq!(pair.time_order().time_ordered, Some(true));
+}

@@ -118,3 +118,39 @@ fn a_log_without_b_names_the_topic_and_lists_those_present() {
     assert!(err.contains("/cf_b/pose (geometry_msgs/msg/PoseStamped)") && err.contains("/sim/lowest_point"), "{err}");
     assert!(!sink.finished);
 }
+
+/// Header stamps all zero: `auto` replays each stream on its log times (as
+/// the same flight with real stamps), `header` keeps one sample, and says so.
+#[test]
+fn zeroed_header_stamps_replay_on_the_log_times_unless_header_is_asked() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("zeroed.mcap");
+    let mut flight = SyntheticFlight::flower(5.0);
+    flight.header_stamps = testkit::log::HeaderStamps::Zero;
+    let n = write_log(&path, &flight).unwrap();
+    let (sink, summary) = replay_log(&path, &flight, ReferenceSource::Logged);
+    assert_eq!(summary.frames, n - 1);
+    assert_eq!(sink.frames[0].sample.stamp_ns, flight.t0_ns + (1e9_f64 / 120.0).round() as i64, "on the log times");
+    let used: Vec<(&str, replay::StampKind)> = summary.stamps.iter().map(|s| (s.stream, s.used)).collect();
+    assert_eq!(used, vec![("pose_a", replay::StampKind::Log), ("pose_b", replay::StampKind::Log), ("setpoint", replay::StampKind::Log)]);
+    assert_eq!(summary.time_order.map(|o| (o.time_ordered, o.late_messages)), Some((Some(true), 0)));
+    assert_eq!(replay::given_up::warning(&summary, &config(&flight)), None);
+
+    let mut source = LogSource::open(&path, record::TopicMap::default()).unwrap().with_stamps(replay::StampChoice::Header);
+    let mut sink = Collect::default();
+    let summary = run(&mut source, &config(&flight), &mut [&mut sink], &mut |_, _| ControlFlow::Continue(())).unwrap();
+    assert_eq!((summary.frames, summary.counts.get(replay::SkipReason::DuplicateA)), (1, n - 1));
+    let warning = replay::given_up::warning(&summary, &config(&flight)).unwrap();
+    assert!(warning.starts_with("gave up 599 of A's 600 samples (99.8 %): 599 of A's stamps repeat the one before (/cf_a/pose: 8 of the first 8"), "{warning}");
+}
+
+fn config(flight: &SyntheticFlight) -> ReplayConfig {
+    ReplayConfig {
+        step: StepParams { cable: flight.cable, gains: Gains::paper_defaults(), estimator: EstimatorKind::General, uncertainty: Default::default() },
+        association: AssociationConfig::default(),
+        reference: ReferenceSource::Logged,
+        t0_ns: None,
+        velocity_cutoff_hz: replay::velocity::DEFAULT_CUTOFF_HZ,
+        load: Default::default(),
+    }
+}
