@@ -8,24 +8,39 @@
 //!
 //! Files are opened read-only and, unless a `-wal` file holds data beside
 //! them, `immutable` (no lock, no journal, nothing ever written, so a damaged
-//! file stays as it is). Messages stream in `id` order (file order), never
-//! loading the table whole: a whole file with rosbag2's own `messages`
-//! columns is read straight from its pages (the direct scan: the table's
-//! b-tree walked in order through a memory map, payloads borrowed from it),
-//! and SQLite takes over from the last row at anything unusual; otherwise
-//! SQLite queries a batch at a time (`WHERE id >= ? ORDER BY id LIMIT n`, at
-//! most [`BATCH_ROWS`] rows or about [`BATCH_BYTES`] of payload), copied into
-//! one reused buffer.
+//! file stays as it is). Messages stream in log-time order, never loading
+//! the table whole. At open each file's order is checked (`order.rs`): its
+//! rows are in time order in id order exactly when rosbag2's timestamp
+//! index, walked in key order, gives ascending rowids (the index's pages
+//! read through a memory map; SQLite answers when they cannot be). Such a
+//! file, the common one, streams in `id` order (file order): a whole file
+//! with rosbag2's own `messages` columns is read straight from its pages
+//! (the direct scan: the table's b-tree walked in order through a memory
+//! map, payloads borrowed from it), and SQLite takes over from the last row
+//! at anything unusual; otherwise SQLite queries a batch at a time (`WHERE
+//! id >= ? ORDER BY id LIMIT n`, at most [`BATCH_ROWS`] rows or about
+//! [`BATCH_BYTES`] of payload), copied into one reused buffer. A file whose
+//! rows are not in time order (rows inserted topic by topic, or by
+//! interleaved writers) is read through SQLite in `ORDER BY timestamp, id`
+//! (`timed.rs`: keyset batches along the index, into the same buffer;
+//! equal timestamps in id order), and [`Db3Reader::time_order`] says which
+//! files were read how. A file whose check met damage before it saw any
+//! disorder is read in id order (its order unknown), and so is one without
+//! a timestamp index whose table SQLite cannot read whole to sort it.
 //!
 //! Damage: when SQLite fails mid-scan (“database disk image is malformed”,
 //! a file cut short), the error is noted naming the file and id, and reading
 //! resumes at the first readable id past the bad rows, found by probing
-//! (`WHERE id >= s LIMIT 1` for growing `s`, then bisection). Each range
+//! (`WHERE id >= s LIMIT 1` for growing `s`, then bisection); read in time
+//! order, past the one row whose table page failed when the index still
+//! names it, else at the first readable time past a damaged stretch of the
+//! index, found the same way (see `timed.rs`). Each range
 //! skipped counts in [`Damage::row_ranges_skipped`]; the rows lost in
 //! [`Damage::messages_lost`]: from the file's row count (`count(*)`, often
 //! still answerable from the timestamp index; taken at open, or for a file
 //! the direct scan can read when its reading ends: the rows read if the
-//! scan read the whole b-tree, else `count(*)` then) when it is known, else
+//! scan read the whole b-tree, else `count(*)` then; for a file read in time
+//! order, the rows its order check counted) when it is known, else
 //! from the ids skipped (rosbag2's ids are consecutive). Until a deferred
 //! count is settled, [`Damage::expected_messages`] counts that file's ids
 //! (max − min + 1). A row
@@ -46,6 +61,7 @@ use rusqlite::types::ValueRef;
 use rusqlite::{Connection, OpenFlags};
 
 use crate::error::{RecordError, Result};
+use crate::order::TimeOrder;
 use crate::reader::{ChannelInfo, Damage, RawMessage};
 use crate::source::{yaml_file_list, yaml_scalar};
 
@@ -122,13 +138,29 @@ struct FileMeta {
     /// The messages table's root page, when the file can be scanned
     /// directly (see [`FastScan`]).
     fast_root: Option<u32>,
+    /// The direct scan of the first file, its map opened for the order
+    /// check at open (other files are mapped again when they are read).
+    pages: Option<FastScan>,
+    /// Whether its rows are in time order in id order (checked at open).
+    order: TimeOrder,
+    /// The root page of its index on `timestamp` (read in time order along it).
+    index: Option<u32>,
+}
+
+impl FileMeta {
+    /// Read in timestamp order through SQLite: its rows are not in time
+    /// order in id order (and SQLite can sort them).
+    fn by_time(&self) -> bool {
+        self.order.method == crate::order::OrderMethod::Query
+    }
 }
 
 /// Reading state of the current file.
 struct Cursor {
     file: usize,
     conn: Connection,
-    /// The next id to ask for; `None` once the file is done.
+    /// The next id to ask for; `None` once the file is done (read in time
+    /// order: `Some` until then).
     next_id: Option<i64>,
     /// Rows SQLite returned, usable or not.
     rows_seen: u64,
@@ -137,6 +169,8 @@ struct Cursor {
     probes: u32,
     /// The direct scan of the table's pages while it meets nothing unusual.
     fast: Option<FastScan>,
+    /// Where a file read in time order is (`None`: read in id order).
+    time: Option<TimeKey>,
 }
 
 struct Row {
@@ -273,12 +307,31 @@ impl Db3Reader {
         self
     }
 
-    /// What has been lost so far (complete once iteration has ended).
-    /// What the bag's index says of its time order, and how it is read.
-    pub fn time_order(&self) -> crate::order::TimeOrder {
-        crate::order::TimeOrder::default()
+    /// Whether the bag's rows are in time order in id order, and how they
+    /// are read, decided at open for each file (see the module doc) and
+    /// combined over the files ([`TimeOrder::combine`]). For sqlite3 the
+    /// "chunks" are rows: `chunks` counts the rows (those the check read,
+    /// when it could not finish); `overlapping_chunks` the rows with a
+    /// timestamp earlier than a row before them in the file (id order);
+    /// `max_overlap` the most rows pairwise out of order: the longest run
+    /// of rows, in id order, each at an earlier time than the one before
+    /// it (1 when in order; a bag written topic by topic over one span
+    /// gives its number of topics; counted up to 1024).
+    /// `method` is [`OrderMethod::FileOrder`] (the id path) or
+    /// [`OrderMethod::Query`] (timestamp order through SQLite).
+    /// `time_ordered` is `None` when the check met damage before it saw
+    /// disorder; such a file is read in id order, and so is one without a
+    /// timestamp index whose table the check could not read whole
+    /// (`Some(false)` with [`OrderMethod::FileOrder`]): what comes late is
+    /// counted by the reader above ([`TimeOrder::late_messages`]).
+    ///
+    /// [`OrderMethod::FileOrder`]: crate::order::OrderMethod::FileOrder
+    /// [`OrderMethod::Query`]: crate::order::OrderMethod::Query
+    pub fn time_order(&self) -> TimeOrder {
+        self.files.iter().map(|f| f.order).reduce(TimeOrder::combine).unwrap_or_default()
     }
 
+    /// What has been lost so far (complete once iteration has ended).
     pub fn damage(&self) -> &Damage {
         &self.damage
     }
@@ -320,7 +373,10 @@ impl Db3Reader {
                     match step {
                         Fast::Row { id, topic_id, timestamp, data } => {
                             let cur = self.cur.as_mut().expect("a fast scan has a cursor");
-                            id_gap(cur.next_id, &mut cur.lost_by_id, &self.files[cur.file].path, id, &mut self.damage);
+                            match cur.time.as_mut() {
+                                None => id_gap(cur.next_id, &mut cur.lost_by_id, &self.files[cur.file].path, id, &mut self.damage),
+                                Some(key) => key.delivered(timestamp, id),
+                            }
                             cur.rows_seen += 1;
                             cur.next_id = id.checked_add(1);
                             let file = cur.file;
@@ -408,7 +464,7 @@ impl Db3Reader {
     /// One step of the current file's direct scan, if it has one.
     fn fast_step(&mut self) -> Option<Fast> {
         let fast = self.cur.as_mut()?.fast.as_mut()?;
-        Some(fast.next(&mut self.overflow))
+        Some(if fast.by_time.is_some() { fast.next_by_time(&mut self.overflow) } else { fast.next(&mut self.overflow) })
     }
 
     /// The index of `topic_id`'s channel in `file`; `None` (counted, noted
@@ -444,7 +500,11 @@ impl Db3Reader {
             }
             self.batch.file = cur.file;
             let meta = &self.files[cur.file];
-            fill_batch(cur, meta, &mut self.batch, self.batch_rows, &mut self.damage);
+            if cur.time.is_some() {
+                fill_by_time(cur, meta, &mut self.batch, self.batch_rows, &mut self.damage);
+            } else {
+                fill_batch(cur, meta, &mut self.batch, self.batch_rows, &mut self.damage);
+            }
             if cur.next_id.is_none() {
                 self.finish_file();
             }
@@ -498,8 +558,18 @@ impl Db3Reader {
             // rosbag2 numbers rows from 1: rows below the first SQLite finds
             // are missing ones (see `id_gap`).
             let next_id = Some(meta.min_id.map_or(1, |m| m.min(1)));
-            let fast = meta.fast_root.filter(|_| self.direct).and_then(|root| FastScan::open(&meta.path, root));
-            self.cur = Some(Cursor { file: i, conn, next_id, rows_seen: 0, lost_by_id: 0, probes: 0, fast });
+            let time = meta.by_time().then(TimeKey::default);
+            let mapped = meta.pages.take();
+            let fast = match (meta.fast_root.filter(|_| self.direct), &time, meta.index) {
+                (Some(root), None, _) => mapped.or_else(|| FastScan::open(&meta.path, root)),
+                // Read in time order: along the index, straight from the pages too.
+                (Some(root), Some(_), Some(index)) => FastScan::open(&meta.path, root).map(|mut scan| {
+                    scan.by_time = Some(Box::new(TimeScan::new(&scan, index, root)));
+                    scan
+                }),
+                _ => None,
+            };
+            self.cur = Some(Cursor { file: i, conn, next_id, rows_seen: 0, lost_by_id: 0, probes: 0, fast, time });
             return true;
         }
         false
@@ -525,10 +595,16 @@ fn counted_by_metadata(path: &Path, n: u64) -> String {
 
 mod batch;
 mod open;
+mod order;
 mod pages;
 #[cfg(test)]
 mod tests;
+mod timed;
+mod timescan;
 
 use batch::*;
 use open::*;
+use order::*;
 use pages::*;
+use timed::*;
+use timescan::*;

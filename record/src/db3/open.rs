@@ -245,13 +245,25 @@ impl Db3Reader {
         let one = |sql: &str| conn.query_row(sql, (), |r| r.get::<_, Option<i64>>(0));
         let min_id = one("SELECT min(id) FROM messages").ok().flatten();
         let max_id = one("SELECT max(id) FROM messages").ok().flatten();
+        let past_end = if cut_short && !wal_has_data(path) { self.note_rows_past_end(path, &conn, &head, have) } else { HashSet::new() };
+        let whole = !cut_short && !wal_has_data(path);
         // A whole file with rosbag2's own messages table is scanned directly.
-        let fast_root = if cut_short || wal_has_data(path) { None } else { direct_scan_root(&conn) };
-        // Such a file is counted when its reading ends, if at all (see
-        // `FileMeta::count_deferred`); until then rosbag2's ids (1 to n) say.
+        let fast_root = if whole { direct_scan_root(&conn) } else { None };
+        // Its map serves the order check, and the first file's the scan too
+        // (the pages the check faulted in stay mapped for it).
+        let mut pages = if whole { FastScan::open(path, fast_root.unwrap_or(0)) } else { None };
+        let checked = check_order(path, &conn, &mut pages, cut_short, &past_end);
+        let by_time = checked.order.method == crate::order::OrderMethod::Query;
+        let pages = pages.filter(|_| self.files.is_empty() && fast_root.is_some() && !by_time);
+        // A file read in id order by the direct scan is counted when its
+        // reading ends, if at all (see `FileMeta::count_deferred`); until
+        // then rosbag2's ids (1 to n) say. One read in time order is
+        // counted by its order check, when that read every row.
         let estimate = min_id.zip(max_id).and_then(|(lo, hi)| u64::try_from(i128::from(hi) - i128::from(lo) + 1).ok());
-        let (count, count_deferred) = match (fast_root, estimate) {
-            (Some(_), Some(n)) => (Some(n), true),
+        let by_time_rows = checked.rows.filter(|_| by_time);
+        let (count, count_deferred) = match (by_time_rows, fast_root, estimate) {
+            (Some(rows), _, _) => (Some(rows), false),
+            (None, Some(_), Some(n)) => (Some(n), true),
             _ => match count_messages(&conn, path) {
                 Ok(n) => (n, false),
                 Err(note) => {
@@ -269,18 +281,6 @@ impl Db3Reader {
             None
         };
         channels.sort_by_key(|c| c.0);
-        let mut past_end = HashSet::new();
-        if let (true, false, Some(page_size)) = (cut_short, wal_has_data(path), page_size) {
-            let root = conn.query_row("SELECT rootpage FROM sqlite_master WHERE type = 'table' AND name = 'messages'", (), |r| r.get::<_, i64>(0));
-            if let Ok(root) = root {
-                past_end = rows_past_end(path, &head, page_size, have, root);
-            }
-            if !past_end.is_empty() {
-                self.damage.row_ranges_skipped += 1;
-                let text = format!("{}: {} rows have bytes past the end of the file (read as zeros); skipped", path.display(), past_end.len());
-                self.damage.note(text);
-            }
-        }
         let meta = FileMeta {
             path: path.to_path_buf(),
             conn: Some(conn),
@@ -293,8 +293,27 @@ impl Db3Reader {
             unknown_noted: false,
             past_end,
             fast_root,
+            pages,
+            order: checked.order,
+            index: checked.index,
         };
         Ok((meta, stored_yaml))
+    }
+
+    /// The rows of a file cut short whose bytes reach past its end (see
+    /// [`rows_past_end`]), noted when there are any.
+    fn note_rows_past_end(&mut self, path: &Path, conn: &Connection, head: &[u8], have: u64) -> HashSet<i64> {
+        let Some(page_size) = page_size(head) else {
+            return HashSet::new();
+        };
+        let root = conn.query_row("SELECT rootpage FROM sqlite_master WHERE type = 'table' AND name = 'messages'", (), |r| r.get::<_, i64>(0));
+        let past_end = root.map_or_else(|_| HashSet::new(), |root| rows_past_end(path, head, page_size, have, root));
+        if !past_end.is_empty() {
+            self.damage.row_ranges_skipped += 1;
+            let text = format!("{}: {} rows have bytes past the end of the file (read as zeros); skipped", path.display(), past_end.len());
+            self.damage.note(text);
+        }
+        past_end
     }
 
     /// `message_definitions` (schema 4+): type → (encoding, definition text).

@@ -207,6 +207,9 @@ pub(super) struct FastScan {
     pub(super) last_id: Option<i64>,
     /// Pages entered, bounded by the file's page count (no cycles).
     pub(super) entered: u32,
+    /// The walk in time order, along the timestamp index, for a file whose
+    /// rows are not in time order in id order (`timescan.rs`).
+    pub(super) by_time: Option<Box<TimeScan>>,
 }
 
 pub(super) const MAX_DEPTH: usize = 40;
@@ -257,10 +260,10 @@ impl FastScan {
             return None;
         }
         let pages = u32::try_from(map.len() / page_size).ok()?;
-        Some(FastScan { map, page_size, usable, pages, root: Some(root), stack: Vec::new(), leaf: None, last_id: None, entered: 0 })
+        Some(FastScan { map, page_size, usable, pages, root: Some(root), stack: Vec::new(), leaf: None, last_id: None, entered: 0, by_time: None })
     }
 
-    fn page(&self, n: u32) -> &[u8] {
+    pub(super) fn page(&self, n: u32) -> &[u8] {
         let start = (n as usize - 1) * self.page_size;
         &self.map[start..start + self.usable]
     }
@@ -322,7 +325,7 @@ impl FastScan {
 
     /// Decode cell `k` of leaf `page`.
     #[inline(always)]
-    fn cell(&mut self, page: u32, k: usize, cells: usize, overflow: &mut Vec<u8>) -> Fast {
+    pub(super) fn cell(&mut self, page: u32, k: usize, cells: usize, overflow: &mut Vec<u8>) -> Fast {
         let usable = self.usable;
         let base = (page as usize - 1) * self.page_size;
         let p = self.page(page);
