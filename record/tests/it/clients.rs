@@ -256,8 +256,11 @@ fn rosbags_sqlite3_bags_read_back_bit_for_bit() {
         let bag = dir.path().join("bag");
         let out = Command::new(&py).arg(script("db3_write_bag.py")).arg(&bag).arg("50").args(extra).output().unwrap();
         assert!(out.status.success(), "{extra:?}: {}", String::from_utf8_lossy(&out.stderr));
-        let want: Vec<Value> = String::from_utf8(out.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+        let mut want: Vec<Value> = String::from_utf8(out.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
         assert_eq!(want.len(), 105);
+        // Each frame's /cf2/pose is logged 1 ms before the /cf1/pose written
+        // ahead of it: read in time order (a stable sort keeps ties in file order).
+        want.sort_by_key(|w| w["timestamp"].as_u64().unwrap());
         // The folder, and its .db3 file alone (which carries its own metadata copy).
         for path in [bag.clone(), bag.join("bag.db3")] {
             assert_eq!(record::db3::storage_of_folder(&bag).as_deref(), Some("sqlite3"));

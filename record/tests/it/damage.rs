@@ -543,12 +543,18 @@ fn db3_bag_framed(path: &Path, n: u64, frame: &str) -> Vec<Db3Row> {
 
 /// (row id, topic, log time, payload) of every message, and the damage.
 fn read_db3(path: &Path) -> record::Result<(Vec<(i64, Db3Row)>, record::Damage)> {
-    let mut r = Db3Reader::open(path)?;
+    read_db3_ordered(path).map(|(rows, damage, _)| (rows, damage))
+}
+
+/// The same through `RawReader`, and the order it found (and read the
+/// file in), with its count of messages delivered late.
+fn read_db3_ordered(path: &Path) -> record::Result<(Vec<(i64, Db3Row)>, record::Damage, record::order::TimeOrder)> {
+    let mut r = record::RawReader::open(path)?;
     let mut out = Vec::new();
     while let Some(m) = r.next_raw() {
         out.push((i64::from(m.sequence), (m.channel.topic.clone(), m.log_time, m.data.to_vec())));
     }
-    Ok((out, r.damage().clone()))
+    Ok((out, r.damage().clone(), r.time_order()))
 }
 
 fn be32(b: &[u8]) -> u32 {
@@ -794,7 +800,7 @@ fn hundreds_of_damaged_db3_copies_read_without_panic_and_stay_unwritten() {
     let sub = dir.path().join("damaged");
     std::fs::create_dir(&sub).unwrap();
     let path = sub.join("damaged.db3");
-    let (mut opened, mut lossy) = (0, 0);
+    let (mut opened, mut lossy, mut by_time_reads) = (0, 0, 0);
     let trials = 400;
     for trial in 0..trials {
         let mut b = bytes.clone();
@@ -825,11 +831,29 @@ fn hundreds_of_damaged_db3_copies_read_without_panic_and_stay_unwritten() {
             _ => b.truncate(rng.random_range(0..b.len())),
         }
         std::fs::write(&path, &b).unwrap();
-        match read_db3(&path) {
-            Ok((got, damage)) => {
+        match read_db3_ordered(&path) {
+            Ok((got, damage, order)) => {
                 opened += 1;
+                // A flipped timestamp can put the file out of time order:
+                // then it is read by (timestamp, id), else in id order.
+                let by_time = order.method == record::order::OrderMethod::Query;
+                by_time_reads += usize::from(by_time);
+                // A damaged index can misplace a row read along it: then
+                // it comes late, and is counted so (never hidden).
+                let mut latest = 0;
+                let late = got
+                    .iter()
+                    .filter(|(_, (_, t, _))| {
+                        let behind = *t < latest;
+                        latest = latest.max(*t);
+                        behind
+                    })
+                    .count();
+                assert_eq!(order.late_messages, late as u64, "trial {trial}: late messages counted");
                 for w in got.windows(2) {
-                    assert!(w[0].0 < w[1].0, "trial {trial}: ids in file order");
+                    let ((i, (_, t, _)), (j, (_, u, _))) = (&w[0], &w[1]);
+                    let ascending = if by_time { (t, i) < (u, j) || !damage.is_clean() } else { i < j };
+                    assert!(ascending, "trial {trial}: rows in {} order: {:?} then {:?}", if by_time { "time" } else { "id" }, (i, t), (j, u));
                 }
                 if got.len() < all.len() {
                     lossy += 1;
@@ -841,7 +865,10 @@ fn hundreds_of_damaged_db3_copies_read_without_panic_and_stay_unwritten() {
         assert_eq!(std::fs::read(&path).unwrap(), b, "trial {trial}: the file was written to");
         assert_eq!(std::fs::read_dir(&sub).unwrap().count(), 1, "trial {trial}: a journal or WAL appeared");
     }
-    println!("{opened} of {trials} damaged copies opened, {lossy} of them read with loss (each reported), {} refused with a one-line error", trials - opened);
+    println!(
+        "{opened} of {trials} damaged copies opened ({by_time_reads} read in time order), {lossy} of them read with loss (each reported), {} refused with a one-line error",
+        trials - opened
+    );
     assert!(opened > 200 && lossy > 40, "opened {opened}, lossy {lossy}: the damage should mostly leave something readable");
 }
 
@@ -869,7 +896,9 @@ fn an_unfinished_db3_in_wal_mode_reads_its_wal_and_writes_neither_file() {
     assert!(before.1.len() > 4096, "the rows are in the WAL");
     let (got, damage) = read_db3(&db).unwrap();
     assert_eq!(got.len(), all.len() + 1, "{}", damage.summary());
-    assert_rows_are_the_bags("wal", &got[..all.len()], &all);
+    // The row appended at time 5 ns comes first, in time order.
+    assert_eq!((got[0].0, got[0].1.1), (all.len() as i64 + 1, 5), "the WAL's row first, by its time");
+    assert_rows_are_the_bags("wal", &got[1..], &all);
     assert!(damage.is_clean(), "{}", damage.summary());
     assert_eq!((std::fs::read(&db).unwrap(), std::fs::read(&wal).unwrap()), before, "bag or WAL written");
     drop(c);
