@@ -9,6 +9,11 @@
 //! RSS ≤ 2×). The replays' `--json` must agree, checked here too: a bench
 //! of a wrong answer would measure nothing.
 //!
+//! With `CATBENCH_BASELINE=EXE` (another build's `catbench`, e.g. one from
+//! before the merge readers), that binary replays the ordered bag too, in
+//! the same alternation, and the ordered run's ratio to it is printed: the
+//! cost of time order to a file already in order.
+//!
 //! Run with `cargo bench --bench time_order` (CATBENCH_PYTHON names a
 //! Python with rosbags; the bags are made once under the target directory).
 
@@ -41,8 +46,7 @@ fn bags(by_topic: bool) -> PathBuf {
 /// `--json` written to `json`. The child is reaped by `wait4`, for its own
 /// rusage (std's `wait` gives none), so clippy cannot see the wait.
 #[allow(clippy::zombie_processes)]
-fn replay(input: &Path, reference: &Path, json: &Path) -> (Duration, u64) {
-    let exe = Path::new(env!("CARGO_BIN_EXE_catbench"));
+fn replay(exe: &Path, input: &Path, reference: &Path, json: &Path) -> (Duration, u64) {
     let t = Instant::now();
     let child = Command::new(exe)
         .arg("replay")
@@ -85,29 +89,38 @@ fn statistics(json: &Path) -> serde_json::Value {
 fn main() {
     let (ordered, by_topic) = (bags(false), bags(true));
     let reference = ordered.join("ref.csv");
+    let exe = Path::new(env!("CARGO_BIN_EXE_catbench"));
+    let baseline = std::env::var_os("CATBENCH_BASELINE").map(PathBuf::from);
     let tmp = tempfile::tempdir().expect("temp dir");
-    let (ja, jb) = (tmp.path().join("ordered.json"), tmp.path().join("by_topic.json"));
-    println!("{:16} {:>12} {:>12} {:>7} {:>10} {:>10} {:>7}", "container", "ordered ms", "by-topic ms", "ratio", "ordered MB", "by-topic MB", "ratio");
+    let (ja, jb, j0) = (tmp.path().join("ordered.json"), tmp.path().join("by_topic.json"), tmp.path().join("baseline.json"));
+    print!("{:16} {:>12} {:>12} {:>7} {:>10} {:>10} {:>7}", "container", "ordered ms", "by-topic ms", "ratio", "ordered MB", "by-topic MB", "ratio");
+    println!("{}", if baseline.is_some() { format!(" {:>12} {:>7} {:>12}", "baseline ms", "ratio", "baseline MB") } else { String::new() });
     for (name, file) in [("rosbag2 MCAP", "mcap"), ("rosbag2 sqlite3", "sqlite3"), ("ROS 1 bag", "ros1.bag")] {
-        let (mut ta, mut tb, mut ra, mut rb) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let (mut a, mut b, mut base) = (Vec::new(), Vec::new(), Vec::new());
         for _ in 0..7 {
-            let (t, r) = replay(&ordered.join(file), &reference, &ja);
-            ta.push(t);
-            ra.push(r);
-            let (t, r) = replay(&by_topic.join(file), &reference, &jb);
-            tb.push(t);
-            rb.push(r);
+            a.push(replay(exe, &ordered.join(file), &reference, &ja));
+            b.push(replay(exe, &by_topic.join(file), &reference, &jb));
+            if let Some(old) = &baseline {
+                base.push(replay(old, &ordered.join(file), &reference, &j0));
+            }
         }
         assert_eq!(statistics(&ja), statistics(&jb), "{name}: the by-topic bag replays as the ordered one");
-        let (ta, tb, ra, rb) = (median(ta), median(tb), median(ra), median(rb));
-        println!(
-            "{name:16} {:12.1} {:12.1} {:>7} {:10.1} {:10.1} {:>7}",
-            ta.as_secs_f64() * 1e3,
-            tb.as_secs_f64() * 1e3,
-            format!("×{:.2}", tb.as_secs_f64() / ta.as_secs_f64()),
-            ra as f64 / 1e6,
-            rb as f64 / 1e6,
-            format!("×{:.2}", rb as f64 / ra as f64)
-        );
+        let ms = |v: &[(Duration, u64)]| median(v.iter().map(|x| x.0).collect()).as_secs_f64() * 1e3;
+        let mb = |v: &[(Duration, u64)]| median(v.iter().map(|x| x.1).collect()) as f64 / 1e6;
+        let (ta, tb, ra, rb) = (ms(&a), ms(&b), mb(&a), mb(&b));
+        print!("{name:16} {ta:12.1} {tb:12.1} {:>7} {ra:10.1} {rb:10.1} {:>7}", format!("×{:.2}", tb / ta), format!("×{:.2}", rb / ra));
+        if base.is_empty() {
+            println!();
+        } else {
+            // What this build adds to `--json` since (how the stamps were read) aside.
+            let added = |j: &Path| {
+                let mut v = statistics(j);
+                v.as_object_mut().expect("an object").remove("stamps");
+                v
+            };
+            assert_eq!(added(&ja), added(&j0), "{name}: the baseline replays the ordered bag as this build does");
+            let (t0, r0) = (ms(&base), mb(&base));
+            println!(" {t0:12.1} {:>7} {r0:12.1}", format!("×{:.2}", ta / t0));
+        }
     }
 }

@@ -509,6 +509,8 @@ const HUMBLE_SCHEMA: &str = "CREATE TABLE schema(schema_version INTEGER PRIMARY 
     INSERT INTO topics VALUES (2, '/cf2/pose', 'geometry_msgs/msg/PoseStamped', 'cdr', '');";
 
 type Db3Row = (String, u64, Vec<u8>);
+/// The rows read, by id, the damage and the order the reader found.
+type Db3Read = (Vec<(i64, Db3Row)>, record::Damage, record::order::TimeOrder);
 
 /// `n` PoseStamped alternating between /cf1/pose and /cf2/pose; row id i + 1
 /// holds element i.
@@ -548,7 +550,7 @@ fn read_db3(path: &Path) -> record::Result<(Vec<(i64, Db3Row)>, record::Damage)>
 
 /// The same through `RawReader`, and the order it found (and read the
 /// file in), with its count of messages delivered late.
-fn read_db3_ordered(path: &Path) -> record::Result<(Vec<(i64, Db3Row)>, record::Damage, record::order::TimeOrder)> {
+fn read_db3_ordered(path: &Path) -> record::Result<Db3Read> {
     let mut r = record::RawReader::open(path)?;
     let mut out = Vec::new();
     while let Some(m) = r.next_raw() {
