@@ -259,6 +259,16 @@ mod tests {
     }
 
     /// `path`'s bytes up to `end`, as `cut.mcap` beside it.
+    /// The log times `RawReader` delivers from `path`, and the reader.
+    fn log_times(path: &Path) -> (Vec<u64>, RawReader) {
+        let mut r = RawReader::open(path).unwrap();
+        let mut times = Vec::new();
+        while let Some(m) = r.next_raw() {
+            times.push(m.log_time);
+        }
+        (times, r)
+    }
+
     fn cut_at(path: &Path, end: impl FnOnce(&[u8]) -> usize) -> std::path::PathBuf {
         let bytes = std::fs::read(path).unwrap();
         let cut = path.with_file_name("cut.mcap");
@@ -273,11 +283,7 @@ mod tests {
         write(&path, &by_topic());
         // The data section alone (no Data End, summary or footer), as a crash leaves it.
         let cut = cut_at(&path, |b| crate::chunk::data_section_end(b).unwrap() - 13);
-        let mut r = RawReader::open(&cut).unwrap();
-        let mut times = Vec::new();
-        while let Some(m) = r.next_raw() {
-            times.push(m.log_time);
-        }
+        let (times, r) = log_times(&cut);
         let order = r.time_order();
         assert_eq!(times.len(), 2000, "nothing lost");
         assert!(times.is_sorted());
@@ -295,11 +301,7 @@ mod tests {
             let last = super::chunk_spans(b).unwrap().pop().unwrap();
             (last.offset + last.len / 2) as usize
         });
-        let mut r = RawReader::open(&cut).unwrap();
-        let mut times = Vec::new();
-        while let Some(m) = r.next_raw() {
-            times.push(m.log_time);
-        }
+        let (times, r) = log_times(&cut);
         let order = r.time_order();
         assert_eq!((order.time_ordered, order.method), (None, OrderMethod::Window));
         assert_eq!(r.damage().chunks_partial, 1, "{}", r.damage().summary());
@@ -328,11 +330,7 @@ mod tests {
             let last = super::chunk_spans(b).unwrap().pop().unwrap();
             (last.offset + last.len / 2) as usize
         });
-        let mut r = RawReader::open(&cut).unwrap();
-        let mut times = Vec::new();
-        while let Some(m) = r.next_raw() {
-            times.push(m.log_time);
-        }
+        let (times, r) = log_times(&cut);
         assert!(times.len() == 200 && times.is_sorted(), "{times:?}");
         assert_eq!((r.time_order().method, r.time_order().late_messages), (OrderMethod::Window, 0));
     }

@@ -178,21 +178,28 @@ pub(super) fn resume(cur: &mut Cursor, meta: &FileMeta, at: i64) -> Option<i64> 
             other => break other,
         }
     };
-    // Narrow down to the first start that reads: (lo fails, hi reads).
     if hi > at {
-        while i128::from(hi) - i128::from(lo) > 1 {
-            let mid = ((i128::from(lo) + i128::from(hi)) / 2) as i64;
-            match probe(mid)? {
-                Probe::Fail => lo = mid,
-                other => {
-                    hi = mid;
-                    found = other;
-                }
-            }
-        }
+        found = narrow(lo, hi, found, probe, |p| matches!(p, Probe::Fail))?;
     }
     match found {
         Probe::Row(id) => Some(id),
         _ => None,
     }
+}
+
+/// Narrow a search past damage down to the first start that reads, by
+/// bisection: `lo` fails, `hi` reads (giving `found`). `None` when a probe
+/// gives up (its budget spent).
+pub(super) fn narrow<P>(mut lo: i64, mut hi: i64, mut found: P, mut probe: impl FnMut(i64) -> Option<P>, fails: impl Fn(&P) -> bool) -> Option<P> {
+    while i128::from(hi) - i128::from(lo) > 1 {
+        let mid = ((i128::from(lo) + i128::from(hi)) / 2) as i64;
+        let p = probe(mid)?;
+        if fails(&p) {
+            lo = mid;
+        } else {
+            hi = mid;
+            found = p;
+        }
+    }
+    Some(found)
 }

@@ -419,16 +419,7 @@ fn probe_later(cur: &mut Cursor, from: i64) -> Option<(i64, i64)> {
         }
     };
     if hi > from {
-        while i128::from(hi) - i128::from(lo) > 1 {
-            let mid = ((i128::from(lo) + i128::from(hi)) / 2) as i64;
-            match probe(mid)? {
-                KeyProbe::Fail => lo = mid,
-                other => {
-                    hi = mid;
-                    found = other;
-                }
-            }
-        }
+        found = narrow(lo, hi, found, probe, |p| matches!(p, KeyProbe::Fail))?;
     }
     match found {
         KeyProbe::Key(Value::Integer(t), i) if i > i64::MIN => Some((t, i)),
