@@ -149,6 +149,19 @@ macro_rules! each {
     };
 }
 
+/// The next message through the re-ordering window (a container with no
+/// index to tell); out of line, off the common path.
+#[inline(never)]
+fn through_window<'a>(inner: &'a mut Inner, w: &'a mut Window) -> Option<RawMessage<'a>> {
+    while w.wants_more() {
+        match each!(&mut *inner, r => r.next_raw()) {
+            Some(m) => w.hold(m),
+            None => w.end(),
+        }
+    }
+    w.release()
+}
+
 impl RawReader {
     /// Open a log or a bag (file or rosbag2 folder) of any supported
     /// container, or one trajectory file (read as A's poses). Fails only if
@@ -192,20 +205,14 @@ impl RawReader {
         self.format
     }
 
-    /// The next message in log-time order, or `None` at the end.
+    /// The next message in log-time order, or `None` at the end. (Inlined
+    /// into the readers above: per message, one branch and the late count.)
+    #[inline]
     pub fn next_raw(&mut self) -> Option<RawMessage<'_>> {
         let RawReader { inner, window, latest, late, .. } = self;
         let m = match window {
             None => each!(inner, r => r.next_raw())?,
-            Some(w) => {
-                while w.wants_more() {
-                    match each!(&mut *inner, r => r.next_raw()) {
-                        Some(m) => w.hold(m),
-                        None => w.end(),
-                    }
-                }
-                w.release()?
-            }
+            Some(w) => through_window(inner, w)?,
         };
         if m.log_time < *latest {
             *late += 1;
