@@ -134,6 +134,11 @@ impl TimeOrder {
     pub fn summary(&self) -> String {
         let order = match self.time_ordered {
             Some(true) => "in time order".to_string(),
+            // sqlite3's "chunks" are rows (see `Db3Reader::time_order`).
+            Some(false) if self.method == OrderMethod::Query => format!(
+                "not in time order ({} of {} rows logged before a row ahead of them in the file, up to {} streams interleaved)",
+                self.overlapping_chunks, self.chunks, self.max_overlap
+            ),
             Some(false) => {
                 format!("not in time order ({} of {} chunks overlap an earlier one, up to {} at once)", self.overlapping_chunks, self.chunks, self.max_overlap)
             }

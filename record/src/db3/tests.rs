@@ -286,6 +286,8 @@ fn rows_inserted_topic_by_topic_read_as_the_same_rows_in_time_order() {
     // B's rows all come before A's last one in time but after it in the
     // file, but for B's last; A and B are the two streams.
     assert_eq!(order_of(&by_topic), (Some(false), 6000, 2999, 2, OrderMethod::Query));
+    let line = Db3Reader::open(&by_topic).unwrap().time_order().summary();
+    assert!(line.starts_with("not in time order (2999 of 6000 rows logged before a row ahead of them"), "{line}");
 }
 
 #[test]
