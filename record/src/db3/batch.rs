@@ -60,24 +60,7 @@ pub(super) fn fill_batch(cur: &mut Cursor, meta: &FileMeta, batch: &mut Batch, l
                         id_gap(cur.next_id, &mut cur.lost_by_id, path, id, damage);
                         cur.next_id = id.checked_add(1);
                         cur.rows_seen += 1;
-                        if meta.past_end.contains(&id) {
-                            damage.messages_lost += 1;
-                            continue;
-                        }
-                        let topic_id = row.get_ref_unwrap(1);
-                        let timestamp = row.get_ref_unwrap(2);
-                        let data = row.get_ref_unwrap(3);
-                        match (topic_id, timestamp, data) {
-                            (ValueRef::Integer(topic_id), ValueRef::Integer(t), ValueRef::Blob(d) | ValueRef::Text(d)) if t >= 0 => {
-                                let start = batch.data.len();
-                                batch.data.extend_from_slice(d);
-                                batch.rows.push(Row { id, topic_id, timestamp: t as u64, start, end: batch.data.len() });
-                            }
-                            _ => {
-                                damage.messages_lost += 1;
-                                damage.note(format!("{}: row id {id}: topic_id, timestamp or data unusable; skipped", path.display()));
-                            }
-                        }
+                        take(row, id, row.get_ref_unwrap(2), meta, batch, damage);
                         if batch.data.len() >= BATCH_BYTES {
                             break;
                         }
@@ -202,4 +185,24 @@ pub(super) fn narrow<P>(mut lo: i64, mut hi: i64, mut found: P, mut probe: impl 
         }
     }
     Some(found)
+}
+
+/// A row read (`id, topic_id, timestamp, data`) into the batch, or counted
+/// lost (bytes past the end of a file cut short, unusable columns).
+pub(super) fn take(row: &rusqlite::Row<'_>, id: i64, time: ValueRef<'_>, meta: &FileMeta, batch: &mut Batch, damage: &mut Damage) {
+    if meta.past_end.contains(&id) {
+        damage.messages_lost += 1;
+        return;
+    }
+    match (row.get_ref_unwrap(1), time, row.get_ref_unwrap(3)) {
+        (ValueRef::Integer(topic_id), ValueRef::Integer(t), ValueRef::Blob(d) | ValueRef::Text(d)) if t >= 0 => {
+            let start = batch.data.len();
+            batch.data.extend_from_slice(d);
+            batch.rows.push(Row { id, topic_id, timestamp: t as u64, start, end: batch.data.len() });
+        }
+        _ => {
+            damage.messages_lost += 1;
+            damage.note(format!("{}: row id {id}: topic_id, timestamp or data unusable; skipped", meta.path.display()));
+        }
+    }
 }

@@ -205,26 +205,6 @@ fn run_step(cur: &mut Cursor, meta: &FileMeta, batch: &mut Batch, step: Step, wa
     if fetched < want { StepEnd::Short(fetched) } else { StepEnd::Full }
 }
 
-/// A row read (`id, topic_id, timestamp, data`) into the batch, or counted
-/// lost (bytes past the end of a file cut short, unusable columns).
-fn take(row: &rusqlite::Row<'_>, id: i64, time: ValueRef<'_>, meta: &FileMeta, batch: &mut Batch, damage: &mut Damage) {
-    if meta.past_end.contains(&id) {
-        damage.messages_lost += 1;
-        return;
-    }
-    match (row.get_ref_unwrap(1), time, row.get_ref_unwrap(3)) {
-        (ValueRef::Integer(topic_id), ValueRef::Integer(t), ValueRef::Blob(d) | ValueRef::Text(d)) if t >= 0 => {
-            let start = batch.data.len();
-            batch.data.extend_from_slice(d);
-            batch.rows.push(Row { id, topic_id, timestamp: t as u64, start, end: batch.data.len() });
-        }
-        _ => {
-            damage.messages_lost += 1;
-            damage.note(format!("{}: row id {id}: topic_id, timestamp or data unusable; skipped", meta.path.display()));
-        }
-    }
-}
-
 /// The next rows of a file without a timestamp index: the next stretch of
 /// keys sorted when the last is used up, then the rows fetched by id.
 fn fill_unindexed(cur: &mut Cursor, meta: &FileMeta, batch: &mut Batch, limit: usize, damage: &mut Damage) {
