@@ -17,6 +17,8 @@
 //! Run with `cargo bench --bench lab_data` (CATBENCH_PYTHON names a Python
 //! with rosbags; the bags are made once under the target directory).
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -41,19 +43,7 @@ fn time_n<T>(n: usize, mut f: impl FnMut() -> T) -> (T, Duration) {
 
 /// The bags, made by rosbags once.
 fn bags() -> PathBuf {
-    let target = std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| PathBuf::from("target"), PathBuf::from);
-    let dir = target.join("lab-bench-3600");
-    if dir.join("ref.csv").is_file() {
-        return dir;
-    }
-    let py = std::env::var_os("CATBENCH_PYTHON").unwrap_or_else(|| "python3".into());
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/lab_bags.py");
-    let tmp = dir.with_extension("tmp");
-    let _ = std::fs::remove_dir_all(&tmp);
-    let status = Command::new(py).arg(script).arg(&tmp).arg("3600").status().expect("python runs");
-    assert!(status.success(), "lab_bags.py failed");
-    std::fs::rename(&tmp, &dir).expect("rename");
-    dir
+    common::lab_bags(false)
 }
 
 /// Every pose through the flight reader, as replay reads them.

@@ -17,29 +17,15 @@
 //! Run with `cargo bench --bench time_order` (CATBENCH_PYTHON names a
 //! Python with rosbags; the bags are made once under the target directory).
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 /// The hour's bags written by `lab_bags.py` (with `--by-topic`, topic by topic).
 fn bags(by_topic: bool) -> PathBuf {
-    let target = std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| PathBuf::from("target"), PathBuf::from);
-    let dir = target.join(if by_topic { "lab-bench-3600-by-topic" } else { "lab-bench-3600" });
-    if dir.join("ref.csv").is_file() {
-        return dir;
-    }
-    let py = std::env::var_os("CATBENCH_PYTHON").unwrap_or_else(|| "python3".into());
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/lab_bags.py");
-    let tmp = dir.with_extension("tmp");
-    let _ = std::fs::remove_dir_all(&tmp);
-    let mut cmd = Command::new(py);
-    cmd.arg(script).arg(&tmp).arg("3600");
-    if by_topic {
-        cmd.arg("--by-topic");
-    }
-    assert!(cmd.status().expect("python runs").success(), "lab_bags.py failed");
-    std::fs::rename(&tmp, &dir).expect("rename");
-    dir
+    common::lab_bags(by_topic)
 }
 
 /// One `catbench replay` of `input`: wall time and peak RSS (bytes), its

@@ -213,19 +213,7 @@ fn damaged_logs_never_crash_or_hang_the_readers() {
         plan.push(damage(&bytes, &chunks, kind, &mut rng));
     }
     let tally = Mutex::new(Tally::default());
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let workers = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(2).clamp(2, 4);
-    std::thread::scope(|s| {
-        for _ in 0..workers {
-            s.spawn(|| {
-                loop {
-                    let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                    let Some(copy) = plan.get(i) else { break };
-                    check_copy(dir.path(), i, copy, full_count, &tally);
-                }
-            });
-        }
-    });
+    reliability::for_each_parallel(&plan, |i, copy| check_copy(dir.path(), i, copy, full_count, &tally));
     let t = tally.into_inner().expect("tally");
     println!(
         "reliability_damage: {} damaged copies of a {}-byte log ({} chunks, {full_count} messages), each through info, replay, recover, import",

@@ -598,19 +598,7 @@ fn damaged_unordered_files_never_panic_hang_or_lose_in_silence() {
         copies.extend(plan(&f, case));
     }
     let tally = Mutex::new(Tally::default());
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let workers = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(2).clamp(2, 4);
-    std::thread::scope(|s| {
-        for _ in 0..workers {
-            s.spawn(|| {
-                loop {
-                    let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                    let Some(copy) = copies.get(i) else { break };
-                    check_copy(&f, i, copy, &want, &tally);
-                }
-            });
-        }
-    });
+    reliability::for_each_parallel(&copies, |i, copy| check_copy(&f, i, copy, &want, &tally));
     let t = tally.into_inner().unwrap();
     println!("time_order damage: {} damaged copies of the unordered files, each through info --json and replay --json", copies.len());
     for ((cmd, outcome), n) in &t.outcomes {

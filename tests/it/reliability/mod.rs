@@ -160,3 +160,22 @@ pub fn default_signals(cmd: &mut std::process::Command) {
         });
     }
 }
+
+/// `check(i, item)` for every item, on 2 to 4 threads taking the next item
+/// as they finish one (damaged copies run a child each: slow ones do not
+/// hold the rest back).
+pub fn for_each_parallel<T: Sync>(items: &[T], check: impl Fn(usize, &T) + Sync) {
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let workers = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(2).clamp(2, 4);
+    std::thread::scope(|s| {
+        for _ in 0..workers {
+            s.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    let Some(item) = items.get(i) else { break };
+                    check(i, item);
+                }
+            });
+        }
+    });
+}
