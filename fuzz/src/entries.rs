@@ -100,6 +100,7 @@ pub fn log_reader(data: &[u8]) {
 /// decoded by the decoder its connection's definition gives
 /// ([`record::ros1::Ros1Decoder`], built once per connection).
 pub fn bag1_reader(data: &[u8]) {
+    use record::Container;
     use record::ros1::Ros1Decoder;
     let Ok(mut reader) = record::bag1::Bag1Reader::from_bytes(data.to_vec(), std::path::Path::new("fuzz.bag")) else { return };
     let mut decoders: std::collections::HashMap<usize, Option<Ros1Decoder>> = Default::default();

@@ -9,7 +9,7 @@
 use std::time::{Duration, Instant};
 
 use record::msg::{Header, Point, Pose, PoseStamped, Quaternion};
-use record::{FlightReader, Logged, Message, Params, RawReader, Recorder, RecorderOptions};
+use record::{Container, FlightReader, Logged, Message, Params, RawReader, Recorder, RecorderOptions};
 
 fn pose(i: u64) -> PoseStamped {
     let x = i as f64 * 1e-3;

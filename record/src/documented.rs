@@ -2,7 +2,7 @@
 //! each phrase is built from the constant, so a change to either the code or
 //! the prose without the other fails here.
 
-use crate::{RecorderOptions, WriterOptions, chunk, db3};
+use crate::{RecorderOptions, WriterOptions, container, db3};
 
 const FORMAT_MD: &str = include_str!("../../docs/FORMAT.md");
 
@@ -35,7 +35,7 @@ fn format_md_quotes_the_writer_and_reader_limits_of_the_code() {
     assert_eq!((thousands(262_144), thousands(999), binary(8 << 20), binary(1 << 30)), ("262,144".into(), "999".into(), "8 MiB".into(), "1 GiB".into()));
     quoted(&format!("bounded queue (default {} messages)", thousands(RecorderOptions::default().queue_capacity as u64)));
     quoted(&format!("target {} uncompressed", binary(WriterOptions::default().chunk_size)));
-    quoted(&format!("a decompressed chunk is capped at {}", binary(chunk::MAX_CHUNK_BYTES)));
+    quoted(&format!("a decompressed chunk is capped at {}", binary(container::MAX_CHUNK_BYTES)));
     quoted(&format!("ORDER BY id LIMIT {}`, a batch also ending past {} of payload", db3::BATCH_ROWS, binary(db3::BATCH_BYTES as u64)));
     quoted(&format!("(bounded at {})", binary(db3::MAX_MESSAGE_BYTES)));
 }

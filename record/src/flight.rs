@@ -11,11 +11,11 @@ use std::sync::Arc;
 use crate::bodies::BodyResolver;
 use crate::cdr;
 use crate::container::RawReader;
+use crate::container::{ChannelInfo, Damage};
 use crate::error::{RecordError, Result};
 use crate::input::FlightInput;
 use crate::msg::*;
 use crate::params::Params;
-use crate::reader::{ChannelInfo, Damage};
 use crate::ros1::{Ros1Decoder, ros2_type_name};
 use crate::topics::{METADATA_NAME, Stream, TopicMap};
 

@@ -8,13 +8,13 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use crate::container::Format;
+use crate::container::{ChannelInfo, Damage};
 use crate::error::Result;
 use crate::flight::FlightReader;
 use crate::flight::Message;
 use crate::gaps::MocapGaps;
 use crate::msg::{Pose, PoseStamped};
 use crate::order::TimeOrder;
-use crate::reader::{ChannelInfo, Damage};
 use crate::topics::{METADATA_NAME, Stream, TopicMap};
 
 /// One topic of a log.

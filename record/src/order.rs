@@ -22,7 +22,7 @@ use std::collections::VecDeque;
 use std::ops::Range;
 use std::sync::Arc;
 
-use crate::reader::{ChannelInfo, RawMessage};
+use crate::container::{ChannelInfo, RawMessage};
 
 /// How a container's messages are delivered in time.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

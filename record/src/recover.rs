@@ -5,9 +5,9 @@
 
 use std::path::Path;
 
+use crate::container::Damage;
 use crate::container::RawReader;
 use crate::error::Result;
-use crate::reader::Damage;
 use crate::writer::{LogWriter, SchemaSpec, WriterOptions};
 
 /// What `recover` kept and lost.

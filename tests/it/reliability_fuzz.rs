@@ -201,7 +201,7 @@ fn hostile_logs(dir: &Path) -> Vec<std::path::PathBuf> {
 
 const CHILD_ENV: &str = "CATBENCH_HOSTILE_CHILD";
 /// Address space of the child, bytes: room for one chunk at the reader's
-/// cap (`record::reader::MAX_CHUNK_BYTES`, 1 GiB, in a doubling Vec), far
+/// cap (`record::container::MAX_CHUNK_BYTES`, 1 GiB, in a doubling Vec), far
 /// below what the hostile lengths claim.
 const CHILD_AS_LIMIT: u64 = 3 << 30;
 

@@ -6,7 +6,7 @@
 use std::io::Read;
 
 use super::record::ChunkHeader;
-use crate::chunk::MAX_CHUNK_BYTES;
+use crate::container::MAX_CHUNK_BYTES;
 
 /// Decompress a chunk's data into `out`. A complete chunk must decompress
 /// cleanly to exactly its declared size. A `cut` chunk (its data runs past

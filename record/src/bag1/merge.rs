@@ -14,8 +14,8 @@ use std::path::Path;
 
 use super::reader::{Bag1Reader, State};
 use super::record::{self, ChunkInfo, Next, next_record, op};
+use crate::container::RawMessage;
 use crate::order::{Loaded, Merge, OrderMethod, Slot, Span, TimeOrder};
-use crate::reader::RawMessage;
 
 /// How the bag is read in time, from the chunk infos `st` holds (taken):
 /// its order and, when its chunks overlap, the merge of them.

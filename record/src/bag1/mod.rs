@@ -7,8 +7,8 @@
 //! message data records), each followed by index data records, and at the
 //! index position the connections again and one chunk info record per chunk.
 //! [`Bag1Reader::next_raw`] yields the messages in log-time order, as rosbag
-//! reads through its index, as [`RawMessage`](crate::reader::RawMessage)s
-//! whose [`ChannelInfo`](crate::reader::ChannelInfo) has the connection's
+//! reads through its index, as [`RawMessage`](crate::container::RawMessage)s
+//! whose [`ChannelInfo`](crate::container::ChannelInfo) has the connection's
 //! topic, `message_encoding` `ros1`, `schema_name` the ROS 1 type,
 //! `schema_encoding` `ros1msg`, `schema_data` the `message_definition` and
 //! `metadata` the `md5sum`, `callerid` and `latching` fields present. The log
@@ -45,13 +45,13 @@
 //! only, which rosbags gives times 0) does not count towards the overlap.
 //!
 //! Damage is tolerated as in the MCAP reader and reported in
-//! [`Damage`](crate::reader::Damage): a bag whose writer never finished (index
+//! [`Damage`](crate::container::Damage): a bag whose writer never finished (index
 //! position 0) is read to its end; a chunk cut by the end of the file is
 //! salvaged up to the cut; a complete chunk that does not decompress to its
 //! declared size is skipped; a bogus record is skipped to the next record that
 //! parses and checks for its kind (resync), and inside a chunk likewise. Every
 //! length is bounded by the bytes present and a chunk's decompressed size by
-//! [`MAX_CHUNK_BYTES`](crate::chunk::MAX_CHUNK_BYTES).
+//! [`MAX_CHUNK_BYTES`](crate::container::MAX_CHUNK_BYTES).
 
 mod decompress;
 mod merge;

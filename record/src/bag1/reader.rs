@@ -15,9 +15,9 @@ use memmap2::Mmap;
 
 use super::decompress::decompress;
 use super::record::{self, ChunkHeader, ChunkInfo, MAGIC, Next, Record, next_record, op, seek_plausible, seek_top};
+use crate::container::{ChannelInfo, Container, Damage, Format, Probe, RawMessage};
 use crate::error::{RecordError, Result};
 use crate::order::{Merge, TimeOrder};
-use crate::reader::{ChannelInfo, Damage, RawMessage};
 use crate::wire::ConnMap;
 
 /// Records looked for when resynchronising inside a chunk.
@@ -103,7 +103,70 @@ pub struct Bag1Reader {
     pub(super) merge: Option<Merge>,
 }
 
+impl Container for Bag1Reader {
+    fn formats() -> &'static [Format] {
+        &[Format::Rosbag1]
+    }
+
+    /// A file that starts `#ROSBAG V2.0`.
+    fn sniff(probe: &Probe<'_>) -> Option<Format> {
+        matches!(probe, Probe::File { head, .. } if super::is_bag1(head)).then_some(Format::Rosbag1)
+    }
+
+    fn open(path: &Path, _: Format) -> Result<Self> {
+        Bag1Reader::open(path)
+    }
+
+    #[inline]
+    fn next_raw(&mut self) -> Option<RawMessage<'_>> {
+        self.next_message()
+    }
+
+    /// What the bag's index says of its time order, how it is read, and the
+    /// most chunks the merge has held at once so far.
+    fn time_order(&self) -> TimeOrder {
+        TimeOrder { peak_chunks_held: self.merge.as_ref().map_or(0, |m| m.peak as u64), ..self.order }
+    }
+
+    /// What has been lost so far (complete once `next_raw` has returned `None`).
+    fn damage(&self) -> &Damage {
+        &self.st.damage
+    }
+
+    fn damage_mut(&mut self) -> &mut Damage {
+        &mut self.st.damage
+    }
+
+    /// Every topic defined so far (the index section's at open), with its ROS 1 type.
+    fn topics(&self) -> &BTreeMap<String, String> {
+        &self.st.topics
+    }
+
+    fn files(&self) -> Vec<PathBuf> {
+        vec![self.path.clone()]
+    }
+}
+
 impl Bag1Reader {
+    /// The next message in log-time order (file order when the index shows
+    /// that is time order, or when there is no index to tell), or `None` at
+    /// the end of the bag.
+    fn next_message(&mut self) -> Option<RawMessage<'_>> {
+        let found = loop {
+            if !self.st.chunk.active && self.st.pos >= self.bytes.len() {
+                // A merged bag starts at its end (no cost to a message read
+                // in file order).
+                return if self.merge.is_some() { self.next_merged() } else { None };
+            }
+            if let Some(f) = self.st.step(&self.path, &self.bytes) {
+                break f;
+            }
+        };
+        let data = if found.in_chunk { &self.st.chunk.records(&self.bytes)[found.start..found.end] } else { &self.bytes[found.start..found.end] };
+        let channel = self.st.conns.get(&found.conn).expect("step checks the connection");
+        Some(RawMessage { channel, sequence: 0, log_time: found.time, publish_time: found.time, data })
+    }
+
     /// Map and open the bag at `path`. Fails only if it cannot be read or is
     /// not a ROS 1 bag (format 2.0); damage is reported as reading goes.
     pub fn open(path: &Path) -> Result<Bag1Reader> {
@@ -134,50 +197,6 @@ impl Bag1Reader {
         st.read_bag_header(path, &bytes);
         let (order, merge) = super::merge::plan(path, &bytes, &mut st);
         Ok(Bag1Reader { path: path.to_path_buf(), bytes, st, order, merge })
-    }
-
-    /// What the bag's index says of its time order, how it is read, and the
-    /// most chunks the merge has held at once so far.
-    pub fn time_order(&self) -> TimeOrder {
-        TimeOrder { peak_chunks_held: self.merge.as_ref().map_or(0, |m| m.peak as u64), ..self.order }
-    }
-
-    /// What has been lost so far (complete once `next_raw` has returned `None`).
-    pub fn damage(&self) -> &Damage {
-        &self.st.damage
-    }
-
-    pub(crate) fn damage_mut(&mut self) -> &mut Damage {
-        &mut self.st.damage
-    }
-
-    /// Every topic defined so far (the index section's at open), with its ROS 1 type.
-    pub fn topics(&self) -> &BTreeMap<String, String> {
-        &self.st.topics
-    }
-
-    /// The bag being read.
-    pub fn path(&self) -> &Path {
-        &self.path
-    }
-
-    /// The next message in log-time order (file order when the index shows
-    /// that is time order, or when there is no index to tell), or `None` at
-    /// the end of the bag.
-    pub fn next_raw(&mut self) -> Option<RawMessage<'_>> {
-        let found = loop {
-            if !self.st.chunk.active && self.st.pos >= self.bytes.len() {
-                // A merged bag starts at its end (no cost to a message read
-                // in file order).
-                return if self.merge.is_some() { self.next_merged() } else { None };
-            }
-            if let Some(f) = self.st.step(&self.path, &self.bytes) {
-                break f;
-            }
-        };
-        let data = if found.in_chunk { &self.st.chunk.records(&self.bytes)[found.start..found.end] } else { &self.bytes[found.start..found.end] };
-        let channel = self.st.conns.get(&found.conn).expect("step checks the connection");
-        Some(RawMessage { channel, sequence: 0, log_time: found.time, publish_time: found.time, data })
     }
 }
 

@@ -5,8 +5,8 @@
 
 use std::collections::BTreeMap;
 
-use crate::chunk::MAX_CHUNK_BYTES;
-use crate::reader::ChannelInfo;
+use crate::container::ChannelInfo;
+use crate::container::MAX_CHUNK_BYTES;
 
 /// The bag's first 13 bytes.
 pub const MAGIC: &[u8] = b"#ROSBAG V2.0\n";

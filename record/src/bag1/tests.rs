@@ -1,6 +1,7 @@
 //! The reader's time order, on bags built here record by record (the
 //! genuine writer's bags are checked end to end by the integration tests).
 
+use crate::container::Container;
 use std::io::Write;
 use std::path::Path;
 
@@ -10,8 +11,8 @@ use rand_chacha::ChaCha8Rng;
 use super::Bag1Reader;
 use super::record::op;
 use super::record::tests::{field, record};
+use crate::container::Damage;
 use crate::order::{OrderMethod, TimeOrder};
-use crate::reader::Damage;
 
 /// One message: connection (0 is `/a`, 1 is `/b`), record time (ns), data.
 type Msg = (u32, u64, Vec<u8>);

@@ -60,9 +60,9 @@ use rusqlite::config::DbConfig;
 use rusqlite::types::ValueRef;
 use rusqlite::{Connection, OpenFlags};
 
+use crate::container::{self, ChannelInfo, Container, Damage, Format, RawMessage};
 use crate::error::{RecordError, Result};
 use crate::order::TimeOrder;
-use crate::reader::{ChannelInfo, Damage, RawMessage};
 use crate::source::{yaml_file_list, yaml_scalar};
 
 /// The first 16 bytes of every SQLite 3 database file.
@@ -215,7 +215,157 @@ pub struct Db3Reader {
     schema_version: Option<i64>,
 }
 
+impl Container for Db3Reader {
+    fn formats() -> &'static [Format] {
+        &[Format::Rosbag2Sqlite3]
+    }
+
+    /// A file with SQLite's magic; a rosbag2 folder whose storage is `sqlite3`.
+    fn sniff(probe: &container::Probe<'_>) -> Option<Format> {
+        let found = match probe {
+            container::Probe::File { head, .. } => is_sqlite(head),
+            container::Probe::Folder(dir) => storage_of_folder(dir).as_deref() == Some("sqlite3"),
+        };
+        found.then_some(Format::Rosbag2Sqlite3)
+    }
+
+    fn open(path: &Path, _: Format) -> Result<Self> {
+        Db3Reader::open(path)
+    }
+
+    #[inline]
+    fn next_raw(&mut self) -> Option<RawMessage<'_>> {
+        self.next_message()
+    }
+
+    /// Whether the bag's rows are in time order in id order, and how they
+    /// are read, decided at open for each file (see the module doc) and
+    /// combined over the files ([`TimeOrder::combine`]). For sqlite3 the
+    /// "chunks" are rows: `chunks` counts the rows (those the check read,
+    /// when it could not finish); `overlapping_chunks` the rows with a
+    /// timestamp earlier than a row before them in the file (id order);
+    /// `max_overlap` the most rows pairwise out of order: the longest run
+    /// of rows, in id order, each at an earlier time than the one before
+    /// it (1 when in order; a bag written topic by topic over one span
+    /// gives its number of topics; counted up to 1024).
+    /// `method` is [`OrderMethod::FileOrder`] (the id path) or
+    /// [`OrderMethod::Query`] (timestamp order through SQLite).
+    /// `time_ordered` is `None` when the check met damage before it saw
+    /// disorder; such a file is read in id order, and so is one without a
+    /// timestamp index whose table the check could not read whole
+    /// (`Some(false)` with [`OrderMethod::FileOrder`]): what comes late is
+    /// counted by the reader above ([`TimeOrder::late_messages`]).
+    ///
+    /// [`OrderMethod::FileOrder`]: crate::order::OrderMethod::FileOrder
+    /// [`OrderMethod::Query`]: crate::order::OrderMethod::Query
+    fn time_order(&self) -> TimeOrder {
+        self.files.iter().map(|f| f.order).reduce(TimeOrder::combine).unwrap_or_default()
+    }
+
+    /// What has been lost so far (complete once iteration has ended).
+    fn damage(&self) -> &Damage {
+        &self.damage
+    }
+
+    fn damage_mut(&mut self) -> &mut Damage {
+        &mut self.damage
+    }
+
+    /// Every topic of the bag's files, with its type.
+    fn topics(&self) -> &BTreeMap<String, String> {
+        &self.topics
+    }
+
+    fn files(&self) -> Vec<PathBuf> {
+        self.paths.clone()
+    }
+}
+
 impl Db3Reader {
+    /// The next message, or `None` at the end of the last file.
+    fn next_message(&mut self) -> Option<RawMessage<'_>> {
+        let (id, timestamp, file, channel, at) = loop {
+            let (id, timestamp, file, channel, at) = loop {
+                if let Some(step) = self.fast_step() {
+                    match step {
+                        Fast::Row { id, topic_id, timestamp, data } => {
+                            let cur = self.cur.as_mut().expect("a fast scan has a cursor");
+                            match cur.time.as_mut() {
+                                None => id_gap(cur.next_id, &mut cur.lost_by_id, &self.files[cur.file].path, id, &mut self.damage),
+                                Some(key) => key.delivered(timestamp, id),
+                            }
+                            cur.rows_seen += 1;
+                            cur.next_id = id.checked_add(1);
+                            let file = cur.file;
+                            if timestamp < 0 {
+                                self.damage.messages_lost += 1;
+                                let text = format!("{}: row id {id}: negative timestamp; skipped", self.files[file].path.display());
+                                self.damage.note(text);
+                                continue;
+                            }
+                            if let Some(channel) = self.channel_of(file, id, topic_id) {
+                                break (id, timestamp as u64, file, channel, data);
+                            }
+                        }
+                        Fast::End => {
+                            if let Some(cur) = self.cur.as_mut() {
+                                cur.next_id = None;
+                            }
+                            self.finish_file();
+                        }
+                        Fast::Surprise(what) => {
+                            // SQLite reads on from the last row given (and judges the damage, if any).
+                            let cur = self.cur.as_mut().expect("a fast scan has a cursor");
+                            tracing::debug!("{}: direct scan stops ({what}); SQLite reads on from id {:?}", self.files[cur.file].path.display(), cur.next_id);
+                            cur.fast = None;
+                        }
+                    }
+                    continue;
+                }
+                if self.batch.pos < self.batch.rows.len() {
+                    let i = self.batch.pos;
+                    self.batch.pos += 1;
+                    let (id, topic_id, timestamp) = {
+                        let row = &self.batch.rows[i];
+                        (row.id, row.topic_id, row.timestamp)
+                    };
+                    if let Some(channel) = self.channel_of(self.batch.file, id, topic_id) {
+                        break (id, timestamp, self.batch.file, channel, At::Batch(i));
+                    }
+                    continue;
+                }
+                if !self.refill() {
+                    return None;
+                }
+            };
+            if self.compression == Compression::MessageZstd {
+                let mut out = std::mem::take(&mut self.scratch);
+                out.clear();
+                let src = self.bytes(at);
+                let res = zstd::stream::read::Decoder::new(src).and_then(|d| d.take(MAX_MESSAGE_BYTES + 1).read_to_end(&mut out));
+                self.scratch = out;
+                let what = match res {
+                    Ok(n) if n as u64 > MAX_MESSAGE_BYTES => Some(format!("decompresses to more than {MAX_MESSAGE_BYTES} bytes")),
+                    Ok(_) => None,
+                    Err(e) => Some(format!("zstd: {e}")),
+                };
+                if let Some(what) = what {
+                    self.damage.undecodable += 1;
+                    let text = format!("{}: row id {id}: {what}", self.files[file].path.display());
+                    self.damage.note(text);
+                    continue;
+                }
+            }
+            break (id, timestamp, file, channel, at);
+        };
+        let data = match self.compression {
+            Compression::None => self.bytes(at),
+            Compression::MessageZstd => &self.scratch[..],
+        };
+        let channel = &self.files[file].channels[channel].1;
+        Some(RawMessage { channel, sequence: id as u32, log_time: timestamp, publish_time: timestamp, data })
+    }
+
     /// Open a `.db3` file or a rosbag2 folder with sqlite3 storage. Fails
     /// (naming the file) when no file is a usable rosbag2 database: not
     /// SQLite, no `topics`/`messages` tables, an unreadable schema or
@@ -307,146 +457,10 @@ impl Db3Reader {
         self
     }
 
-    /// Whether the bag's rows are in time order in id order, and how they
-    /// are read, decided at open for each file (see the module doc) and
-    /// combined over the files ([`TimeOrder::combine`]). For sqlite3 the
-    /// "chunks" are rows: `chunks` counts the rows (those the check read,
-    /// when it could not finish); `overlapping_chunks` the rows with a
-    /// timestamp earlier than a row before them in the file (id order);
-    /// `max_overlap` the most rows pairwise out of order: the longest run
-    /// of rows, in id order, each at an earlier time than the one before
-    /// it (1 when in order; a bag written topic by topic over one span
-    /// gives its number of topics; counted up to 1024).
-    /// `method` is [`OrderMethod::FileOrder`] (the id path) or
-    /// [`OrderMethod::Query`] (timestamp order through SQLite).
-    /// `time_ordered` is `None` when the check met damage before it saw
-    /// disorder; such a file is read in id order, and so is one without a
-    /// timestamp index whose table the check could not read whole
-    /// (`Some(false)` with [`OrderMethod::FileOrder`]): what comes late is
-    /// counted by the reader above ([`TimeOrder::late_messages`]).
-    ///
-    /// [`OrderMethod::FileOrder`]: crate::order::OrderMethod::FileOrder
-    /// [`OrderMethod::Query`]: crate::order::OrderMethod::Query
-    pub fn time_order(&self) -> TimeOrder {
-        self.files.iter().map(|f| f.order).reduce(TimeOrder::combine).unwrap_or_default()
-    }
-
-    /// What has been lost so far (complete once iteration has ended).
-    pub fn damage(&self) -> &Damage {
-        &self.damage
-    }
-
-    pub(crate) fn damage_mut(&mut self) -> &mut Damage {
-        &mut self.damage
-    }
-
-    /// Every topic of the bag's files, with its type.
-    pub fn topics(&self) -> &BTreeMap<String, String> {
-        &self.topics
-    }
-
-    /// The topics as one line: `"/a (pkg/msg/T), /b (…)"`.
-    pub fn topics_line(&self) -> String {
-        if self.topics.is_empty() {
-            return "none".into();
-        }
-        self.topics.iter().map(|(t, s)| format!("{t} ({s})")).collect::<Vec<_>>().join(", ")
-    }
-
-    /// The files being read (those that opened), in order.
-    pub fn files(&self) -> &[PathBuf] {
-        &self.paths
-    }
-
     /// The `schema` table's version of the first file (rosbag2 storage
     /// schema; absent in the oldest bags).
     pub fn schema_version(&self) -> Option<i64> {
         self.schema_version
-    }
-
-    /// The next message, or `None` at the end of the last file.
-    #[allow(clippy::should_implement_trait)]
-    pub fn next_raw(&mut self) -> Option<RawMessage<'_>> {
-        let (id, timestamp, file, channel, at) = loop {
-            let (id, timestamp, file, channel, at) = loop {
-                if let Some(step) = self.fast_step() {
-                    match step {
-                        Fast::Row { id, topic_id, timestamp, data } => {
-                            let cur = self.cur.as_mut().expect("a fast scan has a cursor");
-                            match cur.time.as_mut() {
-                                None => id_gap(cur.next_id, &mut cur.lost_by_id, &self.files[cur.file].path, id, &mut self.damage),
-                                Some(key) => key.delivered(timestamp, id),
-                            }
-                            cur.rows_seen += 1;
-                            cur.next_id = id.checked_add(1);
-                            let file = cur.file;
-                            if timestamp < 0 {
-                                self.damage.messages_lost += 1;
-                                let text = format!("{}: row id {id}: negative timestamp; skipped", self.files[file].path.display());
-                                self.damage.note(text);
-                                continue;
-                            }
-                            if let Some(channel) = self.channel_of(file, id, topic_id) {
-                                break (id, timestamp as u64, file, channel, data);
-                            }
-                        }
-                        Fast::End => {
-                            if let Some(cur) = self.cur.as_mut() {
-                                cur.next_id = None;
-                            }
-                            self.finish_file();
-                        }
-                        Fast::Surprise(what) => {
-                            // SQLite reads on from the last row given (and judges the damage, if any).
-                            let cur = self.cur.as_mut().expect("a fast scan has a cursor");
-                            tracing::debug!("{}: direct scan stops ({what}); SQLite reads on from id {:?}", self.files[cur.file].path.display(), cur.next_id);
-                            cur.fast = None;
-                        }
-                    }
-                    continue;
-                }
-                if self.batch.pos < self.batch.rows.len() {
-                    let i = self.batch.pos;
-                    self.batch.pos += 1;
-                    let (id, topic_id, timestamp) = {
-                        let row = &self.batch.rows[i];
-                        (row.id, row.topic_id, row.timestamp)
-                    };
-                    if let Some(channel) = self.channel_of(self.batch.file, id, topic_id) {
-                        break (id, timestamp, self.batch.file, channel, At::Batch(i));
-                    }
-                    continue;
-                }
-                if !self.refill() {
-                    return None;
-                }
-            };
-            if self.compression == Compression::MessageZstd {
-                let mut out = std::mem::take(&mut self.scratch);
-                out.clear();
-                let src = self.bytes(at);
-                let res = zstd::stream::read::Decoder::new(src).and_then(|d| d.take(MAX_MESSAGE_BYTES + 1).read_to_end(&mut out));
-                self.scratch = out;
-                let what = match res {
-                    Ok(n) if n as u64 > MAX_MESSAGE_BYTES => Some(format!("decompresses to more than {MAX_MESSAGE_BYTES} bytes")),
-                    Ok(_) => None,
-                    Err(e) => Some(format!("zstd: {e}")),
-                };
-                if let Some(what) = what {
-                    self.damage.undecodable += 1;
-                    let text = format!("{}: row id {id}: {what}", self.files[file].path.display());
-                    self.damage.note(text);
-                    continue;
-                }
-            }
-            break (id, timestamp, file, channel, at);
-        };
-        let data = match self.compression {
-            Compression::None => self.bytes(at),
-            Compression::MessageZstd => &self.scratch[..],
-        };
-        let channel = &self.files[file].channels[channel].1;
-        Some(RawMessage { channel, sequence: id as u32, log_time: timestamp, publish_time: timestamp, data })
     }
 
     /// The bytes of a message where they lie.

@@ -68,7 +68,7 @@ fn a_humble_bag_streams_in_time_order_across_batches() {
     let mut r = Db3Reader::open(&path).unwrap().with_batch_rows(33);
     assert_eq!(r.damage().expected_messages, Some(1000));
     assert_eq!(r.schema_version(), Some(3));
-    assert_eq!(r.topics_line(), "/cf1/pose (geometry_msgs/msg/PoseStamped), /cf2/pose (geometry_msgs/msg/PoseStamped)");
+    assert_eq!(crate::container::topics_line(r.topics()), "/cf1/pose (geometry_msgs/msg/PoseStamped), /cf2/pose (geometry_msgs/msg/PoseStamped)");
     let got = read(&mut r);
     let want: Vec<_> = rows.iter().rev().map(|(t, ts, d)| (format!("/cf{t}/pose"), *ts as u64, d.clone())).collect();
     assert_eq!(got, want);

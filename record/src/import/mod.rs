@@ -7,18 +7,15 @@
 //! catbench stream a bag carries on its default topic is copied; flight
 //! parameters go into the `catbench` metadata record.
 
-pub mod motive;
-pub mod motive_reader;
-
 use std::path::Path;
 
+use crate::container::Damage;
 use crate::container::{Format, detect};
 use crate::error::{RecordError, Result};
 use crate::flight::{FlightReader, Message};
 use crate::input::FlightInput;
 use crate::msg::{PoseStamped, RosMessage, TfMessage, TransformStamped};
 use crate::params::Params;
-use crate::reader::Damage;
 use crate::topics::{self, METADATA_NAME, Stream, TopicMap};
 use crate::writer::{LogWriter, WriterOptions};
 
@@ -67,7 +64,7 @@ pub fn import(input: &FlightInput, output: &Path, sources: &PoseSources, params:
     let mut out = LogWriter::create(output, &WriterOptions::default())?;
     out.write_metadata(METADATA_NAME, params.to_metadata())?;
     let report = match (format, input) {
-        (Format::MotiveCsv, FlightInput::Log(p)) => motive::import_csv(p, sources, &mut out)?,
+        (Format::MotiveCsv, FlightInput::Log(p)) => crate::motive::import_csv(p, sources, &mut out)?,
         _ => import_bag(input, format, sources, &mut out)?,
     };
     out.finish()?;

@@ -15,10 +15,10 @@ pub mod msgdef;
 use decode::{Cursor, Plan, Target, compile, decode_msg};
 use msgdef::Definition;
 
+use crate::container::ChannelInfo;
 use crate::error::{RecordError, Result};
 use crate::flight::Message;
 use crate::msg::{PointStamped, PoseStamped, TfMessage, TransformStamped};
-use crate::reader::ChannelInfo;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Kind {

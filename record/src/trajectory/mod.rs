@@ -36,9 +36,9 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use crate::cdr;
+use crate::container::{ChannelInfo, Container, Damage, Format, Probe, RawMessage};
 use crate::error::{RecordError, Result};
 use crate::msg::{Header, Point, Pose, PoseStamped, Quaternion, RosMessage};
-use crate::reader::{ChannelInfo, Damage, RawMessage};
 use crate::topics::{POSE_A, POSE_B, WORLD_FRAME};
 
 /// Longest line accepted, bytes.

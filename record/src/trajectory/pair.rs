@@ -33,7 +33,81 @@ fn pose_channel(topic: &str) -> Arc<ChannelInfo> {
     })
 }
 
+impl Container for TrajectoryPair {
+    fn formats() -> &'static [Format] {
+        &[Format::Tum, Format::Euroc]
+    }
+
+    /// A TUM or EuRoC trajectory file, by its first lines.
+    fn sniff(probe: &Probe<'_>) -> Option<Format> {
+        let Probe::File { head, .. } = probe else { return None };
+        match detect_trajectory(head)? {
+            TrajectoryFormat::Tum => Some(Format::Tum),
+            TrajectoryFormat::Euroc => Some(Format::Euroc),
+        }
+    }
+
+    /// One file, read as A's poses.
+    fn open(path: &Path, _: Format) -> Result<Self> {
+        TrajectoryPair::single(path)
+    }
+
+    #[inline]
+    fn next_raw(&mut self) -> Option<RawMessage<'_>> {
+        self.next_message()
+    }
+
+    /// Rows are checked in stamp order when the files are opened (a row
+    /// out of order is refused): a pair that opens is in time order.
+    fn time_order(&self) -> crate::order::TimeOrder {
+        crate::order::TimeOrder { time_ordered: Some(true), method: crate::order::OrderMethod::Checked, ..Default::default() }
+    }
+
+    /// Bad lines skipped so far (`undecodable`, with their errors).
+    fn damage(&self) -> &Damage {
+        &self.damage
+    }
+
+    fn damage_mut(&mut self) -> &mut Damage {
+        &mut self.damage
+    }
+
+    /// `/cf_a/pose` and `/cf_b/pose`, both PoseStamped.
+    fn topics(&self) -> &BTreeMap<String, String> {
+        &self.topics
+    }
+
+    fn files(&self) -> Vec<PathBuf> {
+        self.sides.iter().map(|s| s.reader.path().to_path_buf()).collect()
+    }
+}
+
 impl TrajectoryPair {
+    /// The next pose of A or B, whichever has the earlier stamp.
+    fn next_message(&mut self) -> Option<RawMessage<'_>> {
+        loop {
+            // The earliest stamp; A first on equal stamps.
+            let i = self.sides.iter().enumerate().filter_map(|(i, s)| s.next.as_ref().map(|n| (n.0, i))).min()?.1;
+            let (stamp, pose) = self.sides[i].next.take().expect("chosen side has a pose");
+            self.buf.clear();
+            let encoded = cdr::encode_into(&pose, &mut self.buf);
+            self.advance(i);
+            match encoded {
+                Ok(()) => {
+                    let side = &mut self.sides[i];
+                    let sequence = side.sequence;
+                    side.sequence = side.sequence.wrapping_add(1);
+                    return Some(RawMessage { channel: &side.channel, sequence, log_time: stamp as u64, publish_time: stamp as u64, data: &self.buf });
+                }
+                Err(e) => {
+                    let path = self.sides[i].reader.path.clone();
+                    let e = RecordError::bad_file(path, format!("pose at {stamp} ns: {e}"));
+                    Self::skip(&mut self.damage, &mut self.first_error, e);
+                }
+            }
+        }
+    }
+
     /// Open A's and B's files (each TUM or EuRoC, found from its content).
     /// Fails when a file cannot be read, is not a trajectory, has a row out
     /// of time order ([`check_time_order`](super::check_time_order): the
@@ -72,31 +146,6 @@ impl TrajectoryPair {
         self.sides.iter().map(|s| s.reader.body()).collect()
     }
 
-    /// The files, A then B.
-    pub fn files(&self) -> Vec<PathBuf> {
-        self.sides.iter().map(|s| s.reader.path().to_path_buf()).collect()
-    }
-
-    /// `/cf_a/pose` and `/cf_b/pose`, both PoseStamped.
-    pub fn topics(&self) -> &BTreeMap<String, String> {
-        &self.topics
-    }
-
-    /// Rows are checked in stamp order when the files are opened (a row
-    /// out of order is refused): a pair that opens is in time order.
-    pub fn time_order(&self) -> crate::order::TimeOrder {
-        crate::order::TimeOrder { time_ordered: Some(true), method: crate::order::OrderMethod::Checked, ..Default::default() }
-    }
-
-    /// Bad lines skipped so far (`undecodable`, with their errors).
-    pub fn damage(&self) -> &Damage {
-        &self.damage
-    }
-
-    pub(crate) fn damage_mut(&mut self) -> &mut Damage {
-        &mut self.damage
-    }
-
     /// The first bad line met, for callers that refuse any.
     pub fn first_error(&self) -> Option<&RecordError> {
         self.first_error.as_ref()
@@ -128,31 +177,5 @@ impl TrajectoryPair {
         damage.undecodable += 1;
         damage.note(e.to_string());
         first.get_or_insert(e);
-    }
-
-    /// The next pose of A or B, whichever has the earlier stamp.
-    #[allow(clippy::should_implement_trait)]
-    pub fn next_raw(&mut self) -> Option<RawMessage<'_>> {
-        loop {
-            // The earliest stamp; A first on equal stamps.
-            let i = self.sides.iter().enumerate().filter_map(|(i, s)| s.next.as_ref().map(|n| (n.0, i))).min()?.1;
-            let (stamp, pose) = self.sides[i].next.take().expect("chosen side has a pose");
-            self.buf.clear();
-            let encoded = cdr::encode_into(&pose, &mut self.buf);
-            self.advance(i);
-            match encoded {
-                Ok(()) => {
-                    let side = &mut self.sides[i];
-                    let sequence = side.sequence;
-                    side.sequence = side.sequence.wrapping_add(1);
-                    return Some(RawMessage { channel: &side.channel, sequence, log_time: stamp as u64, publish_time: stamp as u64, data: &self.buf });
-                }
-                Err(e) => {
-                    let path = self.sides[i].reader.path.clone();
-                    let e = RecordError::bad_file(path, format!("pose at {stamp} ns: {e}"));
-                    Self::skip(&mut self.damage, &mut self.first_error, e);
-                }
-            }
-        }
     }
 }

@@ -7,6 +7,7 @@
 
 use crate::common;
 use crate::ros1_bags;
+use record::Container;
 
 use crate::python_support;
 use python_support::python;

@@ -4,6 +4,7 @@
 
 use crate::common;
 use crate::ros1_bags;
+use record::Container;
 
 use std::path::Path;
 

@@ -3,7 +3,7 @@
 
 use crate::common;
 
-use record::{FlightReader, Message};
+use record::{Container, FlightReader, Message};
 
 #[test]
 fn every_message_and_the_params_read_back_identically() {
@@ -120,7 +120,7 @@ fn metadata_is_known_at_open_through_the_index_or_the_walk() {
     for (what, bytes) in cases {
         let path = dir.path().join(format!("{what}.mcap"));
         std::fs::write(&path, &bytes).unwrap();
-        let mut reader = record::reader::McapReader::open(&path).unwrap();
+        let mut reader = record::McapReader::open(&path).unwrap();
         let names: Vec<&str> = reader.metadata().iter().map(|(name, _)| name.as_str()).collect();
         assert_eq!(names, ["first", "last"], "{what}");
         assert_eq!(reader.metadata()[1].1["k"], "2", "{what}");
@@ -140,7 +140,7 @@ fn metadata_is_known_at_open_through_the_index_or_the_walk() {
         bytes[chunk + 1..chunk + 9].copy_from_slice(&(u64::MAX / 2).to_le_bytes());
         let path = dir.path().join(format!("damaged {indexes}.mcap"));
         std::fs::write(&path, &bytes).unwrap();
-        let reader = record::reader::McapReader::open(&path).unwrap();
+        let reader = record::McapReader::open(&path).unwrap();
         let found: Vec<&str> = reader.metadata().iter().map(|(name, _)| name.as_str()).collect();
         assert_eq!(found, names, "indexes {indexes}");
     }

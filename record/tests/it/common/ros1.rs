@@ -6,6 +6,7 @@
 //! set — then they fail. Included by `#[path]` from the tests that need it.
 #![allow(dead_code)]
 
+use record::Container;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 

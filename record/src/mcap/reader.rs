@@ -15,121 +15,15 @@ use std::sync::Arc;
 
 use memmap2::Mmap;
 
-use crate::chunk::{ChunkLoad, data_section_end, decode_chunk, expected_messages, indexed_metadata, plausible_chunk, summary_records};
+use super::chunk::{ChunkLoad, data_section_end, decode_chunk, expected_messages, indexed_metadata, plausible_chunk, summary_records};
+use super::order::{Definitions, file_order, load_chunk};
+use crate::container::{ChannelInfo, Container, Damage, Format, Probe, RawMessage};
 use crate::error::{RecordError, Result};
-use crate::mcap_order::{Definitions, file_order, load_chunk};
 use crate::order::{Merge, Span, TimeOrder};
+use crate::topics::METADATA_NAME;
 use crate::wire::{self, IdMap, MAGIC, op};
 
 pub use crate::source::log_files;
-
-pub use crate::chunk::MAX_CHUNK_BYTES;
-/// Error texts kept in a damage report.
-const MAX_ERRORS: usize = 32;
-
-/// A channel of the log: topic, encoding and schema.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ChannelInfo {
-    pub topic: String,
-    pub message_encoding: String,
-    pub metadata: BTreeMap<String, String>,
-    pub schema_name: String,
-    pub schema_encoding: String,
-    pub schema_data: Vec<u8>,
-}
-
-/// One message, borrowed from the reader until the next call.
-#[derive(Debug, Clone, Copy)]
-pub struct RawMessage<'a> {
-    pub channel: &'a Arc<ChannelInfo>,
-    pub sequence: u32,
-    /// MCAP log time (record time), ns.
-    pub log_time: u64,
-    pub publish_time: u64,
-    pub data: &'a [u8],
-}
-
-/// What could not be read.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Damage {
-    /// Bytes of the data section that were not read (cut records, skipped
-    /// ranges, unreadable tails).
-    pub bytes_unread: u64,
-    /// Chunks dropped whole (bad CRC, bad compression, bad sizes).
-    pub chunks_skipped: u64,
-    /// Chunks cut short by the end of the file, salvaged up to the cut.
-    pub chunks_partial: u64,
-    /// Messages known lost whole: in a sqlite3 bag, the rows that damage made
-    /// unreadable (by the file's row count when it can still be counted, else
-    /// by the ids skipped), and rows with unusable fields.
-    pub messages_lost: u64,
-    /// Damaged ranges of rows skipped in a sqlite3 bag (each noted), whether
-    /// or not the rows in them could be counted.
-    pub row_ranges_skipped: u64,
-    /// Messages on a channel the file never defined.
-    pub unknown_channel: u64,
-    /// Messages that failed to decode (typed reader).
-    pub undecodable: u64,
-    /// Files with no footer: recording did not finish (not a loss by itself).
-    pub unfinished_files: u64,
-    /// Messages the file's summary says it holds, when it has one.
-    pub expected_messages: Option<u64>,
-    /// The first error texts, each naming the file and offset.
-    pub errors: Vec<String>,
-}
-
-impl Damage {
-    /// No data was lost (an unfinished file read to its end is clean).
-    pub fn is_clean(&self) -> bool {
-        self.bytes_unread == 0
-            && self.chunks_skipped == 0
-            && self.chunks_partial == 0
-            && self.messages_lost == 0
-            && self.row_ranges_skipped == 0
-            && self.unknown_channel == 0
-            && self.undecodable == 0
-    }
-
-    pub(crate) fn note(&mut self, text: String) {
-        tracing::debug!("{text}");
-        if self.errors.len() < MAX_ERRORS {
-            self.errors.push(text);
-        }
-    }
-
-    /// One line: what was lost, or "no damage".
-    pub fn summary(&self) -> String {
-        if self.is_clean() {
-            return if self.unfinished_files > 0 { "no damage (recording unfinished: no summary)".into() } else { "no damage".into() };
-        }
-        let mut parts = Vec::new();
-        if self.bytes_unread > 0 {
-            parts.push(format!("{} bytes unreadable", self.bytes_unread));
-        }
-        if self.chunks_skipped > 0 {
-            parts.push(format!("{} chunks skipped", self.chunks_skipped));
-        }
-        if self.chunks_partial > 0 {
-            parts.push(format!("{} chunks cut short", self.chunks_partial));
-        }
-        if self.messages_lost > 0 {
-            parts.push(format!("{} messages lost", self.messages_lost));
-        }
-        if self.row_ranges_skipped > 0 {
-            parts.push(format!("{} damaged row ranges skipped", self.row_ranges_skipped));
-        }
-        if self.unknown_channel > 0 {
-            parts.push(format!("{} messages on undefined channels", self.unknown_channel));
-        }
-        if self.undecodable > 0 {
-            parts.push(format!("{} messages undecodable", self.undecodable));
-        }
-        if let Some(first) = self.errors.first() {
-            parts.push(format!("first error: {first}"));
-        }
-        parts.join(", ")
-    }
-}
 
 /// The current chunk's records: in the file map or in the chunk's buffer
 /// (a macro, so the borrow is of those fields alone).
@@ -223,6 +117,90 @@ pub(crate) fn register_definition(
     Ok(())
 }
 
+impl Container for McapReader {
+    fn formats() -> &'static [Format] {
+        &[Format::Catbench, Format::Mcap, Format::Rosbag2Mcap]
+    }
+
+    /// A file by its magic (ours, rosbag2's or another, told apart once
+    /// open); a rosbag2 folder whose storage is `mcap`, or unnamed.
+    fn sniff(probe: &Probe<'_>) -> Option<Format> {
+        match probe {
+            Probe::File { head, .. } => head.starts_with(MAGIC).then_some(Format::Mcap),
+            Probe::Folder(dir) => match crate::db3::storage_of_folder(dir).as_deref() {
+                Some("mcap") | None => Some(Format::Rosbag2Mcap),
+                Some(_) => None,
+            },
+        }
+    }
+
+    fn open(path: &Path, _: Format) -> Result<Self> {
+        McapReader::open(path)
+    }
+
+    #[inline]
+    fn next_raw(&mut self) -> Option<RawMessage<'_>> {
+        self.next_message()
+    }
+
+    /// What the files' chunk indexes say of their time order, and how they
+    /// are read: in file order when no chunk starts before an earlier one
+    /// ends, by a merge of the chunks when one does, through the window
+    /// when a file has no chunk index.
+    fn time_order(&self) -> TimeOrder {
+        let order = self.orders.iter().map(|o| o.0).reduce(TimeOrder::combine).unwrap_or_default();
+        let peak = self.merge.as_ref().map_or(0, |m| m.peak).max(self.peak_chunks);
+        TimeOrder { peak_chunks_held: peak as u64, ..order }
+    }
+
+    /// What has been lost so far (complete once iteration has ended).
+    fn damage(&self) -> &Damage {
+        &self.damage
+    }
+
+    fn damage_mut(&mut self) -> &mut Damage {
+        &mut self.damage
+    }
+
+    /// Every topic defined so far, with its schema name.
+    fn topics(&self) -> &BTreeMap<String, String> {
+        &self.topics
+    }
+
+    /// The files being read.
+    fn files(&self) -> Vec<PathBuf> {
+        self.files.clone()
+    }
+
+    /// Metadata records: those known at open (see `prescan_metadata`), plus
+    /// any the reading has passed since (past damage, or left out of the
+    /// summary's index).
+    fn metadata(&self) -> &[(String, BTreeMap<String, String>)] {
+        &self.metadata
+    }
+
+    /// The MCAP profile of the first file (`ros2` for ours and rosbag2's).
+    fn profile(&self) -> Option<&str> {
+        self.profile.as_deref()
+    }
+
+    /// A file is a catbench log, a rosbag2 MCAP or another MCAP by its
+    /// metadata records.
+    fn refine(&self, sniffed: Format) -> Format {
+        if sniffed != Format::Mcap {
+            return sniffed;
+        }
+        let names: Vec<&str> = self.metadata.iter().map(|(n, _)| n.as_str()).collect();
+        if names.contains(&METADATA_NAME) {
+            Format::Catbench
+        } else if names.contains(&"rosbag2") {
+            Format::Rosbag2Mcap
+        } else {
+            Format::Mcap
+        }
+    }
+}
+
 impl McapReader {
     /// Open a log file or rosbag2 folder. Fails only if a file cannot be
     /// opened or is not MCAP at all; damage is reported as reading goes.
@@ -247,46 +225,6 @@ impl McapReader {
         }
         reader.open_next()?;
         Ok(reader)
-    }
-
-    /// What has been lost so far (complete once iteration has ended).
-    pub fn damage(&self) -> &Damage {
-        &self.damage
-    }
-    pub(crate) fn damage_mut(&mut self) -> &mut Damage {
-        &mut self.damage
-    }
-
-    /// Metadata records: those known at open (see `prescan_metadata`), plus
-    /// any the reading has passed since (past damage, or left out of the
-    /// summary's index).
-    pub fn metadata(&self) -> &[(String, BTreeMap<String, String>)] {
-        &self.metadata
-    }
-
-    /// The MCAP profile of the first file (`ros2` for ours and rosbag2's).
-    pub fn profile(&self) -> Option<&str> {
-        self.profile.as_deref()
-    }
-
-    /// Every topic defined so far, with its schema name.
-    pub fn topics(&self) -> &BTreeMap<String, String> {
-        &self.topics
-    }
-
-    /// The files being read.
-    pub fn files(&self) -> &[PathBuf] {
-        &self.files
-    }
-
-    /// What the files' chunk indexes say of their time order, and how they
-    /// are read: in file order when no chunk starts before an earlier one
-    /// ends, by a merge of the chunks when one does, through the window
-    /// when a file has no chunk index.
-    pub fn time_order(&self) -> TimeOrder {
-        let order = self.orders.iter().map(|o| o.0).reduce(TimeOrder::combine).unwrap_or_default();
-        let peak = self.merge.as_ref().map_or(0, |m| m.peak).max(self.peak_chunks);
-        TimeOrder { peak_chunks_held: peak as u64, ..order }
     }
 
     /// Collect the metadata records of `path` up front, so parameters are
@@ -406,8 +344,7 @@ impl McapReader {
     }
 
     /// The next message, or `None` at the end of the last file.
-    #[allow(clippy::should_implement_trait)]
-    pub fn next_raw(&mut self) -> Option<RawMessage<'_>> {
+    fn next_message(&mut self) -> Option<RawMessage<'_>> {
         if self.merge.is_some()
             && let Some((i, slot)) = self.merge_step()
         {

@@ -12,14 +12,16 @@
 //! first such row ([`check_time_order`]): skipped, they would drop every
 //! frame until the take's time came back.
 
+pub mod reader;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use crate::container::Damage;
 use crate::container::Format;
 use crate::error::{RecordError, Result};
 use crate::import::{ImportReport, PoseSources, write_pose};
 use crate::msg::{Header, Point, Pose, PoseStamped, Quaternion};
-use crate::reader::Damage;
 use crate::topics::WORLD_FRAME;
 use crate::writer::LogWriter;
 
@@ -269,7 +271,7 @@ mod tests {
         let e = check_time_order(&path).unwrap_err().to_string();
         assert!(e.starts_with(&format!("{}:11: column 2 (Time (Seconds)): 0.005 s is before row 9's 0.01 s", path.display())), "{e}");
         assert!(e.contains("out of time order") && e.contains("refused"), "{e}");
-        let e = crate::import::motive_reader::MotiveReader::open(&path).err().unwrap().to_string();
+        let e = crate::motive::reader::MotiveReader::open(&path).err().unwrap().to_string();
         assert!(e.contains("take.csv:11:"), "{e}");
         std::fs::write(&path, format!("{HEAD}0,0.00,0,0,0,1,0,1,0\n1,0.00,0,0,0,1,0,1,0\n2,x,0,0,0,1,0,1,0\n3,0.01,0,0,0,1,0,1,0\n")).unwrap();
         check_time_order(&path).unwrap();

@@ -10,9 +10,9 @@ use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::Arc;
 
-use crate::chunk::{decode_chunk, summary_records};
+use super::chunk::{decode_chunk, summary_records};
+use crate::container::{ChannelInfo, Damage};
 use crate::order::{Loaded, OrderMethod, Slot, Span, TimeOrder};
-use crate::reader::{ChannelInfo, Damage};
 use crate::wire::{self, Cursor, IdMap, MAGIC, op};
 
 /// The Chunk Index record's opcode.
@@ -144,7 +144,7 @@ fn list_messages(path: &Path, offset: usize, records: &[u8], slots: &mut Vec<Slo
                     defs.metadata.push(m);
                 }
             }),
-            _ => crate::reader::register_definition(defs.schemas, defs.channels, defs.topics, opcode, body),
+            _ => super::reader::register_definition(defs.schemas, defs.channels, defs.topics, opcode, body),
         };
         if let Err(e) = parsed {
             damage.note(format!("{}: chunk at offset {offset}: {}", path.display(), e.0));
@@ -282,7 +282,7 @@ mod tests {
         let path = dir.path().join("by_topic.mcap");
         write(&path, &by_topic());
         // The data section alone (no Data End, summary or footer), as a crash leaves it.
-        let cut = cut_at(&path, |b| crate::chunk::data_section_end(b).unwrap() - 13);
+        let cut = cut_at(&path, |b| crate::mcap::chunk::data_section_end(b).unwrap() - 13);
         let (times, r) = log_times(&cut);
         let order = r.time_order();
         assert_eq!(times.len(), 2000, "nothing lost");

@@ -6,10 +6,8 @@
 use std::collections::BTreeMap;
 use std::io::Read;
 
+pub use crate::container::MAX_CHUNK_BYTES;
 use crate::wire::{self, MAGIC, op};
-
-/// Largest decompressed chunk accepted, bytes.
-pub const MAX_CHUNK_BYTES: u64 = 1 << 30;
 
 pub(crate) struct ChunkLoad {
     pub partial: bool,

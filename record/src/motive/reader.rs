@@ -7,17 +7,17 @@
 //! replay counts as a dropout. A row that does not parse is skipped and
 //! counted in [`Damage`], naming its line; frames out of time order refuse
 //! the file at open, naming the first such row
-//! ([`crate::import::motive::check_time_order`]).
+//! ([`crate::motive::check_time_order`]).
 
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use crate::container::{ChannelInfo, Container, Damage, Format, Probe, RawMessage};
 use crate::error::Result;
-use crate::import::motive::{MotiveHeader, body_cells, check_time_order, csv_err, parse_header, read_header_rows, to_z_up};
+use crate::motive::{MotiveHeader, body_cells, check_time_order, csv_err, parse_header, read_header_rows, to_z_up};
 use crate::msg::{Header, NamedPose, NamedPoseArray, Point, Pose, Quaternion, RosMessage};
-use crate::reader::{ChannelInfo, Damage, RawMessage};
 use crate::topics::WORLD_FRAME;
 
 /// The topic a Motive export's frames are read on.
@@ -35,7 +35,67 @@ pub struct MotiveReader {
     topics: BTreeMap<String, String>,
 }
 
+impl Container for MotiveReader {
+    fn formats() -> &'static [Format] {
+        &[Format::MotiveCsv]
+    }
+
+    /// A text file whose first line starts `Format Version,` (after a BOM).
+    fn sniff(probe: &Probe<'_>) -> Option<Format> {
+        let Probe::File { head, .. } = probe else { return None };
+        String::from_utf8_lossy(head).trim_start_matches('\u{feff}').starts_with("Format Version,").then_some(Format::MotiveCsv)
+    }
+
+    fn open(path: &Path, _: Format) -> Result<Self> {
+        MotiveReader::open(path)
+    }
+
+    #[inline]
+    fn next_raw(&mut self) -> Option<RawMessage<'_>> {
+        self.next_message()
+    }
+
+    /// Frames are checked in time order when the file is opened (a frame
+    /// out of order is refused): a file that opens is in time order.
+    fn time_order(&self) -> crate::order::TimeOrder {
+        crate::order::TimeOrder { time_ordered: Some(true), method: crate::order::OrderMethod::Checked, ..Default::default() }
+    }
+
+    fn damage(&self) -> &Damage {
+        &self.damage
+    }
+
+    fn damage_mut(&mut self) -> &mut Damage {
+        &mut self.damage
+    }
+
+    fn topics(&self) -> &BTreeMap<String, String> {
+        &self.topics
+    }
+
+    fn files(&self) -> Vec<PathBuf> {
+        vec![self.path.clone()]
+    }
+}
+
 impl MotiveReader {
+    /// The next frame, or `None` at the end of the file.
+    fn next_message(&mut self) -> Option<RawMessage<'_>> {
+        loop {
+            let row = self.rows.next()?;
+            self.line += 1;
+            match self.frame(row) {
+                Ok(stamp) => {
+                    return Some(RawMessage { channel: &self.channel, sequence: 0, log_time: stamp, publish_time: stamp, data: &self.buf });
+                }
+                Err(e) => {
+                    self.damage.undecodable += 1;
+                    self.damage.note(e.to_string());
+                }
+            }
+        }
+    }
+
     /// Open `path` and read its header (rows 1–7); a bad header, or frames
     /// out of time order, is an error naming the row.
     pub fn open(path: &Path) -> Result<MotiveReader> {
@@ -54,46 +114,6 @@ impl MotiveReader {
         });
         let topics = [(MOTIVE_TOPIC.to_string(), NamedPoseArray::TYPE.to_string())].into();
         Ok(MotiveReader { path: path.to_path_buf(), rows, header, line: 7, channel, buf: Vec::new(), damage: Damage::default(), topics })
-    }
-
-    pub fn path(&self) -> &Path {
-        &self.path
-    }
-
-    /// Frames are checked in time order when the file is opened (a frame
-    /// out of order is refused): a file that opens is in time order.
-    pub fn time_order(&self) -> crate::order::TimeOrder {
-        crate::order::TimeOrder { time_ordered: Some(true), method: crate::order::OrderMethod::Checked, ..Default::default() }
-    }
-
-    pub fn damage(&self) -> &Damage {
-        &self.damage
-    }
-
-    pub(crate) fn damage_mut(&mut self) -> &mut Damage {
-        &mut self.damage
-    }
-
-    pub fn topics(&self) -> &BTreeMap<String, String> {
-        &self.topics
-    }
-
-    /// The next frame, or `None` at the end of the file.
-    #[allow(clippy::should_implement_trait)]
-    pub fn next_raw(&mut self) -> Option<RawMessage<'_>> {
-        loop {
-            let row = self.rows.next()?;
-            self.line += 1;
-            match self.frame(row) {
-                Ok(stamp) => {
-                    return Some(RawMessage { channel: &self.channel, sequence: 0, log_time: stamp, publish_time: stamp, data: &self.buf });
-                }
-                Err(e) => {
-                    self.damage.undecodable += 1;
-                    self.damage.note(e.to_string());
-                }
-            }
-        }
     }
 
     /// Encode one frame row into `buf`; its stamp, ns.
