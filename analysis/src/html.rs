@@ -389,28 +389,22 @@ fn statistics_section(r: &StatsReport) -> String {
         let _ = write!(out, "<th>{} [{}]</th>", a.symbol(), a.unit());
     }
     out.push_str("</tr>\n");
-    type Row = (&'static str, fn(&crate::AxisStats) -> f64);
-    let rows: [Row; 7] = [
-        ("μ", |a| a.mean),
-        ("σ", |a| a.std),
-        ("mean |e|", |a| a.mean_abs),
-        ("RMSE", |a| a.rmse),
-        ("median", |a| a.median),
-        ("max |e|", |a| a.max_abs),
-        ("p95 |e|", |a| a.p95_abs),
-    ];
-    for (label, get) in rows {
-        let _ = write!(out, "<tr><th>{}</th>", escape(label));
+    for stat in crate::AxisStats::TABLE {
+        let _ = write!(out, "<tr><th>{}</th>", escape(stat.label));
         for a in Axis::ALL {
-            let _ = write!(out, "<td>{}</td>", format_value(get(r.errors.axis(a))));
+            let _ = write!(out, "<td>{}</td>", format_value((stat.get)(r.errors.axis(a))));
         }
         out.push_str("</tr>\n");
     }
     out.push_str("</table>\n");
     let n = &r.errors.position_norm;
-    out.push_str("<table class=\"stats\" id=\"stats-norm\">\n<tr><th>‖e‖ [m]</th><th>rmse</th><th>mean</th><th>median</th><th>std</th><th>min</th><th>max</th><th>sse [m²]</th></tr>\n<tr><th>lowest point</th>");
-    for v in [n.rmse, n.mean, n.median, n.std, n.min, n.max, n.sse] {
-        let _ = write!(out, "<td>{}</td>", format_value(v));
+    out.push_str("<table class=\"stats\" id=\"stats-norm\">\n<tr><th>‖e‖ [m]</th>");
+    for stat in crate::NormStats::TABLE {
+        let _ = write!(out, "<th>{}</th>", escape(stat.label));
+    }
+    out.push_str("</tr>\n<tr><th>lowest point</th>");
+    for stat in crate::NormStats::TABLE {
+        let _ = write!(out, "<td>{}</td>", format_value((stat.get)(n)));
     }
     out.push_str("</tr>\n</table>\n");
     out

@@ -68,6 +68,7 @@ pub mod plots;
 pub mod regress;
 pub mod report;
 mod run_info;
+pub mod statistics;
 pub mod stats;
 pub mod summary;
 pub mod table;

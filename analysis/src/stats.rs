@@ -40,7 +40,9 @@ use replay::{CONTINUE, Errors, Flow, Frame, Needs, Sink, SinkError, Skip, SkipCo
 use serde::{Deserialize, Serialize};
 
 use crate::AnalysisError;
-use crate::order::{self, Scratch};
+use crate::order::Scratch;
+pub use crate::statistics::{AxisStats, ErrorStats, NormStats};
+pub(crate) use crate::statistics::{axis_stats, norm_stats};
 use crate::uncertainty::{DEFAULT_TRUST_THRESHOLD_M, EstimateErrorStats, PredictedStd, UncertaintyAccumulator, UncertaintyStats};
 
 /// The five error axes of the paper's tables.
@@ -137,92 +139,6 @@ impl Window {
     /// Whether flight time `t` (seconds) lies in the window. NaN lies nowhere.
     pub fn contains(&self, t: f64) -> bool {
         !t.is_nan() && self.from_s.is_none_or(|a| t >= a) && self.to_s.is_none_or(|b| t <= b)
-    }
-}
-
-/// Statistics of one signed error axis (metres, or radians for ψ).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct AxisStats {
-    pub mean: f64,
-    pub std: f64,
-    pub mean_abs: f64,
-    pub rmse: f64,
-    pub median: f64,
-    pub max_abs: f64,
-    pub p95_abs: f64,
-}
-
-/// Statistics of the 3-D lowest-point error norm, metres (evo APE's set).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct NormStats {
-    pub rmse: f64,
-    pub mean: f64,
-    pub median: f64,
-    pub std: f64,
-    pub min: f64,
-    pub max: f64,
-    /// Sum of squared norms, m².
-    pub sse: f64,
-}
-
-/// The `errors` object of the stats JSON.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct ErrorStats {
-    pub x: AxisStats,
-    pub y: AxisStats,
-    pub z: AxisStats,
-    pub psi: AxisStats,
-    pub s: AxisStats,
-    pub position_norm: NormStats,
-}
-
-impl ErrorStats {
-    /// The statistics of one axis.
-    pub fn axis(&self, axis: Axis) -> &AxisStats {
-        match axis {
-            Axis::X => &self.x,
-            Axis::Y => &self.y,
-            Axis::Z => &self.z,
-            Axis::Psi => &self.psi,
-            Axis::S => &self.s,
-        }
-    }
-
-    /// The statistic named as in [`ErrorStats::entries`] (`z.rmse` …).
-    pub fn get(&self, name: &str) -> Option<f64> {
-        self.entries().into_iter().find(|(n, _)| n == name).map(|(_, v)| v)
-    }
-
-    /// The names of [`ErrorStats::entries`], `x.mean` to `position_norm.sse`.
-    pub fn names() -> impl Iterator<Item = String> {
-        let a = AxisStats::default();
-        let n = NormStats { rmse: 0.0, mean: 0.0, median: 0.0, std: 0.0, min: 0.0, max: 0.0, sse: 0.0 };
-        ErrorStats { x: a, y: a, z: a, psi: a, s: a, position_norm: n }.entries().into_iter().map(|(name, _)| name)
-    }
-
-    /// Every statistic as (`"x.mean"`-style name, value), in JSON order.
-    pub fn entries(&self) -> Vec<(String, f64)> {
-        let mut out = Vec::with_capacity(42);
-        for axis in Axis::ALL {
-            let a = self.axis(axis);
-            let k = axis.key();
-            for (name, v) in [
-                ("mean", a.mean),
-                ("std", a.std),
-                ("mean_abs", a.mean_abs),
-                ("rmse", a.rmse),
-                ("median", a.median),
-                ("max_abs", a.max_abs),
-                ("p95_abs", a.p95_abs),
-            ] {
-                out.push((format!("{k}.{name}"), v));
-            }
-        }
-        let n = &self.position_norm;
-        for (name, v) in [("rmse", n.rmse), ("mean", n.mean), ("median", n.median), ("std", n.std), ("min", n.min), ("max", n.max), ("sse", n.sse)] {
-            out.push((format!("position_norm.{name}"), v));
-        }
-        out
     }
 }
 
@@ -508,49 +424,6 @@ pub(crate) fn pairwise_sums<const K: usize>(values: &[f64], f: &impl Fn(f64) -> 
         let (low, high) = (pairwise_sums(&values[..half], f), pairwise_sums(&values[half..], f));
         std::array::from_fn(|k| low[k] + high[k])
     }
-}
-
-/// The moments and extremes of non-empty finite values, over the borrowed
-/// slice: pairwise sums of x, |x| and x², then the corrected two-pass
-/// variance about the mean (Chan, Golub & LeVeque 1983): with d = x − x̄,
-/// σ² = (Σd² − (Σd)²/n) / n.
-#[derive(Debug, Clone, Copy)]
-struct Moments {
-    mean: f64,
-    std: f64,
-    mean_abs: f64,
-    mean_sq: f64,
-    sum_sq: f64,
-    min: f64,
-    max: f64,
-    max_abs: f64,
-}
-
-fn moments(values: &[f64]) -> Moments {
-    let n = values.len() as f64;
-    // Two passes over the values (the deviations need the mean), not five.
-    let [sum, sum_sq, sum_abs] = pairwise_sums(values, &|x| [x, x * x, x.abs()]);
-    let mean = sum / n;
-    let [dev, dev_sq] = pairwise_sums(values, &|x| [x - mean, (x - mean) * (x - mean)]);
-    let variance = ((dev_sq - dev * dev / n) / n).max(0.0);
-    let (min, max) = values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| (lo.min(x), hi.max(x)));
-    Moments { mean, std: variance.sqrt(), mean_abs: sum_abs / n, mean_sq: sum_sq / n, sum_sq, min, max, max_abs: max.abs().max(min.abs()) }
-}
-
-/// Statistics of a non-empty slice of finite signed errors; `scratch` is
-/// reused for the order statistics ([`crate::order`]).
-pub(crate) fn axis_stats(values: &[f64], scratch: &mut Scratch) -> AxisStats {
-    let m = moments(values);
-    let median = order::median(values, |x| x, scratch);
-    let p95_abs = order::quantile_linear(values, f64::abs, 0.95, scratch);
-    AxisStats { mean: m.mean, std: m.std, mean_abs: m.mean_abs, rmse: m.mean_sq.sqrt(), median, max_abs: m.max_abs, p95_abs }
-}
-
-/// Statistics of a non-empty slice of finite norms.
-pub(crate) fn norm_stats(values: &[f64], scratch: &mut Scratch) -> NormStats {
-    let m = moments(values);
-    let median = order::median(values, |x| x, scratch);
-    NormStats { rmse: m.mean_sq.sqrt(), mean: m.mean, median, std: m.std, min: m.min, max: m.max, sse: m.sum_sq }
 }
 
 #[cfg(test)]

@@ -30,14 +30,7 @@ pub fn summary_columns() -> Vec<String> {
 }
 
 fn stat_names() -> Vec<String> {
-    placeholder_stats().entries().into_iter().map(|(name, _)| name.replace('.', "_")).collect()
-}
-
-/// Any ErrorStats, only for its entry names.
-fn placeholder_stats() -> ErrorStats {
-    let a = crate::AxisStats::default();
-    let n = crate::NormStats { rmse: 0.0, mean: 0.0, median: 0.0, std: 0.0, min: 0.0, max: 0.0, sse: 0.0 };
-    ErrorStats { x: a, y: a, z: a, psi: a, s: a, position_norm: n }
+    ErrorStats::names().map(|name| name.replace('.', "_")).collect()
 }
 
 /// The summary as a DataFrame.
@@ -55,10 +48,10 @@ pub fn summary_dataframe(rows: &[SummaryRow]) -> PolarsResult<DataFrame> {
         Column::new("duration_s".into(), reports.iter().map(|r| r.as_ref().map(|r| r.duration_s)).collect::<Vec<_>>()),
         Column::new("estimator".into(), reports.iter().map(|r| r.as_ref().map(|r| r.estimator.clone())).collect::<Vec<_>>()),
     ];
-    let entries: Vec<Option<Vec<(String, f64)>>> = reports.iter().map(|r| r.as_ref().map(|r| r.errors.entries())).collect();
-    for (i, name) in stat_names().into_iter().enumerate() {
-        let values: Vec<Option<f64>> = entries.iter().map(|e| e.as_ref().map(|e| e[i].1)).collect();
-        columns.push(Column::new(name.into(), values));
+    let mut values: Vec<_> = reports.iter().map(|r| r.as_ref().map(|r| r.errors.values().into_iter())).collect();
+    for name in stat_names() {
+        let column: Vec<Option<f64>> = values.iter_mut().map(|v| v.as_mut().and_then(Iterator::next)).collect();
+        columns.push(Column::new(name.into(), column));
     }
     DataFrame::new_infer_height(columns)
 }

@@ -81,19 +81,10 @@ pub fn axis_table(report: &StatsReport, style: TableStyle, detail: TableDetail) 
     let mut header = vec!["".to_string()];
     header.extend(Axis::ALL.iter().map(|a| format!("{} [{}]", a.symbol(), a.unit())));
     t.set_header(header);
-    let mut rows: Vec<Row<crate::AxisStats, f64>> = vec![("μ", |a| a.mean), ("σ", |a| a.std)];
-    if detail == TableDetail::Full {
-        rows.extend([
-            ("mean |e|", (|a: &crate::AxisStats| a.mean_abs) as fn(&crate::AxisStats) -> f64),
-            ("RMSE", |a| a.rmse),
-            ("median", |a| a.median),
-            ("max |e|", |a| a.max_abs),
-            ("p95 |e|", |a| a.p95_abs),
-        ]);
-    }
-    for (label, get) in rows {
-        let mut row = vec![cell_text(label, style)];
-        row.extend(Axis::ALL.iter().map(|a| format_value(get(report.errors.axis(*a)))));
+    let rows = crate::AxisStats::TABLE.iter().filter(|s| s.brief || detail == TableDetail::Full);
+    for stat in rows {
+        let mut row = vec![cell_text(stat.label, style)];
+        row.extend(Axis::ALL.iter().map(|a| format_value((stat.get)(report.errors.axis(*a)))));
         t.add_row(row);
     }
     right_align(&mut t, 1);
@@ -104,9 +95,9 @@ pub fn axis_table(report: &StatsReport, style: TableStyle, detail: TableDetail) 
 pub fn norm_table(report: &StatsReport, style: TableStyle) -> String {
     let n = &report.errors.position_norm;
     let mut t = new_table(style);
-    t.set_header(vec!["‖e‖ [m]", "rmse", "mean", "median", "std", "min", "max", "sse [m²]"]);
+    t.set_header(std::iter::once("‖e‖ [m]").chain(crate::NormStats::TABLE.iter().map(|s| s.label)));
     let mut row = vec!["lowest point".to_string()];
-    row.extend([n.rmse, n.mean, n.median, n.std, n.min, n.max, n.sse].map(format_value));
+    row.extend(crate::NormStats::TABLE.iter().map(|s| format_value((s.get)(n))));
     t.add_row(row);
     right_align(&mut t, 1);
     t.to_string()

@@ -146,7 +146,7 @@ fn statistics_section(r: &ClosedLoopReport) -> String {
         let _ = write!(out, "<th>{} [{}]</th>", a.symbol(), a.unit());
     }
     out.push_str("</tr>\n");
-    for (name, label) in table::SHOWN {
+    for (name, label) in table::shown() {
         for (l, cells) in table::rows(r, name, label) {
             let _ = write!(out, "<tr><th>{}</th>", escape(&l));
             for c in cells {

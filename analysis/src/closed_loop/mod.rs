@@ -30,7 +30,7 @@ pub mod table;
 
 use serde::Serialize;
 
-use crate::{AxisStats, ErrorStats, NormStats, StatsReport, StatsSink};
+use crate::{ErrorStats, StatsReport, StatsSink};
 use checks::{Check, CheckResult};
 use html::Track;
 
@@ -95,29 +95,13 @@ impl SeedRun {
     }
 }
 
-/// Every statistic of `ErrorStats` as one slice, in [`ErrorStats::entries`] order.
-fn values(e: &ErrorStats) -> Vec<f64> {
-    e.entries().into_iter().map(|(_, v)| v).collect()
-}
-
-/// The inverse of [`values`].
-fn from_values(v: &[f64]) -> ErrorStats {
-    let axis = |k: usize| {
-        let a = &v[7 * k..7 * k + 7];
-        AxisStats { mean: a[0], std: a[1], mean_abs: a[2], rmse: a[3], median: a[4], max_abs: a[5], p95_abs: a[6] }
-    };
-    let n = &v[35..42];
-    let position_norm = NormStats { rmse: n[0], mean: n[1], median: n[2], std: n[3], min: n[4], max: n[5], sse: n[6] };
-    ErrorStats { x: axis(0), y: axis(1), z: axis(2), psi: axis(3), s: axis(4), position_norm }
-}
-
 /// Mean and population σ of each statistic over `rows` (all of one length).
 fn mean_and_spread(rows: &[Vec<f64>]) -> Option<(ErrorStats, ErrorStats)> {
     let n = rows.len() as f64;
     let width = rows.first()?.len();
     let mean: Vec<f64> = (0..width).map(|k| rows.iter().map(|r| r[k]).sum::<f64>() / n).collect();
     let spread: Vec<f64> = (0..width).map(|k| (rows.iter().map(|r| (r[k] - mean[k]).powi(2)).sum::<f64>() / n).sqrt()).collect();
-    Some((from_values(&mean), from_values(&spread)))
+    Some((ErrorStats::from_values(&mean)?, ErrorStats::from_values(&spread)?))
 }
 
 /// One flight in the JSON.
@@ -170,7 +154,7 @@ pub struct ArmReport {
 
 impl ArmReport {
     pub fn new(setup: Vec<String>, runs: &[SeedRun]) -> ArmReport {
-        let rows: Vec<Vec<f64>> = runs.iter().filter_map(SeedRun::flown).map(values).collect();
+        let rows: Vec<Vec<f64>> = runs.iter().filter_map(SeedRun::flown).map(ErrorStats::values).collect();
         let (errors, spread) = mean_and_spread(&rows).unzip();
         ArmReport { setup, errors, spread, runs: runs.iter().map(RunReport::from).collect() }
     }
@@ -232,9 +216,9 @@ impl ClosedLoopReport {
     pub fn new(setup: Setup, recorded: StatsReport, baseline: &[SeedRun], candidate: &[SeedRun]) -> ClosedLoopReport {
         let base = ArmReport::new(setup.baseline, baseline);
         let cand = ArmReport::new(setup.candidate, candidate);
-        let gap = base.errors.map(|b| from_values(&values(&recorded.errors).iter().zip(values(&b)).map(|(r, b)| r - b).collect::<Vec<_>>()));
+        let gap = base.errors.and_then(|b| ErrorStats::from_values(&recorded.errors.values().iter().zip(b.values()).map(|(r, b)| r - b).collect::<Vec<_>>()));
         let pairs: Vec<(u64, &ErrorStats, &ErrorStats)> = baseline.iter().zip(candidate).filter_map(|(b, c)| Some((b.seed, b.flown()?, c.flown()?))).collect();
-        let diffs: Vec<Vec<f64>> = pairs.iter().map(|(_, b, c)| values(c).iter().zip(values(b)).map(|(c, b)| c - b).collect()).collect();
+        let diffs: Vec<Vec<f64>> = pairs.iter().map(|(_, b, c)| c.values().iter().zip(b.values()).map(|(c, b)| c - b).collect()).collect();
         let change = mean_and_spread(&diffs).map(|(mean, spread)| ChangeReport { seeds: pairs.iter().map(|p| p.0).collect(), mean, spread });
         let checks: Vec<CheckResult> = setup.checks.iter().filter_map(|c| c.evaluate(&pairs, setup.tolerance)).collect();
         let unflyable = unflyable(baseline, candidate);
@@ -295,17 +279,9 @@ mod tests {
     use super::*;
 
     #[test]
-    fn values_and_from_values_are_inverse() {
-        let v: Vec<f64> = (0..42).map(|k| k as f64 * 0.5 + 1.0).collect();
-        let e = from_values(&v);
-        assert_eq!(values(&e), v);
-        assert_eq!(e.z.rmse, v[7 * 2 + 3]);
-        assert_eq!(e.position_norm.sse, v[41]);
-    }
-
-    #[test]
     fn the_spread_is_the_population_sigma() {
-        let rows = vec![vec![1.0; 42], vec![3.0; 42]];
+        let width = ErrorStats::names().count();
+        let rows = vec![vec![1.0; width], vec![3.0; width]];
         let (mean, spread) = mean_and_spread(&rows).unwrap();
         assert_eq!(mean.s.rmse, 2.0);
         assert_eq!(spread.s.rmse, 1.0);

@@ -10,8 +10,11 @@ use super::{ArmReport, ClosedLoopReport};
 use crate::terminal::format_value;
 use crate::{Axis, ErrorStats};
 
-/// The statistics the tables show, with their labels.
-pub const SHOWN: [(&str, &str); 2] = [("rmse", "RMSE"), ("mean", "μ")];
+/// The statistics the tables show, by key, with their labels from the
+/// table of statistics.
+pub fn shown() -> impl Iterator<Item = (&'static str, &'static str)> {
+    ["rmse", "mean"].into_iter().filter_map(|key| crate::AxisStats::TABLE.iter().find(|s| s.key == key)).map(|s| (s.key, s.label))
+}
 
 fn stat(e: &ErrorStats, axis: Axis, name: &str) -> f64 {
     e.get(&format!("{}.{name}", axis.key())).unwrap_or(0.0)
@@ -84,7 +87,7 @@ pub fn render(r: &ClosedLoopReport) -> String {
     let mut header = vec![String::new()];
     header.extend(Axis::ALL.iter().map(|a| format!("{} [{}]", a.symbol(), a.unit())));
     t.set_header(header);
-    for (name, label) in SHOWN {
+    for (name, label) in shown() {
         for (l, c) in rows(r, name, label) {
             let mut row = vec![l];
             row.extend(c);
