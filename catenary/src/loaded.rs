@@ -85,7 +85,7 @@ use solver::{Problem, fixed, run, sliding};
 /// hook (loads 0.01 to 50 cable weights, slack 1.001 to 30, ends anywhere in
 /// a 10 × 10 × 5 m box, l₁ anywhere in (0, ℓ), down to 1e-9 ℓ from an end)
 /// a sliding hook took at most 7 and a fixed one at most 62 (typically 4–6
-/// and 8–12); `tests/it/properties.rs` checks a bound of 64 on its own cases.
+/// and 8–12); `tests/it/loaded.rs` checks a bound of 64 on its own cases.
 pub const MAX_ITERATIONS: u32 = 128;
 
 /// How the load hangs on the cable.
