@@ -6,7 +6,7 @@
 //! cable's are in `loaded.rs`.
 
 use catenary::{
-    Catenary, CatenaryError, CatenarySetpoint, EstimatorKind, G, LowestPointJacobian, Uncertainty, Vec3, estimate, map_setpoint, solve_a, wrap_angle,
+    Catenary, CatenaryError, CatenarySetpoint, EstimatorKind, G, LowestPointJacobian, Shape, Uncertainty, Vec3, estimate, map_setpoint, solve_a, wrap_angle,
 };
 use nalgebra::Matrix3;
 use proptest::prelude::*;
@@ -40,6 +40,44 @@ fn polyline(shape: &catenary::Shape, n: usize) -> f64 {
     pts.windows(2).map(|w| (w[1] - w[0]).norm()).sum()
 }
 
+/// The curve as an explicit function of the horizontal distance u from A
+/// along `direction`, from the shape's own a, vertex offset u0 and vertex
+/// height only: `z(u) = z_vertex + a (cosh((u − u0)/a) − 1)`.
+fn explicit_z(shape: &Shape, u: f64) -> f64 {
+    shape.vertex.z + shape.a * (((u - shape.vertex_offset) / shape.a).cosh() - 1.0)
+}
+
+/// How far the explicit curve, drawn from A along `direction` over the span,
+/// misses A and B (metres): z(0) against A's height, z(d) against B's, and
+/// A + d · direction against B horizontally.
+pub(crate) fn explicit_curve_misses_ends(shape: &Shape) -> f64 {
+    let end = shape.end_a + shape.span * shape.direction;
+    let (za, zb) = (explicit_z(shape, 0.0), explicit_z(shape, shape.span));
+    (za - shape.end_a.z).abs().max((zb - shape.end_b.z).abs()).max((end - shape.end_b).xy().amax())
+}
+
+/// The length of the explicit curve over the span, `∫₀ᵈ sqrt(1 + z′(u)²) du`
+/// with `z′ = sinh((u − u0)/a)`, by Simpson's rule at n and 2n steps,
+/// Richardson-extrapolated: the error is O((h/a)⁶) relative, and h ≤ a/50
+/// (n at least 2000). Nothing of the shape's arc fields enters.
+pub(crate) fn explicit_curve_length(shape: &Shape) -> f64 {
+    let (a, d, u0) = (shape.a, shape.span, shape.vertex_offset);
+    if d == 0.0 {
+        return 0.0;
+    }
+    let f = |u: f64| {
+        let slope = ((u - u0) / a).sinh();
+        slope.mul_add(slope, 1.0).sqrt()
+    };
+    let simpson = |n: usize| {
+        let h = d / n as f64;
+        let inner: f64 = (1..n).map(|i| f(i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 }).sum();
+        (f(0.0) + inner + f(d)) * h / 3.0
+    };
+    let n = 2 * ((25.0 * d / a).ceil() as usize).clamp(1000, 2_000_000);
+    (16.0 * simpson(2 * n) - simpson(n)) / 15.0
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(512))]
 
@@ -69,11 +107,17 @@ proptest! {
         // The lowest point is the minimum over the curve (up to the sampling).
         let zmin = pts.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
         prop_assert!(shape.lowest_point.z <= zmin + tol);
-        // Arc length: the field, and independently the polyline through the
-        // samples, Richardson-extrapolated. A chord of arc Δ is short by
+        // The explicit curve z(u) of the shape's a, u0 and vertex runs through
+        // A and B, and its length, integrated, is ℓ (the field `arc_length`
+        // claims it).
+        prop_assert!(explicit_curve_misses_ends(&shape) <= tol, "explicit curve off the ends by {:e}", explicit_curve_misses_ends(&shape));
+        let integral = explicit_curve_length(&shape);
+        let off = (integral - cable.length).abs().max((integral - shape.arc_length).abs());
+        prop_assert!(off <= 1e-11 * cable.length, "∫ sqrt(1 + z′²) du = {integral} vs ℓ {} (field {})", cable.length, shape.arc_length);
+        // Independently, the polyline through points at equal arc steps,
+        // Richardson-extrapolated. A chord of arc Δ is short by
         // ≈ κ²Δ³/24 with curvature κ ≤ 1/a, so the relative error is O((Δ/a)²) and,
         // after extrapolation, O((Δ/a)⁴): keep Δ ≤ a/20 (deep, folded cables have a ≪ ℓ).
-        prop_assert!((shape.arc_length - cable.length).abs() <= 1e-12 * cable.length);
         prop_assert!(arcs_by_their_definition(&shape) <= 1e-11 * cable.length, "arcs {} {}", shape.arc_a, shape.arc_b);
         let n = (20.0 * cable.length / shape.a).clamp(2000.0, 4e6) as usize + 1;
         let (l1, l2) = (polyline(&shape, n), polyline(&shape, 2 * n - 1));
@@ -92,7 +136,10 @@ proptest! {
         let pts = shape.sample(3);
         let tol = 1e-12 * (1.0 + a.amax().max(b.amax()) + cable.length);
         prop_assert!((pts[0] - a).amax() <= tol && (pts[2] - b).amax() <= tol, "{pts:?} vs {a:?} {b:?}");
-        prop_assert!((shape.arc_length - cable.length).abs() <= 1e-12 * cable.length);
+        // The explicit curve's length, integrated, is ℓ, which exceeds the
+        // chord by as little as 1e-9 of it.
+        let integral = explicit_curve_length(&shape);
+        prop_assert!((integral - cable.length).abs() <= 1e-12 * cable.length, "∫ sqrt(1 + z′²) du = {integral} vs ℓ {}", cable.length);
         prop_assert!(arcs_by_their_definition(&shape) <= 1e-11 * cable.length, "arcs {} {}", shape.arc_a, shape.arc_b);
         let net = shape.force_a + shape.force_b + cable.mass * G * Vec3::z();
         prop_assert!(net.norm() <= 1e-13 * (cable.mass * G + shape.force_a.norm() + shape.force_b.norm()));
