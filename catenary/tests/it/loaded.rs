@@ -8,7 +8,7 @@ use catenary::loaded::MAX_ITERATIONS;
 use catenary::{Catenary, CatenaryError, G, Hook, Load, LoadedShape, Vec3};
 use proptest::prelude::*;
 
-use crate::properties::point;
+use crate::properties::{explicit_curve_length, explicit_curve_misses, point};
 
 /// A loaded cable: ends from `point()` at least 1 cm apart horizontally, slack
 /// ℓ/|AB| log-uniform over 1.001 … 30, a load of 0.01 … 50 cable weights
@@ -75,11 +75,17 @@ proptest! {
         prop_assert!((pts[pts.len() - 1] - b).amax() <= tol, "end {:?} vs B {b:?}", pts[pts.len() - 1]);
         prop_assert!(pts.contains(&shape.hook));
         prop_assert!((pts.len() as i64 - 200).abs() <= 2, "{} points", pts.len());
+        // Each arc as the explicit curve of its own a, u0 and vertex runs
+        // from its start to its end (A → hook → B), and its length,
+        // integrated, is the hook's arc length (the one given, for a fixed
+        // hook) and the rest of ℓ.
         let [arc1, arc2] = &shape.arcs;
-        prop_assert!((arc1.arc_length - shape.hook_arc_length).abs() <= 1e-12 * cable.length);
-        prop_assert!((arc1.arc_length + arc2.arc_length - cable.length).abs() <= 1e-12 * cable.length);
-        if let Hook::Fixed { arc_length } = hook {
-            prop_assert_eq!(shape.hook_arc_length, arc_length);
+        let l1 = if let Hook::Fixed { arc_length } = hook { arc_length } else { shape.hook_arc_length };
+        for (arc, from, to, want) in [(arc1, a, shape.hook, l1), (arc2, shape.hook, b, cable.length - l1)] {
+            let miss = explicit_curve_misses(arc, &from, &to);
+            prop_assert!(miss <= tol, "explicit arc off its ends by {miss:e}: {arc:?}");
+            let integral = explicit_curve_length(arc);
+            prop_assert!((integral - want).abs() <= 1e-11 * cable.length, "∫ sqrt(1 + z′²) du = {integral} vs {want}: {arc:?}");
         }
         let zmin = pts.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
         prop_assert!(shape.lowest_point.z <= zmin + tol, "lowest {:?} above a sample at {zmin}", shape.lowest_point);
@@ -88,10 +94,10 @@ proptest! {
     }
 
     /// A sliding hook: it is the lowest point, and inside the cable both arcs
-    /// meet it at the same angle; at an end, the unloaded cable rises from
-    /// that end at least as steeply. Its arc length minimises the potential
-    /// energy among fixed hooks (the frictionless equilibrium), and a fixed
-    /// hook there is the same cable.
+    /// meet it at the same angle, their pulls holding the load; at an end,
+    /// the whole cable rises from that end. Its arc length minimises the
+    /// potential energy among fixed hooks (the frictionless equilibrium),
+    /// at an end as inside, and a fixed hook there is the same cable.
     #[test]
     fn sliding_hook_at_the_lowest_point((a, b, cable, ratio, _) in loaded_case(), shift in 0.005..0.05f64) {
         let shape = cable.between_loaded(&a, &b, &load(&cable, ratio, Hook::Sliding)).unwrap();
@@ -100,19 +106,31 @@ proptest! {
         prop_assert!((0.0..=cable.length).contains(&l1));
         prop_assert_eq!(shape.lowest_point, shape.hook);
         let lambda = ratio * cable.length;
-        let (v1, v2) = (shape.arcs[0].force_b.z, shape.arcs[1].force_a.z);
+        let e0 = energy(&shape, lambda);
+        let zmin = shape.sample(4000).iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
         if l1 == 0.0 || l1 == cable.length {
-            let unloaded = cable.between(&a, &b).unwrap();
+            // Slid to an end: that end is below the whole cable, and a hook
+            // fixed a little inwards from it (1e-6 and 1e-4 of ℓ, and `shift`)
+            // holds more energy.
             let end = if l1 == 0.0 { a } else { b };
-            prop_assert!((shape.hook - end).amax() <= tol);
-            let rises = if l1 == 0.0 { unloaded.arc_a >= 0.5 * lambda } else { unloaded.arc_b <= -0.5 * lambda };
-            prop_assert!(rises, "hook at the end l₁ = {l1}, unloaded σ_A {} σ_B {}", unloaded.arc_a, unloaded.arc_b);
+            prop_assert!(end.z <= zmin + tol, "slid to {end:?}, but the cable dips to {zmin}");
+            for step in [1e-6, 1e-4, shift] {
+                let inside = if l1 == 0.0 { step * cable.length } else { (1.0 - step) * cable.length };
+                let moved = cable.between_loaded(&a, &b, &load(&cable, ratio, Hook::Fixed { arc_length: inside })).unwrap();
+                let e = energy(&moved, lambda);
+                prop_assert!(e > e0 - 1e-12 * (1.0 + e0.abs()), "l₁ {inside} (slid to l₁ = {l1}): energy {e} below {e0}");
+            }
             return Ok(());
         }
-        prop_assert!((v1 - v2).abs() <= 1e-12 * (v1.abs() + v2.abs()), "vertical pulls {v1} and {v2}");
-        let fine = shape.sample(4000);
-        let zmin = fine.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
         prop_assert!(shape.hook.z <= zmin + tol);
+        // The explicit curves' slopes z′ at the hook: the two arcs meet it at
+        // the same angle, and their pulls there, w a (−e_u − z′₁ e3) back
+        // along arc 1 and w a (e_u + z′₂ e3) on along arc 2, hold the load's
+        // weight w λ: a (z′₂ − z′₁) = λ.
+        let slope = |arc: &catenary::Shape, u: f64| ((u - arc.vertex_offset) / arc.a).sinh();
+        let (z1, z2) = (slope(&shape.arcs[0], shape.arcs[0].span), slope(&shape.arcs[1], 0.0));
+        prop_assert!((z1 + z2).abs() <= 1e-12 * (z1.abs() + z2.abs()), "slopes {z1} and {z2} at the hook");
+        prop_assert!((shape.a * (z2 - z1) - lambda).abs() <= 1e-12 * lambda, "the arcs hold {} of the load's {lambda} m of cable", shape.a * (z2 - z1));
         // Fixed at the sliding arc length: the same answer. At the bottom of a
         // deep V (steep ends, heavy load) a fixed hook is ill-conditioned in
         // l₁: one ulp of l₁ moves the split of the load between the strands
@@ -126,7 +144,6 @@ proptest! {
         let ef = (fixed.force_a - shape.force_a).amax().max((fixed.force_b - shape.force_b).amax()) / weight;
         prop_assert!(ef <= 1e-8, "forces differ by {ef:e} of the weight");
         // Moving the hook either way raises the energy.
-        let e0 = energy(&shape, lambda);
         for l in [l1 - shift * l1, l1 + shift * (cable.length - l1)] {
             let moved = cable.between_loaded(&a, &b, &load(&cable, ratio, Hook::Fixed { arc_length: l })).unwrap();
             let e = energy(&moved, lambda);

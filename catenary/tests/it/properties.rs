@@ -47,13 +47,14 @@ fn explicit_z(shape: &Shape, u: f64) -> f64 {
     shape.vertex.z + shape.a * (((u - shape.vertex_offset) / shape.a).cosh() - 1.0)
 }
 
-/// How far the explicit curve, drawn from A along `direction` over the span,
-/// misses A and B (metres): z(0) against A's height, z(d) against B's, and
-/// A + d · direction against B horizontally.
-pub(crate) fn explicit_curve_misses_ends(shape: &Shape) -> f64 {
-    let end = shape.end_a + shape.span * shape.direction;
-    let (za, zb) = (explicit_z(shape, 0.0), explicit_z(shape, shape.span));
-    (za - shape.end_a.z).abs().max((zb - shape.end_b.z).abs()).max((end - shape.end_b).xy().amax())
+/// How far the explicit curve, drawn from `from` along `direction` over the
+/// span, misses the points `from` and `to` it should join (metres): z(0)
+/// against `from`'s height, z(d) against `to`'s, and `from` + d · direction
+/// against `to` horizontally.
+pub(crate) fn explicit_curve_misses(shape: &Shape, from: &Vec3, to: &Vec3) -> f64 {
+    let end = from + shape.span * shape.direction;
+    let (z0, z1) = (explicit_z(shape, 0.0), explicit_z(shape, shape.span));
+    (z0 - from.z).abs().max((z1 - to.z).abs()).max((end - to).xy().amax())
 }
 
 /// The length of the explicit curve over the span, `∫₀ᵈ sqrt(1 + z′(u)²) du`
@@ -110,7 +111,8 @@ proptest! {
         // The explicit curve z(u) of the shape's a, u0 and vertex runs through
         // A and B, and its length, integrated, is ℓ (the field `arc_length`
         // claims it).
-        prop_assert!(explicit_curve_misses_ends(&shape) <= tol, "explicit curve off the ends by {:e}", explicit_curve_misses_ends(&shape));
+        let miss = explicit_curve_misses(&shape, &a, &b);
+        prop_assert!(miss <= tol, "explicit curve off the ends by {miss:e}");
         let integral = explicit_curve_length(&shape);
         let off = (integral - cable.length).abs().max((integral - shape.arc_length).abs());
         prop_assert!(off <= 1e-11 * cable.length, "∫ sqrt(1 + z′²) du = {integral} vs ℓ {} (field {})", cable.length, shape.arc_length);
