@@ -1,13 +1,11 @@
 //! Property tests (proptest): the physics and geometry that must hold for any
 //! cable — force balance, the curve's ends and length — the round trip
 //! mapping → estimator, the lowest point's Jacobian against finite
-//! differences of `Catenary::between` and its covariance against Monte Carlo,
-//! and typed errors (never a panic, never a NaN) for bad input. The loaded
-//! cable's are in `loaded.rs`.
+//! differences of `Catenary::between`, and typed errors (never a panic,
+//! never a NaN) for bad input. The covariance's are in `covariance.rs`, the
+//! loaded cable's in `loaded.rs`.
 
-use catenary::{
-    Catenary, CatenaryError, CatenarySetpoint, EstimatorKind, G, LowestPointJacobian, Shape, Uncertainty, Vec3, estimate, map_setpoint, solve_a, wrap_angle,
-};
+use catenary::{Catenary, CatenaryError, CatenarySetpoint, EstimatorKind, G, LowestPointJacobian, Shape, Vec3, estimate, map_setpoint, solve_a, wrap_angle};
 use nalgebra::Matrix3;
 use proptest::prelude::*;
 
@@ -16,7 +14,7 @@ pub(crate) fn point() -> impl Strategy<Value = Vec3> {
 }
 
 /// Two ends at least 1 cm apart horizontally, and a cable `slack` times their distance.
-fn hanging(slack: std::ops::Range<f64>) -> impl Strategy<Value = (Vec3, Vec3, Catenary)> {
+pub(crate) fn hanging(slack: std::ops::Range<f64>) -> impl Strategy<Value = (Vec3, Vec3, Catenary)> {
     (point(), point(), slack, 0.001..1.0f64)
         .prop_filter("ends apart horizontally", |(a, b, _, _)| (b - a).xy().norm() > 0.01)
         .prop_map(|(a, b, k, mass)| (a, b, Catenary { length: (b - a).norm() * k, mass }))
@@ -293,7 +291,7 @@ fn steep() -> impl Strategy<Value = (Vec3, Vec3, Catenary)> {
 }
 
 /// The lowest point for inputs (A, B, ℓ) as one array, and whether it is the vertex.
-fn lowest_of(x: &[f64; 7]) -> Option<(Vec3, bool)> {
+pub(crate) fn lowest_of(x: &[f64; 7]) -> Option<(Vec3, bool)> {
     let (a, b) = (Vec3::new(x[0], x[1], x[2]), Vec3::new(x[3], x[4], x[5]));
     let shape = Catenary { length: x[6], mass: 0.1 }.between(&a, &b).ok()?;
     Some((shape.lowest_point, shape.vertex_inside))
@@ -469,106 +467,4 @@ fn jacobian_errors_are_typed() {
     assert_eq!(shape.lowest_point_jacobian(f64::INFINITY), Err(CatenaryError::NonFinite { field: "cable length" }));
     assert_eq!(shape.lowest_point_jacobian(-1.0), Err(CatenaryError::NonPositiveLength { length: -1.0 }));
     assert!(matches!(shape.lowest_point_jacobian(1.0), Err(CatenaryError::Taut { .. })));
-}
-
-/// A deterministic normal sampler (splitmix64, Box–Muller): the Monte Carlo
-/// test gives the same numbers on every run.
-struct Normal(u64);
-
-impl Normal {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    fn sample(&mut self) -> f64 {
-        let (u, v) = (1.0 - self.uniform(), self.uniform());
-        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
-    }
-}
-
-/// The first-order covariance against the sample covariance of `between`'s
-/// lowest point under 40 000 draws of the noise (a few mm on a 1.3 m span, where
-/// first order holds to ~1e-3). The sample covariance's own standard error is
-/// ≤ sqrt(2/N) = 0.7 % of sqrt(Σ_ii Σ_jj); the bound is 4 % of it.
-#[test]
-fn covariance_matches_monte_carlo() {
-    let cable = Catenary { length: 1.8, mass: 0.1 };
-    let (a, b) = (Vec3::new(0.3, -0.4, 1.0), Vec3::new(1.1, 0.5, 1.3));
-    let u = Uncertainty::new(Vec3::new(2e-3, 1e-3, 3e-3), Vec3::new(1e-3, 2.5e-3, 1e-3), 4e-3).unwrap();
-    let (shape, j) = cable.lowest_point_jacobian(&a, &b).unwrap();
-    assert!(shape.vertex_inside);
-    let sigma = u.lowest_point_covariance(&j).unwrap();
-    let mut rng = Normal(7);
-    let n = 40_000;
-    let (mut sum, mut outer) = (Vec3::zeros(), Matrix3::zeros());
-    for _ in 0..n {
-        let noisy = |p: &Vec3, s: &Vec3, rng: &mut Normal| p + Vec3::new(s.x * rng.sample(), s.y * rng.sample(), s.z * rng.sample());
-        let (na, nb) = (noisy(&a, &u.sigma_a, &mut rng), noisy(&b, &u.sigma_b, &mut rng));
-        let noisy_cable = Catenary { length: cable.length + u.sigma_length * rng.sample(), ..cable };
-        let dev = noisy_cable.between(&na, &nb).unwrap().lowest_point - shape.lowest_point;
-        sum += dev;
-        outer += dev * dev.transpose();
-    }
-    let mean = sum / n as f64;
-    let sample = (outer - mean * mean.transpose() * n as f64) / (n - 1) as f64;
-    for i in 0..3 {
-        for k in 0..3 {
-            let scale = (sigma[(i, i)] * sigma[(k, k)]).sqrt();
-            let e = (sample[(i, k)] - sigma[(i, k)]).abs() / scale;
-            let (mc, first) = (sample[(i, k)], sigma[(i, k)]);
-            assert!(e <= 0.04, "Σ[{i}{k}]: Monte Carlo {mc:e} vs first order {first:e} ({e:.3} of sqrt(Σii Σkk))");
-        }
-    }
-    assert_eq!(sigma, sigma.transpose());
-}
-
-/// The covariance against the formula written out entry by entry, on a hand
-/// case, and its special cases: no noise gives 0, length noise alone gives
-/// σ_ℓ² j_ℓ j_ℓᵀ, one axis of one end alone gives σ² c cᵀ for that column c.
-#[test]
-fn covariance_is_the_sum_of_the_three_terms() {
-    let cable = Catenary { length: 3.0, mass: 0.2 };
-    let (_, j) = cable.lowest_point_jacobian(&Vec3::new(-1.0, 0.2, 0.5), &Vec3::new(0.8, 1.1, 0.1)).unwrap();
-    let (sa, sb, sl) = (Vec3::new(1e-3, 2e-3, 3e-3), Vec3::new(4e-3, 5e-3, 6e-3), 7e-3);
-    let sigma = Uncertainty::new(sa, sb, sl).unwrap().lowest_point_covariance(&j).unwrap();
-    for r in 0..3 {
-        for c in 0..3 {
-            let mut want = sl * sl * j.d_length[r] * j.d_length[c];
-            for k in 0..3 {
-                want += sa[k] * sa[k] * j.d_a[(r, k)] * j.d_a[(c, k)] + sb[k] * sb[k] * j.d_b[(r, k)] * j.d_b[(c, k)];
-            }
-            assert!((sigma[(r, c)] - want).abs() <= 1e-15 * sigma.amax(), "Σ[{r}{c}] {} vs {want}", sigma[(r, c)]);
-        }
-    }
-    let zero = Uncertainty::new(Vec3::zeros(), Vec3::zeros(), 0.0).unwrap();
-    assert_eq!(zero.lowest_point_covariance(&j).unwrap(), Matrix3::zeros());
-    let length_only = Uncertainty { sigma_length: 0.01, ..zero }.lowest_point_covariance(&j).unwrap();
-    assert!((length_only - 1e-4 * j.d_length * j.d_length.transpose()).amax() <= 1e-18);
-    let bz_only = Uncertainty { sigma_b: Vec3::new(0.0, 0.0, 0.02), ..zero }.lowest_point_covariance(&j).unwrap();
-    let c = j.d_b.column(2);
-    assert!((bz_only - 4e-4 * c * c.transpose()).amax() <= 1e-18);
-}
-
-proptest! {
-    /// A negative or non-finite σ anywhere is a typed error naming it, from
-    /// `Uncertainty::new` and from `lowest_point_covariance` alike.
-    #[test]
-    fn bad_sigma_is_a_typed_error_naming_it(
-        which in 0usize..7,
-        bad in prop_oneof![Just(f64::NAN), Just(f64::INFINITY), Just(f64::NEG_INFINITY), -1.0..-1e-300f64],
-    ) {
-        const NAMES: [&str; 7] = ["sigma_a.x", "sigma_a.y", "sigma_a.z", "sigma_b.x", "sigma_b.y", "sigma_b.z", "sigma_length"];
-        let mut s = [1e-3; 7];
-        s[which] = bad;
-        let u = Uncertainty { sigma_a: Vec3::new(s[0], s[1], s[2]), sigma_b: Vec3::new(s[3], s[4], s[5]), sigma_length: s[6] };
-        let field = NAMES[which];
-        let want = if bad.is_finite() { CatenaryError::NegativeSigma { field, sigma: bad } } else { CatenaryError::NonFinite { field } };
-        prop_assert_eq!(Uncertainty::new(u.sigma_a, u.sigma_b, u.sigma_length), Err(want.clone()));
-        let (_, j) = Catenary { length: 2.0, mass: 0.1 }.lowest_point_jacobian(&Vec3::zeros(), &Vec3::new(1.0, 0.5, 0.2)).unwrap();
-        prop_assert_eq!(u.lowest_point_covariance(&j), Err(want));
-    }
 }
