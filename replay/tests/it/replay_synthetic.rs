@@ -4,7 +4,7 @@
 
 use std::ops::ControlFlow;
 
-use catenary::{EstimatorKind, Gains};
+use catenary::{CatenarySetpoint, EstimatorKind, Gains, Reference, Vec3};
 use replay::{AssociationConfig, LogSource, ReferenceSource, ReplayConfig, RunSummary, Skip, StepParams, run};
 use testkit::collect::Collect;
 use testkit::log::{SyntheticFlight, write_log};
@@ -70,17 +70,58 @@ fn with_mocap_noise_the_estimate_stays_within_the_noise_of_the_truth() {
     assert!(rms_z < 4.0 * sigma && rms_z > 0.3 * sigma, "rms z {rms_z} m");
 }
 
+/// Exp. 1.1 as the paper writes it ("Simulation: Varying span and yaw"):
+/// x_C^d = [0, 0, 0.4], ψ(t) = t/10, s(t) = 0.35 + 0.15 cos t, with its
+/// derivatives by hand; written here, not taken from `datasets`.
+struct PaperFlower;
+
+impl Reference for PaperFlower {
+    fn setpoint(&self, t: f64) -> CatenarySetpoint {
+        CatenarySetpoint {
+            lowest_point: Vec3::new(0.0, 0.0, 0.4),
+            velocity: Vec3::zeros(),
+            acceleration: Vec3::zeros(),
+            yaw: t / 10.0,
+            yaw_rate: 0.1,
+            yaw_accel: 0.0,
+            half_span: 0.35 + 0.15 * t.cos(),
+            half_span_rate: -0.15 * t.sin(),
+            half_span_accel: -0.15 * t.cos(),
+        }
+    }
+    fn duration(&self) -> Option<f64> {
+        None
+    }
+    fn name(&self) -> &str {
+        "flower"
+    }
+}
+
+/// A log whose setpoints are the paper's flower, replayed against the
+/// built-in `flower`: each frame's desired setpoint is the paper's at the
+/// frame's time (with its rates), and the errors are those against the
+/// logged setpoints.
 #[test]
-fn a_builtin_reference_gives_the_same_errors_as_the_logged_setpoint() {
+fn the_builtin_flower_is_the_papers_and_gives_the_errors_of_the_logged_setpoints() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("flower.mcap");
-    let flight = SyntheticFlight::flower(5.0);
+    let mut flight = SyntheticFlight::flower(5.0);
+    flight.reference = Box::new(PaperFlower);
     write_log(&path, &flight).unwrap();
     let (logged, _) = replay_log(&path, &flight, ReferenceSource::Logged);
     let (builtin, _) = replay_log(&path, &flight, ReferenceSource::Trajectory(datasets::builtin("flower").unwrap()));
     assert_eq!(logged.frames.len(), builtin.frames.len());
-    for (a, b) in logged.frames.iter().zip(&builtin.frames) {
-        assert_eq!(a.errors, b.errors);
+    assert!(builtin.frames.len() > 500);
+    let close = |x: f64, y: f64| (x - y).abs() <= 1e-12;
+    for (l, b) in logged.frames.iter().zip(&builtin.frames) {
+        let (d, p) = (&b.desired, PaperFlower.setpoint(b.t));
+        let same = (d.lowest_point - p.lowest_point).amax() <= 1e-12 && d.velocity == p.velocity && d.acceleration == p.acceleration;
+        let angles = [(d.yaw, p.yaw), (d.yaw_rate, p.yaw_rate), (d.yaw_accel, p.yaw_accel)];
+        let spans = [(d.half_span, p.half_span), (d.half_span_rate, p.half_span_rate), (d.half_span_accel, p.half_span_accel)];
+        assert!(same && angles.into_iter().chain(spans).all(|(x, y)| close(x, y)), "at {} s: built-in {d:?} vs the paper's {p:?}", b.t);
+        let (el, eb) = (&l.errors, &b.errors);
+        let errors = [(el.x, eb.x), (el.y, eb.y), (el.z, eb.z), (el.psi, eb.psi), (el.s, eb.s)];
+        assert!(errors.into_iter().all(|(x, y)| close(x, y)), "at {} s: errors {el:?} (logged) vs {eb:?} (built-in)", b.t);
     }
 }
 
