@@ -268,6 +268,33 @@ impl Sink for Lowest {
     }
 }
 
+/// Where a sliding hook carrying `kg` hangs on [`CABLE`] between `a` and `b`
+/// at one height, solved here from the loaded catenary's equations rather
+/// than by `between_loaded`. By symmetry the hook is midway, and each half
+/// is an arc of length ℓ/2 with the one horizontal tension w a; at the hook
+/// each pulls up by w λ/2 (together they hold the load's weight w λ,
+/// λ = ℓ kg/m), so from A to the hook the signed arc length from the arc's
+/// vertex runs from −(ℓ + λ)/2 to −λ/2. That run spans
+/// `a (asinh((ℓ + λ)/2a) − asinh(λ/2a))` horizontally, which must be the
+/// half-span s (it grows with a: bisection in ln a fixes a), and drops
+/// `sqrt(a² + (ℓ + λ)²/4) − sqrt(a² + λ²/4)`.
+fn symmetric_hook(a: &Vec3, b: &Vec3, kg: f64) -> Vec3 {
+    assert!((a.z - b.z).abs() <= 1e-15, "ends at one height: {a:?} {b:?}");
+    let s = 0.5 * (b - a).xy().norm();
+    let lambda = CABLE.length * kg / CABLE.mass;
+    let (end, hook) = (0.5 * (CABLE.length + lambda), 0.5 * lambda);
+    let span = |ca: f64| ca * ((end / ca).asinh() - (hook / ca).asinh());
+    let (mut lo, mut hi) = (1e-9f64, 1e9f64);
+    assert!(span(lo) < s && span(hi) > s);
+    for _ in 0..200 {
+        let mid = (lo * hi).sqrt();
+        if span(mid) < s { lo = mid } else { hi = mid }
+    }
+    let ca = (lo * hi).sqrt();
+    let mid = 0.5 * (a + b);
+    Vec3::new(mid.x, mid.y, a.z - (ca.hypot(end) - ca.hypot(hook)))
+}
+
 #[test]
 fn a_taut_loaded_cable_is_flagged_and_the_rest_hang_the_load() {
     let load = catenary::Load { mass: 0.02, hook: catenary::Hook::Sliding };
@@ -280,10 +307,10 @@ fn a_taut_loaded_cable_is_flagged_and_the_rest_hang_the_load() {
     // hook the lowest point is the hook, below the unloaded one (the desired).
     let desired = datasets::builtin("hover").unwrap().setpoint(0.0).lowest_point;
     let (a, b) = map_setpoint(&CABLE, &datasets::builtin("hover").unwrap().setpoint(0.0)).unwrap();
-    let exact = CABLE.between_loaded(&a.position, &b.position, &load).unwrap();
+    let exact = symmetric_hook(&a.position, &b.position, load.mass);
     for (low, hook) in &sink.0 {
         assert_eq!(Some(*low), *hook);
-        assert!((low - exact.hook).norm() < 1e-12 && low.z < desired.z - 0.02, "{low:?} vs {desired:?}");
+        assert!((low - exact).norm() < 1e-12 && low.z < desired.z - 0.02, "{low:?} vs {exact:?}, desired {desired:?}");
     }
 }
 
@@ -315,9 +342,9 @@ fn the_drawn_loaded_cable_passes_through_the_hook() {
     run(&mut source, &cfg, &mut [&mut sink], &mut |_, _| ControlFlow::Continue(())).unwrap();
     assert_eq!(sink.0.len(), 300);
     let (a, b) = map_setpoint(&CABLE, &datasets::builtin("hover").unwrap().setpoint(0.0)).unwrap();
-    let exact = CABLE.between_loaded(&a.position, &b.position, &load).unwrap();
+    let exact = symmetric_hook(&a.position, &b.position, load.mass);
     for (low, _, marker) in &sink.0 {
-        assert!((low - exact.hook).norm() < 1e-12);
+        assert!((low - exact).norm() < 1e-12, "{low:?} vs {exact:?}");
         assert_eq!((marker.kind, marker.action, marker.header.frame_id.as_str()), (4, 0, "world"));
     }
 }
