@@ -6,30 +6,16 @@
 use std::ops::ControlFlow;
 use std::path::Path;
 
-use catenary::{EstimatorKind, Vec3};
+use catenary::Vec3;
 use datasets::closed_loop::{flight_config, fly};
 use datasets::{FlightPlan, FlightProbe, LogOptions, Scenario, SimConfig};
-use replay::{AssociationConfig, LoadSetting, ReferenceSource, ReplayConfig, StepParams, UncertaintyParams, run};
+use replay::{Flight, Overrides, ReplayConfig};
 use testkit::collect::Collect;
 
-/// The replay configuration `catbench replay` gives a simulated log.
-fn replay_config(meta: &record::Params) -> ReplayConfig {
-    ReplayConfig {
-        step: StepParams {
-            cable: meta.cable().unwrap(),
-            gains: meta.gains.unwrap(),
-            estimator: EstimatorKind::General,
-            uncertainty: UncertaintyParams::new(None, 0.005).unwrap(),
-        },
-        association: AssociationConfig::default(),
-        reference: ReferenceSource::Logged,
-        t0_ns: meta.extra.get("epoch_ns").map(|v| v.parse().unwrap()),
-        velocity_cutoff_hz: 15.0,
-        load: LoadSetting::None,
-    }
-}
-
-/// Simulate `config` into `path` and replay the log into a collector and a probe.
+/// Simulate `config` into `path` and replay the log into a collector and a
+/// probe as `catbench replay` and `catbench simulate` do: `replay::Flight`
+/// with no overrides, whose configuration is the CLI's defaults under the
+/// log's metadata.
 fn record_and_replay(
     scenario: Scenario,
     config: SimConfig,
@@ -37,12 +23,10 @@ fn record_and_replay(
     path: &Path,
 ) -> (record::Params, ReplayConfig, Collect, FlightProbe, replay::RunSummary) {
     datasets::simulate_to_log(scenario, config, path, LogOptions::new(seconds), |_| {}).unwrap();
-    let mut source = replay::LogSource::open(path, record::TopicMap::default()).unwrap();
-    let meta = source.params().unwrap();
-    let cfg = replay_config(&meta);
+    let mut flight = Flight::open(&record::FlightInput::Log(path.to_path_buf()), Overrides::default()).unwrap();
     let (mut frames, mut probe) = (Collect::default(), FlightProbe::new(true));
-    let summary = run(&mut source, &cfg, &mut (&mut frames, &mut probe), &mut |_, _| ControlFlow::Continue(())).unwrap();
-    (meta, cfg, frames, probe, summary)
+    let summary = flight.run(&mut (&mut frames, &mut probe), &mut |_, _| ControlFlow::Continue(())).unwrap();
+    (flight.meta, flight.config, frames, probe, summary)
 }
 
 #[test]
