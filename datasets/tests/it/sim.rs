@@ -255,26 +255,60 @@ fn transport_needs_the_load_in_the_model() {
     assert!(without > 0.1 && with < 0.2 * without, "with {with} without {without}");
 }
 
+/// The catenary of parameter `a` through `p` and `q` (q further along the
+/// horizontal direction from p): the signed arc lengths σ from its vertex
+/// at p and at q. With x = (u − u0)/a, `z_q − z_p = a (cosh x_q − cosh x_p)
+/// = 2a sinh(m) sinh(Δu/2a)`, m the mean of x_p and x_q, and σ = a sinh x.
+fn arc_through(a: f64, p: &Vec3, q: &Vec3) -> (f64, f64) {
+    let half = 0.5 * (q - p).xy().norm() / a;
+    let m = ((q.z - p.z) / (2.0 * a * half.sinh())).asinh();
+    (a * (m - half).sinh(), a * (m + half).sinh())
+}
+
+/// Once the umbrella hangs on its sliding hook, the simulator's cable is
+/// the loaded catenary, checked against the cable's statics and nothing of
+/// the solver: the horizontal tension H = w a is read off the force on A,
+/// and the arcs of parameter a through A and the hook and through the hook
+/// and B (`arc_through`) must be the cable — ℓ long together, meeting the
+/// hook at one angle (a sliding hook), their pulls there (w a (−e_u − z′₁
+/// e3) and w a (e_u + z′₂ e3), z′ = σ/a) holding the load's weight w λ, and
+/// pulling A and B along their ends' tangents; A and B carry cable and
+/// load, and the hook, horizontally on the segment AB, is the lowest point,
+/// well below the unloaded cable's. (The worst misses are ~1e-14.)
 #[test]
 fn umbrella_truth_is_the_exact_loaded_cable() {
     let scenario = Scenario::builtin("umbrella").unwrap();
     assert!((scenario.duration_s - 49.7).abs() < 0.05, "{}", scenario.duration_s);
     let (cable, config) = (scenario.cable, SimConfig::for_scenario(&scenario));
+    let m = datasets::scenario::UMBRELLA_LOAD_KG;
+    let (w, lambda) = (cable.weight_per_length(), cable.length * m / cable.mass);
     let mut checked = 0;
     run(scenario, config, 37.0, |_, tick| {
         let (a, b) = (tick.frame.true_position[0], tick.frame.true_position[1]);
         let f = &tick.truth;
-        if tick.payload_hooked {
-            let load = catenary::Load { mass: datasets::scenario::UMBRELLA_LOAD_KG, hook: catenary::Hook::Sliding };
-            let exact = cable.between_loaded(&a, &b, &load).unwrap();
-            assert_eq!(f.hook, Some(exact.hook));
-            assert_eq!(f.lowest_point, exact.lowest_point);
-            let unloaded = cable.between(&a, &b).unwrap();
-            assert!(exact.lowest_point.z < unloaded.lowest_point.z - 0.02, "{:?}", exact.lowest_point);
-            checked += 1;
-        } else {
+        if !tick.payload_hooked {
             assert!(f.hook.is_none() && f.loaded.is_none());
+            return;
         }
+        let t = tick.frame.t;
+        assert!(!f.taut && !f.degenerate, "{t}: {f:?}");
+        let net = f.on_a + f.on_b + (cable.mass + m) * G * Vec3::z();
+        assert!(net.norm() < 1e-12, "{t}: the end forces miss the weight of cable and load by {net:?}");
+        let hook = f.hook.expect("hooked");
+        let e_u = Vec3::new(b.x - a.x, b.y - a.y, 0.0).normalize();
+        let off_line = (hook - a).xy().perp(&e_u.xy()).abs();
+        assert!(off_line < 1e-12 && (hook - a).xy().dot(&e_u.xy()) > 0.0 && (b - hook).xy().dot(&e_u.xy()) > 0.0, "{t}: hook {hook:?}");
+        let ca = f.on_a.xy().norm() / w;
+        let ((sa, s1), (s2, sb)) = (arc_through(ca, &a, &hook), arc_through(ca, &hook, &b));
+        let (length, angles, held) = ((s1 - sa) + (sb - s2), s1 + s2, s2 - s1);
+        assert!((length - cable.length).abs() < 1e-12, "{t}: the arcs are {length} m long");
+        assert!(angles.abs() < 1e-12 && (held - lambda).abs() < 1e-12, "{t}: σ at the hook {s1} and {s2}, holding {held} of λ = {lambda}");
+        let (ends_a, ends_b) = (w * (ca * e_u + sa * Vec3::z()), -w * (ca * e_u + sb * Vec3::z()));
+        assert!((f.on_a - ends_a).norm() < 1e-12 && (f.on_b - ends_b).norm() < 1e-12, "{t}: {:?} {:?} vs {ends_a:?} {ends_b:?}", f.on_a, f.on_b);
+        assert_eq!(f.lowest_point, hook);
+        let unloaded = cable.between(&a, &b).unwrap();
+        assert!(hook.z < unloaded.lowest_point.z - 0.02, "{hook:?}");
+        checked += 1;
     });
     assert!(checked > 100, "{checked}");
 }
