@@ -4,7 +4,7 @@
 //!
 //! - [`wait_for_bodies`]: before the log is opened, until each body has
 //!   appeared in a sample (kept, bounded, for the log), or `--wait` is up:
-//!   then one line naming the body, the topics and the domain;
+//!   then one line naming the body, the topics and the graph;
 //! - [`LiveBodies`]: each sample decoded (a malformed one is the caller's
 //!   to count) and resolved into pose entries, in the order the log holds
 //!   the messages.
@@ -18,8 +18,9 @@ use crossbeam_channel::RecvTimeoutError;
 use record::bodies::BodyResolver;
 use record::{Entry, Message, TopicMap};
 
+use crate::error::LiveError;
 use crate::inlet::{Arrival, LiveStream, Outlet};
-use crate::recording::LiveError;
+use crate::transport::{Transport, TransportError};
 
 /// A body sample decoded as its topic's type.
 pub fn decode_body(stream: LiveStream, payload: &[u8]) -> Result<Message, record::RecordError> {
@@ -38,9 +39,28 @@ fn carries(message: &Message, name: &str) -> bool {
     }
 }
 
+/// Why the wait for the bodies ended without them.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Unseen {
+    /// `--wait` was up (or the stop flag set) before this body was in a sample.
+    Body { flag: &'static str, body: String },
+    /// The transport's readers stopped.
+    Stopped,
+}
+
+impl Unseen {
+    /// The error, naming `transport`'s graph and how long it waited.
+    pub fn into_error(self, transport: &dyn Transport, wait: Duration) -> LiveError {
+        match self {
+            Unseen::Body { flag, body } => LiveError::NoBody { flag, body, on: transport.name(), waited_s: wait.as_secs_f64() },
+            Unseen::Stopped => TransportError(format!("{}: the {} readers stopped", transport.name(), transport.kind())).into(),
+        }
+    }
+}
+
 /// Wait until A's and B's bodies have each appeared in a sample; the samples
 /// taken meanwhile (at most `keep`, the newest) are returned for the log.
-pub fn wait_for_bodies(outlet: &Outlet, map: &TopicMap, wait: Duration, stop: &AtomicBool, domain: u16, keep: usize) -> Result<VecDeque<Arrival>, LiveError> {
+pub fn wait_for_bodies(outlet: &Outlet, map: &TopicMap, wait: Duration, stop: &AtomicBool, keep: usize) -> Result<VecDeque<Arrival>, Unseen> {
     let bodies = [("--body-a", map.body_a.clone().unwrap_or_default()), ("--body-b", map.body_b.clone().unwrap_or_default())];
     let mut seen = [false, false];
     let mut taken = VecDeque::new();
@@ -49,12 +69,12 @@ pub fn wait_for_bodies(outlet: &Outlet, map: &TopicMap, wait: Duration, stop: &A
         let left = deadline.saturating_duration_since(Instant::now());
         if stop.load(Ordering::Relaxed) || left.is_zero() {
             let (flag, body) = &bodies[usize::from(seen[0])];
-            return Err(LiveError::NoBody { flag, body: body.clone(), domain, waited_s: wait.as_secs_f64() });
+            return Err(Unseen::Body { flag, body: body.clone() });
         }
         let a = match outlet.recv_timeout(left.min(Duration::from_millis(50))) {
             Ok(a) => a,
             Err(RecvTimeoutError::Timeout) => continue,
-            Err(RecvTimeoutError::Disconnected) => return Err(LiveError::Dds { domain, what: "the DDS readers stopped".into() }),
+            Err(RecvTimeoutError::Disconnected) => return Err(Unseen::Stopped),
         };
         if let Ok(m) = decode_body(a.stream, &a.payload) {
             for (i, (_, body)) in bodies.iter().enumerate() {
@@ -126,19 +146,29 @@ mod tests {
         inlet.push(tf_arrival(&["cf1"]));
         inlet.push(tf_arrival(&["cf2", "cf3"]));
         inlet.push(tf_arrival(&["cf1", "cf2"]));
-        let kept = wait_for_bodies(&outlet, &map(), Duration::from_secs(60), &AtomicBool::new(false), 7, 2).unwrap();
+        let kept = wait_for_bodies(&outlet, &map(), Duration::from_secs(60), &AtomicBool::new(false), 2).unwrap();
         assert_eq!(kept.len(), 2, "the newest samples up to the bound");
         assert_eq!(outlet.len(), 1, "the wait took no sample after both bodies were seen");
     }
 
     #[test]
-    fn a_body_never_seen_is_named_with_the_topics_and_the_domain() {
+    fn a_body_never_seen_is_named_with_the_topics_and_the_graph() {
         let (inlet, outlet) = inlet::queue(8);
         inlet.push(tf_arrival(&["cf1"]));
         let stop = AtomicBool::new(false);
-        let e = wait_for_bodies(&outlet, &map(), Duration::ZERO, &stop, 7, 8).unwrap_err().to_string();
-        assert!(e.starts_with("--body-a cf1: ") && e.contains("/tf") && e.contains("/poses") && e.contains("domain 7"), "{e}");
+        let unseen = wait_for_bodies(&outlet, &map(), Duration::ZERO, &stop, 8).unwrap_err();
+        assert_eq!(unseen, Unseen::Body { flag: "--body-a", body: "cf1".into() });
+        let e = LiveError::NoBody { flag: "--body-a", body: "cf1".into(), on: "ROS 2 domain 7".into(), waited_s: 0.5 }.to_string();
+        assert!(e.starts_with("--body-a cf1: ") && e.contains("/tf") && e.contains("/poses") && e.contains("domain 7 after 0.5 s"), "{e}");
         assert!(!e.contains('\n'), "one line: {e}");
+    }
+
+    #[test]
+    fn the_wait_ends_when_the_readers_stop() {
+        let (inlet, outlet) = inlet::queue(8);
+        inlet.push(tf_arrival(&["cf1"]));
+        drop(inlet);
+        assert_eq!(wait_for_bodies(&outlet, &map(), Duration::from_secs(60), &AtomicBool::new(false), 8).unwrap_err(), Unseen::Stopped);
     }
 
     #[test]

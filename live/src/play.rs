@@ -13,14 +13,12 @@ use std::time::{Duration, Instant};
 use record::msg::PoseStamped;
 use record::{Entry, FlightInput, FlightReader, Message, Stream, TopicMap};
 
-use crate::dds::{Participant, RawWriter};
-use crate::discovery::Discovery;
-use crate::recording::LiveError;
+use crate::error::LiveError;
+use crate::transport::{Transport, Writer};
 
-/// What to publish and how fast.
+/// What to publish and how fast (where is the transport's: its own options).
 #[derive(Debug, Clone)]
 pub struct PlayOptions {
-    pub discovery: Discovery,
     /// The ROS 2 topics A's and B's poses go out on.
     pub topic_a: String,
     pub topic_b: String,
@@ -47,13 +45,21 @@ pub struct PlayReport {
     pub interrupted: bool,
 }
 
-/// Publish `input`'s poses (topics mapped by `map`); see the module doc.
-pub fn play(input: &FlightInput, map: TopicMap, options: &PlayOptions, stop: &AtomicBool, progress: &mut dyn FnMut(u64)) -> Result<PlayReport, LiveError> {
-    let participant = Participant::join(&options.discovery)?;
-    let mut topics = vec![&options.topic_a, &options.topic_b];
-    topics.extend(options.setpoint_topics.iter().flatten());
-    let writers = topics.iter().map(|t| participant.pose_writer(t)).collect::<Result<Vec<_>, _>>()?;
-    wait_for_subscribers(&participant, &topics, options.wait, stop);
+/// Publish `input`'s poses (topics mapped by `map`) over `transport`; see the module doc.
+pub fn play(
+    transport: &dyn Transport,
+    input: &FlightInput,
+    map: TopicMap,
+    options: &PlayOptions,
+    stop: &AtomicBool,
+    progress: &mut dyn FnMut(u64),
+) -> Result<PlayReport, LiveError> {
+    let mut topics = vec![options.topic_a.as_str(), options.topic_b.as_str()];
+    topics.extend(options.setpoint_topics.iter().flatten().map(String::as_str));
+    let writers = topics.iter().map(|t| transport.pose_writer(t)).collect::<Result<Vec<_>, _>>()?;
+    if !transport.wait_for_subscribers(&topics, options.wait, stop) {
+        tracing::warn!("no subscriber on every topic after {:.0} s: publishing anyway", options.wait.as_secs_f64());
+    }
     let mut report = PlayReport::default();
     let mut shift_ns = 0i64;
     loop {
@@ -66,21 +72,9 @@ pub fn play(input: &FlightInput, map: TopicMap, options: &PlayOptions, stop: &At
     }
     report.interrupted = stop.load(Ordering::Relaxed);
     for w in &writers {
-        w.wait_for_acknowledgments(Duration::from_secs(2));
+        w.flush(Duration::from_secs(2));
     }
     Ok(report)
-}
-
-/// Until every topic has a subscriber, `wait` is up or `stop` is set.
-fn wait_for_subscribers(participant: &Participant, topics: &[&String], wait: Duration, stop: &AtomicBool) {
-    let deadline = Instant::now() + wait;
-    let all = || topics.iter().all(|t| participant.has_subscriber(t));
-    while !all() && Instant::now() < deadline && !stop.load(Ordering::Relaxed) {
-        std::thread::sleep(Duration::from_millis(10)); // poll interval of the discovery database
-    }
-    if !all() {
-        tracing::warn!("no subscriber on every topic after {:.0} s: publishing anyway", wait.as_secs_f64());
-    }
 }
 
 /// One pass over the log; the span of its header stamps (ns) for the next pass's shift.
@@ -89,7 +83,7 @@ fn one_pass(
     input: &FlightInput,
     map: &TopicMap,
     options: &PlayOptions,
-    writers: &[RawWriter],
+    writers: &[Box<dyn Writer>],
     shift_ns: i64,
     stop: &AtomicBool,
     report: &mut PlayReport,

@@ -74,21 +74,14 @@ pub fn run(args: PlayArgs, global: &Global) -> Result<()> {
     if !args.log.exists() {
         bail!("{}: no such file or folder", args.log.display());
     }
-    let options = PlayOptions {
-        discovery: Discovery::from_env(args.domain)?,
-        topic_a,
-        topic_b,
-        setpoint_topics,
-        rate: args.rate,
-        looping: args.looping,
-        wait: Duration::from_secs_f64(args.wait),
-    };
+    let discovery = Discovery::from_env(args.domain)?;
+    let options = PlayOptions { topic_a, topic_b, setpoint_topics, rate: args.rate, looping: args.looping, wait: Duration::from_secs_f64(args.wait) };
     let map = args.poses.apply(TopicMap::default());
     let stop = crate::interrupt::watch();
     let bar = crate::progress::spinner(global, "publishing");
     let mut progress = |n: u64| bar.set_position(n);
     let input = record::FlightInput::Log(args.log.clone());
-    let report = live::play::play(&input, map, &options, &stop, &mut progress);
+    let report = live::Dds::join(&discovery).map_err(live::LiveError::from).and_then(|dds| live::play::play(&dds, &input, map, &options, &stop, &mut progress));
     bar.finish_and_clear();
     let report = report?;
     if report.published == [0, 0] {

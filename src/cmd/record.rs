@@ -116,7 +116,6 @@ fn live_options(args: &RecordArgs) -> Result<(LiveOptions, Discovery)> {
     let (pose_a, pose_b, bodies) = pose_sources(&args.source.poses)?;
     let discovery = Discovery::from_env(args.domain)?;
     let options = LiveOptions {
-        discovery: discovery.clone(),
         pose_a,
         pose_b,
         bodies,
@@ -185,7 +184,9 @@ pub fn run(args: RecordArgs, global: &Global) -> Result<()> {
         bar.set_position(done);
         std::ops::ControlFlow::Continue(())
     };
-    let report = live::record(&options, &args.output, &params, config, &mut rerun, stop, &mut progress);
+    let report = live::Dds::join(&discovery)
+        .map_err(live::LiveError::from)
+        .and_then(|dds| live::record(&dds, &options, &args.output, &params, config, &mut rerun, stop, &mut progress));
     drop(rerun);
     bar.finish_and_clear();
     let report = report?;

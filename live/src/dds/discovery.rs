@@ -9,7 +9,7 @@
 //!   host), `OFF` (no automatic discovery: only the static peers), or
 //!   `SYSTEM_DEFAULT` (as `SUBNET`).
 //! - `ROS_STATIC_PEERS`: `;`-separated addresses always contacted, whatever
-//!   the range (`crate::static_peers`).
+//!   the range (`crate::dds::static_peers`).
 
 use std::net::{IpAddr, Ipv4Addr, ToSocketAddrs, UdpSocket};
 
