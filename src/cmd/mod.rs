@@ -4,6 +4,7 @@
 
 pub mod closed_loop;
 pub mod completions;
+pub mod dds_args;
 pub mod demo;
 pub mod import;
 pub mod info;

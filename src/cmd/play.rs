@@ -7,21 +7,21 @@ use std::time::Duration;
 
 use anyhow::{Result, bail};
 use clap::Args;
-use live::Discovery;
 use live::play::PlayOptions;
 use record::TopicMap;
 
 use crate::cli::Global;
+use crate::cmd::dds_args::{self, DdsArgs};
 use crate::cmd::pose_args::{PoseArgs, setpoint_topics};
 
 #[derive(Args, Debug)]
+#[command(mut_args(dds_args::ros2_help("Publish over ROS 2's DDS (the only output for now; no ROS installation needed)")))]
 pub struct PlayArgs {
     /// The flight log (or bag) whose poses to publish.
     #[arg(value_name = "LOG")]
     pub log: PathBuf,
-    /// Publish over ROS 2's DDS (the only output for now; no ROS installation needed).
-    #[arg(long, required = true)]
-    pub ros2: bool,
+    #[command(flatten)]
+    pub dds: DdsArgs,
     /// Where A's and B's poses are in the log (a foreign bag's topics or bodies).
     #[command(flatten)]
     pub poses: PoseArgs,
@@ -44,9 +44,6 @@ pub struct PlayArgs {
     /// Start over at the end (stamps keep going forward), until Ctrl-C.
     #[arg(long = "loop")]
     pub looping: bool,
-    /// DDS domain [default: ROS_DOMAIN_ID, else 0].
-    #[arg(long, value_name = "N")]
-    pub domain: Option<u16>,
     /// Wait this long for a subscriber on each topic before publishing anyway, seconds.
     #[arg(long, value_name = "S", default_value_t = 10.0, value_parser = parse_rate)]
     pub wait: f64,
@@ -74,14 +71,14 @@ pub fn run(args: PlayArgs, global: &Global) -> Result<()> {
     if !args.log.exists() {
         bail!("{}: no such file or folder", args.log.display());
     }
-    let discovery = Discovery::from_env(args.domain)?;
+    let discovery = args.dds.discovery()?;
     let options = PlayOptions { topic_a, topic_b, setpoint_topics, rate: args.rate, looping: args.looping, wait: Duration::from_secs_f64(args.wait) };
     let map = args.poses.apply(TopicMap::default());
     let stop = crate::interrupt::watch();
     let bar = crate::progress::spinner(global, "publishing");
     let mut progress = |n: u64| bar.set_position(n);
     let input = record::FlightInput::Log(args.log.clone());
-    let report = live::Dds::join(&discovery).map_err(live::LiveError::from).and_then(|dds| live::play::play(&dds, &input, map, &options, &stop, &mut progress));
+    let report = dds_args::join(&discovery).and_then(|dds| live::play::play(&dds, &input, map, &options, &stop, &mut progress));
     bar.finish_and_clear();
     let report = report?;
     if report.published == [0, 0] {

@@ -14,16 +14,17 @@ use record::{Params, TopicMap};
 use replay::ReferenceSource;
 
 use crate::cli::Global;
+use crate::cmd::dds_args::{self, DdsArgs};
 use crate::cmd::pose_args::{PoseArgs, setpoint_topics};
 use crate::cmd::rerun_args::RerunArgs;
 use crate::cmd::source_args::SourceArgs;
 use crate::config::FileConfig;
 
 #[derive(Args, Debug)]
+#[command(mut_args(dds_args::ros2_help("Record from a ROS 2 graph over DDS (the only source for now; no ROS installation needed)")))]
 pub struct RecordArgs {
-    /// Record from a ROS 2 graph over DDS (the only source for now; no ROS installation needed).
-    #[arg(long, required = true)]
-    pub ros2: bool,
+    #[command(flatten)]
+    pub dds: DdsArgs,
     /// The flight log to write (.mcap).
     #[arg(short = 'o', long = "output", value_name = "FLIGHT.mcap")]
     pub output: PathBuf,
@@ -36,9 +37,6 @@ pub struct RecordArgs {
     /// The lab planner's setpoints of B (with --setpoint-a). Logged as /cf_b/setpoint.
     #[arg(long, value_name = "TOPIC")]
     pub setpoint_b: Option<String>,
-    /// DDS domain [default: ROS_DOMAIN_ID, else 0].
-    #[arg(long, value_name = "N")]
-    pub domain: Option<u16>,
     /// Stop after this many seconds of recording [default: until Ctrl-C or SIGTERM].
     #[arg(long, value_name = "S", value_parser = parse_seconds)]
     pub duration: Option<f64>,
@@ -114,7 +112,7 @@ fn replay_settings(config: &replay::ReplayConfig) -> Vec<(&'static str, String)>
 /// What the flags ask of the live side, checked.
 fn live_options(args: &RecordArgs) -> Result<(LiveOptions, Discovery)> {
     let (pose_a, pose_b, bodies) = pose_sources(&args.source.poses)?;
-    let discovery = Discovery::from_env(args.domain)?;
+    let discovery = args.dds.discovery()?;
     let options = LiveOptions {
         pose_a,
         pose_b,
@@ -184,9 +182,7 @@ pub fn run(args: RecordArgs, global: &Global) -> Result<()> {
         bar.set_position(done);
         std::ops::ControlFlow::Continue(())
     };
-    let report = live::Dds::join(&discovery)
-        .map_err(live::LiveError::from)
-        .and_then(|dds| live::record(&dds, &options, &args.output, &params, config, &mut rerun, stop, &mut progress));
+    let report = dds_args::join(&discovery).and_then(|dds| live::record(&dds, &options, &args.output, &params, config, &mut rerun, stop, &mut progress));
     drop(rerun);
     bar.finish_and_clear();
     let report = report?;
