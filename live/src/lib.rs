@@ -25,6 +25,7 @@
 //! - [`latency`]: arrival → publication, per frame;
 //! - [`recording`]: [`record`], the whole flight; [`report`], what it did;
 //! - [`planner`]: the lab planner's setpoints and the desired catenary between them;
+//! - [`unreferenced`]: a flight that follows nothing, estimated all the same;
 //! - [`play`]: a log's poses published at their recorded pace (`catbench play --ros2`).
 //!
 //! DDS (RustDDS) lives here (in [`dds`] alone) and in the binary only, so
@@ -45,6 +46,7 @@ pub mod report;
 pub mod sample;
 pub mod source;
 pub mod transport;
+pub mod unreferenced;
 
 pub use dds::{Dds, Discovery, DiscoveryError, Range};
 pub use error::LiveError;

@@ -5,7 +5,9 @@
 //! `/catenary/lowest_point_desired`, `/catenary/lowest_point_covariance`
 //! and the quadrotors' setpoints `/cf_a|b/setpoint` (unless the lab's
 //! planner gives them: the source logs those as they come), each stamped
-//! with the sample's mocap stamp, logged at the time it was computed.
+//! with the sample's mocap stamp, logged at the time it was computed. A
+//! flight that follows nothing ([`crate::unreferenced`]) has no desired
+//! lowest point and no quadrotor setpoints to log.
 //!
 //! The re-run controller's outputs are not logged on `/cf_a|b/control`:
 //! those topics hold what the flight's own controller commanded, and the
@@ -25,18 +27,26 @@ pub struct LogSink {
     curve: Vec<catenary::Vec3>,
     /// Whether to write the setpoints mapped from the desired catenary.
     quad_setpoints: bool,
+    /// Whether to write the desired lowest point (a flight that follows something).
+    desired: bool,
     /// Messages the recorder's queue dropped.
     pub dropped: u64,
 }
 
 impl LogSink {
     pub fn new(recorder: Arc<Recorder>) -> LogSink {
-        LogSink { recorder, curve: Vec::with_capacity(CURVE_POINTS + 2), quad_setpoints: true, dropped: 0 }
+        LogSink { recorder, curve: Vec::with_capacity(CURVE_POINTS + 2), quad_setpoints: true, desired: true, dropped: 0 }
     }
 
     /// Leave `/cf_a|b/setpoint` to the planner's setpoints (`--setpoint-a/--setpoint-b`).
     pub fn without_quad_setpoints(mut self) -> LogSink {
         self.quad_setpoints = false;
+        self
+    }
+
+    /// A flight that follows nothing: no desired lowest point, no quadrotor setpoints.
+    pub fn without_desired(mut self) -> LogSink {
+        (self.quad_setpoints, self.desired) = (false, false);
         self
     }
 
@@ -64,7 +74,9 @@ impl Sink for LogSink {
         self.log(topics::CATENARY_MARKER, &msg::Marker::cable(h(), &curve), t)?;
         self.curve = curve;
         self.log(topics::LOWEST_POINT, &msg::PointStamped::new(h(), f.estimate.lowest_point), t)?;
-        self.log(topics::LOWEST_POINT_DESIRED, &msg::PointStamped::new(h(), f.desired.lowest_point), t)?;
+        if self.desired {
+            self.log(topics::LOWEST_POINT_DESIRED, &msg::PointStamped::new(h(), f.desired.lowest_point), t)?;
+        }
         if let Some(cov) = &f.uncertainty.covariance {
             self.log(topics::LOWEST_POINT_COVARIANCE, &msg::PoseWithCovarianceStamped::point(h(), f.estimate.lowest_point, cov), t)?;
         }

@@ -25,6 +25,7 @@ use crate::publish::PublishSink;
 use crate::report::LiveReport;
 use crate::source::LiveSource;
 use crate::transport::{Subscription, Transport, TransportError};
+use crate::unreferenced::{Hold, Unreferenced};
 
 /// What a live recording listens to and how long (where it listens is the
 /// transport's: its own options).
@@ -55,17 +56,20 @@ enum Following {
     Trajectory(Box<dyn Reference>),
     /// The lab planner's setpoints (`--setpoint-a/--setpoint-b`).
     Planner,
-    /// Nothing.
+    /// Nothing: the estimate only ([`crate::unreferenced`]).
     Nothing,
 }
 
 impl Following {
-    /// What `config` and `options` ask to follow (taken out of `config`: the source follows it).
+    /// What `config` and `options` ask to follow; `config` is left with the reference the run steps against.
     fn take(config: &mut ReplayConfig, options: &LiveOptions) -> Following {
         match (std::mem::take(&mut config.reference), &options.setpoints) {
             (_, Some(_)) => Following::Planner,
             (ReferenceSource::Trajectory(r), None) => Following::Trajectory(r),
-            (ReferenceSource::Logged, None) => Following::Nothing,
+            (ReferenceSource::Logged, None) => {
+                config.reference = ReferenceSource::Trajectory(Box::new(Hold::new(config.step.cable.length)));
+                Following::Nothing
+            }
         }
     }
 
@@ -74,7 +78,7 @@ impl Following {
         match self {
             Following::Trajectory(r) => (source.with_reference(Some(r)), log),
             Following::Planner => (source.with_planner(PlannerSetpoints::new(config)), log.without_quad_setpoints()),
-            Following::Nothing => (source, log),
+            Following::Nothing => (source, log.without_desired()),
         }
     }
 }
@@ -82,8 +86,9 @@ impl Following {
 /// Record a live flight over `transport` into `output`; see the module
 /// doc. `config` is the replay's configuration; a trajectory reference is
 /// followed by the source (its setpoints are logged), so a later replay of
-/// the log gives the same frames. `stop` ends the recording (Ctrl-C);
-/// `progress` is told the poses taken so far.
+/// the log gives the same frames; with none, and no planner's setpoints,
+/// the flight follows nothing ([`crate::unreferenced`]). `stop` ends the
+/// recording (Ctrl-C); `progress` is told the poses taken so far.
 #[allow(clippy::too_many_arguments)] // the flight's where, what, into what and until when
 pub fn record<S: Sink + ?Sized>(
     transport: &dyn Transport,
@@ -103,14 +108,16 @@ pub fn record<S: Sink + ?Sized>(
     let log_err = |source| LiveError::Log { path: output.to_path_buf(), source };
     let recorder = Arc::new(Recorder::create(output, params, RecorderOptions::default()).map_err(log_err)?);
     let following = Following::take(&mut config, options);
+    let follows_nothing = matches!(following, Following::Nothing);
     let bodies = options.bodies.as_ref().and_then(LiveBodies::new);
     let source = LiveSource::new(outlet, recorder.clone(), stop).with_duration(options.duration).with_bodies(bodies, waiting).with_arrival_clock(clock);
     let (mut source, mut log) = following.apply(source, LogSink::new(recorder.clone()), &config);
-    let summary = replay::run(&mut source, &config, &mut (&mut log, &mut publish, sinks), progress);
+    let mut theirs = Unreferenced::new(sinks, !follows_nothing);
+    let summary = replay::run(&mut source, &config, &mut (&mut log, &mut publish, &mut theirs), progress);
     drop(subscription);
     let mut report = finish(transport, output, source, log, publish, recorder, summary)?;
     report.topics = topics;
-    (report.bodies, report.setpoints) = (options.bodies.is_some(), options.setpoints.clone());
+    (report.bodies, report.setpoints, report.follows_nothing) = (options.bodies.is_some(), options.setpoints.clone(), follows_nothing);
     Ok(report)
 }
 
@@ -148,6 +155,7 @@ fn finish(
         topics: Default::default(),
         bodies: false,
         setpoints: None,
+        follows_nothing: false,
         transport: transport.name(),
     })
 }

@@ -9,6 +9,9 @@ use crate::inlet::{self, LiveStream};
 use crate::latency::Latency;
 use crate::source::{Ended, SourceCounts};
 
+/// The summary's line for a flight that followed nothing.
+pub const NOTHING_FOLLOWED: &str = "  no reference followed (no trajectory, no planner's setpoints): the estimate only, no errors to compute";
+
 /// What a live recording did.
 #[derive(Debug, Clone)]
 pub struct LiveReport {
@@ -31,6 +34,8 @@ pub struct LiveReport {
     pub bodies: bool,
     /// The planner's setpoint topics of A and B, if the flight followed them.
     pub setpoints: Option<[String; 2]>,
+    /// The flight followed nothing (no trajectory, no planner): no errors to compute.
+    pub follows_nothing: bool,
     /// Where the flight's graph was ([`crate::Transport::name`]: `ROS 2 domain 7`).
     pub transport: String,
 }
@@ -70,6 +75,9 @@ impl LiveReport {
         }
         if let Some(topics) = &self.setpoints {
             lines.extend(self.describe_setpoints(topics));
+        }
+        if self.follows_nothing {
+            lines.push(NOTHING_FOLLOWED.to_string());
         }
         lines.push(format!("  samples skipped (kept out of the estimate): {skipped}"));
         lines.push(format!("  estimator failures: {}", self.summary.counts.get(replay::SkipReason::ModelFailed)));

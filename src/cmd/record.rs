@@ -153,16 +153,20 @@ fn pose_sources(poses: &PoseArgs) -> Result<(String, String, Option<TopicMap>)> 
 }
 
 /// What the flight is meant to follow, for the metadata: a trajectory's
-/// name, or `planner` for the lab planner's setpoints.
+/// name, `planner` for the lab planner's setpoints, or `none` (said in one
+/// line: there are no errors to compute).
 fn reference_name(reference: &ReferenceSource, options: &LiveOptions) -> Result<String> {
     match (reference, &options.setpoints) {
         (ReferenceSource::Logged, Some(_)) => Ok("planner".into()),
         (ReferenceSource::Trajectory(_), Some(_)) => {
             bail!("--reference and --setpoint-a/--setpoint-b: give one of them (a trajectory, or the lab planner's setpoints)")
         }
-        (ReferenceSource::Logged, None) => bail!(
-            "--reference: a live flight has no logged setpoints: give --reference NAME|FILE.csv (a built-in scenario or a CSV reference) or the lab planner's --setpoint-a TOPIC --setpoint-b TOPIC"
-        ),
+        (ReferenceSource::Logged, None) => {
+            tracing::warn!(
+                "no --reference and no --setpoint-a/--setpoint-b: the flight follows nothing, so it is recorded and its cable estimated (and published with --publish), with no errors to compute"
+            );
+            Ok(live::unreferenced::NO_REFERENCE.into())
+        }
         (r, None) => Ok(r.name()),
     }
 }

@@ -6,7 +6,9 @@
 use serde_json::Value;
 
 use crate::cli_support::{catbench, text};
-use crate::live_dds::{Proc, catbench_live, decode, fly_following, lab, loopback_only, pose_list, poses, published, simulated, stamp_ns};
+use crate::live_dds::{
+    Proc, catbench_live, check_received, decode, fly_following, lab, loopback_only, points, pose_list, poses, published, simulated, stamp_ns,
+};
 use crate::python_support::python;
 
 const FOLLOW: [&str; 4] = ["--setpoint-a", "/cf1/setpoint", "--setpoint-b", "/cf2/setpoint"];
@@ -150,6 +152,46 @@ fn play_publishes_a_logs_setpoints_as_a_planner_does() {
                 assert!((yaw_of(bits) - w_yaw).abs() < 1e-12, "{topic}: the logged yaw");
             }
         }
+    });
+}
+
+/// A flight that follows nothing (no --reference, no --setpoint-a/-b: a
+/// manual flight) is recorded, estimated and published all the same, and
+/// says, once on stderr and in the summary, that there are no errors to
+/// compute; its log holds no desired catenary, and a replay against any
+/// trajectory gives the live lowest points.
+#[test]
+fn a_flight_that_follows_nothing_is_recorded_estimated_and_published_with_no_errors_to_compute() {
+    let Some(py) = python() else { return };
+    loopback_only("no reference", || {
+        let dir = tempfile::tempdir().unwrap();
+        let (report, lab_out, log) = fly_following(&py, 59, dir.path(), 300, &[], &[]);
+        let said: Vec<&str> = report.lines().filter(|l| l.contains("no errors to compute")).collect();
+        assert_eq!(said.len(), 2, "one warning line and one summary line\n{report}");
+        assert!(said.iter().any(|l| l.contains("WARN") && l.contains("no --reference and no --setpoint-a/--setpoint-b")), "{report}");
+        assert!(said.contains(&live::report::NOTHING_FOLLOWED), "{report}");
+        let logged = decode(&py, &log);
+        let count = |topic: &str| logged.iter().filter(|m| m["topic"] == topic).count();
+        assert!(count("/cf_a/pose") >= 295 && count("/cf_b/pose") >= 295, "the poses are logged\n{report}");
+        for nothing in ["/catenary/setpoint", "/catenary/lowest_point_desired", "/cf_a/setpoint", "/cf_b/setpoint"] {
+            assert_eq!(count(nothing), 0, "{nothing}: nothing followed, nothing desired");
+        }
+        let live = points(&logged, "/catenary/lowest_point");
+        assert!(live.len() >= 290, "{} lowest points of 300 poses\n{report}", live.len());
+        assert_eq!(count("/catenary/state"), live.len(), "a state with every estimate");
+        check_received(&lab_out, &live, &report);
+        let info: Value = serde_json::from_slice(&catbench().arg("info").arg(&log).arg("--json").output().unwrap().stdout).unwrap();
+        assert_eq!(info["params"]["reference"], "none", "{}", info["params"]);
+        // The estimate needs no reference: a replay against any trajectory gives it, bit for bit.
+        let replayed = dir.path().join("replayed.mcap");
+        let out = catbench().arg("replay").arg(&log).args(["--reference", "hover", "--quiet", "--mcap"]).arg(&replayed).output().unwrap();
+        assert!(out.status.success(), "replay: {}", text(&out.stderr));
+        assert_eq!(points(&decode(&py, &replayed), "/catenary/lowest_point"), live, "the replay of the log gives the live lowest points");
+        // And a replay of its own reference says there is none, in one line.
+        let out = catbench().arg("replay").arg(&log).arg("--quiet").output().unwrap();
+        let stderr = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        assert!(stderr.lines().any(|l| l.starts_with("catbench:") && l.contains("no /catenary/setpoint in the log")), "{stderr}");
     });
 }
 
