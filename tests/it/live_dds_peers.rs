@@ -2,7 +2,7 @@
 //! plays a lab node that announces itself to nobody (no multicast, no
 //! peers) and takes participant index 20, above the localhost indices
 //! RustDDS announces to (0–11), so only catbench's relay can reach it
-//! (`live::static_peers`). Loopback-only, as every live test (`live_dds`).
+//! (`live::dds::static_peers`). Loopback-only, as every live test (`live_dds`).
 
 use crate::live_dds::{Proc, decode, lab_with, loopback_only, poses, record_command, run_flight};
 use crate::python_support::python;
