@@ -1,5 +1,6 @@
-//! Live flights over ROS 2's DDS, with no ROS installation: the network as
-//! a replay source, and the estimate published back.
+//! Live flights: the network as a replay source, and the estimate
+//! published back, over any [`Transport`]; ROS 2's DDS ([`dds`], with no
+//! ROS installation) is the one the binary flies with.
 //!
 //! A live flight is a replay whose source is the network (`shared/design.md`):
 //!
