@@ -51,7 +51,7 @@ pub use controller::{ControlOutput, DEFAULT_MAX_TILT, Gains, QuadState, attitude
 pub use error::{CatenaryError, Compact};
 pub use estimator::{Estimate, EstimatorKind, estimate, estimate_into, estimate_loaded, yaw_of};
 pub use jacobian::{LowestPointJacobian, Uncertainty};
-pub use loaded::{Hook, Load, LoadedShape};
+pub use loaded::{Hook, HookParseError, Load, LoadedShape};
 pub use mapping::{CatenarySetpoint, QuadSetpoint, check_setpoint, map_setpoint, map_setpoint_loaded};
 pub use reference::Reference;
 pub use shape::{Catenary, Shape};

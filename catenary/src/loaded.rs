@@ -98,6 +98,54 @@ pub enum Hook {
     Fixed { arc_length: f64 },
 }
 
+impl Hook {
+    /// `sliding` or `fixed`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Hook::Sliding => "sliding",
+            Hook::Fixed { .. } => "fixed",
+        }
+    }
+}
+
+/// How a [`Hook`] is written (flags, metadata): `sliding`, or `fixed:L1`
+/// with L1 the arc length from A in metres, as the shortest decimal that
+/// reads back bit for bit.
+impl std::fmt::Display for Hook {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Hook::Sliding => f.write_str("sliding"),
+            Hook::Fixed { arc_length } => write!(f, "fixed:{arc_length}"),
+        }
+    }
+}
+
+/// Why a text is not a [`Hook`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum HookParseError {
+    #[error("expected `sliding` or `fixed:L1` (L1 the arc length from A, metres)")]
+    Form,
+    #[error("{0:?} is not a number of metres")]
+    Number(String),
+}
+
+/// Reads what [`Display`](std::fmt::Display) writes. Whether a fixed hook
+/// lies on a given cable (L1 in (0, ℓ)) is the caller's check.
+impl std::str::FromStr for Hook {
+    type Err = HookParseError;
+
+    fn from_str(text: &str) -> Result<Hook, HookParseError> {
+        if text == "sliding" {
+            return Ok(Hook::Sliding);
+        }
+        let l1 = text.strip_prefix("fixed:").ok_or(HookParseError::Form)?;
+        match l1.trim().parse::<f64>() {
+            Ok(arc_length) if arc_length.is_finite() => Ok(Hook::Fixed { arc_length }),
+            _ => Err(HookParseError::Number(l1.to_string())),
+        }
+    }
+}
+
 /// A point load hanging on the cable.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Load {

@@ -22,6 +22,7 @@ use std::time::{Duration, Instant};
 use catenary::{Catenary, Estimate, Hook, Load, Vec3};
 use nalgebra::UnitQuaternion;
 use record::msg::{self, Header};
+use record::params::{LoggedLoad, ReplaySettings, Simulation};
 use record::topics::{FRAME_A, FRAME_B, WORLD_FRAME};
 use record::{Params, RecordStats, Recorder, RecorderOptions};
 
@@ -102,31 +103,33 @@ pub fn params_with_load(scenario: &Scenario, config: &SimConfig, duration_s: f64
     p.quad_mass = Some(scenario.quad_mass_kg);
     p.gains = Some(config.gains);
     p.scenario = Some(scenario.name.clone());
-    let mut extra = |k: &str, v: String| {
-        p.extra.insert(k.to_string(), v);
+    let simulation = Simulation {
+        cable_kind: scenario.cable_kind.name().into(),
+        seed: config.seed,
+        physics_hz: config.physics_hz,
+        mocap_hz: config.mocap_hz,
+        mocap_noise_m: config.mocap_noise_m,
+        mocap_latency_s: config.mocap_latency_s,
+        dropout_probability: config.dropout_probability,
+        duration_s,
     };
-    extra("source", "simulation".into());
-    extra("cable_kind", scenario.cable_kind.name().into());
-    extra("seed", config.seed.to_string());
-    extra("physics_hz", format!("{}", config.physics_hz));
-    extra("mocap_hz", format!("{}", config.mocap_hz));
-    extra("mocap_noise_m", format!("{}", config.mocap_noise_m));
-    extra("mocap_latency_s", format!("{}", config.mocap_latency_s));
-    extra("dropout_probability", format!("{}", config.dropout_probability));
-    extra("velocity_filter_hz", format!("{}", config.velocity_filter_hz));
-    extra("estimator", format!("{:?}", config.estimator).to_lowercase());
-    extra("epoch_ns", config.epoch_ns.to_string());
-    extra("duration_s", format!("{duration_s}"));
+    simulation.write(&mut p);
+    let settings = ReplaySettings {
+        estimator: Some(config.estimator),
+        velocity_filter_hz: Some(config.velocity_filter_hz),
+        epoch_ns: Some(config.epoch_ns),
+        ..ReplaySettings::default()
+    };
+    settings.write(&mut p);
     if let Some(pl) = scenario.payload {
-        extra("load_mass", format!("{}", pl.mass_kg));
-        extra("load_hook", "sliding".into());
-        extra("load_known_to_controller", pl.known_to_controller.to_string());
-        if let Some(t) = times.hooked_at {
-            extra("hook_time", format!("{t}"));
-        }
-        if let Some(t) = times.released_at {
-            extra("release_time", format!("{t}"));
-        }
+        let load = LoggedLoad {
+            mass_kg: Some(pl.mass_kg),
+            hook: Some(Hook::Sliding),
+            known_to_controller: Some(pl.known_to_controller),
+            hook_time_s: times.hooked_at,
+            release_time_s: times.released_at,
+        };
+        load.write(&mut p);
     }
     p
 }

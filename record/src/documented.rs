@@ -39,3 +39,16 @@ fn format_md_quotes_the_writer_and_reader_limits_of_the_code() {
     quoted(&format!("ORDER BY id LIMIT {}`, a batch also ending past {} of payload", db3::BATCH_ROWS, binary(db3::BATCH_BYTES as u64)));
     quoted(&format!("(bounded at {})", binary(db3::MAX_MESSAGE_BYTES)));
 }
+
+#[test]
+fn format_md_names_every_key_of_the_catbench_record() {
+    use crate::params::keys;
+    let start = FORMAT_MD.find("## Flight parameters: metadata record `catbench`").expect("the section");
+    let section = &FORMAT_MD[start..];
+    let section = &section[..section[3..].find("\n## ").map_or(section.len(), |e| e + 3)];
+    // The first cell of each row of the section's table: `key`, or `a`, `b`.
+    let named: Vec<&str> = section.lines().filter_map(|l| l.strip_prefix("| ")).filter_map(|l| l.split(" |").next()).flat_map(|c| c.split(", ")).collect();
+    let gain_keys = keys::GAIN_VECTORS.iter().flat_map(|n| keys::AXES.iter().map(move |a| format!("{n}_{a}")));
+    let missing: Vec<String> = keys::ALL.iter().map(|k| k.to_string()).chain(gain_keys).filter(|k| !named.contains(&format!("`{k}`").as_str())).collect();
+    assert!(missing.is_empty(), "docs/FORMAT.md's table of the `catbench` record should name {missing:?}");
+}

@@ -24,6 +24,7 @@ use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 
 use catenary::{Catenary, CatenaryError, Compact, EstimatorKind, G, Gains, Hook, Load, Vec3};
+use record::params::{LoggedLoad, MetadataError, ReplaySettings};
 use record::{FlightInput, Params, TopicMap};
 
 use crate::associate::AssociationConfig;
@@ -156,8 +157,8 @@ pub enum FlightError {
     Gains { log: PathBuf, reason: String },
     #[error("{flag}: {reason}")]
     Flag { flag: &'static str, reason: String },
-    #[error("metadata `{key}`: {value:?} is not a number")]
-    Metadata { key: &'static str, value: String },
+    #[error(transparent)]
+    Metadata(#[from] MetadataError),
     #[error("--hook needs a load: give --load KG|auto (the log has no load_mass)")]
     HookWithoutLoad,
     #[error("--hook fixed:{}: the hook must be on the cable, at an arc length in (0, {}) m from A", Compact(*arc_length), Compact(*length))]
@@ -259,41 +260,23 @@ impl Flight {
 /// Every layer resolved into the replay's configuration.
 pub fn resolve(meta: &Params, o: Overrides, log: &Path) -> Result<ReplayConfig, FlightError> {
     let (cable, gains) = cable_and_gains(meta, &o, log)?;
-    let extra = |key: &str| meta.extra.get(key).map(String::as_str);
-    let estimator = match (o.estimator, extra("estimator")) {
-        (Some(e), _) => e,
-        (None, Some("paper")) => EstimatorKind::Paper,
-        (None, _) => EstimatorKind::General,
-    };
-    let positive = |key: &str| extra(key).and_then(|v| v.parse::<f64>().ok()).filter(|v| v.is_finite() && *v > 0.0);
-    let velocity_cutoff_hz = o.velocity_cutoff_hz.or_else(|| positive("velocity_filter_hz")).unwrap_or(crate::velocity::DEFAULT_CUTOFF_HZ);
-    let t0_ns = o.t0_ns.or_else(|| extra("epoch_ns").and_then(|v| v.parse::<i64>().ok()));
-    let max_gap_ns = (o.max_gap_s.or_else(|| positive("max_gap_s")).unwrap_or(DEFAULT_MAX_GAP_S) * 1e9).round() as i64;
+    let logged = ReplaySettings::read(meta)?;
+    let estimator = o.estimator.or(logged.estimator).unwrap_or(EstimatorKind::General);
+    let velocity_cutoff_hz = o.velocity_cutoff_hz.or(logged.velocity_filter_hz).unwrap_or(crate::velocity::DEFAULT_CUTOFF_HZ);
+    let t0_ns = o.t0_ns.or(logged.epoch_ns);
+    let max_gap_ns = (o.max_gap_s.or(logged.max_gap_s).unwrap_or(DEFAULT_MAX_GAP_S) * 1e9).round() as i64;
     let association = AssociationConfig { max_gap_ns, horizon_ns: AssociationConfig::default().horizon_ns.max(20 * max_gap_ns) };
-    let load = load_setting(o.load, o.hook, meta, &cable, &gains)?;
-    let uncertainty = uncertainty(&o, meta, log)?;
+    let load = load_setting(o.load, o.hook, &LoggedLoad::read(meta)?, &cable, &gains)?;
+    let uncertainty = uncertainty(&o, &logged, log)?;
     let step = StepParams { cable, gains, estimator, uncertainty };
     Ok(ReplayConfig { step, association, reference: o.reference, t0_ns, velocity_cutoff_hz, load })
 }
 
 /// The noise the step propagates: overrides < metadata (`mocap_sigma_m`,
 /// `cable_length_sigma_m`, which a live log records) < defaults, checked.
-fn uncertainty(o: &Overrides, meta: &Params, log: &Path) -> Result<UncertaintyParams, FlightError> {
-    let from_log = |key: &'static str| -> Result<Option<f64>, FlightError> {
-        let Some(v) = meta.extra.get(key) else { return Ok(None) };
-        match v.trim().parse::<f64>() {
-            Ok(x) if x.is_finite() && x >= 0.0 => Ok(Some(x)),
-            _ => Err(FlightError::Metadata { key, value: v.clone() }),
-        }
-    };
-    let mocap = match o.mocap_sigma_m {
-        Some(v) => Some(v),
-        None => from_log("mocap_sigma_m")?,
-    };
-    let length = match o.cable_length_sigma_m {
-        Some(v) => v,
-        None => from_log("cable_length_sigma_m")?.unwrap_or(crate::uncertainty::DEFAULT_CABLE_LENGTH_SIGMA_M),
-    };
+fn uncertainty(o: &Overrides, logged: &ReplaySettings, log: &Path) -> Result<UncertaintyParams, FlightError> {
+    let mocap = o.mocap_sigma_m.or(logged.mocap_sigma_m);
+    let length = o.cable_length_sigma_m.or(logged.cable_length_sigma_m).unwrap_or(crate::uncertainty::DEFAULT_CABLE_LENGTH_SIGMA_M);
     UncertaintyParams::new(mocap, length).map_err(|source| FlightError::Params { log: log.to_path_buf(), what: "uncertainty", source })
 }
 
@@ -368,41 +351,16 @@ pub fn check_load(load: &Load, gains: &Gains, cable: &Catenary) -> Result<(), Fl
 /// hangs in the log's window when the log has one, else over the whole
 /// flight; the re-run controller models it if the log says its controller
 /// did (`load_known_to_controller`).
-/// The log's `load_hook`: `sliding` (also when absent) or `fixed:L1` (L1 metres along the cable from A).
-fn logged_hook(text: Option<&str>) -> Result<Hook, FlightError> {
-    let Some(text) = text.map(str::trim) else { return Ok(Hook::Sliding) };
-    if text == "sliding" {
-        return Ok(Hook::Sliding);
-    }
-    match text.strip_prefix("fixed:").map(|l| l.trim().parse::<f64>()) {
-        Some(Ok(arc_length)) if arc_length.is_finite() => Ok(Hook::Fixed { arc_length }),
-        _ => Err(FlightError::Metadata { key: "load_hook", value: text.to_string() }),
-    }
-}
-
-fn load_setting(choice: LoadChoice, hook: Option<Hook>, meta: &Params, cable: &Catenary, gains: &Gains) -> Result<LoadSetting, FlightError> {
-    let extra = |key: &str| meta.extra.get(key).map(String::as_str);
-    let number = |key: &'static str| -> Result<Option<f64>, FlightError> {
-        match extra(key) {
-            None => Ok(None),
-            Some(v) => match v.trim().parse::<f64>() {
-                Ok(x) if x.is_finite() => Ok(Some(x)),
-                _ => Err(FlightError::Metadata { key, value: v.to_string() }),
-            },
-        }
-    };
+fn load_setting(choice: LoadChoice, hook: Option<Hook>, logged: &LoggedLoad, cable: &Catenary, gains: &Gains) -> Result<LoadSetting, FlightError> {
     let given_hook = hook.is_some();
-    let hook = match hook {
-        Some(h) => h,
-        None => logged_hook(extra("load_hook"))?,
-    };
+    let hook = hook.or(logged.hook).unwrap_or(Hook::Sliding);
     let mass = match choice {
         LoadChoice::Auto => {
             check_load(&Load { mass: 0.0, hook }, gains, cable)?;
             return Ok(LoadSetting::Auto { hook });
         }
         LoadChoice::Mass(kg) => Some(kg),
-        LoadChoice::FromLog => number("load_mass")?,
+        LoadChoice::FromLog => logged.mass_kg,
     };
     let Some(mass) = mass else {
         if given_hook && hook != Hook::Sliding {
@@ -412,8 +370,8 @@ fn load_setting(choice: LoadChoice, hook: Option<Hook>, meta: &Params, cable: &C
     };
     let load = Load { mass, hook };
     check_load(&load, gains, cable)?;
-    let in_controller = extra("load_known_to_controller") == Some("true");
-    Ok(LoadSetting::Known { load, from_s: number("hook_time")?, until_s: number("release_time")?, in_controller })
+    let in_controller = logged.known_to_controller == Some(true);
+    Ok(LoadSetting::Known { load, from_s: logged.hook_time_s, until_s: logged.release_time_s, in_controller })
 }
 
 #[cfg(test)]
@@ -477,7 +435,7 @@ mod tests {
             let mut m = m.clone();
             m.extra.insert(key.into(), bad.into());
             let e = resolve(&m, Overrides::default(), Path::new("x")).unwrap_err();
-            assert!(matches!(e, FlightError::Metadata { key: k, .. } if k == key), "{key}: {e}");
+            assert!(matches!(&e, FlightError::Metadata(m) if m.key == key), "{key}: {e}");
         }
     }
 
@@ -504,6 +462,6 @@ mod tests {
         let fixed = Overrides { hook: Some(Hook::Fixed { arc_length: 0.5 }), ..Default::default() };
         assert!(matches!(resolve(&meta(), fixed, Path::new("x")), Err(FlightError::HookWithoutLoad)));
         m.extra.insert("load_mass".into(), "heavy".into());
-        assert!(matches!(resolve(&m, Overrides::default(), Path::new("x")), Err(FlightError::Metadata { key: "load_mass", .. })));
+        assert!(matches!(resolve(&m, Overrides::default(), Path::new("x")), Err(FlightError::Metadata(MetadataError { key: "load_mass", .. }))));
     }
 }

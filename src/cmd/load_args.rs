@@ -9,21 +9,14 @@ use replay::LoadChoice;
 /// `sliding` or `fixed:L1` (L1 in metres from A, in (0, ℓ)) for a cable of
 /// `length` metres.
 pub fn parse_hook(text: &str, length: f64) -> Result<Hook> {
-    if text == "sliding" {
-        return Ok(Hook::Sliding);
-    }
-    let Some(l1) = text.strip_prefix("fixed:") else {
-        bail!("--hook {text}: expected `sliding` or `fixed:L1` (L1 the arc length from A, metres)");
-    };
-    let arc_length: f64 = match l1.trim().parse() {
-        Ok(v) => v,
-        Err(_) => bail!("--hook {text}: {l1:?} is not a number of metres"),
-    };
-    if !(arc_length.is_finite() && arc_length > 0.0 && arc_length < length) {
+    let hook: Hook = text.parse().map_err(|e| anyhow::anyhow!("--hook {text}: {e}"))?;
+    if let Hook::Fixed { arc_length } = hook
+        && !(arc_length > 0.0 && arc_length < length)
+    {
         let range = if length.is_finite() { format!("in (0, {}) m", Compact(length)) } else { "> 0 m".into() };
         bail!("--hook {text}: the hook must be on the cable, at an arc length {range} from A");
     }
-    Ok(Hook::Fixed { arc_length })
+    Ok(hook)
 }
 
 /// A load mass from `flag`: finite and not negative, kilograms.

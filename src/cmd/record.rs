@@ -10,6 +10,7 @@ use std::time::Duration;
 use anyhow::{Result, bail};
 use clap::Args;
 use live::{Discovery, LiveOptions, LiveReport};
+use record::params::{LiveRecording, LoggedLoad, ReplaySettings};
 use record::{Params, TopicMap};
 use replay::ReferenceSource;
 
@@ -70,43 +71,39 @@ fn params(config: &replay::ReplayConfig, args: &RecordArgs, discovery: &Discover
     p.cable_mass = Some(step.cable.mass);
     p.quad_mass = Some(step.gains.quad_mass);
     p.gains = Some(step.gains);
-    let extra = [
-        ("source", "ros2".to_string()),
-        ("reference", reference.to_string()),
-        ("ros_domain_id", discovery.domain.to_string()),
-        ("pose_a_topic", args.source.poses.pose_a.clone().unwrap_or_default()),
-        ("pose_b_topic", args.source.poses.pose_b.clone().unwrap_or_default()),
-        ("body_a", args.source.poses.body_a.clone().unwrap_or_default()),
-        ("body_b", args.source.poses.body_b.clone().unwrap_or_default()),
-        ("setpoint_a_topic", args.setpoint_a.clone().unwrap_or_default()),
-        ("setpoint_b_topic", args.setpoint_b.clone().unwrap_or_default()),
-        ("estimator", format!("{:?}", step.estimator).to_lowercase()),
-        ("velocity_filter_hz", format!("{}", config.velocity_cutoff_hz)),
-    ];
-    p.extra.extend(extra.into_iter().map(|(k, v)| (k.to_string(), v)));
-    p.extra.extend(replay_settings(config).into_iter().map(|(k, v)| (k.to_string(), v)));
+    let given = |v: &Option<String>| v.clone().unwrap_or_default();
+    let live = LiveRecording {
+        reference: reference.to_string(),
+        ros_domain_id: discovery.domain.to_string(),
+        pose_a_topic: given(&args.source.poses.pose_a),
+        pose_b_topic: given(&args.source.poses.pose_b),
+        body_a: given(&args.source.poses.body_a),
+        body_b: given(&args.source.poses.body_b),
+        setpoint_a_topic: given(&args.setpoint_a),
+        setpoint_b_topic: given(&args.setpoint_b),
+    };
+    live.write(&mut p);
+    replay_settings(config).write(&mut p);
+    if let replay::LoadSetting::Known { load, .. } = config.load {
+        LoggedLoad { mass_kg: Some(load.mass), hook: Some(load.hook), ..LoggedLoad::default() }.write(&mut p);
+    }
     p
 }
 
 /// The settings a replay of the log reads back, so that it gives the live
-/// frames with no flag repeated: the association's gap, the uncertainty's
-/// σs and a known load (`replay::flight::resolve` reads these keys).
-fn replay_settings(config: &replay::ReplayConfig) -> Vec<(&'static str, String)> {
+/// frames with no flag repeated: the estimator and filter, the
+/// association's gap and the uncertainty's σs (`replay::flight::resolve`
+/// reads them, and the known load above).
+fn replay_settings(config: &replay::ReplayConfig) -> ReplaySettings {
     let u = &config.step.uncertainty;
-    let mut settings =
-        vec![("max_gap_s", format!("{}", config.association.max_gap_ns as f64 / 1e9)), ("cable_length_sigma_m", format!("{}", u.cable_length_sigma_m))];
-    if let Some(sigma) = u.mocap_sigma_m {
-        settings.push(("mocap_sigma_m", format!("{sigma}")));
+    ReplaySettings {
+        estimator: Some(config.step.estimator),
+        velocity_filter_hz: Some(config.velocity_cutoff_hz),
+        epoch_ns: None,
+        max_gap_s: Some(config.association.max_gap_ns as f64 / 1e9),
+        mocap_sigma_m: u.mocap_sigma_m,
+        cable_length_sigma_m: Some(u.cable_length_sigma_m),
     }
-    if let replay::LoadSetting::Known { load, .. } = config.load {
-        settings.push(("load_mass", format!("{}", load.mass)));
-        let hook = match load.hook {
-            catenary::Hook::Sliding => "sliding".to_string(),
-            catenary::Hook::Fixed { arc_length } => format!("fixed:{arc_length}"),
-        };
-        settings.push(("load_hook", hook));
-    }
-    settings
 }
 
 /// What the flags ask of the live side, checked.

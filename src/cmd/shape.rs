@@ -146,7 +146,7 @@ fn loaded_json(cable: &Catenary, load: &Load, shape: &LoadedShape, points: Optio
         "span": (shape.end_b - shape.end_a).xy().norm(),
         "arc_length": shape.arcs[0].arc_length + shape.arcs[1].arc_length,
         "load_mass": load.mass,
-        "hook_kind": match load.hook { catenary::Hook::Sliding => "sliding", catenary::Hook::Fixed { .. } => "fixed" },
+        "hook_kind": load.hook.kind(),
         "hook": arr(&shape.hook),
         "hook_arc_length": shape.hook_arc_length,
     });
@@ -158,14 +158,7 @@ fn loaded_json(cable: &Catenary, load: &Load, shape: &LoadedShape, points: Optio
 
 fn print_loaded_text(load: &Load, shape: &LoadedShape, points: Option<&[Vec3]>) {
     println!("a              {:.12} m", Compact(shape.a));
-    println!(
-        "load           {} kg on a {} hook",
-        Compact(load.mass),
-        match load.hook {
-            catenary::Hook::Sliding => "sliding",
-            catenary::Hook::Fixed { .. } => "fixed",
-        }
-    );
+    println!("load           {} kg on a {} hook", Compact(load.mass), load.hook.kind());
     println!("hook           {} m, {:.12} m along the cable from A", fmt3(&shape.hook), Compact(shape.hook_arc_length));
     println!("lowest point   {} m{}", fmt3(&shape.lowest_point), if shape.lowest_point == shape.hook { " (the hook)" } else { "" });
     println!("sag            {:.12} m below the higher end", Compact(shape.end_a.z.max(shape.end_b.z) - shape.lowest_point.z));

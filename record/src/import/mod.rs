@@ -60,7 +60,7 @@ pub fn import(input: &FlightInput, output: &Path, sources: &PoseSources, params:
         FlightInput::Log(p) => name(p),
         FlightInput::Pair(a, b) => format!("{} + {}", name(a), name(b)),
     };
-    params.extra.insert("imported_from".into(), from);
+    crate::params::Imported { from }.write(&mut params);
     let mut out = LogWriter::create(output, &WriterOptions::default())?;
     out.write_metadata(METADATA_NAME, params.to_metadata())?;
     let report = match (format, input) {

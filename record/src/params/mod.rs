@@ -2,6 +2,9 @@
 //! decimal strings. Numbers use Rust's shortest round-trip formatting, so a
 //! value read back is bit-identical. Unknown keys are kept in `extra`.
 //!
+//! The typed sections (replay settings, the logged load, provenance) are
+//! in `sections`; every key is a constant of [`keys`].
+//!
 //! Keys (units): `cable_length` (m), `cable_mass` (kg), `quad_mass` (kg),
 //! `scenario`, `catbench_version`, and with gains: `kp_x/y/z` (N/m),
 //! `kv_x/y/z` (N·s/m), `kr_x/y/z` (N·m/rad), `komega_x/y/z` (N·m·s/rad),
@@ -9,9 +12,13 @@
 //! (`true`/`false`), and `max_tilt` (rad; optional: a log written before
 //! the tilt limit reads as [`catenary::DEFAULT_MAX_TILT`]).
 
+mod sections;
+
 use std::collections::BTreeMap;
 
 use catenary::{Catenary, DEFAULT_MAX_TILT, Gains, Vec3};
+
+pub use sections::{Imported, LiveRecording, LoggedLoad, MetadataError, ReplaySettings, Simulation, keys};
 
 use crate::error::{RecordError, Result};
 
@@ -34,8 +41,7 @@ pub struct Params {
     pub extra: BTreeMap<String, String>,
 }
 
-const GAIN_VECTORS: [&str; 5] = ["kp", "kv", "kr", "komega", "inertia"];
-const AXES: [&str; 3] = ["x", "y", "z"];
+use keys::{AXES, GAIN_VECTORS};
 
 impl Params {
     /// Parameters stamped with this crate's version.
