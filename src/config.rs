@@ -1,153 +1,14 @@
-//! Flight configuration: the `catbench.toml` file, the flight flags, and how
-//! they resolve with a log's metadata into the parameters of a replay.
-//!
-//! Precedence, lowest first: the log's `catbench` metadata record, then the
-//! TOML file (`--config FILE.toml`, or `catbench.toml` in the working
-//! directory when no `--config` is given), then the flags. A cable length
-//! must come from one of them.
-//!
-//! ```toml
-//! [cable]
-//! length = 2.0        # m
-//! mass = 0.0076       # kg
-//! [masses]
-//! quad = 0.132        # kg, each quadrotor
-//! [gains]             # a number (all axes) or [x, y, z]
-//! kp = 0.825          # N/m
-//! kv = [0.594, 0.594, 0.594]  # N·s/m
-//! max_thrust = 4.0    # N
-//! max_tilt = 0.785    # rad, in (0, π/2]; default π/4 (45°)
-//! tension_compensation = true
-//! [topics]
-//! pose_a = "/cf1/pose"
-//! pose_b = "/cf2/pose"
-//! ```
+//! The flight flags of `replay`, `regress` and `import`, as the library's
+//! [`Overrides`]. The file they lay over and the layering itself are the
+//! library's ([`replay::config`]): the CLI and a library caller resolve a
+//! flight the same way.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use anyhow::{Context, Result};
 use catenary::Vec3;
 use clap::Args;
+pub use replay::config::{FileConfig, GainsConfig};
 use replay::{GainOverrides, Overrides};
-use serde::Deserialize;
-
-/// The name looked for in the working directory when no `--config` is given.
-pub const DEFAULT_CONFIG: &str = "catbench.toml";
-
-/// The TOML file. Unknown keys are errors naming the key.
-#[derive(Debug, Clone, Default, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct FileConfig {
-    #[serde(default)]
-    pub cable: CableConfig,
-    #[serde(default)]
-    pub masses: MassConfig,
-    #[serde(default)]
-    pub gains: GainsConfig,
-    #[serde(default)]
-    pub topics: TopicsConfig,
-}
-
-#[derive(Debug, Clone, Default, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct CableConfig {
-    /// Cable length, m.
-    pub length: Option<f64>,
-    /// Cable mass, kg.
-    pub mass: Option<f64>,
-}
-
-#[derive(Debug, Clone, Default, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct MassConfig {
-    /// Mass of each quadrotor, kg.
-    pub quad: Option<f64>,
-}
-
-/// A gain for every axis, or one per axis.
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
-#[serde(untagged)]
-pub enum Axes {
-    All(f64),
-    PerAxis([f64; 3]),
-}
-
-impl Axes {
-    pub fn vector(self) -> Vec3 {
-        match self {
-            Axes::All(v) => Vec3::repeat(v),
-            Axes::PerAxis([x, y, z]) => Vec3::new(x, y, z),
-        }
-    }
-}
-
-#[derive(Debug, Clone, Default, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct GainsConfig {
-    /// K_p, N/m.
-    pub kp: Option<Axes>,
-    /// K_v, N·s/m.
-    pub kv: Option<Axes>,
-    /// K_R, N·m/rad.
-    pub kr: Option<Axes>,
-    /// K_Ω, N·m·s/rad.
-    pub komega: Option<Axes>,
-    /// Inertia diagonal, kg·m².
-    pub inertia: Option<Axes>,
-    /// Thrust limit per quadrotor, N.
-    pub max_thrust: Option<f64>,
-    /// Tilt limit, rad (`catenary::Gains::max_tilt`).
-    pub max_tilt: Option<f64>,
-    pub tension_compensation: Option<bool>,
-}
-
-#[derive(Debug, Clone, Default, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct TopicsConfig {
-    pub pose_a: Option<String>,
-    pub pose_b: Option<String>,
-}
-
-impl GainsConfig {
-    /// The table as the library's gain overrides.
-    pub fn overrides(&self) -> GainOverrides {
-        GainOverrides {
-            kp: self.kp.map(Axes::vector),
-            kv: self.kv.map(Axes::vector),
-            kr: self.kr.map(Axes::vector),
-            komega: self.komega.map(Axes::vector),
-            inertia: self.inertia.map(Axes::vector),
-            max_thrust: self.max_thrust,
-            max_tilt: self.max_tilt,
-            tension_compensation: self.tension_compensation,
-        }
-    }
-}
-
-impl FileConfig {
-    /// Parse TOML text; `file` names the source in errors.
-    pub fn parse(text: &str, file: &Path) -> Result<FileConfig> {
-        toml::from_str(text).map_err(|e| anyhow::anyhow!("{}: {}", file.display(), e.message().replace('\n', " ")))
-    }
-
-    /// Read and parse a TOML file.
-    pub fn load(file: &Path) -> Result<FileConfig> {
-        let text = std::fs::read_to_string(file).with_context(|| format!("{}", file.display()))?;
-        Self::parse(&text, file)
-    }
-
-    /// `--config FILE` if given, else `catbench.toml` in the working
-    /// directory if it exists, else an empty configuration.
-    pub fn discover(explicit: Option<&Path>) -> Result<(FileConfig, Option<PathBuf>)> {
-        match explicit {
-            Some(p) => Ok((Self::load(p)?, Some(p.to_path_buf()))),
-            None => {
-                let p = PathBuf::from(DEFAULT_CONFIG);
-                if p.is_file() { Ok((Self::load(&p)?, Some(p))) } else { Ok((FileConfig::default(), None)) }
-            }
-        }
-    }
-}
 
 /// The cable and quadrotor flags: `replay`, `regress` (through
 /// [`FlightArgs`]) and `import` take them.
@@ -201,7 +62,6 @@ pub fn parse_axes(s: &str) -> std::result::Result<Vec3, String> {
 /// values (flags win over the file; `replay::Flight::open` lays both over
 /// the log's metadata). Topics, reference and the rest are the caller's.
 pub fn overrides(file: &FileConfig, flags: &FlightArgs) -> Overrides {
-    let from_file = file.gains.overrides();
     let from_flags = GainOverrides {
         kp: flags.kp,
         kv: flags.kv,
@@ -209,23 +69,25 @@ pub fn overrides(file: &FileConfig, flags: &FlightArgs) -> Overrides {
         tension_compensation: flags.no_tension_compensation.then_some(false),
         ..Default::default()
     };
-    Overrides {
-        cable_length_m: flags.masses.cable_length.or(file.cable.length),
-        cable_mass_kg: flags.masses.cable_mass.or(file.cable.mass),
-        quad_mass_kg: flags.masses.quad_mass.or(file.masses.quad),
-        gains: from_flags.or(from_file),
+    file.under(Overrides {
+        cable_length_m: flags.masses.cable_length,
+        cable_mass_kg: flags.masses.cable_mass,
+        quad_mass_kg: flags.masses.quad_mass,
+        gains: from_flags,
         ..Default::default()
-    }
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use anyhow::Result;
+    use std::path::Path;
 
     use catenary::{Catenary, Gains};
 
     fn file(text: &str) -> Result<FileConfig> {
-        FileConfig::parse(text, Path::new("catbench.toml"))
+        Ok(FileConfig::parse(text, Path::new("catbench.toml"))?)
     }
 
     /// The log's metadata < the file < the flags, as a replay resolves them.

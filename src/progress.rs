@@ -35,21 +35,30 @@ pub fn count_bar(global: &Global, len: u64, template: &str) -> ProgressBar {
 /// Replay `flight` into `sinks` under `bar`; Ctrl-C stops the reading, and
 /// what was read is replayed and every sink finished.
 pub fn run_flight<S: Sink + ?Sized>(flight: &mut Flight, sinks: &mut S, bar: &ProgressBar) -> Result<RunSummary> {
+    let summary = flight.run(sinks, &mut watch(bar));
+    bar.finish_and_clear();
+    let summary = summary?;
+    warn_if_stopped(&summary);
+    Ok(summary)
+}
+
+/// The replay's progress callback: `bar` follows it, and Ctrl-C stops it.
+pub fn watch(bar: &ProgressBar) -> impl FnMut(u64, Option<u64>) -> ControlFlow<()> + '_ {
     crate::interrupt::watch();
-    let mut progress = |done: u64, total: Option<u64>| {
+    move |done: u64, total: Option<u64>| {
         if let Some(t) = total {
             bar.set_length(t);
         }
         bar.set_position(done);
         if crate::interrupt::interrupted() { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
-    };
-    let summary = flight.run(sinks, &mut progress);
-    bar.finish_and_clear();
-    let summary = summary?;
+    }
+}
+
+/// Say if Ctrl-C stopped the run.
+pub fn warn_if_stopped(summary: &RunSummary) {
     if summary.stop.is_some() {
         tracing::warn!("interrupted: replayed {} frames before Ctrl-C", summary.frames);
     }
-    Ok(summary)
 }
 
 /// A message-count spinner on stderr, hidden with --quiet.

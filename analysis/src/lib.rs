@@ -66,6 +66,7 @@ pub mod load;
 mod order;
 pub mod plots;
 pub mod regress;
+pub mod replay_flight;
 pub mod report;
 mod run_info;
 pub mod statistics;

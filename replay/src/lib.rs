@@ -33,6 +33,7 @@
 pub mod associate;
 pub mod cable;
 pub mod cadence;
+pub mod config;
 pub mod error;
 pub mod event;
 pub mod flight;

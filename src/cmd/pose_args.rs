@@ -25,11 +25,6 @@ pub struct PoseArgs {
 }
 
 impl PoseArgs {
-    /// These flags, with topics from elsewhere (a config file) where no flag is given.
-    pub fn or_topics(&self, pose_a: Option<&String>, pose_b: Option<&String>) -> PoseArgs {
-        PoseArgs { pose_a: self.pose_a.clone().or_else(|| pose_a.cloned()), pose_b: self.pose_b.clone().or_else(|| pose_b.cloned()), ..self.clone() }
-    }
-
     /// `map` with A's and B's pose streams redirected as the flags say.
     pub fn apply(&self, mut map: TopicMap) -> TopicMap {
         if let Some(t) = &self.pose_a {

@@ -65,15 +65,7 @@ fn layered_config(args: &RegressArgs) -> Result<FileConfig> {
     let (mut file, _) = FileConfig::discover(args.source.flight.config.as_deref())?;
     if let Some(path) = args.gains.as_deref() {
         let g = FileConfig::load(path)?;
-        let (a, b) = (&mut file.gains, g.gains);
-        a.kp = b.kp.or(a.kp);
-        a.kv = b.kv.or(a.kv);
-        a.kr = b.kr.or(a.kr);
-        a.komega = b.komega.or(a.komega);
-        a.inertia = b.inertia.or(a.inertia);
-        a.max_thrust = b.max_thrust.or(a.max_thrust);
-        a.max_tilt = b.max_tilt.or(a.max_tilt);
-        a.tension_compensation = b.tension_compensation.or(a.tension_compensation);
+        file.gains = g.gains.or(file.gains);
         file.masses.quad = g.masses.quad.or(file.masses.quad);
     }
     Ok(file)

@@ -5,8 +5,8 @@
 
 use std::path::{Path, PathBuf};
 
-use analysis::{RunInfo, StatsReport, SummaryRow, TableDetail, TableStyle, Window};
-use anyhow::{Context, Result, bail};
+use analysis::{StatsReport, SummaryRow, TableDetail, TableStyle, Window};
+use anyhow::{Result, bail};
 use clap::Args;
 use indicatif::ProgressBar;
 use rayon::prelude::*;
@@ -16,7 +16,6 @@ use replay::{Flight, McapSink};
 use crate::cli::Global;
 use crate::cmd::rerun_args::RerunArgs;
 use crate::cmd::source_args::SourceArgs;
-use crate::config::FileConfig;
 use crate::progress;
 
 #[derive(Args, Debug)]
@@ -56,10 +55,10 @@ pub struct ReplayArgs {
     pub rerun: RerunArgs,
 }
 
-/// Open one flight with these flags over the configuration file.
+/// Open one flight with these flags over the configuration file, as the
+/// library does ([`analysis::replay_flight::open`]).
 fn open(input: &FlightInput, args: &SourceArgs) -> Result<Flight> {
-    let (file, _) = FileConfig::discover(args.flight.config.as_deref())?;
-    Ok(Flight::open(input, args.overrides(&file)?)?)
+    Ok(analysis::replay_flight::open(input, args.flight.config.as_deref(), |file| args.poses.apply(file), args.flags()?)?)
 }
 
 /// The load in one line under the table.
@@ -81,8 +80,7 @@ fn replay_one(input: &FlightInput, args: &ReplayArgs, global: &Global, single: b
     let log = input.path();
     let mut flight = open(input, &args.source)?;
     let window = Window::new(args.from, args.to)?;
-    let mut stats = args.source.stats_sink(window)?;
-    let mut load = flight.config.load.is_some().then(analysis::LoadSink::default);
+    let stats = args.source.stats_sink(window)?;
     let mut table = args.table.as_deref().map(analysis::TableSink::create).transpose()?;
     let mut report = args.report.as_ref().map(|_| analysis::ReportSink::default());
     let mut mcap = args.mcap.as_deref().map(|p| McapSink::create(p, &flight.output_params())).transpose()?;
@@ -90,12 +88,12 @@ fn replay_one(input: &FlightInput, args: &ReplayArgs, global: &Global, single: b
     let mut rerun = if single { args.rerun.open_sink(&name)? } else { None };
     let bar = if single { progress::flight_bar(global, log) } else { ProgressBar::hidden() };
     // Source errors name the log and sink errors their file: no extra prefix.
-    let summary = progress::run_flight(&mut flight, &mut (&mut stats, &mut load, &mut table, &mut report, &mut mcap, &mut rerun), &bar)?;
+    let mut sinks = (&mut table, &mut report, &mut mcap, &mut rerun);
+    let replayed = analysis::replay_flight::replay_report(&mut flight, stats, &mut sinks, &mut progress::watch(&bar));
+    bar.finish_and_clear();
     drop(rerun);
-    flight.check_auto_load(load.as_ref().map_or(0, |l| l.estimates()))?;
-    let info = RunInfo::of_replay(&log.display().to_string(), flight.meta.scenario.as_deref(), &flight.config, &summary);
-    let mut stats_report = stats.report(&info).with_context(|| log.display().to_string())?.with_source(&summary);
-    stats_report.load = load.as_ref().and_then(|l| l.report());
+    let analysis::replay_flight::Replayed { report: stats_report, stats, info, summary } = replayed?;
+    progress::warn_if_stopped(&summary);
     if let (Some(r), Some(path)) = (report.as_ref(), args.report.as_deref()) {
         r.write_html(path, &stats, &info)?;
     }

@@ -9,7 +9,6 @@ use analysis::{StatsSink, Window};
 use anyhow::{Result, bail};
 use catenary::EstimatorKind;
 use clap::{Args, ValueEnum};
-use record::TopicMap;
 use replay::{Overrides, ReferenceSource, StampChoice, UncertaintyParams};
 
 use crate::cmd::load_args;
@@ -142,11 +141,17 @@ impl SourceArgs {
 }
 
 impl SourceArgs {
-    /// The library's overrides: these flags over `file`.
+    /// The library's overrides: these flags over `file` (what
+    /// [`analysis::replay_flight::open`] lays for `replay`).
     pub fn overrides(&self, file: &FileConfig) -> Result<Overrides> {
-        let topics = self.poses.or_topics(file.topics.pose_a.as_ref(), file.topics.pose_b.as_ref()).apply(TopicMap::default());
-        let mut o = crate::config::overrides(file, &self.flight);
-        o.topics = topics;
+        let flags = Overrides { topics: self.poses.apply(file.topic_map()), ..self.flags()? };
+        Ok(file.under(flags))
+    }
+
+    /// These flags alone, as the library's overrides (topics: the default map's).
+    pub fn flags(&self) -> Result<Overrides> {
+        let mut o = crate::config::overrides(&FileConfig::default(), &self.flight);
+        o.topics = self.poses.apply(record::TopicMap::default());
         o.estimator = self.estimator.map(Into::into);
         o.velocity_cutoff_hz = self.velocity_cutoff;
         o.t0_ns = self.t0;

@@ -13,6 +13,7 @@ use rerun_support::python_support;
 
 mod architecture;
 mod interrupt_cli;
+mod library_cli;
 mod live_dds;
 mod live_dds_bodies;
 mod live_dds_peers;
