@@ -65,7 +65,7 @@ pub enum Command {
     /// Rewrite a truncated, unfinished or damaged log as a valid indexed file.
     #[command(after_help = "Example:\n  catbench recover crashed.mcap -o fixed.mcap    # prints how many messages were kept")]
     Recover(cmd::recover::RecoverArgs),
-    /// A ROS 2 bag or an OptiTrack Motive CSV export to a catbench log (format found from the input).
+    /// Any container catbench reads (MCAP, rosbag2 MCAP or sqlite3, ROS 1, Motive CSV, a TUM or EuRoC pair) to a catbench log (format found from the input).
     #[command(
         after_help = "Examples:\n  catbench import bag/ -o flight.mcap --pose-a /cf1/pose --pose-b /cf2/pose --cable-length 2 --cable-mass 0.056\n  catbench import bag.mcap -o flight.mcap --body-a cf1 --body-b cf2   # /tf or NamedPoseArray\n  catbench import take.csv -o flight.mcap --body-a cfA --body-b cfB --cable-length 2"
     )]
