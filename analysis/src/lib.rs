@@ -69,6 +69,7 @@ pub mod regress;
 pub mod replay_flight;
 pub mod report;
 mod run_info;
+pub mod shape;
 pub mod statistics;
 pub mod stats;
 pub mod summary;

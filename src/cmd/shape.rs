@@ -6,8 +6,7 @@
 //! plus the hook and its arc length from A.
 
 use anyhow::{Context, bail};
-use catenary::{Catenary, Compact, G, Load, LoadedShape, LowestPointJacobian, Shape, Vec3};
-use serde_json::json;
+use catenary::{Catenary, Compact, G, Load, LoadedShape, Shape, Vec3};
 
 use crate::cli::Global;
 use crate::cmd::load_args;
@@ -85,7 +84,7 @@ pub fn run(args: ShapeArgs, _global: &Global) -> anyhow::Result<()> {
     let points = args.points.map(|n| shape.sample(n as usize));
     let unit = if args.mass.is_some() { "N" } else { "per unit weight (w = 1 N/m)" };
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&as_json(&cable, &shape, args.mass.is_some(), points.as_deref()))?);
+        println!("{}", serde_json::to_string_pretty(&analysis::shape::as_json(&cable, &shape, args.mass.is_some(), points.as_deref()))?);
     } else {
         print_text(&shape, unit, points.as_deref());
     }
@@ -112,48 +111,11 @@ fn run_loaded(args: &ShapeArgs, cable: &Catenary, kg: f64) -> anyhow::Result<()>
     tracing::debug!(a = shape.a, iterations = shape.iterations, "loaded catenary solved");
     let points = args.points.map(|n| shape.sample(n as usize));
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&loaded_json(cable, &load, &shape, points.as_deref()))?);
+        println!("{}", serde_json::to_string_pretty(&analysis::shape::loaded_json(cable, &load, &shape, points.as_deref()))?);
     } else {
         print_loaded_text(&load, &shape, points.as_deref());
     }
     Ok(())
-}
-
-/// The arc that holds the loaded cable's lowest point, when that point is
-/// not the hook.
-fn lowest_arc(shape: &LoadedShape) -> Option<&Shape> {
-    shape.arcs.iter().find(|arc| arc.arc_length > 0.0 && arc.lowest_point == shape.lowest_point && arc.vertex_inside)
-}
-
-/// Today's keys (a, lowest point, forces …) for the loaded cable, plus
-/// `hook` and `hook_arc_length`. `vertex` is the vertex of the arc holding
-/// the lowest point, or the hook when the hook is the lowest point.
-fn loaded_json(cable: &Catenary, load: &Load, shape: &LoadedShape, points: Option<&[Vec3]>) -> serde_json::Value {
-    let ends_low = shape.end_a.z.min(shape.end_b.z);
-    let inside = shape.lowest_point.z < ends_low;
-    let vertex = lowest_arc(shape).map_or(shape.hook, |arc| arc.vertex);
-    let mut out = json!({
-        "a": shape.a,
-        "vertex_inside": inside,
-        "lowest_point": arr(&shape.lowest_point),
-        "vertex": arr(&vertex),
-        "sag": shape.end_a.z.max(shape.end_b.z) - shape.lowest_point.z,
-        "force_a": arr(&shape.force_a),
-        "force_b": arr(&shape.force_b),
-        "force_unit": "N",
-        "length": cable.length,
-        "mass": cable.mass,
-        "span": (shape.end_b - shape.end_a).xy().norm(),
-        "arc_length": shape.arcs[0].arc_length + shape.arcs[1].arc_length,
-        "load_mass": load.mass,
-        "hook_kind": load.hook.kind(),
-        "hook": arr(&shape.hook),
-        "hook_arc_length": shape.hook_arc_length,
-    });
-    if let Some(points) = points {
-        out["points"] = json!(points.iter().map(arr).collect::<Vec<_>>());
-    }
-    out
 }
 
 fn print_loaded_text(load: &Load, shape: &LoadedShape, points: Option<&[Vec3]>) {
@@ -170,44 +132,6 @@ fn print_loaded_text(load: &Load, shape: &LoadedShape, points: Option<&[Vec3]>) 
             println!("  {:.9} {:.9} {:.9}", Compact(p.x), Compact(p.y), Compact(p.z));
         }
     }
-}
-
-fn arr(v: &Vec3) -> [f64; 3] {
-    [v.x, v.y, v.z]
-}
-
-fn as_json(cable: &Catenary, shape: &Shape, newtons: bool, points: Option<&[Vec3]>) -> serde_json::Value {
-    let mut out = json!({
-        "a": shape.a,
-        "vertex_inside": shape.vertex_inside,
-        "lowest_point": arr(&shape.lowest_point),
-        "vertex": arr(&shape.vertex),
-        "sag": shape.sag,
-        "force_a": arr(&shape.force_a),
-        "force_b": arr(&shape.force_b),
-        "force_unit": if newtons { "N" } else { "per_unit_weight" },
-        "length": cable.length,
-        "mass": if newtons { json!(cable.mass) } else { serde_json::Value::Null },
-        "span": shape.span,
-        "arc_length": shape.arc_length,
-    });
-    // Defined wherever the shape is, unless an entry overflows (cables folded beyond ξ ≈ 350).
-    out["jacobian"] = shape.lowest_point_jacobian(cable.length).map_or(serde_json::Value::Null, |j| jacobian_json(&j));
-    if let Some(points) = points {
-        out["points"] = json!(points.iter().map(arr).collect::<Vec<_>>());
-    }
-    out
-}
-
-/// ∂ lowest point / ∂ A, ∂ B (rows the lowest point's x, y, z; columns the
-/// end's x, y, z) and / ∂ℓ, all m/m.
-fn jacobian_json(j: &LowestPointJacobian) -> serde_json::Value {
-    let rows = |m: &nalgebra::Matrix3<f64>| (0..3).map(|r| [m[(r, 0)], m[(r, 1)], m[(r, 2)]]).collect::<Vec<_>>();
-    json!({
-        "d_lowest_point_d_a": rows(&j.d_a),
-        "d_lowest_point_d_b": rows(&j.d_b),
-        "d_lowest_point_d_length": arr(&j.d_length),
-    })
 }
 
 fn fmt3(v: &Vec3) -> String {
