@@ -438,7 +438,8 @@ pub fn escape(s: &str) -> String {
     out
 }
 
-pub(crate) const CSS: &str = "body{font-family:sans-serif;margin:1.5em auto;max-width:1000px;color:#222}\
+/// The reports' stylesheet (the closed loop's report shares it).
+pub const CSS: &str = "body{font-family:sans-serif;margin:1.5em auto;max-width:1000px;color:#222}\
 h1{font-size:1.5em}h2{font-size:1.2em;margin-top:1.6em;border-bottom:1px solid #ccc}\
 table{border-collapse:collapse;margin:.6em 0}th,td{border:1px solid #ccc;padding:.25em .6em}\
 table.stats td{text-align:right;font-family:monospace}table.kv th{text-align:left;font-weight:normal;background:#f6f6f6}\

@@ -51,14 +51,9 @@
 //! # Ok(()) }
 //! ```
 //!
-//! `regress --closed-loop` ([`closed_loop`]): a recorded flight flown again
-//! as a baseline and a candidate over several seeds, the sim-to-real gap,
-//! the change and the verdict.
-//!
 //! Errors ([`AnalysisError`]) convert into [`replay::SinkError`]; every
 //! message names the file or statistic. Exit-code mapping is the binary's.
 
-pub mod closed_loop;
 pub mod decimate;
 pub mod error;
 pub mod html;
@@ -75,7 +70,6 @@ pub mod table;
 pub mod terminal;
 pub mod uncertainty;
 
-pub use closed_loop::{ClosedLoopReport, SeedRun};
 pub use error::AnalysisError;
 pub use html::ReportSink;
 pub use load::{LoadReport, LoadSink};

@@ -10,18 +10,15 @@
 //!   the online estimator) configured by [`SimConfig`].
 //! - [`log`]: [`simulate_to_log`] records a simulated flight through the
 //!   `record` crate's recorder, ground truth on `/sim/…`.
-//! - [`closed_loop`]: a recorded flight flown again ([`FlightPlan`]), as it
-//!   was or with other gains, cable or load.
+//!
+//! The closed loop (a recorded flight flown again with other gains, cable or
+//! load) is the `closed-loop` crate's, above this one and the replay engine.
 
-pub mod closed_loop;
 pub mod error;
 pub mod log;
 pub mod scenario;
 pub mod sim;
 
-pub use closed_loop::{
-    Assumption, CableChange, Changes, FlightOutcome, FlightPlan, FlightProbe, LoggedReference, MeasuredMocap, RecordedReference, Recording, SimSource,
-};
 pub use error::{ScenarioError, SimError};
 pub use log::{LoadTimes, LogOptions, Progress, SimSummary, load_times, simulate_to_log};
 pub use scenario::{

@@ -4,23 +4,21 @@
 //! flight, both arms, the sim-to-real gap and the change per axis; exit 1
 //! when the candidate is worse on a checked statistic or cannot fly it.
 //!
-//! The wiring only: the flight's re-creation and the flights themselves
-//! (through the replay engine) are `datasets::closed_loop`; the statistics,
-//! verdict and reports `analysis::closed_loop`.
+//! The flags and the dispatch only: the flight's re-creation, the flights
+//! (through the replay engine), the statistics, verdict and reports are the
+//! `closed-loop` crate's.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use analysis::closed_loop::checks::{self, Check};
-use analysis::closed_loop::html::{TrackSink, Tracks};
-use analysis::closed_loop::{Assumed, ClosedLoopReport, Flown, SeedRun, Setup};
-use analysis::{RunInfo, StatsReport, StatsSink, Window};
+use analysis::Window;
 use anyhow::{Context, Result, bail};
 use catenary::{Gains, Hook, Load};
 use clap::Args;
-use datasets::closed_loop::{FlightOutcome, fly_seeds};
-use datasets::{CableChange, Changes, FlightPlan, FlightProbe};
-use replay::{Flight, LoadChoice, ReferenceSource, ReplayConfig, RunSummary};
+use closed_loop::checks::{self, Check};
+use closed_loop::html::Tracks;
+use closed_loop::{Assumption, CableChange, Changes, ClosedLoopReport, FlightPlan, Recorded, RecordingSinks, Setup};
+use replay::{Flight, LoadChoice, ReferenceSource};
 
 use crate::cli::{CheckFailed, Global};
 use crate::cmd::load_args;
@@ -145,10 +143,10 @@ fn candidate_gains(base: Gains, g: &GainsConfig) -> Result<Gains> {
 }
 
 /// The cable, masses and gains that came from no layer (log, file, flags).
-fn defaulted(flight: &Flight, file: &FileConfig, args: &RegressArgs) -> Vec<Assumed> {
+fn defaulted(flight: &Flight, file: &FileConfig, args: &RegressArgs) -> Vec<Assumption> {
     let (meta, flags, g) = (&flight.meta, &args.source.flight, &flight.config.step.gains);
     let mut out = Vec::new();
-    let mut note = |what: &str, value: String| out.push(Assumed { what: what.into(), value });
+    let mut note = |what: &str, value: String| out.push(Assumption { what: what.into(), value });
     if meta.cable_mass.is_none() && flags.masses.cable_mass.is_none() && file.cable.mass.is_none() {
         note("cable mass", "0 kg (default: no cable force; give --cable-mass KG)".into());
     }
@@ -170,49 +168,15 @@ fn trajectory(name: &str) -> Result<Option<Arc<dyn datasets::Reference>>> {
     })
 }
 
-/// The recording replayed: its statistics, its probe and its track.
-fn replay_recording(
-    flight: &mut Flight,
-    args: &RegressArgs,
-    keep_reference: bool,
-    global: &Global,
-) -> Result<(StatsReport, FlightProbe, Option<TrackSink>, RunSummary)> {
+/// The recording replayed: its statistics, its recording and its track.
+fn replay_recording(flight: &mut Flight, args: &RegressArgs, trajectory: Option<Arc<dyn datasets::Reference>>, global: &Global) -> Result<Recorded> {
     let log = args.log[0].as_path();
-    let mut stats = args.source.stats_sink(Window::all())?;
-    let mut probe = FlightProbe::new(keep_reference);
-    let mut track = args.closed.report.is_some().then(TrackSink::default);
-    let summary = progress::run_flight(flight, &mut (&mut stats, &mut probe, &mut track), &progress::flight_bar(global, log))?;
+    let mut sinks = RecordingSinks::new(args.source.stats_sink(Window::all())?, trajectory.is_none(), args.closed.report.is_some());
+    let summary = progress::run_flight(flight, &mut sinks.sinks(), &progress::flight_bar(global, log))?;
     if summary.stop.is_some() {
         bail!("{}: interrupted before the recording was read: nothing flown", log.display());
     }
-    let info = RunInfo::of_replay(&log.display().to_string(), flight.meta.scenario.as_deref(), &flight.config, &summary);
-    let recorded = stats.report(&info).with_context(|| log.display().to_string())?;
-    Ok((recorded, probe, track, summary))
-}
-
-/// How a flight went, as the analysis counts it.
-fn flown(o: &FlightOutcome) -> Flown {
-    let c = &o.counters;
-    Flown {
-        flown_s: o.flown_s,
-        thrust_saturations: c.thrust_saturations,
-        taut_steps: c.taut_steps,
-        estimator_failures: c.estimator_failures,
-        diverged_at_s: o.diverged_at_s,
-        stopped: o.stopped.clone(),
-    }
-}
-
-/// Fly one arm over `seeds` (in parallel) into the statistics, the first
-/// seed's track too when `track`.
-fn fly_arm(plan: &FlightPlan, base: &ReplayConfig, seeds: &[u64], track: bool, bar: &indicatif::ProgressBar) -> Result<Vec<SeedRun>> {
-    let make = |k: usize| {
-        let mut stats = StatsSink::new(Window::all());
-        stats.reserve((plan.duration_s * plan.config.mocap_hz) as usize + 1);
-        (stats, (track && k == 0).then(TrackSink::default))
-    };
-    let flights = fly_seeds(plan, base, seeds, make, &|ms| bar.inc(ms))?;
-    Ok(flights.into_iter().zip(seeds).map(|((o, (stats, t)), &seed)| SeedRun::new(seed, flown(&o), &stats, t.map(|t| t.track()))).collect())
+    sinks.finish(flight, &log.display().to_string(), trajectory, &summary).with_context(|| log.display().to_string())
 }
 
 pub fn run(args: &RegressArgs, global: &Global) -> Result<()> {
@@ -225,11 +189,10 @@ pub fn run(args: &RegressArgs, global: &Global) -> Result<()> {
     overrides.load = LoadChoice::FromLog;
     let mut flight = Flight::open(&input, overrides)?;
     let trajectory = trajectory(&args.source.reference)?;
-    let (recorded, probe, track, summary) = replay_recording(&mut flight, args, trajectory.is_none(), global)?;
-    let recording = probe.recording(&flight.meta, &flight.config, trajectory, &summary);
+    let Recorded { stats: recorded, recording, track } = replay_recording(&mut flight, args, trajectory, global)?;
     let (baseline, assumed) = FlightPlan::baseline(&recording).with_context(|| log.display().to_string())?;
     let candidate = baseline.with_changes(&opts.changes(&baseline, args.gains.as_deref())?)?;
-    let seeds: Vec<u64> = (0..opts.seeds).map(|k| baseline.config.seed.wrapping_add(k)).collect();
+    let seeds = closed_loop::seeds(&baseline, opts.seeds);
     tracing::info!("{}: flying {:.2} s again, seeds {seeds:?}; baseline: {}", log.display(), baseline.duration_s, baseline.describe().join("; "));
     for a in &assumed {
         tracing::info!("{}: not in the log: {}: {}", log.display(), a.what, a.value);
@@ -238,11 +201,10 @@ pub fn run(args: &RegressArgs, global: &Global) -> Result<()> {
     let bar = progress::count_bar(global, flights * (baseline.duration_s * 1e3) as u64, "{msg} [{bar:30}] {percent:>3}% simulated, {elapsed}");
     bar.set_message(format!("closed loop: {flights} flights"));
     let keep = track.is_some();
-    let (b_runs, c_runs) = rayon::join(|| fly_arm(&baseline, &flight.config, &seeds, keep, &bar), || fly_arm(&candidate, &flight.config, &seeds, keep, &bar));
-    let (b_runs, c_runs) = (b_runs?, c_runs?);
+    let (b_runs, c_runs) = closed_loop::fly_arms(&baseline, &candidate, &flight.config, &seeds, keep, &|ms| bar.inc(ms))?;
     bar.finish_and_clear();
     let mut all_assumed = defaulted(&flight, &file, args);
-    all_assumed.extend(assumed.into_iter().map(|a| Assumed { what: a.what.into(), value: a.value }));
+    all_assumed.extend(assumed);
     let setup = Setup {
         log: log.display().to_string(),
         assumed: all_assumed,
@@ -252,12 +214,11 @@ pub fn run(args: &RegressArgs, global: &Global) -> Result<()> {
         tolerance: opts.tolerance,
     };
     let report = ClosedLoopReport::new(setup, recorded, &b_runs, &c_runs);
-    let recorded_track = track.map(|t| t.track());
-    output(&report, args, global, Tracks { recorded: recorded_track.as_ref(), baseline: b_runs[0].track.as_ref(), candidate: c_runs[0].track.as_ref() })?;
+    output(&report, args, global, Tracks { recorded: track.as_ref(), baseline: b_runs[0].track.as_ref(), candidate: c_runs[0].track.as_ref() })?;
     if report.passed {
         return Ok(());
     }
-    Err(CheckFailed(format!("{}: {}", log.display(), analysis::closed_loop::table::verdict(&report))).into())
+    Err(CheckFailed(format!("{}: {}", log.display(), closed_loop::table::verdict(&report))).into())
 }
 
 /// The table, the JSON and the HTML report.
@@ -265,7 +226,7 @@ fn output(report: &ClosedLoopReport, args: &RegressArgs, global: &Global, tracks
     let c = &args.closed;
     let to_stdout = c.json.as_deref() == Some(Path::new("-"));
     if !global.quiet {
-        let text = analysis::closed_loop::table::render(report);
+        let text = closed_loop::table::render(report);
         if to_stdout { eprint!("{text}") } else { print!("{text}") }
     }
     match c.json.as_deref() {
@@ -274,7 +235,7 @@ fn output(report: &ClosedLoopReport, args: &RegressArgs, global: &Global, tracks
         None => {}
     }
     if let Some(p) = c.report.as_deref() {
-        analysis::closed_loop::html::write(p, report, tracks)?;
+        closed_loop::html::write(p, report, tracks)?;
     }
     Ok(())
 }

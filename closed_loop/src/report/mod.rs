@@ -19,10 +19,9 @@
 //! or pulls the cable taut more often than the baseline flight of its seed
 //! fails the verdict too: it is counted and shown, never a crash.
 //!
-//! The flights themselves are flown elsewhere (`datasets::closed_loop`:
-//! this crate reads frames and never runs the simulator); each comes here
-//! as a [`SeedRun`]: how it went ([`Flown`]) and the statistics its replay
-//! gave.
+//! Each flight comes here as a [`SeedRun`]: how it went (its
+//! [`FlightOutcome`], as [`fly_seeds`](crate::fly_seeds) gave it) and the
+//! statistics its replay gave.
 
 pub mod checks;
 pub mod html;
@@ -30,40 +29,17 @@ pub mod table;
 
 use serde::Serialize;
 
-use crate::{ErrorStats, StatsReport, StatsSink};
+use analysis::{AnalysisError, ErrorStats, StatsReport, StatsSink};
 use checks::{Check, CheckResult};
 use html::Track;
 
-/// How one flight went, in numbers (the simulator's outcome, as the
-/// caller that flew it reports it).
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Flown {
-    /// Simulated seconds flown.
-    pub flown_s: f64,
-    /// Controller outputs whose thrust hit the limit.
-    pub thrust_saturations: u64,
-    /// Physics steps with the cable taut.
-    pub taut_steps: u64,
-    /// Samples on which the online estimator failed.
-    pub estimator_failures: u64,
-    /// The state stopped being finite at this time, s.
-    pub diverged_at_s: Option<f64>,
-    /// Why the flight ended early otherwise.
-    pub stopped: Option<String>,
-}
-
-impl Flown {
-    /// It diverged or stopped early.
-    pub fn failed(&self) -> bool {
-        self.diverged_at_s.is_some() || self.stopped.is_some()
-    }
-}
+use crate::{Assumption, FlightOutcome};
 
 /// One flight of one arm with one seed.
 #[derive(Debug, Clone)]
 pub struct SeedRun {
     pub seed: u64,
-    pub outcome: Flown,
+    pub outcome: FlightOutcome,
     /// Frames in the statistics.
     pub samples: u64,
     /// The replay's error statistics (`None`: the flight failed, or gave none).
@@ -77,7 +53,7 @@ pub struct SeedRun {
 impl SeedRun {
     /// The run of `seed` that went as `outcome`, from the statistics sink
     /// its replay fed.
-    pub fn new(seed: u64, outcome: Flown, stats: &StatsSink, track: Option<Track>) -> SeedRun {
+    pub fn new(seed: u64, outcome: FlightOutcome, stats: &StatsSink, track: Option<Track>) -> SeedRun {
         let (errors, problem) = if outcome.failed() {
             (None, None)
         } else {
@@ -123,7 +99,7 @@ pub struct RunReport {
 
 impl From<&SeedRun> for RunReport {
     fn from(r: &SeedRun) -> Self {
-        let c = &r.outcome;
+        let c = &r.outcome.counters;
         RunReport {
             seed: r.seed,
             samples: r.samples,
@@ -169,20 +145,13 @@ pub struct ChangeReport {
     pub spread: ErrorStats,
 }
 
-/// A value the flight was flown with that the log did not hold.
-#[derive(Debug, Clone, Serialize, PartialEq)]
-pub struct Assumed {
-    pub what: String,
-    pub value: String,
-}
-
 /// The closed loop's result: the JSON object (`--json`).
 #[derive(Debug, Clone, Serialize)]
 pub struct ClosedLoopReport {
     pub log: String,
     pub seeds: Vec<u64>,
     /// Values not in the log (defaults, measured); with any, the gap is only indicative.
-    pub assumed: Vec<Assumed>,
+    pub assumed: Vec<Assumption>,
     pub gap_indicative: bool,
     pub recorded: StatsReport,
     pub baseline: ArmReport,
@@ -204,7 +173,7 @@ pub struct ClosedLoopReport {
 #[derive(Debug, Clone)]
 pub struct Setup {
     pub log: String,
-    pub assumed: Vec<Assumed>,
+    pub assumed: Vec<Assumption>,
     pub baseline: Vec<String>,
     pub candidate: Vec<String>,
     pub checks: Vec<Check>,
@@ -248,8 +217,8 @@ impl ClosedLoopReport {
     }
 
     /// Write the JSON to `path`.
-    pub fn write(&self, path: &std::path::Path) -> Result<(), crate::AnalysisError> {
-        std::fs::write(path, self.to_json() + "\n").map_err(|source| crate::AnalysisError::Io { path: path.to_path_buf(), source })
+    pub fn write(&self, path: &std::path::Path) -> Result<(), AnalysisError> {
+        std::fs::write(path, self.to_json() + "\n").map_err(|source| AnalysisError::Io { path: path.to_path_buf(), source })
     }
 }
 
@@ -259,7 +228,7 @@ impl ClosedLoopReport {
 fn unflyable(baseline: &[SeedRun], candidate: &[SeedRun]) -> Vec<String> {
     let mut out = Vec::new();
     for (b, c) in baseline.iter().zip(candidate) {
-        let (bc, cc) = (&b.outcome, &c.outcome);
+        let (bc, cc) = (&b.outcome.counters, &c.outcome.counters);
         let seed = c.seed;
         if let Some(t) = c.outcome.diverged_at_s {
             out.push(format!("seed {seed}: diverged at t = {t:.3} s"));

@@ -14,13 +14,14 @@ use std::collections::VecDeque;
 use std::ops::ControlFlow;
 
 use catenary::{Hook, Load};
+use datasets::{Pickup, SimCounters, SimError, Simulator};
 use rayon::prelude::*;
 use replay::{Event, LoadSetting, Pose, ReferenceSource, ReplayConfig, ReplayError, RunSummary, Sink, Source, SourceError, run};
 
-use super::FlightPlan;
-use crate::{Pickup, SimCounters, SimError, Simulator};
+use crate::FlightPlan;
 
-/// How a flown flight went.
+/// How a flown flight went: the simulator's counters and how it ended. The
+/// one outcome type: the report reads it as it is ([`crate::SeedRun`]).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct FlightOutcome {
     pub counters: SimCounters,

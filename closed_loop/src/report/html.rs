@@ -11,14 +11,14 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use analysis::decimate::MinMaxDecimator;
+use analysis::html::escape;
+use analysis::plots::{LineKind, TimeSeries, time_plot};
+use analysis::{AnalysisError, Axis};
 use plotters::style::RGBColor;
 use replay::{CONTINUE, Flow, Frame, Sink, SinkError};
 
 use super::{ClosedLoopReport, table};
-use crate::decimate::MinMaxDecimator;
-use crate::html::escape;
-use crate::plots::{LineKind, TimeSeries, time_plot};
-use crate::{AnalysisError, Axis};
 
 /// Points per plotted series.
 pub const TRACK_POINTS: usize = 1000;
@@ -95,7 +95,7 @@ pub fn render(r: &ClosedLoopReport, tracks: Tracks) -> Result<String, AnalysisEr
     let _ = write!(
         html,
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{t}</title>\n<style>{}</style>\n</head>\n<body>\n<h1>{t}</h1>\n",
-        crate::html::CSS,
+        analysis::html::CSS,
         t = escape(&title)
     );
     let class = if r.passed { "caption" } else { "warning" };

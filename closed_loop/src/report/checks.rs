@@ -10,7 +10,7 @@
 
 use serde::Serialize;
 
-use crate::ErrorStats;
+use analysis::ErrorStats;
 
 /// The statistics checked by default.
 pub const DEFAULT_CHECKS: &str = "z.rmse,s.rmse";
@@ -109,7 +109,7 @@ impl CheckResult {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{AxisStats, NormStats};
+    use analysis::{AxisStats, NormStats};
 
     fn stats(z_rmse: f64, z_mean: f64) -> ErrorStats {
         let a = AxisStats::default();

@@ -7,8 +7,8 @@ use std::ops::ControlFlow;
 use std::path::Path;
 
 use catenary::Vec3;
-use datasets::closed_loop::{flight_config, fly};
-use datasets::{FlightPlan, FlightProbe, LogOptions, Scenario, SimConfig};
+use closed_loop::{FlightPlan, FlightProbe, flight_config, fly};
+use datasets::{LogOptions, Scenario, SimConfig};
 use replay::{Flight, Overrides, ReplayConfig};
 use testkit::collect::Collect;
 
@@ -88,7 +88,7 @@ fn a_diverging_candidate_is_an_outcome_not_an_error() {
     // An attitude loop far too stiff for a 500 Hz integrator, with thrust to spare.
     let mut gains = plan.config.gains;
     (gains.kr, gains.komega, gains.max_thrust) = (Vec3::repeat(50.0), Vec3::repeat(5.0), 1e3);
-    let wild = plan.with_changes(&datasets::Changes { gains: Some(gains), ..Default::default() }).unwrap();
+    let wild = plan.with_changes(&closed_loop::Changes { gains: Some(gains), ..Default::default() }).unwrap();
     let mut frames = Collect::default();
     let (outcome, _) = fly(&wild, 0, &flight_config(&cfg, &wild), &mut frames, &mut |_| {}).unwrap();
     println!("{outcome:?}, {} frames", frames.frames.len());

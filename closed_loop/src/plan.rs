@@ -1,50 +1,16 @@
-//! Flying a recorded flight again in the simulator
-//! (`catbench regress LOG --closed-loop`).
-//!
-//! A [`Recording`] is what a log says about its flight: its metadata, the
-//! cable and gains resolved for it, the reference it tracked, what the
-//! replay measured of its mocap, and its first sample. [`FlightPlan::baseline`]
-//! turns it into the scenario and simulator configuration that fly it again:
-//!
-//! - **A log `catbench simulate` wrote** (metadata `source = simulation`,
-//!   with `epoch_ns` and `duration_s`) is re-created: the built-in scenario
-//!   it names (or the reference given), its cable, masses, gains, load, seed,
-//!   rates, noise, latency and dropouts, on its own time base and start. With
-//!   the log's seed the simulator writes the same flight again, sample for
-//!   sample.
-//! - **Any other log** (a lab's flight, a foreign bag): its reference
-//!   ([`LoggedReference`], or the one given) shifted so that the simulator's
-//!   t = 0 is the first sample, the quadrotors starting where that sample
-//!   has them, the mocap rate and noise as measured where the metadata has
-//!   none, and stated defaults for the rest. Every value that was not in the
-//!   log is listed as an [`Assumption`]: the sim-to-real gap is then only
-//!   indicative.
-//!
-//! [`Changes`] (other gains, cable or load) turn the baseline into the
-//! candidate, which flies the same reference from the same start.
-//!
-//! - [`probe`]: [`FlightProbe`], the sink on the recording's replay that
-//!   gives the [`Recording`];
-//! - [`fly`]: [`SimSource`], the simulator as a replay source, and
-//!   [`fly()`]/[`fly_seeds`], a plan flown through the replay engine.
-
-pub mod fly;
-mod logged;
-pub mod probe;
+//! What the simulator flies: [`Recording`] → [`FlightPlan::baseline`] (with
+//! the [`Assumption`]s it made) → [`FlightPlan::with_changes`] (the
+//! candidate, from [`Changes`]).
 
 use std::str::FromStr;
 use std::sync::Arc;
 
 use catenary::{Catenary, CatenarySetpoint, EstimatorKind, Gains, Vec3};
+use datasets::{BUILTIN_NAMES, CableKind, Payload, Pickup, Reference, Scenario, ScenarioError, SimConfig, SimError, Simulator, Start};
 use record::Params;
+use serde::Serialize;
 
-use crate::sim::Start;
-use crate::sim::config::SimConfig;
-use crate::{BUILTIN_NAMES, CableKind, Payload, Pickup, Reference, Scenario, ScenarioError, SimError, Simulator};
-
-pub use fly::{FlightOutcome, SimSource, flight_config, fly, fly_seeds};
-pub use logged::{LoggedReference, Shifted};
-pub use probe::FlightProbe;
+use crate::logged::{LoggedReference, Shifted};
 
 /// What the replay measured of a recording's mocap (`None`: not measured).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -88,11 +54,12 @@ pub struct Recording {
     pub t0_ns: i64,
 }
 
-/// A value the flight was flown with that the log did not hold.
-#[derive(Debug, Clone, PartialEq)]
+/// A value the flight was flown with that the log did not hold (the
+/// plan's, and the caller's: a cable mass no layer gave …).
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Assumption {
     /// `mocap noise`, `mocap latency` …
-    pub what: &'static str,
+    pub what: String,
     /// The value with its unit, and where it came from.
     pub value: String,
 }
@@ -181,7 +148,7 @@ impl FlightPlan {
         };
         let inner: Arc<dyn Reference> = match &rec.reference {
             RecordedReference::Logged(knots) => {
-                assumed.push(Assumption { what: "reference", value: format!("the {} logged setpoints, interpolated", knots.len()) });
+                assumed.push(Assumption { what: "reference".into(), value: format!("the {} logged setpoints, interpolated", knots.len()) });
                 Arc::new(LoggedReference::new("log", knots.iter().copied())?)
             }
             RecordedReference::Trajectory(r) => r.clone(),
@@ -197,7 +164,7 @@ impl FlightPlan {
         }
         let epoch_ns = rec.t0_ns + (t1 * 1e9).round() as i64;
         if start.is_some() {
-            assumed.push(Assumption { what: "start", value: format!("the first sample's positions and velocities (t = {t1:.3} s)") });
+            assumed.push(Assumption { what: "start".into(), value: format!("the first sample's positions and velocities (t = {t1:.3} s)") });
         }
         Ok(FlightPlan { duration_s: scenario.duration_s, scenario, config: SimConfig { epoch_ns, ..SimConfig::default() }, start })
     }
@@ -212,7 +179,7 @@ impl FlightPlan {
             None => {
                 let (v, how) = measured.unwrap_or((default, "default"));
                 let shown = (v * unit.1 * 1e9).round() / 1e9;
-                assumed.push(Assumption { what, value: format!("{shown} {} ({how}; no `{key}` in the log)", unit.0) });
+                assumed.push(Assumption { what: what.into(), value: format!("{shown} {} ({how}; no `{key}` in the log)", unit.0) });
                 v
             }
         };
@@ -352,7 +319,7 @@ impl CableChange {
     /// Mass per metre, kg/m (the paper's cables are 2 m long).
     pub fn kg_per_m(self) -> f64 {
         match self {
-            CableChange::Kind(k) => k.mass_kg() / crate::scenario::CABLE_LENGTH_M,
+            CableChange::Kind(k) => k.mass_kg() / datasets::scenario::CABLE_LENGTH_M,
             CableChange::PerMetre(v) => v,
         }
     }

@@ -2,15 +2,19 @@
 //! sink on it that keeps what [`FlightPlan::baseline`](super::FlightPlan::baseline)
 //! needs to fly it again (the reference the replay tracked against, the
 //! first sample's state, the mocap's rate, noise and dropouts) and gives a
-//! [`Recording`].
+//! [`Recording`]. The rate and the frames missing are [`record::MocapGaps`]'s,
+//! the workbench's one gap detector, over the frames' stamps (A's); the
+//! samples the replay dropped arrived, so they fill the gaps they leave
+//! (they are not stamped in order with the frames).
 
 use std::sync::Arc;
 
 use catenary::{CatenarySetpoint, Vec3};
+use datasets::{Reference, Start};
+use record::MocapGaps;
 use replay::{CONTINUE, Flow, Frame, ReplayConfig, RunSummary, Sink, SinkError, Skip};
 
-use super::{MeasuredMocap, RecordedReference, Recording, start_from};
-use crate::Start;
+use crate::{MeasuredMocap, RecordedReference, Recording, start_from};
 
 /// How long after the first sample the start velocity is measured, s.
 pub const START_VELOCITY_WINDOW_S: f64 = 0.1;
@@ -23,10 +27,10 @@ pub struct FlightProbe {
     first: Option<(f64, [Vec3; 2])>,
     later: Option<(f64, [Vec3; 2])>,
     last_t_s: f64,
-    last_stamp_ns: Option<i64>,
-    /// Spacing of consecutive frames' stamps, ns.
-    spacings_ns: Vec<i64>,
     first_stamp_ns: Option<i64>,
+    /// Gaps in the frames' stamps.
+    gaps: MocapGaps,
+    frames: u64,
     /// Samples of A seen: frames and skipped ones.
     samples_a: u64,
     /// Mean variance per axis over both quadrotors, m² (the last frame's).
@@ -42,24 +46,17 @@ impl FlightProbe {
         FlightProbe { knots: keep_reference.then(Vec::new), ..FlightProbe::default() }
     }
 
-    /// The mocap as measured: rate from the median stamp spacing, the
-    /// replay's noise measurement, the share of expected frames missing.
+    /// The mocap as measured: the rate from [`MocapGaps`]' nominal period,
+    /// the replay's noise measurement, the share of the frames expected
+    /// (the frames, and those missing in their gaps) that never arrived
+    /// (neither a frame nor a sample the replay dropped).
     pub fn mocap(&self) -> MeasuredMocap {
-        let mut spacings = self.spacings_ns.clone();
-        let median_ns = if spacings.is_empty() {
-            None
-        } else {
-            let n = spacings.len() / 2;
-            Some(*spacings.select_nth_unstable(n).1)
-        };
-        let rate_hz = median_ns.filter(|d| *d > 0).map(|d| 1e9 / d as f64);
-        let dropout_probability = match (median_ns, self.first_stamp_ns, self.last_stamp_ns) {
-            (Some(d), Some(a), Some(b)) if d > 0 => {
-                let expected = ((b - a) as f64 / d as f64).round() + 1.0;
-                Some(((expected - self.samples_a as f64) / expected).max(0.0))
-            }
-            _ => None,
-        };
+        let period_ns = self.gaps.period_ns().filter(|d| *d > 0);
+        let rate_hz = period_ns.map(|d| 1e9 / d as f64);
+        let dropout_probability = period_ns.map(|_| {
+            let expected = (self.frames + self.gaps.missing_frames()) as f64;
+            ((expected - self.samples_a as f64) / expected).max(0.0)
+        });
         MeasuredMocap { rate_hz, noise_m: self.noise_variance_m2.map(f64::sqrt), noise_measured: self.noise_measured, dropout_probability }
     }
 
@@ -74,7 +71,7 @@ impl FlightProbe {
     /// The recording as the closed loop flies it: `cfg` is the replay's
     /// configuration, `trajectory` the reference it tracked when not the
     /// log's own, `summary` what the replay did.
-    pub fn recording(self, meta: &record::Params, cfg: &ReplayConfig, trajectory: Option<Arc<dyn crate::Reference>>, summary: &RunSummary) -> Recording {
+    pub fn recording(self, meta: &record::Params, cfg: &ReplayConfig, trajectory: Option<Arc<dyn Reference>>, summary: &RunSummary) -> Recording {
         let mocap = self.mocap();
         let first = self.first();
         let reference = match trajectory {
@@ -105,12 +102,10 @@ impl Sink for FlightProbe {
             Some((t0, _)) if self.later.is_none() && frame.t - t0 >= START_VELOCITY_WINDOW_S => self.later = Some((frame.t, p)),
             Some(_) => {}
         }
-        if let Some(last) = self.last_stamp_ns {
-            self.spacings_ns.push(stamp - last);
-        }
+        self.gaps.observe(stamp);
         self.first_stamp_ns.get_or_insert(stamp);
-        self.last_stamp_ns = Some(stamp);
         self.last_t_s = frame.t;
+        self.frames += 1;
         self.samples_a += 1;
         // The σ the step propagated: measured from the pose streams, or --mocap-sigma.
         if let Some([a, b]) = frame.uncertainty.mocap_sigma {

@@ -6,14 +6,15 @@
 
 use comfy_table::{CellAlignment, ContentArrangement, Table, presets};
 
+use analysis::terminal::format_value;
+use analysis::{Axis, AxisStats, ErrorStats};
+
 use super::{ArmReport, ClosedLoopReport};
-use crate::terminal::format_value;
-use crate::{Axis, ErrorStats};
 
 /// The statistics the tables show, by key, with their labels from the
 /// table of statistics.
 pub fn shown() -> impl Iterator<Item = (&'static str, &'static str)> {
-    ["rmse", "mean"].into_iter().filter_map(|key| crate::AxisStats::TABLE.iter().find(|s| s.key == key)).map(|s| (s.key, s.label))
+    ["rmse", "mean"].into_iter().filter_map(|key| AxisStats::TABLE.iter().find(|s| s.key == key)).map(|s| (s.key, s.label))
 }
 
 fn stat(e: &ErrorStats, axis: Axis, name: &str) -> f64 {

@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use catenary::{CatenarySetpoint, Vec3, wrap_angle};
 
-use crate::{Reference, ScenarioError};
+use datasets::{Reference, ScenarioError};
 
 /// Setpoints sampled at known flight times, linearly interpolated.
 ///

@@ -6,8 +6,8 @@
 use std::sync::Arc;
 
 use catenary::{CatenarySetpoint, EstimatorKind, Vec3};
-use datasets::closed_loop::{Recording, start_from};
-use datasets::{CableChange, CableKind, Changes, FlightPlan, MeasuredMocap, Pickup, RecordedReference, Scenario, SimConfig, Simulator, Start};
+use closed_loop::{CableChange, Changes, FlightPlan, MeasuredMocap, RecordedReference, Recording, start_from};
+use datasets::{CableKind, Pickup, Scenario, SimConfig, Simulator, Start};
 
 /// A simulated flight's recording as the replay would see it (no logged
 /// reference needed: the scenario is built in).
@@ -91,14 +91,14 @@ fn a_foreign_recording_flies_from_its_first_sample_and_says_what_it_assumed() {
         t0_ns: 1_000_000_000_000,
     };
     let (plan, assumed) = FlightPlan::baseline(&rec).unwrap();
-    let what: Vec<&str> = assumed.iter().map(|a| a.what).collect();
+    let what: Vec<&str> = assumed.iter().map(|a| a.what.as_str()).collect();
     for w in ["reference", "start", "mocap rate", "mocap noise", "mocap latency", "mocap dropouts"] {
         assert!(what.contains(&w), "{w} missing from {assumed:?}");
     }
     let noise = assumed.iter().find(|a| a.what == "mocap noise").unwrap();
     assert!(noise.value.contains("0.3 mm") && noise.value.contains("measured"), "{noise:?}");
     assert_eq!((plan.config.mocap_hz, plan.config.mocap_noise_m, plan.config.dropout_probability), (100.0, 0.0003, 0.004));
-    assert_eq!(plan.config.mocap_latency_s, datasets::closed_loop::DEFAULT_MOCAP_LATENCY_S);
+    assert_eq!(plan.config.mocap_latency_s, closed_loop::DEFAULT_MOCAP_LATENCY_S);
     // t = 0 of the simulator is the first sample, 2 s into the flight.
     assert_eq!(plan.epoch_ns(), 1_000_000_000_000 + 2_000_000_000);
     assert!((plan.scenario.reference.setpoint(1.0).lowest_point.x - 0.1).abs() < 1e-12);
