@@ -68,6 +68,12 @@ fn heavy_crates_stay_where_the_map_puts_them() {
         assert!(!has(krate, "rand") && !has(krate, "datasets"), "{krate}: test-only generators and the simulator are dev-dependencies");
     }
     assert!(!has("analysis", "record"), "analysis reads frames, never logs");
+    // The simulator and the replay engine meet only in the closed loop, above both.
+    assert!(!has("datasets", "replay") && !has("replay", "datasets"), "datasets and replay are independent: the closed loop joins them");
+    for dep in ["datasets", "replay", "analysis"] {
+        assert!(has("closed-loop", dep), "closed-loop sits above {dep}");
+        assert!(!deps[dep].contains("closed-loop"), "{dep} depends on closed-loop");
+    }
     assert!(!has("replay", "polars") && !has("record", "polars"), "polars lives only in analysis");
     // DDS (RustDDS, and ros2-client should it come) only in the live crate and the binary.
     for (krate, d) in &deps {
