@@ -8,6 +8,7 @@ use std::sync::Arc;
 use catenary::{Catenary, CatenarySetpoint, EstimatorKind, Gains, Vec3};
 use datasets::{BUILTIN_NAMES, CableKind, Payload, Pickup, Reference, Scenario, ScenarioError, SimConfig, SimError, Simulator, Start};
 use record::Params;
+use record::params::keys;
 use serde::Serialize;
 
 use crate::logged::{LoggedReference, Shifted};
@@ -94,7 +95,7 @@ impl std::fmt::Debug for FlightPlan {
 
 /// A metadata number, if present and finite.
 fn number(meta: &Params, key: &str) -> Option<f64> {
-    meta.extra.get(key).and_then(|v| v.trim().parse::<f64>().ok()).filter(|v| v.is_finite())
+    meta.value(key).and_then(|v| v.trim().parse::<f64>().ok()).filter(|v| v.is_finite())
 }
 
 impl FlightPlan {
@@ -102,15 +103,15 @@ impl FlightPlan {
     /// had to be assumed.
     pub fn baseline(rec: &Recording) -> Result<(FlightPlan, Vec<Assumption>), ScenarioError> {
         let meta = &rec.meta;
-        let simulated = meta.extra.get("source").is_some_and(|s| s == "simulation");
-        let (epoch, duration) = (meta.extra.get("epoch_ns").and_then(|v| v.parse::<i64>().ok()), number(meta, "duration_s"));
+        let simulated = meta.source() == Some("simulation");
+        let (epoch, duration) = (meta.value(keys::EPOCH_NS).and_then(|v| v.parse::<i64>().ok()), number(meta, keys::DURATION_S));
         let mut assumed = Vec::new();
         let mut plan = match (simulated, epoch, duration) {
             (true, Some(epoch_ns), Some(duration_s)) => Self::recreated(rec, epoch_ns, duration_s)?,
             _ => Self::from_recording(rec, &mut assumed)?,
         };
         plan.scenario.cable = rec.cable;
-        if let Some(kind) = meta.extra.get("cable_kind").and_then(|k| k.parse::<CableKind>().ok()) {
+        if let Some(kind) = meta.value(keys::CABLE_KIND).and_then(|k| k.parse::<CableKind>().ok()) {
             plan.scenario.cable_kind = kind;
         }
         plan.scenario.quad_mass_kg = rec.gains.quad_mass;
@@ -127,10 +128,10 @@ impl FlightPlan {
             RecordedReference::Logged(knots) => Scenario::from_reference(Arc::new(LoggedReference::new(name, knots.iter().copied())?), duration_s),
             RecordedReference::Trajectory(r) => Scenario::from_reference(r.clone(), duration_s),
         };
-        match (number(meta, "load_mass"), scenario.payload.as_mut()) {
+        match (number(meta, keys::LOAD_MASS), scenario.payload.as_mut()) {
             (Some(kg), Some(p)) => {
                 p.mass_kg = kg;
-                p.known_to_controller = meta.extra.get("load_known_to_controller").is_some_and(|v| v == "true");
+                p.known_to_controller = meta.value(keys::LOAD_KNOWN_TO_CONTROLLER) == Some("true");
             }
             (None, Some(_)) => scenario.payload = None,
             (Some(kg), None) => scenario.payload = Some(logged_payload(meta, kg)),
@@ -154,12 +155,12 @@ impl FlightPlan {
             RecordedReference::Trajectory(r) => r.clone(),
         };
         let reference: Arc<dyn Reference> = if t1 == 0.0 { inner } else { Arc::new(Shifted { inner, by_s: t1 }) };
-        let latency = number(&rec.meta, "mocap_latency_s").unwrap_or(DEFAULT_MOCAP_LATENCY_S);
+        let latency = number(&rec.meta, keys::MOCAP_LATENCY_S).unwrap_or(DEFAULT_MOCAP_LATENCY_S);
         let span = (rec.last_t_s - t1).max(0.0);
         let mut scenario = Scenario::from_reference(reference, span);
         // Up to the last sample's arrival, and one physics step more.
         scenario.duration_s = span + latency + 2.0 / SimConfig::default().physics_hz;
-        if let Some(kg) = number(&rec.meta, "load_mass") {
+        if let Some(kg) = number(&rec.meta, keys::LOAD_MASS) {
             scenario.payload = Some(logged_payload(&rec.meta, kg));
         }
         let epoch_ns = rec.t0_ns + (t1 * 1e9).round() as i64;
@@ -185,12 +186,12 @@ impl FlightPlan {
         };
         let measured = |v: Option<f64>| v.map(|v| (v, "measured"));
         let noise = m.noise_m.map(|v| (v, if m.noise_measured { "measured" } else { "given" }));
-        let mocap_hz = pick("mocap_hz", "mocap rate", measured(m.rate_hz), DEFAULT_MOCAP_HZ, ("Hz", 1.0));
-        let mocap_noise_m = pick("mocap_noise_m", "mocap noise", noise, DEFAULT_MOCAP_NOISE_M, ("mm per axis", 1e3));
-        let mocap_latency_s = pick("mocap_latency_s", "mocap latency", None, DEFAULT_MOCAP_LATENCY_S, ("ms", 1e3));
-        let dropout_probability = pick("dropout_probability", "mocap dropouts", measured(m.dropout_probability), 0.0, ("%", 1e2));
-        let physics_hz = number(meta, "physics_hz").unwrap_or(d.physics_hz.max(mocap_hz));
-        let seed = meta.extra.get("seed").and_then(|v| v.parse::<u64>().ok()).unwrap_or(0);
+        let mocap_hz = pick(keys::MOCAP_HZ, "mocap rate", measured(m.rate_hz), DEFAULT_MOCAP_HZ, ("Hz", 1.0));
+        let mocap_noise_m = pick(keys::MOCAP_NOISE_M, "mocap noise", noise, DEFAULT_MOCAP_NOISE_M, ("mm per axis", 1e3));
+        let mocap_latency_s = pick(keys::MOCAP_LATENCY_S, "mocap latency", None, DEFAULT_MOCAP_LATENCY_S, ("ms", 1e3));
+        let dropout_probability = pick(keys::DROPOUT_PROBABILITY, "mocap dropouts", measured(m.dropout_probability), 0.0, ("%", 1e2));
+        let physics_hz = number(meta, keys::PHYSICS_HZ).unwrap_or(d.physics_hz.max(mocap_hz));
+        let seed = meta.value(keys::SEED).and_then(|v| v.parse::<u64>().ok()).unwrap_or(0);
         SimConfig {
             seed,
             physics_hz,
@@ -285,8 +286,8 @@ fn check_load(kg: f64) -> Result<(), ScenarioError> {
 
 /// A load the metadata names, hooked at its `hook_time` (else from the start).
 fn logged_payload(meta: &Params, kg: f64) -> Payload {
-    let time_s = number(meta, "hook_time").unwrap_or(0.0);
-    let known = meta.extra.get("load_known_to_controller").is_some_and(|v| v == "true");
+    let time_s = number(meta, keys::HOOK_TIME).unwrap_or(0.0);
+    let known = meta.value(keys::LOAD_KNOWN_TO_CONTROLLER) == Some("true");
     Payload { mass_kg: kg, pickup: Pickup::AtTime { time_s }, known_to_controller: known }
 }
 
