@@ -2,19 +2,17 @@
 //! gives them: the library call that the CLI makes too, so that a script,
 //! a notebook or the CLI resolve and score a flight the same way.
 //!
-//! [`open`] lays the caller's [`Overrides`] over the configuration file
-//! (`config`, else `./catbench.toml` if present; [`replay::config`]) and
-//! the log's metadata; [`replay_report`] runs the flight through the
+//! [`open`] (the replay's own, [`replay::config::open`]) lays the caller's
+//! overrides over the configuration file (`config`, else `./catbench.toml`
+//! if present) and the log's metadata; [`replay_report`] runs the flight through the
 //! statistics (and the load's sink when the flight has a load) beside any
 //! sinks of the caller's, and builds the [`RunInfo`] and the [`StatsReport`].
 
 use std::ops::ControlFlow;
-use std::path::Path;
 
-use record::FlightInput;
-use replay::config::{ConfigError, FileConfig};
+pub use replay::config::{OpenError, open};
 use replay::flight::FlightError;
-use replay::{Flight, Overrides, RunSummary, Sink};
+use replay::{Flight, RunSummary, Sink};
 
 use crate::{AnalysisError, LoadSink, RunInfo, StatsReport, StatsSink};
 
@@ -22,26 +20,10 @@ use crate::{AnalysisError, LoadSink, RunInfo, StatsReport, StatsSink};
 #[derive(Debug, thiserror::Error)]
 pub enum ReplayError {
     #[error(transparent)]
-    Config(#[from] ConfigError),
-    #[error(transparent)]
     Flight(#[from] FlightError),
     /// The statistics of the log named.
     #[error("{log}: {source}")]
     Stats { log: String, source: AnalysisError },
-}
-
-/// Open `input` with `over` laid over the configuration file and the log's
-/// metadata. `over.topics` is laid over the file's `[topics]` by `topics`
-/// (the CLI's pose flags; `|m| m` keeps the file's).
-pub fn open(
-    input: &FlightInput,
-    config: Option<&Path>,
-    topics: impl FnOnce(record::TopicMap) -> record::TopicMap,
-    over: Overrides,
-) -> Result<Flight, ReplayError> {
-    let (file, _) = FileConfig::discover(config)?;
-    let over = Overrides { topics: topics(file.topic_map()), ..over };
-    Ok(Flight::open(input, file.under(over))?)
 }
 
 /// What one replay gave: the report, and the sinks' state for the caller's

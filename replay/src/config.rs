@@ -28,7 +28,26 @@ use catenary::Vec3;
 use record::{Stream, TopicMap};
 use serde::Deserialize;
 
-use crate::flight::{GainOverrides, Overrides};
+use crate::flight::{Flight, FlightError, GainOverrides, Overrides};
+
+/// Why a flight did not open: its configuration file, or the flight.
+#[derive(Debug, thiserror::Error)]
+pub enum OpenError {
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    #[error(transparent)]
+    Flight(#[from] FlightError),
+}
+
+/// Open `input` as `catbench replay` does: `over` laid over the
+/// configuration file (`config`, else `./catbench.toml` if present) and
+/// the log's metadata. `topics` lays the caller's topic choices over the
+/// file's `[topics]` (`|map| map` keeps the file's).
+pub fn open(input: &record::FlightInput, config: Option<&Path>, topics: impl FnOnce(TopicMap) -> TopicMap, over: Overrides) -> Result<Flight, OpenError> {
+    let (file, _) = FileConfig::discover(config)?;
+    let over = Overrides { topics: topics(file.topic_map()), ..over };
+    Ok(Flight::open(input, file.under(over))?)
+}
 
 /// A configuration file that cannot be read or parsed, naming the file.
 #[derive(Debug, thiserror::Error)]
