@@ -9,6 +9,7 @@ pub mod demo;
 pub mod import;
 pub mod info;
 pub mod load_args;
+pub mod numbers;
 pub mod play;
 pub mod pose_args;
 pub mod record;

@@ -12,6 +12,7 @@ use record::TopicMap;
 
 use crate::cli::Global;
 use crate::cmd::dds_args::{self, DdsArgs};
+use crate::cmd::numbers;
 use crate::cmd::pose_args::{PoseArgs, setpoint_topics};
 
 #[derive(Args, Debug)]
@@ -39,21 +40,14 @@ pub struct PlayArgs {
     #[arg(long, value_name = "TOPIC")]
     pub setpoint_b: Option<String>,
     /// Speed factor: 2 plays twice as fast as recorded.
-    #[arg(long, value_name = "R", default_value_t = 1.0, value_parser = parse_rate)]
+    #[arg(long, value_name = "R", default_value_t = 1.0, value_parser = numbers::positive)]
     pub rate: f64,
     /// Start over at the end (stamps keep going forward), until Ctrl-C.
     #[arg(long = "loop")]
     pub looping: bool,
     /// Wait this long for a subscriber on each topic before publishing anyway, seconds.
-    #[arg(long, value_name = "S", default_value_t = 10.0, value_parser = parse_rate)]
+    #[arg(long, value_name = "S", default_value_t = 10.0, value_parser = numbers::positive)]
     pub wait: f64,
-}
-
-fn parse_rate(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
-        _ => Err(format!("{s:?} is not a positive number")),
-    }
 }
 
 pub fn run(args: PlayArgs, global: &Global) -> Result<()> {

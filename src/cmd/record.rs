@@ -16,6 +16,7 @@ use replay::ReferenceSource;
 
 use crate::cli::Global;
 use crate::cmd::dds_args::{self, DdsArgs};
+use crate::cmd::numbers;
 use crate::cmd::pose_args::{PoseArgs, setpoint_topics};
 use crate::cmd::rerun_args::RerunArgs;
 use crate::cmd::source_args::SourceArgs;
@@ -39,10 +40,10 @@ pub struct RecordArgs {
     #[arg(long, value_name = "TOPIC")]
     pub setpoint_b: Option<String>,
     /// Stop after this many seconds of recording [default: until Ctrl-C or SIGTERM].
-    #[arg(long, value_name = "S", value_parser = parse_seconds)]
+    #[arg(long, value_name = "S", value_parser = numbers::seconds)]
     pub duration: Option<f64>,
     /// Give up when a pose topic has no publisher after this many seconds.
-    #[arg(long, value_name = "S", default_value_t = 10.0, value_parser = parse_seconds)]
+    #[arg(long, value_name = "S", default_value_t = 10.0, value_parser = numbers::seconds)]
     pub wait: f64,
     /// Publish the live estimate into ROS 2: /catenary/lowest_point (geometry_msgs/msg/PointStamped),
     /// /catenary/state (catenary_msgs/msg/CatenaryState) and /catenary/marker (visualization_msgs/msg/Marker),
@@ -54,13 +55,6 @@ pub struct RecordArgs {
     pub queue: usize,
     #[command(flatten)]
     pub rerun: RerunArgs,
-}
-
-fn parse_seconds(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
-        _ => Err(format!("{s:?} is not a positive number of seconds")),
-    }
 }
 
 /// The log's metadata: the resolved cable and gains, and where it came from.

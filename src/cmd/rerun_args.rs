@@ -14,6 +14,7 @@
 
 use std::path::PathBuf;
 
+use crate::cmd::numbers;
 use anyhow::Context as _;
 use replay::rerun::{DEFAULT_BATCH_ROWS, DEFAULT_SCENE_BATCH_ROWS, LIVE_BATCH_ROWS, LIVE_SCENE_BATCH_ROWS, Outputs, RerunSink, SceneOptions, SpawnViewer};
 
@@ -38,7 +39,7 @@ pub struct RerunArgs {
     #[arg(long)]
     pub spawn: bool,
     /// Rate of the 3-D scene, Hz of flight time; time series keep every sample.
-    #[arg(long, value_name = "HZ", default_value_t = replay::rerun::DEFAULT_RATE_HZ, value_parser = parse_rate)]
+    #[arg(long, value_name = "HZ", default_value_t = replay::rerun::DEFAULT_RATE_HZ, value_parser = numbers::hz)]
     pub rrd_rate: f64,
 }
 
@@ -87,13 +88,6 @@ impl RerunArgs {
 
 fn parse_url(url: &str) -> Result<String, String> {
     replay::rerun::parse_proxy_url(url).map(|_| url.to_owned()).map_err(|err| err.to_string())
-}
-
-fn parse_rate(text: &str) -> Result<f64, String> {
-    match text.parse::<f64>() {
-        Ok(hz) if hz.is_finite() && hz > 0.0 => Ok(hz),
-        _ => Err(format!("{text:?} is not a positive number of Hz")),
-    }
 }
 
 #[cfg(test)]

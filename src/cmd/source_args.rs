@@ -12,6 +12,7 @@ use clap::{Args, ValueEnum};
 use replay::{Overrides, ReferenceSource, StampChoice, UncertaintyParams};
 
 use crate::cmd::load_args;
+use crate::cmd::numbers;
 use crate::cmd::pose_args::PoseArgs;
 use crate::config::{FileConfig, FlightArgs};
 
@@ -67,12 +68,12 @@ pub struct SourceArgs {
     #[arg(long, value_enum)]
     pub estimator: Option<EstimatorArg>,
     /// Cut-off of the controller's velocity low-pass, Hz [default: the log's `velocity_filter_hz`, else 15].
-    #[arg(long, value_name = "HZ", value_parser = parse_positive)]
+    #[arg(long, value_name = "HZ", value_parser = numbers::positive)]
     pub velocity_cutoff: Option<f64>,
     #[command(flatten)]
     pub poses: PoseArgs,
     /// Largest gap between the B samples around an A stamp, seconds [default: the log's `max_gap_s`, else 0.05].
-    #[arg(long, value_name = "S", value_parser = parse_seconds)]
+    #[arg(long, value_name = "S", value_parser = numbers::seconds)]
     pub max_gap: Option<f64>,
     /// Stamps of A's and B's poses and the setpoints: their headers', their log times (the container's
     /// record time), or per stream the log times when the header stamps do not advance.
@@ -100,20 +101,6 @@ pub struct SourceArgs {
     pub hook: Option<String>,
     #[command(flatten)]
     pub flight: FlightArgs,
-}
-
-fn parse_positive(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
-        _ => Err(format!("{s:?} is not a positive number")),
-    }
-}
-
-fn parse_seconds(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
-        _ => Err(format!("{s:?} is not a positive number of seconds")),
-    }
 }
 
 /// A metres flag that must be finite and ≥ 0, or one line naming it.
