@@ -58,10 +58,10 @@ pub fn parse_axes(s: &str) -> std::result::Result<Vec3, String> {
     }
 }
 
-/// The file and the flags as the library's overrides of a log's own
-/// values (flags win over the file; `replay::Flight::open` lays both over
-/// the log's metadata). Topics, reference and the rest are the caller's.
-pub fn overrides(file: &FileConfig, flags: &FlightArgs) -> Overrides {
+/// The flags as the library's overrides of a log's own values (the file
+/// goes under them with `FileConfig::under`; `replay::Flight::open` lays
+/// both over the log's metadata). Topics, reference and the rest are the caller's.
+pub fn overrides(flags: &FlightArgs) -> Overrides {
     let from_flags = GainOverrides {
         kp: flags.kp,
         kv: flags.kv,
@@ -69,13 +69,13 @@ pub fn overrides(file: &FileConfig, flags: &FlightArgs) -> Overrides {
         tension_compensation: flags.no_tension_compensation.then_some(false),
         ..Default::default()
     };
-    file.under(Overrides {
+    Overrides {
         cable_length_m: flags.masses.cable_length,
         cable_mass_kg: flags.masses.cable_mass,
         quad_mass_kg: flags.masses.quad_mass,
         gains: from_flags,
         ..Default::default()
-    })
+    }
 }
 
 #[cfg(test)]
@@ -92,7 +92,7 @@ mod tests {
 
     /// The log's metadata < the file < the flags, as a replay resolves them.
     fn resolve(meta: &record::Params, file: &FileConfig, flags: &FlightArgs, log: &Path) -> Result<(Catenary, Gains)> {
-        Ok(replay::flight::cable_and_gains(meta, &overrides(file, flags), log)?)
+        Ok(replay::flight::cable_and_gains(meta, &file.under(overrides(flags)), log)?)
     }
 
     #[test]
@@ -156,9 +156,9 @@ mod tests {
     fn no_tension_compensation_wins_over_the_file() {
         let f = file("[gains]\ntension_compensation = true\nmax_thrust = 3.0\n").unwrap();
         let flags = FlightArgs { no_tension_compensation: true, max_thrust: Some(5.0), ..Default::default() };
-        let g = overrides(&f, &flags).gains;
+        let g = f.under(overrides(&flags)).gains;
         assert_eq!((g.tension_compensation, g.max_thrust), (Some(false), Some(5.0)));
-        assert_eq!(overrides(&f, &FlightArgs::default()).gains.tension_compensation, Some(true));
+        assert_eq!(f.under(overrides(&FlightArgs::default())).gains.tension_compensation, Some(true));
     }
 
     #[test]

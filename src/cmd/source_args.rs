@@ -137,7 +137,7 @@ impl SourceArgs {
 
     /// These flags alone, as the library's overrides (topics: the default map's).
     pub fn flags(&self) -> Result<Overrides> {
-        let mut o = crate::config::overrides(&FileConfig::default(), &self.flight);
+        let mut o = crate::config::overrides(&self.flight);
         o.topics = self.poses.apply(record::TopicMap::default());
         o.estimator = self.estimator.map(Into::into);
         o.velocity_cutoff_hz = self.velocity_cutoff;

@@ -258,24 +258,6 @@ pub struct Simulation {
 }
 
 impl Simulation {
-    /// The provenance, if the log is a simulated flight.
-    pub fn read(p: &Params) -> Result<Option<Simulation>, MetadataError> {
-        if p.source() != Some("simulation") {
-            return Ok(None);
-        }
-        let num = |key| p.number(key, Range::Finite).map(Option::unwrap_or_default);
-        Ok(Some(Simulation {
-            cable_kind: p.value(CABLE_KIND).unwrap_or_default().to_string(),
-            seed: p.parsed(SEED, "a whole number")?.unwrap_or(0),
-            physics_hz: num(PHYSICS_HZ)?,
-            mocap_hz: num(MOCAP_HZ)?,
-            mocap_noise_m: num(MOCAP_NOISE_M)?,
-            mocap_latency_s: num(MOCAP_LATENCY_S)?,
-            dropout_probability: num(DROPOUT_PROBABILITY)?,
-            duration_s: num(DURATION_S)?,
-        }))
-    }
-
     pub fn write(&self, p: &mut Params) {
         p.put(SOURCE, "simulation");
         p.put(CABLE_KIND, &self.cable_kind);
